@@ -1,0 +1,68 @@
+//! Command-line front end: raw arguments (clap) are converted once into validated settings,
+//! each command runs the library and prints; [`exit_code`] maps errors to exit codes.
+//!
+//! Each sub-command lives in its own file and owns its argument struct.
+
+use clap::{Parser, Subcommand};
+
+pub mod design;
+pub mod mechanics;
+pub mod mesh;
+pub mod servo;
+pub mod solve;
+
+/// stiffact: from an actuator geometry file to a verdict on the dual-stage servo.
+#[derive(Debug, Parser)]
+#[command(name = "stiffact", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Dual-stage servo evaluator of the paper's Sections 2 and 4.2 (f1 given as a number).
+    Servo(servo::ServoArgs),
+    /// Mesh a geometry file and report mesh quality; export Gmsh/VTK and a picture.
+    Mesh(mesh::MeshArgs),
+    /// One magnetostatic solve at a gap and current: force, flux linkage, inductance, K(z).
+    Solve(solve::SolveArgs),
+    /// Gap x current sweep of the magnetostatic solve.
+    Sweep(solve::SweepArgs),
+    /// Spring, moving-part dynamics and friction contact: the carriage's new first resonance.
+    Mechanics(mechanics::MechanicsArgs),
+    /// The whole design loop: geometry file to an end-to-end report.
+    Design(design::DesignArgs),
+    /// Compare computed contact force versus current with measured points (paper Fig. 13).
+    CheckForce(design::CheckForceArgs),
+    /// Parameter study over geometry-file values, or a Monte Carlo tolerance study.
+    Study(design::StudyArgs),
+    /// Run every validation case and print the table; non-zero exit on any failure.
+    Validate(design::ValidateArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> crate::error::Result<()> {
+    match cli.command {
+        Command::Servo(a) => servo::run(a),
+        Command::Mesh(a) => mesh::run(a),
+        Command::Solve(a) => solve::run_solve(a),
+        Command::Sweep(a) => solve::run_sweep(a),
+        Command::Mechanics(a) => mechanics::run(a),
+        Command::Design(a) => design::run_design(a),
+        Command::CheckForce(a) => design::run_check_force(a),
+        Command::Study(a) => design::run_study(a),
+        Command::Validate(a) => design::run_validate(a),
+    }
+}
+
+/// Exit codes: 0 success, 1 a computation failed (solver, validation), 2 bad input
+/// (arguments, geometry file), 3 output could not be written.
+pub fn exit_code(err: &crate::Error) -> i32 {
+    use crate::Error as E;
+    match err {
+        E::Geometry(_) | E::Material(_) | E::Argument { .. } => 2,
+        E::Report(_) => 3,
+        _ => 1,
+    }
+}

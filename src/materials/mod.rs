@@ -1,0 +1,88 @@
+//! Materials: magnetic laws (linear mu_r or a nonlinear B-H curve) and mechanical constants.
+//!
+//! CONTRACT (shared by all stages; extend, do not rename): the FEM asks a region's
+//! [`MagneticLaw`] for the reluctivity nu(B^2) and d nu / d(B^2).
+
+pub mod bh;
+
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+pub use bh::BhCurve;
+
+/// Typed errors of the materials stage.
+#[derive(Debug, Error)]
+pub enum MaterialError {
+    #[error("material {material}: {problem}")]
+    Invalid { material: String, problem: String },
+    #[error("unknown material {name:?}; known: {known}")]
+    Unknown { name: String, known: String },
+}
+
+/// Vacuum permeability, H/m (CODATA 2018 value of the SI mu_0).
+pub const MU0: f64 = 1.256_637_062_12e-6;
+
+/// How a material responds magnetically.
+#[derive(Debug, Clone)]
+pub enum MagneticLaw {
+    /// B = mu0 mu_r H.
+    Linear { mu_r: f64 },
+    /// B-H curve, monotone interpolation, slope mu0 beyond the table.
+    Nonlinear(BhCurve),
+}
+
+impl MagneticLaw {
+    /// Reluctivity nu = H/B (m/H) and its derivative with respect to B^2, at b2 = |B|^2 (T^2).
+    pub fn nu_dnu(&self, b2: f64) -> (f64, f64) {
+        match self {
+            MagneticLaw::Linear { mu_r } => (1.0 / (MU0 * mu_r), 0.0),
+            MagneticLaw::Nonlinear(c) => c.nu_dnu(b2),
+        }
+    }
+
+    pub fn is_linear(&self) -> bool {
+        matches!(self, MagneticLaw::Linear { .. })
+    }
+}
+
+/// A material: magnetic law plus mechanical and electrical constants (SI).
+#[derive(Debug, Clone)]
+pub struct Material {
+    pub name: String,
+    pub magnetic: MagneticLaw,
+    /// kg/m^3
+    pub density: f64,
+    /// Young's modulus, Pa (0 when not applicable, e.g. air).
+    pub youngs_modulus: f64,
+    pub poisson: f64,
+    /// Yield (0.2 % proof) strength, Pa (0 when not applicable).
+    pub yield_strength: f64,
+    /// Fatigue strength, Pa (0 when not known).
+    pub fatigue_strength: f64,
+    /// Electrical resistivity, ohm m (0 when not applicable).
+    pub resistivity: f64,
+    /// Where the numbers come from.
+    pub source: String,
+}
+
+/// Materials by name.
+#[derive(Debug, Clone, Default)]
+pub struct MaterialLibrary {
+    pub materials: BTreeMap<String, Material>,
+}
+
+impl MaterialLibrary {
+    pub fn get(&self, name: &str) -> Result<&Material, MaterialError> {
+        self.materials
+            .get(name)
+            .ok_or_else(|| MaterialError::Unknown {
+                name: name.to_string(),
+                known: self
+                    .materials
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+}

@@ -1,0 +1,60 @@
+//! Plots and documents, drawn from analysis results only (never recomputing physics), and the
+//! one place that writes output files: [`write_atomic`] writes to a temporary name in the target
+//! directory and renames, so an interrupted run leaves no half-written file.
+
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Typed errors of the report stage.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot draw {what}: {problem}")]
+    Plot { what: String, problem: String },
+    #[error("cannot serialise {what}: {problem}")]
+    Serialize { what: String, problem: String },
+}
+
+/// Writes `bytes` to `path` whole or not at all: a sibling temporary file is written, flushed
+/// and renamed over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    use std::io::Write;
+    let io_err = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(io_err)?;
+        }
+    }
+    let file_name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{}.{}.tmp", file_name, std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io_err)
+}
+
+/// Serialises `value` as pretty JSON and writes it atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), ReportError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| ReportError::Serialize {
+        what: path.display().to_string(),
+        problem: e.to_string(),
+    })?;
+    write_atomic(path, text.as_bytes())
+}

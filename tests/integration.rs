@@ -1,0 +1,14 @@
+//! The one integration-test binary: one module per concern.
+
+#[path = "integration/cli.rs"]
+mod cli;
+#[path = "integration/design.rs"]
+mod design;
+#[path = "integration/fem.rs"]
+mod fem;
+#[path = "integration/geometry_mesh.rs"]
+mod geometry_mesh;
+#[path = "integration/mechanics.rs"]
+mod mechanics;
+#[path = "integration/servo.rs"]
+mod servo;
