@@ -14,8 +14,18 @@ impl BhCurve {
         Ok(BhCurve { h, b })
     }
 
-    /// nu(B^2) = H/B and d nu / d(B^2).
-    pub fn nu_dnu(&self, _b2: f64) -> (f64, f64) {
-        unimplemented!("BhCurve::nu_dnu")
+    /// H(B), A/m.
+    pub fn h_of_b(&self, _b: f64) -> f64 {
+        unimplemented!("BhCurve::h_of_b")
+    }
+
+    /// nu = H/B and nu_d = dH/dB at |B| = b.
+    pub fn reluctivity(&self, _b: f64) -> (f64, f64) {
+        unimplemented!("BhCurve::reluctivity")
+    }
+
+    /// Integral of H dB from 0 to b, J/m^3.
+    pub fn energy_density(&self, _b: f64) -> f64 {
+        unimplemented!("BhCurve::energy_density")
     }
 }

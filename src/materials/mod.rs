@@ -1,7 +1,9 @@
 //! Materials: magnetic laws (linear mu_r or a nonlinear B-H curve) and mechanical constants.
 //!
 //! CONTRACT (shared by all stages; extend, do not rename): the FEM asks a region's
-//! [`MagneticLaw`] for the reluctivity nu(B^2) and d nu / d(B^2).
+//! [`MagneticLaw`] for the reluctivity nu = H/B and the differential reluctivity dH/dB at |B|;
+//! the Newton tangent of the reluctivity tensor is nu I + (nu_d - nu) b b^T with b = B/|B|,
+//! which stays bounded as |B| -> 0 (unlike d nu / d(B^2)).
 
 pub mod bh;
 
@@ -32,11 +34,23 @@ pub enum MagneticLaw {
 }
 
 impl MagneticLaw {
-    /// Reluctivity nu = H/B (m/H) and its derivative with respect to B^2, at b2 = |B|^2 (T^2).
-    pub fn nu_dnu(&self, b2: f64) -> (f64, f64) {
+    /// Reluctivity nu = H/B and differential reluctivity nu_d = dH/dB (both m/H) at |B| = `b` (T).
+    pub fn reluctivity(&self, b: f64) -> (f64, f64) {
         match self {
-            MagneticLaw::Linear { mu_r } => (1.0 / (MU0 * mu_r), 0.0),
-            MagneticLaw::Nonlinear(c) => c.nu_dnu(b2),
+            MagneticLaw::Linear { mu_r } => {
+                let nu = 1.0 / (MU0 * mu_r);
+                (nu, nu)
+            }
+            MagneticLaw::Nonlinear(c) => c.reluctivity(b),
+        }
+    }
+
+    /// Magnetic energy density w(B) = integral of H dB from 0 to |B| (J/m^3); the co-energy
+    /// density is B H - w.
+    pub fn energy_density(&self, b: f64) -> f64 {
+        match self {
+            MagneticLaw::Linear { mu_r } => 0.5 * b * b / (MU0 * mu_r),
+            MagneticLaw::Nonlinear(c) => c.energy_density(b),
         }
     }
 
