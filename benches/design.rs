@@ -1,0 +1,2 @@
+//! Benchmark (design): to be written. Run: cargo bench --bench design
+fn main() {}

@@ -1,0 +1,2 @@
+//! Benchmark (fem): to be written. Run: cargo bench --bench fem
+fn main() {}

@@ -1,0 +1,2 @@
+//! Benchmark (mesh): to be written. Run: cargo bench --bench mesh
+fn main() {}
