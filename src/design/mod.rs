@@ -1,10 +1,33 @@
-//! (design: to be written)
+//! The design loop: a validated geometry through every stage (mesh, magnetics, mechanics,
+//! servo) into one serde-serializable [`Evaluation`]; parameter and tolerance studies over it.
+//! Nothing here draws or writes files: `report` does, from the evaluation only.
+
+pub mod fit;
+pub mod params;
+pub mod provenance;
+pub mod requirements;
+pub mod tolerance;
 
 use thiserror::Error;
 
-/// Typed errors of the `design` stage.
+/// Typed errors of the design stage.
 #[derive(Debug, Error)]
 pub enum DesignError {
-    #[error("{0}")]
-    Invalid(String),
+    #[error("invalid argument {arg}: {problem}")]
+    Argument { arg: String, problem: String },
+    #[error("{file}: parameter {path}: {problem}")]
+    Parameter {
+        file: String,
+        path: String,
+        problem: String,
+    },
+    #[error("stage {stage} failed: {problem}")]
+    Stage { stage: String, problem: String },
+}
+
+/// Wall-clock time spent in one stage.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StageTiming {
+    pub stage: String,
+    pub seconds: f64,
 }
