@@ -1,0 +1,175 @@
+//! A small self-contained HTML document model: sections of paragraphs, tables and inline SVG
+//! figures, rendered to one file that needs nothing else to be read offline.
+
+/// A block of content.
+#[derive(Debug, Clone)]
+pub enum Block {
+    Paragraph(String),
+    /// A table: header row, then rows (all text, escaped on rendering).
+    Table {
+        caption: String,
+        headers: Vec<String>,
+        rows: Vec<Vec<String>>,
+    },
+    /// An inline SVG figure (trusted: produced by our own plotting code) with a caption.
+    Figure {
+        svg: String,
+        caption: String,
+    },
+    /// Pre-formatted text (escaped).
+    Pre(String),
+}
+
+/// A titled section.
+#[derive(Debug, Clone)]
+pub struct Section {
+    pub heading: String,
+    pub blocks: Vec<Block>,
+}
+
+/// The document.
+#[derive(Debug, Clone)]
+pub struct HtmlReport {
+    pub title: String,
+    pub sections: Vec<Section>,
+}
+
+/// Escapes text for HTML element content and attribute values.
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// Strips an XML declaration so the SVG can be inlined in HTML.
+fn inline_svg(svg: &str) -> &str {
+    let s = svg.trim_start();
+    if s.starts_with("<?xml") {
+        if let Some(end) = s.find("?>") {
+            return s[end + 2..].trim_start();
+        }
+    }
+    s
+}
+
+const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;\
+padding:0 1em;color:#222}h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
+th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}\
+figcaption{font-size:90%;color:#444}.pass{color:#060;font-weight:bold}.fail{color:#a00;font-weight:bold}\
+pre{background:#f6f6f6;padding:0.5em;overflow-x:auto}nav a{margin-right:1em}";
+
+impl HtmlReport {
+    pub fn new(title: &str) -> Self {
+        HtmlReport {
+            title: title.to_string(),
+            sections: Vec::new(),
+        }
+    }
+
+    pub fn section(&mut self, heading: &str, blocks: Vec<Block>) {
+        self.sections.push(Section {
+            heading: heading.to_string(),
+            blocks,
+        });
+    }
+
+    /// Renders the whole document.
+    pub fn render(&self) -> String {
+        let mut h = String::new();
+        h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
+        h.push_str(&format!(
+            "<title>{}</title><style>{STYLE}</style></head><body>\n",
+            escape(&self.title)
+        ));
+        h.push_str(&format!("<h1>{}</h1>\n<nav>", escape(&self.title)));
+        for (i, s) in self.sections.iter().enumerate() {
+            h.push_str(&format!("<a href=\"#s{i}\">{}</a>", escape(&s.heading)));
+        }
+        h.push_str("</nav>\n");
+        for (i, s) in self.sections.iter().enumerate() {
+            h.push_str(&format!("<h2 id=\"s{i}\">{}</h2>\n", escape(&s.heading)));
+            for b in &s.blocks {
+                match b {
+                    Block::Paragraph(t) => h.push_str(&format!("<p>{}</p>\n", escape(t))),
+                    Block::Pre(t) => h.push_str(&format!("<pre>{}</pre>\n", escape(t))),
+                    Block::Figure { svg, caption } => h.push_str(&format!(
+                        "<figure>{}<figcaption>{}</figcaption></figure>\n",
+                        inline_svg(svg),
+                        escape(caption)
+                    )),
+                    Block::Table {
+                        caption,
+                        headers,
+                        rows,
+                    } => {
+                        h.push_str("<table>");
+                        if !caption.is_empty() {
+                            h.push_str(&format!("<caption>{}</caption>", escape(caption)));
+                        }
+                        h.push_str("<tr>");
+                        for c in headers {
+                            h.push_str(&format!("<th>{}</th>", escape(c)));
+                        }
+                        h.push_str("</tr>");
+                        for r in rows {
+                            h.push_str("<tr>");
+                            for c in r {
+                                let class = match c.as_str() {
+                                    "pass" => " class=\"pass\"",
+                                    "FAIL" => " class=\"fail\"",
+                                    _ => "",
+                                };
+                                h.push_str(&format!("<td{class}>{}</td>", escape(c)));
+                            }
+                            h.push_str("</tr>");
+                        }
+                        h.push_str("</table>\n");
+                    }
+                }
+            }
+        }
+        h.push_str("</body></html>\n");
+        h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_escaped_and_svg_is_inlined_without_xml_declaration() {
+        let mut r = HtmlReport::new("a <b> & c");
+        r.section(
+            "S",
+            vec![
+                Block::Paragraph("x < y".into()),
+                Block::Figure {
+                    svg: "<?xml version=\"1.0\"?>\n<svg></svg>".into(),
+                    caption: "cap".into(),
+                },
+                Block::Table {
+                    caption: String::new(),
+                    headers: vec!["h".into()],
+                    rows: vec![vec!["pass".into()]],
+                },
+            ],
+        );
+        let html = r.render();
+        assert!(html.contains("a &lt;b&gt; &amp; c"));
+        assert!(html.contains("x &lt; y"));
+        assert!(html.contains("<figure><svg></svg>"));
+        assert!(!html.contains("<?xml"));
+        assert!(html.contains("class=\"pass\""));
+    }
+}
