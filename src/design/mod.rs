@@ -3,6 +3,7 @@
 //! Nothing here draws or writes files: `report` does, from the evaluation only.
 
 pub mod fit;
+pub mod measured;
 pub mod params;
 pub mod provenance;
 pub mod requirements;

@@ -60,3 +60,19 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Rep
     })?;
     write_atomic(path, text.as_bytes())
 }
+
+/// Renders a CSV table (header + rows; numbers with full precision) as text.
+pub fn csv_text(headers: &[&str], rows: &[Vec<f64>]) -> String {
+    let mut s = headers.join(",");
+    s.push('\n');
+    for r in rows {
+        s.push_str(
+            &r.iter()
+                .map(|v| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        s.push('\n');
+    }
+    s
+}

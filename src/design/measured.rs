@@ -1,0 +1,112 @@
+//! Measured force-versus-current points (paper Fig. 13 form): a CSV file with a header line
+//! naming `current_a` and `force_n` columns (any order; `#` starts a comment line).
+
+use super::DesignError;
+
+/// One measured point.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Measured {
+    pub current_a: f64,
+    pub force_n: f64,
+}
+
+/// Parses the CSV text; `file` names it in errors.
+pub fn parse_measured(text: &str, file: &str) -> Result<Vec<Measured>, DesignError> {
+    let bad = |line: usize, problem: String| DesignError::Parameter {
+        file: file.to_string(),
+        path: format!("line {line}"),
+        problem,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let (hl, header) = lines.next().ok_or_else(|| {
+        bad(
+            1,
+            "empty file: expected a header `current_a,force_n`".into(),
+        )
+    })?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let find = |name: &str| {
+        cols.iter().position(|c| *c == name).ok_or_else(|| {
+            bad(
+                hl,
+                format!("header has no column {name:?} (found {cols:?})"),
+            )
+        })
+    };
+    let (ic, ifo) = (find("current_a")?, find("force_n")?);
+    let mut out = Vec::new();
+    for (ln, l) in lines {
+        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        if cells.len() != cols.len() {
+            return Err(bad(
+                ln,
+                format!("{} fields, the header has {}", cells.len(), cols.len()),
+            ));
+        }
+        let num = |i: usize, what: &str| -> Result<f64, DesignError> {
+            let v: f64 = cells[i]
+                .parse()
+                .map_err(|_| bad(ln, format!("{what} {:?} is not a number", cells[i])))?;
+            if !v.is_finite() {
+                return Err(bad(ln, format!("{what} is not finite")));
+            }
+            Ok(v)
+        };
+        let current_a = num(ic, "current_a")?;
+        let force_n = num(ifo, "force_n")?;
+        if current_a < 0.0 {
+            return Err(bad(ln, format!("current_a {current_a} is negative; give the magnitude (the force does not depend on the sign)")));
+        }
+        out.push(Measured { current_a, force_n });
+    }
+    if out.is_empty() {
+        return Err(bad(hl, "no data rows".into()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_columns_in_any_order_with_comments() {
+        let m = parse_measured(
+            "# paper\nforce_n, current_a\n1.24, 0.15\n\n0.03,0.02\n",
+            "m.csv",
+        )
+        .unwrap();
+        assert_eq!(
+            m,
+            vec![
+                Measured {
+                    current_a: 0.15,
+                    force_n: 1.24
+                },
+                Measured {
+                    current_a: 0.02,
+                    force_n: 0.03
+                }
+            ]
+        );
+    }
+
+    #[test]
+    fn malformed_files_name_the_line() {
+        for (text, needle) in [
+            ("", "empty"),
+            ("a,b\n1,2\n", "current_a"),
+            ("current_a,force_n\n0.1\n", "line 2"),
+            ("current_a,force_n\n0.1,x\n", "line 2"),
+            ("current_a,force_n\n-0.1,1\n", "negative"),
+            ("current_a,force_n\n", "no data"),
+        ] {
+            let e = parse_measured(text, "m.csv").unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("m.csv"), "{text:?}: {e}");
+        }
+    }
+}
