@@ -2,12 +2,60 @@
 
 use clap::Args;
 
+use std::path::PathBuf;
+
 #[derive(Debug, Args)]
-pub struct DesignArgs {}
+pub struct DesignArgs {
+    /// Geometry file (TOML, mm), e.g. geometries/prototype.toml.
+    pub geometry: PathBuf,
+    /// Output directory for report.html, report.json, CSV tables and plots
+    /// (default: out/<geometry file stem>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print report.json to stdout instead of the one-screen summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Debug, Args)]
-pub struct CheckForceArgs {}
+pub struct CheckForceArgs {
+    /// Geometry file (TOML, mm).
+    pub geometry: PathBuf,
+    /// Measured points: CSV with columns current_a, force_n.
+    #[arg(long)]
+    pub measured: PathBuf,
+    /// Fit a numeric geometry-file value by least squares (dotted path, repeatable),
+    /// e.g. --fit gap.nominal_um.
+    #[arg(long = "fit")]
+    pub fit: Vec<String>,
+    /// Output directory for the comparison table and plot.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Debug, Args)]
-pub struct StudyArgs {}
+pub struct StudyArgs {
+    /// Geometry file (TOML, mm).
+    pub geometry: PathBuf,
+    /// PARAM=FROM:TO:N, a dotted path to a numeric value of the file (repeatable: grid).
+    #[arg(long = "vary")]
+    pub vary: Vec<String>,
+    /// Monte Carlo tolerance study with N samples over the file's [tolerances] section.
+    #[arg(long = "monte-carlo")]
+    pub monte_carlo: Option<usize>,
+    /// Seed of the Monte Carlo sampler.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (default: out/study-<geometry file stem>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the study table as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
     /// Print the table as JSON instead of text.
