@@ -2,6 +2,7 @@
 //! servo) into one serde-serializable [`Evaluation`]; parameter and tolerance studies over it.
 //! Nothing here draws or writes files: `report` does, from the evaluation only.
 
+pub mod config;
 pub mod fit;
 pub mod measured;
 pub mod params;
