@@ -58,7 +58,7 @@ impl DesignConfig {
                         return Err(bad(key, "needs at least 2 values".into()));
                     }
                     for w in xs.windows(2) {
-                        if !(w[1] > w[0]) {
+                        if w[1] <= w[0] || w[1].is_nan() {
                             return Err(bad(
                                 key,
                                 format!("must be strictly increasing ({} then {})", w[0], w[1]),
@@ -119,7 +119,11 @@ mod tests {
             .parse()
             .unwrap();
         let c = DesignConfig::from_table(&t, "f").unwrap();
-        assert_eq!(c.sweep_gaps_m.unwrap(), vec![10e-6, 62.4e-6]);
+        let g = c.sweep_gaps_m.unwrap();
+        assert!(
+            g.len() == 2 && (g[0] - 10e-6).abs() < 1e-18 && (g[1] - 62.4e-6).abs() < 1e-18,
+            "{g:?}"
+        );
         assert_eq!(c.order, Order::Linear);
     }
 
