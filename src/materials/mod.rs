@@ -6,11 +6,13 @@
 //! which stays bounded as |B| -> 0 (unlike d nu / d(B^2)).
 
 pub mod bh;
+pub mod library;
 
 use std::collections::BTreeMap;
 use thiserror::Error;
 
 pub use bh::BhCurve;
+pub use library::{reference_steel_table, steel_1010_curve, steel_1010_table};
 
 /// Typed errors of the materials stage.
 #[derive(Debug, Error)]
@@ -86,6 +88,17 @@ pub struct MaterialLibrary {
 }
 
 impl MaterialLibrary {
+    /// The built-in library (see [`library`] for values and sources): `air`, `copper`,
+    /// `aluminium`, `C5191P-H`, `steel_reference`, `steel_1010`, `S15C`.
+    pub fn builtin() -> Self {
+        library::builtin()
+    }
+
+    /// Adds (or replaces) a material under its name.
+    pub fn insert(&mut self, m: Material) {
+        self.materials.insert(m.name.clone(), m);
+    }
+
     pub fn get(&self, name: &str) -> Result<&Material, MaterialError> {
         self.materials
             .get(name)

@@ -1,0 +1,210 @@
+//! The built-in material library, SI units. Every entry states its source in `Material::source`;
+//! `validation/geometry_mesh.md` discusses the steels.
+//!
+//! | name | magnetic law | notes |
+//! |---|---|---|
+//! | `air` | mu_r = 1 | |
+//! | `copper` | mu_r = 1 | annealed copper, IACS resistivity |
+//! | `aluminium` | mu_r = 1 | A5056-class wrought alloy, typical handbook values |
+//! | `C5191P-H` | mu_r = 1 | phosphor bronze spring sheet, JIS H3110 (proxies for yield/fatigue) |
+//! | `steel_reference` | B-H table of issue 3 | authoritative for `geometries/reference.toml` |
+//! | `steel_1010` | B-H table "1010 Steel" | FEMM material library values |
+//! | `S15C` | = `steel_reference` curve | ASSUMPTION: no published S15C curve found |
+
+use super::{BhCurve, MagneticLaw, Material, MaterialLibrary};
+
+/// The reference steel's B-H table of issue 3: (H A/m, B T).
+pub fn reference_steel_table() -> (Vec<f64>, Vec<f64>) {
+    let pts: [(f64, f64); 15] = [
+        (0.0, 0.0),
+        (100.0, 0.20),
+        (200.0, 0.55),
+        (300.0, 0.85),
+        (500.0, 1.12),
+        (700.0, 1.26),
+        (1000.0, 1.37),
+        (2000.0, 1.53),
+        (4000.0, 1.65),
+        (8000.0, 1.76),
+        (16000.0, 1.87),
+        (32000.0, 1.98),
+        (64000.0, 2.09),
+        (128000.0, 2.20),
+        (256000.0, 2.36),
+    ];
+    pts.iter().copied().unzip()
+}
+
+/// "1010 Steel" as distributed in the material library of FEMM 4.2 (D. Meeker, `matlib.dat`,
+/// Aladdin Free Public License). The H values are round numbers of oersted (238.7 A/m = 3 Oe).
+/// Recovered from three independent public copies that agree point for point; not checked
+/// against the original file.
+pub fn steel_1010_table() -> (Vec<f64>, Vec<f64>) {
+    let pts: [(f64, f64); 23] = [
+        (0.0, 0.0),
+        (238.7, 0.2003),
+        (318.3, 0.3204),
+        (358.1, 0.40045),
+        (437.7, 0.50055),
+        (477.5, 0.5606),
+        (636.6, 0.7908),
+        (795.8, 0.931),
+        (1114.1, 1.1014),
+        (1273.2, 1.2016),
+        (1591.5, 1.302),
+        (2228.2, 1.4028),
+        (3183.1, 1.524),
+        (4774.6, 1.626),
+        (6366.2, 1.698),
+        (7957.7, 1.73),
+        (15915.5, 1.87),
+        (31831.0, 1.99),
+        (47746.5, 2.04),
+        (63662.0, 2.07),
+        (79577.5, 2.095),
+        (159155.0, 2.2),
+        (318310.0, 2.4),
+    ];
+    pts.iter().copied().unzip()
+}
+
+/// The interpolated 1010 curve.
+pub fn steel_1010_curve() -> BhCurve {
+    let (h, b) = steel_1010_table();
+    BhCurve::new_named("steel_1010", h, b).expect("built-in 1010 table is valid")
+}
+
+fn reference_curve(name: &str) -> BhCurve {
+    let (h, b) = reference_steel_table();
+    BhCurve::new_named(name, h, b).expect("built-in reference table is valid")
+}
+
+fn nonmagnetic(name: &str) -> Material {
+    Material {
+        name: name.into(),
+        magnetic: MagneticLaw::Linear { mu_r: 1.0 },
+        density: 0.0,
+        youngs_modulus: 0.0,
+        poisson: 0.0,
+        yield_strength: 0.0,
+        fatigue_strength: 0.0,
+        resistivity: 0.0,
+        source: String::new(),
+    }
+}
+
+/// Low-carbon steel mechanics (typical handbook values for AISI 1010-1018 / JIS S15C).
+fn steel(name: &str, curve: BhCurve, source: &str) -> Material {
+    Material {
+        magnetic: MagneticLaw::Nonlinear(curve),
+        density: 7870.0,
+        youngs_modulus: 205e9,
+        poisson: 0.29,
+        // JIS G4051 S15C (normalised) minimum yield point 235 MPa.
+        yield_strength: 235e6,
+        fatigue_strength: 0.0,
+        // 5.8 MS/m conductivity (ENGINEERING-NOTES).
+        resistivity: 1.0 / 5.8e6,
+        source: source.into(),
+        ..nonmagnetic(name)
+    }
+}
+
+/// Builds the built-in library.
+pub fn builtin() -> MaterialLibrary {
+    let mut lib = MaterialLibrary::default();
+    lib.insert(Material {
+        density: 1.204,
+        source: "dry air at 20 C, 1 atm; mu_r = 1".into(),
+        ..nonmagnetic("air")
+    });
+    lib.insert(Material {
+        density: 8960.0,
+        youngs_modulus: 117e9,
+        poisson: 0.34,
+        yield_strength: 70e6,
+        resistivity: 1.7241e-8,
+        source: "annealed copper: IACS resistivity 1.7241e-8 ohm m; typical E, nu, yield".into(),
+        ..nonmagnetic("copper")
+    });
+    lib.insert(Material {
+        density: 2640.0,
+        youngs_modulus: 71e9,
+        poisson: 0.33,
+        yield_strength: 145e6,
+        resistivity: 5.9e-8,
+        source: "A5056-class aluminium (annealed), typical handbook values; E 71 GPa, nu 0.33 \
+                 (ENGINEERING-NOTES)"
+            .into(),
+        ..nonmagnetic("aluminium")
+    });
+    lib.insert(Material {
+        density: 8800.0,
+        youngs_modulus: 110e9,
+        poisson: 0.33,
+        yield_strength: 586e6,
+        fatigue_strength: 150e6,
+        resistivity: 1.33e-7,
+        source: "phosphor bronze C5191P-H, JIS H3110: tensile 590-685 MPa, E 105-115 GPa (110 \
+                 nominal), nu 0.33; yield and fatigue not published for this grade: proxies \
+                 C51900 H04 yield 586 MPa and C51000 fatigue 150 MPa (low end); resistivity \
+                 ~13 % IACS"
+            .into(),
+        ..nonmagnetic("C5191P-H")
+    });
+    lib.insert(steel(
+        "steel_reference",
+        reference_curve("steel_reference"),
+        "B-H table of issue 3 (the project's reference steel); monotone cubic H(B), mu0 tail",
+    ));
+    lib.insert(steel(
+        "steel_1010",
+        steel_1010_curve(),
+        "\"1010 Steel\" of the FEMM 4.2 material library (matlib.dat, D. Meeker, Aladdin Free \
+         Public License); monotone cubic H(B), mu0 tail",
+    ));
+    lib.insert(steel(
+        "S15C",
+        reference_curve("S15C"),
+        "ASSUMPTION: JIS S15C (~AISI 1015) has no published B-H curve we could find; this \
+         entry uses the reference steel table. It is more permeable at low H than FEMM's 1010 \
+         (0.85 T vs 0.30 T at 300 A/m); FEMM's 1018 table could not be recovered, so no bracket \
+         is claimed",
+    ));
+    lib
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_library_has_every_documented_material() {
+        let lib = builtin();
+        for name in [
+            "air",
+            "copper",
+            "aluminium",
+            "C5191P-H",
+            "steel_reference",
+            "steel_1010",
+            "S15C",
+        ] {
+            let m = lib.get(name).unwrap();
+            assert!(!m.source.is_empty(), "{name} has no source");
+        }
+        let pb = lib.get("C5191P-H").unwrap();
+        assert_eq!(pb.youngs_modulus, 110e9);
+        assert_eq!(pb.poisson, 0.33);
+        assert!(lib.get("unobtainium").is_err());
+    }
+
+    #[test]
+    fn steel_1010_is_softer_than_reference_at_300_a_per_m() {
+        let r = reference_curve("r");
+        let s = steel_1010_curve();
+        let (br, bs) = (r.b_of_h(300.0), s.b_of_h(300.0));
+        assert!((br - 0.85).abs() < 1e-9);
+        assert!(bs > 0.2 && bs < 0.35, "{bs}");
+    }
+}
