@@ -63,13 +63,37 @@ pub struct ValidateArgs {
     pub json: bool,
 }
 
-pub fn run_design(_args: DesignArgs) -> crate::error::Result<()> {
+/// Reads the input file's bytes, naming the file on failure.
+fn read_input(path: &std::path::Path) -> crate::error::Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| {
+        crate::geometry::GeometryError::Io {
+            file: path.display().to_string(),
+            source,
+        }
+        .into()
+    })
+}
+
+pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
+    let _bytes = read_input(&args.geometry)?;
     Err(crate::Error::NotImplemented("stiffact design"))
 }
 pub fn run_check_force(_args: CheckForceArgs) -> crate::error::Result<()> {
     Err(crate::Error::NotImplemented("stiffact check-force"))
 }
-pub fn run_study(_args: StudyArgs) -> crate::error::Result<()> {
+pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
+    let varies = args
+        .vary
+        .iter()
+        .map(|v| crate::design::params::Vary::parse(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    if varies.is_empty() && args.monte_carlo.is_none() {
+        return Err(crate::Error::Argument {
+            arg: "study".into(),
+            problem: "give at least one --vary PARAM=FROM:TO:N or --monte-carlo N".into(),
+        });
+    }
+    let _bytes = read_input(&args.geometry)?;
     Err(crate::Error::NotImplemented("stiffact study"))
 }
 pub fn run_validate(args: ValidateArgs) -> crate::error::Result<()> {

@@ -62,7 +62,10 @@ pub fn exit_code(err: &crate::Error) -> i32 {
     use crate::Error as E;
     match err {
         E::Geometry(_) | E::Material(_) | E::Argument { .. } => 2,
-        E::Design(crate::design::DesignError::Argument { .. } | crate::design::DesignError::Parameter { .. }) => 2,
+        E::Design(
+            crate::design::DesignError::Argument { .. }
+            | crate::design::DesignError::Parameter { .. },
+        ) => 2,
         E::Report(_) => 3,
         _ => 1,
     }

@@ -26,7 +26,12 @@ fn design_on_a_missing_file_names_the_file_and_exits_2() {
 
 #[test]
 fn study_with_malformed_vary_is_a_clear_error() {
-    let out = stiffact(&["study", "geometries/prototype.toml", "--vary", "spring.arm_width_mm=1:2"]);
+    let out = stiffact(&[
+        "study",
+        "geometries/prototype.toml",
+        "--vary",
+        "spring.arm_width_mm=1:2",
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {err}");
     assert!(err.contains("FROM:TO:N"), "stderr: {err}");

@@ -4,5 +4,9 @@
 fn every_validation_case_passes() {
     let rows = stiffact::validation::run_all();
     let failed: Vec<_> = rows.iter().filter(|r| !r.pass).collect();
-    assert!(failed.is_empty(), "{}", stiffact::validation::format_table(&rows));
+    assert!(
+        failed.is_empty(),
+        "{}",
+        stiffact::validation::format_table(&rows)
+    );
 }
