@@ -8,6 +8,7 @@ pub mod measured;
 pub mod params;
 pub mod provenance;
 pub mod requirements;
+pub mod study;
 pub mod tolerance;
 
 use thiserror::Error;

@@ -1,0 +1,86 @@
+//! Parameter studies: the whole loop over a grid of geometry-file values, in parallel. Each
+//! point is evaluated from its own edited copy of the file; a point whose evaluation fails is
+//! kept in the table with its error (one infeasible corner must not hide the rest).
+
+use super::{params, DesignError};
+use rayon::prelude::*;
+use serde::Serialize;
+use toml::Table;
+
+/// One point of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyPoint<S> {
+    /// Values of the varied parameters, in the order of the `--vary` flags (file units).
+    pub values: Vec<f64>,
+    /// The evaluation's summary, or why it failed.
+    pub outcome: Result<S, String>,
+}
+
+/// Evaluates `eval` at every point of the grid over `varies`; results in grid order whatever
+/// the thread count.
+pub fn run_grid<S, F>(
+    raw: &Table,
+    file: &str,
+    varies: &[params::Vary],
+    eval: F,
+) -> Result<Vec<StudyPoint<S>>, DesignError>
+where
+    S: Send,
+    F: Fn(Table) -> Result<S, crate::Error> + Sync,
+{
+    for v in varies {
+        params::get(raw, &v.path, file)?;
+    }
+    let grid = params::grid(varies)?;
+    let tables: Vec<(Vec<f64>, Table)> = grid
+        .into_iter()
+        .map(|values| {
+            let mut t = raw.clone();
+            for (v, x) in varies.iter().zip(&values) {
+                params::set(&mut t, &v.path, *x, file)?;
+            }
+            Ok((values, t))
+        })
+        .collect::<Result<_, DesignError>>()?;
+    Ok(tables
+        .into_par_iter()
+        .map(|(values, t)| StudyPoint {
+            values,
+            outcome: eval(t).map_err(|e| e.to_string()),
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_points_see_their_own_values_in_order() {
+        let raw: Table = "[a]\nx = 1.0\ny = 2.0\n".parse().unwrap();
+        let varies = [
+            params::Vary::parse("a.x=0:1:3").unwrap(),
+            params::Vary::parse("a.y=5:6:2").unwrap(),
+        ];
+        let pts = run_grid(&raw, "f", &varies, |t| {
+            let x = params::get(&t, "a.x", "f")?;
+            let y = params::get(&t, "a.y", "f")?;
+            if x > 0.9 && y > 5.5 {
+                return Err(crate::Error::Validation("corner".into()));
+            }
+            Ok(x * 10.0 + y)
+        })
+        .unwrap();
+        assert_eq!(pts.len(), 6);
+        assert_eq!(pts[0].values, vec![0.0, 5.0]);
+        assert_eq!(*pts[1].outcome.as_ref().unwrap(), 6.0);
+        assert!(pts[5].outcome.is_err());
+    }
+
+    #[test]
+    fn a_study_of_a_missing_parameter_is_refused() {
+        let raw: Table = "[a]\nx = 1.0\n".parse().unwrap();
+        let varies = [params::Vary::parse("a.z=0:1:3").unwrap()];
+        assert!(run_grid(&raw, "f", &varies, |_| Ok(0.0)).is_err());
+    }
+}
