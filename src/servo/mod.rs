@@ -1,4 +1,10 @@
-//! (servo: to be written)
+//! Dual-stage servo evaluator (paper Sections 2 and 4.2).
+
+pub mod loops;
+pub mod margins;
+pub mod models;
+pub mod ss;
+pub mod tf;
 
 use thiserror::Error;
 
@@ -7,4 +13,20 @@ use thiserror::Error;
 pub enum ServoError {
     #[error("{0}")]
     Invalid(String),
+    #[error("invalid parameter {name} = {value}: {problem}")]
+    InvalidParameter {
+        name: String,
+        value: f64,
+        problem: String,
+    },
+    #[error("invalid model: {0}")]
+    Model(String),
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+    #[error("{what}: system is unstable (pole at {pole_re} + {pole_im}j rad/s)")]
+    Unstable {
+        what: String,
+        pole_re: f64,
+        pole_im: f64,
+    },
 }
