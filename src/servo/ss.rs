@@ -196,7 +196,7 @@ impl StateSpace {
         }
         let p = self.gramian(input)?;
         let c = self.c.row(output);
-        let v = (&c * &p * c.transpose())[(0, 0)];
+        let v = (c * &p * c.transpose())[(0, 0)];
         Ok(v.max(0.0) * self.omega0)
     }
 }
