@@ -3,6 +3,7 @@
 //! directory and renames, so an interrupted run leaves no half-written file.
 
 pub mod html;
+pub mod plot;
 
 use std::path::{Path, PathBuf};
 use thiserror::Error;
