@@ -7,7 +7,13 @@
 //! sections from the same file, and design studies can edit any numeric value by its dotted
 //! path and re-validate.
 
+mod file;
+mod validate;
+
 use thiserror::Error;
+
+pub use file::OWN_SECTIONS;
+pub use validate::{point_in_polygon, polygons_overlap, signed_area};
 
 /// Typed errors of the geometry stage. Every variant names the file and the field.
 #[derive(Debug, Error)]
@@ -93,6 +99,30 @@ pub struct MeshControls {
     pub gap_layers: usize,
     /// Geometric growth rate of element sizes away from refined lines (> 1).
     pub growth: f64,
+    /// Element size at region edges and corners (the refined lines), m.
+    pub fine_size_m: f64,
+    /// Largest element size in the far air, m.
+    pub far_size_m: f64,
+    /// Refuse to build meshes with more nodes than this (absurd requests).
+    pub max_nodes: usize,
+}
+
+impl MeshControls {
+    /// Default node budget.
+    pub const DEFAULT_MAX_NODES: usize = 2_000_000;
+
+    /// All element sizes multiplied by `factor` (< 1 refines); the gap layers are divided by
+    /// it (rounded up, at least 1). For convergence studies: `factor` = 2, 1, 0.5, 0.25.
+    pub fn scaled(&self, factor: f64) -> MeshControls {
+        MeshControls {
+            size_m: self.size_m * factor,
+            gap_layers: ((self.gap_layers as f64 / factor).ceil() as usize).clamp(1, 100_000),
+            growth: self.growth,
+            fine_size_m: self.fine_size_m * factor,
+            far_size_m: self.far_size_m * factor,
+            max_nodes: self.max_nodes,
+        }
+    }
 }
 
 /// The outer (far-field) boundary.
@@ -117,4 +147,98 @@ pub struct Geometry {
     pub gap: Gap,
     pub outer: Outer,
     pub mesh: MeshControls,
+}
+
+impl Shape {
+    /// The shape as a counter-clockwise polygon at gap `gap_m`, (r, z) in m.
+    pub fn polygon_at(&self, gap_m: f64) -> Vec<[f64; 2]> {
+        match self {
+            Shape::Rect { r0, r1, z0, z1 } => {
+                let (a, b, c, d) = (r0.at(gap_m), r1.at(gap_m), z0.at(gap_m), z1.at(gap_m));
+                vec![[a, c], [b, c], [b, d], [a, d]]
+            }
+            Shape::Polygon(p) => p.iter().map(|v| [v[0].at(gap_m), v[1].at(gap_m)]).collect(),
+        }
+    }
+
+    /// Signed area (m^2, > 0 counter-clockwise) at gap `gap_m`.
+    pub fn area_at(&self, gap_m: f64) -> f64 {
+        validate::signed_area(&self.polygon_at(gap_m))
+    }
+
+    /// All coordinates of the shape.
+    pub fn coords(&self) -> Vec<Coord> {
+        file::shape_coords(self).collect()
+    }
+}
+
+impl Geometry {
+    /// Reads and validates a geometry file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Geometry, GeometryError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| GeometryError::Io {
+            file: name.clone(),
+            source,
+        })?;
+        Geometry::from_str(&text, &name)
+    }
+
+    /// Parses and validates a geometry document; `source_name` names it in errors.
+    #[allow(clippy::should_implement_trait)]
+    pub fn from_str(text: &str, source_name: &str) -> Result<Geometry, GeometryError> {
+        let raw: toml::Table = toml::from_str(text).map_err(|e| GeometryError::Syntax {
+            file: source_name.to_string(),
+            message: e.to_string().trim().to_string(),
+        })?;
+        Geometry::from_table(raw, source_name)
+    }
+
+    /// Validates an already parsed document (design studies edit values and call this again).
+    pub fn from_table(raw: toml::Table, source_name: &str) -> Result<Geometry, GeometryError> {
+        let ctx = file::Ctx { file: source_name };
+        let gap = file::read_gap(&ctx, &raw)?;
+        let outer = file::read_outer(&ctx, &raw)?;
+        let mesh = file::read_mesh(&ctx, &raw)?;
+        let materials = file::read_materials(&ctx, &raw)?;
+        let mut regions = file::read_regions(&ctx, &raw)?;
+        validate::validate(&ctx, &mut regions, &materials, &gap, &outer)?;
+        Ok(Geometry {
+            source: source_name.to_string(),
+            raw,
+            regions,
+            materials,
+            gap,
+            outer,
+            mesh,
+        })
+    }
+
+    /// The region called `name`.
+    pub fn region(&self, name: &str) -> Option<&Region> {
+        self.regions.iter().find(|r| r.name == name)
+    }
+
+    /// The regions carrying a coil.
+    pub fn coils(&self) -> impl Iterator<Item = &Region> {
+        self.regions.iter().filter(|r| r.coil.is_some())
+    }
+
+    /// Checks that `gap_m` lies in the declared range.
+    pub fn check_gap(&self, gap_m: f64) -> Result<(), GeometryError> {
+        let tol = 1e-9 * self.gap.max_m;
+        if !gap_m.is_finite() || gap_m < self.gap.min_m - tol || gap_m > self.gap.max_m + tol {
+            return Err(GeometryError::Invalid {
+                file: self.source.clone(),
+                field: "gap".into(),
+                problem: format!(
+                    "gap {:.3} um is outside the declared range [{:.3}, {:.3}] um",
+                    gap_m * 1e6,
+                    self.gap.min_m * 1e6,
+                    self.gap.max_m * 1e6
+                ),
+            });
+        }
+        Ok(())
+    }
 }

@@ -5,13 +5,44 @@
 //! `points` holds the vertices followed by the edge midpoints and `midpoints[c]` gives the node
 //! of the midpoints of edges (v0,v1), (v1,v2), (v2,v0) of cell c.
 
+pub mod export;
+pub mod picture;
+pub mod quality;
+mod structured;
+
 use thiserror::Error;
+
+pub use quality::{MeshQuality, RegionQuality};
 
 /// Typed errors of the mesh stage.
 #[derive(Debug, Error)]
 pub enum MeshError {
     #[error("{0}")]
     Invalid(String),
+    #[error("region {region:?}: {problem}")]
+    Unsupported { region: String, problem: String },
+    #[error(
+        "the requested mesh would have about {estimated_nodes:.3e} nodes, above the limit of \
+         {max_nodes} (mesh.max_nodes): coarsen mesh.size_mm / fine_size_mm or raise the limit"
+    )]
+    TooLarge {
+        estimated_nodes: f64,
+        max_nodes: usize,
+    },
+    #[error("gap {gap_um:.4} um is outside the mesh's range [{min_um:.4}, {max_um:.4}] um")]
+    GapOutOfRange {
+        gap_um: f64,
+        min_um: f64,
+        max_um: f64,
+    },
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("picture: {0}")]
+    Picture(String),
 }
 
 /// Element order.
@@ -59,4 +90,196 @@ pub struct Mesh {
     pub gap_velocity: Vec<f64>,
     /// The gap this mesh is at, m.
     pub gap_m: f64,
+}
+
+impl Mesh {
+    /// Number of vertices (P1 nodes); for P2 the midpoints follow them in `points`.
+    pub fn vertex_count(&self) -> usize {
+        match &self.midpoints {
+            None => self.points.len(),
+            Some(m) => m
+                .iter()
+                .flatten()
+                .copied()
+                .min()
+                .unwrap_or(self.points.len()),
+        }
+    }
+
+    /// Signed area of triangle `c`, m^2 (> 0: counter-clockwise).
+    pub fn triangle_area(&self, c: usize) -> f64 {
+        let [a, b, d] = self.triangles[c].map(|k| self.points[k]);
+        0.5 * ((b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]))
+    }
+
+    /// Index of the region called `name` in `region_names`.
+    pub fn region_index(&self, name: &str) -> Option<usize> {
+        self.region_names.iter().position(|n| n == name)
+    }
+
+    /// The quadratic (P2) version of a linear mesh: one midpoint node per edge, appended after
+    /// the vertices; `gap_velocity` of a midpoint is the mean of its ends (edges stay straight
+    /// under morphing).
+    pub fn to_quadratic(&self) -> Mesh {
+        if self.order == Order::Quadratic {
+            return self.clone();
+        }
+        let mut edges: Vec<(usize, usize, usize)> = Vec::with_capacity(3 * self.triangles.len());
+        for (c, t) in self.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges.push((a.min(b), a.max(b), 3 * c + k));
+            }
+        }
+        edges.sort_unstable();
+        let mut points = self.points.clone();
+        let mut vel = self.gap_velocity.clone();
+        let mut mids = vec![[0usize; 3]; self.triangles.len()];
+        let mut edge_mid = std::collections::HashMap::new();
+        let mut i = 0;
+        while i < edges.len() {
+            let (a, b, _) = edges[i];
+            let id = points.len();
+            points.push([
+                0.5 * (self.points[a][0] + self.points[b][0]),
+                0.5 * (self.points[a][1] + self.points[b][1]),
+            ]);
+            vel.push(0.5 * (self.gap_velocity[a] + self.gap_velocity[b]));
+            while i < edges.len() && edges[i].0 == a && edges[i].1 == b {
+                let slot = edges[i].2;
+                mids[slot / 3][slot % 3] = id;
+                i += 1;
+            }
+            edge_mid.insert((a, b), id);
+        }
+        let boundary = self
+            .boundary
+            .iter()
+            .map(|e| {
+                let (a, b) = (e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1]));
+                BoundaryEdge {
+                    mid: edge_mid.get(&(a, b)).copied(),
+                    ..*e
+                }
+            })
+            .collect();
+        Mesh {
+            order: Order::Quadratic,
+            points,
+            triangles: self.triangles.clone(),
+            midpoints: Some(mids),
+            cell_region: self.cell_region.clone(),
+            region_names: self.region_names.clone(),
+            boundary,
+            gap_velocity: vel,
+            gap_m: self.gap_m,
+        }
+    }
+}
+
+/// One mesh topology valid for every gap of a declared range: nodes move with
+/// `z(g) = z(g0) + gap_velocity (g - g0)` (see [`structured`] docs); O(nodes) per gap.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MorphableMesh {
+    /// The mesh at the build gap `base.gap_m`.
+    pub base: Mesh,
+    /// Smallest gap the topology is valid for, m.
+    pub min_gap_m: f64,
+    /// Largest gap the topology is valid for, m.
+    pub max_gap_m: f64,
+    /// Element layers across the gap.
+    pub gap_layers: usize,
+    /// The r-grid lines, m (structured meshes).
+    pub r_lines_m: Vec<f64>,
+    /// The z-grid lines at the build gap, m, and their dz/dg.
+    pub z_lines_m: Vec<f64>,
+    pub z_line_velocity: Vec<f64>,
+}
+
+impl MorphableMesh {
+    /// Checks that `gap_m` is in the valid range.
+    pub fn check_gap(&self, gap_m: f64) -> Result<(), MeshError> {
+        let tol = 1e-9 * self.max_gap_m;
+        if !gap_m.is_finite() || gap_m < self.min_gap_m - tol || gap_m > self.max_gap_m + tol {
+            return Err(MeshError::GapOutOfRange {
+                gap_um: gap_m * 1e6,
+                min_um: self.min_gap_m * 1e6,
+                max_um: self.max_gap_m * 1e6,
+            });
+        }
+        Ok(())
+    }
+
+    /// Node coordinates at gap `gap_m` (same order as `base.points`), m.
+    pub fn points_at_gap(&self, gap_m: f64) -> Result<Vec<[f64; 2]>, MeshError> {
+        self.check_gap(gap_m)?;
+        let dg = gap_m - self.base.gap_m;
+        Ok(self
+            .base
+            .points
+            .iter()
+            .zip(&self.base.gap_velocity)
+            .map(|(p, v)| [p[0], p[1] + v * dg])
+            .collect())
+    }
+
+    /// The mesh at gap `gap_m`: same topology, moved nodes.
+    pub fn at_gap(&self, gap_m: f64) -> Result<Mesh, MeshError> {
+        let points = self.points_at_gap(gap_m)?;
+        Ok(Mesh {
+            points,
+            gap_m,
+            ..self.base.clone()
+        })
+    }
+
+    /// Quality report at gap `gap_m`.
+    pub fn quality_at(&self, gap_m: f64) -> Result<MeshQuality, MeshError> {
+        Ok(MeshQuality::of(&self.at_gap(gap_m)?, self.gap_layers))
+    }
+}
+
+/// Meshes a geometry at build gap `gap_m` (the element sizes in the gap are designed for this
+/// gap; the result morphs to any gap of `geom.gap`'s range). Fails with a typed error for gaps
+/// outside the range, unsupported shapes and absurd sizes (checked before allocating).
+pub fn build(
+    geom: &crate::geometry::Geometry,
+    order: Order,
+    gap_m: f64,
+) -> Result<MorphableMesh, MeshError> {
+    build_with(geom, &geom.mesh, order, gap_m)
+}
+
+/// [`build`] with explicit mesh controls, e.g. `geom.mesh.scaled(0.5)` for a finer mesh.
+pub fn build_with(
+    geom: &crate::geometry::Geometry,
+    controls: &crate::geometry::MeshControls,
+    order: Order,
+    gap_m: f64,
+) -> Result<MorphableMesh, MeshError> {
+    geom.check_gap(gap_m)
+        .map_err(|_| MeshError::GapOutOfRange {
+            gap_um: gap_m * 1e6,
+            min_um: geom.gap.min_m * 1e6,
+            max_um: geom.gap.max_m * 1e6,
+        })?;
+    let g = crate::geometry::Geometry {
+        mesh: controls.clone(),
+        ..geom.clone()
+    };
+    let grid = structured::grids(&g, gap_m)?;
+    let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
+    let base = match order {
+        Order::Linear => p1,
+        Order::Quadratic => p1.to_quadratic(),
+    };
+    Ok(MorphableMesh {
+        base,
+        min_gap_m: geom.gap.min_m,
+        max_gap_m: geom.gap.max_m,
+        gap_layers: grid.gap_layers,
+        r_lines_m: grid.r.clone(),
+        z_lines_m: grid.z.iter().map(|l| l.z0).collect(),
+        z_line_velocity: grid.z.iter().map(|l| l.v).collect(),
+    })
 }

@@ -1,0 +1,554 @@
+//! The file schema (serde mirrors of the geometry sections, lengths in mm) and its conversion
+//! into the SI contract types. Unknown keys inside these sections are rejected; other top-level
+//! sections (spring, moving part, contact, carriage, drive, servo, ...) belong to later stages
+//! and are left in `Geometry::raw` untouched.
+
+use super::{Coil, Coord, Gap, GeometryError, MeshControls, Outer, Region, Shape};
+use crate::materials::{BhCurve, MagneticLaw, Material, MaterialLibrary};
+use serde::Deserialize;
+
+/// Sections of the file read by the geometry stage.
+pub const OWN_SECTIONS: [&str; 5] = ["gap", "outer", "mesh", "materials", "region"];
+
+const MM: f64 = 1e-3;
+const UM: f64 = 1e-6;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct GapFile {
+    pub nominal_um: f64,
+    pub min_um: f64,
+    pub max_um: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct OuterFile {
+    pub extent_mm: f64,
+    #[serde(default = "default_outer_kind")]
+    pub kind: String,
+}
+
+fn default_outer_kind() -> String {
+    "dirichlet".into()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MeshFile {
+    pub size_mm: f64,
+    pub gap_layers: i64,
+    pub growth: f64,
+    pub fine_size_mm: Option<f64>,
+    pub far_size_mm: Option<f64>,
+    pub refine: Option<f64>,
+    pub max_nodes: Option<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MaterialFile {
+    pub mu_r: Option<f64>,
+    /// (H A/m, B T) pairs.
+    pub bh: Option<Vec<[f64; 2]>>,
+    /// Built-in material whose mechanical and electrical constants are copied.
+    pub like: Option<String>,
+    pub density_kg_m3: Option<f64>,
+    pub youngs_modulus_gpa: Option<f64>,
+    pub poisson: Option<f64>,
+    pub yield_strength_mpa: Option<f64>,
+    pub fatigue_strength_mpa: Option<f64>,
+    pub resistivity_ohm_m: Option<f64>,
+    pub source: Option<String>,
+}
+
+/// A coordinate in the file: a number (mm) or a string such as `"3.0 + g"` (g, the gap, in mm).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(super) enum CoordFile {
+    Num(f64),
+    Expr(String),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CoilFile {
+    pub turns: Option<f64>,
+    pub wire_diameter_mm: Option<f64>,
+    pub resistance_ohm: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RegionFile {
+    pub name: String,
+    pub material: String,
+    /// [r0, r1, z0, z1], mm.
+    pub rect: Option<Vec<CoordFile>>,
+    /// [[r, z], ...], mm.
+    pub polygon: Option<Vec<Vec<CoordFile>>>,
+    pub coil: Option<CoilFile>,
+    /// Optional statement; checked against the coordinates.
+    pub moving: Option<bool>,
+}
+
+pub(super) struct Ctx<'a> {
+    pub file: &'a str,
+}
+
+impl Ctx<'_> {
+    pub fn err(&self, field: impl Into<String>, problem: impl Into<String>) -> GeometryError {
+        GeometryError::Invalid {
+            file: self.file.to_string(),
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+
+    /// Deserializes one section, naming it in errors.
+    pub fn section<T: for<'de> Deserialize<'de>>(
+        &self,
+        raw: &toml::Table,
+        name: &str,
+    ) -> Result<T, GeometryError> {
+        let v = raw
+            .get(name)
+            .ok_or_else(|| self.err(name, format!("missing section [{name}]")))?;
+        v.clone()
+            .try_into::<T>()
+            .map_err(|e| self.err(name, e.to_string().trim().to_string()))
+    }
+
+    /// A finite number, > 0 when `positive`.
+    pub fn number(&self, field: &str, v: f64, positive: bool) -> Result<f64, GeometryError> {
+        if !v.is_finite() {
+            return Err(self.err(field, format!("{v} is not a finite number")));
+        }
+        if positive && v <= 0.0 {
+            return Err(self.err(field, format!("{v} must be > 0")));
+        }
+        Ok(v)
+    }
+}
+
+/// Parses `"a"`, `"g"`, `"a + g"`, `"a - g"`, `"a + 2*g"`, `"a + 0.5 g"` (mm) into a Coord (m).
+pub(super) fn parse_coord(ctx: &Ctx, field: &str, c: &CoordFile) -> Result<Coord, GeometryError> {
+    match c {
+        CoordFile::Num(v) => Ok(Coord {
+            base_m: ctx.number(field, *v, false)? * MM,
+            gap_factor: 0.0,
+        }),
+        CoordFile::Expr(s) => parse_expr(s)
+            .map(|(base, factor)| Coord {
+                base_m: base * MM,
+                gap_factor: factor,
+            })
+            .ok_or_else(|| {
+                ctx.err(
+                    field,
+                    format!(
+                        "cannot read coordinate {s:?}: write a number (mm) or \"X + g\" / \
+                         \"X - g\" / \"X + k*g\" where g is the gap"
+                    ),
+                )
+            }),
+    }
+}
+
+fn parse_expr(s: &str) -> Option<(f64, f64)> {
+    let mut base = 0.0;
+    let mut factor = 0.0;
+    let mut seen = false;
+    let text: String = s.chars().filter(|c| !c.is_whitespace()).collect();
+    if text.is_empty() {
+        return None;
+    }
+    // Split into signed terms.
+    let mut terms = Vec::new();
+    let mut cur = String::new();
+    for (i, ch) in text.char_indices() {
+        let prev_is_e = cur.ends_with(['e', 'E']) && !cur.ends_with('g');
+        if (ch == '+' || ch == '-') && i > 0 && !prev_is_e {
+            terms.push(std::mem::take(&mut cur));
+        }
+        cur.push(ch);
+    }
+    terms.push(cur);
+    for t in terms {
+        let (sign, body) = match t.strip_prefix('-') {
+            Some(b) => (-1.0, b),
+            None => (1.0, t.strip_prefix('+').unwrap_or(&t)),
+        };
+        if body.is_empty() {
+            return None;
+        }
+        if let Some(k) = body.strip_suffix('g') {
+            let k = k.strip_suffix('*').unwrap_or(k);
+            let k: f64 = if k.is_empty() { 1.0 } else { k.parse().ok()? };
+            factor += sign * k;
+        } else {
+            base += sign * body.parse::<f64>().ok()?;
+        }
+        seen = true;
+    }
+    (seen && base.is_finite() && factor.is_finite()).then_some((base, factor))
+}
+
+pub(super) fn read_gap(ctx: &Ctx, raw: &toml::Table) -> Result<Gap, GeometryError> {
+    let g: GapFile = ctx.section(raw, "gap")?;
+    let min = ctx.number("gap.min_um", g.min_um, true)? * UM;
+    let max = ctx.number("gap.max_um", g.max_um, true)? * UM;
+    let nominal = ctx.number("gap.nominal_um", g.nominal_um, true)? * UM;
+    if max < min {
+        return Err(ctx.err(
+            "gap.max_um",
+            format!("{} um is below gap.min_um = {} um", g.max_um, g.min_um),
+        ));
+    }
+    if nominal < min || nominal > max {
+        return Err(ctx.err(
+            "gap.nominal_um",
+            format!(
+                "{} um is outside the range [{}, {}] um given by gap.min_um and gap.max_um",
+                g.nominal_um, g.min_um, g.max_um
+            ),
+        ));
+    }
+    Ok(Gap {
+        nominal_m: nominal,
+        min_m: min,
+        max_m: max,
+    })
+}
+
+pub(super) fn read_outer(ctx: &Ctx, raw: &toml::Table) -> Result<Outer, GeometryError> {
+    let o: OuterFile = ctx.section(raw, "outer")?;
+    let extent = ctx.number("outer.extent_mm", o.extent_mm, true)? * MM;
+    if !["dirichlet", "asymptotic"].contains(&o.kind.as_str()) {
+        return Err(ctx.err(
+            "outer.kind",
+            format!(
+                "{:?} is not a boundary kind; use \"dirichlet\" or \"asymptotic\"",
+                o.kind
+            ),
+        ));
+    }
+    Ok(Outer {
+        extent_m: extent,
+        kind: o.kind,
+    })
+}
+
+pub(super) fn read_mesh(ctx: &Ctx, raw: &toml::Table) -> Result<MeshControls, GeometryError> {
+    let m: MeshFile = ctx.section(raw, "mesh")?;
+    let refine = ctx.number("mesh.refine", m.refine.unwrap_or(1.0), true)?;
+    let size = ctx.number("mesh.size_mm", m.size_mm, true)? * MM;
+    let fine = match m.fine_size_mm {
+        Some(v) => ctx.number("mesh.fine_size_mm", v, true)? * MM,
+        None => size / 10.0,
+    };
+    let far = match m.far_size_mm {
+        Some(v) => ctx.number("mesh.far_size_mm", v, true)? * MM,
+        None => 10.0 * size,
+    };
+    if fine > size {
+        return Err(ctx.err(
+            "mesh.fine_size_mm",
+            format!("{} mm exceeds mesh.size_mm = {} mm", fine / MM, m.size_mm),
+        ));
+    }
+    if far < size {
+        return Err(ctx.err(
+            "mesh.far_size_mm",
+            format!("{} mm is below mesh.size_mm = {} mm", far / MM, m.size_mm),
+        ));
+    }
+    let growth = ctx.number("mesh.growth", m.growth, true)?;
+    if !(growth > 1.0 && growth <= 3.0) {
+        return Err(ctx.err(
+            "mesh.growth",
+            format!("{growth} must be in (1, 3] (ratio of neighbouring element sizes)"),
+        ));
+    }
+    if !(1..=1000).contains(&m.gap_layers) {
+        return Err(ctx.err(
+            "mesh.gap_layers",
+            format!("{} must be an integer in [1, 1000]", m.gap_layers),
+        ));
+    }
+    let max_nodes = m
+        .max_nodes
+        .unwrap_or(MeshControls::DEFAULT_MAX_NODES as i64);
+    if !(100..=50_000_000).contains(&max_nodes) {
+        return Err(ctx.err(
+            "mesh.max_nodes",
+            format!("{max_nodes} must be in [100, 50000000]"),
+        ));
+    }
+    let c = MeshControls {
+        size_m: size,
+        gap_layers: m.gap_layers as usize,
+        growth,
+        fine_size_m: fine,
+        far_size_m: far,
+        max_nodes: max_nodes as usize,
+    };
+    Ok(c.scaled(refine))
+}
+
+pub(super) fn read_materials(
+    ctx: &Ctx,
+    raw: &toml::Table,
+) -> Result<MaterialLibrary, GeometryError> {
+    let mut lib = MaterialLibrary::builtin();
+    let Some(section) = raw.get("materials") else {
+        return Ok(lib);
+    };
+    let table = section
+        .as_table()
+        .ok_or_else(|| ctx.err("materials", "must be a table of [materials.NAME] sections"))?;
+    for (name, v) in table {
+        let field = format!("materials.{name}");
+        let m: MaterialFile = v
+            .clone()
+            .try_into()
+            .map_err(|e| ctx.err(&field, e.to_string().trim().to_string()))?;
+        lib.insert(read_material(ctx, &field, name, m, &lib)?);
+    }
+    Ok(lib)
+}
+
+fn read_material(
+    ctx: &Ctx,
+    field: &str,
+    name: &str,
+    m: MaterialFile,
+    lib: &MaterialLibrary,
+) -> Result<Material, GeometryError> {
+    let magnetic = match (m.mu_r, &m.bh) {
+        (Some(mu), None) => {
+            let mu = ctx.number(&format!("{field}.mu_r"), mu, true)?;
+            if mu < 1.0 {
+                return Err(ctx.err(
+                    format!("{field}.mu_r"),
+                    format!("{mu} < 1: diamagnetic materials are treated as mu_r = 1"),
+                ));
+            }
+            MagneticLaw::Linear { mu_r: mu }
+        }
+        (None, Some(bh)) => {
+            let (h, b): (Vec<f64>, Vec<f64>) = bh.iter().map(|p| (p[0], p[1])).unzip();
+            let c = BhCurve::new_named(name, h, b)
+                .map_err(|e| ctx.err(format!("{field}.bh"), e.to_string()))?;
+            MagneticLaw::Nonlinear(c)
+        }
+        _ => {
+            return Err(ctx.err(
+                field,
+                "give exactly one of mu_r (linear) or bh = [[H A/m, B T], ...] (nonlinear)",
+            ))
+        }
+    };
+    let base = match &m.like {
+        Some(l) => lib
+            .get(l)
+            .map_err(|e| ctx.err(format!("{field}.like"), e.to_string()))?
+            .clone(),
+        None => lib
+            .get("air")
+            .map_err(|e| ctx.err(field, e.to_string()))?
+            .clone(),
+    };
+    let opt = |key: &str, v: Option<f64>, scale: f64, dflt: f64| -> Result<f64, GeometryError> {
+        match v {
+            Some(x) => {
+                let x = ctx.number(&format!("{field}.{key}"), x, false)?;
+                if x < 0.0 {
+                    return Err(ctx.err(format!("{field}.{key}"), format!("{x} is negative")));
+                }
+                Ok(x * scale)
+            }
+            None => Ok(dflt),
+        }
+    };
+    Ok(Material {
+        name: name.to_string(),
+        magnetic,
+        density: opt("density_kg_m3", m.density_kg_m3, 1.0, base.density)?,
+        youngs_modulus: opt(
+            "youngs_modulus_gpa",
+            m.youngs_modulus_gpa,
+            1e9,
+            base.youngs_modulus,
+        )?,
+        poisson: opt("poisson", m.poisson, 1.0, base.poisson)?,
+        yield_strength: opt(
+            "yield_strength_mpa",
+            m.yield_strength_mpa,
+            1e6,
+            base.yield_strength,
+        )?,
+        fatigue_strength: opt(
+            "fatigue_strength_mpa",
+            m.fatigue_strength_mpa,
+            1e6,
+            base.fatigue_strength,
+        )?,
+        resistivity: opt(
+            "resistivity_ohm_m",
+            m.resistivity_ohm_m,
+            1.0,
+            base.resistivity,
+        )?,
+        source: m
+            .source
+            .unwrap_or_else(|| format!("defined inline in {}", ctx.file)),
+    })
+}
+
+pub(super) fn read_regions(ctx: &Ctx, raw: &toml::Table) -> Result<Vec<Region>, GeometryError> {
+    let arr = raw
+        .get("region")
+        .ok_or_else(|| ctx.err("region", "missing [[region]] entries"))?
+        .as_array()
+        .ok_or_else(|| ctx.err("region", "must be an array of tables: write [[region]]"))?;
+    let mut out = Vec::with_capacity(arr.len());
+    for (i, v) in arr.iter().enumerate() {
+        let field = format!("region[{i}]");
+        let r: RegionFile = v
+            .clone()
+            .try_into()
+            .map_err(|e| ctx.err(&field, e.to_string().trim().to_string()))?;
+        out.push(read_region(ctx, &format!("region[{i}] ({:?})", r.name), r)?);
+    }
+    Ok(out)
+}
+
+fn read_region(ctx: &Ctx, field: &str, r: RegionFile) -> Result<Region, GeometryError> {
+    let shape = match (&r.rect, &r.polygon) {
+        (Some(rect), None) => {
+            if rect.len() != 4 {
+                return Err(ctx.err(
+                    format!("{field}.rect"),
+                    format!("has {} values; write [r0, r1, z0, z1] in mm", rect.len()),
+                ));
+            }
+            let c: Vec<Coord> = rect
+                .iter()
+                .enumerate()
+                .map(|(k, c)| parse_coord(ctx, &format!("{field}.rect[{k}]"), c))
+                .collect::<Result<_, _>>()?;
+            Shape::Rect {
+                r0: c[0],
+                r1: c[1],
+                z0: c[2],
+                z1: c[3],
+            }
+        }
+        (None, Some(poly)) => {
+            let mut pts = Vec::with_capacity(poly.len());
+            for (k, p) in poly.iter().enumerate() {
+                if p.len() != 2 {
+                    return Err(ctx.err(
+                        format!("{field}.polygon[{k}]"),
+                        format!("has {} values; write [r, z] in mm", p.len()),
+                    ));
+                }
+                pts.push([
+                    parse_coord(ctx, &format!("{field}.polygon[{k}][0]"), &p[0])?,
+                    parse_coord(ctx, &format!("{field}.polygon[{k}][1]"), &p[1])?,
+                ]);
+            }
+            Shape::Polygon(pts)
+        }
+        _ => {
+            return Err(ctx.err(
+                field,
+                "give exactly one of rect = [r0, r1, z0, z1] or polygon = [[r, z], ...] (mm)",
+            ))
+        }
+    };
+    let coil = match r.coil {
+        None => None,
+        Some(c) => {
+            let turns = c.turns.ok_or_else(|| {
+                ctx.err(
+                    format!("{field}.coil.turns"),
+                    "missing: a coil needs its number of turns",
+                )
+            })?;
+            let turns = ctx.number(&format!("{field}.coil.turns"), turns, false)?;
+            if turns < 1.0 {
+                return Err(ctx.err(
+                    format!("{field}.coil.turns"),
+                    format!("{turns}: a coil needs at least one turn"),
+                ));
+            }
+            let wire = match c.wire_diameter_mm {
+                Some(d) => {
+                    Some(ctx.number(&format!("{field}.coil.wire_diameter_mm"), d, true)? * MM)
+                }
+                None => None,
+            };
+            let res = match c.resistance_ohm {
+                Some(v) => Some(ctx.number(&format!("{field}.coil.resistance_ohm"), v, true)?),
+                None => None,
+            };
+            Some(Coil {
+                turns,
+                wire_diameter_m: wire,
+                resistance_ohm: res,
+            })
+        }
+    };
+    let moving = shape_coords(&shape).any(|c| c.gap_factor != 0.0);
+    if let Some(stated) = r.moving {
+        if stated != moving {
+            return Err(ctx.err(
+                format!("{field}.moving"),
+                format!(
+                    "says {stated} but the coordinates {} the gap g",
+                    if moving {
+                        "depend on"
+                    } else {
+                        "do not depend on"
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(Region {
+        name: r.name,
+        material: r.material,
+        shape,
+        moving,
+        coil,
+    })
+}
+
+/// All coordinates of a shape.
+pub(super) fn shape_coords(s: &Shape) -> Box<dyn Iterator<Item = Coord> + '_> {
+    match s {
+        Shape::Rect { r0, r1, z0, z1 } => Box::new([*r0, *r1, *z0, *z1].into_iter()),
+        Shape::Polygon(p) => Box::new(p.iter().flat_map(|v| v.iter().copied())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coordinate_expressions_parse() {
+        assert_eq!(parse_expr("3.0 + g"), Some((3.0, 1.0)));
+        assert_eq!(parse_expr("3.0+g"), Some((3.0, 1.0)));
+        assert_eq!(parse_expr("g"), Some((0.0, 1.0)));
+        assert_eq!(parse_expr("-1.5 - g"), Some((-1.5, -1.0)));
+        assert_eq!(parse_expr("2 + 0.5*g"), Some((2.0, 0.5)));
+        assert_eq!(parse_expr("1e-1 + g"), Some((0.1, 1.0)));
+        assert_eq!(parse_expr("4"), Some((4.0, 0.0)));
+        for bad in ["", "3 +", "x", "3 + h", "3 ++ g", "nan + g", "1 + inf"] {
+            assert!(parse_expr(bad).is_none(), "{bad:?} parsed");
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Gmsh / VTK export (to be written).

@@ -1,0 +1,1 @@
+//! Mesh picture (to be written).

@@ -1,0 +1,123 @@
+//! Mesh quality: minimum angle, aspect ratio, element count and area per region.
+//!
+//! Aspect ratio of a triangle: longest edge / shortest altitude, scaled so that an equilateral
+//! triangle has 1 (a right isosceles triangle has 1.73).
+
+use super::Mesh;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Quality figures of one region.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RegionQuality {
+    pub elements: usize,
+    pub area_m2: f64,
+    pub min_angle_deg: f64,
+    pub max_aspect_ratio: f64,
+}
+
+/// Quality report of a mesh (at one gap).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MeshQuality {
+    /// All nodes (vertices plus P2 midpoints).
+    pub nodes: usize,
+    pub vertices: usize,
+    pub elements: usize,
+    pub order: super::Order,
+    pub gap_um: f64,
+    pub min_angle_deg: f64,
+    pub max_aspect_ratio: f64,
+    /// Smallest triangle area, m^2 (> 0 means no inverted or degenerate element).
+    pub min_area_m2: f64,
+    /// Element layers across the gap.
+    pub gap_layers: usize,
+    /// Elements per region (the surrounding air is "air").
+    pub regions: BTreeMap<String, usize>,
+    pub region_quality: BTreeMap<String, RegionQuality>,
+}
+
+/// Angles (deg) and aspect ratio of a triangle.
+pub fn triangle_shape(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> (f64, f64) {
+    let len = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+    let (la, lb, lc) = (len(b, c), len(c, a), len(a, b));
+    let area2 = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+    let angle = |opp: f64, s1: f64, s2: f64| {
+        ((s1 * s1 + s2 * s2 - opp * opp) / (2.0 * s1 * s2))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    };
+    let min_angle = angle(la, lb, lc)
+        .min(angle(lb, lc, la))
+        .min(angle(lc, la, lb));
+    let lmax = la.max(lb).max(lc);
+    let aspect = if area2 > 0.0 {
+        lmax * lmax / area2 * (3f64.sqrt() / 2.0)
+    } else {
+        f64::INFINITY
+    };
+    (min_angle, aspect)
+}
+
+impl MeshQuality {
+    /// Computes the report; `gap_layers` comes from the mesher.
+    pub fn of(mesh: &Mesh, gap_layers: usize) -> MeshQuality {
+        let mut rq: Vec<RegionQuality> = mesh
+            .region_names
+            .iter()
+            .map(|_| RegionQuality {
+                elements: 0,
+                area_m2: 0.0,
+                min_angle_deg: 180.0,
+                max_aspect_ratio: 0.0,
+            })
+            .collect();
+        let mut min_area = f64::INFINITY;
+        for (c, t) in mesh.triangles.iter().enumerate() {
+            let [a, b, d] = t.map(|k| mesh.points[k]);
+            let (ang, asp) = triangle_shape(a, b, d);
+            let area = mesh.triangle_area(c);
+            min_area = min_area.min(area);
+            let q = &mut rq[mesh.cell_region[c]];
+            q.elements += 1;
+            q.area_m2 += area;
+            q.min_angle_deg = q.min_angle_deg.min(ang);
+            q.max_aspect_ratio = q.max_aspect_ratio.max(asp);
+        }
+        let min_angle = rq.iter().map(|q| q.min_angle_deg).fold(180.0, f64::min);
+        let max_aspect = rq.iter().map(|q| q.max_aspect_ratio).fold(0.0, f64::max);
+        MeshQuality {
+            nodes: mesh.points.len(),
+            vertices: mesh.vertex_count(),
+            elements: mesh.triangles.len(),
+            order: mesh.order,
+            gap_um: mesh.gap_m * 1e6,
+            min_angle_deg: min_angle,
+            max_aspect_ratio: max_aspect,
+            min_area_m2: min_area,
+            gap_layers,
+            regions: mesh
+                .region_names
+                .iter()
+                .zip(&rq)
+                .map(|(n, q)| (n.clone(), q.elements))
+                .collect(),
+            region_quality: mesh.region_names.iter().cloned().zip(rq).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equilateral_triangle_has_unit_aspect_and_60_degrees() {
+        let (a, asp) = triangle_shape([0.0, 0.0], [1.0, 0.0], [0.5, 3f64.sqrt() / 2.0]);
+        assert!((a - 60.0).abs() < 1e-9);
+        assert!((asp - 1.0).abs() < 1e-12);
+        let (a, asp) = triangle_shape([0.0, 0.0], [1.0, 0.0], [0.0, 1.0]);
+        assert!((a - 45.0).abs() < 1e-9);
+        assert!((asp - 3f64.sqrt()).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,435 @@
+//! The graded tensor-product mesher for geometries built from rectangles and axis-aligned
+//! polygons.
+//!
+//! # Method
+//! 1. Breakpoints: every region edge in r and in z, the axis and the outer boundary. The
+//!    z-breakpoints are [`Coord`]s (base + factor g), so a line of the plate moves with g.
+//! 2. A 1-D size function in each direction: `fine_size` at every region edge, `g/N` at the two
+//!    lines bounding a gap (N = `gap_layers`), growing linearly with distance at rate
+//!    `growth - 1` (i.e. neighbouring cells differ by about the factor `growth`), capped by
+//!    `size` inside the device box and rising to `far_size` outside it.
+//! 3. Each interval between consecutive breakpoints gets n = ceil(int dx/h) cells, placed by
+//!    equidistributing int dx/h (a gap interval gets exactly N uniform layers).
+//! 4. Every grid cell lies inside exactly one region (or the air) because region edges are grid
+//!    lines; it is split into two right triangles.
+//!
+//! # Morphing
+//! A z-line at fraction s of the interval between breakpoints z_k(g) and z_{k+1}(g) sits at
+//! z(g) = (1 - s) z_k(g) + s z_{k+1}(g), which is linear in g: z(g) = z(g0) + v (g - g0) with
+//! v = (1 - s) f_k + s f_{k+1} (`Mesh::gap_velocity`). Lines in the gap stretch, lines of the
+//! plate translate, the air above the plate compresses towards the fixed outer boundary. The
+//! breakpoints are checked to stay strictly ordered at both ends of the gap range, hence for
+//! every gap in it, so no element inverts and the topology never changes.
+//!
+//! # Limits
+//! Polygons with an edge that is neither horizontal nor vertical are refused
+//! ([`MeshError::Unsupported`]). Fine lines run through the whole domain, so far from the
+//! device the cells become long and thin (large aspect ratio, small minimum angle); the quality
+//! report states this per region.
+
+use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
+use crate::geometry::{Coord, Geometry, Shape};
+
+/// A z-grid line: position at the build gap and dz/dg.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ZLine {
+    pub z0: f64,
+    pub v: f64,
+}
+
+/// The 1-D grids of a structured mesh.
+#[derive(Debug, Clone)]
+pub(super) struct Grid {
+    pub r: Vec<f64>,
+    pub z: Vec<ZLine>,
+    pub gap_layers: usize,
+}
+
+fn tol_of(geom: &Geometry) -> f64 {
+    1e-9 * geom.outer.extent_m
+}
+
+fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= tol);
+}
+
+/// Refuses shapes with slanted edges.
+fn check_axis_aligned(geom: &Geometry, gap: f64) -> Result<(), MeshError> {
+    for reg in &geom.regions {
+        if let Shape::Polygon(_) = reg.shape {
+            let p = reg.shape.polygon_at(gap);
+            for i in 0..p.len() {
+                let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                if (a[0] - b[0]).abs() > tol_of(geom) && (a[1] - b[1]).abs() > tol_of(geom) {
+                    return Err(MeshError::Unsupported {
+                        region: reg.name.clone(),
+                        problem: format!(
+                            "polygon edge {i}-{} from ({:.4}, {:.4}) mm to ({:.4}, {:.4}) mm is \
+                             neither horizontal nor vertical; the structured mesher supports \
+                             rectangles and axis-aligned polygons only",
+                            (i + 1) % p.len(),
+                            a[0] * 1e3,
+                            a[1] * 1e3,
+                            b[0] * 1e3,
+                            b[1] * 1e3
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A breakpoint with its target size.
+#[derive(Debug, Clone, Copy)]
+struct Break {
+    x: f64,
+    h: f64,
+}
+
+/// The 1-D size function: min of cones around breakpoints and of the cap.
+struct SizeFn<'a> {
+    breaks: &'a [Break],
+    slope: f64,
+    size: f64,
+    far: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl SizeFn<'_> {
+    fn h(&self, x: f64) -> f64 {
+        let d = if x < self.lo {
+            self.lo - x
+        } else if x > self.hi {
+            x - self.hi
+        } else {
+            0.0
+        };
+        let mut h = (self.size + self.slope * d).min(self.far);
+        for b in self.breaks {
+            h = h.min(b.h + self.slope * (x - b.x).abs());
+        }
+        h
+    }
+
+    /// Samples of (x, int_a^x dt/h) on [a, b], marching with steps h/4 (h changes by at
+    /// most 50 % per step since its slope is below 2), or None past `cap` cells.
+    fn phi(&self, a: f64, b: f64, cap: f64) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut xs = vec![a];
+        let mut phi = vec![0.0];
+        let (mut x, mut inv) = (a, 1.0 / self.h(a));
+        while x < b {
+            let step = (0.25 * self.h(x)).min(b - x);
+            let xn = if b - (x + step) < 1e-3 * step {
+                b
+            } else {
+                x + step
+            };
+            let invn = 1.0 / self.h(xn);
+            let last = phi[phi.len() - 1];
+            phi.push(last + 0.5 * (inv + invn) * (xn - x));
+            xs.push(xn);
+            (x, inv) = (xn, invn);
+            if last > cap || !last.is_finite() {
+                return None;
+            }
+        }
+        Some((xs, phi))
+    }
+
+    /// Nodes strictly inside (a, b), equidistributing int dx/h; None past `cap` cells.
+    fn interior_nodes(&self, a: f64, b: f64, cap: f64) -> Option<Vec<f64>> {
+        let (xs, phi) = self.phi(a, b, cap)?;
+        let total = phi[phi.len() - 1];
+        let n = total.ceil().max(1.0) as usize;
+        let mut out = Vec::with_capacity(n.saturating_sub(1));
+        let mut k = 0;
+        for j in 1..n {
+            let target = total * j as f64 / n as f64;
+            while phi[k + 1] < target {
+                k += 1;
+            }
+            let t = (target - phi[k]) / (phi[k + 1] - phi[k]);
+            out.push(xs[k] + t * (xs[k + 1] - xs[k]));
+        }
+        Some(out)
+    }
+}
+
+fn region_z_coords(geom: &Geometry) -> Vec<Coord> {
+    let mut out = Vec::new();
+    for reg in &geom.regions {
+        match &reg.shape {
+            Shape::Rect { z0, z1, .. } => out.extend([*z0, *z1]),
+            Shape::Polygon(p) => out.extend(p.iter().map(|v| v[1])),
+        }
+    }
+    out
+}
+
+fn region_r_coords(geom: &Geometry) -> Vec<f64> {
+    let mut out = Vec::new();
+    for reg in &geom.regions {
+        match &reg.shape {
+            Shape::Rect { r0, r1, .. } => out.extend([r0.base_m, r1.base_m]),
+            Shape::Polygon(p) => out.extend(p.iter().map(|v| v[0].base_m)),
+        }
+    }
+    out
+}
+
+/// Builds the r and z grids at build gap `g0`.
+pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
+    check_axis_aligned(geom, g0)?;
+    let c = &geom.mesh;
+    let tol = tol_of(geom);
+    let ext = geom.outer.extent_m;
+    let slope = c.growth - 1.0;
+
+    // r direction.
+    let mut rb = region_r_coords(geom);
+    let r_dev_hi = rb.iter().cloned().fold(0.0, f64::max);
+    rb.push(0.0);
+    rb.push(ext);
+    dedup_sorted(&mut rb, tol);
+    let r_breaks: Vec<Break> = rb
+        .iter()
+        .filter(|&&x| x > tol && x < ext - tol)
+        .map(|&x| Break {
+            x,
+            h: c.fine_size_m,
+        })
+        .collect();
+    let r_size = SizeFn {
+        breaks: &r_breaks,
+        slope,
+        size: c.size_m,
+        far: c.far_size_m,
+        lo: 0.0,
+        hi: r_dev_hi,
+    };
+
+    // z direction: Coords, deduplicated on (base, factor), sorted at g0.
+    let mut zc = region_z_coords(geom);
+    zc.push(Coord {
+        base_m: -ext,
+        gap_factor: 0.0,
+    });
+    zc.push(Coord {
+        base_m: ext,
+        gap_factor: 0.0,
+    });
+    zc.sort_by(|a, b| {
+        a.at(g0)
+            .total_cmp(&b.at(g0))
+            .then(a.gap_factor.total_cmp(&b.gap_factor))
+    });
+    zc.dedup_by(|a, b| {
+        (a.base_m - b.base_m).abs() <= tol && (a.gap_factor - b.gap_factor).abs() < 1e-12
+    });
+    for w in zc.windows(2) {
+        for g in [geom.gap.min_m, geom.gap.max_m, g0] {
+            if w[1].at(g) - w[0].at(g) <= tol {
+                return Err(MeshError::Invalid(format!(
+                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap {:.3} um \
+                     within the gap range; the structured mesher needs region edges that keep \
+                     their order over the whole range",
+                    w[0].base_m * 1e3,
+                    w[0].gap_factor,
+                    w[1].base_m * 1e3,
+                    w[1].gap_factor,
+                    g * 1e6
+                )));
+            }
+        }
+    }
+    let is_gap =
+        |a: &Coord, b: &Coord| (a.base_m - b.base_m).abs() <= tol && b.gap_factor > a.gap_factor;
+    let layers = c.gap_layers;
+    let mut z_breaks: Vec<Break> = Vec::new();
+    for (k, zk) in zc.iter().enumerate() {
+        let x = zk.at(g0);
+        if x <= -ext + tol || x >= ext - tol {
+            continue;
+        }
+        let mut h = c.fine_size_m;
+        if k > 0 && is_gap(&zc[k - 1], zk) {
+            h = h.min((zk.at(g0) - zc[k - 1].at(g0)) / layers as f64);
+        }
+        if k + 1 < zc.len() && is_gap(zk, &zc[k + 1]) {
+            h = h.min((zc[k + 1].at(g0) - x) / layers as f64);
+        }
+        z_breaks.push(Break { x, h });
+    }
+    let zs_dev: Vec<f64> = region_z_coords(geom).iter().map(|z| z.at(g0)).collect();
+    let z_size = SizeFn {
+        breaks: &z_breaks,
+        slope,
+        size: c.size_m,
+        far: c.far_size_m,
+        lo: zs_dev.iter().cloned().fold(f64::INFINITY, f64::min),
+        hi: zs_dev.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    };
+
+    // Refuse absurd requests before allocating: each 1-D grid is capped while it is built,
+    // then the product.
+    let cap = c.max_nodes as f64;
+    let too_large = |estimated_nodes: f64| MeshError::TooLarge {
+        estimated_nodes,
+        max_nodes: c.max_nodes,
+    };
+    let mut r = vec![0.0];
+    for w in rb.windows(2) {
+        let nodes = r_size
+            .interior_nodes(w[0], w[1], cap)
+            .ok_or_else(|| too_large(f64::INFINITY))?;
+        r.extend(nodes);
+        r.push(w[1]);
+        if r.len() as f64 > cap {
+            return Err(too_large(r.len() as f64));
+        }
+    }
+    let mut z = vec![ZLine {
+        z0: zc[0].at(g0),
+        v: zc[0].gap_factor,
+    }];
+    let mut gap_layers = usize::MAX;
+    for w in zc.windows(2) {
+        let (a, b) = (w[0].at(g0), w[1].at(g0));
+        let interior: Vec<f64> = if is_gap(&w[0], &w[1]) {
+            gap_layers = gap_layers.min(layers);
+            (1..layers)
+                .map(|j| a + (b - a) * j as f64 / layers as f64)
+                .collect()
+        } else {
+            z_size
+                .interior_nodes(a, b, cap)
+                .ok_or_else(|| too_large(f64::INFINITY))?
+        };
+        for x in interior.into_iter().chain(std::iter::once(b)) {
+            let s = (x - a) / (b - a);
+            z.push(ZLine {
+                z0: x,
+                v: (1.0 - s) * w[0].gap_factor + s * w[1].gap_factor,
+            });
+        }
+        if let Some(last) = z.last_mut() {
+            last.z0 = b;
+            last.v = w[1].gap_factor;
+        }
+        if z.len() as f64 > cap {
+            return Err(too_large(z.len() as f64));
+        }
+    }
+    let nodes = r.len() as f64 * z.len() as f64;
+    if nodes > cap {
+        return Err(too_large(nodes));
+    }
+    if gap_layers == usize::MAX {
+        gap_layers = 0;
+    }
+    Ok(Grid { r, z, gap_layers })
+}
+
+/// Builds the P1 mesh of a grid at build gap `g0`.
+pub(super) fn mesh_from_grid(geom: &Geometry, grid: &Grid, g0: f64) -> Mesh {
+    let (nr, nz) = (grid.r.len() - 1, grid.z.len() - 1);
+    let stride = nr + 1;
+    let mut points = Vec::with_capacity((nr + 1) * (nz + 1));
+    let mut gap_velocity = Vec::with_capacity(points.capacity());
+    for zl in &grid.z {
+        for &r in &grid.r {
+            points.push([r, zl.z0]);
+            gap_velocity.push(zl.v);
+        }
+    }
+    let polys: Vec<Vec<[f64; 2]>> = geom
+        .regions
+        .iter()
+        .map(|r| r.shape.polygon_at(g0))
+        .collect();
+    let bboxes: Vec<[f64; 4]> = polys
+        .iter()
+        .map(|p| {
+            p.iter()
+                .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
+                    [
+                        b[0].min(v[0]),
+                        b[1].max(v[0]),
+                        b[2].min(v[1]),
+                        b[3].max(v[1]),
+                    ]
+                })
+        })
+        .collect();
+    let air = geom.regions.len();
+    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
+    region_names.push("air".into());
+    let mut triangles = Vec::with_capacity(2 * nr * nz);
+    let mut cell_region = Vec::with_capacity(2 * nr * nz);
+    for j in 0..nz {
+        let zc = 0.5 * (grid.z[j].z0 + grid.z[j + 1].z0);
+        for i in 0..nr {
+            let rc = 0.5 * (grid.r[i] + grid.r[i + 1]);
+            let reg = (0..air)
+                .find(|&k| {
+                    let b = bboxes[k];
+                    rc > b[0]
+                        && rc < b[1]
+                        && zc > b[2]
+                        && zc < b[3]
+                        && (matches!(geom.regions[k].shape, Shape::Rect { .. })
+                            || crate::geometry::point_in_polygon(&polys[k], rc, zc))
+                })
+                .unwrap_or(air);
+            let (p00, p10) = (j * stride + i, j * stride + i + 1);
+            let (p01, p11) = (p00 + stride, p10 + stride);
+            triangles.push([p00, p10, p11]);
+            triangles.push([p00, p11, p01]);
+            cell_region.push(reg);
+            cell_region.push(reg);
+        }
+    }
+    let mut boundary = Vec::with_capacity(2 * (nr + nz));
+    for j in 0..nz {
+        let a = j * stride;
+        boundary.push(BoundaryEdge {
+            nodes: [a + stride, a],
+            mid: None,
+            kind: BoundaryKind::Axis,
+        });
+        let b = j * stride + nr;
+        boundary.push(BoundaryEdge {
+            nodes: [b, b + stride],
+            mid: None,
+            kind: BoundaryKind::Outer,
+        });
+    }
+    for i in 0..nr {
+        boundary.push(BoundaryEdge {
+            nodes: [i, i + 1],
+            mid: None,
+            kind: BoundaryKind::Outer,
+        });
+        let t = nz * stride + i;
+        boundary.push(BoundaryEdge {
+            nodes: [t + 1, t],
+            mid: None,
+            kind: BoundaryKind::Outer,
+        });
+    }
+    Mesh {
+        order: Order::Linear,
+        points,
+        triangles,
+        midpoints: None,
+        cell_region,
+        region_names,
+        boundary,
+        gap_velocity,
+        gap_m: g0,
+    }
+}
