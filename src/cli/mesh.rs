@@ -1,10 +1,153 @@
-//! `stiffact mesh` (to be written).
+//! `stiffact mesh GEOMETRY [--gap-um G] [--out DIR] [--json] [--order linear|quadratic]
+//! [--refine F]`: meshes a geometry file, prints the quality report (a table, or JSON with
+//! `--json`), and with `--out` writes `mesh.msh` (Gmsh 4.1), `mesh.vtk`, `mesh.svg`, `mesh.png`
+//! and `mesh.json`.
 
+use crate::geometry::Geometry;
+use crate::mesh::{self, picture::PictureSpec, MeshQuality, Order};
 use clap::Args;
+use std::path::PathBuf;
 
 #[derive(Debug, Args)]
-pub struct MeshArgs {}
+pub struct MeshArgs {
+    /// Geometry file (TOML).
+    pub geometry: PathBuf,
+    /// Gap to mesh at, um (default: the file's nominal gap).
+    #[arg(long)]
+    pub gap_um: Option<f64>,
+    /// Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Element order.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub order: OrderArg,
+    /// Multiply all element sizes by this factor (< 1 refines).
+    #[arg(long, default_value_t = 1.0)]
+    pub refine: f64,
+}
 
-pub fn run(_args: MeshArgs) -> crate::error::Result<()> {
-    Err(crate::Error::NotImplemented("stiffact mesh"))
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum OrderArg {
+    Linear,
+    Quadratic,
+}
+
+/// What `stiffact mesh` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MeshReport {
+    pub geometry: String,
+    #[serde(flatten)]
+    pub quality: MeshQuality,
+    pub build_ms: f64,
+    pub files: Vec<String>,
+}
+
+pub fn run(args: MeshArgs) -> crate::error::Result<()> {
+    let geom = Geometry::from_file(&args.geometry)?;
+    let gap = match args.gap_um {
+        Some(g) if g.is_finite() && g > 0.0 => g * 1e-6,
+        Some(g) => {
+            return Err(crate::Error::Argument {
+                arg: "--gap-um".into(),
+                problem: format!("{g} must be a positive number of micrometres"),
+            })
+        }
+        None => geom.gap.nominal_m,
+    };
+    if !(args.refine.is_finite() && args.refine > 0.0 && args.refine <= 100.0) {
+        return Err(crate::Error::Argument {
+            arg: "--refine".into(),
+            problem: format!("{} must be in (0, 100]", args.refine),
+        });
+    }
+    geom.check_gap(gap)?;
+    let order = match args.order {
+        OrderArg::Linear => Order::Linear,
+        OrderArg::Quadratic => Order::Quadratic,
+    };
+    let t0 = std::time::Instant::now();
+    let mm = mesh::build_with(&geom, &geom.mesh.scaled(args.refine), order, gap)?;
+    let build_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let m = &mm.base;
+    let quality = MeshQuality::of(m, mm.gap_layers);
+    let mut files = Vec::new();
+    if let Some(dir) = &args.out {
+        let put = |name: &str, text: &str| -> crate::error::Result<String> {
+            let p = dir.join(name);
+            crate::report::write_atomic(&p, text.as_bytes())?;
+            Ok(p.display().to_string())
+        };
+        files.push(put("mesh.msh", &mesh::export::to_gmsh(m))?);
+        files.push(put("mesh.vtk", &mesh::export::to_vtk(m))?);
+        let spec = PictureSpec::for_geometry(&geom, m);
+        files.push(put("mesh.svg", &mesh::picture::render_svg(m, &spec)?)?);
+        let png = dir.join("mesh.png");
+        let tmp = dir.join(format!(".mesh.{}.tmp.png", std::process::id()));
+        mesh::picture::render_png(m, &spec, &tmp)?;
+        std::fs::rename(&tmp, &png).map_err(|source| crate::report::ReportError::Io {
+            path: png.clone(),
+            source,
+        })?;
+        files.push(png.display().to_string());
+    }
+    let mut report = MeshReport {
+        geometry: geom.source.clone(),
+        quality,
+        build_ms,
+        files,
+    };
+    if let Some(dir) = &args.out {
+        let p = dir.join("mesh.json");
+        report.files.push(p.display().to_string());
+        crate::report::write_json(&p, &report)?;
+    }
+    if args.json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| {
+            crate::report::ReportError::Serialize {
+                what: "mesh report".into(),
+                problem: e.to_string(),
+            }
+        })?;
+        println!("{text}");
+    } else {
+        print_table(&report);
+    }
+    Ok(())
+}
+
+fn print_table(r: &MeshReport) {
+    let q = &r.quality;
+    println!("geometry      {}", r.geometry);
+    println!(
+        "gap           {:.3} um, {} element layers",
+        q.gap_um, q.gap_layers
+    );
+    println!(
+        "mesh          {:?}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
+        q.order, q.nodes, q.vertices, q.elements, r.build_ms
+    );
+    println!(
+        "quality       min angle {:.3} deg, max angle {:.1} deg, max aspect ratio {:.1}",
+        q.min_angle_deg, q.max_angle_deg, q.max_aspect_ratio
+    );
+    println!(
+        "{:<14}{:>10}{:>14}{:>16}{:>12}",
+        "region", "elements", "area (mm2)", "min angle (deg)", "max aspect"
+    );
+    for (name, rq) in &q.region_quality {
+        println!(
+            "{:<14}{:>10}{:>14.6}{:>16.3}{:>12.1}",
+            name,
+            rq.elements,
+            rq.area_m2 * 1e6,
+            rq.min_angle_deg,
+            rq.max_aspect_ratio
+        );
+    }
+    for f in &r.files {
+        println!("wrote         {f}");
+    }
 }

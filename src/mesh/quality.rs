@@ -13,6 +13,7 @@ pub struct RegionQuality {
     pub elements: usize,
     pub area_m2: f64,
     pub min_angle_deg: f64,
+    pub max_angle_deg: f64,
     pub max_aspect_ratio: f64,
 }
 
@@ -26,6 +27,8 @@ pub struct MeshQuality {
     pub order: super::Order,
     pub gap_um: f64,
     pub min_angle_deg: f64,
+    /// Largest angle (deg): what matters for FEM convergence (maximum angle condition).
+    pub max_angle_deg: f64,
     pub max_aspect_ratio: f64,
     /// Smallest triangle area, m^2 (> 0 means no inverted or degenerate element).
     pub min_area_m2: f64,
@@ -36,8 +39,14 @@ pub struct MeshQuality {
     pub region_quality: BTreeMap<String, RegionQuality>,
 }
 
-/// Angles (deg) and aspect ratio of a triangle.
+/// Minimum angle (deg) and aspect ratio of a triangle.
 pub fn triangle_shape(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> (f64, f64) {
+    let (min, _, asp) = triangle_angles(a, b, c);
+    (min, asp)
+}
+
+/// Minimum and maximum angle (deg) and aspect ratio of a triangle.
+pub fn triangle_angles(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> (f64, f64, f64) {
     let len = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
     let (la, lb, lc) = (len(b, c), len(c, a), len(a, b));
     let area2 = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
@@ -47,16 +56,16 @@ pub fn triangle_shape(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> (f64, f64) {
             .acos()
             .to_degrees()
     };
-    let min_angle = angle(la, lb, lc)
-        .min(angle(lb, lc, la))
-        .min(angle(lc, la, lb));
+    let angles = [angle(la, lb, lc), angle(lb, lc, la), angle(lc, la, lb)];
+    let min_angle = angles[0].min(angles[1]).min(angles[2]);
+    let max_angle = angles[0].max(angles[1]).max(angles[2]);
     let lmax = la.max(lb).max(lc);
     let aspect = if area2 > 0.0 {
         lmax * lmax / area2 * (3f64.sqrt() / 2.0)
     } else {
         f64::INFINITY
     };
-    (min_angle, aspect)
+    (min_angle, max_angle, aspect)
 }
 
 impl MeshQuality {
@@ -69,22 +78,25 @@ impl MeshQuality {
                 elements: 0,
                 area_m2: 0.0,
                 min_angle_deg: 180.0,
+                max_angle_deg: 0.0,
                 max_aspect_ratio: 0.0,
             })
             .collect();
         let mut min_area = f64::INFINITY;
         for (c, t) in mesh.triangles.iter().enumerate() {
             let [a, b, d] = t.map(|k| mesh.points[k]);
-            let (ang, asp) = triangle_shape(a, b, d);
+            let (ang, amax, asp) = triangle_angles(a, b, d);
             let area = mesh.triangle_area(c);
             min_area = min_area.min(area);
             let q = &mut rq[mesh.cell_region[c]];
             q.elements += 1;
             q.area_m2 += area;
             q.min_angle_deg = q.min_angle_deg.min(ang);
+            q.max_angle_deg = q.max_angle_deg.max(amax);
             q.max_aspect_ratio = q.max_aspect_ratio.max(asp);
         }
         let min_angle = rq.iter().map(|q| q.min_angle_deg).fold(180.0, f64::min);
+        let max_angle = rq.iter().map(|q| q.max_angle_deg).fold(0.0, f64::max);
         let max_aspect = rq.iter().map(|q| q.max_aspect_ratio).fold(0.0, f64::max);
         MeshQuality {
             nodes: mesh.points.len(),
@@ -93,6 +105,7 @@ impl MeshQuality {
             order: mesh.order,
             gap_um: mesh.gap_m * 1e6,
             min_angle_deg: min_angle,
+            max_angle_deg: max_angle,
             max_aspect_ratio: max_aspect,
             min_area_m2: min_area,
             gap_layers,
