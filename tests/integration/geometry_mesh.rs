@@ -191,3 +191,391 @@ fn refinement_factor_scales_the_mesh() {
     assert!(a < b && b < c, "{a} {b} {c}");
     assert_eq!(fine.gap_layers, 2 * g.mesh.gap_layers);
 }
+
+// ---------------------------------------------------------------- bad input: clear errors
+
+fn reference_text() -> String {
+    std::fs::read_to_string(root().join("geometries/reference.toml")).unwrap()
+}
+
+/// The reference file with `from` replaced by `to` (the edit must apply).
+fn edited(from: &str, to: &str) -> String {
+    let t = reference_text();
+    assert!(t.contains(from), "test edit {from:?} does not apply");
+    t.replacen(from, to, 1)
+}
+
+/// Loading `text` fails with a message containing every one of `words`.
+fn assert_rejected(text: &str, words: &[&str]) {
+    match Geometry::from_str(text, "edited.toml") {
+        Ok(_) => panic!("accepted, expected an error with {words:?}"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.contains("edited.toml"), "no file name in {msg:?}");
+            for w in words {
+                assert!(msg.contains(w), "{msg:?} lacks {w:?}");
+            }
+        }
+    }
+}
+
+const COIL_RECT: &str = "rect = [3.2, 5.8, 1.0, 2.9]";
+
+#[test]
+fn overlapping_regions_are_rejected() {
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [2.8, 5.8, 1.0, 2.9]"),
+        &["\"coil\"", "\"stator\"", "overlap"],
+    );
+}
+
+#[test]
+fn regions_crossing_the_axis_are_rejected() {
+    assert_rejected(
+        &edited("rect = [0.0, 1.0, -1.0,", "rect = [-0.5, 1.0, -1.0,"),
+        &["shaft", "negative", "r >= 0"],
+    );
+}
+
+#[test]
+fn degenerate_and_self_intersecting_polygons_are_rejected() {
+    let stator = "polygon = [                           # outer wall [6.0, 7.5] x [0.8, 3.0]
+  [1.2, 0.0], [7.5, 0.0], [7.5, 3.0], [6.0, 3.0],
+  [6.0, 0.8], [3.0, 0.8], [3.0, 3.0], [1.2, 3.0],
+]";
+    assert!(reference_text().contains(stator));
+    let with = |poly: &str| edited(stator, &format!("polygon = {poly}"));
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.0]]"),
+        &["stator", "at least 3 vertices"],
+    );
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.0], [7.5, 0.0], [7.5, 0.8], [1.2, 0.8]]"),
+        &["stator", "coincide"],
+    );
+    // A bow tie.
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.8], [7.5, 0.0], [1.2, 0.8]]"),
+        &["stator", "self-intersecting"],
+    );
+    // Collinear vertices: zero area.
+    assert_rejected(&with("[[1.2, 0.0], [4.0, 0.0], [7.5, 0.0]]"), &["stator"]);
+    // A degenerate rectangle.
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [5.8, 3.2, 1.0, 2.9]"),
+        &["coil", "degenerate"],
+    );
+}
+
+#[test]
+fn moving_region_colliding_over_the_gap_range_is_rejected() {
+    // The plate would dip into the stator at small gaps.
+    assert_rejected(
+        &edited("\"3.0 + g\", \"3.8 + g\"", "\"2.95 + g\", \"3.8 + g\""),
+        &["moving region \"plate\"", "collides", "\"stator\""],
+    );
+    // A collision only in the middle of the range: a moving tab passes a fixed tab.
+    let extra = "\n[[region]]\nname = \"tab\"\nmaterial = \"aluminium\"\n\
+                 rect = [8.0, 8.5, \"0.5 + g\", \"0.52 + g\"]\n\
+                 [[region]]\nname = \"stop\"\nmaterial = \"aluminium\"\nrect = [8.0, 8.5, 0.6, 0.61]\n";
+    let text = reference_text() + extra;
+    assert_rejected(&text, &["\"tab\"", "\"stop\"", "collides"]);
+    // Moved out of the way, it is accepted.
+    let ok = text.replace("[8.0, 8.5, 0.6, 0.61]", "[8.0, 8.5, 0.8, 0.81]");
+    Geometry::from_str(&ok, "edited.toml").unwrap();
+}
+
+#[test]
+fn unknown_materials_are_rejected_listing_the_known_ones() {
+    assert_rejected(
+        &edited("material = \"copper\"", "material = \"unobtainium\""),
+        &["coil", "unknown material", "unobtainium", "copper"],
+    );
+    assert_rejected(
+        &edited("like = \"steel_reference\"", "like = \"nothing\""),
+        &["materials.steel.like", "nothing"],
+    );
+}
+
+#[test]
+fn missing_or_zero_turn_coils_are_rejected() {
+    assert_rejected(&edited("coil = { turns = 252 }\n", ""), &["no coil"]);
+    assert_rejected(
+        &edited("coil = { turns = 252 }", "coil = { turns = 0 }"),
+        &["coil.turns", "at least one turn"],
+    );
+    assert_rejected(
+        &edited(
+            "coil = { turns = 252 }",
+            "coil = { wire_diameter_mm = 0.1 }",
+        ),
+        &["coil.turns", "missing"],
+    );
+    assert_rejected(
+        &edited(
+            "coil = { turns = 252 }",
+            "coil = { turns = 252, wire_diameter_mm = -0.1 }",
+        ),
+        &["wire_diameter_mm", "> 0"],
+    );
+}
+
+#[test]
+fn bad_gaps_are_rejected() {
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = 0.0"),
+        &["gap.nominal_um", "> 0"],
+    );
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = -5.0"),
+        &["gap.nominal_um"],
+    );
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = 300.0"),
+        &["gap.nominal_um", "outside the range"],
+    );
+    assert_rejected(
+        &edited("max_um = 200.0", "max_um = 5.0"),
+        &["gap.max_um", "below"],
+    );
+    let g = load("reference.toml");
+    assert!(g.check_gap(250e-6).is_err());
+    assert!(mesh::build(&g, Order::Linear, 5e-6).is_err());
+    assert!(mesh::build(&g, Order::Linear, f64::NAN).is_err());
+}
+
+#[test]
+fn non_finite_and_negative_sizes_are_rejected() {
+    assert_rejected(
+        &edited("size_mm = 0.25", "size_mm = nan"),
+        &["mesh.size_mm", "finite"],
+    );
+    assert_rejected(
+        &edited("size_mm = 0.25", "size_mm = -0.25"),
+        &["mesh.size_mm", "> 0"],
+    );
+    assert_rejected(
+        &edited("extent_mm = 60.0", "extent_mm = inf"),
+        &["outer.extent_mm"],
+    );
+    assert_rejected(&edited("growth = 1.25", "growth = 1.0"), &["mesh.growth"]);
+    assert_rejected(
+        &edited("gap_layers = 4", "gap_layers = 0"),
+        &["mesh.gap_layers"],
+    );
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [3.2, 5.8, 1.0, nan]"),
+        &["coil", "finite"],
+    );
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [3.2, 5.8, 1.0, \"2.9 + x\"]"),
+        &["coil", "rect[3]"],
+    );
+    assert_rejected(
+        &edited("extent_mm = 60.0", "extent_mm = 6.0"),
+        &["outer boundary"],
+    );
+}
+
+#[test]
+fn absurd_mesh_requests_are_refused_before_allocating() {
+    let t0 = std::time::Instant::now();
+    let g = Geometry::from_str(
+        &edited("fine_size_mm = 0.025", "fine_size_mm = 0.000001"),
+        "x",
+    )
+    .unwrap();
+    let g = Geometry {
+        mesh: stiffact::geometry::MeshControls {
+            size_m: 1e-9,
+            ..g.mesh.clone()
+        },
+        ..g
+    };
+    let err = mesh::build(&g, Order::Linear, 1e-4).unwrap_err();
+    assert!(matches!(err, mesh::MeshError::TooLarge { .. }), "{err}");
+    assert!(err.to_string().contains("max_nodes"));
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    assert_rejected(
+        &edited("gap_layers = 4", "gap_layers = 100000000"),
+        &["mesh.gap_layers"],
+    );
+}
+
+#[test]
+fn unknown_keys_in_own_sections_are_rejected_but_other_sections_kept() {
+    assert_rejected(
+        &edited("growth = 1.25", "growth = 1.25\nsizee_mm = 1"),
+        &["mesh", "sizee_mm"],
+    );
+    assert_rejected(
+        &edited("name = \"coil\"", "name = \"coil\"\ncolour = \"red\""),
+        &["region[2]", "colour"],
+    );
+    let text = reference_text() + "\n[spring]\nk_z_n_per_m = 5000.0\n[servo]\nf1_hz = 90\n";
+    let g = Geometry::from_str(&text, "with-stages.toml").unwrap();
+    assert_eq!(
+        g.raw["spring"]["k_z_n_per_m"].as_float(),
+        Some(5000.0),
+        "other stages' sections must be kept in raw"
+    );
+}
+
+#[test]
+fn syntax_errors_name_the_line() {
+    let text = edited("growth = 1.25", "growth = = 1.25");
+    let msg = Geometry::from_str(&text, "broken.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("broken.toml") && msg.contains("line"), "{msg}");
+}
+
+#[test]
+fn reserved_and_duplicate_names_are_rejected() {
+    assert_rejected(
+        &edited("name = \"coil\"", "name = \"plate\""),
+        &["already the name"],
+    );
+    assert_rejected(&edited("name = \"coil\"", "name = \"air\""), &["reserved"]);
+}
+
+#[test]
+fn slanted_polygons_load_but_the_structured_mesher_refuses_them() {
+    let text = reference_text()
+        + "\n[[region]]\nname = \"wedge\"\nmaterial = \"aluminium\"\n\
+           polygon = [[9.0, 0.0], [10.0, 0.0], [9.0, 1.0]]\n";
+    let g = Geometry::from_str(&text, "wedge.toml").unwrap();
+    let err = mesh::build(&g, Order::Linear, 1e-4)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("wedge") && err.contains("axis-aligned"),
+        "{err}"
+    );
+}
+
+#[test]
+fn from_table_revalidates_an_edited_document() {
+    let g = load("reference.toml");
+    let mut raw = g.raw.clone();
+    raw["gap"]["nominal_um"] = toml::Value::Float(62.4);
+    let g2 = Geometry::from_table(raw.clone(), "edited").unwrap();
+    assert!((g2.gap.nominal_m - 62.4e-6).abs() < 1e-15);
+    raw["gap"]["nominal_um"] = toml::Value::Float(1000.0);
+    assert!(Geometry::from_table(raw, "edited").is_err());
+}
+
+#[test]
+fn inline_materials_linear_and_nonlinear() {
+    let g = load("reference-linear.toml");
+    let steel = g.materials.get("steel").unwrap();
+    assert!(
+        matches!(steel.magnetic, stiffact::materials::MagneticLaw::Linear { mu_r } if mu_r == 1000.0)
+    );
+    assert_eq!(
+        steel.density, 7870.0,
+        "mechanical constants copied from `like`"
+    );
+    let g = load("reference.toml");
+    let steel = g.materials.get("steel").unwrap();
+    assert!(!steel.magnetic.is_linear());
+    // Bad inline tables: both laws, a non-monotone curve.
+    assert_rejected(
+        &edited(
+            "like = \"steel_reference\"",
+            "mu_r = 5.0\nlike = \"steel_reference\"",
+        ),
+        &["exactly one of mu_r"],
+    );
+    assert_rejected(
+        &edited("[700, 1.26]", "[700, 1.00]"),
+        &["materials.steel.bh", "point 5"],
+    );
+}
+
+// ---------------------------------------------------------------- export
+
+#[test]
+fn gmsh_export_round_trips_nodes_and_elements() {
+    let g = load("reference.toml");
+    for order in [Order::Linear, Order::Quadratic] {
+        let m = mesh::build(&g, order, 1e-4).unwrap().base;
+        let text = mesh::export::to_gmsh(&m);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[1], "4.1 0 8");
+        let at = |tag: &str| lines.iter().position(|l| *l == tag).unwrap();
+        let nodes: Vec<usize> = lines[at("$Nodes") + 1]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(nodes[1], m.points.len());
+        let first = at("$Nodes") + 3 + m.points.len();
+        for (k, p) in m.points.iter().enumerate().step_by(997) {
+            let xyz: Vec<f64> = lines[first + k]
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            assert_eq!([xyz[0], xyz[1]], *p);
+        }
+        // Count the triangles of each block and compare with the regions.
+        let e0 = at("$Elements");
+        let head: Vec<usize> = lines[e0 + 1]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(head[1], m.triangles.len() + m.boundary.len());
+        let mut i = e0 + 2;
+        let mut triangles = 0;
+        while lines[i] != "$EndElements" {
+            let b: Vec<usize> = lines[i]
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            let want_nodes = match (b[0], order) {
+                (2, Order::Linear) => 3,
+                (2, Order::Quadratic) => 6,
+                (1, Order::Linear) => 2,
+                _ => 3,
+            };
+            for l in &lines[i + 1..i + 1 + b[3]] {
+                assert_eq!(l.split_whitespace().count(), want_nodes + 1);
+            }
+            if b[0] == 2 {
+                triangles += b[3];
+                assert_eq!(
+                    b[3],
+                    m.cell_region.iter().filter(|&&r| r + 1 == b[1]).count()
+                );
+            }
+            i += 1 + b[3];
+        }
+        assert_eq!(triangles, m.triangles.len());
+    }
+}
+
+#[test]
+fn vtk_export_has_consistent_sections() {
+    let g = load("reference.toml");
+    let m = mesh::build(&g, Order::Quadratic, 1e-4).unwrap().base;
+    let text = mesh::export::to_vtk(&m);
+    assert!(text.contains(&format!("POINTS {} double", m.points.len())));
+    assert!(text.contains(&format!(
+        "CELLS {} {}",
+        m.triangles.len(),
+        7 * m.triangles.len()
+    )));
+    assert!(text.contains(&format!("CELL_TYPES {}", m.triangles.len())));
+    assert!(text.lines().filter(|l| *l == "22").count() >= m.triangles.len());
+}
+
+#[test]
+fn picture_renders_svg_with_both_panels() {
+    let g = load("reference.toml");
+    let m = mesh::build(&g, Order::Linear, 20e-6).unwrap().base;
+    let spec = mesh::picture::PictureSpec::for_geometry(&g, &m);
+    // The zoom window contains the centre pole's corner (3.0 mm) and the gap.
+    assert!(spec.zoom_mm[0] < 3.0 && spec.zoom_mm[1] > 3.0);
+    assert!(spec.zoom_mm[2] < 3.0 && spec.zoom_mm[3] > 3.02);
+    let svg = mesh::picture::render_svg(&m, &spec).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("zoom on the gap"));
+}
