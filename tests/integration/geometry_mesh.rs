@@ -579,3 +579,117 @@ fn picture_renders_svg_with_both_panels() {
     let svg = mesh::picture::render_svg(&m, &spec).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("zoom on the gap"));
 }
+
+// ---------------------------------------------------------------- property tests
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A random layout of non-overlapping rectangles on a coarse random grid (mm), one of them
+    /// a coil, optionally with a moving plate above everything.
+    fn layout() -> impl Strategy<Value = String> {
+        (
+            proptest::collection::btree_set(1u32..40, 2..6),
+            proptest::collection::btree_set(0i32..40, 2..6),
+            proptest::collection::vec((0usize..5, 0usize..5, 0usize..3), 1..6),
+            any::<bool>(),
+        )
+            .prop_map(|(rs, zs, cells, plate)| {
+                let rs: Vec<f64> = rs.into_iter().map(|v| v as f64 * 0.25).collect();
+                let zs: Vec<f64> = zs.into_iter().map(|v| v as f64 * 0.25 - 5.0).collect();
+                let mut used = std::collections::BTreeSet::new();
+                let mut text = String::from(
+                    "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
+                     [outer]\nextent_mm = 40\n\
+                     [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
+                     gap_layers = 2\ngrowth = 1.4\n",
+                );
+                let mats = ["S15C", "copper", "aluminium"];
+                for (k, (i, j, m)) in cells.into_iter().enumerate() {
+                    let (i, j) = (i % (rs.len() - 1), j % (zs.len() - 1));
+                    if !used.insert((i, j)) {
+                        continue;
+                    }
+                    text += &format!(
+                        "[[region]]\nname = \"r{k}\"\nmaterial = \"{}\"\nrect = [{}, {}, {}, {}]\n",
+                        mats[m],
+                        rs[i],
+                        rs[i + 1],
+                        zs[j],
+                        zs[j + 1]
+                    );
+                    if used.len() == 1 {
+                        text += "coil = { turns = 10 }\n";
+                    }
+                }
+                if plate {
+                    let top = zs[zs.len() - 1];
+                    text += &format!(
+                        "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
+                         rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
+                        rs[rs.len() - 1],
+                        top + 0.5
+                    );
+                }
+                text
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_valid_rectangle_layouts_mesh_without_error(text in layout()) {
+            let g = Geometry::from_str(&text, "random.toml").unwrap();
+            let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+            assert_conforming(&mm.base);
+            for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
+                let m = mm.at_gap(gap).unwrap();
+                assert_region_areas(&g, &m);
+                let q = MeshQuality::of(&m, mm.gap_layers);
+                prop_assert!(q.min_area_m2 > 0.0);
+                prop_assert!(q.max_angle_deg <= 90.0 + 1e-9);
+            }
+        }
+
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        #[test]
+        fn arbitrary_bytes_give_an_error_not_a_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let _ = Geometry::from_str(&text, "fuzz.toml");
+        }
+
+        #[test]
+        fn mutated_reference_files_never_panic(
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), prop::sample::select(vec![
+                "", "0", "-1", "nan", "inf", "1e300", "\"g\"", "\"1 + g\"", "[", "]", ",", "=",
+                "\n", "\"", "-", "1e-300", "[[region]]", "9999999",
+            ])), 1..4)
+        ) {
+            let mut text = super::reference_text();
+            for (at, with) in edits {
+                let mut k = at.index(text.len());
+                while !text.is_char_boundary(k) {
+                    k -= 1;
+                }
+                let end = (k + 1 + at.index(4)).min(text.len());
+                let mut end = end;
+                while !text.is_char_boundary(end) {
+                    end -= 1;
+                }
+                text.replace_range(k..end.max(k), with);
+            }
+            if let Ok(mut g) = Geometry::from_str(&text, "mutated.toml") {
+                g.mesh.max_nodes = 200_000;
+                if let Ok(mm) = mesh::build(&g, Order::Linear, g.gap.nominal_m) {
+                    let _ = mm.at_gap(g.gap.max_m).unwrap();
+                }
+            }
+        }
+    }
+}
