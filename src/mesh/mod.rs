@@ -9,10 +9,12 @@ pub mod export;
 pub mod picture;
 pub mod quality;
 mod structured;
+mod validation;
 
 use thiserror::Error;
 
 pub use quality::{MeshQuality, RegionQuality};
+pub use validation::validation_cases;
 
 /// Typed errors of the mesh stage.
 #[derive(Debug, Error)]
