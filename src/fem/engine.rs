@@ -1,0 +1,404 @@
+//! The solve driver on a given mesh topology: setup (numbering, symbolic factorization) once,
+//! then `prepare` per node-coordinate set (morphed gap) and `solve` per current, with
+//! continuation from a previous field.
+
+use serde::Serialize;
+use std::f64::consts::PI;
+
+use super::newton::{self, NewtonReport, NewtonSettings};
+use super::post;
+use super::system::{CellData, Discretization, LinearSolver, OuterCondition, Topology};
+use super::FemError;
+use crate::materials::{MagneticLaw, MU0};
+use crate::mesh::Mesh;
+
+/// A coil: a region index (into `Mesh::region_names`) and its turns; connected in series.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoilSpec {
+    pub region: usize,
+    pub turns: f64,
+}
+
+/// What the solver needs besides the mesh: a magnetic law per region, the coils, and which
+/// regions form the moving body whose force is reported.
+#[derive(Debug, Clone)]
+pub struct MagneticModel {
+    /// Per region of `Mesh::region_names`.
+    pub laws: Vec<MagneticLaw>,
+    pub coils: Vec<CoilSpec>,
+    /// Per region: part of the moving body (plate, shaft).
+    pub body: Vec<bool>,
+}
+
+impl MagneticModel {
+    pub fn total_turns(&self) -> f64 {
+        self.coils.iter().map(|c| c.turns).sum()
+    }
+}
+
+/// Peak |B| in one region.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegionPeak {
+    pub region: String,
+    pub b_max_t: f64,
+}
+
+/// The scalar results of one solve (the JSON of `stiffact solve`). Forces in N and energies in J
+/// for the full revolution; force positive when the body is attracted towards the stator.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolveReport {
+    pub gap_m: f64,
+    pub current_a: f64,
+    /// Recommended force (virtual work), N.
+    pub force_n: f64,
+    /// Weighted Maxwell stress tensor (one-element band around the body), N.
+    pub force_stress_tensor_n: f64,
+    /// Local Jacobian derivative virtual work on the gap-morphing field, N.
+    pub force_virtual_work_n: f64,
+    /// |F_vw - F_mst| / |F_vw|: the accuracy indicator.
+    pub force_disagreement: f64,
+    pub flux_linkage_wb: f64,
+    /// lambda / I, H.
+    pub inductance_h: f64,
+    /// d lambda / dI, H.
+    pub incremental_inductance_h: f64,
+    pub energy_j: f64,
+    pub coenergy_j: f64,
+    /// K(z) = 2 mu0 F / (N I)^2 (Eq. 10), m.
+    pub k_permeance: f64,
+    pub b_max_t: f64,
+    pub region_b_max: Vec<RegionPeak>,
+    pub nodes: usize,
+    pub unknowns: usize,
+    pub newton_iterations: usize,
+    pub newton: NewtonReport,
+}
+
+/// A solve: the scalar report and the nodal field A_phi (Wb/m, one value per mesh point).
+#[derive(Debug, Clone, Serialize)]
+pub struct Solution {
+    pub report: SolveReport,
+    pub a_phi: Vec<f64>,
+}
+
+/// Numbering, symbolic factorization and model for one mesh topology.
+pub struct Engine {
+    pub topo: Topology,
+    pub model: MagneticModel,
+    pub newton: NewtonSettings,
+    region_names: Vec<String>,
+    cell_region: Vec<usize>,
+    linear: bool,
+}
+
+/// Per-mesh (per-gap) data: quadrature data, source and linkage vectors, force weights.
+pub struct Prepared {
+    pub disc: Discretization,
+    /// Per dof: sum over coils of (N/S) int N_i dV (1/m per radian... A/m^2 per A times m^3).
+    unit_load: Vec<f64>,
+    /// Per node: virtual displacement fields (gap velocity; body indicator times direction).
+    gap_velocity: Vec<f64>,
+    body_weight: Vec<f64>,
+    /// +1 when the body moves in +z as the gap opens, -1 otherwise.
+    direction: f64,
+    pub gap_m: f64,
+}
+
+impl Engine {
+    /// Sets up numbering and the symbolic factorization for `mesh`'s topology.
+    pub fn new(
+        mesh: &Mesh,
+        model: MagneticModel,
+        outer: OuterCondition,
+        newton: NewtonSettings,
+    ) -> Result<Self, FemError> {
+        let nr = mesh.region_names.len();
+        if model.laws.len() != nr || model.body.len() != nr {
+            return Err(FemError::Invalid(format!(
+                "model has {} laws / {} body flags for {} mesh regions",
+                model.laws.len(),
+                model.body.len(),
+                nr
+            )));
+        }
+        if let Some(&bad) = mesh.cell_region.iter().find(|&&r| r >= nr) {
+            return Err(FemError::Mesh(format!(
+                "cell region index {bad} out of range"
+            )));
+        }
+        for c in &model.coils {
+            if c.region >= nr || !(c.turns.is_finite() && c.turns > 0.0) {
+                return Err(FemError::Invalid(format!("bad coil {c:?}")));
+            }
+        }
+        let topo = Topology::new(mesh, outer)?;
+        let linear = model.laws.iter().all(|l| l.is_linear());
+        Ok(Engine {
+            topo,
+            model,
+            newton,
+            region_names: mesh.region_names.clone(),
+            cell_region: mesh.cell_region.clone(),
+            linear,
+        })
+    }
+
+    fn cell_data(&self) -> CellData<'_> {
+        CellData {
+            laws: &self.model.laws,
+            cell_law: &self.cell_region,
+        }
+    }
+
+    /// Quadrature data and loads for a mesh of this topology (e.g. morphed to another gap).
+    pub fn prepare(&self, mesh: &Mesh) -> Result<Prepared, FemError> {
+        let disc = Discretization::new(&self.topo, mesh)?;
+        let mut unit_load = vec![0.0; self.topo.n_dof];
+        for coil in &self.model.coils {
+            let area: f64 = (0..mesh.triangles.len())
+                .filter(|&c| mesh.cell_region[c] == coil.region)
+                .map(|c| disc.cell_area[c])
+                .sum();
+            if area <= 0.0 {
+                return Err(FemError::Region {
+                    region: self.region_names[coil.region].clone(),
+                    problem: "coil region has no cells".into(),
+                });
+            }
+            let j = coil.turns / area;
+            for (c, nodes) in self.topo.cells.iter().enumerate() {
+                if mesh.cell_region[c] != coil.region {
+                    continue;
+                }
+                for q in 0..disc.nq {
+                    let iq = c * disc.nq + q;
+                    for i in 0..disc.nn {
+                        let d = self.topo.dof[nodes[i]];
+                        if d != usize::MAX {
+                            unit_load[d] += j * disc.dv[iq] * disc.n[iq * disc.nn + i];
+                        }
+                    }
+                }
+            }
+        }
+        let n = mesh.points.len();
+        let mut body_weight = vec![0.0; n];
+        for (c, t) in mesh.triangles.iter().enumerate() {
+            if self.model.body[mesh.cell_region[c]] {
+                for &v in t {
+                    body_weight[v] = 1.0;
+                }
+            }
+        }
+        let (mut s, mut cnt) = (0.0, 0.0);
+        for (i, &w) in body_weight.iter().enumerate() {
+            if w > 0.0 {
+                s += mesh.gap_velocity.get(i).copied().unwrap_or(0.0);
+                cnt += 1.0;
+            }
+        }
+        let direction = if cnt > 0.0 && s < 0.0 { -1.0 } else { 1.0 };
+        let gap_velocity = if mesh.gap_velocity.len() == n {
+            mesh.gap_velocity.clone()
+        } else {
+            vec![0.0; n]
+        };
+        Ok(Prepared {
+            disc,
+            unit_load,
+            gap_velocity,
+            body_weight,
+            direction,
+            gap_m: mesh.gap_m,
+        })
+    }
+
+    /// The load vector (per dof) of a distributed current density `j(r, z)` (A/m^2), for
+    /// manufactured solutions.
+    pub fn source_load(&self, prep: &Prepared, j: &dyn Fn(f64, f64) -> f64) -> Vec<f64> {
+        let disc = &prep.disc;
+        let mut f = vec![0.0; self.topo.n_dof];
+        for (c, nodes) in self.topo.cells.iter().enumerate() {
+            for q in 0..disc.nq {
+                let iq = c * disc.nq + q;
+                let jq = j(disc.r[iq], disc.z[iq]) * disc.dv[iq];
+                for i in 0..disc.nn {
+                    let d = self.topo.dof[nodes[i]];
+                    if d != usize::MAX {
+                        f[d] += jq * disc.n[iq * disc.nn + i];
+                    }
+                }
+            }
+        }
+        f
+    }
+
+    /// Solves for an explicit load vector; returns nodal A_phi and the Newton report.
+    pub fn solve_load(
+        &self,
+        prep: &Prepared,
+        f: &[f64],
+        solver: &mut LinearSolver,
+    ) -> Result<(Vec<f64>, NewtonReport), FemError> {
+        let mut a = vec![0.0; self.topo.n_nodes];
+        let data = self.cell_data();
+        let rep = newton::solve(
+            &self.topo,
+            &prep.disc,
+            &data,
+            f,
+            &mut a,
+            self.linear,
+            &self.newton,
+            solver,
+        )?;
+        Ok((a, rep))
+    }
+
+    /// A per-thread linear solver (numeric factorization buffers) for this topology.
+    pub fn linear_solver(&self) -> LinearSolver {
+        LinearSolver::new(&self.topo)
+    }
+
+    /// Solves at `current_a` (A), starting from `warm` (nodal A_phi of a previous solve on
+    /// this topology) when given.
+    pub fn solve(
+        &self,
+        prep: &Prepared,
+        current_a: f64,
+        warm: Option<&[f64]>,
+        solver: &mut LinearSolver,
+    ) -> Result<Solution, FemError> {
+        if !current_a.is_finite() {
+            return Err(FemError::Invalid(format!(
+                "current {current_a} A is not finite"
+            )));
+        }
+        let mut a = match warm {
+            Some(w) if w.len() == self.topo.n_nodes => w.to_vec(),
+            _ => vec![0.0; self.topo.n_nodes],
+        };
+        let f: Vec<f64> = prep.unit_load.iter().map(|u| u * current_a).collect();
+        let data = self.cell_data();
+        let report = newton::solve(
+            &self.topo,
+            &prep.disc,
+            &data,
+            &f,
+            &mut a,
+            self.linear,
+            &self.newton,
+            solver,
+        )?;
+        let incremental = if report.iterations == 0 {
+            // zero current: factorize the tangent at A = 0
+            super::system::assemble(&self.topo, &prep.disc, &data, &a, Some(&mut solver.values));
+            solver.factorize(&self.topo)?;
+            self.incremental(prep, solver)
+        } else {
+            self.incremental(prep, solver)
+        };
+        let report = self.report(prep, &a, current_a, incremental, report);
+        Ok(Solution { report, a_phi: a })
+    }
+
+    fn incremental(&self, prep: &Prepared, solver: &mut LinearSolver) -> f64 {
+        let mut x = prep.unit_load.clone();
+        solver.solve(&mut x);
+        2.0 * PI
+            * prep
+                .unit_load
+                .iter()
+                .zip(&x)
+                .map(|(u, x)| u * x)
+                .sum::<f64>()
+    }
+
+    /// Flux linkage (Wb, full revolution) of the coils in series for nodal field `a`.
+    pub fn flux_linkage(&self, prep: &Prepared, a: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (n, &d) in self.topo.dof.iter().enumerate() {
+            if d != usize::MAX {
+                s += prep.unit_load[d] * a[n];
+            }
+        }
+        2.0 * PI * s
+    }
+
+    /// (energy, co-energy), J, full revolution.
+    pub fn energies(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
+        let (w, wc) = post::energies(&self.topo, &prep.disc, &self.cell_data(), a);
+        (2.0 * PI * w, 2.0 * PI * wc)
+    }
+
+    /// (virtual work, stress tensor) attractive forces, N, full revolution.
+    pub fn forces(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
+        let data = self.cell_data();
+        let fg = post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.gap_velocity);
+        let fz = post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.body_weight);
+        (-2.0 * PI * fg, -2.0 * PI * prep.direction * fz)
+    }
+
+    fn report(
+        &self,
+        prep: &Prepared,
+        a: &[f64],
+        current_a: f64,
+        incremental: f64,
+        newton: NewtonReport,
+    ) -> SolveReport {
+        let (f_vw, f_mst) = self.forces(prep, a);
+        let lambda = self.flux_linkage(prep, a);
+        let (energy, coenergy) = self.energies(prep, a);
+        let peaks = post::region_peaks(
+            &self.topo,
+            &prep.disc,
+            &self.cell_region,
+            self.region_names.len(),
+            a,
+        );
+        let ni = self.model.total_turns() * current_a;
+        let k = if ni != 0.0 {
+            2.0 * MU0 * f_vw / (ni * ni)
+        } else {
+            0.0
+        };
+        let disagreement = if f_vw != 0.0 {
+            ((f_vw - f_mst) / f_vw).abs()
+        } else {
+            0.0
+        };
+        SolveReport {
+            gap_m: prep.gap_m,
+            current_a,
+            force_n: f_vw,
+            force_stress_tensor_n: f_mst,
+            force_virtual_work_n: f_vw,
+            force_disagreement: disagreement,
+            flux_linkage_wb: lambda,
+            inductance_h: if current_a != 0.0 {
+                lambda / current_a
+            } else {
+                incremental
+            },
+            incremental_inductance_h: incremental,
+            energy_j: energy,
+            coenergy_j: coenergy,
+            k_permeance: k,
+            b_max_t: peaks.iter().cloned().fold(0.0, f64::max),
+            region_b_max: self
+                .region_names
+                .iter()
+                .zip(&peaks)
+                .map(|(n, &b)| RegionPeak {
+                    region: n.clone(),
+                    b_max_t: b,
+                })
+                .collect(),
+            nodes: self.topo.n_nodes,
+            unknowns: self.topo.n_dof,
+            newton_iterations: newton.iterations,
+            newton,
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! Newton-Raphson with a backtracking line search for the nonlinear magnetostatic problem.
+//!
+//! The discrete problem is the minimisation of the convex functional
+//! Pi(A) = W(A) - f . A (W: stored magnetic energy per radian, f: source vector), whose
+//! gradient is the residual R(A) = int nu B . curl(N_i) dV - f_i and whose Hessian is the exact
+//! tangent K = int curl(N_i)^T (nu I + (nu_d - nu) b b^T) curl(N_j) dV.
+//!
+//! Step: K dA = -R; line search: halve alpha until either Pi decreases by the Armijo amount
+//! (1e-4 alpha R . dA) or the residual norm decreases by the factor (1 - 1e-4 alpha).
+//!
+//! Convergence (defaults in [`NewtonSettings::default`]): relative residual
+//! |R| / |f| <= `residual_tol` (1e-9) and relative update |alpha dA| / |A| <= `update_tol`
+//! (1e-6). The update criterion is waived when every material is linear (the first Newton step is
+//! then the exact solve, and its residual is checked).
+
+use serde::Serialize;
+
+use super::system::{assemble, CellData, Discretization, LinearSolver, Topology};
+use super::FemError;
+
+/// Newton settings, with documented defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct NewtonSettings {
+    /// Relative residual |R| / |f| at convergence (default 1e-9).
+    pub residual_tol: f64,
+    /// Relative update |dA| / |A| at convergence (default 1e-6).
+    pub update_tol: f64,
+    /// Maximum Newton steps (default 40).
+    pub max_iterations: usize,
+    /// Maximum step halvings of the line search (default 12).
+    pub max_halvings: usize,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            residual_tol: 1e-9,
+            update_tol: 1e-6,
+            max_iterations: 40,
+            max_halvings: 12,
+        }
+    }
+}
+
+/// One Newton step.
+#[derive(Debug, Clone, Serialize)]
+pub struct NewtonStep {
+    /// Relative residual after the step.
+    pub residual: f64,
+    /// Relative update of the step.
+    pub update: f64,
+    /// Line-search step length.
+    pub alpha: f64,
+}
+
+/// The iteration report of a converged solve.
+#[derive(Debug, Clone, Serialize)]
+pub struct NewtonReport {
+    pub iterations: usize,
+    pub initial_residual: f64,
+    pub steps: Vec<NewtonStep>,
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// Solves R(A) = 0 for the load `f` (per dof), starting from nodal values `a` (updated in
+/// place, constrained nodes must be 0). `linear` waives the update criterion.
+#[allow(clippy::too_many_arguments)]
+pub fn solve(
+    topo: &Topology,
+    disc: &Discretization,
+    data: &CellData,
+    f: &[f64],
+    a: &mut [f64],
+    linear: bool,
+    settings: &NewtonSettings,
+    solver: &mut LinearSolver,
+) -> Result<NewtonReport, FemError> {
+    let fnorm = norm(f);
+    let mut report = NewtonReport {
+        iterations: 0,
+        initial_residual: 0.0,
+        steps: Vec::new(),
+    };
+    if fnorm == 0.0 {
+        a.iter_mut().for_each(|x| *x = 0.0);
+        return Ok(report);
+    }
+    let free: Vec<(usize, usize)> = topo
+        .dof
+        .iter()
+        .enumerate()
+        .filter(|(_, &d)| d != usize::MAX)
+        .map(|(n, &d)| (n, d))
+        .collect();
+    let residual_of = |asm_internal: &[f64]| -> Vec<f64> {
+        asm_internal.iter().zip(f).map(|(i, f)| i - f).collect()
+    };
+    let work = |asm_energy: f64, a: &[f64]| -> f64 {
+        asm_energy - free.iter().map(|&(n, d)| f[d] * a[n]).sum::<f64>()
+    };
+    let asm = assemble(topo, disc, data, a, Some(&mut solver.values));
+    let mut r = residual_of(&asm.internal);
+    let mut pi = work(asm.energy, a);
+    let mut rnorm = norm(&r);
+    report.initial_residual = rnorm / fnorm;
+    let mut trial = a.to_vec();
+    for it in 1..=settings.max_iterations {
+        if !rnorm.is_finite() {
+            return Err(FemError::NotConverged {
+                iterations: it - 1,
+                residual: rnorm / fnorm,
+                update: f64::NAN,
+                reason: "residual is not finite".into(),
+            });
+        }
+        solver.factorize(topo)?;
+        let mut dx: Vec<f64> = r.iter().map(|v| -v).collect();
+        solver.solve(&mut dx);
+        let slope: f64 = r.iter().zip(&dx).map(|(a, b)| a * b).sum();
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..=settings.max_halvings {
+            trial.copy_from_slice(a);
+            for &(n, d) in &free {
+                trial[n] += alpha * dx[d];
+            }
+            let t = assemble(topo, disc, data, &trial, Some(&mut solver.values));
+            let rt = residual_of(&t.internal);
+            let pit = work(t.energy, &trial);
+            let rtn = norm(&rt);
+            let armijo = pit <= pi + 1e-4 * alpha * slope;
+            let decrease = rtn <= (1.0 - 1e-4 * alpha) * rnorm;
+            if rtn.is_finite() && (armijo || decrease) {
+                accepted = Some((rt, pit, rtn));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some((rt, pit, rtn)) = accepted else {
+            return Err(FemError::NotConverged {
+                iterations: it,
+                residual: rnorm / fnorm,
+                update: alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE),
+                reason: "line search found no decrease".into(),
+            });
+        };
+        a.copy_from_slice(&trial);
+        r = rt;
+        pi = pit;
+        rnorm = rtn;
+        let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
+        report.iterations = it;
+        report.steps.push(NewtonStep {
+            residual: rnorm / fnorm,
+            update,
+            alpha,
+        });
+        let converged =
+            rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol);
+        if converged {
+            // leave the factorization of the tangent at the solution (incremental inductance);
+            // for linear materials the tangent is constant and already factorized.
+            if !linear {
+                solver.factorize(topo)?;
+            }
+            return Ok(report);
+        }
+    }
+    let last = report.steps.last().cloned();
+    Err(FemError::NotConverged {
+        iterations: settings.max_iterations,
+        residual: rnorm / fnorm,
+        update: last.map(|s| s.update).unwrap_or(f64::NAN),
+        reason: "iteration limit".into(),
+    })
+}

@@ -1,0 +1,530 @@
+//! Global system: degree-of-freedom numbering, the sparsity pattern with its symbolic Cholesky
+//! factorization (computed once per mesh topology), per-mesh quadrature data, assembly of the
+//! residual, the exact Newton tangent and the energy, and the numeric factorization/solve.
+//!
+//! The only place that talks to faer; element-sized maths is in `element.rs`.
+
+use std::sync::Arc;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::element::{affine, curl_basis, nodes_per_cell, shape, stiffness_rule, tangent_tensor};
+use super::FemError;
+use crate::materials::{MagneticLaw, MU0};
+use crate::mesh::{BoundaryKind, Mesh, Order};
+
+const NONE: usize = usize::MAX;
+
+/// The far-field condition on `BoundaryKind::Outer` edges.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum OuterCondition {
+    /// A_phi = 0.
+    Dirichlet,
+    /// Dipole asymptotic (Robin) condition about the point (0, `center_z_m`): exact for the
+    /// dipole term of the exterior field, A_phi = C sin(theta) / R^2, on a boundary of any shape.
+    Asymptotic { center_z_m: f64 },
+}
+
+/// Numbering and sparsity of one mesh topology (independent of node coordinates except for
+/// which nodes lie on the axis), with the symbolic factorization.
+pub struct Topology {
+    pub order: Order,
+    pub n_nodes: usize,
+    /// node -> dof, or `usize::MAX` for constrained (A = 0) nodes.
+    pub dof: Vec<usize>,
+    pub n_dof: usize,
+    /// Node indices of each cell (3 or 6 used).
+    pub cells: Vec<[usize; 6]>,
+    /// Vertex triangles (for the topology check on morphed meshes).
+    triangles: Vec<[usize; 3]>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// For each cell, nn*nn slots into the CSC values (lower triangle), or NONE.
+    cell_slots: Vec<usize>,
+    /// Outer edges carrying the Robin term: node lists (2 or 3) and their slots.
+    robin_edges: Vec<([usize; 3], usize)>,
+    robin_slots: Vec<[usize; 9]>,
+    pub outer: OuterCondition,
+    pub symbolic: Arc<SymbolicCholesky<usize>>,
+}
+
+impl Topology {
+    /// Numbers the unknowns of `mesh` and factorizes the pattern symbolically (AMD ordering).
+    pub fn new(mesh: &Mesh, outer: OuterCondition) -> Result<Self, FemError> {
+        let nn = nodes_per_cell(mesh.order);
+        let n_nodes = mesh.points.len();
+        let cells = cell_nodes(mesh)?;
+        let scale = mesh
+            .points
+            .iter()
+            .fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
+        let mut fixed = vec![false; n_nodes];
+        for (i, p) in mesh.points.iter().enumerate() {
+            if p[0] <= 1e-12 * scale {
+                fixed[i] = true;
+            }
+        }
+        let mut robin_edges = Vec::new();
+        for e in &mesh.boundary {
+            let nodes = [e.nodes[0], e.nodes[1], e.mid.unwrap_or(NONE)];
+            let bad = nodes.iter().any(|&n| n != NONE && n >= n_nodes);
+            if bad {
+                return Err(FemError::Mesh("boundary edge node out of range".into()));
+            }
+            let dirichlet = match e.kind {
+                BoundaryKind::Axis => true,
+                BoundaryKind::Outer => outer == OuterCondition::Dirichlet,
+            };
+            if dirichlet {
+                for &n in nodes.iter().filter(|&&n| n != NONE) {
+                    fixed[n] = true;
+                }
+            } else {
+                let k = if e.mid.is_some() { 3 } else { 2 };
+                robin_edges.push((nodes, k));
+            }
+        }
+        let mut dof = vec![NONE; n_nodes];
+        let mut n_dof = 0;
+        for i in 0..n_nodes {
+            if !fixed[i] {
+                dof[i] = n_dof;
+                n_dof += 1;
+            }
+        }
+        if n_dof == 0 {
+            return Err(FemError::Mesh("no free unknowns".into()));
+        }
+        // column lists of the lower triangle
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n_dof];
+        let mut add = |a: usize, b: usize| {
+            if a != NONE && b != NONE {
+                let (r, c) = if a >= b { (a, b) } else { (b, a) };
+                cols[c].push(r);
+            }
+        };
+        for c in &cells {
+            for i in 0..nn {
+                for j in 0..nn {
+                    add(dof[c[i]], dof[c[j]]);
+                }
+            }
+        }
+        for (nodes, k) in &robin_edges {
+            for i in 0..*k {
+                for j in 0..*k {
+                    add(dof[nodes[i]], dof[nodes[j]]);
+                }
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n_dof + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for col in cols.iter_mut() {
+            col.sort_unstable();
+            col.dedup();
+            row_idx.extend_from_slice(col);
+            col_ptr.push(row_idx.len());
+        }
+        let slot = |a: usize, b: usize| -> usize {
+            if a == NONE || b == NONE || a < b {
+                return NONE;
+            }
+            let rows = &row_idx[col_ptr[b]..col_ptr[b + 1]];
+            match rows.binary_search(&a) {
+                Ok(k) => col_ptr[b] + k,
+                Err(_) => NONE,
+            }
+        };
+        let mut cell_slots = Vec::with_capacity(cells.len() * nn * nn);
+        for c in &cells {
+            for i in 0..nn {
+                for j in 0..nn {
+                    cell_slots.push(slot(dof[c[i]], dof[c[j]]));
+                }
+            }
+        }
+        let robin_slots = robin_edges
+            .iter()
+            .map(|(nodes, k)| {
+                let mut s = [NONE; 9];
+                for i in 0..*k {
+                    for j in 0..*k {
+                        s[i * 3 + j] = slot(dof[nodes[i]], dof[nodes[j]]);
+                    }
+                }
+                s
+            })
+            .collect();
+        let sym = SymbolicSparseColMatRef::new_checked(n_dof, n_dof, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| FemError::LinearSolver(format!("symbolic factorization: {e:?}")))?;
+        Ok(Topology {
+            order: mesh.order,
+            n_nodes,
+            dof,
+            n_dof,
+            cells,
+            triangles: mesh.triangles.clone(),
+            col_ptr,
+            row_idx,
+            cell_slots,
+            robin_edges,
+            robin_slots,
+            outer,
+            symbolic: Arc::new(symbolic),
+        })
+    }
+
+    /// Number of stored (lower-triangle) matrix entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// True when `mesh` has this topology (same order, node count and triangles).
+    pub fn matches(&self, mesh: &Mesh) -> bool {
+        mesh.order == self.order
+            && mesh.points.len() == self.n_nodes
+            && mesh.triangles == self.triangles
+    }
+}
+
+fn cell_nodes(mesh: &Mesh) -> Result<Vec<[usize; 6]>, FemError> {
+    let n = mesh.points.len();
+    let mut out = Vec::with_capacity(mesh.triangles.len());
+    for (c, t) in mesh.triangles.iter().enumerate() {
+        let mut nodes = [t[0], t[1], t[2], NONE, NONE, NONE];
+        if mesh.order == Order::Quadratic {
+            let mids = mesh
+                .midpoints
+                .as_ref()
+                .and_then(|m| m.get(c))
+                .ok_or_else(|| {
+                    FemError::Mesh(format!("quadratic mesh lacks midpoints of cell {c}"))
+                })?;
+            nodes[3..].copy_from_slice(mids);
+        }
+        let nn = nodes_per_cell(mesh.order);
+        if nodes[..nn].iter().any(|&i| i >= n) {
+            return Err(FemError::Mesh(format!("cell {c} refers to a missing node")));
+        }
+        out.push(nodes);
+    }
+    if mesh.cell_region.len() != out.len() {
+        return Err(FemError::Mesh(
+            "cell_region length differs from cell count".into(),
+        ));
+    }
+    Ok(out)
+}
+
+/// Quadrature data of one mesh (node coordinates) on a [`Topology`].
+pub struct Discretization {
+    pub nn: usize,
+    pub nq: usize,
+    /// Per quadrature point: weight * area * r, m^3 per radian.
+    pub dv: Vec<f64>,
+    /// Per quadrature point: r and z, m.
+    pub r: Vec<f64>,
+    pub z: Vec<f64>,
+    /// Per quadrature point and node: shape value.
+    pub n: Vec<f64>,
+    /// Per quadrature point and node: curl of the basis, [B_r, B_z] per unit A (1/m).
+    pub b: Vec<[f64; 2]>,
+    /// Per cell: area (m^2) and gradients of the vertex (linear) functions (1/m).
+    pub cell_area: Vec<f64>,
+    pub cell_grad: Vec<[[f64; 2]; 3]>,
+    /// Robin edge matrices (3x3, row-major; 2x2 used for linear edges), m/H * m (per radian).
+    robin: Vec<[f64; 9]>,
+}
+
+impl Discretization {
+    pub fn new(topo: &Topology, mesh: &Mesh) -> Result<Self, FemError> {
+        if !topo.matches(mesh) {
+            return Err(FemError::Mesh(
+                "mesh topology differs from the factorized one".into(),
+            ));
+        }
+        let nn = nodes_per_cell(mesh.order);
+        let rule = stiffness_rule(mesh.order);
+        let nq = rule.weights.len();
+        let nc = topo.cells.len();
+        let mut d = Discretization {
+            nn,
+            nq,
+            dv: Vec::with_capacity(nc * nq),
+            r: Vec::with_capacity(nc * nq),
+            z: Vec::with_capacity(nc * nq),
+            n: Vec::with_capacity(nc * nq * nn),
+            b: Vec::with_capacity(nc * nq * nn),
+            cell_area: Vec::with_capacity(nc),
+            cell_grad: Vec::with_capacity(nc),
+            robin: Vec::new(),
+        };
+        let mut nv = [0.0; 6];
+        let mut dn = [[0.0; 2]; 6];
+        for (c, t) in mesh.triangles.iter().enumerate() {
+            let v = [mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]];
+            let (area, gl) = affine(&v);
+            if area.is_nan() || area <= 0.0 || !area.is_finite() {
+                return Err(FemError::Mesh(format!(
+                    "cell {c} has non-positive area {area:e} m^2 (inverted or degenerate)"
+                )));
+            }
+            d.cell_area.push(area);
+            d.cell_grad.push(gl);
+            for (l, w) in rule.points.iter().zip(rule.weights) {
+                let r = l[0] * v[0][0] + l[1] * v[1][0] + l[2] * v[2][0];
+                d.z.push(l[0] * v[0][1] + l[1] * v[1][1] + l[2] * v[2][1]);
+                shape(mesh.order, l, &gl, &mut nv[..nn], &mut dn[..nn]);
+                d.dv.push(w * area * r);
+                d.r.push(r);
+                for i in 0..nn {
+                    d.n.push(nv[i]);
+                    d.b.push(curl_basis(nv[i], dn[i], r));
+                }
+            }
+        }
+        if let OuterCondition::Asymptotic { center_z_m } = topo.outer {
+            for (nodes, k) in &topo.robin_edges {
+                d.robin.push(robin_matrix(mesh, nodes, *k, center_z_m));
+            }
+        }
+        Ok(d)
+    }
+}
+
+/// Dipole asymptotic boundary matrix of one outer edge: int nu0 c N_a N_b r ds with
+/// c = (n_R - 2 cot(theta) n_theta) / R (see the module docs of `fem`).
+fn robin_matrix(mesh: &Mesh, nodes: &[usize; 3], k: usize, zc: f64) -> [f64; 9] {
+    let p0 = mesh.points[nodes[0]];
+    let p1 = mesh.points[nodes[1]];
+    let (dr, dz) = (p1[0] - p0[0], p1[1] - p0[1]);
+    let len = (dr * dr + dz * dz).sqrt();
+    let mut normal = [dz / len, -dr / len];
+    let mid = [0.5 * (p0[0] + p1[0]), 0.5 * (p0[1] + p1[1]) - zc];
+    if normal[0] * mid[0] + normal[1] * mid[1] < 0.0 {
+        normal = [-normal[0], -normal[1]];
+    }
+    // 4-point Gauss-Legendre on [0, 1]
+    const X: [f64; 4] = [
+        0.069_431_844_202_973_7,
+        0.330_009_478_207_571_9,
+        0.669_990_521_792_428_1,
+        0.930_568_155_797_026_3,
+    ];
+    const W: [f64; 4] = [
+        0.173_927_422_568_726_9,
+        0.326_072_577_431_273_1,
+        0.326_072_577_431_273_1,
+        0.173_927_422_568_726_9,
+    ];
+    let nu0 = 1.0 / MU0;
+    let mut m = [0.0; 9];
+    for (t, w) in X.iter().zip(W) {
+        let r = p0[0] + t * dr;
+        let z = p0[1] + t * dz - zc;
+        let rr = (r * r + z * z).sqrt();
+        if r <= 0.0 || rr <= 0.0 {
+            continue;
+        }
+        let (s, co) = (r / rr, z / rr);
+        let n_r = normal[0] * s + normal[1] * co;
+        let n_t = normal[0] * co - normal[1] * s;
+        let coef = (n_r - 2.0 * co / s * n_t) / rr;
+        let sh = if k == 2 {
+            [1.0 - t, *t, 0.0]
+        } else {
+            [
+                (1.0 - t) * (1.0 - 2.0 * t),
+                t * (2.0 * t - 1.0),
+                4.0 * t * (1.0 - t),
+            ]
+        };
+        for i in 0..k {
+            for j in 0..k {
+                m[i * 3 + j] += w * len * r * nu0 * coef * sh[i] * sh[j];
+            }
+        }
+    }
+    m
+}
+
+/// Magnetic data per cell: law index, and the source current density (A/m^2, phi-direction).
+pub struct CellData<'a> {
+    pub laws: &'a [MagneticLaw],
+    pub cell_law: &'a [usize],
+}
+
+/// Results of one assembly pass.
+pub struct Assembled {
+    /// Internal force vector minus nothing: sum of int nu B . b_i dV plus the Robin term (per radian).
+    pub internal: Vec<f64>,
+    /// Stored energy per radian plus the Robin quadratic form, J/rad.
+    pub energy: f64,
+}
+
+/// Evaluates the field energy and internal forces at nodal values `a` (all nodes), and, when
+/// `values` is given, the lower triangle of the exact tangent into it.
+pub fn assemble(
+    topo: &Topology,
+    disc: &Discretization,
+    data: &CellData,
+    a: &[f64],
+    mut values: Option<&mut [f64]>,
+) -> Assembled {
+    let nn = disc.nn;
+    let nq = disc.nq;
+    let mut internal = vec![0.0; topo.n_dof];
+    let mut energy = 0.0;
+    if let Some(v) = values.as_deref_mut() {
+        v.iter_mut().for_each(|x| *x = 0.0);
+    }
+    let mut ke = [0.0; 36];
+    for (c, nodes) in topo.cells.iter().enumerate() {
+        let law = &data.laws[data.cell_law[c]];
+        let mut fe = [0.0; 6];
+        ke[..nn * nn].iter_mut().for_each(|x| *x = 0.0);
+        for q in 0..nq {
+            let iq = c * nq + q;
+            let bq = &disc.b[iq * nn..iq * nn + nn];
+            let mut bf = [0.0; 2];
+            for i in 0..nn {
+                let ai = a[nodes[i]];
+                bf[0] += ai * bq[i][0];
+                bf[1] += ai * bq[i][1];
+            }
+            let bm = (bf[0] * bf[0] + bf[1] * bf[1]).sqrt();
+            let (nu, nu_d) = law.reluctivity(bm);
+            let dv = disc.dv[iq];
+            energy += dv * law.energy_density(bm);
+            for i in 0..nn {
+                fe[i] += dv * nu * (bf[0] * bq[i][0] + bf[1] * bq[i][1]);
+            }
+            if values.is_some() {
+                let t = tangent_tensor(bf, nu, nu_d);
+                for i in 0..nn {
+                    let dr = t[0] * bq[i][0] + t[1] * bq[i][1];
+                    let dz = t[1] * bq[i][0] + t[2] * bq[i][1];
+                    for j in 0..=i {
+                        ke[i * nn + j] += dv * (dr * bq[j][0] + dz * bq[j][1]);
+                    }
+                }
+            }
+        }
+        for i in 0..nn {
+            let d = topo.dof[nodes[i]];
+            if d != NONE {
+                internal[d] += fe[i];
+            }
+        }
+        if let Some(v) = values.as_deref_mut() {
+            let slots = &topo.cell_slots[c * nn * nn..(c + 1) * nn * nn];
+            for i in 0..nn {
+                for j in 0..=i {
+                    let k = ke[i * nn + j];
+                    let s1 = slots[i * nn + j];
+                    if s1 != NONE {
+                        v[s1] += k;
+                    }
+                    if i != j {
+                        let s2 = slots[j * nn + i];
+                        if s2 != NONE {
+                            v[s2] += k;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for (e, ((nodes, k), m)) in topo.robin_edges.iter().zip(&disc.robin).enumerate() {
+        for i in 0..*k {
+            let di = topo.dof[nodes[i]];
+            for j in 0..*k {
+                let aj = a[nodes[j]];
+                let mij = m[i * 3 + j];
+                energy += 0.5 * a[nodes[i]] * mij * aj;
+                if di != NONE {
+                    internal[di] += mij * aj;
+                }
+                if let Some(v) = values.as_deref_mut() {
+                    let s = topo.robin_slots[e][i * 3 + j];
+                    if s != NONE {
+                        v[s] += mij;
+                    }
+                }
+            }
+        }
+    }
+    Assembled { internal, energy }
+}
+
+/// Reusable numeric factorization buffers for one thread.
+pub struct LinearSolver {
+    symbolic: Arc<SymbolicCholesky<usize>>,
+    l_values: Vec<f64>,
+    mem: MemBuffer,
+    /// Matrix values (lower triangle, CSC order of the topology).
+    pub values: Vec<f64>,
+}
+
+impl LinearSolver {
+    pub fn new(topo: &Topology) -> Self {
+        let sym = &topo.symbolic;
+        let req = sym
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
+        LinearSolver {
+            symbolic: Arc::clone(sym),
+            l_values: vec![0.0; sym.len_val()],
+            mem: MemBuffer::new(req),
+            values: vec![0.0; topo.nnz()],
+        }
+    }
+
+    /// Numeric Cholesky factorization of the current `values`.
+    pub fn factorize(&mut self, topo: &Topology) -> Result<(), FemError> {
+        let sym = SymbolicSparseColMatRef::new_checked(
+            topo.n_dof,
+            topo.n_dof,
+            &topo.col_ptr,
+            None,
+            &topo.row_idx,
+        );
+        let mat = SparseColMatRef::new(sym, &self.values);
+        let stack = MemStack::new(&mut self.mem);
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                mat,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| {
+                FemError::LinearSolver(format!("tangent is not positive definite: {e:?}"))
+            })?;
+        Ok(())
+    }
+
+    /// Solves K x = rhs in place with the last factorization.
+    pub fn solve(&mut self, rhs: &mut [f64]) {
+        let llt = LltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
+        let n = rhs.len();
+        let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        let stack = MemStack::new(&mut self.mem);
+        llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
+    }
+}
