@@ -150,6 +150,11 @@ impl Engine {
         }
     }
 
+    #[cfg(test)]
+    pub(crate) fn cell_data_for_tests(&self) -> CellData<'_> {
+        self.cell_data()
+    }
+
     /// Quadrature data and loads for a mesh of this topology (e.g. morphed to another gap).
     pub fn prepare(&self, mesh: &Mesh) -> Result<Prepared, FemError> {
         let disc = Discretization::new(&self.topo, mesh)?;

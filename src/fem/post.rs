@@ -7,7 +7,8 @@ use super::element::{affine, curl_basis, nodes_per_cell, shape};
 use super::system::{CellData, Discretization, Topology};
 use crate::mesh::Mesh;
 
-/// Energy W = int w(|B|) dV and co-energy W' = int (nu |B|^2 - w) dV, J per radian.
+/// Energy W = int w(|B|) dV and co-energy W' = int (nu |B|^2 - w) dV, J per radian, each
+/// including the (linear) exterior energy of the asymptotic boundary term.
 pub fn energies(topo: &Topology, disc: &Discretization, data: &CellData, a: &[f64]) -> (f64, f64) {
     let (mut w, mut wc) = (0.0, 0.0);
     each_qp_field(topo, disc, a, |c, iq, b| {
@@ -18,7 +19,8 @@ pub fn energies(topo: &Topology, disc: &Discretization, data: &CellData, a: &[f6
         w += disc.dv[iq] * e;
         wc += disc.dv[iq] * (nu * bm * bm - e);
     });
-    (w, wc)
+    let ext = super::system::robin_energy(topo, disc, a);
+    (w + ext, wc + ext)
 }
 
 /// Calls `f(cell, qp index, B)` at every quadrature point.

@@ -191,6 +191,21 @@ impl Topology {
         self.row_idx.len()
     }
 
+    /// y = K x for the symmetric matrix whose lower triangle is `values` (dof vectors).
+    pub fn sym_matvec(&self, values: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.n_dof];
+        for c in 0..self.n_dof {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[k];
+                y[r] += values[k] * x[c];
+                if r != c {
+                    y[c] += values[k] * x[r];
+                }
+            }
+        }
+        y
+    }
+
     /// True when `mesh` has this topology (same order, node count and triangles).
     pub fn matches(&self, mesh: &Mesh) -> bool {
         mesh.order == self.order
@@ -358,6 +373,20 @@ fn robin_matrix(mesh: &Mesh, nodes: &[usize; 3], k: usize, zc: f64) -> [f64; 9] 
         }
     }
     m
+}
+
+/// Energy of the exterior represented by the asymptotic boundary term, 1/2 A . M A (J per
+/// radian); zero for Dirichlet boundaries.
+pub fn robin_energy(topo: &Topology, disc: &Discretization, a: &[f64]) -> f64 {
+    let mut e = 0.0;
+    for ((nodes, k), m) in topo.robin_edges.iter().zip(&disc.robin) {
+        for i in 0..*k {
+            for j in 0..*k {
+                e += 0.5 * a[nodes[i]] * m[i * 3 + j] * a[nodes[j]];
+            }
+        }
+    }
+    e
 }
 
 /// Magnetic data per cell: law index, and the source current density (A/m^2, phi-direction).

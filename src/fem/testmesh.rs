@@ -145,3 +145,125 @@ pub fn structured(
         gap_m: 0.0,
     }
 }
+
+/// Region indices of [`pot_core`].
+pub const POT_AIR: usize = 0;
+pub const POT_STEEL: usize = 1;
+pub const POT_COIL: usize = 2;
+pub const POT_PLATE: usize = 3;
+pub const POT_SHAFT: usize = 4;
+
+/// Mesh controls of [`pot_core`].
+#[derive(Debug, Clone, Copy)]
+pub struct PotCoreMesh {
+    /// Largest element size inside the device, m.
+    pub h_device_m: f64,
+    /// Element layers across the gap.
+    pub gap_layers: usize,
+    /// Air box: r in [0, extent], z in [zc - extent, zc + extent], m.
+    pub extent_m: f64,
+}
+
+impl Default for PotCoreMesh {
+    fn default() -> Self {
+        PotCoreMesh {
+            h_device_m: 0.4e-3,
+            gap_layers: 2,
+            extent_m: 30e-3,
+        }
+    }
+}
+
+/// A pot-core actuator like the paper's (15 mm diameter): a steel cup (centre pole r 1.2-2.5
+/// mm around an air bore, outer wall r 6.0-7.5 mm, base z 0-0.8 mm, pole faces at z = 3 mm), a
+/// coil r 2.7-5.8 mm, z 1.0-2.9 mm, a steel plate r 0-7.5 mm at z 3+g .. 3.8+g and an aluminium
+/// shaft r 0-1 mm on top of it, z 3.8+g .. 5+g. The gap layer z in [3, 3+g] stretches
+/// (gap velocity linear across it, 1 above). Structured, so the topology is the same for
+/// every gap. Region order: [`POT_AIR`], [`POT_STEEL`], [`POT_COIL`], [`POT_PLATE`], [`POT_SHAFT`].
+pub fn pot_core(order: Order, gap_m: f64, c: &PotCoreMesh) -> Mesh {
+    let mm = 1e-3;
+    let h = c.h_device_m;
+    let seg = |a: f64, b: f64| (a, b, ((b - a) / h).ceil().max(1.0) as usize);
+    let mut rs = lines(&[
+        seg(0.0, 1.0 * mm),
+        seg(1.0 * mm, 1.2 * mm),
+        seg(1.2 * mm, 2.5 * mm),
+        seg(2.5 * mm, 2.7 * mm),
+        seg(2.7 * mm, 5.8 * mm),
+        seg(5.8 * mm, 6.0 * mm),
+        seg(6.0 * mm, 7.5 * mm),
+    ]);
+    let r_out = graded(7.5 * mm, c.extent_m, h, 1.3, c.extent_m / 6.0);
+    rs.extend_from_slice(&r_out[1..]);
+    // fixed lines below the gap, moving lines above
+    let zc = 2.5 * mm;
+    let below = lines(&[
+        seg(0.0, 0.8 * mm),
+        seg(0.8 * mm, 1.0 * mm),
+        seg(1.0 * mm, 2.9 * mm),
+        seg(2.9 * mm, 3.0 * mm),
+    ]);
+    let above_rel = lines(&[seg(0.0, 0.8 * mm), seg(0.8 * mm, 2.0 * mm)]); // offsets from 3+g
+    let z_bot = graded(0.0, zc - c.extent_m, h, 1.3, c.extent_m / 6.0);
+    let top_rel = graded(
+        2.0 * mm,
+        zc + c.extent_m - 3.0 * mm,
+        h,
+        1.3,
+        c.extent_m / 6.0,
+    );
+    let mut zs: Vec<f64> = z_bot.iter().rev().copied().collect();
+    zs.pop();
+    zs.extend_from_slice(&below);
+    let z_gap0 = zs.len() - 1;
+    for k in 1..c.gap_layers {
+        zs.push(3.0 * mm + gap_m * k as f64 / c.gap_layers as f64);
+    }
+    let moving_from = zs.len();
+    for &o in above_rel.iter().chain(top_rel[1..].iter()) {
+        zs.push(3.0 * mm + gap_m + o);
+    }
+    let _ = z_gap0;
+    let z_split = zs[moving_from];
+    let region = move |r: f64, z: f64| -> usize {
+        let g = gap_m;
+        let (r, z) = (r / mm, z / mm);
+        let gz = g / mm;
+        if z > 3.0 + gz && z < 3.8 + gz && r < 7.5 {
+            POT_PLATE
+        } else if z > 3.8 + gz && z < 5.0 + gz && r < 1.0 {
+            POT_SHAFT
+        } else if (2.7..5.8).contains(&r) && (1.0..2.9).contains(&z) {
+            POT_COIL
+        } else if z > 0.0 && z < 3.0 && r < 7.5 {
+            let window = r > 2.5 && r < 6.0 && z > 0.8;
+            let bore = r < 1.2 && z > 0.8;
+            if window || bore {
+                POT_AIR
+            } else {
+                POT_STEEL
+            }
+        } else {
+            POT_AIR
+        }
+    };
+    let gv = move |_r: f64, z: f64| {
+        if z >= z_split - 1e-12 {
+            1.0
+        } else if z > 3.0e-3 {
+            ((z - 3.0e-3) / gap_m).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    };
+    let mut m = structured(
+        &rs,
+        &zs,
+        order,
+        &["air", "steel", "coil", "plate", "shaft"],
+        region,
+        gv,
+    );
+    m.gap_m = gap_m;
+    m
+}
