@@ -66,12 +66,14 @@ pub mod newton;
 pub mod post;
 pub mod system;
 pub mod testmesh;
+pub mod validation;
 
 use thiserror::Error;
 
 pub use engine::{CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport};
 pub use newton::{NewtonReport, NewtonSettings};
 pub use system::OuterCondition;
+pub use validation::validation_cases;
 
 /// Typed errors of the `fem` stage.
 #[derive(Debug, Error)]

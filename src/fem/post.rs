@@ -126,6 +126,21 @@ pub fn b_at(mesh: &Mesh, nodes: &[usize; 6], a: &[f64], l: &[f64; 3]) -> [f64; 2
     b
 }
 
+/// A_phi (Wb/m) at barycentric point `l` of the cell with nodes `nodes`.
+pub fn a_at(mesh: &Mesh, nodes: &[usize; 6], a: &[f64], l: &[f64; 3]) -> f64 {
+    let v = [
+        mesh.points[nodes[0]],
+        mesh.points[nodes[1]],
+        mesh.points[nodes[2]],
+    ];
+    let (_, gl) = affine(&v);
+    let nn = nodes_per_cell(mesh.order);
+    let mut n = [0.0; 6];
+    let mut dn = [[0.0; 2]; 6];
+    shape(mesh.order, l, &gl, &mut n[..nn], &mut dn[..nn]);
+    (0..nn).map(|i| a[nodes[i]] * n[i]).sum()
+}
+
 /// Locates point p (r, z) in the mesh: (cell, barycentric coordinates), by a linear scan.
 pub fn locate(mesh: &Mesh, p: [f64; 2]) -> Option<(usize, [f64; 3])> {
     let mut best: Option<(usize, [f64; 3], f64)> = None;

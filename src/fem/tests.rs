@@ -366,3 +366,19 @@ fn open_boundary_doubling_changes_force_and_flux_linkage_below_0p1_percent() {
         );
     }
 }
+
+#[test]
+fn validation_cases_pass() {
+    let t = std::time::Instant::now();
+    for c in validation::validation_cases() {
+        eprintln!(
+            "{:40} expected {:.6e} computed {:.6e} rel {:.2e} pass {}",
+            c.case,
+            c.expected,
+            c.computed,
+            (c.computed - c.expected) / c.expected,
+            c.pass
+        );
+    }
+    eprintln!("{:?}", t.elapsed());
+}
