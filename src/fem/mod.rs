@@ -60,6 +60,7 @@
 // Index loops over element nodes mirror the formulas; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+pub mod api;
 pub mod element;
 pub mod engine;
 pub mod newton;
@@ -70,6 +71,9 @@ pub mod validation;
 
 use thiserror::Error;
 
+pub use api::{
+    build_mesh, engine_for, model_of, solve, sweep, FemSettings, OuterChoice, Solved, SweepResult,
+};
 pub use engine::{CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport};
 pub use newton::{NewtonReport, NewtonSettings};
 pub use system::OuterCondition;
@@ -93,6 +97,10 @@ pub enum FemError {
         update: f64,
         reason: String,
     },
+    #[error(transparent)]
+    MeshBuild(#[from] crate::mesh::MeshError),
+    #[error(transparent)]
+    Material(#[from] crate::materials::MaterialError),
     #[error("region {region}: {problem}")]
     Region { region: String, problem: String },
 }

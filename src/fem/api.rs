@@ -1,0 +1,367 @@
+//! Geometry-level entry points: one solve at a gap and current, and the gap x current sweep
+//! (parallel over gaps, each gap's currents continued from the previous solution), with the
+//! conversion into the mechanics stage's [`MagneticMap`].
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::engine::{CoilSpec, Engine, MagneticModel, Solution, SolveReport};
+use super::newton::NewtonSettings;
+use super::system::OuterCondition;
+use super::FemError;
+use crate::geometry::Geometry;
+use crate::materials::MagneticLaw;
+use crate::mechanics::MagneticMap;
+use crate::mesh::{self, Mesh, MorphableMesh, Order};
+
+/// Which far-field condition to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub enum OuterChoice {
+    /// As the geometry file's `[outer] kind` says ("dirichlet" or "asymptotic").
+    FromGeometry,
+    Dirichlet,
+    Asymptotic,
+}
+
+/// Solver settings with documented defaults.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct FemSettings {
+    /// Element order (default quadratic).
+    pub order: Order,
+    /// Factor on all mesh sizes of the geometry file (default 1; < 1 refines).
+    pub mesh_scale: f64,
+    pub newton: NewtonSettings,
+    /// Far-field condition (default: from the geometry file).
+    pub outer: OuterChoice,
+}
+
+impl Default for FemSettings {
+    fn default() -> Self {
+        FemSettings {
+            order: Order::Quadratic,
+            mesh_scale: 1.0,
+            newton: NewtonSettings::default(),
+            outer: OuterChoice::FromGeometry,
+        }
+    }
+}
+
+/// A solve together with its mesh (for pictures and VTK export).
+#[derive(Debug, Clone)]
+pub struct Solved {
+    pub mesh: Mesh,
+    pub solution: Solution,
+}
+
+/// Builds the morphable mesh of `geom` for `settings`, designed at gap `build_gap_m`.
+pub fn build_mesh(
+    geom: &Geometry,
+    settings: &FemSettings,
+    build_gap_m: f64,
+) -> Result<MorphableMesh, FemError> {
+    if !(settings.mesh_scale.is_finite() && settings.mesh_scale > 0.0) {
+        return Err(FemError::Invalid(format!(
+            "mesh_scale {} must be positive",
+            settings.mesh_scale
+        )));
+    }
+    let controls = geom.mesh.scaled(settings.mesh_scale);
+    Ok(mesh::build_with(
+        geom,
+        &controls,
+        settings.order,
+        build_gap_m,
+    )?)
+}
+
+/// The magnetic model of `geom` on `mesh`: laws by region name ("air" for the surrounding
+/// air), coils, and the moving body (moving regions of a magnetic material).
+pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError> {
+    let mut laws = Vec::new();
+    let mut body = Vec::new();
+    let mut coils = Vec::new();
+    for (i, name) in mesh.region_names.iter().enumerate() {
+        match geom.region(name) {
+            Some(reg) => {
+                let mat = geom.materials.get(&reg.material)?;
+                let magnetic = match &mat.magnetic {
+                    MagneticLaw::Linear { mu_r } => (mu_r - 1.0).abs() > 1e-12,
+                    MagneticLaw::Nonlinear(_) => true,
+                };
+                laws.push(mat.magnetic.clone());
+                body.push(reg.moving && magnetic);
+                if let Some(c) = &reg.coil {
+                    coils.push(CoilSpec {
+                        region: i,
+                        turns: c.turns,
+                    });
+                }
+            }
+            None if name == "air" => {
+                laws.push(MagneticLaw::Linear { mu_r: 1.0 });
+                body.push(false);
+            }
+            None => {
+                return Err(FemError::Region {
+                    region: name.clone(),
+                    problem: "mesh region not found in the geometry".into(),
+                })
+            }
+        }
+    }
+    if coils.is_empty() {
+        return Err(FemError::Invalid(format!(
+            "{}: no coil region",
+            geom.source
+        )));
+    }
+    if !body.iter().any(|&b| b) {
+        return Err(FemError::Invalid(format!(
+            "{}: no moving magnetic region (plate)",
+            geom.source
+        )));
+    }
+    Ok(MagneticModel { laws, coils, body })
+}
+
+fn outer_condition(
+    geom: &Geometry,
+    mesh: &Mesh,
+    choice: OuterChoice,
+) -> Result<OuterCondition, FemError> {
+    let asymptotic = match choice {
+        OuterChoice::Dirichlet => false,
+        OuterChoice::Asymptotic => true,
+        OuterChoice::FromGeometry => match geom.outer.kind.as_str() {
+            "dirichlet" => false,
+            "asymptotic" => true,
+            other => return Err(FemError::Invalid(format!("unknown outer kind {other:?}"))),
+        },
+    };
+    if !asymptotic {
+        return Ok(OuterCondition::Dirichlet);
+    }
+    // centre of the device: middle of the z-range of the non-air cells
+    let air = mesh.region_names.iter().position(|n| n == "air");
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (c, t) in mesh.triangles.iter().enumerate() {
+        if Some(mesh.cell_region[c]) != air {
+            for &v in t {
+                lo = lo.min(mesh.points[v][1]);
+                hi = hi.max(mesh.points[v][1]);
+            }
+        }
+    }
+    let zc = if lo.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
+    Ok(OuterCondition::Asymptotic { center_z_m: zc })
+}
+
+/// Sets up the engine (numbering, symbolic factorization) for a morphable mesh.
+pub fn engine_for(
+    geom: &Geometry,
+    morph: &MorphableMesh,
+    settings: &FemSettings,
+) -> Result<Engine, FemError> {
+    let model = model_of(geom, &morph.base)?;
+    let outer = outer_condition(geom, &morph.base, settings.outer)?;
+    Engine::new(&morph.base, model, outer, settings.newton)
+}
+
+fn check_current(i: f64) -> Result<(), FemError> {
+    if !i.is_finite() || i.abs() > 1e4 {
+        return Err(FemError::Invalid(format!(
+            "current {i} A is not a finite value below 1e4 A"
+        )));
+    }
+    Ok(())
+}
+
+/// One nonlinear solve of `geom` at gap `gap_m` (m) and current `current_a` (A).
+pub fn solve(
+    geom: &Geometry,
+    settings: &FemSettings,
+    gap_m: f64,
+    current_a: f64,
+) -> Result<Solved, FemError> {
+    check_current(current_a)?;
+    let morph = build_mesh(geom, settings, gap_m)?;
+    let eng = engine_for(geom, &morph, settings)?;
+    let mesh = morph.at_gap(gap_m)?;
+    let prep = eng.prepare(&mesh)?;
+    let mut ls = eng.linear_solver();
+    let solution = eng.solve(&prep, current_a, None, &mut ls)?;
+    Ok(Solved { mesh, solution })
+}
+
+/// A gap x current sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepResult {
+    /// Gaps, m, increasing.
+    pub gaps_m: Vec<f64>,
+    /// Currents, A, increasing.
+    pub currents_a: Vec<f64>,
+    /// Row-major `points[ig * currents.len() + ic]`.
+    pub points: Vec<SolveReport>,
+    pub nodes: usize,
+    pub order: Order,
+    /// Wall time of the sweep, s.
+    pub elapsed_s: f64,
+}
+
+impl SweepResult {
+    pub fn at(&self, ig: usize, ic: usize) -> &SolveReport {
+        &self.points[ig * self.currents_a.len() + ic]
+    }
+
+    /// The force and flux linkage tables for the mechanics stage; a zero-current column
+    /// (force and flux linkage 0, exact without permanent magnets) is added when the sweep has
+    /// none, and negative currents are dropped (the force is even in I).
+    pub fn magnetic_map(&self) -> MagneticMap {
+        let cols: Vec<usize> = (0..self.currents_a.len())
+            .filter(|&c| self.currents_a[c] > 0.0)
+            .collect();
+        let mut currents = vec![0.0];
+        currents.extend(cols.iter().map(|&c| self.currents_a[c]));
+        let mut force = Vec::new();
+        let mut flux = Vec::new();
+        for ig in 0..self.gaps_m.len() {
+            force.push(0.0);
+            flux.push(0.0);
+            for &c in &cols {
+                force.push(self.at(ig, c).force_n);
+                flux.push(self.at(ig, c).flux_linkage_wb);
+            }
+        }
+        MagneticMap {
+            gaps_m: self.gaps_m.clone(),
+            currents_a: currents,
+            force_n: force,
+            flux_linkage_wb: flux,
+        }
+    }
+
+    /// One CSV row per point (SI units, full revolution).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "gap_m,current_a,force_n,force_stress_tensor_n,force_virtual_work_n,force_disagreement,\
+             flux_linkage_wb,inductance_h,incremental_inductance_h,energy_j,coenergy_j,k_permeance,\
+             b_max_t,newton_iterations\n",
+        );
+        for p in &self.points {
+            s.push_str(&format!(
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}\n",
+                p.gap_m,
+                p.current_a,
+                p.force_n,
+                p.force_stress_tensor_n,
+                p.force_virtual_work_n,
+                p.force_disagreement,
+                p.flux_linkage_wb,
+                p.inductance_h,
+                p.incremental_inductance_h,
+                p.energy_j,
+                p.coenergy_j,
+                p.k_permeance,
+                p.b_max_t,
+                p.newton_iterations
+            ));
+        }
+        s
+    }
+}
+
+fn sorted_unique(v: &[f64], what: &str) -> Result<Vec<f64>, FemError> {
+    if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+        return Err(FemError::Invalid(format!(
+            "{what}: need finite values, got {v:?}"
+        )));
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.dedup();
+    Ok(s)
+}
+
+/// Sweeps `gaps_m` x `currents_a` on one mesh topology (built at the smallest gap and morphed):
+/// one symbolic factorization for the whole sweep, gaps in parallel (rayon), each gap's
+/// currents in increasing |I| continued from the previous solution. The result does not depend
+/// on the number of threads. A progress bar is drawn only when stderr is a terminal.
+pub fn sweep(
+    geom: &Geometry,
+    settings: &FemSettings,
+    gaps_m: &[f64],
+    currents_a: &[f64],
+) -> Result<SweepResult, FemError> {
+    let t0 = std::time::Instant::now();
+    let gaps = sorted_unique(gaps_m, "gaps")?;
+    let currents = sorted_unique(currents_a, "currents")?;
+    for &i in &currents {
+        check_current(i)?;
+    }
+    let morph = build_mesh(geom, settings, gaps[0])?;
+    let eng = engine_for(geom, &morph, settings)?;
+    let mut order: Vec<usize> = (0..currents.len()).collect();
+    order.sort_by(|&a, &b| currents[a].abs().total_cmp(&currents[b].abs()));
+    let bar = progress_bar((gaps.len() * currents.len()) as u64);
+    let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
+        .par_iter()
+        .map(|&g| {
+            let mesh = morph.at_gap(g)?;
+            let prep = eng.prepare(&mesh)?;
+            let mut ls = eng.linear_solver();
+            let mut out: Vec<Option<SolveReport>> = vec![None; currents.len()];
+            // the solution for +|I| of the previous point (A_phi is odd in I)
+            let mut warm: Option<Vec<f64>> = None;
+            for &ic in &order {
+                let i = currents[ic];
+                let start: Option<Vec<f64>> = match (&warm, i > 0.0) {
+                    (Some(w), true) => Some(w.clone()),
+                    (Some(w), false) if i < 0.0 => Some(w.iter().map(|x| -x).collect()),
+                    _ => None,
+                };
+                let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+                if i != 0.0 {
+                    warm = Some(if i < 0.0 {
+                        s.a_phi.iter().map(|x| -x).collect()
+                    } else {
+                        s.a_phi
+                    });
+                }
+                out[ic] = Some(s.report);
+            }
+            Ok(out.into_iter().flatten().collect())
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut points = Vec::with_capacity(gaps.len() * currents.len());
+    for r in rows {
+        points.extend(r?);
+    }
+    Ok(SweepResult {
+        gaps_m: gaps,
+        currents_a: currents,
+        points,
+        nodes: morph.base.points.len(),
+        order: settings.order,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(n);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("solving {bar:40} {pos}/{len} [{elapsed_precise}]")
+    {
+        b.set_style(style);
+    }
+    Some(b)
+}
