@@ -1,17 +1,222 @@
-//! `stiffact solve` and `stiffact sweep` (to be written).
+//! `stiffact solve` and `stiffact sweep`: raw arguments -> validated [`FemSettings`] -> the
+//! library -> printed results (text or JSON) and files in `--out`.
 
-use clap::Args;
+use std::path::PathBuf;
 
-#[derive(Debug, Args)]
-pub struct SolveArgs {}
+use clap::{Args, ValueEnum};
 
-#[derive(Debug, Args)]
-pub struct SweepArgs {}
+use crate::fem::{self, FemSettings, OuterChoice};
+use crate::geometry::Geometry;
+use crate::mesh::Order;
+use crate::report;
 
-pub fn run_solve(_args: SolveArgs) -> crate::error::Result<()> {
-    Err(crate::Error::NotImplemented("stiffact solve"))
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum OrderArg {
+    Linear,
+    Quadratic,
 }
 
-pub fn run_sweep(_args: SweepArgs) -> crate::error::Result<()> {
-    Err(crate::Error::NotImplemented("stiffact sweep"))
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum OuterArg {
+    /// As the geometry file says.
+    File,
+    Dirichlet,
+    Asymptotic,
+}
+
+/// Options shared by solve and sweep.
+#[derive(Debug, Args)]
+pub struct SolverArgs {
+    /// Element order.
+    #[arg(long, value_enum, default_value = "quadratic")]
+    pub order: OrderArg,
+    /// Factor on all mesh sizes of the geometry file (< 1 refines).
+    #[arg(long, default_value_t = 1.0)]
+    pub mesh_scale: f64,
+    /// Far-field boundary condition.
+    #[arg(long, value_enum, default_value = "file")]
+    pub outer: OuterArg,
+}
+
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// Geometry file (TOML).
+    pub geometry: PathBuf,
+    /// Gap, um.
+    #[arg(long)]
+    pub gap_um: f64,
+    /// Coil current, A.
+    #[arg(long)]
+    pub current_a: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Directory for solve.json, the field picture (field.svg) and VTK (field.vtk).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub solver: SolverArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Geometry file (TOML).
+    pub geometry: PathBuf,
+    /// Gaps, um, comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub gaps_um: Vec<f64>,
+    /// Currents, A, comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub currents_a: Vec<f64>,
+    /// Directory for sweep.csv, sweep.json, magnetic_map.json and the plots.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub solver: SolverArgs,
+}
+
+fn settings(a: &SolverArgs) -> crate::error::Result<FemSettings> {
+    if !(a.mesh_scale.is_finite() && a.mesh_scale > 0.0 && a.mesh_scale <= 100.0) {
+        return Err(crate::Error::Argument {
+            arg: "--mesh-scale".into(),
+            problem: format!("{} is not in (0, 100]", a.mesh_scale),
+        });
+    }
+    Ok(FemSettings {
+        order: match a.order {
+            OrderArg::Linear => Order::Linear,
+            OrderArg::Quadratic => Order::Quadratic,
+        },
+        mesh_scale: a.mesh_scale,
+        outer: match a.outer {
+            OuterArg::File => OuterChoice::FromGeometry,
+            OuterArg::Dirichlet => OuterChoice::Dirichlet,
+            OuterArg::Asymptotic => OuterChoice::Asymptotic,
+        },
+        ..FemSettings::default()
+    })
+}
+
+fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(crate::Error::Argument {
+            arg: arg.into(),
+            problem: format!("{v} is not a finite number"),
+        })
+    }
+}
+
+fn to_json<T: serde::Serialize>(v: &T) -> crate::error::Result<String> {
+    serde_json::to_string_pretty(v).map_err(|e| {
+        crate::Error::Report(report::ReportError::Serialize {
+            what: "result".into(),
+            problem: e.to_string(),
+        })
+    })
+}
+
+pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
+    let s = settings(&args.solver)?;
+    let gap = finite("--gap-um", args.gap_um)? * 1e-6;
+    let current = finite("--current-a", args.current_a)?;
+    let geom = Geometry::from_file(&args.geometry)?;
+    geom.check_gap(gap)?;
+    let solved = fem::solve(&geom, &s, gap, current)?;
+    let r = &solved.solution.report;
+    if let Some(dir) = &args.out {
+        report::write_json(&dir.join("solve.json"), r)?;
+        let data = fem::field_data(&solved);
+        report::field::write_field_svg(&data, &dir.join("field.svg"))?;
+        report::field::write_field_png(&data, &dir.join("field.png"))?;
+        report::field::write_vtk(&data, &dir.join("field.vtk"))?;
+    }
+    if args.json {
+        println!("{}", to_json(r)?);
+    } else {
+        println!(
+            "gap {:.2} um, current {:.4} A, {} nodes, {} Newton steps",
+            r.gap_m * 1e6,
+            r.current_a,
+            r.nodes,
+            r.newton_iterations
+        );
+        println!(
+            "force (virtual work)        {:.6} N",
+            r.force_virtual_work_n
+        );
+        println!(
+            "force (weighted stress)     {:.6} N  (disagreement {:.2e})",
+            r.force_stress_tensor_n, r.force_disagreement
+        );
+        println!("flux linkage                {:.6e} Wb", r.flux_linkage_wb);
+        println!("inductance lambda/I         {:.6e} H", r.inductance_h);
+        println!(
+            "incremental dlambda/dI      {:.6e} H",
+            r.incremental_inductance_h
+        );
+        println!(
+            "energy / co-energy          {:.6e} / {:.6e} J",
+            r.energy_j, r.coenergy_j
+        );
+        println!("K(z) = 2 mu0 F / (N I)^2    {:.6e} m", r.k_permeance);
+        for p in &r.region_b_max {
+            println!("peak |B| {:<18} {:.3} T", p.region, p.b_max_t);
+        }
+    }
+    Ok(())
+}
+
+pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
+    let s = settings(&args.solver)?;
+    let geom = Geometry::from_file(&args.geometry)?;
+    let mut gaps = Vec::new();
+    for &g in &args.gaps_um {
+        let g = finite("--gaps-um", g)? * 1e-6;
+        geom.check_gap(g)?;
+        gaps.push(g);
+    }
+    let mut currents = Vec::new();
+    for &i in &args.currents_a {
+        currents.push(finite("--currents-a", i)?);
+    }
+    let sw = fem::sweep(&geom, &s, &gaps, &currents)?;
+    if let Some(dir) = &args.out {
+        report::write_atomic(&dir.join("sweep.csv"), sw.to_csv().as_bytes())?;
+        report::write_json(&dir.join("sweep.json"), &sw)?;
+        report::write_json(&dir.join("magnetic_map.json"), &sw.magnetic_map())?;
+        for (name, plot) in report::field::sweep_plots(&sw) {
+            plot.write_svg(&dir.join(format!("{name}.svg")))?;
+            plot.write_png(&dir.join(format!("{name}.png")))?;
+        }
+    }
+    if args.json {
+        println!("{}", to_json(&sw)?);
+    } else {
+        println!(
+            "{} nodes, {:?} elements, {:.2} s",
+            sw.nodes, sw.order, sw.elapsed_s
+        );
+        println!(
+            "{:>9} {:>9} {:>11} {:>11} {:>12} {:>11} {:>6}",
+            "gap_um", "I_A", "F_N", "F_mst_N", "lambda_Wb", "K", "iters"
+        );
+        for p in &sw.points {
+            println!(
+                "{:>9.2} {:>9.4} {:>11.5} {:>11.5} {:>12.5e} {:>11.4e} {:>6}",
+                p.gap_m * 1e6,
+                p.current_a,
+                p.force_n,
+                p.force_stress_tensor_n,
+                p.flux_linkage_wb,
+                p.k_permeance,
+                p.newton_iterations
+            );
+        }
+    }
+    Ok(())
 }

@@ -365,3 +365,58 @@ fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
     }
     Some(b)
 }
+
+/// Field data for pictures and VTK export, computed from a solve (vertices and straight
+/// triangles; quadratic fields are sampled at the vertices and cell centroids).
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldData {
+    /// Vertex coordinates (r, z), m.
+    pub points: Vec<[f64; 2]>,
+    pub triangles: Vec<[usize; 3]>,
+    pub cell_region: Vec<usize>,
+    pub region_names: Vec<String>,
+    /// A_phi at the vertices, Wb/m.
+    pub a_phi: Vec<f64>,
+    /// Flux through the circle of each vertex, 2 pi r A_phi, Wb (flux lines are its contours).
+    pub flux_wb: Vec<f64>,
+    /// (B_r, B_z) at the cell centroids, T.
+    pub cell_b_t: Vec<[f64; 2]>,
+    pub gap_m: f64,
+    pub current_a: f64,
+}
+
+/// Samples a solve for pictures and VTK export.
+pub fn field_data(solved: &Solved) -> FieldData {
+    let m = &solved.mesh;
+    let nv = m.vertex_count();
+    let a = &solved.solution.a_phi;
+    let cells = (0..m.triangles.len()).map(|c| {
+        let t = m.triangles[c];
+        let mut nodes = [t[0], t[1], t[2], 0, 0, 0];
+        if let Some(mids) = m.midpoints.as_ref().and_then(|x| x.get(c)) {
+            nodes[3..].copy_from_slice(mids);
+        }
+        nodes
+    });
+    let cell_b_t = cells
+        .map(|nodes| super::post::b_at(m, &nodes, a, &[1.0 / 3.0; 3]))
+        .collect();
+    let points: Vec<[f64; 2]> = m.points[..nv].to_vec();
+    let a_phi: Vec<f64> = a[..nv].to_vec();
+    let flux_wb = points
+        .iter()
+        .zip(&a_phi)
+        .map(|(p, a)| 2.0 * std::f64::consts::PI * p[0] * a)
+        .collect();
+    FieldData {
+        points,
+        triangles: m.triangles.clone(),
+        cell_region: m.cell_region.clone(),
+        region_names: m.region_names.clone(),
+        a_phi,
+        flux_wb,
+        cell_b_t,
+        gap_m: m.gap_m,
+        current_a: solved.solution.report.current_a,
+    }
+}

@@ -72,7 +72,8 @@ pub mod validation;
 use thiserror::Error;
 
 pub use api::{
-    build_mesh, engine_for, model_of, solve, sweep, FemSettings, OuterChoice, Solved, SweepResult,
+    build_mesh, engine_for, field_data, model_of, solve, sweep, FemSettings, FieldData,
+    OuterChoice, Solved, SweepResult,
 };
 pub use engine::{CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport};
 pub use newton::{NewtonReport, NewtonSettings};

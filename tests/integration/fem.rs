@@ -1,6 +1,7 @@
-//! Integration tests: fem (reference geometry, sweeps, map for mechanics).
+//! Integration tests: fem on the bundled reference geometry (solve, force consistency, open
+//! boundary, sweeps and the map handed to mechanics).
 
-use stiffact::fem::{self, FemSettings};
+use stiffact::fem::{self, FemSettings, OuterChoice};
 use stiffact::geometry::Geometry;
 use stiffact::mesh::Order;
 
@@ -12,21 +13,162 @@ fn reference() -> Geometry {
     .unwrap()
 }
 
-#[test]
-fn debug_reference_solve() {
-    let g = reference();
-    for (order, scale) in [
-        (Order::Linear, 1.0),
-        (Order::Quadratic, 1.0),
-        (Order::Quadratic, 2.0),
-    ] {
-        let s = FemSettings {
-            order,
-            mesh_scale: scale,
-            ..Default::default()
-        };
-        let t = std::time::Instant::now();
-        let r = fem::solve(&g, &s, 62.4e-6, 0.15).unwrap().solution.report;
-        eprintln!("{order:?} x{scale}: {:?} nodes {} F {:.5} Fmst {:.5} lam {:.5e} K {:.4e} bmax {:.3} it {}", t.elapsed(), r.nodes, r.force_n, r.force_stress_tensor_n, r.flux_linkage_wb, r.k_permeance, r.b_max_t, r.newton_iterations);
+/// Coarse settings that keep the dev-profile tests fast.
+fn coarse(order: Order) -> FemSettings {
+    FemSettings {
+        order,
+        mesh_scale: 4.0,
+        ..Default::default()
     }
+}
+
+#[test]
+fn reference_solve_attracts_the_plate_and_force_methods_agree() {
+    let g = reference();
+    let r = fem::solve(&g, &coarse(Order::Quadratic), 62.4e-6, 0.15)
+        .unwrap()
+        .solution
+        .report;
+    assert!(r.force_n > 0.0 && r.force_n.is_finite());
+    assert!(
+        r.force_disagreement < 5e-3,
+        "VW {} vs MST {}",
+        r.force_virtual_work_n,
+        r.force_stress_tensor_n
+    );
+    assert!(r.newton_iterations > 1, "the steel is nonlinear");
+    let ni = 252.0 * 0.15;
+    let k = 2.0 * stiffact::materials::MU0 * r.force_n / (ni * ni);
+    assert!((k - r.k_permeance).abs() <= 1e-12 * k);
+    assert!((r.inductance_h - r.flux_linkage_wb / 0.15).abs() <= 1e-12 * r.inductance_h);
+    let json = serde_json::to_value(&r).unwrap();
+    for key in [
+        "force_n",
+        "force_stress_tensor_n",
+        "force_virtual_work_n",
+        "flux_linkage_wb",
+        "inductance_h",
+        "incremental_inductance_h",
+        "coenergy_j",
+        "k_permeance",
+        "b_max_t",
+        "nodes",
+        "newton_iterations",
+    ] {
+        assert!(json.get(key).is_some(), "JSON key {key}");
+    }
+}
+
+#[test]
+fn reference_virtual_work_is_the_coenergy_derivative_between_morphed_gaps() {
+    let g = reference();
+    let s = coarse(Order::Linear);
+    let morph = fem::build_mesh(&g, &s, 50e-6).unwrap();
+    let eng = fem::engine_for(&g, &morph, &s).unwrap();
+    let mut ls = eng.linear_solver();
+    let at = |gap: f64, ls: &mut _| {
+        let m = morph.at_gap(gap).unwrap();
+        let p = eng.prepare(&m).unwrap();
+        eng.solve(&p, 0.3, None, ls).unwrap().report
+    };
+    let (g0, h) = (60e-6, 0.1e-6);
+    let r = at(g0, &mut ls);
+    let (wp, wm) = (
+        at(g0 + h, &mut ls).coenergy_j,
+        at(g0 - h, &mut ls).coenergy_j,
+    );
+    let fd = -(wp - wm) / (2.0 * h);
+    assert!(
+        (fd - r.force_virtual_work_n).abs() < 1e-4 * fd,
+        "FD {fd} vs VW {}",
+        r.force_virtual_work_n
+    );
+    assert!(
+        (fd - r.force_stress_tensor_n).abs() < 1e-2 * fd,
+        "FD {fd} vs MST {}",
+        r.force_stress_tensor_n
+    );
+}
+
+#[test]
+fn reference_open_boundary_doubling_moves_force_and_flux_linkage_below_0p1_percent() {
+    let g = reference();
+    let mut raw = g.raw.clone();
+    let outer = raw.get_mut("outer").and_then(|o| o.as_table_mut()).unwrap();
+    outer.insert("extent_mm".into(), toml::Value::Float(120.0));
+    let g2 = Geometry::from_table(raw, "reference-doubled").unwrap();
+    let s = FemSettings {
+        outer: OuterChoice::Asymptotic,
+        ..coarse(Order::Quadratic)
+    };
+    let a = fem::solve(&g, &s, 100e-6, 0.3).unwrap().solution.report;
+    let b = fem::solve(&g2, &s, 100e-6, 0.3).unwrap().solution.report;
+    let df = ((a.force_n - b.force_n) / b.force_n).abs();
+    let dl = ((a.flux_linkage_wb - b.flux_linkage_wb) / b.flux_linkage_wb).abs();
+    assert!(df < 1e-3 && dl < 1e-3, "force {df:e}, flux linkage {dl:e}");
+}
+
+#[test]
+fn sweep_is_deterministic_regardless_of_thread_count_and_maps_for_mechanics() {
+    let g = reference();
+    let s = coarse(Order::Linear);
+    let gaps = [100e-6, 20e-6, 60e-6];
+    let currents = [0.1, 0.3];
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| fem::sweep(&g, &s, &gaps, &currents).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.gaps_m, vec![20e-6, 60e-6, 100e-6]);
+    for (p, q) in a.points.iter().zip(&b.points) {
+        assert_eq!(p.force_n.to_bits(), q.force_n.to_bits());
+        assert_eq!(p.flux_linkage_wb.to_bits(), q.flux_linkage_wb.to_bits());
+    }
+    // force grows with current and falls with gap
+    assert!(a.at(0, 1).force_n > a.at(0, 0).force_n);
+    assert!(a.at(0, 0).force_n > a.at(2, 0).force_n);
+    let map = a.magnetic_map();
+    assert_eq!(map.currents_a, vec![0.0, 0.1, 0.3]);
+    assert_eq!(map.force_n.len(), 9);
+    assert_eq!(map.force_n[0], 0.0);
+    assert_eq!(map.force_n[1 * 3 + 2], a.at(1, 1).force_n);
+    let csv = a.to_csv();
+    assert_eq!(csv.lines().count(), 1 + 6);
+}
+
+#[test]
+fn bad_inputs_give_typed_errors_not_panics() {
+    let g = reference();
+    let s = coarse(Order::Linear);
+    assert!(
+        fem::solve(&g, &s, 1e-3, 0.1).is_err(),
+        "gap outside the declared range"
+    );
+    assert!(fem::solve(&g, &s, 50e-6, f64::NAN).is_err());
+    assert!(fem::sweep(&g, &s, &[], &[0.1]).is_err());
+    let bad = FemSettings {
+        mesh_scale: -1.0,
+        ..s
+    };
+    assert!(fem::solve(&g, &bad, 50e-6, 0.1).is_err());
+}
+
+#[test]
+fn field_picture_and_vtk_are_written_from_a_solve() {
+    let g = reference();
+    let solved = fem::solve(&g, &coarse(Order::Linear), 62.4e-6, 0.15).unwrap();
+    let data = fem::field_data(&solved);
+    let svg = stiffact::report::field::field_svg(&data, 10).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("polygon"));
+    let vtk = stiffact::report::field::vtk_text(&data);
+    assert!(vtk.contains(&format!("POINTS {} double", data.points.len())));
+    let segs = stiffact::report::field::iso_segments(
+        &data,
+        &data.flux_wb,
+        0.5 * data.flux_wb.iter().cloned().fold(0.0, f64::max),
+    );
+    assert!(!segs.is_empty(), "a flux line crosses the device");
 }
