@@ -134,7 +134,8 @@ fn sweep_is_deterministic_regardless_of_thread_count_and_maps_for_mechanics() {
     assert_eq!(map.currents_a, vec![0.0, 0.1, 0.3]);
     assert_eq!(map.force_n.len(), 9);
     assert_eq!(map.force_n[0], 0.0);
-    assert_eq!(map.force_n[1 * 3 + 2], a.at(1, 1).force_n);
+    let nc = map.currents_a.len();
+    assert_eq!(map.force_n[nc + 2], a.at(1, 1).force_n);
     let csv = a.to_csv();
     assert_eq!(csv.lines().count(), 1 + 6);
 }
