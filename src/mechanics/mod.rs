@@ -4,6 +4,9 @@
 //! CONTRACT: the magnetic solver hands mechanics a [`MagneticMap`]: force on the plate and coil
 //! flux linkage tabulated over gap x current.
 
+pub mod frame;
+pub mod spring;
+
 use thiserror::Error;
 
 /// Typed errors of the mechanics stage.
@@ -11,6 +14,50 @@ use thiserror::Error;
 pub enum MechanicsError {
     #[error("{0}")]
     Invalid(String),
+    /// A bad input value: the file, the section, the field and what is wrong.
+    #[error("{file}: [{section}] {field}: {problem}")]
+    Input {
+        file: String,
+        section: String,
+        field: String,
+        problem: String,
+    },
+    /// The magnetic map is malformed or does not cover a requested point.
+    #[error("magnetic map: {0}")]
+    Map(String),
+    /// The time integrator failed (step size underflow, too many steps).
+    #[error("integrator: {0}")]
+    Integrator(String),
+}
+
+impl MechanicsError {
+    /// An input error whose file is filled in later by the parser ([`MechanicsError::in_file`]).
+    pub fn field(section: &str, field: &str, problem: String) -> Self {
+        MechanicsError::Input {
+            file: "<input>".into(),
+            section: section.into(),
+            field: field.into(),
+            problem,
+        }
+    }
+
+    /// Names the file in an input error.
+    pub fn in_file(self, name: &str) -> Self {
+        match self {
+            MechanicsError::Input {
+                section,
+                field,
+                problem,
+                ..
+            } => MechanicsError::Input {
+                file: name.into(),
+                section,
+                field,
+                problem,
+            },
+            other => other,
+        }
+    }
 }
 
 /// Force and flux linkage tables from the magnetic solver, on a tensor grid.
