@@ -188,7 +188,7 @@ impl Frame {
         let zr = v3(e.z_ref);
         let mut ez = zr - ex * ex.dot(&zr);
         let nz = ez.norm();
-        if !(nz > 1e-9 * zr.norm().max(1e-300)) {
+        if nz.is_nan() || nz <= 1e-9 * zr.norm().max(1e-300) {
             return Err(MechanicsError::Invalid(format!(
                 "frame element {}-{}: local z reference is parallel to the beam",
                 e.a, e.b
