@@ -5,6 +5,8 @@
 //! flux linkage tabulated over gap x current.
 
 pub mod frame;
+pub mod interp;
+pub mod ode;
 pub mod spring;
 
 use thiserror::Error;

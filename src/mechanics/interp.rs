@@ -1,0 +1,435 @@
+//! Smooth, monotone 2-D interpolation of the magnetic map F(g, i) and lambda(g, i).
+//!
+//! Method: tensor-product monotone piecewise-cubic Hermite interpolation (PCHIP, Fritsch &
+//! Carlson 1980, slopes by the Fritsch-Butland harmonic mean, one-sided three-point end slopes
+//! limited as in Moler's `pchip`). First along the current at each of the four gap rows around
+//! the query point, then along the gap through those four values. Each 1-D interpolant is C1,
+//! reproduces the table's points exactly and is monotone wherever the data are; the result is C1
+//! in both directions. Negative currents use the symmetry of the magnetic problem:
+//! F(g, -i) = F(g, i), lambda(g, -i) = -lambda(g, i). Gaps outside the table are clamped to its
+//! ends (counted in [`MapInterp::clamped_gap_evaluations`]); currents beyond the table are an
+//! error.
+
+use std::cell::Cell;
+
+use super::{MagneticMap, MechanicsError};
+
+/// Which table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Table {
+    Force,
+    FluxLinkage,
+}
+
+/// A validated map with precomputed current-direction slopes.
+#[derive(Debug, Clone)]
+pub struct MapInterp {
+    pub map: MagneticMap,
+    /// d/di slopes of force and flux linkage at every node, same layout as the tables.
+    slope_force: Vec<f64>,
+    slope_flux: Vec<f64>,
+    clamped: Cell<usize>,
+}
+
+/// PCHIP node slopes for data (x, y).
+pub fn pchip_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 {
+        return vec![0.0; n];
+    }
+    let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let del: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / h[k]).collect();
+    if n == 2 {
+        return vec![del[0], del[0]];
+    }
+    let mut d = vec![0.0; n];
+    for k in 1..n - 1 {
+        if del[k - 1] * del[k] > 0.0 {
+            let w1 = 2.0 * h[k] + h[k - 1];
+            let w2 = h[k] + 2.0 * h[k - 1];
+            d[k] = (w1 + w2) / (w1 / del[k - 1] + w2 / del[k]);
+        }
+    }
+    let end = |h0: f64, h1: f64, d0: f64, d1: f64| {
+        let s = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+        if s * d0 <= 0.0 {
+            0.0
+        } else if d0 * d1 <= 0.0 && s.abs() > 3.0 * d0.abs() {
+            3.0 * d0
+        } else {
+            s
+        }
+    };
+    d[0] = end(h[0], h[1], del[0], del[1]);
+    d[n - 1] = end(h[n - 2], h[n - 3], del[n - 2], del[n - 3]);
+    d
+}
+
+/// Interval index k with x[k] <= t <= x[k+1] (t clamped to the range).
+fn interval(x: &[f64], t: f64) -> usize {
+    let n = x.len();
+    match x.partition_point(|v| *v <= t) {
+        0 => 0,
+        p if p >= n => n - 2,
+        p => p - 1,
+    }
+}
+
+/// Cubic Hermite on one interval: value and derivative at t.
+fn hermite(x0: f64, x1: f64, y0: f64, y1: f64, d0: f64, d1: f64, t: f64) -> (f64, f64) {
+    let h = x1 - x0;
+    let s = (t - x0) / h;
+    let (s2, s3) = (s * s, s * s * s);
+    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+    let h10 = s3 - 2.0 * s2 + s;
+    let h01 = -2.0 * s3 + 3.0 * s2;
+    let h11 = s3 - s2;
+    let v = h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1;
+    let dv = ((6.0 * s2 - 6.0 * s) * y0
+        + (3.0 * s2 - 4.0 * s + 1.0) * h * d0
+        + (-6.0 * s2 + 6.0 * s) * y1
+        + (3.0 * s2 - 2.0 * s) * h * d1)
+        / h;
+    (v, dv)
+}
+
+impl MagneticMap {
+    /// Checks shape, ordering and finiteness.
+    pub fn validate(&self) -> Result<(), MechanicsError> {
+        let (ng, nc) = (self.gaps_m.len(), self.currents_a.len());
+        let err = |m: String| Err(MechanicsError::Map(m));
+        if ng < 2 || nc < 2 {
+            return err(format!(
+                "need at least 2 gaps and 2 currents, got {ng} x {nc}"
+            ));
+        }
+        if self.force_n.len() != ng * nc || self.flux_linkage_wb.len() != ng * nc {
+            return err(format!(
+                "tables must have {ng} x {nc} = {} entries (force {}, flux linkage {})",
+                ng * nc,
+                self.force_n.len(),
+                self.flux_linkage_wb.len()
+            ));
+        }
+        for (name, v) in [("gaps_m", &self.gaps_m), ("currents_a", &self.currents_a)] {
+            if v.iter().any(|x| !x.is_finite()) || v.windows(2).any(|w| w[1] <= w[0]) {
+                return err(format!("{name} must be finite and strictly increasing"));
+            }
+        }
+        if self.gaps_m[0] <= 0.0 {
+            return err("gaps must be positive".into());
+        }
+        if self.currents_a[0] != 0.0 {
+            return err(format!(
+                "currents must start at 0, got {}",
+                self.currents_a[0]
+            ));
+        }
+        if let Some(p) = self
+            .force_n
+            .iter()
+            .chain(&self.flux_linkage_wb)
+            .position(|v| !v.is_finite())
+        {
+            return err(format!("non-finite table entry at index {p}"));
+        }
+        Ok(())
+    }
+}
+
+impl MapInterp {
+    pub fn new(map: &MagneticMap) -> Result<Self, MechanicsError> {
+        map.validate()?;
+        let nc = map.currents_a.len();
+        let mut slope_force = Vec::with_capacity(map.force_n.len());
+        let mut slope_flux = Vec::with_capacity(map.force_n.len());
+        for ig in 0..map.gaps_m.len() {
+            let r = ig * nc..(ig + 1) * nc;
+            slope_force.extend(pchip_slopes(&map.currents_a, &map.force_n[r.clone()]));
+            slope_flux.extend(pchip_slopes(&map.currents_a, &map.flux_linkage_wb[r]));
+        }
+        Ok(MapInterp {
+            map: map.clone(),
+            slope_force,
+            slope_flux,
+            clamped: Cell::new(0),
+        })
+    }
+
+    /// Largest current in the table, A.
+    pub fn max_current_a(&self) -> f64 {
+        *self.map.currents_a.last().unwrap_or(&0.0)
+    }
+
+    /// Gap range of the table, m.
+    pub fn gap_range_m(&self) -> (f64, f64) {
+        (self.map.gaps_m[0], *self.map.gaps_m.last().unwrap_or(&0.0))
+    }
+
+    /// Number of evaluations so far whose gap lay outside the table (clamped).
+    pub fn clamped_gap_evaluations(&self) -> usize {
+        self.clamped.get()
+    }
+
+    /// Value and d/di at gap row `ig`, current |i| (>= 0).
+    fn row(&self, t: Table, ig: usize, i: f64) -> (f64, f64) {
+        let nc = self.map.currents_a.len();
+        let (y, d) = match t {
+            Table::Force => (&self.map.force_n, &self.slope_force),
+            Table::FluxLinkage => (&self.map.flux_linkage_wb, &self.slope_flux),
+        };
+        let c = &self.map.currents_a;
+        let k = interval(c, i);
+        let o = ig * nc;
+        hermite(
+            c[k],
+            c[k + 1],
+            y[o + k],
+            y[o + k + 1],
+            d[o + k],
+            d[o + k + 1],
+            i,
+        )
+    }
+
+    /// Value, d/dg and d/di of a table at gap `g_m` and current `i_a` (any sign).
+    pub fn eval(&self, t: Table, g_m: f64, i_a: f64) -> Result<(f64, f64, f64), MechanicsError> {
+        let ia = i_a.abs();
+        if !(g_m.is_finite() && i_a.is_finite()) {
+            return Err(MechanicsError::Map(format!(
+                "non-finite query (gap {g_m} m, current {i_a} A)"
+            )));
+        }
+        if ia > self.max_current_a() * (1.0 + 1e-9) {
+            return Err(MechanicsError::Map(format!(
+                "current {ia} A beyond the table's {} A",
+                self.max_current_a()
+            )));
+        }
+        let gs = &self.map.gaps_m;
+        let (g0, g1) = self.gap_range_m();
+        let g = if g_m < g0 || g_m > g1 {
+            self.clamped.set(self.clamped.get() + 1);
+            g_m.clamp(g0, g1)
+        } else {
+            g_m
+        };
+        let n = gs.len();
+        let k = interval(gs, g);
+        let lo = k.saturating_sub(1);
+        let hi = (k + 2).min(n - 1);
+        let xs = &gs[lo..=hi];
+        let rows: Vec<(f64, f64)> = (lo..=hi).map(|ig| self.row(t, ig, ia)).collect();
+        let ys: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let dis: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let sl = pchip_slopes(xs, &ys);
+        let kk = k - lo;
+        let (v, dg) = hermite(
+            xs[kk],
+            xs[kk + 1],
+            ys[kk],
+            ys[kk + 1],
+            sl[kk],
+            sl[kk + 1],
+            g,
+        );
+        // d/di: the gap interpolant is nonlinear in the row values (slope limiting), so the
+        // current derivative uses the Hermite basis with the row derivatives as data, which is
+        // exact wherever the limiter is inactive and continuous everywhere.
+        let sd = pchip_slopes(xs, &dis);
+        let (di, _) = hermite(
+            xs[kk],
+            xs[kk + 1],
+            dis[kk],
+            dis[kk + 1],
+            sd[kk],
+            sd[kk + 1],
+            g,
+        );
+        let clamped_out = g != g_m;
+        let dg = if clamped_out { 0.0 } else { dg };
+        let sign = if t == Table::FluxLinkage && i_a < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        Ok((sign * v, sign * dg, di))
+    }
+
+    /// Force on the plate, N, at gap `g_m` and current `i_a`.
+    pub fn force(&self, g_m: f64, i_a: f64) -> Result<f64, MechanicsError> {
+        Ok(self.eval(Table::Force, g_m, i_a)?.0)
+    }
+
+    /// Flux linkage, Wb.
+    pub fn flux_linkage(&self, g_m: f64, i_a: f64) -> Result<f64, MechanicsError> {
+        Ok(self.eval(Table::FluxLinkage, g_m, i_a)?.0)
+    }
+
+    /// The current giving flux linkage `lambda_wb` at gap `g_m` (inverse of the monotone
+    /// lambda(g, .)), by safeguarded Newton on [-i_max, i_max].
+    pub fn current_from_flux(&self, g_m: f64, lambda_wb: f64) -> Result<f64, MechanicsError> {
+        let imax = self.max_current_a();
+        let lmax = self.flux_linkage(g_m, imax)?;
+        if !lambda_wb.is_finite() || lambda_wb.abs() > lmax * (1.0 + 1e-9) {
+            return Err(MechanicsError::Map(format!(
+                "flux linkage {lambda_wb} Wb beyond the table's {lmax} Wb at gap {g_m} m"
+            )));
+        }
+        let target = lambda_wb.abs();
+        let (mut a, mut b) = (0.0, imax);
+        let mut i = imax * target / lmax.max(1e-300);
+        for _ in 0..100 {
+            let (l, _, dl) = self.eval(Table::FluxLinkage, g_m, i)?;
+            let r = l - target;
+            if r.abs() <= 1e-13 * lmax {
+                break;
+            }
+            if r > 0.0 {
+                b = i;
+            } else {
+                a = i;
+            }
+            let step = if dl > 0.0 { i - r / dl } else { f64::NAN };
+            i = if step > a && step < b {
+                step
+            } else {
+                0.5 * (a + b)
+            };
+            if b - a < 1e-15 * imax {
+                break;
+            }
+        }
+        Ok(i.copysign(lambda_wb))
+    }
+
+    /// Magnetic co-energy W'(g, i) = integral of lambda(g, i') di' from 0 to i, J (5-point
+    /// Gauss-Legendre per table interval).
+    pub fn coenergy(&self, g_m: f64, i_a: f64) -> Result<f64, MechanicsError> {
+        let ia = i_a.abs();
+        let c = &self.map.currents_a;
+        const X: [f64; 5] = [
+            -0.906_179_845_938_664,
+            -0.538_469_310_105_683,
+            0.0,
+            0.538_469_310_105_683,
+            0.906_179_845_938_664,
+        ];
+        const W: [f64; 5] = [
+            0.236_926_885_056_189,
+            0.478_628_670_499_366,
+            0.568_888_888_888_889,
+            0.478_628_670_499_366,
+            0.236_926_885_056_189,
+        ];
+        let mut s = 0.0;
+        for w in c.windows(2) {
+            let (lo, hi) = (w[0], w[1].min(ia));
+            if hi <= lo {
+                break;
+            }
+            let (m, r) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            for q in 0..5 {
+                s += W[q] * r * self.flux_linkage(g_m, m + r * X[q])?;
+            }
+        }
+        Ok(s)
+    }
+
+    /// Stored magnetic energy W = lambda i - W', J.
+    pub fn energy(&self, g_m: f64, i_a: f64) -> Result<f64, MechanicsError> {
+        Ok(self.flux_linkage(g_m, i_a)? * i_a - self.coenergy(g_m, i_a)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad_map() -> MagneticMap {
+        // F = a i^2 / g^2, lambda = b i / g (a linear magnetic circuit).
+        let gaps: Vec<f64> = (0..12).map(|k| 10e-6 + 10e-6 * k as f64).collect();
+        let cur: Vec<f64> = (0..9).map(|k| 0.025 * k as f64).collect();
+        let (a, b) = (1e-9, 1e-6);
+        let mut f = vec![];
+        let mut l = vec![];
+        for g in &gaps {
+            for i in &cur {
+                f.push(a * i * i / (g * g));
+                l.push(b * i / g);
+            }
+        }
+        MagneticMap {
+            gaps_m: gaps,
+            currents_a: cur,
+            force_n: f,
+            flux_linkage_wb: l,
+        }
+    }
+
+    #[test]
+    fn interpolant_reproduces_table_points() {
+        let m = quad_map();
+        let it = MapInterp::new(&m).unwrap();
+        let nc = m.currents_a.len();
+        for (ig, g) in m.gaps_m.iter().enumerate() {
+            for (ic, i) in m.currents_a.iter().enumerate() {
+                let f = it.force(*g, *i).unwrap();
+                assert!((f - m.force_n[ig * nc + ic]).abs() <= 1e-12 * f.abs().max(1e-12));
+            }
+        }
+    }
+
+    #[test]
+    fn interpolant_is_monotone_between_points() {
+        let it = MapInterp::new(&quad_map()).unwrap();
+        let mut prev = f64::INFINITY;
+        for k in 0..=500 {
+            let g = 10e-6 + 110e-6 * k as f64 / 500.0;
+            let f = it.force(g, 0.13).unwrap();
+            assert!(f <= prev, "force not decreasing in gap at {g}");
+            prev = f;
+        }
+        let mut prev = -1.0;
+        for k in 0..=500 {
+            let i = 0.2 * k as f64 / 500.0;
+            let l = it.flux_linkage(37e-6, i).unwrap();
+            assert!(l >= prev);
+            prev = l;
+        }
+    }
+
+    #[test]
+    fn flux_inversion_round_trips() {
+        let it = MapInterp::new(&quad_map()).unwrap();
+        for (g, i) in [(12e-6, 0.01), (55e-6, -0.17), (100e-6, 0.2), (33e-6, 0.0)] {
+            let l = it.flux_linkage(g, i).unwrap();
+            let back = it.current_from_flux(g, l).unwrap();
+            assert!((back - i).abs() < 1e-12, "{i} -> {back}");
+        }
+    }
+
+    #[test]
+    fn coenergy_of_linear_circuit_is_half_l_i_squared() {
+        let it = MapInterp::new(&quad_map()).unwrap();
+        let (g, i) = (40e-6, 0.15);
+        let w = it.coenergy(g, i).unwrap();
+        let l_h = 1e-6 / g;
+        assert!((w - 0.5 * l_h * i * i).abs() < 1e-9 * w);
+    }
+
+    #[test]
+    fn malformed_maps_are_rejected() {
+        let mut m = quad_map();
+        m.gaps_m[3] = m.gaps_m[2];
+        assert!(MapInterp::new(&m).is_err());
+        let mut m = quad_map();
+        m.force_n[5] = f64::NAN;
+        assert!(MapInterp::new(&m)
+            .unwrap_err()
+            .to_string()
+            .contains("non-finite"));
+        let it = MapInterp::new(&quad_map()).unwrap();
+        assert!(it.force(50e-6, 0.5).is_err());
+    }
+}
