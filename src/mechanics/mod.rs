@@ -4,6 +4,8 @@
 //! CONTRACT: the magnetic solver hands mechanics a [`MagneticMap`]: force on the plate and coil
 //! flux linkage tabulated over gap x current.
 
+pub mod analytic;
+pub mod dynamics;
 pub mod frame;
 pub mod interp;
 pub mod ode;
