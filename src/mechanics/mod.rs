@@ -5,6 +5,7 @@
 //! flux linkage tabulated over gap x current.
 
 pub mod analytic;
+pub mod contact;
 pub mod dynamics;
 pub mod frame;
 pub mod interp;

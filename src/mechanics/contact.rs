@@ -1,0 +1,290 @@
+//! Contact of the shaft tip with the carriage, the lateral stiffness chain and the carriage's
+//! new first resonance.
+//!
+//! Hertz (sphere of radius R on a flat, Johnson, *Contact Mechanics*, 1985, Sect. 4.2):
+//! 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2, contact radius a = (3 F R / (4 E*))^(1/3), approach
+//! delta = a^2 / R, peak pressure p0 = 3 F / (2 pi a^2), normal stiffness dF/d delta = 2 E* a.
+//! Mindlin (Johnson Sect. 7.2): no-slip tangential stiffness k_t = 8 G* a with
+//! 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2; with a tangential load Q < mu F the partial-slip
+//! stiffness is k_t (1 - Q/(mu F))^(1/3); gross slip at Q = mu F (Coulomb).
+//!
+//! Chain at the contact point (springs in series): contact (Mindlin) -> shaft bending
+//! (Timoshenko cantilever from the hub) -> spring hub (lateral translation, rocking through the
+//! tip height h and their coupling, from the 6x6 hub matrix) -> stator (rigid).
+//! Rotational stiffness imparted to the carriage: K_theta = r_c^2 k_chain (r_c the contact radius
+//! from the pivot). New first mode: K_pivot = J (2 pi f0)^2 from the carriage's own mode,
+//! J_eff = J + m_moving r_c^2 (the moving part moves laterally with the contact point; an upper
+//! bound, since rocking lets its centre of mass move less), f1 = sqrt((K_pivot + K_theta)/J_eff)
+//! / 2 pi. Damping: the carriage's own viscous coefficient c0 = 2 zeta0 sqrt(K_pivot J) is kept,
+//! and the new path adds a hysteretic loss factor eta (assumed) as c = eta K_theta / omega1:
+//! zeta1 = (c0 + eta K_theta / omega1) / (2 sqrt(K_total J_eff)).
+//! Stick: the chain's tangential force at a carriage amplitude x (at the contact) is k_chain x;
+//! it sticks while k_chain x < mu F_n: x_stick = mu F_n / k_chain, margin = x_stick / x_expected.
+
+use serde::{Deserialize, Serialize};
+
+use super::spring::SpringStiffness;
+
+/// Elastic constants of one body (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Elastic {
+    pub youngs_modulus_pa: f64,
+    pub poisson: f64,
+}
+
+impl Elastic {
+    pub fn shear_modulus_pa(&self) -> f64 {
+        self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson))
+    }
+}
+
+/// Hertz-Mindlin contact state.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct HertzContact {
+    pub normal_force_n: f64,
+    pub effective_modulus_pa: f64,
+    pub effective_shear_modulus_pa: f64,
+    pub contact_radius_m: f64,
+    pub approach_m: f64,
+    pub peak_pressure_pa: f64,
+    pub normal_stiffness_n_per_m: f64,
+    /// Mindlin no-slip tangential stiffness, N/m.
+    pub tangential_stiffness_n_per_m: f64,
+}
+
+/// Hertz contact of a sphere of radius `tip_radius_m` on a flat under `force_n` (> 0).
+pub fn hertz(force_n: f64, tip_radius_m: f64, a: &Elastic, b: &Elastic) -> HertzContact {
+    let e_star = 1.0
+        / ((1.0 - a.poisson * a.poisson) / a.youngs_modulus_pa
+            + (1.0 - b.poisson * b.poisson) / b.youngs_modulus_pa);
+    let g_star =
+        1.0 / ((2.0 - a.poisson) / a.shear_modulus_pa() + (2.0 - b.poisson) / b.shear_modulus_pa());
+    let f = force_n.max(0.0);
+    let r = (3.0 * f * tip_radius_m / (4.0 * e_star)).cbrt();
+    HertzContact {
+        normal_force_n: f,
+        effective_modulus_pa: e_star,
+        effective_shear_modulus_pa: g_star,
+        contact_radius_m: r,
+        approach_m: r * r / tip_radius_m,
+        peak_pressure_pa: if r > 0.0 {
+            3.0 * f / (2.0 * std::f64::consts::PI * r * r)
+        } else {
+            0.0
+        },
+        normal_stiffness_n_per_m: 2.0 * e_star * r,
+        tangential_stiffness_n_per_m: 8.0 * g_star * r,
+    }
+}
+
+/// Mindlin partial-slip tangential stiffness at tangential load `q_n` (0 beyond gross slip).
+pub fn partial_slip_stiffness(c: &HertzContact, mu: f64, q_n: f64) -> f64 {
+    let ratio = q_n.abs() / (mu * c.normal_force_n);
+    if ratio >= 1.0 || !ratio.is_finite() {
+        0.0
+    } else {
+        c.tangential_stiffness_n_per_m * (1.0 - ratio).cbrt()
+    }
+}
+
+/// Bending compliance of a round shaft of diameter `d_m`, free length `h_m` (cantilever from
+/// the hub, tip load): h^3 / (3 E I) + h / (kappa G A), kappa = 6 (1 + nu) / (7 + 6 nu)
+/// (Cowper 1966, solid circle), m/N.
+pub fn shaft_compliance(d_m: f64, h_m: f64, mat: &Elastic) -> f64 {
+    let i = std::f64::consts::PI * d_m.powi(4) / 64.0;
+    let a = std::f64::consts::PI * d_m * d_m / 4.0;
+    let kappa = 6.0 * (1.0 + mat.poisson) / (7.0 + 6.0 * mat.poisson);
+    h_m.powi(3) / (3.0 * mat.youngs_modulus_pa * i) + h_m / (kappa * mat.shear_modulus_pa() * a)
+}
+
+/// The series chain at the contact point, compliances in m/N.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LateralChain {
+    /// Spring lateral translation alone, C[0][0].
+    pub spring_lateral_m_per_n: f64,
+    /// Spring rocking through the tip height, h^2 C[4][4].
+    pub spring_rocking_m_per_n: f64,
+    /// Translation-rocking coupling, 2 h C[0][4] (may be negative).
+    pub spring_coupling_m_per_n: f64,
+    pub shaft_bending_m_per_n: f64,
+    pub contact_m_per_n: f64,
+    /// Stiffness at the shaft tip without the contact, N/m.
+    pub tip_lateral_n_per_m: f64,
+    /// Whole chain including the contact, N/m.
+    pub chain_n_per_m: f64,
+    /// Which path dominates the tip compliance: "spring lateral", "spring rocking",
+    /// "shaft bending" or "contact".
+    pub dominant: String,
+}
+
+/// Builds the chain for a tip force along x at height `h_m` above the spring's hub.
+pub fn lateral_chain(
+    spring: &SpringStiffness,
+    h_m: f64,
+    shaft_m_per_n: f64,
+    contact_k_t: f64,
+) -> Option<LateralChain> {
+    let k = nalgebra::Matrix6::from_fn(|i, j| spring.matrix[i][j]);
+    let c = k.try_inverse()?;
+    let lat = c[(0, 0)];
+    let rock = h_m * h_m * c[(4, 4)];
+    let coup = 2.0 * h_m * c[(0, 4)];
+    let contact = if contact_k_t > 0.0 {
+        1.0 / contact_k_t
+    } else {
+        f64::INFINITY
+    };
+    let tip = lat + rock + coup + shaft_m_per_n;
+    let parts = [
+        ("spring lateral", lat),
+        ("spring rocking", rock + coup),
+        ("shaft bending", shaft_m_per_n),
+        ("contact", contact),
+    ];
+    let dominant = parts
+        .iter()
+        .fold(
+            ("", f64::NEG_INFINITY),
+            |b, p| if p.1 > b.1 { *p } else { b },
+        )
+        .0
+        .to_string();
+    Some(LateralChain {
+        spring_lateral_m_per_n: lat,
+        spring_rocking_m_per_n: rock,
+        spring_coupling_m_per_n: coup,
+        shaft_bending_m_per_n: shaft_m_per_n,
+        contact_m_per_n: contact,
+        tip_lateral_n_per_m: 1.0 / tip,
+        chain_n_per_m: 1.0 / (tip + contact),
+        dominant,
+    })
+}
+
+/// The carriage and its new first mode.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct CarriageMode {
+    /// Carriage moment of inertia about the pivot, kg m^2.
+    pub inertia_kg_m2: f64,
+    /// Inertia including the moving part at the contact radius, kg m^2.
+    pub effective_inertia_kg_m2: f64,
+    /// Own pivot stiffness J (2 pi f0)^2, N m/rad.
+    pub pivot_stiffness_nm_per_rad: f64,
+    /// Imparted rotational stiffness r_c^2 k_chain, N m/rad.
+    pub rotational_stiffness_nm_per_rad: f64,
+    /// Own first mode (actuator suspended), Hz.
+    pub f0_hz: f64,
+    /// New first mode (actuator activated), Hz.
+    pub f1_hz: f64,
+    pub zeta1: f64,
+}
+
+/// New first resonance of the carriage.
+#[allow(clippy::too_many_arguments)]
+pub fn carriage_mode(
+    inertia_kg_m2: f64,
+    f0_hz: f64,
+    zeta0: f64,
+    contact_radius_m: f64,
+    chain_n_per_m: f64,
+    moving_mass_kg: f64,
+    loss_factor: f64,
+) -> CarriageMode {
+    let w0 = 2.0 * std::f64::consts::PI * f0_hz;
+    let kp = inertia_kg_m2 * w0 * w0;
+    let kt = contact_radius_m * contact_radius_m * chain_n_per_m;
+    let je = inertia_kg_m2 + moving_mass_kg * contact_radius_m * contact_radius_m;
+    let w1 = ((kp + kt) / je).sqrt();
+    let c0 = 2.0 * zeta0 * (kp * inertia_kg_m2).sqrt();
+    let c = c0 + loss_factor * kt / w1;
+    CarriageMode {
+        inertia_kg_m2,
+        effective_inertia_kg_m2: je,
+        pivot_stiffness_nm_per_rad: kp,
+        rotational_stiffness_nm_per_rad: kt,
+        f0_hz,
+        f1_hz: w1 / (2.0 * std::f64::consts::PI),
+        zeta1: c / (2.0 * ((kp + kt) * je).sqrt()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STEEL: Elastic = Elastic {
+        youngs_modulus_pa: 210e9,
+        poisson: 0.3,
+    };
+
+    #[test]
+    fn hertz_load_approach_law_and_stiffness_are_consistent() {
+        // F = (4/3) E* R^1/2 delta^3/2, and dF/d delta = 2 E* a (by finite difference).
+        let r = 10e-3;
+        let c = hertz(100.0, r, &STEEL, &STEEL);
+        let f_back = 4.0 / 3.0 * c.effective_modulus_pa * r.sqrt() * c.approach_m.powf(1.5);
+        assert!((f_back - 100.0).abs() < 1e-9);
+        let (c1, c2) = (
+            hertz(100.01, r, &STEEL, &STEEL),
+            hertz(99.99, r, &STEEL, &STEEL),
+        );
+        let kn = 0.02 / (c1.approach_m - c2.approach_m);
+        assert!((kn / c.normal_stiffness_n_per_m - 1.0).abs() < 1e-6);
+        // Steel on steel (hand calculation): E* = E / (2 (1 - nu^2)) = 115.38 GPa,
+        // a = (6.5e-12 m^3)^(1/3) = 0.18663 mm, p0 = 300 N / (2 pi a^2) = 1.3709 GPa.
+        assert!((c.effective_modulus_pa - 115.384_615e9).abs() < 1e4);
+        assert!(
+            (c.contact_radius_m - 1.86626e-4).abs() < 1e-9,
+            "{}",
+            c.contact_radius_m
+        );
+        assert!(
+            (c.peak_pressure_pa - 1.37088e9).abs() < 1e5,
+            "{}",
+            c.peak_pressure_pa
+        );
+    }
+
+    #[test]
+    fn mindlin_to_hertz_stiffness_ratio_is_2_1_minus_nu_over_2_minus_nu() {
+        // Identical materials: k_t / k_n = 4 G*/E* = 2 (1 - nu) / (2 - nu) (Johnson eq. 7.42).
+        let c = hertz(1.24, 1e-3, &STEEL, &STEEL);
+        let ratio = c.tangential_stiffness_n_per_m / c.normal_stiffness_n_per_m;
+        assert!((ratio - 2.0 * 0.7 / 1.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn partial_slip_softens_to_zero_at_the_coulomb_limit() {
+        let c = hertz(1.0, 1e-3, &STEEL, &STEEL);
+        assert_eq!(
+            partial_slip_stiffness(&c, 0.5, 0.0),
+            c.tangential_stiffness_n_per_m
+        );
+        let half = partial_slip_stiffness(&c, 0.5, 0.25);
+        assert!((half / c.tangential_stiffness_n_per_m - 0.5f64.cbrt()).abs() < 1e-12);
+        assert_eq!(partial_slip_stiffness(&c, 0.5, 0.5), 0.0);
+    }
+
+    #[test]
+    fn carriage_mode_without_imparted_stiffness_is_its_own_mode() {
+        let m = carriage_mode(6.4e-6, 90.0, 0.5, 17e-3, 0.0, 0.0, 0.0);
+        assert!((m.f1_hz - 90.0).abs() < 1e-9 && (m.zeta1 - 0.5).abs() < 1e-12);
+        // K_theta = J (2 pi f)^2 - K_pivot inverts the formula.
+        let k = 6.4e-6 * (2.0 * std::f64::consts::PI * 930.0f64).powi(2);
+        let kp = 6.4e-6 * (2.0 * std::f64::consts::PI * 90.0f64).powi(2);
+        let chain = (k - kp) / (17e-3f64).powi(2);
+        let m = carriage_mode(6.4e-6, 90.0, 0.5, 17e-3, chain, 0.0, 0.0);
+        assert!((m.f1_hz - 930.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn shaft_compliance_reduces_to_euler_bernoulli_for_slender_shafts() {
+        let al = Elastic {
+            youngs_modulus_pa: 71e9,
+            poisson: 0.33,
+        };
+        let (d, h): (f64, f64) = (1e-3, 50e-3);
+        let eb = h.powi(3) / (3.0 * 71e9 * std::f64::consts::PI * d.powi(4) / 64.0);
+        assert!((shaft_compliance(d, h, &al) / eb - 1.0).abs() < 1e-3);
+    }
+}
