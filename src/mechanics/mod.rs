@@ -9,6 +9,7 @@ pub mod contact;
 pub mod dynamics;
 pub mod frame;
 pub mod interp;
+pub mod moving;
 pub mod ode;
 pub mod spring;
 
