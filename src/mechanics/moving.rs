@@ -110,7 +110,7 @@ pub fn from_geometry(geo: &Geometry, names: &[String]) -> Result<MassProperties,
         jxx0 += rho * (pi * polygon_moment(&poly, 3, 0) + 2.0 * pi * polygon_moment(&poly, 1, 2));
         regions.push((r.name.clone(), r.material.clone(), vol, rho * vol));
     }
-    if !(m > 0.0) {
+    if m.is_nan() || m <= 0.0 {
         return Err(MechanicsError::field(
             "moving",
             "regions",
