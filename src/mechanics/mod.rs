@@ -8,6 +8,7 @@ pub mod analytic;
 pub mod contact;
 pub mod dynamics;
 pub mod frame;
+pub mod input;
 pub mod interp;
 pub mod moving;
 pub mod ode;

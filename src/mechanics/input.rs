@@ -1,0 +1,932 @@
+//! The mechanics sections of a geometry file: `[spring]`, `[moving]`, `[contact]`, `[carriage]`
+//! and `[drive]`. Lengths in the file are in mm (gap and clearance in um, as in the `[gap]`
+//! section), each key says its unit; values are converted to SI here, once.
+//!
+//! Every key has a documented default. Defaults taken from the paper are marked "paper", those
+//! from a standard or a handbook "handbook", and the rest "ASSUMED": each ASSUMED default that is
+//! used is listed in [`MechanicsInput::assumptions`] (and so in every report). Unknown keys are
+//! errors (typos must not silently fall back to a default).
+//!
+//! | section.key | default | origin |
+//! |---|---|---|
+//! | spring.kind | "cross" (or "polyline" with `[[spring.arm]]` tables) | paper (cross-shaped) |
+//! | spring.arms | 4 | paper (cross) |
+//! | spring.hub_radius_mm | 1.5 | ASSUMED |
+//! | spring.ring_radius_mm | 6.5 (inner radius of the clamped ring) | ASSUMED |
+//! | spring.arm_width_mm | 1.5 | ASSUMED |
+//! | spring.thickness_mm | 0.1 | ASSUMED |
+//! | spring.material | "C5191P-H" | paper |
+//! | spring.youngs_modulus_gpa, poisson, proof_strength_mpa, fatigue_strength_mpa, density_kg_m3 | from the material library | handbook (proxies, see materials) |
+//! | spring.tensile_strength_mpa | 590 | handbook (JIS H3110 minimum) |
+//! | spring.elements_per_segment | 6 | numerical |
+//! | spring.shear_deformation | true | numerical (Timoshenko) |
+//! | spring.axial_stiffness_n_per_m | none: the frame model's k_z | override, e.g. the paper's 5000 |
+//! | `[[spring.arm]]` points_mm = [[x, y], ...], width_mm, thickness_mm | hub to ring | polyline arms |
+//! | moving.mass_g | none: from the geometry's moving regions | explicit path |
+//! | moving.regions | [] = all moving regions | geometry |
+//! | moving.extra_mass_g | 0 | ASSUMED (spring hub, glue) |
+//! | moving.shaft_diameter_mm | 2 x the `shaft` region's outer radius, else 2.0 | geometry / ASSUMED |
+//! | moving.tip_height_mm | 3.6 (spring plane to the contact end) | ASSUMED |
+//! | moving.shaft_youngs_modulus_gpa, shaft_poisson | 71, 0.33 | handbook (aluminium) |
+//! | moving.damping_ratio | 0.02 | ASSUMED |
+//! | contact.gap_um | the geometry's nominal gap, else 62.4 | paper (measured) |
+//! | contact.clearance_um | 50 | paper |
+//! | contact.tip_radius_mm | 2.0 (crowned tip) | ASSUMED |
+//! | contact.friction_coefficient | 0.3 | ASSUMED (Al-Al clean 1.05-1.35, Al-steel 0.61; films lower it) |
+//! | contact.tip_youngs_modulus_gpa, tip_poisson | 71, 0.33 | handbook (aluminium shaft) |
+//! | contact.carriage_youngs_modulus_gpa, carriage_poisson | 71, 0.33 | ASSUMED (aluminium carriage) |
+//! | contact.radius_from_pivot_mm | 17 | paper |
+//! | contact.eq10_reading | "remaining-gap" | ASSUMED reading of Eq. 10 |
+//! | contact.airflow_amplitude_nm | 50 (carriage vibration at the contact point) | ASSUMED |
+//! | contact.loss_factor | 0.02 (hysteretic loss of the new support path) | ASSUMED |
+//! | carriage.inertia_kg_m2 | 6.4e-6 | ASSUMED (textbook 3.5-inch carriage; the paper gives no J) |
+//! | carriage.equivalent_mass_kg + head_radius_mm | alternative: J = m r^2 | benchmark (1e-3 kg) |
+//! | carriage.own_mode_hz | 90 | paper (Table 1, benchmark plant) |
+//! | carriage.own_damping_ratio | 0.5 | paper (Table 1) |
+//! | drive.supply_voltage_v | 5 | paper |
+//! | drive.coil_resistance_ohm | the geometry's coil resistance, else from its wire | geometry |
+//! | drive.turns | the geometry's coil turns, else 252 | paper |
+//! | drive.operating_current_a | 0.145 (sets the series resistance V/I - R_coil) | paper |
+//! | drive.series_resistance_ohm | alternative to operating_current_a | - |
+//! | drive.contact_current_a | 0.15 (current of the contact-force estimate) | paper |
+//! | drive.sine_frequency_hz | 50 | paper (Fig. 12) |
+//! | drive.sine_amplitude_a | 0.5 x the static pull-in current | ASSUMED |
+//! | drive.hold_ms | 8 electrical time constants after contact | numerical |
+
+use serde::{Deserialize, Serialize};
+use toml::{Table, Value};
+
+use super::contact::Elastic;
+use super::spring::{Arm, Spring, SpringMaterial};
+use super::MechanicsError;
+use crate::geometry::Geometry;
+
+/// Copper resistivity at 20 C, ohm m (IACS).
+pub const COPPER_RESISTIVITY_OHM_M: f64 = 1.7241e-8;
+
+/// How to read the paper's Eq. 10, F = K(z) (N I)^2 / (2 mu0) - k z, where z is used both
+/// for the gap (in K) and for the spring deflection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Eq10Reading {
+    /// Physically consistent: K at the remaining gap g0 - c, spring force at the travelled
+    /// clearance c (default).
+    RemainingGap,
+    /// Literal, z = the remaining gap g0 - c in both terms.
+    LiteralRemainingGap,
+    /// Literal, z = the rest gap g0 in both terms (the plate not yet moved).
+    LiteralRestGap,
+}
+
+/// Moving-part inputs (SI).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MovingInput {
+    pub mass_kg: f64,
+    /// "explicit" or the list of geometry regions.
+    pub mass_source: String,
+    /// Diametral moment of inertia about the centre of mass, kg m^2 (when known).
+    pub diametral_inertia_kg_m2: Option<f64>,
+    pub shaft_diameter_m: f64,
+    /// Height of the contact end above the spring plane, m.
+    pub tip_height_m: f64,
+    pub shaft: Elastic,
+    pub damping_ratio: f64,
+}
+
+/// Contact inputs (SI).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ContactInput {
+    /// Rest gap between stator and plate, m.
+    pub gap_m: f64,
+    /// Travel to the carriage, m.
+    pub clearance_m: f64,
+    pub tip_radius_m: f64,
+    pub friction_coefficient: f64,
+    pub tip: Elastic,
+    pub carriage_surface: Elastic,
+    /// Contact point's distance from the carriage pivot, m.
+    pub radius_from_pivot_m: f64,
+    pub eq10_reading: Eq10Reading,
+    /// Expected carriage vibration amplitude at the contact point, m.
+    pub airflow_amplitude_m: f64,
+    pub loss_factor: f64,
+}
+
+/// Carriage inputs (SI).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CarriageInput {
+    pub inertia_kg_m2: f64,
+    pub own_mode_hz: f64,
+    pub own_damping_ratio: f64,
+}
+
+/// Drive inputs (SI).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DriveInput {
+    pub supply_voltage_v: f64,
+    pub coil_resistance_ohm: f64,
+    pub series_resistance_ohm: f64,
+    pub turns: f64,
+    pub contact_current_a: f64,
+    pub sine_frequency_hz: f64,
+    /// `None`: half the static pull-in current.
+    pub sine_amplitude_a: Option<f64>,
+    pub hold_s: Option<f64>,
+}
+
+impl DriveInput {
+    pub fn total_resistance_ohm(&self) -> f64 {
+        self.coil_resistance_ohm + self.series_resistance_ohm
+    }
+}
+
+/// Everything the mechanics stage reads from a file, in SI units.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MechanicsInput {
+    pub source: String,
+    pub spring: Spring,
+    /// Override of the out-of-plane stiffness used by dynamics and contact, N/m.
+    pub axial_stiffness_override_n_per_m: Option<f64>,
+    pub moving: MovingInput,
+    pub contact: ContactInput,
+    pub carriage: CarriageInput,
+    pub drive: DriveInput,
+    /// Every ASSUMED default that was used: "section.key = value (why)".
+    pub assumptions: Vec<String>,
+}
+
+/// Reader of one section with unit-aware defaults and field-naming errors.
+struct Sec<'a> {
+    file: &'a str,
+    name: &'a str,
+    t: Option<&'a Table>,
+    known: Vec<&'static str>,
+}
+
+enum Origin {
+    Paper,
+    Handbook,
+    Assumed(&'static str),
+    Other,
+}
+
+impl<'a> Sec<'a> {
+    fn new(file: &'a str, raw: &'a Table, name: &'a str) -> Result<Self, MechanicsError> {
+        let t = match raw.get(name) {
+            None => None,
+            Some(Value::Table(t)) => Some(t),
+            Some(_) => {
+                return Err(MechanicsError::Input {
+                    file: file.into(),
+                    section: name.into(),
+                    field: name.into(),
+                    problem: "must be a table".into(),
+                })
+            }
+        };
+        Ok(Sec {
+            file,
+            name,
+            t,
+            known: vec![],
+        })
+    }
+
+    fn err(&self, field: &str, problem: String) -> MechanicsError {
+        MechanicsError::Input {
+            file: self.file.into(),
+            section: self.name.into(),
+            field: field.into(),
+            problem,
+        }
+    }
+
+    fn get(&mut self, key: &'static str) -> Option<&'a Value> {
+        self.known.push(key);
+        self.t.and_then(|t| t.get(key))
+    }
+
+    fn opt(&mut self, key: &'static str) -> Result<Option<f64>, MechanicsError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Float(f)) if f.is_finite() => Ok(Some(*f)),
+            Some(Value::Integer(i)) => Ok(Some(*i as f64)),
+            Some(v) => Err(self.err(key, format!("must be a finite number, got {v}"))),
+        }
+    }
+
+    /// A number with a default; records ASSUMED defaults.
+    fn num(
+        &mut self,
+        key: &'static str,
+        default: f64,
+        origin: Origin,
+        notes: &mut Vec<String>,
+    ) -> Result<f64, MechanicsError> {
+        Ok(match self.opt(key)? {
+            Some(v) => v,
+            None => {
+                if let Origin::Assumed(why) = origin {
+                    notes.push(format!("{}.{key} = {default} (assumed: {why})", self.name));
+                }
+                default
+            }
+        })
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be positive, got {v}")))
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be >= 0, got {v}")))
+        }
+    }
+
+    fn poisson(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
+        if v > -1.0 && v < 0.5 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                key,
+                format!("Poisson's ratio must lie in (-1, 0.5), got {v}"),
+            ))
+        }
+    }
+
+    fn string(&mut self, key: &'static str) -> Result<Option<&'a str>, MechanicsError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(v) => Err(self.err(key, format!("must be a string, got {v}"))),
+        }
+    }
+
+    fn boolean(&mut self, key: &'static str, default: bool) -> Result<bool, MechanicsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(Value::Boolean(b)) => Ok(*b),
+            Some(v) => Err(self.err(key, format!("must be true or false, got {v}"))),
+        }
+    }
+
+    /// Rejects keys this reader did not ask for.
+    fn finish(&self) -> Result<(), MechanicsError> {
+        if let Some(t) = self.t {
+            if let Some(k) = t.keys().find(|k| !self.known.contains(&k.as_str())) {
+                return Err(self.err(
+                    k,
+                    format!("unknown key; known keys: {}", self.known.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn elastic(
+    s: &mut Sec,
+    e_key: &'static str,
+    nu_key: &'static str,
+    e_gpa: f64,
+    nu: f64,
+    origin: fn() -> Origin,
+    notes: &mut Vec<String>,
+) -> Result<Elastic, MechanicsError> {
+    let e = s.num(e_key, e_gpa, origin(), notes)?;
+    let n = s.num(nu_key, nu, origin(), notes)?;
+    Ok(Elastic {
+        youngs_modulus_pa: s.positive(e_key, e)? * 1e9,
+        poisson: s.poisson(nu_key, n)?,
+    })
+}
+
+impl MechanicsInput {
+    /// Parses the mechanics sections from a whole document; no geometry: mass and coil data
+    /// must then be explicit (or the defaults are used).
+    pub fn from_table(raw: &Table, source_name: &str) -> Result<Self, MechanicsError> {
+        Self::parse(raw, source_name, None)
+    }
+
+    /// Parses the sections of a validated geometry, taking the moving mass from its moving
+    /// regions, the coil from its coil region and materials from its library.
+    pub fn from_geometry(geo: &Geometry) -> Result<Self, MechanicsError> {
+        Self::parse(&geo.raw, &geo.source, Some(geo))
+    }
+
+    fn parse(raw: &Table, file: &str, geo: Option<&Geometry>) -> Result<Self, MechanicsError> {
+        let mut notes = Vec::new();
+        let (spring, k_override) = parse_spring(raw, file, geo, &mut notes)?;
+        let moving = parse_moving(raw, file, geo, &mut notes)?;
+        let contact = parse_contact(raw, file, geo, &mut notes)?;
+        let carriage = parse_carriage(raw, file, &mut notes)?;
+        let drive = parse_drive(raw, file, geo, &mut notes)?;
+        Ok(MechanicsInput {
+            source: file.into(),
+            spring,
+            axial_stiffness_override_n_per_m: k_override,
+            moving,
+            contact,
+            carriage,
+            drive,
+            assumptions: notes,
+        })
+    }
+}
+
+fn parse_spring(
+    raw: &Table,
+    file: &str,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<(Spring, Option<f64>), MechanicsError> {
+    let mut s = Sec::new(file, raw, "spring")?;
+    let kind = s.string("kind")?.unwrap_or("cross");
+    let mat_name = s.string("material")?.unwrap_or("C5191P-H").to_string();
+    let mut mat = SpringMaterial::c5191p_h();
+    mat.name = mat_name.clone();
+    if let Some(m) = geo.and_then(|g| g.materials.get(&mat_name).ok()) {
+        mat.youngs_modulus_pa = m.youngs_modulus;
+        mat.poisson = m.poisson;
+        mat.proof_strength_pa = m.yield_strength;
+        mat.fatigue_strength_pa = m.fatigue_strength;
+        mat.density_kg_m3 = m.density;
+    } else if mat_name != "C5191P-H" && geo.is_some() {
+        return Err(s.err("material", format!("unknown material {mat_name:?}")));
+    }
+    let e = s.num(
+        "youngs_modulus_gpa",
+        mat.youngs_modulus_pa * 1e-9,
+        Origin::Handbook,
+        notes,
+    )?;
+    mat.youngs_modulus_pa = s.positive("youngs_modulus_gpa", e)? * 1e9;
+    let nu = s.num("poisson", mat.poisson, Origin::Handbook, notes)?;
+    mat.poisson = s.poisson("poisson", nu)?;
+    for (key, slot) in [
+        ("proof_strength_mpa", &mut mat.proof_strength_pa),
+        ("fatigue_strength_mpa", &mut mat.fatigue_strength_pa),
+        ("tensile_strength_mpa", &mut mat.tensile_strength_pa),
+    ] {
+        let v = s.num(key, *slot * 1e-6, Origin::Handbook, notes)?;
+        *slot = s.positive(key, v)? * 1e6;
+    }
+    let rho = s.num("density_kg_m3", mat.density_kg_m3, Origin::Handbook, notes)?;
+    mat.density_kg_m3 = s.non_negative("density_kg_m3", rho)?;
+    let rh = s.num(
+        "hub_radius_mm",
+        1.5,
+        Origin::Assumed("no spring drawing in the paper"),
+        notes,
+    )?;
+    let ro = s.num(
+        "ring_radius_mm",
+        6.5,
+        Origin::Assumed("inside the 15 mm outer diameter"),
+        notes,
+    )?;
+    let w = s.num(
+        "arm_width_mm",
+        1.5,
+        Origin::Assumed("round value; not fitted to k"),
+        notes,
+    )?;
+    let t = s.num(
+        "thickness_mm",
+        0.1,
+        Origin::Assumed("typical spring sheet"),
+        notes,
+    )?;
+    let (rh, ro) = (
+        s.positive("hub_radius_mm", rh)? * 1e-3,
+        s.positive("ring_radius_mm", ro)? * 1e-3,
+    );
+    let (w, t) = (
+        s.positive("arm_width_mm", w)? * 1e-3,
+        s.positive("thickness_mm", t)? * 1e-3,
+    );
+    let n_arms = s.num("arms", 4.0, Origin::Paper, notes)?;
+    let ne = s.num("elements_per_segment", 6.0, Origin::Other, notes)?;
+    let shear = s.boolean("shear_deformation", true)?;
+    let k_override = match s.opt("axial_stiffness_n_per_m")? {
+        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
+        None => None,
+    };
+    if ne < 1.0 || ne.fract() != 0.0 {
+        return Err(s.err(
+            "elements_per_segment",
+            format!("must be a positive integer, got {ne}"),
+        ));
+    }
+    let mut spring = match kind {
+        "cross" => {
+            if n_arms < 2.0 || n_arms.fract() != 0.0 {
+                return Err(s.err("arms", format!("must be an integer >= 2, got {n_arms}")));
+            }
+            if ro <= rh {
+                return Err(s.err(
+                    "ring_radius_mm",
+                    format!("must exceed hub_radius_mm ({} mm)", rh * 1e3),
+                ));
+            }
+            Spring::cross(n_arms as usize, rh, ro, w, t, mat)
+        }
+        "polyline" => {
+            let arms = match s.get("arm") {
+                Some(Value::Array(a)) => a,
+                _ => {
+                    return Err(s.err(
+                        "arm",
+                        "kind = \"polyline\" needs [[spring.arm]] tables".into(),
+                    ))
+                }
+            };
+            let mut out = Vec::new();
+            for (i, a) in arms.iter().enumerate() {
+                out.push(parse_arm(&s, i, a, w, t)?);
+            }
+            Spring {
+                arms: out,
+                material: mat,
+                elements_per_segment: 6,
+                shear_deformation: true,
+            }
+        }
+        other => {
+            return Err(s.err(
+                "kind",
+                format!("must be \"cross\" or \"polyline\", got {other:?}"),
+            ))
+        }
+    };
+    spring.elements_per_segment = ne as usize;
+    spring.shear_deformation = shear;
+    s.finish()?;
+    spring.validate().map_err(|e| e.in_file(file))?;
+    Ok((spring, k_override))
+}
+
+fn parse_arm(s: &Sec, i: usize, v: &Value, w: f64, t: f64) -> Result<Arm, MechanicsError> {
+    let field = |k: &str| format!("arm[{i}].{k}");
+    let tab = v
+        .as_table()
+        .ok_or_else(|| s.err(&field(""), "must be a table".into()))?;
+    let num = |k: &str, d: f64| -> Result<f64, MechanicsError> {
+        match tab.get(k) {
+            None => Ok(d),
+            Some(Value::Float(f)) if *f > 0.0 && f.is_finite() => Ok(f * 1e-3),
+            Some(Value::Integer(n)) if *n > 0 => Ok(*n as f64 * 1e-3),
+            Some(x) => Err(s.err(&field(k), format!("must be a positive number, got {x}"))),
+        }
+    };
+    if let Some(k) = tab
+        .keys()
+        .find(|k| !["points_mm", "width_mm", "thickness_mm"].contains(&k.as_str()))
+    {
+        return Err(s.err(
+            &field(k),
+            "unknown key; known: points_mm, width_mm, thickness_mm".into(),
+        ));
+    }
+    let pts = tab
+        .get("points_mm")
+        .and_then(|p| p.as_array())
+        .ok_or_else(|| s.err(&field("points_mm"), "needs [[x, y], ...] in mm".into()))?;
+    let mut points_m = Vec::new();
+    for p in pts {
+        let xy: Option<Vec<f64>> = p.as_array().map(|a| {
+            a.iter()
+                .filter_map(|c| c.as_float().or_else(|| c.as_integer().map(|n| n as f64)))
+                .collect()
+        });
+        match xy {
+            Some(v) if v.len() == 2 && v.iter().all(|c| c.is_finite()) => {
+                points_m.push([v[0] * 1e-3, v[1] * 1e-3])
+            }
+            _ => return Err(s.err(&field("points_mm"), format!("bad point {p}"))),
+        }
+    }
+    Ok(Arm {
+        points_m,
+        width_m: num("width_mm", w)?,
+        thickness_m: num("thickness_mm", t)?,
+    })
+}
+
+fn parse_moving(
+    raw: &Table,
+    file: &str,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<MovingInput, MechanicsError> {
+    let mut s = Sec::new(file, raw, "moving")?;
+    let names: Vec<String> = match s.get("regions") {
+        None => vec![],
+        Some(Value::Array(a)) => a
+            .iter()
+            .map(|v| {
+                v.as_str()
+                    .map(String::from)
+                    .ok_or_else(|| s.err("regions", "names must be strings".into()))
+            })
+            .collect::<Result<_, _>>()?,
+        Some(v) => return Err(s.err("regions", format!("must be a list of names, got {v}"))),
+    };
+    let extra = s.num(
+        "extra_mass_g",
+        0.0,
+        Origin::Assumed("spring hub and glue neglected"),
+        notes,
+    )?;
+    let extra = s.non_negative("extra_mass_g", extra)? * 1e-3;
+    let (mass, source, jxx) = match (s.opt("mass_g")?, geo) {
+        (Some(m), _) => (
+            s.positive("mass_g", m)? * 1e-3,
+            "explicit".to_string(),
+            None,
+        ),
+        (None, Some(g)) => {
+            let mp = super::moving::from_geometry(g, &names)?;
+            let list: Vec<&str> = mp.regions.iter().map(|r| r.0.as_str()).collect();
+            (
+                mp.mass_kg,
+                format!("geometry regions: {}", list.join(", ")),
+                Some(mp.diametral_inertia_kg_m2),
+            )
+        }
+        (None, None) => return Err(s.err("mass_g", "needed when no geometry is given".into())),
+    };
+    let jxx = match s.opt("diametral_inertia_kg_mm2")? {
+        Some(j) => Some(s.positive("diametral_inertia_kg_mm2", j)? * 1e-6),
+        None => jxx,
+    };
+    let shaft_r = geo.and_then(|g| g.region("shaft")).map(|r| {
+        r.shape
+            .polygon_at(0.0)
+            .iter()
+            .map(|p| p[0])
+            .fold(0.0, f64::max)
+    });
+    let d_default = shaft_r.map(|r| 2e3 * r);
+    let d = match (s.opt("shaft_diameter_mm")?, d_default) {
+        (Some(d), _) => d,
+        (None, Some(d)) => d,
+        (None, None) => {
+            notes.push("moving.shaft_diameter_mm = 2.0 (assumed: no shaft region)".into());
+            2.0
+        }
+    };
+    let h = s.num(
+        "tip_height_mm",
+        3.6,
+        Origin::Assumed("spring plane to contact end, not in the paper"),
+        notes,
+    )?;
+    let shaft = elastic(
+        &mut s,
+        "shaft_youngs_modulus_gpa",
+        "shaft_poisson",
+        71.0,
+        0.33,
+        || Origin::Handbook,
+        notes,
+    )?;
+    let zeta = s.num(
+        "damping_ratio",
+        0.02,
+        Origin::Assumed("not measured in the paper"),
+        notes,
+    )?;
+    let out = MovingInput {
+        mass_kg: mass + extra,
+        mass_source: source,
+        diametral_inertia_kg_m2: jxx,
+        shaft_diameter_m: s.positive("shaft_diameter_mm", d)? * 1e-3,
+        tip_height_m: s.positive("tip_height_mm", h)? * 1e-3,
+        shaft,
+        damping_ratio: s.non_negative("damping_ratio", zeta)?,
+    };
+    s.finish()?;
+    Ok(out)
+}
+
+fn parse_contact(
+    raw: &Table,
+    file: &str,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<ContactInput, MechanicsError> {
+    let mut s = Sec::new(file, raw, "contact")?;
+    let g_default = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6);
+    let gap = s.num("gap_um", g_default, Origin::Paper, notes)?;
+    let gap = s.positive("gap_um", gap)? * 1e-6;
+    let c = s.num("clearance_um", 50.0, Origin::Paper, notes)?;
+    let c = s.positive("clearance_um", c)? * 1e-6;
+    if c >= gap {
+        return Err(s.err(
+            "clearance_um",
+            format!(
+                "clearance {} um must be smaller than the gap {} um",
+                c * 1e6,
+                gap * 1e6
+            ),
+        ));
+    }
+    let r = s.num(
+        "tip_radius_mm",
+        2.0,
+        Origin::Assumed("crowned shaft tip; the paper says 'top surface'"),
+        notes,
+    )?;
+    let mu = s.num(
+        "friction_coefficient",
+        0.3,
+        Origin::Assumed("Al on Al with surface films"),
+        notes,
+    )?;
+    if mu.is_nan() || mu <= 0.0 {
+        return Err(s.err("friction_coefficient", format!("mu must be > 0, got {mu}")));
+    }
+    let tip = elastic(
+        &mut s,
+        "tip_youngs_modulus_gpa",
+        "tip_poisson",
+        71.0,
+        0.33,
+        || Origin::Handbook,
+        notes,
+    )?;
+    let car = elastic(
+        &mut s,
+        "carriage_youngs_modulus_gpa",
+        "carriage_poisson",
+        71.0,
+        0.33,
+        || Origin::Assumed("aluminium carriage"),
+        notes,
+    )?;
+    let rc = s.num("radius_from_pivot_mm", 17.0, Origin::Paper, notes)?;
+    let reading = match s.string("eq10_reading")? {
+        None => {
+            notes.push("contact.eq10_reading = \"remaining-gap\" (assumed: K(z) at the remaining gap, spring force k x clearance)".into());
+            Eq10Reading::RemainingGap
+        }
+        Some("remaining-gap") => Eq10Reading::RemainingGap,
+        Some("literal-remaining-gap") => Eq10Reading::LiteralRemainingGap,
+        Some("literal-rest-gap") => Eq10Reading::LiteralRestGap,
+        Some(o) => {
+            return Err(s.err(
+                "eq10_reading",
+                format!(
+                    "must be remaining-gap, literal-remaining-gap or literal-rest-gap, got {o:?}"
+                ),
+            ))
+        }
+    };
+    let amp = s.num(
+        "airflow_amplitude_nm",
+        50.0,
+        Origin::Assumed("not given by the paper"),
+        notes,
+    )?;
+    let eta = s.num("loss_factor", 0.02, Origin::Assumed("not measured"), notes)?;
+    let out = ContactInput {
+        gap_m: gap,
+        clearance_m: c,
+        tip_radius_m: s.positive("tip_radius_mm", r)? * 1e-3,
+        friction_coefficient: mu,
+        tip,
+        carriage_surface: car,
+        radius_from_pivot_m: s.positive("radius_from_pivot_mm", rc)? * 1e-3,
+        eq10_reading: reading,
+        airflow_amplitude_m: s.positive("airflow_amplitude_nm", amp)? * 1e-9,
+        loss_factor: s.non_negative("loss_factor", eta)?,
+    };
+    s.finish()?;
+    Ok(out)
+}
+
+fn parse_carriage(
+    raw: &Table,
+    file: &str,
+    notes: &mut Vec<String>,
+) -> Result<CarriageInput, MechanicsError> {
+    let mut s = Sec::new(file, raw, "carriage")?;
+    let j = match (
+        s.opt("inertia_kg_m2")?,
+        s.opt("equivalent_mass_kg")?,
+        s.opt("head_radius_mm")?,
+    ) {
+        (Some(j), None, None) => s.positive("inertia_kg_m2", j)?,
+        (None, Some(m), Some(r)) => {
+            s.positive("equivalent_mass_kg", m)? * (s.positive("head_radius_mm", r)? * 1e-3).powi(2)
+        }
+        (None, None, None) => {
+            notes.push("carriage.inertia_kg_m2 = 6.4e-6 (assumed: textbook 3.5-inch carriage; the paper gives no J)".into());
+            6.4e-6
+        }
+        _ => {
+            return Err(s.err(
+                "inertia_kg_m2",
+                "give either inertia_kg_m2 or both equivalent_mass_kg and head_radius_mm".into(),
+            ))
+        }
+    };
+    let f0 = s.num("own_mode_hz", 90.0, Origin::Paper, notes)?;
+    let z0 = s.num("own_damping_ratio", 0.5, Origin::Paper, notes)?;
+    let out = CarriageInput {
+        inertia_kg_m2: j,
+        own_mode_hz: s.positive("own_mode_hz", f0)?,
+        own_damping_ratio: s.non_negative("own_damping_ratio", z0)?,
+    };
+    s.finish()?;
+    Ok(out)
+}
+
+fn parse_drive(
+    raw: &Table,
+    file: &str,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<DriveInput, MechanicsError> {
+    let mut s = Sec::new(file, raw, "drive")?;
+    let v = s.num("supply_voltage_v", 5.0, Origin::Paper, notes)?;
+    let v = s.positive("supply_voltage_v", v)?;
+    let coil = geo.and_then(|g| g.coils().next());
+    let turns_default = coil
+        .and_then(|c| c.coil.as_ref())
+        .map_or(252.0, |c| c.turns);
+    let turns = s.num("turns", turns_default, Origin::Paper, notes)?;
+    let r_geo = coil.and_then(|reg| {
+        let c = reg.coil.as_ref()?;
+        if let Some(r) = c.resistance_ohm {
+            return Some(r);
+        }
+        let d = c.wire_diameter_m?;
+        let poly = reg.shape.polygon_at(0.0);
+        let r_mean = 0.5
+            * (poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min)
+                + poly.iter().map(|p| p[0]).fold(0.0, f64::max));
+        let len = c.turns * 2.0 * std::f64::consts::PI * r_mean;
+        Some(COPPER_RESISTIVITY_OHM_M * len / (std::f64::consts::PI * d * d / 4.0))
+    });
+    let r_coil = match (s.opt("coil_resistance_ohm")?, r_geo) {
+        (Some(r), _) | (None, Some(r)) => r,
+        (None, None) => {
+            return Err(s.err(
+                "coil_resistance_ohm",
+                "needed when the geometry has no coil resistance or wire".into(),
+            ))
+        }
+    };
+    let r_coil = s.positive("coil_resistance_ohm", r_coil)?;
+    let series = match (
+        s.opt("series_resistance_ohm")?,
+        s.opt("operating_current_a")?,
+    ) {
+        (Some(_), Some(_)) => {
+            return Err(s.err(
+                "series_resistance_ohm",
+                "give series_resistance_ohm or operating_current_a, not both".into(),
+            ))
+        }
+        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
+        (None, i) => {
+            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
+            let r = v / i - r_coil;
+            if r < -1e-9 * r_coil {
+                return Err(s.err(
+                    "operating_current_a",
+                    format!(
+                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
+                        v / i
+                    ),
+                ));
+            }
+            r.max(0.0)
+        }
+    };
+    let ic = s.num("contact_current_a", 0.15, Origin::Paper, notes)?;
+    let f = s.num("sine_frequency_hz", 50.0, Origin::Paper, notes)?;
+    let amp = s.opt("sine_amplitude_a")?;
+    if amp.is_none() {
+        notes.push(
+            "drive.sine_amplitude_a = 0.5 x pull-in current (assumed: Fig. 12 gives no amplitude)"
+                .into(),
+        );
+    }
+    let hold = s.opt("hold_ms")?;
+    let out = DriveInput {
+        supply_voltage_v: v,
+        coil_resistance_ohm: r_coil,
+        series_resistance_ohm: series,
+        turns: s.positive("turns", turns)?,
+        contact_current_a: s.positive("contact_current_a", ic)?,
+        sine_frequency_hz: s.positive("sine_frequency_hz", f)?,
+        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
+        hold_s: hold
+            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
+            .transpose()?,
+    };
+    s.finish()?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<MechanicsInput, MechanicsError> {
+        let t: Table = toml::from_str(text).unwrap();
+        MechanicsInput::from_table(&t, "test.toml")
+    }
+
+    const BASE: &str = "[moving]\nmass_g = 1.0\n[drive]\ncoil_resistance_ohm = 33.0\n";
+
+    #[test]
+    fn defaults_are_applied_and_assumptions_listed() {
+        let m = parse(BASE).unwrap();
+        assert!((m.contact.clearance_m - 50e-6).abs() < 1e-18);
+        assert!((m.drive.total_resistance_ohm() - 5.0 / 0.145).abs() < 1e-9);
+        assert!(m
+            .assumptions
+            .iter()
+            .any(|a| a.starts_with("carriage.inertia_kg_m2")));
+        assert!(m
+            .assumptions
+            .iter()
+            .any(|a| a.starts_with("spring.arm_width_mm")));
+        // Paper values are not listed as assumptions.
+        assert!(!m
+            .assumptions
+            .iter()
+            .any(|a| a.starts_with("contact.clearance_um")));
+    }
+
+    #[test]
+    fn bad_values_name_file_section_and_field() {
+        let cases = [
+            (
+                "[spring]\naxial_stiffness_n_per_m = -5000\n",
+                "axial_stiffness_n_per_m",
+            ),
+            (
+                "[moving]\nmass_g = 0.0\n[drive]\ncoil_resistance_ohm = 33.0\n",
+                "mass_g",
+            ),
+            (
+                "[contact]\nfriction_coefficient = 0.0\n",
+                "friction_coefficient",
+            ),
+            ("[contact]\nclearance_um = 70.0\n", "clearance_um"),
+            ("[contact]\ngap_um = nan\n", "gap_um"),
+            ("[spring]\nthickness_mm = -0.1\n", "thickness_mm"),
+            ("[spring]\nthicknes_mm = 0.1\n", "thicknes_mm"),
+            (
+                "[carriage]\ninertia_kg_m2 = 1e-6\nequivalent_mass_kg = 1e-3\n",
+                "inertia_kg_m2",
+            ),
+        ];
+        for (extra, field) in cases {
+            let text = if extra.contains("[moving]") {
+                extra.to_string()
+            } else {
+                format!("{BASE}{extra}")
+            };
+            let e = parse(&text).unwrap_err().to_string();
+            assert!(e.contains("test.toml") && e.contains(field), "{extra}: {e}");
+        }
+    }
+
+    #[test]
+    fn polyline_spring_arms_are_read_in_mm() {
+        let text = format!(
+            "{BASE}[spring]\nkind = \"polyline\"\n[[spring.arm]]\npoints_mm = [[1.5, 0.0], [4.0, 1.0], [6.5, 0.0]]\nwidth_mm = 0.5\n[[spring.arm]]\npoints_mm = [[-1.5, 0.0], [-6.5, 0.0]]\n"
+        );
+        let m = parse(&text).unwrap();
+        assert_eq!(m.spring.arms.len(), 2);
+        assert!((m.spring.arms[0].points_m[1][0] - 4e-3).abs() < 1e-15);
+        assert_eq!(m.spring.arms[0].width_m, 0.5e-3);
+        assert_eq!(m.spring.arms[1].width_m, 1.5e-3);
+    }
+
+    #[test]
+    fn prototype_file_parses_with_geometry_mass() {
+        let geo = Geometry::from_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/geometries/prototype.toml"
+        ))
+        .unwrap();
+        let m = MechanicsInput::from_geometry(&geo).unwrap();
+        assert!(m.moving.mass_source.contains("plate"));
+        assert!(m.moving.mass_kg > 5e-4 && m.moving.mass_kg < 2e-3);
+        assert!((m.contact.gap_m - 62.4e-6).abs() < 1e-12);
+        assert!((m.moving.shaft_diameter_m - 2e-3).abs() < 1e-12);
+    }
+}
