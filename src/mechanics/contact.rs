@@ -77,6 +77,26 @@ pub fn hertz(force_n: f64, tip_radius_m: f64, a: &Elastic, b: &Elastic) -> Hertz
     }
 }
 
+/// A rigid flat circular face of radius `a_m` pressed with `force_n` (full-face contact):
+/// Sneddon's normal stiffness 2 E* a and the no-slip tangential stiffness 8 G* a of the same
+/// form as Mindlin's (Johnson Sect. 2.8 and 7.2); the edge pressure is singular, so
+/// `peak_pressure_pa` holds the mean pressure F / (pi a^2).
+pub fn flat_punch(force_n: f64, a_m: f64, a: &Elastic, b: &Elastic) -> HertzContact {
+    let h = hertz(1.0, 1.0, a, b);
+    let f = force_n.max(0.0);
+    let (e_star, g_star) = (h.effective_modulus_pa, h.effective_shear_modulus_pa);
+    HertzContact {
+        normal_force_n: f,
+        effective_modulus_pa: e_star,
+        effective_shear_modulus_pa: g_star,
+        contact_radius_m: a_m,
+        approach_m: f / (2.0 * e_star * a_m),
+        peak_pressure_pa: f / (std::f64::consts::PI * a_m * a_m),
+        normal_stiffness_n_per_m: 2.0 * e_star * a_m,
+        tangential_stiffness_n_per_m: if f > 0.0 { 8.0 * g_star * a_m } else { 0.0 },
+    }
+}
+
 /// Mindlin partial-slip tangential stiffness at tangential load `q_n` (0 beyond gross slip).
 pub fn partial_slip_stiffness(c: &HertzContact, mu: f64, q_n: f64) -> f64 {
     let ratio = q_n.abs() / (mu * c.normal_force_n);
@@ -87,45 +107,86 @@ pub fn partial_slip_stiffness(c: &HertzContact, mu: f64, q_n: f64) -> f64 {
     }
 }
 
-/// Bending compliance of a round shaft of diameter `d_m`, free length `h_m` (cantilever from
-/// the hub, tip load): h^3 / (3 E I) + h / (kappa G A), kappa = 6 (1 + nu) / (7 + 6 nu)
-/// (Cowper 1966, solid circle), m/N.
-pub fn shaft_compliance(d_m: f64, h_m: f64, mat: &Elastic) -> f64 {
+/// Tip compliance matrix of a round shaft of diameter `d_m`, free length `h_m` (Timoshenko
+/// cantilever from the hub), for tip loads (F_x, M_y) -> (u_x, theta_y):
+/// [[h^3/(3EI) + h/(kappa G A), h^2/(2EI)], [h^2/(2EI), h/(EI)]], kappa = 6 (1 + nu)/(7 + 6 nu)
+/// (Cowper 1966, solid circle).
+pub fn shaft_tip_compliance(d_m: f64, h_m: f64, mat: &Elastic) -> [[f64; 2]; 2] {
     let i = std::f64::consts::PI * d_m.powi(4) / 64.0;
     let a = std::f64::consts::PI * d_m * d_m / 4.0;
     let kappa = 6.0 * (1.0 + mat.poisson) / (7.0 + 6.0 * mat.poisson);
-    h_m.powi(3) / (3.0 * mat.youngs_modulus_pa * i) + h_m / (kappa * mat.shear_modulus_pa() * a)
+    let ei = mat.youngs_modulus_pa * i;
+    [
+        [
+            h_m.powi(3) / (3.0 * ei) + h_m / (kappa * mat.shear_modulus_pa() * a),
+            h_m * h_m / (2.0 * ei),
+        ],
+        [h_m * h_m / (2.0 * ei), h_m / ei],
+    ]
+}
+
+/// Lateral bending compliance of the shaft under a tip force with the tip free to rotate, m/N.
+pub fn shaft_compliance(d_m: f64, h_m: f64, mat: &Elastic) -> f64 {
+    shaft_tip_compliance(d_m, h_m, mat)[0][0]
+}
+
+/// How the carriage holds the shaft tip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TipCondition {
+    /// Point contact (crowned tip): the tip is free to rotate (no moment).
+    Pinned,
+    /// Flat face pressed on the carriage: the tip's rotation is held (a moment is transmitted,
+    /// up to lift-off of the face edge at M = F_n a / 3 for a rigid flat punch).
+    Guided,
 }
 
 /// The series chain at the contact point, compliances in m/N.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LateralChain {
-    /// Spring lateral translation alone, C[0][0].
+    pub tip_condition: TipCondition,
+    /// Spring lateral translation alone, C[0][0] (tip free to rotate).
     pub spring_lateral_m_per_n: f64,
-    /// Spring rocking through the tip height, h^2 C[4][4].
+    /// Spring rocking through the tip height, h^2 C[4][4] (tip free to rotate).
     pub spring_rocking_m_per_n: f64,
     /// Translation-rocking coupling, 2 h C[0][4] (may be negative).
     pub spring_coupling_m_per_n: f64,
+    /// Shaft bending, tip free to rotate.
     pub shaft_bending_m_per_n: f64,
     pub contact_m_per_n: f64,
-    /// Stiffness at the shaft tip without the contact, N/m.
+    /// Tip stiffness without the contact, tip free to rotate, N/m.
+    pub tip_lateral_pinned_n_per_m: f64,
+    /// Tip stiffness without the contact, tip rotation held, N/m.
+    pub tip_lateral_guided_n_per_m: f64,
+    /// Moment at the tip per unit lateral force in the guided case, m (M = ratio x F).
+    pub guided_moment_arm_m: f64,
+    /// Tip stiffness for `tip_condition`, without the contact, N/m.
     pub tip_lateral_n_per_m: f64,
     /// Whole chain including the contact, N/m.
     pub chain_n_per_m: f64,
-    /// Which path dominates the tip compliance: "spring lateral", "spring rocking",
-    /// "shaft bending" or "contact".
+    /// Which path dominates the compliance for `tip_condition`: "spring lateral", "spring
+    /// rocking", "shaft bending" or "contact".
     pub dominant: String,
 }
 
-/// Builds the chain for a tip force along x at height `h_m` above the spring's hub.
+/// Builds the chain for a tip force along x at height `h_m` above the spring's hub
+/// (`shaft` the shaft's tip compliance from [`shaft_tip_compliance`]).
 pub fn lateral_chain(
     spring: &SpringStiffness,
     h_m: f64,
-    shaft_m_per_n: f64,
+    shaft: [[f64; 2]; 2],
     contact_k_t: f64,
+    tip: TipCondition,
 ) -> Option<LateralChain> {
     let k = nalgebra::Matrix6::from_fn(|i, j| spring.matrix[i][j]);
     let c = k.try_inverse()?;
+    // Tip (u, theta) = B Ch B^T (F, M) with B = [[1, h], [0, 1]], Ch the hub's (u_x, theta_y)
+    // compliance block; the shaft's cantilever compliance adds in series.
+    let ch = nalgebra::Matrix2::new(c[(0, 0)], c[(0, 4)], c[(4, 0)], c[(4, 4)]);
+    let b = nalgebra::Matrix2::new(1.0, h_m, 0.0, 1.0);
+    let cs = nalgebra::Matrix2::new(shaft[0][0], shaft[0][1], shaft[1][0], shaft[1][1]);
+    let ct = b * ch * b.transpose() + cs;
+    let pinned = 1.0 / ct[(0, 0)];
+    let guided = 1.0 / (ct[(0, 0)] - ct[(0, 1)] * ct[(1, 0)] / ct[(1, 1)]);
     let lat = c[(0, 0)];
     let rock = h_m * h_m * c[(4, 4)];
     let coup = 2.0 * h_m * c[(0, 4)];
@@ -134,13 +195,23 @@ pub fn lateral_chain(
     } else {
         f64::INFINITY
     };
-    let tip = lat + rock + coup + shaft_m_per_n;
-    let parts = [
-        ("spring lateral", lat),
-        ("spring rocking", rock + coup),
-        ("shaft bending", shaft_m_per_n),
-        ("contact", contact),
-    ];
+    // Breakdown of the chosen condition's compliance. Guided: the shaft bends as a guided
+    // beam (cs00 - cs01^2/cs11) and "spring rocking" is the remainder of the tip compliance.
+    let shaft_g = shaft[0][0] - shaft[0][1] * shaft[1][0] / shaft[1][1];
+    let parts = match tip {
+        TipCondition::Pinned => [
+            ("spring lateral", lat),
+            ("spring rocking", rock + coup),
+            ("shaft bending", shaft[0][0]),
+            ("contact", contact),
+        ],
+        TipCondition::Guided => [
+            ("spring lateral", lat),
+            ("spring rocking", 1.0 / guided - lat - shaft_g),
+            ("shaft bending", shaft_g),
+            ("contact", contact),
+        ],
+    };
     let dominant = parts
         .iter()
         .fold(
@@ -149,14 +220,22 @@ pub fn lateral_chain(
         )
         .0
         .to_string();
+    let tip_k = match tip {
+        TipCondition::Pinned => pinned,
+        TipCondition::Guided => guided,
+    };
     Some(LateralChain {
+        tip_condition: tip,
         spring_lateral_m_per_n: lat,
         spring_rocking_m_per_n: rock,
         spring_coupling_m_per_n: coup,
-        shaft_bending_m_per_n: shaft_m_per_n,
+        shaft_bending_m_per_n: shaft[0][0],
         contact_m_per_n: contact,
-        tip_lateral_n_per_m: 1.0 / tip,
-        chain_n_per_m: 1.0 / (tip + contact),
+        tip_lateral_pinned_n_per_m: pinned,
+        tip_lateral_guided_n_per_m: guided,
+        guided_moment_arm_m: -ct[(1, 0)] / ct[(1, 1)],
+        tip_lateral_n_per_m: tip_k,
+        chain_n_per_m: 1.0 / (1.0 / tip_k + contact),
         dominant,
     })
 }
@@ -275,6 +354,39 @@ mod tests {
         let chain = (k - kp) / (17e-3f64).powi(2);
         let m = carriage_mode(6.4e-6, 90.0, 0.5, 17e-3, chain, 0.0, 0.0);
         assert!((m.f1_hz - 930.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn guided_tip_on_rigid_hub_is_a_guided_cantilever() {
+        // A hub that only translates (rocking infinitely stiff) under a guided shaft: the tip
+        // sees the spring's lateral stiffness in series with 12 E I / h^3 (Euler-Bernoulli
+        // part) plus shear; pinned gives 3 E I / h^3.
+        let mut m = [[0.0; 6]; 6];
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] = if i == 0 { 2e6 } else { 1e12 };
+        }
+        let sp = SpringStiffness {
+            matrix: m,
+            axial_n_per_m: 1e12,
+            lateral_n_per_m: 2e6,
+            rocking_nm_per_rad: 1e12,
+            torsion_nm_per_rad: 1e12,
+        };
+        let al = Elastic {
+            youngs_modulus_pa: 71e9,
+            poisson: 0.33,
+        };
+        let (d, h) = (2e-3, 3.6e-3);
+        let cs = shaft_tip_compliance(d, h, &al);
+        let ch = lateral_chain(&sp, h, cs, f64::INFINITY, TipCondition::Guided).unwrap();
+        let ei = 71e9 * std::f64::consts::PI * d.powi(4) / 64.0;
+        let shear = cs[0][0] - h.powi(3) / (3.0 * ei);
+        let expect = 1.0 / (1.0 / 2e6 + h.powi(3) / (12.0 * ei) + shear);
+        assert!((ch.tip_lateral_guided_n_per_m / expect - 1.0).abs() < 1e-4);
+        // Fixed-guided beam: the held tip carries M = -F h / 2.
+        assert!((ch.guided_moment_arm_m + h / 2.0).abs() < 1e-3 * h);
+        let expect_p = 1.0 / (1.0 / 2e6 + cs[0][0]);
+        assert!((ch.tip_lateral_pinned_n_per_m / expect_p - 1.0).abs() < 1e-4);
     }
 
     #[test]

@@ -31,7 +31,8 @@
 //! | moving.damping_ratio | 0.02 | ASSUMED |
 //! | contact.gap_um | the geometry's nominal gap, else 62.4 | paper (measured) |
 //! | contact.clearance_um | 50 | paper |
-//! | contact.tip_radius_mm | 2.0 (crowned tip) | ASSUMED |
+//! | contact.tip_shape | "flat" (full-face contact of the shaft's end; or "sphere") | paper ("top surface"); full-face contact ASSUMED |
+//! | contact.tip_radius_mm | 2.0 (crowned tip, used with tip_shape = "sphere") | ASSUMED |
 //! | contact.friction_coefficient | 0.3 | ASSUMED (Al-Al clean 1.05-1.35, Al-steel 0.61; films lower it) |
 //! | contact.tip_youngs_modulus_gpa, tip_poisson | 71, 0.33 | handbook (aluminium shaft) |
 //! | contact.carriage_youngs_modulus_gpa, carriage_poisson | 71, 0.33 | ASSUMED (aluminium carriage) |
@@ -77,6 +78,16 @@ pub enum Eq10Reading {
     LiteralRestGap,
 }
 
+/// Shape of the shaft's contact end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TipShape {
+    /// Flat end face of the shaft's diameter, full-face contact; the carriage holds the tip's
+    /// rotation.
+    Flat,
+    /// Crowned (spherical) tip of `tip_radius_m`: Hertz point contact, tip free to rotate.
+    Sphere,
+}
+
 /// Moving-part inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MovingInput {
@@ -99,6 +110,7 @@ pub struct ContactInput {
     pub gap_m: f64,
     /// Travel to the carriage, m.
     pub clearance_m: f64,
+    pub tip_shape: TipShape,
     pub tip_radius_m: f64,
     pub friction_coefficient: f64,
     pub tip: Elastic,
@@ -638,6 +650,20 @@ fn parse_contact(
             ),
         ));
     }
+    let tip_shape = match s.string("tip_shape")? {
+        None => {
+            notes.push("contact.tip_shape = \"flat\" (assumed: full-face contact of the shaft's top surface)".into());
+            TipShape::Flat
+        }
+        Some("flat") => TipShape::Flat,
+        Some("sphere") => TipShape::Sphere,
+        Some(o) => {
+            return Err(s.err(
+                "tip_shape",
+                format!("must be \"flat\" or \"sphere\", got {o:?}"),
+            ))
+        }
+    };
     let r = s.num(
         "tip_radius_mm",
         2.0,
@@ -699,6 +725,7 @@ fn parse_contact(
     let out = ContactInput {
         gap_m: gap,
         clearance_m: c,
+        tip_shape,
         tip_radius_m: s.positive("tip_radius_mm", r)? * 1e-3,
         friction_coefficient: mu,
         tip,

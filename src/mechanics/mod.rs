@@ -7,6 +7,7 @@
 pub mod analytic;
 pub mod contact;
 pub mod dynamics;
+pub mod evaluate;
 pub mod frame;
 pub mod input;
 pub mod interp;
@@ -15,6 +16,9 @@ pub mod ode;
 pub mod spring;
 
 use thiserror::Error;
+
+pub use evaluate::{evaluate, map_grid, MechanicsReport, MechanicsSummary};
+pub use input::MechanicsInput;
 
 /// Typed errors of the mechanics stage.
 #[derive(Debug, Error)]

@@ -1,0 +1,325 @@
+//! The mechanics evaluation: spring, moving part, dynamics and contact from an input and a
+//! magnetic map, into one serialisable [`MechanicsReport`].
+
+use serde::{Deserialize, Serialize};
+
+use super::contact::{self, CarriageMode, HertzContact, LateralChain, TipCondition};
+use super::dynamics::{self, Drive, Plate, SineResponse, Statics, Transient, TransientSettings};
+use super::input::{Eq10Reading, MechanicsInput, TipShape};
+use super::interp::MapInterp;
+use super::spring::{SpringStiffness, SpringStress};
+use super::{MagneticMap, MechanicsError};
+
+/// Contact force by the three readings of Eq. 10, N.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct Eq10Readings {
+    /// F(g0 - c, I) - k c (physically consistent; the default).
+    pub remaining_gap_n: f64,
+    /// F(g0 - c, I) - k (g0 - c): z the remaining gap in both terms.
+    pub literal_remaining_gap_n: f64,
+    /// F(g0, I) - k g0: z the rest gap in both terms.
+    pub literal_rest_gap_n: f64,
+    /// Magnetic force at the remaining gap, N.
+    pub magnetic_at_contact_n: f64,
+    /// Magnetic force at the rest gap, N.
+    pub magnetic_at_rest_n: f64,
+}
+
+/// Friction margin of the activated contact.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct Stick {
+    /// mu F_n, N.
+    pub friction_limit_n: f64,
+    /// Largest carriage amplitude at the contact that sticks: mu F_n / k_chain, m.
+    pub stick_amplitude_m: f64,
+    /// Flat tip only: the tangential force at which the moment carried by the face
+    /// (|moment arm| x F_t) reaches the lift-off limit F_n a / 3, N (`None` for a sphere).
+    pub tilt_limit_n: Option<f64>,
+    /// The smaller of the friction and tilt limits over k_chain, m.
+    pub limiting_amplitude_m: f64,
+    /// Expected air-flow vibration amplitude at the contact (input), m.
+    pub expected_amplitude_m: f64,
+    /// limiting amplitude / expected amplitude (> 1: the contact holds).
+    pub margin: f64,
+}
+
+/// The coil circuit as resolved.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct DriveSummary {
+    pub supply_voltage_v: f64,
+    pub coil_resistance_ohm: f64,
+    pub series_resistance_ohm: f64,
+    pub steady_current_a: f64,
+    /// L = lambda / i at the rest gap and the steady current, H.
+    pub inductance_rest_h: f64,
+}
+
+/// Everything the mechanics stage computes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MechanicsReport {
+    pub source: String,
+    pub spring: SpringStiffness,
+    /// Out-of-plane stiffness used by dynamics and contact (frame model or the override), N/m.
+    pub stiffness_used_n_per_m: f64,
+    pub stiffness_origin: String,
+    /// Stress with the hub at the clearance (operating stroke).
+    pub spring_stress_operating: SpringStress,
+    /// Stress with the hub at the full gap (plate on the stator, worst case).
+    pub spring_stress_full: SpringStress,
+    pub moving_mass_kg: f64,
+    pub mass_source: String,
+    pub chain: LateralChain,
+    pub contact_current_a: f64,
+    pub eq10_reading: Eq10Reading,
+    pub eq10: Eq10Readings,
+    /// Normal force at the contact by the chosen reading, N (<= 0: no contact).
+    pub contact_force_n: f64,
+    pub hertz: HertzContact,
+    pub carriage: CarriageMode,
+    pub stick: Stick,
+    pub drive: DriveSummary,
+    pub statics: Statics,
+    pub transient: Transient,
+    pub sine: SineResponse,
+    pub assumptions: Vec<String>,
+}
+
+/// The keys `stiffact mechanics` prints.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MechanicsSummary {
+    pub spring_axial_n_per_m: f64,
+    pub spring_lateral_n_per_m: f64,
+    pub spring_rocking_nm_per_rad: f64,
+    pub tip_lateral_n_per_m: f64,
+    pub tip_lateral_dominant_path: String,
+    pub contact_current_a: f64,
+    pub contact_force_n: f64,
+    pub contact_tangential_n_per_m: f64,
+    pub rotational_stiffness_nm_per_rad: f64,
+    pub f1_hz: f64,
+    pub zeta1: f64,
+    pub stick_margin: f64,
+    pub operating_time_s: Option<f64>,
+    pub release_time_s: Option<f64>,
+    pub pull_in_current_a: Option<f64>,
+    pub moving_mass_kg: f64,
+    pub spring_safety_factor_fatigue: f64,
+}
+
+impl MechanicsReport {
+    pub fn summary(&self) -> MechanicsSummary {
+        MechanicsSummary {
+            spring_axial_n_per_m: self.spring.axial_n_per_m,
+            spring_lateral_n_per_m: self.spring.lateral_n_per_m,
+            spring_rocking_nm_per_rad: self.spring.rocking_nm_per_rad,
+            tip_lateral_n_per_m: self.chain.tip_lateral_n_per_m,
+            tip_lateral_dominant_path: self.chain.dominant.clone(),
+            contact_current_a: self.contact_current_a,
+            contact_force_n: self.contact_force_n,
+            contact_tangential_n_per_m: self.hertz.tangential_stiffness_n_per_m,
+            rotational_stiffness_nm_per_rad: self.carriage.rotational_stiffness_nm_per_rad,
+            f1_hz: self.carriage.f1_hz,
+            zeta1: self.carriage.zeta1,
+            stick_margin: self.stick.margin,
+            operating_time_s: self.transient.operating_time_s,
+            release_time_s: self.transient.release_time_s,
+            pull_in_current_a: self.statics.pull_in_current_a,
+            moving_mass_kg: self.moving_mass_kg,
+            spring_safety_factor_fatigue: self.spring_stress_full.safety_factor_fatigue,
+        }
+    }
+}
+
+/// The gap x current grid the magnetic map must cover for [`evaluate`]: gaps from the
+/// remaining gap at contact to 10 % above the rest gap (denser at small gaps), currents from 0
+/// to 1.25 x the largest current the evaluation needs (steady drive current, contact current).
+pub fn map_grid(
+    input: &MechanicsInput,
+    current_a: Option<f64>,
+    n_gaps: usize,
+    n_currents: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let g0 = input.contact.gap_m;
+    let gmin = g0 - input.contact.clearance_m;
+    let gmax = 1.1 * g0;
+    let n = n_gaps.max(2);
+    // Geometric spacing: equal ratios between successive gaps.
+    let gaps = (0..n)
+        .map(|k| gmin * (gmax / gmin).powf(k as f64 / (n - 1) as f64))
+        .collect();
+    let imax = 1.25 * required_current_a(input, current_a);
+    (
+        gaps,
+        super::analytic::linspace(0.0, imax, n_currents.max(2)),
+    )
+}
+
+fn required_current_a(input: &MechanicsInput, current_a: Option<f64>) -> f64 {
+    let d = &input.drive;
+    let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
+    i_ss.max(current_a.unwrap_or(d.contact_current_a))
+        .max(d.sine_amplitude_a.unwrap_or(0.0))
+}
+
+/// Runs the whole mechanics evaluation. `current_a` overrides the contact current.
+pub fn evaluate(
+    input: &MechanicsInput,
+    map: &MagneticMap,
+    current_a: Option<f64>,
+) -> Result<MechanicsReport, MechanicsError> {
+    let interp = MapInterp::new(map)?;
+    let c = &input.contact;
+    let (g0, cl) = (c.gap_m, c.clearance_m);
+    let (glo, ghi) = interp.gap_range_m();
+    if glo > (g0 - cl) * (1.0 + 1e-9) || ghi < g0 * (1.0 - 1e-9) {
+        return Err(MechanicsError::Map(format!(
+            "gaps [{glo:e}, {ghi:e}] m do not cover the travel [{:e}, {g0:e}] m",
+            g0 - cl
+        )));
+    }
+    let i_c = current_a.unwrap_or(input.drive.contact_current_a);
+    if !(i_c.is_finite() && i_c > 0.0) {
+        return Err(MechanicsError::Invalid(format!(
+            "contact current must be > 0, got {i_c}"
+        )));
+    }
+    let need = required_current_a(input, Some(i_c));
+    if need > interp.max_current_a() {
+        return Err(MechanicsError::Map(format!(
+            "currents up to {} A do not cover the {need} A needed",
+            interp.max_current_a()
+        )));
+    }
+    let spring = input.spring.stiffness()?;
+    let (k, origin) = match input.axial_stiffness_override_n_per_m {
+        Some(k) => (k, "spring.axial_stiffness_n_per_m (override)".to_string()),
+        None => (spring.axial_n_per_m, "frame model".to_string()),
+    };
+    let stress_op = input.spring.stress_at_stroke(cl)?;
+    let stress_full = input.spring.stress_at_stroke(g0)?;
+    let mv = &input.moving;
+    let plate = Plate {
+        mass_kg: mv.mass_kg,
+        stiffness_n_per_m: k,
+        damping_n_s_per_m: 2.0 * mv.damping_ratio * (k * mv.mass_kg).sqrt(),
+        gap0_m: g0,
+        clearance_m: cl,
+    };
+    let f_contact = interp.force(g0 - cl, i_c)?;
+    let f_rest = interp.force(g0, i_c)?;
+    let eq10 = Eq10Readings {
+        remaining_gap_n: f_contact - k * cl,
+        literal_remaining_gap_n: f_contact - k * (g0 - cl),
+        literal_rest_gap_n: f_rest - k * g0,
+        magnetic_at_contact_n: f_contact,
+        magnetic_at_rest_n: f_rest,
+    };
+    let f_n = match c.eq10_reading {
+        Eq10Reading::RemainingGap => eq10.remaining_gap_n,
+        Eq10Reading::LiteralRemainingGap => eq10.literal_remaining_gap_n,
+        Eq10Reading::LiteralRestGap => eq10.literal_rest_gap_n,
+    };
+    let (hz, tip) = match c.tip_shape {
+        TipShape::Sphere => (
+            contact::hertz(f_n.max(0.0), c.tip_radius_m, &c.tip, &c.carriage_surface),
+            TipCondition::Pinned,
+        ),
+        TipShape::Flat => (
+            contact::flat_punch(
+                f_n.max(0.0),
+                0.5 * mv.shaft_diameter_m,
+                &c.tip,
+                &c.carriage_surface,
+            ),
+            TipCondition::Guided,
+        ),
+    };
+    let shaft = contact::shaft_tip_compliance(mv.shaft_diameter_m, mv.tip_height_m, &mv.shaft);
+    let chain = contact::lateral_chain(
+        &spring,
+        mv.tip_height_m,
+        shaft,
+        hz.tangential_stiffness_n_per_m,
+        tip,
+    )
+    .ok_or_else(|| MechanicsError::Invalid("spring hub stiffness is singular".into()))?;
+    let car = &input.carriage;
+    let mode = contact::carriage_mode(
+        car.inertia_kg_m2,
+        car.own_mode_hz,
+        car.own_damping_ratio,
+        c.radius_from_pivot_m,
+        if f_n > 0.0 { chain.chain_n_per_m } else { 0.0 },
+        if f_n > 0.0 { mv.mass_kg } else { 0.0 },
+        c.loss_factor,
+    );
+    let limit = c.friction_coefficient * f_n.max(0.0);
+    let per_k = |f: f64| {
+        if chain.chain_n_per_m > 0.0 {
+            f / chain.chain_n_per_m
+        } else {
+            0.0
+        }
+    };
+    let tilt = match tip {
+        TipCondition::Guided if chain.guided_moment_arm_m.abs() > 0.0 => {
+            Some(f_n.max(0.0) * hz.contact_radius_m / 3.0 / chain.guided_moment_arm_m.abs())
+        }
+        TipCondition::Guided => Some(f64::INFINITY),
+        TipCondition::Pinned => None,
+    };
+    let x_lim = per_k(limit.min(tilt.unwrap_or(f64::INFINITY)));
+    let stick = Stick {
+        friction_limit_n: limit,
+        stick_amplitude_m: per_k(limit),
+        tilt_limit_n: tilt,
+        limiting_amplitude_m: x_lim,
+        expected_amplitude_m: c.airflow_amplitude_m,
+        margin: x_lim / c.airflow_amplitude_m,
+    };
+    let d = &input.drive;
+    let drive = Drive {
+        supply_voltage_v: d.supply_voltage_v,
+        resistance_ohm: d.total_resistance_ohm(),
+    };
+    let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
+    let statics = dynamics::statics(&interp, &plate)?;
+    let settings = TransientSettings {
+        hold_s: d.hold_s,
+        ..TransientSettings::default()
+    };
+    let transient = dynamics::step_response(&interp, &plate, &drive, &settings)?;
+    let sine_amp = d
+        .sine_amplitude_a
+        .unwrap_or(0.5 * statics.pull_in_current_a.unwrap_or(i_c));
+    let sine = dynamics::sine_response(&interp, &plate, d.sine_frequency_hz, sine_amp, 3)?;
+    Ok(MechanicsReport {
+        source: input.source.clone(),
+        spring,
+        stiffness_used_n_per_m: k,
+        stiffness_origin: origin,
+        spring_stress_operating: stress_op,
+        spring_stress_full: stress_full,
+        moving_mass_kg: mv.mass_kg,
+        mass_source: mv.mass_source.clone(),
+        chain,
+        contact_current_a: i_c,
+        eq10_reading: c.eq10_reading,
+        eq10,
+        contact_force_n: f_n,
+        hertz: hz,
+        carriage: mode,
+        stick,
+        drive: DriveSummary {
+            supply_voltage_v: d.supply_voltage_v,
+            coil_resistance_ohm: d.coil_resistance_ohm,
+            series_resistance_ohm: d.series_resistance_ohm,
+            steady_current_a: i_ss,
+            inductance_rest_h: interp.flux_linkage(g0, i_ss)? / i_ss,
+        },
+        statics,
+        transient,
+        sine,
+        assumptions: input.assumptions.clone(),
+    })
+}
