@@ -74,9 +74,141 @@ fn read_input(path: &std::path::Path) -> crate::error::Result<Vec<u8>> {
     })
 }
 
+/// Reads and validates a geometry file; returns it with the file's bytes (for the hash).
+pub fn load_geometry(
+    path: &std::path::Path,
+) -> crate::error::Result<(crate::geometry::Geometry, Vec<u8>)> {
+    let bytes = read_input(path)?;
+    let text =
+        String::from_utf8(bytes.clone()).map_err(|_| crate::geometry::GeometryError::Invalid {
+            file: path.display().to_string(),
+            field: "(file)".into(),
+            problem: "is not UTF-8 text".into(),
+        })?;
+    let geom = crate::geometry::Geometry::from_str(&text, &path.display().to_string())?;
+    Ok((geom, bytes))
+}
+
+/// A spinner naming the running stage, on a terminal only.
+pub fn stage_progress() -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new_spinner();
+        pb.enable_steady_tick(std::time::Duration::from_millis(120));
+        pb
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
+}
+
+fn default_out(geometry: &std::path::Path, prefix: &str) -> PathBuf {
+    let stem = geometry
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "design".into());
+    PathBuf::from("out").join(format!("{prefix}{stem}"))
+}
+
 pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
-    let _bytes = read_input(&args.geometry)?;
-    Err(crate::Error::NotImplemented("stiffact design"))
+    use crate::design::evaluate::{evaluate, EvalOptions};
+    let (geom, bytes) = load_geometry(&args.geometry)?;
+    let pb = stage_progress();
+    let eval = evaluate(&geom, &bytes, EvalOptions::REPORT, &|stage| {
+        pb.set_message(format!("design: {stage}"))
+    })?;
+    pb.set_message("design: report");
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.geometry, ""));
+    crate::report::design_report::write_report(&eval, &geom, eval.mesh.as_ref(), &out)?;
+    pb.finish_and_clear();
+    if args.json {
+        let text = serde_json::to_string_pretty(&eval).map_err(|e| {
+            crate::report::ReportError::Serialize {
+                what: "report".into(),
+                problem: e.to_string(),
+            }
+        })?;
+        println!("{text}");
+    } else {
+        print!("{}", summary_text(&eval, &out));
+    }
+    Ok(())
+}
+
+/// The one-screen summary printed by `stiffact design`.
+pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path::Path) -> String {
+    let s = &eval.summary;
+    let opt = |v: Option<f64>, scale: f64, d: usize| {
+        v.map(|x| format!("{:.d$}", x * scale))
+            .unwrap_or_else(|| "none".into())
+    };
+    let mut t = String::new();
+    t.push_str(&format!(
+        "stiffact design: {}\n",
+        eval.provenance.input_file
+    ));
+    t.push_str(&format!(
+        "  new first resonance f1      {:10.1} Hz (zeta {:.3})\n",
+        s.f1_hz, s.zeta1
+    ));
+    t.push_str(&format!(
+        "  contact force               {:10.4} N\n",
+        s.contact_force_n
+    ));
+    t.push_str(&format!(
+        "  operating time              {:>10} ms\n",
+        opt(s.operating_time_s, 1e3, 3)
+    ));
+    t.push_str(&format!(
+        "  stick margin                {:10.3}\n",
+        s.stick_margin
+    ));
+    t.push_str(&format!(
+        "  stroke reduction (3 sigma)  {:10.1} %\n",
+        s.stroke_reduction_pct
+    ));
+    t.push_str(&format!(
+        "  NRPE reduction (3 sigma)    {:10.1} %\n",
+        s.nrpe_reduction_pct
+    ));
+    t.push_str(&format!(
+        "  120 Hz current ratio        {:10.1}\n",
+        s.current_120hz_ratio
+    ));
+    t.push_str(&format!(
+        "  DSA margins                 {:>10} dB {:>7} deg\n",
+        opt(s.dsa_gain_margin_db, 1.0, 2),
+        opt(s.dsa_phase_margin_deg, 1.0, 1)
+    ));
+    t.push_str(&format!(
+        "  SAS margins                 {:>10} dB {:>7} deg\n",
+        opt(s.sas_gain_margin_db, 1.0, 2),
+        opt(s.sas_phase_margin_deg, 1.0, 1)
+    ));
+    t.push_str("  requirements:\n");
+    for r in &eval.requirements {
+        t.push_str(&format!(
+            "    {:<30} {:>12.4e} {} {}\n",
+            r.name,
+            r.value,
+            r.unit,
+            if r.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    let total: f64 = eval.timings.iter().map(|x| x.seconds).sum();
+    let profile: Vec<String> = eval
+        .timings
+        .iter()
+        .map(|x| format!("{} {:.2} s", x.stage, x.seconds))
+        .collect();
+    t.push_str(&format!("  time {:.2} s: {}\n", total, profile.join(", ")));
+    t.push_str(&format!(
+        "  report: {}\n",
+        out.join("report.html").display()
+    ));
+    t
 }
 pub fn run_check_force(_args: CheckForceArgs) -> crate::error::Result<()> {
     Err(crate::Error::NotImplemented("stiffact check-force"))

@@ -5,6 +5,7 @@
 //! sweep_gaps_um = [12.4, 25, 40, 62.4, 80, 100]   # magnetic sweep gaps, um (default: 6 gaps over the gap range)
 //! sweep_currents_a = [0.0, 0.05, 0.1, 0.15, 0.2]  # magnetic sweep currents, A (default: 0 to 1.5 x operating current)
 //! element_order = "quadratic"                       # "linear" or "quadratic" (default quadratic)
+//! mesh_scale = 1.0                                  # factor on every mesh size of [mesh] (default 1; > 1 coarsens)
 //! ```
 
 use super::DesignError;
@@ -19,6 +20,8 @@ pub struct DesignConfig {
     /// None: derived from the operating current.
     pub sweep_currents_a: Option<Vec<f64>>,
     pub order: Order,
+    /// Factor on all mesh sizes (1 = as the [mesh] section says).
+    pub mesh_scale: f64,
 }
 
 impl DesignConfig {

@@ -3,6 +3,7 @@
 //! Nothing here draws or writes files: `report` does, from the evaluation only.
 
 pub mod config;
+pub mod evaluate;
 pub mod fit;
 pub mod measured;
 pub mod params;

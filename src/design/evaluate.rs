@@ -1,0 +1,342 @@
+//! One design evaluation: geometry -> mesh -> magnetic sweep -> mechanics -> servo, with the
+//! requirement verdicts, stage timings and provenance, as one serde-serializable
+//! [`Evaluation`]. The stages and what flows between them:
+//!
+//! 1. mesh: the morphable mesh of the geometry at its rest gap (quality reported);
+//! 2. magnetics: a gap x current sweep (`fem::sweep`) over the travel the mechanics needs
+//!    (`mechanics::map_grid`), giving force and flux-linkage maps, K(z) and inductances; one
+//!    more solve at the rest gap and contact current for the field picture;
+//! 3. mechanics: spring, moving part, transient, contact and the new first resonance f1
+//!    (`mechanics::evaluate` on the magnetic map);
+//! 4. servo: the paper's dual-stage loop (Table 1 carriage, f1 = 90 Hz) against the SAS with the
+//!    carriage mode computed in 3 (`servo::evaluate`), and the carriage-vibration model with
+//!    the engaged mode at the computed f1.
+
+use super::config::DesignConfig;
+use super::provenance::Provenance;
+use super::requirements::{Bound, Requirement};
+use super::StageTiming;
+use crate::fem::{FemSettings, FieldData, SolveReport, SweepResult};
+use crate::geometry::Geometry;
+use crate::mechanics::{MechanicsInput, MechanicsReport};
+use crate::mesh::MeshQuality;
+use crate::servo::{ServoConfig, ServoEvaluation};
+use serde::Serialize;
+use std::time::Instant;
+
+/// What a study needs from each point, and the headline numbers of a report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// New first resonance of the carriage with the actuator engaged, Hz.
+    pub f1_hz: f64,
+    pub zeta1: f64,
+    /// Normal contact force at the contact current, N.
+    pub contact_force_n: f64,
+    /// Voltage step to contact, s (null: no contact reached).
+    pub operating_time_s: Option<f64>,
+    pub release_time_s: Option<f64>,
+    pub pull_in_current_a: Option<f64>,
+    pub stick_margin: f64,
+    /// Secondary-actuator stroke (3 sigma) reduction of the SAS against the dual-stage loop, %.
+    pub stroke_reduction_pct: f64,
+    /// NRPE (3 sigma) reduction of the SAS against the dual-stage loop, %.
+    pub nrpe_reduction_pct: f64,
+    /// 120 Hz RRO current of the SAS relative to a typical VCM servo.
+    pub current_120hz_ratio: f64,
+    pub dsa_gain_margin_db: Option<f64>,
+    pub dsa_phase_margin_deg: Option<f64>,
+    pub sas_gain_margin_db: Option<f64>,
+    pub sas_phase_margin_deg: Option<f64>,
+    pub sas_closed_loop_stable: bool,
+}
+
+/// Everything one design evaluation computes.
+#[derive(Debug, Clone, Serialize)]
+pub struct Evaluation {
+    #[serde(flatten)]
+    pub summary: Summary,
+    pub requirements: Vec<Requirement>,
+    pub provenance: Provenance,
+    pub timings: Vec<StageTiming>,
+    pub config: DesignConfig,
+    pub fem_settings: FemSettings,
+    pub mesh_quality: MeshQuality,
+    pub magnetics: SweepResult,
+    /// The solve at the rest gap and the contact current (field picture).
+    pub operating_point: Option<SolveReport>,
+    /// Field samples of `operating_point` for the picture (not in report.json: large).
+    #[serde(skip)]
+    pub field: Option<FieldData>,
+    /// The mesh at the rest gap for the picture (not in report.json: large).
+    #[serde(skip)]
+    pub mesh: Option<crate::mesh::Mesh>,
+    pub mechanics: MechanicsReport,
+    pub servo: ServoEvaluation,
+}
+
+/// How much of the loop to run.
+#[derive(Debug, Clone, Copy)]
+pub struct EvalOptions {
+    /// Full servo study (Figs. 7, 8 sweep over f1 and the damping table); off in studies.
+    pub full_servo: bool,
+    /// The extra solve for the field picture; off in studies.
+    pub field: bool,
+}
+
+impl EvalOptions {
+    pub const REPORT: EvalOptions = EvalOptions {
+        full_servo: true,
+        field: true,
+    };
+    pub const STUDY: EvalOptions = EvalOptions {
+        full_servo: false,
+        field: false,
+    };
+}
+
+/// Number of gaps and currents of the magnetic sweep when the file's `[design]` section does
+/// not give them.
+pub const DEFAULT_SWEEP_GAPS: usize = 7;
+pub const DEFAULT_SWEEP_CURRENTS: usize = 6;
+
+fn stage_err(stage: &str, e: impl std::fmt::Display) -> crate::Error {
+    crate::Error::Design(super::DesignError::Stage {
+        stage: stage.to_string(),
+        problem: e.to_string(),
+    })
+}
+
+/// Runs the loop on a validated geometry. `input_bytes` are the file's bytes (for the hash);
+/// `progress` is told the name of each stage as it starts.
+pub fn evaluate(
+    geom: &Geometry,
+    input_bytes: &[u8],
+    opts: EvalOptions,
+    progress: &dyn Fn(&str),
+) -> Result<Evaluation, crate::Error> {
+    let mut timings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |stage: &str, timings: &mut Vec<StageTiming>| {
+        timings.push(StageTiming {
+            stage: stage.to_string(),
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+        clock = Instant::now();
+    };
+
+    progress("inputs");
+    let config = DesignConfig::from_table(&geom.raw, &geom.source)?;
+    let mech_input = MechanicsInput::from_geometry(geom)?;
+    let fem_settings = FemSettings {
+        order: config.order,
+        ..FemSettings::default()
+    };
+    lap("inputs", &mut timings);
+
+    progress("mesh");
+    let rest_gap = mech_input.contact.gap_m;
+    let morph = crate::fem::build_mesh(geom, &fem_settings, rest_gap)?;
+    let mesh_quality = morph.quality_at(rest_gap)?;
+    let mesh = if opts.field {
+        Some(morph.at_gap(rest_gap)?)
+    } else {
+        None
+    };
+    lap("mesh", &mut timings);
+
+    progress("magnetic sweep");
+    let (auto_gaps, auto_currents) = crate::mechanics::map_grid(
+        &mech_input,
+        None,
+        DEFAULT_SWEEP_GAPS,
+        DEFAULT_SWEEP_CURRENTS,
+    );
+    let gaps = config.sweep_gaps_m.clone().unwrap_or(auto_gaps);
+    let currents = config.sweep_currents_a.clone().unwrap_or(auto_currents);
+    let magnetics = crate::fem::sweep(geom, &fem_settings, &gaps, &currents)?;
+    lap("magnetic sweep", &mut timings);
+
+    let (operating_point, field) = if opts.field {
+        progress("field picture");
+        let solved = crate::fem::solve(
+            geom,
+            &fem_settings,
+            rest_gap,
+            mech_input.drive.contact_current_a,
+        )?;
+        let field = crate::fem::field_data(&solved);
+        lap("field picture", &mut timings);
+        (Some(solved.solution.report), Some(field))
+    } else {
+        (None, None)
+    };
+
+    progress("mechanics");
+    let mechanics = crate::mechanics::evaluate(&mech_input, &magnetics.magnetic_map(), None)?;
+    lap("mechanics", &mut timings);
+
+    progress("servo");
+    let servo_cfg = servo_config(&mechanics, opts.full_servo);
+    let servo = crate::servo::evaluate(&servo_cfg)?;
+    lap("servo", &mut timings);
+
+    let summary = summarize(&mechanics, &servo);
+    let requirements = requirements(&summary, &mechanics);
+    if let Some(bad) = [
+        summary.f1_hz,
+        summary.contact_force_n,
+        summary.stroke_reduction_pct,
+        summary.nrpe_reduction_pct,
+    ]
+    .iter()
+    .find(|v| !v.is_finite())
+    {
+        return Err(stage_err(
+            "summary",
+            format!("a headline number is not finite ({bad})"),
+        ));
+    }
+    Ok(Evaluation {
+        summary,
+        requirements,
+        provenance: Provenance::new(&geom.source, input_bytes),
+        timings,
+        config,
+        fem_settings,
+        mesh_quality,
+        magnetics,
+        operating_point,
+        field,
+        mesh,
+        mechanics,
+        servo,
+    })
+}
+
+/// The servo study for this design: the paper's conventional loop, and the SAS with the
+/// carriage mode the mechanics computed (also used as the engaged mode of the vibration model).
+pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
+    let mut cfg = ServoConfig::default();
+    let engaged = crate::servo::evaluate::FirstMode {
+        f1_hz: mech.carriage.f1_hz,
+        zeta: mech.carriage.zeta1,
+    };
+    cfg.sas_mode = engaged;
+    if let crate::servo::spectrum::VibrationSpectra::Model { engaged: e, .. } = &mut cfg.vibration {
+        e.f_hz = engaged.f1_hz;
+        e.zeta = engaged.zeta;
+    }
+    let f1 = engaged.f1_hz;
+    if !full {
+        cfg.f1_sweep_hz = vec![cfg.f1_reference_hz];
+        cfg.damping_study = Vec::new();
+    } else if !cfg.f1_sweep_hz.iter().any(|f| (f - f1).abs() < 1e-9) {
+        cfg.f1_sweep_hz.push(f1);
+        cfg.f1_sweep_hz.sort_by(|a, b| a.total_cmp(b));
+    }
+    cfg.bode_f1_hz = vec![cfg.f1_reference_hz, f1];
+    cfg
+}
+
+fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
+    Summary {
+        f1_hz: m.carriage.f1_hz,
+        zeta1: m.carriage.zeta1,
+        contact_force_n: m.contact_force_n,
+        operating_time_s: m.transient.operating_time_s,
+        release_time_s: m.transient.release_time_s,
+        pull_in_current_a: m.statics.pull_in_current_a,
+        stick_margin: m.stick.margin,
+        stroke_reduction_pct: s.noise.stroke_reduction_percent,
+        nrpe_reduction_pct: s.noise.nrpe_reduction_percent,
+        current_120hz_ratio: s.sas.rro_current_ratio,
+        dsa_gain_margin_db: s.dsa_nominal.gain_margin_db,
+        dsa_phase_margin_deg: s.dsa_nominal.phase_margin_deg,
+        sas_gain_margin_db: s.sas.gain_margin_db,
+        sas_phase_margin_deg: s.sas.phase_margin_deg,
+        sas_closed_loop_stable: s.sas.closed_loop_stable,
+    }
+}
+
+/// Minimum stability margins required of both loops (assumed: common servo practice, 6 dB and
+/// 30 deg; the paper reports 20 dB / 78 deg and 19.8 dB / 70 deg but states no requirement).
+pub const MIN_GAIN_MARGIN_DB: f64 = 6.0;
+pub const MIN_PHASE_MARGIN_DEG: f64 = 30.0;
+
+fn requirements(s: &Summary, m: &MechanicsReport) -> Vec<Requirement> {
+    let opt = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    vec![
+        Requirement::new(
+            "contact force",
+            s.contact_force_n,
+            Bound::AtLeast,
+            0.030,
+            "N",
+            "paper Table 4 (> 30 mN)",
+        ),
+        Requirement::new(
+            "operating time",
+            opt(s.operating_time_s),
+            Bound::AtMost,
+            1.0e-3,
+            "s",
+            "paper Table 4 (< 1 ms)",
+        ),
+        Requirement::new(
+            "stick margin",
+            s.stick_margin,
+            Bound::AtLeast,
+            1.0,
+            "-",
+            "friction limit over expected vibration",
+        ),
+        Requirement::new(
+            "spring fatigue safety factor",
+            m.spring_stress_full.safety_factor_fatigue,
+            Bound::AtLeast,
+            1.0,
+            "-",
+            "stress at full stroke vs fatigue strength",
+        ),
+        Requirement::new(
+            "DSA gain margin",
+            opt(s.dsa_gain_margin_db),
+            Bound::AtLeast,
+            MIN_GAIN_MARGIN_DB,
+            "dB",
+            "assumed servo practice",
+        ),
+        Requirement::new(
+            "DSA phase margin",
+            opt(s.dsa_phase_margin_deg),
+            Bound::AtLeast,
+            MIN_PHASE_MARGIN_DEG,
+            "deg",
+            "assumed servo practice",
+        ),
+        Requirement::new(
+            "SAS gain margin",
+            if s.sas_closed_loop_stable {
+                opt(s.sas_gain_margin_db)
+            } else {
+                f64::NAN
+            },
+            Bound::AtLeast,
+            MIN_GAIN_MARGIN_DB,
+            "dB",
+            "assumed servo practice",
+        ),
+        Requirement::new(
+            "SAS phase margin",
+            if s.sas_closed_loop_stable {
+                opt(s.sas_phase_margin_deg)
+            } else {
+                f64::NAN
+            },
+            Bound::AtLeast,
+            MIN_PHASE_MARGIN_DEG,
+            "deg",
+            "assumed servo practice",
+        ),
+    ]
+}
