@@ -35,6 +35,7 @@ impl DesignConfig {
             sweep_gaps_m: None,
             sweep_currents_a: None,
             order: Order::Quadratic,
+            mesh_scale: 1.0,
         };
         let Some(section) = raw.get("design") else {
             return Ok(cfg);
