@@ -225,8 +225,130 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
             problem: "give at least one --vary PARAM=FROM:TO:N or --monte-carlo N".into(),
         });
     }
-    let _bytes = read_input(&args.geometry)?;
-    Err(crate::Error::NotImplemented("stiffact study"))
+    let (geom, _bytes) = load_geometry(&args.geometry)?;
+    let file = geom.source.clone();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.geometry, "study-"));
+    if !varies.is_empty() {
+        let points = crate::design::study::run_grid(&geom.raw, &file, &varies, |t| {
+            crate::design::study::evaluate_table(t, &file)
+        })?;
+        crate::report::study_report::write_study(&out, &varies, &points)?;
+        if args.json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&points).unwrap_or_default()
+            );
+        } else {
+            print!(
+                "{}",
+                crate::report::study_report::study_text(&varies, &points)
+            );
+            println!(
+                "study: {} points written to {}",
+                points.len(),
+                out.display()
+            );
+        }
+    }
+    if let Some(n) = args.monte_carlo {
+        monte_carlo(&geom, n, args.seed, &out, args.json)?;
+    }
+    Ok(())
+}
+
+/// Largest Monte Carlo sample.
+pub const MAX_MONTE_CARLO: usize = 10_000;
+
+fn monte_carlo(
+    geom: &crate::geometry::Geometry,
+    n: usize,
+    seed: u64,
+    out: &std::path::Path,
+    json: bool,
+) -> crate::error::Result<()> {
+    use crate::design::{params, tolerance};
+    use rayon::prelude::*;
+    if n < 2 || n > MAX_MONTE_CARLO {
+        return Err(crate::Error::Argument {
+            arg: "--monte-carlo".into(),
+            problem: format!("{n} samples; give 2 to {MAX_MONTE_CARLO}"),
+        });
+    }
+    let file = geom.source.clone();
+    let tols = tolerance::parse_tolerances(&geom.raw, &file)?;
+    if tols.is_empty() {
+        return Err(crate::design::DesignError::Parameter {
+            file,
+            path: "tolerances".into(),
+            problem: "no [tolerances] section: nothing to vary".into(),
+        }
+        .into());
+    }
+    let paths: Vec<String> = tols.iter().map(|t| t.path().to_string()).collect();
+    let tables = tolerance::samples(&geom.raw, &tols, n, seed, &file)?;
+    let samples: Vec<(Vec<f64>, Result<crate::design::study::StudyRow, String>)> = tables
+        .into_par_iter()
+        .map(|t| {
+            let vals = paths
+                .iter()
+                .map(|p| params::get(&t, p, &file).unwrap_or(f64::NAN))
+                .collect();
+            (
+                vals,
+                crate::design::study::evaluate_table(t, &file).map_err(|e| e.to_string()),
+            )
+        })
+        .collect();
+    let ok: Vec<&crate::design::study::StudyRow> = samples
+        .iter()
+        .filter_map(|(_, r)| r.as_ref().ok())
+        .collect();
+    let mut dists = Vec::new();
+    if ok.len() >= 2 {
+        dists.push(tolerance::summarize(
+            "contact_force_n",
+            &ok.iter().map(|r| r.contact_force_n).collect::<Vec<_>>(),
+        )?);
+        dists.push(tolerance::summarize(
+            "f1_hz",
+            &ok.iter().map(|r| r.f1_hz).collect::<Vec<_>>(),
+        )?);
+        let t: Vec<f64> = ok.iter().filter_map(|r| r.operating_time_s).collect();
+        if t.len() >= 2 {
+            dists.push(tolerance::summarize("operating_time_s", &t)?);
+        }
+    }
+    crate::report::study_report::write_monte_carlo(out, &samples, &paths, &dists)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&dists).unwrap_or_default()
+        );
+    } else {
+        println!(
+            "Monte Carlo over {}: {} samples, {} evaluated, {} failed",
+            paths.join(", "),
+            n,
+            ok.len(),
+            n - ok.len()
+        );
+        println!(
+            "{:>18} {:>12} {:>12} {:>12} {:>12} {:>12}",
+            "quantity", "mean", "std", "p05", "p50", "p95"
+        );
+        for d in &dists {
+            println!(
+                "{:>18} {:12.5e} {:12.5e} {:12.5e} {:12.5e} {:12.5e}",
+                d.quantity, d.mean, d.std, d.p05, d.p50, d.p95
+            );
+        }
+        let failing = ok.iter().filter(|r| !r.all_requirements_pass).count();
+        println!("designs breaking a requirement: {failing} of {}", ok.len());
+    }
+    Ok(())
 }
 pub fn run_validate(args: ValidateArgs) -> crate::error::Result<()> {
     let rows = crate::validation::run_all();

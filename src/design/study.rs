@@ -84,3 +84,58 @@ mod tests {
         assert!(run_grid(&raw, "f", &varies, |_| Ok(0.0)).is_err());
     }
 }
+
+/// The numbers a study keeps of each evaluated design.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyRow {
+    pub f1_hz: f64,
+    pub contact_force_n: f64,
+    pub operating_time_s: Option<f64>,
+    pub stroke_reduction_pct: f64,
+    pub nrpe_reduction_pct: f64,
+    pub current_120hz_ratio: f64,
+    pub stick_margin: f64,
+    pub all_requirements_pass: bool,
+    /// Names of the requirements this design breaks.
+    pub failed_requirements: Vec<String>,
+}
+
+impl StudyRow {
+    pub fn of(e: &super::evaluate::Evaluation) -> StudyRow {
+        let s = &e.summary;
+        let failed: Vec<String> = e
+            .requirements
+            .iter()
+            .filter(|r| !r.pass)
+            .map(|r| r.name.clone())
+            .collect();
+        StudyRow {
+            f1_hz: s.f1_hz,
+            contact_force_n: s.contact_force_n,
+            operating_time_s: s.operating_time_s,
+            stroke_reduction_pct: s.stroke_reduction_pct,
+            nrpe_reduction_pct: s.nrpe_reduction_pct,
+            current_120hz_ratio: s.current_120hz_ratio,
+            stick_margin: s.stick_margin,
+            all_requirements_pass: failed.is_empty(),
+            failed_requirements: failed,
+        }
+    }
+}
+
+/// Evaluates one edited copy of a geometry file through the whole loop (study settings).
+pub fn evaluate_table(table: Table, file: &str) -> Result<StudyRow, crate::Error> {
+    let text = toml::to_string(&table).map_err(|e| DesignError::Parameter {
+        file: file.to_string(),
+        path: "(file)".into(),
+        problem: e.to_string(),
+    })?;
+    let geom = crate::geometry::Geometry::from_table(table, file)?;
+    let eval = super::evaluate::evaluate(
+        &geom,
+        text.as_bytes(),
+        super::evaluate::EvalOptions::STUDY,
+        &|_| {},
+    )?;
+    Ok(StudyRow::of(&eval))
+}

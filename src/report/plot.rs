@@ -51,6 +51,9 @@ pub struct Series {
     pub name: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// Draw the points as markers instead of joining them with a line (scatter plots).
+    #[serde(default)]
+    pub markers: bool,
 }
 
 impl Series {
@@ -59,6 +62,15 @@ impl Series {
             name: name.into(),
             x,
             y,
+            markers: false,
+        }
+    }
+
+    /// A scatter series: points drawn as markers, not joined.
+    pub fn points(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            markers: true,
+            ..Series::new(name, x, y)
         }
     }
 }
@@ -99,6 +111,7 @@ pub struct PlotCheck {
 struct PreparedSeries {
     label: String,
     runs: Vec<Vec<(f64, f64)>>,
+    markers: bool,
 }
 
 impl LinePlot {
@@ -203,7 +216,11 @@ impl LinePlot {
                 (k, _) => format!("{} ({k} points skipped)", s.name),
             };
             skipped_points.push(skipped);
-            prepared.push(PreparedSeries { label, runs });
+            prepared.push(PreparedSeries {
+                label,
+                runs,
+                markers: s.markers,
+            });
         }
         let (Some(xb), Some(yb)) = (bounds.x, bounds.y) else {
             return Err(self.error(
@@ -504,9 +521,15 @@ where
         let style = ShapeStyle::from(&colour).stroke_width(2);
         let mut first = true;
         for run in &s.runs {
-            let drawn = chart
-                .draw_series(LineSeries::new(run.iter().copied(), style))
-                .map_err(fail)?;
+            let drawn = if s.markers {
+                chart
+                    .draw_series(run.iter().map(|&p| Circle::new(p, 5, style.filled())))
+                    .map_err(fail)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(run.iter().copied(), style))
+                    .map_err(fail)?
+            };
             if first {
                 drawn.label(s.label.as_str()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
