@@ -5,9 +5,13 @@ pub mod loops;
 pub mod margins;
 pub mod models;
 pub mod output;
+pub mod quad;
 pub mod spectrum;
 pub mod ss;
 pub mod tf;
+pub mod validation;
+
+pub use validation::{known_differences, validation_cases};
 
 use thiserror::Error;
 
