@@ -84,7 +84,7 @@ pub struct LinePlot {
     pub y_range: Option<[f64; 2]>,
 }
 
-/// What [`LinePlot::prepare`] found: the drawable runs of each series and what was skipped.
+/// What [`LinePlot::check`] found: the drawable runs of each series and what was skipped.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlotCheck {
     /// Per series: number of points skipped (non-finite, or non-positive on a log axis).

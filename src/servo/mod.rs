@@ -1,4 +1,33 @@
-//! Dual-stage servo evaluator (paper Sections 2 and 4.2).
+//! Dual-stage servo evaluator (paper Sections 2 and 4.2): from the carriage's first mode
+//! (f1, damping) to stability margins, the secondary actuator's stroke, the NRPE and the VCM
+//! current penalty, as one serialisable [`ServoEvaluation`].
+//!
+//! Entry points: [`evaluate()`] (pure: [`ServoConfig`] -> [`ServoEvaluation`]), [`summary`]
+//! (what `stiffact servo --json` prints), [`write_outputs`] (JSON, CSV, PNG, SVG into a
+//! directory) and [`validation_cases`].
+//!
+//! Layers:
+//! - [`tf`]: SISO transfer functions as cascades of <= 2nd-order sections or modal sums,
+//!   evaluated exactly at `s = j omega` (rad/s), no high-order polynomials;
+//! - [`ss`]: state space in scaled time `tau = omega0 t` (`omega0` = 2 pi 10 kHz, so matrix
+//!   entries stay O(1) from 10 Hz to 20 kHz), block interconnection, closed-loop poles
+//!   (eigenvalues of the closed-loop `A`, Schur), exact white-noise RMS through the Gramian
+//!   (`A P + P A^T + B B^T = 0`, Bartels-Stewart on the complex Schur form);
+//! - [`quad`]: adaptive Simpson of `|G(j omega)|^2` on log-frequency, the independent check of
+//!   the Gramian (agreement 5e-12 relative on the paper's `y_m/d`);
+//! - [`margins`]: every gain and phase crossover, refined by bisection on log-frequency, with
+//!   the closed-loop stability verdict attached ([`margins::LoopMargins`]);
+//! - [`models`]: P_v (Eqs. 2-3), P_m (Eqs. 4-5), C_v and C_N (Eqs. 6-8), C_m (Eq. 9),
+//!   C_SAS (Eq. 11, corrected numerator by default);
+//! - [`loops`]: the dual-stage loop of Eq. 1 (`L = (1 + K C_m) C_v P_v + C_m P_m`, `K = 1`
+//!   by default) and the SAS of Fig. 16 (`L = C_SAS P_m`);
+//! - [`spectrum`]: carriage-vibration spectra (model or CSV) for Tables 5, 6;
+//! - [`evaluate()`], [`output`], [`validation`].
+//!
+//! Noise conventions: `||G||_2^2 = (1/2 pi) int |G(j w)|^2 dw`; a signal driven by white noise
+//! of one-sided PSD `S0` (unit^2/Hz) through `G` has variance `S0/2 ||G||_2^2`; 3 sigma is three
+//! times its square root. Findings about misprints and unstated constants:
+//! `validation/servo.md`.
 
 pub mod evaluate;
 pub mod loops;

@@ -205,7 +205,8 @@ pub fn log_grid_hz(f_lo_hz: f64, f_hi_hz: f64, per_decade: usize) -> Vec<f64> {
 }
 
 /// Bode data of a complex response: magnitude in dB and phase in degrees, unwrapped along the
-/// grid (continuous), starting in (-360, 0] when the first point's phase is.
+/// grid (continuous) from a first point in (-270, 90] (so a loop gain with an integrator starts
+/// near -90 deg and a differentiating response near +90 deg).
 pub fn bode(values: &[Complex64]) -> (Vec<f64>, Vec<f64>) {
     let mag_db = values.iter().map(|v| 20.0 * v.norm().log10()).collect();
     let mut phase = Vec::with_capacity(values.len());
@@ -222,7 +223,7 @@ pub fn bode(values: &[Complex64]) -> (Vec<f64>, Vec<f64>) {
                 }
             }
             None => {
-                if p > 0.0 {
+                if p > 90.0 {
                     p -= 360.0;
                 }
             }
