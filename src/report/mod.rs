@@ -2,6 +2,7 @@
 //! one place that writes output files: [`write_atomic`] writes to a temporary name in the target
 //! directory and renames, so an interrupted run leaves no half-written file.
 
+pub mod html;
 pub mod plot;
 
 use std::path::{Path, PathBuf};
@@ -59,4 +60,20 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Rep
         problem: e.to_string(),
     })?;
     write_atomic(path, text.as_bytes())
+}
+
+/// Renders a CSV table (header + rows; numbers with full precision) as text.
+pub fn csv_text(headers: &[&str], rows: &[Vec<f64>]) -> String {
+    let mut s = headers.join(",");
+    s.push('\n');
+    for r in rows {
+        s.push_str(
+            &r.iter()
+                .map(|v| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        s.push('\n');
+    }
+    s
 }

@@ -1,1 +1,695 @@
-//! Integration tests: geometry_mesh.
+//! Integration tests: geometry files, materials and the gap-aware mesher.
+
+use stiffact::geometry::{Geometry, Shape};
+use stiffact::mesh::{self, Mesh, MeshQuality, Order};
+
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load(name: &str) -> Geometry {
+    Geometry::from_file(root().join("geometries").join(name)).unwrap()
+}
+
+/// Every vertex that lies on an edge of a triangle must be an end of that edge: no hanging
+/// nodes. Checked with a grid of the structured mesh: each interior edge is shared by exactly
+/// two triangles, each boundary edge by one.
+fn assert_conforming(m: &Mesh) {
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.push((a.min(b), a.max(b)));
+        }
+    }
+    edges.sort_unstable();
+    let mut boundary = 0;
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i;
+        while j < edges.len() && edges[j] == edges[i] {
+            j += 1;
+        }
+        assert!(
+            j - i <= 2,
+            "edge {:?} shared by {} triangles",
+            edges[i],
+            j - i
+        );
+        if j - i == 1 {
+            boundary += 1;
+        }
+        i = j;
+    }
+    assert_eq!(
+        boundary,
+        m.boundary.len(),
+        "boundary edges do not close the domain"
+    );
+    // Euler: V - E + F = 1 for a simply connected domain.
+    let nv = m.vertex_count() as i64;
+    let ne = {
+        let mut e = edges.clone();
+        e.dedup();
+        e.len() as i64
+    };
+    assert_eq!(
+        nv - ne + m.triangles.len() as i64,
+        1,
+        "Euler characteristic"
+    );
+}
+
+fn assert_region_areas(geom: &Geometry, m: &Mesh) {
+    for (k, reg) in geom.regions.iter().enumerate() {
+        let want = reg.shape.area_at(m.gap_m);
+        let got: f64 = (0..m.triangles.len())
+            .filter(|&c| m.cell_region[c] == k)
+            .map(|c| m.triangle_area(c))
+            .sum();
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "region {}: mesh area {got} vs geometry {want}",
+            reg.name
+        );
+    }
+    let ext = geom.outer.extent_m;
+    let total: f64 = (0..m.triangles.len()).map(|c| m.triangle_area(c)).sum();
+    assert!((total - 2.0 * ext * ext).abs() <= 1e-9 * total);
+}
+
+#[test]
+fn bundled_geometries_load_and_mesh() {
+    for name in ["reference.toml", "reference-linear.toml", "prototype.toml"] {
+        let g = load(name);
+        let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+        assert_conforming(&mm.base);
+        assert_region_areas(&g, &mm.base);
+        assert!(mm.gap_layers >= g.mesh.gap_layers, "{name}");
+    }
+}
+
+#[test]
+fn reference_geometry_is_exactly_the_issue_layout() {
+    let g = load("reference.toml");
+    assert!((g.gap.min_m - 10e-6).abs() < 1e-18);
+    assert!((g.gap.max_m - 200e-6).abs() < 1e-18);
+    let plate = g.region("plate").unwrap();
+    assert!(plate.moving);
+    let p = plate.shape.polygon_at(62.4e-6);
+    assert!((p[0][1] - (3.0e-3 + 62.4e-6)).abs() < 1e-15);
+    let coil = g.region("coil").unwrap();
+    assert_eq!(coil.coil.as_ref().unwrap().turns, 252.0);
+    // Stator: one body, area of base + pole + wall.
+    let want = (6.3 * 0.8 + 1.8 * 2.2 + 1.5 * 2.2) * 1e-6;
+    let got = g.region("stator").unwrap().shape.area_at(1e-4);
+    assert!((got - want).abs() < 1e-15);
+    assert!(matches!(
+        g.region("shaft").unwrap().shape,
+        Shape::Rect { .. }
+    ));
+    assert!(g.outer.extent_m >= 60e-3);
+}
+
+#[test]
+fn morphing_keeps_topology_and_positive_areas_over_the_gap_range() {
+    let g = load("reference.toml");
+    let mm = mesh::build(&g, Order::Quadratic, 50e-6).unwrap();
+    let n = 25;
+    for k in 0..=n {
+        let gap = g.gap.min_m + (g.gap.max_m - g.gap.min_m) * k as f64 / n as f64;
+        let m = mm.at_gap(gap).unwrap();
+        assert_eq!(m.triangles, mm.base.triangles);
+        assert_eq!(m.points.len(), mm.base.points.len());
+        let q = MeshQuality::of(&m, mm.gap_layers);
+        assert!(q.min_area_m2 > 0.0, "inverted element at gap {gap}");
+        assert_region_areas(&g, &m);
+        // The plate moved rigidly: its bottom sits at 3.0 mm + gap.
+        let plate = m.region_index("plate").unwrap();
+        let zmin = (0..m.triangles.len())
+            .filter(|&c| m.cell_region[c] == plate)
+            .flat_map(|c| m.triangles[c])
+            .map(|v| m.points[v][1])
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (zmin - (3.0e-3 + gap)).abs() < 1e-12,
+            "plate bottom {zmin} at gap {gap}"
+        );
+    }
+    assert!(mm.at_gap(g.gap.max_m * 1.5).is_err());
+    assert!(mm.at_gap(f64::NAN).is_err());
+}
+
+#[test]
+fn gap_is_resolved_with_the_requested_layers() {
+    let g = load("reference.toml");
+    for &gap in &[10e-6, 100e-6, 200e-6] {
+        let mm = mesh::build(&g, Order::Linear, gap).unwrap();
+        // z-lines strictly inside (3.0 mm, 3.0 mm + gap).
+        let inside = mm
+            .z_lines_m
+            .iter()
+            .filter(|&&z| z > 3.0e-3 + 1e-12 && z < 3.0e-3 + gap - 1e-12)
+            .count();
+        assert_eq!(inside + 1, g.mesh.gap_layers, "gap {gap}");
+        assert_eq!(mm.gap_layers, g.mesh.gap_layers);
+    }
+}
+
+#[test]
+fn quadratic_mesh_has_one_midpoint_per_edge() {
+    let g = load("reference-linear.toml");
+    let p1 = mesh::build(&g, Order::Linear, 1e-4).unwrap().base;
+    let p2 = p1.to_quadratic();
+    let nv = p1.points.len();
+    let ne = p2.points.len() - nv;
+    // Euler: E = V + F - 1.
+    assert_eq!(ne, nv + p1.triangles.len() - 1);
+    let mids = p2.midpoints.as_ref().unwrap();
+    for (c, t) in p2.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (p2.points[t[k]], p2.points[t[(k + 1) % 3]]);
+            let m = p2.points[mids[c][k]];
+            assert!((m[0] - 0.5 * (a[0] + b[0])).abs() < 1e-15);
+            assert!((m[1] - 0.5 * (a[1] + b[1])).abs() < 1e-15);
+        }
+    }
+    assert!(p2.boundary.iter().all(|e| e.mid.is_some()));
+}
+
+#[test]
+fn refinement_factor_scales_the_mesh() {
+    let g = load("reference.toml");
+    let coarse = mesh::build_with(&g, &g.mesh.scaled(2.0), Order::Linear, 1e-4).unwrap();
+    let fine = mesh::build_with(&g, &g.mesh.scaled(0.5), Order::Linear, 1e-4).unwrap();
+    let base = mesh::build(&g, Order::Linear, 1e-4).unwrap();
+    let (a, b, c) = (
+        coarse.base.triangles.len(),
+        base.base.triangles.len(),
+        fine.base.triangles.len(),
+    );
+    assert!(a < b && b < c, "{a} {b} {c}");
+    assert_eq!(fine.gap_layers, 2 * g.mesh.gap_layers);
+}
+
+// ---------------------------------------------------------------- bad input: clear errors
+
+fn reference_text() -> String {
+    std::fs::read_to_string(root().join("geometries/reference.toml")).unwrap()
+}
+
+/// The reference file with `from` replaced by `to` (the edit must apply).
+fn edited(from: &str, to: &str) -> String {
+    let t = reference_text();
+    assert!(t.contains(from), "test edit {from:?} does not apply");
+    t.replacen(from, to, 1)
+}
+
+/// Loading `text` fails with a message containing every one of `words`.
+fn assert_rejected(text: &str, words: &[&str]) {
+    match Geometry::from_str(text, "edited.toml") {
+        Ok(_) => panic!("accepted, expected an error with {words:?}"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.contains("edited.toml"), "no file name in {msg:?}");
+            for w in words {
+                assert!(msg.contains(w), "{msg:?} lacks {w:?}");
+            }
+        }
+    }
+}
+
+const COIL_RECT: &str = "rect = [3.2, 5.8, 1.0, 2.9]";
+
+#[test]
+fn overlapping_regions_are_rejected() {
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [2.8, 5.8, 1.0, 2.9]"),
+        &["\"coil\"", "\"stator\"", "overlap"],
+    );
+}
+
+#[test]
+fn regions_crossing_the_axis_are_rejected() {
+    assert_rejected(
+        &edited("rect = [0.0, 1.0, -1.0,", "rect = [-0.5, 1.0, -1.0,"),
+        &["shaft", "negative", "r >= 0"],
+    );
+}
+
+#[test]
+fn degenerate_and_self_intersecting_polygons_are_rejected() {
+    let stator = "polygon = [                           # outer wall [6.0, 7.5] x [0.8, 3.0]
+  [1.2, 0.0], [7.5, 0.0], [7.5, 3.0], [6.0, 3.0],
+  [6.0, 0.8], [3.0, 0.8], [3.0, 3.0], [1.2, 3.0],
+]";
+    assert!(reference_text().contains(stator));
+    let with = |poly: &str| edited(stator, &format!("polygon = {poly}"));
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.0]]"),
+        &["stator", "at least 3 vertices"],
+    );
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.0], [7.5, 0.0], [7.5, 0.8], [1.2, 0.8]]"),
+        &["stator", "coincide"],
+    );
+    // A bow tie.
+    assert_rejected(
+        &with("[[1.2, 0.0], [7.5, 0.8], [7.5, 0.0], [1.2, 0.8]]"),
+        &["stator", "self-intersecting"],
+    );
+    // Collinear vertices: zero area.
+    assert_rejected(&with("[[1.2, 0.0], [4.0, 0.0], [7.5, 0.0]]"), &["stator"]);
+    // A degenerate rectangle.
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [5.8, 3.2, 1.0, 2.9]"),
+        &["coil", "degenerate"],
+    );
+}
+
+#[test]
+fn moving_region_colliding_over_the_gap_range_is_rejected() {
+    // The plate would dip into the stator at small gaps.
+    assert_rejected(
+        &edited("\"3.0 + g\", \"3.8 + g\"", "\"2.95 + g\", \"3.8 + g\""),
+        &["moving region \"plate\"", "collides", "\"stator\""],
+    );
+    // A collision only in the middle of the range: a moving tab passes a fixed tab.
+    let extra = "\n[[region]]\nname = \"tab\"\nmaterial = \"aluminium\"\n\
+                 rect = [8.0, 8.5, \"0.5 + g\", \"0.52 + g\"]\n\
+                 [[region]]\nname = \"stop\"\nmaterial = \"aluminium\"\nrect = [8.0, 8.5, 0.6, 0.61]\n";
+    let text = reference_text() + extra;
+    assert_rejected(&text, &["\"tab\"", "\"stop\"", "collides"]);
+    // Moved out of the way, it is accepted.
+    let ok = text.replace("[8.0, 8.5, 0.6, 0.61]", "[8.0, 8.5, 0.8, 0.81]");
+    Geometry::from_str(&ok, "edited.toml").unwrap();
+}
+
+#[test]
+fn unknown_materials_are_rejected_listing_the_known_ones() {
+    assert_rejected(
+        &edited("material = \"copper\"", "material = \"unobtainium\""),
+        &["coil", "unknown material", "unobtainium", "copper"],
+    );
+    assert_rejected(
+        &edited("like = \"steel_reference\"", "like = \"nothing\""),
+        &["materials.steel.like", "nothing"],
+    );
+}
+
+#[test]
+fn missing_or_zero_turn_coils_are_rejected() {
+    assert_rejected(&edited("coil = { turns = 252 }\n", ""), &["no coil"]);
+    assert_rejected(
+        &edited("coil = { turns = 252 }", "coil = { turns = 0 }"),
+        &["coil.turns", "at least one turn"],
+    );
+    assert_rejected(
+        &edited(
+            "coil = { turns = 252 }",
+            "coil = { wire_diameter_mm = 0.1 }",
+        ),
+        &["coil.turns", "missing"],
+    );
+    assert_rejected(
+        &edited(
+            "coil = { turns = 252 }",
+            "coil = { turns = 252, wire_diameter_mm = -0.1 }",
+        ),
+        &["wire_diameter_mm", "> 0"],
+    );
+}
+
+#[test]
+fn bad_gaps_are_rejected() {
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = 0.0"),
+        &["gap.nominal_um", "> 0"],
+    );
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = -5.0"),
+        &["gap.nominal_um"],
+    );
+    assert_rejected(
+        &edited("nominal_um = 100.0", "nominal_um = 300.0"),
+        &["gap.nominal_um", "outside the range"],
+    );
+    assert_rejected(
+        &edited("max_um = 200.0", "max_um = 5.0"),
+        &["gap.max_um", "below"],
+    );
+    let g = load("reference.toml");
+    assert!(g.check_gap(250e-6).is_err());
+    assert!(mesh::build(&g, Order::Linear, 5e-6).is_err());
+    assert!(mesh::build(&g, Order::Linear, f64::NAN).is_err());
+}
+
+#[test]
+fn non_finite_and_negative_sizes_are_rejected() {
+    assert_rejected(
+        &edited("size_mm = 0.25", "size_mm = nan"),
+        &["mesh.size_mm", "finite"],
+    );
+    assert_rejected(
+        &edited("size_mm = 0.25", "size_mm = -0.25"),
+        &["mesh.size_mm", "> 0"],
+    );
+    assert_rejected(
+        &edited("extent_mm = 60.0", "extent_mm = inf"),
+        &["outer.extent_mm"],
+    );
+    assert_rejected(&edited("growth = 1.25", "growth = 1.0"), &["mesh.growth"]);
+    assert_rejected(
+        &edited("gap_layers = 4", "gap_layers = 0"),
+        &["mesh.gap_layers"],
+    );
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [3.2, 5.8, 1.0, nan]"),
+        &["coil", "finite"],
+    );
+    assert_rejected(
+        &edited(COIL_RECT, "rect = [3.2, 5.8, 1.0, \"2.9 + x\"]"),
+        &["coil", "rect[3]"],
+    );
+    assert_rejected(
+        &edited("extent_mm = 60.0", "extent_mm = 6.0"),
+        &["outer boundary"],
+    );
+}
+
+#[test]
+fn absurd_mesh_requests_are_refused_before_allocating() {
+    let t0 = std::time::Instant::now();
+    let g = Geometry::from_str(
+        &edited("fine_size_mm = 0.025", "fine_size_mm = 0.000001"),
+        "x",
+    )
+    .unwrap();
+    let g = Geometry {
+        mesh: stiffact::geometry::MeshControls {
+            size_m: 1e-9,
+            ..g.mesh.clone()
+        },
+        ..g
+    };
+    let err = mesh::build(&g, Order::Linear, 1e-4).unwrap_err();
+    assert!(matches!(err, mesh::MeshError::TooLarge { .. }), "{err}");
+    assert!(err.to_string().contains("max_nodes"));
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    assert_rejected(
+        &edited("gap_layers = 4", "gap_layers = 100000000"),
+        &["mesh.gap_layers"],
+    );
+}
+
+#[test]
+fn unknown_keys_in_own_sections_are_rejected_but_other_sections_kept() {
+    assert_rejected(
+        &edited("growth = 1.25", "growth = 1.25\nsizee_mm = 1"),
+        &["mesh", "sizee_mm"],
+    );
+    assert_rejected(
+        &edited("name = \"coil\"", "name = \"coil\"\ncolour = \"red\""),
+        &["region[2]", "colour"],
+    );
+    let text = reference_text() + "\n[spring]\nk_z_n_per_m = 5000.0\n[servo]\nf1_hz = 90\n";
+    let g = Geometry::from_str(&text, "with-stages.toml").unwrap();
+    assert_eq!(
+        g.raw["spring"]["k_z_n_per_m"].as_float(),
+        Some(5000.0),
+        "other stages' sections must be kept in raw"
+    );
+}
+
+#[test]
+fn syntax_errors_name_the_line() {
+    let text = edited("growth = 1.25", "growth = = 1.25");
+    let msg = Geometry::from_str(&text, "broken.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("broken.toml") && msg.contains("line"), "{msg}");
+}
+
+#[test]
+fn reserved_and_duplicate_names_are_rejected() {
+    assert_rejected(
+        &edited("name = \"coil\"", "name = \"plate\""),
+        &["already the name"],
+    );
+    assert_rejected(&edited("name = \"coil\"", "name = \"air\""), &["reserved"]);
+}
+
+#[test]
+fn slanted_polygons_load_but_the_structured_mesher_refuses_them() {
+    let text = reference_text()
+        + "\n[[region]]\nname = \"wedge\"\nmaterial = \"aluminium\"\n\
+           polygon = [[9.0, 0.0], [10.0, 0.0], [9.0, 1.0]]\n";
+    let g = Geometry::from_str(&text, "wedge.toml").unwrap();
+    let err = mesh::build(&g, Order::Linear, 1e-4)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("wedge") && err.contains("axis-aligned"),
+        "{err}"
+    );
+}
+
+#[test]
+fn from_table_revalidates_an_edited_document() {
+    let g = load("reference.toml");
+    let mut raw = g.raw.clone();
+    raw["gap"]["nominal_um"] = toml::Value::Float(62.4);
+    let g2 = Geometry::from_table(raw.clone(), "edited").unwrap();
+    assert!((g2.gap.nominal_m - 62.4e-6).abs() < 1e-15);
+    raw["gap"]["nominal_um"] = toml::Value::Float(1000.0);
+    assert!(Geometry::from_table(raw, "edited").is_err());
+}
+
+#[test]
+fn inline_materials_linear_and_nonlinear() {
+    let g = load("reference-linear.toml");
+    let steel = g.materials.get("steel").unwrap();
+    assert!(
+        matches!(steel.magnetic, stiffact::materials::MagneticLaw::Linear { mu_r } if mu_r == 1000.0)
+    );
+    assert_eq!(
+        steel.density, 7870.0,
+        "mechanical constants copied from `like`"
+    );
+    let g = load("reference.toml");
+    let steel = g.materials.get("steel").unwrap();
+    assert!(!steel.magnetic.is_linear());
+    // Bad inline tables: both laws, a non-monotone curve.
+    assert_rejected(
+        &edited(
+            "like = \"steel_reference\"",
+            "mu_r = 5.0\nlike = \"steel_reference\"",
+        ),
+        &["exactly one of mu_r"],
+    );
+    assert_rejected(
+        &edited("[700, 1.26]", "[700, 1.00]"),
+        &["materials.steel.bh", "point 5"],
+    );
+}
+
+// ---------------------------------------------------------------- export
+
+#[test]
+fn gmsh_export_round_trips_nodes_and_elements() {
+    let g = load("reference.toml");
+    for order in [Order::Linear, Order::Quadratic] {
+        let m = mesh::build(&g, order, 1e-4).unwrap().base;
+        let text = mesh::export::to_gmsh(&m);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[1], "4.1 0 8");
+        let at = |tag: &str| lines.iter().position(|l| *l == tag).unwrap();
+        let nodes: Vec<usize> = lines[at("$Nodes") + 1]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(nodes[1], m.points.len());
+        let first = at("$Nodes") + 3 + m.points.len();
+        for (k, p) in m.points.iter().enumerate().step_by(997) {
+            let xyz: Vec<f64> = lines[first + k]
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            assert_eq!([xyz[0], xyz[1]], *p);
+        }
+        // Count the triangles of each block and compare with the regions.
+        let e0 = at("$Elements");
+        let head: Vec<usize> = lines[e0 + 1]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(head[1], m.triangles.len() + m.boundary.len());
+        let mut i = e0 + 2;
+        let mut triangles = 0;
+        while lines[i] != "$EndElements" {
+            let b: Vec<usize> = lines[i]
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            let want_nodes = match (b[0], order) {
+                (2, Order::Linear) => 3,
+                (2, Order::Quadratic) => 6,
+                (1, Order::Linear) => 2,
+                _ => 3,
+            };
+            for l in &lines[i + 1..i + 1 + b[3]] {
+                assert_eq!(l.split_whitespace().count(), want_nodes + 1);
+            }
+            if b[0] == 2 {
+                triangles += b[3];
+                assert_eq!(
+                    b[3],
+                    m.cell_region.iter().filter(|&&r| r + 1 == b[1]).count()
+                );
+            }
+            i += 1 + b[3];
+        }
+        assert_eq!(triangles, m.triangles.len());
+    }
+}
+
+#[test]
+fn vtk_export_has_consistent_sections() {
+    let g = load("reference.toml");
+    let m = mesh::build(&g, Order::Quadratic, 1e-4).unwrap().base;
+    let text = mesh::export::to_vtk(&m);
+    assert!(text.contains(&format!("POINTS {} double", m.points.len())));
+    assert!(text.contains(&format!(
+        "CELLS {} {}",
+        m.triangles.len(),
+        7 * m.triangles.len()
+    )));
+    assert!(text.contains(&format!("CELL_TYPES {}", m.triangles.len())));
+    assert!(text.lines().filter(|l| *l == "22").count() >= m.triangles.len());
+}
+
+#[test]
+fn picture_renders_svg_with_both_panels() {
+    let g = load("reference.toml");
+    let m = mesh::build(&g, Order::Linear, 20e-6).unwrap().base;
+    let spec = mesh::picture::PictureSpec::for_geometry(&g, &m);
+    // The zoom window contains the centre pole's corner (3.0 mm) and the gap.
+    assert!(spec.zoom_mm[0] < 3.0 && spec.zoom_mm[1] > 3.0);
+    assert!(spec.zoom_mm[2] < 3.0 && spec.zoom_mm[3] > 3.02);
+    let svg = mesh::picture::render_svg(&m, &spec).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("zoom on the gap"));
+}
+
+// ---------------------------------------------------------------- property tests
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A random layout of non-overlapping rectangles on a coarse random grid (mm), one of them
+    /// a coil, optionally with a moving plate above everything.
+    fn layout() -> impl Strategy<Value = String> {
+        (
+            proptest::collection::btree_set(1u32..40, 2..6),
+            proptest::collection::btree_set(0i32..40, 2..6),
+            proptest::collection::vec((0usize..5, 0usize..5, 0usize..3), 1..6),
+            any::<bool>(),
+        )
+            .prop_map(|(rs, zs, cells, plate)| {
+                let rs: Vec<f64> = rs.into_iter().map(|v| v as f64 * 0.25).collect();
+                let zs: Vec<f64> = zs.into_iter().map(|v| v as f64 * 0.25 - 5.0).collect();
+                let mut used = std::collections::BTreeSet::new();
+                let mut text = String::from(
+                    "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
+                     [outer]\nextent_mm = 40\n\
+                     [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
+                     gap_layers = 2\ngrowth = 1.4\n",
+                );
+                let mats = ["S15C", "copper", "aluminium"];
+                for (k, (i, j, m)) in cells.into_iter().enumerate() {
+                    let (i, j) = (i % (rs.len() - 1), j % (zs.len() - 1));
+                    if !used.insert((i, j)) {
+                        continue;
+                    }
+                    text += &format!(
+                        "[[region]]\nname = \"r{k}\"\nmaterial = \"{}\"\nrect = [{}, {}, {}, {}]\n",
+                        mats[m],
+                        rs[i],
+                        rs[i + 1],
+                        zs[j],
+                        zs[j + 1]
+                    );
+                    if used.len() == 1 {
+                        text += "coil = { turns = 10 }\n";
+                    }
+                }
+                if plate {
+                    let top = zs[zs.len() - 1];
+                    text += &format!(
+                        "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
+                         rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
+                        rs[rs.len() - 1],
+                        top + 0.5
+                    );
+                }
+                text
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_valid_rectangle_layouts_mesh_without_error(text in layout()) {
+            let g = Geometry::from_str(&text, "random.toml").unwrap();
+            let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+            assert_conforming(&mm.base);
+            for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
+                let m = mm.at_gap(gap).unwrap();
+                assert_region_areas(&g, &m);
+                let q = MeshQuality::of(&m, mm.gap_layers);
+                prop_assert!(q.min_area_m2 > 0.0);
+                prop_assert!(q.max_angle_deg <= 90.0 + 1e-9);
+            }
+        }
+
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        #[test]
+        fn arbitrary_bytes_give_an_error_not_a_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let _ = Geometry::from_str(&text, "fuzz.toml");
+        }
+
+        #[test]
+        fn mutated_reference_files_never_panic(
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), prop::sample::select(vec![
+                "", "0", "-1", "nan", "inf", "1e300", "\"g\"", "\"1 + g\"", "[", "]", ",", "=",
+                "\n", "\"", "-", "1e-300", "[[region]]", "9999999",
+            ])), 1..4)
+        ) {
+            let mut text = super::reference_text();
+            for (at, with) in edits {
+                let mut k = at.index(text.len());
+                while !text.is_char_boundary(k) {
+                    k -= 1;
+                }
+                let end = (k + 1 + at.index(4)).min(text.len());
+                let mut end = end;
+                while !text.is_char_boundary(end) {
+                    end -= 1;
+                }
+                text.replace_range(k..end.max(k), with);
+            }
+            if let Ok(mut g) = Geometry::from_str(&text, "mutated.toml") {
+                g.mesh.max_nodes = 200_000;
+                if let Ok(mm) = mesh::build(&g, Order::Linear, g.gap.nominal_m) {
+                    let _ = mm.at_gap(g.gap.max_m).unwrap();
+                }
+            }
+        }
+    }
+}
