@@ -16,7 +16,6 @@
 //! `assets/DejaVuSans-LICENSE.txt`), registered once as the `sans-serif` family.
 
 use super::{write_atomic, ReportError};
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -442,43 +441,83 @@ pub struct BodeCurve {
     pub phase_deg: Vec<f64>,
 }
 
-/// Chooses the coordinate types (linear or log on each axis) and draws the panel.
+/// One axis of a panel: log axes are drawn as linear axes in `log10` of the value (plotters'
+/// own log coordinates drop ticks below `f64::EPSILON`, e.g. PSDs in m^2/Hz), labelled with
+/// the value itself, with minor grid lines at 2..9 times each decade.
+#[derive(Clone, Copy)]
+struct Axis {
+    log: bool,
+    lo: f64,
+    hi: f64,
+}
+
+impl Axis {
+    fn new(log: bool, [lo, hi]: [f64; 2]) -> Self {
+        if log {
+            Axis {
+                log,
+                lo: lo.log10(),
+                hi: hi.log10(),
+            }
+        } else {
+            Axis { log, lo, hi }
+        }
+    }
+
+    fn map(&self, v: f64) -> f64 {
+        if self.log {
+            v.log10()
+        } else {
+            v
+        }
+    }
+
+    fn label(&self, t: f64) -> String {
+        if self.log {
+            format_tick(10f64.powf(t))
+        } else {
+            format_tick(t)
+        }
+    }
+
+    /// Number of labels to ask plotters for: one per decade on log axes (integer exponents).
+    fn label_count(&self) -> usize {
+        if self.log {
+            ((self.hi.floor() - self.lo.ceil()) as usize + 1).clamp(2, 12)
+        } else {
+            10
+        }
+    }
+
+    /// Minor grid positions (transformed) of a log axis spanning at most 12 decades.
+    fn minor(&self) -> Vec<f64> {
+        if !self.log || self.hi - self.lo > 12.0 {
+            return vec![];
+        }
+        let mut out = Vec::new();
+        let mut d = self.lo.floor();
+        while d <= self.hi {
+            for k in 2..=9 {
+                let t = d + (k as f64).log10();
+                if t > self.lo && t < self.hi {
+                    out.push(t);
+                }
+            }
+            d += 1.0;
+        }
+        out
+    }
+}
+
+/// Draws one panel from its checked ranges and prepared series.
 fn draw_panel_dispatch<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &LinePlot,
     check: &PlotCheck,
     series: &[PreparedSeries],
 ) -> Result<(), ReportError> {
-    let [x0, x1] = check.x_range;
-    let [y0, y1] = check.y_range;
-    match (panel.x_log, panel.y_log) {
-        (false, false) => draw_panel(area, panel, series, x0..x1, y0..y1),
-        (true, false) => draw_panel(area, panel, series, (x0..x1).log_scale(), y0..y1),
-        (false, true) => draw_panel(area, panel, series, x0..x1, (y0..y1).log_scale()),
-        (true, true) => draw_panel(
-            area,
-            panel,
-            series,
-            (x0..x1).log_scale(),
-            (y0..y1).log_scale(),
-        ),
-    }
-}
-
-fn draw_panel<DB, X, Y>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &LinePlot,
-    series: &[PreparedSeries],
-    x_spec: X,
-    y_spec: Y,
-) -> Result<(), ReportError>
-where
-    DB: DrawingBackend,
-    X: AsRangedCoord<Value = f64>,
-    Y: AsRangedCoord<Value = f64>,
-    X::CoordDescType: ValueFormatter<f64>,
-    Y::CoordDescType: ValueFormatter<f64>,
-{
+    let xa = Axis::new(panel.x_log, check.x_range);
+    let ya = Axis::new(panel.y_log, check.y_range);
     let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| panel.error(e.to_string());
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FONT_FAMILY, 20))
@@ -486,26 +525,46 @@ where
         .margin_right(36)
         .x_label_area_size(48)
         .y_label_area_size(78)
-        .build_cartesian_2d(x_spec, y_spec)
+        .build_cartesian_2d(xa.lo..xa.hi, ya.lo..ya.hi)
         .map_err(fail)?;
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
+    let minor_style = ShapeStyle::from(&RGBColor(235, 235, 235)).stroke_width(1);
+    for t in xa.minor() {
+        chart
+            .draw_series(LineSeries::new([(t, ya.lo), (t, ya.hi)], minor_style))
+            .map_err(fail)?;
+    }
+    for t in ya.minor() {
+        chart
+            .draw_series(LineSeries::new([(xa.lo, t), (xa.hi, t)], minor_style))
+            .map_err(fail)?;
+    }
+    let x_fmt = |v: &f64| xa.label(*v);
+    let y_fmt = |v: &f64| ya.label(*v);
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .x_label_formatter(&|v| format_tick(*v))
-        .y_label_formatter(&|v| format_tick(*v))
+        .x_labels(xa.label_count())
+        .y_labels(ya.label_count())
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .label_style((FONT_FAMILY, 14))
         .axis_desc_style((FONT_FAMILY, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(fail)?;
+        .light_line_style(RGBColor(235, 235, 235));
+    if xa.log {
+        mesh.x_max_light_lines(0);
+    }
+    if ya.log {
+        mesh.y_max_light_lines(0);
+    }
+    mesh.draw().map_err(fail)?;
     for (i, s) in series.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
         let style = ShapeStyle::from(&colour).stroke_width(2);
         let mut first = true;
         for run in &s.runs {
+            let pts = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
             let drawn = chart
-                .draw_series(LineSeries::new(run.iter().copied(), style))
+                .draw_series(LineSeries::new(pts, style))
                 .map_err(fail)?;
             if first {
                 drawn.label(s.label.as_str()).legend(move |(x, y)| {
@@ -709,6 +768,25 @@ mod tests {
         let svg = std::fs::read_to_string(dir.join("b.svg")).expect("svg file");
         assert!(svg.contains("Phase (deg)"));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn tiny_values_on_a_log_axis_get_tick_labels() {
+        // PSDs in m^2/Hz are ~1e-25: plotters' own log axis would drop every tick below 2e-16.
+        let f = decades();
+        let y: Vec<f64> = f.iter().map(|f| 1e-20 / (f * f)).collect();
+        let p = LinePlot::new("PSD", "Frequency (Hz)", "PSD (m^2/Hz)")
+            .log_axes(true, true)
+            .with_series(Series::new("psd", f, y));
+        let svg = p.to_svg().expect("svg");
+        let labels: Vec<&str> = svg
+            .split("</text>")
+            .filter_map(|t| t.rsplit('>').next())
+            .map(str::trim)
+            .collect();
+        for want in ["1e-25", "1e-22", "100", "1000"] {
+            assert!(labels.contains(&want), "missing tick label {want}: {labels:?}");
+        }
     }
 
     #[test]
