@@ -785,7 +785,10 @@ mod tests {
             .map(str::trim)
             .collect();
         for want in ["1e-25", "1e-22", "100", "1000"] {
-            assert!(labels.contains(&want), "missing tick label {want}: {labels:?}");
+            assert!(
+                labels.contains(&want),
+                "missing tick label {want}: {labels:?}"
+            );
         }
     }
 

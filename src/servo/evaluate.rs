@@ -306,6 +306,18 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     let sas_m = margins(&|om| sas_loop.open_loop(om), &mgrid);
     let sas_poles = sas_loop.closed_loop(None)?.poles()?;
     let sas_lm = LoopMargins::new(sas_m, &sas_poles);
+    if !sas_lm.closed_loop_stable {
+        let worst = sas_poles
+            .iter()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .copied()
+            .unwrap_or_default();
+        return Err(ServoError::Unstable {
+            what: format!("SAS loop (Eq. 11 {:?})", cfg.eq11),
+            pole_re: worst.re,
+            pole_im: worst.im,
+        });
+    }
     let engaged = models::p_v(cfg.sas_mode.f1_hz, cfg.sas_mode.zeta, models::K_P)?;
     let engaged_single = carriage_single_mode(cfg.sas_mode)?;
     let stiff_engaged = 1.0 / engaged.at(w_rro).norm();
@@ -428,16 +440,22 @@ fn dsa_point(
     let l = DsaLoop::paper(f1, zeta1, cfg.k_estimator)?;
     let m = margins(&|om| l.open_loop(om), mgrid);
     let cl = l.closed_loop(None)?;
-    let lm = LoopMargins::new(m, &cl.poles()?);
-    let ym_rms = if lm.closed_loop_stable {
-        cl.h2_norm_squared(OUT_YM, IN_D)?.sqrt()
-    } else {
+    let poles = cl.poles()?;
+    let lm = LoopMargins::new(m, &poles);
+    if !lm.closed_loop_stable {
+        // Refuse: no stroke, no margins for an unstable loop. Report its worst pole.
+        let worst = poles
+            .iter()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .copied()
+            .unwrap_or_default();
         return Err(ServoError::Unstable {
-            what: format!("dual-stage loop at f1 = {f1} Hz"),
-            pole_re: lm.max_pole_real_per_s,
-            pole_im: 0.0,
+            what: format!("dual-stage loop at f1 = {f1} Hz (K = {})", cfg.k_estimator),
+            pole_re: worst.re,
+            pole_im: worst.im,
         });
-    };
+    }
+    let ym_rms = cl.h2_norm_squared(OUT_YM, IN_D)?.sqrt();
     let stiff = 1.0 / l.p_v.at(w(cfg.rro_frequency_hz)).norm();
     Ok(DsaPoint {
         f1_hz: f1,

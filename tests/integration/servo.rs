@@ -261,3 +261,39 @@ fn unstable_loop_is_refused() {
     let lm = stiffact::servo::margins::LoopMargins::new(m, &poles);
     assert!(!lm.closed_loop_stable && lm.margins.phase_margin_deg.is_none());
 }
+
+#[test]
+fn bundled_example_spectra_reproduce_the_model_tables_through_the_cli() {
+    // validation/servo/example_spectrum_*.csv sample the default model at 100 points/decade.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("validation/servo");
+    let run = |extra: &[&str]| {
+        let out = stiffact()
+            .args(["servo", "--json", "--f1", "90"])
+            .args(extra)
+            .output()
+            .expect("run");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let t = &v["tables_5_6"];
+        [
+            t["nrpe_reduction_percent"].as_f64().unwrap_or(f64::NAN),
+            t["stroke_reduction_percent"].as_f64().unwrap_or(f64::NAN),
+            t["nrpe_3sigma_dsa_m"].as_f64().unwrap_or(f64::NAN),
+        ]
+    };
+    let model = run(&[]);
+    let free = dir.join("example_spectrum_free.csv");
+    let engaged = dir.join("example_spectrum_engaged.csv");
+    let (free, engaged) = (free.to_string_lossy(), engaged.to_string_lossy());
+    let table = run(&["--spectrum-free", &free, "--spectrum-engaged", &engaged]);
+    assert!((model[0] - table[0]).abs() < 0.5, "{model:?} vs {table:?}");
+    assert!((model[1] - table[1]).abs() < 0.5, "{model:?} vs {table:?}");
+    assert!(
+        (model[2] / table[2] - 1.0).abs() < 0.01,
+        "{model:?} vs {table:?}"
+    );
+}
