@@ -324,8 +324,8 @@ impl Figure {
         }
     }
 
-    /// A Bode figure: magnitude (dB) over phase (deg) against log frequency (Hz). Each entry is
-    /// `(name, frequency_hz, magnitude_db, phase_deg)`.
+    /// A Bode figure: magnitude (dB) over phase (deg) against log frequency (Hz), one
+    /// [`BodeCurve`] per series.
     pub fn bode(title: impl Into<String>, curves: &[BodeCurve]) -> Self {
         let mut mag =
             LinePlot::new("Magnitude", "Frequency (Hz)", "Magnitude (dB)").log_axes(true, false);

@@ -70,6 +70,12 @@ impl DsaLoop {
         1.0 / (1.0 + self.open_loop(omega))
     }
 
+    /// Complementary sensitivity `T = L / (1 + L)`.
+    pub fn complementary_sensitivity(&self, omega: f64) -> Complex64 {
+        let l = self.open_loop(omega);
+        l / (1.0 + l)
+    }
+
     /// `y_m / d = C_m P_m P_v / (1 + L)` (Eq. 1), m per unit acceleration disturbance.
     pub fn ym_over_d(&self, omega: f64) -> Complex64 {
         self.c_m.at(omega) * self.p_m.at(omega) * self.p_v.at(omega) * self.sensitivity(omega)
@@ -141,6 +147,12 @@ impl SasLoop {
 
     pub fn sensitivity(&self, omega: f64) -> Complex64 {
         1.0 / (1.0 + self.open_loop(omega))
+    }
+
+    /// Complementary sensitivity `T = L / (1 + L)`.
+    pub fn complementary_sensitivity(&self, omega: f64) -> Complex64 {
+        let l = self.open_loop(omega);
+        l / (1.0 + l)
     }
 
     /// `y_m / v = C_SAS P_m / (1 + L)` (complementary sensitivity; sign dropped).

@@ -114,6 +114,15 @@ impl StateSpace {
         })
     }
 
+    /// Negative feedback of two SISO systems: `y = G (u - H y)`, i.e. `G / (1 + G H)`.
+    pub fn feedback(&self, h: &StateSpace) -> Result<StateSpace, ServoError> {
+        let mut ic = Interconnection::new(vec![self.clone(), h.clone()], 1);
+        ic.feed(0, &[(Signal::Exogenous(0), 1.0), (Signal::Block(1), -1.0)]);
+        ic.feed(1, &[(Signal::Block(0), 1.0)]);
+        ic.output(&[(Signal::Block(0), 1.0)]);
+        ic.build()
+    }
+
     /// Frequency response from input `input` to output `output` at `omega` (rad/s).
     pub fn response(
         &self,
@@ -391,6 +400,33 @@ mod tests {
             ss.h2_norm_squared(0, 0),
             Err(ServoError::Unstable { .. })
         ));
+    }
+
+    #[test]
+    fn feedback_of_two_lags_matches_closed_form() {
+        // G = 1/(s+1), H = 2/(s+3): G/(1+GH) = (s+3)/((s+1)(s+3)+2) = (s+3)/(s^2+4s+5).
+        let g = Tf::Cascade {
+            gain: 1.0,
+            sections: vec![Section::first_order(0.0, 1.0, 1.0, 1.0)],
+        };
+        let h = Tf::Cascade {
+            gain: 2.0,
+            sections: vec![Section::first_order(0.0, 1.0, 1.0, 3.0)],
+        };
+        let w0 = 7.0;
+        let cl = g
+            .to_state_space(w0)
+            .and_then(|g| g.feedback(&h.to_state_space(w0)?))
+            .expect("feedback");
+        for w in [0.1, 1.0, 10.0] {
+            let s = Complex64::new(0.0, w);
+            let exact = (s + 3.0) / (s * s + 4.0 * s + 5.0);
+            assert!((cl.response(w, 0, 0).expect("resp") - exact).norm() < 1e-12);
+        }
+        let mut poles = cl.poles().expect("poles");
+        poles.sort_by(|a, b| a.im.total_cmp(&b.im));
+        assert!((poles[0] - Complex64::new(-2.0, -1.0)).norm() < 1e-10);
+        assert!((poles[1] - Complex64::new(-2.0, 1.0)).norm() < 1e-10);
     }
 
     #[test]
