@@ -9,9 +9,53 @@ use super::quad::h2_squared_by_quadrature;
 use super::tf::{log_grid_hz, ModeTerm, Section, Tf};
 use crate::validation::CaseResult;
 use num_complex::Complex64;
+use serde::Deserialize;
 use std::f64::consts::PI;
 
 const PAPER: &str = "the paper, Sect. 2 / 4.2";
+
+/// The reference file, compiled in so `stiffact validate` needs no working directory.
+const REFERENCE_TOML: &str = include_str!("../../validation/servo/paper_reference.toml");
+
+/// One printed number with its tolerance (absolute) and the rule behind the tolerance.
+#[derive(Debug, Clone, Deserialize)]
+struct Ref {
+    value: f64,
+    tolerance: f64,
+    #[allow(dead_code)]
+    rule: String,
+    #[serde(default)]
+    f1_hz: Option<f64>,
+}
+
+/// `validation/servo/paper_reference.toml`.
+#[derive(Debug, Clone, Deserialize)]
+struct PaperReference {
+    dsa_f1_hz: Vec<f64>,
+    dsa_gain_margin_db: Ref,
+    dsa_phase_margin_deg: Ref,
+    dsa_crossover_hz: Ref,
+    sas_gain_margin_db: Ref,
+    sas_phase_margin_deg: Ref,
+    sas_crossover_hz: Ref,
+    rro_current_ratio: Ref,
+    fig8_stiffness_normalized: Ref,
+    fig7_ym_rms_normalized: Ref,
+    table5_nrpe_reduction_percent: Ref,
+    table6_stroke_reduction_percent: Ref,
+}
+
+fn reference() -> Result<PaperReference, String> {
+    toml::from_str(REFERENCE_TOML).map_err(|e| e.to_string())
+}
+
+fn failed(case: &str, why: &str) -> CaseResult {
+    CaseResult::absolute(case, why, "evaluation", 0.0, f64::NAN, 0.0)
+}
+
+fn check(case: &str, source: &str, quantity: &str, r: &Ref, computed: f64) -> CaseResult {
+    CaseResult::absolute(case, source, quantity, r.value, computed, r.tolerance)
+}
 
 fn closed_form_cases() -> Vec<CaseResult> {
     let mut out = Vec::new();
@@ -90,30 +134,33 @@ fn closed_form_cases() -> Vec<CaseResult> {
     out
 }
 
-/// The paper's numbers with their printed rounding; evaluated with the default configuration
-/// on a short f1 sweep.
+/// The paper's numbers with their printed rounding (`validation/servo/paper_reference.toml`);
+/// evaluated with the default configuration on a short f1 sweep.
 fn paper_cases() -> Vec<CaseResult> {
+    let r = match reference() {
+        Ok(r) => r,
+        Err(e) => return vec![failed("servo/reference-file", &e)],
+    };
+    let fig8_f1 = r.fig8_stiffness_normalized.f1_hz.unwrap_or(400.0);
+    let mut sweep = r.dsa_f1_hz.clone();
+    sweep.push(fig8_f1);
     let cfg = ServoConfig {
-        f1_sweep_hz: vec![90.0, 210.0, 330.0, 400.0, 450.0],
+        f1_sweep_hz: sweep,
         damping_study: vec![],
         ..ServoConfig::default()
     };
     let e = match evaluate(&cfg) {
         Ok(e) => e,
         Err(err) => {
-            return vec![CaseResult::absolute(
+            return vec![failed(
                 "servo/evaluate",
                 &format!("evaluation failed: {err}"),
-                "evaluation",
-                0.0,
-                f64::NAN,
-                0.0,
             )]
         }
     };
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let mut out = Vec::new();
-    for p in e.dsa.iter().filter(|p| p.f1_hz != 400.0) {
+    for p in e.dsa.iter().filter(|p| r.dsa_f1_hz.contains(&p.f1_hz)) {
         let f1 = p.f1_hz;
         out.push(CaseResult::absolute(
             &format!("servo/dsa-stable-f1-{f1}"),
@@ -123,74 +170,66 @@ fn paper_cases() -> Vec<CaseResult> {
             p.margins.unstable_pole_count as f64,
             0.0,
         ));
-        out.push(CaseResult::absolute(
+        out.push(check(
             &format!("servo/dsa-gm-f1-{f1}"),
             PAPER,
-            "gain margin (dB), printed 20",
-            20.0,
+            "gain margin (dB)",
+            &r.dsa_gain_margin_db,
             nan(p.gain_margin_db),
-            0.5,
         ));
-        out.push(CaseResult::absolute(
+        out.push(check(
             &format!("servo/dsa-pm-f1-{f1}"),
             PAPER,
-            "phase margin (deg), printed 78",
-            78.0,
+            "phase margin (deg)",
+            &r.dsa_phase_margin_deg,
             nan(p.phase_margin_deg),
-            1.0,
         ));
-        out.push(CaseResult::absolute(
+        out.push(check(
             &format!("servo/dsa-crossover-f1-{f1}"),
             PAPER,
-            "0 dB crossover (Hz), printed 4 kHz",
-            4000.0,
+            "0 dB crossover (Hz)",
+            &r.dsa_crossover_hz,
             nan(p.gain_crossover_hz),
-            500.0,
         ));
     }
     let s = &e.sas;
-    out.push(CaseResult::absolute(
+    let sas_src = "the paper, Sect. 4.2 (Eq. 11 corrected)";
+    out.push(check(
         "servo/sas-gm",
-        "the paper, Sect. 4.2 (Eq. 11 corrected)",
-        "SAS gain margin (dB), printed 19.8",
-        19.8,
+        sas_src,
+        "SAS gain margin (dB)",
+        &r.sas_gain_margin_db,
         nan(s.gain_margin_db),
-        0.05,
     ));
-    out.push(CaseResult::absolute(
+    out.push(check(
         "servo/sas-pm",
-        "the paper, Sect. 4.2 (Eq. 11 corrected)",
-        "SAS phase margin (deg), printed 70",
-        70.0,
+        sas_src,
+        "SAS phase margin (deg)",
+        &r.sas_phase_margin_deg,
         nan(s.phase_margin_deg),
-        0.5,
     ));
-    out.push(CaseResult::absolute(
+    out.push(check(
         "servo/sas-crossover",
-        "the paper, Sect. 4.2",
-        "SAS 0 dB crossover (Hz), printed 4 kHz",
-        4000.0,
+        sas_src,
+        "SAS 0 dB crossover (Hz)",
+        &r.sas_crossover_hz,
         nan(s.gain_crossover_hz),
-        500.0,
     ));
-    out.push(CaseResult::absolute(
+    out.push(check(
         "servo/sas-rro-current-ratio",
         "the paper, Sect. 4.2 (rigid-body reference)",
-        "120 Hz current ratio, printed 60 (one significant figure)",
-        60.0,
+        "120 Hz current ratio SAS / typical VCM",
+        &r.rro_current_ratio,
         s.rro_current_ratio,
-        5.0,
     ));
-    if let Some(p) = e.dsa.iter().find(|p| p.f1_hz == 400.0) {
-        out.push(CaseResult::absolute(
-            "servo/fig8-stiffness-400",
-            "the paper, Fig. 8 ('approximately 10 times')",
-            "normalised 1/|P_v(j 2 pi 120)| at f1 = 400 Hz (one significant figure)",
-            10.0,
-            p.stiffness_120hz_normalized,
-            5.0,
-        ));
-    }
+    let p8 = e.dsa.iter().find(|p| p.f1_hz == fig8_f1);
+    out.push(check(
+        &format!("servo/fig8-stiffness-{fig8_f1}"),
+        "the paper, Fig. 8",
+        "normalised 1/|P_v(j 2 pi 120)|",
+        &r.fig8_stiffness_normalized,
+        p8.map_or(f64::NAN, |p| p.stiffness_120hz_normalized),
+    ));
     out
 }
 
@@ -204,42 +243,49 @@ pub fn validation_cases() -> Vec<CaseResult> {
 /// Paper numbers this implementation does NOT reproduce within printed rounding, for the
 /// record (explained in `validation/servo.md`); `pass` is whatever the comparison gives.
 pub fn known_differences() -> Vec<CaseResult> {
+    let r = match reference() {
+        Ok(r) => r,
+        Err(e) => return vec![failed("servo/reference-file", &e)],
+    };
+    let f7 = r.fig7_ym_rms_normalized.f1_hz.unwrap_or(400.0);
     let cfg = ServoConfig {
-        f1_sweep_hz: vec![90.0, 400.0],
+        f1_sweep_hz: vec![90.0, f7],
         damping_study: vec![],
         ..ServoConfig::default()
     };
-    let Ok(e) = evaluate(&cfg) else {
-        return vec![];
+    let e = match evaluate(&cfg) {
+        Ok(e) => e,
+        Err(err) => {
+            return vec![failed(
+                "servo/evaluate",
+                &format!("evaluation failed: {err}"),
+            )]
+        }
     };
-    let mut out = Vec::new();
-    if let Some(p) = e.dsa.iter().find(|p| p.f1_hz == 400.0) {
-        out.push(CaseResult::absolute(
-            "servo/fig7-stroke-400",
-            "the paper, Fig. 7 ('approximately half')",
-            "normalised RMS y_m at f1 = 400 Hz (one significant figure)",
-            0.5,
-            p.ym_rms_normalized,
-            0.05,
-        ));
-    }
-    out.push(CaseResult::absolute(
-        "servo/table5-nrpe-reduction",
-        "the paper, Table 5 (measured spectra, unpublished); model spectra, zeta 0.05",
-        "NRPE reduction (%), printed 35.2-41.8",
-        39.2,
-        e.noise.nrpe_reduction_percent,
-        3.5,
-    ));
-    out.push(CaseResult::absolute(
-        "servo/table6-stroke-reduction",
-        "the paper, Table 6 (measured spectra, unpublished); model spectra, zeta 0.05",
-        "stroke reduction (%), printed 48.1-56.6, 52 on average",
-        52.0,
-        e.noise.stroke_reduction_percent,
-        4.5,
-    ));
-    out
+    let p7 = e.dsa.iter().find(|p| p.f1_hz == f7);
+    vec![
+        check(
+            &format!("servo/fig7-stroke-{f7}"),
+            "the paper, Fig. 7",
+            "normalised RMS y_m (white d)",
+            &r.fig7_ym_rms_normalized,
+            p7.map_or(f64::NAN, |p| p.ym_rms_normalized),
+        ),
+        check(
+            "servo/table5-nrpe-reduction",
+            "the paper, Table 5 (measured spectra unpublished); model spectra, zeta 0.05",
+            "NRPE reduction (%)",
+            &r.table5_nrpe_reduction_percent,
+            e.noise.nrpe_reduction_percent,
+        ),
+        check(
+            "servo/table6-stroke-reduction",
+            "the paper, Table 6 (measured spectra unpublished); model spectra, zeta 0.05",
+            "stroke reduction (%)",
+            &r.table6_stroke_reduction_percent,
+            e.noise.stroke_reduction_percent,
+        ),
+    ]
 }
 
 #[cfg(test)]
@@ -252,5 +298,14 @@ mod tests {
         assert!(cases.len() >= 20);
         let failed: Vec<_> = cases.iter().filter(|c| !c.pass).collect();
         assert!(failed.is_empty(), "{failed:#?}");
+    }
+
+    #[test]
+    fn reference_file_parses_and_known_differences_are_reported() {
+        assert!(reference().is_ok());
+        let d = known_differences();
+        assert_eq!(d.len(), 3);
+        // Fig. 7 is a recorded difference: it must stay visible, not silently pass.
+        assert!(d[0].computed.is_finite() && !d[0].pass, "{:?}", d[0]);
     }
 }
