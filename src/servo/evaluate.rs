@@ -5,7 +5,7 @@ use super::loops::{DsaLoop, SasLoop, IN_D, IN_V, OUT_E, OUT_YM};
 use super::margins::{margins, LoopMargins};
 use super::models::{self, check_positive, Eq11Form};
 use super::spectrum::{CarriageMode, PsdTable, SpectrumLevel, VibrationSpectra};
-use super::tf::{bode, log_grid_hz, Tf};
+use super::tf::{bode, log_grid_hz, peak_magnitude, Tf};
 use super::ServoError;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -125,6 +125,12 @@ pub struct DsaPoint {
     pub ym_rms_white_d: f64,
     /// `ym_rms_white_d` over its value at `f1_reference_hz` (Fig. 7).
     pub ym_rms_normalized: f64,
+    /// Peak of `|y_m/d|` over the margin grid (m per unit acceleration), and its frequency (Hz).
+    pub ym_peak_gain: f64,
+    pub ym_peak_hz: f64,
+    /// `ym_peak_gain` over its value at `f1_reference_hz`: an alternative reading of Fig. 7
+    /// (see `validation/servo.md`, section 3.4).
+    pub ym_peak_normalized: f64,
     /// `1 / |P_v(j 2 pi f_RRO)|` (Fig. 8 before normalising), (rad/s)^-2 units of `K_p`.
     pub stiffness_120hz: f64,
     /// `stiffness_120hz` over its value at `f1_reference_hz` (Fig. 8).
@@ -295,6 +301,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     for &f1 in &cfg.f1_sweep_hz {
         let mut p = dsa_point(cfg, f1, zeta_at(f1), &mgrid)?;
         p.ym_rms_normalized = p.ym_rms_white_d / reference.ym_rms_white_d;
+        p.ym_peak_normalized = p.ym_peak_gain / reference.ym_peak_gain;
         p.stiffness_120hz_normalized = p.stiffness_120hz / reference.stiffness_120hz;
         dsa.push(p);
     }
@@ -456,6 +463,8 @@ fn dsa_point(
         });
     }
     let ym_rms = cl.h2_norm_squared(OUT_YM, IN_D)?.sqrt();
+    let (ym_peak_hz, ym_peak_gain) = peak_magnitude(&|om| l.ym_over_d(om), mgrid)
+        .ok_or_else(|| ServoError::Numerical(format!("|y_m/d| not finite at f1 = {f1} Hz")))?;
     let stiff = 1.0 / l.p_v.at(w(cfg.rro_frequency_hz)).norm();
     Ok(DsaPoint {
         f1_hz: f1,
@@ -467,6 +476,9 @@ fn dsa_point(
         phase_crossover_hz: lm.margins.phase_crossover_hz,
         ym_rms_white_d: ym_rms,
         ym_rms_normalized: 1.0,
+        ym_peak_gain,
+        ym_peak_hz,
+        ym_peak_normalized: 1.0,
         stiffness_120hz: stiff,
         stiffness_120hz_normalized: 1.0,
         margins: lm,

@@ -18,6 +18,8 @@ pub struct DsaSummary {
     pub gain_crossover_hz: Option<f64>,
     pub phase_crossover_hz: Option<f64>,
     pub ym_rms_normalized: f64,
+    /// Peak-gain reading of Fig. 7 (extra; see `validation/servo.md`).
+    pub ym_peak_normalized: f64,
     pub stiffness_120hz_normalized: f64,
 }
 
@@ -57,6 +59,7 @@ pub fn summary(e: &ServoEvaluation) -> ServoSummary {
                 gain_crossover_hz: p.gain_crossover_hz,
                 phase_crossover_hz: p.phase_crossover_hz,
                 ym_rms_normalized: p.ym_rms_normalized,
+                ym_peak_normalized: p.ym_peak_normalized,
                 stiffness_120hz_normalized: p.stiffness_120hz_normalized,
             })
             .collect(),
@@ -152,11 +155,11 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
         bode_csv(&[&e.fig17_sas_open_loop]),
     )?;
     text("fig18_sensitivity.csv", bode_csv(&fig18))?;
-    let mut s = String::from("f1_hz,zeta1,closed_loop_stable,gain_margin_db,phase_margin_deg,gain_crossover_hz,phase_crossover_hz,ym_rms_normalized,stiffness_120hz_normalized\n");
+    let mut s = String::from("f1_hz,zeta1,closed_loop_stable,gain_margin_db,phase_margin_deg,gain_crossover_hz,phase_crossover_hz,ym_rms_normalized,ym_peak_normalized,ym_peak_hz,stiffness_120hz_normalized\n");
     for p in &e.dsa {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             p.f1_hz,
             p.zeta1,
             p.closed_loop_stable,
@@ -165,6 +168,8 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
             opt(p.gain_crossover_hz),
             opt(p.phase_crossover_hz),
             p.ym_rms_normalized,
+            p.ym_peak_normalized,
+            p.ym_peak_hz,
             p.stiffness_120hz_normalized
         );
     }
@@ -261,11 +266,22 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
         Figure::stacked(
             "",
             vec![LinePlot::new(
-                format!("Fig. 7: RMS secondary-actuator displacement (white d), normalised to f1 = {reference} Hz"),
+                format!(
+                    "Fig. 7: secondary-actuator displacement, normalised to f1 = {reference} Hz"
+                ),
                 "First resonant frequency f1 (Hz)",
-                "Normalised RMS y_m (1)",
+                "Normalised y_m (1)",
             )
-            .with_series(Series::new("y_m RMS", f1.clone(), e.dsa.iter().map(|p| p.ym_rms_normalized).collect()))],
+            .with_series(Series::new(
+                "RMS y_m, white d (Fig. 7 as described)",
+                f1.clone(),
+                e.dsa.iter().map(|p| p.ym_rms_normalized).collect(),
+            ))
+            .with_series(Series::new(
+                "peak |y_m/d| (alternative reading)",
+                f1.clone(),
+                e.dsa.iter().map(|p| p.ym_peak_normalized).collect(),
+            ))],
         ),
     ));
     figures.push((

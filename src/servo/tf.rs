@@ -204,6 +204,37 @@ pub fn log_grid_hz(f_lo_hz: f64, f_hi_hz: f64, per_decade: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Peak of `|g(j omega)|` over `grid_hz` (Hz, increasing): the largest grid value refined by
+/// golden-section search on log-frequency between its neighbours. Returns `(f_hz, |g|)`, or
+/// `None` for an empty grid or a non-finite response.
+pub fn peak_magnitude(g: &impl Fn(f64) -> Complex64, grid_hz: &[f64]) -> Option<(f64, f64)> {
+    let mag = |f: f64| g(2.0 * std::f64::consts::PI * f).norm();
+    let vals: Vec<f64> = grid_hz.iter().map(|&f| mag(f)).collect();
+    if vals.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let (i, _) = vals.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+    let lo = grid_hz[i.saturating_sub(1)].ln();
+    let hi = grid_hz[(i + 1).min(grid_hz.len() - 1)].ln();
+    let (mut a, mut b) = (lo, hi);
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let (c, d) = (b - r * (b - a), a + r * (b - a));
+        if mag(c.exp()) > mag(d.exp()) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let f = (0.5 * (a + b)).exp();
+    let (f, v) = if mag(f) >= vals[i] {
+        (f, mag(f))
+    } else {
+        (grid_hz[i], vals[i])
+    };
+    Some((f, v))
+}
+
 /// Bode data of a complex response: magnitude in dB and phase in degrees, unwrapped along the
 /// grid (continuous) from a first point in (-270, 90] (so a loop gain with an integrator starts
 /// near -90 deg and a differentiating response near +90 deg).
@@ -275,6 +306,21 @@ mod tests {
                 assert!(rel < 1e-10, "f = {f}: {direct} vs {via_ss}");
             }
         }
+    }
+
+    #[test]
+    fn peak_of_a_resonance_is_refined_between_grid_points() {
+        // |1/(s^2 + 2 zeta s + 1)| peaks at w = sqrt(1 - 2 zeta^2) with 1/(2 zeta sqrt(1-zeta^2)).
+        let z: f64 = 0.05;
+        let g = |w: f64| {
+            let s = Complex64::new(0.0, w);
+            1.0 / (s * s + 2.0 * z * s + 1.0)
+        };
+        let grid = log_grid_hz(0.01, 10.0, 20);
+        let (f, v) = peak_magnitude(&g, &grid).expect("peak");
+        let w_peak = (1.0 - 2.0 * z * z).sqrt();
+        assert!((2.0 * std::f64::consts::PI * f - w_peak).abs() < 1e-6);
+        assert!((v - 1.0 / (2.0 * z * (1.0 - z * z).sqrt())).abs() < 1e-9);
     }
 
     #[test]

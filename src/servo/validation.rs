@@ -272,6 +272,13 @@ pub fn known_differences() -> Vec<CaseResult> {
             p7.map_or(f64::NAN, |p| p.ym_rms_normalized),
         ),
         check(
+            &format!("servo/fig7-peak-reading-{f7}"),
+            "the paper, Fig. 7, read as the peak of |y_m/d| (Fig. 6) instead of the RMS",
+            "normalised peak |y_m/d|",
+            &r.fig7_ym_rms_normalized,
+            p7.map_or(f64::NAN, |p| p.ym_peak_normalized),
+        ),
+        check(
             "servo/table5-nrpe-reduction",
             "the paper, Table 5 (measured spectra unpublished); model spectra, zeta 0.05",
             "NRPE reduction (%)",
@@ -304,8 +311,10 @@ mod tests {
     fn reference_file_parses_and_known_differences_are_reported() {
         assert!(reference().is_ok());
         let d = known_differences();
-        assert_eq!(d.len(), 3);
-        // Fig. 7 is a recorded difference: it must stay visible, not silently pass.
+        assert_eq!(d.len(), 4);
+        // Fig. 7 (RMS) is a recorded difference: it must stay visible, not silently pass;
+        // its peak-gain reading does agree.
         assert!(d[0].computed.is_finite() && !d[0].pass, "{:?}", d[0]);
+        assert!(d[1].pass, "{:?}", d[1]);
     }
 }
