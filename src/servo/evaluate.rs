@@ -384,7 +384,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     ];
 
     // Tables 5, 6 and the damping study.
-    let noise = noise_table(cfg, &nominal, &sas_loop, &cfg.vibration)?;
+    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
     let mut damping_sensitivity = Vec::new();
     if let VibrationSpectra::Model {
         free,
@@ -402,7 +402,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
                     },
                     level: *level,
                 };
-                damping_sensitivity.push(noise_table(cfg, &nominal, &sas_loop, &v)?);
+                damping_sensitivity.push(noise_table(&nominal, &sas_loop, &v)?);
             }
         }
     }
@@ -495,7 +495,6 @@ fn model_variances(cl: &super::ss::StateSpace) -> Result<(f64, f64), ServoError>
 }
 
 fn noise_table(
-    _cfg: &ServoConfig,
     dsa: &DsaLoop,
     sas: &SasLoop,
     spectra: &VibrationSpectra,

@@ -224,14 +224,12 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
     let _ = writeln!(s, "rro_current_ratio,,{}", e.sas.rro_current_ratio);
     text("margins.csv", s)?;
 
-    let json = |name: &str, files: &mut Vec<PathBuf>, v: &dyn erased::Json| {
-        let p = dir.join(name);
-        v.write(&p)?;
-        files.push(p);
-        Ok::<(), ReportError>(())
-    };
-    json("servo.json", &mut files, e)?;
-    json("summary.json", &mut files, &summary(e))?;
+    let full = dir.join("servo.json");
+    write_json(&full, e)?;
+    files.push(full);
+    let short = dir.join("summary.json");
+    write_json(&short, &summary(e))?;
+    files.push(short);
 
     let mut figures: Vec<(&str, Figure)> = vec![
         (
@@ -342,18 +340,4 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
         files.push(svg);
     }
     Ok(files)
-}
-
-mod erased {
-    //! Object-safe JSON writing for the two result types.
-    use crate::report::ReportError;
-    use std::path::Path;
-    pub trait Json {
-        fn write(&self, path: &Path) -> Result<(), ReportError>;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn write(&self, path: &Path) -> Result<(), ReportError> {
-            super::write_json(path, self)
-        }
-    }
 }
