@@ -271,7 +271,7 @@ fn monte_carlo(
 ) -> crate::error::Result<()> {
     use crate::design::{params, tolerance};
     use rayon::prelude::*;
-    if n < 2 || n > MAX_MONTE_CARLO {
+    if !(2..=MAX_MONTE_CARLO).contains(&n) {
         return Err(crate::Error::Argument {
             arg: "--monte-carlo".into(),
             problem: format!("{n} samples; give 2 to {MAX_MONTE_CARLO}"),

@@ -5,7 +5,7 @@ use super::loops::{DsaLoop, SasLoop, IN_D, IN_V, OUT_E, OUT_YM};
 use super::margins::{margins, LoopMargins};
 use super::models::{self, check_positive, Eq11Form};
 use super::spectrum::{CarriageMode, PsdTable, SpectrumLevel, VibrationSpectra};
-use super::tf::{bode, log_grid_hz, Tf};
+use super::tf::{bode, log_grid_hz, peak_magnitude, Tf};
 use super::ServoError;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -125,6 +125,12 @@ pub struct DsaPoint {
     pub ym_rms_white_d: f64,
     /// `ym_rms_white_d` over its value at `f1_reference_hz` (Fig. 7).
     pub ym_rms_normalized: f64,
+    /// Peak of `|y_m/d|` over the margin grid (m per unit acceleration), and its frequency (Hz).
+    pub ym_peak_gain: f64,
+    pub ym_peak_hz: f64,
+    /// `ym_peak_gain` over its value at `f1_reference_hz`: an alternative reading of Fig. 7
+    /// (see `validation/servo.md`, section 3.4).
+    pub ym_peak_normalized: f64,
     /// `1 / |P_v(j 2 pi f_RRO)|` (Fig. 8 before normalising), (rad/s)^-2 units of `K_p`.
     pub stiffness_120hz: f64,
     /// `stiffness_120hz` over its value at `f1_reference_hz` (Fig. 8).
@@ -295,6 +301,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     for &f1 in &cfg.f1_sweep_hz {
         let mut p = dsa_point(cfg, f1, zeta_at(f1), &mgrid)?;
         p.ym_rms_normalized = p.ym_rms_white_d / reference.ym_rms_white_d;
+        p.ym_peak_normalized = p.ym_peak_gain / reference.ym_peak_gain;
         p.stiffness_120hz_normalized = p.stiffness_120hz / reference.stiffness_120hz;
         dsa.push(p);
     }
@@ -306,6 +313,18 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     let sas_m = margins(&|om| sas_loop.open_loop(om), &mgrid);
     let sas_poles = sas_loop.closed_loop(None)?.poles()?;
     let sas_lm = LoopMargins::new(sas_m, &sas_poles);
+    if !sas_lm.closed_loop_stable {
+        let worst = sas_poles
+            .iter()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .copied()
+            .unwrap_or_default();
+        return Err(ServoError::Unstable {
+            what: format!("SAS loop (Eq. 11 {:?})", cfg.eq11),
+            pole_re: worst.re,
+            pole_im: worst.im,
+        });
+    }
     let engaged = models::p_v(cfg.sas_mode.f1_hz, cfg.sas_mode.zeta, models::K_P)?;
     let engaged_single = carriage_single_mode(cfg.sas_mode)?;
     let stiff_engaged = 1.0 / engaged.at(w_rro).norm();
@@ -365,7 +384,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
     ];
 
     // Tables 5, 6 and the damping study.
-    let noise = noise_table(cfg, &nominal, &sas_loop, &cfg.vibration)?;
+    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
     let mut damping_sensitivity = Vec::new();
     if let VibrationSpectra::Model {
         free,
@@ -383,7 +402,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
                     },
                     level: *level,
                 };
-                damping_sensitivity.push(noise_table(cfg, &nominal, &sas_loop, &v)?);
+                damping_sensitivity.push(noise_table(&nominal, &sas_loop, &v)?);
             }
         }
     }
@@ -428,16 +447,24 @@ fn dsa_point(
     let l = DsaLoop::paper(f1, zeta1, cfg.k_estimator)?;
     let m = margins(&|om| l.open_loop(om), mgrid);
     let cl = l.closed_loop(None)?;
-    let lm = LoopMargins::new(m, &cl.poles()?);
-    let ym_rms = if lm.closed_loop_stable {
-        cl.h2_norm_squared(OUT_YM, IN_D)?.sqrt()
-    } else {
+    let poles = cl.poles()?;
+    let lm = LoopMargins::new(m, &poles);
+    if !lm.closed_loop_stable {
+        // Refuse: no stroke, no margins for an unstable loop. Report its worst pole.
+        let worst = poles
+            .iter()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .copied()
+            .unwrap_or_default();
         return Err(ServoError::Unstable {
-            what: format!("dual-stage loop at f1 = {f1} Hz"),
-            pole_re: lm.max_pole_real_per_s,
-            pole_im: 0.0,
+            what: format!("dual-stage loop at f1 = {f1} Hz (K = {})", cfg.k_estimator),
+            pole_re: worst.re,
+            pole_im: worst.im,
         });
-    };
+    }
+    let ym_rms = cl.h2_norm_squared(OUT_YM, IN_D)?.sqrt();
+    let (ym_peak_hz, ym_peak_gain) = peak_magnitude(&|om| l.ym_over_d(om), mgrid)
+        .ok_or_else(|| ServoError::Numerical(format!("|y_m/d| not finite at f1 = {f1} Hz")))?;
     let stiff = 1.0 / l.p_v.at(w(cfg.rro_frequency_hz)).norm();
     Ok(DsaPoint {
         f1_hz: f1,
@@ -449,6 +476,9 @@ fn dsa_point(
         phase_crossover_hz: lm.margins.phase_crossover_hz,
         ym_rms_white_d: ym_rms,
         ym_rms_normalized: 1.0,
+        ym_peak_gain,
+        ym_peak_hz,
+        ym_peak_normalized: 1.0,
         stiffness_120hz: stiff,
         stiffness_120hz_normalized: 1.0,
         margins: lm,
@@ -465,7 +495,6 @@ fn model_variances(cl: &super::ss::StateSpace) -> Result<(f64, f64), ServoError>
 }
 
 fn noise_table(
-    _cfg: &ServoConfig,
     dsa: &DsaLoop,
     sas: &SasLoop,
     spectra: &VibrationSpectra,
