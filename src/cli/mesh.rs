@@ -42,7 +42,19 @@ pub struct MeshReport {
     #[serde(flatten)]
     pub quality: MeshQuality,
     pub build_ms: f64,
+    /// Quality of the same topology morphed to the ends of the gap range.
+    pub morphed: Vec<MorphedQuality>,
     pub files: Vec<String>,
+}
+
+/// Quality of the morphed mesh at one gap.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MorphedQuality {
+    pub gap_um: f64,
+    pub min_angle_deg: f64,
+    pub max_angle_deg: f64,
+    pub max_aspect_ratio: f64,
+    pub min_area_m2: f64,
 }
 
 pub fn run(args: MeshArgs) -> crate::error::Result<()> {
@@ -93,10 +105,22 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         })?;
         files.push(png.display().to_string());
     }
+    let mut morphed = Vec::new();
+    for g in [geom.gap.min_m, geom.gap.max_m] {
+        let q = mm.quality_at(g)?;
+        morphed.push(MorphedQuality {
+            gap_um: q.gap_um,
+            min_angle_deg: q.min_angle_deg,
+            max_angle_deg: q.max_angle_deg,
+            max_aspect_ratio: q.max_aspect_ratio,
+            min_area_m2: q.min_area_m2,
+        });
+    }
     let mut report = MeshReport {
         geometry: geom.source.clone(),
         quality,
         build_ms,
+        morphed,
         files,
     };
     if let Some(dir) = &args.out {
@@ -145,6 +169,13 @@ fn print_table(r: &MeshReport) {
             rq.area_m2 * 1e6,
             rq.min_angle_deg,
             rq.max_aspect_ratio
+        );
+    }
+    for m in &r.morphed {
+        println!(
+            "morphed to    {:.3} um: min angle {:.3} deg, max angle {:.1} deg, max aspect {:.1}, \
+             min area {:.3e} m2",
+            m.gap_um, m.min_angle_deg, m.max_angle_deg, m.max_aspect_ratio, m.min_area_m2
         );
     }
     for f in &r.files {

@@ -137,7 +137,12 @@ impl Mesh {
         let mut points = self.points.clone();
         let mut vel = self.gap_velocity.clone();
         let mut mids = vec![[0usize; 3]; self.triangles.len()];
-        let mut edge_mid = std::collections::HashMap::new();
+        let mut boundary = self.boundary.clone();
+        let mut on_boundary: std::collections::HashMap<(usize, usize), usize> = boundary
+            .iter()
+            .enumerate()
+            .map(|(k, e)| ((e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1])), k))
+            .collect();
         let mut i = 0;
         while i < edges.len() {
             let (a, b, _) = edges[i];
@@ -147,24 +152,19 @@ impl Mesh {
                 0.5 * (self.points[a][1] + self.points[b][1]),
             ]);
             vel.push(0.5 * (self.gap_velocity[a] + self.gap_velocity[b]));
+            let mut count = 0;
             while i < edges.len() && edges[i].0 == a && edges[i].1 == b {
                 let slot = edges[i].2;
                 mids[slot / 3][slot % 3] = id;
                 i += 1;
+                count += 1;
             }
-            edge_mid.insert((a, b), id);
-        }
-        let boundary = self
-            .boundary
-            .iter()
-            .map(|e| {
-                let (a, b) = (e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1]));
-                BoundaryEdge {
-                    mid: edge_mid.get(&(a, b)).copied(),
-                    ..*e
+            if count == 1 {
+                if let Some(k) = on_boundary.remove(&(a, b)) {
+                    boundary[k].mid = Some(id);
                 }
-            })
-            .collect();
+            }
+        }
         Mesh {
             order: Order::Quadratic,
             points,
