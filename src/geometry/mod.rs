@@ -112,13 +112,15 @@ impl MeshControls {
     /// Default node budget.
     pub const DEFAULT_MAX_NODES: usize = 2_000_000;
 
-    /// All element sizes multiplied by `factor` (< 1 refines); the gap layers are divided by
-    /// it (rounded up, at least 1). For convergence studies: `factor` = 2, 1, 0.5, 0.25.
+    /// The whole size field multiplied by `factor` (< 1 refines), for convergence studies
+    /// (`factor` = 2, 1, 0.5, 0.25): every size is scaled, the grading slope `growth - 1` too
+    /// (sizes grow linearly with distance, so h(x) scales exactly), and the gap layers are
+    /// divided by `factor` (rounded up, at least 1).
     pub fn scaled(&self, factor: f64) -> MeshControls {
         MeshControls {
             size_m: self.size_m * factor,
             gap_layers: ((self.gap_layers as f64 / factor).ceil() as usize).clamp(1, 100_000),
-            growth: self.growth,
+            growth: 1.0 + (self.growth - 1.0) * factor,
             fine_size_m: self.fine_size_m * factor,
             far_size_m: self.far_size_m * factor,
             max_nodes: self.max_nodes,

@@ -114,6 +114,31 @@ impl Mesh {
         0.5 * ((b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]))
     }
 
+    /// Total area of region `k` (index into `region_names`), m^2.
+    pub fn region_area_m2(&self, k: usize) -> f64 {
+        (0..self.triangles.len())
+            .filter(|&c| self.cell_region[c] == k)
+            .map(|c| self.triangle_area(c))
+            .sum()
+    }
+
+    /// The material of each mesh region (same order as `region_names`; "air" is the library's
+    /// `air`), or the name of a region whose material is unknown.
+    pub fn region_materials<'g>(
+        &self,
+        geom: &'g crate::geometry::Geometry,
+    ) -> Result<Vec<&'g crate::materials::Material>, MeshError> {
+        self.region_names
+            .iter()
+            .map(|n| {
+                let mat = geom.region(n).map(|r| r.material.as_str()).unwrap_or("air");
+                geom.materials
+                    .get(mat)
+                    .map_err(|e| MeshError::Invalid(format!("region {n:?}: {e}")))
+            })
+            .collect()
+    }
+
     /// Index of the region called `name` in `region_names`.
     pub fn region_index(&self, name: &str) -> Option<usize> {
         self.region_names.iter().position(|n| n == name)

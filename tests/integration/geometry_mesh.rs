@@ -189,6 +189,10 @@ fn refinement_factor_scales_the_mesh() {
         fine.base.triangles.len(),
     );
     assert!(a < b && b < c, "{a} {b} {c}");
+    // Halving the whole size field roughly quadruples the element count (2-D h-refinement).
+    for ratio in [b as f64 / a as f64, c as f64 / b as f64] {
+        assert!((3.3..4.7).contains(&ratio), "refinement ratio {ratio}");
+    }
     assert_eq!(fine.gap_layers, 2 * g.mesh.gap_layers);
 }
 
