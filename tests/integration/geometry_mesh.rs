@@ -697,3 +697,54 @@ mod properties {
         }
     }
 }
+
+// ---------------------------------------------------------------- CLI
+
+#[test]
+fn mesh_cli_writes_exports_and_json_report() {
+    let out = std::env::temp_dir().join(format!("stiffact-mesh-cli-{}", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args([
+            "mesh",
+            "geometries/reference.toml",
+            "--gap-um",
+            "62.4",
+            "--json",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    for key in [
+        "nodes",
+        "elements",
+        "min_angle_deg",
+        "gap_layers",
+        "regions",
+    ] {
+        assert!(v.get(key).is_some(), "JSON lacks {key}");
+    }
+    assert_eq!(v["gap_layers"], 4);
+    assert!(v["regions"]["stator"].as_u64().unwrap() > 0);
+    assert!((v["gap_um"].as_f64().unwrap() - 62.4).abs() < 1e-9);
+    for f in ["mesh.msh", "mesh.vtk", "mesh.svg", "mesh.png", "mesh.json"] {
+        let meta = std::fs::metadata(out.join(f)).unwrap();
+        assert!(meta.len() > 1000, "{f} is too small");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    // Bad input: exit code 2 and a message naming the problem.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args(["mesh", "geometries/reference.toml", "--gap-um", "500"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("outside the declared range"));
+}
