@@ -210,6 +210,17 @@ impl PictureSpec {
             .filter(|c| c.gap_factor > 0.0)
             .map(|c| c.at(g))
             .fold(f64::MAX, f64::min);
+        if !moving_bottom.is_finite() || moving_bottom == f64::MAX {
+            // No moving region: zoom on the middle of the device.
+            let q = 0.125 * span;
+            let (rm, zm) = (0.5 * r1, zc);
+            return PictureSpec {
+                overview_mm,
+                zoom_mm: [rm - q, rm + q, zm - q, zm + q],
+                colours: Self::colours(geom, mesh),
+                title: format!("{}: mesh", geom.source),
+            };
+        }
         let face = moving_bottom - g;
         let mut corners: Vec<f64> = geom
             .regions
@@ -229,7 +240,18 @@ impl PictureSpec {
         let half = (4.0 * g).max(0.15e-3) * 1e3;
         let zmid = (face + 0.5 * g) * 1e3;
         let zoom_mm = [rc * 1e3 - half, rc * 1e3 + half, zmid - half, zmid + half];
-        let colours = mesh
+        let colours = Self::colours(geom, mesh);
+        PictureSpec {
+            overview_mm,
+            zoom_mm,
+            colours,
+            title: format!("{}: mesh at gap {:.1} um", geom.source, g * 1e6),
+        }
+    }
+
+    /// A colour per mesh region from its material.
+    fn colours(geom: &crate::geometry::Geometry, mesh: &Mesh) -> Vec<[u8; 3]> {
+        mesh
             .region_names
             .iter()
             .enumerate()
@@ -251,12 +273,6 @@ impl PictureSpec {
                     material_colour(mat, k)
                 }
             })
-            .collect();
-        PictureSpec {
-            overview_mm,
-            zoom_mm,
-            colours,
-            title: format!("{}: mesh at gap {:.1} um", geom.source, g * 1e6),
-        }
+            .collect()
     }
 }

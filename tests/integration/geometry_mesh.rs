@@ -748,3 +748,18 @@ fn mesh_cli_writes_exports_and_json_report() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("outside the declared range"));
 }
+
+#[test]
+fn picture_of_a_geometry_without_moving_parts_renders() {
+    let t = reference_text();
+    let cut = t.find("[[region]]\nname = \"plate\"").unwrap();
+    let text = t[..cut].replace("\"5.0 + g\"", "5.0");
+    let g = Geometry::from_str(&text, "static.toml").unwrap();
+    assert!(g.regions.iter().all(|r| !r.moving));
+    let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+    assert_eq!(mm.gap_layers, 0);
+    assert!(mm.base.gap_velocity.iter().all(|&v| v == 0.0));
+    let spec = mesh::picture::PictureSpec::for_geometry(&g, &mm.base);
+    assert!(spec.zoom_mm.iter().all(|v| v.is_finite()));
+    mesh::picture::render_svg(&mm.base, &spec).unwrap();
+}
