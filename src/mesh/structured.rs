@@ -118,9 +118,23 @@ impl SizeFn<'_> {
     /// Samples of (x, int_a^x dt/h) on [a, b], marching with steps h/4 (h changes by at
     /// most 50 % per step since its slope is below 2), or None past `cap` cells.
     fn phi(&self, a: f64, b: f64, cap: f64) -> Option<(Vec<f64>, Vec<f64>)> {
-        let mut xs = vec![a];
-        let mut phi = vec![0.0];
-        let (mut x, mut inv) = (a, 1.0 / self.h(a));
+        // First pass without storage: refuse before allocating.
+        let steps = self.march(a, b, cap, |_, _| {})?;
+        let mut xs = Vec::with_capacity(steps + 1);
+        let mut phi = Vec::with_capacity(steps + 1);
+        xs.push(a);
+        phi.push(0.0);
+        self.march(a, b, cap, |x, p| {
+            xs.push(x);
+            phi.push(p);
+        })?;
+        Some((xs, phi))
+    }
+
+    /// Marches from a to b, calling `visit(x, phi(x))` at every step; the number of steps, or
+    /// None once phi exceeds `cap`.
+    fn march(&self, a: f64, b: f64, cap: f64, mut visit: impl FnMut(f64, f64)) -> Option<usize> {
+        let (mut x, mut inv, mut phi, mut steps) = (a, 1.0 / self.h(a), 0.0, 0usize);
         while x < b {
             let step = (0.25 * self.h(x)).min(b - x);
             let xn = if b - (x + step) < 1e-3 * step {
@@ -129,15 +143,15 @@ impl SizeFn<'_> {
                 x + step
             };
             let invn = 1.0 / self.h(xn);
-            let last = phi[phi.len() - 1];
-            phi.push(last + 0.5 * (inv + invn) * (xn - x));
-            xs.push(xn);
+            phi += 0.5 * (inv + invn) * (xn - x);
+            visit(xn, phi);
             (x, inv) = (xn, invn);
-            if last > cap || !last.is_finite() {
+            steps += 1;
+            if phi > cap || !phi.is_finite() {
                 return None;
             }
         }
-        Some((xs, phi))
+        Some(steps)
     }
 
     /// Nodes strictly inside (a, b), equidistributing int dx/h; None past `cap` cells.
