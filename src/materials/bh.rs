@@ -35,9 +35,9 @@ pub const MU0_SLOPE_TOLERANCE: f64 = 0.05;
 /// A B-H curve given by a table of (H A/m, B T) points starting at (0, 0).
 #[derive(Debug, Clone)]
 pub struct BhCurve {
-    /// Field strength of the table points, A/m (strictly increasing, h[0] = 0).
+    /// Field strength of the table points, A/m (strictly increasing, `h[0] = 0`).
     pub h: Vec<f64>,
-    /// Flux density of the table points, T (strictly increasing, b[0] = 0).
+    /// Flux density of the table points, T (strictly increasing, `b[0] = 0`).
     pub b: Vec<f64>,
     /// Knot slopes dH/dB, m/H.
     slope: Vec<f64>,

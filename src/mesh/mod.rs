@@ -4,6 +4,13 @@
 //! coordinates in metres, (r, z). Triangles are counter-clockwise. For quadratic (P2) meshes,
 //! `points` holds the vertices followed by the edge midpoints and `midpoints[c]` gives the node
 //! of the midpoints of edges (v0,v1), (v1,v2), (v2,v0) of cell c.
+//!
+//! Use: `let mm = mesh::build(&geom, Order::Quadratic, gap_m)?;` then `mm.at_gap(g)?` (or
+//! `mm.points_at_gap(g)?`) for every gap of a sweep: same triangles, moved nodes, O(nodes).
+//! `mesh::build_with(&geom, &geom.mesh.scaled(f), ..)` scales the whole size field by `f` for
+//! convergence studies. [`MeshQuality::of`] reports angles, aspect ratios and elements per
+//! region; [`export`] writes Gmsh 4.1 and VTK; [`picture`] draws the mesh. The method and its
+//! limits are described in `structured.rs` and `validation/geometry_mesh.md`.
 
 pub mod export;
 pub mod picture;
@@ -205,7 +212,7 @@ impl Mesh {
 }
 
 /// One mesh topology valid for every gap of a declared range: nodes move with
-/// `z(g) = z(g0) + gap_velocity (g - g0)` (see [`structured`] docs); O(nodes) per gap.
+/// `z(g) = z(g0) + gap_velocity (g - g0)` (see the docs of `mesh/structured.rs`); O(nodes) per gap.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MorphableMesh {
     /// The mesh at the build gap `base.gap_m`.
