@@ -4,6 +4,13 @@
 //! coordinates in metres, (r, z). Triangles are counter-clockwise. For quadratic (P2) meshes,
 //! `points` holds the vertices followed by the edge midpoints and `midpoints[c]` gives the node
 //! of the midpoints of edges (v0,v1), (v1,v2), (v2,v0) of cell c.
+//!
+//! Use: `let mm = mesh::build(&geom, Order::Quadratic, gap_m)?;` then `mm.at_gap(g)?` (or
+//! `mm.points_at_gap(g)?`) for every gap of a sweep: same triangles, moved nodes, O(nodes).
+//! `mesh::build_with(&geom, &geom.mesh.scaled(f), ..)` scales the whole size field by `f` for
+//! convergence studies. [`MeshQuality::of`] reports angles, aspect ratios and elements per
+//! region; [`export`] writes Gmsh 4.1 and VTK; [`picture`] draws the mesh. The method and its
+//! limits are described in `structured.rs` and `validation/geometry_mesh.md`.
 
 pub mod export;
 pub mod picture;
@@ -114,6 +121,31 @@ impl Mesh {
         0.5 * ((b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]))
     }
 
+    /// Total area of region `k` (index into `region_names`), m^2.
+    pub fn region_area_m2(&self, k: usize) -> f64 {
+        (0..self.triangles.len())
+            .filter(|&c| self.cell_region[c] == k)
+            .map(|c| self.triangle_area(c))
+            .sum()
+    }
+
+    /// The material of each mesh region (same order as `region_names`; "air" is the library's
+    /// `air`), or the name of a region whose material is unknown.
+    pub fn region_materials<'g>(
+        &self,
+        geom: &'g crate::geometry::Geometry,
+    ) -> Result<Vec<&'g crate::materials::Material>, MeshError> {
+        self.region_names
+            .iter()
+            .map(|n| {
+                let mat = geom.region(n).map(|r| r.material.as_str()).unwrap_or("air");
+                geom.materials
+                    .get(mat)
+                    .map_err(|e| MeshError::Invalid(format!("region {n:?}: {e}")))
+            })
+            .collect()
+    }
+
     /// Index of the region called `name` in `region_names`.
     pub fn region_index(&self, name: &str) -> Option<usize> {
         self.region_names.iter().position(|n| n == name)
@@ -137,7 +169,12 @@ impl Mesh {
         let mut points = self.points.clone();
         let mut vel = self.gap_velocity.clone();
         let mut mids = vec![[0usize; 3]; self.triangles.len()];
-        let mut edge_mid = std::collections::HashMap::new();
+        let mut boundary = self.boundary.clone();
+        let mut on_boundary: std::collections::HashMap<(usize, usize), usize> = boundary
+            .iter()
+            .enumerate()
+            .map(|(k, e)| ((e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1])), k))
+            .collect();
         let mut i = 0;
         while i < edges.len() {
             let (a, b, _) = edges[i];
@@ -147,24 +184,19 @@ impl Mesh {
                 0.5 * (self.points[a][1] + self.points[b][1]),
             ]);
             vel.push(0.5 * (self.gap_velocity[a] + self.gap_velocity[b]));
+            let mut count = 0;
             while i < edges.len() && edges[i].0 == a && edges[i].1 == b {
                 let slot = edges[i].2;
                 mids[slot / 3][slot % 3] = id;
                 i += 1;
+                count += 1;
             }
-            edge_mid.insert((a, b), id);
-        }
-        let boundary = self
-            .boundary
-            .iter()
-            .map(|e| {
-                let (a, b) = (e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1]));
-                BoundaryEdge {
-                    mid: edge_mid.get(&(a, b)).copied(),
-                    ..*e
+            if count == 1 {
+                if let Some(k) = on_boundary.remove(&(a, b)) {
+                    boundary[k].mid = Some(id);
                 }
-            })
-            .collect();
+            }
+        }
         Mesh {
             order: Order::Quadratic,
             points,
@@ -180,7 +212,7 @@ impl Mesh {
 }
 
 /// One mesh topology valid for every gap of a declared range: nodes move with
-/// `z(g) = z(g0) + gap_velocity (g - g0)` (see [`structured`] docs); O(nodes) per gap.
+/// `z(g) = z(g0) + gap_velocity (g - g0)` (see the docs of `mesh/structured.rs`); O(nodes) per gap.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MorphableMesh {
     /// The mesh at the build gap `base.gap_m`.
