@@ -1,2 +1,166 @@
-//! Benchmark (fem): to be written. Run: cargo bench --bench fem
-fn main() {}
+//! Benchmark (fem): mesh-convergence and timing table on the reference geometries, and sweep
+//! timings. Release binary printing tables: `cargo bench --bench fem` (add `-- quick` for fewer
+//! levels). Times are wall-clock on one thread per solve (the machine is shared: quote ratios).
+
+use std::time::Instant;
+
+use stiffact::fem::{self, FemSettings};
+use stiffact::geometry::Geometry;
+use stiffact::mesh::Order;
+
+struct Row {
+    order: Order,
+    scale: f64,
+    nodes: usize,
+    unknowns: usize,
+    setup_s: f64,
+    solve_s: f64,
+    newton: usize,
+    force: f64,
+    force_mst: f64,
+    flux: f64,
+}
+
+fn run(geom: &Geometry, order: Order, scale: f64, gap: f64, current: f64) -> Row {
+    let s = FemSettings {
+        order,
+        mesh_scale: scale,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let morph = fem::build_mesh(geom, &s, gap).expect("mesh");
+    let eng = fem::engine_for(geom, &morph, &s).expect("engine");
+    let mesh = morph.at_gap(gap).expect("gap");
+    let prep = eng.prepare(&mesh).expect("prepare");
+    let mut ls = eng.linear_solver();
+    let setup_s = t0.elapsed().as_secs_f64();
+    // best of 3 (the machine is shared)
+    let mut best = f64::INFINITY;
+    let mut rep = None;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let sol = eng.solve(&prep, current, None, &mut ls).expect("solve");
+        best = best.min(t.elapsed().as_secs_f64());
+        rep = Some(sol.report);
+    }
+    let r = rep.expect("report");
+    Row {
+        order,
+        scale,
+        nodes: r.nodes,
+        unknowns: r.unknowns,
+        setup_s,
+        solve_s: best,
+        newton: r.newton_iterations,
+        force: r.force_n,
+        force_mst: r.force_stress_tensor_n,
+        flux: r.flux_linkage_wb,
+    }
+}
+
+fn table(title: &str, geom: &Geometry, scales: &[f64], gap: f64, current: f64) {
+    println!("\n## {title}: gap {:.1} um, I = {current} A", gap * 1e6);
+    let mut rows = Vec::new();
+    for order in [Order::Linear, Order::Quadratic] {
+        for &sc in scales {
+            rows.push(run(geom, order, sc, gap, current));
+        }
+    }
+    // reference: the finest quadratic level
+    let fine = rows
+        .iter()
+        .filter(|r| r.order == Order::Quadratic)
+        .min_by(|a, b| a.scale.total_cmp(&b.scale))
+        .map(|r| (r.force, r.flux))
+        .unwrap_or((f64::NAN, f64::NAN));
+    println!("| order | mesh scale | nodes | unknowns | setup ms | solve ms | Newton | F_vw N | F_mst N | F err vs finest | lambda Wb | lambda err |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {:?} | {} | {} | {} | {:.1} | {:.1} | {} | {:.6} | {:.6} | {:+.3e} | {:.6e} | {:+.3e} |",
+            r.order,
+            r.scale,
+            r.nodes,
+            r.unknowns,
+            r.setup_s * 1e3,
+            r.solve_s * 1e3,
+            r.newton,
+            r.force,
+            r.force_mst,
+            (r.force - fine.0) / fine.0,
+            r.flux,
+            (r.flux - fine.1) / fine.1
+        );
+    }
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "quick");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let nonlinear = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let linear =
+        Geometry::from_file(format!("{dir}reference-linear.toml")).expect("reference-linear.toml");
+    let scales: &[f64] = if quick {
+        &[4.0, 2.0, 1.0]
+    } else {
+        &[8.0, 4.0, 2.0, 1.0, 0.5]
+    };
+    println!("# stiffact fem benchmark (release, one thread per solve)");
+    table(
+        "reference-linear (mu_r 1000)",
+        &linear,
+        scales,
+        62.4e-6,
+        0.15,
+    );
+    table(
+        "reference (nonlinear B-H)",
+        &nonlinear,
+        scales,
+        62.4e-6,
+        0.15,
+    );
+    table(
+        "reference (nonlinear B-H), saturated",
+        &nonlinear,
+        scales,
+        10e-6,
+        0.6,
+    );
+
+    println!("\n## sweeps (reference, nonlinear)");
+    println!("| case | order | mesh scale | nodes | threads | wall s | CPU-equivalent s |");
+    println!("|---|---|---|---|---|---|---|");
+    let threads = rayon::current_num_threads();
+    for (order, sc) in [
+        (Order::Linear, 2.0),
+        (Order::Quadratic, 4.0),
+        (Order::Quadratic, 2.0),
+    ] {
+        let s = FemSettings {
+            order,
+            mesh_scale: sc,
+            ..Default::default()
+        };
+        let gaps = [10e-6, 25e-6, 50e-6, 62.4e-6, 100e-6, 200e-6];
+        let currents = [0.1, 0.2, 0.3, 0.45, 0.6];
+        let t = Instant::now();
+        let sw = fem::sweep(&nonlinear, &s, &gaps, &currents).expect("sweep");
+        let wall = t.elapsed().as_secs_f64();
+        println!(
+            "| 6 gaps x 5 currents | {order:?} | {sc} | {} | {threads} | {wall:.3} | - |",
+            sw.nodes
+        );
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let t = Instant::now();
+        let sw1 = one.install(|| fem::sweep(&nonlinear, &s, &[10e-6], &currents).expect("sweep"));
+        let wall1 = t.elapsed().as_secs_f64();
+        println!(
+            "| 10 um x 5 currents | {order:?} | {sc} | {} | 1 | {wall1:.3} | {wall1:.3} |",
+            sw1.nodes
+        );
+    }
+}

@@ -379,6 +379,46 @@ fn validation_cases_pass() {
             (c.computed - c.expected) / c.expected,
             c.pass
         );
+        assert!(c.pass, "{} failed", c.case);
     }
-    eprintln!("{:?}", t.elapsed());
+    assert!(
+        t.elapsed().as_secs_f64() < 10.0,
+        "validation cases must stay fast"
+    );
+}
+
+#[test]
+fn newton_failure_is_a_typed_error_with_the_last_norms() {
+    let c = PotCoreMesh {
+        h_device_m: 0.8e-3,
+        ..Default::default()
+    };
+    let m = pot_core(Order::Linear, 20e-6, &c);
+    let settings = NewtonSettings {
+        max_iterations: 2,
+        ..Default::default()
+    };
+    let eng = Engine::new(
+        &m,
+        pot_model(reference_steel()),
+        OuterCondition::Asymptotic { center_z_m: 2.5e-3 },
+        settings,
+    )
+    .unwrap();
+    let prep = eng.prepare(&m).unwrap();
+    let mut ls = eng.linear_solver();
+    match eng.solve(&prep, 0.6, None, &mut ls) {
+        Err(FemError::NotConverged {
+            iterations,
+            residual,
+            ..
+        }) => {
+            assert_eq!(iterations, 2);
+            assert!(residual.is_finite() && residual > 1e-9);
+        }
+        other => panic!(
+            "expected NotConverged, got {:?}",
+            other.map(|s| s.report.newton_iterations)
+        ),
+    }
 }
