@@ -94,42 +94,107 @@ fn table(title: &str, geom: &Geometry, scales: &[f64], gap: f64, current: f64) {
     }
 }
 
+/// Time of the pieces of one Newton step, and the Newton history, on one mesh.
+fn profile(geom: &Geometry, order: Order, scale: f64, gap: f64, current: f64) {
+    use stiffact::fem::system;
+    let s = FemSettings {
+        order,
+        mesh_scale: scale,
+        ..Default::default()
+    };
+    let morph = fem::build_mesh(geom, &s, gap).expect("mesh");
+    let t = Instant::now();
+    let eng = fem::engine_for(geom, &morph, &s).expect("engine");
+    let t_sym = t.elapsed().as_secs_f64();
+    let mesh = morph.at_gap(gap).expect("gap");
+    let t = Instant::now();
+    let prep = eng.prepare(&mesh).expect("prepare");
+    let t_prep = t.elapsed().as_secs_f64();
+    let mut ls = eng.linear_solver();
+    let sol = eng.solve(&prep, current, None, &mut ls).expect("solve");
+    let data = eng.cell_data_public();
+    let t = Instant::now();
+    let _ = system::assemble(
+        &eng.topo,
+        &prep.disc,
+        &data,
+        &sol.a_phi,
+        Some(&mut ls.values),
+    );
+    let t_asm = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    ls.factorize(&eng.topo).expect("factorize");
+    let t_fac = t.elapsed().as_secs_f64();
+    let mut x = vec![1.0; eng.topo.n_dof];
+    let t = Instant::now();
+    ls.solve(&mut x);
+    let t_sol = t.elapsed().as_secs_f64();
+    println!(
+        "profile {order:?} x{scale}: {} unknowns, nnz {}: symbolic+setup {:.1} ms, prepare {:.1} ms, assemble {:.1} ms, factorize {:.1} ms, solve {:.1} ms",
+        eng.topo.n_dof, eng.topo.nnz(), t_sym * 1e3, t_prep * 1e3, t_asm * 1e3, t_fac * 1e3, t_sol * 1e3
+    );
+    for st in &sol.report.newton.steps {
+        println!(
+            "   residual {:.3e} update {:.3e} alpha {}",
+            st.residual, st.update, st.alpha
+        );
+    }
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
+    if std::env::args().any(|a| a == "profile") {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+        let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+        profile(&g, Order::Quadratic, 4.0, 62.4e-6, 0.15);
+        profile(&g, Order::Linear, 1.0, 62.4e-6, 0.15);
+        profile(&g, Order::Quadratic, 4.0, 10e-6, 0.6);
+        return;
+    }
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
     let nonlinear = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
     let linear =
         Geometry::from_file(format!("{dir}reference-linear.toml")).expect("reference-linear.toml");
     let scales: &[f64] = if quick {
-        &[4.0, 2.0, 1.0]
+        &[8.0, 4.0, 2.0, 1.0]
     } else {
         &[8.0, 4.0, 2.0, 1.0, 0.5]
     };
     println!("# stiffact fem benchmark (release, one thread per solve)");
+    let sweeps_only = std::env::args().any(|a| a == "sweeps");
+    if !sweeps_only {
+        tables(&linear, &nonlinear, scales);
+    }
+    sweeps(&nonlinear);
+}
+
+fn tables(linear: &Geometry, nonlinear: &Geometry, scales: &[f64]) {
     table(
         "reference-linear (mu_r 1000)",
-        &linear,
+        linear,
         scales,
         62.4e-6,
         0.15,
     );
     table(
         "reference (nonlinear B-H)",
-        &nonlinear,
+        nonlinear,
         scales,
         62.4e-6,
         0.15,
     );
     table(
         "reference (nonlinear B-H), saturated",
-        &nonlinear,
+        nonlinear,
         scales,
         10e-6,
         0.6,
     );
+}
 
+fn sweeps(nonlinear: &Geometry) {
     println!("\n## sweeps (reference, nonlinear)");
-    println!("| case | order | mesh scale | nodes | threads | wall s | CPU-equivalent s |");
+    println!("| case | order | mesh scale | nodes | threads | wall s | Newton steps (total) |");
     println!("|---|---|---|---|---|---|---|");
     let threads = rayon::current_num_threads();
     for (order, sc) in [
@@ -145,10 +210,11 @@ fn main() {
         let gaps = [10e-6, 25e-6, 50e-6, 62.4e-6, 100e-6, 200e-6];
         let currents = [0.1, 0.2, 0.3, 0.45, 0.6];
         let t = Instant::now();
-        let sw = fem::sweep(&nonlinear, &s, &gaps, &currents).expect("sweep");
+        let sw = fem::sweep(nonlinear, &s, &gaps, &currents).expect("sweep");
         let wall = t.elapsed().as_secs_f64();
+        let it: usize = sw.points.iter().map(|p| p.newton_iterations).sum();
         println!(
-            "| 6 gaps x 5 currents | {order:?} | {sc} | {} | {threads} | {wall:.3} | - |",
+            "| 6 gaps x 5 currents | {order:?} | {sc} | {} | {threads} | {wall:.3} | {it} |",
             sw.nodes
         );
         let one = rayon::ThreadPoolBuilder::new()
@@ -156,11 +222,18 @@ fn main() {
             .build()
             .expect("pool");
         let t = Instant::now();
-        let sw1 = one.install(|| fem::sweep(&nonlinear, &s, &[10e-6], &currents).expect("sweep"));
+        let sw1 = one.install(|| fem::sweep(nonlinear, &s, &[10e-6], &currents).expect("sweep"));
         let wall1 = t.elapsed().as_secs_f64();
+        let it1: usize = sw1.points.iter().map(|p| p.newton_iterations).sum();
+        let per: Vec<String> = sw1
+            .points
+            .iter()
+            .map(|p| p.newton_iterations.to_string())
+            .collect();
         println!(
-            "| 10 um x 5 currents | {order:?} | {sc} | {} | 1 | {wall1:.3} | {wall1:.3} |",
-            sw1.nodes
+            "| 10 um x 5 currents | {order:?} | {sc} | {} | 1 | {wall1:.3} | {it1} ({}) |",
+            sw1.nodes,
+            per.join(", ")
         );
     }
 }

@@ -310,26 +310,25 @@ pub fn sweep(
             let prep = eng.prepare(&mesh)?;
             let mut ls = eng.linear_solver();
             let mut out: Vec<Option<SolveReport>> = vec![None; currents.len()];
-            // the solution for +|I| of the previous point (A_phi is odd in I)
-            let mut warm: Option<Vec<f64>> = None;
+            // Continuation: (|I|, A, dA/dI) of the previous point, for +|I| (A_phi is odd in
+            // I, dA/dI even); the start is the first-order (tangent) predictor.
+            let mut warm: Option<(f64, Vec<f64>, Vec<f64>)> = None;
             for &ic in &order {
                 let i = currents[ic];
-                let start: Option<Vec<f64>> = match (&warm, i > 0.0) {
-                    (Some(w), true) => Some(w.clone()),
-                    (Some(w), false) if i < 0.0 => Some(w.iter().map(|x| -x).collect()),
-                    _ => None,
-                };
+                let sign = if i < 0.0 { -1.0 } else { 1.0 };
+                let start: Option<Vec<f64>> =
+                    warm.as_ref().filter(|_| i != 0.0).map(|(ip, a, d)| {
+                        a.iter()
+                            .zip(d)
+                            .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
+                            .collect()
+                    });
                 let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
                 if let Some(b) = &bar {
                     b.inc(1);
                 }
-                if i != 0.0 {
-                    warm = Some(if i < 0.0 {
-                        s.a_phi.iter().map(|x| -x).collect()
-                    } else {
-                        s.a_phi
-                    });
-                }
+                let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
+                warm = Some((i.abs(), a_pos, s.da_di));
                 out[ic] = Some(s.report);
             }
             Ok(out.into_iter().flatten().collect())

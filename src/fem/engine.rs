@@ -79,6 +79,9 @@ pub struct SolveReport {
 pub struct Solution {
     pub report: SolveReport,
     pub a_phi: Vec<f64>,
+    /// dA_phi/dI at the solution (nodal, Wb/(m A)): the tangent predictor for continuation.
+    #[serde(skip)]
+    pub da_di: Vec<f64>,
 }
 
 /// Numbering, symbolic factorization and model for one mesh topology.
@@ -152,6 +155,11 @@ impl Engine {
 
     #[cfg(test)]
     pub(crate) fn cell_data_for_tests(&self) -> CellData<'_> {
+        self.cell_data()
+    }
+
+    /// The per-cell material data (for benchmarks and diagnostics).
+    pub fn cell_data_public(&self) -> CellData<'_> {
         self.cell_data()
     }
 
@@ -295,28 +303,39 @@ impl Engine {
             &self.newton,
             solver,
         )?;
-        let incremental = if report.iterations == 0 {
+        if report.iterations == 0 {
             // zero current: factorize the tangent at A = 0
             super::system::assemble(&self.topo, &prep.disc, &data, &a, Some(&mut solver.values));
             solver.factorize(&self.topo)?;
-            self.incremental(prep, solver)
-        } else {
-            self.incremental(prep, solver)
-        };
+        }
+        let (incremental, x) = self.incremental(prep, solver);
+        let mut da_di = vec![0.0; self.topo.n_nodes];
+        for (n, &d) in self.topo.dof.iter().enumerate() {
+            if d != usize::MAX {
+                da_di[n] = x[d];
+            }
+        }
         let report = self.report(prep, &a, current_a, incremental, report);
-        Ok(Solution { report, a_phi: a })
+        Ok(Solution {
+            report,
+            a_phi: a,
+            da_di,
+        })
     }
 
-    fn incremental(&self, prep: &Prepared, solver: &mut LinearSolver) -> f64 {
+    /// (d lambda / dI in H, dA/dI per dof) from the factorized tangent at the solution.
+    fn incremental(&self, prep: &Prepared, solver: &mut LinearSolver) -> (f64, Vec<f64>) {
         let mut x = prep.unit_load.clone();
         solver.solve(&mut x);
-        2.0 * PI
+        let l = 2.0
+            * PI
             * prep
                 .unit_load
                 .iter()
                 .zip(&x)
                 .map(|(u, x)| u * x)
-                .sum::<f64>()
+                .sum::<f64>();
+        (l, x)
     }
 
     /// Flux linkage (Wb, full revolution) of the coils in series for nodal field `a`.
