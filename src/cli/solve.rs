@@ -6,6 +6,14 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use crate::fem::{self, FemSettings, OuterChoice};
+
+/// Prints a line to stdout, ignoring a closed pipe (`stiffact sweep ... | head`).
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
 use crate::geometry::Geometry;
 use crate::mesh::Order;
 use crate::report;
@@ -122,7 +130,7 @@ fn to_json<T: serde::Serialize>(v: &T) -> crate::error::Result<String> {
 
 pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     let s = settings(&args.solver)?;
-    let gap = finite("--gap-um", args.gap_um)? * 1e-6;
+    let gap = finite("--gap-um", args.gap_um)? / 1e6;
     let current = finite("--current-a", args.current_a)?;
     let geom = Geometry::from_file(&args.geometry)?;
     geom.check_gap(gap)?;
@@ -136,36 +144,38 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
         report::field::write_vtk(&data, &dir.join("field.vtk"))?;
     }
     if args.json {
-        println!("{}", to_json(r)?);
+        out!("{}", to_json(r)?);
     } else {
-        println!(
+        out!(
             "gap {:.2} um, current {:.4} A, {} nodes, {} Newton steps",
             r.gap_m * 1e6,
             r.current_a,
             r.nodes,
             r.newton_iterations
         );
-        println!(
+        out!(
             "force (virtual work)        {:.6} N",
             r.force_virtual_work_n
         );
-        println!(
+        out!(
             "force (weighted stress)     {:.6} N  (disagreement {:.2e})",
-            r.force_stress_tensor_n, r.force_disagreement
+            r.force_stress_tensor_n,
+            r.force_disagreement
         );
-        println!("flux linkage                {:.6e} Wb", r.flux_linkage_wb);
-        println!("inductance lambda/I         {:.6e} H", r.inductance_h);
-        println!(
+        out!("flux linkage                {:.6e} Wb", r.flux_linkage_wb);
+        out!("inductance lambda/I         {:.6e} H", r.inductance_h);
+        out!(
             "incremental dlambda/dI      {:.6e} H",
             r.incremental_inductance_h
         );
-        println!(
+        out!(
             "energy / co-energy          {:.6e} / {:.6e} J",
-            r.energy_j, r.coenergy_j
+            r.energy_j,
+            r.coenergy_j
         );
-        println!("K(z) = 2 mu0 F / (N I)^2    {:.6e} m", r.k_permeance);
+        out!("K(z) = 2 mu0 F / (N I)^2    {:.6e} m", r.k_permeance);
         for p in &r.region_b_max {
-            println!("peak |B| {:<18} {:.3} T", p.region, p.b_max_t);
+            out!("peak |B| {:<18} {:.3} T", p.region, p.b_max_t);
         }
     }
     Ok(())
@@ -176,7 +186,7 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     let geom = Geometry::from_file(&args.geometry)?;
     let mut gaps = Vec::new();
     for &g in &args.gaps_um {
-        let g = finite("--gaps-um", g)? * 1e-6;
+        let g = finite("--gaps-um", g)? / 1e6;
         geom.check_gap(g)?;
         gaps.push(g);
     }
@@ -189,24 +199,34 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
         report::write_atomic(&dir.join("sweep.csv"), sw.to_csv().as_bytes())?;
         report::write_json(&dir.join("sweep.json"), &sw)?;
         report::write_json(&dir.join("magnetic_map.json"), &sw.magnetic_map())?;
+        // plotters needs a registered font for SVG text metrics as well as PNG
+        report::field::register_font();
         for (name, plot) in report::field::sweep_plots(&sw) {
             plot.write_svg(&dir.join(format!("{name}.svg")))?;
             plot.write_png(&dir.join(format!("{name}.png")))?;
         }
     }
     if args.json {
-        println!("{}", to_json(&sw)?);
+        out!("{}", to_json(&sw)?);
     } else {
-        println!(
+        out!(
             "{} nodes, {:?} elements, {:.2} s",
-            sw.nodes, sw.order, sw.elapsed_s
+            sw.nodes,
+            sw.order,
+            sw.elapsed_s
         );
-        println!(
+        out!(
             "{:>9} {:>9} {:>11} {:>11} {:>12} {:>11} {:>6}",
-            "gap_um", "I_A", "F_N", "F_mst_N", "lambda_Wb", "K", "iters"
+            "gap_um",
+            "I_A",
+            "F_N",
+            "F_mst_N",
+            "lambda_Wb",
+            "K",
+            "iters"
         );
         for p in &sw.points {
-            println!(
+            out!(
                 "{:>9.2} {:>9.4} {:>11.5} {:>11.5} {:>12.5e} {:>11.4e} {:>6}",
                 p.gap_m * 1e6,
                 p.current_a,

@@ -78,8 +78,9 @@ pub fn device_window(data: &FieldData) -> ([f64; 2], [f64; 2]) {
     ([0.0, r1 + m], [z0 - m, z1 + m])
 }
 
-/// Registers the crate's bundled DejaVu Sans (the same file `plot.rs` uses) for text.
-fn register_font() -> bool {
+/// Registers the crate's bundled DejaVu Sans (the same file `plot.rs` uses) for text; call it
+/// before drawing SVG plots too (plotters needs the font for text metrics).
+pub fn register_font() -> bool {
     static OK: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *OK.get_or_init(|| {
         plotters::style::register_font(
