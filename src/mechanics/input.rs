@@ -664,12 +664,15 @@ fn parse_contact(
             ))
         }
     };
-    let r = s.num(
-        "tip_radius_mm",
-        2.0,
-        Origin::Assumed("crowned shaft tip; the paper says 'top surface'"),
-        notes,
-    )?;
+    let r = match s.opt("tip_radius_mm")? {
+        Some(r) => r,
+        None => {
+            if tip_shape == TipShape::Sphere {
+                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
+            }
+            2.0
+        }
+    };
     let mu = s.num(
         "friction_coefficient",
         0.3,
