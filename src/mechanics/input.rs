@@ -45,7 +45,7 @@
 //! | carriage.own_mode_hz | 90 | paper (Table 1, benchmark plant) |
 //! | carriage.own_damping_ratio | 0.5 | paper (Table 1) |
 //! | drive.supply_voltage_v | 5 | paper |
-//! | drive.coil_resistance_ohm | the geometry's coil resistance, else from its wire | geometry |
+//! | drive.coil_resistance_ohm | the geometry's coil resistance, else from its wire, else V / 0.145 A | geometry / ASSUMED |
 //! | drive.turns | the geometry's coil turns, else 252 | paper |
 //! | drive.operating_current_a | 0.145 (sets the series resistance V/I - R_coil) | paper |
 //! | drive.series_resistance_ohm | alternative to operating_current_a | - |
@@ -809,10 +809,13 @@ fn parse_drive(
     let r_coil = match (s.opt("coil_resistance_ohm")?, r_geo) {
         (Some(r), _) | (None, Some(r)) => r,
         (None, None) => {
-            return Err(s.err(
-                "coil_resistance_ohm",
-                "needed when the geometry has no coil resistance or wire".into(),
-            ))
+            // No resistance anywhere: the whole circuit resistance is the coil's, chosen so
+            // that the paper's 5 V / 145 mA operating point holds.
+            let r = v / 0.145;
+            notes.push(format!(
+                "drive.coil_resistance_ohm = {r:.3} (assumed: V / 0.145 A, no coil resistance or wire in the file)"
+            ));
+            r
         }
     };
     let r_coil = s.positive("coil_resistance_ohm", r_coil)?;

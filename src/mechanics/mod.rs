@@ -14,6 +14,9 @@ pub mod interp;
 pub mod moving;
 pub mod ode;
 pub mod spring;
+pub mod validation;
+
+pub use validation::validation_cases;
 
 use thiserror::Error;
 

@@ -288,6 +288,35 @@ impl Spring {
     }
 }
 
+/// CALIBRATION helper (an explicit, reported fit, never applied silently): the common arm
+/// width (m) for which the frame model's axial stiffness equals `target_n_per_m`, by bisection
+/// on [w/10, 10 w] (k_z grows monotonically with the width).
+pub fn fit_arm_width(spring: &Spring, target_n_per_m: f64) -> Result<f64, MechanicsError> {
+    let with = |w: f64| -> Result<f64, MechanicsError> {
+        let mut s = spring.clone();
+        for a in s.arms.iter_mut() {
+            a.width_m = w;
+        }
+        Ok(s.stiffness()?.axial_n_per_m - target_n_per_m)
+    };
+    let w0 = spring.arms.first().map_or(1e-3, |a| a.width_m);
+    let (mut a, mut b) = (0.1 * w0, 10.0 * w0);
+    if with(a)? > 0.0 || with(b)? < 0.0 {
+        return Err(MechanicsError::Invalid(format!(
+            "no arm width in [{a:e}, {b:e}] m gives k_z = {target_n_per_m} N/m"
+        )));
+    }
+    for _ in 0..80 {
+        let m = 0.5 * (a + b);
+        if with(m)? > 0.0 {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    Ok(0.5 * (a + b))
+}
+
 /// Reduces a 6x6 hub matrix to the named stiffnesses.
 pub fn summarize(k: &Mat6) -> Result<SpringStiffness, MechanicsError> {
     let c = k.try_inverse().ok_or_else(|| {
@@ -421,6 +450,26 @@ mod tests {
         assert!(rel(st.max_von_mises_pa, sigma) < 1e-6);
         assert!(st.safety_factor_proof > 1.0 && st.safety_factor_fatigue > 1.0);
         assert!(st.safety_factor_fatigue < st.safety_factor_proof);
+    }
+
+    #[test]
+    fn width_fit_reproduces_the_target_axial_stiffness() {
+        let s = Spring::cross(
+            4,
+            1.5e-3,
+            6.5e-3,
+            1.5e-3,
+            0.1e-3,
+            SpringMaterial::c5191p_h(),
+        );
+        let w = fit_arm_width(&s, 5000.0).unwrap();
+        let mut f = s.clone();
+        for a in f.arms.iter_mut() {
+            a.width_m = w;
+        }
+        assert!((f.stiffness().unwrap().axial_n_per_m / 5000.0 - 1.0).abs() < 1e-9);
+        // Nearly linear in w: about 1.5 mm x 5000 / 5273.
+        assert!((w - 1.5e-3 * 5000.0 / 5273.27).abs() < 2e-6, "{w}");
     }
 
     #[test]

@@ -1,31 +1,60 @@
-//! Integration tests: mechanics, on the bundled prototype geometry with a closed-form
-//! reluctance map (a test stand-in for the FEM map, not the design answer).
+//! Integration tests: mechanics on the bundled geometries. The magnetic map is either the stored
+//! FEM map of the prototype (`validation/mechanics/prototype_fem_map.json`, written by
+//! `stiffact mechanics geometries/prototype.toml --out DIR`) or a closed-form reluctance map (a
+//! test stand-in for the FEM map, never presented as the design answer).
 
 use stiffact::geometry::Geometry;
 use stiffact::mechanics::analytic::ReluctanceModel;
-use stiffact::mechanics::{evaluate, map_grid, MechanicsInput};
+use stiffact::mechanics::{evaluate, map_grid, MagneticMap, MechanicsInput};
 
-fn prototype() -> MechanicsInput {
-    let geo = Geometry::from_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/geometries/prototype.toml"
-    ))
-    .unwrap();
+fn input(name: &str) -> MechanicsInput {
+    let path = format!("{}/geometries/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let geo = Geometry::from_file(&path).unwrap();
     MechanicsInput::from_geometry(&geo).unwrap()
 }
 
+fn stored_fem_map() -> MagneticMap {
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/validation/mechanics/prototype_fem_map.json"
+    );
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
 #[test]
-fn prototype_evaluation_with_reluctance_map_gives_finite_consistent_outputs() {
-    let input = prototype();
-    let (g, i) = map_grid(&input, None, 40, 41);
-    let map = ReluctanceModel::test_actuator().map(&g, &i);
-    let r = evaluate(&input, &map, None).unwrap();
-    let s = r.summary();
-    eprintln!("{}", serde_json::to_string_pretty(&s).unwrap());
-    eprintln!("{:?}", r.chain);
-    eprintln!("{:?}", r.eq10);
-    eprintln!("{:?}", r.transient.energy_to_contact);
-    assert!(s.f1_hz > r.carriage.f0_hz);
-    assert!(s.operating_time_s.is_some());
-    assert!(s.contact_force_n > 0.0);
+fn every_bundled_geometry_evaluates_with_a_reluctance_map() {
+    for name in ["prototype", "reference", "reference-linear"] {
+        let inp = input(name);
+        let (g, i) = map_grid(&inp, None, 40, 41);
+        let map = ReluctanceModel::test_actuator().map(&g, &i);
+        let r = evaluate(&inp, &map, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let s = r.summary();
+        assert!(s.f1_hz > r.carriage.f0_hz, "{name}");
+        assert!(s.operating_time_s.is_some(), "{name}");
+        assert!(!r.assumptions.is_empty());
+    }
+}
+
+#[test]
+fn prototype_with_fem_map_conserves_energy_and_snaps_through() {
+    let r = evaluate(&input("prototype"), &stored_fem_map(), None).unwrap();
+    let e = r.transient.energy_to_contact;
+    // The FEM force and flux-linkage tables are computed independently (stress tensor vs flux
+    // integral) and interpolated separately: their co-energy consistency sets the tolerance.
+    // Measured 0.24 % on the stored 10 x 9 map.
+    assert!(e.electrical_residual_rel.abs() < 0.01, "{e:?}");
+    assert!(e.mechanical_residual_rel.abs() < 1e-5, "{e:?}");
+    // Magnetic negative stiffness exceeds the spring's: pull-in below the operating current.
+    let pull_in = r.statics.pull_in_current_a.unwrap();
+    assert!(pull_in < r.drive.steady_current_a);
+    assert!(r.sine.amplitude_at_2f_m > 10.0 * r.sine.amplitude_at_f_m);
+}
+
+#[test]
+fn contact_current_override_changes_contact_force_monotonically() {
+    let inp = input("prototype");
+    let map = stored_fem_map();
+    let lo = evaluate(&inp, &map, Some(0.1)).unwrap().contact_force_n;
+    let hi = evaluate(&inp, &map, Some(0.15)).unwrap().contact_force_n;
+    assert!(hi > lo && lo > 0.0);
 }
