@@ -58,3 +58,73 @@ fn contact_current_override_changes_contact_force_monotonically() {
     let hi = evaluate(&inp, &map, Some(0.15)).unwrap().contact_force_n;
     assert!(hi > lo && lo > 0.0);
 }
+
+#[test]
+fn cli_mechanics_prints_the_issue_keys_as_json() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args([
+            "mechanics",
+            &format!("{root}/geometries/prototype.toml"),
+            "--map",
+            &format!("{root}/validation/mechanics/prototype_fem_map.json"),
+            "--current-a",
+            "0.15",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "spring_axial_n_per_m",
+        "spring_lateral_n_per_m",
+        "spring_rocking_nm_per_rad",
+        "tip_lateral_n_per_m",
+        "contact_force_n",
+        "contact_tangential_n_per_m",
+        "rotational_stiffness_nm_per_rad",
+        "f1_hz",
+        "stick_margin",
+        "operating_time_s",
+        "release_time_s",
+        "pull_in_current_a",
+        "moving_mass_kg",
+    ] {
+        assert!(
+            v[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {}",
+            v[key]
+        );
+    }
+}
+
+#[test]
+fn cli_mechanics_rejects_a_clearance_larger_than_the_gap() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/geometries/prototype.toml"))
+        .unwrap()
+        .replace("clearance_um = 50.0", "clearance_um = 80.0");
+    let dir = std::env::temp_dir().join(format!("stiffact-mech-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args(["mechanics", path.to_str().unwrap(), "--map"])
+        .arg(format!(
+            "{root}/validation/mechanics/prototype_fem_map.json"
+        ))
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("clearance_um"),
+        "{err}"
+    );
+}
