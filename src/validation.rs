@@ -32,6 +32,12 @@ impl CaseResult {
         Self::row(case, source, quantity, expected, computed, tol, "rel", pass)
     }
 
+    /// A case passing when computed >= limit (a requirement; `expected` holds the limit).
+    pub fn at_least(case: &str, source: &str, quantity: &str, limit: f64, computed: f64) -> Self {
+        let pass = computed.is_finite() && computed >= limit;
+        Self::row(case, source, quantity, limit, computed, 0.0, "min", pass)
+    }
+
     /// A case passing when |computed - expected| <= tol.
     pub fn absolute(
         case: &str,
@@ -77,7 +83,36 @@ pub struct Provider {
 
 /// Every stage's validation cases, in pipeline order.
 pub fn providers() -> Vec<Provider> {
-    vec![]
+    vec![
+        Provider {
+            stage: "mesh",
+            cases: crate::mesh::validation_cases,
+        },
+        Provider {
+            stage: "fem",
+            cases: crate::fem::validation_cases,
+        },
+        Provider {
+            stage: "mechanics",
+            cases: crate::mechanics::validation_cases,
+        },
+        Provider {
+            stage: "servo",
+            cases: crate::servo::validation_cases,
+        },
+        Provider {
+            stage: "design",
+            cases: crate::design::validation::validation_cases,
+        },
+    ]
+}
+
+/// Paper numbers compared for the record but not gated (they depend on dimensions the paper
+/// does not give, or are known not to reproduce; each is explained in `validation/`).
+pub fn known_differences() -> Vec<CaseResult> {
+    let mut rows = crate::servo::known_differences();
+    rows.extend(crate::design::validation::known_differences());
+    rows
 }
 
 /// Runs every provider (stages in parallel) and concatenates the rows in pipeline order.

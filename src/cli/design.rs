@@ -61,6 +61,9 @@ pub struct ValidateArgs {
     /// Print the table as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Do not run the (slower) paper comparisons that are recorded but not gated.
+    #[arg(long)]
+    pub skip_known_differences: bool,
 }
 
 /// Reads the input file's bytes, naming the file on failure.
@@ -358,6 +361,15 @@ pub fn run_validate(args: ValidateArgs) -> crate::error::Result<()> {
         println!("{text}");
     } else {
         print!("{}", crate::validation::format_table(&rows));
+    }
+    if !args.skip_known_differences && !args.json {
+        let known = crate::validation::known_differences();
+        println!();
+        println!("For the record (not gated; each difference is explained in validation/*.md):");
+        print!(
+            "{}",
+            crate::validation::format_table(&known).replace("validation:", "record:")
+        );
     }
     let failed = rows.iter().filter(|r| !r.pass).count();
     if failed > 0 {

@@ -99,10 +99,20 @@ impl DesignConfig {
                         }
                     }
                 }
+                "mesh_scale" => {
+                    let x = value
+                        .as_float()
+                        .or_else(|| value.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| bad(key, format!("{value} is not a number")))?;
+                    if !(x.is_finite() && (0.1..=10.0).contains(&x)) {
+                        return Err(bad(key, format!("{x} must be between 0.1 and 10")));
+                    }
+                    cfg.mesh_scale = x;
+                }
                 other => {
                     return Err(bad(
                         other,
-                        "unknown key; known: sweep_gaps_um, sweep_currents_a, element_order".into(),
+                        "unknown key; known: sweep_gaps_um, sweep_currents_a, element_order, mesh_scale".into(),
                     ))
                 }
             }
@@ -148,6 +158,7 @@ mod tests {
                 "design.element_order",
             ),
             ("[design]\nfoo = 1\n", "design.foo"),
+            ("[design]\nmesh_scale = 0.0\n", "design.mesh_scale"),
         ] {
             let t: Table = text.parse().unwrap();
             let e = DesignConfig::from_table(&t, "g.toml")

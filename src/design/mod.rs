@@ -11,6 +11,7 @@ pub mod provenance;
 pub mod requirements;
 pub mod study;
 pub mod tolerance;
+pub mod validation;
 
 use thiserror::Error;
 
