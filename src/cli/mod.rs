@@ -66,6 +66,12 @@ pub fn exit_code(err: &crate::Error) -> i32 {
             crate::design::DesignError::Argument { .. }
             | crate::design::DesignError::Parameter { .. },
         ) => 2,
+        E::Servo(
+            crate::servo::ServoError::InvalidParameter { .. }
+            | crate::servo::ServoError::Csv { .. },
+        ) => 2,
+        E::Mechanics(crate::mechanics::MechanicsError::Input { .. }) => 2,
+        E::Fem(crate::fem::FemError::Material(_) | crate::fem::FemError::Region { .. }) => 2,
         E::Report(_) => 3,
         _ => 1,
     }
