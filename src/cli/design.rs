@@ -28,6 +28,9 @@ pub struct CheckForceArgs {
     /// e.g. --fit gap.nominal_um.
     #[arg(long = "fit")]
     pub fit: Vec<String>,
+    /// Factor on every mesh size (> 1 coarsens: faster fits, less accurate forces).
+    #[arg(long, default_value_t = 1.0)]
+    pub mesh_scale: f64,
     /// Output directory for the comparison table and plot.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -213,8 +216,97 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     ));
     t
 }
-pub fn run_check_force(_args: CheckForceArgs) -> crate::error::Result<()> {
-    Err(crate::Error::NotImplemented("stiffact check-force"))
+pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
+    if !(args.mesh_scale.is_finite() && (0.1..=10.0).contains(&args.mesh_scale)) {
+        return Err(crate::Error::Argument {
+            arg: "--mesh-scale".into(),
+            problem: format!("{} must be between 0.1 and 10", args.mesh_scale),
+        });
+    }
+    let text = read_input(&args.measured)?;
+    let text = String::from_utf8_lossy(&text);
+    let measured =
+        crate::design::measured::parse_measured(&text, &args.measured.display().to_string())?;
+    let (geom, _) = load_geometry(&args.geometry)?;
+    let pb = stage_progress();
+    pb.set_message("check-force: magnetic sweeps");
+    let check =
+        crate::design::check_force::check_force(&geom, &measured, &args.fit, args.mesh_scale)?;
+    pb.finish_and_clear();
+    if let Some(out) = &args.out {
+        crate::report::write_json(&out.join("check_force.json"), &check)?;
+        let rows: Vec<Vec<f64>> = check
+            .points
+            .iter()
+            .map(|p| vec![p.current_a, p.measured_n, p.computed_n, p.error_n])
+            .collect();
+        let csv =
+            crate::report::csv_text(&["current_a", "measured_n", "computed_n", "error_n"], &rows);
+        crate::report::write_atomic(&out.join("check_force.csv"), csv.as_bytes())?;
+        use crate::report::plot::{LinePlot, Series};
+        let i: Vec<f64> = check.points.iter().map(|p| p.current_a).collect();
+        let plot = LinePlot::new(
+            "Contact force versus current (paper Fig. 13 form)",
+            "Current (A)",
+            "Contact force (N)",
+        )
+        .with_series(Series::points(
+            "measured",
+            i.clone(),
+            check.points.iter().map(|p| p.measured_n).collect(),
+        ))
+        .with_series(Series::new(
+            "computed",
+            i,
+            check.points.iter().map(|p| p.computed_n).collect(),
+        ));
+        plot.write_svg(&out.join("check_force.svg"))?;
+        plot.write_png(&out.join("check_force.png"))?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&check).unwrap_or_default()
+        );
+        return Ok(());
+    }
+    println!(
+        "{:>10} {:>12} {:>12} {:>12} {:>9}",
+        "current A", "measured N", "computed N", "error N", "error %"
+    );
+    for p in &check.points {
+        println!(
+            "{:10.4} {:12.5} {:12.5} {:12.5} {:>9}",
+            p.current_a,
+            p.measured_n,
+            p.computed_n,
+            p.error_n,
+            p.relative_error
+                .map(|r| format!("{:.1}", 100.0 * r))
+                .unwrap_or_else(|| "n/a".into())
+        );
+    }
+    println!(
+        "rms error {:.5} N, max |error| {:.5} N",
+        check.rms_error_n, check.max_abs_error_n
+    );
+    if let Some(f) = &check.fitted {
+        println!(
+            "fit ({} iterations, converged: {}):",
+            f.fit.iterations, f.fit.converged
+        );
+        for (k, path) in f.paths.iter().enumerate() {
+            println!(
+                "  {path}: {} -> {:.6} +/- {}",
+                f.initial[k],
+                f.fit.params[k],
+                f.fit.std_errors[k]
+                    .map(|s| format!("{s:.3}"))
+                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into())
+            );
+        }
+    }
+    Ok(())
 }
 pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let varies = args

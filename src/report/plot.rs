@@ -387,6 +387,8 @@ impl Figure {
     /// Renders the figure as an SVG document.
     pub fn to_svg(&self) -> Result<String, ReportError> {
         self.check_size()?;
+        // Text layout needs the font's metrics in SVG too.
+        register_bundled_font().map_err(|p| self.error(p))?;
         let prepared = self.prepare_all()?;
         let mut out = String::new();
         {

@@ -1,0 +1,184 @@
+//! Contact force versus current against measured points (the paper's Fig. 13 form), and the
+//! least-squares fit of named uncertain geometry-file values (e.g. the effective gap) to them.
+//!
+//! The model force at a current is the mechanics stage's contact force (magnetic force at the
+//! contact by the file's Eq. 10 reading, minus the spring force), from one magnetic sweep over
+//! the travel and the currents needed. Fitting re-runs the sweep for every parameter trial, so
+//! its cost is (parameters + 1) sweeps per Levenberg-Marquardt iteration.
+
+use super::fit::{levenberg_marquardt, FitResult, FitSettings};
+use super::measured::Measured;
+use super::{params, DesignError};
+use crate::geometry::Geometry;
+use crate::mechanics::MechanicsInput;
+use serde::Serialize;
+use toml::Table;
+
+/// One compared point.
+#[derive(Debug, Clone, Serialize)]
+pub struct ForcePoint {
+    pub current_a: f64,
+    pub measured_n: f64,
+    pub computed_n: f64,
+    /// computed - measured, N.
+    pub error_n: f64,
+    /// (computed - measured) / measured (None when the measured force is 0).
+    pub relative_error: Option<f64>,
+}
+
+/// The comparison (and, when asked, the fit).
+#[derive(Debug, Clone, Serialize)]
+pub struct ForceCheck {
+    pub points: Vec<ForcePoint>,
+    pub rms_error_n: f64,
+    pub max_abs_error_n: f64,
+    /// Fitted parameters, in the order asked, with the fit's result; the points above are then
+    /// at the fitted values.
+    pub fitted: Option<FittedParams>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FittedParams {
+    pub paths: Vec<String>,
+    pub initial: Vec<f64>,
+    pub fit: FitResult,
+}
+
+/// Contact force (N) at each current of `currents_a` for the design in `raw`.
+pub fn contact_forces(
+    raw: &Table,
+    file: &str,
+    mesh_scale: f64,
+    currents_a: &[f64],
+) -> Result<Vec<f64>, crate::Error> {
+    let geom = Geometry::from_table(raw.clone(), file)?;
+    let input = MechanicsInput::from_geometry(&geom)?;
+    let i_max = currents_a.iter().cloned().fold(0.0, f64::max);
+    let (gaps, currents) = crate::mechanics::map_grid(&input, Some(i_max), 5, 8);
+    let settings = crate::fem::FemSettings {
+        mesh_scale,
+        ..crate::fem::FemSettings::default()
+    };
+    let map = crate::fem::sweep(&geom, &settings, &gaps, &currents)?.magnetic_map();
+    currents_a
+        .iter()
+        .map(|&i| {
+            if i == 0.0 {
+                // No current, no magnetic force: the spring alone (the mechanics stage needs I > 0).
+                let r = crate::mechanics::evaluate(&input, &map, Some(currents[1].max(1e-6)))?;
+                Ok(-r.stiffness_used_n_per_m * input.contact.clearance_m)
+            } else {
+                Ok(crate::mechanics::evaluate(&input, &map, Some(i))?.contact_force_n)
+            }
+        })
+        .collect()
+}
+
+fn compare(measured: &[Measured], computed: &[f64]) -> (Vec<ForcePoint>, f64, f64) {
+    let points: Vec<ForcePoint> = measured
+        .iter()
+        .zip(computed)
+        .map(|(m, &c)| ForcePoint {
+            current_a: m.current_a,
+            measured_n: m.force_n,
+            computed_n: c,
+            error_n: c - m.force_n,
+            relative_error: (m.force_n != 0.0).then(|| (c - m.force_n) / m.force_n),
+        })
+        .collect();
+    let rms = (points.iter().map(|p| p.error_n * p.error_n).sum::<f64>()
+        / points.len().max(1) as f64)
+        .sqrt();
+    let max = points.iter().map(|p| p.error_n.abs()).fold(0.0, f64::max);
+    (points, rms, max)
+}
+
+/// Compares, and fits `fit_paths` when given.
+pub fn check_force(
+    geom: &Geometry,
+    measured: &[Measured],
+    fit_paths: &[String],
+    mesh_scale: f64,
+) -> Result<ForceCheck, crate::Error> {
+    let file = geom.source.clone();
+    let currents: Vec<f64> = measured.iter().map(|m| m.current_a).collect();
+    let mut raw = geom.raw.clone();
+    let mut fitted = None;
+    if !fit_paths.is_empty() {
+        if fit_paths.len() > measured.len() {
+            return Err(DesignError::Argument {
+                arg: "--fit".into(),
+                problem: format!(
+                    "{} parameters cannot be fitted to {} measured points",
+                    fit_paths.len(),
+                    measured.len()
+                ),
+            }
+            .into());
+        }
+        let initial = fit_paths
+            .iter()
+            .map(|p| params::get(&raw, p, &file))
+            .collect::<Result<Vec<_>, _>>()?;
+        let base = raw.clone();
+        let residuals = |p: &[f64]| -> Option<Vec<f64>> {
+            let mut t = base.clone();
+            for (path, v) in fit_paths.iter().zip(p) {
+                params::set(&mut t, path, *v, &file).ok()?;
+            }
+            let f = contact_forces(&t, &file, mesh_scale, &currents).ok()?;
+            Some(f.iter().zip(measured).map(|(c, m)| c - m.force_n).collect())
+        };
+        let settings = FitSettings {
+            max_iterations: 20,
+            rel_tolerance: 1e-6,
+            fd_step: 1e-3,
+        };
+        let fit = levenberg_marquardt(residuals, &initial, &settings).ok_or_else(|| {
+            DesignError::Stage {
+                stage: "check-force fit".into(),
+                problem: "the model could not be evaluated at the initial parameter values".into(),
+            }
+        })?;
+        for (path, v) in fit_paths.iter().zip(&fit.params) {
+            params::set(&mut raw, path, *v, &file)?;
+        }
+        fitted = Some(FittedParams {
+            paths: fit_paths.to_vec(),
+            initial,
+            fit,
+        });
+    }
+    let computed = contact_forces(&raw, &file, mesh_scale, &currents)?;
+    let (points, rms_error_n, max_abs_error_n) = compare(measured, &computed);
+    Ok(ForceCheck {
+        points,
+        rms_error_n,
+        max_abs_error_n,
+        fitted,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comparison_errors_are_signed_and_relative() {
+        let m = [
+            Measured {
+                current_a: 0.1,
+                force_n: 1.0,
+            },
+            Measured {
+                current_a: 0.0,
+                force_n: 0.0,
+            },
+        ];
+        let (p, rms, max) = compare(&m, &[1.1, -0.1]);
+        assert!((p[0].error_n - 0.1).abs() < 1e-12);
+        assert!((p[0].relative_error.unwrap() - 0.1).abs() < 1e-12);
+        assert!(p[1].relative_error.is_none());
+        assert!((rms - 0.1).abs() < 1e-12 && (max - 0.1).abs() < 1e-12);
+    }
+}
