@@ -173,6 +173,14 @@ impl Shape {
     pub fn coords(&self) -> Vec<Coord> {
         file::shape_coords(self).collect()
     }
+
+    /// The z-coordinates of the shape (rectangle edges or polygon vertices).
+    pub fn z_coords(&self) -> Vec<Coord> {
+        match self {
+            Shape::Rect { z0, z1, .. } => vec![*z0, *z1],
+            Shape::Polygon(p) => p.iter().map(|v| v[1]).collect(),
+        }
+    }
 }
 
 impl Geometry {

@@ -201,13 +201,23 @@ impl PictureSpec {
         let span = r1.max(z1 - z0) * 1.15;
         let zc = 0.5 * (z0 + z1);
         let overview_mm = [0.0, span, zc - 0.5 * span, zc + 0.5 * span];
-        // The gap's lower face: lowest z of the moving regions minus the gap.
+        // The gap's lower face: a fixed z-edge at the base of a gap-dependent coordinate
+        // (z = b fixed, z = b + g moving); the lowest such face.
+        let fixed_z: Vec<f64> = geom
+            .regions
+            .iter()
+            .flat_map(|r| r.shape.z_coords())
+            .filter(|c| c.gap_factor == 0.0)
+            .map(|c| c.base_m)
+            .collect();
+        let tol = 1e-9 * geom.outer.extent_m;
         let moving_bottom = geom
             .regions
             .iter()
             .filter(|r| r.moving)
-            .flat_map(|r| r.shape.coords())
+            .flat_map(|r| r.shape.z_coords())
             .filter(|c| c.gap_factor > 0.0)
+            .filter(|c| fixed_z.iter().any(|z| (z - c.base_m).abs() <= tol))
             .map(|c| c.at(g))
             .fold(f64::MAX, f64::min);
         if !moving_bottom.is_finite() || moving_bottom == f64::MAX {

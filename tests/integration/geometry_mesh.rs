@@ -763,3 +763,16 @@ fn picture_of_a_geometry_without_moving_parts_renders() {
     assert!(spec.zoom_mm.iter().all(|v| v.is_finite()));
     mesh::picture::render_svg(&mm.base, &spec).unwrap();
 }
+
+#[test]
+fn prototype_picture_zooms_on_the_pole_corner_not_the_shaft_end() {
+    let g = load("prototype.toml");
+    let m = mesh::build(&g, Order::Linear, g.gap.nominal_m)
+        .unwrap()
+        .base;
+    let z = mesh::picture::PictureSpec::for_geometry(&g, &m).zoom_mm;
+    // Bobbin corner (2.6 mm, 3.2 mm), gap up to 3.2624 mm; the shaft's moving bottom (0.3 mm + g)
+    // has no fixed face and must not be taken for the gap.
+    assert!(z[0] < 2.6 && z[1] > 2.6, "{z:?}");
+    assert!(z[2] < 3.2 && z[3] > 3.2624, "{z:?}");
+}
