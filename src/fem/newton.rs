@@ -161,11 +161,9 @@ pub fn solve(
         let converged =
             rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol);
         if converged {
-            // leave the factorization of the tangent at the solution (incremental inductance);
-            // for linear materials the tangent is constant and already factorized.
-            if !linear {
-                solver.factorize(topo)?;
-            }
+            // The last factorization (tangent at the previous iterate, |dA|/|A| <= update_tol
+            // away) is kept for the incremental inductance and the continuation predictor: its
+            // error is O(update), below 1e-6 relative; for linear materials it is exact.
             return Ok(report);
         }
     }
