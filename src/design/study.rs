@@ -1,0 +1,141 @@
+//! Parameter studies: the whole loop over a grid of geometry-file values, in parallel. Each
+//! point is evaluated from its own edited copy of the file; a point whose evaluation fails is
+//! kept in the table with its error (one infeasible corner must not hide the rest).
+
+use super::{params, DesignError};
+use rayon::prelude::*;
+use serde::Serialize;
+use toml::Table;
+
+/// One point of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyPoint<S> {
+    /// Values of the varied parameters, in the order of the `--vary` flags (file units).
+    pub values: Vec<f64>,
+    /// The evaluation's summary, or why it failed.
+    pub outcome: Result<S, String>,
+}
+
+/// Evaluates `eval` at every point of the grid over `varies`; results in grid order whatever
+/// the thread count.
+pub fn run_grid<S, F>(
+    raw: &Table,
+    file: &str,
+    varies: &[params::Vary],
+    eval: F,
+) -> Result<Vec<StudyPoint<S>>, DesignError>
+where
+    S: Send,
+    F: Fn(Table) -> Result<S, crate::Error> + Sync,
+{
+    for v in varies {
+        params::get(raw, &v.path, file)?;
+    }
+    let grid = params::grid(varies)?;
+    let tables: Vec<(Vec<f64>, Table)> = grid
+        .into_iter()
+        .map(|values| {
+            let mut t = raw.clone();
+            for (v, x) in varies.iter().zip(&values) {
+                params::set(&mut t, &v.path, *x, file)?;
+            }
+            Ok((values, t))
+        })
+        .collect::<Result<_, DesignError>>()?;
+    Ok(tables
+        .into_par_iter()
+        .map(|(values, t)| StudyPoint {
+            values,
+            outcome: eval(t).map_err(|e| e.to_string()),
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_points_see_their_own_values_in_order() {
+        let raw: Table = "[a]\nx = 1.0\ny = 2.0\n".parse().unwrap();
+        let varies = [
+            params::Vary::parse("a.x=0:1:3").unwrap(),
+            params::Vary::parse("a.y=5:6:2").unwrap(),
+        ];
+        let pts = run_grid(&raw, "f", &varies, |t| {
+            let x = params::get(&t, "a.x", "f")?;
+            let y = params::get(&t, "a.y", "f")?;
+            if x > 0.9 && y > 5.5 {
+                return Err(crate::Error::Validation("corner".into()));
+            }
+            Ok(x * 10.0 + y)
+        })
+        .unwrap();
+        assert_eq!(pts.len(), 6);
+        assert_eq!(pts[0].values, vec![0.0, 5.0]);
+        assert_eq!(*pts[1].outcome.as_ref().unwrap(), 6.0);
+        assert!(pts[5].outcome.is_err());
+    }
+
+    #[test]
+    fn a_study_of_a_missing_parameter_is_refused() {
+        let raw: Table = "[a]\nx = 1.0\n".parse().unwrap();
+        let varies = [params::Vary::parse("a.z=0:1:3").unwrap()];
+        assert!(run_grid(&raw, "f", &varies, |_| Ok(0.0)).is_err());
+    }
+}
+
+/// The numbers a study keeps of each evaluated design.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyRow {
+    pub f1_hz: f64,
+    pub contact_force_n: f64,
+    pub operating_time_s: Option<f64>,
+    pub stroke_reduction_pct: f64,
+    pub nrpe_reduction_pct: f64,
+    pub current_120hz_ratio: f64,
+    pub stick_margin: f64,
+    pub all_requirements_pass: bool,
+    /// Names of the requirements this design breaks.
+    pub failed_requirements: Vec<String>,
+}
+
+impl StudyRow {
+    pub fn of(e: &super::evaluate::Evaluation) -> StudyRow {
+        let s = &e.summary;
+        let failed: Vec<String> = e
+            .requirements
+            .iter()
+            .filter(|r| !r.pass)
+            .map(|r| r.name.clone())
+            .collect();
+        StudyRow {
+            f1_hz: s.f1_hz,
+            contact_force_n: s.contact_force_n,
+            operating_time_s: s.operating_time_s,
+            stroke_reduction_pct: s.stroke_reduction_pct,
+            nrpe_reduction_pct: s.nrpe_reduction_pct,
+            current_120hz_ratio: s.current_120hz_ratio,
+            stick_margin: s.stick_margin,
+            all_requirements_pass: failed.is_empty(),
+            failed_requirements: failed,
+        }
+    }
+}
+
+/// Evaluates one edited copy of a geometry file through the whole loop (study settings).
+pub fn evaluate_table(table: Table, file: &str) -> Result<StudyRow, crate::Error> {
+    let text = toml::to_string(&table).map_err(|e| DesignError::Parameter {
+        file: file.to_string(),
+        path: "(file)".into(),
+        problem: e.to_string(),
+    })?;
+    let geom = crate::geometry::Geometry::from_table(table, file)?;
+    let eval = super::evaluate::evaluate(
+        &geom,
+        text.as_bytes(),
+        super::evaluate::EvalOptions::STUDY,
+        &|_| {},
+    )?;
+    Ok(StudyRow::of(&eval))
+}
