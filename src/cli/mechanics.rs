@@ -14,7 +14,7 @@ use crate::report::{self, plot};
 
 #[derive(Debug, Args)]
 pub struct MechanicsArgs {
-    /// Geometry file (TOML) with the [spring], [moving], [contact], [carriage], [drive]
+    /// Geometry file (TOML) with the `[spring]`, `[moving]`, `[contact]`, `[carriage]`, `[drive]`
     /// sections (all optional, documented defaults).
     pub geometry: PathBuf,
     /// Current of the contact-force estimate, A (default: drive.contact_current_a).

@@ -144,11 +144,11 @@ pub enum TipCondition {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LateralChain {
     pub tip_condition: TipCondition,
-    /// Spring lateral translation alone, C[0][0] (tip free to rotate).
+    /// Spring lateral translation alone, `C[0][0]` (tip free to rotate).
     pub spring_lateral_m_per_n: f64,
-    /// Spring rocking through the tip height, h^2 C[4][4] (tip free to rotate).
+    /// Spring rocking through the tip height, h^2 `C[4][4]` (tip free to rotate).
     pub spring_rocking_m_per_n: f64,
-    /// Translation-rocking coupling, 2 h C[0][4] (may be negative).
+    /// Translation-rocking coupling, 2 h `C[0][4]` (may be negative).
     pub spring_coupling_m_per_n: f64,
     /// Shaft bending, tip free to rotate.
     pub shaft_bending_m_per_n: f64,

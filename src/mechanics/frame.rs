@@ -11,7 +11,7 @@
 //! to round-off (the tests use several anyway).
 //!
 //! Rigid link: a node at position r relative to the master moves as u = u_m + theta_m x r,
-//! theta = theta_m, i.e. u_s = S u_m with S = [[I, -[r]x], [0, I]].
+//! theta = theta_m, i.e. u_s = S u_m with S = `[[I, -[r]x], [0, I]]`.
 //!
 //! Units: SI (m, N, Pa, rad). Master dof order: (u_x, u_y, u_z, theta_x, theta_y, theta_z).
 

@@ -2,7 +2,23 @@
 //! carriage, giving the imparted rotational stiffness and the new first resonance f1.
 //!
 //! CONTRACT: the magnetic solver hands mechanics a [`MagneticMap`]: force on the plate and coil
-//! flux linkage tabulated over gap x current.
+//! flux linkage tabulated over gap x current (`fem::SweepResult::magnetic_map`).
+//!
+//! Use: `let input = MechanicsInput::from_geometry(&geo)?;` (or `from_table` without a
+//! geometry), `let (gaps, currents) = map_grid(&input, None, 10, 9);`, the FEM sweep on that grid,
+//! then `evaluate(&input, &map, current_a)? -> MechanicsReport` (`report.summary()` holds the
+//! CLI keys). Modules:
+//! - [`frame`]: 3-D Timoshenko frame FE, rigid hub, condensation to the hub's 6x6 stiffness;
+//! - [`spring`]: cross-shaped and polyline springs, stiffness, stroke stress and safety factors;
+//! - [`moving`]: mass properties of the moving regions (solids of revolution);
+//! - [`interp`]: monotone C1 interpolation of the map, flux-linkage inversion, co-energy;
+//! - [`ode`]: Dormand-Prince 5(4) with dense output and event location;
+//! - [`dynamics`]: voltage-driven coil + plate + end stop, pull-in statics, sinusoidal response;
+//! - [`contact`]: Hertz / flat punch, Mindlin, lateral chain, carriage mode f1;
+//! - [`input`]: the file's mechanics sections (mm at the boundary, defaults and assumptions);
+//! - [`evaluate`](mod@evaluate): the whole evaluation and its report;
+//! - [`analytic`]: a closed-form reluctance model for tests only (never the design answer);
+//! - [`validation`]: the validation cases.
 
 pub mod analytic;
 pub mod contact;

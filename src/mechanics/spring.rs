@@ -87,13 +87,13 @@ pub struct Spring {
 pub struct SpringStiffness {
     /// The condensed 6x6 matrix, row-major.
     pub matrix: [[f64; 6]; 6],
-    /// Out-of-plane (axial) k_z, N/m: K[2][2].
+    /// Out-of-plane (axial) k_z, N/m: `K[2][2]`.
     pub axial_n_per_m: f64,
-    /// In-plane k_x with rotations free (1 / C[0][0], C = K^-1), N/m.
+    /// In-plane k_x with rotations free (1 / `C[0][0]`, C = K^-1), N/m.
     pub lateral_n_per_m: f64,
-    /// Rocking stiffness about x with the translations free (1 / C[3][3]), N m/rad.
+    /// Rocking stiffness about x with the translations free (1 / `C[3][3]`), N m/rad.
     pub rocking_nm_per_rad: f64,
-    /// Torsion about the axis, N m/rad: K[5][5].
+    /// Torsion about the axis, N m/rad: `K[5][5]`.
     pub torsion_nm_per_rad: f64,
 }
 
