@@ -2,9 +2,11 @@
 //! one place that writes output files: [`write_atomic`] writes to a temporary name in the target
 //! directory and renames, so an interrupted run leaves no half-written file.
 
+pub mod design_report;
 pub mod field;
 pub mod html;
 pub mod plot;
+pub mod study_report;
 
 use std::path::{Path, PathBuf};
 use thiserror::Error;

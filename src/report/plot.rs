@@ -50,6 +50,9 @@ pub struct Series {
     pub name: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// Draw the points as markers instead of joining them with a line (scatter plots).
+    #[serde(default)]
+    pub markers: bool,
 }
 
 impl Series {
@@ -58,6 +61,15 @@ impl Series {
             name: name.into(),
             x,
             y,
+            markers: false,
+        }
+    }
+
+    /// A scatter series: points drawn as markers, not joined.
+    pub fn points(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            markers: true,
+            ..Series::new(name, x, y)
         }
     }
 }
@@ -98,6 +110,7 @@ pub struct PlotCheck {
 struct PreparedSeries {
     label: String,
     runs: Vec<Vec<(f64, f64)>>,
+    markers: bool,
 }
 
 impl LinePlot {
@@ -202,7 +215,11 @@ impl LinePlot {
                 (k, _) => format!("{} ({k} points skipped)", s.name),
             };
             skipped_points.push(skipped);
-            prepared.push(PreparedSeries { label, runs });
+            prepared.push(PreparedSeries {
+                label,
+                runs,
+                markers: s.markers,
+            });
         }
         let (Some(xb), Some(yb)) = (bounds.x, bounds.y) else {
             return Err(self.error(
@@ -324,8 +341,8 @@ impl Figure {
         }
     }
 
-    /// A Bode figure: magnitude (dB) over phase (deg) against log frequency (Hz). Each entry is
-    /// `(name, frequency_hz, magnitude_db, phase_deg)`.
+    /// A Bode figure: magnitude (dB) over phase (deg) against log frequency (Hz), one
+    /// [`BodeCurve`] per series.
     pub fn bode(title: impl Into<String>, curves: &[BodeCurve]) -> Self {
         let mut mag =
             LinePlot::new("Magnitude", "Frequency (Hz)", "Magnitude (dB)").log_axes(true, false);
@@ -563,9 +580,15 @@ fn draw_panel_dispatch<DB: DrawingBackend>(
         let mut first = true;
         for run in &s.runs {
             let pts = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
-            let drawn = chart
-                .draw_series(LineSeries::new(pts, style))
-                .map_err(fail)?;
+            let drawn = if s.markers {
+                chart
+                    .draw_series(pts.map(|p| Circle::new(p, 5, style.filled())))
+                    .map_err(fail)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, style))
+                    .map_err(fail)?
+            };
             if first {
                 drawn.label(s.label.as_str()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))

@@ -697,3 +697,69 @@ mod properties {
         }
     }
 }
+
+// ---------------------------------------------------------------- CLI
+
+#[test]
+fn mesh_cli_writes_exports_and_json_report() {
+    let out = std::env::temp_dir().join(format!("stiffact-mesh-cli-{}", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args([
+            "mesh",
+            "geometries/reference.toml",
+            "--gap-um",
+            "62.4",
+            "--json",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    for key in [
+        "nodes",
+        "elements",
+        "min_angle_deg",
+        "gap_layers",
+        "regions",
+    ] {
+        assert!(v.get(key).is_some(), "JSON lacks {key}");
+    }
+    assert_eq!(v["gap_layers"], 4);
+    assert!(v["regions"]["stator"].as_u64().unwrap() > 0);
+    assert!((v["gap_um"].as_f64().unwrap() - 62.4).abs() < 1e-9);
+    for f in ["mesh.msh", "mesh.vtk", "mesh.svg", "mesh.png", "mesh.json"] {
+        let meta = std::fs::metadata(out.join(f)).unwrap();
+        assert!(meta.len() > 1000, "{f} is too small");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    // Bad input: exit code 2 and a message naming the problem.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args(["mesh", "geometries/reference.toml", "--gap-um", "500"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("outside the declared range"));
+}
+
+#[test]
+fn picture_of_a_geometry_without_moving_parts_renders() {
+    let t = reference_text();
+    let cut = t.find("[[region]]\nname = \"plate\"").unwrap();
+    let text = t[..cut].replace("\"5.0 + g\"", "5.0");
+    let g = Geometry::from_str(&text, "static.toml").unwrap();
+    assert!(g.regions.iter().all(|r| !r.moving));
+    let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+    assert_eq!(mm.gap_layers, 0);
+    assert!(mm.base.gap_velocity.iter().all(|&v| v == 0.0));
+    let spec = mesh::picture::PictureSpec::for_geometry(&g, &mm.base);
+    assert!(spec.zoom_mm.iter().all(|v| v.is_finite()));
+    mesh::picture::render_svg(&mm.base, &spec).unwrap();
+}
