@@ -150,8 +150,8 @@ pub fn pot_core_reluctance(gap: f64, turns: f64, current: f64) -> (f64, f64) {
     )
 }
 
-fn gapped_core_cases() -> Vec<CaseResult> {
-    let gap = 5e-6;
+/// (computed inductance, computed force) of the mu_r = 1e6 pot core at `gap` and 0.01 A.
+pub fn gapped_core_solve(gap: f64) -> Result<(f64, f64), FemError> {
     let c = PotCoreMesh {
         h_device_m: 0.1e-3,
         gap_layers: 2,
@@ -168,21 +168,22 @@ fn gapped_core_cases() -> Vec<CaseResult> {
         }],
         body: vec![false, false, false, true, true],
     };
-    let (l_exact, f_exact) = pot_core_reluctance(gap, 252.0, 0.01);
-    let res = Engine::new(
+    let eng = Engine::new(
         &mesh,
         model,
         OuterCondition::Asymptotic { center_z_m: 2.5e-3 },
         NewtonSettings::default(),
-    )
-    .and_then(|eng| {
-        let prep = eng.prepare(&mesh)?;
-        let mut ls = eng.linear_solver();
-        eng.solve(&prep, 0.01, None, &mut ls)
-    });
-    let (l, f) = res
-        .map(|s| (s.report.inductance_h, s.report.force_n))
-        .unwrap_or((f64::NAN, f64::NAN));
+    )?;
+    let prep = eng.prepare(&mesh)?;
+    let mut ls = eng.linear_solver();
+    let s = eng.solve(&prep, 0.01, None, &mut ls)?;
+    Ok((s.report.inductance_h, s.report.force_n))
+}
+
+fn gapped_core_cases() -> Vec<CaseResult> {
+    let gap = 5e-6;
+    let (l_exact, f_exact) = pot_core_reluctance(gap, 252.0, 0.01);
+    let (l, f) = gapped_core_solve(gap).unwrap_or((f64::NAN, f64::NAN));
     vec![
         CaseResult::relative(
             "fem/gapped_core_inductance_5um",
@@ -209,4 +210,30 @@ pub fn validation_cases() -> Vec<CaseResult> {
     v.extend(thin_loop_cases());
     v.extend(gapped_core_cases());
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reluctance model is a small-gap limit: the FEM deviation (leakage and fringing,
+    /// both O(g) relative to the gap terms) shrinks as the gap closes.
+    #[test]
+    fn gapped_core_approaches_the_reluctance_model_as_the_gap_closes() {
+        let dev = |g: f64| {
+            let (l, f) = gapped_core_solve(g).unwrap();
+            let (le, fe) = pot_core_reluctance(g, 252.0, 0.01);
+            ((l / le - 1.0).abs(), (f / fe - 1.0).abs())
+        };
+        let (l5, f5) = dev(5e-6);
+        let (l20, f20) = dev(20e-6);
+        assert!(
+            l5 < 0.6 * l20,
+            "inductance deviation 5 um {l5:e}, 20 um {l20:e}"
+        );
+        assert!(
+            f5 < 0.01 && f20 < 0.03,
+            "force deviation 5 um {f5:e}, 20 um {f20:e}"
+        );
+    }
 }
