@@ -243,3 +243,51 @@ fn check_force_reports_the_error_against_the_papers_number() {
     assert!((p["error_n"].as_f64().unwrap() - (computed - 1.24)).abs() < 1e-12);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn monte_carlo_tolerance_study_gives_distributions() {
+    let dir = scratch("mc");
+    let geom = coarse_prototype(&dir, "");
+    let out = dir.join("mc");
+    let o = stiffact(
+        &[
+            "study",
+            geom.to_str().unwrap(),
+            "--monte-carlo",
+            "4",
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+        None,
+    );
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let d: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = d
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["quantity"].as_str().unwrap())
+        .collect();
+    assert!(
+        names.contains(&"contact_force_n") && names.contains(&"f1_hz"),
+        "{names:?}"
+    );
+    for x in d.as_array().unwrap() {
+        let (p05, p50, p95) = (
+            x["p05"].as_f64().unwrap(),
+            x["p50"].as_f64().unwrap(),
+            x["p95"].as_f64().unwrap(),
+        );
+        assert!(p05 <= p50 && p50 <= p95, "{x}");
+    }
+    let csv = std::fs::read_to_string(out.join("monte_carlo.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
