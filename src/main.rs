@@ -3,6 +3,13 @@
 use clap::Parser;
 
 fn main() {
+    // A closed stdout (e.g. `stiffact servo | head`) ends the process quietly, as for any Unix
+    // filter, instead of a panic inside `println!`.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = stiffact::cli::Cli::parse();
     if let Err(err) = stiffact::cli::run(cli) {
         eprintln!("stiffact: error: {err}");
