@@ -64,7 +64,7 @@ fn inline_svg(svg: &str) -> &str {
 const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;\
 padding:0 1em;color:#222}h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
 table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
-th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}\
+th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}figure svg{max-width:100%;height:auto}\
 figcaption{font-size:90%;color:#444}.pass{color:#060;font-weight:bold}.fail{color:#a00;font-weight:bold}\
 pre{background:#f6f6f6;padding:0.5em;overflow-x:auto}nav a{margin-right:1em}";
 
