@@ -442,6 +442,15 @@ fn monte_carlo(
         }
         let failing = ok.iter().filter(|r| !r.all_requirements_pass).count();
         println!("designs breaking a requirement: {failing} of {}", ok.len());
+        // Why samples could not be evaluated, grouped by stage (the text before the first ':').
+        let mut reasons: std::collections::BTreeMap<String, (usize, String)> = Default::default();
+        for e in samples.iter().filter_map(|(_, r)| r.as_ref().err()) {
+            let stage = e.split(':').next().unwrap_or("").to_string();
+            reasons.entry(stage).or_insert((0, e.clone())).0 += 1;
+        }
+        for (stage, (count, example)) in &reasons {
+            println!("not evaluated ({stage}): {count}, e.g. {example}");
+        }
     }
     Ok(())
 }

@@ -592,9 +592,15 @@ fn draw_panel_dispatch<DB: DrawingBackend>(
                     .map_err(fail)?
             };
             if first {
-                drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                if s.markers {
+                    drawn
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+                } else {
+                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+                }
                 first = false;
             }
         }

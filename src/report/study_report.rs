@@ -77,6 +77,28 @@ pub fn pareto_plot(points: &[StudyPoint<StudyRow>]) -> LinePlot {
         }
         lo = hi;
     }
+    // Room around the points, and headroom above them for the legend (upper right).
+    let xs: Vec<f64> = ok
+        .iter()
+        .map(|r| r.current_120hz_ratio)
+        .filter(|v| v.is_finite())
+        .collect();
+    let ys: Vec<f64> = ok
+        .iter()
+        .map(|r| r.stroke_reduction_pct)
+        .filter(|v| v.is_finite())
+        .collect();
+    if let (Some(x0), Some(x1), Some(y0), Some(y1)) = (
+        xs.iter().cloned().reduce(f64::min),
+        xs.iter().cloned().reduce(f64::max),
+        ys.iter().cloned().reduce(f64::min),
+        ys.iter().cloned().reduce(f64::max),
+    ) {
+        let dx = (x1 - x0).max(1e-6 * x1.abs().max(1.0));
+        let dy = (y1 - y0).max(1e-6 * y1.abs().max(1.0));
+        plot.x_range = Some([x0 - 0.08 * dx, x1 + 0.08 * dx]);
+        plot.y_range = Some([y0 - 0.08 * dy, y1 + 0.45 * dy]);
+    }
     let bad: Vec<&&StudyRow> = ok.iter().filter(|r| !r.all_requirements_pass).collect();
     if !bad.is_empty() {
         plot = plot.with_series(Series::points(
