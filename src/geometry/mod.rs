@@ -7,7 +7,6 @@
 //! sections from the same file, and design studies can edit any numeric value by its dotted
 //! path and re-validate.
 
-pub mod edit;
 mod file;
 mod validate;
 
