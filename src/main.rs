@@ -12,10 +12,15 @@ fn main() {
     }
     let cli = stiffact::cli::Cli::parse();
     if let Err(err) = stiffact::cli::run(cli) {
-        eprintln!("stiffact: error: {err}");
+        let top = err.to_string();
+        eprintln!("stiffact: error: {top}");
         let mut source = std::error::Error::source(&err);
         while let Some(s) = source {
-            eprintln!("  caused by: {s}");
+            // Stage errors already print their cause in their own message.
+            let text = s.to_string();
+            if !top.contains(&text) {
+                eprintln!("  caused by: {text}");
+            }
             source = s.source();
         }
         std::process::exit(stiffact::cli::exit_code(&err));
