@@ -30,16 +30,10 @@ pub fn each_qp_field(
     a: &[f64],
     mut f: impl FnMut(usize, usize, [f64; 2]),
 ) {
-    let nn = disc.nn;
     for (c, nodes) in topo.cells.iter().enumerate() {
         for q in 0..disc.nq {
             let iq = c * disc.nq + q;
-            let bq = &disc.b[iq * nn..iq * nn + nn];
-            let mut b = [0.0; 2];
-            for i in 0..nn {
-                b[0] += a[nodes[i]] * bq[i][0];
-                b[1] += a[nodes[i]] * bq[i][1];
-            }
+            let b = disc.field_at(iq, &nodes[..], a);
             f(c, iq, b);
         }
     }
@@ -77,7 +71,6 @@ pub fn virtual_work_fz(
     weight: &[f64],
 ) -> f64 {
     let mut dw = 0.0;
-    let nn = disc.nn;
     for (c, nodes) in topo.cells.iter().enumerate() {
         let gl = &disc.cell_grad[c];
         let mut gv = [0.0; 2];
@@ -91,12 +84,7 @@ pub fn virtual_work_fz(
         let law = &data.laws[data.cell_law[c]];
         for q in 0..disc.nq {
             let iq = c * disc.nq + q;
-            let bq = &disc.b[iq * nn..iq * nn + nn];
-            let mut b = [0.0; 2];
-            for i in 0..nn {
-                b[0] += a[nodes[i]] * bq[i][0];
-                b[1] += a[nodes[i]] * bq[i][1];
-            }
+            let b = disc.field_at(iq, &nodes[..], a);
             let bm = (b[0] * b[0] + b[1] * b[1]).sqrt();
             let (nu, _) = law.reluctivity(bm);
             let w = law.energy_density(bm);

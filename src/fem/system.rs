@@ -264,6 +264,19 @@ pub struct Discretization {
 }
 
 impl Discretization {
+    /// B = sum_i a_i curl(N_i) (T) at quadrature point `iq` of a cell with dofs `nodes`.
+    #[inline]
+    pub fn field_at(&self, iq: usize, nodes: &[usize], a: &[f64]) -> [f64; 2] {
+        let bq = &self.b[iq * self.nn..iq * self.nn + self.nn];
+        let mut b = [0.0; 2];
+        for (i, g) in bq.iter().enumerate() {
+            let ai = a[nodes[i]];
+            b[0] += ai * g[0];
+            b[1] += ai * g[1];
+        }
+        b
+    }
+
     pub fn new(topo: &Topology, mesh: &Mesh) -> Result<Self, FemError> {
         if !topo.matches(mesh) {
             return Err(FemError::Mesh(
@@ -427,12 +440,7 @@ pub fn assemble(
         for q in 0..nq {
             let iq = c * nq + q;
             let bq = &disc.b[iq * nn..iq * nn + nn];
-            let mut bf = [0.0; 2];
-            for i in 0..nn {
-                let ai = a[nodes[i]];
-                bf[0] += ai * bq[i][0];
-                bf[1] += ai * bq[i][1];
-            }
+            let bf = disc.field_at(iq, &nodes[..], a);
             let bm = (bf[0] * bf[0] + bf[1] * bf[1]).sqrt();
             let (nu, nu_d) = law.reluctivity(bm);
             let dv = disc.dv[iq];

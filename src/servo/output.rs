@@ -197,30 +197,23 @@ pub fn write_outputs(e: &ServoEvaluation, dir: &Path) -> Result<Vec<PathBuf>, Re
         "closed_loop_stable,{},{}",
         m.closed_loop_stable, e.sas.closed_loop_stable
     );
-    let _ = writeln!(
-        s,
-        "gain_margin_db,{},{}",
-        opt(m.gain_margin_db),
-        opt(e.sas.gain_margin_db)
-    );
-    let _ = writeln!(
-        s,
-        "phase_margin_deg,{},{}",
-        opt(m.phase_margin_deg),
-        opt(e.sas.phase_margin_deg)
-    );
-    let _ = writeln!(
-        s,
-        "gain_crossover_hz,{},{}",
-        opt(m.gain_crossover_hz),
-        opt(e.sas.gain_crossover_hz)
-    );
-    let _ = writeln!(
-        s,
-        "phase_crossover_hz,{},{}",
-        opt(m.phase_crossover_hz),
-        opt(e.sas.phase_crossover_hz)
-    );
+    let sas = &e.sas;
+    for (name, dsa, sas) in [
+        ("gain_margin_db", m.gain_margin_db, sas.gain_margin_db),
+        ("phase_margin_deg", m.phase_margin_deg, sas.phase_margin_deg),
+        (
+            "gain_crossover_hz",
+            m.gain_crossover_hz,
+            sas.gain_crossover_hz,
+        ),
+        (
+            "phase_crossover_hz",
+            m.phase_crossover_hz,
+            sas.phase_crossover_hz,
+        ),
+    ] {
+        let _ = writeln!(s, "{name},{},{}", opt(dsa), opt(sas));
+    }
     let _ = writeln!(s, "rro_current_ratio,,{}", e.sas.rro_current_ratio);
     text("margins.csv", s)?;
 

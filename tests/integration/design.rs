@@ -13,6 +13,17 @@ fn stiffact(args: &[&str], threads: Option<usize>) -> std::process::Output {
     c.output().expect("the stiffact binary runs")
 }
 
+/// Runs a command that must succeed and print JSON; returns the parsed stdout.
+fn stiffact_json(args: &[&str]) -> serde_json::Value {
+    let o = stiffact(args, None);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("stdout is JSON")
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("stiffact-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -161,24 +172,15 @@ fn study_over_spring_arm_width_shows_the_stroke_versus_current_trade_off() {
     let dir = scratch("study");
     let geom = coarse_prototype(&dir, "");
     let out = dir.join("study");
-    let o = stiffact(
-        &[
-            "study",
-            geom.to_str().unwrap(),
-            "--vary",
-            "spring.arm_width_mm=0.5:1.5:3",
-            "--out",
-            out.to_str().unwrap(),
-            "--json",
-        ],
-        None,
-    );
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let pts: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pts = stiffact_json(&[
+        "study",
+        geom.to_str().unwrap(),
+        "--vary",
+        "spring.arm_width_mm=0.5:1.5:3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     let rows: Vec<&serde_json::Value> = pts
         .as_array()
         .unwrap()
@@ -214,24 +216,15 @@ fn study_over_spring_arm_width_shows_the_stroke_versus_current_trade_off() {
 fn check_force_reports_the_error_against_the_papers_number() {
     let dir = scratch("check");
     let geom = coarse_prototype(&dir, "");
-    let o = stiffact(
-        &[
-            "check-force",
-            geom.to_str().unwrap(),
-            "--measured",
-            "validation/design/paper_text_forces.csv",
-            "--mesh-scale",
-            "2",
-            "--json",
-        ],
-        None,
-    );
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = stiffact_json(&[
+        "check-force",
+        geom.to_str().unwrap(),
+        "--measured",
+        "validation/design/paper_text_forces.csv",
+        "--mesh-scale",
+        "2",
+        "--json",
+    ]);
     let p = &r["points"][0];
     assert_eq!(p["current_a"].as_f64(), Some(0.15));
     assert_eq!(p["measured_n"].as_f64(), Some(1.24));
@@ -249,26 +242,17 @@ fn monte_carlo_tolerance_study_gives_distributions() {
     let dir = scratch("mc");
     let geom = coarse_prototype(&dir, "");
     let out = dir.join("mc");
-    let o = stiffact(
-        &[
-            "study",
-            geom.to_str().unwrap(),
-            "--monte-carlo",
-            "4",
-            "--seed",
-            "3",
-            "--out",
-            out.to_str().unwrap(),
-            "--json",
-        ],
-        None,
-    );
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let d: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let d = stiffact_json(&[
+        "study",
+        geom.to_str().unwrap(),
+        "--monte-carlo",
+        "4",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     let names: Vec<&str> = d
         .as_array()
         .unwrap()
