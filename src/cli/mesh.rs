@@ -27,6 +27,24 @@ pub struct MeshArgs {
     /// Multiply all element sizes by this factor (< 1 refines).
     #[arg(long, default_value_t = 1.0)]
     pub refine: f64,
+    /// Mesher (default: the file's `mesh.method`, else structured).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    Structured,
+    Delaunay,
+}
+
+impl From<MethodArg> for crate::geometry::MeshMethod {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Structured => crate::geometry::MeshMethod::Structured,
+            MethodArg::Delaunay => crate::geometry::MeshMethod::Delaunay,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -39,6 +57,8 @@ pub enum OrderArg {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MeshReport {
     pub geometry: String,
+    /// "structured" or "delaunay".
+    pub method: crate::geometry::MeshMethod,
     #[serde(flatten)]
     pub quality: MeshQuality,
     pub build_ms: f64,
@@ -81,7 +101,11 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         OrderArg::Quadratic => Order::Quadratic,
     };
     let t0 = std::time::Instant::now();
-    let mm = mesh::build_with(&geom, &geom.mesh.scaled(args.refine), order, gap)?;
+    let mut controls = geom.mesh.scaled(args.refine);
+    if let Some(m) = args.method {
+        controls.method = m.into();
+    }
+    let mm = mesh::build_with(&geom, &controls, order, gap)?;
     let build_ms = t0.elapsed().as_secs_f64() * 1e3;
     let m = &mm.base;
     let quality = MeshQuality::of(m, mm.gap_layers);
@@ -118,6 +142,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     }
     let mut report = MeshReport {
         geometry: geom.source.clone(),
+        method: mm.method,
         quality,
         build_ms,
         morphed,
@@ -150,8 +175,13 @@ fn print_table(r: &MeshReport) {
         q.gap_um, q.gap_layers
     );
     println!(
-        "mesh          {:?}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
-        q.order, q.nodes, q.vertices, q.elements, r.build_ms
+        "mesh          {:?} {}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
+        q.order,
+        r.method.name(),
+        q.nodes,
+        q.vertices,
+        q.elements,
+        r.build_ms
     );
     println!(
         "quality       min angle {:.3} deg, max angle {:.1} deg, max aspect ratio {:.1}",

@@ -3,7 +3,7 @@
 //! sections (spring, moving part, contact, carriage, drive, servo, ...) belong to later stages
 //! and are left in `Geometry::raw` untouched.
 
-use super::{Coil, Coord, Gap, GeometryError, MeshControls, Outer, Region, Shape};
+use super::{Coil, Coord, Gap, GeometryError, MeshControls, MeshMethod, Outer, Region, Shape};
 use crate::materials::{BhCurve, MagneticLaw, Material, MaterialLibrary};
 use serde::Deserialize;
 
@@ -43,6 +43,7 @@ pub(super) struct MeshFile {
     pub far_size_mm: Option<f64>,
     pub refine: Option<f64>,
     pub max_nodes: Option<i64>,
+    pub method: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -285,7 +286,17 @@ pub(super) fn read_mesh(ctx: &Ctx, raw: &toml::Table) -> Result<MeshControls, Ge
             format!("{max_nodes} must be in [100, 50000000]"),
         ));
     }
+    let method = match m.method.as_deref() {
+        None => MeshMethod::Structured,
+        Some(name) => MeshMethod::from_name(name).ok_or_else(|| {
+            ctx.err(
+                "mesh.method",
+                format!("{name:?} is not a mesher; use \"structured\" or \"delaunay\""),
+            )
+        })?,
+    };
     let c = MeshControls {
+        method,
         size_m: size,
         gap_layers: m.gap_layers as usize,
         growth,

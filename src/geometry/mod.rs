@@ -105,6 +105,37 @@ pub struct MeshControls {
     pub far_size_m: f64,
     /// Refuse to build meshes with more nodes than this (absurd requests).
     pub max_nodes: usize,
+    /// Which mesher builds the mesh.
+    pub method: MeshMethod,
+}
+
+/// The meshing method (`mesh.method` in the file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshMethod {
+    /// Graded tensor-product mesh (rectangles and axis-aligned polygons only); the default.
+    Structured,
+    /// Constrained Delaunay triangulation with refinement (spade); any straight-edged polygon.
+    Delaunay,
+}
+
+impl MeshMethod {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshMethod::Structured => "structured",
+            MeshMethod::Delaunay => "delaunay",
+        }
+    }
+
+    /// Parses a name used in files and on the command line.
+    pub fn from_name(s: &str) -> Option<MeshMethod> {
+        match s {
+            "structured" => Some(MeshMethod::Structured),
+            "delaunay" => Some(MeshMethod::Delaunay),
+            _ => None,
+        }
+    }
 }
 
 impl MeshControls {
@@ -123,6 +154,7 @@ impl MeshControls {
             fine_size_m: self.fine_size_m * factor,
             far_size_m: self.far_size_m * factor,
             max_nodes: self.max_nodes,
+            method: self.method,
         }
     }
 }

@@ -12,6 +12,7 @@
 //! region; [`export`] writes Gmsh 4.1 and VTK; [`picture`] draws the mesh. The method and its
 //! limits are described in `structured.rs` and `validation/geometry_mesh.md`.
 
+mod delaunay;
 pub mod export;
 pub mod picture;
 pub mod quality;
@@ -223,9 +224,11 @@ pub struct MorphableMesh {
     pub max_gap_m: f64,
     /// Element layers across the gap.
     pub gap_layers: usize,
-    /// The r-grid lines, m (structured meshes).
+    /// The mesher that built it.
+    pub method: crate::geometry::MeshMethod,
+    /// The r-grid lines, m (structured meshes; empty for Delaunay meshes).
     pub r_lines_m: Vec<f64>,
-    /// The z-grid lines at the build gap, m, and their dz/dg.
+    /// The z-grid lines at the build gap, m, and their dz/dg (structured meshes).
     pub z_lines_m: Vec<f64>,
     pub z_line_velocity: Vec<f64>,
 }
@@ -301,19 +304,31 @@ pub fn build_with(
         mesh: controls.clone(),
         ..geom.clone()
     };
-    let grid = structured::grids(&g, gap_m)?;
-    let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
+    let (p1, gap_layers, r_lines_m, z_lines) = match controls.method {
+        crate::geometry::MeshMethod::Structured => {
+            let grid = structured::grids(&g, gap_m)?;
+            let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
+            let z = grid.z.iter().map(|l| (l.z0, l.v)).collect();
+            (p1, grid.gap_layers, grid.r, z)
+        }
+        crate::geometry::MeshMethod::Delaunay => {
+            let (p1, layers) = delaunay::mesh(&g, gap_m)?;
+            (p1, layers, Vec::new(), Vec::new())
+        }
+    };
     let base = match order {
         Order::Linear => p1,
         Order::Quadratic => p1.to_quadratic(),
     };
+    let (z_lines_m, z_line_velocity): (Vec<f64>, Vec<f64>) = z_lines.into_iter().unzip();
     Ok(MorphableMesh {
         base,
         min_gap_m: geom.gap.min_m,
         max_gap_m: geom.gap.max_m,
-        gap_layers: grid.gap_layers,
-        r_lines_m: grid.r.clone(),
-        z_lines_m: grid.z.iter().map(|l| l.z0).collect(),
-        z_line_velocity: grid.z.iter().map(|l| l.v).collect(),
+        gap_layers,
+        method: controls.method,
+        r_lines_m,
+        z_lines_m,
+        z_line_velocity,
     })
 }

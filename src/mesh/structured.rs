@@ -67,7 +67,8 @@ fn check_axis_aligned(geom: &Geometry, gap: f64) -> Result<(), MeshError> {
                         problem: format!(
                             "polygon edge {i}-{} from ({:.4}, {:.4}) mm to ({:.4}, {:.4}) mm is \
                              neither horizontal nor vertical; the structured mesher supports \
-                             rectangles and axis-aligned polygons only",
+                             rectangles and axis-aligned polygons only (mesh.method = \
+                             \"delaunay\" meshes any straight-edged polygon)",
                             (i + 1) % p.len(),
                             a[0] * 1e3,
                             a[1] * 1e3,

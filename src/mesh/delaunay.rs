@@ -1,0 +1,878 @@
+//! The constrained Delaunay mesher (spade) with a graded size field and a harmonic gap morph.
+//!
+//! # Method
+//! 1. A planar straight-line graph: every region edge, the outer boundary (axis, bottom, right,
+//!    top) and, in every gap, `gap_layers - 1` horizontal lines that split it into equal layers.
+//!    A gap is a horizontal edge on top of one region facing a bottom edge of another whose
+//!    z-coordinates share their base and differ only by a multiple of g (as in the structured
+//!    mesher); the lines span the two edges' overlap in r. Segments are split at every vertex
+//!    lying on them, so shared and collinear edges become identical constraints.
+//! 2. A 2-D size function h(p) = min(cap(p), min over segments of (h_s + (growth - 1) d(p, s))):
+//!    `h_s` is `fine_size` on region edges and (gap height)/N on the lines and faces of a gap;
+//!    `cap` is `size` inside the device's bounding box and grows with the distance from it up to
+//!    `far_size`. Each segment is subdivided by equidistributing int ds/h.
+//! 3. spade's Ruppert-Chew refinement with a 25 deg minimum-angle limit, then, until no
+//!    triangle has an edge longer than 1.5 h(centroid), the centroids of the triangles that are
+//!    too large are inserted and the refinement is repeated. Every refinement has an explicit
+//!    vertex budget (`mesh.max_nodes`) and its completion is checked.
+//! 4. Triangles take the region of their centroid; boundary edges on r = 0 are the axis, all
+//!    others lie on the outer boundary.
+//!
+//! # Morphing
+//! `gap_velocity` (dz/dg) is prescribed where the geometry fixes it: the gap factor of every
+//! region whose coordinates all move alike (0 for the stator and coil, 1 for the plate), the
+//! fraction k/N on the k-th line of a gap, the linear interpolation of the end factors on the
+//! non-vertical edges of a region that stretches with g, and 0 on the outer boundary. Everywhere
+//! else (the air, the inside of stretching regions) it is the discrete harmonic extension of
+//! these values (P1 Laplacian, solved once with faer's sparse Cholesky). Nodes move in z only,
+//! so a triangle's area is linear in g: checking that every area stays positive at both ends of
+//! the gap range proves that no element inverts anywhere in it.
+
+use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
+use crate::geometry::{Coord, Geometry, Shape};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
+use std::collections::HashMap;
+
+/// Minimum angle asked of the refinement, degrees.
+pub(super) const ANGLE_LIMIT_DEG: f64 = 25.0;
+/// A triangle is too large when its longest edge exceeds this multiple of h(centroid).
+const SIZE_SLACK: f64 = 1.5;
+/// Rounds of size-driven insertion before giving up.
+const MAX_SIZE_ROUNDS: usize = 60;
+/// spade works in mm (coordinates of order 1-100).
+const TO_MM: f64 = 1e3;
+
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+
+/// A gap: between the top edge of one region (z = base + f_lo g) and the bottom edge of
+/// another (z = base + f_hi g), over r in [r0, r1].
+#[derive(Debug, Clone, Copy)]
+struct Strip {
+    r0: f64,
+    r1: f64,
+    base: f64,
+    f_lo: f64,
+    f_hi: f64,
+}
+
+impl Strip {
+    /// z and dz/dg of line k (0 = lower face, n = upper face) at gap g.
+    fn line(&self, k: usize, n: usize, g: f64) -> (f64, f64) {
+        let v = self.f_lo + (self.f_hi - self.f_lo) * k as f64 / n as f64;
+        (self.base + v * g, v)
+    }
+}
+
+/// A segment of the size field.
+#[derive(Debug, Clone, Copy)]
+struct SizeSeg {
+    a: [f64; 2],
+    b: [f64; 2],
+    h: f64,
+}
+
+fn dist_point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (qx, qy) = (a[0] + t * dx - p[0], a[1] + t * dy - p[1]);
+    (qx * qx + qy * qy).sqrt()
+}
+
+/// The 2-D size function (m).
+struct SizeField {
+    segs: Vec<SizeSeg>,
+    slope: f64,
+    size: f64,
+    far: f64,
+    bbox: [f64; 4],
+}
+
+impl SizeField {
+    fn h(&self, p: [f64; 2]) -> f64 {
+        let dr = (self.bbox[0] - p[0]).max(p[0] - self.bbox[1]).max(0.0);
+        let dz = (self.bbox[2] - p[1]).max(p[1] - self.bbox[3]).max(0.0);
+        let mut h = (self.size + self.slope * (dr * dr + dz * dz).sqrt()).min(self.far);
+        for s in &self.segs {
+            // Cheap reject: the cone cannot beat h from farther than (h - h_s) / slope.
+            let reach = (h - s.h) / self.slope;
+            if reach <= 0.0 {
+                continue;
+            }
+            let lo_r = s.a[0].min(s.b[0]) - reach;
+            let hi_r = s.a[0].max(s.b[0]) + reach;
+            let lo_z = s.a[1].min(s.b[1]) - reach;
+            let hi_z = s.a[1].max(s.b[1]) + reach;
+            if p[0] < lo_r || p[0] > hi_r || p[1] < lo_z || p[1] > hi_z {
+                continue;
+            }
+            h = h.min(s.h + self.slope * dist_point_segment(p, s.a, s.b));
+        }
+        h
+    }
+
+    /// Parameters t in (0, 1) of the interior points that subdivide segment a-b so that
+    /// int ds/h is equal between consecutive points; None past `cap` points.
+    fn subdivide(&self, a: [f64; 2], b: [f64; 2], cap: f64) -> Option<Vec<f64>> {
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        let (mut ts, mut phi) = (vec![0.0], vec![0.0]);
+        let (mut t, mut inv) = (0.0, 1.0 / self.h(a));
+        while t < 1.0 {
+            let step = (0.25 * self.h(at(t)) / len).min(1.0 - t);
+            let tn = if 1.0 - (t + step) < 1e-3 * step {
+                1.0
+            } else {
+                t + step
+            };
+            let invn = 1.0 / self.h(at(tn));
+            let p = phi[phi.len() - 1] + 0.5 * (inv + invn) * (tn - t) * len;
+            if p > cap || !p.is_finite() {
+                return None;
+            }
+            ts.push(tn);
+            phi.push(p);
+            (t, inv) = (tn, invn);
+        }
+        let total = phi[phi.len() - 1];
+        let n = total.ceil().max(1.0) as usize;
+        let mut out = Vec::with_capacity(n - 1);
+        let mut k = 0;
+        for j in 1..n {
+            let target = total * j as f64 / n as f64;
+            while phi[k + 1] < target {
+                k += 1;
+            }
+            let s = (target - phi[k]) / (phi[k + 1] - phi[k]);
+            out.push(ts[k] + s * (ts[k + 1] - ts[k]));
+        }
+        Some(out)
+    }
+
+    /// A rough upper estimate of the vertex count (a graded band of density ~1.15/h^2 around
+    /// every segment, plus the capped interior), to refuse absurd requests before meshing.
+    fn estimated_vertices(&self, domain_area: f64) -> f64 {
+        let band: f64 = self
+            .segs
+            .iter()
+            .map(|s| {
+                let l = ((s.b[0] - s.a[0]).powi(2) + (s.b[1] - s.a[1]).powi(2)).sqrt();
+                2.3 * l / (self.slope * s.h) + 1.0
+            })
+            .sum();
+        let dev = (self.bbox[1] - self.bbox[0]) * (self.bbox[3] - self.bbox[2]);
+        band + 1.15 * dev / (self.size * self.size) + 1.15 * domain_area / (self.far * self.far)
+    }
+}
+
+/// The region's coordinates as a counter-clockwise polygon.
+fn coord_polygon(shape: &Shape) -> Vec<[Coord; 2]> {
+    match shape {
+        Shape::Rect { r0, r1, z0, z1 } => vec![[*r0, *z0], [*r1, *z0], [*r1, *z1], [*r0, *z1]],
+        Shape::Polygon(p) => p.clone(),
+    }
+}
+
+/// The common gap factor of a region whose z-coordinates all move alike (None if it
+/// stretches with g).
+fn rigid_factor(shape: &Shape) -> Option<f64> {
+    let z = shape.z_coords();
+    let f = z[0].gap_factor;
+    z.iter()
+        .all(|c| (c.gap_factor - f).abs() < 1e-12)
+        .then_some(f)
+}
+
+/// Gaps between horizontal top edges and bottom edges that differ only by a multiple of g.
+fn find_strips(geom: &Geometry, tol: f64) -> Vec<Strip> {
+    let mut tops = Vec::new();
+    let mut bottoms = Vec::new();
+    for reg in &geom.regions {
+        let p = coord_polygon(&reg.shape);
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let horizontal = (a[1].base_m - b[1].base_m).abs() <= tol
+                && (a[1].gap_factor - b[1].gap_factor).abs() < 1e-12;
+            if !horizontal {
+                continue;
+            }
+            let (ra, rb) = (a[0].base_m, b[0].base_m);
+            // Counter-clockwise: a top edge runs towards -r, a bottom edge towards +r.
+            if ra > rb + tol {
+                tops.push((rb, ra, a[1]));
+            } else if rb > ra + tol {
+                bottoms.push((ra, rb, a[1]));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for &(t0, t1, zt) in &tops {
+        for &(b0, b1, zb) in &bottoms {
+            if (zt.base_m - zb.base_m).abs() > tol || zb.gap_factor <= zt.gap_factor + 1e-12 {
+                continue;
+            }
+            let (r0, r1) = (t0.max(b0), t1.min(b1));
+            if r1 - r0 > tol {
+                out.push(Strip {
+                    r0,
+                    r1,
+                    base: zt.base_m,
+                    f_lo: zt.gap_factor,
+                    f_hi: zb.gap_factor,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Region polygons at the build gap, which of them move rigidly, the outer extent and the
+/// geometric tolerance (m).
+#[derive(Clone, Copy)]
+struct Obstacles<'a> {
+    polys: &'a [Vec<[f64; 2]>],
+    rigid: &'a [bool],
+    ext: f64,
+    tol: f64,
+}
+
+/// Where a horizontal line at height `z` runs from `r_start` in direction `dir` (+1 or -1):
+/// the r of every region edge it crosses or runs along and of its end. It runs through the air,
+/// along region edges and through regions that stretch with the gap, and stops at the first
+/// rigid region, at the axis or the outer boundary, or at `r_stop`. Empty if it cannot start.
+fn band_run(obs: &Obstacles, z: f64, r_start: f64, dir: f64, r_stop: f64) -> Vec<f64> {
+    let Obstacles {
+        polys,
+        rigid,
+        ext,
+        tol,
+    } = *obs;
+    let end = if dir > 0.0 {
+        r_stop.min(ext) - r_start
+    } else {
+        r_start - r_stop.max(0.0)
+    };
+    let mut cross: Vec<f64> = Vec::new();
+    for p in polys {
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let (za, zb) = (a[1] - z, b[1] - z);
+            if za.abs() <= tol && zb.abs() <= tol {
+                // Collinear: the line runs along this edge; split it at the edge's ends.
+                cross.extend([(a[0] - r_start) * dir, (b[0] - r_start) * dir]);
+                continue;
+            }
+            if (za > tol && zb > tol) || (za < -tol && zb < -tol) {
+                continue;
+            }
+            let t = if (zb - za).abs() > 0.0 {
+                -za / (zb - za)
+            } else {
+                0.0
+            };
+            let d = (a[0] + t.clamp(0.0, 1.0) * (b[0] - a[0]) - r_start) * dir;
+            if d > tol {
+                cross.push(d);
+            }
+        }
+    }
+    cross.push(end);
+    cross.sort_by(f64::total_cmp);
+    cross.dedup_by(|x, y| (*x - *y).abs() <= tol);
+    let mut out = Vec::new();
+    let mut from = 0.0;
+    for d in cross {
+        if d > end + tol || d <= tol {
+            continue;
+        }
+        // Inside a rigid region when both sides of the interval are (running along its
+        // boundary is allowed).
+        let mid = r_start + dir * 0.5 * (from + d);
+        let delta = 1e3 * tol;
+        if polys.iter().zip(rigid).any(|(p, &rg)| {
+            rg && crate::geometry::point_in_polygon(p, mid, z + delta)
+                && crate::geometry::point_in_polygon(p, mid, z - delta)
+        }) {
+            break;
+        }
+        out.push(r_start + dir * d);
+        from = d;
+    }
+    out
+}
+
+fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= tol);
+}
+
+/// Vertices merged within `tol`.
+struct VertexTable {
+    points: Vec<[f64; 2]>,
+    tol: f64,
+}
+
+impl VertexTable {
+    fn id(&mut self, p: [f64; 2]) -> usize {
+        if let Some(k) = self
+            .points
+            .iter()
+            .position(|q| (q[0] - p[0]).abs() <= self.tol && (q[1] - p[1]).abs() <= self.tol)
+        {
+            return k;
+        }
+        self.points.push(p);
+        self.points.len() - 1
+    }
+}
+
+/// The P1 Delaunay mesh of `geom` at build gap `g0`, with its harmonic `gap_velocity`, and the
+/// number of layers across the thinnest gap.
+pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
+    let c = &geom.mesh;
+    let ext = geom.outer.extent_m;
+    let tol = 1e-9 * ext;
+    let n_layers = c.gap_layers.max(1);
+    let strips = find_strips(geom, tol);
+
+    // 1. The planar straight-line graph at g0.
+    let mut vt = VertexTable {
+        points: Vec::new(),
+        tol,
+    };
+    let mut raw: Vec<(usize, usize)> = Vec::new();
+    let polys: Vec<Vec<[f64; 2]>> = geom
+        .regions
+        .iter()
+        .map(|r| r.shape.polygon_at(g0))
+        .collect();
+    for p in &polys {
+        for i in 0..p.len() {
+            let (a, b) = (vt.id(p[i]), vt.id(p[(i + 1) % p.len()]));
+            raw.push((a, b));
+        }
+    }
+    let corners = [[0.0, -ext], [ext, -ext], [ext, ext], [0.0, ext]];
+    for i in 0..4 {
+        let (a, b) = (vt.id(corners[i]), vt.id(corners[(i + 1) % 4]));
+        raw.push((a, b));
+    }
+    // Gap lines, continued out of each mouth through the air and the stretching regions (up to
+    // `size` outside the device), so that every triangle in the layer of z that stretches is
+    // aligned with it.
+    let rigid_mask: Vec<bool> = geom
+        .regions
+        .iter()
+        .map(|r| rigid_factor(&r.shape).is_some())
+        .collect();
+    let dev_bbox = polys
+        .iter()
+        .flatten()
+        .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
+            [
+                b[0].min(v[0]),
+                b[1].max(v[0]),
+                b[2].min(v[1]),
+                b[3].max(v[1]),
+            ]
+        });
+    let mut gap_lines: Vec<([f64; 2], [f64; 2], f64)> = Vec::new();
+    // Per gap: its z-range and the r of every line end (the columns are built from them).
+    let mut column_boxes: Vec<(f64, f64, Vec<f64>)> = Vec::new();
+    for s in &strips {
+        let h = (s.f_hi - s.f_lo) * g0 / n_layers as f64;
+        let mut ends = vec![s.r0, s.r1];
+        for k in 0..=n_layers {
+            let (z, _) = s.line(k, n_layers, g0);
+            let obs = Obstacles {
+                polys: &polys,
+                rigid: &rigid_mask,
+                ext,
+                tol,
+            };
+            let run = |from: f64, dir: f64, stop: f64| band_run(&obs, z, from, dir, stop);
+            let left = run(s.r0, -1.0, dev_bbox[0] - c.size_m);
+            let right = run(s.r1, 1.0, dev_bbox[1] + c.size_m);
+            let mut rs: Vec<f64> = left.iter().rev().copied().collect();
+            rs.push(s.r0);
+            rs.push(s.r1);
+            rs.extend(right.iter().copied());
+            for w in rs.windows(2) {
+                if w[1] - w[0] > tol {
+                    raw.push((vt.id([w[0], z]), vt.id([w[1], z])));
+                    gap_lines.push(([w[0], z], [w[1], z], h));
+                }
+            }
+            ends.extend(rs);
+        }
+        dedup_sorted(&mut ends, tol);
+        let (zlo, _) = s.line(0, n_layers, g0);
+        let (zhi, _) = s.line(n_layers, n_layers, g0);
+        column_boxes.push((zlo, zhi, ends));
+    }
+    // Split every segment at the vertices lying on it.
+    let mut segs: Vec<(usize, usize)> = Vec::new();
+    for &(a, b) in &raw {
+        let (pa, pb) = (vt.points[a], vt.points[b]);
+        let len = ((pb[0] - pa[0]).powi(2) + (pb[1] - pa[1]).powi(2)).sqrt();
+        let mut on: Vec<(f64, usize)> = vt
+            .points
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| k != a && k != b)
+            .filter_map(|(k, q)| {
+                let t = ((q[0] - pa[0]) * (pb[0] - pa[0]) + (q[1] - pa[1]) * (pb[1] - pa[1]))
+                    / (len * len);
+                (t > 0.0 && t < 1.0 && dist_point_segment(*q, pa, pb) <= tol).then_some((t, k))
+            })
+            .collect();
+        on.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let chain: Vec<usize> = std::iter::once(a)
+            .chain(on.into_iter().map(|x| x.1))
+            .chain(std::iter::once(b))
+            .collect();
+        for w in chain.windows(2) {
+            segs.push((w[0].min(w[1]), w[0].max(w[1])));
+        }
+    }
+    segs.sort_unstable();
+    segs.dedup();
+
+    // 2. The size field.
+    let slope = c.growth - 1.0;
+    let mut size_segs: Vec<SizeSeg> = Vec::new();
+    for p in &polys {
+        for i in 0..p.len() {
+            size_segs.push(SizeSeg {
+                a: p[i],
+                b: p[(i + 1) % p.len()],
+                h: c.fine_size_m,
+            });
+        }
+    }
+    let thinnest_layers = if strips.is_empty() {
+        usize::MAX
+    } else {
+        n_layers
+    };
+    for &(a, b, h) in &gap_lines {
+        size_segs.push(SizeSeg {
+            a,
+            b,
+            h: h.min(c.fine_size_m),
+        });
+    }
+    let bbox = polys
+        .iter()
+        .flatten()
+        .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
+            [
+                b[0].min(v[0]),
+                b[1].max(v[0]),
+                b[2].min(v[1]),
+                b[3].max(v[1]),
+            ]
+        });
+    let field = SizeField {
+        segs: size_segs,
+        slope,
+        size: c.size_m,
+        far: c.far_size_m,
+        bbox,
+    };
+    let cap = c.max_nodes as f64;
+    let estimate = field.estimated_vertices(2.0 * ext * ext);
+    if estimate > cap {
+        return Err(MeshError::TooLarge {
+            estimated_nodes: estimate,
+            max_nodes: c.max_nodes,
+        });
+    }
+    let too_large = |n: f64| MeshError::TooLarge {
+        estimated_nodes: n,
+        max_nodes: c.max_nodes,
+    };
+    // Every line of a gap is subdivided at the same r (columns), so the layers are rectangles
+    // split into right triangles, which keep a 90 deg largest angle when the gap is morphed.
+    let mut columns: Vec<(f64, f64, f64, f64, Vec<f64>)> = Vec::new();
+    for (zlo, zhi, ends) in &column_boxes {
+        let zmid = 0.5 * (zlo + zhi);
+        let mut cols = vec![ends[0]];
+        for w in ends.windows(2) {
+            let ts = field
+                .subdivide([w[0], zmid], [w[1], zmid], cap)
+                .ok_or_else(|| too_large(f64::INFINITY))?;
+            cols.extend(ts.into_iter().map(|t| w[0] + t * (w[1] - w[0])));
+            cols.push(w[1]);
+        }
+        columns.push((*zlo, *zhi, ends[0], ends[ends.len() - 1], cols));
+    }
+
+    // 3. Constrained Delaunay triangulation and refinement (in mm).
+    let mut cdt = Cdt::new();
+    let mm = |p: [f64; 2]| Point2::new(p[0] * TO_MM, p[1] * TO_MM);
+    let insert = |cdt: &mut Cdt, p: [f64; 2]| {
+        cdt.insert(mm(p)).map_err(|e| {
+            MeshError::Invalid(format!(
+                "Delaunay mesher: cannot insert ({:.6}, {:.6}) mm: {e:?}",
+                p[0] * 1e3,
+                p[1] * 1e3
+            ))
+        })
+    };
+    let mut handles = Vec::with_capacity(vt.points.len());
+    for &p in &vt.points {
+        handles.push(insert(&mut cdt, p)?);
+    }
+    for &(a, b) in &segs {
+        let (pa, pb) = (vt.points[a], vt.points[b]);
+        let in_gap = columns.iter().find(|(zlo, zhi, rl, rr, _)| {
+            (pa[1] - pb[1]).abs() <= tol
+                && pa[1] >= zlo - tol
+                && pa[1] <= zhi + tol
+                && pa[0].min(pb[0]) >= rl - tol
+                && pa[0].max(pb[0]) <= rr + tol
+        });
+        let ts = match in_gap {
+            Some((.., cols)) => cols
+                .iter()
+                .map(|r| (r - pa[0]) / (pb[0] - pa[0]))
+                .filter(|&t| t > 1e-9 && t < 1.0 - 1e-9)
+                .collect::<Vec<f64>>(),
+            None => field
+                .subdivide(pa, pb, cap)
+                .ok_or_else(|| too_large(f64::INFINITY))?,
+        };
+        let mut ts = ts;
+        ts.sort_by(f64::total_cmp);
+        let mut prev = handles[a];
+        for t in ts.into_iter().chain(std::iter::once(1.0)) {
+            let h = if t == 1.0 {
+                handles[b]
+            } else {
+                insert(
+                    &mut cdt,
+                    [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])],
+                )?
+            };
+            if !cdt.can_add_constraint(prev, h) {
+                return Err(MeshError::Invalid(format!(
+                    "Delaunay mesher: the edge from ({:.6}, {:.6}) mm to ({:.6}, {:.6}) mm \
+                     crosses another region edge",
+                    pa[0] * 1e3,
+                    pa[1] * 1e3,
+                    pb[0] * 1e3,
+                    pb[1] * 1e3
+                )));
+            }
+            cdt.add_constraint(prev, h);
+            prev = h;
+        }
+        if cdt.num_vertices() as f64 > cap {
+            return Err(too_large(cdt.num_vertices() as f64));
+        }
+    }
+    let refine = |cdt: &mut Cdt| -> Result<(), MeshError> {
+        let budget = c.max_nodes.saturating_sub(cdt.num_vertices());
+        let res = cdt.refine(
+            RefinementParameters::<f64>::new()
+                .with_angle_limit(AngleLimit::from_deg(ANGLE_LIMIT_DEG))
+                .with_max_additional_vertices(budget),
+        );
+        if res.refinement_complete {
+            Ok(())
+        } else {
+            Err(too_large(cdt.num_vertices() as f64))
+        }
+    };
+    refine(&mut cdt)?;
+    let mut converged = false;
+    for _ in 0..MAX_SIZE_ROUNDS {
+        let big: Vec<[f64; 2]> = cdt
+            .inner_faces()
+            .filter_map(|f| {
+                let p = f.vertices().map(|v| {
+                    let q = v.position();
+                    [q.x / TO_MM, q.y / TO_MM]
+                });
+                let longest = (0..3)
+                    .map(|k| {
+                        let (a, b) = (p[k], p[(k + 1) % 3]);
+                        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+                    })
+                    .fold(0.0, f64::max);
+                let cen = [
+                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+                ];
+                (longest > SIZE_SLACK * field.h(cen)).then_some(cen)
+            })
+            .collect();
+        if big.is_empty() {
+            converged = true;
+            break;
+        }
+        if (cdt.num_vertices() + big.len()) as f64 > cap {
+            return Err(too_large((cdt.num_vertices() + big.len()) as f64));
+        }
+        for p in big {
+            insert(&mut cdt, p)?;
+        }
+        refine(&mut cdt)?;
+    }
+    if !converged {
+        return Err(MeshError::Invalid(format!(
+            "Delaunay mesher: the size field was not met after {MAX_SIZE_ROUNDS} rounds"
+        )));
+    }
+
+    // 4. Extraction.
+    let mut points = vec![[0.0; 2]; cdt.num_vertices()];
+    for v in cdt.vertices() {
+        let q = v.position();
+        points[v.fix().index()] = [q.x / TO_MM, q.y / TO_MM];
+    }
+    // Snap the outer boundary and the axis exactly (refinement may place points on them).
+    for p in &mut points {
+        if p[0].abs() <= tol {
+            p[0] = 0.0;
+        }
+    }
+    let mut triangles = Vec::with_capacity(cdt.num_inner_faces());
+    for f in cdt.inner_faces() {
+        let t = f.vertices().map(|v| v.fix().index());
+        let [a, b, d] = t.map(|k| points[k]);
+        let area2 = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
+        if area2 > 0.0 {
+            triangles.push(t);
+        } else if area2 < 0.0 {
+            triangles.push([t[0], t[2], t[1]]);
+        } else {
+            return Err(MeshError::Invalid(
+                "Delaunay mesher produced a degenerate triangle".into(),
+            ));
+        }
+    }
+    let air = geom.regions.len();
+    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
+    region_names.push("air".into());
+    let cell_region: Vec<usize> = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, d] = t.map(|k| points[k]);
+            let (rc, zc) = ((a[0] + b[0] + d[0]) / 3.0, (a[1] + b[1] + d[1]) / 3.0);
+            (0..air)
+                .find(|&k| crate::geometry::point_in_polygon(&polys[k], rc, zc))
+                .unwrap_or(air)
+        })
+        .collect();
+    let mut edge_faces: HashMap<(usize, usize), (usize, usize, usize)> = HashMap::new();
+    for t in &triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = edge_faces.entry((a.min(b), a.max(b))).or_insert((a, b, 0));
+            e.2 += 1;
+        }
+    }
+    let mut boundary = Vec::new();
+    for &(a, b, count) in edge_faces.values() {
+        if count != 1 {
+            continue;
+        }
+        let (pa, pb) = (points[a], points[b]);
+        let kind = if pa[0] == 0.0 && pb[0] == 0.0 {
+            BoundaryKind::Axis
+        } else {
+            let on_outer = |p: [f64; 2]| p[0] >= ext - tol || p[1].abs() >= ext - tol;
+            if !(on_outer(pa) && on_outer(pb)) {
+                return Err(MeshError::Invalid(format!(
+                    "Delaunay mesher left a hole: boundary edge at ({:.6}, {:.6}) mm is not on \
+                     the outer boundary",
+                    pa[0] * 1e3,
+                    pa[1] * 1e3
+                )));
+            }
+            BoundaryKind::Outer
+        };
+        boundary.push(BoundaryEdge {
+            nodes: [a, b],
+            mid: None,
+            kind,
+        });
+    }
+    boundary.sort_by_key(|e| e.nodes);
+
+    // 5. The gap-morphing field.
+    let gap_velocity = gap_velocity_field(geom, &points, &triangles, &cell_region, g0)?;
+    let mesh = Mesh {
+        order: Order::Linear,
+        points,
+        triangles,
+        midpoints: None,
+        cell_region,
+        region_names,
+        boundary,
+        gap_velocity,
+        gap_m: g0,
+    };
+    check_morph(&mesh, geom.gap.min_m, geom.gap.max_m)?;
+    let layers = if thinnest_layers == usize::MAX {
+        0
+    } else {
+        thinnest_layers
+    };
+    Ok((mesh, layers))
+}
+
+/// The breakpoints (z at g0, dz/dg) of the 1-D morph z -> z + v(z) (g - g0): every region
+/// z-coordinate and the outer boundary, sorted; refuses edges that cross or coincide anywhere
+/// in the gap range (the map is then strictly increasing for every gap of the range).
+fn z_breakpoints(geom: &Geometry, g0: f64, tol: f64) -> Result<Vec<(f64, f64)>, MeshError> {
+    let ext = geom.outer.extent_m;
+    let mut zc: Vec<Coord> = geom
+        .regions
+        .iter()
+        .flat_map(|r| r.shape.z_coords())
+        .collect();
+    zc.push(Coord {
+        base_m: -ext,
+        gap_factor: 0.0,
+    });
+    zc.push(Coord {
+        base_m: ext,
+        gap_factor: 0.0,
+    });
+    zc.sort_by(|a, b| {
+        a.at(g0)
+            .total_cmp(&b.at(g0))
+            .then(a.gap_factor.total_cmp(&b.gap_factor))
+    });
+    zc.dedup_by(|a, b| {
+        (a.base_m - b.base_m).abs() <= tol && (a.gap_factor - b.gap_factor).abs() < 1e-12
+    });
+    for w in zc.windows(2) {
+        for g in [geom.gap.min_m, geom.gap.max_m, g0] {
+            if w[1].at(g) - w[0].at(g) <= tol {
+                return Err(MeshError::Invalid(format!(
+                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap \
+                     {:.3} um within the gap range; the gap morph needs region edges that keep \
+                     their order over the whole range",
+                    w[0].base_m * 1e3,
+                    w[0].gap_factor,
+                    w[1].base_m * 1e3,
+                    w[1].gap_factor,
+                    g * 1e6
+                )));
+            }
+        }
+    }
+    Ok(zc.iter().map(|c| (c.at(g0), c.gap_factor)).collect())
+}
+
+/// v(z): linear between breakpoints.
+fn v_of_z(bp: &[(f64, f64)], z: f64) -> f64 {
+    let k = bp.partition_point(|b| b.0 <= z);
+    if k == 0 {
+        return bp[0].1;
+    }
+    if k == bp.len() {
+        return bp[bp.len() - 1].1;
+    }
+    let (a, b) = (bp[k - 1], bp[k]);
+    a.1 + (b.1 - a.1) * (z - a.0) / (b.0 - a.0)
+}
+
+/// dz/dg of every node from the 1-D morph, checked against the geometry: every node of a
+/// region that moves rigidly gets that region's factor, and the nodes on a slanted edge move
+/// linearly along it (the edge stays straight), or the morph is refused.
+fn gap_velocity_field(
+    geom: &Geometry,
+    points: &[[f64; 2]],
+    triangles: &[[usize; 3]],
+    cell_region: &[usize],
+    g0: f64,
+) -> Result<Vec<f64>, MeshError> {
+    let tol = 1e-9 * geom.outer.extent_m;
+    let bp = z_breakpoints(geom, g0, tol)?;
+    let v: Vec<f64> = points.iter().map(|p| v_of_z(&bp, p[1])).collect();
+    let deforms = |reg: &str, p: [f64; 2], got: f64, want: f64| MeshError::Unsupported {
+        region: reg.to_string(),
+        problem: format!(
+            "the gap morph (nodes move in z by v(z) (g - g0), v linear between the region \
+                 edges' z) gives dz/dg = {got:.6} at ({:.4}, {:.4}) mm where the region needs \
+                 {want:.6}: its shape would change with the gap",
+            p[0] * 1e3,
+            p[1] * 1e3
+        ),
+    };
+    for (t, &reg) in triangles.iter().zip(cell_region) {
+        let Some(region) = geom.regions.get(reg) else {
+            continue;
+        };
+        if let Some(f) = rigid_factor(&region.shape) {
+            for &k in t {
+                if (v[k] - f).abs() > 1e-9 {
+                    return Err(deforms(&region.name, points[k], v[k], f));
+                }
+            }
+        }
+    }
+    for reg in &geom.regions {
+        let p = coord_polygon(&reg.shape);
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let (pa, pb) = ([a[0].at(g0), a[1].at(g0)], [b[0].at(g0), b[1].at(g0)]);
+            if (pa[0] - pb[0]).abs() <= tol {
+                continue; // vertical: any dz/dg keeps it straight
+            }
+            let len2 = (pb[0] - pa[0]).powi(2) + (pb[1] - pa[1]).powi(2);
+            for (k, q) in points.iter().enumerate() {
+                if dist_point_segment(*q, pa, pb) > tol {
+                    continue;
+                }
+                let t = (((q[0] - pa[0]) * (pb[0] - pa[0]) + (q[1] - pa[1]) * (pb[1] - pa[1]))
+                    / len2)
+                    .clamp(0.0, 1.0);
+                let want = (1.0 - t) * a[1].gap_factor + t * b[1].gap_factor;
+                if (v[k] - want).abs() > 1e-9 {
+                    return Err(deforms(&reg.name, *q, v[k], want));
+                }
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// Refuses a morph that would invert an element anywhere in [g_min, g_max]: areas are linear
+/// in g (nodes move in z only), so both ends suffice.
+fn check_morph(mesh: &Mesh, g_min: f64, g_max: f64) -> Result<(), MeshError> {
+    for g in [g_min, g_max] {
+        let dg = g - mesh.gap_m;
+        for t in &mesh.triangles {
+            let p = t.map(|k| {
+                let q = mesh.points[k];
+                [q[0], q[1] + mesh.gap_velocity[k] * dg]
+            });
+            let area2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+            if area2 <= 0.0 {
+                return Err(MeshError::Invalid(format!(
+                    "the Delaunay mesh built at gap {:.3} um inverts an element near ({:.4}, \
+                     {:.4}) mm when morphed to {:.3} um; build it nearer the middle of the gap \
+                     range or use mesh.method = \"structured\"",
+                    mesh.gap_m * 1e6,
+                    p[0][0] * 1e3,
+                    p[0][1] * 1e3,
+                    g * 1e6
+                )));
+            }
+        }
+    }
+    Ok(())
+}
