@@ -9,6 +9,8 @@
 //! | `C5191P-H` | mu_r = 1 | phosphor bronze spring sheet, JIS H3110 (proxies for yield/fatigue) |
 //! | `steel_reference` | B-H table of issue 3 | authoritative for `geometries/reference.toml` |
 //! | `steel_1010` | B-H table "1010 Steel" | FEMM material library values |
+//! | `steel_1018` | B-H table "1018 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
+//! | `steel_1020` | B-H table "1020 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `S15C` | = `steel_reference` curve | ASSUMPTION: no published S15C curve found |
 
 use super::{BhCurve, MagneticLaw, Material, MaterialLibrary};
@@ -72,6 +74,94 @@ pub fn steel_1010_table() -> (Vec<f64>, Vec<f64>) {
 pub fn steel_1010_curve() -> BhCurve {
     let (h, b) = steel_1010_table();
     BhCurve::new_named("steel_1010", h, b).expect("built-in 1010 table is valid")
+}
+
+/// "1018 Steel" of the FEMM 4.2 magnetics material library (David Meeker, `matlib.dat`, folder
+/// "Soft Magnetic Materials" / "Low Carbon Steel"; FEMM is distributed under the Aladdin Free
+/// Public License, Version 8). Copied point for point from `bin/matlib.dat` of the FEMM 4.2
+/// source mirror `github.com/cenit/FEMM` at commit 544172cc4ebd95ae19f88a30571a2ed346a7260c
+/// (FEMM 4.2 30Apr2020), which stores each point as "B H" (T, A/m); identical in that
+/// repository's `release/matlib.dat` at 2238f5d35674161f62488afdbf596bd1ca7c1b53 (21Apr2019)
+/// and in `mfemm/matlib.dat` of `github.com/Reoptimize-Systems/xfemm` at
+/// 96a56fe966de842d1b16e1e8e9e20f0ac407874f. The H values are round oersted (238.7325 A/m =
+/// 3 Oe). FEMM gives no measurement source for this table.
+pub fn steel_1018_table() -> (Vec<f64>, Vec<f64>) {
+    let pts: [(f64, f64); 13] = [
+        (0.0, 0.0),
+        (238.7325, 0.2503),
+        (795.775, 0.925),
+        (1591.55, 1.25),
+        (2387.325, 1.39),
+        (3978.875, 1.525),
+        (7957.75, 1.71),
+        (15915.5, 1.87),
+        (23873.25, 1.955),
+        (39788.75, 2.02),
+        (79577.5, 2.11),
+        (159155.0, 2.225),
+        (318310.0, 2.43),
+    ];
+    pts.iter().copied().unzip()
+}
+
+/// The interpolated 1018 curve.
+pub fn steel_1018_curve() -> BhCurve {
+    let (h, b) = steel_1018_table();
+    BhCurve::new_named("steel_1018", h, b).expect("built-in 1018 table is valid")
+}
+
+/// "1020 Steel" of the FEMM 4.2 magnetics material library (same file, folder, licence and
+/// three agreeing copies as [`steel_1018_table`]: `github.com/cenit/FEMM` `bin/matlib.dat` at
+/// 544172cc4ebd95ae19f88a30571a2ed346a7260c, "B H" per line). 38 points, H log-spaced at ten
+/// per decade from 1 Oe (79.577472 A/m) to 3981 Oe. FEMM gives no measurement source.
+pub fn steel_1020_table() -> (Vec<f64>, Vec<f64>) {
+    let pts: [(f64, f64); 38] = [
+        (0.0, 0.0),
+        (79.577472, 0.166252),
+        (100.182101, 0.208725),
+        (126.121793, 0.261635),
+        (158.77793, 0.327146),
+        (199.889571, 0.407495),
+        (251.646061, 0.504604),
+        (316.80362, 0.619366),
+        (398.832128, 0.750502),
+        (502.099901, 0.893195),
+        (632.106325, 1.038258),
+        (795.774715, 1.173276),
+        (1001.821011, 1.286731),
+        (1261.217929, 1.373533),
+        (1587.779301, 1.437658),
+        (1998.89571, 1.489189),
+        (2516.460605, 1.538344),
+        (3168.036204, 1.591321),
+        (3988.321282, 1.649723),
+        (5020.999013, 1.711927),
+        (6321.06325, 1.774712),
+        (7957.747155, 1.834976),
+        (10018.210114, 1.891442),
+        (12612.179293, 1.945262),
+        (15877.79301, 1.998705),
+        (19988.957103, 2.052852),
+        (25164.606052, 2.106184),
+        (31680.362037, 2.155149),
+        (39883.212823, 2.196375),
+        (50209.990127, 2.229008),
+        (63210.632497, 2.25545),
+        (79577.471546, 2.280053),
+        (100182.101136, 2.307136),
+        (126121.792926, 2.339975),
+        (158777.930096, 2.381044),
+        (199889.57103, 2.432708),
+        (251646.060522, 2.497748),
+        (316803.62037, 2.579627),
+    ];
+    pts.iter().copied().unzip()
+}
+
+/// The interpolated 1020 curve.
+pub fn steel_1020_curve() -> BhCurve {
+    let (h, b) = steel_1020_table();
+    BhCurve::new_named("steel_1020", h, b).expect("built-in 1020 table is valid")
 }
 
 fn reference_curve(name: &str) -> BhCurve {
@@ -164,6 +254,20 @@ pub fn builtin() -> MaterialLibrary {
          Public License); monotone cubic H(B), mu0 tail",
     ));
     lib.insert(steel(
+        "steel_1018",
+        steel_1018_curve(),
+        "\"1018 Steel\" of the FEMM 4.2 material library (matlib.dat, D. Meeker, Aladdin Free \
+         Public License; copy github.com/cenit/FEMM bin/matlib.dat @ 544172cc); monotone cubic \
+         H(B), mu0 tail",
+    ));
+    lib.insert(steel(
+        "steel_1020",
+        steel_1020_curve(),
+        "\"1020 Steel\" of the FEMM 4.2 material library (matlib.dat, D. Meeker, Aladdin Free \
+         Public License; copy github.com/cenit/FEMM bin/matlib.dat @ 544172cc); monotone cubic \
+         H(B), mu0 tail",
+    ));
+    lib.insert(steel(
         "S15C",
         reference_curve("S15C"),
         "ASSUMPTION: JIS S15C (~AISI 1015) has no published B-H curve we could find; this \
@@ -188,6 +292,8 @@ mod tests {
             "C5191P-H",
             "steel_reference",
             "steel_1010",
+            "steel_1018",
+            "steel_1020",
             "S15C",
         ] {
             let m = lib.get(name).unwrap();
@@ -206,5 +312,44 @@ mod tests {
         let (br, bs) = (r.b_of_h(300.0), s.b_of_h(300.0));
         assert!((br - 0.85).abs() < 1e-9);
         assert!(bs > 0.2 && bs < 0.35, "{bs}");
+    }
+
+    /// (H, B) columns of a B-H table.
+    type Table = (Vec<f64>, Vec<f64>);
+
+    /// The FEMM low-carbon steel tables: (name, table, curve, number of points in `matlib.dat`).
+    fn femm_steels() -> Vec<(&'static str, Table, BhCurve, usize)> {
+        vec![
+            ("1010", steel_1010_table(), steel_1010_curve(), 23),
+            ("1018", steel_1018_table(), steel_1018_curve(), 13),
+            ("1020", steel_1020_table(), steel_1020_curve(), 38),
+        ]
+    }
+
+    #[test]
+    fn femm_steel_tables_build_monotone_curves_through_their_points() {
+        for (name, (h, b), c, n) in femm_steels() {
+            assert_eq!(h.len(), n, "{name}: point count");
+            assert_eq!((h[0], b[0]), (0.0, 0.0), "{name}: starts at the origin");
+            for (&hi, &bi) in h.iter().zip(&b) {
+                assert!((c.b_of_h(hi) - bi).abs() <= 1e-9, "{name}: B({hi}) != {bi}");
+                assert!(
+                    (c.h_of_b(bi) - hi).abs() <= 1e-9 * hi.max(1.0),
+                    "{name}: H({bi}) != {hi}"
+                );
+            }
+            let bmax = 1.3 * b[b.len() - 1];
+            let bs: Vec<f64> = (0..=4000).map(|k| bmax * k as f64 / 4000.0).collect();
+            for w in bs.windows(2) {
+                assert!(
+                    c.h_of_b(w[1]) > c.h_of_b(w[0]),
+                    "{name}: H not increasing at {}",
+                    w[1]
+                );
+            }
+            for &bk in &bs {
+                assert!(c.dh_db(bk) > 0.0, "{name}: dH/dB <= 0 at B = {bk}");
+            }
+        }
     }
 }

@@ -12,7 +12,10 @@ use std::collections::BTreeMap;
 use thiserror::Error;
 
 pub use bh::BhCurve;
-pub use library::{reference_steel_table, steel_1010_curve, steel_1010_table};
+pub use library::{
+    reference_steel_table, steel_1010_curve, steel_1010_table, steel_1018_curve, steel_1018_table,
+    steel_1020_curve, steel_1020_table,
+};
 
 /// Typed errors of the materials stage.
 #[derive(Debug, Error)]
@@ -89,7 +92,8 @@ pub struct MaterialLibrary {
 
 impl MaterialLibrary {
     /// The built-in library (see [`library`] for values and sources): `air`, `copper`,
-    /// `aluminium`, `C5191P-H`, `steel_reference`, `steel_1010`, `S15C`.
+    /// `aluminium`, `C5191P-H`, `steel_reference`, `steel_1010`, `steel_1018`, `steel_1020`,
+    /// `S15C`.
     pub fn builtin() -> Self {
         library::builtin()
     }
