@@ -8,7 +8,7 @@
 //! | `aluminium` | mu_r = 1 | A5056-class wrought alloy, typical handbook values |
 //! | `C5191P-H` | mu_r = 1 | phosphor bronze spring sheet, JIS H3110 (proxies for yield/fatigue) |
 //! | `steel_reference` | B-H table of issue 3 | authoritative for `geometries/reference.toml` |
-//! | `steel_1010` | B-H table "1010 Steel" | FEMM material library values |
+//! | `steel_1010` | B-H table "1010 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `steel_1018` | B-H table "1018 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `steel_1020` | B-H table "1020 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `S15C` | = `steel_reference` curve | ASSUMPTION: no published S15C curve found |
@@ -37,35 +37,55 @@ pub fn reference_steel_table() -> (Vec<f64>, Vec<f64>) {
     pts.iter().copied().unzip()
 }
 
-/// "1010 Steel" as distributed in the material library of FEMM 4.2 (D. Meeker, `matlib.dat`,
-/// Aladdin Free Public License). The H values are round numbers of oersted (238.7 A/m = 3 Oe).
-/// Recovered from three independent public copies that agree point for point; not checked
-/// against the original file.
+/// "1010 Steel" of the FEMM 4.2 magnetics material library (David Meeker, `matlib.dat`, folder
+/// "Soft Magnetic Materials" / "Low Carbon Steel"; Aladdin Free Public License, Version 8).
+/// Copied point for point from `bin/matlib.dat` of `github.com/cenit/FEMM` at commit
+/// 544172cc4ebd95ae19f88a30571a2ed346a7260c ("B H" per line, T and A/m); identical in
+/// `release/matlib.dat` there at 2238f5d35674161f62488afdbf596bd1ca7c1b53 and in
+/// `mfemm/matlib.dat` of `github.com/Reoptimize-Systems/xfemm` at
+/// 96a56fe966de842d1b16e1e8e9e20f0ac407874f. 38 points, H log-spaced at ten per decade from
+/// 1 Oe. (Until this commit the library held a 23-point table under this name that matches none
+/// of these copies; see `validation/geometry_mesh.md`.)
 pub fn steel_1010_table() -> (Vec<f64>, Vec<f64>) {
-    let pts: [(f64, f64); 23] = [
+    let pts: [(f64, f64); 38] = [
         (0.0, 0.0),
-        (238.7, 0.2003),
-        (318.3, 0.3204),
-        (358.1, 0.40045),
-        (437.7, 0.50055),
-        (477.5, 0.5606),
-        (636.6, 0.7908),
-        (795.8, 0.931),
-        (1114.1, 1.1014),
-        (1273.2, 1.2016),
-        (1591.5, 1.302),
-        (2228.2, 1.4028),
-        (3183.1, 1.524),
-        (4774.6, 1.626),
-        (6366.2, 1.698),
-        (7957.7, 1.73),
-        (15915.5, 1.87),
-        (31831.0, 1.99),
-        (47746.5, 2.04),
-        (63662.0, 2.07),
-        (79577.5, 2.095),
-        (159155.0, 2.2),
-        (318310.0, 2.4),
+        (79.577472, 0.211862),
+        (100.182101, 0.265665),
+        (126.121793, 0.332377),
+        (158.77793, 0.414377),
+        (199.889571, 0.513811),
+        (251.646061, 0.631899),
+        (316.80362, 0.767784),
+        (398.832128, 0.917018),
+        (502.099901, 1.070353),
+        (632.106325, 1.214255),
+        (795.774715, 1.334637),
+        (1001.821011, 1.422981),
+        (1261.217929, 1.480634),
+        (1587.779301, 1.517214),
+        (1998.89571, 1.544515),
+        (2516.460605, 1.571296),
+        (3168.036204, 1.602049),
+        (3988.321282, 1.638404),
+        (5020.999013, 1.68049),
+        (6321.06325, 1.727311),
+        (7957.747155, 1.776659),
+        (10018.210114, 1.825401),
+        (12612.179293, 1.870557),
+        (15877.79301, 1.910809),
+        (19988.957103, 1.947222),
+        (25164.606052, 1.982328),
+        (31680.362037, 2.018252),
+        (39883.212823, 2.055398),
+        (50209.990127, 2.092545),
+        (63210.632497, 2.128095),
+        (79577.471546, 2.161612),
+        (100182.101136, 2.194644),
+        (126121.792926, 2.230339),
+        (158777.930096, 2.272386),
+        (199889.57103, 2.324282),
+        (251646.060522, 2.389356),
+        (316803.62037, 2.471238),
     ];
     pts.iter().copied().unzip()
 }
@@ -251,7 +271,8 @@ pub fn builtin() -> MaterialLibrary {
         "steel_1010",
         steel_1010_curve(),
         "\"1010 Steel\" of the FEMM 4.2 material library (matlib.dat, D. Meeker, Aladdin Free \
-         Public License); monotone cubic H(B), mu0 tail",
+         Public License; copy github.com/cenit/FEMM bin/matlib.dat @ 544172cc); monotone cubic \
+         H(B), mu0 tail",
     ));
     lib.insert(steel(
         "steel_1018",
@@ -272,8 +293,7 @@ pub fn builtin() -> MaterialLibrary {
         reference_curve("S15C"),
         "ASSUMPTION: JIS S15C (~AISI 1015) has no published B-H curve we could find; this \
          entry uses the reference steel table. It is more permeable at low H than FEMM's 1010 \
-         (0.85 T vs 0.30 T at 300 A/m); FEMM's 1018 table could not be recovered, so no bracket \
-         is claimed",
+         (0.85 T vs 0.73 T at 300 A/m)",
     ));
     lib
 }
@@ -311,7 +331,8 @@ mod tests {
         let s = steel_1010_curve();
         let (br, bs) = (r.b_of_h(300.0), s.b_of_h(300.0));
         assert!((br - 0.85).abs() < 1e-9);
-        assert!(bs > 0.2 && bs < 0.35, "{bs}");
+        // FEMM 4.2: 0.6319 T at 251.6 A/m, 0.7678 T at 316.8 A/m.
+        assert!(bs > 0.6319 && bs < 0.7678, "{bs}");
     }
 
     /// (H, B) columns of a B-H table.
@@ -320,7 +341,7 @@ mod tests {
     /// The FEMM low-carbon steel tables: (name, table, curve, number of points in `matlib.dat`).
     fn femm_steels() -> Vec<(&'static str, Table, BhCurve, usize)> {
         vec![
-            ("1010", steel_1010_table(), steel_1010_curve(), 23),
+            ("1010", steel_1010_table(), steel_1010_curve(), 38),
             ("1018", steel_1018_table(), steel_1018_curve(), 13),
             ("1020", steel_1020_table(), steel_1020_curve(), 38),
         ]
