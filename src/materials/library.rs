@@ -291,9 +291,11 @@ pub fn builtin() -> MaterialLibrary {
     lib.insert(steel(
         "S15C",
         reference_curve("S15C"),
-        "ASSUMPTION: JIS S15C (~AISI 1015) has no published B-H curve we could find; this \
-         entry uses the reference steel table. It is more permeable at low H than FEMM's 1010 \
-         (0.85 T vs 0.73 T at 300 A/m)",
+        "ASSUMPTION: JIS S15C (~AISI 1015, 0.13-0.18 % C) has no published B-H curve we could \
+         find; this entry uses the reference steel table. Its carbon neighbours in the FEMM 4.2 \
+         library, steel_1010 and steel_1018 (with steel_1020), bracket it at H = 100, 1000 and \
+         4000 A/m but not at 170-660 A/m, where the reference is more permeable than all three \
+         (0.85 T vs 0.73 T for 1010 and 0.32 T for 1018 at 300 A/m)",
     ));
     lib
 }
@@ -372,5 +374,27 @@ mod tests {
                 assert!(c.dh_db(bk) > 0.0, "{name}: dH/dB <= 0 at B = {bk}");
             }
         }
+    }
+
+    /// Issue 3's bracket, stated as it is: the reference table (used for S15C) against the FEMM
+    /// 4.2 low-carbon steels. Inside the 1018..1010 range at 100 and 1000 A/m and inside the
+    /// 1018..1020 range at 4000 A/m; above every FEMM curve at 300 A/m (16 % above 1010).
+    #[test]
+    fn s15c_reference_curve_against_the_femm_low_carbon_steels() {
+        let r = reference_curve("r");
+        let (s1010, s1018, s1020) = (steel_1010_curve(), steel_1018_curve(), steel_1020_curve());
+        let b = |c: &BhCurve, h: f64| c.b_of_h(h);
+        // 100 A/m: 1018 (0.102 T) < reference (0.200 T) < 1010 (0.265 T).
+        assert!(b(&s1018, 100.0) < b(&r, 100.0) && b(&r, 100.0) < b(&s1010, 100.0));
+        // 1000 A/m: 1018 (1.044) < 1020 (1.286) < reference (1.370) < 1010 (1.422).
+        assert!(b(&s1018, 1000.0) < b(&s1020, 1000.0));
+        assert!(b(&s1020, 1000.0) < b(&r, 1000.0) && b(&r, 1000.0) < b(&s1010, 1000.0));
+        // 4000 A/m: 1018 (1.526) < 1010 (1.639) < reference (1.650) <= 1020 (1.6505).
+        assert!(b(&s1018, 4000.0) < b(&s1010, 4000.0) && b(&s1010, 4000.0) < b(&r, 4000.0));
+        assert!(b(&r, 4000.0) <= b(&s1020, 4000.0));
+        // 300 A/m: NOT bracketed. Reference 0.85 T above 1010 0.734, 1020 0.591, 1018 0.324.
+        let (r300, m300) = (b(&r, 300.0), b(&s1010, 300.0));
+        assert!(m300 > b(&s1020, 300.0) && b(&s1020, 300.0) > b(&s1018, 300.0));
+        assert!(r300 / m300 > 1.15 && r300 / m300 < 1.17, "{}", r300 / m300);
     }
 }
