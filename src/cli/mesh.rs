@@ -27,13 +27,15 @@ pub struct MeshArgs {
     /// Multiply all element sizes by this factor (< 1 refines).
     #[arg(long, default_value_t = 1.0)]
     pub refine: f64,
-    /// Mesher (default: the file's `mesh.method`, else structured).
+    /// Mesher (default: the file's `mesh.method`, else auto: structured when every region
+    /// edge is horizontal or vertical, Delaunay otherwise).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum MethodArg {
+    Auto,
     Structured,
     Delaunay,
 }
@@ -41,6 +43,7 @@ pub enum MethodArg {
 impl From<MethodArg> for crate::geometry::MeshMethod {
     fn from(m: MethodArg) -> Self {
         match m {
+            MethodArg::Auto => crate::geometry::MeshMethod::Auto,
             MethodArg::Structured => crate::geometry::MeshMethod::Structured,
             MethodArg::Delaunay => crate::geometry::MeshMethod::Delaunay,
         }

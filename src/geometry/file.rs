@@ -287,11 +287,14 @@ pub(super) fn read_mesh(ctx: &Ctx, raw: &toml::Table) -> Result<MeshControls, Ge
         ));
     }
     let method = match m.method.as_deref() {
-        None => MeshMethod::Structured,
+        None => MeshMethod::Auto,
         Some(name) => MeshMethod::from_name(name).ok_or_else(|| {
             ctx.err(
                 "mesh.method",
-                format!("{name:?} is not a mesher; use \"structured\" or \"delaunay\""),
+                format!(
+                    "{name:?} is not a mesher; use \"auto\" (the default), \"structured\" or \
+                     \"delaunay\""
+                ),
             )
         })?,
     };

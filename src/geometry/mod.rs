@@ -113,7 +113,9 @@ pub struct MeshControls {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MeshMethod {
-    /// Graded tensor-product mesh (rectangles and axis-aligned polygons only); the default.
+    /// Structured when every region edge is horizontal or vertical, else Delaunay; the default.
+    Auto,
+    /// Graded tensor-product mesh (rectangles and axis-aligned polygons only).
     Structured,
     /// Constrained Delaunay triangulation with refinement (spade); any straight-edged polygon.
     Delaunay,
@@ -123,6 +125,7 @@ impl MeshMethod {
     /// The name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            MeshMethod::Auto => "auto",
             MeshMethod::Structured => "structured",
             MeshMethod::Delaunay => "delaunay",
         }
@@ -131,6 +134,7 @@ impl MeshMethod {
     /// Parses a name used in files and on the command line.
     pub fn from_name(s: &str) -> Option<MeshMethod> {
         match s {
+            "auto" => Some(MeshMethod::Auto),
             "structured" => Some(MeshMethod::Structured),
             "delaunay" => Some(MeshMethod::Delaunay),
             _ => None,

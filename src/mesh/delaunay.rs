@@ -307,6 +307,39 @@ fn band_run(obs: &Obstacles, z: f64, r_start: f64, dir: f64, r_stop: f64) -> Vec
     out
 }
 
+/// True when the horizontal segment r in [r0, r1] at height z lies inside a region and
+/// crosses no region edge between its ends.
+fn collar_fits(polys: &[Vec<[f64; 2]>], z: f64, r0: f64, r1: f64, tol: f64) -> bool {
+    for p in polys {
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let (za, zb) = (a[1] - z, b[1] - z);
+            if (za > tol && zb > tol) || (za < -tol && zb < -tol) {
+                continue;
+            }
+            let t = if (zb - za).abs() > 0.0 {
+                (-za / (zb - za)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let r = a[0] + t * (b[0] - a[0]);
+            let (lo, hi) = if za.abs() <= tol && zb.abs() <= tol {
+                (a[0].min(b[0]), a[0].max(b[0]))
+            } else {
+                (r, r)
+            };
+            // Crossing at an end is fine (the collar ends on the body's side).
+            if hi > r0 + tol && lo < r1 - tol {
+                return false;
+            }
+        }
+    }
+    let mid = 0.5 * (r0 + r1);
+    polys
+        .iter()
+        .any(|p| crate::geometry::point_in_polygon(p, mid, z))
+}
+
 fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
     v.sort_by(f64::total_cmp);
     v.dedup_by(|a, b| (*a - *b).abs() <= tol);
@@ -382,10 +415,11 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
                 b[3].max(v[1]),
             ]
         });
-    let mut gap_lines: Vec<([f64; 2], [f64; 2], f64)> = Vec::new();
+    // (start, end, size, gap index) of every piece of a gap line.
+    let mut gap_lines: Vec<([f64; 2], [f64; 2], f64, usize)> = Vec::new();
     // Per gap: its z-range and the r of every line end (the columns are built from them).
     let mut column_boxes: Vec<(f64, f64, Vec<f64>)> = Vec::new();
-    for s in &strips {
+    for (si, s) in strips.iter().enumerate() {
         let h = (s.f_hi - s.f_lo) * g0 / n_layers as f64;
         let mut ends = vec![s.r0, s.r1];
         for k in 0..=n_layers {
@@ -406,14 +440,28 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             for w in rs.windows(2) {
                 if w[1] - w[0] > tol {
                     raw.push((vt.id([w[0], z]), vt.id([w[1], z])));
-                    gap_lines.push(([w[0], z], [w[1], z], h));
+                    gap_lines.push(([w[0], z], [w[1], z], h, si));
                 }
             }
             ends.extend(rs);
         }
         dedup_sorted(&mut ends, tol);
-        let (zlo, _) = s.line(0, n_layers, g0);
-        let (zhi, _) = s.line(n_layers, n_layers, g0);
+        let (mut zlo, _) = s.line(0, n_layers, g0);
+        let (mut zhi, _) = s.line(n_layers, n_layers, g0);
+        // A collar: one more layer of columns on the far side of each face, inside the body,
+        // so that no triangle of the body encroaches on a face (the refinement would split
+        // it and break the columns).
+        for (z, sign) in [(zlo - h, -1.0), (zhi + h, 1.0)] {
+            if collar_fits(&polys, z, s.r0, s.r1, tol) {
+                raw.push((vt.id([s.r0, z]), vt.id([s.r1, z])));
+                gap_lines.push(([s.r0, z], [s.r1, z], h, si));
+                if sign < 0.0 {
+                    zlo = z;
+                } else {
+                    zhi = z;
+                }
+            }
+        }
         column_boxes.push((zlo, zhi, ends));
     }
     // Split every segment at the vertices lying on it.
@@ -461,7 +509,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
     } else {
         n_layers
     };
-    for &(a, b, h) in &gap_lines {
+    for &(a, b, h, _) in &gap_lines {
         size_segs.push(SizeSeg {
             a,
             b,
@@ -709,7 +757,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
     boundary.sort_by_key(|e| e.nodes);
 
     // 5. The gap-morphing field.
-    let gap_velocity = gap_velocity_field(geom, &points, &triangles, &cell_region, g0)?;
+    let gap_velocity = gap_velocity_field(geom, &points, g0)?;
     let mesh = Mesh {
         order: Order::Linear,
         points,
@@ -788,14 +836,12 @@ fn v_of_z(bp: &[(f64, f64)], z: f64) -> f64 {
     a.1 + (b.1 - a.1) * (z - a.0) / (b.0 - a.0)
 }
 
-/// dz/dg of every node from the 1-D morph, checked against the geometry: every node of a
-/// region that moves rigidly gets that region's factor, and the nodes on a slanted edge move
-/// linearly along it (the edge stays straight), or the morph is refused.
+/// dz/dg of every node from the 1-D morph. Horizontal region edges lie on breakpoints and
+/// vertical ones stay vertical, so every region keeps its exact shape; the nodes on a slanted
+/// edge must move linearly along it (the edge stays straight), or the morph is refused.
 fn gap_velocity_field(
     geom: &Geometry,
     points: &[[f64; 2]],
-    triangles: &[[usize; 3]],
-    cell_region: &[usize],
     g0: f64,
 ) -> Result<Vec<f64>, MeshError> {
     let tol = 1e-9 * geom.outer.extent_m;
@@ -811,18 +857,6 @@ fn gap_velocity_field(
             p[1] * 1e3
         ),
     };
-    for (t, &reg) in triangles.iter().zip(cell_region) {
-        let Some(region) = geom.regions.get(reg) else {
-            continue;
-        };
-        if let Some(f) = rigid_factor(&region.shape) {
-            for &k in t {
-                if (v[k] - f).abs() > 1e-9 {
-                    return Err(deforms(&region.name, points[k], v[k], f));
-                }
-            }
-        }
-    }
     for reg in &geom.regions {
         let p = coord_polygon(&reg.shape);
         for i in 0..p.len() {

@@ -224,7 +224,7 @@ pub struct MorphableMesh {
     pub max_gap_m: f64,
     /// Element layers across the gap.
     pub gap_layers: usize,
-    /// The mesher that built it.
+    /// The mesher that built it (never `Auto`).
     pub method: crate::geometry::MeshMethod,
     /// The r-grid lines, m (structured meshes; empty for Delaunay meshes).
     pub r_lines_m: Vec<f64>,
@@ -304,14 +304,21 @@ pub fn build_with(
         mesh: controls.clone(),
         ..geom.clone()
     };
-    let (p1, gap_layers, r_lines_m, z_lines) = match controls.method {
+    let method = match controls.method {
+        crate::geometry::MeshMethod::Auto if structured::is_axis_aligned(&g, gap_m) => {
+            crate::geometry::MeshMethod::Structured
+        }
+        crate::geometry::MeshMethod::Auto => crate::geometry::MeshMethod::Delaunay,
+        m => m,
+    };
+    let (p1, gap_layers, r_lines_m, z_lines) = match method {
         crate::geometry::MeshMethod::Structured => {
             let grid = structured::grids(&g, gap_m)?;
             let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
             let z = grid.z.iter().map(|l| (l.z0, l.v)).collect();
             (p1, grid.gap_layers, grid.r, z)
         }
-        crate::geometry::MeshMethod::Delaunay => {
+        _ => {
             let (p1, layers) = delaunay::mesh(&g, gap_m)?;
             (p1, layers, Vec::new(), Vec::new())
         }
@@ -326,7 +333,7 @@ pub fn build_with(
         min_gap_m: geom.gap.min_m,
         max_gap_m: geom.gap.max_m,
         gap_layers,
-        method: controls.method,
+        method,
         r_lines_m,
         z_lines_m,
         z_line_velocity,

@@ -54,6 +54,11 @@ fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
     v.dedup_by(|a, b| (*a - *b).abs() <= tol);
 }
 
+/// True when every region edge is horizontal or vertical at gap `gap`.
+pub(super) fn is_axis_aligned(geom: &Geometry, gap: f64) -> bool {
+    check_axis_aligned(geom, gap).is_ok()
+}
+
 /// Refuses shapes with slanted edges.
 fn check_axis_aligned(geom: &Geometry, gap: f64) -> Result<(), MeshError> {
     for reg in &geom.regions {

@@ -2,7 +2,7 @@
 //! boundary, sweeps and the map handed to mechanics).
 
 use stiffact::fem::{self, FemSettings, OuterChoice};
-use stiffact::geometry::Geometry;
+use stiffact::geometry::{Geometry, MeshMethod};
 use stiffact::mesh::Order;
 
 fn reference() -> Geometry {
@@ -212,4 +212,43 @@ fn study_outer_boundary() {
         let b = fem::solve(&g2, &s, 100e-6, 0.3).unwrap().solution.report;
         eprintln!("{outer:?}: 60 mm F {:.6} lam {:.6e}; 120 mm F {:.6} lam {:.6e}; dF {:+.2e} dlam {:+.2e}", a.force_n, a.flux_linkage_wb, b.force_n, b.flux_linkage_wb, a.force_n / b.force_n - 1.0, a.flux_linkage_wb / b.flux_linkage_wb - 1.0);
     }
+}
+
+#[test]
+fn delaunay_and_structured_meshes_give_the_same_force_and_flux_to_0p2_percent() {
+    // Two independent meshes of the same geometry (P2, mesh scale 2), both morphed from the
+    // nominal gap: the discretisation errors measured by `cargo bench --bench mesher` are
+    // 0.1-0.2 % for each at this scale, so a larger difference is a bug in one of them.
+    let mut geom = reference();
+    let s = FemSettings {
+        order: Order::Quadratic,
+        mesh_scale: 2.0,
+        ..Default::default()
+    };
+    let mut out = Vec::new();
+    for method in [MeshMethod::Structured, MeshMethod::Delaunay] {
+        geom.mesh.method = method;
+        let morph = fem::build_mesh(&geom, &s, geom.gap.nominal_m).unwrap();
+        assert_eq!(morph.method, method);
+        let eng = fem::engine_for(&geom, &morph, &s).unwrap();
+        let mesh = morph.at_gap(62.4e-6).unwrap();
+        let prep = eng.prepare(&mesh).unwrap();
+        let mut ls = eng.linear_solver();
+        out.push(eng.solve(&prep, 0.15, None, &mut ls).unwrap().report);
+    }
+    let df = out[1].force_n / out[0].force_n - 1.0;
+    let dl = out[1].flux_linkage_wb / out[0].flux_linkage_wb - 1.0;
+    assert!(
+        df.abs() < 2e-3,
+        "force: structured {} N, Delaunay {} N",
+        out[0].force_n,
+        out[1].force_n
+    );
+    assert!(dl.abs() < 2e-3, "flux linkage differs by {dl:e}");
+    // Virtual work and the stress tensor agree on the Delaunay mesh too.
+    let d = &out[1];
+    assert!(
+        (d.force_n / d.force_stress_tensor_n - 1.0).abs() < 1e-3,
+        "{d:?}"
+    );
 }

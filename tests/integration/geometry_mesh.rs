@@ -1,6 +1,6 @@
 //! Integration tests: geometry files, materials and the gap-aware mesher.
 
-use stiffact::geometry::{Geometry, Shape};
+use stiffact::geometry::{Geometry, MeshMethod, Shape};
 use stiffact::mesh::{self, Mesh, MeshQuality, Order};
 
 fn root() -> std::path::PathBuf {
@@ -443,18 +443,177 @@ fn reserved_and_duplicate_names_are_rejected() {
     assert_rejected(&edited("name = \"coil\"", "name = \"air\""), &["reserved"]);
 }
 
-#[test]
-fn slanted_polygons_load_but_the_structured_mesher_refuses_them() {
+fn wedge_geometry() -> Geometry {
     let text = reference_text()
-        + "\n[[region]]\nname = \"wedge\"\nmaterial = \"aluminium\"\n\
+        + "\n[[region]]\nname = \"wedge\"\nmaterial = \"S15C\"\n\
            polygon = [[9.0, 0.0], [10.0, 0.0], [9.0, 1.0]]\n";
-    let g = Geometry::from_str(&text, "wedge.toml").unwrap();
+    Geometry::from_str(&text, "wedge.toml").unwrap()
+}
+
+#[test]
+fn slanted_polygons_are_refused_by_the_structured_mesher_naming_the_edge() {
+    let mut g = wedge_geometry();
+    g.mesh.method = MeshMethod::Structured;
     let err = mesh::build(&g, Order::Linear, 1e-4)
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("wedge") && err.contains("axis-aligned"),
+        err.contains("wedge") && err.contains("axis-aligned") && err.contains("delaunay"),
         "{err}"
+    );
+}
+
+#[test]
+fn auto_method_meshes_rectangles_structured_and_slanted_polygons_delaunay() {
+    let g = load("reference.toml");
+    assert_eq!(g.mesh.method, MeshMethod::Auto);
+    let mm = mesh::build(&g, Order::Linear, 1e-4).unwrap();
+    assert_eq!(mm.method, MeshMethod::Structured);
+    let g = wedge_geometry();
+    let mm = mesh::build(&g, Order::Linear, 1e-4).unwrap();
+    assert_eq!(mm.method, MeshMethod::Delaunay);
+    assert_conforming(&mm.base);
+    assert_region_areas(&g, &mm.base);
+    for gap in [g.gap.min_m, g.gap.max_m] {
+        let m = mm.at_gap(gap).unwrap();
+        assert_region_areas(&g, &m);
+        assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
+    }
+}
+
+fn delaunay(name: &str) -> Geometry {
+    let mut g = load(name);
+    g.mesh.method = MeshMethod::Delaunay;
+    g
+}
+
+#[test]
+fn delaunay_meshes_are_conforming_with_exact_region_areas_and_25_degree_angles() {
+    for name in ["reference.toml", "prototype.toml"] {
+        let g = delaunay(name);
+        for order in [Order::Linear, Order::Quadratic] {
+            let mm = mesh::build(&g, order, g.gap.nominal_m).unwrap();
+            assert_eq!(mm.method, MeshMethod::Delaunay);
+            assert_conforming(&mm.base);
+            assert_region_areas(&g, &mm.base);
+            let q = MeshQuality::of(&mm.base, mm.gap_layers);
+            assert!(
+                q.min_angle_deg >= 25.0 - 1e-6,
+                "{name}: {}",
+                q.min_angle_deg
+            );
+            assert!(q.max_aspect_ratio < 5.0, "{name}: {}", q.max_aspect_ratio);
+            assert_eq!(mm.gap_layers, g.mesh.gap_layers, "{name}");
+        }
+    }
+}
+
+#[test]
+fn delaunay_morph_keeps_topology_exact_regions_and_positive_areas_over_the_gap_range() {
+    let g = delaunay("reference.toml");
+    let mm = mesh::build(&g, Order::Quadratic, g.gap.nominal_m).unwrap();
+    let plate = mm.base.region_index("plate").unwrap();
+    let n = 12;
+    for k in 0..=n {
+        let gap = g.gap.min_m + (g.gap.max_m - g.gap.min_m) * k as f64 / n as f64;
+        let m = mm.at_gap(gap).unwrap();
+        assert_eq!(m.triangles, mm.base.triangles);
+        assert!(
+            MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0,
+            "gap {gap}"
+        );
+        assert_region_areas(&g, &m);
+        let zmin = (0..m.triangles.len())
+            .filter(|&c| m.cell_region[c] == plate)
+            .flat_map(|c| m.triangles[c])
+            .map(|v| m.points[v][1])
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (zmin - (3.0e-3 + gap)).abs() < 1e-12,
+            "plate bottom {zmin} at {gap}"
+        );
+    }
+}
+
+/// Largest angle of triangle `c`, degrees.
+fn max_angle_deg(m: &Mesh, c: usize) -> f64 {
+    let p = m.triangles[c].map(|k| m.points[k]);
+    (0..3)
+        .map(|i| {
+            let (a, b, d) = (p[i], p[(i + 1) % 3], p[(i + 2) % 3]);
+            let (u, v) = ([b[0] - a[0], b[1] - a[1]], [d[0] - a[0], d[1] - a[1]]);
+            let cos = (u[0] * v[0] + u[1] * v[1]) / (u[0].hypot(u[1]) * v[0].hypot(v[1]));
+            cos.clamp(-1.0, 1.0).acos().to_degrees()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn delaunay_gap_has_the_requested_layers_in_columns_of_right_triangles_at_every_gap() {
+    let g = delaunay("reference.toml");
+    let layers = g.mesh.gap_layers;
+    let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+    for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
+        let m = mm.at_gap(gap).unwrap();
+        // Under the centre pole (r in [1.2, 3.0] mm) the gap's vertices lie on exactly
+        // layers + 1 heights, evenly spaced.
+        let mut zs: Vec<f64> = m
+            .points
+            .iter()
+            .filter(|p| p[0] > 1.2e-3 && p[0] < 3.0e-3)
+            .filter(|p| p[1] > 3.0e-3 - 1e-12 && p[1] < 3.0e-3 + gap + 1e-12)
+            .map(|p| p[1])
+            .collect();
+        zs.sort_by(f64::total_cmp);
+        zs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        assert_eq!(zs.len(), layers + 1, "gap {gap}: heights {zs:?}");
+        for (k, z) in zs.iter().enumerate() {
+            let want = 3.0e-3 + gap * k as f64 / layers as f64;
+            assert!((z - want).abs() < 1e-12, "gap {gap}: layer {k} at {z}");
+        }
+        // Those layers are columns of rectangles split in two, whose largest angle stays
+        // 90 deg at every gap (the collars keep the refinement from splitting a face).
+        let (mut cells, mut not_right) = (0usize, 0usize);
+        for c in 0..m.triangles.len() {
+            let p = m.triangles[c].map(|k| m.points[k]);
+            let (rc, zc) = (
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            );
+            if rc > 1.2e-3 && rc < 3.0e-3 && zc > 3.0e-3 && zc < 3.0e-3 + gap {
+                cells += 1;
+                if max_angle_deg(&m, c) > 90.0 + 1e-6 {
+                    not_right += 1;
+                }
+            }
+        }
+        assert!(cells > 100 * layers, "gap {gap}: {cells} cells");
+        assert_eq!(
+            not_right, 0,
+            "gap {gap}: {not_right} of {cells} gap triangles are not right triangles"
+        );
+    }
+}
+
+#[test]
+fn delaunay_refuses_absurd_requests_before_allocating() {
+    let mut g = delaunay("reference.toml");
+    g.mesh.fine_size_m = 1e-9;
+    g.mesh.size_m = 1e-9;
+    let err = mesh::build(&g, Order::Linear, 1e-4).unwrap_err();
+    assert!(matches!(err, mesh::MeshError::TooLarge { .. }), "{err}");
+    // A budget the size field needs more than: refused by the vertex budget, not a panic.
+    let mut g = delaunay("reference.toml");
+    g.mesh.max_nodes = 5_000;
+    let err = mesh::build(&g, Order::Linear, 1e-4).unwrap_err();
+    assert!(matches!(err, mesh::MeshError::TooLarge { .. }), "{err}");
+}
+
+#[test]
+fn unknown_mesh_method_is_rejected_naming_the_field() {
+    assert_rejected(
+        &edited("growth = 1.25", "growth = 1.25\nmethod = \"voronoi\""),
+        &["mesh.method", "voronoi", "delaunay"],
     );
 }
 
@@ -657,6 +816,25 @@ mod properties {
             }
         }
 
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 8, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_valid_rectangle_layouts_mesh_with_delaunay_too(text in layout()) {
+            let mut g = Geometry::from_str(&text, "random.toml").unwrap();
+            g.mesh.method = MeshMethod::Delaunay;
+            let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
+            assert_conforming(&mm.base);
+            let q = MeshQuality::of(&mm.base, mm.gap_layers);
+            prop_assert!(q.min_angle_deg >= 25.0 - 1e-6, "min angle {}", q.min_angle_deg);
+            for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
+                let m = mm.at_gap(gap).unwrap();
+                assert_region_areas(&g, &m);
+                prop_assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
+            }
+        }
     }
 
     proptest! {
