@@ -1,32 +1,47 @@
-//! The constrained Delaunay mesher (spade) with a graded size field and a harmonic gap morph.
+//! The constrained Delaunay mesher (spade) with a graded size field, gap layers in aligned
+//! columns, and the same one-dimensional gap morph as the structured mesher.
 //!
 //! # Method
-//! 1. A planar straight-line graph: every region edge, the outer boundary (axis, bottom, right,
-//!    top) and, in every gap, `gap_layers - 1` horizontal lines that split it into equal layers.
-//!    A gap is a horizontal edge on top of one region facing a bottom edge of another whose
-//!    z-coordinates share their base and differ only by a multiple of g (as in the structured
-//!    mesher); the lines span the two edges' overlap in r. Segments are split at every vertex
-//!    lying on them, so shared and collinear edges become identical constraints.
+//! 1. A planar straight-line graph: every region edge and the outer boundary (axis, bottom,
+//!    right, top). A gap is a horizontal top edge of one region facing a bottom edge of another
+//!    whose z-coordinates share their base and differ only by a multiple of g (as in the
+//!    structured mesher), over the two edges' overlap in r. Its N - 1 interior lines
+//!    (N = `gap_layers`) and its two faces are continued out of both mouths through the air,
+//!    along region edges and through regions that stretch with g, until a rigid region, the
+//!    axis, the outer boundary or `size` beyond the device's bounding box. A collar line one
+//!    layer beyond each face, inside the body, keeps the body's triangles from encroaching on
+//!    a face. Segments are split at every vertex lying on them, so shared and collinear edges
+//!    become identical constraints.
 //! 2. A 2-D size function h(p) = min(cap(p), min over segments of (h_s + (growth - 1) d(p, s))):
-//!    `h_s` is `fine_size` on region edges and (gap height)/N on the lines and faces of a gap;
-//!    `cap` is `size` inside the device's bounding box and grows with the distance from it up to
-//!    `far_size`. Each segment is subdivided by equidistributing int ds/h.
+//!    `h_s` is `fine_size` on region edges and min(gap height / N, `fine_size`) on the lines of
+//!    a gap; `cap` is `size` inside the device's bounding box and grows with the distance from
+//!    it up to `far_size`. Each segment is subdivided by equidistributing int ds/h, except the
+//!    lines of a gap, which all share one set of columns: the layers are rectangles split into
+//!    right triangles, and stay right triangles when the gap is morphed.
 //! 3. spade's Ruppert-Chew refinement with a 25 deg minimum-angle limit, then, until no
 //!    triangle has an edge longer than 1.5 h(centroid), the centroids of the triangles that are
 //!    too large are inserted and the refinement is repeated. Every refinement has an explicit
-//!    vertex budget (`mesh.max_nodes`) and its completion is checked.
+//!    vertex budget (`mesh.max_nodes`) and its completion is checked; a rough estimate refuses
+//!    absurd requests before any triangulation.
 //! 4. Triangles take the region of their centroid; boundary edges on r = 0 are the axis, all
-//!    others lie on the outer boundary.
+//!    others must lie on the outer boundary.
 //!
 //! # Morphing
-//! `gap_velocity` (dz/dg) is prescribed where the geometry fixes it: the gap factor of every
-//! region whose coordinates all move alike (0 for the stator and coil, 1 for the plate), the
-//! fraction k/N on the k-th line of a gap, the linear interpolation of the end factors on the
-//! non-vertical edges of a region that stretches with g, and 0 on the outer boundary. Everywhere
-//! else (the air, the inside of stretching regions) it is the discrete harmonic extension of
-//! these values (P1 Laplacian, solved once with faer's sparse Cholesky). Nodes move in z only,
-//! so a triangle's area is linear in g: checking that every area stays positive at both ends of
-//! the gap range proves that no element inverts anywhere in it.
+//! Nodes move in z only, by v(z) (g - g0), where v is linear between the breakpoints given by
+//! every region's z-coordinates (v = each coordinate's gap factor; 0 at the outer boundary):
+//! the field of the structured mesher. Horizontal region edges lie on breakpoints and vertical
+//! ones stay vertical, so every region keeps its exact shape at every gap; a slanted edge must
+//! see v linear along it or the mesh is refused. A triangle's area is linear in g, so checking
+//! that every area stays positive at both ends of the gap range proves that no element inverts
+//! anywhere in it. Triangles in the layer that stretches but outside the gap lines (past the
+//! line ends, in the far air) are distorted by the morph: `MeshQuality` at each gap reports it.
+//!
+//! # Measured (`cargo bench --bench mesher`, `validation/geometry_mesh.md`)
+//! On `reference.toml` the Delaunay mesh has 25 deg minimum angle and aspect ratio below 4 at
+//! its build gap, against 0.02-0.2 deg and up to ~2000 for the structured mesh; for the same
+//! force error it needs a similar number of nodes, but it takes 10-50x longer to build and its
+//! morph raises the largest angle to ~170 deg past the line ends, where the structured mesh
+//! keeps 90 deg.
 
 use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
 use crate::geometry::{Coord, Geometry, Shape};

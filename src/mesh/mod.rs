@@ -9,8 +9,13 @@
 //! `mm.points_at_gap(g)?`) for every gap of a sweep: same triangles, moved nodes, O(nodes).
 //! `mesh::build_with(&geom, &geom.mesh.scaled(f), ..)` scales the whole size field by `f` for
 //! convergence studies. [`MeshQuality::of`] reports angles, aspect ratios and elements per
-//! region; [`export`] writes Gmsh 4.1 and VTK; [`picture`] draws the mesh. The method and its
-//! limits are described in `structured.rs` and `validation/geometry_mesh.md`.
+//! region; [`export`] writes Gmsh 4.1 and VTK; [`picture`] draws the mesh.
+//!
+//! Two meshers (`mesh.method`): a graded tensor-product mesh (`structured.rs`, rectangles and
+//! axis-aligned polygons) and a constrained Delaunay triangulation with refinement
+//! (`delaunay.rs`, spade; any straight-edged polygon). Both morph with the same 1-D map of z.
+//! `auto` (the default) takes the structured mesher whenever it applies: the choice and the
+//! measurements behind it are in `validation/geometry_mesh.md`.
 
 mod delaunay;
 pub mod export;

@@ -23,9 +23,11 @@
 //!
 //! # Limits
 //! Polygons with an edge that is neither horizontal nor vertical are refused
-//! ([`MeshError::Unsupported`]). Fine lines run through the whole domain, so far from the
-//! device the cells become long and thin (large aspect ratio, small minimum angle); the quality
-//! report states this per region.
+//! ([`MeshError::Unsupported`]; `mesh.method = "auto"` sends them to the Delaunay mesher).
+//! Fine lines run through the whole domain, so far from the device the cells become long and
+//! thin (large aspect ratio, small minimum angle, while the largest angle stays 90 deg); the
+//! quality report states this per region. `cargo bench --bench mesher` measures what that
+//! costs in force accuracy against the Delaunay mesh (`validation/geometry_mesh.md`).
 
 use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
 use crate::geometry::{Coord, Geometry, Shape};
