@@ -123,6 +123,38 @@ pub fn validation_cases() -> Vec<CaseResult> {
             0.0,
         )),
     }
+    let mut gd = g.clone();
+    gd.mesh.method = crate::geometry::MeshMethod::Delaunay;
+    match super::build(&gd, super::Order::Linear, 100e-6) {
+        Ok(mm) => {
+            let stator = mm.base.region_index("stator").unwrap_or(usize::MAX);
+            out.push(CaseResult::relative(
+                "delaunay-stator-area",
+                geo,
+                "stator area (mm^2), Delaunay mesh morphed from 100 um to 10 um",
+                12.3,
+                mm.at_gap(10e-6)
+                    .map(|m| m.region_area_m2(stator) * 1e6)
+                    .unwrap_or(f64::NAN),
+                1e-9,
+            ));
+            out.push(CaseResult::at_least(
+                "delaunay-min-angle",
+                "spade refinement asked for 25 deg",
+                "minimum angle at the build gap (deg)",
+                25.0 - 1e-6,
+                super::MeshQuality::of(&mm.base, mm.gap_layers).min_angle_deg,
+            ));
+        }
+        Err(_) => out.push(CaseResult::absolute(
+            "delaunay-reference",
+            geo,
+            "meshes with the Delaunay mesher",
+            1.0,
+            0.0,
+            0.0,
+        )),
+    }
     out
 }
 
@@ -131,7 +163,7 @@ mod tests {
     #[test]
     fn all_validation_cases_pass() {
         let cases = super::validation_cases();
-        assert_eq!(cases.len(), 6);
+        assert_eq!(cases.len(), 8);
         for c in cases {
             assert!(c.pass, "{c:?}");
         }
