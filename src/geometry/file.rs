@@ -91,6 +91,18 @@ pub(super) struct RegionFile {
     pub coil: Option<CoilFile>,
     /// Optional statement; checked against the coordinates.
     pub moving: Option<bool>,
+    /// Rounded corners.
+    pub fillets: Option<Vec<FilletFile>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FilletFile {
+    /// Vertex index (rectangles: corners counter-clockwise from (r0, z0)).
+    pub corner: i64,
+    pub radius_mm: f64,
+    /// Straight segments per quarter turn of arc (default 16).
+    pub segments: Option<i64>,
 }
 
 pub(super) struct Ctx<'a> {
@@ -482,6 +494,27 @@ fn read_region(ctx: &Ctx, field: &str, r: RegionFile) -> Result<Region, Geometry
             ))
         }
     };
+    let mut fillets = Vec::new();
+    for (i, f) in r.fillets.iter().flatten().enumerate() {
+        let fld = format!("{field}.fillets[{i}]");
+        let radius = ctx.number(&format!("{fld}.radius_mm"), f.radius_mm, true)? * MM;
+        if f.corner < 0 {
+            return Err(ctx.err(format!("{fld}.corner"), format!("{} is negative", f.corner)));
+        }
+        let segments = f.segments.unwrap_or(16);
+        if !(2..=1000).contains(&segments) {
+            return Err(ctx.err(
+                format!("{fld}.segments"),
+                format!("{segments} must be an integer in [2, 1000]"),
+            ));
+        }
+        fillets.push(super::fillet::Fillet {
+            corner: f.corner as usize,
+            radius_m: radius,
+            segments_per_quarter: segments as usize,
+        });
+    }
+    let shape = super::fillet::apply(ctx, field, shape, &fillets)?;
     let coil = match r.coil {
         None => None,
         Some(c) => {

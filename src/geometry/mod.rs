@@ -8,6 +8,7 @@
 //! path and re-validate.
 
 mod file;
+mod fillet;
 mod validate;
 
 use thiserror::Error;

@@ -306,6 +306,12 @@ fn band_run(obs: &Obstacles, z: f64, r_start: f64, dir: f64, r_stop: f64) -> Vec
         if d > end + tol || d <= tol {
             continue;
         }
+        // A line meeting a region edge at a small angle (a face ending in a tangent fillet)
+        // would make a sliver no refinement can fix: the run stops before it.
+        let (a, b) = (r_start + dir * from, r_start + dir * d);
+        if opens_a_sliver(polys, [a, z], dir, tol) || opens_a_sliver(polys, [b, z], -dir, tol) {
+            break;
+        }
         // Inside a rigid region when both sides of the interval are (running along its
         // boundary is allowed).
         let mid = r_start + dir * 0.5 * (from + d);
@@ -320,6 +326,27 @@ fn band_run(obs: &Obstacles, z: f64, r_start: f64, dir: f64, r_stop: f64) -> Vec
         from = d;
     }
     out
+}
+
+/// True when a horizontal line leaving `p` in direction `dir` (+1 or -1) would make an angle
+/// below 45 deg with a region edge that ends at `p`.
+fn opens_a_sliver(polys: &[Vec<[f64; 2]>], p: [f64; 2], dir: f64, tol: f64) -> bool {
+    let min_cos = std::f64::consts::FRAC_1_SQRT_2;
+    polys.iter().any(|poly| {
+        (0..poly.len()).any(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            [(a, b), (b, a)].iter().any(|&(from, to)| {
+                if (from[0] - p[0]).abs() > tol || (from[1] - p[1]).abs() > tol {
+                    return false;
+                }
+                let (dr, dz) = (to[0] - from[0], to[1] - from[1]);
+                let l = dr.hypot(dz);
+                let cos = dir * dr / l;
+                // Running along the edge itself is fine (collinear: cos = 1, dz = 0).
+                dz.abs() > tol && cos > min_cos
+            })
+        })
+    })
 }
 
 /// True when the horizontal segment r in [r0, r1] at height z lies inside a region and

@@ -609,6 +609,92 @@ fn delaunay_refuses_absurd_requests_before_allocating() {
     assert!(matches!(err, mesh::MeshError::TooLarge { .. }), "{err}");
 }
 
+/// reference.toml with `fillets = [...]` added to the region whose definition starts with
+/// `anchor`.
+fn with_fillet(anchor: &str, fillet: &str) -> String {
+    let text = reference_text();
+    let at = text.find(anchor).expect("anchor") + anchor.len();
+    let line_end = at + text[at..].find('\n').unwrap();
+    format!(
+        "{}\nfillets = [{fillet}]{}",
+        &text[..line_end],
+        &text[line_end..]
+    )
+}
+
+#[test]
+fn fillet_rounds_a_corner_with_the_exact_polygon_area_and_meshes_with_delaunay() {
+    // The pole's top outer corner (3.0, 3.0) mm is vertex 6 of the stator polygon.
+    let r = 0.2e-3;
+    let m = 16.0;
+    let text = with_fillet("material = \"steel\"", "{ corner = 6, radius_mm = 0.2 }");
+    let g = Geometry::from_str(&text, "fillet.toml").unwrap();
+    let plain = load("reference.toml");
+    let area = |g: &Geometry| g.region("stator").unwrap().shape.area_at(1e-4);
+    // Removed: the corner square r x r minus the fan of m triangles from the arc's centre.
+    let removed = r * r - 0.5 * r * r * m * (std::f64::consts::PI / (2.0 * m)).sin();
+    let got = area(&plain) - area(&g);
+    assert!(
+        (got / removed - 1.0).abs() < 1e-9,
+        "removed {got} vs {removed}"
+    );
+    assert!((removed / (r * r * (1.0 - std::f64::consts::FRAC_PI_4)) - 1.0).abs() < 0.02);
+    let mm = mesh::build(&g, Order::Quadratic, 1e-4).unwrap();
+    assert_eq!(mm.method, MeshMethod::Delaunay);
+    assert_conforming(&mm.base);
+    for gap in [g.gap.min_m, 1e-4, g.gap.max_m] {
+        let m = mm.at_gap(gap).unwrap();
+        assert_region_areas(&g, &m);
+        assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
+    }
+    // A fillet on the moving plate moves with it: its lower corners are 0 and 1.
+    let text = with_fillet(
+        "rect = [1.0, 7.5, \"3.0 + g\", \"3.8 + g\"]",
+        "{ corner = 1, radius_mm = 0.3 }",
+    );
+    let g = Geometry::from_str(&text, "fillet-plate.toml").unwrap();
+    let mm = mesh::build(&g, Order::Linear, 1e-4).unwrap();
+    for gap in [g.gap.min_m, g.gap.max_m] {
+        assert_region_areas(&g, &mm.at_gap(gap).unwrap());
+    }
+}
+
+#[test]
+fn bad_fillets_are_rejected_naming_the_field() {
+    let steel = "material = \"steel\"";
+    assert_rejected(
+        &with_fillet(steel, "{ corner = 8, radius_mm = 0.2 }"),
+        &["fillets[0]", "corner 8", "0..7"],
+    );
+    assert_rejected(
+        &with_fillet(steel, "{ corner = 6, radius_mm = 2.0 }"),
+        &["fillets", "edge", "long"],
+    );
+    assert_rejected(
+        &with_fillet(steel, "{ corner = 6, radius_mm = -0.1 }"),
+        &["fillets[0].radius_mm", "> 0"],
+    );
+    assert_rejected(
+        &with_fillet(
+            steel,
+            "{ corner = 6, radius_mm = 0.1 }, { corner = 6, radius_mm = 0.1 }",
+        ),
+        &["fillets[1]", "twice"],
+    );
+    assert_rejected(
+        &with_fillet(steel, "{ corner = 6, radius_mm = 0.1, segments = 1 }"),
+        &["segments"],
+    );
+    // The shaft's top corners move with g, its bottom corners do not.
+    assert_rejected(
+        &with_fillet(
+            "rect = [0.0, 1.0, -1.0, \"5.0 + g\"]",
+            "{ corner = 2, radius_mm = 0.1 }",
+        ),
+        &["fillets[0]", "move differently"],
+    );
+}
+
 #[test]
 fn unknown_mesh_method_is_rejected_naming_the_field() {
     assert_rejected(

@@ -1,0 +1,169 @@
+//! Fillets: a corner of a rectangle or polygon replaced by a circular arc tangent to both of
+//! its edges, written as straight segments (the meshers take straight edges). The arc is
+//! computed once on the base coordinates and moves with the gap like its corner, which is why
+//! the corner and both its neighbours must share their gap factor.
+
+use super::file::Ctx;
+use super::{Coord, GeometryError, Shape};
+use std::f64::consts::FRAC_PI_2;
+
+/// A fillet request: polygon vertex (or rectangle corner, counter-clockwise from (r0, z0)),
+/// radius in m, segments per quarter turn.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Fillet {
+    pub corner: usize,
+    pub radius_m: f64,
+    pub segments_per_quarter: usize,
+}
+
+/// The shape's vertices in order (rectangles counter-clockwise from (r0, z0)).
+fn vertices(shape: &Shape) -> Vec<[Coord; 2]> {
+    match shape {
+        Shape::Rect { r0, r1, z0, z1 } => vec![[*r0, *z0], [*r1, *z0], [*r1, *z1], [*r0, *z1]],
+        Shape::Polygon(p) => p.clone(),
+    }
+}
+
+/// `shape` with the requested corners rounded, as a polygon; errors name `field`.
+pub(super) fn apply(
+    ctx: &Ctx,
+    field: &str,
+    shape: Shape,
+    fillets: &[Fillet],
+) -> Result<Shape, GeometryError> {
+    if fillets.is_empty() {
+        return Ok(shape);
+    }
+    let v = vertices(&shape);
+    let n = v.len();
+    let base = |k: usize| [v[k][0].base_m, v[k][1].base_m];
+    let mut tangent = vec![0.0; n]; // tangent length used at each vertex
+    let mut by_corner: Vec<Option<Fillet>> = vec![None; n];
+    for (i, f) in fillets.iter().enumerate() {
+        let fld = format!("{field}.fillets[{i}]");
+        if f.corner >= n {
+            return Err(ctx.err(
+                &fld,
+                format!(
+                    "corner {} does not exist: the shape has corners 0..{}",
+                    f.corner,
+                    n - 1
+                ),
+            ));
+        }
+        if by_corner[f.corner].is_some() {
+            return Err(ctx.err(&fld, format!("corner {} is filleted twice", f.corner)));
+        }
+        let k = f.corner;
+        let (prev, next) = ((k + n - 1) % n, (k + 1) % n);
+        let fz = v[k][1].gap_factor;
+        if v[prev][1].gap_factor != fz || v[next][1].gap_factor != fz {
+            return Err(ctx.err(
+                &fld,
+                format!(
+                    "corner {k} and its neighbours {prev} and {next} move differently with the \
+                     gap; a fillet needs a corner whose two edges move together"
+                ),
+            ));
+        }
+        let (p, a, b) = (base(k), base(prev), base(next));
+        let (u, w) = (unit(p, a), unit(p, b));
+        let phi = (u[0] * w[0] + u[1] * w[1]).clamp(-1.0, 1.0).acos();
+        if phi < 1e-6 || std::f64::consts::PI - phi < 1e-6 {
+            return Err(ctx.err(
+                &fld,
+                format!("corner {k} is not a corner (its edges are collinear)"),
+            ));
+        }
+        tangent[k] = f.radius_m / (0.5 * phi).tan();
+        by_corner[k] = Some(*f);
+    }
+    for k in 0..n {
+        let next = (k + 1) % n;
+        let len = dist(base(k), base(next));
+        if tangent[k] + tangent[next] >= len * (1.0 - 1e-9) {
+            let which: Vec<String> = [k, next]
+                .iter()
+                .filter(|&&c| by_corner[c].is_some())
+                .map(|c| format!("corner {c}"))
+                .collect();
+            if which.is_empty() {
+                continue;
+            }
+            return Err(ctx.err(
+                format!("{field}.fillets"),
+                format!(
+                    "the fillet radius at {} needs {:.6} mm of the edge {k}-{next}, which is \
+                     only {:.6} mm long",
+                    which.join(" and "),
+                    (tangent[k] + tangent[next]) * 1e3,
+                    len * 1e3
+                ),
+            ));
+        }
+    }
+    let mut out: Vec<[Coord; 2]> = Vec::with_capacity(n + 16 * fillets.len());
+    for k in 0..n {
+        let Some(f) = by_corner[k] else {
+            out.push(v[k]);
+            continue;
+        };
+        let (prev, next) = ((k + n - 1) % n, (k + 1) % n);
+        let p = base(k);
+        let (u, w) = (unit(p, base(prev)), unit(p, base(next)));
+        let phi = (u[0] * w[0] + u[1] * w[1]).clamp(-1.0, 1.0).acos();
+        let t = tangent[k];
+        let bis = {
+            let s = [u[0] + w[0], u[1] + w[1]];
+            let l = s[0].hypot(s[1]);
+            [s[0] / l, s[1] / l]
+        };
+        let d = f.radius_m / (0.5 * phi).sin();
+        let c = [p[0] + bis[0] * d, p[1] + bis[1] * d];
+        let t1 = [p[0] + u[0] * t, p[1] + u[1] * t];
+        let t2 = [p[0] + w[0] * t, p[1] + w[1] * t];
+        let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+        let a2 = (t2[1] - c[1]).atan2(t2[0] - c[0]);
+        let mut sweep = a2 - a1;
+        while sweep > std::f64::consts::PI {
+            sweep -= 2.0 * std::f64::consts::PI;
+        }
+        while sweep <= -std::f64::consts::PI {
+            sweep += 2.0 * std::f64::consts::PI;
+        }
+        let m = ((f.segments_per_quarter as f64 * sweep.abs() / FRAC_PI_2).ceil() as usize).max(2);
+        let fz = v[k][1].gap_factor;
+        let coord = |q: [f64; 2]| {
+            [
+                Coord {
+                    base_m: q[0],
+                    gap_factor: 0.0,
+                },
+                Coord {
+                    base_m: q[1],
+                    gap_factor: fz,
+                },
+            ]
+        };
+        out.push(coord(t1));
+        for j in 1..m {
+            let a = a1 + sweep * j as f64 / m as f64;
+            out.push(coord([
+                c[0] + f.radius_m * a.cos(),
+                c[1] + f.radius_m * a.sin(),
+            ]));
+        }
+        out.push(coord(t2));
+    }
+    Ok(Shape::Polygon(out))
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (b[0] - a[0]).hypot(b[1] - a[1])
+}
+
+/// The unit vector from `a` towards `b`.
+fn unit(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let l = dist(a, b);
+    [(b[0] - a[0]) / l, (b[1] - a[1]) / l]
+}
