@@ -160,10 +160,28 @@ pub fn render_svg(mesh: &Mesh, spec: &PictureSpec) -> Result<String, MeshError> 
     font_registered();
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, (1400, 700)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
         draw(root, mesh, spec)?;
     }
     Ok(out)
+}
+
+/// Picture size, pixels.
+const SIZE: (u32, u32) = (1400, 700);
+
+/// The picture as PNG bytes (indexed colour when it has at most 256 colours, see
+/// [`crate::report::png`]).
+pub fn render_png_bytes(mesh: &Mesh, spec: &PictureSpec) -> Result<Vec<u8>, MeshError> {
+    if !font_registered() {
+        return Err(MeshError::Picture("cannot load the bundled font".into()));
+    }
+    let (w, h) = SIZE;
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        draw(root, mesh, spec)?;
+    }
+    crate::report::png::encode_rgb(&rgb, w, h).map_err(MeshError::Picture)
 }
 
 /// The picture as a PNG file at `path`.
@@ -172,11 +190,8 @@ pub fn render_png(
     spec: &PictureSpec,
     path: &std::path::Path,
 ) -> Result<(), MeshError> {
-    if !font_registered() {
-        return Err(MeshError::Picture("cannot load the bundled font".into()));
-    }
-    let root = BitMapBackend::new(path, (1400, 700)).into_drawing_area();
-    draw(root, mesh, spec)
+    let bytes = render_png_bytes(mesh, spec)?;
+    std::fs::write(path, bytes).map_err(|e| MeshError::Picture(format!("{}: {e}", path.display())))
 }
 
 impl PictureSpec {

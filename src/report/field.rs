@@ -198,28 +198,20 @@ pub fn field_svg(data: &FieldData, flux_lines: usize) -> Result<String, ReportEr
     Ok(svg)
 }
 
-/// Writes the field picture as PNG.
-pub fn write_field_png(data: &FieldData, path: &Path) -> Result<(), ReportError> {
+/// Draws the field picture as PNG bytes.
+pub fn field_png(data: &FieldData, flux_lines: usize) -> Result<Vec<u8>, ReportError> {
     let (w, h) = picture_size(data);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw_field(root, data, 24)?;
+        draw_field(root, data, flux_lines)?;
     }
-    let img = image_png(&buf, w, h)?;
-    write_atomic(path, &img)
+    super::png::encode_rgb(&buf, w, h).map_err(plot_err)
 }
 
-fn image_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, ReportError> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc.write_header().map_err(plot_err)?;
-        wr.write_image_data(rgb).map_err(plot_err)?;
-    }
-    Ok(out)
+/// Writes the field picture as PNG.
+pub fn write_field_png(data: &FieldData, path: &Path) -> Result<(), ReportError> {
+    write_atomic(path, &field_png(data, 24)?)
 }
 
 /// Writes the field picture as SVG.

@@ -6,6 +6,7 @@ pub mod design_report;
 pub mod field;
 pub mod html;
 pub mod plot;
+pub mod png;
 pub mod study_report;
 
 use std::path::{Path, PathBuf};

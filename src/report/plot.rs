@@ -412,7 +412,7 @@ impl Figure {
             self.draw(&root, &prepared)?;
             root.present().map_err(|e| self.error(e.to_string()))?;
         }
-        encode_png(&rgb, w, h).map_err(|e| self.error(format!("PNG encoding: {e}")))
+        super::png::encode_rgb(&rgb, w, h).map_err(|e| self.error(e))
     }
 
     /// Writes the figure as an SVG file (atomically).
@@ -656,20 +656,6 @@ fn register_bundled_font() -> Result<(), String> {
     } else {
         Err("the bundled font assets/DejaVuSans.ttf could not be loaded".into())
     }
-}
-
-/// Encodes 8-bit RGB pixels as a PNG file image.
-fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::EncodingError> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(rgb)?;
-        writer.finish()?;
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
