@@ -1,6 +1,7 @@
 //! The end-to-end design report, drawn from an [`Evaluation`] only: `report.html` (one
-//! self-contained file, plots inline as SVG), `report.json`, CSV tables, and every plot as PNG
-//! and SVG. The whole directory is written under a temporary name beside the target and renamed
+//! self-contained file: line plots inline as SVG, the mesh and field pictures, whose SVGs hold
+//! every triangle and weigh megabytes, embedded as PNG and linked to their SVG files),
+//! `report.json`, CSV tables, and every plot as PNG and SVG. The whole directory is written under a temporary name beside the target and renamed
 //! into place at the end, so an interrupted or failed run leaves no half-written report.
 
 use super::html::{Block, HtmlReport};
@@ -61,31 +62,17 @@ pub fn write_report(
     Ok(files.into_iter().map(|f| out.join(f)).collect())
 }
 
-/// Writes a PNG of a picture drawn elsewhere.
-type PngWriter = Box<dyn Fn(&Path) -> Result<(), ReportError>>;
-
 /// A plot to write as PNG + SVG and to embed.
 enum Plot {
+    /// Line plots: small SVGs, embedded inline (crisp at any zoom).
     Line(LinePlot),
     Fig(Figure),
-    Svg(String, PngWriter),
-}
-
-impl Plot {
-    fn svg(&self) -> Result<String, ReportError> {
-        match self {
-            Plot::Line(p) => p.to_svg(),
-            Plot::Fig(f) => f.to_svg(),
-            Plot::Svg(s, _) => Ok(s.clone()),
-        }
-    }
-    fn png(&self, path: &Path) -> Result<(), ReportError> {
-        match self {
-            Plot::Line(p) => p.write_png(path),
-            Plot::Fig(f) => f.write_png(path),
-            Plot::Svg(_, w) => w(path),
-        }
-    }
+    /// A picture drawn elsewhere with thousands of triangles: its SVG is megabytes, so the
+    /// report embeds the PNG and links the SVG file.
+    Raster {
+        svg: String,
+        png: Vec<u8>,
+    },
 }
 
 struct Writer<'a> {
@@ -102,10 +89,24 @@ impl Writer<'_> {
 
     /// Writes `plots/<stem>.svg` and `.png` and returns the figure block for the HTML.
     fn plot(&mut self, stem: &str, plot: &Plot, caption: &str) -> Result<Block, ReportError> {
-        let svg = plot.svg()?;
-        self.text(&format!("plots/{stem}.svg"), &svg)?;
-        plot.png(&self.dir.join(format!("plots/{stem}.png")))?;
-        self.files.push(format!("plots/{stem}.png"));
+        let (svg_name, png_name) = (format!("plots/{stem}.svg"), format!("plots/{stem}.png"));
+        let (svg, png) = match plot {
+            Plot::Line(p) => (p.to_svg()?, p.to_png()?),
+            Plot::Fig(f) => (f.to_svg()?, f.to_png()?),
+            Plot::Raster { svg, png } => {
+                self.text(&svg_name, svg)?;
+                write_atomic(&self.dir.join(&png_name), png)?;
+                self.files.push(png_name);
+                return Ok(Block::Image {
+                    png: png.clone(),
+                    caption: caption.to_string(),
+                    vector: Some(svg_name),
+                });
+            }
+        };
+        self.text(&svg_name, &svg)?;
+        write_atomic(&self.dir.join(&png_name), &png)?;
+        self.files.push(png_name);
         Ok(Block::Figure {
             svg,
             caption: caption.to_string(),
@@ -296,19 +297,12 @@ fn write_into(
             what: "mesh picture".into(),
             problem: e.to_string(),
         })?;
-        let mesh_c = mesh.clone();
-        let spec_c = spec.clone();
-        let plot = Plot::Svg(
-            svg,
-            Box::new(move |p: &Path| {
-                crate::mesh::picture::render_png(&mesh_c, &spec_c, p).map_err(|e| {
-                    ReportError::Plot {
-                        what: "mesh picture".into(),
-                        problem: e.to_string(),
-                    }
-                })
-            }),
-        );
+        let png =
+            crate::mesh::picture::render_png_bytes(mesh, &spec).map_err(|e| ReportError::Plot {
+                what: "mesh picture".into(),
+                problem: e.to_string(),
+            })?;
+        let plot = Plot::Raster { svg, png };
         blocks.push(w.plot(
             "mesh",
             &plot,
@@ -336,11 +330,8 @@ fn write_into(
     }
     if let Some(field) = &eval.field {
         let svg = crate::report::field::field_svg(field, 24)?;
-        let fc = field.clone();
-        let plot = Plot::Svg(
-            svg,
-            Box::new(move |p: &Path| crate::report::field::write_field_png(&fc, p)),
-        );
+        let png = crate::report::field::field_png(field, 24)?;
+        let plot = Plot::Raster { svg, png };
         blocks.push(w.plot(
             "field",
             &plot,

@@ -1,5 +1,6 @@
-//! A small self-contained HTML document model: sections of paragraphs, tables and inline SVG
-//! figures, rendered to one file that needs nothing else to be read offline.
+//! A small self-contained HTML document model: sections of paragraphs, tables, inline SVG
+//! figures and embedded PNG pictures (base64 `data:` URIs), rendered to one file that needs
+//! nothing else to be read offline.
 
 /// A block of content.
 #[derive(Debug, Clone)]
@@ -15,6 +16,14 @@ pub enum Block {
     Figure {
         svg: String,
         caption: String,
+    },
+    /// A raster picture embedded as a PNG `data:` URI, for pictures whose SVG would be megabytes
+    /// (every triangle of a mesh), with a caption and optionally the relative path of the
+    /// full vector version written beside the report (linked; the report reads without it).
+    Image {
+        png: Vec<u8>,
+        caption: String,
+        vector: Option<String>,
     },
     /// Pre-formatted text (escaped).
     Pre(String),
@@ -61,10 +70,44 @@ fn inline_svg(svg: &str) -> &str {
     s
 }
 
+/// Width and height of a PNG image from its header, if it is one.
+pub fn png_size(png: &[u8]) -> Option<(u32, u32)> {
+    if png.len() < 24 || &png[..8] != super::png::SIGNATURE || &png[12..16] != b"IHDR" {
+        return None;
+    }
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    Some((be(&png[16..20]), be(&png[20..24])))
+}
+
+fn image_html(png: &[u8], caption: &str, vector: Option<&str>) -> String {
+    let size = png_size(png)
+        .map(|(w, h)| format!(" width=\"{w}\" height=\"{h}\""))
+        .unwrap_or_default();
+    let img = format!(
+        "<img src=\"data:image/png;base64,{}\"{size} alt=\"{}\">",
+        super::png::base64(png),
+        escape(caption)
+    );
+    match vector {
+        Some(v) => {
+            let v = escape(v);
+            format!(
+                "<figure><a href=\"{v}\">{img}</a><figcaption>{} Vector version with every \
+                 element: <a href=\"{v}\">{v}</a> beside this report.</figcaption></figure>\n",
+                escape(caption)
+            )
+        }
+        None => format!(
+            "<figure>{img}<figcaption>{}</figcaption></figure>\n",
+            escape(caption)
+        ),
+    }
+}
+
 const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;\
 padding:0 1em;color:#222}h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
 table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
-th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}figure svg{max-width:100%;height:auto}\
+th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}figure svg,figure img{max-width:100%;height:auto}\
 figcaption{font-size:90%;color:#444}.pass{color:#060;font-weight:bold}.fail{color:#a00;font-weight:bold}\
 pre{background:#f6f6f6;padding:0.5em;overflow-x:auto}nav a{margin-right:1em}";
 
@@ -107,6 +150,11 @@ impl HtmlReport {
                         inline_svg(svg),
                         escape(caption)
                     )),
+                    Block::Image {
+                        png,
+                        caption,
+                        vector,
+                    } => h.push_str(&image_html(png, caption, vector.as_deref())),
                     Block::Table {
                         caption,
                         headers,
@@ -171,5 +219,30 @@ mod tests {
         assert!(html.contains("<figure><svg></svg>"));
         assert!(!html.contains("<?xml"));
         assert!(html.contains("class=\"pass\""));
+    }
+
+    #[test]
+    fn png_image_is_embedded_as_a_data_uri_with_its_size_and_vector_link() {
+        let (w, h) = (3u32, 2u32);
+        let png = crate::report::png::encode_rgb(&[10; 18], w, h).unwrap();
+        assert_eq!(png_size(&png), Some((w, h)));
+        assert_eq!(png_size(b"not a png at all, no header"), None);
+        let mut r = HtmlReport::new("t");
+        r.section(
+            "S",
+            vec![Block::Image {
+                png: png.clone(),
+                caption: "mesh <zoom>".into(),
+                vector: Some("plots/mesh.svg".into()),
+            }],
+        );
+        let html = r.render();
+        let uri = format!(
+            "src=\"data:image/png;base64,{}\" width=\"3\" height=\"2\" alt=\"mesh &lt;zoom&gt;\">",
+            crate::report::png::base64(&png)
+        );
+        assert!(html.contains(&uri), "{html}");
+        assert!(html.contains("<a href=\"plots/mesh.svg\"><img "));
+        assert!(!html.contains("<svg"));
     }
 }

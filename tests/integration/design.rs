@@ -82,12 +82,9 @@ fn design_report_is_complete_and_independent_of_thread_count() {
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(stdout.contains("new first resonance f1"), "{stdout}");
         let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-        // Every plot inline: mesh, 5 sweep plots, field, 2 mechanics, 7 servo figures.
-        assert!(
-            html.matches("<svg").count() >= 16,
-            "{} svg",
-            html.matches("<svg").count()
-        );
+        // Every plot embedded: mesh, 5 sweep plots, field, 2 mechanics, 7 servo figures; the
+        // line plots as inline SVG, the mesh and field pictures as PNG data URIs.
+        check_embedded_figures(&html, &out);
         assert!(html.contains("Requirement verdicts") && html.contains("Provenance"));
         for f in [
             "report.json",
@@ -130,6 +127,114 @@ fn design_report_is_complete_and_independent_of_thread_count() {
             "{key} differs between 1 and 2 threads"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Standard base64 (RFC 4648) decoding, written here independently of the encoder under test.
+fn base64_decode(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {:?}", c as char),
+    };
+    let body = text.trim_end_matches('=').as_bytes();
+    let mut out = Vec::with_capacity(body.len() * 3 / 4);
+    let (mut acc, mut bits) = (0u32, 0);
+    for &c in body {
+        acc = acc << 6 | value(c) as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    out
+}
+
+/// The report's figures: at least 16, the line plots as inline SVG and exactly the mesh and
+/// field pictures as PNG data URIs that decode to whole PNG images, each linked to its SVG file
+/// beside the report; every `src` is a data URI (the file stands alone). Returns the PNGs.
+fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
+    let figures = html.matches("<figure>").count();
+    let svgs = html.matches("<svg").count();
+    assert!(figures >= 16 && svgs >= 14, "{figures} figures, {svgs} svg");
+    assert_eq!(
+        html.matches(" src=").count(),
+        html.matches(" src=\"data:image/png;base64,").count(),
+        "a src that is not an embedded PNG"
+    );
+    let mut pngs = Vec::new();
+    for part in html.split("src=\"data:image/png;base64,").skip(1) {
+        let b64 = &part[..part.find('"').expect("closing quote")];
+        let png = base64_decode(b64);
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+        let mut reader = png::Decoder::new(png.as_slice())
+            .read_info()
+            .expect("PNG header");
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).expect("PNG image data");
+        assert!(info.width >= 800 && info.height >= 300, "{info:?}");
+        pngs.push(png);
+    }
+    assert_eq!(pngs.len(), 2, "mesh and field pictures as PNG");
+    for stem in ["mesh", "field"] {
+        assert!(html.contains(&format!("<a href=\"plots/{stem}.svg\"><img ")));
+        let svg = std::fs::read_to_string(out.join(format!("plots/{stem}.svg"))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("<polygon"),
+            "{stem}.svg"
+        );
+        let png = std::fs::read(out.join(format!("plots/{stem}.png"))).unwrap();
+        assert!(
+            pngs.contains(&png),
+            "embedded {stem} PNG is not plots/{stem}.png"
+        );
+    }
+    pngs
+}
+
+/// The report of the bundled prototype (full mesh, 55k nodes) is what gets emailed: it must stay
+/// small and self-contained. Measured 1.12 MB (validation/design.md, report size); the inline
+/// SVG form was 6.1 MB, its mesh picture alone 3.4 MB. The 1.5 MB limit leaves a third for
+/// growth and catches a return to SVG for either big picture.
+#[test]
+fn prototype_report_is_small_and_self_contained() {
+    let dir = scratch("size");
+    let out = dir.join("out");
+    let o = stiffact(
+        &[
+            "design",
+            "geometries/prototype.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    const LIMIT: usize = 1_500_000;
+    assert!(html.len() < LIMIT, "report.html is {} bytes", html.len());
+    check_embedded_figures(&html, &out);
+    // No NaN in the text (the base64 payloads may spell it by chance).
+    let text: String = html
+        .split("data:image/png;base64,")
+        .enumerate()
+        .map(|(i, p)| {
+            if i == 0 {
+                p
+            } else {
+                &p[p.find('"').unwrap()..]
+            }
+        })
+        .collect();
+    assert!(!text.contains("NaN"), "NaN in report.html");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
