@@ -1,9 +1,12 @@
 //! PNG encoding shared by every raster picture (line plots, mesh and field pictures): lossless
-//! 8-bit RGB at the encoder's best compression with adaptive row filters, which made the
-//! prototype's mesh picture 3.2 times, its field picture 2.3 times and the line plots about 4
-//! times smaller than the default settings used before, pixel for pixel the same
-//! (validation/design.md, section on the report size). Also the
-//! base64 text of a `data:` URI, for embedding a PNG in the self-contained HTML report.
+//! 8-bit RGB at the encoder's default deflate level, written twice, without row filters and with
+//! adaptive ones, keeping the smaller. Measured on the prototype's report (`cargo bench --bench
+//! png`, validation/design.md, section on the report size): no filter wins for the mesh picture
+//! (dense thin edges: 238 KB against 300 KB adaptive), adaptive for most line plots; the best
+//! deflate level would gain at most 3 % for three times the time. Against the png crate's
+//! defaults used before (fast level, Sub filter) the pictures are 2.3 to 10 times smaller, pixel
+//! for pixel the same. Also the base64 text of a `data:` URI, for embedding a PNG in the
+//! self-contained HTML report.
 
 /// Encodes 8-bit RGB pixels (`width * height * 3` bytes, row-major) as a PNG file image.
 pub fn encode_rgb(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String> {
@@ -14,17 +17,31 @@ pub fn encode_rgb(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String
             rgb.len()
         ));
     }
-    encode(rgb, width, height).map_err(|e| format!("PNG encoding: {e}"))
+    let plain = encode(rgb, width, height, false);
+    let adaptive = encode(rgb, width, height, true);
+    match (plain, adaptive) {
+        (Ok(a), Ok(b)) => Ok(if b.len() < a.len() { b } else { a }),
+        (Err(e), _) | (_, Err(e)) => Err(format!("PNG encoding: {e}")),
+    }
 }
 
-fn encode(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::EncodingError> {
+fn encode(
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+    adaptive: bool,
+) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Best);
-        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        enc.set_compression(png::Compression::Default);
+        if adaptive {
+            enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        } else {
+            enc.set_filter(png::FilterType::NoFilter);
+        }
         let mut writer = enc.write_header()?;
         writer.write_image_data(rgb)?;
         writer.finish()?;

@@ -197,9 +197,10 @@ fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
 }
 
 /// The report of the bundled prototype (full mesh, 55k nodes) is what gets emailed: it must stay
-/// small and self-contained. Measured 1.12 MB (validation/design.md, report size); the inline
-/// SVG form was 6.1 MB, its mesh picture alone 3.4 MB. The 1.5 MB limit leaves a third for
-/// growth and catches a return to SVG for either big picture.
+/// small and self-contained. Measured 1.04 MB (validation/design.md, section on the report
+/// size); the inline-SVG form was 6.1 MB, its mesh picture alone 3.4 MB and the field picture
+/// 2.1 MB. The 1.5 MB limit leaves 45 % for growth (more plots, a finer mesh changes only the
+/// PNGs' compressibility) and catches a return to SVG for either big picture.
 #[test]
 fn prototype_report_is_small_and_self_contained() {
     let dir = scratch("size");
