@@ -210,10 +210,11 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
         .map(|x| format!("{} {:.2} s", x.stage, x.seconds))
         .collect();
     t.push_str(&format!("  time {:.2} s: {}\n", total, profile.join(", ")));
-    t.push_str(&format!(
-        "  report: {}\n",
-        out.join("report.html").display()
-    ));
+    let html = out.join("report.html");
+    let size = std::fs::metadata(&html)
+        .map(|m| format!(" ({:.2} MB)", m.len() as f64 / 1e6))
+        .unwrap_or_default();
+    t.push_str(&format!("  report: {}{size}\n", html.display()));
     t
 }
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
