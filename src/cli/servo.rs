@@ -3,10 +3,11 @@
 //! Raw arguments are validated once into a [`ServoConfig`]; bad input (f1 <= 0, NaN, an
 //! unreadable spectrum file) is an [`crate::Error::Argument`] (exit code 2).
 
+use crate::report::servo_files::write_outputs;
 use crate::servo::evaluate::{CurrentReference, DampingScaling, FirstMode};
 use crate::servo::models::Eq11Form;
 use crate::servo::spectrum::{PsdTable, VibrationSpectra};
-use crate::servo::{evaluate, summary, write_outputs, ServoConfig, ServoError};
+use crate::servo::{evaluate, summary, ServoConfig, ServoError};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 

@@ -529,7 +529,7 @@ fn write_into(
 
     // Servo.
     let servo_dir = dir.join("servo");
-    let servo_files = crate::servo::write_outputs(&eval.servo, &servo_dir)?;
+    let servo_files = crate::report::servo_files::write_outputs(&eval.servo, &servo_dir)?;
     for p in &servo_files {
         if let Ok(rel) = p.strip_prefix(dir) {
             w.files.push(rel.display().to_string());

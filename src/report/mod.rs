@@ -7,6 +7,7 @@ pub mod field;
 pub mod html;
 pub mod plot;
 pub mod png;
+pub mod servo_files;
 pub mod study_report;
 
 use std::path::{Path, PathBuf};

@@ -3,8 +3,8 @@
 //! current penalty, as one serialisable [`ServoEvaluation`].
 //!
 //! Entry points: [`evaluate()`] (pure: [`ServoConfig`] -> [`ServoEvaluation`]), [`summary`]
-//! (what `stiffact servo --json` prints), [`write_outputs`] (JSON, CSV, PNG, SVG into a
-//! directory) and [`validation_cases`].
+//! (what `stiffact servo --json` prints) and [`validation_cases`]. This module computes only;
+//! `crate::report::servo_files::write_outputs` writes an evaluation as JSON, CSV, PNG and SVG.
 //!
 //! Layers:
 //! - [`tf`]: SISO transfer functions as cascades of <= 2nd-order sections or modal sums,
@@ -33,10 +33,10 @@ pub mod evaluate;
 pub mod loops;
 pub mod margins;
 pub mod models;
-pub mod output;
 pub mod quad;
 pub mod spectrum;
 pub mod ss;
+pub mod summary;
 pub mod tf;
 pub mod validation;
 
@@ -45,7 +45,7 @@ pub use validation::{known_differences, validation_cases};
 use thiserror::Error;
 
 pub use evaluate::{evaluate, ServoConfig, ServoEvaluation};
-pub use output::{summary, write_outputs, ServoSummary};
+pub use summary::{summary, ServoSummary};
 
 /// Typed errors of the `servo` stage.
 #[derive(Debug, Error)]
