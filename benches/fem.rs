@@ -141,7 +141,105 @@ fn profile(geom: &Geometry, order: Order, scale: f64, gap: f64, current: f64) {
     }
 }
 
+/// Where the time of a sweep goes: setup (mesh, numbering + symbolic factorization), then per
+/// solve the Newton pieces (assembly, numeric factorization, triangular solves, the rest of the
+/// Newton loop: line-search vector work), d lambda/dI, forces and the other post-processing.
+/// Summed over all solves of the sweep; wall time on `threads` threads.
+fn sweep_profile(label: &str, geom: &Geometry, gaps: &[f64], currents: &[f64], threads: usize) {
+    let s = FemSettings::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let t = Instant::now();
+    let morph = fem::build_mesh(geom, &s, gaps[0]).expect("mesh");
+    let t_mesh = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let eng = fem::engine_for(geom, &morph, &s).expect("engine");
+    let t_sym = t.elapsed().as_secs_f64();
+    println!(
+        "\nunknowns {}, nnz(K lower) {}, nnz(L) {}",
+        eng.topo.n_dof,
+        eng.topo.nnz(),
+        eng.topo.symbolic.len_val()
+    );
+    let t = Instant::now();
+    let sw = pool.install(|| fem::sweep(geom, &s, gaps, currents).expect("sweep"));
+    let wall = t.elapsed().as_secs_f64();
+    let (mut asm, mut nasm, mut fac, mut nfac, mut sol, mut nsol, mut newton) =
+        (0.0, 0, 0.0, 0, 0.0, 0, 0.0);
+    let (mut inc, mut frc, mut oth) = (0.0, 0.0, 0.0);
+    let mut steps = Vec::new();
+    for p in &sw.points {
+        let t = &p.newton.timing;
+        asm += t.assemble_s;
+        nasm += t.assemblies;
+        fac += t.factorize_s;
+        nfac += t.factorizations;
+        sol += t.solve_s;
+        nsol += t.solves;
+        newton += t.total_s;
+        inc += p.timing.incremental_s;
+        frc += p.timing.forces_s;
+        oth += p.timing.other_post_s;
+        steps.push(p.newton_iterations);
+    }
+    let total: usize = steps.iter().sum();
+    let cpu = newton + inc + frc + oth;
+    println!(
+        "\n### {label}: {} gaps x {} currents, {} nodes, {threads} thread(s): sweep wall {wall:.3} s, Newton steps {total} {steps:?}",
+        gaps.len(),
+        currents.len(),
+        sw.nodes
+    );
+    println!("| piece | count | s (summed over solves) | share of solve time |");
+    println!("|---|---|---|---|");
+    let row = |name: &str, n: String, x: f64| {
+        println!("| {name} | {n} | {x:.3} | {:.1} % |", 100.0 * x / cpu);
+    };
+    println!("| setup: mesh (not in sweep wall) | 1 | {t_mesh:.3} | - |");
+    println!("| setup: numbering + symbolic LLT | 1 | {t_sym:.3} | - |");
+    row(
+        "Newton: assembly (residual, energy, tangent)",
+        nasm.to_string(),
+        asm,
+    );
+    row("Newton: numeric LLT", nfac.to_string(), fac);
+    row("Newton: triangular solve", nsol.to_string(), sol);
+    row(
+        "Newton: rest (line-search vectors, norms, copies)",
+        "-".into(),
+        newton - asm - fac - sol,
+    );
+    row("d lambda/dI (1 solve)", sw.points.len().to_string(), inc);
+    row("forces (VW + MST)", sw.points.len().to_string(), frc);
+    row("energies, flux, peak B", sw.points.len().to_string(), oth);
+    row("total in Engine::solve", sw.points.len().to_string(), cpu);
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "sweepprofile") {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+        let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+        let cur = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+        sweep_profile("reference, 10 um", &g, &[10e-6], &cur, 1);
+        if std::env::args().any(|a| a == "ref") {
+            return;
+        }
+        let p = Geometry::from_file(format!("{dir}prototype.toml")).expect("prototype.toml");
+        let input = stiffact::mechanics::MechanicsInput::from_geometry(&p).expect("mechanics");
+        let (gaps, currents) = stiffact::mechanics::map_grid(
+            &input,
+            None,
+            stiffact::design::evaluate::DEFAULT_SWEEP_GAPS,
+            stiffact::design::evaluate::DEFAULT_SWEEP_CURRENTS,
+        );
+        sweep_profile("prototype, design grid", &p, &gaps, &currents, 1);
+        if std::env::args().any(|a| a == "threads2") {
+            sweep_profile("prototype, design grid", &p, &gaps, &currents, 2);
+        }
+        return;
+    }
     let quick = std::env::args().any(|a| a == "quick");
     if std::env::args().any(|a| a == "profile") {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");

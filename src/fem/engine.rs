@@ -72,6 +72,9 @@ pub struct SolveReport {
     pub unknowns: usize,
     pub newton_iterations: usize,
     pub newton: NewtonReport,
+    /// Time of the pieces after Newton (profiling; not serialized).
+    #[serde(skip)]
+    pub timing: SolveTiming,
 }
 
 /// A solve: the scalar report and the nodal field A_phi (Wb/m, one value per mesh point).
@@ -82,6 +85,17 @@ pub struct Solution {
     /// dA_phi/dI at the solution (nodal, Wb/(m A)): the tangent predictor for continuation.
     #[serde(skip)]
     pub da_di: Vec<f64>,
+}
+
+/// Wall time (s) of the steps of [`Engine::solve`] after Newton (for the benchmark profile).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveTiming {
+    /// d lambda/dI and dA/dI (one triangular solve, plus a factorization at zero current).
+    pub incremental_s: f64,
+    /// Virtual-work and stress-tensor forces.
+    pub forces_s: f64,
+    /// Energies, flux linkage and peak |B|.
+    pub other_post_s: f64,
 }
 
 /// Numbering, symbolic factorization and model for one mesh topology.
@@ -308,14 +322,20 @@ impl Engine {
             super::system::assemble(&self.topo, &prep.disc, &data, &a, Some(&mut solver.values));
             solver.factorize(&self.topo)?;
         }
+        let t = std::time::Instant::now();
         let (incremental, x) = self.incremental(prep, solver);
+        let mut timing = SolveTiming {
+            incremental_s: t.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
         let mut da_di = vec![0.0; self.topo.n_nodes];
         for (n, &d) in self.topo.dof.iter().enumerate() {
             if d != usize::MAX {
                 da_di[n] = x[d];
             }
         }
-        let report = self.report(prep, &a, current_a, incremental, report);
+        let mut report = self.report(prep, &a, current_a, incremental, report, &mut timing);
+        report.timing = timing;
         Ok(Solution {
             report,
             a_phi: a,
@@ -370,8 +390,12 @@ impl Engine {
         current_a: f64,
         incremental: f64,
         newton: NewtonReport,
+        timing: &mut SolveTiming,
     ) -> SolveReport {
+        let t = std::time::Instant::now();
         let (f_vw, f_mst) = self.forces(prep, a);
+        timing.forces_s = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
         let lambda = self.flux_linkage(prep, a);
         let (energy, coenergy) = self.energies(prep, a);
         let peaks = post::region_peaks(
@@ -381,6 +405,7 @@ impl Engine {
             self.region_names.len(),
             a,
         );
+        timing.other_post_s = t.elapsed().as_secs_f64();
         let ni = self.model.total_turns() * current_a;
         let k = if ni != 0.0 {
             2.0 * MU0 * f_vw / (ni * ni)
@@ -423,6 +448,7 @@ impl Engine {
             unknowns: self.topo.n_dof,
             newton_iterations: newton.iterations,
             newton,
+            timing: SolveTiming::default(),
         }
     }
 }

@@ -75,8 +75,10 @@ pub use api::{
     build_mesh, engine_for, field_data, model_of, solve, sweep, FemSettings, FieldData,
     OuterChoice, Solved, SweepResult,
 };
-pub use engine::{CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport};
-pub use newton::{NewtonReport, NewtonSettings};
+pub use engine::{
+    CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport, SolveTiming,
+};
+pub use newton::{NewtonReport, NewtonSettings, NewtonTiming};
 pub use system::OuterCondition;
 pub use validation::validation_cases;
 

@@ -14,6 +14,7 @@
 //! then the exact solve, and its residual is checked).
 
 use serde::Serialize;
+use std::time::Instant;
 
 use super::system::{assemble, CellData, Discretization, LinearSolver, Topology};
 use super::FemError;
@@ -59,6 +60,25 @@ pub struct NewtonReport {
     pub iterations: usize,
     pub initial_residual: f64,
     pub steps: Vec<NewtonStep>,
+    /// Where the time went (profiling; not serialized).
+    #[serde(skip)]
+    pub timing: NewtonTiming,
+}
+
+/// Wall time (s) and counts of the pieces of a Newton solve (for the `fem` benchmark profile).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NewtonTiming {
+    /// Assemblies (residual + energy + tangent) and their time.
+    pub assemblies: usize,
+    pub assemble_s: f64,
+    /// Numeric factorizations and their time.
+    pub factorizations: usize,
+    pub factorize_s: f64,
+    /// Triangular solves and their time.
+    pub solves: usize,
+    pub solve_s: f64,
+    /// Everything in `solve` (including vector work of the line search).
+    pub total_s: f64,
 }
 
 fn norm(x: &[f64]) -> f64 {
@@ -83,7 +103,9 @@ pub fn solve(
         iterations: 0,
         initial_residual: 0.0,
         steps: Vec::new(),
+        timing: NewtonTiming::default(),
     };
+    let t_total = Instant::now();
     if fnorm == 0.0 {
         a.iter_mut().for_each(|x| *x = 0.0);
         return Ok(report);
@@ -101,7 +123,10 @@ pub fn solve(
     let work = |asm_energy: f64, a: &[f64]| -> f64 {
         asm_energy - free.iter().map(|&(n, d)| f[d] * a[n]).sum::<f64>()
     };
+    let t = Instant::now();
     let asm = assemble(topo, disc, data, a, Some(&mut solver.values));
+    report.timing.assemblies += 1;
+    report.timing.assemble_s += t.elapsed().as_secs_f64();
     let mut r = residual_of(&asm.internal);
     let mut pi = work(asm.energy, a);
     let mut rnorm = norm(&r);
@@ -116,9 +141,15 @@ pub fn solve(
                 reason: "residual is not finite".into(),
             });
         }
+        let t = Instant::now();
         solver.factorize(topo)?;
+        report.timing.factorizations += 1;
+        report.timing.factorize_s += t.elapsed().as_secs_f64();
         let mut dx: Vec<f64> = r.iter().map(|v| -v).collect();
+        let t = Instant::now();
         solver.solve(&mut dx);
+        report.timing.solves += 1;
+        report.timing.solve_s += t.elapsed().as_secs_f64();
         let slope: f64 = r.iter().zip(&dx).map(|(a, b)| a * b).sum();
         let mut alpha = 1.0;
         let mut accepted = None;
@@ -127,7 +158,10 @@ pub fn solve(
             for &(n, d) in &free {
                 trial[n] += alpha * dx[d];
             }
+            let t0 = Instant::now();
             let t = assemble(topo, disc, data, &trial, Some(&mut solver.values));
+            report.timing.assemblies += 1;
+            report.timing.assemble_s += t0.elapsed().as_secs_f64();
             let rt = residual_of(&t.internal);
             let pit = work(t.energy, &trial);
             let rtn = norm(&rt);
@@ -164,6 +198,7 @@ pub fn solve(
             // The last factorization (tangent at the previous iterate, |dA|/|A| <= update_tol
             // away) is kept for the incremental inductance and the continuation predictor: its
             // error is O(update), below 1e-6 relative; for linear materials it is exact.
+            report.timing.total_s = t_total.elapsed().as_secs_f64();
             return Ok(report);
         }
     }

@@ -644,7 +644,11 @@ fn fillet_rounds_a_corner_with_the_exact_polygon_area_and_meshes_with_delaunay()
     assert_conforming(&mm.base);
     // The arc meets the gap face tangentially: no sliver there.
     let q = MeshQuality::of(&mm.base, mm.gap_layers);
-    assert!(q.min_angle_deg >= 25.0 - 1e-6, "min angle {}", q.min_angle_deg);
+    assert!(
+        q.min_angle_deg >= 25.0 - 1e-6,
+        "min angle {}",
+        q.min_angle_deg
+    );
     for gap in [g.gap.min_m, 1e-4, g.gap.max_m] {
         let m = mm.at_gap(gap).unwrap();
         assert_region_areas(&g, &m);
