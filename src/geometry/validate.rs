@@ -39,6 +39,18 @@ pub fn point_in_polygon(p: &[[f64; 2]], x: f64, y: f64) -> bool {
     inside
 }
 
+/// Distance from point `p` to segment ab.
+fn seg_dist(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1])
+}
+
 fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
@@ -79,6 +91,36 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
             }
         }
     }
+    // Boundaries that do not cross: the interiors still meet if a point just inside one
+    // polygon (next to the middle of any of its edges) is strictly inside the other. This
+    // catches containment and shared edges with both interiors on the same side, and never
+    // fires for polygons that only touch (e.g. two triangles sharing a slanted edge).
+    let near_edge = |poly: &[[f64; 2]], x: f64, y: f64| {
+        (0..poly.len()).any(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            seg_dist(a, b, [x, y]) <= 1e-12 * scale
+        })
+    };
+    let strictly_inside =
+        |poly: &[[f64; 2]], x: f64, y: f64| point_in_polygon(poly, x, y) && !near_edge(poly, x, y);
+    for (a_poly, b_poly) in [(p, q), (q, p)] {
+        let ccw = signed_area(a_poly) > 0.0;
+        for k in 0..a_poly.len() {
+            let (a, b) = (a_poly[k], a_poly[(k + 1) % a_poly.len()]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = dx.hypot(dy);
+            if len == 0.0 {
+                continue;
+            }
+            let s = if ccw { 1e-6 } else { -1e-6 };
+            let (x, y) = (0.5 * (a[0] + b[0]) - s * dy, 0.5 * (a[1] + b[1]) + s * dx);
+            if strictly_inside(b_poly, x, y) {
+                return true;
+            }
+        }
+    }
+    // And the centres of the cells of the grid of all vertex coordinates (the rectilinear
+    // cases), skipping centres that lie on an edge, where inside/outside is ambiguous.
     let mut rs: Vec<f64> = p.iter().chain(q).map(|v| v[0]).collect();
     let mut zs: Vec<f64> = p.iter().chain(q).map(|v| v[1]).collect();
     for v in [&mut rs, &mut zs] {
@@ -88,7 +130,7 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
     for r in rs.windows(2) {
         for z in zs.windows(2) {
             let (x, y) = (0.5 * (r[0] + r[1]), 0.5 * (z[0] + z[1]));
-            if point_in_polygon(p, x, y) && point_in_polygon(q, x, y) {
+            if strictly_inside(p, x, y) && strictly_inside(q, x, y) {
                 return true;
             }
         }
@@ -377,6 +419,29 @@ mod tests {
         assert!(polygons_overlap(&sq(0., 3., 0., 3.), &sq(1., 2., 1., 2.)));
         // A cross: no vertex inside the other, edges cross.
         assert!(polygons_overlap(&sq(0., 3., 1., 2.), &sq(1., 2., 0., 3.)));
+    }
+
+    #[test]
+    fn triangles_sharing_a_slanted_edge_touch_but_do_not_overlap() {
+        // The two halves of a rectangle split along either diagonal (in mm-like metres).
+        let (a, b, c, d) = (3.5e-3, 8e-3, -4.5e-3, -0.5e-3);
+        let t1 = vec![[a, c], [b, c], [a, d]];
+        let t2 = vec![[b, c], [b, d], [a, d]];
+        assert!(!polygons_overlap(&t1, &t2));
+        assert!(!polygons_overlap(&t2, &t1));
+        let u1 = vec![[a, c], [b, c], [b, d]];
+        let u2 = vec![[a, c], [b, d], [a, d]];
+        assert!(!polygons_overlap(&u1, &u2));
+        // Clockwise input too.
+        let mut r2 = u2.clone();
+        r2.reverse();
+        assert!(!polygons_overlap(&u1, &r2));
+        // But a triangle overlaps the rectangle it was cut from, and itself.
+        assert!(polygons_overlap(&t1, &sq(a, b, c, d)));
+        assert!(polygons_overlap(&t1, &t1));
+        // And the two triangles overlap once one is moved across the diagonal.
+        let shifted: Vec<[f64; 2]> = t2.iter().map(|v| [v[0] - 1e-4, v[1]]).collect();
+        assert!(polygons_overlap(&t1, &shifted));
     }
 
     #[test]

@@ -911,6 +911,105 @@ mod properties {
 
     }
 
+    /// Random layouts with slanted edges: cells of a coarse random grid hold a rectangle, or
+    /// two triangles split along either diagonal (different materials, so the slanted edge is
+    /// shared by two regions), or stay air; optionally a moving plate above everything.
+    fn wedge_layout() -> impl Strategy<Value = String> {
+        (
+            proptest::collection::btree_set(1u32..40, 2..5),
+            proptest::collection::btree_set(0i32..40, 2..5),
+            proptest::collection::vec((0usize..4, 0usize..4, 0usize..4), 1..6),
+            any::<bool>(),
+        )
+            .prop_map(|(rs, zs, cells, plate)| {
+                let rs: Vec<f64> = rs.into_iter().map(|v| v as f64 * 0.25).collect();
+                let zs: Vec<f64> = zs.into_iter().map(|v| v as f64 * 0.25 - 5.0).collect();
+                let mut used = std::collections::BTreeSet::new();
+                let mut text = String::from(
+                    "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
+                     [outer]\nextent_mm = 40\n\
+                     [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
+                     gap_layers = 2\ngrowth = 1.4\n",
+                );
+                let mut coil = false;
+                for (k, (i, j, kind)) in cells.into_iter().enumerate() {
+                    let (i, j) = (i % (rs.len() - 1), j % (zs.len() - 1));
+                    if !used.insert((i, j)) {
+                        continue;
+                    }
+                    let (a, b, c, d) = (rs[i], rs[i + 1], zs[j], zs[j + 1]);
+                    let coil_line = if coil { "" } else { "coil = { turns = 10 }\n" };
+                    coil = true;
+                    match kind {
+                        0 => {
+                            text += &format!(
+                                "[[region]]\nname = \"r{k}\"\nmaterial = \"copper\"\n\
+                                 rect = [{a}, {b}, {c}, {d}]\n{coil_line}"
+                            )
+                        }
+                        1 | 2 => {
+                            let (t1, t2) = if kind == 1 {
+                                (
+                                    format!("[[{a}, {c}], [{b}, {c}], [{b}, {d}]]"),
+                                    format!("[[{a}, {c}], [{b}, {d}], [{a}, {d}]]"),
+                                )
+                            } else {
+                                (
+                                    format!("[[{a}, {c}], [{b}, {c}], [{a}, {d}]]"),
+                                    format!("[[{b}, {c}], [{b}, {d}], [{a}, {d}]]"),
+                                )
+                            };
+                            text += &format!(
+                                "[[region]]\nname = \"w{k}a\"\nmaterial = \"copper\"\n\
+                                 polygon = {t1}\n{coil_line}\
+                                 [[region]]\nname = \"w{k}b\"\nmaterial = \"S15C\"\n\
+                                 polygon = {t2}\n"
+                            )
+                        }
+                        _ => {
+                            text += &format!(
+                                "[[region]]\nname = \"r{k}\"\nmaterial = \"S15C\"\n\
+                                 rect = [{a}, {b}, {c}, {d}]\nfillets = [{{ corner = 2, \
+                                 radius_mm = {} }}]\n{coil_line}",
+                                0.3 * (b - a).min(d - c)
+                            )
+                        }
+                    }
+                }
+                if plate {
+                    let top = zs[zs.len() - 1];
+                    text += &format!(
+                        "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
+                         rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
+                        rs[rs.len() - 1],
+                        top + 0.5
+                    );
+                }
+                text
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_layouts_with_slanted_edges_and_fillets_mesh_or_fail_cleanly(text in wedge_layout()) {
+            let g = Geometry::from_str(&text, "wedges.toml").unwrap();
+            match mesh::build(&g, Order::Linear, g.gap.nominal_m) {
+                Ok(mm) => {
+                    assert_conforming(&mm.base);
+                    for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
+                        let m = mm.at_gap(gap).unwrap();
+                        assert_region_areas(&g, &m);
+                        prop_assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
+                    }
+                }
+                // Refusals must be typed errors with a message, never a panic.
+                Err(e) => prop_assert!(!e.to_string().is_empty()),
+            }
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 8, ..ProptestConfig::default() })]
 
