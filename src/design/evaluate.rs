@@ -61,6 +61,8 @@ pub struct Evaluation {
     pub config: DesignConfig,
     pub fem_settings: FemSettings,
     pub mesh_quality: MeshQuality,
+    /// The mesher that built the mesh ("structured" or "delaunay").
+    pub mesh_method: crate::geometry::MeshMethod,
     pub magnetics: SweepResult,
     /// The solve at the rest gap and the contact current (field picture).
     pub operating_point: Option<SolveReport>,
@@ -204,6 +206,7 @@ pub fn evaluate(
         config,
         fem_settings,
         mesh_quality,
+        mesh_method: morph.method,
         magnetics,
         operating_point,
         field,

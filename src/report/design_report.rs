@@ -282,6 +282,7 @@ fn write_into(
     blocks.push(kv(
         "Mesh (at the rest gap)",
         vec![
+            ("mesher", eval.mesh_method.name().to_string()),
             ("order", format!("{:?}", q.order)),
             ("nodes", q.nodes.to_string()),
             ("elements", q.elements.to_string()),
