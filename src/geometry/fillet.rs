@@ -16,14 +16,6 @@ pub(super) struct Fillet {
     pub segments_per_quarter: usize,
 }
 
-/// The shape's vertices in order (rectangles counter-clockwise from (r0, z0)).
-fn vertices(shape: &Shape) -> Vec<[Coord; 2]> {
-    match shape {
-        Shape::Rect { r0, r1, z0, z1 } => vec![[*r0, *z0], [*r1, *z0], [*r1, *z1], [*r0, *z1]],
-        Shape::Polygon(p) => p.clone(),
-    }
-}
-
 /// `shape` with the requested corners rounded, as a polygon; errors name `field`.
 pub(super) fn apply(
     ctx: &Ctx,
@@ -34,7 +26,7 @@ pub(super) fn apply(
     if fillets.is_empty() {
         return Ok(shape);
     }
-    let v = vertices(&shape);
+    let v = shape.vertices();
     let n = v.len();
     let base = |k: usize| [v[k][0].base_m, v[k][1].base_m];
     let mut tangent = vec![0.0; n]; // tangent length used at each vertex

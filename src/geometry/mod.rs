@@ -14,7 +14,7 @@ mod validate;
 use thiserror::Error;
 
 pub use file::OWN_SECTIONS;
-pub use validate::{point_in_polygon, polygons_overlap, signed_area};
+pub use validate::{point_in_polygon, polygons_overlap, segment_distance, signed_area};
 
 /// Typed errors of the geometry stage. Every variant names the file and the field.
 #[derive(Debug, Error)]
@@ -197,6 +197,17 @@ impl Shape {
                 vec![[a, c], [b, c], [b, d], [a, d]]
             }
             Shape::Polygon(p) => p.iter().map(|v| [v[0].at(gap_m), v[1].at(gap_m)]).collect(),
+        }
+    }
+
+    /// The vertices as coordinates, in order (a rectangle's counter-clockwise from (r0, z0):
+    /// the same order as [`Shape::polygon_at`]).
+    pub fn vertices(&self) -> Vec<[Coord; 2]> {
+        match self {
+            Shape::Rect { r0, r1, z0, z1 } => {
+                vec![[*r0, *z0], [*r1, *z0], [*r1, *z1], [*r0, *z1]]
+            }
+            Shape::Polygon(p) => p.clone(),
         }
     }
 

@@ -40,7 +40,7 @@ pub fn point_in_polygon(p: &[[f64; 2]], x: f64, y: f64) -> bool {
 }
 
 /// Distance from point `p` to segment ab.
-fn seg_dist(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
     let t = if l2 > 0.0 {
@@ -98,7 +98,7 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
     let near_edge = |poly: &[[f64; 2]], x: f64, y: f64| {
         (0..poly.len()).any(|k| {
             let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-            seg_dist(a, b, [x, y]) <= 1e-12 * scale
+            segment_distance([x, y], a, b) <= 1e-12 * scale
         })
     };
     let strictly_inside =

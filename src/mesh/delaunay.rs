@@ -44,7 +44,7 @@
 //! keeps 90 deg.
 
 use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
-use crate::geometry::{Coord, Geometry, Shape};
+use crate::geometry::{segment_distance, Geometry, Shape};
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
@@ -88,18 +88,6 @@ struct SizeSeg {
     h: f64,
 }
 
-fn dist_point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (qx, qy) = (a[0] + t * dx - p[0], a[1] + t * dy - p[1]);
-    (qx * qx + qy * qy).sqrt()
-}
-
 /// The 2-D size function (m).
 struct SizeField {
     segs: Vec<SizeSeg>,
@@ -127,7 +115,7 @@ impl SizeField {
             if p[0] < lo_r || p[0] > hi_r || p[1] < lo_z || p[1] > hi_z {
                 continue;
             }
-            h = h.min(s.h + self.slope * dist_point_segment(p, s.a, s.b));
+            h = h.min(s.h + self.slope * segment_distance(p, s.a, s.b));
         }
         h
     }
@@ -186,14 +174,6 @@ impl SizeField {
     }
 }
 
-/// The region's coordinates as a counter-clockwise polygon.
-fn coord_polygon(shape: &Shape) -> Vec<[Coord; 2]> {
-    match shape {
-        Shape::Rect { r0, r1, z0, z1 } => vec![[*r0, *z0], [*r1, *z0], [*r1, *z1], [*r0, *z1]],
-        Shape::Polygon(p) => p.clone(),
-    }
-}
-
 /// The common gap factor of a region whose z-coordinates all move alike (None if it
 /// stretches with g).
 fn rigid_factor(shape: &Shape) -> Option<f64> {
@@ -209,7 +189,7 @@ fn find_strips(geom: &Geometry, tol: f64) -> Vec<Strip> {
     let mut tops = Vec::new();
     let mut bottoms = Vec::new();
     for reg in &geom.regions {
-        let p = coord_polygon(&reg.shape);
+        let p = reg.shape.vertices();
         for i in 0..p.len() {
             let (a, b) = (p[i], p[(i + 1) % p.len()]);
             let horizontal = (a[1].base_m - b[1].base_m).abs() <= tol
@@ -382,11 +362,6 @@ fn collar_fits(polys: &[Vec<[f64; 2]>], z: f64, r0: f64, r1: f64, tol: f64) -> b
         .any(|p| crate::geometry::point_in_polygon(p, mid, z))
 }
 
-fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
-    v.sort_by(f64::total_cmp);
-    v.dedup_by(|a, b| (*a - *b).abs() <= tol);
-}
-
 /// Vertices merged within `tol`.
 struct VertexTable {
     points: Vec<[f64; 2]>,
@@ -487,7 +462,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             }
             ends.extend(rs);
         }
-        dedup_sorted(&mut ends, tol);
+        super::structured::dedup_sorted(&mut ends, tol);
         let (mut zlo, _) = s.line(0, n_layers, g0);
         let (mut zhi, _) = s.line(n_layers, n_layers, g0);
         // A collar: one more layer of columns on the far side of each face, inside the body,
@@ -519,7 +494,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             .filter_map(|(k, q)| {
                 let t = ((q[0] - pa[0]) * (pb[0] - pa[0]) + (q[1] - pa[1]) * (pb[1] - pa[1]))
                     / (len * len);
-                (t > 0.0 && t < 1.0 && dist_point_segment(*q, pa, pb) <= tol).then_some((t, k))
+                (t > 0.0 && t < 1.0 && segment_distance(*q, pa, pb) <= tol).then_some((t, k))
             })
             .collect();
         on.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -820,51 +795,6 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
     Ok((mesh, layers))
 }
 
-/// The breakpoints (z at g0, dz/dg) of the 1-D morph z -> z + v(z) (g - g0): every region
-/// z-coordinate and the outer boundary, sorted; refuses edges that cross or coincide anywhere
-/// in the gap range (the map is then strictly increasing for every gap of the range).
-fn z_breakpoints(geom: &Geometry, g0: f64, tol: f64) -> Result<Vec<(f64, f64)>, MeshError> {
-    let ext = geom.outer.extent_m;
-    let mut zc: Vec<Coord> = geom
-        .regions
-        .iter()
-        .flat_map(|r| r.shape.z_coords())
-        .collect();
-    zc.push(Coord {
-        base_m: -ext,
-        gap_factor: 0.0,
-    });
-    zc.push(Coord {
-        base_m: ext,
-        gap_factor: 0.0,
-    });
-    zc.sort_by(|a, b| {
-        a.at(g0)
-            .total_cmp(&b.at(g0))
-            .then(a.gap_factor.total_cmp(&b.gap_factor))
-    });
-    zc.dedup_by(|a, b| {
-        (a.base_m - b.base_m).abs() <= tol && (a.gap_factor - b.gap_factor).abs() < 1e-12
-    });
-    for w in zc.windows(2) {
-        for g in [geom.gap.min_m, geom.gap.max_m, g0] {
-            if w[1].at(g) - w[0].at(g) <= tol {
-                return Err(MeshError::Invalid(format!(
-                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap \
-                     {:.3} um within the gap range; the gap morph needs region edges that keep \
-                     their order over the whole range",
-                    w[0].base_m * 1e3,
-                    w[0].gap_factor,
-                    w[1].base_m * 1e3,
-                    w[1].gap_factor,
-                    g * 1e6
-                )));
-            }
-        }
-    }
-    Ok(zc.iter().map(|c| (c.at(g0), c.gap_factor)).collect())
-}
-
 /// v(z): linear between breakpoints.
 fn v_of_z(bp: &[(f64, f64)], z: f64) -> f64 {
     let k = bp.partition_point(|b| b.0 <= z);
@@ -887,7 +817,10 @@ fn gap_velocity_field(
     g0: f64,
 ) -> Result<Vec<f64>, MeshError> {
     let tol = 1e-9 * geom.outer.extent_m;
-    let bp = z_breakpoints(geom, g0, tol)?;
+    let bp: Vec<(f64, f64)> = super::structured::z_breakpoints(geom, g0)?
+        .iter()
+        .map(|c| (c.at(g0), c.gap_factor))
+        .collect();
     let v: Vec<f64> = points.iter().map(|p| v_of_z(&bp, p[1])).collect();
     let deforms = |reg: &str, p: [f64; 2], got: f64, want: f64| MeshError::Unsupported {
         region: reg.to_string(),
@@ -900,7 +833,7 @@ fn gap_velocity_field(
         ),
     };
     for reg in &geom.regions {
-        let p = coord_polygon(&reg.shape);
+        let p = reg.shape.vertices();
         for i in 0..p.len() {
             let (a, b) = (p[i], p[(i + 1) % p.len()]);
             let (pa, pb) = ([a[0].at(g0), a[1].at(g0)], [b[0].at(g0), b[1].at(g0)]);
@@ -909,7 +842,7 @@ fn gap_velocity_field(
             }
             let len2 = (pb[0] - pa[0]).powi(2) + (pb[1] - pa[1]).powi(2);
             for (k, q) in points.iter().enumerate() {
-                if dist_point_segment(*q, pa, pb) > tol {
+                if segment_distance(*q, pa, pb) > tol {
                     continue;
                 }
                 let t = (((q[0] - pa[0]) * (pb[0] - pa[0]) + (q[1] - pa[1]) * (pb[1] - pa[1]))

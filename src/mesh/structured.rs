@@ -51,7 +51,8 @@ fn tol_of(geom: &Geometry) -> f64 {
     1e-9 * geom.outer.extent_m
 }
 
-fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
+/// Sorts and merges values closer than `tol`.
+pub(super) fn dedup_sorted(v: &mut Vec<f64>, tol: f64) {
     v.sort_by(f64::total_cmp);
     v.dedup_by(|a, b| (*a - *b).abs() <= tol);
 }
@@ -203,6 +204,49 @@ fn region_r_coords(geom: &Geometry) -> Vec<f64> {
     out
 }
 
+/// The z-coordinates of every region edge and of the outer boundary, deduplicated on (base,
+/// factor) and sorted at `g0`: the breakpoints of the 1-D gap morph that both meshers use.
+/// Refuses edges that cross or coincide anywhere in the gap range, so the morph
+/// z -> z + v(z) (g - g0) is strictly increasing for every gap of the range.
+pub(super) fn z_breakpoints(geom: &Geometry, g0: f64) -> Result<Vec<Coord>, MeshError> {
+    let tol = tol_of(geom);
+    let ext = geom.outer.extent_m;
+    let mut zc = region_z_coords(geom);
+    zc.push(Coord {
+        base_m: -ext,
+        gap_factor: 0.0,
+    });
+    zc.push(Coord {
+        base_m: ext,
+        gap_factor: 0.0,
+    });
+    zc.sort_by(|a, b| {
+        a.at(g0)
+            .total_cmp(&b.at(g0))
+            .then(a.gap_factor.total_cmp(&b.gap_factor))
+    });
+    zc.dedup_by(|a, b| {
+        (a.base_m - b.base_m).abs() <= tol && (a.gap_factor - b.gap_factor).abs() < 1e-12
+    });
+    for w in zc.windows(2) {
+        for g in [geom.gap.min_m, geom.gap.max_m, g0] {
+            if w[1].at(g) - w[0].at(g) <= tol {
+                return Err(MeshError::Invalid(format!(
+                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap {:.3} um \
+                     within the gap range; the gap morph needs region edges that keep their \
+                     order over the whole range",
+                    w[0].base_m * 1e3,
+                    w[0].gap_factor,
+                    w[1].base_m * 1e3,
+                    w[1].gap_factor,
+                    g * 1e6
+                )));
+            }
+        }
+    }
+    Ok(zc)
+}
+
 /// Builds the r and z grids at build gap `g0`.
 pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
     check_axis_aligned(geom, g0)?;
@@ -235,39 +279,7 @@ pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
     };
 
     // z direction: Coords, deduplicated on (base, factor), sorted at g0.
-    let mut zc = region_z_coords(geom);
-    zc.push(Coord {
-        base_m: -ext,
-        gap_factor: 0.0,
-    });
-    zc.push(Coord {
-        base_m: ext,
-        gap_factor: 0.0,
-    });
-    zc.sort_by(|a, b| {
-        a.at(g0)
-            .total_cmp(&b.at(g0))
-            .then(a.gap_factor.total_cmp(&b.gap_factor))
-    });
-    zc.dedup_by(|a, b| {
-        (a.base_m - b.base_m).abs() <= tol && (a.gap_factor - b.gap_factor).abs() < 1e-12
-    });
-    for w in zc.windows(2) {
-        for g in [geom.gap.min_m, geom.gap.max_m, g0] {
-            if w[1].at(g) - w[0].at(g) <= tol {
-                return Err(MeshError::Invalid(format!(
-                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap {:.3} um \
-                     within the gap range; the structured mesher needs region edges that keep \
-                     their order over the whole range",
-                    w[0].base_m * 1e3,
-                    w[0].gap_factor,
-                    w[1].base_m * 1e3,
-                    w[1].gap_factor,
-                    g * 1e6
-                )));
-            }
-        }
-    }
+    let zc = z_breakpoints(geom, g0)?;
     let is_gap =
         |a: &Coord, b: &Coord| (a.base_m - b.base_m).abs() <= tol && b.gap_factor > a.gap_factor;
     let layers = c.gap_layers;
