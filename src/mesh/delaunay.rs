@@ -143,19 +143,7 @@ impl SizeField {
             phi.push(p);
             (t, inv) = (tn, invn);
         }
-        let total = phi[phi.len() - 1];
-        let n = total.ceil().max(1.0) as usize;
-        let mut out = Vec::with_capacity(n - 1);
-        let mut k = 0;
-        for j in 1..n {
-            let target = total * j as f64 / n as f64;
-            while phi[k + 1] < target {
-                k += 1;
-            }
-            let s = (target - phi[k]) / (phi[k + 1] - phi[k]);
-            out.push(ts[k] + s * (ts[k + 1] - ts[k]));
-        }
-        Some(out)
+        Some(super::structured::equidistribute(&ts, &phi))
     }
 
     /// A rough upper estimate of the vertex count (a graded band of density ~1.15/h^2 around

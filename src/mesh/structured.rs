@@ -166,20 +166,27 @@ impl SizeFn<'_> {
     /// Nodes strictly inside (a, b), equidistributing int dx/h; None past `cap` cells.
     fn interior_nodes(&self, a: f64, b: f64, cap: f64) -> Option<Vec<f64>> {
         let (xs, phi) = self.phi(a, b, cap)?;
-        let total = phi[phi.len() - 1];
-        let n = total.ceil().max(1.0) as usize;
-        let mut out = Vec::with_capacity(n.saturating_sub(1));
-        let mut k = 0;
-        for j in 1..n {
-            let target = total * j as f64 / n as f64;
-            while phi[k + 1] < target {
-                k += 1;
-            }
-            let t = (target - phi[k]) / (phi[k + 1] - phi[k]);
-            out.push(xs[k] + t * (xs[k + 1] - xs[k]));
-        }
-        Some(out)
+        Some(equidistribute(&xs, &phi))
     }
+}
+
+/// Given samples (x, phi(x)) of a nondecreasing phi = int dx/h from phi = 0, the n - 1 interior
+/// points (n = ceil(phi_end), at least 1) that split phi into n equal parts, by linear
+/// interpolation between the samples.
+pub(super) fn equidistribute(xs: &[f64], phi: &[f64]) -> Vec<f64> {
+    let total = phi[phi.len() - 1];
+    let n = total.ceil().max(1.0) as usize;
+    let mut out = Vec::with_capacity(n.saturating_sub(1));
+    let mut k = 0;
+    for j in 1..n {
+        let target = total * j as f64 / n as f64;
+        while phi[k + 1] < target {
+            k += 1;
+        }
+        let t = (target - phi[k]) / (phi[k + 1] - phi[k]);
+        out.push(xs[k] + t * (xs[k + 1] - xs[k]));
+    }
+    out
 }
 
 fn region_z_coords(geom: &Geometry) -> Vec<Coord> {
