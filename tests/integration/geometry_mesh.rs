@@ -842,6 +842,23 @@ mod properties {
     use super::*;
     use proptest::prelude::*;
 
+    /// Gap, outer boundary and mesh sections of the random layouts.
+    const LAYOUT_HEADER: &str = "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
+                                 [outer]\nextent_mm = 40\n\
+                                 [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
+                                 gap_layers = 2\ngrowth = 1.4\n";
+
+    /// A moving plate 0.5 mm thick, a gap above the top of the grid, across its whole width.
+    fn plate_above(rs: &[f64], zs: &[f64]) -> String {
+        let top = zs[zs.len() - 1];
+        format!(
+            "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
+             rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
+            rs[rs.len() - 1],
+            top + 0.5
+        )
+    }
+
     /// A random layout of non-overlapping rectangles on a coarse random grid (mm), one of them
     /// a coil, optionally with a moving plate above everything.
     fn layout() -> impl Strategy<Value = String> {
@@ -855,12 +872,7 @@ mod properties {
                 let rs: Vec<f64> = rs.into_iter().map(|v| v as f64 * 0.25).collect();
                 let zs: Vec<f64> = zs.into_iter().map(|v| v as f64 * 0.25 - 5.0).collect();
                 let mut used = std::collections::BTreeSet::new();
-                let mut text = String::from(
-                    "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
-                     [outer]\nextent_mm = 40\n\
-                     [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
-                     gap_layers = 2\ngrowth = 1.4\n",
-                );
+                let mut text = String::from(LAYOUT_HEADER);
                 let mats = ["S15C", "copper", "aluminium"];
                 for (k, (i, j, m)) in cells.into_iter().enumerate() {
                     let (i, j) = (i % (rs.len() - 1), j % (zs.len() - 1));
@@ -880,13 +892,7 @@ mod properties {
                     }
                 }
                 if plate {
-                    let top = zs[zs.len() - 1];
-                    text += &format!(
-                        "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
-                         rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
-                        rs[rs.len() - 1],
-                        top + 0.5
-                    );
+                    text += &plate_above(&rs, &zs);
                 }
                 text
             })
@@ -925,12 +931,7 @@ mod properties {
                 let rs: Vec<f64> = rs.into_iter().map(|v| v as f64 * 0.25).collect();
                 let zs: Vec<f64> = zs.into_iter().map(|v| v as f64 * 0.25 - 5.0).collect();
                 let mut used = std::collections::BTreeSet::new();
-                let mut text = String::from(
-                    "[gap]\nnominal_um = 50\nmin_um = 10\nmax_um = 200\n\
-                     [outer]\nextent_mm = 40\n\
-                     [mesh]\nsize_mm = 0.5\nfine_size_mm = 0.1\nfar_size_mm = 8\n\
-                     gap_layers = 2\ngrowth = 1.4\n",
-                );
+                let mut text = String::from(LAYOUT_HEADER);
                 let mut coil = false;
                 for (k, (i, j, kind)) in cells.into_iter().enumerate() {
                     let (i, j) = (i % (rs.len() - 1), j % (zs.len() - 1));
@@ -977,13 +978,7 @@ mod properties {
                     }
                 }
                 if plate {
-                    let top = zs[zs.len() - 1];
-                    text += &format!(
-                        "[[region]]\nname = \"plate\"\nmaterial = \"S15C\"\n\
-                         rect = [0.0, {}, \"{top} + g\", \"{} + g\"]\n",
-                        rs[rs.len() - 1],
-                        top + 0.5
-                    );
+                    text += &plate_above(&rs, &zs);
                 }
                 text
             })
