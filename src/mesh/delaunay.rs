@@ -215,6 +215,30 @@ fn find_strips(geom: &Geometry, tol: f64) -> Vec<Strip> {
     out
 }
 
+/// Where the horizontal line at height `z` meets the region edges: (r, r) where it crosses an
+/// edge, (r_lo, r_hi) over an edge it runs along.
+fn edge_hits(polys: &[Vec<[f64; 2]>], z: f64, tol: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for p in polys {
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let (za, zb) = (a[1] - z, b[1] - z);
+            if za.abs() <= tol && zb.abs() <= tol {
+                out.push((a[0].min(b[0]), a[0].max(b[0])));
+            } else if !((za > tol && zb > tol) || (za < -tol && zb < -tol)) {
+                let t = if (zb - za).abs() > 0.0 {
+                    (-za / (zb - za)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let r = a[0] + t * (b[0] - a[0]);
+                out.push((r, r));
+            }
+        }
+    }
+    out
+}
+
 /// Region polygons at the build gap, which of them move rigidly, the outer extent and the
 /// geometric tolerance (m).
 #[derive(Clone, Copy)]
@@ -241,30 +265,11 @@ fn band_run(obs: &Obstacles, z: f64, r_start: f64, dir: f64, r_stop: f64) -> Vec
     } else {
         r_start - r_stop.max(0.0)
     };
-    let mut cross: Vec<f64> = Vec::new();
-    for p in polys {
-        for i in 0..p.len() {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            let (za, zb) = (a[1] - z, b[1] - z);
-            if za.abs() <= tol && zb.abs() <= tol {
-                // Collinear: the line runs along this edge; split it at the edge's ends.
-                cross.extend([(a[0] - r_start) * dir, (b[0] - r_start) * dir]);
-                continue;
-            }
-            if (za > tol && zb > tol) || (za < -tol && zb < -tol) {
-                continue;
-            }
-            let t = if (zb - za).abs() > 0.0 {
-                -za / (zb - za)
-            } else {
-                0.0
-            };
-            let d = (a[0] + t.clamp(0.0, 1.0) * (b[0] - a[0]) - r_start) * dir;
-            if d > tol {
-                cross.push(d);
-            }
-        }
-    }
+    // Split the run at every edge it crosses and at the ends of every edge it runs along.
+    let mut cross: Vec<f64> = edge_hits(polys, z, tol)
+        .into_iter()
+        .flat_map(|(lo, hi)| [(lo - r_start) * dir, (hi - r_start) * dir])
+        .collect();
     cross.push(end);
     cross.sort_by(f64::total_cmp);
     cross.dedup_by(|x, y| (*x - *y).abs() <= tol);
@@ -320,29 +325,12 @@ fn opens_a_sliver(polys: &[Vec<[f64; 2]>], p: [f64; 2], dir: f64, tol: f64) -> b
 /// True when the horizontal segment r in [r0, r1] at height z lies inside a region and
 /// crosses no region edge between its ends.
 fn collar_fits(polys: &[Vec<[f64; 2]>], z: f64, r0: f64, r1: f64, tol: f64) -> bool {
-    for p in polys {
-        for i in 0..p.len() {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            let (za, zb) = (a[1] - z, b[1] - z);
-            if (za > tol && zb > tol) || (za < -tol && zb < -tol) {
-                continue;
-            }
-            let t = if (zb - za).abs() > 0.0 {
-                (-za / (zb - za)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let r = a[0] + t * (b[0] - a[0]);
-            let (lo, hi) = if za.abs() <= tol && zb.abs() <= tol {
-                (a[0].min(b[0]), a[0].max(b[0]))
-            } else {
-                (r, r)
-            };
-            // Crossing at an end is fine (the collar ends on the body's side).
-            if hi > r0 + tol && lo < r1 - tol {
-                return false;
-            }
-        }
+    // Crossing at an end is fine (the collar ends on the body's side).
+    if edge_hits(polys, z, tol)
+        .into_iter()
+        .any(|(lo, hi)| hi > r0 + tol && lo < r1 - tol)
+    {
+        return false;
     }
     let mid = 0.5 * (r0 + r1);
     polys
@@ -409,7 +397,8 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
         .iter()
         .map(|r| rigid_factor(&r.shape).is_some())
         .collect();
-    let dev_bbox = polys
+    // The device's bounding box [r_min, r_max, z_min, z_max] at g0.
+    let bbox = polys
         .iter()
         .flatten()
         .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
@@ -436,8 +425,8 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
                 tol,
             };
             let run = |from: f64, dir: f64, stop: f64| band_run(&obs, z, from, dir, stop);
-            let left = run(s.r0, -1.0, dev_bbox[0] - c.size_m);
-            let right = run(s.r1, 1.0, dev_bbox[1] + c.size_m);
+            let left = run(s.r0, -1.0, bbox[0] - c.size_m);
+            let right = run(s.r1, 1.0, bbox[1] + c.size_m);
             let mut rs: Vec<f64> = left.iter().rev().copied().collect();
             rs.push(s.r0);
             rs.push(s.r1);
@@ -521,17 +510,6 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             h: h.min(c.fine_size_m),
         });
     }
-    let bbox = polys
-        .iter()
-        .flatten()
-        .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
-            [
-                b[0].min(v[0]),
-                b[1].max(v[0]),
-                b[2].min(v[1]),
-                b[3].max(v[1]),
-            ]
-        });
     let field = SizeField {
         segs: size_segs,
         slope,
