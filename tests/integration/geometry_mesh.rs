@@ -78,6 +78,20 @@ fn assert_region_areas(geom: &Geometry, m: &Mesh) {
     assert!((total - 2.0 * ext * ext).abs() <= 1e-9 * total);
 }
 
+/// Morphs `mm` to each gap and checks the mesh there: region areas exact, no inverted or
+/// degenerate element. Returns the quality at each gap.
+fn assert_morphs_exactly(g: &Geometry, mm: &mesh::MorphableMesh, gaps: &[f64]) -> Vec<MeshQuality> {
+    gaps.iter()
+        .map(|&gap| {
+            let m = mm.at_gap(gap).unwrap();
+            assert_region_areas(g, &m);
+            let q = MeshQuality::of(&m, mm.gap_layers);
+            assert!(q.min_area_m2 > 0.0, "inverted element at gap {gap}");
+            q
+        })
+        .collect()
+}
+
 #[test]
 fn bundled_geometries_load_and_mesh() {
     for name in ["reference.toml", "reference-linear.toml", "prototype.toml"] {
@@ -474,11 +488,7 @@ fn auto_method_meshes_rectangles_structured_and_slanted_polygons_delaunay() {
     assert_eq!(mm.method, MeshMethod::Delaunay);
     assert_conforming(&mm.base);
     assert_region_areas(&g, &mm.base);
-    for gap in [g.gap.min_m, g.gap.max_m] {
-        let m = mm.at_gap(gap).unwrap();
-        assert_region_areas(&g, &m);
-        assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
-    }
+    assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.max_m]);
 }
 
 fn delaunay(name: &str) -> Geometry {
@@ -649,11 +659,7 @@ fn fillet_rounds_a_corner_with_the_exact_polygon_area_and_meshes_with_delaunay()
         "min angle {}",
         q.min_angle_deg
     );
-    for gap in [g.gap.min_m, 1e-4, g.gap.max_m] {
-        let m = mm.at_gap(gap).unwrap();
-        assert_region_areas(&g, &m);
-        assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
-    }
+    assert_morphs_exactly(&g, &mm, &[g.gap.min_m, 1e-4, g.gap.max_m]);
     // A fillet on the moving plate moves with it: its lower corners are 0 and 1.
     let text = with_fillet(
         "rect = [1.0, 7.5, \"3.0 + g\", \"3.8 + g\"]",
@@ -661,9 +667,7 @@ fn fillet_rounds_a_corner_with_the_exact_polygon_area_and_meshes_with_delaunay()
     );
     let g = Geometry::from_str(&text, "fillet-plate.toml").unwrap();
     let mm = mesh::build(&g, Order::Linear, 1e-4).unwrap();
-    for gap in [g.gap.min_m, g.gap.max_m] {
-        assert_region_areas(&g, &mm.at_gap(gap).unwrap());
-    }
+    assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.max_m]);
 }
 
 #[test]
@@ -906,11 +910,7 @@ mod properties {
             let g = Geometry::from_str(&text, "random.toml").unwrap();
             let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
             assert_conforming(&mm.base);
-            for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
-                let m = mm.at_gap(gap).unwrap();
-                assert_region_areas(&g, &m);
-                let q = MeshQuality::of(&m, mm.gap_layers);
-                prop_assert!(q.min_area_m2 > 0.0);
+            for q in assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.nominal_m, g.gap.max_m]) {
                 prop_assert!(q.max_angle_deg <= 90.0 + 1e-9);
             }
         }
@@ -993,11 +993,7 @@ mod properties {
             match mesh::build(&g, Order::Linear, g.gap.nominal_m) {
                 Ok(mm) => {
                     assert_conforming(&mm.base);
-                    for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
-                        let m = mm.at_gap(gap).unwrap();
-                        assert_region_areas(&g, &m);
-                        prop_assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
-                    }
+                    assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.nominal_m, g.gap.max_m]);
                 }
                 // Refusals must be typed errors with a message, never a panic.
                 Err(e) => prop_assert!(!e.to_string().is_empty()),
@@ -1016,11 +1012,7 @@ mod properties {
             assert_conforming(&mm.base);
             let q = MeshQuality::of(&mm.base, mm.gap_layers);
             prop_assert!(q.min_angle_deg >= 25.0 - 1e-6, "min angle {}", q.min_angle_deg);
-            for gap in [g.gap.min_m, g.gap.nominal_m, g.gap.max_m] {
-                let m = mm.at_gap(gap).unwrap();
-                assert_region_areas(&g, &m);
-                prop_assert!(MeshQuality::of(&m, mm.gap_layers).min_area_m2 > 0.0);
-            }
+            assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.nominal_m, g.gap.max_m]);
         }
     }
 
