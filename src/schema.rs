@@ -373,6 +373,9 @@ pub struct MeshFile {
     pub max_nodes: Option<i64>,
     /// The mesher (default auto).
     pub method: Option<MeshMethod>,
+    /// Relative error of force and flux linkage the mesh is adapted to (the sizes above are
+    /// then the start mesh); absent: the sizes as given.
+    pub target_error: Option<f64>,
 }
 
 /// `[materials.NAME]`.

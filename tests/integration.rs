@@ -22,5 +22,7 @@ mod modules;
 mod schema;
 #[path = "integration/servo.rs"]
 mod servo;
+#[path = "integration/study.rs"]
+mod study;
 #[path = "integration/transient.rs"]
 mod transient;

@@ -62,6 +62,10 @@ pub struct StudyArgs {
     /// Seed of the Monte Carlo sampler.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Evaluate only shard I of N (I from 1): the points whose 0-based index k has
+    /// k mod N = I - 1; join the shards' --out directories with `stiffact merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
     /// Output directory (default: `out/study-<geometry file stem>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -333,7 +337,12 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     if let Some(n) = args.monte_carlo {
         check_monte_carlo(n)?;
     }
-    let (input, _bytes) = load_input(&args.geometry)?;
+    let shard = match &args.shard {
+        Some(s) => crate::design::shard::Shard::parse(s)?,
+        None => crate::design::shard::Shard::WHOLE,
+    };
+    let (input, bytes) = load_input(&args.geometry)?;
+    let sha = crate::design::provenance::sha256_hex(&bytes);
     let geom = &input.geometry;
     let file = geom.source.clone();
     let out = args
@@ -344,41 +353,42 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let mut failures = Vec::new();
     if !varies.is_empty() {
         let total: usize = varies.iter().map(|v| v.n).product();
-        let counter = super::progress::Counter::new(total, "study: point");
-        let points = crate::design::study::run_grid(&geom.raw, &file, &varies, |t| {
+        let mine = (0..total).filter(|&k| shard.takes(k)).count();
+        let counter = super::progress::Counter::new(mine, "study: point");
+        let points = crate::design::study::run_grid(&geom.raw, &file, &varies, shard, |t| {
             let r = crate::design::study::evaluate_table(t, &file);
             counter.inc();
             r
         })?;
         drop(counter);
-        crate::report::study_report::write_study(dir.path(), &varies, &points)?;
-        if args.json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&points).unwrap_or_default()
-            );
-        } else {
-            print!(
-                "{}",
-                crate::report::study_report::study_text(&varies, &points)
-            );
+        let header = crate::design::shard::StudyHeader {
+            input_sha256: sha.clone(),
+            total_points: total,
+            shard: shard.recorded(),
+        };
+        if let Some(e) = print_study(dir.path(), &header, &varies, &points, args.json)? {
+            failures.push(format!(
+                "every one of the {} study points failed, e.g. {e}",
+                points.len()
+            ));
+        }
+        if !args.json {
             println!(
                 "study: {} points written to {}",
                 points.len(),
                 out.display()
             );
         }
-        if let Some(e) = all_failed(points.iter().map(|p| p.outcome.as_ref().err())) {
-            failures.push(format!(
-                "every one of the {} study points failed, e.g. {e}",
-                points.len()
-            ));
-        }
     }
     if let Some(n) = args.monte_carlo {
-        if let Some(e) = monte_carlo(&input, n, args.seed, dir.path(), args.json)? {
+        let header = crate::design::shard::StudyHeader {
+            input_sha256: sha,
+            total_points: n,
+            shard: shard.recorded(),
+        };
+        if let Some((k, e)) = monte_carlo(&input, &header, args.seed, dir.path(), args.json)? {
             failures.push(format!(
-                "every one of the {n} Monte Carlo samples failed, e.g. {e}"
+                "every one of the {k} Monte Carlo samples failed, e.g. {e}"
             ));
         }
     }
@@ -391,6 +401,30 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         .into());
     }
     Ok(())
+}
+
+/// Writes a grid study's outputs into `out` and prints its table (or JSON); the first error
+/// when every point failed.
+pub fn print_study(
+    out: &std::path::Path,
+    header: &crate::design::shard::StudyHeader,
+    varies: &[crate::design::params::Vary],
+    points: &[crate::design::study::StudyPoint<crate::design::study::StudyRow>],
+    json: bool,
+) -> crate::error::Result<Option<String>> {
+    crate::report::study_report::write_study(out, header, varies, points)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(points).unwrap_or_default()
+        );
+    } else {
+        print!(
+            "{}",
+            crate::report::study_report::study_text(varies, points)
+        );
+    }
+    Ok(all_failed(points.iter().map(|p| p.outcome.as_ref().err())))
 }
 
 /// The first error when every outcome is an error (and there is at least one).
@@ -416,16 +450,37 @@ pub use crate::design::study::MAX_MONTE_CARLO;
 
 fn monte_carlo(
     input: &crate::design::input::DesignInput,
-    n: usize,
+    header: &crate::design::shard::StudyHeader,
     seed: u64,
     out: &std::path::Path,
     json: bool,
-) -> crate::error::Result<Option<String>> {
+) -> crate::error::Result<Option<(usize, String)>> {
+    let n = header.total_points;
     check_monte_carlo(n)?;
-    let mc = crate::design::study::monte_carlo(input, n, seed)?;
+    let shard = header.shard.unwrap_or(crate::design::shard::Shard::WHOLE);
+    let mc = crate::design::study::monte_carlo(input, n, seed, shard)?;
     let (paths, samples, dists) = (&mc.paths, &mc.samples, &mc.distributions);
+    Ok(
+        print_monte_carlo(out, header, seed, paths, samples, dists, json)?
+            .map(|e| (samples.len(), e)),
+    )
+}
+
+/// Writes a Monte Carlo study's outputs into `out` and prints its yield (or JSON); the first
+/// error when every sample failed.
+pub fn print_monte_carlo(
+    out: &std::path::Path,
+    header: &crate::design::shard::StudyHeader,
+    seed: u64,
+    paths: &[String],
+    samples: &[crate::design::study::StudyPoint<crate::design::study::StudyRow>],
+    dists: &[crate::design::tolerance::Distribution1],
+    json: bool,
+) -> crate::error::Result<Option<String>> {
     let yield_ = crate::design::study::MonteCarloYield::of(samples);
-    crate::report::study_report::write_monte_carlo(out, samples, paths, dists, &yield_)?;
+    crate::report::study_report::write_monte_carlo(
+        out, header, seed, samples, paths, dists, &yield_,
+    )?;
     let ok: Vec<&crate::design::study::StudyRow> = samples
         .iter()
         .filter_map(|p| p.outcome.as_ref().ok())

@@ -9,6 +9,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod design;
 pub mod mechanics;
+pub mod merge;
 pub mod mesh;
 pub mod progress;
 pub mod servo;
@@ -43,6 +44,8 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Parameter study over geometry-file values, or a Monte Carlo tolerance study.
     Study(design::StudyArgs),
+    /// Join the --out directories of `study --shard I/N` runs into the whole study's outputs.
+    Merge(merge::MergeArgs),
     /// Eddy-current transient under a current or voltage step, the plate moving or held.
     Transient(transient::TransientArgs),
     /// Run every validation case and print the table; non-zero exit on any failure.
@@ -63,6 +66,7 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::CheckForce(a) => design::run_check_force(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Study(a) => design::run_study(a),
+        Command::Merge(a) => merge::run(a),
         Command::Validate(a) => design::run_validate(a),
         Command::Transient(a) => transient::run(a),
         Command::Compare(a) => compare::run(a),

@@ -94,16 +94,21 @@ pub struct EvalOptions {
     pub full_servo: bool,
     /// The extra solve for the field picture; off in studies.
     pub field: bool,
+    /// Reuse the magnetic map of an earlier design with the same magnetic inputs
+    /// ([`super::map_cache`]); on in studies.
+    pub reuse_map: bool,
 }
 
 impl EvalOptions {
     pub const REPORT: EvalOptions = EvalOptions {
         full_servo: true,
         field: true,
+        reuse_map: false,
     };
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
+        reuse_map: true,
     };
 }
 
@@ -158,16 +163,51 @@ pub fn evaluate(
     // smallest gap it is solved at (the sweep's and the rest gap) and morphed to the others.
     progress("mesh");
     let build_gap = gaps.iter().copied().fold(rest_gap, f64::min);
-    let problem = crate::fem::Problem::new(geom, &fem_settings, build_gap)?;
-    let mesh_quality = problem.quality_at(rest_gap)?;
-    lap("mesh", &mut timings);
-
-    progress("magnetic sweep");
-    let magnetics = problem.sweep(&gaps, &currents)?;
-    lap("magnetic sweep", &mut timings);
+    let key = opts
+        .reuse_map
+        .then(|| super::map_cache::key(geom, &fem_settings, build_gap, rest_gap, &gaps, &currents));
+    let reused = key.as_deref().and_then(super::map_cache::get);
+    let (problem, stage) = match reused {
+        Some(stage) => {
+            lap("mesh (reused)", &mut timings);
+            lap("magnetic sweep (reused)", &mut timings);
+            (None, (*stage).clone())
+        }
+        None => {
+            let mut solve_gaps = gaps.clone();
+            solve_gaps.push(rest_gap);
+            let problem =
+                crate::fem::Problem::for_range(geom, &fem_settings, &solve_gaps, &currents)?;
+            let mesh_quality = problem.quality_at(rest_gap)?;
+            lap("mesh", &mut timings);
+            progress("magnetic sweep");
+            let magnetics = problem.sweep(&gaps, &currents)?;
+            lap("magnetic sweep", &mut timings);
+            let stage = super::map_cache::MagneticStage {
+                mesh_quality,
+                mesh_method: problem.morph.method,
+                magnetics,
+            };
+            if let Some(k) = key {
+                super::map_cache::put(k, stage.clone());
+            }
+            (Some(problem), stage)
+        }
+    };
+    let super::map_cache::MagneticStage {
+        mesh_quality,
+        mesh_method,
+        magnetics,
+    } = stage;
 
     let (operating_point, field, mesh, operating_point_contact, field_contact) = if opts.field {
         progress("field pictures");
+        let problem = problem.as_ref().ok_or_else(|| {
+            stage_err(
+                "field pictures",
+                "no FEM problem: the magnetic map was reused",
+            )
+        })?;
         let contact_gap = rest_gap - mech_input.contact.clearance_m;
         let solve_at =
             |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
@@ -236,7 +276,7 @@ pub fn evaluate(
         config,
         fem_settings,
         mesh_quality,
-        mesh_method: problem.morph.method,
+        mesh_method,
         magnetics,
         operating_point,
         field,

@@ -15,7 +15,7 @@ use super::DesignError;
 use toml::{Table, Value};
 
 /// One `--vary PARAM=FROM:TO:N` request: N values from FROM to TO inclusive, linearly spaced.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vary {
     pub path: String,
     pub from: f64,

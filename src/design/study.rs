@@ -13,6 +13,9 @@ use toml::Table;
 #[derive(Debug, Clone, Serialize)]
 #[serde(bound(serialize = "S: Serialize"))]
 pub struct StudyPoint<S> {
+    /// The point's index in the whole study (grid order, or the Monte Carlo sample number),
+    /// from 0; a shard (`--shard`) holds every N-th.
+    pub index: usize,
     /// Values of the varied parameters, in the order of the `--vary` flags (file units).
     pub values: Vec<f64>,
     /// The evaluation's summary, or why it failed. In JSON: `"status": "evaluated"` with
@@ -80,12 +83,13 @@ pub fn outcome_json<S: Serialize, Ser: serde::Serializer>(
     m.end()
 }
 
-/// Evaluates `eval` at every point of the grid over `varies`; results in grid order whatever
-/// the thread count.
+/// Evaluates `eval` at every point of the grid over `varies` that `shard` takes; results in
+/// grid order whatever the thread count.
 pub fn run_grid<S, F>(
     raw: &Table,
     file: &str,
     varies: &[params::Vary],
+    shard: super::shard::Shard,
     eval: F,
 ) -> Result<Vec<StudyPoint<S>>, DesignError>
 where
@@ -96,19 +100,22 @@ where
         params::get(raw, &v.path, file)?;
     }
     let grid = params::grid(varies)?;
-    let tables: Vec<(Vec<f64>, Table)> = grid
+    let tables: Vec<(usize, Vec<f64>, Table)> = grid
         .into_iter()
-        .map(|values| {
+        .enumerate()
+        .filter(|(k, _)| shard.takes(*k))
+        .map(|(k, values)| {
             let mut t = raw.clone();
             for (v, x) in varies.iter().zip(&values) {
                 params::set(&mut t, &v.path, *x, file)?;
             }
-            Ok((values, t))
+            Ok((k, values, t))
         })
         .collect::<Result<_, DesignError>>()?;
     Ok(tables
         .into_par_iter()
-        .map(|(values, t)| StudyPoint {
+        .map(|(index, values, t)| StudyPoint {
+            index,
             values,
             outcome: eval(t).map_err(|e| PointFailure::of(&e)),
         })
@@ -130,12 +137,14 @@ pub struct MonteCarlo {
     pub distributions: Vec<super::tolerance::Distribution1>,
 }
 
-/// Draws `n` samples of the `[tolerances]` of `input` (seeded) and evaluates each through the
-/// whole loop (study settings), in parallel.
+/// Draws `n` samples of the `[tolerances]` of `input` (seeded; sample k from the seed and k
+/// alone) and evaluates those `shard` takes through the whole loop (study settings), in
+/// parallel.
 pub fn monte_carlo(
     input: &super::input::DesignInput,
     n: usize,
     seed: u64,
+    shard: super::shard::Shard,
 ) -> Result<MonteCarlo, crate::Error> {
     use super::tolerance;
     if !(2..=MAX_MONTE_CARLO).contains(&n) {
@@ -158,8 +167,13 @@ pub fn monte_carlo(
     let paths: Vec<String> = tols.iter().map(|t| t.path().to_string()).collect();
     let tables = tolerance::samples(&geom.raw, tols, n, seed, &file)?;
     let samples: Vec<StudyPoint<StudyRow>> = tables
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.takes(*k))
+        .collect::<Vec<_>>()
         .into_par_iter()
-        .map(|t| StudyPoint {
+        .map(|(index, t)| StudyPoint {
+            index,
             values: paths
                 .iter()
                 .map(|p| params::get(&t, p, &file).unwrap_or(f64::NAN))
@@ -167,6 +181,20 @@ pub fn monte_carlo(
             outcome: evaluate_table(t, &file).map_err(|e| PointFailure::of(&e)),
         })
         .collect();
+    let distributions = distributions(&samples)?;
+    Ok(MonteCarlo {
+        paths,
+        samples,
+        distributions,
+    })
+}
+
+/// Contact force, f1 and (when at least two samples reach contact) operating time over the
+/// evaluated samples, in sample order.
+pub fn distributions(
+    samples: &[StudyPoint<StudyRow>],
+) -> Result<Vec<super::tolerance::Distribution1>, DesignError> {
+    use super::tolerance;
     let ok: Vec<&StudyRow> = samples
         .iter()
         .filter_map(|p| p.outcome.as_ref().ok())
@@ -186,11 +214,7 @@ pub fn monte_carlo(
             distributions.push(tolerance::summarize("operating_time_s", &t)?);
         }
     }
-    Ok(MonteCarlo {
-        paths,
-        samples,
-        distributions,
-    })
+    Ok(distributions)
 }
 
 #[cfg(test)]
@@ -204,14 +228,20 @@ mod tests {
             params::Vary::parse("a.x=0:1:3").unwrap(),
             params::Vary::parse("a.y=5:6:2").unwrap(),
         ];
-        let pts = run_grid(&raw, "f", &varies, |t| {
-            let x = params::get(&t, "a.x", "f")?;
-            let y = params::get(&t, "a.y", "f")?;
-            if x > 0.9 && y > 5.5 {
-                return Err(crate::Error::Validation("corner".into()));
-            }
-            Ok(x * 10.0 + y)
-        })
+        let pts = run_grid(
+            &raw,
+            "f",
+            &varies,
+            crate::design::shard::Shard::WHOLE,
+            |t| {
+                let x = params::get(&t, "a.x", "f")?;
+                let y = params::get(&t, "a.y", "f")?;
+                if x > 0.9 && y > 5.5 {
+                    return Err(crate::Error::Validation("corner".into()));
+                }
+                Ok(x * 10.0 + y)
+            },
+        )
         .unwrap();
         assert_eq!(pts.len(), 6);
         assert_eq!(pts[0].values, vec![0.0, 5.0]);
@@ -225,12 +255,13 @@ mod tests {
     fn a_study_of_a_missing_parameter_is_refused() {
         let raw: Table = "[a]\nx = 1.0\n".parse().unwrap();
         let varies = [params::Vary::parse("a.z=0:1:3").unwrap()];
-        assert!(run_grid(&raw, "f", &varies, |_| Ok(0.0)).is_err());
+        let whole = crate::design::shard::Shard::WHOLE;
+        assert!(run_grid(&raw, "f", &varies, whole, |_| Ok(0.0)).is_err());
     }
 }
 
 /// The numbers a study keeps of each evaluated design.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct StudyRow {
     pub f1_hz: f64,
     pub contact_force_n: f64,
@@ -391,6 +422,7 @@ mod yield_tests {
     #[test]
     fn infeasible_samples_count_as_failures_with_their_reason() {
         let pt = |outcome| StudyPoint {
+            index: 0,
             values: vec![],
             outcome,
         };

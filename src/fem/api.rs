@@ -178,7 +178,7 @@ pub fn solve(
     current_a: f64,
 ) -> Result<Solved, FemError> {
     check_current(current_a)?;
-    Problem::new(geom, settings, gap_m)?.solve(gap_m, current_a)
+    Problem::for_range(geom, settings, &[gap_m], &[current_a])?.solve(gap_m, current_a)
 }
 
 /// A gap x current sweep.
@@ -191,6 +191,9 @@ pub struct SweepResult {
     /// Row-major `points[ig * currents.len() + ic]`.
     pub points: Vec<SolveReport>,
     pub nodes: usize,
+    /// Mesh adaptation to `mesh.target_error` per refinement: (nodes, worst estimated
+    /// |force| and |flux linkage| relative error); empty when the file's sizes were used.
+    pub adaptation: AdaptHistory,
     pub order: Order,
     /// Wall time of the sweep, s.
     pub elapsed_s: f64,
@@ -253,7 +256,7 @@ pub fn sweep(
     for &i in &sorted_unique(currents_a, "currents")? {
         check_current(i)?;
     }
-    Problem::new(geom, settings, gaps[0])?.sweep(&gaps, currents_a)
+    Problem::for_range(geom, settings, &gaps, currents_a)?.sweep(&gaps, currents_a)
 }
 
 /// One magnetic problem: the morphable mesh (one topology for every gap of the geometry's
@@ -264,6 +267,8 @@ pub struct Problem {
     pub morph: MorphableMesh,
     pub engine: Engine,
     pub settings: FemSettings,
+    /// Per refinement of the mesh adaptation that built it (empty: the file's sizes).
+    pub adaptation: AdaptHistory,
 }
 
 impl Problem {
@@ -280,6 +285,7 @@ impl Problem {
             morph,
             engine,
             settings: settings.clone(),
+            adaptation: Vec::new(),
         })
     }
 
@@ -310,8 +316,14 @@ impl Problem {
         for step in 0..=max_steps {
             let mut marked = vec![false; p.morph.base.triangles.len()];
             let (mut worst_f, mut worst_l) = (0.0f64, 0.0f64);
-            for &g in &gaps {
-                let s = p.solve(g, current_a)?.solution;
+            // The gaps in parallel; marking is a union and the worst a maximum, so the mesh
+            // does not depend on the thread count.
+            let solved: Vec<Result<Solution, FemError>> = gaps
+                .par_iter()
+                .map(|&g| Ok(p.solve(g, current_a)?.solution))
+                .collect();
+            for s in solved {
+                let s = s?;
                 let e = &s.report.estimated_error;
                 worst_f = worst_f.max(e.force_rel.abs());
                 worst_l = worst_l.max(e.flux_linkage_rel.abs());
@@ -321,15 +333,54 @@ impl Problem {
             if (worst_f <= target && worst_l <= target) || step == max_steps {
                 break;
             }
+            let max_nodes = geom.mesh.max_nodes;
+            if p.nodes() > max_nodes / 2 {
+                return Err(FemError::Invalid(format!(
+                    "mesh.target_error = {target:e}: the adapted mesh reached {} nodes at \
+                     refinement {step} (estimated force error {worst_f:.2e}, flux linkage \
+                     {worst_l:.2e}); one more refinement could pass mesh.max_nodes = {max_nodes}",
+                    p.nodes()
+                )));
+            }
             let morph = p.morph.refined(&marked);
             let engine = engine_for(geom, &morph, settings)?;
             p = Problem {
                 morph,
                 engine,
                 settings: settings.clone(),
+                adaptation: Vec::new(),
             };
         }
+        p.adaptation = history.clone();
         Ok((p, history))
+    }
+
+    /// The problem for solves at `gaps_m` x `currents_a`: with `mesh.target_error` set, the
+    /// mesh adapted to it ([`Problem::adapted`], from the file's sizes as the start mesh, at
+    /// the smallest, middle and largest gap of the range and the median |current|, at most
+    /// [`MAX_ADAPT_STEPS`] refinements); otherwise the file's sizes built at the smallest gap.
+    /// The adaptation history is in [`Problem::adaptation`] (empty without `target_error`).
+    pub fn for_range(
+        geom: &Geometry,
+        settings: &FemSettings,
+        gaps_m: &[f64],
+        currents_a: &[f64],
+    ) -> Result<Problem, FemError> {
+        let gaps = sorted_unique(gaps_m, "gaps")?;
+        let Some(target) = geom.mesh.target_error else {
+            return Problem::new(geom, settings, gaps[0]);
+        };
+        let mut mags: Vec<f64> = currents_a
+            .iter()
+            .map(|i| i.abs())
+            .filter(|i| *i > 0.0)
+            .collect();
+        mags.sort_by(f64::total_cmp);
+        let Some(&current) = mags.get(mags.len() / 2) else {
+            return Problem::new(geom, settings, gaps[0]);
+        };
+        let picks = [gaps[0], gaps[gaps.len() / 2], gaps[gaps.len() - 1]];
+        Ok(Problem::adapted(geom, settings, &picks, current, target, MAX_ADAPT_STEPS)?.0)
     }
 
     /// Mesh nodes (P2: vertices and midpoints).
@@ -412,11 +463,16 @@ impl Problem {
             currents_a: currents,
             points,
             nodes: self.nodes(),
+            adaptation: self.adaptation.clone(),
             order: self.settings.order,
             elapsed_s: t0.elapsed().as_secs_f64(),
         })
     }
 }
+
+/// Most refinements of [`Problem::for_range`] (each adds about 30 % of the cells' error share:
+/// Doerfler theta = 0.3).
+pub const MAX_ADAPT_STEPS: usize = 12;
 
 /// Per refinement step of [`Problem::adapted`]: (nodes, worst estimated |force| and |flux
 /// linkage| relative error).

@@ -189,7 +189,23 @@ pub(super) fn read_mesh(ctx: &Ctx, doc: &DesignFile) -> Result<MeshControls, Geo
         ));
     }
     let method = m.method.unwrap_or(MeshMethod::Auto);
+    let target_error = match m.target_error {
+        None => None,
+        Some(t) => {
+            let (lo, hi) = MeshControls::TARGET_ERROR_RANGE;
+            Some(ctx.within(
+                "mesh.target_error",
+                t,
+                lo,
+                hi,
+                "(relative)",
+                "the error estimate cannot resolve less than 1e-4, and more than 10 % is not a \
+                 result",
+            )?)
+        }
+    };
     let c = MeshControls {
+        target_error,
         method,
         size_m: size,
         gap_layers: m.gap_layers as usize,

@@ -120,6 +120,10 @@ pub struct MeshControls {
     pub max_nodes: usize,
     /// Which mesher builds the mesh.
     pub method: MeshMethod,
+    /// `mesh.target_error`: the relative error of force and flux linkage (estimated,
+    /// `fem::estimate`) the mesh is adapted to, the sizes above being the start mesh
+    /// (`fem::Problem::for_range`); `None`: the sizes as given.
+    pub target_error: Option<f64>,
 }
 
 /// A factor on every element size of a mesh (< 1 refines, > 1 coarsens), validated once:
@@ -198,6 +202,10 @@ impl std::fmt::Display for MeshScale {
 impl MeshControls {
     /// Default node budget.
     pub const DEFAULT_MAX_NODES: usize = 2_000_000;
+    /// Accepted range of `mesh.target_error`: below 1e-4 the estimate itself (effectivity
+    /// 0.8-4.5, validation/fem.md section 7) cannot tell the error apart; above 0.1 the mesh
+    /// is not worth the name.
+    pub const TARGET_ERROR_RANGE: (f64, f64) = (1e-4, 0.1);
 
     /// The whole size field multiplied by `factor` (< 1 refines), for convergence studies
     /// (`factor` = 2, 1, 0.5, 0.25): every size is scaled, the grading slope `growth - 1` too
@@ -213,6 +221,7 @@ impl MeshControls {
             far_size_m: self.far_size_m * factor,
             max_nodes: self.max_nodes,
             method: self.method,
+            target_error: self.target_error,
         }
     }
 }

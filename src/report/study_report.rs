@@ -7,6 +7,7 @@ use super::plot::{LinePlot, Series};
 use super::section::{write_files, SectionOutput};
 use super::ReportError;
 use crate::design::params::Vary;
+use crate::design::shard::StudyHeader;
 use crate::design::study::{PointFailure, StudyPoint, StudyRow};
 use crate::design::tolerance::Distribution1;
 use std::path::Path;
@@ -195,6 +196,7 @@ pub fn pareto_plot(points: &[StudyPoint<StudyRow>]) -> LinePlot {
 /// Writes study.csv, study.json, the Pareto plot (PNG, SVG) and README.txt into `dir`.
 pub fn write_study(
     dir: &Path,
+    header: &StudyHeader,
     varies: &[Vary],
     points: &[StudyPoint<StudyRow>],
 ) -> Result<(), ReportError> {
@@ -202,13 +204,16 @@ pub fn write_study(
     out.table("study.csv", &study_table(varies, points))?;
     #[derive(serde::Serialize)]
     struct Doc<'a> {
+        #[serde(flatten)]
+        header: &'a StudyHeader,
         vary: &'a [Vary],
         points: &'a [StudyPoint<StudyRow>],
     }
     out.json(
         "study.json",
-        "the study: varied parameters and every point (status, row or error)",
+        "the study: input file hash, size, shard (if one), varied parameters and every point (index, status, row or error)",
         &Doc {
+            header,
             vary: varies,
             points,
         },
@@ -268,6 +273,8 @@ pub fn study_text(varies: &[Vary], points: &[StudyPoint<StudyRow>]) -> String {
 /// and README.txt into `dir`.
 pub fn write_monte_carlo(
     dir: &Path,
+    header: &StudyHeader,
+    seed: u64,
     samples: &[StudyPoint<StudyRow>],
     paths: &[String],
     dists: &[Distribution1],
@@ -288,8 +295,17 @@ pub fn write_monte_carlo(
     out.table("monte_carlo.csv", &t)?;
     out.json(
         "monte_carlo.json",
-        "yield over all samples (infeasible ones count as failures, with reasons) and distributions of the evaluated samples (mean, std, 5/50/95 % quantiles)",
-        &serde_json::json!({ "yield": yield_, "distributions": dists }),
+        "input file hash, size, shard (if one), seed, toleranced paths; yield over all samples (infeasible ones count as failures, with reasons), distributions of the evaluated samples (mean, std, 5/50/95 % quantiles), and every sample (index, values, status, row or error)",
+        &serde_json::json!({
+            "input_sha256": header.input_sha256,
+            "total_points": header.total_points,
+            "shard": header.shard,
+            "seed": seed,
+            "paths": paths,
+            "yield": yield_,
+            "distributions": dists,
+            "samples": samples,
+        }),
     )?;
     write_files(dir, "stiffact Monte Carlo tolerance study", &out.files)?;
     Ok(())

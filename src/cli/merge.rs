@@ -1,0 +1,141 @@
+//! `stiffact merge DIR... --out DIR`: joins the `--out` directories of `stiffact study
+//! --shard I/N` runs into the outputs of the whole study (`study.json`, `study.csv`, the
+//! Pareto plot; `monte_carlo.json`, `monte_carlo.csv`), the same bytes as one run's
+//! (`design::shard`).
+
+use crate::design::shard::{self, ShardRecord, StudyHeader};
+use crate::report::outdir::OutDir;
+use std::path::PathBuf;
+
+/// Arguments of `stiffact merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shards' output directories (each written by `stiffact study ... --shard I/N`).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output directory of the merged study.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write into an existing --out that holds other files: stiffact replaces only the files
+    /// its manifest (.stiffact-manifest) lists and never deletes the others.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the merged table as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `stiffact merge`.
+pub fn run(args: MergeArgs) -> crate::error::Result<()> {
+    if args.dirs.len() > shard::MAX_SHARDS {
+        return Err(crate::Error::Argument {
+            arg: "merge".into(),
+            problem: format!(
+                "{} directories; at most {}",
+                args.dirs.len(),
+                shard::MAX_SHARDS
+            ),
+        });
+    }
+    let has = |f: &str| args.dirs.iter().filter(|d| d.join(f).is_file()).count();
+    let (grid, mc) = (has("study.json"), has("monte_carlo.json"));
+    let n = args.dirs.len();
+    if (grid != 0 && grid != n) || (mc != 0 && mc != n) || grid + mc == 0 {
+        return Err(crate::Error::Argument {
+            arg: "merge".into(),
+            problem: format!(
+                "of the {n} directories, {grid} hold study.json and {mc} monte_carlo.json: \
+                 give the --out directories of every shard of one study"
+            ),
+        });
+    }
+    let dir = OutDir::open(&args.out, args.force)?;
+    let mut failures = Vec::new();
+    if grid == n {
+        let records = read_all(&args.dirs, "study.json", "points", &[])?;
+        let rest = records[0].rest.clone();
+        let header = whole(&records[0].header);
+        let varies: Vec<crate::design::params::Vary> = serde_json::from_value(rest["vary"].clone())
+            .map_err(|e| crate::Error::Argument {
+                arg: "merge".into(),
+                problem: format!("{}: study.json: vary: {e}", records[0].dir),
+            })?;
+        let points = shard::merge(records)?;
+        if let Some(e) =
+            super::design::print_study(dir.path(), &header, &varies, &points, args.json)?
+        {
+            failures.push(format!(
+                "every one of the {} study points failed, e.g. {e}",
+                points.len()
+            ));
+        }
+        if !args.json {
+            println!(
+                "merge: {} study points from {n} shards written to {}",
+                points.len(),
+                args.out.display()
+            );
+        }
+    }
+    if mc == n {
+        let records = read_all(
+            &args.dirs,
+            "monte_carlo.json",
+            "samples",
+            &["yield", "distributions"],
+        )?;
+        let rest = records[0].rest.clone();
+        let header = whole(&records[0].header);
+        let bad = |what: &str| crate::Error::Argument {
+            arg: "merge".into(),
+            problem: format!("{}: monte_carlo.json: no valid \"{what}\"", records[0].dir),
+        };
+        let seed = rest["seed"].as_u64().ok_or_else(|| bad("seed"))?;
+        let paths: Vec<String> =
+            serde_json::from_value(rest["paths"].clone()).map_err(|_| bad("paths"))?;
+        let samples = shard::merge(records)?;
+        let dists = crate::design::study::distributions(&samples)?;
+        if let Some(e) = super::design::print_monte_carlo(
+            dir.path(),
+            &header,
+            seed,
+            &paths,
+            &samples,
+            &dists,
+            args.json,
+        )? {
+            failures.push(format!(
+                "every one of the {} Monte Carlo samples failed, e.g. {e}",
+                samples.len()
+            ));
+        }
+    }
+    dir.commit()?;
+    if !failures.is_empty() {
+        return Err(crate::design::DesignError::Stage {
+            stage: "study".into(),
+            problem: failures.join("; "),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+fn read_all(
+    dirs: &[PathBuf],
+    file: &str,
+    points_key: &str,
+    derived: &[&str],
+) -> Result<Vec<ShardRecord>, shard::MergeError> {
+    dirs.iter()
+        .map(|d| ShardRecord::read(d, file, points_key, derived))
+        .collect()
+}
+
+/// The header of the whole study the shards belong to.
+fn whole(h: &StudyHeader) -> StudyHeader {
+    StudyHeader {
+        shard: None,
+        ..h.clone()
+    }
+}
