@@ -154,7 +154,11 @@ pub fn engine_for(
 ) -> Result<Engine, FemError> {
     let model = model_of(geom, &morph.base)?;
     let outer = outer_condition(geom, &morph.base, settings.outer)?;
-    Engine::new(&morph.base, model, outer, settings.newton)
+    let newton = match geom.mesh.target_error {
+        Some(t) => settings.newton.for_target(t),
+        None => settings.newton,
+    };
+    Engine::new(&morph.base, model, outer, newton)
 }
 
 /// Largest |current| of a solve, A.
@@ -290,12 +294,8 @@ impl Problem {
     }
 
     /// Adapts the mesh to `target` (relative error of force and flux linkage, as estimated by
-    /// [`super::estimate`]) for every gap of `gaps_m` at current `current_a`: solve at each gap
-    /// on the one morphable mesh, mark the cells carrying the largest share of the estimated
-    /// error at any of them (Doerfler marking, theta = 0.3, union over the gaps), refine
-    /// conformingly, repeat (at most `max_steps` refinements). The mesh keeps one topology for
-    /// the whole gap range: refine where any gap needs it, then morph. Returns the problem and,
-    /// per step, (nodes, worst estimated |force| and |flux linkage| relative error).
+    /// [`super::estimate`]) for every gap of `gaps_m` at current `current_a`: see
+    /// [`Problem::adapted_over`].
     pub fn adapted(
         geom: &Geometry,
         settings: &FemSettings,
@@ -304,30 +304,59 @@ impl Problem {
         target: f64,
         max_steps: usize,
     ) -> Result<(Problem, AdaptHistory), FemError> {
-        check_current(current_a)?;
+        Problem::adapted_over(geom, settings, gaps_m, &[current_a], target, max_steps)
+    }
+
+    /// Adapts the mesh to `target` (relative error of force and flux linkage, as estimated by
+    /// [`super::estimate`]) for every pair of `gaps_m` x `currents_a`: solve each pair on the
+    /// one morphable mesh (in parallel), mark the cells carrying the largest share of the
+    /// estimated error at any of them (Doerfler marking, theta = 0.3, union over the pairs),
+    /// refine conformingly, repeat (at most `max_steps` refinements). The mesh keeps one
+    /// topology for the whole gap range: refine where any gap needs it, then morph. Returns the
+    /// problem and, per step, (nodes, worst estimated |force| and |flux linkage| relative error).
+    pub fn adapted_over(
+        geom: &Geometry,
+        settings: &FemSettings,
+        gaps_m: &[f64],
+        currents_a: &[f64],
+        target: f64,
+        max_steps: usize,
+    ) -> Result<(Problem, AdaptHistory), FemError> {
+        for &c in currents_a {
+            check_current(c)?;
+        }
         if !(target.is_finite() && target > 0.0 && target < 1.0) {
             return Err(FemError::Invalid(format!(
                 "target error {target} must be in (0, 1)"
             )));
         }
         let gaps = sorted_unique(gaps_m, "gaps")?;
+        let currents = sorted_unique(currents_a, "currents")?;
         let mut p = Problem::new(geom, settings, gaps[0])?;
         let mut history = Vec::new();
         for step in 0..=max_steps {
             let mut marked = vec![false; p.morph.base.triangles.len()];
             let (mut worst_f, mut worst_l) = (0.0f64, 0.0f64);
-            // The gaps in parallel; marking is a union and the worst a maximum, so the mesh
-            // does not depend on the thread count.
-            let solved: Vec<Result<Solution, FemError>> = gaps
+            // The gaps in parallel, each gap's currents continued as in the sweep; marking is
+            // a union and the worst a maximum, so the mesh does not depend on the thread count.
+            type Seen = (super::estimate::Estimate, Vec<f64>);
+            let solved: Vec<Result<Vec<Seen>, FemError>> = gaps
                 .par_iter()
-                .map(|&g| Ok(p.solve(g, current_a)?.solution))
+                .map(|&g| {
+                    p.solve_continued(g, &currents, |s| {
+                        (s.report.estimated_error.clone(), s.cell_indicator.clone())
+                    })
+                })
                 .collect();
-            for s in solved {
-                let s = s?;
-                let e = &s.report.estimated_error;
+            for (e, indicator) in solved
+                .into_iter()
+                .collect::<Result<Vec<_>, _>>()?
+                .iter()
+                .flatten()
+            {
                 worst_f = worst_f.max(e.force_rel.abs());
                 worst_l = worst_l.max(e.flux_linkage_rel.abs());
-                doerfler_mark(&s.cell_indicator, 0.3, &mut marked);
+                doerfler_mark(indicator, DOERFLER_THETA, &mut marked);
             }
             history.push((p.nodes(), worst_f, worst_l));
             if (worst_f <= target && worst_l <= target) || step == max_steps {
@@ -356,8 +385,9 @@ impl Problem {
     }
 
     /// The problem for solves at `gaps_m` x `currents_a`: with `mesh.target_error` set, the
-    /// mesh adapted to it ([`Problem::adapted`], from the file's sizes as the start mesh, at
-    /// the smallest, middle and largest gap of the range and the median |current|, at most
+    /// mesh adapted to it ([`Problem::adapted_over`], from the file's sizes as the start mesh,
+    /// at the smallest, middle and largest gap of the range and the smallest, median and
+    /// largest non-zero |current|, at most
     /// [`MAX_ADAPT_STEPS`] refinements); otherwise the file's sizes built at the smallest gap.
     /// The adaptation history is in [`Problem::adaptation`] (empty without `target_error`).
     pub fn for_range(
@@ -380,7 +410,8 @@ impl Problem {
             return Problem::new(geom, settings, gaps[0]);
         };
         let picks = [gaps[0], gaps[gaps.len() / 2], gaps[gaps.len() - 1]];
-        Ok(Problem::adapted(geom, settings, &picks, current, target, MAX_ADAPT_STEPS)?.0)
+        let at = [mags[0], current, mags[mags.len() - 1]];
+        Ok(Problem::adapted_over(geom, settings, &picks, &at, target, MAX_ADAPT_STEPS)?.0)
     }
 
     /// Mesh nodes (P2: vertices and midpoints).
@@ -403,6 +434,43 @@ impl Problem {
         Ok(Solved { mesh, solution })
     }
 
+    /// Solves at gap `gap_m` for every current of `currents` (each finite, in any order), in
+    /// increasing |I|, each continued from the previous solution (tangent predictor); results
+    /// in the order of `currents`, each reduced by `keep` as soon as it is computed (so a long
+    /// sweep holds one field at a time, not one per current).
+    pub fn solve_continued<T>(
+        &self,
+        gap_m: f64,
+        currents: &[f64],
+        mut keep: impl FnMut(&Solution) -> T,
+    ) -> Result<Vec<T>, FemError> {
+        let eng = &self.engine;
+        let mesh = self.morph.at_gap(gap_m)?;
+        let prep = eng.prepare(&mesh)?;
+        let mut ls = eng.linear_solver();
+        let mut order: Vec<usize> = (0..currents.len()).collect();
+        order.sort_by(|&a, &b| currents[a].abs().total_cmp(&currents[b].abs()));
+        let mut out: Vec<Option<T>> = (0..currents.len()).map(|_| None).collect();
+        // Continuation: (|I|, A, dA/dI) of the previous point, for +|I| (A_phi is odd in I,
+        // dA/dI even); the start is the first-order (tangent) predictor.
+        let mut warm: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+        for &ic in &order {
+            let i = currents[ic];
+            let sign = if i < 0.0 { -1.0 } else { 1.0 };
+            let start: Option<Vec<f64>> = warm.as_ref().filter(|_| i != 0.0).map(|(ip, a, d)| {
+                a.iter()
+                    .zip(d)
+                    .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
+                    .collect()
+            });
+            let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
+            out[ic] = Some(keep(&s));
+            let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
+            warm = Some((i.abs(), a_pos, s.da_di));
+        }
+        Ok(out.into_iter().flatten().collect())
+    }
+
     /// Sweeps `gaps_m` x `currents_a` on this topology: gaps in parallel (rayon), each gap's
     /// currents in increasing |I| continued from the previous solution. The result does not
     /// depend on the number of threads. A progress bar is drawn only when stderr is a terminal.
@@ -416,39 +484,16 @@ impl Problem {
         for &g in &gaps {
             self.morph.check_gap(g)?;
         }
-        let (morph, eng) = (&self.morph, &self.engine);
-        let mut order: Vec<usize> = (0..currents.len()).collect();
-        order.sort_by(|&a, &b| currents[a].abs().total_cmp(&currents[b].abs()));
         let bar = progress_bar((gaps.len() * currents.len()) as u64);
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                let mesh = morph.at_gap(g)?;
-                let prep = eng.prepare(&mesh)?;
-                let mut ls = eng.linear_solver();
-                let mut out: Vec<Option<SolveReport>> = vec![None; currents.len()];
-                // Continuation: (|I|, A, dA/dI) of the previous point, for +|I| (A_phi is odd
-                // in I, dA/dI even); the start is the first-order (tangent) predictor.
-                let mut warm: Option<(f64, Vec<f64>, Vec<f64>)> = None;
-                for &ic in &order {
-                    let i = currents[ic];
-                    let sign = if i < 0.0 { -1.0 } else { 1.0 };
-                    let start: Option<Vec<f64>> =
-                        warm.as_ref().filter(|_| i != 0.0).map(|(ip, a, d)| {
-                            a.iter()
-                                .zip(d)
-                                .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
-                                .collect()
-                        });
-                    let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
+                self.solve_continued(g, &currents, |s| {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }
-                    let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
-                    warm = Some((i.abs(), a_pos, s.da_di));
-                    out[ic] = Some(s.report);
-                }
-                Ok(out.into_iter().flatten().collect())
+                    s.report.clone()
+                })
             })
             .collect();
         if let Some(b) = bar {
@@ -469,6 +514,10 @@ impl Problem {
         })
     }
 }
+
+/// Doerfler's bulk parameter: each refinement marks the fewest cells carrying this share of
+/// the estimated error.
+pub const DOERFLER_THETA: f64 = 0.5;
 
 /// Most refinements of [`Problem::for_range`] (each adds about 30 % of the cells' error share:
 /// Doerfler theta = 0.3).

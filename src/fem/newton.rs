@@ -30,6 +30,34 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Maximum step halvings of the line search (default 12).
     pub max_halvings: usize,
+    /// Error-controlled stop (default off): also converged when the estimated relative error
+    /// of A left by Newton, u_k min(1, u_k / u_(k-1)) (u the relative updates of the last two
+    /// full steps; quadratic convergence makes the next update about u_k^2 / u_(k-1)), is at
+    /// most this and the relative residual at most `error_residual_tol`. Set from
+    /// `mesh.target_error` (1 % of it) so Newton stops well below the discretisation error.
+    #[serde(default)]
+    pub error_tol: Option<f64>,
+    /// Relative residual that goes with `error_tol` (default 1e-5).
+    #[serde(default = "default_error_residual_tol")]
+    pub error_residual_tol: f64,
+}
+
+/// Relative update below which Newton has reached round-off (see [`solve`]).
+pub const STAGNATION: f64 = 1e-13;
+
+fn default_error_residual_tol() -> f64 {
+    1e-5
+}
+
+impl NewtonSettings {
+    /// The settings for a discretisation error target `target` (relative): the error-controlled
+    /// stop at 1 % of it.
+    pub fn for_target(self, target: f64) -> NewtonSettings {
+        NewtonSettings {
+            error_tol: Some(1e-2 * target),
+            ..self
+        }
+    }
 }
 
 impl Default for NewtonSettings {
@@ -39,6 +67,8 @@ impl Default for NewtonSettings {
             update_tol: 1e-6,
             max_iterations: 40,
             max_halvings: 12,
+            error_tol: None,
+            error_residual_tol: default_error_residual_tol(),
         }
     }
 }
@@ -192,12 +222,28 @@ pub fn solve(
             update,
             alpha,
         });
-        let converged =
-            rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol);
+        let estimated = match report.steps.iter().rev().nth(1) {
+            Some(prev) if alpha == 1.0 && prev.alpha == 1.0 && prev.update > 0.0 => {
+                update * (update / prev.update).min(1.0)
+            }
+            _ => f64::INFINITY,
+        };
+        let error_stop = settings
+            .error_tol
+            .is_some_and(|tol| estimated <= tol && rnorm <= settings.error_residual_tol * fnorm);
+        // Round-off floor: a full step that moves A by less than STAGNATION relative cannot
+        // be improved on in double precision (on fine meshes the residual then levels off just
+        // above `residual_tol`); accepted when the residual is small all the same.
+        let stagnated = alpha == 1.0 && update <= STAGNATION && rnorm <= 1e-6 * fnorm;
+        let converged = error_stop
+            || stagnated
+            || (rnorm <= settings.residual_tol * fnorm
+                && (linear || update <= settings.update_tol));
         if converged {
-            // The last factorization (tangent at the previous iterate, |dA|/|A| <= update_tol
-            // away) is kept for the incremental inductance and the continuation predictor: its
-            // error is O(update), below 1e-6 relative; for linear materials it is exact.
+            // The last factorization (tangent at the previous iterate, |dA|/|A| = update away:
+            // <= update_tol, or with the error-controlled stop a few 1e-5 for a 1e-3 target)
+            // is kept for the incremental inductance and the continuation predictor: its error
+            // is O(update), far below the discretisation error; for linear materials it is exact.
             report.timing.total_s = t_total.elapsed().as_secs_f64();
             return Ok(report);
         }

@@ -302,3 +302,73 @@ fn adaptive_refinement_reaches_the_target_at_every_gap_of_the_range_on_one_topol
         err(&start)
     );
 }
+
+#[test]
+fn mesh_target_error_in_the_file_adapts_the_mesh_and_newton_stops_well_below_it() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/geometries/reference.toml"
+    ))
+    .unwrap();
+    let target = 2e-3;
+    let edited = text.replacen(
+        "[mesh]\n",
+        &format!("[mesh]\nrefine = 6\ntarget_error = {target}\n"),
+        1,
+    );
+    let g = Geometry::from_str(&edited, "reference-adaptive.toml").unwrap();
+    assert_eq!(g.mesh.target_error, Some(target));
+    let s = FemSettings::default();
+    let (gaps, currents) = ([62.4e-6], [0.05, 0.15]);
+    let sw = fem::sweep(&g, &s, &gaps, &currents).unwrap();
+    let last = *sw.adaptation.last().expect("the mesh was adapted");
+    assert!(last.1 <= target && last.2 <= target, "{:?}", sw.adaptation);
+    // Against the default P2 mesh of the file's sizes (true error about 4e-4 there,
+    // validation/fem.md section 7): within the target plus that error, on a quarter of the
+    // nodes or fewer.
+    let fine = fem::sweep(&reference(), &s, &gaps, &currents).unwrap();
+    for (a, f) in sw.points.iter().zip(&fine.points) {
+        let ef = (a.force_n / f.force_n - 1.0).abs();
+        let el = (a.flux_linkage_wb / f.flux_linkage_wb - 1.0).abs();
+        eprintln!(
+            "I = {} A: {} vs {} nodes, F error {ef:.2e}, lambda error {el:.2e}",
+            a.current_a, sw.nodes, fine.nodes
+        );
+        assert!(ef <= target + 5e-4 && el <= target + 5e-4, "{ef} {el}");
+    }
+    assert!(4 * sw.nodes < fine.nodes, "{} vs {}", sw.nodes, fine.nodes);
+    // The error-controlled Newton stop (1 % of the target) against the strict default stop on
+    // the same adapted mesh: no more steps, and the answer within 1 % of the target.
+    let p = fem::Problem::for_range(&g, &s, &gaps, &currents).unwrap();
+    let strict = fem::Problem {
+        engine: fem::engine_for(&reference(), &p.morph, &s).unwrap(),
+        morph: p.morph.clone(),
+        settings: s.clone(),
+        adaptation: Vec::new(),
+    };
+    let loose = p.solve(62.4e-6, 0.15).unwrap().solution.report;
+    let tight = strict.solve(62.4e-6, 0.15).unwrap().solution.report;
+    eprintln!(
+        "Newton steps: error-controlled {}, strict {}",
+        loose.newton_iterations, tight.newton_iterations
+    );
+    assert!(loose.newton_iterations <= tight.newton_iterations);
+    assert!((loose.force_n / tight.force_n - 1.0).abs() <= 1e-2 * target);
+    assert!((loose.flux_linkage_wb / tight.flux_linkage_wb - 1.0).abs() <= 1e-2 * target);
+}
+
+#[test]
+fn a_target_error_outside_its_range_is_refused_naming_the_key() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/geometries/reference.toml"
+    ))
+    .unwrap();
+    for bad in ["1e-6", "0.5", "-1e-3"] {
+        let edited = text.replacen("[mesh]\n", &format!("[mesh]\ntarget_error = {bad}\n"), 1);
+        let e = Geometry::from_str(&edited, "r.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mesh.target_error"), "{bad}: {e}");
+    }
+}
