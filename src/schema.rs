@@ -17,6 +17,7 @@
 //! | `[design]` | design loop | `design::config` |
 //! | `[tolerances]` | Monte Carlo study | `design::tolerance` |
 //! | `[requirements]` | requirement limits (owned by the results work, issue 14; accepted as a table) | - |
+//! | `[report]`, `[[report.lines]]` | design report (B along lines) | `design::input::ReportLine` |
 
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
@@ -273,6 +274,30 @@ pub struct DesignFile {
     pub requirements: Option<toml::Table>,
     /// `[calibration]`: which targets `stiffact calibrate` fitted (read by the report).
     pub calibration: Option<CalibrationFile>,
+    /// `[report]`: what the design report adds (lines along which B is plotted).
+    pub report: Option<ReportFile>,
+}
+
+/// `[report]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportFile {
+    /// `[[report.lines]]`: B along each line, as a plot and a CSV, beside the mid-gap line.
+    pub lines: Option<Vec<ReportLineFile>>,
+}
+
+/// One `[[report.lines]]`: a straight line in the r-z half-plane, mm.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportLineFile {
+    /// Name (file names and captions; letters, digits, `-`, `_`).
+    pub name: String,
+    /// Start [r, z], mm.
+    pub from_mm: [f64; 2],
+    /// End [r, z], mm.
+    pub to_mm: [f64; 2],
+    /// Samples along the line (default 201).
+    pub points: Option<i64>,
 }
 
 /// `[calibration]`.

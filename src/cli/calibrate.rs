@@ -146,18 +146,18 @@ pub fn summary(cal: &calibrate::Calibration) -> String {
         cal.verify_mesh_scale.map_or("-".into(), |v| v.to_string())
     );
     s.push_str(&format!(
-        "{:<34} {:>12} {:>12} {:>11} {:>21} {:>6}\n",
+        "{:<34} {:>12} {:>12} {:>11} {:>21} {:>15}\n",
         "parameter", "initial", "fitted", "std error", "range", "bound"
     ));
     for p in &cal.params {
         s.push_str(&format!(
-            "{:<34} {:>12.6} {:>12.6} {:>11} {:>21} {:>6}\n",
+            "{:<34} {:>12.6} {:>12.6} {:>11} {:>21} {:>15}\n",
             p.path,
             p.initial,
             p.value,
             p.std_error.map_or("n/a".into(), |e| format!("{e:.2e}")),
             format!("{}..{}", p.lo, p.hi),
-            if p.at_bound { "HIT" } else { "-" }
+            p.bound_hit.as_deref().unwrap_or("-")
         ));
     }
     s.push_str(&format!(

@@ -222,11 +222,15 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     ));
     t.push_str("  requirements:\n");
     for r in &eval.requirements {
+        let unit = if r.unit == "-" { "" } else { r.unit.as_str() };
         t.push_str(&format!(
-            "    {:<30} {:>12.4e} {} {}\n",
+            "    {:<30} {:>10} {:<3} {} {:>10} {:<3} {}\n",
             r.name,
-            r.value,
-            r.unit,
+            crate::report::design_report::readable(r.value),
+            unit,
+            r.bound.symbol(),
+            crate::report::design_report::readable(r.limit),
+            unit,
             if r.pass { "pass" } else { "FAIL" }
         ));
     }
@@ -302,17 +306,27 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     );
     if let Some(f) = &check.fitted {
         println!(
-            "fit ({} iterations, converged: {}):",
-            f.fit.iterations, f.fit.converged
+            "fit ({} iterations, {}):",
+            f.fit.iterations,
+            if f.fit.converged {
+                "converged".to_string()
+            } else {
+                format!("did not converge within {} iterations", f.fit.iterations)
+            }
         );
         for (k, path) in f.paths.iter().enumerate() {
             println!(
-                "  {path}: {} -> {:.6} +/- {}",
+                "  {path}: {} -> {} +/- {}{}",
                 f.initial[k],
-                f.fit.params[k],
+                crate::report::design_report::readable(f.fit.params[k]),
                 f.fit.std_errors[k]
-                    .map(|s| format!("{s:.3}"))
-                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into())
+                    .map(crate::report::design_report::readable)
+                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into()),
+                f.bound_hit
+                    .get(k)
+                    .and_then(|b| b.as_ref())
+                    .map(|b| format!("; {b}"))
+                    .unwrap_or_default()
             );
         }
     }

@@ -128,7 +128,18 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     let (geo, input) = (&design_input.geometry, &design_input.mechanics);
     let out = report::outdir::open_optional(args.out.as_deref(), args.force)?;
     let map = magnetic_map(&args, geo, input)?;
-    let rep = mechanics::evaluate(input, &map, args.current_a)?;
+    let rep = mechanics::evaluate(input, &map, args.current_a).map_err(|e| match &args.map {
+        // A map read from --map that does not cover what the mechanics needs is bad input.
+        Some(p) if e.is_map() => arg_err(
+            "--map",
+            format!(
+                "{}: does not cover what the mechanics of {} needs: {e}",
+                p.display(),
+                args.geometry.display()
+            ),
+        ),
+        _ => crate::Error::Mechanics(e),
+    })?;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report::write_json(&dir.join("mechanics.json"), &rep)?;
         report::write_json(&dir.join("magnetic_map.json"), &map)?;

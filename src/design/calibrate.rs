@@ -377,6 +377,8 @@ pub struct ParamResult {
     pub lo: f64,
     pub hi: f64,
     pub at_bound: bool,
+    /// "hit lower bound" or "hit upper bound" when the fit ended on one (None inside).
+    pub bound_hit: Option<String>,
 }
 
 /// Result for one target.
@@ -521,9 +523,10 @@ pub fn calibrate(
             let v = fit.params[j];
             let tol = 1e-9 * (p.hi - p.lo);
             let at_bound = v <= p.lo + tol || v >= p.hi - tol;
+            let side = if v <= p.lo + tol { "lower" } else { "upper" };
             if at_bound {
                 warnings.push(format!(
-                    "{} ended on its bound {} (the targets ask for a value outside [{}, {}])",
+                    "{} hit its {side} bound {} (the targets ask for a value outside [{}, {}])",
                     p.path,
                     if v <= p.lo + tol { p.lo } else { p.hi },
                     p.lo,
@@ -538,6 +541,7 @@ pub fn calibrate(
                 lo: p.lo,
                 hi: p.hi,
                 at_bound,
+                bound_hit: at_bound.then(|| format!("hit {side} bound")),
             }
         })
         .collect();
@@ -775,6 +779,7 @@ mod tests {
                     lo: 1.0,
                     hi: 2.0,
                     at_bound: false,
+                    bound_hit: None,
                 },
                 ParamResult {
                     path: "region.plate.rect.2".into(),
@@ -784,6 +789,7 @@ mod tests {
                     lo: 3.0,
                     hi: 3.4,
                     at_bound: false,
+                    bound_hit: None,
                 },
             ],
             targets: vec![],

@@ -46,6 +46,30 @@ pub struct FittedParams {
     pub paths: Vec<String>,
     pub initial: Vec<f64>,
     pub fit: FitResult,
+    /// Per parameter: "hit lower bound" or "hit upper bound" (with the file validator's
+    /// reason) when the fitted value sits on the edge of the values the file accepts, so the
+    /// fit could not go further; None inside.
+    pub bound_hit: Vec<Option<String>>,
+}
+
+/// Whether `path` at its fitted value `v` (in the fitted document `raw`) sits on the edge of
+/// the file's valid range: a step of 1e-3 of max(|v|, |initial|) down or up is refused by the
+/// file validator. Returns "hit lower bound (reason)" or "hit upper bound (reason)".
+pub fn validity_bound(raw: &Table, file: &str, path: &str, v: f64, initial: f64) -> Option<String> {
+    let d = 1e-3 * v.abs().max(initial.abs()).max(1e-12);
+    for (side, x) in [("lower", v - d), ("upper", v + d)] {
+        let mut t = raw.clone();
+        let refused = match params::set(&mut t, path, x, file) {
+            Err(e) => Some(e.to_string()),
+            Ok(()) => DesignInput::from_table(t, file)
+                .err()
+                .map(|e| e.to_string()),
+        };
+        if let Some(why) = refused {
+            return Some(format!("hit {side} bound: {path} = {x} is refused ({why})"));
+        }
+    }
+    None
 }
 
 /// Contact force (N) at each current of `currents_a` for the design in `raw`.
@@ -150,10 +174,17 @@ pub fn check_force(
         for (path, v) in fit_paths.iter().zip(&fit.params) {
             params::set(&mut raw, path, *v, &file)?;
         }
+        let bound_hit = fit_paths
+            .iter()
+            .zip(&fit.params)
+            .zip(&initial)
+            .map(|((path, &v), &v0)| validity_bound(&raw, &file, path, v, v0))
+            .collect();
         fitted = Some(FittedParams {
             paths: fit_paths.to_vec(),
             initial,
             fit,
+            bound_hit,
         });
     }
     let i_max = currents.iter().cloned().fold(0.0, f64::max);
@@ -176,6 +207,25 @@ pub fn check_force(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fitted_value_on_the_edge_of_the_files_range_is_named_as_a_bound() {
+        let raw: Table = crate::design::validation::PROTOTYPE_TOML.parse().unwrap();
+        let f = "prototype.toml";
+        // contact.clearance_um must be positive: a fit that drove 50 um to 1e-9 um sits on the
+        // lower edge; 25 um is inside.
+        let mut t = raw.clone();
+        params::set(&mut t, "contact.clearance_um", 1e-9, f).unwrap();
+        let hit = validity_bound(&t, f, "contact.clearance_um", 1e-9, 50.0);
+        let hit = hit.expect("on the lower edge");
+        assert!(hit.starts_with("hit lower bound"), "{hit}");
+        assert!(hit.contains("clearance_um"), "{hit}");
+        params::set(&mut t, "contact.clearance_um", 25.0, f).unwrap();
+        assert_eq!(
+            validity_bound(&t, f, "contact.clearance_um", 25.0, 50.0),
+            None
+        );
+    }
 
     #[test]
     fn comparison_errors_are_signed_and_relative() {

@@ -183,6 +183,16 @@ pub fn evaluate(
                         241,
                     ));
                 }
+                for l in &input.report_lines {
+                    field.lines.push(crate::fem::probe::probe_line(
+                        &solved.mesh,
+                        &solved.solution.a_phi,
+                        &l.name,
+                        l.from_m,
+                        l.to_m,
+                        l.points,
+                    ));
+                }
                 Ok((solved.solution.report, field, solved.mesh))
             };
         let (op, field, mesh) = solve_at(rest_gap)?;

@@ -24,6 +24,115 @@ pub struct DesignInput {
     /// `[requirements]`: requirement limits, a table until the requirements work (issue 14)
     /// gives it its type.
     pub requirements: Option<toml::Table>,
+    /// `[[report.lines]]`: lines along which the design report plots B (empty when absent).
+    pub report_lines: Vec<ReportLine>,
+}
+
+/// A `[[report.lines]]` of the file: B along the straight line from `from_m` to `to_m` (r, z in
+/// m) at `points` samples, plotted and tabulated by the design report beside the mid-gap line.
+///
+/// ```toml
+/// [[report.lines]]
+/// name = "pole-face"        # letters, digits, - and _ (file b_line_pole-face_*_gap.csv)
+/// from_mm = [1.2, 3.0]      # [r, z], mm, inside the domain (0 <= r < outer.extent_mm, |z| < outer.extent_mm)
+/// to_mm = [2.6, 3.0]
+/// points = 201              # samples, 2 to 2000 (default 201)
+/// ```
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ReportLine {
+    pub name: String,
+    pub from_m: [f64; 2],
+    pub to_m: [f64; 2],
+    pub points: usize,
+}
+
+/// Most samples of one `[[report.lines]]`.
+pub const MAX_LINE_POINTS: i64 = 2000;
+/// Most `[[report.lines]]`.
+pub const MAX_REPORT_LINES: usize = 20;
+
+fn report_lines(
+    doc: &DesignFile,
+    geometry: &Geometry,
+    file: &str,
+) -> Result<Vec<ReportLine>, crate::Error> {
+    let Some(lines) = doc.report.as_ref().and_then(|r| r.lines.as_ref()) else {
+        return Ok(Vec::new());
+    };
+    let bad = |path: String, problem: String| {
+        crate::Error::Design(super::DesignError::Parameter {
+            file: file.to_string(),
+            path,
+            problem,
+        })
+    };
+    if lines.len() > MAX_REPORT_LINES {
+        return Err(bad(
+            "report.lines".into(),
+            format!("{} lines; at most {MAX_REPORT_LINES}", lines.len()),
+        ));
+    }
+    let ext_mm = geometry.outer.extent_m * 1e3;
+    let mut out: Vec<ReportLine> = Vec::with_capacity(lines.len());
+    for (i, l) in lines.iter().enumerate() {
+        let key = |k: &str| format!("report.lines[{i}].{k}");
+        let name_ok = !l.name.is_empty()
+            && l.name.len() <= 40
+            && l.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !name_ok {
+            return Err(bad(
+                key("name"),
+                format!(
+                    "{:?}: 1 to 40 letters, digits, '-' or '_' (it names the CSV file)",
+                    l.name
+                ),
+            ));
+        }
+        if l.name == "mid-gap" || out.iter().any(|o| o.name == l.name) {
+            return Err(bad(
+                key("name"),
+                format!("{:?} is taken (the mid-gap line or another line)", l.name),
+            ));
+        }
+        for (k, p) in [("from_mm", l.from_mm), ("to_mm", l.to_mm)] {
+            let inside = p.iter().all(|v| v.is_finite())
+                && p[0] >= 0.0
+                && p[0] < ext_mm
+                && p[1].abs() < ext_mm;
+            if !inside {
+                return Err(bad(
+                    key(k),
+                    format!(
+                        "[{}, {}] mm is outside the domain (0 <= r < {ext_mm} mm, |z| < \
+                         {ext_mm} mm: outer.extent_mm)",
+                        p[0], p[1]
+                    ),
+                ));
+            }
+        }
+        if l.from_mm == l.to_mm {
+            return Err(bad(
+                key("to_mm"),
+                "the line has zero length (to_mm equals from_mm)".into(),
+            ));
+        }
+        let n = l.points.unwrap_or(201);
+        if !(2..=MAX_LINE_POINTS).contains(&n) {
+            return Err(bad(
+                key("points"),
+                format!("{n} samples; give 2 to {MAX_LINE_POINTS}"),
+            ));
+        }
+        out.push(ReportLine {
+            name: l.name.clone(),
+            from_m: [l.from_mm[0] * 1e-3, l.from_mm[1] * 1e-3],
+            to_m: [l.to_mm[0] * 1e-3, l.to_mm[1] * 1e-3],
+            points: n as usize,
+        });
+    }
+    Ok(out)
 }
 
 impl DesignInput {
@@ -69,12 +178,14 @@ impl DesignInput {
         let geometry = Geometry::from_document(doc, raw, source_name)?;
         let mechanics = MechanicsInput::from_document(doc, source_name, Some(&geometry))?;
         let design = DesignConfig::from_section(doc.design.as_ref(), source_name)?;
+        let report_lines = report_lines(doc, &geometry, source_name)?;
         Ok(DesignInput {
             geometry,
             mechanics,
             design,
             tolerances,
             requirements: doc.requirements.clone(),
+            report_lines,
         })
     }
 

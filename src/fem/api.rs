@@ -154,7 +154,19 @@ pub fn engine_for(
 ) -> Result<Engine, FemError> {
     let model = model_of(geom, &morph.base)?;
     let outer = outer_condition(geom, &morph.base, settings.outer)?;
-    Engine::new(&morph.base, model, outer, settings.newton)
+    let mut engine = Engine::new(&morph.base, model, outer, settings.newton)?;
+    engine.set_region_materials(
+        morph
+            .base
+            .region_names
+            .iter()
+            .map(|n| {
+                geom.region(n)
+                    .map_or_else(|| n.clone(), |r| r.material.clone())
+            })
+            .collect(),
+    );
+    Ok(engine)
 }
 
 /// Largest |current| of a solve, A.

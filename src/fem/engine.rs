@@ -113,6 +113,8 @@ pub struct Engine {
     pub model: MagneticModel,
     pub newton: NewtonSettings,
     region_names: Vec<String>,
+    /// Material of each region (for the diagnosis of a failed solve; empty when unknown).
+    region_materials: Vec<String>,
     cell_region: Vec<usize>,
     linear: bool,
 }
@@ -174,6 +176,7 @@ impl Engine {
             model,
             newton,
             region_names: mesh.region_names.clone(),
+            region_materials: Vec::new(),
             cell_region: mesh.cell_region.clone(),
             linear,
         })
@@ -194,6 +197,12 @@ impl Engine {
     /// Region index of each cell (into the mesh's `region_names`).
     pub fn cell_region_public(&self) -> &[usize] {
         &self.cell_region
+    }
+
+    /// Names the material of each region (per `region_names`), for the message of a failed
+    /// solve.
+    pub fn set_region_materials(&mut self, materials: Vec<String>) {
+        self.region_materials = materials;
     }
 
     /// Region names of the mesh this engine was built for.
@@ -351,7 +360,13 @@ impl Engine {
             self.linear,
             &self.newton,
             solver,
-        )?;
+        )
+        .map_err(|e| FemError::Solve {
+            gap_um: prep.gap_m * 1e6,
+            current_a,
+            field: self.diagnose(prep, &a, &f),
+            source: Box::new(e),
+        })?;
         if report.iterations == 0 {
             // zero current: factorize the tangent at A = 0
             super::system::assemble(&self.topo, &prep.disc, &data, &a, Some(&mut solver.values));
@@ -381,6 +396,77 @@ impl Engine {
             da_di,
             cell_indicator,
         })
+    }
+
+    /// The field at the last iterate `a` of a failed solve for the load `f`, in words: the
+    /// region holding the largest share of the squared residual, and each nonlinear region's
+    /// peak |B| against the end of its B-H table (beyond it the curve is extrapolated with
+    /// slope mu0).
+    fn diagnose(&self, prep: &Prepared, a: &[f64], f: &[f64]) -> String {
+        if a.iter().any(|x| !x.is_finite()) {
+            return "the field of the last iterate is not finite".into();
+        }
+        let name = |k: usize| match self.region_materials.get(k) {
+            Some(m) => format!("{} ({m})", self.region_names[k]),
+            None => self.region_names[k].clone(),
+        };
+        let nr = self.region_names.len();
+        let data = self.cell_data();
+        let asm = super::system::assemble(&self.topo, &prep.disc, &data, a, None);
+        let nn = prep.disc.nn;
+        let mut share = vec![0.0f64; nr];
+        let mut seen = vec![usize::MAX; self.topo.n_nodes];
+        for k in 0..nr {
+            for (c, nodes) in self.topo.cells.iter().enumerate() {
+                if self.cell_region[c] != k {
+                    continue;
+                }
+                for &n in &nodes[..nn] {
+                    let d = self.topo.dof[n];
+                    if d != usize::MAX && seen[n] != k {
+                        seen[n] = k;
+                        let r = asm.internal[d] - f[d];
+                        share[k] += r * r;
+                    }
+                }
+            }
+        }
+        let total: f64 = share.iter().sum();
+        let mut parts = Vec::new();
+        if let Some(k) = (0..nr).max_by(|&x, &y| share[x].total_cmp(&share[y])) {
+            if total > 0.0 && total.is_finite() {
+                parts.push(format!(
+                    "largest residual in region {} ({:.0} % of |R|^2)",
+                    name(k),
+                    100.0 * share[k] / total
+                ));
+            }
+        }
+        let peaks = post::region_peaks(&self.topo, &prep.disc, &self.cell_region, nr, a);
+        for (k, law) in self.model.laws.iter().enumerate() {
+            if let MagneticLaw::Nonlinear(curve) = law {
+                let (h_end, b_end) = (
+                    curve.h.last().copied().unwrap_or(0.0),
+                    curve.b.last().copied().unwrap_or(0.0),
+                );
+                let verdict = if peaks[k] > b_end {
+                    "beyond its B-H table, extrapolated with slope mu0"
+                } else {
+                    "within its B-H table"
+                };
+                parts.push(format!(
+                    "region {}: peak |B| {:.3} T at the last iterate, {verdict} (last point \
+                     {b_end:.3} T at {h_end:.4e} A/m)",
+                    name(k),
+                    peaks[k]
+                ));
+            }
+        }
+        if parts.is_empty() {
+            "every material is linear".into()
+        } else {
+            parts.join("; ")
+        }
     }
 
     /// (d lambda / dI in H, dA/dI per dof) from the factorized tangent at the solution.

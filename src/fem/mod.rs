@@ -95,7 +95,7 @@ pub enum FemError {
     #[error("linear solver: {0}")]
     LinearSolver(String),
     #[error(
-        "Newton did not converge after {iterations} steps ({reason}): relative residual {residual:e}, relative update {update:e}"
+        "Newton did not converge after {iterations} steps ({reason}): relative residual {residual:.3e}, relative update {update:.3e}"
     )]
     NotConverged {
         iterations: usize,
@@ -109,6 +109,18 @@ pub enum FemError {
     Material(#[from] crate::materials::MaterialError),
     #[error("region {region}: {problem}")]
     Region { region: String, problem: String },
+    /// A solve that failed (Newton or the linear solver), with the gap, the current and what
+    /// the field looked like at the last iterate: the region holding most of the residual and
+    /// each nonlinear region's peak |B| against its B-H table.
+    #[error("solve at gap {gap_um:.4} um, current {current_a} A: {source}; {field}")]
+    Solve {
+        gap_um: f64,
+        current_a: f64,
+        /// The field at the last iterate, in words (regions, materials, |B| against the tables).
+        field: String,
+        #[source]
+        source: Box<FemError>,
+    },
 }
 
 #[cfg(test)]

@@ -408,16 +408,42 @@ fn newton_failure_is_a_typed_error_with_the_last_norms() {
     let prep = eng.prepare(&m).unwrap();
     let mut ls = eng.linear_solver();
     match eng.solve(&prep, 0.6, None, &mut ls) {
-        Err(FemError::NotConverged {
-            iterations,
-            residual,
-            ..
-        }) => {
+        Err(e @ FemError::Solve { .. }) => {
+            let msg = e.to_string();
+            let FemError::Solve {
+                current_a,
+                source,
+                field,
+                ..
+            } = e
+            else {
+                unreachable!()
+            };
+            assert_eq!(current_a, 0.6);
+            let FemError::NotConverged {
+                iterations,
+                residual,
+                ..
+            } = *source
+            else {
+                panic!("expected NotConverged inside, got {source}")
+            };
             assert_eq!(iterations, 2);
             assert!(residual.is_finite() && residual > 1e-9);
+            // The message names the gap, the current, the residual's region and each nonlinear
+            // region's peak |B| against its table.
+            assert!(
+                msg.contains("gap 20.0000 um") && msg.contains("current 0.6 A"),
+                "{msg}"
+            );
+            assert!(field.contains("largest residual in region"), "{field}");
+            assert!(
+                field.contains("peak |B|") && field.contains("B-H table"),
+                "{field}"
+            );
         }
         other => panic!(
-            "expected NotConverged, got {:?}",
+            "expected a failed solve, got {:?}",
             other.map(|s| s.report.newton_iterations)
         ),
     }

@@ -243,15 +243,22 @@ fn read_material(
                 // (Fe-Co); a larger value is a units mistake (e.g. gauss or mT for tesla).
                 let j = p[1] - MU0 * p[0];
                 if p[0].is_finite() && p[1].is_finite() && j.abs() > MAX_POLARIZATION_T {
-                    return Err(ctx.err(
-                        format!("{field}.bh[{k}]"),
+                    let problem = if j > 0.0 {
                         format!(
                             "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
                              above {MAX_POLARIZATION_T} T: no steel saturates that high (Fe-Co \
                              alloys reach 2.45 T); is B in tesla?",
                             p[1], p[0]
-                        ),
-                    ));
+                        )
+                    } else {
+                        format!(
+                            "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
+                             below -{MAX_POLARIZATION_T} T: B is far below mu0 H, less permeable \
+                             than vacuum; is H in A/m?",
+                            p[1], p[0]
+                        )
+                    };
+                    return Err(ctx.err(format!("{field}.bh[{k}]"), problem));
                 }
             }
             let (h, b): (Vec<f64>, Vec<f64>) = bh.iter().map(|p| (p[0], p[1])).unzip();

@@ -175,8 +175,12 @@ pub fn evaluate(
     let (glo, ghi) = interp.gap_range_m();
     if glo > (g0 - cl) * (1.0 + 1e-9) || ghi < g0 * (1.0 - 1e-9) {
         return Err(MechanicsError::Map(format!(
-            "gaps [{glo:e}, {ghi:e}] m do not cover the travel [{:e}, {g0:e}] m",
-            g0 - cl
+            "gaps {:.4} to {:.4} um do not cover the plate's travel from the contact gap \
+             {:.4} um to the rest gap {:.4} um (gap.nominal_um - contact.clearance_um)",
+            glo * 1e6,
+            ghi * 1e6,
+            (g0 - cl) * 1e6,
+            g0 * 1e6
         )));
     }
     let i_c = current_a.unwrap_or(input.drive.contact_current_a);
@@ -188,17 +192,28 @@ pub fn evaluate(
     let need = required_current_a(input, Some(i_c));
     if need > interp.max_current_a() {
         return Err(MechanicsError::Map(format!(
-            "currents up to {} A do not cover the {need} A needed",
+            "currents up to {} A do not cover the {need} A needed (the largest of the \
+             steady current drive.supply_voltage_v / R, the contact current and \
+             drive.sine_amplitude_a)",
             interp.max_current_a()
         )));
     }
-    let spring = input.spring.stiffness()?;
+    let spring = input
+        .spring
+        .stiffness()
+        .map_err(|e| e.during("spring stiffness (frame model of [spring])"))?;
     let (k, origin) = match input.axial_stiffness_override_n_per_m {
         Some(k) => (k, "spring.axial_stiffness_n_per_m (override)".to_string()),
         None => (spring.axial_n_per_m, "frame model".to_string()),
     };
-    let stress_op = input.spring.stress_at_stroke(cl)?;
-    let stress_full = input.spring.stress_at_stroke(g0)?;
+    let stress_op = input
+        .spring
+        .stress_at_stroke(cl)
+        .map_err(|e| e.during("spring stress at the clearance stroke (contact.clearance_um)"))?;
+    let stress_full = input
+        .spring
+        .stress_at_stroke(g0)
+        .map_err(|e| e.during("spring stress at the full stroke (gap.nominal_um)"))?;
     let mv = &input.moving;
     let plate = Plate {
         mass_kg: mv.mass_kg,
@@ -207,8 +222,18 @@ pub fn evaluate(
         gap0_m: g0,
         clearance_m: cl,
     };
-    let f_contact = interp.force(g0 - cl, i_c)?;
-    let f_rest = interp.force(g0, i_c)?;
+    let f_contact = interp.force(g0 - cl, i_c).map_err(|e| {
+        e.during(format!(
+            "magnetic force at the contact gap {:.4} um and the contact current {i_c} A",
+            (g0 - cl) * 1e6
+        ))
+    })?;
+    let f_rest = interp.force(g0, i_c).map_err(|e| {
+        e.during(format!(
+            "magnetic force at the rest gap {:.4} um and the contact current {i_c} A",
+            g0 * 1e6
+        ))
+    })?;
     let eq10 = Eq10Readings {
         remaining_gap_n: f_contact - k * cl,
         literal_remaining_gap_n: f_contact - k * (g0 - cl),
@@ -226,7 +251,11 @@ pub fn evaluate(
         chain,
         carriage: mode,
         face: crown,
-    } = resonance(input, &spring, f_n)?;
+    } = resonance(input, &spring, f_n).map_err(|e| {
+        e.during(format!(
+            "contact and carriage resonance at the contact force {f_n:.4} N"
+        ))
+    })?;
     let tip = chain.tip_condition;
     let limit = c.friction_coefficient * f_n.max(0.0);
     let per_k = |f: f64| {
@@ -258,16 +287,35 @@ pub fn evaluate(
         resistance_ohm: d.total_resistance_ohm(),
     };
     let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
-    let statics = dynamics::statics(&interp, &plate)?;
+    let statics = dynamics::statics(&interp, &plate)
+        .map_err(|e| e.during("plate statics (pull-in current, spring against magnet)"))?;
     let settings = TransientSettings {
         hold_s: d.hold_s,
         ..TransientSettings::default()
     };
-    let transient = dynamics::step_response(&interp, &plate, &drive, &settings)?;
+    let transient = dynamics::step_response(&interp, &plate, &drive, &settings).map_err(|e| {
+        e.during(format!(
+            "voltage-step transient (drive.supply_voltage_v = {} V through {:.4} ohm, hold {})",
+            d.supply_voltage_v,
+            d.total_resistance_ohm(),
+            d.hold_s
+                .map_or("8 time constants after contact".into(), |h| format!(
+                    "drive.hold_ms = {} ms",
+                    h * 1e3
+                ))
+        ))
+    })?;
     let sine_amp = d
         .sine_amplitude_a
         .unwrap_or(0.5 * statics.pull_in_current_a.unwrap_or(i_c));
-    let sine = dynamics::sine_response(&interp, &plate, d.sine_frequency_hz, sine_amp, 3)?;
+    let sine = dynamics::sine_response(&interp, &plate, d.sine_frequency_hz, sine_amp, 3).map_err(
+        |e| {
+            e.during(format!(
+                "sinusoidal response (drive.sine_frequency_hz = {} Hz, amplitude {sine_amp:.4} A)",
+                d.sine_frequency_hz
+            ))
+        },
+    )?;
     Ok(MechanicsReport {
         source: input.source.clone(),
         spring,
@@ -291,7 +339,10 @@ pub fn evaluate(
             coil_resistance_ohm: d.coil_resistance_ohm,
             series_resistance_ohm: d.series_resistance_ohm,
             steady_current_a: i_ss,
-            inductance_rest_h: interp.flux_linkage(g0, i_ss)? / i_ss,
+            inductance_rest_h: interp
+                .flux_linkage(g0, i_ss)
+                .map_err(|e| e.during("inductance at the rest gap and the steady current"))?
+                / i_ss,
         },
         statics,
         transient,

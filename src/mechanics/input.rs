@@ -454,8 +454,11 @@ fn parse_spring(
     }
     let mut spring = match kind {
         SpringKind::Cross => {
-            if n_arms < 2.0 || n_arms.fract() != 0.0 {
-                return Err(s.err("arms", format!("must be an integer >= 2, got {n_arms}")));
+            if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
+                return Err(s.err(
+                    "arms",
+                    format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
+                ));
             }
             if ro <= rh {
                 return Err(s.err(
@@ -472,6 +475,15 @@ fn parse_spring(
                     "kind = \"polyline\" needs [[spring.arm]] tables".into(),
                 )
             })?;
+            if arms.len() > MAX_SPRING_ARMS {
+                return Err(s.err(
+                    "arm",
+                    format!(
+                        "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
+                        arms.len()
+                    ),
+                ));
+            }
             let arms = arms
                 .iter()
                 .enumerate()
@@ -486,6 +498,24 @@ fn parse_spring(
         }
     };
     spring.elements_per_segment = ne as usize;
+    let nodes: usize = spring
+        .arms
+        .iter()
+        .map(|a| a.points_m.len().saturating_sub(1) * spring.elements_per_segment)
+        .sum();
+    if nodes > MAX_FRAME_NODES {
+        return Err(s.err(
+            "elements_per_segment",
+            format!(
+                "the frame model would have {nodes} nodes ({} arms x segments x {} elements \
+                 per segment), above {MAX_FRAME_NODES}: its dense stiffness would need about \
+                 {:.2} GB (6 elements per segment already converge the stiffness)",
+                spring.arms.len(),
+                spring.elements_per_segment,
+                frame_bytes(nodes) / 1e9
+            ),
+        ));
+    }
     spring.shear_deformation = f.shear_deformation.unwrap_or(true);
     spring.validate().map_err(|e| e.in_file(file))?;
     Ok((spring, k_override))
@@ -500,6 +530,12 @@ fn parse_arm(s: &Keys, i: usize, a: &ArmFile, w: f64, t: f64) -> Result<Arm, Mec
             Some(x) => Err(s.err(&field(k), format!("must be a positive number, got {x}"))),
         }
     };
+    if a.points_mm.len() > MAX_ARM_POINTS {
+        return Err(s.err(
+            &field("points_mm"),
+            format!("{} points; at most {MAX_ARM_POINTS}", a.points_mm.len()),
+        ));
+    }
     let mut points_m = Vec::with_capacity(a.points_mm.len());
     for p in &a.points_mm {
         match p[..] {
@@ -836,6 +872,31 @@ fn coil_resistance(
 pub const MAX_ELEMENTS_PER_SEGMENT: f64 = 1000.0;
 /// Largest drive current in the file, A (the magnetic solver's limit).
 pub const MAX_DRIVE_CURRENT_A: f64 = 1e4;
+/// Largest supply voltage, V (the paper's supply is 5 V; magnet-wire insulation is rated for
+/// hundreds of volts, and above this the series resistance makes the electrical time constant
+/// so short that the transient exhausts its step budget).
+pub const MAX_SUPPLY_VOLTAGE_V: f64 = 1000.0;
+/// Range of `drive.sine_frequency_hz`, Hz: the sine test (paper Fig. 12, 50 Hz) integrates 3
+/// periods, so below 1 Hz it runs longer than the integrator's step budget allows; above
+/// 100 kHz the rigid plate on a massless spring (first spring mode in the kHz range) is no
+/// model.
+pub const SINE_FREQUENCY_RANGE_HZ: (f64, f64) = (1.0, 1e5);
+/// Longest `drive.hold_ms`, ms: the plate settles within a few milliseconds; a hold of 1 s
+/// already uses a large part of the transient's step budget.
+pub const MAX_HOLD_MS: f64 = 1000.0;
+/// Most arms of a spring (`spring.arms`, `[[spring.arm]]`).
+pub const MAX_SPRING_ARMS: usize = 64;
+/// Most points of one `[[spring.arm]]` polyline.
+pub const MAX_ARM_POINTS: usize = 1000;
+/// Most nodes of the spring's frame model: its stiffness is a dense matrix of 6 dofs per node
+/// (1000 nodes: 6000 dofs, 2 x 288 MB and about 10^11 flops to factor).
+pub const MAX_FRAME_NODES: usize = 1000;
+/// Bytes of the frame model for `nodes` free nodes: the dense global stiffness and its free
+/// block, 8 bytes per entry.
+pub fn frame_bytes(nodes: usize) -> f64 {
+    let n = 6.0 * (nodes as f64 + 1.0);
+    2.0 * 8.0 * n * n
+}
 
 fn parse_drive(
     f: &DriveFile,
@@ -855,6 +916,15 @@ fn parse_drive(
         notes,
     )?;
     let v = s.positive("supply_voltage_v", v)?;
+    if v > MAX_SUPPLY_VOLTAGE_V {
+        return Err(s.err(
+            "supply_voltage_v",
+            format!(
+                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
+                 magnet wire is not insulated for more)"
+            ),
+        ));
+    }
     let r_coil = coil_resistance(&s, f, v, geo, notes)?;
     let series = match (
         s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
@@ -915,6 +985,26 @@ fn parse_drive(
         );
     }
     let hold = s.opt("hold_ms", f.hold_ms)?;
+    if let Some(h) = hold.filter(|&h| h > MAX_HOLD_MS) {
+        return Err(s.err(
+            "hold_ms",
+            format!(
+                "{h} ms is above {MAX_HOLD_MS} ms (the plate settles within milliseconds; a \
+                 longer hold only exhausts the transient's step budget)"
+            ),
+        ));
+    }
+    let (flo, fhi) = SINE_FREQUENCY_RANGE_HZ;
+    if !(flo..=fhi).contains(&fs) {
+        return Err(s.err(
+            "sine_frequency_hz",
+            format!(
+                "{fs} Hz is outside [{flo}, {fhi}] Hz (the paper's sine test is at 50 Hz; 3 \
+                 periods below 1 Hz exceed the integrator's step budget, and above 100 kHz the \
+                 rigid plate on a spring is no model)"
+            ),
+        ));
+    }
     Ok(DriveInput {
         supply_voltage_v: v,
         coil_resistance_ohm: r_coil,

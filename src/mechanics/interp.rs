@@ -197,7 +197,8 @@ impl MapInterp {
         let ia = i_a.abs();
         if !(g_m.is_finite() && i_a.is_finite()) {
             return Err(MechanicsError::Map(format!(
-                "non-finite query (gap {g_m} m, current {i_a} A)"
+                "non-finite query (gap {} um, current {i_a} A)",
+                g_m * 1e6
             )));
         }
         if ia > self.max_current_a() * (1.0 + 1e-9) {
@@ -273,7 +274,9 @@ impl MapInterp {
         let lmax = self.flux_linkage(g_m, imax)?;
         if !lambda_wb.is_finite() || lambda_wb.abs() > lmax * (1.0 + 1e-9) {
             return Err(MechanicsError::Map(format!(
-                "flux linkage {lambda_wb} Wb beyond the table's {lmax} Wb at gap {g_m} m"
+                "flux linkage {lambda_wb:.6e} Wb beyond the table's {lmax:.6e} Wb at gap {:.4} um \
+                 (the map's largest current does not reach it)",
+                g_m * 1e6
             )));
         }
         let target = lambda_wb.abs();

@@ -58,6 +58,14 @@ pub enum MechanicsError {
     /// The time integrator failed (step size underflow, too many steps).
     #[error("integrator: {0}")]
     Integrator(String),
+    /// A failure inside one computation of the stage, named with the quantity it computes
+    /// and the inputs it depends on (see [`MechanicsError::during`]).
+    #[error("{what}: {source}")]
+    During {
+        what: String,
+        #[source]
+        source: Box<MechanicsError>,
+    },
 }
 
 impl MechanicsError {
@@ -68,6 +76,27 @@ impl MechanicsError {
             section: section.into(),
             field: field.into(),
             problem,
+        }
+    }
+
+    /// Names the computation (`what`: the quantity and the inputs it depends on) a failure
+    /// happened in; an input error is returned unchanged (it already names its field).
+    pub fn during(self, what: impl Into<String>) -> Self {
+        match self {
+            e @ MechanicsError::Input { .. } => e,
+            e => MechanicsError::During {
+                what: what.into(),
+                source: Box::new(e),
+            },
+        }
+    }
+
+    /// True when the failure is the magnetic map's (it does not cover a point asked for).
+    pub fn is_map(&self) -> bool {
+        match self {
+            MechanicsError::Map(_) => true,
+            MechanicsError::During { source, .. } => source.is_map(),
+            _ => false,
         }
     }
 
@@ -101,4 +130,25 @@ pub struct MagneticMap {
     pub force_n: Vec<f64>,
     /// Coil flux linkage, Wb, same layout.
     pub flux_linkage_wb: Vec<f64>,
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::MechanicsError;
+
+    #[test]
+    fn a_failure_is_named_with_its_computation_and_an_input_error_stays_an_input_error() {
+        let e = MechanicsError::Integrator("step budget 200000 exhausted at t = 4.0000e0 s".into())
+            .during("voltage-step transient (drive.hold_ms = 1e9 ms)");
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("voltage-step transient (drive.hold_ms = 1e9 ms): integrator: step"),
+            "{msg}"
+        );
+        assert!(!e.is_map());
+        let m = MechanicsError::Map("current 1 A beyond the table's 0.5 A".into()).during("x");
+        assert!(m.is_map());
+        let i = MechanicsError::field("drive", "hold_ms", "bad".into()).during("x");
+        assert!(matches!(i, MechanicsError::Input { .. }), "{i}");
+    }
 }

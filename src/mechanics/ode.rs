@@ -168,7 +168,7 @@ where
     while t < t_end {
         if acc + rej >= settings.max_steps {
             return Err(MechanicsError::Integrator(format!(
-                "step budget {} exhausted at t = {t:e} s",
+                "step budget {} exhausted at t = {t:.4e} s",
                 settings.max_steps
             )));
         }
@@ -200,7 +200,7 @@ where
             rej += 1;
             if h < 1e-15 * span.abs() {
                 return Err(MechanicsError::Integrator(format!(
-                    "non-finite error estimate at t = {t:e} s"
+                    "non-finite error estimate at t = {t:.4e} s"
                 )));
             }
             continue;
@@ -211,7 +211,7 @@ where
             rej += 1;
             if h < 1e-15 * span.abs().max(t.abs()) {
                 return Err(MechanicsError::Integrator(format!(
-                    "step size underflow at t = {t:e} s"
+                    "step size underflow at t = {t:.4e} s"
                 )));
             }
             continue;

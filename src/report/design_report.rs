@@ -52,6 +52,36 @@ pub(crate) fn g(v: f64) -> String {
     }
 }
 
+/// A number for people: 4 significant digits in plain decimals for 1e-3 <= |v| < 1e6 (trailing
+/// zeros dropped: 13.02, 0.03, 1500), else in scientific notation with a short mantissa
+/// (1.24e-5); "n/a" when not finite. Data files keep full precision (`data::num`).
+pub fn readable(v: f64) -> String {
+    if !v.is_finite() {
+        return "n/a".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let trim = |t: String| -> String {
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    };
+    if (1e-3..1e6).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        trim(format!("{v:.digits$}"))
+    } else {
+        let t = format!("{v:.3e}");
+        match t.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim(m.to_string())),
+            None => t,
+        }
+    }
+}
+
 pub(crate) fn of(v: Option<f64>, digits: usize) -> String {
     v.map(|x| f(x, digits)).unwrap_or_else(|| "none".into())
 }
@@ -193,8 +223,8 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         .map(|r| {
             vec![
                 r.name.clone(),
-                g(r.value),
-                format!("{} {}", r.bound.symbol(), g(r.limit)),
+                readable(r.value),
+                format!("{} {}", r.bound.symbol(), readable(r.limit)),
                 r.unit.clone(),
                 if r.pass { "pass".into() } else { "FAIL".into() },
                 r.source.clone(),
@@ -518,15 +548,19 @@ fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     }
     let fields: Vec<&crate::fem::FieldData> =
         eval.field.iter().chain(&eval.field_contact).collect();
-    let mut names: Vec<&str> = fields
+    let mut names: Vec<&str> = Vec::new();
+    for n in fields
         .iter()
         .flat_map(|f| f.lines.iter().map(|l| l.name.as_str()))
-        .collect();
-    names.dedup();
+    {
+        if !names.contains(&n) {
+            names.push(n);
+        }
+    }
     for name in names {
         if let Some(plot) = super::field::line_plot(name, &fields) {
             let cap = format!(
-                "{}: |B| and B_z along the line (CSV: b_line_{}_*_gap.csv), at each gap drawn above.",
+                "{}: |B|, B_z and B_r along the line (CSV: b_line_{}_*_gap.csv), at each gap drawn above.",
                 plot.title,
                 name.replace(' ', "_")
             );
@@ -862,4 +896,29 @@ fn provenance_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     ));
     out.block(table("Time per stage", &["stage", "seconds"], rows));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::readable;
+
+    #[test]
+    fn numbers_for_people_are_short_decimals_with_exponents_only_far_from_one() {
+        // The verdict table printed 1.3019e1 for 13.019 N.
+        assert_eq!(readable(13.019), "13.02");
+        assert_eq!(readable(0.03), "0.03");
+        assert_eq!(readable(0.001), "0.001");
+        assert_eq!(readable(1500.0), "1500");
+        assert_eq!(readable(60.0), "60");
+        assert_eq!(readable(-2.5), "-2.5");
+        assert_eq!(readable(0.0), "0");
+        assert_eq!(readable(1.24e-5), "1.24e-5");
+        assert_eq!(readable(6.02e23), "6.02e23");
+        assert_eq!(readable(999_999.0), "999999");
+        assert_eq!(readable(f64::NAN), "n/a");
+        for v in [13.019, 0.0312, 4.567e-4, 2.5e7, 1.0] {
+            let back: f64 = readable(v).parse().unwrap();
+            assert!((back / v - 1.0).abs() < 5e-4, "{v}: {}", readable(v));
+        }
+    }
 }

@@ -633,8 +633,13 @@ pub fn line_plot(name: &str, fields: &[&FieldData]) -> Option<super::plot::LineP
                 ))
                 .with_series(Series::new(
                     format!("B_z, {gap}"),
-                    s,
+                    s.clone(),
                     p.samples.iter().map(|x| x.b_z_t).collect(),
+                ))
+                .with_series(Series::new(
+                    format!("B_r, {gap}"),
+                    s,
+                    p.samples.iter().map(|x| x.b_r_t).collect(),
                 ));
         }
     }

@@ -68,7 +68,7 @@ pub enum ServoError {
     },
     #[error("numerical failure: {0}")]
     Numerical(String),
-    #[error("{what}: system is unstable (pole at {pole_re} + {pole_im}j rad/s)")]
+    #[error("{what}: system is unstable (pole at {pole_re:.4e} {pole_im:+.4e}j rad/s)")]
     Unstable {
         what: String,
         pole_re: f64,

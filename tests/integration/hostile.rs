@@ -820,6 +820,205 @@ fn a_gap_of_1e_9_um_and_an_extent_of_1e12_mm_name_their_fields() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Computed failures: exit 1 naming the stage and the material, region or quantity involved
+
+/// The prototype with its steel replaced by `odd`, a valid B-H table whose permeability
+/// collapses from mu_r ~ 1.2e6 to ~ mu0 at 1.5 T, on a coarse linear mesh.
+fn odd_steel(dir: &Path) -> String {
+    let text = std::fs::read_to_string(prototype())
+        .unwrap()
+        .replace("material = \"S15C\"", "material = \"odd\"");
+    let p = dir.join("odd.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "{text}\n[materials.odd]\nbh = [[0, 0], [1, 1.5], [1e5, 1.63]]\n\
+             [design]\nmesh_scale = 2.5\nelement_order = \"linear\"\n"
+        ),
+    )
+    .unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn a_newton_failure_names_gap_current_residual_region_and_the_b_h_table() {
+    // Before: "magnetic solver: Newton did not converge after 40 steps (iteration limit):
+    // relative residual 7.659925976853373e-4, relative update 3.856788150203498e-4".
+    let dir = scratch("newton");
+    let g = odd_steel(&dir);
+    let o = stiffact(&[
+        "solve",
+        &g,
+        "--gap-um",
+        "62.4",
+        "--current-a",
+        "1",
+        "--mesh-scale",
+        "2.5",
+    ]);
+    let err = expect(
+        &o,
+        1,
+        &[
+            "magnetic solver",
+            "gap 62.4000 um",
+            "current 1 A",
+            "Newton did not converge",
+            "relative residual",
+            "largest residual in region",
+            "(odd)",
+            "beyond its B-H table",
+            "last point 1.630 T",
+        ],
+    );
+    assert!(!err.contains("7.659925976853373e-4"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_unstable_servo_loop_names_the_loop_and_its_gain() {
+    let o = stiffact(&["servo", "--k-estimator", "50"]);
+    expect(
+        &o,
+        1,
+        &[
+            "servo",
+            "dual-stage loop at f1 = 90 Hz",
+            "K = 50",
+            "unstable",
+        ],
+    );
+}
+
+#[test]
+fn a_map_that_does_not_cover_the_travel_names_the_flag_and_the_gaps() {
+    // Before: exit 1, "magnetic map: gaps [1e-4, 2e-4] m do not cover the travel ...".
+    let dir = scratch("mapcover");
+    let p = dir.join("map.json");
+    std::fs::write(
+        &p,
+        r#"{"gaps_m":[1e-4,2e-4],"currents_a":[0.0,1.0],"force_n":[0.0,1.0,0.0,0.5],"flux_linkage_wb":[0.0,1e-3,0.0,5e-4]}"#,
+    )
+    .unwrap();
+    expect(
+        &stiffact(&["mechanics", &prototype(), "--map", p.to_str().unwrap()]),
+        2,
+        &[
+            "--map",
+            "map.json",
+            "do not cover",
+            "12.4000 um",
+            "100.0000 to 200.0000 um",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Caps of the [drive] and [spring] counts and sizes (exit 2 before any FEM)
+
+#[test]
+fn drive_values_that_would_exhaust_the_transient_are_refused_naming_the_key() {
+    let dir = scratch("drive");
+    for (from, to, needles) in [
+        (
+            "sine_frequency_hz = 50.0",
+            "sine_frequency_hz = 1e-6",
+            ["drive", "sine_frequency_hz", "[1, 100000] Hz"],
+        ),
+        (
+            "sine_frequency_hz = 50.0",
+            "sine_frequency_hz = 1e9",
+            ["drive", "sine_frequency_hz", "rigid plate"],
+        ),
+        (
+            "supply_voltage_v = 5.0",
+            "supply_voltage_v = 1e6",
+            ["drive", "supply_voltage_v", "above 1000 V"],
+        ),
+        (
+            "sine_frequency_hz = 50.0",
+            "sine_frequency_hz = 50.0\nhold_ms = 1e9",
+            ["drive", "hold_ms", "above 1000 ms"],
+        ),
+    ] {
+        let g = edited(&dir, "p.toml", &[(from, to)]);
+        expect(&stiffact(&["mechanics", &g]), 2, &needles);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn spring_counts_are_capped_by_the_dense_frame_models_size() {
+    let dir = scratch("frame");
+    let g = edited(&dir, "p.toml", &[("arms = 4 ", "arms = 1e9 ")]);
+    expect(
+        &stiffact(&["mechanics", &g]),
+        2,
+        &["spring", "arms", "[2, 64]"],
+    );
+    // 1000 elements per segment is inside its own range, but 4 arms x 1000 nodes make a dense
+    // frame stiffness of 24006^2 entries (2 x 4.6 GB).
+    let g = edited(
+        &dir,
+        "p.toml",
+        &[("elements_per_segment = 6", "elements_per_segment = 1000")],
+    );
+    expect(
+        &stiffact(&["mechanics", &g]),
+        2,
+        &[
+            "elements_per_segment",
+            "4000 nodes",
+            "above 1000",
+            "9.22 GB",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn report_lines_outside_the_domain_or_with_too_many_points_are_refused() {
+    let dir = scratch("lines");
+    let line = |from: &str, to: &str, points: &str| {
+        let text = std::fs::read_to_string(prototype()).unwrap();
+        let p = dir.join("l.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "{text}\n[[report.lines]]\nname = \"pole\"\nfrom_mm = {from}\nto_mm = {to}\npoints = {points}\n"
+            ),
+        )
+        .unwrap();
+        p.display().to_string()
+    };
+    let g = line("[1.2, 3.0]", "[70.0, 3.0]", "11");
+    expect(
+        &stiffact(&["mechanics", &g]),
+        2,
+        &[
+            "l.toml",
+            "report.lines[0].to_mm",
+            "outside the domain",
+            "outer.extent_mm",
+        ],
+    );
+    let g = line("[1.2, 3.0]", "[2.6, 3.0]", "1000000");
+    expect(
+        &stiffact(&["mechanics", &g]),
+        2,
+        &["report.lines[0].points", "2 to 2000"],
+    );
+    let g = line("[1.2, 3.0]", "[2.6, 3.0]", "11");
+    let text = std::fs::read_to_string(&g)
+        .unwrap()
+        .replace("name = \"pole\"", "name = \"a b\"");
+    std::fs::write(&g, text).unwrap();
+    expect(&stiffact(&["mechanics", &g]), 2, &["report.lines[0].name"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Fuzz: whatever the arguments, a user's directory given as --out (without --force) is
 // refused or the argument is, with exit 2, before any computation, and nothing is touched.
 
