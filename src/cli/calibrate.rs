@@ -54,6 +54,11 @@ fn arg(arg: &str, problem: String) -> crate::Error {
     }
 }
 
+/// Most `--fit` parameters of `calibrate` and `check-force`.
+pub const MAX_FIT_PARAMS: usize = 20;
+/// Most `--target` flags of `calibrate`.
+pub const MAX_TARGETS: usize = 100;
+
 pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
     for (name, v) in [
         ("--mesh-scale", args.mesh_scale),
@@ -68,6 +73,35 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
             "--max-iterations",
             format!("{} must be 1..1000", args.max_iterations),
         ));
+    }
+    if args.fit.len() > MAX_FIT_PARAMS {
+        return Err(arg(
+            "--fit",
+            format!(
+                "{} parameters; at most {MAX_FIT_PARAMS} (each costs one magnetic sweep per \
+                 iteration for its Jacobian column)",
+                args.fit.len()
+            ),
+        ));
+    }
+    if args.target.len() > MAX_TARGETS {
+        return Err(arg(
+            "--target",
+            format!("{} targets; at most {MAX_TARGETS}", args.target.len()),
+        ));
+    }
+    if let Some(m) = &args.measured {
+        let max = super::design::MAX_MEASURED_BYTES;
+        if std::fs::metadata(m).is_ok_and(|md| md.len() > max) {
+            return Err(arg(
+                "--measured",
+                format!(
+                    "{} is larger than {max} bytes (at most {} rows are read)",
+                    m.display(),
+                    crate::design::measured::MAX_MEASURED_ROWS
+                ),
+            ));
+        }
     }
     let mut targets = args
         .target

@@ -252,6 +252,16 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
 pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
 
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
+    if args.fit.len() > super::calibrate::MAX_FIT_PARAMS {
+        return Err(crate::Error::Argument {
+            arg: "--fit".into(),
+            problem: format!(
+                "{} parameters; at most {} (each costs one magnetic sweep per iteration)",
+                args.fit.len(),
+                super::calibrate::MAX_FIT_PARAMS
+            ),
+        });
+    }
     if std::fs::metadata(&args.measured).is_ok_and(|m| m.len() > MAX_MEASURED_BYTES) {
         return Err(crate::Error::Argument {
             arg: "--measured".into(),

@@ -99,7 +99,7 @@ pub fn exit_code(err: &crate::Error) -> i32 {
         E::Fem(crate::fem::FemError::Material(_) | crate::fem::FemError::Region { .. }) => 2,
         // Refused before any allocation: the file's mesh settings or the limits.
         E::Mesh(m) | E::Fem(crate::fem::FemError::MeshBuild(m)) if mesh_refused(m) => 2,
-        E::Report(_) => 3,
+        E::Report(_) | E::Mesh(crate::mesh::MeshError::Io { .. }) => 3,
         _ => 1,
     }
 }

@@ -224,18 +224,18 @@ pub fn evaluate(
 
     let summary = summarize(&mechanics, &servo);
     let requirements = requirements(&summary, &mechanics, &limits, &limits_set);
-    if let Some(bad) = [
-        summary.f1_hz,
-        summary.contact_force_n,
-        summary.stroke_reduction_pct,
-        summary.nrpe_reduction_pct,
+    if let Some((name, bad)) = [
+        ("new first resonance f1 (Hz)", summary.f1_hz),
+        ("contact force (N)", summary.contact_force_n),
+        ("stroke reduction (%)", summary.stroke_reduction_pct),
+        ("NRPE reduction (%)", summary.nrpe_reduction_pct),
     ]
     .iter()
-    .find(|v| !v.is_finite())
+    .find(|(_, v)| !v.is_finite())
     {
         return Err(stage_err(
             "summary",
-            format!("a headline number is not finite ({bad})"),
+            format!("the headline number {name} is not finite ({bad})"),
         ));
     }
     Ok(Evaluation {

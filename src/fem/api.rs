@@ -103,17 +103,25 @@ pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError>
             }
         }
     }
+    // Bad input (exit 2, as a region error): the file has no coil or no plate.
     if coils.is_empty() {
-        return Err(FemError::Invalid(format!(
-            "{}: no coil region",
-            geom.source
-        )));
+        return Err(FemError::Region {
+            region: "(coil)".into(),
+            problem: format!(
+                "{}: no region carries a coil: give the winding region a coil = {{ turns = N }}",
+                geom.source
+            ),
+        });
     }
     if !body.iter().any(|&b| b) {
-        return Err(FemError::Invalid(format!(
-            "{}: no moving magnetic region (plate)",
-            geom.source
-        )));
+        return Err(FemError::Region {
+            region: "(plate)".into(),
+            problem: format!(
+                "{}: no region is both moving (coordinates written with g) and magnetic (a \
+                 steel or mu_r != 1): there is no plate for the force to act on",
+                geom.source
+            ),
+        });
     }
     Ok(MagneticModel { laws, coils, body })
 }

@@ -914,6 +914,54 @@ fn a_map_that_does_not_cover_the_travel_names_the_flag_and_the_gaps() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn a_file_without_a_magnetic_plate_is_bad_input_naming_the_file() {
+    // Before: exit 1, "magnetic solver: p.toml: no moving magnetic region (plate)".
+    let dir = scratch("noplate");
+    let g = edited(
+        &dir,
+        "p.toml",
+        &[(
+            "name = \"plate\"                          # moving plate, S15C, 0.7 thick (assumed)\nmaterial = \"S15C\"",
+            "name = \"plate\"\nmaterial = \"aluminium\"",
+        )],
+    );
+    expect(
+        &stiffact(&[
+            "solve",
+            &g,
+            "--gap-um",
+            "62.4",
+            "--current-a",
+            "0.1",
+            "--mesh-scale",
+            "4",
+        ]),
+        2,
+        &["p.toml", "(plate)", "moving", "magnetic"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fit_and_target_counts_are_capped() {
+    let g = prototype();
+    let mut args = vec!["calibrate", &g, "--target", "spring_k_n_per_m=5000"];
+    for _ in 0..21 {
+        args.extend(["--fit", "spring.arm_width_mm=1.0:2.0"]);
+    }
+    expect(
+        &stiffact(&args),
+        2,
+        &["--fit", "21 parameters", "at most 20"],
+    );
+    let mut args = vec!["check-force", &g, "--measured", "no-such.csv"];
+    for _ in 0..21 {
+        args.extend(["--fit", "spring.arm_width_mm"]);
+    }
+    expect(&stiffact(&args), 2, &["--fit", "at most 20"]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Caps of the [drive] and [spring] counts and sizes (exit 2 before any FEM)
 
