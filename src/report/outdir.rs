@@ -367,7 +367,7 @@ impl OutDir {
             return Ok(());
         }
         let command = std::env::args().nth(1).unwrap_or_default();
-        let mut index = super::data::Index::new(&format!("stiffact {command}").trim_end());
+        let mut index = super::data::Index::new(format!("stiffact {command}").trim_end());
         for f in self.staged_files()? {
             index.add(&f, describe(&f), vec![]);
         }
@@ -553,6 +553,32 @@ pub fn commit_optional(dir: Option<OutDir>) -> crate::error::Result<Option<PathB
     dir.map(OutDir::commit).transpose()
 }
 
+/// What a file of a command without its own README is (for the generated README.txt).
+fn describe(name: &str) -> &'static str {
+    match name {
+        "solve.json" => "the solve: forces (virtual work, stress tensor), flux linkage, inductances, K(z), peak |B| per region, Newton report (SI units)",
+        "field.svg" => "the field picture: |B| colour map (T) with colour bar, region outlines, flux lines (SVG)",
+        "field.png" => "the field picture (PNG)",
+        "field.vtk" => "the field (legacy VTK: A_phi, flux 2 pi r A_phi, B, |B|, region; coordinates in m)",
+        "mesh.msh" => "the mesh (Gmsh MSH 4.1; coordinates in m, physical groups per region)",
+        "mesh.vtk" => "the mesh (legacy VTK; coordinates in m, region per cell)",
+        "mesh.svg" => "picture of the mesh with region colours (SVG)",
+        "mesh.png" => "picture of the mesh (PNG)",
+        "mesh.json" => "mesh statistics and quality per region (angles in deg, sizes in m)",
+        "mechanics.json" => "the whole mechanics report: spring, moving part, contact, carriage mode, transient and sine traces (SI units)",
+        "magnetic_map.json" => "the force and flux-linkage map the mechanics used (gaps in m, currents in A, force in N, flux linkage in Wb); readable by --map",
+        "transient.png" => "voltage step: coil current, plate travel and magnetic force versus time (PNG)",
+        "transient.svg" => "voltage step: coil current, plate travel and magnetic force versus time (SVG)",
+        "sine.png" => "sinusoidal current: coil current and plate travel versus time (PNG)",
+        "sine.svg" => "sinusoidal current: coil current and plate travel versus time (SVG)",
+        "calibration.json" => "the calibration: parameters (initial, fitted, std error, range, bound hit), targets, iterations, warnings",
+        "calibrated.toml" => "the input file with every fitted value replaced and marked # CALIBRATED",
+        "transient.json" => "the eddy-current transient: settings, time series and summary (SI units)",
+        "transient.csv" => "the eddy-current transient's time series, one row per step (units in the column names)",
+        _ => "written by this stiffact run",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -677,31 +703,5 @@ mod tests {
         assert!(theirs.join("notes").is_file(), "an unmarked one is kept");
         drop(o);
         let _ = std::fs::remove_dir_all(&d);
-    }
-}
-
-/// What a file of a command without its own README is (for the generated README.txt).
-fn describe(name: &str) -> &'static str {
-    match name {
-        "solve.json" => "the solve: forces (virtual work, stress tensor), flux linkage, inductances, K(z), peak |B| per region, Newton report (SI units)",
-        "field.svg" => "the field picture: |B| colour map (T) with colour bar, region outlines, flux lines (SVG)",
-        "field.png" => "the field picture (PNG)",
-        "field.vtk" => "the field (legacy VTK: A_phi, flux 2 pi r A_phi, B, |B|, region; coordinates in m)",
-        "mesh.msh" => "the mesh (Gmsh MSH 4.1; coordinates in m, physical groups per region)",
-        "mesh.vtk" => "the mesh (legacy VTK; coordinates in m, region per cell)",
-        "mesh.svg" => "picture of the mesh with region colours (SVG)",
-        "mesh.png" => "picture of the mesh (PNG)",
-        "mesh.json" => "mesh statistics and quality per region (angles in deg, sizes in m)",
-        "mechanics.json" => "the whole mechanics report: spring, moving part, contact, carriage mode, transient and sine traces (SI units)",
-        "magnetic_map.json" => "the force and flux-linkage map the mechanics used (gaps in m, currents in A, force in N, flux linkage in Wb); readable by --map",
-        "transient.png" => "voltage step: coil current, plate travel and magnetic force versus time (PNG)",
-        "transient.svg" => "voltage step: coil current, plate travel and magnetic force versus time (SVG)",
-        "sine.png" => "sinusoidal current: coil current and plate travel versus time (PNG)",
-        "sine.svg" => "sinusoidal current: coil current and plate travel versus time (SVG)",
-        "calibration.json" => "the calibration: parameters (initial, fitted, std error, range, bound hit), targets, iterations, warnings",
-        "calibrated.toml" => "the input file with every fitted value replaced and marked # CALIBRATED",
-        "transient.json" => "the eddy-current transient: settings, time series and summary (SI units)",
-        "transient.csv" => "the eddy-current transient's time series, one row per step (units in the column names)",
-        _ => "written by this stiffact run",
     }
 }
