@@ -608,7 +608,13 @@ mod tests {
             std::fs::read_to_string(out.join("thesis.txt")).unwrap(),
             "mine"
         );
-        assert_eq!(read_manifest(&out), BTreeSet::from(["a.csv".to_string()]));
+        // The manifest lists the command's file and the generated README.txt naming it.
+        assert_eq!(
+            read_manifest(&out),
+            BTreeSet::from(["README.txt".to_string(), "a.csv".to_string()])
+        );
+        let readme = std::fs::read_to_string(out.join("README.txt")).unwrap();
+        assert!(readme.lines().any(|l| l == "a.csv"), "{readme}");
         // The second forced run replaces a.csv and deletes nothing of the user's.
         let o = OutDir::open(&out, true).unwrap();
         std::fs::write(o.path().join("b.csv"), "2").unwrap();
@@ -683,7 +689,12 @@ mod tests {
         walk(&d, "", &mut left).unwrap();
         assert_eq!(
             left,
-            vec!["o/".to_string(), format!("o/{MANIFEST}"), "o/b.csv".into()]
+            vec![
+                "o/".to_string(),
+                format!("o/{MANIFEST}"),
+                "o/README.txt".into(),
+                "o/b.csv".into()
+            ]
         );
         let _ = std::fs::remove_dir_all(&d);
     }
