@@ -416,6 +416,12 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
             ));
         }
     }
+    commit_study(dir, &failures)
+}
+
+/// Commits a study's (or a merge's) output directory; then an error (exit 1) naming why when
+/// every point of a part failed.
+pub fn commit_study(dir: OutDir, failures: &[String]) -> crate::error::Result<()> {
     dir.commit()?;
     if !failures.is_empty() {
         return Err(crate::design::DesignError::Stage {

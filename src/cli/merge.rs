@@ -110,15 +110,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             ));
         }
     }
-    dir.commit()?;
-    if !failures.is_empty() {
-        return Err(crate::design::DesignError::Stage {
-            stage: "study".into(),
-            problem: failures.join("; "),
-        }
-        .into());
-    }
-    Ok(())
+    super::design::commit_study(dir, &failures)
 }
 
 fn read_all(
