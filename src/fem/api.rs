@@ -354,29 +354,47 @@ impl Problem {
         let currents = sorted_unique(currents_a, "currents")?;
         let mut p = Problem::new(geom, settings, gaps[0])?;
         let mut history = Vec::new();
+        let mut previous: Vec<Option<(Mesh, Vec<f64>)>> = vec![None; gaps.len()];
         for step in 0..=max_steps {
             let mut marked = vec![false; p.morph.base.triangles.len()];
             let (mut worst_f, mut worst_l) = (0.0f64, 0.0f64);
             // The gaps in parallel, each gap's currents continued as in the sweep; marking is
             // a union and the worst a maximum, so the mesh does not depend on the thread count.
-            type Seen = (super::estimate::Estimate, Vec<f64>);
-            let solved: Vec<Result<Vec<Seen>, FemError>> = gaps
+            // Each gap starts from its previous mesh's solution at the first current,
+            // prolongated (exact for the element order); the later currents are continued.
+            type Seen = (super::estimate::Estimate, Vec<f64>, Option<Vec<f64>>);
+            let solved: Vec<Result<(Mesh, Vec<Seen>), FemError>> = gaps
                 .par_iter()
-                .map(|&g| {
-                    p.solve_continued(g, &currents, |s| {
-                        (s.report.estimated_error.clone(), s.cell_indicator.clone())
-                    })
+                .zip(&previous)
+                .map(|(&g, prev)| {
+                    let mesh = p.morph.at_gap(g)?;
+                    let start = prev
+                        .as_ref()
+                        .and_then(|(m, a)| super::probe::prolongate(m, a, &mesh));
+                    let mut first = true;
+                    let seen = p.solve_continued(g, &currents, start.as_deref(), |s| {
+                        let a = first.then(|| s.a_phi.clone());
+                        first = false;
+                        (
+                            s.report.estimated_error.clone(),
+                            s.cell_indicator.clone(),
+                            a,
+                        )
+                    })?;
+                    Ok((mesh, seen))
                 })
                 .collect();
-            for (e, indicator) in solved
-                .into_iter()
-                .collect::<Result<Vec<_>, _>>()?
-                .iter()
-                .flatten()
-            {
-                worst_f = worst_f.max(e.force_rel.abs());
-                worst_l = worst_l.max(e.flux_linkage_rel.abs());
-                doerfler_mark(indicator, DOERFLER_THETA, &mut marked);
+            previous.clear();
+            for r in solved {
+                let (mesh, seen) = r?;
+                let mut first_a = None;
+                for (e, indicator, a) in seen {
+                    worst_f = worst_f.max(e.force_rel.abs());
+                    worst_l = worst_l.max(e.flux_linkage_rel.abs());
+                    doerfler_mark(&indicator, DOERFLER_THETA, &mut marked);
+                    first_a = first_a.or(a);
+                }
+                previous.push(first_a.map(|a| (mesh, a)));
             }
             history.push((p.nodes(), worst_f, worst_l));
             if (worst_f <= target && worst_l <= target) || step == max_steps {
@@ -458,10 +476,14 @@ impl Problem {
     /// increasing |I|, each continued from the previous solution (tangent predictor); results
     /// in the order of `currents`, each reduced by `keep` as soon as it is computed (so a long
     /// sweep holds one field at a time, not one per current).
+    ///
+    /// `first_start`: a start for the first (smallest |I|) current instead of A = 0, e.g. the
+    /// solution on a coarser mesh prolongated onto this one.
     pub fn solve_continued<T>(
         &self,
         gap_m: f64,
         currents: &[f64],
+        first_start: Option<&[f64]>,
         mut keep: impl FnMut(&Solution) -> T,
     ) -> Result<Vec<T>, FemError> {
         let eng = &self.engine;
@@ -477,12 +499,15 @@ impl Problem {
         for &ic in &order {
             let i = currents[ic];
             let sign = if i < 0.0 { -1.0 } else { 1.0 };
-            let start: Option<Vec<f64>> = warm.as_ref().filter(|_| i != 0.0).map(|(ip, a, d)| {
-                a.iter()
-                    .zip(d)
-                    .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
-                    .collect()
-            });
+            let start: Option<Vec<f64>> = match &warm {
+                None => first_start.map(|a| a.to_vec()),
+                Some((ip, a, d)) => (i != 0.0).then(|| {
+                    a.iter()
+                        .zip(d)
+                        .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
+                        .collect()
+                }),
+            };
             let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
             out[ic] = Some(keep(&s));
             let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
@@ -508,7 +533,7 @@ impl Problem {
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                self.solve_continued(g, &currents, |s| {
+                self.solve_continued(g, &currents, None, |s| {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }

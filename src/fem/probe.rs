@@ -75,6 +75,64 @@ pub fn locate(mesh: &Mesh, p: [f64; 2]) -> Option<(usize, [f64; 3])> {
     None
 }
 
+/// Barycentric coordinates of `p` in cell `c` of `mesh`, if it lies inside (tolerance 1e-9).
+fn inside(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
+    let v = mesh.triangles[c].map(|i| mesh.points[i]);
+    let det = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
+    if det == 0.0 {
+        return None;
+    }
+    let l1 =
+        ((p[0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (p[1] - v[0][1])) / det;
+    let l2 =
+        ((v[1][0] - v[0][0]) * (p[1] - v[0][1]) - (p[0] - v[0][0]) * (v[1][1] - v[0][1])) / det;
+    let l = [1.0 - l1 - l2, l1, l2];
+    l.iter().all(|x| *x >= -1e-9).then_some(l)
+}
+
+/// The field `a` of `from` at the nodes of `to`, a refinement of it by
+/// [`crate::mesh::refine::refine`] at the same gap: the vertices of `from` keep their indices
+/// and positions in `to`, every cell of `to` lies inside one cell of `from` and holds at least
+/// one of its vertices (longest-edge bisection), so each child finds its parent among the cells
+/// around that vertex. Exact for fields of the element order (a P2 function on the parent is
+/// P2 on each child). `None` when `to` is not such a refinement of `from`.
+pub fn prolongate(from: &Mesh, a: &[f64], to: &Mesh) -> Option<Vec<f64>> {
+    let nv = from.vertex_count();
+    if a.len() != from.points.len() || to.vertex_count() < nv || to.order != from.order {
+        return None;
+    }
+    if (0..nv).any(|v| to.points[v] != from.points[v]) {
+        return None;
+    }
+    let mut around: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    for (c, t) in from.triangles.iter().enumerate() {
+        for &v in t {
+            around[v].push(c);
+        }
+    }
+    let nn = crate::fem::element::nodes_per_cell(to.order);
+    let mut out = vec![f64::NAN; to.points.len()];
+    for (c, t) in to.triangles.iter().enumerate() {
+        let g = t.map(|i| to.points[i]);
+        let centroid = [
+            (g[0][0] + g[1][0] + g[2][0]) / 3.0,
+            (g[0][1] + g[1][1] + g[2][1]) / 3.0,
+        ];
+        let v = *t.iter().find(|&&v| v < nv)?;
+        let parent = *around[v]
+            .iter()
+            .find(|&&pc| inside(from, pc, centroid).is_some())?;
+        let pn = nodes_of(from, parent);
+        for &n in &nodes_of(to, c)[..nn] {
+            if out[n].is_nan() {
+                let l = inside(from, parent, to.points[n])?;
+                out[n] = a_at(from, &pn, a, &l);
+            }
+        }
+    }
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
 /// B at the midpoints of `n` (>= 2) equal intervals from `from` to `to` (m) of the field `a`
 /// on `mesh` (midpoints: a line starting on the axis r = 0, where B_z = A/r + dA/dr is a 0/0
 /// limit, gives no NaN).
@@ -227,6 +285,24 @@ mod tests {
             boundary: vec![],
             gap_m: 0.0,
         }
+    }
+
+    #[test]
+    fn prolongation_onto_a_refinement_is_exact_for_the_element_order() {
+        use crate::mesh::Order;
+        let f = |p: [f64; 2]| p[0] * p[0] + 3.0 * p[0] * p[1] - p[1] * p[1] + 2.0 * p[0] + 1.0;
+        let coarse = one_triangle(Order::Quadratic);
+        let mut mesh = crate::mesh::refine::refine(&coarse, &[true]);
+        mesh = crate::mesh::refine::refine(&mesh, &vec![true; mesh.triangles.len()]);
+        let fine = crate::mesh::refine::refine(&mesh, &[true, false, false, true]);
+        let a: Vec<f64> = mesh.points.iter().map(|&p| f(p)).collect();
+        let up = prolongate(&mesh, &a, &fine).expect("a refinement of it");
+        assert_eq!(up.len(), fine.points.len());
+        for (p, u) in fine.points.iter().zip(&up) {
+            assert!((u - f(*p)).abs() < 1e-12, "at {p:?}: {u} vs {}", f(*p));
+        }
+        // not a refinement: refused, not guessed
+        assert!(prolongate(&fine, &up, &mesh).is_none());
     }
 
     #[test]
