@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{ArgGroup, Args, ValueEnum};
 
 use crate::fem::transient::{
-    run_geometry, Excitation, GeometryTransient, GeometryTransientSettings, Scheme,
+    run_geometry_with, Excitation, GeometryTransient, GeometryTransientSettings, Scheme,
     TransientSettings, Waveform,
 };
 use crate::fem::FemSettings;
@@ -69,7 +69,13 @@ pub struct TransientArgs {
     /// Element order.
     #[arg(long, value_enum, default_value = "quadratic")]
     pub order: super::solve::OrderArg,
-    /// Directory for transient.json and transient.csv.
+    /// Times (ms, comma-separated) at which to keep the eddy-current density field
+    /// J_phi = -sigma dA/dt: written into --out as snapshots/j_<t>ms.png, .svg and .vtk (t with
+    /// p for the decimal point, e.g. j_0p35ms; the step control lands a step on each time).
+    /// Needs --out.
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots_ms: Vec<f64>,
+    /// Directory for transient.json and transient.csv (and the --snapshots-ms files).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write into an existing --out that holds other files: stiffact replaces only the files
@@ -121,6 +127,25 @@ struct Record<'a> {
     nodes: usize,
     unknowns: usize,
     elapsed_s: f64,
+    snapshots: Vec<SnapshotRecord<'a>>,
+}
+
+/// One kept eddy-current density field in the JSON record.
+#[derive(serde::Serialize)]
+struct SnapshotRecord<'a> {
+    #[serde(flatten)]
+    snapshot: &'a crate::fem::transient::CurrentSnapshot,
+    /// Files under --out (stem; .png, .svg, .vtk).
+    file_stem: String,
+}
+
+fn snapshot_stem(s: &crate::fem::transient::CurrentSnapshot) -> String {
+    let t = format!("{:.6}", s.requested_t_s.unwrap_or(s.t_s) * 1e3);
+    let t = t
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .replace('.', "p");
+    format!("snapshots/j_{t}ms")
 }
 
 fn record(g: &GeometryTransient) -> Record<'_> {
@@ -156,6 +181,14 @@ fn record(g: &GeometryTransient) -> Record<'_> {
         nodes: g.nodes,
         unknowns: g.unknowns,
         elapsed_s: g.elapsed_s,
+        snapshots: r
+            .snapshots
+            .iter()
+            .map(|s| SnapshotRecord {
+                snapshot: s,
+                file_stem: snapshot_stem(s),
+            })
+            .collect(),
     }
 }
 
@@ -182,6 +215,14 @@ fn csv(g: &GeometryTransient) -> String {
 fn write_outputs(dir: &Path, g: &GeometryTransient) -> crate::error::Result<()> {
     report::write_json(&dir.join("transient.json"), &record(g))?;
     report::write_atomic(&dir.join("transient.csv"), csv(g).as_bytes())?;
+    for s in &g.result.snapshots {
+        let stem = snapshot_stem(s);
+        let (svg, png) = report::transient_section::snapshot_picture(s)?;
+        report::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
+        report::write_atomic(&dir.join(format!("{stem}.png")), &png)?;
+        let vtk = report::transient_section::snapshot_vtk(s);
+        report::write_atomic(&dir.join(format!("{stem}.vtk")), vtk.as_bytes())?;
+    }
     Ok(())
 }
 
@@ -193,6 +234,23 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         Some(v) => Some(positive("--off-ms", v)? * 1e-3),
         None => None,
     };
+    let mut snapshot_times = Vec::with_capacity(a.snapshots_ms.len());
+    for &t in &a.snapshots_ms {
+        let t = positive("--snapshots-ms", t)?;
+        if t * 1e-3 > t_end {
+            return Err(arg_err(
+                "--snapshots-ms",
+                format!("{t} ms is after the end time {} ms", t_end * 1e3),
+            ));
+        }
+        snapshot_times.push(t * 1e-3);
+    }
+    if !snapshot_times.is_empty() && a.out.is_none() {
+        return Err(arg_err(
+            "--snapshots-ms",
+            "the snapshot pictures and VTK files need --out DIR".into(),
+        ));
+    }
     let geom = Geometry::from_file(&a.geometry)?;
     let gap_m = match a.gap_um {
         Some(g) => {
@@ -263,7 +321,11 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
     };
     // The output directory is checked before the computation and appears whole at the end.
     let out = crate::report::outdir::open_optional(a.out.as_deref(), a.force)?;
-    let g = run_geometry(&geom, &s)?;
+    let snapshots = crate::fem::transient::SnapshotRequest {
+        times_s: snapshot_times,
+        peak_eddy_loss: false,
+    };
+    let g = run_geometry_with(&geom, &s, &snapshots)?;
     if let Some(dir) = &out {
         write_outputs(dir.path(), &g)?;
     }
@@ -320,6 +382,14 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         e.mechanical_work_j,
         e.residual
     );
+    for sn in &r.snapshots {
+        out!(
+            "eddy-current density at {:.4} ms (loss {:.4e} W): {}.png/.svg/.vtk",
+            sn.t_s * 1e3,
+            sn.eddy_loss_w,
+            snapshot_stem(sn)
+        );
+    }
     for l in r.eddy_loss_by_region.iter().filter(|l| l.energy_j > 0.0) {
         let peak = l.loss_w.iter().fold(0.0f64, |m, x| m.max(*x));
         out!(

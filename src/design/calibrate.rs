@@ -13,6 +13,7 @@
 //! | `f1_hz` | engaged first resonance of the carriage, Hz | none (at the contact current) | one FEM solve (the contact force sets the contact) |
 //! | `spring_k_n_per_m` | out-of-plane spring stiffness used by the mechanics, N/m | none | frame model only |
 //! | `operating_time_s` | voltage step to contact with the static magnetic map, s | none | a 6 x 6 FEM map and the transient |
+//! | `operating_time_transient_s` | voltage step (`[drive]`) to contact by the eddy-current transient, s | none | one transient with eddy currents (mesh scale max(`mesh_scale`, [`super::transient::TRANSIENT_MESH_SCALE`]), ~3 s) |
 //!
 //! `--measured FILE.csv` (`current_a,force_n`) adds one `contact_force_n` target per row.
 //! SIGMA defaults to half a unit of VALUE's last printed digit (`1.24` -> 0.005, `930` -> 0.5):
@@ -40,16 +41,22 @@ pub enum TargetKind {
     F1,
     SpringStiffness,
     OperatingTime,
+    /// The operating time of the eddy-current transient ([`super::transient`]).
+    OperatingTimeTransient,
 }
 
 impl TargetKind {
-    pub const NAMES: [(&'static str, TargetKind); 6] = [
+    pub const NAMES: [(&'static str, TargetKind); 7] = [
         ("contact_force_n", TargetKind::ContactForce),
         ("magnetic_force_n", TargetKind::MagneticForce),
         ("inductance_h", TargetKind::Inductance),
         ("f1_hz", TargetKind::F1),
         ("spring_k_n_per_m", TargetKind::SpringStiffness),
         ("operating_time_s", TargetKind::OperatingTime),
+        (
+            "operating_time_transient_s",
+            TargetKind::OperatingTimeTransient,
+        ),
     ];
 
     pub fn name(self) -> &'static str {
@@ -343,6 +350,9 @@ pub fn model_values(
                     .carriage
                     .f1_hz
             }
+            TargetKind::OperatingTimeTransient => {
+                operating_time_transient(&geom, &input, mesh_scale)?
+            }
             TargetKind::OperatingTime => match op_time {
                 Some(v) => v,
                 None => {
@@ -364,6 +374,45 @@ pub fn model_values(
         out.push(v);
     }
     Ok(out)
+}
+
+/// The operating time of the design's eddy-current transient (the `[drive]` voltage step,
+/// plate moving, eddy currents on), on the design transient's mesh at `mesh_scale` or coarser.
+fn operating_time_transient(
+    geom: &Geometry,
+    input: &crate::mechanics::MechanicsInput,
+    mesh_scale: f64,
+) -> Result<f64, crate::Error> {
+    use crate::fem::transient::{
+        run_geometry, Excitation, GeometryTransientSettings, TransientSettings, Waveform,
+    };
+    let scale = mesh_scale.max(super::transient::TRANSIENT_MESH_SCALE);
+    let s = GeometryTransientSettings {
+        fem: crate::fem::FemSettings {
+            mesh_scale: crate::geometry::MeshScale::new(scale)
+                .map_err(|e| arg_err("--mesh-scale", e))?,
+            ..crate::fem::FemSettings::default()
+        },
+        transient: TransientSettings::adaptive(4e-3),
+        excitation: Excitation::Voltage {
+            volts: Waveform::Step {
+                value: input.drive.supply_voltage_v,
+                off_s: None,
+            },
+            resistance_ohm: input.drive.total_resistance_ohm(),
+        },
+        gap_m: None,
+        fixed: false,
+        eddy: true,
+    };
+    let g = run_geometry(geom, &s)?;
+    g.result.operating_time_s.ok_or_else(|| {
+        DesignError::Stage {
+            stage: "calibrate".into(),
+            problem: "the eddy-current transient does not reach contact within 4 ms".into(),
+        }
+        .into()
+    })
 }
 
 /// Result for one parameter.

@@ -84,6 +84,9 @@ pub struct Evaluation {
     #[serde(skip)]
     pub mesh: Option<crate::mesh::Mesh>,
     pub mechanics: MechanicsReport,
+    /// The eddy-current transient of the `[drive]` voltage step, with and without eddy
+    /// currents (None in studies; [`super::transient`]).
+    pub transient: Option<super::transient::DesignTransient>,
     pub servo: ServoEvaluation,
 }
 
@@ -94,16 +97,20 @@ pub struct EvalOptions {
     pub full_servo: bool,
     /// The extra solve for the field picture; off in studies.
     pub field: bool,
+    /// The eddy-current transient (operating time with eddy currents); off in studies.
+    pub transient: bool,
 }
 
 impl EvalOptions {
     pub const REPORT: EvalOptions = EvalOptions {
         full_servo: true,
         field: true,
+        transient: true,
     };
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
+        transient: false,
     };
 }
 
@@ -207,13 +214,34 @@ pub fn evaluate(
     let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
     lap("mechanics", &mut timings);
 
+    let transient = if opts.transient {
+        progress("transient");
+        let t = super::transient::evaluate(
+            geom,
+            mech_input,
+            &config,
+            mechanics.transient.operating_time_s,
+            limits.operating_time_max_s,
+        )?;
+        lap("transient", &mut timings);
+        Some(t)
+    } else {
+        None
+    };
+
     progress("servo");
     let servo_cfg = servo_config(&mechanics, opts.full_servo);
     let servo = crate::servo::evaluate(&servo_cfg)?;
     lap("servo", &mut timings);
 
     let summary = summarize(&mechanics, &servo);
-    let requirements = requirements(&summary, &mechanics, &limits, &limits_set);
+    let requirements = requirements(
+        &summary,
+        &mechanics,
+        transient.as_ref(),
+        &limits,
+        &limits_set,
+    );
     if let Some(bad) = [
         summary.f1_hz,
         summary.contact_force_n,
@@ -245,6 +273,7 @@ pub fn evaluate(
         field_lines,
         mesh,
         mechanics,
+        transient,
         servo,
     })
 }
@@ -299,6 +328,7 @@ fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
 fn requirements(
     s: &Summary,
     m: &MechanicsReport,
+    transient: Option<&super::transient::DesignTransient>,
     limits: &RequirementLimits,
     set: &[String],
 ) -> Vec<Requirement> {
@@ -326,14 +356,7 @@ fn requirements(
             "N",
             &src("contact_force_min_n", "paper Table 4 (> 30 mN)"),
         ),
-        Requirement::new(
-            "operating time",
-            opt(s.operating_time_s),
-            Bound::AtMost,
-            limits.operating_time_max_s,
-            "s",
-            &src("operating_time_max_s", "paper Table 4 (< 1 ms)"),
-        ),
+        operating_time_requirement(s, transient, limits, &src),
         Requirement::new(
             "stick margin",
             s.stick_margin,
@@ -394,6 +417,41 @@ fn requirements(
             ),
         ),
     ]
+}
+
+/// The operating-time verdict: on the eddy-current transient when the design ran it and
+/// something conducts (the static-map value named beside it), else on the static map.
+fn operating_time_requirement(
+    s: &Summary,
+    transient: Option<&super::transient::DesignTransient>,
+    limits: &RequirementLimits,
+    src: &dyn Fn(&str, &str) -> String,
+) -> Requirement {
+    let source = src("operating_time_max_s", "paper Table 4 (< 1 ms)");
+    let stat = s
+        .operating_time_s
+        .map_or("no contact".to_string(), |t| format!("{:.4} ms", t * 1e3));
+    let (name, value, source) = match transient {
+        Some(t) if t.with_eddy.is_some() => (
+            "operating time (eddy-current transient)",
+            t.operating_time_s,
+            format!("{source}; static map {stat}"),
+        ),
+        Some(t) => (
+            "operating time (transient, nothing conducts)",
+            t.operating_time_s,
+            format!("{source}; static map {stat}"),
+        ),
+        None => ("operating time", s.operating_time_s, source),
+    };
+    Requirement::new(
+        name,
+        value.unwrap_or(f64::NAN),
+        Bound::AtMost,
+        limits.operating_time_max_s,
+        "s",
+        &source,
+    )
 }
 
 #[cfg(test)]

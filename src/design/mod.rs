@@ -14,6 +14,7 @@ pub mod provenance;
 pub mod requirements;
 pub mod study;
 pub mod tolerance;
+pub mod transient;
 pub mod validation;
 
 use thiserror::Error;

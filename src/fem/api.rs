@@ -494,9 +494,17 @@ pub struct FieldData {
 
 /// Samples a solve for pictures and VTK export.
 pub fn field_data(solved: &Solved) -> FieldData {
-    let m = &solved.mesh;
+    field_data_of(
+        &solved.mesh,
+        &solved.solution.a_phi,
+        solved.solution.report.current_a,
+    )
+}
+
+/// [`field_data`] of any nodal A_phi on `m` (e.g. a transient's field at one time) driven by
+/// `current_a`.
+pub fn field_data_of(m: &Mesh, a: &[f64], current_a: f64) -> FieldData {
     let nv = m.vertex_count();
-    let a = &solved.solution.a_phi;
     let cells = (0..m.triangles.len()).map(|c| {
         let t = m.triangles[c];
         let mut nodes = [t[0], t[1], t[2], 0, 0, 0];
@@ -536,9 +544,9 @@ pub fn field_data(solved: &Solved) -> FieldData {
         cell_b_t,
         cell_b_peak_t,
         gap_m: m.gap_m,
-        current_a: solved.solution.report.current_a,
+        current_a,
         mesh: m.clone(),
-        a_nodes: a.clone(),
+        a_nodes: a.to_vec(),
         lines: Vec::new(),
     }
 }

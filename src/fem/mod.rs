@@ -75,8 +75,8 @@ pub mod validation;
 use thiserror::Error;
 
 pub use api::{
-    build_mesh, engine_for, field_data, model_of, solve, sweep, FemSettings, FieldData,
-    OuterChoice, Problem, Solved, SweepResult, MAX_CURRENT_A,
+    build_mesh, engine_for, field_data, field_data_of, model_of, solve, sweep, FemSettings,
+    FieldData, OuterChoice, Problem, Solved, SweepResult, MAX_CURRENT_A,
 };
 pub use engine::{
     CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport, SolveTiming,

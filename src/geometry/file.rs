@@ -259,10 +259,20 @@ fn read_material(
                 .map_err(|e| ctx.err(format!("{field}.bh"), e.to_string()))?;
             MagneticLaw::Nonlinear(c)
         }
+        // `like` alone: the library material's magnetic law (e.g. to override only its
+        // resistivity, a calibration parameter)
+        (None, None) if m.like.is_some() => {
+            let l = m.like.as_deref().unwrap_or_default();
+            lib.get(l)
+                .map_err(|e| ctx.err(format!("{field}.like"), e.to_string()))?
+                .magnetic
+                .clone()
+        }
         _ => {
             return Err(ctx.err(
                 field,
-                "give exactly one of mu_r (linear) or bh = [[H A/m, B T], ...] (nonlinear)",
+                "give exactly one of mu_r (linear) or bh = [[H A/m, B T], ...] (nonlinear), \
+                 or only `like` to keep that material's law",
             ))
         }
     };

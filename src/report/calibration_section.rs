@@ -120,6 +120,19 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
             ),
         ),
         row(
+            "operating time, 5 V step, 145 mA, eddy-current transient",
+            0.9,
+            eval.transient
+                .as_ref()
+                .and_then(|t| t.operating_time_s)
+                .map_or(f64::NAN, |t| t * 1e3),
+            "ms",
+            &format!(
+                "{}; Sect. 4; with eddy currents (design transient section)",
+                tag("operating_time_transient_s")
+            ),
+        ),
+        row(
             "stroke reduction (3 sigma), SAS vs DSA",
             52.0,
             s.stroke_reduction_pct,

@@ -108,6 +108,7 @@ pub fn sections(
         design_section(eval, geom, mesh)?,
         magnetics_section(eval)?,
         mechanics_section(eval)?,
+        super::transient_section::section_of(eval)?,
         servo_section(eval)?,
         provenance_section(eval)?,
     ])
@@ -241,8 +242,18 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             ("damping ratio of the new mode", f(s.zeta1, 4)),
             ("contact force (N)", f(s.contact_force_n, 4)),
             (
-                "operating time (ms)",
+                "operating time, static map (ms)",
                 of(s.operating_time_s.map(|t| t * 1e3), 3),
+            ),
+            (
+                "operating time, eddy-current transient (ms)",
+                of(
+                    eval.transient
+                        .as_ref()
+                        .and_then(|t| t.operating_time_s)
+                        .map(|t| t * 1e3),
+                    3,
+                ),
             ),
             (
                 "release time (ms)",

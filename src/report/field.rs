@@ -181,24 +181,44 @@ fn iso_on(points: &[[f64; 2]], tris: &[[usize; 3]], f: &[f64], level: f64) -> Ve
     out
 }
 
+/// What colours the cells of a field picture: one value per triangle of the [`FieldData`],
+/// scaled from 0 to `top` (the picture of |B| uses the cells' peak |B|).
+pub struct CellColouring<'a> {
+    pub values: &'a [f64],
+    pub top: f64,
+    pub title: String,
+    /// Caption of the colour bar (with its unit).
+    pub bar: String,
+}
+
+fn b_colouring(data: &FieldData) -> CellColouring<'_> {
+    CellColouring {
+        values: &data.cell_b_peak_t,
+        top: b_scale_t(data),
+        title: format!(
+            "|B| (colour) and flux lines (2 pi r A_phi); gap {:.1} um, I = {:.3} A",
+            data.gap_m * 1e6,
+            data.current_a
+        ),
+        bar: "|B| (T)".into(),
+    }
+}
+
 fn draw_field<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     data: &FieldData,
     flux_lines: usize,
+    colouring: &CellColouring,
 ) -> Result<(), ReportError> {
     if !register_font() {
         return Err(plot_err("the bundled font could not be loaded"));
     }
     let (rw, zw) = device_window(data);
     root.fill(&WHITE).map_err(plot_err)?;
-    let bmax = b_scale_t(data).max(f64::MIN_POSITIVE);
+    let bmax = colouring.top.max(f64::MIN_POSITIVE);
     let (w, _) = root.dim_in_pixel();
     let (map_area, bar_area) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_PX));
-    let title = format!(
-        "|B| (colour) and flux lines (2 pi r A_phi); gap {:.1} um, I = {:.3} A",
-        data.gap_m * 1e6,
-        data.current_a
-    );
+    let title = colouring.title.clone();
     let mut chart = ChartBuilder::on(&map_area)
         .caption(title, ("sans-serif", 18))
         .margin(10)
@@ -219,7 +239,7 @@ fn draw_field<DB: DrawingBackend>(
         if !p.iter().any(|&q| inside(q)) {
             return None;
         }
-        let col = viridis(data.cell_b_peak_t[c] / bmax);
+        let col = viridis(colouring.values.get(c).copied().unwrap_or(0.0) / bmax);
         Some(Polygon::new(
             p.iter()
                 .map(|q| (q[0] * 1e3, q[1] * 1e3))
@@ -271,7 +291,7 @@ fn draw_field<DB: DrawingBackend>(
         .margin_bottom(50)
         .margin_right(30)
         .y_label_area_size(50)
-        .caption("|B| (T)", ("sans-serif", 16))
+        .caption(colouring.bar.as_str(), ("sans-serif", 16))
         .build_cartesian_2d(0.0..1.0, 0.0..bmax)
         .map_err(plot_err)?;
     bar.configure_mesh()
@@ -300,21 +320,39 @@ fn draw_field<DB: DrawingBackend>(
 
 /// Draws the field picture (SVG text).
 pub fn field_svg(data: &FieldData, flux_lines: usize) -> Result<String, ReportError> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, picture_size(data)).into_drawing_area();
-        draw_field(root, data, flux_lines)?;
-    }
-    Ok(svg)
+    cell_map_svg(data, flux_lines, &b_colouring(data))
 }
 
 /// Draws the field picture as PNG bytes.
 pub fn field_png(data: &FieldData, flux_lines: usize) -> Result<Vec<u8>, ReportError> {
+    cell_map_png(data, flux_lines, &b_colouring(data))
+}
+
+/// The field picture with the cells coloured by `colouring` (SVG text).
+pub fn cell_map_svg(
+    data: &FieldData,
+    flux_lines: usize,
+    colouring: &CellColouring,
+) -> Result<String, ReportError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, picture_size(data)).into_drawing_area();
+        draw_field(root, data, flux_lines, colouring)?;
+    }
+    Ok(svg)
+}
+
+/// The field picture with the cells coloured by `colouring` (PNG bytes).
+pub fn cell_map_png(
+    data: &FieldData,
+    flux_lines: usize,
+    colouring: &CellColouring,
+) -> Result<Vec<u8>, ReportError> {
     let (w, h) = picture_size(data);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw_field(root, data, flux_lines)?;
+        draw_field(root, data, flux_lines, colouring)?;
     }
     super::png::encode_rgb(&buf, w, h).map_err(plot_err)
 }

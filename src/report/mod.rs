@@ -16,6 +16,7 @@ pub mod png;
 pub mod section;
 pub mod servo_files;
 pub mod study_report;
+pub mod transient_section;
 
 use std::path::{Path, PathBuf};
 use thiserror::Error;

@@ -130,3 +130,39 @@ fn calibrate_rejects_bad_targets_and_paths_with_exit_2() {
         assert!(!String::from_utf8_lossy(&o.stderr).is_empty());
     }
 }
+
+#[test]
+fn a_material_given_only_like_keeps_its_law_and_takes_the_overridden_resistivity() {
+    // The calibration parameter of the steel's resistivity: `[materials.X] like = ...` with
+    // only `resistivity_ohm_m` keeps the library material's B-H law.
+    let base = std::fs::read_to_string("geometries/prototype.toml").unwrap();
+    let text = format!(
+        "{}\n[materials.s15c_fit]\nlike = \"S15C\"\nresistivity_ohm_m = 1.5e-7\n",
+        base
+    );
+    let g = stiffact::geometry::Geometry::from_str(&text, "x.toml").unwrap();
+    let m = g.materials.get("s15c_fit").unwrap();
+    let lib = g.materials.get("S15C").unwrap();
+    assert_eq!(m.resistivity, 1.5e-7);
+    assert_eq!(format!("{:?}", m.magnetic), format!("{:?}", lib.magnetic));
+}
+
+#[test]
+fn the_transient_operating_time_target_is_longer_than_the_static_one() {
+    // `operating_time_transient_s` is computed through the eddy-current transient: eddy
+    // currents in the solid steel can only delay the contact (Lenz), so it exceeds the
+    // static-map `operating_time_s` of the same file (both at mesh scale 6).
+    let t = |name: &str| stiffact::design::calibrate::Target::parse(&format!("{name}=0.9e-3"));
+    let targets = vec![
+        t("operating_time_s").unwrap(),
+        t("operating_time_transient_s").unwrap(),
+    ];
+    let raw: toml::Table = std::fs::read_to_string("geometries/prototype.toml")
+        .unwrap()
+        .parse()
+        .unwrap();
+    let v =
+        stiffact::design::calibrate::model_values(&raw, "prototype.toml", &targets, 6.0).unwrap();
+    eprintln!("static {:e} s, transient {:e} s", v[0], v[1]);
+    assert!(v[1] > v[0] && v[1] < 1.3 * v[0], "{v:?}");
+}

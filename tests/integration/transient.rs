@@ -118,6 +118,7 @@ fn run_cylinder(
         excitation: Excitation::Current(wave),
         region_motion: Vec::new(),
         probe_nodes: vec![c.probe],
+        snapshots: Default::default(),
     };
     let r = run(&p, settings).unwrap();
     let h0 = 1.0 / HZ; // N i / length for i = 1 A
@@ -408,4 +409,197 @@ fn with_eddy_currents_the_static_solution_is_the_late_time_limit_and_energy_bala
     assert!(dl < 1e-5 && df < 1e-5 && di < 1e-6, "{dl} {df} {di}");
     assert!(res.energy.eddy_loss_j > 0.0);
     assert!(res.energy_residual.abs() < 1e-3, "{:?}", res.energy);
+}
+
+fn stiffact_bin(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
+        .args(args)
+        .output()
+        .expect("the stiffact binary runs")
+}
+
+/// Numbers after a VTK section header line `HEADER ...` (the next `count` lines' first fields).
+fn vtk_block<'a>(lines: &[&'a str], header: &str, count: usize) -> Vec<&'a str> {
+    let k = lines
+        .iter()
+        .position(|l| l.starts_with(header))
+        .unwrap_or_else(|| panic!("no {header} in the VTK file"));
+    // SCALARS headers are followed by a LOOKUP_TABLE line
+    let skip = if header.starts_with("SCALARS") { 2 } else { 1 };
+    lines[k + skip..k + skip + count].to_vec()
+}
+
+#[test]
+fn snapshots_land_on_their_times_and_their_current_density_integrates_to_the_eddy_loss() {
+    // `stiffact transient --snapshots-ms`: the files exist and are well formed (PNG signature,
+    // SVG document, VTK with one J value per cell), the snapshot steps land on the requested
+    // times, and sum_c J_c^2 / sigma_c V_c over the VTK cells (V_c = 2 pi r_centroid area,
+    // Pappus, computed here from the file's points) is the solver's eddy loss from below:
+    // J_c is the cell mean of J, so by Jensen sum J_c^2/sigma V_c <= int J^2/sigma dV, and
+    // the difference is the within-cell variation the coarse mesh does not resolve.
+    let dir = std::env::temp_dir().join(format!("stiffact-test-{}-snapshots", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_string_lossy().to_string();
+    let o = stiffact_bin(&[
+        "transient",
+        "geometries/prototype.toml",
+        "--voltage-v",
+        "5",
+        "--mesh-scale",
+        "6",
+        "--t-end-ms",
+        "0.5",
+        "--snapshots-ms",
+        "0.15,0.35",
+        "--out",
+        &out,
+        "--json",
+    ]);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let snaps = j["snapshots"].as_array().expect("snapshots");
+    assert_eq!(snaps.len(), 2);
+    let mut ratios = Vec::new();
+    for (s, (want, name)) in snaps
+        .iter()
+        .zip([(0.15e-3, "j_0p15ms"), (0.35e-3, "j_0p35ms")])
+    {
+        let t = s["t_s"].as_f64().unwrap();
+        assert!(
+            (t - want).abs() < 1e-9 * want,
+            "snapshot at {t} s, asked {want}"
+        );
+        let stem = dir.join(s["file_stem"].as_str().unwrap());
+        let stem = stem.to_string_lossy();
+        assert!(stem.ends_with(name), "{stem}");
+        let png = std::fs::read(format!("{stem}.png")).expect("png");
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        let svg = std::fs::read_to_string(format!("{stem}.svg")).expect("svg");
+        assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
+        let vtk = std::fs::read_to_string(format!("{stem}.vtk")).expect("vtk");
+        let lines: Vec<&str> = vtk.lines().collect();
+        let n: usize = lines
+            .iter()
+            .find_map(|l| l.strip_prefix("POINTS "))
+            .and_then(|l| l.split_whitespace().next())
+            .and_then(|x| x.parse().ok())
+            .unwrap();
+        let nc: usize = lines
+            .iter()
+            .find_map(|l| l.strip_prefix("CELLS "))
+            .and_then(|l| l.split_whitespace().next())
+            .and_then(|x| x.parse().ok())
+            .unwrap();
+        let pts: Vec<[f64; 2]> = vtk_block(&lines, "POINTS", n)
+            .iter()
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1]]
+            })
+            .collect();
+        let cells: Vec<[usize; 3]> = vtk_block(&lines, "CELLS", nc)
+            .iter()
+            .map(|l| {
+                let v: Vec<usize> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                assert_eq!(v[0], 3);
+                [v[1], v[2], v[3]]
+            })
+            .collect();
+        let num = |h: &str| -> Vec<f64> {
+            vtk_block(&lines, h, nc)
+                .iter()
+                .map(|l| l.trim().parse::<f64>().unwrap())
+                .collect()
+        };
+        let jc = num("SCALARS j_phi_a_per_m2");
+        let sig = num("SCALARS sigma_s_per_m");
+        let mut p = 0.0;
+        for (c, t) in cells.iter().enumerate() {
+            if sig[c] == 0.0 {
+                assert_eq!(jc[c], 0.0, "current outside a conductor");
+                continue;
+            }
+            let [a, b, d] = t.map(|k| pts[k]);
+            let area = 0.5 * ((b[0] - a[0]) * (d[1] - a[1]) - (d[0] - a[0]) * (b[1] - a[1])).abs();
+            let rc = (a[0] + b[0] + d[0]) / 3.0;
+            p += jc[c] * jc[c] / sig[c] * 2.0 * PI * rc * area;
+        }
+        let loss = s["eddy_loss_w"].as_f64().unwrap();
+        eprintln!("t = {t:e} s: sum J^2/sigma dV = {p:e} W, solver eddy loss {loss:e} W");
+        assert!(loss > 0.0);
+        assert!(p <= loss * (1.0 + 1e-9), "{p} > {loss}");
+        assert!(p >= 0.8 * loss, "{p} vs {loss}");
+        ratios.push(p / loss);
+    }
+    // the skin depth grows with time (sqrt(t / mu sigma)), so the cell means resolve more of
+    // the field later: the lower bound tightens
+    assert!(ratios[1] > ratios[0], "{ratios:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explains_the_delay() {
+    // The design loop's transient on the prototype (P1, design mesh scale 4 -> transient at
+    // scale 6): eddy currents can only delay the contact (Lenz: they oppose the flux rise), the
+    // transient without eddy currents reproduces the static-map operating time (an
+    // independent method: flux-linkage ODE on the FEM map) to the 1 % the coarse mesh allows,
+    // the requirement is judged on the eddy-current value with the static value named, and
+    // the report section writes its table, figure, picture and VTK.
+    use stiffact::design::evaluate::{evaluate, EvalOptions};
+    let text = format!(
+        "{}\n[design]\nelement_order = \"linear\"\nmesh_scale = 4.0\n",
+        std::fs::read_to_string("geometries/prototype.toml").unwrap()
+    );
+    let input =
+        stiffact::design::input::DesignInput::from_table(text.parse().unwrap(), "prototype.toml")
+            .unwrap();
+    let opts = EvalOptions {
+        full_servo: false,
+        field: false,
+        transient: true,
+    };
+    let e = evaluate(&input, b"", opts, &|_| {}).unwrap();
+    let t = e.transient.as_ref().expect("transient");
+    let with = t
+        .with_eddy
+        .as_ref()
+        .expect("the prototype's steel conducts");
+    let op_e = with.result.operating_time_s.unwrap();
+    let op_0 = t.without_eddy.result.operating_time_s.unwrap();
+    let op_static = e.mechanics.transient.operating_time_s.unwrap();
+    eprintln!(
+        "op with eddy {op_e:e}, without {op_0:e}, static map {op_static:e}; cpu {:?}; {}",
+        t.cpu_s, t.explanation
+    );
+    assert!(op_e > op_0, "eddy currents must delay the contact");
+    assert!(
+        (op_0 / op_static - 1.0).abs() < 0.01,
+        "{op_0} vs {op_static}"
+    );
+    assert_eq!(t.eddy_delay_s, Some(op_e - op_0));
+    let req = e
+        .requirements
+        .iter()
+        .find(|r| r.name.starts_with("operating time"))
+        .unwrap();
+    assert_eq!(req.value, op_e);
+    assert!(req.source.contains("static map"), "{}", req.source);
+    let snap = t.peak_eddy.as_ref().expect("peak snapshot");
+    let peak = with.result.eddy_loss_w.iter().copied().fold(0.0, f64::max);
+    assert_eq!(snap.eddy_loss_w, peak);
+    let sec = stiffact::report::transient_section::section_of(&e).unwrap();
+    let names: Vec<&str> = sec.files.iter().map(|f| f.name.as_str()).collect();
+    for want in [
+        "transient.csv",
+        "plots/transient.svg",
+        "plots/transient.png",
+        "plots/transient_eddy_current.png",
+        "transient_eddy_current.vtk",
+    ] {
+        assert!(names.contains(&want), "{want} missing from {names:?}");
+    }
 }

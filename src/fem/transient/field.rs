@@ -285,6 +285,45 @@ impl StepData<'_> {
         }
     }
 
+    /// Cell mean of the eddy-current density J_phi = -sigma DA/Dt (A/m^2): int J dV / int dV
+    /// over each cell's quadrature points (0 in non-conducting cells). Same DA/Dt as
+    /// [`Self::eddy_loss`]; by Jensen's inequality sum J_c^2 / sigma V_c <= the loss.
+    pub fn cell_current_density(&self, a: &[f64], cell_sigma: &[f64]) -> Vec<f64> {
+        let topo = &self.eng.topo;
+        let disc = &self.prep.disc;
+        let ad = to_dof(self.eng, a);
+        let mut extra = vec![0.0; topo.cells.len() * disc.nq];
+        if let Some(cv) = &self.conv {
+            self.convection(cv, a, Some(&mut extra), None);
+        }
+        let mut out = vec![0.0; topo.cells.len()];
+        for (c, nodes) in topo.cells.iter().enumerate() {
+            let s = cell_sigma[c];
+            if s == 0.0 {
+                continue;
+            }
+            let mut d = [0.0; 6];
+            for i in 0..disc.nn {
+                let k = topo.dof[nodes[i]];
+                if k != NONE {
+                    d[i] = self.a0 * ad[k] + self.hist_a[k];
+                }
+            }
+            let (mut num, mut vol) = (0.0, 0.0);
+            for q in 0..disc.nq {
+                let iq = c * disc.nq + q;
+                let nq = &disc.n[iq * disc.nn..iq * disc.nn + disc.nn];
+                let e: f64 = (0..disc.nn).map(|i| nq[i] * d[i]).sum::<f64>() + extra[iq];
+                num += disc.dv[iq] * e;
+                vol += disc.dv[iq];
+            }
+            if vol > 0.0 {
+                out[c] = -s * num / vol;
+            }
+        }
+        out
+    }
+
     /// Eddy-current loss per region (W, full revolution): 2 pi int sigma (DA/Dt)^2 dV with
     /// DA/Dt = a0 A + h_A (the scheme's nodal derivative) plus the moving-mesh term.
     pub fn eddy_loss(&self, a: &[f64], cell_sigma: &[f64], n_regions: usize) -> Vec<f64> {

@@ -5,7 +5,9 @@
 use serde::Serialize;
 
 use super::drive::Excitation;
-use super::solver::{run, MeshMotion, TransientProblem, TransientResult, TransientSettings};
+use super::solver::{
+    run, MeshMotion, SnapshotRequest, TransientProblem, TransientResult, TransientSettings,
+};
 use crate::fem::api::{build_mesh, engine_for, FemSettings};
 use crate::fem::FemError;
 use crate::geometry::Geometry;
@@ -92,6 +94,16 @@ pub fn run_geometry(
     geom: &Geometry,
     s: &GeometryTransientSettings,
 ) -> Result<GeometryTransient, crate::Error> {
+    run_geometry_with(geom, s, &SnapshotRequest::default())
+}
+
+/// [`run_geometry`], keeping the eddy-current density fields of `snapshots`
+/// (`result.snapshots`).
+pub fn run_geometry_with(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+    snapshots: &SnapshotRequest,
+) -> Result<GeometryTransient, crate::Error> {
     let t0 = std::time::Instant::now();
     let g0 = s.gap_m.unwrap_or(geom.gap.nominal_m);
     let plate = if s.fixed {
@@ -153,6 +165,7 @@ pub fn run_geometry(
             })
             .collect(),
         probe_nodes: Vec::new(),
+        snapshots: snapshots.clone(),
     };
     let result = run(&problem, &s.transient)?;
     Ok(GeometryTransient {

@@ -84,9 +84,11 @@ pub mod integrator;
 pub mod solver;
 
 pub use drive::{Excitation, Waveform};
-pub use geometry::{conductivities, run_geometry, GeometryTransient, GeometryTransientSettings};
+pub use geometry::{
+    conductivities, run_geometry, run_geometry_with, GeometryTransient, GeometryTransientSettings,
+};
 pub use integrator::Scheme;
 pub use solver::{
-    run, EnergyAccount, MeshMotion, RegionLoss, StepControl, TransientProblem, TransientResult,
-    TransientSettings,
+    run, CurrentSnapshot, EnergyAccount, MeshMotion, RegionLoss, SnapshotRequest, StepControl,
+    TransientProblem, TransientResult, TransientSettings,
 };

@@ -96,6 +96,52 @@ pub struct TransientProblem<'a> {
     pub region_motion: Vec<f64>,
     /// Nodes whose A_phi is recorded at every accepted step (tests, probes).
     pub probe_nodes: Vec<usize>,
+    /// Eddy-current density fields to keep ([`CurrentSnapshot`]).
+    pub snapshots: SnapshotRequest,
+}
+
+/// Which eddy-current density fields a run keeps.
+#[derive(Debug, Clone, Default)]
+pub struct SnapshotRequest {
+    /// Times, s: the step control lands an accepted step on each (without restarting the
+    /// history) and keeps its field.
+    pub times_s: Vec<f64>,
+    /// Keep the field of the accepted step with the largest total eddy loss.
+    pub peak_eddy_loss: bool,
+}
+
+impl SnapshotRequest {
+    fn any(&self) -> bool {
+        self.peak_eddy_loss || !self.times_s.is_empty()
+    }
+}
+
+/// The eddy-current density J_phi = -sigma DA/Dt of one accepted step.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurrentSnapshot {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// The requested time it answers (None: the peak-eddy-loss snapshot), s.
+    pub requested_t_s: Option<f64>,
+    /// Gap of the (morphed) mesh at that time, m.
+    pub gap_m: f64,
+    /// Coil current at that time, A.
+    pub current_a: f64,
+    /// The solver's total eddy loss at that step (2 pi int sigma (DA/Dt)^2 dV over the
+    /// quadrature points), W.
+    pub eddy_loss_w: f64,
+    /// The mesh at that time.
+    #[serde(skip)]
+    pub mesh: Mesh,
+    /// Nodal A_phi, Wb/m.
+    #[serde(skip)]
+    pub a_nodes: Vec<f64>,
+    /// Per cell of `mesh`: mean J_phi over the cell, A/m^2.
+    #[serde(skip)]
+    pub cell_j_a_per_m2: Vec<f64>,
+    /// Per cell: conductivity, S/m.
+    #[serde(skip)]
+    pub cell_sigma_s_per_m: Vec<f64>,
 }
 
 /// Eddy-current loss of one region.
@@ -160,6 +206,20 @@ pub struct TransientResult {
     /// Nodal A_phi at the end, Wb/m.
     #[serde(skip)]
     pub final_a: Vec<f64>,
+    /// The requested eddy-current density fields (requested times first, in order, then the
+    /// peak-loss one).
+    pub snapshots: Vec<CurrentSnapshot>,
+}
+
+/// A kept field before its mesh is rebuilt (the travel gives it).
+struct Kept {
+    t: f64,
+    requested: Option<f64>,
+    x: f64,
+    i: f64,
+    loss: f64,
+    a: Vec<f64>,
+    j: Vec<f64>,
 }
 
 #[derive(Clone)]
@@ -224,6 +284,8 @@ struct Candidate {
     dlambda_dt: f64,
     newton: usize,
     solves: usize,
+    /// Cell-mean J_phi (when snapshots are requested), A/m^2.
+    cell_j: Option<Vec<f64>>,
 }
 
 fn check_problem(p: &TransientProblem, s: &TransientSettings) -> Result<(), FemError> {
@@ -362,7 +424,20 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
         field_solves: 0,
         probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
         final_a: Vec::new(),
+        snapshots: Vec::new(),
     };
+    let mut lands: Vec<f64> = p
+        .snapshots
+        .times_s
+        .iter()
+        .copied()
+        .filter(|&t| t > 0.0 && t <= t_end)
+        .collect();
+    lands.sort_by(f64::total_cmp);
+    lands.dedup();
+    let mut pending = lands.clone();
+    let mut kept: Vec<Kept> = Vec::new();
+    let mut peak: Option<Kept> = None;
     // newest first, since the last restart
     let mut hist: Vec<Level> = vec![start];
     let (dt0, rtol, dt_max) = match s.control {
@@ -400,13 +475,19 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
             .copied()
             .find(|&b| b > t0 + t_tol)
             .unwrap_or(t_end);
+        // snapshot times: landed on, without a restart
+        let next_stop = lands
+            .iter()
+            .copied()
+            .find(|&b| b > t0 + t_tol)
+            .map_or(next_bp, |b| b.min(next_bp));
         let mut hit_bp = false;
-        if t0 + h >= next_bp - t_tol {
-            h = next_bp - t0;
-            hit_bp = next_bp < t_end;
-        } else if adaptive && t0 + 1.5 * h > next_bp {
+        if t0 + h >= next_stop - t_tol {
+            h = next_stop - t0;
+            hit_bp = next_stop == next_bp && next_bp < t_end;
+        } else if adaptive && t0 + 1.5 * h > next_stop {
             // avoid a sliver step before a breakpoint
-            h = 0.5 * (next_bp - t0);
+            h = 0.5 * (next_stop - t0);
         }
         let order = if s.scheme == Scheme::BackwardEuler || hist.len() < 2 {
             1
@@ -596,6 +677,24 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
         }
         out.probe_a
             .push(p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
+        if let Some(j) = &cand.cell_j {
+            let keep = |requested: Option<f64>| Kept {
+                t: lvl.t,
+                requested,
+                x: lvl.x,
+                i: lvl.i,
+                loss: eddy_total,
+                a: lvl.a.clone(),
+                j: j.clone(),
+            };
+            while pending.first().is_some_and(|&t| lvl.t >= t - t_tol) {
+                let t = pending.remove(0);
+                kept.push(keep(Some(t)));
+            }
+            if p.snapshots.peak_eddy_loss && peak.as_ref().is_none_or(|k| eddy_total > k.loss) {
+                peak = Some(keep(None));
+            }
+        }
         out.accepted_steps += 1;
         out.newton_iterations += cand.newton;
         out.field_solves += cand.solves;
@@ -629,6 +728,29 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
     out.energy = energy;
     out.energy_residual = energy.residual;
     out.final_a = hist[0].a.clone();
+    for k in kept.into_iter().chain(peak) {
+        let x = match &plate {
+            Some(pl) => k.x.clamp(0.0, pl.clearance_m),
+            None => 0.0,
+        };
+        let mesh = mesh_at(x)?;
+        let cell_sigma = mesh
+            .cell_region
+            .iter()
+            .map(|&r| p.sigma_s_per_m[r])
+            .collect();
+        out.snapshots.push(CurrentSnapshot {
+            t_s: k.t,
+            requested_t_s: k.requested,
+            gap_m: mesh.gap_m,
+            current_a: k.i,
+            eddy_loss_w: k.loss,
+            mesh,
+            a_nodes: k.a,
+            cell_j_a_per_m2: k.j,
+            cell_sigma_s_per_m: cell_sigma,
+        });
+    }
     Ok(out)
 }
 
@@ -770,6 +892,10 @@ fn step(
         guess.clone_from(&a);
         if converged {
             let eddy = sd.eddy_loss(&a, &state.cell_sigma, nreg);
+            let cell_j = p
+                .snapshots
+                .any()
+                .then(|| sd.cell_current_density(&a, &state.cell_sigma));
             return Ok(Candidate {
                 level: Level {
                     t: t1,
@@ -785,6 +911,7 @@ fn step(
                 dlambda_dt: coef[0] * lambda + hist_l,
                 newton,
                 solves,
+                cell_j,
             });
         }
         x1 = x_new;

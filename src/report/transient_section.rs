@@ -1,0 +1,262 @@
+//! The design report's eddy-current transient section (issue 10, item 7), drawn from the
+//! evaluation's [`DesignTransient`] only: current, force and gap against time with and without
+//! eddy currents, the operating times beside the static-map value, the measured explanation,
+//! the eddy loss per region, and the eddy-current density at the time of peak eddy loss
+//! (picture via [`super::field::cell_map_png`], the field picture's drawing, and VTK).
+//! [`snapshot_picture`] and [`snapshot_vtk`] also serve `stiffact transient --snapshots-ms`.
+
+use super::data::{col, Table};
+use super::design_report::{f, kv, table};
+use super::field::{cell_map_png, cell_map_svg, vtk_text, CellColouring};
+use super::html::Block;
+use super::plot::{Figure, LinePlot, Series};
+use super::section::{Plot, SectionOutput};
+use super::ReportError;
+use crate::design::transient::DesignTransient;
+use crate::fem::transient::CurrentSnapshot;
+use crate::fem::FieldData;
+use std::fmt::Write as _;
+
+/// The field data (mesh, flux lines) of a snapshot.
+pub fn snapshot_field(snap: &CurrentSnapshot) -> FieldData {
+    crate::fem::field_data_of(&snap.mesh, &snap.a_nodes, snap.current_a)
+}
+
+/// |J_phi| in A/mm^2 per cell of a snapshot, and its largest value.
+fn j_abs_a_per_mm2(snap: &CurrentSnapshot) -> (Vec<f64>, f64) {
+    let v: Vec<f64> = snap
+        .cell_j_a_per_m2
+        .iter()
+        .map(|j| (j * 1e-6).abs())
+        .collect();
+    let top = v
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0, f64::max);
+    (v, top)
+}
+
+/// The eddy-current density picture of a snapshot (SVG text, PNG bytes): cells coloured by
+/// |J_phi| (cell mean, A/mm^2), the flux lines of the same instant on top.
+pub fn snapshot_picture(snap: &CurrentSnapshot) -> Result<(String, Vec<u8>), ReportError> {
+    let data = snapshot_field(snap);
+    let (values, top) = j_abs_a_per_mm2(snap);
+    let colouring = CellColouring {
+        values: &values,
+        top,
+        title: format!(
+            "eddy current |J_phi| (colour) and flux lines; t = {:.4} ms, gap {:.1} um, i = {:.4} A",
+            snap.t_s * 1e3,
+            snap.gap_m * 1e6,
+            snap.current_a
+        ),
+        bar: "|J| (A/mm2)".into(),
+    };
+    Ok((
+        cell_map_svg(&data, 24, &colouring)?,
+        cell_map_png(&data, 24, &colouring)?,
+    ))
+}
+
+/// The snapshot as legacy VTK: the field file's grid, A_phi, flux and B, plus the cell data
+/// `j_phi_a_per_m2` (cell mean of the eddy-current density) and `sigma_s_per_m`.
+pub fn snapshot_vtk(snap: &CurrentSnapshot) -> String {
+    let data = snapshot_field(snap);
+    let mut s = vtk_text(&data);
+    let _ = writeln!(s, "SCALARS j_phi_a_per_m2 double 1\nLOOKUP_TABLE default");
+    for j in &snap.cell_j_a_per_m2 {
+        let _ = writeln!(s, "{j:e}");
+    }
+    let _ = writeln!(s, "SCALARS sigma_s_per_m double 1\nLOOKUP_TABLE default");
+    for x in &snap.cell_sigma_s_per_m {
+        let _ = writeln!(s, "{x:e}");
+    }
+    s
+}
+
+fn ms(t: Option<f64>) -> String {
+    t.map_or("none".into(), |t| f(t * 1e3, 4))
+}
+
+/// The section.
+pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportError> {
+    let mut out = SectionOutput::new("Eddy-current transient");
+    out.block(Block::Paragraph(format!(
+        "The {} V step of [drive] through {} ohm (coil plus series resistance) with the plate \
+         moving from the rest gap, solved as a magnetodynamic transient (axisymmetric A_phi with \
+         sigma dA/dt in every conducting region, the circuit solved monolithically, nonlinear \
+         steel, BDF2 with adaptive steps, the plate's motion on the morphing mesh: \
+         validation/transient.md). Once with eddy currents and once with every conductivity 0. \
+         Mesh: {} elements at mesh scale {} ({} nodes), the coarsest that gives the operating \
+         time to 0.1 % (validation/transient.md); CPU {} s for both runs.",
+        f(t.supply_voltage_v, 2),
+        f(t.resistance_ohm, 3),
+        match t.order {
+            crate::mesh::Order::Linear => "P1",
+            crate::mesh::Order::Quadratic => "P2",
+        },
+        t.mesh_scale,
+        t.nodes,
+        t.cpu_s.map_or("n/a".into(), |c| f(c, 2)),
+    )));
+    let w = t.with_eddy.as_ref();
+    out.block(kv(
+        "Operating time (drive on to contact)",
+        vec![
+            (
+                "eddy-current transient (ms)",
+                w.map_or("- (nothing conducts)".into(), |w| {
+                    ms(w.result.operating_time_s)
+                }),
+            ),
+            (
+                "transient without eddy currents (ms)",
+                ms(t.without_eddy.result.operating_time_s),
+            ),
+            (
+                "static magnetic map, flux-linkage ODE (ms)",
+                ms(t.static_map_operating_time_s),
+            ),
+            (
+                "eddy-current delay (ms)",
+                t.eddy_delay_s.map_or("n/a".into(), |d| f(d * 1e3, 4)),
+            ),
+            (
+                "energy balance residual with / without eddy currents",
+                format!(
+                    "{} / {}",
+                    w.map_or("-".into(), |w| format!("{:.1e}", w.result.energy_residual)),
+                    format!("{:.1e}", t.without_eddy.result.energy_residual)
+                ),
+            ),
+        ],
+    ));
+    out.block(Block::Paragraph(t.explanation.clone()));
+    // Table of the runs (one row per step and run).
+    let mut tab = Table::new(
+        "eddy-current transient of the [drive] voltage step: one row per accepted step of each run",
+        vec![
+            col(
+                "eddy",
+                "",
+                "true: with eddy currents, false: every conductivity 0",
+            ),
+            col("t_s", "s", "time"),
+            col("current_a", "A", "coil current"),
+            col("flux_linkage_wb", "Wb", "flux linkage"),
+            col("force_n", "N", "magnetic force on the plate"),
+            col("gap_um", "um", "gap"),
+            col("eddy_loss_w", "W", "total eddy-current loss"),
+        ],
+    );
+    for run in w.into_iter().chain(std::iter::once(&t.without_eddy)) {
+        let r = &run.result;
+        for k in 0..r.t_s.len() {
+            tab.row(vec![
+                run.eddy.into(),
+                r.t_s[k].into(),
+                r.current_a[k].into(),
+                r.flux_linkage_wb[k].into(),
+                r.force_n[k].into(),
+                r.gap_um[k].into(),
+                r.eddy_loss_w[k].into(),
+            ]);
+        }
+    }
+    out.table("transient.csv", &tab)?;
+    let series = |get: &dyn Fn(&crate::fem::transient::TransientResult) -> &Vec<f64>| {
+        let mut v = Vec::new();
+        for run in w.into_iter().chain(std::iter::once(&t.without_eddy)) {
+            let r = &run.result;
+            v.push(Series::new(
+                if run.eddy {
+                    "with eddy currents"
+                } else {
+                    "without eddy currents"
+                },
+                r.t_s.iter().map(|x| x * 1e3).collect(),
+                get(r).clone(),
+            ));
+        }
+        v
+    };
+    let panel = |title: &str, y: &str, s: Vec<Series>| {
+        s.into_iter()
+            .fold(LinePlot::new(title, "Time (ms)", y), |p, s| {
+                p.with_series(s)
+            })
+    };
+    let fig = Figure::stacked(
+        "Voltage step with and without eddy currents",
+        vec![
+            panel("Coil current", "Current (A)", series(&|r| &r.current_a)),
+            panel(
+                "Magnetic force on the plate",
+                "Force (N)",
+                series(&|r| &r.force_n),
+            ),
+            panel("Gap", "Gap (um)", series(&|r| &r.gap_um)),
+        ],
+    );
+    out.plot(
+        "transient",
+        &Plot::Fig(fig),
+        "Current, force and gap against time with and without eddy currents (the contact is where the gap stops falling).",
+    )?;
+    if let Some(w) = w {
+        let rows = w
+            .result
+            .eddy_loss_by_region
+            .iter()
+            .filter(|l| l.energy_j > 0.0)
+            .map(|l| {
+                let peak = l.loss_w.iter().copied().fold(0.0, f64::max);
+                vec![l.region.clone(), f(l.energy_j * 1e6, 2), f(peak * 1e3, 2)]
+            })
+            .collect();
+        out.block(table(
+            &format!(
+                "Eddy-current loss per region over the run (0 to {} ms)",
+                f(t.t_end_s * 1e3, 2)
+            ),
+            &["region", "energy (uJ)", "peak power (mW)"],
+            rows,
+        ));
+    }
+    if let Some(snap) = &t.peak_eddy {
+        let (svg, png) = snapshot_picture(snap)?;
+        out.plot(
+            "transient_eddy_current",
+            &Plot::Raster { svg, png },
+            &format!(
+                "Eddy-current density |J_phi| = |sigma dA/dt| (cell means) at the time of peak eddy loss, t = {} ms ({} W).",
+                f(snap.t_s * 1e3, 4),
+                f(snap.eddy_loss_w, 4)
+            ),
+        )?;
+        out.file(
+            "transient_eddy_current.vtk",
+            snapshot_vtk(snap).into_bytes(),
+            "eddy-current density at peak eddy loss (legacy VTK: A_phi, B, j_phi_a_per_m2, sigma_s_per_m)",
+        );
+    }
+    Ok(out)
+}
+
+/// The section of an evaluation (a note when the transient was not run).
+pub fn section_of(
+    eval: &crate::design::evaluate::Evaluation,
+) -> Result<SectionOutput, ReportError> {
+    match &eval.transient {
+        Some(t) => transient_section(t),
+        None => {
+            let mut out = SectionOutput::new("Eddy-current transient");
+            out.block(Block::Paragraph(
+                "Not computed in this evaluation (studies skip it); the operating time is the static map's."
+                    .into(),
+            ));
+            Ok(out)
+        }
+    }
+}
