@@ -54,9 +54,13 @@ pub struct TransientArgs {
     /// Switch the drive off (to 0) at this time, ms (release event).
     #[arg(long)]
     pub off_ms: Option<f64>,
-    /// Set every conductivity to 0 (the static model driven through the circuit).
+    /// Set every conductivity 0 (the static model driven through the circuit).
     #[arg(long)]
     pub no_eddy: bool,
+    /// A new Cholesky factorization every Newton iteration (plain Newton) instead of keeping
+    /// it across iterations and steps (for comparison; same results to the Newton tolerance).
+    #[arg(long)]
+    pub no_factor_reuse: bool,
     /// Time integration scheme.
     #[arg(long, value_enum, default_value = "bdf2")]
     pub scheme: SchemeArg,
@@ -124,6 +128,7 @@ struct Record<'a> {
     rejected_steps: usize,
     newton_iterations: usize,
     field_solves: usize,
+    factorizations: usize,
     nodes: usize,
     unknowns: usize,
     elapsed_s: f64,
@@ -178,6 +183,7 @@ fn record(g: &GeometryTransient) -> Record<'_> {
         rejected_steps: r.rejected_steps,
         newton_iterations: r.newton_iterations,
         field_solves: r.field_solves,
+        factorizations: r.factorizations,
         nodes: g.nodes,
         unknowns: g.unknowns,
         elapsed_s: g.elapsed_s,
@@ -301,6 +307,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         SchemeArg::Bdf2 => Scheme::Bdf2,
         SchemeArg::Be => Scheme::BackwardEuler,
     };
+    transient.reuse_factorization = !a.no_factor_reuse;
     if let crate::fem::transient::StepControl::Adaptive { rtol: r, .. } = &mut transient.control {
         *r = rtol;
     }
@@ -343,7 +350,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
     }
     let last = r.t_s.len() - 1;
     out!(
-        "{} nodes, {} unknowns, {:?}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {:.2} s",
+        "{} nodes, {} unknowns, {:?}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {} factorizations, {:.2} s",
         g.nodes,
         g.unknowns,
         r.scheme,
@@ -351,6 +358,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         r.rejected_steps,
         r.field_solves,
         r.newton_iterations,
+        r.factorizations,
         g.elapsed_s
     );
     match r.operating_time_s {

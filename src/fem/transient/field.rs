@@ -66,6 +66,27 @@ pub(crate) struct Convection<'a> {
     pub cell_sigma: &'a [f64],
 }
 
+/// The numeric Cholesky factor kept across Newton iterations, field solves and time steps
+/// (modified Newton): a stale S = K + a0 M of an earlier iterate, step size or mesh position
+/// is still SPD, so S^-1 g is a descent direction and the iteration converges to the same
+/// residual tolerance (the residual is always exact); the factor is renewed when an iteration
+/// contracts the residual by less than [`REFACTOR_CONTRACTION`] or its line search fails.
+#[derive(Debug, Default)]
+pub(crate) struct FactorReuse {
+    /// Reuse at all (false: a new factor every Newton iteration, plain Newton).
+    pub enabled: bool,
+    /// The solver holds a factor.
+    pub have: bool,
+    /// S^-1 c for the held factor (the Sherman-Morrison vector of a voltage drive).
+    pub u: Option<Vec<f64>>,
+    /// Numeric factorizations done.
+    pub factorizations: usize,
+}
+
+/// An iteration with a kept factor that reduces the residual by less than this factor asks
+/// for a new one.
+pub(crate) const REFACTOR_CONTRACTION: f64 = 0.25;
+
 /// What a converged step returns.
 pub(crate) struct StepOut {
     pub current_a: f64,
@@ -154,6 +175,7 @@ impl StepData<'_> {
         linear: bool,
         settings: &NewtonSettings,
         solver: &mut LinearSolver,
+        reuse: &mut FactorReuse,
     ) -> Result<StepOut, FemError> {
         let topo = &self.eng.topo;
         let c = self.prep.unit_load();
@@ -165,7 +187,11 @@ impl StepData<'_> {
             .filter(|(_, &d)| d != NONE)
             .map(|(n, &d)| (n, d))
             .collect();
-        let mut cur = self.eval(a, drive, Some(&mut solver.values));
+        // With a kept factor the tangent is assembled only when a new factor is due
+        // (residual-only assembly skips the element matrices).
+        let keep = reuse.enabled && reuse.have;
+        let mut cur = self.eval(a, drive, (!keep).then_some(&mut solver.values[..]));
+        let mut tangent_of_cur = !keep;
         let gref = (cnorm * self.i_scale).max(norm(&cur.g) * 1e-300);
         let gref = if gref > 0.0 { gref } else { 1.0 };
         if norm(&cur.g) <= settings.residual_tol * gref * 1e-3 {
@@ -176,21 +202,36 @@ impl StepData<'_> {
             });
         }
         let mut trial = a.to_vec();
+        let mut refactor = !(reuse.enabled && reuse.have);
         for it in 1..=settings.max_iterations {
-            for (v, m) in solver.values.iter_mut().zip(self.mass) {
-                *v += self.a0 * m;
+            // `cur` was evaluated with the tangent into solver.values: a new factor of it
+            let fresh = refactor;
+            if refactor {
+                if !tangent_of_cur {
+                    cur = self.eval(a, drive, Some(&mut solver.values));
+                }
+                for (v, m) in solver.values.iter_mut().zip(self.mass) {
+                    *v += self.a0 * m;
+                }
+                solver.factorize(topo)?;
+                reuse.have = true;
+                reuse.u = None;
+                reuse.factorizations += 1;
+                refactor = !reuse.enabled;
             }
-            solver.factorize(topo)?;
             let mut w: Vec<f64> = cur.g.iter().map(|x| -x).collect();
             solver.solve(&mut w);
             let dx = match drive {
                 StepDrive::Current(_) => w,
                 StepDrive::Voltage { r, .. } => {
-                    let mut u = c.to_vec();
-                    solver.solve(&mut u);
+                    let u = reuse.u.get_or_insert_with(|| {
+                        let mut u = c.to_vec();
+                        solver.solve(&mut u);
+                        u
+                    });
                     let beta = 2.0 * PI * self.a0 / r;
-                    let s = beta * dot(c, &w) / (1.0 + beta * dot(c, &u));
-                    w.iter().zip(&u).map(|(w, u)| w - s * u).collect()
+                    let s = beta * dot(c, &w) / (1.0 + beta * dot(c, u));
+                    w.iter().zip(u.iter()).map(|(w, u)| w - s * u).collect()
                 }
             };
             let slope = dot(&cur.g, &dx);
@@ -202,7 +243,11 @@ impl StepData<'_> {
                 for &(n, d) in &free {
                     trial[n] += alpha * dx[d];
                 }
-                let t = self.eval(&trial, drive, Some(&mut solver.values));
+                let t = self.eval(
+                    &trial,
+                    drive,
+                    (!reuse.enabled).then_some(&mut solver.values[..]),
+                );
                 let tn = norm(&t.g);
                 // with the (non-symmetric, not in the tangent) moving-mesh term the residual is
                 // no gradient of Phi: only the residual decrease counts
@@ -215,6 +260,12 @@ impl StepData<'_> {
                 alpha *= 0.5;
             }
             let Some(t) = accepted else {
+                if !fresh {
+                    // the kept factor is too stale for this iterate: renew it
+                    tangent_of_cur = false;
+                    refactor = true;
+                    continue;
+                }
                 return Err(FemError::NotConverged {
                     iterations: it,
                     residual: gn / gref,
@@ -223,6 +274,10 @@ impl StepData<'_> {
                 });
             };
             a.copy_from_slice(&trial);
+            if reuse.enabled && norm(&t.g) > REFACTOR_CONTRACTION * gn {
+                refactor = true;
+            }
+            tangent_of_cur = !reuse.enabled;
             cur = t;
             let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
             let res = norm(&cur.g) / gref;

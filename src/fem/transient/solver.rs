@@ -43,6 +43,15 @@ pub struct TransientSettings {
     /// Plate-position coupling iteration stops when the travel changes by less than this
     /// fraction of the clearance (default 1e-7).
     pub coupling_tol: f64,
+    /// Keep the numeric factorization across Newton iterations, field solves and steps
+    /// (modified Newton, renewed when the residual contracts by less than 4x per iteration;
+    /// default true). false: a new factorization every Newton iteration.
+    #[serde(default = "yes")]
+    pub reuse_factorization: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl TransientSettings {
@@ -59,6 +68,7 @@ impl TransientSettings {
             max_steps: 100_000,
             newton: NewtonSettings::default(),
             coupling_tol: 1e-7,
+            reuse_factorization: true,
         }
     }
 
@@ -200,6 +210,8 @@ pub struct TransientResult {
     pub newton_iterations: usize,
     /// Field solves (more than the steps when the motion coupling iterates).
     pub field_solves: usize,
+    /// Numeric Cholesky factorizations (fewer than the Newton steps when they are reused).
+    pub factorizations: usize,
     /// A_phi at the probe nodes per entry, Wb/m.
     #[serde(skip)]
     pub probe_a: Vec<Vec<f64>>,
@@ -383,6 +395,10 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
     // The mesh state for the fixed positions (fixed run, or stuck at the contact).
     let mut fixed_state: Option<(f64, MeshState)> = None;
     let mut solver = eng.linear_solver();
+    let mut reuse = super::field::FactorReuse {
+        enabled: s.reuse_factorization,
+        ..Default::default()
+    };
     let linear = eng.is_linear();
 
     let n_nodes = eng.topo.n_nodes;
@@ -422,6 +438,7 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
         rejected_steps: 0,
         newton_iterations: 0,
         field_solves: 0,
+        factorizations: 0,
         probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
         final_a: Vec::new(),
         snapshots: Vec::new(),
@@ -510,6 +527,7 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
             &mesh_at,
             &mut fixed_state,
             &mut solver,
+            &mut reuse,
             linear,
             i_scale,
             nreg,
@@ -727,6 +745,7 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
     };
     out.energy = energy;
     out.energy_residual = energy.residual;
+    out.factorizations = reuse.factorizations;
     out.final_a = hist[0].a.clone();
     for k in kept.into_iter().chain(peak) {
         let x = match &plate {
@@ -770,6 +789,7 @@ fn step(
     mesh_at: &dyn Fn(f64) -> Result<Mesh, FemError>,
     fixed_state: &mut Option<(f64, MeshState)>,
     solver: &mut crate::fem::system::LinearSolver,
+    reuse: &mut super::field::FactorReuse,
     linear: bool,
     i_scale: f64,
     nreg: usize,
@@ -867,7 +887,7 @@ fn step(
             }),
         };
         let mut a = guess.clone();
-        let so = sd.solve(&mut a, drive, linear, &s.newton, solver)?;
+        let so = sd.solve(&mut a, drive, linear, &s.newton, solver, reuse)?;
         newton += so.newton_iterations;
         let lambda = eng.flux_linkage(&state.prep, &a);
         let force = if plate.is_some() || mode == Mode::Fixed {
