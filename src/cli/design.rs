@@ -194,6 +194,22 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
         "  operating time              {:>10} ms\n",
         opt(s.operating_time_s, 1e3, 3)
     ));
+    if let Some(tr) = &eval.transient {
+        t.push_str(&format!(
+            "  {}{:>10} ms (transient; the above: static map)\n",
+            if tr.with_eddy.is_some() {
+                "... with eddy currents      "
+            } else {
+                "... transient, no conductor "
+            },
+            opt(tr.operating_time_s, 1e3, 3)
+        ));
+    }
+    if let Some(e) = &eval.transient_error {
+        t.push_str(&format!(
+            "  eddy-current transient failed ({e}): operating time from the static map\n"
+        ));
+    }
     t.push_str(&format!(
         "  stick margin                {:10.3}\n",
         s.stick_margin

@@ -44,6 +44,11 @@ pub struct MechanicsArgs {
     /// its manifest (.stiffact-manifest) lists and never deletes the others.
     #[arg(long)]
     pub force: bool,
+    /// Also run the eddy-current transient of the [drive] voltage step, with and without eddy
+    /// currents (the design report's transient: P2, mesh scale 6, a few seconds), and print
+    /// its operating times beside the static map's (text output).
+    #[arg(long)]
+    pub eddy: bool,
 }
 
 fn arg_err(arg: &str, problem: String) -> crate::Error {
@@ -149,6 +154,25 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
         println!("{text}");
     } else {
         print_text(&rep);
+        if args.eddy {
+            let t = crate::design::transient::evaluate(
+                geo,
+                input,
+                &design_input.design,
+                s.operating_time_s,
+                f64::NAN,
+            )?;
+            println!(
+                "operating time: static map {}, eddy-current transient {}, transient without eddy currents {} ({:?} elements, mesh scale {}, {} nodes)",
+                opt(s.operating_time_s, 1e3, "ms"),
+                opt(t.with_eddy.as_ref().and_then(|w| w.result.operating_time_s), 1e3, "ms"),
+                opt(t.without_eddy.result.operating_time_s, 1e3, "ms"),
+                t.order,
+                t.mesh_scale,
+                t.nodes
+            );
+            println!("{}", t.explanation);
+        }
     }
     Ok(())
 }

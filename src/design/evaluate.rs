@@ -87,6 +87,9 @@ pub struct Evaluation {
     /// The eddy-current transient of the `[drive]` voltage step, with and without eddy
     /// currents (None in studies; [`super::transient`]).
     pub transient: Option<super::transient::DesignTransient>,
+    /// Why the transient could not be computed (the design goes on with the static-map
+    /// operating time; the report says so).
+    pub transient_error: Option<String>,
     pub servo: ServoEvaluation,
 }
 
@@ -214,7 +217,7 @@ pub fn evaluate(
     let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
     lap("mechanics", &mut timings);
 
-    let transient = if opts.transient {
+    let (transient, transient_error) = if opts.transient {
         progress("transient");
         let t = super::transient::evaluate(
             geom,
@@ -222,11 +225,14 @@ pub fn evaluate(
             &config,
             mechanics.transient.operating_time_s,
             limits.operating_time_max_s,
-        )?;
+        );
         lap("transient", &mut timings);
-        Some(t)
+        match t {
+            Ok(t) => (Some(t), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
     } else {
-        None
+        (None, None)
     };
 
     progress("servo");
@@ -274,6 +280,7 @@ pub fn evaluate(
         mesh,
         mechanics,
         transient,
+        transient_error,
         servo,
     })
 }

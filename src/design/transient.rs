@@ -127,11 +127,14 @@ fn integral_to(t: &[f64], y: &[f64], t_stop: f64) -> f64 {
     s
 }
 
+/// Conductivity per region, S/m.
+type Conductivities = Vec<(String, f64)>;
+
 fn design_run(
     geom: &Geometry,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
-) -> Result<(DesignRun, usize, Vec<(String, f64)>), crate::Error> {
+) -> Result<(DesignRun, usize, Conductivities), crate::Error> {
     let g = run_geometry_with(geom, s, snapshots)?;
     let r = &g.result;
     let (eddy_e, supplied, i_c) = match r.operating_time_s {

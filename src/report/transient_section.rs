@@ -125,9 +125,9 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
             (
                 "energy balance residual with / without eddy currents",
                 format!(
-                    "{} / {}",
+                    "{} / {:.1e}",
                     w.map_or("-".into(), |w| format!("{:.1e}", w.result.energy_residual)),
-                    format!("{:.1e}", t.without_eddy.result.energy_residual)
+                    t.without_eddy.result.energy_residual
                 ),
             ),
         ],
@@ -252,10 +252,15 @@ pub fn section_of(
         Some(t) => transient_section(t),
         None => {
             let mut out = SectionOutput::new("Eddy-current transient");
-            out.block(Block::Paragraph(
-                "Not computed in this evaluation (studies skip it); the operating time is the static map's."
+            out.block(Block::Paragraph(match &eval.transient_error {
+                Some(e) => format!(
+                    "The eddy-current transient failed: {e}. The operating-time requirement is \
+                     judged on the static map."
+                ),
+                None => "Not computed in this evaluation (studies skip it); the operating time \
+                         is the static map's."
                     .into(),
-            ));
+            }));
             Ok(out)
         }
     }
