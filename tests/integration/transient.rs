@@ -558,9 +558,8 @@ fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explai
         stiffact::design::input::DesignInput::from_table(text.parse().unwrap(), "prototype.toml")
             .unwrap();
     let opts = EvalOptions {
-        full_servo: false,
-        field: false,
         transient: true,
+        ..EvalOptions::STUDY
     };
     let e = evaluate(&input, b"", opts, &|_| {}).unwrap();
     let t = e.transient.as_ref().expect("transient");
