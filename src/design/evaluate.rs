@@ -522,8 +522,9 @@ mod tests {
         let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
         assert_eq!(
             crate::mesh::builds_on_this_thread() - before,
-            1,
-            "sweep, operating point, field picture and quality share one mesh"
+            2,
+            "sweep, operating point, field picture and quality share one mesh; the eddy-current \
+             transient (both runs) one coarser mesh of its own (design::transient)"
         );
         let mesh = e.mesh.as_ref().unwrap();
         let op = e.operating_point.as_ref().unwrap();

@@ -19,8 +19,9 @@ use serde::Serialize;
 
 use super::config::DesignConfig;
 use crate::fem::transient::{
-    run_geometry_with, CurrentSnapshot, Excitation, GeometryTransientSettings, SnapshotRequest,
-    TransientResult, TransientSettings, Waveform,
+    geometry::{run_on, transient_mesh, TransientMesh},
+    CurrentSnapshot, Excitation, GeometryTransientSettings, SnapshotRequest, TransientResult,
+    TransientSettings, Waveform,
 };
 use crate::fem::FemSettings;
 use crate::geometry::{Geometry, MeshScale};
@@ -132,10 +133,11 @@ type Conductivities = Vec<(String, f64)>;
 
 fn design_run(
     geom: &Geometry,
+    tm: &TransientMesh,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
 ) -> Result<(DesignRun, usize, Conductivities), crate::Error> {
-    let g = run_geometry_with(geom, s, snapshots)?;
+    let g = run_on(geom, tm, s, snapshots)?;
     let r = &g.result;
     let (eddy_e, supplied, i_c) = match r.operating_time_s {
         Some(t_op) => {
@@ -208,7 +210,9 @@ pub fn evaluate(
         times_s: Vec::new(),
         peak_eddy_loss: true,
     };
-    let (first, nodes, sigma) = design_run(geom, &s, &snap)?;
+    // one mesh for both runs (same settings but the conductivities)
+    let tm = transient_mesh(geom, &s)?;
+    let (first, nodes, sigma) = design_run(geom, &tm, &s, &snap)?;
     let conducting: Vec<(String, f64)> = sigma.into_iter().filter(|(_, s)| *s > 0.0).collect();
     let (with, without) = if conducting.is_empty() {
         let mut w = first;
@@ -216,7 +220,7 @@ pub fn evaluate(
         (None, w)
     } else {
         s.eddy = false;
-        let (w, _, _) = design_run(geom, &s, &SnapshotRequest::default())?;
+        let (w, _, _) = design_run(geom, &tm, &s, &SnapshotRequest::default())?;
         (Some(first), w)
     };
     let peak_eddy = with

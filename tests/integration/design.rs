@@ -271,8 +271,8 @@ fn base64_decode(text: &str) -> Vec<u8> {
     out
 }
 
-/// The report's figures: at least 16, the line plots as inline SVG and exactly the mesh and
-/// field pictures as PNG data URIs that decode to whole PNG images, each linked to its SVG file
+/// The report's figures: at least 16, the line plots as inline SVG and exactly the mesh,
+/// field and eddy-current pictures as PNG data URIs that decode to whole PNG images, each linked to its SVG file
 /// beside the report; every `src` is a data URI (the file stands alone). Returns the PNGs.
 fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
     let figures = html.matches("<figure>").count();
@@ -298,10 +298,11 @@ fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
     }
     assert_eq!(
         pngs.len(),
-        3,
-        "mesh and field pictures (rest and contact gap) as PNG"
+        4,
+        "mesh and field pictures (rest and contact gap) and the eddy-current density picture \
+         (transient section) as PNG"
     );
-    for stem in ["mesh", "field", "field_contact"] {
+    for stem in ["mesh", "field", "field_contact", "transient_eddy_current"] {
         assert!(html.contains(&format!("<a href=\"plots/{stem}.svg\"><img ")));
         let svg = std::fs::read_to_string(out.join(format!("plots/{stem}.svg"))).unwrap();
         assert!(

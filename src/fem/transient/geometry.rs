@@ -104,7 +104,22 @@ pub fn run_geometry_with(
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
 ) -> Result<GeometryTransient, crate::Error> {
-    let t0 = std::time::Instant::now();
+    run_on(geom, &transient_mesh(geom, s)?, s, snapshots)
+}
+
+/// The mesh and engine of a geometry-level transient (several runs with the same `fem`, gap
+/// and `fixed` settings, e.g. with and without eddy currents, can share one).
+pub struct TransientMesh {
+    pub morph: crate::mesh::MorphableMesh,
+    pub engine: crate::fem::Engine,
+    /// Gap the mesh was built at, m.
+    pub build_gap_m: f64,
+}
+
+fn start_gap_and_plate(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+) -> Result<(f64, Option<Plate>), crate::Error> {
     let g0 = s.gap_m.unwrap_or(geom.gap.nominal_m);
     let plate = if s.fixed {
         None
@@ -112,12 +127,40 @@ pub fn run_geometry_with(
         let input = MechanicsInput::from_geometry(geom)?;
         Some(plate_of(&input, g0)?)
     };
+    Ok((g0, plate))
+}
+
+/// Meshes `geom` for the transient `s`: at the start gap when held, else at the geometric mean
+/// of the start and contact gaps.
+pub fn transient_mesh(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+) -> Result<TransientMesh, crate::Error> {
+    let (g0, plate) = start_gap_and_plate(geom, s)?;
     let build_gap = match &plate {
         Some(p) => (g0 * (g0 - p.clearance_m)).sqrt(),
         None => g0,
     };
     let morph = build_mesh(geom, &s.fem, build_gap)?;
-    let eng = engine_for(geom, &morph, &s.fem)?;
+    let engine = engine_for(geom, &morph, &s.fem)?;
+    Ok(TransientMesh {
+        morph,
+        engine,
+        build_gap_m: build_gap,
+    })
+}
+
+/// [`run_geometry_with`] on a mesh from [`transient_mesh`] built with the same `fem`, gap and
+/// `fixed` settings.
+pub fn run_on(
+    geom: &Geometry,
+    tm: &TransientMesh,
+    s: &GeometryTransientSettings,
+    snapshots: &SnapshotRequest,
+) -> Result<GeometryTransient, crate::Error> {
+    let t0 = std::time::Instant::now();
+    let (g0, plate) = start_gap_and_plate(geom, s)?;
+    let (morph, eng, build_gap) = (&tm.morph, &tm.engine, tm.build_gap_m);
     let mut sigma = conductivities(geom, &morph.base)?;
     // A conductor moving with the plate must keep its shape (every vertex moves with g): its
     // material then moves rigidly at dg/dt, whatever its interior nodes do.
@@ -141,17 +184,14 @@ pub fn run_geometry_with(
     }
     let fixed_mesh;
     let mesh = match plate {
-        Some(p) => MeshMotion::Moving {
-            morph: &morph,
-            plate: p,
-        },
+        Some(p) => MeshMotion::Moving { morph, plate: p },
         None => {
             fixed_mesh = morph.at_gap(g0).map_err(FemError::from)?;
             MeshMotion::Fixed(&fixed_mesh)
         }
     };
     let problem = TransientProblem {
-        engine: &eng,
+        engine: eng,
         mesh,
         sigma_s_per_m: sigma.clone(),
         excitation: s.excitation.clone(),
