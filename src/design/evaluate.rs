@@ -84,6 +84,12 @@ pub struct Evaluation {
     #[serde(skip)]
     pub mesh: Option<crate::mesh::Mesh>,
     pub mechanics: MechanicsReport,
+    /// The eddy-current transient of the `[drive]` voltage step, with and without eddy
+    /// currents (None in studies; [`super::transient`]).
+    pub transient: Option<super::transient::DesignTransient>,
+    /// Why the transient could not be computed (the design goes on with the static-map
+    /// operating time; the report says so).
+    pub transient_error: Option<String>,
     pub servo: ServoEvaluation,
 }
 
@@ -94,6 +100,8 @@ pub struct EvalOptions {
     pub full_servo: bool,
     /// The extra solve for the field picture; off in studies.
     pub field: bool,
+    /// The eddy-current transient (operating time with eddy currents); off in studies.
+    pub transient: bool,
     /// Reuse the magnetic map of an earlier design with the same magnetic inputs
     /// ([`super::map_cache`]); on in studies.
     pub reuse_map: bool,
@@ -103,11 +111,13 @@ impl EvalOptions {
     pub const REPORT: EvalOptions = EvalOptions {
         full_servo: true,
         field: true,
+        transient: true,
         reuse_map: false,
     };
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
+        transient: false,
         reuse_map: true,
     };
 }
@@ -257,13 +267,37 @@ pub fn evaluate(
     let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
     lap("mechanics", &mut timings);
 
+    let (transient, transient_error) = if opts.transient {
+        progress("transient");
+        let t = super::transient::evaluate(
+            geom,
+            mech_input,
+            &config,
+            mechanics.transient.operating_time_s,
+            limits.operating_time_max_s,
+        );
+        lap("transient", &mut timings);
+        match t {
+            Ok(t) => (Some(t), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
+    } else {
+        (None, None)
+    };
+
     progress("servo");
     let servo_cfg = servo_config(&mechanics, opts.full_servo);
     let servo = crate::servo::evaluate(&servo_cfg)?;
     lap("servo", &mut timings);
 
     let summary = summarize(&mechanics, &servo);
-    let requirements = requirements(&summary, &mechanics, &limits, &limits_set);
+    let requirements = requirements(
+        &summary,
+        &mechanics,
+        transient.as_ref(),
+        &limits,
+        &limits_set,
+    );
     if let Some((name, bad)) = [
         ("new first resonance f1 (Hz)", summary.f1_hz),
         ("contact force (N)", summary.contact_force_n),
@@ -295,6 +329,8 @@ pub fn evaluate(
         field_lines,
         mesh,
         mechanics,
+        transient,
+        transient_error,
         servo,
     })
 }
@@ -349,6 +385,7 @@ fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
 fn requirements(
     s: &Summary,
     m: &MechanicsReport,
+    transient: Option<&super::transient::DesignTransient>,
     limits: &RequirementLimits,
     set: &[String],
 ) -> Vec<Requirement> {
@@ -376,14 +413,7 @@ fn requirements(
             "N",
             &src("contact_force_min_n", "paper Table 4 (> 30 mN)"),
         ),
-        Requirement::new(
-            "operating time",
-            opt(s.operating_time_s),
-            Bound::AtMost,
-            limits.operating_time_max_s,
-            "s",
-            &src("operating_time_max_s", "paper Table 4 (< 1 ms)"),
-        ),
+        operating_time_requirement(s, transient, limits, &src),
         Requirement::new(
             "stick margin",
             s.stick_margin,
@@ -446,6 +476,41 @@ fn requirements(
     ]
 }
 
+/// The operating-time verdict: on the eddy-current transient when the design ran it and
+/// something conducts (the static-map value named beside it), else on the static map.
+fn operating_time_requirement(
+    s: &Summary,
+    transient: Option<&super::transient::DesignTransient>,
+    limits: &RequirementLimits,
+    src: &dyn Fn(&str, &str) -> String,
+) -> Requirement {
+    let source = src("operating_time_max_s", "paper Table 4 (< 1 ms)");
+    let stat = s
+        .operating_time_s
+        .map_or("no contact".to_string(), |t| format!("{:.4} ms", t * 1e3));
+    let (name, value, source) = match transient {
+        Some(t) if t.with_eddy.is_some() => (
+            "operating time (eddy-current transient)",
+            t.operating_time_s,
+            format!("{source}; static map {stat}"),
+        ),
+        Some(t) => (
+            "operating time (transient, nothing conducts)",
+            t.operating_time_s,
+            format!("{source}; static map {stat}"),
+        ),
+        None => ("operating time", s.operating_time_s, source),
+    };
+    Requirement::new(
+        name,
+        value.unwrap_or(f64::NAN),
+        Bound::AtMost,
+        limits.operating_time_max_s,
+        "s",
+        &source,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -467,8 +532,9 @@ mod tests {
         let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
         assert_eq!(
             crate::mesh::builds_on_this_thread() - before,
-            1,
-            "sweep, operating point, field picture and quality share one mesh"
+            2,
+            "sweep, operating point, field picture and quality share one mesh; the eddy-current \
+             transient (both runs) one coarser mesh of its own (design::transient)"
         );
         let mesh = e.mesh.as_ref().unwrap();
         let op = e.operating_point.as_ref().unwrap();

@@ -16,6 +16,7 @@ pub mod requirements;
 pub mod shard;
 pub mod study;
 pub mod tolerance;
+pub mod transient;
 pub mod validation;
 
 use thiserror::Error;
