@@ -100,24 +100,30 @@ where
         params::get(raw, &v.path, file)?;
     }
     let grid = params::grid(varies)?;
-    let tables: Vec<(usize, Vec<f64>, Table)> = grid
+    // Each point's copy of the file is made where it is evaluated, so a study holds only the
+    // copies in flight (one per thread), not one per point: a 1 MiB file and 10,000 points
+    // would otherwise hold 10,000 tables before the first evaluation.
+    let mine: Vec<(usize, Vec<f64>)> = grid
         .into_iter()
         .enumerate()
         .filter(|(k, _)| shard.takes(*k))
-        .map(|(k, values)| {
-            let mut t = raw.clone();
-            for (v, x) in varies.iter().zip(&values) {
-                params::set(&mut t, &v.path, *x, file)?;
-            }
-            Ok((k, values, t))
-        })
-        .collect::<Result<_, DesignError>>()?;
-    Ok(tables
+        .collect();
+    Ok(mine
         .into_par_iter()
-        .map(|(index, values, t)| StudyPoint {
-            index,
-            values,
-            outcome: eval(t).map_err(|e| PointFailure::of(&e)),
+        .map(|(index, values)| {
+            let table = || -> Result<Table, crate::Error> {
+                let mut t = raw.clone();
+                for (v, x) in varies.iter().zip(&values) {
+                    params::set(&mut t, &v.path, *x, file)?;
+                }
+                Ok(t)
+            };
+            let outcome = table().and_then(&eval).map_err(|e| PointFailure::of(&e));
+            StudyPoint {
+                index,
+                values,
+                outcome,
+            }
         })
         .collect())
 }
@@ -165,21 +171,28 @@ pub fn monte_carlo(
         .into());
     }
     let paths: Vec<String> = tols.iter().map(|t| t.path().to_string()).collect();
-    let tables = tolerance::samples(&geom.raw, tols, n, seed, &file)?;
-    let samples: Vec<StudyPoint<StudyRow>> = tables
-        .into_iter()
-        .enumerate()
-        .filter(|(k, _)| shard.takes(*k))
+    // Sample k is drawn from seed + k where it is evaluated (one table per thread in flight).
+    let samples: Vec<StudyPoint<StudyRow>> = (0..n)
+        .filter(|k| shard.takes(*k))
         .collect::<Vec<_>>()
         .into_par_iter()
-        .map(|(index, t)| StudyPoint {
-            index,
-            values: paths
-                .iter()
-                .map(|p| params::get(&t, p, &file).unwrap_or(f64::NAN))
-                .collect(),
-            outcome: evaluate_table(t, &file).map_err(|e| PointFailure::of(&e)),
-        })
+        .map(
+            |index| match tolerance::sample(&geom.raw, tols, index, seed, &file) {
+                Ok(t) => StudyPoint {
+                    index,
+                    values: paths
+                        .iter()
+                        .map(|p| params::get(&t, p, &file).unwrap_or(f64::NAN))
+                        .collect(),
+                    outcome: evaluate_table(t, &file).map_err(|e| PointFailure::of(&e)),
+                },
+                Err(e) => StudyPoint {
+                    index,
+                    values: vec![f64::NAN; paths.len()],
+                    outcome: Err(PointFailure::of(&e.into())),
+                },
+            },
+        )
         .collect();
     let distributions = distributions(&samples)?;
     Ok(MonteCarlo {

@@ -83,35 +83,44 @@ pub fn samples(
     seed: u64,
     file: &str,
 ) -> Result<Vec<Table>, DesignError> {
-    let mut out = Vec::with_capacity(n);
-    for k in 0..n {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(k as u64));
-        let mut t = raw.clone();
-        for tol in tolerances {
-            let nominal = params::get(raw, tol.path(), file)?;
-            let value = match tol {
-                Tolerance::Normal { sigma, .. } => {
-                    if *sigma == 0.0 {
-                        nominal
-                    } else {
-                        let d =
-                            Normal::new(nominal, *sigma).map_err(|e| DesignError::Parameter {
-                                file: file.to_string(),
-                                path: tol.path().to_string(),
-                                problem: e.to_string(),
-                            })?;
-                        d.sample(&mut rng)
-                    }
+    (0..n)
+        .map(|k| sample(raw, tolerances, k, seed, file))
+        .collect()
+}
+
+/// Sample `k` of [`samples`] alone (its stream is seed + k), so a study can draw each sample
+/// where it evaluates it and hold only the copies in flight.
+pub fn sample(
+    raw: &Table,
+    tolerances: &[Tolerance],
+    k: usize,
+    seed: u64,
+    file: &str,
+) -> Result<Table, DesignError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(k as u64));
+    let mut t = raw.clone();
+    for tol in tolerances {
+        let nominal = params::get(raw, tol.path(), file)?;
+        let value = match tol {
+            Tolerance::Normal { sigma, .. } => {
+                if *sigma == 0.0 {
+                    nominal
+                } else {
+                    let d = Normal::new(nominal, *sigma).map_err(|e| DesignError::Parameter {
+                        file: file.to_string(),
+                        path: tol.path().to_string(),
+                        problem: e.to_string(),
+                    })?;
+                    d.sample(&mut rng)
                 }
-                Tolerance::Uniform { half_width, .. } => {
-                    nominal + half_width * (2.0 * rng.random::<f64>() - 1.0)
-                }
-            };
-            params::set(&mut t, tol.path(), value, file)?;
-        }
-        out.push(t);
+            }
+            Tolerance::Uniform { half_width, .. } => {
+                nominal + half_width * (2.0 * rng.random::<f64>() - 1.0)
+            }
+        };
+        params::set(&mut t, tol.path(), value, file)?;
     }
-    Ok(out)
+    Ok(t)
 }
 
 /// Summary statistics of a sample.
