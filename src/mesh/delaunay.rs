@@ -44,7 +44,8 @@
 //! keeps 90 deg.
 
 use super::{BoundaryEdge, BoundaryKind, Mesh, MeshError, Order};
-use crate::geometry::{segment_distance, Geometry, Shape};
+use crate::geometry::{segment_distance, Geometry, MeshControls, Shape};
+use spade::handles::FixedVertexHandle;
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
@@ -358,109 +359,175 @@ impl VertexTable {
     }
 }
 
-/// The P1 Delaunay mesh of `geom` at build gap `g0`, with its harmonic `gap_velocity`, and the
-/// number of layers across the thinnest gap.
-pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
-    let c = &geom.mesh;
-    let ext = geom.outer.extent_m;
-    let tol = 1e-9 * ext;
-    let n_layers = c.gap_layers.max(1);
-    let strips = find_strips(geom, tol);
+/// The region polygons at the build gap and what the steps need to know of them.
+struct Device {
+    /// Region polygons at the build gap (m), in the geometry's region order.
+    polys: Vec<Vec<[f64; 2]>>,
+    /// Which regions move rigidly with the gap (gap lines stop at them).
+    rigid: Vec<bool>,
+    /// The regions' bounding box [r_min, r_max, z_min, z_max] at the build gap (m).
+    bbox: [f64; 4],
+    /// Outer extent (m): the domain is [0, ext] x [-ext, ext].
+    ext: f64,
+    /// Geometric tolerance (m).
+    tol: f64,
+}
 
-    // 1. The planar straight-line graph at g0.
-    let mut vt = VertexTable {
-        points: Vec::new(),
-        tol,
-    };
-    let mut raw: Vec<(usize, usize)> = Vec::new();
-    let polys: Vec<Vec<[f64; 2]>> = geom
-        .regions
-        .iter()
-        .map(|r| r.shape.polygon_at(g0))
-        .collect();
-    for p in &polys {
-        for i in 0..p.len() {
-            let (a, b) = (vt.id(p[i]), vt.id(p[(i + 1) % p.len()]));
-            raw.push((a, b));
+impl Device {
+    fn at(geom: &Geometry, g0: f64) -> Self {
+        let ext = geom.outer.extent_m;
+        let polys: Vec<Vec<[f64; 2]>> = geom
+            .regions
+            .iter()
+            .map(|r| r.shape.polygon_at(g0))
+            .collect();
+        let rigid = geom
+            .regions
+            .iter()
+            .map(|r| rigid_factor(&r.shape).is_some())
+            .collect();
+        let bbox = polys
+            .iter()
+            .flatten()
+            .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
+                [
+                    b[0].min(v[0]),
+                    b[1].max(v[0]),
+                    b[2].min(v[1]),
+                    b[3].max(v[1]),
+                ]
+            });
+        Device {
+            polys,
+            rigid,
+            bbox,
+            ext,
+            tol: 1e-9 * ext,
         }
     }
-    let corners = [[0.0, -ext], [ext, -ext], [ext, ext], [0.0, ext]];
-    for i in 0..4 {
-        let (a, b) = (vt.id(corners[i]), vt.id(corners[(i + 1) % 4]));
-        raw.push((a, b));
+
+    fn obstacles(&self) -> Obstacles<'_> {
+        Obstacles {
+            polys: &self.polys,
+            rigid: &self.rigid,
+            ext: self.ext,
+            tol: self.tol,
+        }
     }
-    // Gap lines, continued out of each mouth through the air and the stretching regions (up to
-    // `size` outside the device), so that every triangle in the layer of z that stretches is
-    // aligned with it.
-    let rigid_mask: Vec<bool> = geom
-        .regions
-        .iter()
-        .map(|r| rigid_factor(&r.shape).is_some())
-        .collect();
-    // The device's bounding box [r_min, r_max, z_min, z_max] at g0.
-    let bbox = polys
-        .iter()
-        .flatten()
-        .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
-            [
-                b[0].min(v[0]),
-                b[1].max(v[0]),
-                b[2].min(v[1]),
-                b[3].max(v[1]),
-            ]
-        });
-    // (start, end, size, gap index) of every piece of a gap line.
-    let mut gap_lines: Vec<([f64; 2], [f64; 2], f64, usize)> = Vec::new();
-    // Per gap: its z-range and the r of every line end (the columns are built from them).
-    let mut column_boxes: Vec<(f64, f64, Vec<f64>)> = Vec::new();
-    for (si, s) in strips.iter().enumerate() {
+}
+
+/// A piece of a gap line (or collar) at the build gap, with its layer height h (m).
+#[derive(Debug, Clone, Copy)]
+struct GapLine {
+    a: [f64; 2],
+    b: [f64; 2],
+    h: f64,
+}
+
+/// One gap's block of columns: its z-range (faces, or collars where they fit) and the r of
+/// every line end (m), sorted.
+struct ColumnBox {
+    z_lo: f64,
+    z_hi: f64,
+    ends: Vec<f64>,
+}
+
+/// The planar straight-line graph at the build gap (step 1).
+struct Pslg {
+    vertices: VertexTable,
+    /// Constraints as vertex ids, not yet split at the vertices lying on them.
+    edges: Vec<(usize, usize)>,
+    gap_lines: Vec<GapLine>,
+    column_boxes: Vec<ColumnBox>,
+}
+
+impl Pslg {
+    /// Every region edge, the outer boundary and the lines of every gap, in that order (the
+    /// vertex ids, hence spade's insertion order, follow it).
+    fn build(dev: &Device, strips: &[Strip], n_layers: usize, g0: f64, size: f64) -> Self {
+        let mut g = Pslg {
+            vertices: VertexTable {
+                points: Vec::new(),
+                tol: dev.tol,
+            },
+            edges: Vec::new(),
+            gap_lines: Vec::new(),
+            column_boxes: Vec::new(),
+        };
+        for p in &dev.polys {
+            for i in 0..p.len() {
+                g.edge(p[i], p[(i + 1) % p.len()]);
+            }
+        }
+        let ext = dev.ext;
+        let corners = [[0.0, -ext], [ext, -ext], [ext, ext], [0.0, ext]];
+        for i in 0..4 {
+            g.edge(corners[i], corners[(i + 1) % 4]);
+        }
+        for s in strips {
+            g.add_gap(dev, s, n_layers, g0, size);
+        }
+        g
+    }
+
+    fn edge(&mut self, a: [f64; 2], b: [f64; 2]) {
+        let (a, b) = (self.vertices.id(a), self.vertices.id(b));
+        self.edges.push((a, b));
+    }
+
+    fn gap_line(&mut self, a: [f64; 2], b: [f64; 2], h: f64) {
+        self.edge(a, b);
+        self.gap_lines.push(GapLine { a, b, h });
+    }
+
+    /// The N + 1 lines of gap `s`, continued out of each mouth through the air and the
+    /// stretching regions (up to `size` outside the device), so that every triangle in the
+    /// layer of z that stretches is aligned with it; then its collars and its column box.
+    fn add_gap(&mut self, dev: &Device, s: &Strip, n_layers: usize, g0: f64, size: f64) {
+        let tol = dev.tol;
         let h = (s.f_hi - s.f_lo) * g0 / n_layers as f64;
+        let obs = dev.obstacles();
         let mut ends = vec![s.r0, s.r1];
         for k in 0..=n_layers {
             let (z, _) = s.line(k, n_layers, g0);
-            let obs = Obstacles {
-                polys: &polys,
-                rigid: &rigid_mask,
-                ext,
-                tol,
-            };
-            let run = |from: f64, dir: f64, stop: f64| band_run(&obs, z, from, dir, stop);
-            let left = run(s.r0, -1.0, bbox[0] - c.size_m);
-            let right = run(s.r1, 1.0, bbox[1] + c.size_m);
+            let left = band_run(&obs, z, s.r0, -1.0, dev.bbox[0] - size);
+            let right = band_run(&obs, z, s.r1, 1.0, dev.bbox[1] + size);
             let mut rs: Vec<f64> = left.iter().rev().copied().collect();
             rs.push(s.r0);
             rs.push(s.r1);
             rs.extend(right.iter().copied());
             for w in rs.windows(2) {
                 if w[1] - w[0] > tol {
-                    raw.push((vt.id([w[0], z]), vt.id([w[1], z])));
-                    gap_lines.push(([w[0], z], [w[1], z], h, si));
+                    self.gap_line([w[0], z], [w[1], z], h);
                 }
             }
             ends.extend(rs);
         }
         super::structured::dedup_sorted(&mut ends, tol);
-        let (mut zlo, _) = s.line(0, n_layers, g0);
-        let (mut zhi, _) = s.line(n_layers, n_layers, g0);
+        let (mut z_lo, _) = s.line(0, n_layers, g0);
+        let (mut z_hi, _) = s.line(n_layers, n_layers, g0);
         // A collar: one more layer of columns on the far side of each face, inside the body,
         // so that no triangle of the body encroaches on a face (the refinement would split
         // it and break the columns).
-        for (z, sign) in [(zlo - h, -1.0), (zhi + h, 1.0)] {
-            if collar_fits(&polys, z, s.r0, s.r1, tol) {
-                raw.push((vt.id([s.r0, z]), vt.id([s.r1, z])));
-                gap_lines.push(([s.r0, z], [s.r1, z], h, si));
+        for (z, sign) in [(z_lo - h, -1.0), (z_hi + h, 1.0)] {
+            if collar_fits(&dev.polys, z, s.r0, s.r1, tol) {
+                self.gap_line([s.r0, z], [s.r1, z], h);
                 if sign < 0.0 {
-                    zlo = z;
+                    z_lo = z;
                 } else {
-                    zhi = z;
+                    z_hi = z;
                 }
             }
         }
-        column_boxes.push((zlo, zhi, ends));
+        self.column_boxes.push(ColumnBox { z_lo, z_hi, ends });
     }
-    // Split every segment at the vertices lying on it.
+}
+
+/// The constraints split at every vertex lying on them, as sorted unique (low id, high id).
+fn split_at_vertices(vt: &VertexTable, raw: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    let tol = vt.tol;
     let mut segs: Vec<(usize, usize)> = Vec::new();
-    for &(a, b) in &raw {
+    for &(a, b) in raw {
         let (pa, pb) = (vt.points[a], vt.points[b]);
         let len = ((pb[0] - pa[0]).powi(2) + (pb[1] - pa[1]).powi(2)).sqrt();
         let mut on: Vec<(f64, usize)> = vt
@@ -485,102 +552,136 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
     }
     segs.sort_unstable();
     segs.dedup();
+    segs
+}
 
-    // 2. The size field.
-    let slope = c.growth - 1.0;
-    let mut size_segs: Vec<SizeSeg> = Vec::new();
-    for p in &polys {
+/// The size field (step 2): `fine_size` on region edges, min(layer height, `fine_size`) on
+/// gap lines.
+fn size_field(c: &MeshControls, dev: &Device, gap_lines: &[GapLine]) -> SizeField {
+    let mut segs: Vec<SizeSeg> = Vec::new();
+    for p in &dev.polys {
         for i in 0..p.len() {
-            size_segs.push(SizeSeg {
+            segs.push(SizeSeg {
                 a: p[i],
                 b: p[(i + 1) % p.len()],
                 h: c.fine_size_m,
             });
         }
     }
-    let thinnest_layers = if strips.is_empty() {
-        usize::MAX
-    } else {
-        n_layers
-    };
-    for &(a, b, h, _) in &gap_lines {
-        size_segs.push(SizeSeg {
-            a,
-            b,
-            h: h.min(c.fine_size_m),
+    for l in gap_lines {
+        segs.push(SizeSeg {
+            a: l.a,
+            b: l.b,
+            h: l.h.min(c.fine_size_m),
         });
     }
-    let field = SizeField {
-        segs: size_segs,
-        slope,
+    SizeField {
+        segs,
+        slope: c.growth - 1.0,
         size: c.size_m,
         far: c.far_size_m,
-        bbox,
-    };
-    let cap = c.max_nodes as f64;
-    let estimate = field.estimated_vertices(2.0 * ext * ext);
-    if estimate > cap {
-        return Err(MeshError::TooLarge {
-            estimated_nodes: estimate,
-            max_nodes: c.max_nodes,
-        });
+        bbox: dev.bbox,
     }
-    let too_large = |n: f64| MeshError::TooLarge {
-        estimated_nodes: n,
-        max_nodes: c.max_nodes,
-    };
-    // Every line of a gap is subdivided at the same r (columns), so the layers are rectangles
-    // split into right triangles, which keep a 90 deg largest angle when the gap is morphed.
-    let mut columns: Vec<(f64, f64, f64, f64, Vec<f64>)> = Vec::new();
-    for (zlo, zhi, ends) in &column_boxes {
-        let zmid = 0.5 * (zlo + zhi);
-        let mut cols = vec![ends[0]];
+}
+
+fn too_large(estimated_nodes: f64, max_nodes: usize) -> MeshError {
+    MeshError::TooLarge {
+        estimated_nodes,
+        max_nodes,
+    }
+}
+
+/// The r at which every line of a gap is subdivided (m), over its z-range.
+struct Columns {
+    z_lo: f64,
+    z_hi: f64,
+    r_lo: f64,
+    r_hi: f64,
+    r: Vec<f64>,
+}
+
+impl Columns {
+    /// True when segment pa-pb is a horizontal line of this gap.
+    fn holds(&self, pa: [f64; 2], pb: [f64; 2], tol: f64) -> bool {
+        (pa[1] - pb[1]).abs() <= tol
+            && pa[1] >= self.z_lo - tol
+            && pa[1] <= self.z_hi + tol
+            && pa[0].min(pb[0]) >= self.r_lo - tol
+            && pa[0].max(pb[0]) <= self.r_hi + tol
+    }
+}
+
+/// Every line of a gap is subdivided at the same r (columns), so the layers are rectangles
+/// split into right triangles, which keep a 90 deg largest angle when the gap is morphed.
+fn gap_columns(
+    boxes: &[ColumnBox],
+    field: &SizeField,
+    max_nodes: usize,
+) -> Result<Vec<Columns>, MeshError> {
+    let cap = max_nodes as f64;
+    let mut columns = Vec::with_capacity(boxes.len());
+    for b in boxes {
+        let ends = &b.ends;
+        let zmid = 0.5 * (b.z_lo + b.z_hi);
+        let mut r = vec![ends[0]];
         for w in ends.windows(2) {
             let ts = field
                 .subdivide([w[0], zmid], [w[1], zmid], cap)
-                .ok_or_else(|| too_large(f64::INFINITY))?;
-            cols.extend(ts.into_iter().map(|t| w[0] + t * (w[1] - w[0])));
-            cols.push(w[1]);
+                .ok_or_else(|| too_large(f64::INFINITY, max_nodes))?;
+            r.extend(ts.into_iter().map(|t| w[0] + t * (w[1] - w[0])));
+            r.push(w[1]);
         }
-        columns.push((*zlo, *zhi, ends[0], ends[ends.len() - 1], cols));
+        columns.push(Columns {
+            z_lo: b.z_lo,
+            z_hi: b.z_hi,
+            r_lo: ends[0],
+            r_hi: ends[ends.len() - 1],
+            r,
+        });
     }
+    Ok(columns)
+}
 
-    // 3. Constrained Delaunay triangulation and refinement (in mm).
-    let mut cdt = Cdt::new();
-    let mm = |p: [f64; 2]| Point2::new(p[0] * TO_MM, p[1] * TO_MM);
-    let insert = |cdt: &mut Cdt, p: [f64; 2]| {
-        cdt.insert(mm(p)).map_err(|e| {
+/// Inserts `p` (m) into the triangulation (mm).
+fn insert(cdt: &mut Cdt, p: [f64; 2]) -> Result<FixedVertexHandle, MeshError> {
+    cdt.insert(Point2::new(p[0] * TO_MM, p[1] * TO_MM))
+        .map_err(|e| {
             MeshError::Invalid(format!(
                 "Delaunay mesher: cannot insert ({:.6}, {:.6}) mm: {e:?}",
                 p[0] * 1e3,
                 p[1] * 1e3
             ))
         })
-    };
+}
+
+/// The constrained triangulation (step 3, in mm) of the vertices and the split constraints,
+/// each constraint subdivided by the size field, or at its gap's columns.
+fn constrained_triangulation(
+    vt: &VertexTable,
+    segs: &[(usize, usize)],
+    columns: &[Columns],
+    field: &SizeField,
+    max_nodes: usize,
+) -> Result<Cdt, MeshError> {
+    let (tol, cap) = (vt.tol, max_nodes as f64);
+    let mut cdt = Cdt::new();
     let mut handles = Vec::with_capacity(vt.points.len());
     for &p in &vt.points {
         handles.push(insert(&mut cdt, p)?);
     }
-    for &(a, b) in &segs {
+    for &(a, b) in segs {
         let (pa, pb) = (vt.points[a], vt.points[b]);
-        let in_gap = columns.iter().find(|(zlo, zhi, rl, rr, _)| {
-            (pa[1] - pb[1]).abs() <= tol
-                && pa[1] >= zlo - tol
-                && pa[1] <= zhi + tol
-                && pa[0].min(pb[0]) >= rl - tol
-                && pa[0].max(pb[0]) <= rr + tol
-        });
-        let ts = match in_gap {
-            Some((.., cols)) => cols
-                .iter()
-                .map(|r| (r - pa[0]) / (pb[0] - pa[0]))
-                .filter(|&t| t > 1e-9 && t < 1.0 - 1e-9)
-                .collect::<Vec<f64>>(),
+        let mut ts = match columns.iter().find(|c| c.holds(pa, pb, tol)) {
+            Some(c) => {
+                c.r.iter()
+                    .map(|r| (r - pa[0]) / (pb[0] - pa[0]))
+                    .filter(|&t| t > 1e-9 && t < 1.0 - 1e-9)
+                    .collect::<Vec<f64>>()
+            }
             None => field
                 .subdivide(pa, pb, cap)
-                .ok_or_else(|| too_large(f64::INFINITY))?,
+                .ok_or_else(|| too_large(f64::INFINITY, max_nodes))?,
         };
-        let mut ts = ts;
         ts.sort_by(f64::total_cmp);
         let mut prev = handles[a];
         for t in ts.into_iter().chain(std::iter::once(1.0)) {
@@ -606,70 +707,83 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             prev = h;
         }
         if cdt.num_vertices() as f64 > cap {
-            return Err(too_large(cdt.num_vertices() as f64));
+            return Err(too_large(cdt.num_vertices() as f64, max_nodes));
         }
     }
-    let refine = |cdt: &mut Cdt| -> Result<(), MeshError> {
-        let budget = c.max_nodes.saturating_sub(cdt.num_vertices());
-        let res = cdt.refine(
-            RefinementParameters::<f64>::new()
-                .with_angle_limit(AngleLimit::from_deg(ANGLE_LIMIT_DEG))
-                .with_max_additional_vertices(budget),
-        );
-        if res.refinement_complete {
-            Ok(())
-        } else {
-            Err(too_large(cdt.num_vertices() as f64))
-        }
-    };
-    refine(&mut cdt)?;
-    let mut converged = false;
+    Ok(cdt)
+}
+
+/// spade's Ruppert-Chew refinement to `ANGLE_LIMIT_DEG` within the vertex budget.
+fn refine_angles(cdt: &mut Cdt, max_nodes: usize) -> Result<(), MeshError> {
+    let budget = max_nodes.saturating_sub(cdt.num_vertices());
+    let res = cdt.refine(
+        RefinementParameters::<f64>::new()
+            .with_angle_limit(AngleLimit::from_deg(ANGLE_LIMIT_DEG))
+            .with_max_additional_vertices(budget),
+    );
+    if res.refinement_complete {
+        Ok(())
+    } else {
+        Err(too_large(cdt.num_vertices() as f64, max_nodes))
+    }
+}
+
+/// The centroids (m) of the triangles whose longest edge exceeds `SIZE_SLACK` h(centroid).
+fn too_large_centroids(cdt: &Cdt, field: &SizeField) -> Vec<[f64; 2]> {
+    cdt.inner_faces()
+        .filter_map(|f| {
+            let p = f.vertices().map(|v| {
+                let q = v.position();
+                [q.x / TO_MM, q.y / TO_MM]
+            });
+            let longest = (0..3)
+                .map(|k| {
+                    let (a, b) = (p[k], p[(k + 1) % 3]);
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+                })
+                .fold(0.0, f64::max);
+            let cen = [
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            ];
+            (longest > SIZE_SLACK * field.h(cen)).then_some(cen)
+        })
+        .collect()
+}
+
+/// Angle refinement, then rounds of inserting the centroids of the triangles that are too
+/// large and refining again, until the size field is met (at most `MAX_SIZE_ROUNDS`).
+fn refine_to_size(cdt: &mut Cdt, field: &SizeField, max_nodes: usize) -> Result<(), MeshError> {
+    refine_angles(cdt, max_nodes)?;
     for _ in 0..MAX_SIZE_ROUNDS {
-        let big: Vec<[f64; 2]> = cdt
-            .inner_faces()
-            .filter_map(|f| {
-                let p = f.vertices().map(|v| {
-                    let q = v.position();
-                    [q.x / TO_MM, q.y / TO_MM]
-                });
-                let longest = (0..3)
-                    .map(|k| {
-                        let (a, b) = (p[k], p[(k + 1) % 3]);
-                        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-                    })
-                    .fold(0.0, f64::max);
-                let cen = [
-                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-                ];
-                (longest > SIZE_SLACK * field.h(cen)).then_some(cen)
-            })
-            .collect();
+        let big = too_large_centroids(cdt, field);
         if big.is_empty() {
-            converged = true;
-            break;
+            return Ok(());
         }
-        if (cdt.num_vertices() + big.len()) as f64 > cap {
-            return Err(too_large((cdt.num_vertices() + big.len()) as f64));
+        let n = (cdt.num_vertices() + big.len()) as f64;
+        if n > max_nodes as f64 {
+            return Err(too_large(n, max_nodes));
         }
         for p in big {
-            insert(&mut cdt, p)?;
+            insert(cdt, p)?;
         }
-        refine(&mut cdt)?;
+        refine_angles(cdt, max_nodes)?;
     }
-    if !converged {
-        return Err(MeshError::Invalid(format!(
-            "Delaunay mesher: the size field was not met after {MAX_SIZE_ROUNDS} rounds"
-        )));
-    }
+    Err(MeshError::Invalid(format!(
+        "Delaunay mesher: the size field was not met after {MAX_SIZE_ROUNDS} rounds"
+    )))
+}
 
-    // 4. Extraction.
+/// The points (m; the axis snapped to r = 0) and counter-clockwise triangles of the
+/// triangulation (step 4).
+#[allow(clippy::type_complexity)]
+fn extract_triangles(cdt: &Cdt, tol: f64) -> Result<(Vec<[f64; 2]>, Vec<[usize; 3]>), MeshError> {
     let mut points = vec![[0.0; 2]; cdt.num_vertices()];
     for v in cdt.vertices() {
         let q = v.position();
         points[v.fix().index()] = [q.x / TO_MM, q.y / TO_MM];
     }
-    // Snap the outer boundary and the axis exactly (refinement may place points on them).
+    // Snap the axis exactly (refinement may place points on it).
     for p in &mut points {
         if p[0].abs() <= tol {
             p[0] = 0.0;
@@ -690,10 +804,17 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
             ));
         }
     }
-    let air = geom.regions.len();
-    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
-    region_names.push("air".into());
-    let cell_region: Vec<usize> = triangles
+    Ok((points, triangles))
+}
+
+/// The region of every triangle: that of its centroid, `polys.len()` (air) outside all.
+fn cell_regions(
+    polys: &[Vec<[f64; 2]>],
+    points: &[[f64; 2]],
+    triangles: &[[usize; 3]],
+) -> Vec<usize> {
+    let air = polys.len();
+    triangles
         .iter()
         .map(|t| {
             let [a, b, d] = t.map(|k| points[k]);
@@ -702,9 +823,19 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
                 .find(|&k| crate::geometry::point_in_polygon(&polys[k], rc, zc))
                 .unwrap_or(air)
         })
-        .collect();
+        .collect()
+}
+
+/// The edges with one triangle: on r = 0 the axis, otherwise they must lie on the outer
+/// boundary (else the mesher left a hole). Sorted by nodes.
+fn boundary_edges(
+    points: &[[f64; 2]],
+    triangles: &[[usize; 3]],
+    ext: f64,
+    tol: f64,
+) -> Result<Vec<BoundaryEdge>, MeshError> {
     let mut edge_faces: HashMap<(usize, usize), (usize, usize, usize)> = HashMap::new();
-    for t in &triangles {
+    for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
             let e = edge_faces.entry((a.min(b), a.max(b))).or_insert((a, b, 0));
@@ -738,6 +869,39 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
         });
     }
     boundary.sort_by_key(|e| e.nodes);
+    Ok(boundary)
+}
+
+/// The P1 Delaunay mesh of `geom` at build gap `g0`, with its harmonic `gap_velocity`, and the
+/// number of layers across the thinnest gap (0 without a gap). The steps of the module docs.
+pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
+    let c = &geom.mesh;
+    let n_layers = c.gap_layers.max(1);
+    let dev = Device::at(geom, g0);
+    let strips = find_strips(geom, dev.tol);
+
+    // 1. The planar straight-line graph at g0.
+    let pslg = Pslg::build(&dev, &strips, n_layers, g0, c.size_m);
+    let segs = split_at_vertices(&pslg.vertices, &pslg.edges);
+
+    // 2. The size field; absurd requests refused before any triangulation.
+    let field = size_field(c, &dev, &pslg.gap_lines);
+    let estimate = field.estimated_vertices(2.0 * dev.ext * dev.ext);
+    if estimate > c.max_nodes as f64 {
+        return Err(too_large(estimate, c.max_nodes));
+    }
+    let columns = gap_columns(&pslg.column_boxes, &field, c.max_nodes)?;
+
+    // 3. Constrained Delaunay triangulation and refinement (in mm).
+    let mut cdt = constrained_triangulation(&pslg.vertices, &segs, &columns, &field, c.max_nodes)?;
+    refine_to_size(&mut cdt, &field, c.max_nodes)?;
+
+    // 4. Extraction.
+    let (points, triangles) = extract_triangles(&cdt, dev.tol)?;
+    let cell_region = cell_regions(&dev.polys, &points, &triangles);
+    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
+    region_names.push("air".into());
+    let boundary = boundary_edges(&points, &triangles, dev.ext, dev.tol)?;
 
     // 5. The gap-morphing field.
     let gap_velocity = gap_velocity_field(geom, &points, g0)?;
@@ -753,11 +917,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError>
         gap_m: g0,
     };
     check_morph(&mesh, geom.gap.min_m, geom.gap.max_m)?;
-    let layers = if thinnest_layers == usize::MAX {
-        0
-    } else {
-        thinnest_layers
-    };
+    let layers = if strips.is_empty() { 0 } else { n_layers };
     Ok((mesh, layers))
 }
 
