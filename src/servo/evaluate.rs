@@ -273,44 +273,43 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
     Ok(())
 }
 
-/// Evaluates the paper's servo study for `cfg`.
-pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
-    validate(cfg)?;
-    let mgrid = log_grid_hz(
-        cfg.margin_grid_hz[0],
-        cfg.margin_grid_hz[1],
-        cfg.margin_points_per_decade,
-    );
-    let bgrid = log_grid_hz(
-        cfg.bode_grid_hz[0],
-        cfg.bode_grid_hz[1],
-        cfg.bode_points_per_decade,
-    );
-    let zeta_at = |f1: f64| match cfg.damping_scaling {
+/// The first-mode damping ratio at f1 under `cfg.damping_scaling`.
+fn zeta_at(cfg: &ServoConfig, f1: f64) -> f64 {
+    match cfg.damping_scaling {
         DampingScaling::ConstantRatio => cfg.dsa_mode.zeta,
         DampingScaling::ConstantCoefficient => cfg.dsa_mode.zeta * cfg.f1_reference_hz / f1,
-    };
-    let w_rro = w(cfg.rro_frequency_hz);
+    }
+}
+
+/// The dual-stage sweep over `cfg.f1_sweep_hz` (Figs. 7, 8), normalised by the point at
+/// `cfg.f1_reference_hz`.
+fn dsa_sweep(cfg: &ServoConfig, mgrid: &[f64]) -> Result<Vec<DsaPoint>, ServoError> {
     let reference = dsa_point(
         cfg,
         cfg.f1_reference_hz,
-        zeta_at(cfg.f1_reference_hz),
-        &mgrid,
+        zeta_at(cfg, cfg.f1_reference_hz),
+        mgrid,
     )?;
     let mut dsa = Vec::with_capacity(cfg.f1_sweep_hz.len());
     for &f1 in &cfg.f1_sweep_hz {
-        let mut p = dsa_point(cfg, f1, zeta_at(f1), &mgrid)?;
+        let mut p = dsa_point(cfg, f1, zeta_at(cfg, f1), mgrid)?;
         p.ym_rms_normalized = p.ym_rms_white_d / reference.ym_rms_white_d;
         p.ym_peak_normalized = p.ym_peak_gain / reference.ym_peak_gain;
         p.stiffness_120hz_normalized = p.stiffness_120hz / reference.stiffness_120hz;
         dsa.push(p);
     }
-    let dsa_nominal = dsa_point(cfg, cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, &mgrid)?;
-    let nominal = DsaLoop::paper(cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, cfg.k_estimator)?;
-    let sas_loop = SasLoop::paper(cfg.eq11);
+    Ok(dsa)
+}
 
-    // SAS margins and the 120 Hz current ratio.
-    let sas_m = margins(&|om| sas_loop.open_loop(om), &mgrid);
+/// The SAS loop's margins (refused when the closed loop is unstable) and its 120 Hz RRO
+/// current ratio, with the ratio under every reference plant.
+fn sas_result(
+    cfg: &ServoConfig,
+    nominal: &DsaLoop,
+    sas_loop: &SasLoop,
+    mgrid: &[f64],
+) -> Result<SasResult, ServoError> {
+    let sas_m = margins(&|om| sas_loop.open_loop(om), mgrid);
     let sas_poles = sas_loop.closed_loop(None)?.poles()?;
     let sas_lm = LoopMargins::new(sas_m, &sas_poles);
     if !sas_lm.closed_loop_stable {
@@ -325,6 +324,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
             pole_im: worst.im,
         });
     }
+    let w_rro = w(cfg.rro_frequency_hz);
     let engaged = models::p_v(cfg.sas_mode.f1_hz, cfg.sas_mode.zeta, models::K_P)?;
     let engaged_single = carriage_single_mode(cfg.sas_mode)?;
     let stiff_engaged = 1.0 / engaged.at(w_rro).norm();
@@ -354,7 +354,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
         CurrentReference::RigidBody => stiff_engaged / stiff_rigid,
         CurrentReference::DsaPlant => stiff_engaged / stiff_dsa,
     };
-    let sas = SasResult {
+    Ok(SasResult {
         closed_loop_stable: sas_lm.closed_loop_stable,
         gain_margin_db: sas_lm.margins.gain_margin_db,
         phase_margin_deg: sas_lm.margins.phase_margin_deg,
@@ -363,29 +363,40 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
         rro_current_ratio,
         rro_current_ratio_variants: variants,
         margins: sas_lm,
+    })
+}
+
+/// The Bode families of Figs. 3, 5, 6 (one curve per `cfg.bode_f1_hz`).
+struct BodeFamilies {
+    fig3_pv: Vec<BodeData>,
+    fig5: Vec<BodeData>,
+    fig6: Vec<BodeData>,
+}
+
+fn bode_families(cfg: &ServoConfig, bgrid: &[f64]) -> Result<BodeFamilies, ServoError> {
+    let mut b = BodeFamilies {
+        fig3_pv: Vec::new(),
+        fig5: Vec::new(),
+        fig6: Vec::new(),
     };
-
-    // Bode families.
-    let mut fig3_pv = Vec::new();
-    let mut fig5 = Vec::new();
-    let mut fig6 = Vec::new();
     for &f1 in &cfg.bode_f1_hz {
-        let l = DsaLoop::paper(f1, zeta_at(f1), cfg.k_estimator)?;
+        let l = DsaLoop::paper(f1, zeta_at(cfg, f1), cfg.k_estimator)?;
         let name = format!("f1 = {f1} Hz");
-        fig3_pv.push(bode_of(&name, &bgrid, |om| l.p_v.at(om)));
-        fig5.push(bode_of(&name, &bgrid, |om| l.open_loop(om)));
-        fig6.push(bode_of(&name, &bgrid, |om| l.ym_over_d(om)));
+        b.fig3_pv.push(bode_of(&name, bgrid, |om| l.p_v.at(om)));
+        b.fig5.push(bode_of(&name, bgrid, |om| l.open_loop(om)));
+        b.fig6.push(bode_of(&name, bgrid, |om| l.ym_over_d(om)));
     }
-    let fig4_pm = bode_of("P_m", &bgrid, |om| models::p_m().at(om));
-    let fig17 = bode_of("SAS open loop", &bgrid, |om| sas_loop.open_loop(om));
-    let fig18 = vec![
-        bode_of("dual-stage", &bgrid, |om| nominal.sensitivity(om)),
-        bode_of("SAS", &bgrid, |om| sas_loop.sensitivity(om)),
-    ];
+    Ok(b)
+}
 
-    // Tables 5, 6 and the damping study.
-    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
-    let mut damping_sensitivity = Vec::new();
+/// Tables 5 and 6 for every pair (free, engaged) of `cfg.damping_study` damping ratios (model
+/// spectra only; empty with tabulated spectra).
+fn damping_study(
+    cfg: &ServoConfig,
+    nominal: &DsaLoop,
+    sas_loop: &SasLoop,
+) -> Result<Vec<NoiseTable>, ServoError> {
+    let mut out = Vec::new();
     if let VibrationSpectra::Model {
         free,
         engaged,
@@ -402,20 +413,51 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
                     },
                     level: *level,
                 };
-                damping_sensitivity.push(noise_table(&nominal, &sas_loop, &v)?);
+                out.push(noise_table(nominal, sas_loop, &v)?);
             }
         }
     }
+    Ok(out)
+}
+
+/// Evaluates the paper's servo study for `cfg`.
+pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
+    validate(cfg)?;
+    let mgrid = log_grid_hz(
+        cfg.margin_grid_hz[0],
+        cfg.margin_grid_hz[1],
+        cfg.margin_points_per_decade,
+    );
+    let bgrid = log_grid_hz(
+        cfg.bode_grid_hz[0],
+        cfg.bode_grid_hz[1],
+        cfg.bode_points_per_decade,
+    );
+    let dsa = dsa_sweep(cfg, &mgrid)?;
+    let dsa_nominal = dsa_point(cfg, cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, &mgrid)?;
+    let nominal = DsaLoop::paper(cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, cfg.k_estimator)?;
+    let sas_loop = SasLoop::paper(cfg.eq11);
+    let sas = sas_result(cfg, &nominal, &sas_loop, &mgrid)?;
+    let bodes = bode_families(cfg, &bgrid)?;
+    let fig4_pm = bode_of("P_m", &bgrid, |om| models::p_m().at(om));
+    let fig17 = bode_of("SAS open loop", &bgrid, |om| sas_loop.open_loop(om));
+    let fig18 = vec![
+        bode_of("dual-stage", &bgrid, |om| nominal.sensitivity(om)),
+        bode_of("SAS", &bgrid, |om| sas_loop.sensitivity(om)),
+    ];
+    // Tables 5, 6 and the damping study.
+    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
+    let damping_sensitivity = damping_study(cfg, &nominal, &sas_loop)?;
     let (psd_f, psd) = psd_curves(cfg, &nominal, &sas_loop, &noise, &bgrid)?;
     Ok(ServoEvaluation {
         config: cfg.clone(),
         dsa_nominal,
         dsa,
         sas,
-        fig3_pv,
+        fig3_pv: bodes.fig3_pv,
         fig4_pm,
-        fig5_dsa_open_loop: fig5,
-        fig6_ym_over_d: fig6,
+        fig5_dsa_open_loop: bodes.fig5,
+        fig6_ym_over_d: bodes.fig6,
         fig17_sas_open_loop: fig17,
         fig18_sensitivity: fig18,
         psd_frequency_hz: psd_f,
