@@ -238,6 +238,159 @@ pub fn check(plate: &Plate, drive: &Drive) -> Result<(), MechanicsError> {
     Ok(())
 }
 
+/// Where the step response stands between two integration segments.
+struct RunState {
+    /// Time, s.
+    t: f64,
+    /// State [lambda (Wb), x (m), v (m/s)].
+    y: Vec<f64>,
+    mode: Mode,
+    /// Switch-off time, s (`max_on_s` until the first contact sets it).
+    t_off: f64,
+    /// Energy integrals until first contact: [V i, R i^2, F v, c v^2], J.
+    acc: [f64; 4],
+}
+
+/// Whether the run goes on after a segment.
+#[derive(PartialEq)]
+enum Flow {
+    Continue,
+    Done,
+}
+
+/// Integrates one segment (voltage on or off, plate free or stuck) from `st` to its end or
+/// its first event, appending trace samples and, before the first contact, accumulating the
+/// energy integrals by 5-point Gauss-Legendre over each step.
+fn integrate_segment(
+    sys: &Sys,
+    drive: &Drive,
+    settings: &TransientSettings,
+    on: bool,
+    st: &mut RunState,
+    out: &mut Transient,
+) -> Result<super::ode::OdeOutcome, MechanicsError> {
+    let (map, plate) = (sys.map, &sys.p);
+    let c = plate.clearance_m;
+    let mode = st.mode;
+    let volt = if on { drive.supply_voltage_v } else { 0.0 };
+    let t_end = if on {
+        st.t_off
+    } else {
+        st.t_off + settings.max_off_s
+    };
+    let dirs: &[i8] = match mode {
+        Mode::Free => &[1, -1],
+        Mode::Stuck => &[-1],
+    };
+    let off_now = !on;
+    let mut first_err: Option<MechanicsError> = None;
+    let mut next_sample = out.trace.last().map_or(0.0, |s| s.t_s) + settings.sample_dt_s;
+    let contacted = out.operating_time_s.is_some();
+    let (trace, acc) = (&mut out.trace, &mut st.acc);
+    let res = integrate(
+        |_, yy, d| sys.rhs(mode, volt, yy, d),
+        st.t,
+        &st.y,
+        t_end,
+        &settings.ode,
+        |_, yy, ev| match mode {
+            Mode::Free => {
+                ev[0] = yy[1] - c;
+                ev[1] = if off_now { yy[1] - 0.1 * c } else { 1.0 };
+            }
+            Mode::Stuck => ev[0] = sys.contact_force(yy),
+        },
+        dirs,
+        |dense: &DenseStep, t1: f64| {
+            if first_err.is_some() {
+                return;
+            }
+            let r = (|| -> Result<(), MechanicsError> {
+                while next_sample < t1 {
+                    trace.push(sys.sample(next_sample, volt, &dense.eval(next_sample))?);
+                    next_sample += settings.sample_dt_s;
+                }
+                trace.push(sys.sample(t1, volt, &dense.eval(t1))?);
+                if !contacted {
+                    let (m, h) = (0.5 * (dense.t0 + t1), 0.5 * (t1 - dense.t0));
+                    for q in 0..5 {
+                        let yq = dense.eval(m + h * GL_X[q]);
+                        let i = sys.current(&yq)?;
+                        let f = map.force(plate.gap0_m - yq[1], i)?;
+                        let w = GL_W[q] * h;
+                        acc[0] += w * volt * i;
+                        acc[1] += w * drive.resistance_ohm * i * i;
+                        acc[2] += w * f * yq[2];
+                        acc[3] += w * plate.damping_n_s_per_m * yq[2] * yq[2];
+                    }
+                }
+                Ok(())
+            })();
+            if let Err(e) = r {
+                first_err = Some(e);
+            }
+        },
+    )?;
+    match first_err {
+        Some(e) => Err(e),
+        None => Ok(res),
+    }
+}
+
+/// Acts on how a segment ended (`st` at its end): first contact (operating time, energy
+/// balance, switch-off time), impact, sticking, release, return, switch-off.
+fn segment_ended(
+    sys: &Sys,
+    drive: &Drive,
+    settings: &TransientSettings,
+    on: bool,
+    event: Option<usize>,
+    st: &mut RunState,
+    out: &mut Transient,
+) -> Result<Flow, MechanicsError> {
+    let (map, plate) = (sys.map, &sys.p);
+    let c = plate.clearance_m;
+    let (t, y) = (st.t, &mut st.y);
+    match (st.mode, event) {
+        (Mode::Free, Some(0)) => {
+            if out.operating_time_s.is_none() {
+                out.operating_time_s = Some(t);
+                out.impact_velocity_m_per_s = y[2];
+                out.energy_to_contact = balance(map, plate, y, &st.acc)?;
+                let i_c = sys.current(y)?;
+                let l_c = map.flux_linkage(plate.gap0_m - c, i_c.max(1e-6))? / i_c.max(1e-6);
+                let hold = settings.hold_s.unwrap_or(8.0 * l_c / drive.resistance_ohm);
+                st.t_off = t + hold;
+            }
+            out.impact_loss_j += 0.5 * plate.mass_kg * y[2] * y[2];
+            y[1] = c;
+            y[2] = 0.0;
+            if sys.contact_force(y) > 0.0 {
+                st.mode = Mode::Stuck;
+            }
+        }
+        (Mode::Free, Some(_)) => {
+            out.return_time_s = Some(t - st.t_off);
+            return Ok(Flow::Done);
+        }
+        (Mode::Stuck, Some(_)) => {
+            if t >= st.t_off && out.release_time_s.is_none() {
+                out.release_time_s = Some(t - st.t_off);
+            }
+            st.mode = Mode::Free;
+        }
+        (_, None) => {
+            if on {
+                out.switch_off_s = Some(st.t_off);
+                out.current_at_switch_off_a = sys.current(y)?;
+            } else {
+                return Ok(Flow::Done);
+            }
+        }
+    }
+    Ok(Flow::Continue)
+}
+
 /// Runs the voltage step, hold and switch-off.
 pub fn step_response(
     map: &MapInterp,
@@ -258,7 +411,6 @@ pub fn step_response(
         p: *plate,
         r: drive.resistance_ohm,
     };
-    let c = plate.clearance_m;
     let mut out = Transient {
         operating_time_s: None,
         impact_velocity_m_per_s: 0.0,
@@ -273,116 +425,22 @@ pub fn step_response(
         clamped_gap_evaluations: 0,
         trace: vec![sys.sample(0.0, 0.0, &[0.0, 0.0, 0.0])?],
     };
-    let mut t = 0.0;
-    let mut y = vec![0.0, 0.0, 0.0];
-    let mut mode = Mode::Free;
-    let mut t_off = settings.max_on_s;
-    // Energy integrals until first contact: [V i, R i^2, F v, c v^2].
-    let mut acc = [0.0f64; 4];
+    let mut st = RunState {
+        t: 0.0,
+        y: vec![0.0, 0.0, 0.0],
+        mode: Mode::Free,
+        t_off: settings.max_on_s,
+        acc: [0.0f64; 4],
+    };
     for _segment in 0..50 {
-        let on = t < t_off;
-        let volt = if on { drive.supply_voltage_v } else { 0.0 };
-        let t_end = if on {
-            t_off
-        } else {
-            t_off + settings.max_off_s
-        };
-        let dirs: &[i8] = match mode {
-            Mode::Free => &[1, -1],
-            Mode::Stuck => &[-1],
-        };
-        let off_now = !on;
-        let mut first_err: Option<MechanicsError> = None;
-        let mut next_sample = out.trace.last().map_or(0.0, |s| s.t_s) + settings.sample_dt_s;
-        let contacted = out.operating_time_s.is_some();
-        let res = integrate(
-            |_, yy, d| sys.rhs(mode, volt, yy, d),
-            t,
-            &y,
-            t_end,
-            &settings.ode,
-            |_, yy, ev| match mode {
-                Mode::Free => {
-                    ev[0] = yy[1] - c;
-                    ev[1] = if off_now { yy[1] - 0.1 * c } else { 1.0 };
-                }
-                Mode::Stuck => ev[0] = sys.contact_force(yy),
-            },
-            dirs,
-            |st: &DenseStep, t1: f64| {
-                if first_err.is_some() {
-                    return;
-                }
-                let r = (|| -> Result<(), MechanicsError> {
-                    while next_sample < t1 {
-                        out.trace
-                            .push(sys.sample(next_sample, volt, &st.eval(next_sample))?);
-                        next_sample += settings.sample_dt_s;
-                    }
-                    out.trace.push(sys.sample(t1, volt, &st.eval(t1))?);
-                    if !contacted {
-                        let (m, h) = (0.5 * (st.t0 + t1), 0.5 * (t1 - st.t0));
-                        for q in 0..5 {
-                            let yq = st.eval(m + h * GL_X[q]);
-                            let i = sys.current(&yq)?;
-                            let f = map.force(plate.gap0_m - yq[1], i)?;
-                            let w = GL_W[q] * h;
-                            acc[0] += w * volt * i;
-                            acc[1] += w * drive.resistance_ohm * i * i;
-                            acc[2] += w * f * yq[2];
-                            acc[3] += w * plate.damping_n_s_per_m * yq[2] * yq[2];
-                        }
-                    }
-                    Ok(())
-                })();
-                if let Err(e) = r {
-                    first_err = Some(e);
-                }
-            },
-        )?;
-        if let Some(e) = first_err {
-            return Err(e);
-        }
+        let on = st.t < st.t_off;
+        let res = integrate_segment(&sys, drive, settings, on, &mut st, &mut out)?;
         out.accepted_steps += res.accepted_steps;
         out.rejected_steps += res.rejected_steps;
-        t = res.t;
-        y = res.y;
-        match (mode, res.event) {
-            (Mode::Free, Some(0)) => {
-                if out.operating_time_s.is_none() {
-                    out.operating_time_s = Some(t);
-                    out.impact_velocity_m_per_s = y[2];
-                    out.energy_to_contact = balance(map, plate, &y, &acc)?;
-                    let i_c = sys.current(&y)?;
-                    let l_c = map.flux_linkage(plate.gap0_m - c, i_c.max(1e-6))? / i_c.max(1e-6);
-                    let hold = settings.hold_s.unwrap_or(8.0 * l_c / drive.resistance_ohm);
-                    t_off = t + hold;
-                }
-                out.impact_loss_j += 0.5 * plate.mass_kg * y[2] * y[2];
-                y[1] = c;
-                y[2] = 0.0;
-                if sys.contact_force(&y) > 0.0 {
-                    mode = Mode::Stuck;
-                }
-            }
-            (Mode::Free, Some(_)) => {
-                out.return_time_s = Some(t - t_off);
-                break;
-            }
-            (Mode::Stuck, Some(_)) => {
-                if t >= t_off && out.release_time_s.is_none() {
-                    out.release_time_s = Some(t - t_off);
-                }
-                mode = Mode::Free;
-            }
-            (_, None) => {
-                if on {
-                    out.switch_off_s = Some(t_off);
-                    out.current_at_switch_off_a = sys.current(&y)?;
-                } else {
-                    break;
-                }
-            }
+        st.t = res.t;
+        st.y = res.y;
+        if segment_ended(&sys, drive, settings, on, res.event, &mut st, &mut out)? == Flow::Done {
+            break;
         }
     }
     out.clamped_gap_evaluations = map.clamped_gap_evaluations();
