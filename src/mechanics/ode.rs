@@ -147,20 +147,8 @@ where
     f(t, &y, &mut k[0])?;
     let mut g_old = vec![0.0; ne];
     events(t, &y, &mut g_old);
-    // Initial step from the scaled derivative (Hairer II.4).
-    let sc = |v: f64| settings.atol + settings.rtol * v.abs();
-    let d0 = rms(y.iter().map(|v| v / sc(*v)));
-    let d1 = rms(k[0].iter().zip(&y).map(|(d, v)| d / sc(*v)));
     let span = t_end - t0;
-    let mut h = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6 * span
-    } else {
-        0.01 * d0 / d1
-    };
-    h = h
-        .min(settings.h_max)
-        .min(span)
-        .max(1e-14 * span.abs().max(1e-300));
+    let mut h = initial_step(&y, &k[0], span, settings);
     let (mut acc, mut rej) = (0usize, 0usize);
     let mut ytmp = vec![0.0; n];
     let mut ynew = vec![0.0; n];
@@ -176,25 +164,8 @@ where
         if last {
             h = t_end - t;
         }
-        for s in 1..7 {
-            for i in 0..n {
-                let mut acc_i = y[i];
-                for (j, kj) in k.iter().enumerate().take(s) {
-                    acc_i += h * A[s][j] * kj[i];
-                }
-                ytmp[i] = acc_i;
-            }
-            let (head, tail) = k.split_at_mut(s);
-            let _ = head;
-            f(t + C[s] * h, &ytmp, &mut tail[0])?;
-            if s == 6 {
-                ynew.copy_from_slice(&ytmp);
-            }
-        }
-        let err = rms((0..n).map(|i| {
-            let e: f64 = (0..7).map(|s| E[s] * k[s][i]).sum::<f64>() * h;
-            e / (settings.atol + settings.rtol * y[i].abs().max(ynew[i].abs()))
-        }));
+        stages(&mut f, t, h, &y, &mut k, &mut ytmp, &mut ynew)?;
+        let err = error_norm(h, &y, &ynew, &k, settings);
         if !err.is_finite() {
             h *= 0.2;
             rej += 1;
@@ -219,21 +190,7 @@ where
         acc += 1;
         let dense = dense_step(t, h, &y, &ynew, &k);
         events(t + h, &ynew, &mut g_new);
-        let mut hit: Option<(usize, f64)> = None;
-        for e in 0..ne {
-            let crosses = match directions[e] {
-                1 => g_old[e] < 0.0 && g_new[e] >= 0.0,
-                -1 => g_old[e] > 0.0 && g_new[e] <= 0.0,
-                _ => (g_old[e] < 0.0 && g_new[e] >= 0.0) || (g_old[e] > 0.0 && g_new[e] <= 0.0),
-            };
-            if crosses {
-                let te = locate(&dense, e, ne, &mut events, t, t + h, g_old[e], g_new[e]);
-                if hit.is_none_or(|(_, th)| te < th) {
-                    hit = Some((e, te));
-                }
-            }
-        }
-        if let Some((e, te)) = hit {
+        if let Some((e, te)) = first_crossing(&dense, &mut events, directions, &g_old, &g_new) {
             let ye = dense.eval(te);
             on_step(&dense, te);
             return Ok(OdeOutcome {
@@ -259,6 +216,90 @@ where
         accepted_steps: acc,
         rejected_steps: rej,
     })
+}
+
+/// The first trial step from the scaled derivative `dy` at `y` (Hairer II.4), within
+/// `h_max` and the span.
+fn initial_step(y: &[f64], dy: &[f64], span: f64, settings: &OdeSettings) -> f64 {
+    let sc = |v: f64| settings.atol + settings.rtol * v.abs();
+    let d0 = rms(y.iter().map(|v| v / sc(*v)));
+    let d1 = rms(dy.iter().zip(y).map(|(d, v)| d / sc(*v)));
+    let h = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6 * span
+    } else {
+        0.01 * d0 / d1
+    };
+    h.min(settings.h_max)
+        .min(span)
+        .max(1e-14 * span.abs().max(1e-300))
+}
+
+/// Stages 2-7 of the step of size `h` from (t, y), `k[0]` = f(t, y) given: fills `k[1..7]`
+/// and writes the 5th-order solution into `ynew` (`ytmp` is scratch).
+fn stages<F>(
+    f: &mut F,
+    t: f64,
+    h: f64,
+    y: &[f64],
+    k: &mut [Vec<f64>],
+    ytmp: &mut [f64],
+    ynew: &mut [f64],
+) -> Result<(), MechanicsError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), MechanicsError>,
+{
+    for s in 1..7 {
+        for i in 0..y.len() {
+            let mut acc_i = y[i];
+            for (j, kj) in k.iter().enumerate().take(s) {
+                acc_i += h * A[s][j] * kj[i];
+            }
+            ytmp[i] = acc_i;
+        }
+        let (_, tail) = k.split_at_mut(s);
+        f(t + C[s] * h, ytmp, &mut tail[0])?;
+        if s == 6 {
+            ynew.copy_from_slice(ytmp);
+        }
+    }
+    Ok(())
+}
+
+/// The RMS of the embedded error estimate scaled by atol + rtol max(|y|, |ynew|) (accept
+/// the step when <= 1).
+fn error_norm(h: f64, y: &[f64], ynew: &[f64], k: &[Vec<f64>], settings: &OdeSettings) -> f64 {
+    rms((0..y.len()).map(|i| {
+        let e: f64 = (0..7).map(|s| E[s] * k[s][i]).sum::<f64>() * h;
+        e / (settings.atol + settings.rtol * y[i].abs().max(ynew[i].abs()))
+    }))
+}
+
+/// The earliest event whose function changes sign in the wanted direction over the step
+/// `dense` (values `g_old` at its start, `g_new` at its end), with its located time.
+fn first_crossing<G: FnMut(f64, &[f64], &mut [f64])>(
+    dense: &DenseStep,
+    events: &mut G,
+    directions: &[i8],
+    g_old: &[f64],
+    g_new: &[f64],
+) -> Option<(usize, f64)> {
+    let ne = directions.len();
+    let (t, t1) = (dense.t0, dense.t0 + dense.h);
+    let mut hit: Option<(usize, f64)> = None;
+    for e in 0..ne {
+        let crosses = match directions[e] {
+            1 => g_old[e] < 0.0 && g_new[e] >= 0.0,
+            -1 => g_old[e] > 0.0 && g_new[e] <= 0.0,
+            _ => (g_old[e] < 0.0 && g_new[e] >= 0.0) || (g_old[e] > 0.0 && g_new[e] <= 0.0),
+        };
+        if crosses {
+            let te = locate(dense, e, ne, events, t, t1, g_old[e], g_new[e]);
+            if hit.is_none_or(|(_, th)| te < th) {
+                hit = Some((e, te));
+            }
+        }
+    }
+    hit
 }
 
 fn rms(it: impl Iterator<Item = f64>) -> f64 {
