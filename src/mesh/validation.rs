@@ -22,6 +22,28 @@ fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 
 /// All cases of this stage.
 pub fn validation_cases() -> Vec<CaseResult> {
+    let mut out = bh_cases();
+    let Some(g) = reference() else {
+        out.push(CaseResult::absolute(
+            "mesh-reference",
+            "geometries/reference.toml",
+            "loads",
+            1.0,
+            0.0,
+            0.0,
+        ));
+        return out;
+    };
+    out.extend(structured_mesh_cases(&g));
+    out.extend(delaunay_mesh_cases(&g));
+    out
+}
+
+const GEO: &str = "issue 3 reference geometry";
+
+/// The B-H interpolant: reproduces its table, its co-energy integral is exact, its tail
+/// has slope mu0.
+fn bh_cases() -> Vec<CaseResult> {
     let mut out = Vec::new();
     let (h, b) = reference_steel_table();
     let src = "issue 3 B-H table";
@@ -62,19 +84,16 @@ pub fn validation_cases() -> Vec<CaseResult> {
             0.0,
         )),
     }
-    let Some(g) = reference() else {
-        out.push(CaseResult::absolute(
-            "mesh-reference",
-            "geometries/reference.toml",
-            "loads",
-            1.0,
-            0.0,
-            0.0,
-        ));
-        return out;
-    };
-    let geo = "issue 3 reference geometry";
-    match super::build(&g, super::Order::Linear, 10e-6) {
+    out
+}
+
+/// The reference geometry's mesh at 10 um (its edges are horizontal or vertical: the auto
+/// method picks the structured mesher): stator area, gap layers, and
+/// the plate's position after morphing to 200 um.
+fn structured_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
+    let mut out = Vec::new();
+    let geo = GEO;
+    match super::build(g, super::Order::Linear, 10e-6) {
         Ok(mm) => {
             let stator = mm.base.region_index("stator").unwrap_or(usize::MAX);
             let area: f64 = (0..mm.base.triangles.len())
@@ -123,6 +142,14 @@ pub fn validation_cases() -> Vec<CaseResult> {
             0.0,
         )),
     }
+    out
+}
+
+/// The reference geometry's Delaunay mesh built at 100 um: stator area after morphing to
+/// 10 um and the minimum angle at the build gap.
+fn delaunay_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
+    let mut out = Vec::new();
+    let geo = GEO;
     let mut gd = g.clone();
     gd.mesh.method = crate::geometry::MeshMethod::Delaunay;
     match super::build(&gd, super::Order::Linear, 100e-6) {
