@@ -16,19 +16,27 @@ pub(super) struct Fillet {
     pub segments_per_quarter: usize,
 }
 
-/// `shape` with the requested corners rounded, as a polygon; errors name `field`.
-pub(super) fn apply(
+/// The base coordinates (m) of vertex `k`.
+fn base(v: &[[Coord; 2]], k: usize) -> [f64; 2] {
+    [v[k][0].base_m, v[k][1].base_m]
+}
+
+/// The fillet of every corner (`None`: kept sharp) and the length it takes of both its
+/// edges, m.
+struct Corners {
+    by_corner: Vec<Option<Fillet>>,
+    tangent: Vec<f64>,
+}
+
+/// Checks every request (an existing corner, filleted once, whose edges move together and are
+/// not collinear) and computes its tangent length r / tan(phi / 2).
+fn corners(
     ctx: &Ctx,
     field: &str,
-    shape: Shape,
+    v: &[[Coord; 2]],
     fillets: &[Fillet],
-) -> Result<Shape, GeometryError> {
-    if fillets.is_empty() {
-        return Ok(shape);
-    }
-    let v = shape.vertices();
+) -> Result<Corners, GeometryError> {
     let n = v.len();
-    let base = |k: usize| [v[k][0].base_m, v[k][1].base_m];
     let mut tangent = vec![0.0; n]; // tangent length used at each vertex
     let mut by_corner: Vec<Option<Fillet>> = vec![None; n];
     for (i, f) in fillets.iter().enumerate() {
@@ -58,7 +66,7 @@ pub(super) fn apply(
                 ),
             ));
         }
-        let (p, a, b) = (base(k), base(prev), base(next));
+        let (p, a, b) = (base(v, k), base(v, prev), base(v, next));
         let (u, w) = (unit(p, a), unit(p, b));
         let phi = (u[0] * w[0] + u[1] * w[1]).clamp(-1.0, 1.0).acos();
         if phi < 1e-6 || std::f64::consts::PI - phi < 1e-6 {
@@ -70,9 +78,21 @@ pub(super) fn apply(
         tangent[k] = f.radius_m / (0.5 * phi).tan();
         by_corner[k] = Some(*f);
     }
+    Ok(Corners { by_corner, tangent })
+}
+
+/// Refuses fillets whose tangent lengths together use up an edge.
+fn check_edges_fit(
+    ctx: &Ctx,
+    field: &str,
+    v: &[[Coord; 2]],
+    c: &Corners,
+) -> Result<(), GeometryError> {
+    let n = v.len();
+    let (tangent, by_corner) = (&c.tangent, &c.by_corner);
     for k in 0..n {
         let next = (k + 1) % n;
-        let len = dist(base(k), base(next));
+        let len = dist(base(v, k), base(v, next));
         if tangent[k] + tangent[next] >= len * (1.0 - 1e-9) {
             let which: Vec<String> = [k, next]
                 .iter()
@@ -94,58 +114,81 @@ pub(super) fn apply(
             ));
         }
     }
-    let mut out: Vec<[Coord; 2]> = Vec::with_capacity(n + 16 * fillets.len());
-    for k in 0..n {
-        let Some(f) = by_corner[k] else {
-            out.push(v[k]);
-            continue;
-        };
-        let (prev, next) = ((k + n - 1) % n, (k + 1) % n);
-        let p = base(k);
-        let (u, w) = (unit(p, base(prev)), unit(p, base(next)));
-        let phi = (u[0] * w[0] + u[1] * w[1]).clamp(-1.0, 1.0).acos();
-        let t = tangent[k];
-        let bis = {
-            let s = [u[0] + w[0], u[1] + w[1]];
-            let l = s[0].hypot(s[1]);
-            [s[0] / l, s[1] / l]
-        };
-        let d = f.radius_m / (0.5 * phi).sin();
-        let c = [p[0] + bis[0] * d, p[1] + bis[1] * d];
-        let t1 = [p[0] + u[0] * t, p[1] + u[1] * t];
-        let t2 = [p[0] + w[0] * t, p[1] + w[1] * t];
-        let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
-        let a2 = (t2[1] - c[1]).atan2(t2[0] - c[0]);
-        let mut sweep = a2 - a1;
-        while sweep > std::f64::consts::PI {
-            sweep -= 2.0 * std::f64::consts::PI;
+    Ok(())
+}
+
+/// The arc replacing corner `k` (tangent length `t`, m), from its tangent point on the edge
+/// to the previous vertex to that on the edge to the next, moving with the corner's gap factor.
+fn arc(v: &[[Coord; 2]], k: usize, f: &Fillet, t: f64) -> Vec<[Coord; 2]> {
+    let n = v.len();
+    let (prev, next) = ((k + n - 1) % n, (k + 1) % n);
+    let p = base(v, k);
+    let (u, w) = (unit(p, base(v, prev)), unit(p, base(v, next)));
+    let phi = (u[0] * w[0] + u[1] * w[1]).clamp(-1.0, 1.0).acos();
+    let bis = {
+        let s = [u[0] + w[0], u[1] + w[1]];
+        let l = s[0].hypot(s[1]);
+        [s[0] / l, s[1] / l]
+    };
+    let d = f.radius_m / (0.5 * phi).sin();
+    let c = [p[0] + bis[0] * d, p[1] + bis[1] * d];
+    let t1 = [p[0] + u[0] * t, p[1] + u[1] * t];
+    let t2 = [p[0] + w[0] * t, p[1] + w[1] * t];
+    let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+    let a2 = (t2[1] - c[1]).atan2(t2[0] - c[0]);
+    let mut sweep = a2 - a1;
+    while sweep > std::f64::consts::PI {
+        sweep -= 2.0 * std::f64::consts::PI;
+    }
+    while sweep <= -std::f64::consts::PI {
+        sweep += 2.0 * std::f64::consts::PI;
+    }
+    let m = ((f.segments_per_quarter as f64 * sweep.abs() / FRAC_PI_2).ceil() as usize).max(2);
+    let fz = v[k][1].gap_factor;
+    let coord = |q: [f64; 2]| {
+        [
+            Coord {
+                base_m: q[0],
+                gap_factor: 0.0,
+            },
+            Coord {
+                base_m: q[1],
+                gap_factor: fz,
+            },
+        ]
+    };
+    let mut out = Vec::with_capacity(m + 1);
+    out.push(coord(t1));
+    for j in 1..m {
+        let a = a1 + sweep * j as f64 / m as f64;
+        out.push(coord([
+            c[0] + f.radius_m * a.cos(),
+            c[1] + f.radius_m * a.sin(),
+        ]));
+    }
+    out.push(coord(t2));
+    out
+}
+
+/// `shape` with the requested corners rounded, as a polygon; errors name `field`.
+pub(super) fn apply(
+    ctx: &Ctx,
+    field: &str,
+    shape: Shape,
+    fillets: &[Fillet],
+) -> Result<Shape, GeometryError> {
+    if fillets.is_empty() {
+        return Ok(shape);
+    }
+    let v = shape.vertices();
+    let c = corners(ctx, field, &v, fillets)?;
+    check_edges_fit(ctx, field, &v, &c)?;
+    let mut out: Vec<[Coord; 2]> = Vec::with_capacity(v.len() + 16 * fillets.len());
+    for k in 0..v.len() {
+        match c.by_corner[k] {
+            Some(f) => out.extend(arc(&v, k, &f, c.tangent[k])),
+            None => out.push(v[k]),
         }
-        while sweep <= -std::f64::consts::PI {
-            sweep += 2.0 * std::f64::consts::PI;
-        }
-        let m = ((f.segments_per_quarter as f64 * sweep.abs() / FRAC_PI_2).ceil() as usize).max(2);
-        let fz = v[k][1].gap_factor;
-        let coord = |q: [f64; 2]| {
-            [
-                Coord {
-                    base_m: q[0],
-                    gap_factor: 0.0,
-                },
-                Coord {
-                    base_m: q[1],
-                    gap_factor: fz,
-                },
-            ]
-        };
-        out.push(coord(t1));
-        for j in 1..m {
-            let a = a1 + sweep * j as f64 / m as f64;
-            out.push(coord([
-                c[0] + f.radius_m * a.cos(),
-                c[1] + f.radius_m * a.sin(),
-            ]));
-        }
-        out.push(coord(t2));
     }
     Ok(Shape::Polygon(out))
 }
