@@ -47,60 +47,84 @@ pub struct Topology {
     /// For each cell, nn*nn slots into the CSC values (lower triangle), or NONE.
     cell_slots: Vec<usize>,
     /// Outer edges carrying the Robin term: node lists (2 or 3) and their slots.
-    robin_edges: Vec<([usize; 3], usize)>,
+    robin_edges: Vec<RobinEdge>,
     robin_slots: Vec<[usize; 9]>,
     pub outer: OuterCondition,
     pub symbolic: Arc<SymbolicCholesky<usize>>,
 }
 
-impl Topology {
-    /// Numbers the unknowns of `mesh` and factorizes the pattern symbolically (AMD ordering).
-    pub fn new(mesh: &Mesh, outer: OuterCondition) -> Result<Self, FemError> {
-        let nn = nodes_per_cell(mesh.order);
-        let n_nodes = mesh.points.len();
-        let cells = cell_nodes(mesh)?;
-        let scale = mesh
-            .points
-            .iter()
-            .fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
-        let mut fixed = vec![false; n_nodes];
-        for (i, p) in mesh.points.iter().enumerate() {
-            if p[0] <= 1e-12 * scale {
-                fixed[i] = true;
-            }
+/// An outer edge carrying the Robin term: its nodes (the third `NONE` on P1) and how many
+/// are used (2 or 3).
+type RobinEdge = ([usize; 3], usize);
+
+/// Which nodes are constrained (A = 0: on the axis, and on the outer boundary under the
+/// Dirichlet condition), and the outer edges that carry the Robin term instead.
+fn constraints(
+    mesh: &Mesh,
+    outer: OuterCondition,
+) -> Result<(Vec<bool>, Vec<RobinEdge>), FemError> {
+    let n_nodes = mesh.points.len();
+    let scale = mesh
+        .points
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
+    let mut fixed = vec![false; n_nodes];
+    for (i, p) in mesh.points.iter().enumerate() {
+        if p[0] <= 1e-12 * scale {
+            fixed[i] = true;
         }
-        let mut robin_edges = Vec::new();
-        for e in &mesh.boundary {
-            let nodes = [e.nodes[0], e.nodes[1], e.mid.unwrap_or(NONE)];
-            let bad = nodes.iter().any(|&n| n != NONE && n >= n_nodes);
-            if bad {
-                return Err(FemError::Mesh("boundary edge node out of range".into()));
-            }
-            let dirichlet = match e.kind {
-                BoundaryKind::Axis => true,
-                BoundaryKind::Outer => outer == OuterCondition::Dirichlet,
-            };
-            if dirichlet {
-                for &n in nodes.iter().filter(|&&n| n != NONE) {
-                    fixed[n] = true;
-                }
-            } else {
-                let k = if e.mid.is_some() { 3 } else { 2 };
-                robin_edges.push((nodes, k));
-            }
+    }
+    let mut robin_edges = Vec::new();
+    for e in &mesh.boundary {
+        let nodes = [e.nodes[0], e.nodes[1], e.mid.unwrap_or(NONE)];
+        let bad = nodes.iter().any(|&n| n != NONE && n >= n_nodes);
+        if bad {
+            return Err(FemError::Mesh("boundary edge node out of range".into()));
         }
-        let mut dof = vec![NONE; n_nodes];
-        let mut n_dof = 0;
-        for i in 0..n_nodes {
-            if !fixed[i] {
-                dof[i] = n_dof;
-                n_dof += 1;
+        let dirichlet = match e.kind {
+            BoundaryKind::Axis => true,
+            BoundaryKind::Outer => outer == OuterCondition::Dirichlet,
+        };
+        if dirichlet {
+            for &n in nodes.iter().filter(|&&n| n != NONE) {
+                fixed[n] = true;
             }
+        } else {
+            let k = if e.mid.is_some() { 3 } else { 2 };
+            robin_edges.push((nodes, k));
         }
-        if n_dof == 0 {
-            return Err(FemError::Mesh("no free unknowns".into()));
+    }
+    Ok((fixed, robin_edges))
+}
+
+/// node -> dof (`NONE` for fixed nodes) in node order, and the number of dofs.
+fn number_dofs(fixed: &[bool]) -> (Vec<usize>, usize) {
+    let mut dof = vec![NONE; fixed.len()];
+    let mut n_dof = 0;
+    for i in 0..fixed.len() {
+        if !fixed[i] {
+            dof[i] = n_dof;
+            n_dof += 1;
         }
-        // column lists of the lower triangle
+    }
+    (dof, n_dof)
+}
+
+/// The CSC pattern of the lower triangle.
+struct Pattern {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl Pattern {
+    /// Every (dof, dof) pair coupled by a cell or a Robin edge, lower triangle, sorted rows.
+    fn of(
+        cells: &[[usize; 6]],
+        nn: usize,
+        robin_edges: &[RobinEdge],
+        dof: &[usize],
+        n_dof: usize,
+    ) -> Self {
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n_dof];
         let mut add = |a: usize, b: usize| {
             if a != NONE && b != NONE {
@@ -108,14 +132,14 @@ impl Topology {
                 cols[c].push(r);
             }
         };
-        for c in &cells {
+        for c in cells {
             for i in 0..nn {
                 for j in 0..nn {
                     add(dof[c[i]], dof[c[j]]);
                 }
             }
         }
-        for (nodes, k) in &robin_edges {
+        for (nodes, k) in robin_edges {
             for i in 0..*k {
                 for j in 0..*k {
                     add(dof[nodes[i]], dof[nodes[j]]);
@@ -131,21 +155,40 @@ impl Topology {
             row_idx.extend_from_slice(col);
             col_ptr.push(row_idx.len());
         }
-        let slot = |a: usize, b: usize| -> usize {
-            if a == NONE || b == NONE || a < b {
-                return NONE;
-            }
-            let rows = &row_idx[col_ptr[b]..col_ptr[b + 1]];
-            match rows.binary_search(&a) {
-                Ok(k) => col_ptr[b] + k,
-                Err(_) => NONE,
-            }
-        };
+        Pattern { col_ptr, row_idx }
+    }
+
+    /// The index into the values of entry (a, b), a >= b; `NONE` for the upper triangle, a
+    /// fixed node or an entry outside the pattern.
+    fn slot(&self, a: usize, b: usize) -> usize {
+        if a == NONE || b == NONE || a < b {
+            return NONE;
+        }
+        let rows = &self.row_idx[self.col_ptr[b]..self.col_ptr[b + 1]];
+        match rows.binary_search(&a) {
+            Ok(k) => self.col_ptr[b] + k,
+            Err(_) => NONE,
+        }
+    }
+}
+
+impl Topology {
+    /// Numbers the unknowns of `mesh` and factorizes the pattern symbolically (AMD ordering).
+    pub fn new(mesh: &Mesh, outer: OuterCondition) -> Result<Self, FemError> {
+        let nn = nodes_per_cell(mesh.order);
+        let n_nodes = mesh.points.len();
+        let cells = cell_nodes(mesh)?;
+        let (fixed, robin_edges) = constraints(mesh, outer)?;
+        let (dof, n_dof) = number_dofs(&fixed);
+        if n_dof == 0 {
+            return Err(FemError::Mesh("no free unknowns".into()));
+        }
+        let pattern = Pattern::of(&cells, nn, &robin_edges, &dof, n_dof);
         let mut cell_slots = Vec::with_capacity(cells.len() * nn * nn);
         for c in &cells {
             for i in 0..nn {
                 for j in 0..nn {
-                    cell_slots.push(slot(dof[c[i]], dof[c[j]]));
+                    cell_slots.push(pattern.slot(dof[c[i]], dof[c[j]]));
                 }
             }
         }
@@ -155,12 +198,13 @@ impl Topology {
                 let mut s = [NONE; 9];
                 for i in 0..*k {
                     for j in 0..*k {
-                        s[i * 3 + j] = slot(dof[nodes[i]], dof[nodes[j]]);
+                        s[i * 3 + j] = pattern.slot(dof[nodes[i]], dof[nodes[j]]);
                     }
                 }
                 s
             })
             .collect();
+        let Pattern { col_ptr, row_idx } = pattern;
         let sym = SymbolicSparseColMatRef::new_checked(n_dof, n_dof, &col_ptr, None, &row_idx);
         let symbolic = factorize_symbolic_cholesky(
             sym,
