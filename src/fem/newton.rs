@@ -85,6 +85,98 @@ fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
+/// The residual R = internal - f (per dof), the functional Pi = W - f . A (J per radian) and
+/// |R| at one iterate.
+struct Iterate {
+    r: Vec<f64>,
+    pi: f64,
+    rnorm: f64,
+}
+
+/// The discrete functional of one load: what is assembled at every trial iterate.
+struct Functional<'a> {
+    topo: &'a Topology,
+    disc: &'a Discretization,
+    data: &'a CellData<'a>,
+    f: &'a [f64],
+    /// (node, dof) of every free node.
+    free: Vec<(usize, usize)>,
+}
+
+impl Functional<'_> {
+    /// Assembles at nodal values `a` (the tangent into `values`), timing it.
+    fn at(&self, a: &[f64], values: &mut [f64], timing: &mut NewtonTiming) -> Iterate {
+        let t0 = Instant::now();
+        let asm = assemble(self.topo, self.disc, self.data, a, Some(values));
+        timing.assemblies += 1;
+        timing.assemble_s += t0.elapsed().as_secs_f64();
+        let r: Vec<f64> = asm
+            .internal
+            .iter()
+            .zip(self.f)
+            .map(|(i, f)| i - f)
+            .collect();
+        let pi = asm.energy
+            - self
+                .free
+                .iter()
+                .map(|&(n, d)| self.f[d] * a[n])
+                .sum::<f64>();
+        let rnorm = norm(&r);
+        Iterate { r, pi, rnorm }
+    }
+}
+
+/// The Newton direction dA = -K^-1 R with the tangent assembled last into `solver.values`.
+fn newton_direction(
+    topo: &Topology,
+    solver: &mut LinearSolver,
+    r: &[f64],
+    timing: &mut NewtonTiming,
+) -> Result<Vec<f64>, FemError> {
+    let t = Instant::now();
+    solver.factorize(topo)?;
+    timing.factorizations += 1;
+    timing.factorize_s += t.elapsed().as_secs_f64();
+    let mut dx: Vec<f64> = r.iter().map(|v| -v).collect();
+    let t = Instant::now();
+    solver.solve(&mut dx);
+    timing.solves += 1;
+    timing.solve_s += t.elapsed().as_secs_f64();
+    Ok(dx)
+}
+
+/// Halves alpha from 1 until `trial` = a + alpha dA satisfies Armijo or decreases the
+/// residual norm: Ok((alpha, iterate at trial)), or Err(last alpha) after `max_halvings`.
+#[allow(clippy::too_many_arguments)]
+fn line_search(
+    fun: &Functional,
+    a: &[f64],
+    dx: &[f64],
+    cur: &Iterate,
+    max_halvings: usize,
+    trial: &mut [f64],
+    values: &mut [f64],
+    timing: &mut NewtonTiming,
+) -> Result<(f64, Iterate), f64> {
+    let slope: f64 = cur.r.iter().zip(dx).map(|(a, b)| a * b).sum();
+    let mut alpha = 1.0;
+    for _ in 0..=max_halvings {
+        trial.copy_from_slice(a);
+        for &(n, d) in &fun.free {
+            trial[n] += alpha * dx[d];
+        }
+        let t = fun.at(trial, values, timing);
+        let armijo = t.pi <= cur.pi + 1e-4 * alpha * slope;
+        let decrease = t.rnorm <= (1.0 - 1e-4 * alpha) * cur.rnorm;
+        if t.rnorm.is_finite() && (armijo || decrease) {
+            return Ok((alpha, t));
+        }
+        alpha *= 0.5;
+    }
+    Err(alpha)
+}
+
 /// Solves R(A) = 0 for the load `f` (per dof), starting from nodal values `a` (updated in
 /// place, constrained nodes must be 0). `linear` waives the update criterion.
 #[allow(clippy::too_many_arguments)]
@@ -117,83 +209,58 @@ pub fn solve(
         .filter(|(_, &d)| d != usize::MAX)
         .map(|(n, &d)| (n, d))
         .collect();
-    let residual_of = |asm_internal: &[f64]| -> Vec<f64> {
-        asm_internal.iter().zip(f).map(|(i, f)| i - f).collect()
+    let fun = Functional {
+        topo,
+        disc,
+        data,
+        f,
+        free,
     };
-    let work = |asm_energy: f64, a: &[f64]| -> f64 {
-        asm_energy - free.iter().map(|&(n, d)| f[d] * a[n]).sum::<f64>()
-    };
-    let t = Instant::now();
-    let asm = assemble(topo, disc, data, a, Some(&mut solver.values));
-    report.timing.assemblies += 1;
-    report.timing.assemble_s += t.elapsed().as_secs_f64();
-    let mut r = residual_of(&asm.internal);
-    let mut pi = work(asm.energy, a);
-    let mut rnorm = norm(&r);
-    report.initial_residual = rnorm / fnorm;
+    let mut cur = fun.at(a, &mut solver.values, &mut report.timing);
+    report.initial_residual = cur.rnorm / fnorm;
     let mut trial = a.to_vec();
     for it in 1..=settings.max_iterations {
-        if !rnorm.is_finite() {
+        if !cur.rnorm.is_finite() {
             return Err(FemError::NotConverged {
                 iterations: it - 1,
-                residual: rnorm / fnorm,
+                residual: cur.rnorm / fnorm,
                 update: f64::NAN,
                 reason: "residual is not finite".into(),
             });
         }
-        let t = Instant::now();
-        solver.factorize(topo)?;
-        report.timing.factorizations += 1;
-        report.timing.factorize_s += t.elapsed().as_secs_f64();
-        let mut dx: Vec<f64> = r.iter().map(|v| -v).collect();
-        let t = Instant::now();
-        solver.solve(&mut dx);
-        report.timing.solves += 1;
-        report.timing.solve_s += t.elapsed().as_secs_f64();
-        let slope: f64 = r.iter().zip(&dx).map(|(a, b)| a * b).sum();
-        let mut alpha = 1.0;
-        let mut accepted = None;
-        for _ in 0..=settings.max_halvings {
-            trial.copy_from_slice(a);
-            for &(n, d) in &free {
-                trial[n] += alpha * dx[d];
+        let dx = newton_direction(topo, solver, &cur.r, &mut report.timing)?;
+        let searched = line_search(
+            &fun,
+            a,
+            &dx,
+            &cur,
+            settings.max_halvings,
+            &mut trial,
+            &mut solver.values,
+            &mut report.timing,
+        );
+        let (alpha, next) = match searched {
+            Ok(found) => found,
+            Err(alpha) => {
+                return Err(FemError::NotConverged {
+                    iterations: it,
+                    residual: cur.rnorm / fnorm,
+                    update: alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE),
+                    reason: "line search found no decrease".into(),
+                })
             }
-            let t0 = Instant::now();
-            let t = assemble(topo, disc, data, &trial, Some(&mut solver.values));
-            report.timing.assemblies += 1;
-            report.timing.assemble_s += t0.elapsed().as_secs_f64();
-            let rt = residual_of(&t.internal);
-            let pit = work(t.energy, &trial);
-            let rtn = norm(&rt);
-            let armijo = pit <= pi + 1e-4 * alpha * slope;
-            let decrease = rtn <= (1.0 - 1e-4 * alpha) * rnorm;
-            if rtn.is_finite() && (armijo || decrease) {
-                accepted = Some((rt, pit, rtn));
-                break;
-            }
-            alpha *= 0.5;
-        }
-        let Some((rt, pit, rtn)) = accepted else {
-            return Err(FemError::NotConverged {
-                iterations: it,
-                residual: rnorm / fnorm,
-                update: alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE),
-                reason: "line search found no decrease".into(),
-            });
         };
         a.copy_from_slice(&trial);
-        r = rt;
-        pi = pit;
-        rnorm = rtn;
+        cur = next;
         let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
         report.iterations = it;
         report.steps.push(NewtonStep {
-            residual: rnorm / fnorm,
+            residual: cur.rnorm / fnorm,
             update,
             alpha,
         });
         let converged =
-            rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol);
+            cur.rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol);
         if converged {
             // The last factorization (tangent at the previous iterate, |dA|/|A| <= update_tol
             // away) is kept for the incremental inductance and the continuation predictor: its
@@ -205,7 +272,7 @@ pub fn solve(
     let last = report.steps.last().cloned();
     Err(FemError::NotConverged {
         iterations: settings.max_iterations,
-        residual: rnorm / fnorm,
+        residual: cur.rnorm / fnorm,
         update: last.map(|s| s.update).unwrap_or(f64::NAN),
         reason: "iteration limit".into(),
     })
