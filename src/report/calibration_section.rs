@@ -3,7 +3,9 @@
 //! (the rest are predictions). Pure: from an [`Evaluation`] to report blocks.
 
 use super::html::Block;
-use crate::design::evaluate::Evaluation;
+use crate::design::evaluate::{Evaluation, Summary};
+use crate::mechanics::dynamics::SineResponse;
+use crate::mechanics::MechanicsReport;
 
 /// One row: a number of the paper against the design.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -49,21 +51,39 @@ fn fitted_names(raw: &toml::Table) -> Vec<String> {
 pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
     let s = &eval.summary;
     let m = &eval.mechanics;
-    let fitted = fitted_names(raw);
-    let tag = |name: &str| {
-        if fitted.iter().any(|f| f == name) {
-            "FITTED"
-        } else {
-            "prediction"
-        }
-    };
-    let e = &m.eq10;
+    let fitted = Fitted(fitted_names(raw));
     let g0_um = raw
         .get("gap")
         .and_then(|g| g.get("nominal_um"))
         .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
         .unwrap_or(f64::NAN);
-    let mut rows = vec![
+    let mut rows = mechanics_rows(m, &fitted, g0_um);
+    rows.extend(servo_rows(s, &fitted));
+    rows.push(sine_row(&m.sine));
+    rows.push(required_force_row(s));
+    rows
+}
+
+/// The names of the targets the file was calibrated on.
+struct Fitted(Vec<String>);
+
+impl Fitted {
+    /// "FITTED" when target `name` was fitted, else "prediction".
+    fn tag(&self, name: &str) -> &'static str {
+        if self.0.iter().any(|f| f == name) {
+            "FITTED"
+        } else {
+            "prediction"
+        }
+    }
+}
+
+/// Spring stiffness, the Eq. 10 contact force readings and the magnetic force at rest
+/// (`g0_um`: the file's nominal gap, um).
+fn mechanics_rows(m: &MechanicsReport, fitted: &Fitted, g0_um: f64) -> Vec<PaperRow> {
+    let tag = |name: &str| fitted.tag(name);
+    let e = &m.eq10;
+    vec![
         row(
             "out-of-plane spring stiffness k",
             5000.0,
@@ -102,6 +122,13 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
             "N",
             "implied by Eq. 10: 1.24 N + k z with k = 5000 N/m, z = 62.4 um",
         ),
+    ]
+}
+
+/// f1, operating time, stroke and NRPE reductions, the 120 Hz RRO current ratio.
+fn servo_rows(s: &Summary, fitted: &Fitted) -> Vec<PaperRow> {
+    let tag = |name: &str| fitted.tag(name);
+    vec![
         row(
             "engaged first resonance f1",
             930.0,
@@ -140,14 +167,17 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
             "",
             "prediction; Sect. 4.2",
         ),
-    ];
-    let sine = &m.sine;
+    ]
+}
+
+/// Fig. 12: the 2f / f amplitude ratio of the sine response (the paper gives no amplitude).
+fn sine_row(sine: &SineResponse) -> PaperRow {
     let ratio = if sine.amplitude_at_f_m > 0.0 {
         sine.amplitude_at_2f_m / sine.amplitude_at_f_m
     } else {
         f64::INFINITY
     };
-    rows.push(PaperRow {
+    PaperRow {
         quantity: format!(
             "Fig. 12: motion at twice the {} Hz drive (2f / f amplitude)",
             sine.frequency_hz
@@ -162,8 +192,12 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
             sine.amplitude_at_2f_m * 1e6,
             sine.amplitude_a
         ),
-    });
-    rows.push(PaperRow {
+    }
+}
+
+/// Table 4's required contact force (> 0.030 N), met or not.
+fn required_force_row(s: &Summary) -> PaperRow {
+    PaperRow {
         quantity: "required contact force".into(),
         paper: "> 0.030".into(),
         paper_value: None,
@@ -175,8 +209,7 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
         } else {
             "NOT met (Table 4)".into()
         },
-    });
-    rows
+    }
 }
 
 /// The section's blocks: an explanatory paragraph and the table.
