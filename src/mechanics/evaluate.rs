@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::contact::{self, CarriageMode, ElasticFace, HertzContact, LateralChain, TipCondition};
 use super::dynamics::{self, Drive, Plate, SineResponse, Statics, Transient, TransientSettings};
-use super::input::{ContactInput, Eq10Reading, MechanicsInput, TipShape};
+use super::input::{Eq10Reading, MechanicsInput, TipShape};
 use super::interp::MapInterp;
 use super::spring::{SpringStiffness, SpringStress};
 use super::{MagneticMap, MechanicsError};
@@ -163,13 +163,13 @@ fn required_current_a(input: &MechanicsInput, current_a: Option<f64>) -> f64 {
         .max(d.sine_amplitude_a.unwrap_or(0.0))
 }
 
-/// Refuses a map that does not cover the travel [g0 - clearance, g0] or the currents the
-/// evaluation needs; returns the contact current (A), `current_a` or the input's.
-fn check_map_covers(
-    interp: &MapInterp,
+/// Runs the whole mechanics evaluation. `current_a` overrides the contact current.
+pub fn evaluate(
     input: &MechanicsInput,
+    map: &MagneticMap,
     current_a: Option<f64>,
-) -> Result<f64, MechanicsError> {
+) -> Result<MechanicsReport, MechanicsError> {
+    let interp = MapInterp::new(map)?;
     let c = &input.contact;
     let (g0, cl) = (c.gap_m, c.clearance_m);
     let (glo, ghi) = interp.gap_range_m();
@@ -192,74 +192,6 @@ fn check_map_covers(
             interp.max_current_a()
         )));
     }
-    Ok(i_c)
-}
-
-impl Eq10Readings {
-    /// The three readings of Eq. 10 at contact current `i_c` (A) with spring stiffness `k`
-    /// (N/m), rest gap `g0` and clearance `cl` (m).
-    fn at(interp: &MapInterp, g0: f64, cl: f64, k: f64, i_c: f64) -> Result<Self, MechanicsError> {
-        let f_contact = interp.force(g0 - cl, i_c)?;
-        let f_rest = interp.force(g0, i_c)?;
-        Ok(Eq10Readings {
-            remaining_gap_n: f_contact - k * cl,
-            literal_remaining_gap_n: f_contact - k * (g0 - cl),
-            literal_rest_gap_n: f_rest - k * g0,
-            magnetic_at_contact_n: f_contact,
-            magnetic_at_rest_n: f_rest,
-        })
-    }
-
-    /// The contact force of reading `r`, N.
-    fn by(&self, r: Eq10Reading) -> f64 {
-        match r {
-            Eq10Reading::RemainingGap => self.remaining_gap_n,
-            Eq10Reading::LiteralRemainingGap => self.literal_remaining_gap_n,
-            Eq10Reading::LiteralRestGap => self.literal_rest_gap_n,
-        }
-    }
-}
-
-impl Stick {
-    /// The friction (and, guided or restrained tip, the tilt) margin at normal force `f_n` (N).
-    fn at(c: &ContactInput, f_n: f64, hz: &HertzContact, chain: &LateralChain) -> Self {
-        let limit = c.friction_coefficient * f_n.max(0.0);
-        let per_k = |f: f64| {
-            if chain.chain_n_per_m > 0.0 {
-                f / chain.chain_n_per_m
-            } else {
-                0.0
-            }
-        };
-        let tilt = match chain.tip_condition {
-            TipCondition::Guided | TipCondition::Restrained if chain.moment_arm_m.abs() > 0.0 => {
-                Some(f_n.max(0.0) * hz.contact_radius_m / 3.0 / chain.moment_arm_m.abs())
-            }
-            TipCondition::Guided | TipCondition::Restrained => Some(f64::INFINITY),
-            TipCondition::Pinned => None,
-        };
-        let x_lim = per_k(limit.min(tilt.unwrap_or(f64::INFINITY)));
-        Stick {
-            friction_limit_n: limit,
-            stick_amplitude_m: per_k(limit),
-            tilt_limit_n: tilt,
-            limiting_amplitude_m: x_lim,
-            expected_amplitude_m: c.airflow_amplitude_m,
-            margin: x_lim / c.airflow_amplitude_m,
-        }
-    }
-}
-
-/// Runs the whole mechanics evaluation. `current_a` overrides the contact current.
-pub fn evaluate(
-    input: &MechanicsInput,
-    map: &MagneticMap,
-    current_a: Option<f64>,
-) -> Result<MechanicsReport, MechanicsError> {
-    let interp = MapInterp::new(map)?;
-    let c = &input.contact;
-    let (g0, cl) = (c.gap_m, c.clearance_m);
-    let i_c = check_map_covers(&interp, input, current_a)?;
     let spring = input.spring.stiffness()?;
     let (k, origin) = match input.axial_stiffness_override_n_per_m {
         Some(k) => (k, "spring.axial_stiffness_n_per_m (override)".to_string()),
@@ -275,15 +207,51 @@ pub fn evaluate(
         gap0_m: g0,
         clearance_m: cl,
     };
-    let eq10 = Eq10Readings::at(&interp, g0, cl, k, i_c)?;
-    let f_n = eq10.by(c.eq10_reading);
+    let f_contact = interp.force(g0 - cl, i_c)?;
+    let f_rest = interp.force(g0, i_c)?;
+    let eq10 = Eq10Readings {
+        remaining_gap_n: f_contact - k * cl,
+        literal_remaining_gap_n: f_contact - k * (g0 - cl),
+        literal_rest_gap_n: f_rest - k * g0,
+        magnetic_at_contact_n: f_contact,
+        magnetic_at_rest_n: f_rest,
+    };
+    let f_n = match c.eq10_reading {
+        Eq10Reading::RemainingGap => eq10.remaining_gap_n,
+        Eq10Reading::LiteralRemainingGap => eq10.literal_remaining_gap_n,
+        Eq10Reading::LiteralRestGap => eq10.literal_rest_gap_n,
+    };
     let Resonance {
         contact: hz,
         chain,
         carriage: mode,
         face: crown,
     } = resonance(input, &spring, f_n)?;
-    let stick = Stick::at(c, f_n, &hz, &chain);
+    let tip = chain.tip_condition;
+    let limit = c.friction_coefficient * f_n.max(0.0);
+    let per_k = |f: f64| {
+        if chain.chain_n_per_m > 0.0 {
+            f / chain.chain_n_per_m
+        } else {
+            0.0
+        }
+    };
+    let tilt = match tip {
+        TipCondition::Guided | TipCondition::Restrained if chain.moment_arm_m.abs() > 0.0 => {
+            Some(f_n.max(0.0) * hz.contact_radius_m / 3.0 / chain.moment_arm_m.abs())
+        }
+        TipCondition::Guided | TipCondition::Restrained => Some(f64::INFINITY),
+        TipCondition::Pinned => None,
+    };
+    let x_lim = per_k(limit.min(tilt.unwrap_or(f64::INFINITY)));
+    let stick = Stick {
+        friction_limit_n: limit,
+        stick_amplitude_m: per_k(limit),
+        tilt_limit_n: tilt,
+        limiting_amplitude_m: x_lim,
+        expected_amplitude_m: c.airflow_amplitude_m,
+        margin: x_lim / c.airflow_amplitude_m,
+    };
     let d = &input.drive;
     let drive = Drive {
         supply_voltage_v: d.supply_voltage_v,
