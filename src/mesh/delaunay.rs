@@ -645,12 +645,10 @@ fn gap_columns(
 /// Inserts `p` (m) into the triangulation (mm).
 fn insert(cdt: &mut Cdt, p: [f64; 2]) -> Result<FixedVertexHandle, MeshError> {
     cdt.insert(Point2::new(p[0] * TO_MM, p[1] * TO_MM))
-        .map_err(|e| {
-            MeshError::Invalid(format!(
-                "Delaunay mesher: cannot insert ({:.6}, {:.6}) mm: {e:?}",
-                p[0] * 1e3,
-                p[1] * 1e3
-            ))
+        .map_err(|e| MeshError::Insert {
+            r_mm: p[0] * 1e3,
+            z_mm: p[1] * 1e3,
+            reason: format!("{e:?}"),
         })
 }
 
@@ -694,14 +692,12 @@ fn constrained_triangulation(
                 )?
             };
             if !cdt.can_add_constraint(prev, h) {
-                return Err(MeshError::Invalid(format!(
-                    "Delaunay mesher: the edge from ({:.6}, {:.6}) mm to ({:.6}, {:.6}) mm \
-                     crosses another region edge",
-                    pa[0] * 1e3,
-                    pa[1] * 1e3,
-                    pb[0] * 1e3,
-                    pb[1] * 1e3
-                )));
+                return Err(MeshError::CrossingEdge {
+                    from_r_mm: pa[0] * 1e3,
+                    from_z_mm: pa[1] * 1e3,
+                    to_r_mm: pb[0] * 1e3,
+                    to_z_mm: pb[1] * 1e3,
+                });
             }
             cdt.add_constraint(prev, h);
             prev = h;
@@ -769,9 +765,9 @@ fn refine_to_size(cdt: &mut Cdt, field: &SizeField, max_nodes: usize) -> Result<
         }
         refine_angles(cdt, max_nodes)?;
     }
-    Err(MeshError::Invalid(format!(
-        "Delaunay mesher: the size field was not met after {MAX_SIZE_ROUNDS} rounds"
-    )))
+    Err(MeshError::SizeFieldNotMet {
+        rounds: MAX_SIZE_ROUNDS,
+    })
 }
 
 /// The points (m; the axis snapped to r = 0) and counter-clockwise triangles of the
@@ -799,9 +795,7 @@ fn extract_triangles(cdt: &Cdt, tol: f64) -> Result<(Vec<[f64; 2]>, Vec<[usize; 
         } else if area2 < 0.0 {
             triangles.push([t[0], t[2], t[1]]);
         } else {
-            return Err(MeshError::Invalid(
-                "Delaunay mesher produced a degenerate triangle".into(),
-            ));
+            return Err(MeshError::DegenerateTriangle);
         }
     }
     Ok((points, triangles))
@@ -853,12 +847,10 @@ fn boundary_edges(
         } else {
             let on_outer = |p: [f64; 2]| p[0] >= ext - tol || p[1].abs() >= ext - tol;
             if !(on_outer(pa) && on_outer(pb)) {
-                return Err(MeshError::Invalid(format!(
-                    "Delaunay mesher left a hole: boundary edge at ({:.6}, {:.6}) mm is not on \
-                     the outer boundary",
-                    pa[0] * 1e3,
-                    pa[1] * 1e3
-                )));
+                return Err(MeshError::Hole {
+                    r_mm: pa[0] * 1e3,
+                    z_mm: pa[1] * 1e3,
+                });
             }
             BoundaryKind::Outer
         };
@@ -997,15 +989,12 @@ fn check_morph(mesh: &Mesh, g_min: f64, g_max: f64) -> Result<(), MeshError> {
             let area2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
                 - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
             if area2 <= 0.0 {
-                return Err(MeshError::Invalid(format!(
-                    "the Delaunay mesh built at gap {:.3} um inverts an element near ({:.4}, \
-                     {:.4}) mm when morphed to {:.3} um; build it nearer the middle of the gap \
-                     range or use mesh.method = \"structured\"",
-                    mesh.gap_m * 1e6,
-                    p[0][0] * 1e3,
-                    p[0][1] * 1e3,
-                    g * 1e6
-                )));
+                return Err(MeshError::MorphInverts {
+                    build_gap_um: mesh.gap_m * 1e6,
+                    r_mm: p[0][0] * 1e3,
+                    z_mm: p[0][1] * 1e3,
+                    gap_um: g * 1e6,
+                });
             }
         }
     }

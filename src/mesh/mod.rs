@@ -32,8 +32,72 @@ pub use validation::validation_cases;
 /// Typed errors of the mesh stage.
 #[derive(Debug, Error)]
 pub enum MeshError {
-    #[error("{0}")]
-    Invalid(String),
+    /// spade refused a vertex (coordinates at the build gap, mm).
+    #[error("Delaunay mesher: cannot insert ({r_mm:.6}, {z_mm:.6}) mm: {reason}")]
+    Insert {
+        r_mm: f64,
+        z_mm: f64,
+        /// spade's error, as it prints it.
+        reason: String,
+    },
+    /// A constraint (region edge or gap line) crosses another one; ends at the build gap, mm.
+    #[error(
+        "Delaunay mesher: the edge from ({from_r_mm:.6}, {from_z_mm:.6}) mm to ({to_r_mm:.6}, \
+         {to_z_mm:.6}) mm crosses another region edge"
+    )]
+    CrossingEdge {
+        from_r_mm: f64,
+        from_z_mm: f64,
+        to_r_mm: f64,
+        to_z_mm: f64,
+    },
+    /// Triangles still exceeded the size field after `rounds` rounds of insertion.
+    #[error("Delaunay mesher: the size field was not met after {rounds} rounds")]
+    SizeFieldNotMet { rounds: usize },
+    /// A triangle of zero area came out of the triangulation.
+    #[error("Delaunay mesher produced a degenerate triangle")]
+    DegenerateTriangle,
+    /// A boundary edge (first node at (r, z), mm) that is neither on the axis nor on the
+    /// outer boundary.
+    #[error(
+        "Delaunay mesher left a hole: boundary edge at ({r_mm:.6}, {z_mm:.6}) mm is not on the \
+         outer boundary"
+    )]
+    Hole { r_mm: f64, z_mm: f64 },
+    /// Morphing the Delaunay mesh from its build gap to `gap_um` (um) inverts the element with
+    /// a node at (r, z) (mm, at the morphed gap).
+    #[error(
+        "the Delaunay mesh built at gap {build_gap_um:.3} um inverts an element near \
+         ({r_mm:.4}, {z_mm:.4}) mm when morphed to {gap_um:.3} um; build it nearer the middle of \
+         the gap range or use mesh.method = \"structured\""
+    )]
+    MorphInverts {
+        build_gap_um: f64,
+        r_mm: f64,
+        z_mm: f64,
+        gap_um: f64,
+    },
+    /// Two region z-coordinates (base mm + factor g) cross or coincide at `gap_um` (um) within
+    /// the gap range.
+    #[error(
+        "z-edges {lower_mm:.4} mm + {lower_factor} g and {upper_mm:.4} mm + {upper_factor} g \
+         cross or coincide at gap {gap_um:.3} um within the gap range; the gap morph needs \
+         region edges that keep their order over the whole range"
+    )]
+    EdgesCross {
+        lower_mm: f64,
+        lower_factor: f64,
+        upper_mm: f64,
+        upper_factor: f64,
+        gap_um: f64,
+    },
+    /// The material of a mesh region cannot be resolved.
+    #[error("region {region:?}: {source}")]
+    RegionMaterial {
+        region: String,
+        #[source]
+        source: crate::materials::MaterialError,
+    },
     #[error("region {region:?}: {problem}")]
     Unsupported { region: String, problem: String },
     #[error(
@@ -166,7 +230,10 @@ impl Mesh {
                 let mat = geom.region(n).map(|r| r.material.as_str()).unwrap_or("air");
                 geom.materials
                     .get(mat)
-                    .map_err(|e| MeshError::Invalid(format!("region {n:?}: {e}")))
+                    .map_err(|e| MeshError::RegionMaterial {
+                        region: n.clone(),
+                        source: e,
+                    })
             })
             .collect()
     }
@@ -523,5 +590,47 @@ mod shape_tests {
         assert!(err.to_string().contains("largest angle"), "{err}");
         // Right triangle 1 mm x 1e-12 m: aspect ~ 1e9.
         assert!(check_shape(&one_triangle([0.0, 1e-12])).is_err());
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::MeshError;
+
+    #[test]
+    fn typed_mesher_errors_print_the_place_in_mm_and_the_remedy() {
+        let e = MeshError::CrossingEdge {
+            from_r_mm: 1.0,
+            from_z_mm: 2.5,
+            to_r_mm: 3.0,
+            to_z_mm: 2.5,
+        };
+        assert_eq!(
+            e.to_string(),
+            "Delaunay mesher: the edge from (1.000000, 2.500000) mm to (3.000000, 2.500000) mm \
+             crosses another region edge"
+        );
+        let e = MeshError::MorphInverts {
+            build_gap_um: 100.0,
+            r_mm: 1.5,
+            z_mm: 3.0,
+            gap_um: 10.0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "the Delaunay mesh built at gap 100.000 um inverts an element near (1.5000, 3.0000) \
+             mm when morphed to 10.000 um; build it nearer the middle of the gap range or use \
+             mesh.method = \"structured\""
+        );
+        let e = MeshError::EdgesCross {
+            lower_mm: 3.0,
+            lower_factor: 1.0,
+            upper_mm: 3.0,
+            upper_factor: 0.5,
+            gap_um: 0.0,
+        };
+        assert!(e
+            .to_string()
+            .starts_with("z-edges 3.0000 mm + 1 g and 3.0000 mm + 0.5 g cross or coincide"));
     }
 }

@@ -238,16 +238,13 @@ pub(super) fn z_breakpoints(geom: &Geometry, g0: f64) -> Result<Vec<Coord>, Mesh
     for w in zc.windows(2) {
         for g in [geom.gap.min_m, geom.gap.max_m, g0] {
             if w[1].at(g) - w[0].at(g) <= tol {
-                return Err(MeshError::Invalid(format!(
-                    "z-edges {:.4} mm + {} g and {:.4} mm + {} g cross or coincide at gap {:.3} um \
-                     within the gap range; the gap morph needs region edges that keep their \
-                     order over the whole range",
-                    w[0].base_m * 1e3,
-                    w[0].gap_factor,
-                    w[1].base_m * 1e3,
-                    w[1].gap_factor,
-                    g * 1e6
-                )));
+                return Err(MeshError::EdgesCross {
+                    lower_mm: w[0].base_m * 1e3,
+                    lower_factor: w[0].gap_factor,
+                    upper_mm: w[1].base_m * 1e3,
+                    upper_factor: w[1].gap_factor,
+                    gap_um: g * 1e6,
+                });
             }
         }
     }
