@@ -189,7 +189,9 @@ fn map_servo(err: ServoError) -> crate::Error {
             value,
             problem,
         } => argument(&name, format!("{value}: {problem}")),
-        ServoError::Csv { .. } | ServoError::Invalid(_) => argument("servo input", err.to_string()),
+        ServoError::Csv { .. } | ServoError::EmptySweep | ServoError::Grid { .. } => {
+            argument("servo input", err.to_string())
+        }
         other => crate::Error::Servo(other),
     }
 }

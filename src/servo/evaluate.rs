@@ -217,7 +217,7 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
         check_positive("f1_hz", f)?;
     }
     if cfg.f1_sweep_hz.is_empty() {
-        return Err(ServoError::Invalid("f1 sweep is empty".into()));
+        return Err(ServoError::EmptySweep);
     }
     check_positive("f1_reference_hz", cfg.f1_reference_hz)?;
     check_positive("dsa_mode.f1_hz", cfg.dsa_mode.f1_hz)?;
@@ -238,9 +238,12 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
     ] {
         check_positive(name, lo)?;
         if !(hi.is_finite() && hi > lo && (10..=100_000).contains(&n)) {
-            return Err(ServoError::Invalid(format!(
-                "{name}: need finite lo < hi and 10..100000 points per decade, got [{lo}, {hi}], {n}"
-            )));
+            return Err(ServoError::Grid {
+                name: name.into(),
+                lo_hz: lo,
+                hi_hz: hi,
+                points_per_decade: n,
+            });
         }
     }
     if !cfg.k_estimator.is_finite() {

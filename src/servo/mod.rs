@@ -50,8 +50,21 @@ pub use summary::{summary, ServoSummary};
 /// Typed errors of the `servo` stage.
 #[derive(Debug, Error)]
 pub enum ServoError {
-    #[error("{0}")]
-    Invalid(String),
+    /// The dual-stage sweep has no f1 value.
+    #[error("f1 sweep is empty")]
+    EmptySweep,
+    /// A frequency grid `[lo, hi]` (Hz) with `points_per_decade` outside what the evaluator
+    /// accepts: finite lo < hi and 10..=100000 points per decade.
+    #[error(
+        "{name}: need finite lo < hi and 10..100000 points per decade, got [{lo_hz}, {hi_hz}], \
+         {points_per_decade}"
+    )]
+    Grid {
+        name: String,
+        lo_hz: f64,
+        hi_hz: f64,
+        points_per_decade: usize,
+    },
     #[error("invalid parameter {name} = {value}: {problem}")]
     InvalidParameter {
         name: String,
