@@ -210,13 +210,11 @@ const GL_W: [f64; 5] = [
 
 /// Checks the plate and drive values.
 pub fn check(plate: &Plate, drive: &Drive) -> Result<(), MechanicsError> {
-    let pos = |name: &str, v: f64| {
+    let pos = |name: &'static str, v: f64| {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(MechanicsError::Invalid(format!(
-                "dynamics: {name} must be positive and finite, got {v}"
-            )))
+            Err(MechanicsError::NotPositive { name, value: v })
         }
     };
     pos("mass_kg", plate.mass_kg)?;
@@ -225,15 +223,15 @@ pub fn check(plate: &Plate, drive: &Drive) -> Result<(), MechanicsError> {
     pos("clearance_m", plate.clearance_m)?;
     pos("resistance_ohm", drive.resistance_ohm)?;
     if !(plate.damping_n_s_per_m.is_finite() && plate.damping_n_s_per_m >= 0.0) {
-        return Err(MechanicsError::Invalid(
-            "dynamics: damping must be >= 0".into(),
-        ));
+        return Err(MechanicsError::NegativeDamping {
+            damping_n_s_per_m: plate.damping_n_s_per_m,
+        });
     }
     if plate.clearance_m >= plate.gap0_m {
-        return Err(MechanicsError::Invalid(format!(
-            "dynamics: clearance {} m must be smaller than the gap {} m",
-            plate.clearance_m, plate.gap0_m
-        )));
+        return Err(MechanicsError::ClearanceNotBelowGap {
+            clearance_m: plate.clearance_m,
+            gap_m: plate.gap0_m,
+        });
     }
     Ok(())
 }
@@ -559,9 +557,11 @@ pub fn sine_response(
     periods: usize,
 ) -> Result<SineResponse, MechanicsError> {
     if !(frequency_hz > 0.0 && amplitude_a.is_finite() && periods >= 2) {
-        return Err(MechanicsError::Invalid(
-            "sine response: frequency > 0, finite amplitude and >= 2 periods needed".into(),
-        ));
+        return Err(MechanicsError::SineSettings {
+            frequency_hz,
+            amplitude_a,
+            periods,
+        });
     }
     let w = 2.0 * std::f64::consts::PI * frequency_hz;
     let period = 1.0 / frequency_hz;

@@ -179,20 +179,14 @@ impl Frame {
         let d = v3(self.nodes[e.b]) - v3(self.nodes[e.a]);
         let l = d.norm();
         if l.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return Err(MechanicsError::Invalid(format!(
-                "frame element {}-{} has zero or undefined length",
-                e.a, e.b
-            )));
+            return Err(MechanicsError::ZeroLengthElement { a: e.a, b: e.b });
         }
         let ex = d / l;
         let zr = v3(e.z_ref);
         let mut ez = zr - ex * ex.dot(&zr);
         let nz = ez.norm();
         if nz.is_nan() || nz <= 1e-9 * zr.norm().max(1e-300) {
-            return Err(MechanicsError::Invalid(format!(
-                "frame element {}-{}: local z reference is parallel to the beam",
-                e.a, e.b
-            )));
+            return Err(MechanicsError::ZReferenceParallel { a: e.a, b: e.b });
         }
         ez /= nz;
         let ey = ez.cross(&ex);
@@ -243,9 +237,10 @@ impl Frame {
     /// Assembles the dense global stiffness over master + free dofs.
     fn assemble(&self) -> Result<(DMatrix<f64>, Vec<Option<usize>>), MechanicsError> {
         if self.nodes.len() != self.supports.len() {
-            return Err(MechanicsError::Invalid(
-                "frame: nodes and supports differ in length".into(),
-            ));
+            return Err(MechanicsError::SupportsMismatch {
+                nodes: self.nodes.len(),
+                supports: self.supports.len(),
+            });
         }
         let (idx, n) = self.numbering();
         let mut k = DMatrix::<f64>::zeros(n, n);
@@ -278,8 +273,9 @@ impl Frame {
         }
         let kff = k.view((6, 6), (n - 6, n - 6)).into_owned();
         let kfm = k.view((6, 0), (n - 6, 6)).into_owned();
-        let chol = kff.cholesky().ok_or_else(|| {
-            MechanicsError::Invalid("frame: free part is singular (a mechanism)".into())
+        let chol = kff.cholesky().ok_or_else(|| MechanicsError::Singular {
+            matrix: "frame: free part",
+            meaning: "a mechanism",
         })?;
         let x = chol.solve(&kfm);
         let c = kmm - kfm.transpose() * x;
@@ -297,8 +293,9 @@ impl Frame {
         if n > 6 {
             let kff = k.view((6, 6), (n - 6, n - 6)).into_owned();
             let kfm = k.view((6, 0), (n - 6, 6)).into_owned();
-            let chol = kff.cholesky().ok_or_else(|| {
-                MechanicsError::Invalid("frame: free part is singular (a mechanism)".into())
+            let chol = kff.cholesky().ok_or_else(|| MechanicsError::Singular {
+                matrix: "frame: free part",
+                meaning: "a mechanism",
             })?;
             let uf = -chol.solve(&(kfm * &um));
             u.rows_mut(6, n - 6).copy_from(&uf);

@@ -42,8 +42,51 @@ pub use input::{DriveInput, MechanicsInput};
 /// Typed errors of the mechanics stage.
 #[derive(Debug, Error)]
 pub enum MechanicsError {
+    /// Remaining catch-all (the contact current and the hub inversion in `evaluate.rs`, to be
+    /// typed once the error-context work on that file has merged).
     #[error("{0}")]
     Invalid(String),
+    /// A plate or drive value of the dynamics that must be positive and finite.
+    #[error("dynamics: {name} must be positive and finite, got {value}")]
+    NotPositive { name: &'static str, value: f64 },
+    /// A negative or non-finite damping coefficient, N s/m.
+    #[error("dynamics: damping must be >= 0, got {damping_n_s_per_m} N s/m")]
+    NegativeDamping { damping_n_s_per_m: f64 },
+    /// The travel to the stop is not smaller than the rest gap, m.
+    #[error("dynamics: clearance {clearance_m} m must be smaller than the gap {gap_m} m")]
+    ClearanceNotBelowGap { clearance_m: f64, gap_m: f64 },
+    /// Sine-response settings out of range.
+    #[error(
+        "sine response: frequency > 0, finite amplitude and >= 2 periods needed, got \
+         {frequency_hz} Hz, {amplitude_a} A, {periods} periods"
+    )]
+    SineSettings {
+        frequency_hz: f64,
+        amplitude_a: f64,
+        periods: usize,
+    },
+    /// No arm width in the searched bracket [lo, hi] (m) gives the target stiffness.
+    #[error("no arm width in [{lo_m:e}, {hi_m:e}] m gives k_z = {target_n_per_m} N/m")]
+    NoArmWidth {
+        lo_m: f64,
+        hi_m: f64,
+        target_n_per_m: f64,
+    },
+    /// A stiffness matrix that cannot be inverted, and what that means physically.
+    #[error("{matrix} is singular ({meaning})")]
+    Singular {
+        matrix: &'static str,
+        meaning: &'static str,
+    },
+    /// A frame element between nodes `a` and `b` of zero (or NaN) length.
+    #[error("frame element {a}-{b} has zero or undefined length")]
+    ZeroLengthElement { a: usize, b: usize },
+    /// A frame element whose local z reference is parallel to its axis.
+    #[error("frame element {a}-{b}: local z reference is parallel to the beam")]
+    ZReferenceParallel { a: usize, b: usize },
+    /// The frame's node and support lists differ in length.
+    #[error("frame: nodes and supports differ in length ({nodes} nodes, {supports} supports)")]
+    SupportsMismatch { nodes: usize, supports: usize },
     /// A bad input value: the file, the section, the field and what is wrong.
     #[error("{file}: [{section}] {field}: {problem}")]
     Input {

@@ -302,9 +302,11 @@ pub fn fit_arm_width(spring: &Spring, target_n_per_m: f64) -> Result<f64, Mechan
     let w0 = spring.arms.first().map_or(1e-3, |a| a.width_m);
     let (mut a, mut b) = (0.1 * w0, 10.0 * w0);
     if with(a)? > 0.0 || with(b)? < 0.0 {
-        return Err(MechanicsError::Invalid(format!(
-            "no arm width in [{a:e}, {b:e}] m gives k_z = {target_n_per_m} N/m"
-        )));
+        return Err(MechanicsError::NoArmWidth {
+            lo_m: a,
+            hi_m: b,
+            target_n_per_m,
+        });
     }
     for _ in 0..80 {
         let m = 0.5 * (a + b);
@@ -319,8 +321,9 @@ pub fn fit_arm_width(spring: &Spring, target_n_per_m: f64) -> Result<f64, Mechan
 
 /// Reduces a 6x6 hub matrix to the named stiffnesses.
 pub fn summarize(k: &Mat6) -> Result<SpringStiffness, MechanicsError> {
-    let c = k.try_inverse().ok_or_else(|| {
-        MechanicsError::Invalid("spring hub stiffness is singular (a free rigid-body mode)".into())
+    let c = k.try_inverse().ok_or(MechanicsError::Singular {
+        matrix: "spring hub stiffness",
+        meaning: "a free rigid-body mode",
     })?;
     let mut matrix = [[0.0; 6]; 6];
     for (i, row) in matrix.iter_mut().enumerate() {
