@@ -30,20 +30,17 @@ pub mod design;
 pub mod error;
 #[allow(missing_docs)]
 pub mod fem;
-#[allow(missing_docs)]
 pub mod geometry;
 #[allow(missing_docs)]
 pub mod materials;
 #[allow(missing_docs)]
 pub mod mechanics;
-#[allow(missing_docs)]
 pub mod mesh;
 #[allow(missing_docs)]
 pub mod report;
 pub mod schema;
 #[allow(missing_docs)]
 pub mod servo;
-#[allow(missing_docs)]
 pub mod validation;
 
 pub use error::Error;

@@ -5,7 +5,9 @@ pub use crate::case::{CaseResult, ToleranceKind};
 
 /// A named provider of validation cases (one per stage).
 pub struct Provider {
+    /// The stage's name as printed in the table (`mesh`, `fem`, ...).
     pub stage: &'static str,
+    /// Runs the stage's cases.
     pub cases: fn() -> Vec<CaseResult>,
 }
 

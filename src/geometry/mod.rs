@@ -26,15 +26,22 @@ pub use validate::{point_in_polygon, polygons_overlap, segment_distance, signed_
 /// Typed errors of the geometry stage. Every variant names the file and the field.
 #[derive(Debug, Error)]
 pub enum GeometryError {
+    /// A value or combination of values the geometry stage refuses.
     #[error("{file}: {field}: {problem}")]
     Invalid {
+        /// The geometry file.
         file: String,
+        /// The field, as a dotted path (`regions[2].coil.turns`).
         field: String,
+        /// What is wrong, with the value and the accepted range.
         problem: String,
     },
+    /// The file cannot be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The geometry file.
         file: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -48,11 +55,14 @@ pub enum GeometryError {
 /// `gap_factor` is 0 for fixed coordinates and 1 for coordinates written `"X + g"`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Coord {
+    /// Value at zero gap, m.
     pub base_m: f64,
+    /// dz/dg (or dr/dg): 0 fixed, 1 moving with the plate.
     pub gap_factor: f64,
 }
 
 impl Coord {
+    /// The coordinate at gap `gap_m` (m), m.
     pub fn at(&self, gap_m: f64) -> f64 {
         self.base_m + self.gap_factor * gap_m
     }
@@ -63,9 +73,13 @@ impl Coord {
 pub enum Shape {
     /// [r0, r1] x [z0, z1].
     Rect {
+        /// Inner radius.
         r0: Coord,
+        /// Outer radius.
         r1: Coord,
+        /// Bottom.
         z0: Coord,
+        /// Top.
         z1: Coord,
     },
     /// A simple polygon, counter-clockwise vertices (r, z).
@@ -75,20 +89,26 @@ pub enum Shape {
 /// A coil: N turns carrying the drive current, uniform current density N I / area.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Coil {
+    /// Number of turns (the drive current flows N times through the region).
     pub turns: f64,
+    /// Wire diameter, m (file `wire_diameter_mm`; informative, for the fill factor).
     pub wire_diameter_m: Option<f64>,
+    /// Coil resistance, ohm (file `resistance_ohm`; used by the drive when given).
     pub resistance_ohm: Option<f64>,
 }
 
 /// A named region.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Region {
+    /// Region name as in the file (unique; `air` is the surrounding air).
     pub name: String,
     /// Material name, resolved in [`Geometry::materials`].
     pub material: String,
+    /// The shape at zero gap, coordinates that may move with the gap.
     pub shape: Shape,
     /// True when any coordinate depends on the gap (moves with the plate).
     pub moving: bool,
+    /// The winding, when the region carries the drive current.
     pub coil: Option<Coil>,
     /// Eddy currents allowed in this region (file key `eddy`, default true; transient solver
     /// only: a conducting material with `eddy = false` models a laminated or slotted part).
@@ -98,8 +118,11 @@ pub struct Region {
 /// The working gap between stator and plate.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Gap {
+    /// Nominal (rest) gap, m.
     pub nominal_m: f64,
+    /// Smallest gap the meshes and sweeps must cover, m.
     pub min_m: f64,
+    /// Largest gap the meshes and sweeps must cover, m.
     pub max_m: f64,
 }
 
@@ -234,10 +257,15 @@ pub struct Geometry {
     pub source: String,
     /// The whole document, for sections parsed by other stages.
     pub raw: toml::Table,
+    /// The regions in file order (air excluded).
     pub regions: Vec<Region>,
+    /// The materials named by the regions.
     pub materials: crate::materials::MaterialLibrary,
+    /// The working gap and its range.
     pub gap: Gap,
+    /// The outer (air) boundary.
     pub outer: Outer,
+    /// Mesh controls (`[mesh]`).
     pub mesh: MeshControls,
 }
 

@@ -35,7 +35,9 @@ pub enum MeshError {
     /// spade refused a vertex (coordinates at the build gap, mm).
     #[error("Delaunay mesher: cannot insert ({r_mm:.6}, {z_mm:.6}) mm: {reason}")]
     Insert {
+        /// Radius, mm.
         r_mm: f64,
+        /// Height, mm.
         z_mm: f64,
         /// spade's error, as it prints it.
         reason: String,
@@ -46,14 +48,21 @@ pub enum MeshError {
          {to_z_mm:.6}) mm crosses another region edge"
     )]
     CrossingEdge {
+        /// Start radius, mm.
         from_r_mm: f64,
+        /// Start height, mm.
         from_z_mm: f64,
+        /// End radius, mm.
         to_r_mm: f64,
+        /// End height, mm.
         to_z_mm: f64,
     },
     /// Triangles still exceeded the size field after `rounds` rounds of insertion.
     #[error("Delaunay mesher: the size field was not met after {rounds} rounds")]
-    SizeFieldNotMet { rounds: usize },
+    SizeFieldNotMet {
+        /// Rounds of centroid insertion made.
+        rounds: usize,
+    },
     /// A triangle of zero area came out of the triangulation.
     #[error("Delaunay mesher produced a degenerate triangle")]
     DegenerateTriangle,
@@ -63,7 +72,12 @@ pub enum MeshError {
         "Delaunay mesher left a hole: boundary edge at ({r_mm:.6}, {z_mm:.6}) mm is not on the \
          outer boundary"
     )]
-    Hole { r_mm: f64, z_mm: f64 },
+    Hole {
+        /// Radius, mm.
+        r_mm: f64,
+        /// Height, mm.
+        z_mm: f64,
+    },
     /// Morphing the Delaunay mesh from its build gap to `gap_um` (um) inverts the element with
     /// a node at (r, z) (mm, at the morphed gap).
     #[error(
@@ -72,9 +86,13 @@ pub enum MeshError {
          the gap range or use mesh.method = \"structured\""
     )]
     MorphInverts {
+        /// The gap the mesh was built at, um.
         build_gap_um: f64,
+        /// Radius of the element's first node, mm.
         r_mm: f64,
+        /// Height of the element's first node, mm.
         z_mm: f64,
+        /// The gap it inverts at (an end of the gap range), um.
         gap_um: f64,
     },
     /// Two region z-coordinates (base mm + factor g) cross or coincide at `gap_um` (um) within
@@ -85,29 +103,46 @@ pub enum MeshError {
          region edges that keep their order over the whole range"
     )]
     EdgesCross {
+        /// Base height of the lower edge, mm.
         lower_mm: f64,
+        /// Gap factor of the lower edge.
         lower_factor: f64,
+        /// Base height of the upper edge, mm.
         upper_mm: f64,
+        /// Gap factor of the upper edge.
         upper_factor: f64,
+        /// The gap where they cross or coincide, um.
         gap_um: f64,
     },
     /// The material of a mesh region cannot be resolved.
     #[error("region {region:?}: {source}")]
     RegionMaterial {
+        /// The mesh region's name.
         region: String,
+        /// Why the material cannot be resolved.
         #[source]
         source: crate::materials::MaterialError,
     },
+    /// A region the mesher cannot represent (its name and the problem).
     #[error("region {region:?}: {problem}")]
-    Unsupported { region: String, problem: String },
+    Unsupported {
+        /// The region's name.
+        region: String,
+        /// Why the mesher cannot represent it.
+        problem: String,
+    },
+    /// The node estimate exceeds `mesh.max_nodes` (refused before meshing).
     #[error(
         "the requested mesh would have about {estimated_nodes:.3e} nodes, above the limit of \
          {max_nodes} (mesh.max_nodes): coarsen mesh.size_mm / fine_size_mm or raise the limit"
     )]
     TooLarge {
+        /// Estimated node count.
         estimated_nodes: f64,
+        /// The limit (`mesh.max_nodes`).
         max_nodes: usize,
     },
+    /// The estimated memory exceeds the limit of the environment variable [`MEMORY_LIMIT_VAR`].
     #[error(
         "the requested mesh would have about {nodes:.3e} nodes and need about {gb:.2} GB to mesh \
          and solve ({bytes_per_node} bytes per node measured, x {threads} parallel solves), above \
@@ -116,9 +151,13 @@ pub enum MeshError {
         gb = *nodes * (*bytes_per_node as f64) * (*threads as f64) / 1e9
     )]
     Memory {
+        /// Estimated node count.
         nodes: f64,
+        /// Measured memory per node, bytes.
         bytes_per_node: usize,
+        /// Parallel solves counted.
         threads: usize,
+        /// The limit, GB.
         limit_gb: f64,
     },
     /// A flat or extremely stretched triangle.
@@ -127,18 +166,26 @@ pub enum MeshError {
     /// A setting of the limits (environment variable) is malformed.
     #[error("{0}")]
     Limit(String),
+    /// A gap outside the range the morphable mesh was built for.
     #[error("gap {gap_um:.4} um is outside the mesh's range [{min_um:.4}, {max_um:.4}] um")]
     GapOutOfRange {
+        /// The gap asked for, um.
         gap_um: f64,
+        /// Smallest valid gap, um.
         min_um: f64,
+        /// Largest valid gap, um.
         max_um: f64,
     },
+    /// A mesh file could not be written.
     #[error("cannot write {path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The mesh picture could not be drawn or encoded.
     #[error("picture: {0}")]
     Picture(String),
 }
@@ -146,7 +193,9 @@ pub enum MeshError {
 /// Element order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Order {
+    /// P1: 3-node triangles.
     Linear,
+    /// P2: 6-node triangles (edge midpoints added).
     Quadratic,
 }
 
@@ -162,15 +211,18 @@ pub enum BoundaryKind {
 /// An edge on the boundary of the meshed domain.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BoundaryEdge {
+    /// Its two vertex nodes.
     pub nodes: [usize; 2],
     /// Midpoint node for quadratic meshes.
     pub mid: Option<usize>,
+    /// Which boundary it lies on.
     pub kind: BoundaryKind,
 }
 
 /// A conforming triangular mesh.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Mesh {
+    /// Element order.
     pub order: Order,
     /// (r, z), m.
     pub points: Vec<[f64; 2]>,
@@ -182,6 +234,7 @@ pub struct Mesh {
     pub cell_region: Vec<usize>,
     /// Region names as in the geometry file, plus "air" for the surrounding air.
     pub region_names: Vec<String>,
+    /// Edges on the domain boundary (axis and outer).
     pub boundary: Vec<BoundaryEdge>,
     /// dz/dg of each point: 0 on fixed parts, 1 on parts moving with the gap, in between in the
     /// layers that stretch. Used for gap morphing and for virtual-work force.
@@ -321,6 +374,7 @@ pub struct MorphableMesh {
     pub r_lines_m: Vec<f64>,
     /// The z-grid lines at the build gap, m, and their dz/dg (structured meshes).
     pub z_lines_m: Vec<f64>,
+    /// dz/dg of each z-grid line.
     pub z_line_velocity: Vec<f64>,
 }
 

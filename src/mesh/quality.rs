@@ -10,10 +10,15 @@ use std::collections::BTreeMap;
 /// Quality figures of one region.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RegionQuality {
+    /// Number of triangles.
     pub elements: usize,
+    /// Area, m^2 (of the r-z section).
     pub area_m2: f64,
+    /// Smallest angle, deg.
     pub min_angle_deg: f64,
+    /// Largest angle, deg.
     pub max_angle_deg: f64,
+    /// Largest aspect ratio (1 for equilateral).
     pub max_aspect_ratio: f64,
 }
 
@@ -22,13 +27,19 @@ pub struct RegionQuality {
 pub struct MeshQuality {
     /// All nodes (vertices plus P2 midpoints).
     pub nodes: usize,
+    /// Vertex nodes.
     pub vertices: usize,
+    /// Triangles.
     pub elements: usize,
+    /// Element order.
     pub order: super::Order,
+    /// The gap the figures are at, um.
     pub gap_um: f64,
+    /// Smallest angle, deg.
     pub min_angle_deg: f64,
     /// Largest angle (deg): what matters for FEM convergence (maximum angle condition).
     pub max_angle_deg: f64,
+    /// Largest aspect ratio (1 for equilateral).
     pub max_aspect_ratio: f64,
     /// Smallest triangle area, m^2 (> 0 means no inverted or degenerate element).
     pub min_area_m2: f64,
@@ -36,6 +47,7 @@ pub struct MeshQuality {
     pub gap_layers: usize,
     /// Elements per region (the surrounding air is "air").
     pub regions: BTreeMap<String, usize>,
+    /// Quality figures per region.
     pub region_quality: BTreeMap<String, RegionQuality>,
 }
 
