@@ -39,7 +39,6 @@ pub mod mesh;
 #[allow(missing_docs)]
 pub mod report;
 pub mod schema;
-#[allow(missing_docs)]
 pub mod servo;
 pub mod validation;
 

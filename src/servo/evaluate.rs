@@ -37,7 +37,9 @@ pub enum CurrentReference {
 /// First mode of the carriage: frequency (Hz) and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FirstMode {
+    /// First-mode frequency, Hz.
     pub f1_hz: f64,
+    /// First-mode damping ratio.
     pub zeta: f64,
 }
 
@@ -54,12 +56,15 @@ pub struct ServoConfig {
     pub dsa_mode: FirstMode,
     /// Carriage first mode with the stiffness actuator engaged (SAS; 930 Hz, Fig. 15).
     pub sas_mode: FirstMode,
+    /// How `zeta1` changes with f1 in the sweep.
     pub damping_scaling: DampingScaling,
     /// Gain `K` of Eq. 1 (not printed; `K = B_m = 1` reproduces the printed margins).
     pub k_estimator: f64,
+    /// Which reading of the SAS controller of Eq. 11 is used.
     pub eq11: Eq11Form,
     /// RRO frequency of Fig. 8 and the current ratio (Hz; 120 Hz at 7200 rpm).
     pub rro_frequency_hz: f64,
+    /// Reference plant of the 120 Hz RRO current ratio.
     pub current_reference: CurrentReference,
     /// Carriage-vibration spectra for Tables 5, 6.
     pub vibration: VibrationSpectra,
@@ -67,9 +72,11 @@ pub struct ServoConfig {
     pub damping_study: Vec<f64>,
     /// Bode data grid: from, to (Hz) and points per decade.
     pub bode_grid_hz: [f64; 2],
+    /// Bode grid points per decade.
     pub bode_points_per_decade: usize,
     /// Margin scan grid: from, to (Hz) and points per decade (crossings refined in between).
     pub margin_grid_hz: [f64; 2],
+    /// Margin scan points per decade.
     pub margin_points_per_decade: usize,
 }
 
@@ -105,21 +112,32 @@ impl Default for ServoConfig {
 /// One Bode curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BodeData {
+    /// Legend label.
     pub name: String,
+    /// Frequencies, Hz.
     pub frequency_hz: Vec<f64>,
+    /// Magnitude, dB.
     pub magnitude_db: Vec<f64>,
+    /// Phase, deg (unwrapped).
     pub phase_deg: Vec<f64>,
 }
 
 /// One point of the dual-stage sweep over f1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DsaPoint {
+    /// First-mode frequency of the carriage, Hz.
     pub f1_hz: f64,
+    /// First-mode damping ratio.
     pub zeta1: f64,
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
     /// RMS of y_m for white d of unit two-sided spectral density, m (Fig. 7 before normalising).
     pub ym_rms_white_d: f64,
@@ -127,6 +145,7 @@ pub struct DsaPoint {
     pub ym_rms_normalized: f64,
     /// Peak of `|y_m/d|` over the margin grid (m per unit acceleration), and its frequency (Hz).
     pub ym_peak_gain: f64,
+    /// Frequency of that peak, Hz.
     pub ym_peak_hz: f64,
     /// `ym_peak_gain` over its value at `f1_reference_hz`: an alternative reading of Fig. 7
     /// (see `validation/servo.md`, section 3.4).
@@ -135,21 +154,28 @@ pub struct DsaPoint {
     pub stiffness_120hz: f64,
     /// `stiffness_120hz` over its value at `f1_reference_hz` (Fig. 8).
     pub stiffness_120hz_normalized: f64,
+    /// All crossings, the headline margins and the closed-loop poles.
     pub margins: LoopMargins,
 }
 
 /// NRPE and secondary-actuator stroke (3 sigma) of both systems, and reduction ratios.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NoiseTable {
+    /// Damping ratio of the free carriage mode (model spectra only).
     pub zeta_free: Option<f64>,
+    /// Damping ratio of the engaged carriage mode (model spectra only).
     pub zeta_engaged: Option<f64>,
     /// One-sided white acceleration PSD used, (m/s^2)^2/Hz (model spectra only).
     pub acceleration_psd: Option<f64>,
+    /// Dual-stage NRPE, 3 sigma, m.
     pub nrpe_3sigma_dsa_m: f64,
+    /// SAS NRPE, 3 sigma, m.
     pub nrpe_3sigma_sas_m: f64,
     /// `1 - SAS / DSA`, percent (Table 5).
     pub nrpe_reduction_percent: f64,
+    /// Dual-stage secondary-actuator stroke, 3 sigma, m.
     pub stroke_3sigma_dsa_m: f64,
+    /// SAS secondary-actuator stroke, 3 sigma, m.
     pub stroke_3sigma_sas_m: f64,
     /// `1 - SAS / DSA`, percent (Table 6).
     pub stroke_reduction_percent: f64,
@@ -158,38 +184,56 @@ pub struct NoiseTable {
 /// SAS results (Figs. 17, 18, the 120 Hz current ratio).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SasResult {
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
     /// `|1/P_v,engaged| / |1/P_v,reference|` at `rro_frequency_hz` (the paper: 60).
     pub rro_current_ratio: f64,
     /// The ratio for every reference/plant variant, for the record (`validation/servo.md`).
     pub rro_current_ratio_variants: Vec<(String, f64)>,
+    /// All crossings, the headline margins and the closed-loop poles.
     pub margins: LoopMargins,
 }
 
 /// Everything a report needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ServoEvaluation {
+    /// The configuration evaluated.
     pub config: ServoConfig,
     /// Conventional loop (f1 = `dsa_mode`), margins and all crossings.
     pub dsa_nominal: DsaPoint,
+    /// The dual-stage sweep, one point per `f1_sweep_hz` (Figs. 7, 8).
     pub dsa: Vec<DsaPoint>,
+    /// The SAS loop.
     pub sas: SasResult,
     /// Fig. 3 (one curve per `bode_f1_hz`), Fig. 4, Fig. 5, Fig. 6, Fig. 17, Fig. 18.
     pub fig3_pv: Vec<BodeData>,
+    /// Fig. 4: the secondary actuator P_m.
     pub fig4_pm: BodeData,
+    /// Fig. 5: dual-stage loop gain L per f1.
     pub fig5_dsa_open_loop: Vec<BodeData>,
+    /// Fig. 6: y_m / d per f1.
     pub fig6_ym_over_d: Vec<BodeData>,
+    /// Fig. 17: SAS loop gain.
     pub fig17_sas_open_loop: BodeData,
+    /// Fig. 18: sensitivity of the dual-stage and SAS loops.
     pub fig18_sensitivity: Vec<BodeData>,
     /// Position-error and stroke PSDs (Figs. 19, 20 analogues, default spectra), m^2/Hz.
     pub psd_frequency_hz: Vec<f64>,
+    /// Dual-stage NRPE PSD, m^2/Hz.
     pub psd_nrpe_dsa: Vec<f64>,
+    /// SAS NRPE PSD, m^2/Hz.
     pub psd_nrpe_sas: Vec<f64>,
+    /// Dual-stage stroke PSD, m^2/Hz.
     pub psd_stroke_dsa: Vec<f64>,
+    /// SAS stroke PSD, m^2/Hz.
     pub psd_stroke_sas: Vec<f64>,
     /// Tables 5, 6 with the configured spectra.
     pub noise: NoiseTable,

@@ -23,18 +23,25 @@ pub const OMEGA0: f64 = 2.0 * std::f64::consts::PI * 1.0e4;
 
 /// Exogenous inputs of the closed loops.
 pub const IN_D: usize = 0;
+/// Input `v`: displacement disturbance at the head, m (`IN_D`: acceleration `d` at the VCM input).
 pub const IN_V: usize = 1;
 /// Outputs of the closed loops.
 pub const OUT_E: usize = 0;
+/// Output `y_m`: secondary-actuator displacement, m (`OUT_E`: position error).
 pub const OUT_YM: usize = 1;
+/// Output `u_v`: the VCM command.
 pub const OUT_UV: usize = 2;
 
 /// The dual-stage loop of Eq. 1.
 #[derive(Debug, Clone)]
 pub struct DsaLoop {
+    /// VCM plant (carriage with its first mode).
     pub p_v: Tf,
+    /// Secondary-actuator plant.
     pub p_m: Tf,
+    /// VCM controller.
     pub c_v: Tf,
+    /// Secondary-actuator controller.
     pub c_m: Tf,
     /// Gain `K` of the secondary-actuator displacement estimate `K u_m` (m per unit command).
     pub k: f64,
@@ -128,11 +135,14 @@ impl DsaLoop {
 /// The secondary-actuator servo of Fig. 16.
 #[derive(Debug, Clone)]
 pub struct SasLoop {
+    /// Secondary-actuator plant.
     pub p_m: Tf,
+    /// SAS controller (Eq. 11).
     pub c_sas: Tf,
 }
 
 impl SasLoop {
+    /// The paper's SAS loop with Eq. 11 read as `form`.
     pub fn paper(form: models::Eq11Form) -> Self {
         SasLoop {
             p_m: models::p_m(),
@@ -145,6 +155,7 @@ impl SasLoop {
         self.c_sas.at(omega) * self.p_m.at(omega)
     }
 
+    /// Sensitivity `S = 1 / (1 + L)` at `omega` (rad/s).
     pub fn sensitivity(&self, omega: f64) -> Complex64 {
         1.0 / (1.0 + self.open_loop(omega))
     }

@@ -20,21 +20,27 @@ use std::f64::consts::PI;
 /// One gain crossover (`|L| = 1`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainCrossover {
+    /// Frequency, Hz.
     pub frequency_hz: f64,
+    /// 180 deg + arg L there, wrapped to (-180, 180], deg.
     pub phase_margin_deg: f64,
 }
 
 /// One phase crossover (`L` real negative).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PhaseCrossover {
+    /// Frequency, Hz.
     pub frequency_hz: f64,
+    /// -20 log10 |L| there, dB.
     pub gain_margin_db: f64,
 }
 
 /// All crossings and the headline margins.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Margins {
+    /// Every gain crossover, in frequency order.
     pub gain_crossovers: Vec<GainCrossover>,
+    /// Every phase crossover, in frequency order.
     pub phase_crossovers: Vec<PhaseCrossover>,
     /// Smallest upper gain margin, dB.
     pub gain_margin_db: Option<f64>,

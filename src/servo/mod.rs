@@ -60,31 +60,49 @@ pub enum ServoError {
          {points_per_decade}"
     )]
     Grid {
+        /// The grid's name (`bode_grid_hz` or `margin_grid_hz`).
         name: String,
+        /// Lower end, Hz.
         lo_hz: f64,
+        /// Upper end, Hz.
         hi_hz: f64,
+        /// Points per decade asked for.
         points_per_decade: usize,
     },
+    /// A configuration value out of its range.
     #[error("invalid parameter {name} = {value}: {problem}")]
     InvalidParameter {
+        /// The parameter's name as in the configuration.
         name: String,
+        /// The value given.
         value: f64,
+        /// What is wrong and what is accepted.
         problem: String,
     },
+    /// A system that cannot be built or connected (time scales differ, a singular algebraic loop).
     #[error("invalid model: {0}")]
     Model(String),
+    /// A carriage-vibration spectrum file that cannot be read or is malformed.
     #[error("carriage-vibration spectrum {path} (line {line}): {problem}")]
     Csv {
+        /// The file.
         path: String,
+        /// Line number (1-based; 0 for a problem of the whole table).
         line: usize,
+        /// What is wrong.
         problem: String,
     },
+    /// A numerical step failed (a singular jwI - A, a Schur iteration, a non-finite response).
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// A closed loop that must be stable is not.
     #[error("{what}: system is unstable (pole at {pole_re} + {pole_im}j rad/s)")]
     Unstable {
+        /// Which loop.
         what: String,
+        /// Real part of the rightmost pole, rad/s.
         pole_re: f64,
+        /// Imaginary part of that pole, rad/s.
         pole_im: f64,
     },
 }

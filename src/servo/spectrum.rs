@@ -20,7 +20,9 @@ pub const MAX_PSD_FREQUENCY_HZ: f64 = 1e6;
 /// A one-sided displacement PSD table: `psd_m2_per_hz[i]` (m^2/Hz) at `frequency_hz[i]` (Hz).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PsdTable {
+    /// Frequencies, Hz, increasing.
     pub frequency_hz: Vec<f64>,
+    /// One-sided PSD, m^2/Hz.
     pub psd_m2_per_hz: Vec<f64>,
 }
 
@@ -159,7 +161,9 @@ impl PsdTable {
 /// A carriage mode used by the default spectrum model: frequency (Hz) and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CarriageMode {
+    /// Mode frequency, Hz.
     pub f_hz: f64,
+    /// Damping ratio.
     pub zeta: f64,
 }
 
@@ -188,12 +192,20 @@ pub enum SpectrumLevel {
 pub enum VibrationSpectra {
     /// White acceleration through the carriage mode, actuator suspended (free) and engaged.
     Model {
+        /// The carriage mode with the actuator suspended.
         free: CarriageMode,
+        /// The carriage mode with the actuator engaged.
         engaged: CarriageMode,
+        /// The absolute level.
         level: SpectrumLevel,
     },
     /// Measured displacement PSD tables (e.g. digitised Fig. 15).
-    Tables { free: PsdTable, engaged: PsdTable },
+    Tables {
+        /// Actuator suspended.
+        free: PsdTable,
+        /// Actuator engaged.
+        engaged: PsdTable,
+    },
 }
 
 impl Default for VibrationSpectra {

@@ -19,9 +19,13 @@ use num_complex::Complex64;
 /// A (MIMO) state-space system in scaled time; see the module docs.
 #[derive(Debug, Clone)]
 pub struct StateSpace {
+    /// State matrix (scaled time).
     pub a: DMatrix<f64>,
+    /// Input matrix.
     pub b: DMatrix<f64>,
+    /// Output matrix.
     pub c: DMatrix<f64>,
+    /// Feedthrough matrix.
     pub d: DMatrix<f64>,
     /// Time scale, rad/s.
     pub omega0: f64,
@@ -51,6 +55,7 @@ impl StateSpace {
         }
     }
 
+    /// Number of states.
     pub fn n_states(&self) -> usize {
         self.a.nrows()
     }
@@ -246,7 +251,9 @@ fn triangular_lyapunov(
 /// Signals of an [`Interconnection`]: a block's output or an exogenous input.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Signal {
+    /// The output of block k.
     Block(usize),
+    /// Exogenous input k.
     Exogenous(usize),
 }
 
@@ -261,6 +268,7 @@ pub struct Interconnection {
 }
 
 impl Interconnection {
+    /// The blocks with `n_exogenous` exogenous inputs, nothing connected yet.
     pub fn new(blocks: Vec<StateSpace>, n_exogenous: usize) -> Self {
         let n = blocks.len();
         Interconnection {

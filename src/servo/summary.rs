@@ -7,37 +7,55 @@ use serde::Serialize;
 /// One row of the `--json` summary's `dsa` array.
 #[derive(Debug, Clone, Serialize)]
 pub struct DsaSummary {
+    /// First-mode frequency, Hz.
     pub f1_hz: f64,
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
+    /// Fig. 7: RMS of y_m over its value at `f1_reference_hz`.
     pub ym_rms_normalized: f64,
     /// Peak-gain reading of Fig. 7 (extra; see `validation/servo.md`).
     pub ym_peak_normalized: f64,
+    /// Fig. 8: 1 / |P_v| at the RRO frequency over its value at `f1_reference_hz`.
     pub stiffness_120hz_normalized: f64,
 }
 
 /// The `--json` summary's `sas` object.
 #[derive(Debug, Clone, Serialize)]
 pub struct SasSummary {
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
+    /// The 120 Hz RRO current ratio (the paper: 60).
     pub rro_current_ratio: f64,
 }
 
 /// What `stiffact servo --json` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct ServoSummary {
+    /// The dual-stage sweep.
     pub dsa: Vec<DsaSummary>,
+    /// The SAS loop.
     pub sas: SasSummary,
     /// Tables 5, 6 (3 sigma, m) and reduction ratios (%), configured spectra.
     pub tables_5_6: NoiseTable,
+    /// Gain `K` of Eq. 1 used.
     pub k_estimator: f64,
+    /// The reading of Eq. 11 used.
     pub eq11: super::models::Eq11Form,
 }
 

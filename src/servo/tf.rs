@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 /// of `s` (rad/s): `[c0, c1, c2]` means `c0 + c1 s + c2 s^2`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Section {
+    /// Numerator coefficients, ascending powers of s.
     pub num: [f64; 3],
+    /// Denominator coefficients, ascending powers of s.
     pub den: [f64; 3],
 }
 
@@ -98,8 +100,11 @@ impl Section {
 /// `residue` in (output unit) (rad/s)^2 per input unit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModeTerm {
+    /// Natural frequency, rad/s.
     pub omega: f64,
+    /// Damping ratio.
     pub zeta: f64,
+    /// Residue, (output unit) (rad/s)^2 per input unit.
     pub residue: f64,
 }
 
@@ -107,9 +112,17 @@ pub struct ModeTerm {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Tf {
     /// `gain * prod(sections)`.
-    Cascade { gain: f64, sections: Vec<Section> },
+    Cascade {
+        /// Static gain.
+        gain: f64,
+        /// The factors.
+        sections: Vec<Section>,
+    },
     /// `sum(residue_i / (s^2 + 2 zeta_i omega_i s + omega_i^2))`.
-    Modal { modes: Vec<ModeTerm> },
+    Modal {
+        /// The terms.
+        modes: Vec<ModeTerm>,
+    },
 }
 
 impl Tf {
