@@ -43,13 +43,11 @@ fn longest_edge(points: &[[f64; 2]], t: &[usize; 3]) -> usize {
     best
 }
 
-/// Refines the linear (P1) mesh `mesh` so that every cell with `marked[c]` is split
-/// (see the module docs). Returns the refined P1 mesh.
-pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
-    assert_eq!(mesh.order, Order::Linear, "refine_linear takes a P1 mesh");
-    let pts = &mesh.points;
-    let tris = &mesh.triangles;
-    // edge -> cells
+/// Marked edges (as sorted node pairs) -> their midpoint node (`usize::MAX` until numbered).
+type EdgeMidpoints = HashMap<(usize, usize), usize>;
+
+/// The cells on each edge.
+fn edge_cells(tris: &[[usize; 3]]) -> HashMap<(usize, usize), Vec<usize>> {
     let mut edge_cells: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
     for (c, t) in tris.iter().enumerate() {
         for k in 0..3 {
@@ -59,8 +57,14 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
                 .push(c);
         }
     }
-    let longest: Vec<usize> = tris.iter().map(|t| longest_edge(pts, t)).collect();
-    let mut marked_edges: HashMap<(usize, usize), usize> = HashMap::new();
+    edge_cells
+}
+
+/// Steps 1 and 2 of the module docs: the longest edge of every marked cell, closed so that
+/// every cell with a marked edge has its longest edge marked.
+fn marked_edges(tris: &[[usize; 3]], longest: &[usize], marked: &[bool]) -> EdgeMidpoints {
+    let edge_cells = edge_cells(tris);
+    let mut marked_edges: EdgeMidpoints = HashMap::new();
     let mut stack: Vec<usize> = Vec::new();
     for (c, &m) in marked.iter().enumerate() {
         if m {
@@ -102,7 +106,13 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
             break;
         }
     }
-    // midpoints, in a deterministic order
+    marked_edges
+}
+
+/// Numbers the midpoints of the marked edges (in sorted edge order, after the existing nodes)
+/// and returns the points (m) and `gap_velocity` with them appended.
+fn add_midpoints(mesh: &Mesh, marked_edges: &mut EdgeMidpoints) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let pts = &mesh.points;
     let mut points = pts.clone();
     let mut vel = mesh.gap_velocity.clone();
     let mut edges: Vec<(usize, usize)> = marked_edges.keys().copied().collect();
@@ -114,7 +124,17 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
         vel.push(0.5 * (mesh.gap_velocity[e.0] + mesh.gap_velocity[e.1]));
         marked_edges.insert(e, id);
     }
-    let mid = |a: usize, b: usize| marked_edges.get(&key(a, b)).copied();
+    (points, vel)
+}
+
+/// Step 3: every cell bisected across its longest edge when marked, each child again across
+/// its parent edge when that is marked; the children keep the parent's region.
+fn bisect_cells(
+    mesh: &Mesh,
+    longest: &[usize],
+    mid: impl Fn(usize, usize) -> Option<usize>,
+) -> (Vec<[usize; 3]>, Vec<usize>) {
+    let tris = &mesh.triangles;
     let mut triangles = Vec::with_capacity(tris.len() * 2);
     let mut cell_region = Vec::with_capacity(tris.len() * 2);
     // split triangle q = (q0, q1, q2) across edge (q_i, q_i+1) at x
@@ -148,6 +168,11 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
             }
         }
     }
+    (triangles, cell_region)
+}
+
+/// Boundary edges, the marked ones split in two of the same kind.
+fn split_boundary(mesh: &Mesh, mid: impl Fn(usize, usize) -> Option<usize>) -> Vec<BoundaryEdge> {
     let mut boundary = Vec::with_capacity(mesh.boundary.len());
     for e in &mesh.boundary {
         match mid(e.nodes[0], e.nodes[1]) {
@@ -166,6 +191,23 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
             None => boundary.push(*e),
         }
     }
+    boundary
+}
+
+/// Refines the linear (P1) mesh `mesh` so that every cell with `marked[c]` is split
+/// (see the module docs). Returns the refined P1 mesh.
+pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
+    assert_eq!(mesh.order, Order::Linear, "refine_linear takes a P1 mesh");
+    let longest: Vec<usize> = mesh
+        .triangles
+        .iter()
+        .map(|t| longest_edge(&mesh.points, t))
+        .collect();
+    let mut marked_edges = marked_edges(&mesh.triangles, &longest, marked);
+    let (points, vel) = add_midpoints(mesh, &mut marked_edges);
+    let mid = |a: usize, b: usize| marked_edges.get(&key(a, b)).copied();
+    let (triangles, cell_region) = bisect_cells(mesh, &longest, mid);
+    let boundary = split_boundary(mesh, mid);
     Mesh {
         order: Order::Linear,
         points,
