@@ -228,6 +228,87 @@ where
     Some(jac)
 }
 
+/// The parameters free to move: all but those on a bound whose descent direction (-J^T r)
+/// points out of the box (the active set).
+fn free_parameters(
+    jac: &DMatrix<f64>,
+    r: &DVector<f64>,
+    p: &DVector<f64>,
+    lo: &[f64],
+    hi: &[f64],
+) -> Vec<usize> {
+    let g = jac.transpose() * r;
+    (0..p.len())
+        .filter(|&j| !((p[j] <= lo[j] && g[j] > 0.0) || (p[j] >= hi[j] && g[j] < 0.0)))
+        .collect()
+}
+
+/// One Levenberg-Marquardt iteration's data: the Jacobian and residuals at `p`, its cost
+/// |r|^2, the free parameters and the box.
+struct Damped<'a> {
+    jac: &'a DMatrix<f64>,
+    r: &'a DVector<f64>,
+    p: &'a DVector<f64>,
+    cost: f64,
+    free: &'a [usize],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// A trial point that lowered the cost.
+struct Accepted {
+    p: DVector<f64>,
+    r: DVector<f64>,
+    cost: f64,
+}
+
+impl Damped<'_> {
+    /// Up to 30 damped Gauss-Newton trials on the free parameters, (J^T J + lambda
+    /// diag(J^T J)) dp = -J^T r clipped into the box: `lambda` x10 after each rejected trial,
+    /// x0.3 (at least 1e-12) on the first that lowers the cost, which is returned.
+    fn step<F>(&self, residuals: &mut F, lambda: &mut f64) -> Option<Accepted>
+    where
+        F: FnMut(&[f64]) -> Option<Vec<f64>>,
+    {
+        let (free, p, lo, hi) = (self.free, self.p, self.lo, self.hi);
+        let jf = DMatrix::from_fn(self.r.len(), free.len(), |i, k| self.jac[(i, free[k])]);
+        let jtj = jf.transpose() * &jf;
+        let jtr = jf.transpose() * self.r;
+        for _ in 0..30 {
+            let mut a = jtj.clone();
+            for k in 0..free.len() {
+                a[(k, k)] += *lambda * jtj[(k, k)].max(1e-300);
+            }
+            let Some(step) = a.lu().solve(&(-&jtr)) else {
+                *lambda *= 10.0;
+                continue;
+            };
+            let mut q = p.clone();
+            for (k, &j) in free.iter().enumerate() {
+                q[j] = clip(p[j] + step[k], lo[j], hi[j]);
+            }
+            if q == *p {
+                *lambda *= 10.0;
+                continue;
+            }
+            if let Some(rq) = residuals(q.as_slice()) {
+                let rq = DVector::from_vec(rq);
+                let c = rq.norm_squared();
+                if c.is_finite() && c < self.cost {
+                    *lambda = (*lambda * 0.3).max(1e-12);
+                    return Some(Accepted {
+                        p: q,
+                        r: rq,
+                        cost: c,
+                    });
+                }
+            }
+            *lambda *= 10.0;
+        }
+        None
+    }
+}
+
 /// Minimises |r(p)|^2 over the box [lo, hi] from `p0` (clipped into the box). `residuals`
 /// returns `None` where the model cannot be evaluated (the trial is rejected). `on_iteration`
 /// sees every accepted iteration. `None` if the model cannot be evaluated at the start.
@@ -273,58 +354,28 @@ where
             break;
         }
         iterations += 1;
-        let g = jac.transpose() * &r;
-        // Active set: a parameter on a bound whose descent direction points out of the box.
-        let free: Vec<usize> = (0..n)
-            .filter(|&j| !((p[j] <= lo[j] && g[j] > 0.0) || (p[j] >= hi[j] && g[j] < 0.0)))
-            .collect();
+        let free = free_parameters(&jac, &r, &p, lo, hi);
         if free.is_empty() {
             stop = "every parameter is held by a bound".into();
             converged = true;
             break;
         }
-        let jf = DMatrix::from_fn(r.len(), free.len(), |i, k| jac[(i, free[k])]);
-        let jtj = jf.transpose() * &jf;
-        let jtr = jf.transpose() * &r;
-        let mut accepted = false;
-        let mut small_gain = false;
-        for _ in 0..30 {
-            let mut a = jtj.clone();
-            for k in 0..free.len() {
-                a[(k, k)] += lambda * jtj[(k, k)].max(1e-300);
-            }
-            let Some(step) = a.lu().solve(&(-&jtr)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let mut q = p.clone();
-            for (k, &j) in free.iter().enumerate() {
-                q[j] = clip(p[j] + step[k], lo[j], hi[j]);
-            }
-            if q == p {
-                lambda *= 10.0;
-                continue;
-            }
-            if let Some(rq) = residuals(q.as_slice()) {
-                let rq = DVector::from_vec(rq);
-                let c = rq.norm_squared();
-                if c.is_finite() && c < cost {
-                    small_gain = cost - c <= settings.cost_tolerance * cost;
-                    p = q;
-                    r = rq;
-                    cost = c;
-                    lambda = (lambda * 0.3).max(1e-12);
-                    accepted = true;
-                    break;
-                }
-            }
-            lambda *= 10.0;
-        }
-        if !accepted {
+        let trial = Damped {
+            jac: &jac,
+            r: &r,
+            p: &p,
+            cost,
+            free: &free,
+            lo,
+            hi,
+        };
+        let Some(t) = trial.step(&mut residuals, &mut lambda) else {
             stop = "no step lowers the cost (a minimum to the Jacobian's resolution)".into();
             converged = true;
             break;
-        }
+        };
+        let small_gain = cost - t.cost <= settings.cost_tolerance * cost;
+        (p, r, cost) = (t.p, t.r, t.cost);
         let it = LmIteration {
             iteration: iterations,
             cost,
