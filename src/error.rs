@@ -3,30 +3,48 @@
 
 use thiserror::Error;
 
+/// Any failure of the pipeline, by stage.
 #[derive(Debug, Error)]
 pub enum Error {
+    /// The geometry file or its values.
     #[error("geometry: {0}")]
     Geometry(#[from] crate::geometry::GeometryError),
+    /// A material definition.
     #[error("materials: {0}")]
     Material(#[from] crate::materials::MaterialError),
+    /// Meshing.
     #[error("mesh: {0}")]
     Mesh(#[from] crate::mesh::MeshError),
+    /// The magnetostatic (or transient) solver.
     #[error("magnetic solver: {0}")]
     Fem(#[from] crate::fem::FemError),
+    /// Spring, contact and dynamics.
     #[error("mechanics: {0}")]
     Mechanics(#[from] crate::mechanics::MechanicsError),
+    /// The servo evaluation.
     #[error("servo: {0}")]
     Servo(#[from] crate::servo::ServoError),
+    /// The design loop, studies and fits.
     #[error("design: {0}")]
     Design(#[from] crate::design::DesignError),
+    /// Writing outputs.
     #[error("report: {0}")]
     Report(#[from] crate::report::ReportError),
+    /// A validation case or bundled reference could not be run or failed.
     #[error("validation failed: {0}")]
     Validation(String),
+    /// A command-line argument that is refused.
     #[error("invalid argument {arg}: {problem}")]
-    Argument { arg: String, problem: String },
+    Argument {
+        /// The flag or argument, as typed.
+        arg: String,
+        /// What is wrong and what is accepted.
+        problem: String,
+    },
+    /// A feature that does not exist yet.
     #[error("{0} is not implemented yet")]
     NotImplemented(&'static str),
 }
 
+/// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;

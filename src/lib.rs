@@ -26,12 +26,10 @@ pub mod case;
 pub mod cli;
 #[allow(missing_docs)]
 pub mod design;
-#[allow(missing_docs)]
 pub mod error;
 #[allow(missing_docs)]
 pub mod fem;
 pub mod geometry;
-#[allow(missing_docs)]
 pub mod materials;
 #[allow(missing_docs)]
 pub mod mechanics;

@@ -20,10 +20,22 @@ pub use library::{
 /// Typed errors of the materials stage.
 #[derive(Debug, Error)]
 pub enum MaterialError {
+    /// A material value out of range (or a malformed B-H table).
     #[error("material {material}: {problem}")]
-    Invalid { material: String, problem: String },
+    Invalid {
+        /// The material's name.
+        material: String,
+        /// What is wrong, with the value.
+        problem: String,
+    },
+    /// A material name that is not in the library.
     #[error("unknown material {name:?}; known: {known}")]
-    Unknown { name: String, known: String },
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The names the library has, comma-separated.
+        known: String,
+    },
 }
 
 /// Vacuum permeability, H/m (CODATA 2018 value of the SI mu_0).
@@ -33,7 +45,10 @@ pub const MU0: f64 = 1.256_637_062_12e-6;
 #[derive(Debug, Clone)]
 pub enum MagneticLaw {
     /// B = mu0 mu_r H.
-    Linear { mu_r: f64 },
+    Linear {
+        /// Relative permeability.
+        mu_r: f64,
+    },
     /// B-H curve, monotone interpolation, slope mu0 beyond the table.
     Nonlinear(BhCurve),
 }
@@ -59,6 +74,7 @@ impl MagneticLaw {
         }
     }
 
+    /// True for a linear law.
     pub fn is_linear(&self) -> bool {
         matches!(self, MagneticLaw::Linear { .. })
     }
@@ -67,12 +83,15 @@ impl MagneticLaw {
 /// A material: magnetic law plus mechanical and electrical constants (SI).
 #[derive(Debug, Clone)]
 pub struct Material {
+    /// Name, as the geometry file refers to it.
     pub name: String,
+    /// The B-H law.
     pub magnetic: MagneticLaw,
     /// kg/m^3
     pub density: f64,
     /// Young's modulus, Pa (0 when not applicable, e.g. air).
     pub youngs_modulus: f64,
+    /// Poisson's ratio.
     pub poisson: f64,
     /// Yield (0.2 % proof) strength, Pa (0 when not applicable).
     pub yield_strength: f64,
@@ -87,6 +106,7 @@ pub struct Material {
 /// Materials by name.
 #[derive(Debug, Clone, Default)]
 pub struct MaterialLibrary {
+    /// Materials by name.
     pub materials: BTreeMap<String, Material>,
 }
 
@@ -103,6 +123,7 @@ impl MaterialLibrary {
         self.materials.insert(m.name.clone(), m);
     }
 
+    /// The material called `name`, or [`MaterialError::Unknown`] listing the known names.
     pub fn get(&self, name: &str) -> Result<&Material, MaterialError> {
         self.materials
             .get(name)
