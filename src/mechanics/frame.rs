@@ -273,7 +273,7 @@ impl Frame {
         }
         let kff = k.view((6, 6), (n - 6, n - 6)).into_owned();
         let kfm = k.view((6, 0), (n - 6, 6)).into_owned();
-        let chol = kff.cholesky().ok_or_else(|| MechanicsError::Singular {
+        let chol = kff.cholesky().ok_or(MechanicsError::Singular {
             matrix: "frame: free part",
             meaning: "a mechanism",
         })?;
@@ -293,7 +293,7 @@ impl Frame {
         if n > 6 {
             let kff = k.view((6, 6), (n - 6, n - 6)).into_owned();
             let kfm = k.view((6, 0), (n - 6, 6)).into_owned();
-            let chol = kff.cholesky().ok_or_else(|| MechanicsError::Singular {
+            let chol = kff.cholesky().ok_or(MechanicsError::Singular {
                 matrix: "frame: free part",
                 meaning: "a mechanism",
             })?;
