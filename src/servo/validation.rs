@@ -156,7 +156,7 @@ fn paper_cases() -> Vec<CaseResult> {
     paper_cases_with_k(ServoConfig::default().k_estimator)
 }
 
-/// [`paper_cases`] with the unprinted gain K of Eq. 1 set to `k` (the tests prove that a wrong
+/// `paper_cases` with the unprinted gain K of Eq. 1 set to `k` (the tests prove that a wrong
 /// K fails them).
 pub fn paper_cases_with_k(k: f64) -> Vec<CaseResult> {
     let r = match reference() {
