@@ -226,11 +226,15 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     ));
     t.push_str("  requirements:\n");
     for r in &eval.requirements {
+        let unit = if r.unit == "-" { "" } else { r.unit.as_str() };
         t.push_str(&format!(
-            "    {:<30} {:>12.4e} {} {}\n",
+            "    {:<30} {:>10} {:<3} {} {:>10} {:<3} {}\n",
             r.name,
-            r.value,
-            r.unit,
+            crate::report::design_report::readable(r.value),
+            unit,
+            r.bound.symbol(),
+            crate::report::design_report::readable(r.limit),
+            unit,
             if r.pass { "pass" } else { "FAIL" }
         ));
     }
@@ -252,6 +256,16 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
 pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
 
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
+    if args.fit.len() > super::calibrate::MAX_FIT_PARAMS {
+        return Err(crate::Error::Argument {
+            arg: "--fit".into(),
+            problem: format!(
+                "{} parameters; at most {} (each costs one magnetic sweep per iteration)",
+                args.fit.len(),
+                super::calibrate::MAX_FIT_PARAMS
+            ),
+        });
+    }
     if std::fs::metadata(&args.measured).is_ok_and(|m| m.len() > MAX_MEASURED_BYTES) {
         return Err(crate::Error::Argument {
             arg: "--measured".into(),
@@ -306,17 +320,27 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     );
     if let Some(f) = &check.fitted {
         println!(
-            "fit ({} iterations, converged: {}):",
-            f.fit.iterations, f.fit.converged
+            "fit ({} iterations, {}):",
+            f.fit.iterations,
+            if f.fit.converged {
+                "converged".to_string()
+            } else {
+                format!("did not converge within {} iterations", f.fit.iterations)
+            }
         );
         for (k, path) in f.paths.iter().enumerate() {
             println!(
-                "  {path}: {} -> {:.6} +/- {}",
+                "  {path}: {} -> {} +/- {}{}",
                 f.initial[k],
-                f.fit.params[k],
+                crate::report::design_report::readable(f.fit.params[k]),
                 f.fit.std_errors[k]
-                    .map(|s| format!("{s:.3}"))
-                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into())
+                    .map(crate::report::design_report::readable)
+                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into()),
+                f.bound_hit
+                    .get(k)
+                    .and_then(|b| b.as_ref())
+                    .map(|b| format!("; {b}"))
+                    .unwrap_or_default()
             );
         }
     }
@@ -392,6 +416,12 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
             ));
         }
     }
+    commit_study(dir, &failures)
+}
+
+/// Commits a study's (or a merge's) output directory; then an error (exit 1) naming why when
+/// every point of a part failed.
+pub fn commit_study(dir: OutDir, failures: &[String]) -> crate::error::Result<()> {
     dir.commit()?;
     if !failures.is_empty() {
         return Err(crate::design::DesignError::Stage {

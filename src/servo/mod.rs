@@ -96,7 +96,7 @@ pub enum ServoError {
     #[error("numerical failure: {0}")]
     Numerical(String),
     /// A closed loop that must be stable is not.
-    #[error("{what}: system is unstable (pole at {pole_re} + {pole_im}j rad/s)")]
+    #[error("{what}: system is unstable (pole at {pole_re:.4e} {pole_im:+.4e}j rad/s)")]
     Unstable {
         /// Which loop.
         what: String,
