@@ -26,24 +26,18 @@ pub mod case;
 pub mod cli;
 #[allow(missing_docs)]
 pub mod design;
-#[allow(missing_docs)]
 pub mod error;
 #[allow(missing_docs)]
 pub mod fem;
-#[allow(missing_docs)]
 pub mod geometry;
-#[allow(missing_docs)]
 pub mod materials;
 #[allow(missing_docs)]
 pub mod mechanics;
-#[allow(missing_docs)]
 pub mod mesh;
 #[allow(missing_docs)]
 pub mod report;
 pub mod schema;
-#[allow(missing_docs)]
 pub mod servo;
-#[allow(missing_docs)]
 pub mod validation;
 
 pub use error::Error;

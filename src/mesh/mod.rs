@@ -32,18 +32,117 @@ pub use validation::validation_cases;
 /// Typed errors of the mesh stage.
 #[derive(Debug, Error)]
 pub enum MeshError {
-    #[error("{0}")]
-    Invalid(String),
+    /// spade refused a vertex (coordinates at the build gap, mm).
+    #[error("Delaunay mesher: cannot insert ({r_mm:.6}, {z_mm:.6}) mm: {reason}")]
+    Insert {
+        /// Radius, mm.
+        r_mm: f64,
+        /// Height, mm.
+        z_mm: f64,
+        /// spade's error, as it prints it.
+        reason: String,
+    },
+    /// A constraint (region edge or gap line) crosses another one; ends at the build gap, mm.
+    #[error(
+        "Delaunay mesher: the edge from ({from_r_mm:.6}, {from_z_mm:.6}) mm to ({to_r_mm:.6}, \
+         {to_z_mm:.6}) mm crosses another region edge"
+    )]
+    CrossingEdge {
+        /// Start radius, mm.
+        from_r_mm: f64,
+        /// Start height, mm.
+        from_z_mm: f64,
+        /// End radius, mm.
+        to_r_mm: f64,
+        /// End height, mm.
+        to_z_mm: f64,
+    },
+    /// Triangles still exceeded the size field after `rounds` rounds of insertion.
+    #[error("Delaunay mesher: the size field was not met after {rounds} rounds")]
+    SizeFieldNotMet {
+        /// Rounds of centroid insertion made.
+        rounds: usize,
+    },
+    /// A triangle of zero area came out of the triangulation.
+    #[error("Delaunay mesher produced a degenerate triangle")]
+    DegenerateTriangle,
+    /// A boundary edge (first node at (r, z), mm) that is neither on the axis nor on the
+    /// outer boundary.
+    #[error(
+        "Delaunay mesher left a hole: boundary edge at ({r_mm:.6}, {z_mm:.6}) mm is not on the \
+         outer boundary"
+    )]
+    Hole {
+        /// Radius, mm.
+        r_mm: f64,
+        /// Height, mm.
+        z_mm: f64,
+    },
+    /// Morphing the Delaunay mesh from its build gap to `gap_um` (um) inverts the element with
+    /// a node at (r, z) (mm, at the morphed gap).
+    #[error(
+        "the Delaunay mesh built at gap {build_gap_um:.3} um inverts an element near \
+         ({r_mm:.4}, {z_mm:.4}) mm when morphed to {gap_um:.3} um; build it nearer the middle of \
+         the gap range or use mesh.method = \"structured\""
+    )]
+    MorphInverts {
+        /// The gap the mesh was built at, um.
+        build_gap_um: f64,
+        /// Radius of the element's first node, mm.
+        r_mm: f64,
+        /// Height of the element's first node, mm.
+        z_mm: f64,
+        /// The gap it inverts at (an end of the gap range), um.
+        gap_um: f64,
+    },
+    /// Two region z-coordinates (base mm + factor g) cross or coincide at `gap_um` (um) within
+    /// the gap range.
+    #[error(
+        "z-edges {lower_mm:.4} mm + {lower_factor} g and {upper_mm:.4} mm + {upper_factor} g \
+         cross or coincide at gap {gap_um:.3} um within the gap range; the gap morph needs \
+         region edges that keep their order over the whole range"
+    )]
+    EdgesCross {
+        /// Base height of the lower edge, mm.
+        lower_mm: f64,
+        /// Gap factor of the lower edge.
+        lower_factor: f64,
+        /// Base height of the upper edge, mm.
+        upper_mm: f64,
+        /// Gap factor of the upper edge.
+        upper_factor: f64,
+        /// The gap where they cross or coincide, um.
+        gap_um: f64,
+    },
+    /// The material of a mesh region cannot be resolved.
+    #[error("region {region:?}: {source}")]
+    RegionMaterial {
+        /// The mesh region's name.
+        region: String,
+        /// Why the material cannot be resolved.
+        #[source]
+        source: crate::materials::MaterialError,
+    },
+    /// A region the mesher cannot represent (its name and the problem).
     #[error("region {region:?}: {problem}")]
-    Unsupported { region: String, problem: String },
+    Unsupported {
+        /// The region's name.
+        region: String,
+        /// Why the mesher cannot represent it.
+        problem: String,
+    },
+    /// The node estimate exceeds `mesh.max_nodes` (refused before meshing).
     #[error(
         "the requested mesh would have about {estimated_nodes:.3e} nodes, above the limit of \
          {max_nodes} (mesh.max_nodes): coarsen mesh.size_mm / fine_size_mm or raise the limit"
     )]
     TooLarge {
+        /// Estimated node count.
         estimated_nodes: f64,
+        /// The limit (`mesh.max_nodes`).
         max_nodes: usize,
     },
+    /// The estimated memory exceeds the limit of the environment variable [`MEMORY_LIMIT_VAR`].
     #[error(
         "the requested mesh would have about {nodes:.3e} nodes and need about {gb:.2} GB to mesh \
          and solve ({bytes_per_node} bytes per node measured, x {threads} parallel solves), above \
@@ -52,9 +151,13 @@ pub enum MeshError {
         gb = *nodes * (*bytes_per_node as f64) * (*threads as f64) / 1e9
     )]
     Memory {
+        /// Estimated node count.
         nodes: f64,
+        /// Measured memory per node, bytes.
         bytes_per_node: usize,
+        /// Parallel solves counted.
         threads: usize,
+        /// The limit, GB.
         limit_gb: f64,
     },
     /// A flat or extremely stretched triangle.
@@ -63,18 +166,26 @@ pub enum MeshError {
     /// A setting of the limits (environment variable) is malformed.
     #[error("{0}")]
     Limit(String),
+    /// A gap outside the range the morphable mesh was built for.
     #[error("gap {gap_um:.4} um is outside the mesh's range [{min_um:.4}, {max_um:.4}] um")]
     GapOutOfRange {
+        /// The gap asked for, um.
         gap_um: f64,
+        /// Smallest valid gap, um.
         min_um: f64,
+        /// Largest valid gap, um.
         max_um: f64,
     },
+    /// A mesh file could not be written.
     #[error("cannot write {path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The mesh picture could not be drawn or encoded.
     #[error("picture: {0}")]
     Picture(String),
 }
@@ -82,7 +193,9 @@ pub enum MeshError {
 /// Element order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Order {
+    /// P1: 3-node triangles.
     Linear,
+    /// P2: 6-node triangles (edge midpoints added).
     Quadratic,
 }
 
@@ -98,15 +211,18 @@ pub enum BoundaryKind {
 /// An edge on the boundary of the meshed domain.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BoundaryEdge {
+    /// Its two vertex nodes.
     pub nodes: [usize; 2],
     /// Midpoint node for quadratic meshes.
     pub mid: Option<usize>,
+    /// Which boundary it lies on.
     pub kind: BoundaryKind,
 }
 
 /// A conforming triangular mesh.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Mesh {
+    /// Element order.
     pub order: Order,
     /// (r, z), m.
     pub points: Vec<[f64; 2]>,
@@ -118,6 +234,7 @@ pub struct Mesh {
     pub cell_region: Vec<usize>,
     /// Region names as in the geometry file, plus "air" for the surrounding air.
     pub region_names: Vec<String>,
+    /// Edges on the domain boundary (axis and outer).
     pub boundary: Vec<BoundaryEdge>,
     /// dz/dg of each point: 0 on fixed parts, 1 on parts moving with the gap, in between in the
     /// layers that stretch. Used for gap morphing and for virtual-work force.
@@ -166,7 +283,10 @@ impl Mesh {
                 let mat = geom.region(n).map(|r| r.material.as_str()).unwrap_or("air");
                 geom.materials
                     .get(mat)
-                    .map_err(|e| MeshError::Invalid(format!("region {n:?}: {e}")))
+                    .map_err(|e| MeshError::RegionMaterial {
+                        region: n.clone(),
+                        source: e,
+                    })
             })
             .collect()
     }
@@ -254,6 +374,7 @@ pub struct MorphableMesh {
     pub r_lines_m: Vec<f64>,
     /// The z-grid lines at the build gap, m, and their dz/dg (structured meshes).
     pub z_lines_m: Vec<f64>,
+    /// dz/dg of each z-grid line.
     pub z_line_velocity: Vec<f64>,
 }
 
@@ -523,5 +644,47 @@ mod shape_tests {
         assert!(err.to_string().contains("largest angle"), "{err}");
         // Right triangle 1 mm x 1e-12 m: aspect ~ 1e9.
         assert!(check_shape(&one_triangle([0.0, 1e-12])).is_err());
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::MeshError;
+
+    #[test]
+    fn typed_mesher_errors_print_the_place_in_mm_and_the_remedy() {
+        let e = MeshError::CrossingEdge {
+            from_r_mm: 1.0,
+            from_z_mm: 2.5,
+            to_r_mm: 3.0,
+            to_z_mm: 2.5,
+        };
+        assert_eq!(
+            e.to_string(),
+            "Delaunay mesher: the edge from (1.000000, 2.500000) mm to (3.000000, 2.500000) mm \
+             crosses another region edge"
+        );
+        let e = MeshError::MorphInverts {
+            build_gap_um: 100.0,
+            r_mm: 1.5,
+            z_mm: 3.0,
+            gap_um: 10.0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "the Delaunay mesh built at gap 100.000 um inverts an element near (1.5000, 3.0000) \
+             mm when morphed to 10.000 um; build it nearer the middle of the gap range or use \
+             mesh.method = \"structured\""
+        );
+        let e = MeshError::EdgesCross {
+            lower_mm: 3.0,
+            lower_factor: 1.0,
+            upper_mm: 3.0,
+            upper_factor: 0.5,
+            gap_um: 0.0,
+        };
+        assert!(e
+            .to_string()
+            .starts_with("z-edges 3.0000 mm + 1 g and 3.0000 mm + 0.5 g cross or coincide"));
     }
 }

@@ -37,7 +37,9 @@ pub enum CurrentReference {
 /// First mode of the carriage: frequency (Hz) and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FirstMode {
+    /// First-mode frequency, Hz.
     pub f1_hz: f64,
+    /// First-mode damping ratio.
     pub zeta: f64,
 }
 
@@ -54,12 +56,15 @@ pub struct ServoConfig {
     pub dsa_mode: FirstMode,
     /// Carriage first mode with the stiffness actuator engaged (SAS; 930 Hz, Fig. 15).
     pub sas_mode: FirstMode,
+    /// How `zeta1` changes with f1 in the sweep.
     pub damping_scaling: DampingScaling,
     /// Gain `K` of Eq. 1 (not printed; `K = B_m = 1` reproduces the printed margins).
     pub k_estimator: f64,
+    /// Which reading of the SAS controller of Eq. 11 is used.
     pub eq11: Eq11Form,
     /// RRO frequency of Fig. 8 and the current ratio (Hz; 120 Hz at 7200 rpm).
     pub rro_frequency_hz: f64,
+    /// Reference plant of the 120 Hz RRO current ratio.
     pub current_reference: CurrentReference,
     /// Carriage-vibration spectra for Tables 5, 6.
     pub vibration: VibrationSpectra,
@@ -67,9 +72,11 @@ pub struct ServoConfig {
     pub damping_study: Vec<f64>,
     /// Bode data grid: from, to (Hz) and points per decade.
     pub bode_grid_hz: [f64; 2],
+    /// Bode grid points per decade.
     pub bode_points_per_decade: usize,
     /// Margin scan grid: from, to (Hz) and points per decade (crossings refined in between).
     pub margin_grid_hz: [f64; 2],
+    /// Margin scan points per decade.
     pub margin_points_per_decade: usize,
 }
 
@@ -105,21 +112,32 @@ impl Default for ServoConfig {
 /// One Bode curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BodeData {
+    /// Legend label.
     pub name: String,
+    /// Frequencies, Hz.
     pub frequency_hz: Vec<f64>,
+    /// Magnitude, dB.
     pub magnitude_db: Vec<f64>,
+    /// Phase, deg (unwrapped).
     pub phase_deg: Vec<f64>,
 }
 
 /// One point of the dual-stage sweep over f1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DsaPoint {
+    /// First-mode frequency of the carriage, Hz.
     pub f1_hz: f64,
+    /// First-mode damping ratio.
     pub zeta1: f64,
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
     /// RMS of y_m for white d of unit two-sided spectral density, m (Fig. 7 before normalising).
     pub ym_rms_white_d: f64,
@@ -127,6 +145,7 @@ pub struct DsaPoint {
     pub ym_rms_normalized: f64,
     /// Peak of `|y_m/d|` over the margin grid (m per unit acceleration), and its frequency (Hz).
     pub ym_peak_gain: f64,
+    /// Frequency of that peak, Hz.
     pub ym_peak_hz: f64,
     /// `ym_peak_gain` over its value at `f1_reference_hz`: an alternative reading of Fig. 7
     /// (see `validation/servo.md`, section 3.4).
@@ -135,21 +154,28 @@ pub struct DsaPoint {
     pub stiffness_120hz: f64,
     /// `stiffness_120hz` over its value at `f1_reference_hz` (Fig. 8).
     pub stiffness_120hz_normalized: f64,
+    /// All crossings, the headline margins and the closed-loop poles.
     pub margins: LoopMargins,
 }
 
 /// NRPE and secondary-actuator stroke (3 sigma) of both systems, and reduction ratios.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NoiseTable {
+    /// Damping ratio of the free carriage mode (model spectra only).
     pub zeta_free: Option<f64>,
+    /// Damping ratio of the engaged carriage mode (model spectra only).
     pub zeta_engaged: Option<f64>,
     /// One-sided white acceleration PSD used, (m/s^2)^2/Hz (model spectra only).
     pub acceleration_psd: Option<f64>,
+    /// Dual-stage NRPE, 3 sigma, m.
     pub nrpe_3sigma_dsa_m: f64,
+    /// SAS NRPE, 3 sigma, m.
     pub nrpe_3sigma_sas_m: f64,
     /// `1 - SAS / DSA`, percent (Table 5).
     pub nrpe_reduction_percent: f64,
+    /// Dual-stage secondary-actuator stroke, 3 sigma, m.
     pub stroke_3sigma_dsa_m: f64,
+    /// SAS secondary-actuator stroke, 3 sigma, m.
     pub stroke_3sigma_sas_m: f64,
     /// `1 - SAS / DSA`, percent (Table 6).
     pub stroke_reduction_percent: f64,
@@ -158,38 +184,56 @@ pub struct NoiseTable {
 /// SAS results (Figs. 17, 18, the 120 Hz current ratio).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SasResult {
+    /// True when every closed-loop pole has a negative real part.
     pub closed_loop_stable: bool,
+    /// Smallest upper gain margin, dB (`None`: no phase crossover).
     pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin over the gain crossovers, deg (`None`: no crossover).
     pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover, Hz.
     pub gain_crossover_hz: Option<f64>,
+    /// Frequency of that phase crossover, Hz.
     pub phase_crossover_hz: Option<f64>,
     /// `|1/P_v,engaged| / |1/P_v,reference|` at `rro_frequency_hz` (the paper: 60).
     pub rro_current_ratio: f64,
     /// The ratio for every reference/plant variant, for the record (`validation/servo.md`).
     pub rro_current_ratio_variants: Vec<(String, f64)>,
+    /// All crossings, the headline margins and the closed-loop poles.
     pub margins: LoopMargins,
 }
 
 /// Everything a report needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ServoEvaluation {
+    /// The configuration evaluated.
     pub config: ServoConfig,
     /// Conventional loop (f1 = `dsa_mode`), margins and all crossings.
     pub dsa_nominal: DsaPoint,
+    /// The dual-stage sweep, one point per `f1_sweep_hz` (Figs. 7, 8).
     pub dsa: Vec<DsaPoint>,
+    /// The SAS loop.
     pub sas: SasResult,
     /// Fig. 3 (one curve per `bode_f1_hz`), Fig. 4, Fig. 5, Fig. 6, Fig. 17, Fig. 18.
     pub fig3_pv: Vec<BodeData>,
+    /// Fig. 4: the secondary actuator P_m.
     pub fig4_pm: BodeData,
+    /// Fig. 5: dual-stage loop gain L per f1.
     pub fig5_dsa_open_loop: Vec<BodeData>,
+    /// Fig. 6: y_m / d per f1.
     pub fig6_ym_over_d: Vec<BodeData>,
+    /// Fig. 17: SAS loop gain.
     pub fig17_sas_open_loop: BodeData,
+    /// Fig. 18: sensitivity of the dual-stage and SAS loops.
     pub fig18_sensitivity: Vec<BodeData>,
     /// Position-error and stroke PSDs (Figs. 19, 20 analogues, default spectra), m^2/Hz.
     pub psd_frequency_hz: Vec<f64>,
+    /// Dual-stage NRPE PSD, m^2/Hz.
     pub psd_nrpe_dsa: Vec<f64>,
+    /// SAS NRPE PSD, m^2/Hz.
     pub psd_nrpe_sas: Vec<f64>,
+    /// Dual-stage stroke PSD, m^2/Hz.
     pub psd_stroke_dsa: Vec<f64>,
+    /// SAS stroke PSD, m^2/Hz.
     pub psd_stroke_sas: Vec<f64>,
     /// Tables 5, 6 with the configured spectra.
     pub noise: NoiseTable,
@@ -217,7 +261,7 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
         check_positive("f1_hz", f)?;
     }
     if cfg.f1_sweep_hz.is_empty() {
-        return Err(ServoError::Invalid("f1 sweep is empty".into()));
+        return Err(ServoError::EmptySweep);
     }
     check_positive("f1_reference_hz", cfg.f1_reference_hz)?;
     check_positive("dsa_mode.f1_hz", cfg.dsa_mode.f1_hz)?;
@@ -238,9 +282,12 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
     ] {
         check_positive(name, lo)?;
         if !(hi.is_finite() && hi > lo && (10..=100_000).contains(&n)) {
-            return Err(ServoError::Invalid(format!(
-                "{name}: need finite lo < hi and 10..100000 points per decade, got [{lo}, {hi}], {n}"
-            )));
+            return Err(ServoError::Grid {
+                name: name.into(),
+                lo_hz: lo,
+                hi_hz: hi,
+                points_per_decade: n,
+            });
         }
     }
     if !cfg.k_estimator.is_finite() {
@@ -273,44 +320,43 @@ fn validate(cfg: &ServoConfig) -> Result<(), ServoError> {
     Ok(())
 }
 
-/// Evaluates the paper's servo study for `cfg`.
-pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
-    validate(cfg)?;
-    let mgrid = log_grid_hz(
-        cfg.margin_grid_hz[0],
-        cfg.margin_grid_hz[1],
-        cfg.margin_points_per_decade,
-    );
-    let bgrid = log_grid_hz(
-        cfg.bode_grid_hz[0],
-        cfg.bode_grid_hz[1],
-        cfg.bode_points_per_decade,
-    );
-    let zeta_at = |f1: f64| match cfg.damping_scaling {
+/// The first-mode damping ratio at f1 under `cfg.damping_scaling`.
+fn zeta_at(cfg: &ServoConfig, f1: f64) -> f64 {
+    match cfg.damping_scaling {
         DampingScaling::ConstantRatio => cfg.dsa_mode.zeta,
         DampingScaling::ConstantCoefficient => cfg.dsa_mode.zeta * cfg.f1_reference_hz / f1,
-    };
-    let w_rro = w(cfg.rro_frequency_hz);
+    }
+}
+
+/// The dual-stage sweep over `cfg.f1_sweep_hz` (Figs. 7, 8), normalised by the point at
+/// `cfg.f1_reference_hz`.
+fn dsa_sweep(cfg: &ServoConfig, mgrid: &[f64]) -> Result<Vec<DsaPoint>, ServoError> {
     let reference = dsa_point(
         cfg,
         cfg.f1_reference_hz,
-        zeta_at(cfg.f1_reference_hz),
-        &mgrid,
+        zeta_at(cfg, cfg.f1_reference_hz),
+        mgrid,
     )?;
     let mut dsa = Vec::with_capacity(cfg.f1_sweep_hz.len());
     for &f1 in &cfg.f1_sweep_hz {
-        let mut p = dsa_point(cfg, f1, zeta_at(f1), &mgrid)?;
+        let mut p = dsa_point(cfg, f1, zeta_at(cfg, f1), mgrid)?;
         p.ym_rms_normalized = p.ym_rms_white_d / reference.ym_rms_white_d;
         p.ym_peak_normalized = p.ym_peak_gain / reference.ym_peak_gain;
         p.stiffness_120hz_normalized = p.stiffness_120hz / reference.stiffness_120hz;
         dsa.push(p);
     }
-    let dsa_nominal = dsa_point(cfg, cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, &mgrid)?;
-    let nominal = DsaLoop::paper(cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, cfg.k_estimator)?;
-    let sas_loop = SasLoop::paper(cfg.eq11);
+    Ok(dsa)
+}
 
-    // SAS margins and the 120 Hz current ratio.
-    let sas_m = margins(&|om| sas_loop.open_loop(om), &mgrid);
+/// The SAS loop's margins (refused when the closed loop is unstable) and its 120 Hz RRO
+/// current ratio, with the ratio under every reference plant.
+fn sas_result(
+    cfg: &ServoConfig,
+    nominal: &DsaLoop,
+    sas_loop: &SasLoop,
+    mgrid: &[f64],
+) -> Result<SasResult, ServoError> {
+    let sas_m = margins(&|om| sas_loop.open_loop(om), mgrid);
     let sas_poles = sas_loop.closed_loop(None)?.poles()?;
     let sas_lm = LoopMargins::new(sas_m, &sas_poles);
     if !sas_lm.closed_loop_stable {
@@ -325,6 +371,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
             pole_im: worst.im,
         });
     }
+    let w_rro = w(cfg.rro_frequency_hz);
     let engaged = models::p_v(cfg.sas_mode.f1_hz, cfg.sas_mode.zeta, models::K_P)?;
     let engaged_single = carriage_single_mode(cfg.sas_mode)?;
     let stiff_engaged = 1.0 / engaged.at(w_rro).norm();
@@ -354,7 +401,7 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
         CurrentReference::RigidBody => stiff_engaged / stiff_rigid,
         CurrentReference::DsaPlant => stiff_engaged / stiff_dsa,
     };
-    let sas = SasResult {
+    Ok(SasResult {
         closed_loop_stable: sas_lm.closed_loop_stable,
         gain_margin_db: sas_lm.margins.gain_margin_db,
         phase_margin_deg: sas_lm.margins.phase_margin_deg,
@@ -363,29 +410,40 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
         rro_current_ratio,
         rro_current_ratio_variants: variants,
         margins: sas_lm,
+    })
+}
+
+/// The Bode families of Figs. 3, 5, 6 (one curve per `cfg.bode_f1_hz`).
+struct BodeFamilies {
+    fig3_pv: Vec<BodeData>,
+    fig5: Vec<BodeData>,
+    fig6: Vec<BodeData>,
+}
+
+fn bode_families(cfg: &ServoConfig, bgrid: &[f64]) -> Result<BodeFamilies, ServoError> {
+    let mut b = BodeFamilies {
+        fig3_pv: Vec::new(),
+        fig5: Vec::new(),
+        fig6: Vec::new(),
     };
-
-    // Bode families.
-    let mut fig3_pv = Vec::new();
-    let mut fig5 = Vec::new();
-    let mut fig6 = Vec::new();
     for &f1 in &cfg.bode_f1_hz {
-        let l = DsaLoop::paper(f1, zeta_at(f1), cfg.k_estimator)?;
+        let l = DsaLoop::paper(f1, zeta_at(cfg, f1), cfg.k_estimator)?;
         let name = format!("f1 = {f1} Hz");
-        fig3_pv.push(bode_of(&name, &bgrid, |om| l.p_v.at(om)));
-        fig5.push(bode_of(&name, &bgrid, |om| l.open_loop(om)));
-        fig6.push(bode_of(&name, &bgrid, |om| l.ym_over_d(om)));
+        b.fig3_pv.push(bode_of(&name, bgrid, |om| l.p_v.at(om)));
+        b.fig5.push(bode_of(&name, bgrid, |om| l.open_loop(om)));
+        b.fig6.push(bode_of(&name, bgrid, |om| l.ym_over_d(om)));
     }
-    let fig4_pm = bode_of("P_m", &bgrid, |om| models::p_m().at(om));
-    let fig17 = bode_of("SAS open loop", &bgrid, |om| sas_loop.open_loop(om));
-    let fig18 = vec![
-        bode_of("dual-stage", &bgrid, |om| nominal.sensitivity(om)),
-        bode_of("SAS", &bgrid, |om| sas_loop.sensitivity(om)),
-    ];
+    Ok(b)
+}
 
-    // Tables 5, 6 and the damping study.
-    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
-    let mut damping_sensitivity = Vec::new();
+/// Tables 5 and 6 for every pair (free, engaged) of `cfg.damping_study` damping ratios (model
+/// spectra only; empty with tabulated spectra).
+fn damping_study(
+    cfg: &ServoConfig,
+    nominal: &DsaLoop,
+    sas_loop: &SasLoop,
+) -> Result<Vec<NoiseTable>, ServoError> {
+    let mut out = Vec::new();
     if let VibrationSpectra::Model {
         free,
         engaged,
@@ -402,20 +460,51 @@ pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
                     },
                     level: *level,
                 };
-                damping_sensitivity.push(noise_table(&nominal, &sas_loop, &v)?);
+                out.push(noise_table(nominal, sas_loop, &v)?);
             }
         }
     }
+    Ok(out)
+}
+
+/// Evaluates the paper's servo study for `cfg`.
+pub fn evaluate(cfg: &ServoConfig) -> Result<ServoEvaluation, ServoError> {
+    validate(cfg)?;
+    let mgrid = log_grid_hz(
+        cfg.margin_grid_hz[0],
+        cfg.margin_grid_hz[1],
+        cfg.margin_points_per_decade,
+    );
+    let bgrid = log_grid_hz(
+        cfg.bode_grid_hz[0],
+        cfg.bode_grid_hz[1],
+        cfg.bode_points_per_decade,
+    );
+    let dsa = dsa_sweep(cfg, &mgrid)?;
+    let dsa_nominal = dsa_point(cfg, cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, &mgrid)?;
+    let nominal = DsaLoop::paper(cfg.dsa_mode.f1_hz, cfg.dsa_mode.zeta, cfg.k_estimator)?;
+    let sas_loop = SasLoop::paper(cfg.eq11);
+    let sas = sas_result(cfg, &nominal, &sas_loop, &mgrid)?;
+    let bodes = bode_families(cfg, &bgrid)?;
+    let fig4_pm = bode_of("P_m", &bgrid, |om| models::p_m().at(om));
+    let fig17 = bode_of("SAS open loop", &bgrid, |om| sas_loop.open_loop(om));
+    let fig18 = vec![
+        bode_of("dual-stage", &bgrid, |om| nominal.sensitivity(om)),
+        bode_of("SAS", &bgrid, |om| sas_loop.sensitivity(om)),
+    ];
+    // Tables 5, 6 and the damping study.
+    let noise = noise_table(&nominal, &sas_loop, &cfg.vibration)?;
+    let damping_sensitivity = damping_study(cfg, &nominal, &sas_loop)?;
     let (psd_f, psd) = psd_curves(cfg, &nominal, &sas_loop, &noise, &bgrid)?;
     Ok(ServoEvaluation {
         config: cfg.clone(),
         dsa_nominal,
         dsa,
         sas,
-        fig3_pv,
+        fig3_pv: bodes.fig3_pv,
         fig4_pm,
-        fig5_dsa_open_loop: fig5,
-        fig6_ym_over_d: fig6,
+        fig5_dsa_open_loop: bodes.fig5,
+        fig6_ym_over_d: bodes.fig6,
         fig17_sas_open_loop: fig17,
         fig18_sensitivity: fig18,
         psd_frequency_hz: psd_f,
