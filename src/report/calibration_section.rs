@@ -58,7 +58,7 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
         .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
         .unwrap_or(f64::NAN);
     let mut rows = mechanics_rows(m, &fitted, g0_um);
-    rows.extend(servo_rows(s, &fitted));
+    rows.extend(servo_rows(eval, &fitted));
     rows.push(sine_row(&m.sine));
     rows.push(required_force_row(s));
     rows
@@ -126,7 +126,8 @@ fn mechanics_rows(m: &MechanicsReport, fitted: &Fitted, g0_um: f64) -> Vec<Paper
 }
 
 /// f1, operating time, stroke and NRPE reductions, the 120 Hz RRO current ratio.
-fn servo_rows(s: &Summary, fitted: &Fitted) -> Vec<PaperRow> {
+fn servo_rows(eval: &Evaluation, fitted: &Fitted) -> Vec<PaperRow> {
+    let s = &eval.summary;
     let tag = |name: &str| fitted.tag(name);
     vec![
         row(
