@@ -134,170 +134,148 @@ fn stage_err(stage: &str, e: impl std::fmt::Display) -> crate::Error {
     })
 }
 
-/// Runs the loop on a validated design input. `input_bytes` are the file's bytes (for the
-/// hash); `progress` is told the name of each stage as it starts.
-pub fn evaluate(
-    input: &DesignInput,
-    input_bytes: &[u8],
-    opts: EvalOptions,
-    progress: &dyn Fn(&str),
-) -> Result<Evaluation, crate::Error> {
-    let mut timings = Vec::new();
-    let mut clock = Instant::now();
-    let mut lap = |stage: &str, timings: &mut Vec<StageTiming>| {
-        timings.push(StageTiming {
+/// Stage wall times, lap by lap.
+struct Clock {
+    timings: Vec<StageTiming>,
+    since: Instant,
+}
+
+impl Clock {
+    fn new() -> Clock {
+        Clock {
+            timings: Vec::new(),
+            since: Instant::now(),
+        }
+    }
+
+    /// Records the time since the last lap as `stage`.
+    fn lap(&mut self, stage: &str) {
+        self.timings.push(StageTiming {
             stage: stage.to_string(),
-            seconds: clock.elapsed().as_secs_f64(),
+            seconds: self.since.elapsed().as_secs_f64(),
         });
-        clock = Instant::now();
-    };
+        self.since = Instant::now();
+    }
+}
 
-    progress("inputs");
-    let geom = &input.geometry;
-    let config = input.design.clone();
-    let mech_input = &input.mechanics;
-    let (limits, limits_set) = RequirementLimits::from_table(&geom.raw, &geom.source)?;
-    let fem_settings = FemSettings {
-        order: config.order,
-        mesh_scale: config.mesh_scale,
-        ..FemSettings::default()
-    };
-    let rest_gap = mech_input.contact.gap_m;
-    let (auto_gaps, auto_currents) =
-        crate::mechanics::map_grid(mech_input, None, DEFAULT_SWEEP_GAPS, DEFAULT_SWEEP_CURRENTS);
-    let gaps = config.sweep_gaps_m.clone().unwrap_or(auto_gaps);
-    let currents = config.sweep_currents_a.clone().unwrap_or(auto_currents);
-    lap("inputs", &mut timings);
-
-    // One problem (mesh, engine, symbolic factorization) for the whole design, built at the
-    // smallest gap it is solved at (the sweep's and the rest gap) and morphed to the others.
-    progress("mesh");
-    let build_gap = gaps.iter().copied().fold(rest_gap, f64::min);
-    let key = opts
-        .reuse_map
-        .then(|| super::map_cache::key(geom, &fem_settings, build_gap, rest_gap, &gaps, &currents));
-    let reused = key.as_deref().and_then(super::map_cache::get);
-    let (problem, stage) = match reused {
-        Some(stage) => {
-            lap("mesh (reused)", &mut timings);
-            lap("magnetic sweep (reused)", &mut timings);
-            (None, (*stage).clone())
-        }
-        None => {
-            let mut solve_gaps = gaps.clone();
-            solve_gaps.push(rest_gap);
-            let problem =
-                crate::fem::Problem::for_range(geom, &fem_settings, &solve_gaps, &currents)?;
-            let mesh_quality = problem.quality_at(rest_gap)?;
-            lap("mesh", &mut timings);
-            progress("magnetic sweep");
-            let magnetics = problem.sweep(&gaps, &currents)?;
-            lap("magnetic sweep", &mut timings);
-            let stage = super::map_cache::MagneticStage {
-                mesh_quality,
-                mesh_method: problem.morph.method,
-                magnetics,
-            };
-            if let Some(k) = key {
-                super::map_cache::put(k, stage.clone());
-            }
-            (Some(problem), stage)
-        }
-    };
-    let super::map_cache::MagneticStage {
-        mesh_quality,
-        mesh_method,
-        magnetics,
-    } = stage;
-
-    let (operating_point, field, mesh, operating_point_contact, field_contact) = if opts.field {
-        progress("field pictures");
-        let problem = problem.as_ref().ok_or_else(|| {
-            stage_err(
-                "field pictures",
-                "no FEM problem: the magnetic map was reused",
-            )
-        })?;
-        let contact_gap = rest_gap - mech_input.contact.clearance_m;
-        let solve_at =
-            |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
-                let solved = problem.solve(gap, mech_input.drive.contact_current_a)?;
-                let mut field = crate::fem::field_data(&solved);
-                if let Some((from, to)) = crate::fem::probe::mid_gap_line(geom, gap) {
-                    field.lines.push(crate::fem::probe::probe_line(
-                        &solved.mesh,
-                        &solved.solution.a_phi,
-                        "mid-gap",
-                        from,
-                        to,
-                        241,
-                    ));
-                }
-                for l in &input.report_lines {
-                    field.lines.push(crate::fem::probe::probe_line(
-                        &solved.mesh,
-                        &solved.solution.a_phi,
-                        &l.name,
-                        l.from_m,
-                        l.to_m,
-                        l.points,
-                    ));
-                }
-                Ok((solved.solution.report, field, solved.mesh))
-            };
-        let (op, field, mesh) = solve_at(rest_gap)?;
-        let contact = if contact_gap > 0.0 && geom.check_gap(contact_gap).is_ok() {
-            Some(solve_at(contact_gap)?)
-        } else {
-            None
-        };
-        lap("field pictures", &mut timings);
-        let (opc, fc) = contact.map_or((None, None), |(a, b, _)| (Some(a), Some(b)));
-        (Some(op), Some(field), Some(mesh), opc, fc)
-    } else {
-        (None, None, None, None, None)
-    };
-    let field_lines = field
-        .iter()
-        .chain(&field_contact)
-        .flat_map(|f| f.lines.iter().cloned())
-        .collect();
-
-    progress("mechanics");
-    let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
-    lap("mechanics", &mut timings);
-
-    let (transient, transient_error) = if opts.transient {
-        progress("transient");
-        let t = super::transient::evaluate(
-            geom,
-            mech_input,
-            &config,
-            mechanics.transient.operating_time_s,
-            limits.operating_time_max_s,
-        );
-        lap("transient", &mut timings);
-        match t {
-            Ok(t) => (Some(t), None),
-            Err(e) => (None, Some(e.to_string())),
-        }
-    } else {
-        (None, None)
-    };
-
-    progress("servo");
-    let servo_cfg = servo_config(&mechanics, opts.full_servo);
-    let servo = crate::servo::evaluate(&servo_cfg)?;
-    lap("servo", &mut timings);
-
-    let summary = summarize(&mechanics, &servo);
-    let requirements = requirements(
-        &summary,
-        &mechanics,
-        transient.as_ref(),
-        &limits,
-        &limits_set,
+/// The sweep's gaps and currents: the file's `[design]` lists, else the travel the mechanics
+/// needs (`mechanics::map_grid`).
+fn sweep_grid(input: &DesignInput) -> (Vec<f64>, Vec<f64>) {
+    let (auto_gaps, auto_currents) = crate::mechanics::map_grid(
+        &input.mechanics,
+        None,
+        DEFAULT_SWEEP_GAPS,
+        DEFAULT_SWEEP_CURRENTS,
     );
+    (
+        input.design.sweep_gaps_m.clone().unwrap_or(auto_gaps),
+        input
+            .design
+            .sweep_currents_a
+            .clone()
+            .unwrap_or(auto_currents),
+    )
+}
+
+/// One problem (mesh, engine, symbolic factorization) for the whole design, built at the
+/// smallest gap it is solved at (the sweep's and the rest gap) and morphed to the others, and
+/// the sweep on it; or, with `reuse`, the stage of an earlier design with the same magnetic
+/// inputs ([`super::map_cache`]: no problem is built then).
+fn magnetic_stage(
+    input: &DesignInput,
+    fem_settings: &FemSettings,
+    (gaps, currents): (&[f64], &[f64]),
+    reuse: bool,
+    clock: &mut Clock,
+    progress: &dyn Fn(&str),
+) -> Result<(Option<crate::fem::Problem>, super::map_cache::MagneticStage), crate::Error> {
+    progress("mesh");
+    let geom = &input.geometry;
+    let rest_gap = input.mechanics.contact.gap_m;
+    let build_gap = gaps.iter().copied().fold(rest_gap, f64::min);
+    let key = reuse
+        .then(|| super::map_cache::key(geom, fem_settings, build_gap, rest_gap, gaps, currents));
+    if let Some(stage) = key.as_deref().and_then(super::map_cache::get) {
+        clock.lap("mesh (reused)");
+        clock.lap("magnetic sweep (reused)");
+        return Ok((None, (*stage).clone()));
+    }
+    let mut solve_gaps = gaps.to_vec();
+    solve_gaps.push(rest_gap);
+    let problem = crate::fem::Problem::for_range(geom, fem_settings, &solve_gaps, currents)?;
+    let mesh_quality = problem.quality_at(rest_gap)?;
+    clock.lap("mesh");
+    progress("magnetic sweep");
+    let magnetics = problem.sweep(gaps, currents)?;
+    clock.lap("magnetic sweep");
+    let stage = super::map_cache::MagneticStage {
+        mesh_quality,
+        mesh_method: problem.morph.method,
+        magnetics,
+    };
+    if let Some(k) = key {
+        super::map_cache::put(k, stage.clone());
+    }
+    Ok((Some(problem), stage))
+}
+
+/// The solves for the field pictures: at the rest gap and (when it is in the mesh's range) at
+/// the contact gap, both at the contact current, with the mid-gap line and the file's
+/// `[[report.lines]]` probed on each.
+#[derive(Default)]
+struct FieldPictures {
+    operating_point: Option<SolveReport>,
+    field: Option<FieldData>,
+    mesh: Option<crate::mesh::Mesh>,
+    operating_point_contact: Option<SolveReport>,
+    field_contact: Option<FieldData>,
+}
+
+fn field_pictures(
+    input: &DesignInput,
+    problem: Option<&crate::fem::Problem>,
+) -> Result<FieldPictures, crate::Error> {
+    let (geom, mech_input) = (&input.geometry, &input.mechanics);
+    let problem = problem.ok_or_else(|| {
+        stage_err(
+            "field pictures",
+            "no FEM problem: the magnetic map was reused",
+        )
+    })?;
+    let rest_gap = mech_input.contact.gap_m;
+    let contact_gap = rest_gap - mech_input.contact.clearance_m;
+    let solve_at = |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
+        let solved = problem.solve(gap, mech_input.drive.contact_current_a)?;
+        let mut field = crate::fem::field_data(&solved);
+        let probe = |name: &str, from, to, n| {
+            crate::fem::probe::probe_line(&solved.mesh, &solved.solution.a_phi, name, from, to, n)
+        };
+        if let Some((from, to)) = crate::fem::probe::mid_gap_line(geom, gap) {
+            field.lines.push(probe("mid-gap", from, to, 241));
+        }
+        for l in &input.report_lines {
+            field.lines.push(probe(&l.name, l.from_m, l.to_m, l.points));
+        }
+        Ok((solved.solution.report, field, solved.mesh))
+    };
+    let (op, field, mesh) = solve_at(rest_gap)?;
+    let contact = if contact_gap > 0.0 && geom.check_gap(contact_gap).is_ok() {
+        Some(solve_at(contact_gap)?)
+    } else {
+        None
+    };
+    let (opc, fc) = contact.map_or((None, None), |(a, b, _)| (Some(a), Some(b)));
+    Ok(FieldPictures {
+        operating_point: Some(op),
+        field: Some(field),
+        mesh: Some(mesh),
+        operating_point_contact: opc,
+        field_contact: fc,
+    })
+}
+
+/// Refuses a summary whose headline numbers are not finite (never a NaN in a report).
+fn check_headlines(summary: &Summary) -> Result<(), crate::Error> {
     if let Some((name, bad)) = [
         ("new first resonance f1 (Hz)", summary.f1_hz),
         ("contact force (N)", summary.contact_force_n),
@@ -312,22 +290,112 @@ pub fn evaluate(
             format!("the headline number {name} is not finite ({bad})"),
         ));
     }
+    Ok(())
+}
+
+/// Runs the loop on a validated design input. `input_bytes` are the file's bytes (for the
+/// hash); `progress` is told the name of each stage as it starts.
+pub fn evaluate(
+    input: &DesignInput,
+    input_bytes: &[u8],
+    opts: EvalOptions,
+    progress: &dyn Fn(&str),
+) -> Result<Evaluation, crate::Error> {
+    let mut clock = Clock::new();
+    progress("inputs");
+    let geom = &input.geometry;
+    let config = input.design.clone();
+    let mech_input = &input.mechanics;
+    let (limits, limits_set) = RequirementLimits::from_table(&geom.raw, &geom.source)?;
+    let fem_settings = FemSettings {
+        order: config.order,
+        mesh_scale: config.mesh_scale,
+        ..FemSettings::default()
+    };
+    let (gaps, currents) = sweep_grid(input);
+    clock.lap("inputs");
+
+    let (problem, stage) = magnetic_stage(
+        input,
+        &fem_settings,
+        (&gaps, &currents),
+        opts.reuse_map,
+        &mut clock,
+        progress,
+    )?;
+    let super::map_cache::MagneticStage {
+        mesh_quality,
+        mesh_method,
+        magnetics,
+    } = stage;
+
+    let pictures = if opts.field {
+        progress("field pictures");
+        let p = field_pictures(input, problem.as_ref())?;
+        clock.lap("field pictures");
+        p
+    } else {
+        FieldPictures::default()
+    };
+    let field_lines = pictures
+        .field
+        .iter()
+        .chain(&pictures.field_contact)
+        .flat_map(|f| f.lines.iter().cloned())
+        .collect();
+
+    progress("mechanics");
+    let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
+    clock.lap("mechanics");
+
+    let (transient, transient_error) = if opts.transient {
+        progress("transient");
+        let t = super::transient::evaluate(
+            geom,
+            mech_input,
+            &config,
+            mechanics.transient.operating_time_s,
+            limits.operating_time_max_s,
+        );
+        clock.lap("transient");
+        match t {
+            Ok(t) => (Some(t), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
+    } else {
+        (None, None)
+    };
+
+    progress("servo");
+    let servo_cfg = servo_config(&mechanics, opts.full_servo);
+    let servo = crate::servo::evaluate(&servo_cfg)?;
+    clock.lap("servo");
+
+    let summary = summarize(&mechanics, &servo);
+    let requirements = requirements(
+        &summary,
+        &mechanics,
+        transient.as_ref(),
+        &limits,
+        &limits_set,
+    );
+    check_headlines(&summary)?;
     Ok(Evaluation {
         summary,
         requirements,
         provenance: Provenance::new(&geom.source, input_bytes),
-        timings,
+        timings: clock.timings,
         config,
         fem_settings,
         mesh_quality,
         mesh_method,
         magnetics,
-        operating_point,
-        field,
-        operating_point_contact,
-        field_contact,
+        operating_point: pictures.operating_point,
+        field: pictures.field,
+        operating_point_contact: pictures.operating_point_contact,
+        field_contact: pictures.field_contact,
         field_lines,
-        mesh,
+        mesh: pictures.mesh,
         mechanics,
         transient,
         transient_error,

@@ -591,85 +591,106 @@ fn mechanics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     let m = &eval.mechanics;
     out.block(kv(
         "Spring, moving part, contact, carriage",
-        vec![
-            (
-                "spring out-of-plane stiffness (N/m)",
-                g(m.spring.axial_n_per_m),
-            ),
-            (
-                "out-of-plane stiffness used (N/m)",
-                format!("{} ({})", g(m.stiffness_used_n_per_m), m.stiffness_origin),
-            ),
-            (
-                "spring in-plane (lateral) stiffness (N/m)",
-                g(m.spring.lateral_n_per_m),
-            ),
-            (
-                "spring rocking stiffness (N m/rad)",
-                g(m.spring.rocking_nm_per_rad),
-            ),
-            (
-                "shaft-tip lateral stiffness (N/m)",
-                format!(
-                    "{} (dominant: {})",
-                    g(m.chain.tip_lateral_n_per_m),
-                    m.chain.dominant
-                ),
-            ),
-            (
-                "moving mass (kg)",
-                format!("{} ({})", g(m.moving_mass_kg), m.mass_source),
-            ),
-            ("contact current (A)", f(m.contact_current_a, 4)),
-            ("contact force (N)", f(m.contact_force_n, 4)),
-            ("Eq. 10, F(g0 - c) - k c (N)", f(m.eq10.remaining_gap_n, 4)),
-            (
-                "Eq. 10, F(g0 - c) - k (g0 - c) (N)",
-                f(m.eq10.literal_remaining_gap_n, 4),
-            ),
-            ("Eq. 10, F(g0) - k g0 (N)", f(m.eq10.literal_rest_gap_n, 4)),
-            (
-                "contact tangential stiffness (N/m)",
-                g(m.hertz.tangential_stiffness_n_per_m),
-            ),
-            (
-                "imparted rotational stiffness (N m/rad)",
-                g(m.carriage.rotational_stiffness_nm_per_rad),
-            ),
-            ("carriage own first mode (Hz)", f(m.carriage.f0_hz, 1)),
-            ("new first mode f1 (Hz)", f(m.carriage.f1_hz, 1)),
-            (
-                "stick: limiting / expected amplitude (m)",
-                format!(
-                    "{} / {}",
-                    g(m.stick.limiting_amplitude_m),
-                    g(m.stick.expected_amplitude_m)
-                ),
-            ),
-            (
-                "spring fatigue safety factor at full stroke",
-                f(m.spring_stress_full.safety_factor_fatigue, 2),
-            ),
-            (
-                "supply (V) / coil resistance (ohm) / steady current (A)",
-                format!(
-                    "{} / {} / {}",
-                    f(m.drive.supply_voltage_v, 2),
-                    f(m.drive.coil_resistance_ohm, 2),
-                    f(m.drive.steady_current_a, 4)
-                ),
-            ),
-            (
-                "operating time (ms)",
-                of(m.transient.operating_time_s.map(|t| t * 1e3), 3),
-            ),
-            (
-                "release time (ms)",
-                of(m.transient.release_time_s.map(|t| t * 1e3), 3),
-            ),
-            ("pull-in current (A)", of(m.statics.pull_in_current_a, 4)),
-        ],
+        mechanics_rows(m),
     ));
+    transient_outputs(&mut out, m)?;
+    sine_plot(&mut out, m)?;
+    if !m.assumptions.is_empty() {
+        out.block(Block::Paragraph(
+            "Assumptions (values not given by the paper):".into(),
+        ));
+        out.block(Block::Pre(m.assumptions.join("\n")));
+    }
+    Ok(out)
+}
+
+/// The mechanics key-value table: spring, moving part, contact, carriage, drive.
+fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, String)> {
+    vec![
+        (
+            "spring out-of-plane stiffness (N/m)",
+            g(m.spring.axial_n_per_m),
+        ),
+        (
+            "out-of-plane stiffness used (N/m)",
+            format!("{} ({})", g(m.stiffness_used_n_per_m), m.stiffness_origin),
+        ),
+        (
+            "spring in-plane (lateral) stiffness (N/m)",
+            g(m.spring.lateral_n_per_m),
+        ),
+        (
+            "spring rocking stiffness (N m/rad)",
+            g(m.spring.rocking_nm_per_rad),
+        ),
+        (
+            "shaft-tip lateral stiffness (N/m)",
+            format!(
+                "{} (dominant: {})",
+                g(m.chain.tip_lateral_n_per_m),
+                m.chain.dominant
+            ),
+        ),
+        (
+            "moving mass (kg)",
+            format!("{} ({})", g(m.moving_mass_kg), m.mass_source),
+        ),
+        ("contact current (A)", f(m.contact_current_a, 4)),
+        ("contact force (N)", f(m.contact_force_n, 4)),
+        ("Eq. 10, F(g0 - c) - k c (N)", f(m.eq10.remaining_gap_n, 4)),
+        (
+            "Eq. 10, F(g0 - c) - k (g0 - c) (N)",
+            f(m.eq10.literal_remaining_gap_n, 4),
+        ),
+        ("Eq. 10, F(g0) - k g0 (N)", f(m.eq10.literal_rest_gap_n, 4)),
+        (
+            "contact tangential stiffness (N/m)",
+            g(m.hertz.tangential_stiffness_n_per_m),
+        ),
+        (
+            "imparted rotational stiffness (N m/rad)",
+            g(m.carriage.rotational_stiffness_nm_per_rad),
+        ),
+        ("carriage own first mode (Hz)", f(m.carriage.f0_hz, 1)),
+        ("new first mode f1 (Hz)", f(m.carriage.f1_hz, 1)),
+        (
+            "stick: limiting / expected amplitude (m)",
+            format!(
+                "{} / {}",
+                g(m.stick.limiting_amplitude_m),
+                g(m.stick.expected_amplitude_m)
+            ),
+        ),
+        (
+            "spring fatigue safety factor at full stroke",
+            f(m.spring_stress_full.safety_factor_fatigue, 2),
+        ),
+        (
+            "supply (V) / coil resistance (ohm) / steady current (A)",
+            format!(
+                "{} / {} / {}",
+                f(m.drive.supply_voltage_v, 2),
+                f(m.drive.coil_resistance_ohm, 2),
+                f(m.drive.steady_current_a, 4)
+            ),
+        ),
+        (
+            "operating time (ms)",
+            of(m.transient.operating_time_s.map(|t| t * 1e3), 3),
+        ),
+        (
+            "release time (ms)",
+            of(m.transient.release_time_s.map(|t| t * 1e3), 3),
+        ),
+        ("pull-in current (A)", of(m.statics.pull_in_current_a, 4)),
+    ]
+}
+
+/// The static-map voltage-step transient: its CSV and the travel/current figure.
+fn transient_outputs(
+    out: &mut SectionOutput,
+    m: &crate::mechanics::MechanicsReport,
+) -> Result<(), ReportError> {
     let tr = &m.transient.trace;
     if tr.len() >= 2 {
         let mut t = Table::new(
@@ -722,6 +743,14 @@ fn mechanics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             "Operating-time transient (voltage step to contact and release).",
         )?;
     }
+    Ok(())
+}
+
+/// The sinusoidal-current response (paper Fig. 12).
+fn sine_plot(
+    out: &mut SectionOutput,
+    m: &crate::mechanics::MechanicsReport,
+) -> Result<(), ReportError> {
     let st = &m.sine.trace;
     if st.len() >= 2 {
         let t_ms: Vec<f64> = st.iter().map(|p| p.t_s * 1e3).collect();
@@ -753,13 +782,7 @@ fn mechanics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             ),
         )?;
     }
-    if !m.assumptions.is_empty() {
-        out.block(Block::Paragraph(
-            "Assumptions (values not given by the paper):".into(),
-        ));
-        out.block(Block::Pre(m.assumptions.join("\n")));
-    }
-    Ok(out)
+    Ok(())
 }
 
 /// Servo: the paper's evaluator fed with this design's carriage mode (files under `servo/`).
