@@ -229,6 +229,50 @@ pub(super) fn read_materials(
     Ok(lib)
 }
 
+/// A `bh = [[H A/m, B T], ...]` table of material `name` (at `field`): at most
+/// [`MAX_BH_POINTS`] points, each with a polarisation B - mu0 H within
+/// +-[`MAX_POLARIZATION_T`], then the curve's own checks.
+fn read_bh(
+    ctx: &Ctx,
+    field: &str,
+    name: &str,
+    bh: &[[f64; 2]],
+) -> Result<MagneticLaw, GeometryError> {
+    if bh.len() > MAX_BH_POINTS {
+        return Err(ctx.err(
+            format!("{field}.bh"),
+            format!("{} points; at most {MAX_BH_POINTS} are read", bh.len()),
+        ));
+    }
+    for (k, p) in bh.iter().enumerate() {
+        // The polarisation J = B - mu0 H saturates: no steel or alloy exceeds ~2.45 T
+        // (Fe-Co); a larger value is a units mistake (e.g. gauss or mT for tesla).
+        let j = p[1] - MU0 * p[0];
+        if p[0].is_finite() && p[1].is_finite() && j.abs() > MAX_POLARIZATION_T {
+            let problem = if j > 0.0 {
+                format!(
+                    "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
+                     above {MAX_POLARIZATION_T} T: no steel saturates that high (Fe-Co \
+                     alloys reach 2.45 T); is B in tesla?",
+                    p[1], p[0]
+                )
+            } else {
+                format!(
+                    "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
+                     below -{MAX_POLARIZATION_T} T: B is far below mu0 H, less permeable \
+                     than vacuum; is H in A/m?",
+                    p[1], p[0]
+                )
+            };
+            return Err(ctx.err(format!("{field}.bh[{k}]"), problem));
+        }
+    }
+    let (h, b): (Vec<f64>, Vec<f64>) = bh.iter().map(|p| (p[0], p[1])).unzip();
+    let c = BhCurve::new_named(name, h, b)
+        .map_err(|e| ctx.err(format!("{field}.bh"), e.to_string()))?;
+    Ok(MagneticLaw::Nonlinear(c))
+}
+
 fn read_material(
     ctx: &Ctx,
     field: &str,
@@ -247,41 +291,7 @@ fn read_material(
             }
             MagneticLaw::Linear { mu_r: mu }
         }
-        (None, Some(bh)) => {
-            if bh.len() > MAX_BH_POINTS {
-                return Err(ctx.err(
-                    format!("{field}.bh"),
-                    format!("{} points; at most {MAX_BH_POINTS} are read", bh.len()),
-                ));
-            }
-            for (k, p) in bh.iter().enumerate() {
-                // The polarisation J = B - mu0 H saturates: no steel or alloy exceeds ~2.45 T
-                // (Fe-Co); a larger value is a units mistake (e.g. gauss or mT for tesla).
-                let j = p[1] - MU0 * p[0];
-                if p[0].is_finite() && p[1].is_finite() && j.abs() > MAX_POLARIZATION_T {
-                    let problem = if j > 0.0 {
-                        format!(
-                            "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
-                             above {MAX_POLARIZATION_T} T: no steel saturates that high (Fe-Co \
-                             alloys reach 2.45 T); is B in tesla?",
-                            p[1], p[0]
-                        )
-                    } else {
-                        format!(
-                            "B = {} T at H = {} A/m means a polarisation B - mu0 H of {j:.3} T, \
-                             below -{MAX_POLARIZATION_T} T: B is far below mu0 H, less permeable \
-                             than vacuum; is H in A/m?",
-                            p[1], p[0]
-                        )
-                    };
-                    return Err(ctx.err(format!("{field}.bh[{k}]"), problem));
-                }
-            }
-            let (h, b): (Vec<f64>, Vec<f64>) = bh.iter().map(|p| (p[0], p[1])).unzip();
-            let c = BhCurve::new_named(name, h, b)
-                .map_err(|e| ctx.err(format!("{field}.bh"), e.to_string()))?;
-            MagneticLaw::Nonlinear(c)
-        }
+        (None, Some(bh)) => read_bh(ctx, field, name, bh)?,
         // `like` alone: the library material's magnetic law (e.g. to override only its
         // resistivity, a calibration parameter)
         (None, None) if m.like.is_some() => {

@@ -82,7 +82,25 @@ fn ms(t: Option<f64>) -> String {
 /// The section.
 pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportError> {
     let mut out = SectionOutput::new("Eddy-current transient");
-    out.block(Block::Paragraph(format!(
+    out.block(intro(t));
+    out.block(operating_times(t));
+    out.block(Block::Paragraph(t.explanation.clone()));
+    out.table("transient.csv", &runs_table(t))?;
+    out.plot(
+        "transient",
+        &Plot::Fig(runs_figure(t)),
+        "Current, force and gap against time with and without eddy currents (the contact is where the gap stops falling).",
+    )?;
+    if let Some(w) = t.with_eddy.as_ref() {
+        out.block(losses(t, w));
+    }
+    peak_snapshot(&mut out, t)?;
+    Ok(out)
+}
+
+/// The paragraph on what was solved, on which mesh, at what cost.
+fn intro(t: &DesignTransient) -> Block {
+    Block::Paragraph(format!(
         "The {} V step of [drive] through {} ohm (coil plus series resistance) with the plate \
          moving from the rest gap, solved as a magnetodynamic transient (axisymmetric A_phi with \
          sigma dA/dt in every conducting region, the circuit solved monolithically, nonlinear \
@@ -99,9 +117,13 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
         t.mesh_scale,
         t.nodes,
         t.cpu_s.map_or("n/a".into(), |c| f(c, 2)),
-    )));
+    ))
+}
+
+/// The operating times: with and without eddy currents, the static map, the delay.
+fn operating_times(t: &DesignTransient) -> Block {
     let w = t.with_eddy.as_ref();
-    out.block(kv(
+    kv(
         "Operating time (drive on to contact)",
         vec![
             (
@@ -131,8 +153,12 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
                 ),
             ),
         ],
-    ));
-    out.block(Block::Paragraph(t.explanation.clone()));
+    )
+}
+
+/// One row per accepted step of each run.
+fn runs_table(t: &DesignTransient) -> Table {
+    let w = t.with_eddy.as_ref();
     // Table of the runs (one row per step and run).
     let mut tab = Table::new(
         "eddy-current transient of the [drive] voltage step: one row per accepted step of each run",
@@ -164,7 +190,12 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
             ]);
         }
     }
-    out.table("transient.csv", &tab)?;
+    tab
+}
+
+/// Current, force and gap against time, both runs on each panel.
+fn runs_figure(t: &DesignTransient) -> Figure {
+    let w = t.with_eddy.as_ref();
     let series = |get: &dyn Fn(&crate::fem::transient::TransientResult) -> &Vec<f64>| {
         let mut v = Vec::new();
         for run in w.into_iter().chain(std::iter::once(&t.without_eddy)) {
@@ -187,7 +218,7 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
                 p.with_series(s)
             })
     };
-    let fig = Figure::stacked(
+    Figure::stacked(
         "Voltage step with and without eddy currents",
         vec![
             panel("Coil current", "Current (A)", series(&|r| &r.current_a)),
@@ -198,32 +229,33 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
             ),
             panel("Gap", "Gap (um)", series(&|r| &r.gap_um)),
         ],
-    );
-    out.plot(
-        "transient",
-        &Plot::Fig(fig),
-        "Current, force and gap against time with and without eddy currents (the contact is where the gap stops falling).",
-    )?;
-    if let Some(w) = w {
-        let rows = w
-            .result
-            .eddy_loss_by_region
-            .iter()
-            .filter(|l| l.energy_j > 0.0)
-            .map(|l| {
-                let peak = l.loss_w.iter().copied().fold(0.0, f64::max);
-                vec![l.region.clone(), f(l.energy_j * 1e6, 2), f(peak * 1e3, 2)]
-            })
-            .collect();
-        out.block(table(
-            &format!(
-                "Eddy-current loss per region over the run (0 to {} ms)",
-                f(t.t_end_s * 1e3, 2)
-            ),
-            &["region", "energy (uJ)", "peak power (mW)"],
-            rows,
-        ));
-    }
+    )
+}
+
+/// Eddy-current energy and peak power per region of the eddy run.
+fn losses(t: &DesignTransient, w: &crate::design::transient::DesignRun) -> Block {
+    let rows = w
+        .result
+        .eddy_loss_by_region
+        .iter()
+        .filter(|l| l.energy_j > 0.0)
+        .map(|l| {
+            let peak = l.loss_w.iter().copied().fold(0.0, f64::max);
+            vec![l.region.clone(), f(l.energy_j * 1e6, 2), f(peak * 1e3, 2)]
+        })
+        .collect();
+    table(
+        &format!(
+            "Eddy-current loss per region over the run (0 to {} ms)",
+            f(t.t_end_s * 1e3, 2)
+        ),
+        &["region", "energy (uJ)", "peak power (mW)"],
+        rows,
+    )
+}
+
+/// The |J| picture and VTK at the time of peak eddy loss.
+fn peak_snapshot(out: &mut SectionOutput, t: &DesignTransient) -> Result<(), ReportError> {
     if let Some(snap) = &t.peak_eddy {
         let (svg, png) = snapshot_picture(snap)?;
         out.plot(
@@ -241,7 +273,7 @@ pub fn transient_section(t: &DesignTransient) -> Result<SectionOutput, ReportErr
             "eddy-current density at peak eddy loss (legacy VTK: A_phi, B, j_phi_a_per_m2, sigma_s_per_m)",
         );
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The section of an evaluation (a note when the transient was not run).
