@@ -70,12 +70,3 @@ pub fn put(key: String, stage: MagneticStage) {
         }
     }
 }
-
-/// Maps currently kept (for tests and the study's log).
-pub fn len() -> usize {
-    CACHE
-        .lock()
-        .ok()
-        .and_then(|g| g.as_ref().map(|m| m.len()))
-        .unwrap_or(0)
-}

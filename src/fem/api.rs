@@ -373,13 +373,9 @@ impl Problem {
                         .and_then(|(m, a)| super::probe::prolongate(m, a, &mesh));
                     let mut first = true;
                     let seen = p.solve_continued(g, &currents, start.as_deref(), |s| {
-                        let a = first.then(|| s.a_phi.clone());
+                        let a = first.then_some(s.a_phi);
                         first = false;
-                        (
-                            s.report.estimated_error.clone(),
-                            s.cell_indicator.clone(),
-                            a,
-                        )
+                        (s.report.estimated_error, s.cell_indicator, a)
                     })?;
                     Ok((mesh, seen))
                 })
@@ -474,8 +470,8 @@ impl Problem {
 
     /// Solves at gap `gap_m` for every current of `currents` (each finite, in any order), in
     /// increasing |I|, each continued from the previous solution (tangent predictor); results
-    /// in the order of `currents`, each reduced by `keep` as soon as it is computed (so a long
-    /// sweep holds one field at a time, not one per current).
+    /// in the order of `currents`, each handed to `keep` as soon as it is computed (so a long
+    /// sweep holds one field at a time, not one per current, and copies nothing it keeps).
     ///
     /// `first_start`: a start for the first (smallest |I|) current instead of A = 0, e.g. the
     /// solution on a coarser mesh prolongated onto this one.
@@ -484,7 +480,7 @@ impl Problem {
         gap_m: f64,
         currents: &[f64],
         first_start: Option<&[f64]>,
-        mut keep: impl FnMut(&Solution) -> T,
+        mut keep: impl FnMut(Solution) -> T,
     ) -> Result<Vec<T>, FemError> {
         let eng = &self.engine;
         let mesh = self.morph.at_gap(gap_m)?;
@@ -508,10 +504,10 @@ impl Problem {
                         .collect()
                 }),
             };
-            let s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
-            out[ic] = Some(keep(&s));
+            let mut s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
             let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
-            warm = Some((i.abs(), a_pos, s.da_di));
+            warm = Some((i.abs(), a_pos, std::mem::take(&mut s.da_di)));
+            out[ic] = Some(keep(s));
         }
         Ok(out.into_iter().flatten().collect())
     }
@@ -537,7 +533,7 @@ impl Problem {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }
-                    s.report.clone()
+                    s.report
                 })
             })
             .collect();
