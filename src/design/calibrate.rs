@@ -386,7 +386,7 @@ fn operating_time_transient(
     use crate::fem::transient::{
         run_geometry, Excitation, GeometryTransientSettings, TransientSettings, Waveform,
     };
-    let scale = mesh_scale.max(super::transient::TRANSIENT_MESH_SCALE);
+    let scale = super::transient::transient_mesh_scale(geom, mesh_scale);
     let s = GeometryTransientSettings {
         fem: crate::fem::FemSettings {
             mesh_scale: crate::geometry::MeshScale::new(scale)

@@ -10,8 +10,13 @@
 //! transient on it costs ~100 s at the prototype's default mesh. The operating time converges
 //! much faster than the force (validation/transient.md, "operating time vs mesh scale": P2 at
 //! mesh scale 6, 2.3k nodes, is within 0.1 % of scale 2 with and without eddy currents), so the
-//! transient runs on its own mesh at [`TRANSIENT_MESH_SCALE`] times the file's sizes (or the
-//! design's scale when that is coarser), same element order.
+//! transient runs on its own, unadapted mesh, same element order ([`transient_mesh_scale`]):
+//! - with `mesh.target_error`, on the adaptation's start mesh (the file's sizes, times the
+//!   design's `mesh_scale`): the file's sizes are then the coarse mesh the adaptation refines
+//!   from (the bundled files: their hand-tuned sizes times `mesh.refine = 6`, the validated
+//!   transient mesh);
+//! - without it, at [`TRANSIENT_MESH_SCALE`] times the file's sizes (or the design's scale when
+//!   that is coarser).
 //!
 //! Nothing here draws: [`crate::report::transient_section`] plots from [`DesignTransient`].
 
@@ -31,10 +36,24 @@ use crate::mechanics::MechanicsInput;
 /// gives the prototype's operating time to 0.1 % with P2 elements (validation/transient.md).
 pub const TRANSIENT_MESH_SCALE: f64 = 6.0;
 
+/// Mesh scale of the design transient for a design (or fit) at mesh scale `scale`: `scale`
+/// itself when the geometry adapts (`mesh.target_error`: its sizes are the coarse start mesh),
+/// else max(`scale`, [`TRANSIENT_MESH_SCALE`]).
+pub fn transient_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
+    if geom.mesh.target_error.is_some() {
+        scale
+    } else {
+        scale.max(TRANSIENT_MESH_SCALE)
+    }
+}
+
 /// The FEM settings of the design transient: the design's order, mesh scale
-/// max(design scale, [`TRANSIENT_MESH_SCALE`]).
-pub fn transient_fem_settings(config: &DesignConfig) -> Result<FemSettings, crate::Error> {
-    let scale = config.mesh_scale.get().max(TRANSIENT_MESH_SCALE);
+/// [`transient_mesh_scale`].
+pub fn transient_fem_settings(
+    geom: &Geometry,
+    config: &DesignConfig,
+) -> Result<FemSettings, crate::Error> {
+    let scale = transient_mesh_scale(geom, config.mesh_scale.get());
     Ok(FemSettings {
         order: config.order,
         mesh_scale: MeshScale::new(scale).map_err(|e| {
@@ -90,7 +109,7 @@ pub struct DesignTransient {
     pub peak_eddy: Option<CurrentSnapshot>,
     /// The sentence explaining the difference (also in the report).
     pub explanation: String,
-    /// CPU time of the two runs (this thread), s; None where not measurable.
+    /// CPU time of the two runs (each on its own thread, summed), s; None where not measurable.
     pub cpu_s: Option<f64>,
 }
 
@@ -128,15 +147,13 @@ fn integral_to(t: &[f64], y: &[f64], t_stop: f64) -> f64 {
     s
 }
 
-/// Conductivity per region, S/m.
-type Conductivities = Vec<(String, f64)>;
-
+/// One transient run on `tm` and what the report needs of it, with the mesh's node count.
 fn design_run(
     geom: &Geometry,
     tm: &TransientMesh,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
-) -> Result<(DesignRun, usize, Conductivities), crate::Error> {
+) -> Result<(DesignRun, usize), crate::Error> {
     let g = run_on(geom, tm, s, snapshots)?;
     let r = &g.result;
     let (eddy_e, supplied, i_c) = match r.operating_time_s {
@@ -166,7 +183,6 @@ fn design_run(
             elapsed_s: g.elapsed_s,
         },
         g.nodes,
-        g.conductivity_s_per_m,
     ))
 }
 
@@ -181,15 +197,14 @@ pub fn evaluate(
     static_op_s: Option<f64>,
     op_limit_s: f64,
 ) -> Result<DesignTransient, crate::Error> {
-    let cpu0 = thread_cpu_s();
-    let fem = transient_fem_settings(config)?;
+    let fem = transient_fem_settings(geom, config)?;
     let r = mech.drive.total_resistance_ohm();
     let v = mech.drive.supply_voltage_v;
     let t_end = [2e-3, 2.0 * op_limit_s, 2.0 * static_op_s.unwrap_or(0.0)]
         .into_iter()
         .filter(|x| x.is_finite())
         .fold(0.0f64, f64::max);
-    let mut s = GeometryTransientSettings {
+    let s = GeometryTransientSettings {
         fem: fem.clone(),
         transient: TransientSettings::adaptive(t_end),
         excitation: Excitation::Voltage {
@@ -203,26 +218,47 @@ pub fn evaluate(
         fixed: false,
         eddy: false,
     };
-    // With eddy currents first (keeping the peak-loss field); when nothing conducts that run
-    // is already the one without.
-    s.eddy = true;
+    // one mesh for both runs (same settings but the conductivities); with eddy currents keeps
+    // the peak-loss field. When something conducts, the two runs are independent and run side
+    // by side (rayon::join); each measures the CPU of its own thread (the solver is serial).
+    let tm = transient_mesh(geom, &s)?;
+    let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
+    let conducts = sigma.iter().any(|&x| x > 0.0);
     let snap = SnapshotRequest {
         times_s: Vec::new(),
         peak_eddy_loss: true,
     };
-    // one mesh for both runs (same settings but the conductivities)
-    let tm = transient_mesh(geom, &s)?;
-    let (first, nodes, sigma) = design_run(geom, &tm, &s, &snap)?;
-    let conducting: Vec<(String, f64)> = sigma.into_iter().filter(|(_, s)| *s > 0.0).collect();
-    let (with, without) = if conducting.is_empty() {
-        let mut w = first;
-        w.eddy = false;
-        (None, w)
-    } else {
-        s.eddy = false;
-        let (w, _, _) = design_run(geom, &tm, &s, &SnapshotRequest::default())?;
-        (Some(first), w)
+    let timed = |eddy: bool, snap: &SnapshotRequest| {
+        let c0 = thread_cpu_s();
+        let s = GeometryTransientSettings { eddy, ..s.clone() };
+        let r = design_run(geom, &tm, &s, snap);
+        let cpu = match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) => Some(b - a),
+            _ => None,
+        };
+        r.map(|r| (r, cpu))
     };
+    let (with, (without, cpu_without)) = if conducts {
+        let (a, b) = rayon::join(
+            || timed(true, &snap),
+            || timed(false, &SnapshotRequest::default()),
+        );
+        let ((w, cpu_w), b) = (a?, b?);
+        (Some((w, cpu_w)), b)
+    } else {
+        (None, timed(false, &snap)?)
+    };
+    let nodes = without.1;
+    let without = without.0;
+    let conducting: Vec<(String, f64)> = (tm.morph.base.region_names.iter().cloned())
+        .zip(sigma)
+        .filter(|(_, s)| *s > 0.0)
+        .collect();
+    let cpu_s = match &with {
+        Some((_, c)) => c.zip(cpu_without).map(|(a, b)| a + b),
+        None => cpu_without,
+    };
+    let with = with.map(|((w, _), _)| w);
     let peak_eddy = with
         .as_ref()
         .and_then(|w| {
@@ -250,10 +286,6 @@ pub fn evaluate(
         static_op_s,
         eddy_delay_s,
     );
-    let cpu_s = match (cpu0, thread_cpu_s()) {
-        (Some(a), Some(b)) => Some(b - a),
-        _ => None,
-    };
     Ok(DesignTransient {
         conducting_regions: conducting,
         supply_voltage_v: v,

@@ -293,6 +293,20 @@ pub struct Problem {
     pub settings: FemSettings,
     /// Per refinement of the mesh adaptation that built it (empty: the file's sizes).
     pub adaptation: AdaptHistory,
+    /// The adaptation's converged fields on this mesh (empty without adaptation): Newton
+    /// starts for solves at exactly these (gap, current) pairs.
+    pub warm: Vec<WarmStart>,
+}
+
+/// A converged field at one (gap, current) pair of a [`Problem`]'s mesh, kept as a Newton start.
+#[derive(Debug, Clone)]
+pub struct WarmStart {
+    /// Gap, m.
+    pub gap_m: f64,
+    /// Current, A.
+    pub current_a: f64,
+    /// Nodal A_phi on the mesh morphed to `gap_m`.
+    pub a_phi: Vec<f64>,
 }
 
 impl Problem {
@@ -310,6 +324,7 @@ impl Problem {
             engine,
             settings: settings.clone(),
             adaptation: Vec::new(),
+            warm: Vec::new(),
         })
     }
 
@@ -354,28 +369,30 @@ impl Problem {
         let currents = sorted_unique(currents_a, "currents")?;
         let mut p = Problem::new(geom, settings, gaps[0])?;
         let mut history = Vec::new();
-        let mut previous: Vec<Option<(Mesh, Vec<f64>)>> = vec![None; gaps.len()];
+        // Per gap: the mesh at that gap and the field at every current of the last refinement.
+        let mut previous: Vec<Option<(Mesh, Vec<Vec<f64>>)>> = vec![None; gaps.len()];
         for step in 0..=max_steps {
             let mut marked = vec![false; p.morph.base.triangles.len()];
             let (mut worst_f, mut worst_l) = (0.0f64, 0.0f64);
-            // The gaps in parallel, each gap's currents continued as in the sweep; marking is
-            // a union and the worst a maximum, so the mesh does not depend on the thread count.
-            // Each gap starts from its previous mesh's solution at the first current,
-            // prolongated (exact for the element order); the later currents are continued.
-            type Seen = (super::estimate::Estimate, Vec<f64>, Option<Vec<f64>>);
+            // The gaps in parallel; marking is a union and the worst a maximum, so the mesh
+            // does not depend on the thread count. Each current starts from its own solution
+            // on the previous mesh, prolongated (exact for the element order): a few Newton
+            // steps, against 6-9 from the continuation predictor across a wide current step.
+            type Seen = (super::estimate::Estimate, Vec<f64>, Vec<f64>);
             let solved: Vec<Result<(Mesh, Vec<Seen>), FemError>> = gaps
                 .par_iter()
                 .zip(&previous)
                 .map(|(&g, prev)| {
                     let mesh = p.morph.at_gap(g)?;
-                    let start = prev
-                        .as_ref()
-                        .and_then(|(m, a)| super::probe::prolongate(m, a, &mesh));
-                    let mut first = true;
-                    let seen = p.solve_continued(g, &currents, start.as_deref(), |s| {
-                        let a = first.then_some(s.a_phi);
-                        first = false;
-                        (s.report.estimated_error, s.cell_indicator, a)
+                    let starts: Vec<Option<Vec<f64>>> = match prev {
+                        Some((m, fields)) => fields
+                            .iter()
+                            .map(|a| super::probe::prolongate(m, a, &mesh))
+                            .collect(),
+                        None => Vec::new(),
+                    };
+                    let seen = p.solve_continued(g, &currents, &starts, |s| {
+                        (s.report.estimated_error, s.cell_indicator, s.a_phi)
                     })?;
                     Ok((mesh, seen))
                 })
@@ -383,14 +400,14 @@ impl Problem {
             previous.clear();
             for r in solved {
                 let (mesh, seen) = r?;
-                let mut first_a = None;
+                let mut fields = Vec::with_capacity(seen.len());
                 for (e, indicator, a) in seen {
                     worst_f = worst_f.max(e.force_rel.abs());
                     worst_l = worst_l.max(e.flux_linkage_rel.abs());
                     doerfler_mark(&indicator, DOERFLER_THETA, &mut marked);
-                    first_a = first_a.or(a);
+                    fields.push(a);
                 }
-                previous.push(first_a.map(|a| (mesh, a)));
+                previous.push(Some((mesh, fields)));
             }
             history.push((p.nodes(), worst_f, worst_l));
             if (worst_f <= target && worst_l <= target) || step == max_steps {
@@ -412,9 +429,21 @@ impl Problem {
                 engine,
                 settings: settings.clone(),
                 adaptation: Vec::new(),
+                warm: Vec::new(),
             };
         }
         p.adaptation = history.clone();
+        // The last pass solved on the mesh returned: its fields start the solves that follow.
+        for (&g, prev) in gaps.iter().zip(previous) {
+            if let Some((_, fields)) = prev {
+                p.warm
+                    .extend(currents.iter().zip(fields).map(|(&c, a)| WarmStart {
+                        gap_m: g,
+                        current_a: c,
+                        a_phi: a,
+                    }));
+            }
+        }
         Ok((p, history))
     }
 
@@ -464,8 +493,30 @@ impl Problem {
         let mesh = self.morph.at_gap(gap_m)?;
         let prep = self.engine.prepare(&mesh)?;
         let mut ls = self.engine.linear_solver();
-        let solution = self.engine.solve(&prep, current_a, None, &mut ls)?;
+        let start = self.warm_starts(gap_m, &[current_a]).pop().flatten();
+        let solution = self
+            .engine
+            .solve(&prep, current_a, start.as_deref(), &mut ls)?;
         Ok(Solved { mesh, solution })
+    }
+
+    /// Newton starts for `currents` at `gap_m` from [`Problem::warm`]: the adaptation's field
+    /// where the pair is bitwise one it solved, else `None` (empty when nothing matches).
+    fn warm_starts(&self, gap_m: f64, currents: &[f64]) -> Vec<Option<Vec<f64>>> {
+        let find = |c: f64| {
+            self.warm
+                .iter()
+                .find(|w| {
+                    w.gap_m.to_bits() == gap_m.to_bits() && w.current_a.to_bits() == c.to_bits()
+                })
+                .map(|w| w.a_phi.clone())
+        };
+        let starts: Vec<Option<Vec<f64>>> = currents.iter().map(|&c| find(c)).collect();
+        if starts.iter().all(Option::is_none) {
+            Vec::new()
+        } else {
+            starts
+        }
     }
 
     /// Solves at gap `gap_m` for every current of `currents` (each finite, in any order), in
@@ -473,13 +524,14 @@ impl Problem {
     /// in the order of `currents`, each handed to `keep` as soon as it is computed (so a long
     /// sweep holds one field at a time, not one per current, and copies nothing it keeps).
     ///
-    /// `first_start`: a start for the first (smallest |I|) current instead of A = 0, e.g. the
-    /// solution on a coarser mesh prolongated onto this one.
+    /// `starts`: empty, or one entry per current of `currents`: a start for that current in
+    /// place of the continuation predictor (or A = 0 for the first), e.g. its solution on a
+    /// coarser mesh prolongated onto this one; `None` entries fall back to continuation.
     pub fn solve_continued<T>(
         &self,
         gap_m: f64,
         currents: &[f64],
-        first_start: Option<&[f64]>,
+        starts: &[Option<Vec<f64>>],
         mut keep: impl FnMut(Solution) -> T,
     ) -> Result<Vec<T>, FemError> {
         let eng = &self.engine;
@@ -495,8 +547,10 @@ impl Problem {
         for &ic in &order {
             let i = currents[ic];
             let sign = if i < 0.0 { -1.0 } else { 1.0 };
+            let given = starts.get(ic).and_then(|a| a.clone());
             let start: Option<Vec<f64>> = match &warm {
-                None => first_start.map(|a| a.to_vec()),
+                _ if given.is_some() => given,
+                None => None,
                 Some((ip, a, d)) => (i != 0.0).then(|| {
                     a.iter()
                         .zip(d)
@@ -529,7 +583,7 @@ impl Problem {
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                self.solve_continued(g, &currents, None, |s| {
+                self.solve_continued(g, &currents, &self.warm_starts(g, &currents), |s| {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }

@@ -339,12 +339,16 @@ fn mesh_target_error_in_the_file_adapts_the_mesh_and_newton_stops_well_below_it(
     assert!(4 * sw.nodes < fine.nodes, "{} vs {}", sw.nodes, fine.nodes);
     // The error-controlled Newton stop (1 % of the target) against the strict default stop on
     // the same adapted mesh: no more steps, and the answer within 1 % of the target.
-    let p = fem::Problem::for_range(&g, &s, &gaps, &currents).unwrap();
+    // Both from A = 0: the adaptation's fields (warm starts) are dropped, so the steps
+    // counted are the stopping rule's alone.
+    let mut p = fem::Problem::for_range(&g, &s, &gaps, &currents).unwrap();
+    p.warm.clear();
     let strict = fem::Problem {
         engine: fem::engine_for(&reference(), &p.morph, &s).unwrap(),
         morph: p.morph.clone(),
         settings: s.clone(),
         adaptation: Vec::new(),
+        warm: Vec::new(),
     };
     let loose = p.solve(62.4e-6, 0.15).unwrap().solution.report;
     let tight = strict.solve(62.4e-6, 0.15).unwrap().solution.report;
