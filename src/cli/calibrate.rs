@@ -11,6 +11,7 @@ use clap::Args;
 use crate::design::calibrate::{self, FitParam, Request, Target};
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help("Output directory for calibration.json and calibrated.toml")))]
 pub struct CalibrateArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -35,13 +36,9 @@ pub struct CalibrateArgs {
     /// Largest number of Levenberg-Marquardt iterations.
     #[arg(long, default_value_t = 30)]
     pub max_iterations: usize,
-    /// Output directory for calibration.json and calibrated.toml.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the calibration as JSON.
     #[arg(long)]
     pub json: bool,
@@ -143,7 +140,7 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         }
     };
     // The output directory is checked before the fit and appears whole at the end.
-    let dir = crate::report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let dir = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let (cal, _) = calibrate::calibrate(&geom, &req, &mut progress)?;
     if let Some(out) = dir.as_ref().map(|d| d.path()) {
         let text = String::from_utf8_lossy(&bytes);

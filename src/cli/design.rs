@@ -7,23 +7,23 @@ use std::path::PathBuf;
 use crate::report::outdir::{self, OutDir};
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output directory for report.html, report.json, CSV tables and plots (default: \
+     `out/<geometry file stem>`)"
+)))]
 pub struct DesignArgs {
     /// Geometry file (TOML, mm), e.g. geometries/prototype.toml.
     pub geometry: PathBuf,
-    /// Output directory for report.html, report.json, CSV tables and plots
-    /// (default: `out/<geometry file stem>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print report.json to stdout instead of the one-screen summary.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help("Output directory for the comparison table and plot")))]
 pub struct CheckForceArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -37,19 +37,18 @@ pub struct CheckForceArgs {
     /// Factor on every mesh size (> 1 coarsens: faster fits, less accurate forces).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Output directory for the comparison table and plot.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output directory (default: `out/study-<geometry file stem>`)"
+)))]
 pub struct StudyArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -66,13 +65,9 @@ pub struct StudyArgs {
     /// k mod N = I - 1; join the shards' --out directories with `stiffact merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Output directory (default: `out/study-<geometry file stem>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the study table as JSON.
     #[arg(long)]
     pub json: bool,
@@ -148,10 +143,11 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
     let (input, bytes) = load_input(&args.geometry)?;
     let geom = &input.geometry;
     let out = args
+        .output
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, ""));
-    let dir = OutDir::open(&out, args.force)?;
+    let dir = OutDir::open(&out, args.output.force)?;
     let pb = stage_progress();
     let eval = evaluate(&input, &bytes, EvalOptions::REPORT, &|stage| {
         pb.set_message(format!("design: {stage}"))
@@ -297,7 +293,7 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     let measured =
         crate::design::measured::parse_measured(&text, &args.measured.display().to_string())?;
     let (geom, _) = load_geometry(&args.geometry)?;
-    let dir = outdir::open_optional(args.out.as_deref(), args.force)?;
+    let dir = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let pb = stage_progress();
     pb.set_message("check-force: magnetic sweeps");
     let check =
@@ -386,10 +382,11 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let geom = &input.geometry;
     let file = geom.source.clone();
     let out = args
+        .output
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, "study-"));
-    let dir = OutDir::open(&out, args.force)?;
+    let dir = OutDir::open(&out, args.output.force)?;
     let mut failures = Vec::new();
     if !varies.is_empty() {
         let total: usize = varies.iter().map(|v| v.n).product();

@@ -13,6 +13,10 @@ use crate::mechanics::{self, MagneticMap, MechanicsInput, MechanicsReport};
 use crate::report::{self, plot};
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for mechanics.json (the full report), magnetic_map.json and the plots \
+     (transient.png/svg, sine.png/svg)"
+)))]
 pub struct MechanicsArgs {
     /// Geometry file (TOML) with the `[spring]`, `[moving]`, `[contact]`, `[carriage]`, `[drive]`
     /// sections (all optional, documented defaults).
@@ -36,14 +40,9 @@ pub struct MechanicsArgs {
     /// Factor on the geometry's mesh sizes for the FEM sweep (< 1 refines).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Directory for mechanics.json (the full report), magnetic_map.json and the plots
-    /// (transient.png/svg, sine.png/svg).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Also run the eddy-current transient of the [drive] voltage step, with and without eddy
     /// currents (the design report's transient: P2, mesh scale 6, a few seconds), and print
     /// its operating times beside the static map's (text output).
@@ -131,7 +130,7 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
     let design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
     let (geo, input) = (&design_input.geometry, &design_input.mechanics);
-    let out = report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let map = magnetic_map(&args, geo, input)?;
     let rep = mechanics::evaluate(input, &map, args.current_a).map_err(|e| match &args.map {
         // A map read from --map that does not cover what the mechanics needs is bad input.

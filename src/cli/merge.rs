@@ -9,17 +9,14 @@ use std::path::PathBuf;
 
 /// Arguments of `stiffact merge`.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("out", |a| a.help("Output directory of the merged study").required(true)))]
 pub struct MergeArgs {
     /// The shards' output directories (each written by `stiffact study ... --shard I/N`).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Output directory of the merged study.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the merged table as JSON.
     #[arg(long)]
     pub json: bool,
@@ -27,6 +24,15 @@ pub struct MergeArgs {
 
 /// Runs `stiffact merge`.
 pub fn run(args: MergeArgs) -> crate::error::Result<()> {
+    // clap refuses a missing --out (`required(true)` above); this names it should that change.
+    let out = args
+        .output
+        .out
+        .clone()
+        .ok_or_else(|| crate::Error::Argument {
+            arg: "--out".into(),
+            problem: "required: the directory of the merged study".into(),
+        })?;
     if args.dirs.len() > shard::MAX_SHARDS {
         return Err(crate::Error::Argument {
             arg: "merge".into(),
@@ -49,7 +55,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             ),
         });
     }
-    let dir = OutDir::open(&args.out, args.force)?;
+    let dir = OutDir::open(&out, args.output.force)?;
     let mut failures = Vec::new();
     if grid == n {
         let records = read_all(&args.dirs, "study.json", "points", &[])?;
@@ -73,7 +79,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             println!(
                 "merge: {} study points from {n} shards written to {}",
                 points.len(),
-                args.out.display()
+                out.display()
             );
         }
     }

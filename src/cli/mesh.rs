@@ -10,19 +10,18 @@ use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json"
+)))]
 pub struct MeshArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
     /// Gap to mesh at, um (default: the file's nominal gap).
     #[arg(long)]
     pub gap_um: Option<f64>,
-    /// Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -98,7 +97,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         None => geom.gap.nominal_m,
     };
     geom.check_gap(gap)?;
-    let out = crate::report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let order = match args.order {
         OrderArg::Linear => Order::Linear,
         OrderArg::Quadratic => Order::Quadratic,
@@ -114,7 +113,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     let quality = MeshQuality::of(m, mm.gap_layers);
     let mut files = Vec::new();
     // Files are named by their final place; they are written into the staging directory.
-    let target = args.out.clone().unwrap_or_default();
+    let target = args.output.out.clone().unwrap_or_default();
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         let put = |name: &str, text: &str| -> crate::error::Result<String> {
             crate::report::write_atomic(&dir.join(name), text.as_bytes())?;

@@ -16,6 +16,25 @@ pub mod servo;
 pub mod solve;
 pub mod transient;
 
+/// `--out DIR` and `--force`, shared by every command that writes files (flattened into its
+/// argument struct with `#[command(flatten)]`).
+///
+/// The help of `--out` names what the command writes, so each command sets it with
+/// `#[command(mut_arg("out", ...))]` on its own argument struct; `stiffact merge` also makes
+/// `--out` required there. The directory is opened with [`crate::report::outdir`] (written whole
+/// or not at all, see [`crate::report::outdir::OutDir`]).
+#[derive(Debug, Clone, clap::Args)]
+pub struct OutArgs {
+    /// Output directory, created if absent (without --out most commands write no files; `design`
+    /// and `study` choose a default directory).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Write into an existing --out that holds other files: stiffact replaces only the files
+    /// its manifest (.stiffact-manifest) lists and never deletes the others.
+    #[arg(long)]
+    pub force: bool,
+}
+
 /// stiffact: from an actuator geometry file to a verdict on the dual-stage servo.
 #[derive(Debug, Parser)]
 #[command(name = "stiffact", version, about)]

@@ -23,6 +23,9 @@ pub enum LoopChoice {
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for plots (PNG, SVG), CSV and JSON data"
+).value_name("DIR")))]
 pub struct ServoArgs {
     /// First-mode frequencies f1 of the dual-stage sweep, Hz (repeat or comma-separate);
     /// default 90 to 1000 Hz in 10 Hz steps.
@@ -33,13 +36,9 @@ pub struct ServoArgs {
         allow_negative_numbers = true
     )]
     pub f1: Vec<f64>,
-    /// Directory for plots (PNG, SVG), CSV and JSON data.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -202,7 +201,7 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
 
 pub fn run(args: ServoArgs) -> crate::error::Result<()> {
     let cfg = config_from_args(&args)?;
-    let out = crate::report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let eval = evaluate(&cfg).map_err(map_servo)?;
     if let Some(dir) = out {
         let files = write_outputs(&eval, dir.path())?;

@@ -47,6 +47,9 @@ pub struct SolverArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for solve.json, the field picture (field.svg) and VTK (field.vtk)"
+)))]
 pub struct SolveArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -59,18 +62,17 @@ pub struct SolveArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Directory for solve.json, the field picture (field.svg) and VTK (field.vtk).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     #[command(flatten)]
     pub solver: SolverArgs,
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for sweep.csv, sweep.json, magnetic_map.json and the plots"
+)))]
 pub struct SweepArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -80,13 +82,9 @@ pub struct SweepArgs {
     /// Currents, A, comma-separated.
     #[arg(long, value_delimiter = ',', required = true)]
     pub currents_a: Vec<f64>,
-    /// Directory for sweep.csv, sweep.json, magnetic_map.json and the plots.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -169,7 +167,7 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     let current = check_current("--current-a", args.current_a)?;
     let geom = Geometry::from_file(&args.geometry)?;
     geom.check_gap(gap)?;
-    let out = outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let solved = fem::solve(&geom, &s, gap, current)?;
     let r = &solved.solution.report;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
@@ -243,7 +241,7 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     for &i in &args.currents_a {
         currents.push(i);
     }
-    let out = outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let sw = fem::sweep(&geom, &s, &gaps, &currents)?;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         let mut o = report::section::SectionOutput::new("sweep");

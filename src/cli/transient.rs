@@ -29,6 +29,9 @@ pub enum SchemeArg {
 
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("drive").required(true).args(["current_a", "voltage_v"])))]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for transient.json and transient.csv (and the --snapshots-ms files)"
+)))]
 pub struct TransientArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -79,13 +82,9 @@ pub struct TransientArgs {
     /// Needs --out.
     #[arg(long, value_delimiter = ',')]
     pub snapshots_ms: Vec<f64>,
-    /// Directory for transient.json and transient.csv (and the --snapshots-ms files).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the JSON record instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -251,7 +250,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         }
         snapshot_times.push(t * 1e-3);
     }
-    if !snapshot_times.is_empty() && a.out.is_none() {
+    if !snapshot_times.is_empty() && a.output.out.is_none() {
         return Err(arg_err(
             "--snapshots-ms",
             "the snapshot pictures and VTK files need --out DIR".into(),
@@ -327,7 +326,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         eddy: !a.no_eddy,
     };
     // The output directory is checked before the computation and appears whole at the end.
-    let out = crate::report::outdir::open_optional(a.out.as_deref(), a.force)?;
+    let out = crate::report::outdir::open_optional(a.output.out.as_deref(), a.output.force)?;
     let snapshots = crate::fem::transient::SnapshotRequest {
         times_s: snapshot_times,
         peak_eddy_loss: false,
