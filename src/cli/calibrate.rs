@@ -15,7 +15,7 @@ use crate::design::calibrate::{self, FitParam, Request, Target};
 pub struct CalibrateArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
-    /// NAME=VALUE[+-SIGMA][@CONDITION] (repeatable), NAME one of contact_force_n,
+    /// `NAME=VALUE[+-SIGMA][@CONDITION]` (repeatable), NAME one of contact_force_n,
     /// magnetic_force_n, inductance_h, f1_hz, spring_k_n_per_m, operating_time_s; CONDITION
     /// e.g. 0.15A or 62.4um,0.15A. SIGMA defaults to half a unit of VALUE's last digit.
     #[arg(long = "target")]

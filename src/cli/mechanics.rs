@@ -43,7 +43,7 @@ pub struct MechanicsArgs {
     /// `--out` and `--force`.
     #[command(flatten)]
     pub output: super::OutArgs,
-    /// Also run the eddy-current transient of the [drive] voltage step, with and without eddy
+    /// Also run the eddy-current transient of the `[drive]` voltage step, with and without eddy
     /// currents (the design report's transient: P2, mesh scale 6, a few seconds), and print
     /// its operating times beside the static map's (text output).
     #[arg(long)]

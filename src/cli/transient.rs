@@ -39,7 +39,7 @@ pub struct TransientArgs {
     #[arg(long)]
     pub current_a: Option<f64>,
     /// Voltage step at t = 0 through the circuit resistance (the coil plus the series
-    /// resistance of the file's [drive] section, as the static-map dynamics use), V.
+    /// resistance of the file's `[drive]` section, as the static-map dynamics use), V.
     #[arg(long)]
     pub voltage_v: Option<f64>,
     /// Circuit resistance for --voltage-v, ohm (default: from the file, see --voltage-v).
@@ -77,7 +77,7 @@ pub struct TransientArgs {
     #[arg(long, value_enum, default_value = "quadratic")]
     pub order: super::solve::OrderArg,
     /// Times (ms, comma-separated) at which to keep the eddy-current density field
-    /// J_phi = -sigma dA/dt: written into --out as snapshots/j_<t>ms.png, .svg and .vtk (t with
+    /// J_phi = -sigma dA/dt: written into --out as `snapshots/j_<t>ms.png`, .svg and .vtk (t with
     /// p for the decimal point, e.g. j_0p35ms; the step control lands a step on each time).
     /// Needs --out.
     #[arg(long, value_delimiter = ',')]

@@ -11,13 +11,14 @@
 //!
 //! # Energy norm
 //! eta^2 = sum_K int_K (B* - B_h) . T_h (B* - B_h) dV, T_h = nu I + (nu_d - nu) b b^T the tangent
-//! reluctivity at B_h (nu for linear materials): the estimate of the error in the energy norm,
-//! per cell in [`Estimate::cell_indicator`] (the refinement indicator).
+//! reluctivity at B_h (nu for linear materials): the estimate of the error in the energy norm.
+//! Its per-cell terms, with those of the two goal-oriented estimates below, make the refinement
+//! indicator [`crate::fem::Solution::cell_indicator`].
 //!
 //! # Goal-oriented estimates (dual-weighted residual with recovered duals)
 //! For a functional J(A) with derivative J'(A_h), the dual z solves the tangent problem
 //! K z = J'(A_h) (the factorization of the last Newton step serves it: one triangular solve).
-//! To first order J(A) - J(A_h) = J'(A_h)[e] = (K e, z) = (K e, z - z_h) (Galerkin
+//! To first order J(A) - J(A_h) = J'(A_h)\[e\] = (K e, z) = (K e, z - z_h) (Galerkin
 //! orthogonality), estimated by int (B* - B_h) . T_h (C* - C_h) dV with C = curl z and C* its
 //! recovery (cf. Becker and Rannacher 2001; recovery-based duals as in Gonzalez-Estrada et al.
 //! 2014).
@@ -27,7 +28,7 @@
 //!   lambda - lambda_h = (2 pi / I) ||e||^2 >= 0 exactly (Galerkin orthogonality).
 //! * Force (virtual work on the field V, `Mesh::gap_velocity`): F = 2 pi int phi(B, grad V) dV,
 //!   phi = dVz/dz (w - H_r B_r) + dVz/dr H_z B_r. grad V is non-zero only in the stretching gap
-//!   layers, which are air (linear), where phi is quadratic in B: F(A) - F(A_h) = F'(A_h)[e] +
+//!   layers, which are air (linear), where phi is quadratic in B: F(A) - F(A_h) = F'(A_h)\[e\] +
 //!   2 pi Q(B - B_h) exactly, Q the quadratic part. Both terms are estimated with B* - B_h.
 //!
 //! Estimates are signed (estimated true minus computed), relative to the computed value.

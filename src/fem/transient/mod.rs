@@ -29,7 +29,7 @@
 //! V(t) = R i + d lambda/dt with R the total circuit resistance, solved **monolithically** with
 //! A in every Newton step: the circuit unknown is eliminated exactly and the step matrix
 //! K + a0 M + (2 pi a0 / R) c c^T is inverted by Sherman-Morrison from the SPD K + a0 M (two
-//! triangular solves per Newton step on one Cholesky factorization; [`field`]). This keeps the
+//! triangular solves per Newton step on one Cholesky factorization; the private `field` module). This keeps the
 //! magnetostatic solver's one symbolic factorization (faer, AMD) and its SPD numeric
 //! factorization; the alternative, scaling the circuit row to keep the bordered matrix
 //! symmetric, gives an indefinite matrix that Cholesky cannot take.
