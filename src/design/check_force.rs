@@ -17,8 +17,11 @@ use toml::Table;
 /// One compared point.
 #[derive(Debug, Clone, Serialize)]
 pub struct ForcePoint {
+    /// Current of the measured point, A.
     pub current_a: f64,
+    /// Measured contact force, N.
     pub measured_n: f64,
+    /// Contact force computed by the model at that current, N.
     pub computed_n: f64,
     /// computed - measured, N.
     pub error_n: f64,
@@ -29,8 +32,11 @@ pub struct ForcePoint {
 /// The comparison (and, when asked, the fit).
 #[derive(Debug, Clone, Serialize)]
 pub struct ForceCheck {
+    /// The measured points with the model's force beside each.
     pub points: Vec<ForcePoint>,
+    /// Root mean square of `error_n` over the points, N.
     pub rms_error_n: f64,
+    /// Largest |`error_n`| over the points, N.
     pub max_abs_error_n: f64,
     /// Fitted parameters, in the order asked, with the fit's result; the points above are then
     /// at the fitted values.
@@ -38,13 +44,18 @@ pub struct ForceCheck {
     /// The computed curve (at the fitted values when fitted): 13 currents from 0 to the largest
     /// measured current, A, and the contact force there, N (for the plot, with the points).
     pub curve_currents_a: Vec<f64>,
+    /// Contact force at each of `curve_currents_a`, N.
     pub curve_force_n: Vec<f64>,
 }
 
+/// The result of fitting named geometry-file values to the measured points (`--fit`).
 #[derive(Debug, Clone, Serialize)]
 pub struct FittedParams {
+    /// Dotted paths of the fitted values ([`super::params`]), in the order asked.
     pub paths: Vec<String>,
+    /// The file's value of each path before the fit (file units, e.g. um for `gap.nominal_um`).
     pub initial: Vec<f64>,
+    /// The Levenberg-Marquardt result: fitted values (file units), standard errors, residual.
     pub fit: FitResult,
     /// Per parameter: "hit lower bound" or "hit upper bound" (with the file validator's
     /// reason) when the fitted value sits on the edge of the values the file accepts, so the

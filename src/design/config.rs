@@ -20,8 +20,9 @@ pub struct DesignConfig {
     pub sweep_gaps_m: Option<Vec<f64>>,
     /// None: derived from the operating current.
     pub sweep_currents_a: Option<Vec<f64>>,
+    /// Element order of the magnetostatic solves (`element_order`; default quadratic).
     pub order: Order,
-    /// Factor on all mesh sizes (1 = as the [mesh] section says), applied on top of
+    /// Factor on all mesh sizes (1 = as the `[mesh]` section says), applied on top of
     /// `mesh.refine`.
     pub mesh_scale: crate::geometry::MeshScale,
 }

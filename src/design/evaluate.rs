@@ -31,13 +31,20 @@ use std::time::Instant;
 pub struct Summary {
     /// New first resonance of the carriage with the actuator engaged, Hz.
     pub f1_hz: f64,
+    /// Damping ratio of that new first mode (pivot damping plus the contact's loss factor).
     pub zeta1: f64,
     /// Normal contact force at the contact current, N.
     pub contact_force_n: f64,
     /// Voltage step to contact, s (null: no contact reached).
     pub operating_time_s: Option<f64>,
+    /// Switch-off to loss of contact, s (null: the plate did not release within the simulated
+    /// time).
     pub release_time_s: Option<f64>,
+    /// Smallest current at which the plate snaps through to the carriage, A (null: not within the
+    /// magnetic map).
     pub pull_in_current_a: Option<f64>,
+    /// Stick margin: the largest carriage amplitude the friction contact holds over the expected
+    /// vibration amplitude (> 1: the contact holds).
     pub stick_margin: f64,
     /// Secondary-actuator stroke (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub stroke_reduction_pct: f64,
@@ -45,26 +52,40 @@ pub struct Summary {
     pub nrpe_reduction_pct: f64,
     /// 120 Hz RRO current of the SAS relative to a typical VCM servo.
     pub current_120hz_ratio: f64,
+    /// Gain margin of the dual-stage loop at the paper's f1 = 90 Hz, dB (null: no phase crossover).
     pub dsa_gain_margin_db: Option<f64>,
+    /// Phase margin of the dual-stage loop at the paper's f1 = 90 Hz, deg (null: no gain
+    /// crossover).
     pub dsa_phase_margin_deg: Option<f64>,
+    /// Gain margin of the SAS loop with the computed f1, dB (null: no phase crossover).
     pub sas_gain_margin_db: Option<f64>,
+    /// Phase margin of the SAS loop with the computed f1, deg (null: no gain crossover).
     pub sas_phase_margin_deg: Option<f64>,
+    /// True when every closed-loop pole of the SAS loop has a negative real part.
     pub sas_closed_loop_stable: bool,
 }
 
 /// Everything one design evaluation computes.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evaluation {
+    /// The headline numbers (flattened into the top level of report.json).
     #[serde(flatten)]
     pub summary: Summary,
+    /// The requirement verdicts, each with its limit and where the limit comes from.
     pub requirements: Vec<Requirement>,
+    /// Version, input file hash, date and thread count of the run.
     pub provenance: Provenance,
+    /// Wall time of each stage, in the order run.
     pub timings: Vec<StageTiming>,
+    /// The validated `[design]` section.
     pub config: DesignConfig,
+    /// The FEM settings the magnetic stage ran with (element order, mesh scale, solver).
     pub fem_settings: FemSettings,
+    /// Quality of the mesh the forces are computed on, at the rest gap.
     pub mesh_quality: MeshQuality,
     /// The mesher that built the mesh ("structured" or "delaunay").
     pub mesh_method: crate::geometry::MeshMethod,
+    /// The gap x current sweep: force and flux-linkage maps, K(z), inductances.
     pub magnetics: SweepResult,
     /// The solve at the rest gap and the contact current (field picture).
     pub operating_point: Option<SolveReport>,
@@ -83,6 +104,7 @@ pub struct Evaluation {
     /// The mesh at the rest gap for the picture (not in report.json: large).
     #[serde(skip)]
     pub mesh: Option<crate::mesh::Mesh>,
+    /// The mechanics stage's report (spring, moving part, statics, transient, contact, f1).
     pub mechanics: MechanicsReport,
     /// The eddy-current transient of the `[drive]` voltage step, with and without eddy
     /// currents (None in studies; [`super::transient`]).
@@ -90,6 +112,7 @@ pub struct Evaluation {
     /// Why the transient could not be computed (the design goes on with the static-map
     /// operating time; the report says so).
     pub transient_error: Option<String>,
+    /// The servo stage's evaluation (dual-stage loop, SAS, vibration and noise).
     pub servo: ServoEvaluation,
 }
 
@@ -108,12 +131,15 @@ pub struct EvalOptions {
 }
 
 impl EvalOptions {
+    /// Everything, for `stiffact design`: full servo study, field pictures, eddy-current transient.
     pub const REPORT: EvalOptions = EvalOptions {
         full_servo: true,
         field: true,
         transient: true,
         reuse_map: false,
     };
+    /// What a study point needs: the headline numbers only, the magnetic map reused where it can
+    /// be.
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
@@ -125,6 +151,7 @@ impl EvalOptions {
 /// Number of gaps and currents of the magnetic sweep when the file's `[design]` section does
 /// not give them.
 pub const DEFAULT_SWEEP_GAPS: usize = 7;
+/// Number of currents of the default sweep (see [`DEFAULT_SWEEP_GAPS`]).
 pub const DEFAULT_SWEEP_CURRENTS: usize = 6;
 
 fn stage_err(stage: &str, e: impl std::fmt::Display) -> crate::Error {

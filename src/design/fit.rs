@@ -16,19 +16,24 @@ use serde::Serialize;
 /// Result of a fit.
 #[derive(Debug, Clone, Serialize)]
 pub struct FitResult {
+    /// Fitted parameters, in the order of `p0`.
     pub params: Vec<f64>,
     /// One standard error per parameter (None when m <= n, so no residual variance is defined,
     /// or when J^T J is singular).
     pub std_errors: Vec<Option<f64>>,
     /// Root mean square of the residuals at the optimum.
     pub rms_residual: f64,
+    /// Levenberg-Marquardt iterations taken (Jacobian evaluations).
     pub iterations: usize,
+    /// True when the iteration stopped on a small step or because no step lowers the cost; false
+    /// when it hit `max_iterations`.
     pub converged: bool,
 }
 
 /// Fit settings.
 #[derive(Debug, Clone)]
 pub struct FitSettings {
+    /// Largest number of iterations.
     pub max_iterations: usize,
     /// Stop when an accepted step is smaller than this relative to |p|.
     pub rel_tolerance: f64,
@@ -139,33 +144,43 @@ where
 /// One accepted (or final) iteration of [`bounded_levenberg_marquardt`].
 #[derive(Debug, Clone, Serialize)]
 pub struct LmIteration {
+    /// Iteration number (0: the starting point).
     pub iteration: usize,
     /// Sum of squared (weighted) residuals.
     pub cost: f64,
     /// Largest |residual|.
     pub max_abs_residual: f64,
+    /// Parameters after this iteration.
     pub params: Vec<f64>,
+    /// Damping parameter lambda of the accepted step (0 for the starting point).
     pub lambda: f64,
 }
 
 /// Result of [`bounded_levenberg_marquardt`].
 #[derive(Debug, Clone)]
 pub struct BoundedFit {
+    /// Parameters at the end, inside [lo, hi].
     pub params: Vec<f64>,
+    /// Residuals at `params` (weighted, as `residuals` returns them).
     pub residuals: Vec<f64>,
     /// Jacobian d r_i / d p_j at `params` (forward or, at an upper bound, backward differences).
     pub jacobian: DMatrix<f64>,
+    /// Sum of squared residuals at `params`.
     pub cost: f64,
+    /// Accepted iterations.
     pub iterations: usize,
+    /// True when it stopped for a reason other than the iteration limit (see `stop`).
     pub converged: bool,
     /// Why it stopped.
     pub stop: String,
+    /// The starting point and every accepted iteration.
     pub history: Vec<LmIteration>,
 }
 
 /// Settings of [`bounded_levenberg_marquardt`].
 #[derive(Debug, Clone)]
 pub struct BoundedSettings {
+    /// Largest number of accepted iterations.
     pub max_iterations: usize,
     /// Stop when every |residual| is below this (weighted residuals: a fraction of sigma).
     pub residual_tolerance: f64,
@@ -415,6 +430,8 @@ pub struct Identifiability {
     pub singular_values: Vec<f64>,
     /// Largest over smallest scaled singular value (infinite when singular).
     pub condition_number: f64,
+    /// Identifiability problems in words: more parameters than targets, a parameter no target
+    /// depends on, a near-singular Jacobian.
     pub warnings: Vec<String>,
 }
 

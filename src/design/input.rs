@@ -40,9 +40,13 @@ pub struct DesignInput {
 /// ```
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ReportLine {
+    /// Name of the line (letters, digits, `-` and `_`), used in the CSV file names.
     pub name: String,
+    /// Start of the line, [r, z], m.
     pub from_m: [f64; 2],
+    /// End of the line, [r, z], m.
     pub to_m: [f64; 2],
+    /// Number of samples along the line, 2 to [`MAX_LINE_POINTS`].
     pub points: usize,
 }
 

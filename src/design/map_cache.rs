@@ -19,8 +19,11 @@ use std::sync::{Arc, Mutex};
 /// What a design's magnetic stage produces, for reuse.
 #[derive(Debug, Clone)]
 pub struct MagneticStage {
+    /// Quality of the mesh of the sweep.
     pub mesh_quality: MeshQuality,
+    /// The mesher that built it.
     pub mesh_method: MeshMethod,
+    /// The gap x current sweep.
     pub magnetics: SweepResult,
 }
 

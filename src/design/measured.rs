@@ -6,7 +6,9 @@ use super::DesignError;
 /// One measured point.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Measured {
+    /// Coil current, A.
     pub current_a: f64,
+    /// Measured contact force, N.
     pub force_n: f64,
 }
 

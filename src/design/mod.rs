@@ -24,21 +24,42 @@ use thiserror::Error;
 /// Typed errors of the design stage.
 #[derive(Debug, Error)]
 pub enum DesignError {
+    /// A command-line value is invalid (bad `--vary`/`--fit`/`--target` spec, empty measured
+    /// points, ...): exit code 2.
     #[error("invalid argument {arg}: {problem}")]
-    Argument { arg: String, problem: String },
-    #[error("{file}: parameter {path}: {problem}")]
-    Parameter {
-        file: String,
-        path: String,
+    Argument {
+        /// The argument, e.g. `--vary`.
+        arg: String,
+        /// What is wrong with it.
         problem: String,
     },
+    /// A value of the design file (or a file given on the command line, such as the measured
+    /// points CSV) is missing or invalid: exit code 2.
+    #[error("{file}: parameter {path}: {problem}")]
+    Parameter {
+        /// The file.
+        file: String,
+        /// Dotted key of the value (`design.mesh_scale`, `gap.nominal_um`) or the line of a CSV.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A stage of the design loop (mesh, magnetics, mechanics, servo, a study or fit) failed on
+    /// valid input: exit code 1.
     #[error("stage {stage} failed: {problem}")]
-    Stage { stage: String, problem: String },
+    Stage {
+        /// Name of the stage.
+        stage: String,
+        /// The stage's error message.
+        problem: String,
+    },
 }
 
 /// Wall-clock time spent in one stage.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct StageTiming {
+    /// Name of the stage (`mesh`, `magnetics`, `mechanics`, `servo`, ...).
     pub stage: String,
+    /// Wall-clock time, s.
     pub seconds: f64,
 }

@@ -17,9 +17,13 @@ use toml::{Table, Value};
 /// One `--vary PARAM=FROM:TO:N` request: N values from FROM to TO inclusive, linearly spaced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vary {
+    /// Dotted path of the value in the geometry file (see the module docs).
     pub path: String,
+    /// First value, in the unit of the file's value.
     pub from: f64,
+    /// Last value, in the unit of the file's value.
     pub to: f64,
+    /// Number of values, FROM and TO included.
     pub n: usize,
 }
 

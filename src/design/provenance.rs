@@ -3,18 +3,24 @@
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+/// Where a report comes from, recorded in it: program version, input file and its hash, date,
+/// threads.
 #[derive(Debug, Clone, Serialize)]
 pub struct Provenance {
+    /// Version of stiffact that wrote the report (`CARGO_PKG_VERSION`).
     pub stiffact_version: String,
+    /// The input file as given on the command line.
     pub input_file: String,
     /// SHA-256 of the input file's bytes, hex.
     pub input_sha256: String,
     /// UTC date and time of the run, ISO 8601.
     pub date_utc: String,
+    /// Threads of the rayon pool the run used.
     pub threads: usize,
 }
 
 impl Provenance {
+    /// The provenance of a run on `input_file` whose bytes are `input_bytes`, dated now (UTC).
     pub fn new(input_file: &str, input_bytes: &[u8]) -> Provenance {
         Provenance {
             stiffact_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -26,6 +32,7 @@ impl Provenance {
     }
 }
 
+/// SHA-256 of `bytes`, as 64 lower-case hex digits.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     let digest = Sha256::digest(bytes);
     digest.iter().map(|b| format!("{b:02x}")).collect()

@@ -22,7 +22,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Bound {
+    /// The value passes when it is >= the limit.
     AtLeast,
+    /// The value passes when it is <= the limit.
     AtMost,
 }
 
@@ -39,11 +41,17 @@ impl Bound {
 /// One requirement and its verdict.
 #[derive(Debug, Clone, Serialize)]
 pub struct Requirement {
+    /// Name of the requirement, e.g. "contact force".
     pub name: String,
+    /// The design's value (NaN when it could not be computed, e.g. no contact reached), in `unit`.
     pub value: f64,
+    /// The limit, in `unit`.
     pub limit: f64,
+    /// Unit of value and limit ("-" for a ratio).
     pub unit: String,
+    /// Whether the value must be at least or at most the limit.
     pub bound: Bound,
+    /// True when the value is finite and on the right side of the limit.
     pub pass: bool,
     /// Where the limit comes from.
     pub source: String,

@@ -79,8 +79,15 @@ pub struct StudyHeader {
 /// Why shards cannot be merged.
 #[derive(Debug, thiserror::Error)]
 pub enum MergeError {
+    /// One shard's directory is unreadable or does not belong to the others' study.
     #[error("{dir}: {problem}")]
-    Shard { dir: String, problem: String },
+    Shard {
+        /// The shard's directory.
+        dir: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The set of shards is wrong as a whole (none given, one missing or given twice).
     #[error("{0}")]
     Set(String),
 }
@@ -126,10 +133,12 @@ pub fn point_from_json(v: &serde_json::Value) -> Result<StudyPoint<StudyRow>, St
 pub struct ShardRecord {
     /// The directory (for messages).
     pub dir: String,
+    /// The study's header as the shard recorded it.
     pub header: StudyHeader,
     /// Everything of the record but the header and the points (the grid's `vary`, the Monte
     /// Carlo `paths` and `seed`): must be equal across shards.
     pub rest: serde_json::Value,
+    /// The shard's points (grid points or Monte Carlo samples), with their global indices.
     pub points: Vec<StudyPoint<StudyRow>>,
 }
 

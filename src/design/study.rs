@@ -276,19 +276,28 @@ mod tests {
 /// The numbers a study keeps of each evaluated design.
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct StudyRow {
+    /// New first resonance of the carriage, Hz.
     pub f1_hz: f64,
+    /// Normal contact force at the contact current, N.
     pub contact_force_n: f64,
+    /// Operating time (voltage step to contact), s (null: no contact reached).
     pub operating_time_s: Option<f64>,
+    /// Secondary-actuator stroke (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub stroke_reduction_pct: f64,
+    /// NRPE (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub nrpe_reduction_pct: f64,
+    /// 120 Hz RRO current of the SAS relative to a typical VCM servo.
     pub current_120hz_ratio: f64,
+    /// Stick margin of the contact (> 1: it holds).
     pub stick_margin: f64,
+    /// True when the design meets every requirement.
     pub all_requirements_pass: bool,
     /// Names of the requirements this design breaks.
     pub failed_requirements: Vec<String>,
 }
 
 impl StudyRow {
+    /// The row of evaluation `e`: its headline numbers and the names of the requirements it breaks.
     pub fn of(e: &super::evaluate::Evaluation) -> StudyRow {
         let s = &e.summary;
         let failed: Vec<String> = e
@@ -334,6 +343,7 @@ pub fn evaluate_table(table: Table, file: &str) -> Result<StudyRow, crate::Error
 /// "not evaluated".
 #[derive(Debug, Clone, Serialize)]
 pub struct MonteCarloYield {
+    /// Samples drawn (the denominator of the yield).
     pub samples: usize,
     /// Evaluated and meeting every requirement.
     pub pass: usize,
@@ -359,6 +369,8 @@ pub fn failure_reason(error: &str) -> String {
 }
 
 impl MonteCarloYield {
+    /// Counts `samples`: evaluated and passing, evaluated and breaking a requirement (each broken
+    /// requirement a reason), or failed (its stage and message shortened by [`failure_reason`]).
     pub fn of(samples: &[StudyPoint<StudyRow>]) -> MonteCarloYield {
         let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
         let (mut pass, mut fail_req, mut fail_inf) = (0, 0, 0);

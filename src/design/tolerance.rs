@@ -23,12 +23,23 @@ use toml::Table;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Tolerance {
     /// Normal about the file's value with standard deviation `sigma` (file units).
-    Normal { path: String, sigma: f64 },
+    Normal {
+        /// Dotted path of the value in the file ([`super::params`]).
+        path: String,
+        /// Standard deviation, in the unit of the file's value.
+        sigma: f64,
+    },
     /// Uniform on [value - half_width, value + half_width] (file units).
-    Uniform { path: String, half_width: f64 },
+    Uniform {
+        /// Dotted path of the value in the file ([`super::params`]).
+        path: String,
+        /// Half the width of the interval, in the unit of the file's value.
+        half_width: f64,
+    },
 }
 
 impl Tolerance {
+    /// Dotted path of the toleranced value.
     pub fn path(&self) -> &str {
         match self {
             Tolerance::Normal { path, .. } | Tolerance::Uniform { path, .. } => path,
@@ -126,12 +137,19 @@ pub fn sample(
 /// Summary statistics of a sample.
 #[derive(Debug, Clone, Serialize)]
 pub struct Distribution1 {
+    /// Name of the quantity (e.g. `f1_hz`).
     pub quantity: String,
+    /// Sample size.
     pub n: usize,
+    /// Sample mean, in the quantity's unit.
     pub mean: f64,
+    /// Sample standard deviation (n - 1 in the denominator), in the quantity's unit.
     pub std: f64,
+    /// 5 % quantile.
     pub p05: f64,
+    /// Median.
     pub p50: f64,
+    /// 95 % quantile.
     pub p95: f64,
 }
 

@@ -52,6 +52,7 @@ pub fn transient_fem_settings(config: &DesignConfig) -> Result<FemSettings, crat
 pub struct DesignRun {
     /// Eddy currents on (false: every conductivity 0).
     pub eddy: bool,
+    /// The transient's time series, events and energy account.
     pub result: TransientResult,
     /// Eddy-current loss integrated from the drive's start to the contact, J (0 without
     /// contact or without eddy currents).
@@ -70,14 +71,22 @@ pub struct DesignTransient {
     /// Regions with eddy currents and their conductivity, S/m (empty: nothing conducts, and
     /// only the run without eddy currents is made).
     pub conducting_regions: Vec<(String, f64)>,
+    /// Voltage step of the `[drive]` section, V.
     pub supply_voltage_v: f64,
+    /// Total circuit resistance (coil plus the `[drive]` series resistance), ohm.
     pub resistance_ohm: f64,
+    /// Simulated time: max(2 ms, 2 x the operating-time limit, 2 x the static-map operating time),
+    /// s.
     pub t_end_s: f64,
     /// Mesh scale and element order of the transient's mesh, and its nodes.
     pub mesh_scale: f64,
+    /// Element order of the transient's mesh (see `mesh_scale`).
     pub order: crate::mesh::Order,
+    /// Number of nodes of the transient's mesh (see `mesh_scale`).
     pub nodes: usize,
+    /// The run with eddy currents (None when nothing conducts).
     pub with_eddy: Option<DesignRun>,
+    /// The run without eddy currents (every conductivity 0).
     pub without_eddy: DesignRun,
     /// The operating time the requirement is judged on: with eddy currents when the geometry
     /// conducts, else the transient without them, s.
