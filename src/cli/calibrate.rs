@@ -10,6 +10,7 @@ use clap::Args;
 
 use crate::design::calibrate::{self, FitParam, Request, Target};
 
+/// Arguments of `stiffact calibrate`.
 #[derive(Debug, Args)]
 #[command(mut_arg("out", |a| a.help("Output directory for calibration.json and calibrated.toml")))]
 pub struct CalibrateArgs {
@@ -56,6 +57,10 @@ pub const MAX_FIT_PARAMS: usize = 20;
 /// Most `--target` flags of `calibrate`.
 pub const MAX_TARGETS: usize = 100;
 
+/// Runs `stiffact calibrate`: bounded Levenberg-Marquardt fit of the `--fit` file values to the
+/// `--target` values ([`crate::design::calibrate`]), printed as text or JSON; with `--out`,
+/// calibration.json and the calibrated geometry file. Errors: a flag out of range or unparsable
+/// (exit code 2), a bad geometry file (2), a failed solve (1), `--out` not writable (3).
 pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
     for (name, v) in [
         ("--mesh-scale", args.mesh_scale),

@@ -4,6 +4,7 @@
 use clap::Args;
 use std::path::PathBuf;
 
+/// Arguments of `stiffact compare`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     /// The baseline report.json.
@@ -31,6 +32,9 @@ fn read(path: &std::path::Path) -> crate::error::Result<serde_json::Value> {
     Ok(v)
 }
 
+/// Runs `stiffact compare`: reads both report.json files and prints what changed
+/// ([`crate::report::compare`]) as text or JSON. Errors: a file that cannot be read, is not JSON or
+/// is not a design report (no number `f1_hz`): [`crate::Error::Argument`] (exit code 2).
 pub fn run(args: CompareArgs) -> crate::error::Result<()> {
     let (a, b) = (read(&args.a)?, read(&args.b)?);
     let c = crate::report::compare::compare(&a, &b);

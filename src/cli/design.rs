@@ -11,6 +11,7 @@ use crate::report::outdir::{self, OutDir};
     "Output directory for report.html, report.json, CSV tables and plots (default: \
      `out/<geometry file stem>`)"
 )))]
+/// Arguments of `stiffact design`.
 pub struct DesignArgs {
     /// Geometry file (TOML, mm), e.g. geometries/prototype.toml.
     pub geometry: PathBuf,
@@ -22,6 +23,7 @@ pub struct DesignArgs {
     pub json: bool,
 }
 
+/// Arguments of `stiffact check-force`.
 #[derive(Debug, Args)]
 #[command(mut_arg("out", |a| a.help("Output directory for the comparison table and plot")))]
 pub struct CheckForceArgs {
@@ -49,6 +51,7 @@ pub struct CheckForceArgs {
 #[command(mut_arg("out", |a| a.help(
     "Output directory (default: `out/study-<geometry file stem>`)"
 )))]
+/// Arguments of `stiffact study`.
 pub struct StudyArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -72,6 +75,7 @@ pub struct StudyArgs {
     #[arg(long)]
     pub json: bool,
 }
+/// Arguments of `stiffact validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
     /// Print the table as JSON instead of text.
@@ -138,6 +142,10 @@ fn default_out(geometry: &std::path::Path, prefix: &str) -> PathBuf {
     PathBuf::from("out").join(format!("{prefix}{stem}"))
 }
 
+/// Runs `stiffact design`: the whole design loop ([`crate::design::evaluate`]) on the geometry
+/// file, the report written whole into `--out` (default `out/<geometry file stem>`), then the
+/// one-screen summary or report.json on stdout. Errors: a bad geometry file (exit code 2), a failed
+/// stage (1), the output directory not writable (3).
 pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
     use crate::design::evaluate::{evaluate, EvalOptions};
     let (input, bytes) = load_input(&args.geometry)?;
@@ -267,6 +275,10 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
 /// Largest `--measured` file read, bytes.
 pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
 
+/// Runs `stiffact check-force`: the contact force versus current against the measured CSV, and the
+/// fit of the `--fit` values when given ([`crate::design::check_force`]). Errors: too many `--fit`
+/// values, a measured file too large or malformed, a bad geometry file (exit code 2), a failed
+/// solve or fit (1), `--out` not writable (3).
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     if args.fit.len() > super::calibrate::MAX_FIT_PARAMS {
         return Err(crate::Error::Argument {
@@ -358,6 +370,11 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     }
     Ok(())
 }
+/// Runs `stiffact study`: the grid study of the `--vary` values or the Monte Carlo study of the
+/// file's `[tolerances]`, optionally one `--shard` of it, written into `--out` (default
+/// `out/study-<geometry file stem>`). Errors: no `--vary` and no `--monte-carlo`, a bad spec or
+/// geometry file (exit code 2), a study whose points all fail (1), the output directory not
+/// writable (3).
 pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let varies = args
         .vary
@@ -554,6 +571,9 @@ pub fn print_monte_carlo(
     }
     Ok(all_failed(samples.iter().map(|p| p.outcome.as_ref().err())))
 }
+/// Runs `stiffact validate`: every validation case ([`crate::validation::run_all`]), printed as a
+/// table or JSON, then (text only, unless `--skip-known-differences`) the recorded, ungated paper
+/// comparisons. Errors: [`crate::Error::Validation`] (exit code 1) when any case fails.
 pub fn run_validate(args: ValidateArgs) -> crate::error::Result<()> {
     let rows = crate::validation::run_all();
     if args.json {

@@ -17,6 +17,7 @@ use crate::report::{self, plot};
     "Directory for mechanics.json (the full report), magnetic_map.json and the plots \
      (transient.png/svg, sine.png/svg)"
 )))]
+/// Arguments of `stiffact mechanics`.
 pub struct MechanicsArgs {
     /// Geometry file (TOML) with the `[spring]`, `[moving]`, `[contact]`, `[carriage]`, `[drive]`
     /// sections (all optional, documented defaults).
@@ -126,6 +127,11 @@ fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
     Ok(())
 }
 
+/// Runs `stiffact mechanics`: the mechanics stage ([`crate::mechanics::evaluate`]) on a magnetic
+/// map read from `--map` or computed by a FEM sweep, printed as text or JSON; with `--out`,
+/// mechanics.json, magnetic_map.json and the plots. Errors: bad flags, geometry file or a `--map`
+/// that does not cover what the mechanics needs (exit code 2), a failed solve or mechanics stage
+/// (1), `--out` not writable (3).
 pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
     let design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;

@@ -13,6 +13,7 @@ use std::path::PathBuf;
 #[command(mut_arg("out", |a| a.help(
     "Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json"
 )))]
+/// Arguments of `stiffact mesh`.
 pub struct MeshArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -37,10 +38,14 @@ pub struct MeshArgs {
     pub method: Option<MethodArg>,
 }
 
+/// The mesher to use (`--method`).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum MethodArg {
+    /// Structured where every region edge is horizontal or vertical, Delaunay otherwise.
     Auto,
+    /// Graded tensor-product mesh (rectangles and axis-aligned polygons only).
     Structured,
+    /// Constrained Delaunay triangulation with refinement; any straight-edged polygon.
     Delaunay,
 }
 
@@ -54,36 +59,52 @@ impl From<MethodArg> for crate::geometry::MeshMethod {
     }
 }
 
+/// Element order (`--order`).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum OrderArg {
+    /// Linear (P1) triangles.
     Linear,
+    /// Quadratic (P2) triangles, with edge-midpoint nodes.
     Quadratic,
 }
 
 /// What `stiffact mesh` prints.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MeshReport {
+    /// The geometry file as given.
     pub geometry: String,
     /// "structured" or "delaunay".
     pub method: crate::geometry::MeshMethod,
+    /// Quality of the mesh at the gap it was built at (flattened into the JSON).
     #[serde(flatten)]
     pub quality: MeshQuality,
+    /// Wall time of building the mesh, ms.
     pub build_ms: f64,
     /// Quality of the same topology morphed to the ends of the gap range.
     pub morphed: Vec<MorphedQuality>,
+    /// The files written into `--out` (empty without it), by their final path.
     pub files: Vec<String>,
 }
 
 /// Quality of the morphed mesh at one gap.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MorphedQuality {
+    /// The gap, um.
     pub gap_um: f64,
+    /// Smallest angle, deg.
     pub min_angle_deg: f64,
+    /// Largest angle, deg.
     pub max_angle_deg: f64,
+    /// Largest aspect ratio (1 for equilateral).
     pub max_aspect_ratio: f64,
+    /// Smallest triangle area, m^2 (> 0: no inverted or degenerate element).
     pub min_area_m2: f64,
 }
 
+/// Runs `stiffact mesh`: meshes the geometry at `--gap-um` (default: the nominal gap), reports its
+/// quality and that of the same topology morphed to both ends of the gap range; with `--out`,
+/// mesh.msh, mesh.vtk, mesh.svg, mesh.png and mesh.json. Errors: a bad geometry file or `--gap-um`,
+/// a mesh refused by the limits (exit code 2), a failed mesh (1), `--out` not writable (3).
 pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     let geom = Geometry::from_file(&args.geometry)?;
     let gap = match args.gap_um {

@@ -39,10 +39,13 @@ pub struct OutArgs {
 #[derive(Debug, Parser)]
 #[command(name = "stiffact", version, about)]
 pub struct Cli {
+    /// The sub-command to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// The sub-commands of `stiffact`, one per file of this module (the doc comment of each variant is
+/// its `--help` summary).
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Dual-stage servo evaluator of the paper's Sections 2 and 4.2 (f1 given as a number).

@@ -8,10 +8,13 @@ use std::io::IsTerminal;
 /// While it lives, the per-sweep bars of the inner magnetic solves are switched off (their
 /// "1/42" would overwrite it); dropping it switches them back on.
 pub struct Counter {
+    /// The indicatif bar (hidden when stderr is not a terminal).
     pub bar: ProgressBar,
 }
 
 impl Counter {
+    /// A counter over `len` items labelled `what`; switches the inner sweeps' bars off until it is
+    /// dropped.
     pub fn new(len: usize, what: &str) -> Counter {
         crate::fem::api::SWEEP_PROGRESS.store(false, std::sync::atomic::Ordering::Relaxed);
         if !std::io::stderr().is_terminal() {

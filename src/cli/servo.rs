@@ -26,6 +26,7 @@ pub enum LoopChoice {
 #[command(mut_arg("out", |a| a.help(
     "Directory for plots (PNG, SVG), CSV and JSON data"
 ).value_name("DIR")))]
+/// Arguments of `stiffact servo`.
 pub struct ServoArgs {
     /// First-mode frequencies f1 of the dual-stage sweep, Hz (repeat or comma-separate);
     /// default 90 to 1000 Hz in 10 Hz steps.
@@ -199,6 +200,10 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or("none".into(), |v| format!("{v:.digits$}"))
 }
 
+/// Runs `stiffact servo`: the servo evaluation of the paper's Sections 2 and 4.2
+/// ([`crate::servo::evaluate`]), printed as text or one JSON object; with `--out`, plots, CSV and
+/// JSON. Errors: bad flags or an unreadable spectrum file (exit code 2), a failed evaluation (1),
+/// `--out` not writable (3).
 pub fn run(args: ServoArgs) -> crate::error::Result<()> {
     let cfg = config_from_args(&args)?;
     let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;

@@ -18,17 +18,23 @@ use crate::geometry::Geometry;
 use crate::mesh::Order;
 use crate::report::{self, outdir};
 
+/// Element order (`--order`).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum OrderArg {
+    /// Linear (P1) elements.
     Linear,
+    /// Quadratic (P2) elements.
     Quadratic,
 }
 
+/// Far-field boundary condition (`--outer`).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum OuterArg {
     /// As the geometry file says.
     File,
+    /// A_phi = 0 on the outer boundary.
     Dirichlet,
+    /// Dipole asymptotic (Robin) condition about the middle of the device's z-range.
     Asymptotic,
 }
 
@@ -50,6 +56,7 @@ pub struct SolverArgs {
 #[command(mut_arg("out", |a| a.help(
     "Directory for solve.json, the field picture (field.svg) and VTK (field.vtk)"
 )))]
+/// Arguments of `stiffact solve`.
 pub struct SolveArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -65,6 +72,7 @@ pub struct SolveArgs {
     /// `--out` and `--force`.
     #[command(flatten)]
     pub output: super::OutArgs,
+    /// Element order, mesh scale and far-field condition.
     #[command(flatten)]
     pub solver: SolverArgs,
 }
@@ -73,6 +81,7 @@ pub struct SolveArgs {
 #[command(mut_arg("out", |a| a.help(
     "Directory for sweep.csv, sweep.json, magnetic_map.json and the plots"
 )))]
+/// Arguments of `stiffact sweep`.
 pub struct SweepArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -88,12 +97,14 @@ pub struct SweepArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Element order, mesh scale and far-field condition.
     #[command(flatten)]
     pub solver: SolverArgs,
 }
 
 /// Most values of `--gaps-um` and of `--currents-a`, and most points of a sweep.
 pub const MAX_LIST: usize = 100;
+/// Most points (gaps x currents) of one `stiffact sweep`.
 pub const MAX_SWEEP_POINTS: usize = 1000;
 
 /// A current flag: finite, |I| <= the solver's limit.
@@ -161,6 +172,10 @@ fn to_json<T: serde::Serialize>(v: &T) -> crate::error::Result<String> {
     })
 }
 
+/// Runs `stiffact solve`: one magnetostatic solve at `--gap-um` and `--current-a`, printed as text
+/// or JSON; with `--out`, solve.json, the field picture (SVG, PNG) and VTK. Errors: a bad flag,
+/// geometry file or a gap outside the file's range (exit code 2), a failed solve (1), `--out` not
+/// writable (3).
 pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     let s = settings(&args.solver)?;
     let gap = finite("--gap-um", args.gap_um)? / 1e6;
@@ -216,6 +231,10 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     Ok(())
 }
 
+/// Runs `stiffact sweep`: the gap x current sweep, printed as a table or JSON; with `--out`,
+/// sweep.csv, sweep.json, magnetic_map.json and the plots. Errors: bad lists (non-finite, too many
+/// values or points), a bad geometry file or a gap outside its range (exit code 2), a failed solve
+/// (1), `--out` not writable (3).
 pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     let s = settings(&args.solver)?;
     check_list("--gaps-um", &args.gaps_um)?;

@@ -21,9 +21,13 @@ macro_rules! out {
     }};
 }
 
+/// Time-integration scheme (`--scheme`).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SchemeArg {
+    /// Variable-step BDF2, order 2 (its first step after a start or a breakpoint is backward
+    /// Euler).
     Bdf2,
+    /// Backward Euler, order 1.
     Be,
 }
 
@@ -32,6 +36,7 @@ pub enum SchemeArg {
 #[command(mut_arg("out", |a| a.help(
     "Directory for transient.json and transient.csv (and the --snapshots-ms files)"
 )))]
+/// Arguments of `stiffact transient`.
 pub struct TransientArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
