@@ -127,7 +127,7 @@ fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
     Ok(())
 }
 
-/// Runs `stiffact mechanics`: the mechanics stage ([`crate::mechanics::evaluate`]) on a magnetic
+/// Runs `stiffact mechanics`: the mechanics stage ([`crate::mechanics::evaluate()`]) on a magnetic
 /// map read from `--map` or computed by a FEM sweep, printed as text or JSON; with `--out`,
 /// mechanics.json, magnetic_map.json and the plots. Errors: bad flags, geometry file or a `--map`
 /// that does not cover what the mechanics needs (exit code 2), a failed solve or mechanics stage

@@ -201,7 +201,7 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
 }
 
 /// Runs `stiffact servo`: the servo evaluation of the paper's Sections 2 and 4.2
-/// ([`crate::servo::evaluate`]), printed as text or one JSON object; with `--out`, plots, CSV and
+/// ([`crate::servo::evaluate()`]), printed as text or one JSON object; with `--out`, plots, CSV and
 /// JSON. Errors: bad flags or an unreadable spectrum file (exit code 2), a failed evaluation (1),
 /// `--out` not writable (3).
 pub fn run(args: ServoArgs) -> crate::error::Result<()> {

@@ -19,7 +19,9 @@ use crate::mesh::{self, Mesh, MorphableMesh, Order};
 pub enum OuterChoice {
     /// As the geometry file's `[outer] kind` says ("dirichlet" or "asymptotic").
     FromGeometry,
+    /// A_phi = 0 on the outer boundary.
     Dirichlet,
+    /// Dipole asymptotic (Robin) condition about the middle of the z-range of the non-air cells.
     Asymptotic,
 }
 
@@ -30,6 +32,7 @@ pub struct FemSettings {
     pub order: Order,
     /// Factor on all mesh sizes of the geometry file (default 1; < 1 refines).
     pub mesh_scale: crate::geometry::MeshScale,
+    /// Newton tolerances and limits.
     pub newton: NewtonSettings,
     /// Far-field condition (default: from the geometry file).
     pub outer: OuterChoice,
@@ -49,7 +52,9 @@ impl Default for FemSettings {
 /// A solve together with its mesh (for pictures and VTK export).
 #[derive(Debug, Clone)]
 pub struct Solved {
+    /// The mesh at the solved gap (morphed from the build gap).
     pub mesh: Mesh,
+    /// The solve on it: report, A_phi, dA/dI and the refinement indicator.
     pub solution: Solution,
 }
 
@@ -214,16 +219,19 @@ pub struct SweepResult {
     pub currents_a: Vec<f64>,
     /// Row-major `points[ig * currents.len() + ic]`.
     pub points: Vec<SolveReport>,
+    /// Nodes of the mesh the sweep ran on (after adaptation, when there was one).
     pub nodes: usize,
     /// Mesh adaptation to `mesh.target_error` per refinement: (nodes, worst estimated
     /// |force| and |flux linkage| relative error); empty when the file's sizes were used.
     pub adaptation: AdaptHistory,
+    /// Element order of the sweep.
     pub order: Order,
     /// Wall time of the sweep, s.
     pub elapsed_s: f64,
 }
 
 impl SweepResult {
+    /// The report at gap index `ig` and current index `ic`; panics when either is out of range.
     pub fn at(&self, ig: usize, ic: usize) -> &SolveReport {
         &self.points[ig * self.currents_a.len() + ic]
     }
@@ -288,8 +296,11 @@ pub fn sweep(
 /// A design builds one and uses it for the sweep, the operating point, the field picture and
 /// the mesh-quality report, so all of them are computed on the same mesh.
 pub struct Problem {
+    /// The mesh, built once and morphed to each gap.
     pub morph: MorphableMesh,
+    /// Numbering, model and symbolic factorization on the mesh's topology.
     pub engine: Engine,
+    /// The settings it was built with (order, mesh scale, Newton, far field).
     pub settings: FemSettings,
     /// Per refinement of the mesh adaptation that built it (empty: the file's sizes).
     pub adaptation: AdaptHistory,
@@ -613,8 +624,11 @@ fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
 pub struct FieldData {
     /// Vertex coordinates (r, z), m.
     pub points: Vec<[f64; 2]>,
+    /// Vertex indices of each (straight) triangle.
     pub triangles: Vec<[usize; 3]>,
+    /// Region index of each triangle (into `region_names`).
     pub cell_region: Vec<usize>,
+    /// Region names of the mesh ("air" for the surrounding air).
     pub region_names: Vec<String>,
     /// A_phi at the vertices, Wb/m.
     pub a_phi: Vec<f64>,
@@ -625,7 +639,9 @@ pub struct FieldData {
     /// Peak |B| over each cell's quadrature points, T: the samples of the saturation table
     /// (`SolveReport::region_b_max`), so the picture's scale and the table agree.
     pub cell_b_peak_t: Vec<f64>,
+    /// Gap of the solve, m.
     pub gap_m: f64,
+    /// Coil current of the solve, A.
     pub current_a: f64,
     /// The solved mesh (all nodes; for the Gmsh export and probes).
     #[serde(skip)]

@@ -9,7 +9,9 @@ use crate::mesh::Order;
 /// A quadrature rule on the reference triangle: barycentric points and weights summing to 1
 /// (multiply by the triangle area).
 pub struct Rule {
+    /// Barycentric coordinates of the quadrature points.
     pub points: &'static [[f64; 3]],
+    /// Weight of each point (summing to 1).
     pub weights: &'static [f64],
 }
 

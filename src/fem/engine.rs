@@ -15,7 +15,9 @@ use crate::mesh::Mesh;
 /// A coil: a region index (into `Mesh::region_names`) and its turns; connected in series.
 #[derive(Debug, Clone, Serialize)]
 pub struct CoilSpec {
+    /// Index of the coil's region.
     pub region: usize,
+    /// Number of turns.
     pub turns: f64,
 }
 
@@ -25,12 +27,14 @@ pub struct CoilSpec {
 pub struct MagneticModel {
     /// Per region of `Mesh::region_names`.
     pub laws: Vec<MagneticLaw>,
+    /// The coils, in series (one current).
     pub coils: Vec<CoilSpec>,
     /// Per region: part of the moving body (plate, shaft).
     pub body: Vec<bool>,
 }
 
 impl MagneticModel {
+    /// Sum of the turns of all coils (N of the paper's Eq. 10).
     pub fn total_turns(&self) -> f64 {
         self.coils.iter().map(|c| c.turns).sum()
     }
@@ -39,7 +43,9 @@ impl MagneticModel {
 /// Peak |B| in one region.
 #[derive(Debug, Clone, Serialize)]
 pub struct RegionPeak {
+    /// Name of the region.
     pub region: String,
+    /// Peak |B| over the region's quadrature points, T.
     pub b_max_t: f64,
 }
 
@@ -47,7 +53,9 @@ pub struct RegionPeak {
 /// for the full revolution; force positive when the body is attracted towards the stator.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolveReport {
+    /// Gap of the solve, m.
     pub gap_m: f64,
+    /// Coil current, A.
     pub current_a: f64,
     /// Recommended force (virtual work), N.
     pub force_n: f64,
@@ -57,23 +65,32 @@ pub struct SolveReport {
     pub force_virtual_work_n: f64,
     /// |F_vw - F_mst| / |F_vw|: the accuracy indicator.
     pub force_disagreement: f64,
+    /// Flux linkage of the coils lambda = 2 pi c . A, Wb.
     pub flux_linkage_wb: f64,
     /// lambda / I, H.
     pub inductance_h: f64,
     /// d lambda / dI, H.
     pub incremental_inductance_h: f64,
+    /// Stored magnetic energy int int H dB dV, J.
     pub energy_j: f64,
+    /// Magnetic co-energy int int B dH dV, J.
     pub coenergy_j: f64,
     /// K(z) = 2 mu0 F / (N I)^2 (Eq. 10), m.
     pub k_permeance: f64,
+    /// Peak |B| over all regions, T.
     pub b_max_t: f64,
+    /// Peak |B| per region (the saturation table).
     pub region_b_max: Vec<RegionPeak>,
+    /// Nodes of the mesh (vertices and P2 midpoints).
     pub nodes: usize,
+    /// Unknowns (nodes not constrained to A = 0).
     pub unknowns: usize,
+    /// Newton steps of the solve (0 when the load is zero).
     pub newton_iterations: usize,
     /// Estimated relative discretisation errors (estimated true minus computed, over
     /// |computed|) of `force_n`, `flux_linkage_wb` and the energy norm ([`super::estimate`]).
     pub estimated_error: super::estimate::Estimate,
+    /// The Newton iteration's report.
     pub newton: NewtonReport,
     /// Time of the pieces after Newton (profiling; not serialized).
     #[serde(skip)]
@@ -83,7 +100,9 @@ pub struct SolveReport {
 /// A solve: the scalar report and the nodal field A_phi (Wb/m, one value per mesh point).
 #[derive(Debug, Clone, Serialize)]
 pub struct Solution {
+    /// The scalar results.
     pub report: SolveReport,
+    /// A_phi at every node of the mesh, Wb/m.
     pub a_phi: Vec<f64>,
     /// dA_phi/dI at the solution (nodal, Wb/(m A)): the tangent predictor for continuation.
     #[serde(skip)]
@@ -109,8 +128,11 @@ pub struct SolveTiming {
 
 /// Numbering, symbolic factorization and model for one mesh topology.
 pub struct Engine {
+    /// Numbering, sparsity and symbolic factorization of the mesh topology.
     pub topo: Topology,
+    /// Magnetic laws, coils and moving body.
     pub model: MagneticModel,
+    /// Newton settings of every solve.
     pub newton: NewtonSettings,
     region_names: Vec<String>,
     /// Material of each region (for the diagnosis of a failed solve; empty when unknown).
@@ -121,6 +143,7 @@ pub struct Engine {
 
 /// Per-mesh (per-gap) data: quadrature data, source and linkage vectors, force weights.
 pub struct Prepared {
+    /// Quadrature data of the mesh at this gap.
     pub disc: Discretization,
     /// Per dof: sum over coils of (N/S) int N_i dV (1/m per radian... A/m^2 per A times m^3).
     unit_load: Vec<f64>,
@@ -129,6 +152,7 @@ pub struct Prepared {
     body_weight: Vec<f64>,
     /// +1 when the body moves in +z as the gap opens, -1 otherwise.
     direction: f64,
+    /// The gap of this mesh, m.
     pub gap_m: f64,
     /// Node coordinates of the mesh (for the flux recovery of the error estimate), m.
     points: Vec<[f64; 2]>,

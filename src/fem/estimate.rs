@@ -50,6 +50,7 @@ const NODE_L: [[f64; 3]; 6] = [
 
 /// The recovered field: per cell, B* at its nodes (T, or the curl of any other nodal field).
 pub struct Recovered {
+    /// Per cell, the recovered (B_r, B_z) at its 3 or 6 nodes (vertices, then edge midpoints).
     pub nodal: Vec<[[f64; 2]; 6]>,
 }
 

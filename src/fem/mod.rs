@@ -90,34 +90,55 @@ pub use validation::validation_cases;
 pub enum FemError {
     #[error("{0}")]
     Invalid(String),
+    /// The mesh cannot be solved on: a degenerate or inverted cell, a P2 cell without its
+    /// midpoints, a topology other than the factorized one, no free unknowns.
     #[error("mesh unusable by the solver: {0}")]
     Mesh(String),
+    /// The sparse Cholesky factorization (symbolic or numeric) failed.
     #[error("linear solver: {0}")]
     LinearSolver(String),
+    /// Newton's method stopped without meeting its tolerances.
     #[error(
         "Newton did not converge after {iterations} steps ({reason}): relative residual {residual:.3e}, relative update {update:.3e}"
     )]
     NotConverged {
+        /// Newton steps taken.
         iterations: usize,
+        /// Residual norm at the last iterate relative to the load's norm.
         residual: f64,
+        /// |dA| / |A| of the last step (NaN when no step was taken).
         update: f64,
+        /// Why it stopped: iteration limit, no decrease in the line search, non-finite residual.
         reason: String,
     },
+    /// The mesh could not be built ([`crate::mesh::MeshError`]).
     #[error(transparent)]
     MeshBuild(#[from] crate::mesh::MeshError),
+    /// A material law is invalid ([`crate::materials::MaterialError`]).
     #[error(transparent)]
     Material(#[from] crate::materials::MaterialError),
+    /// A region of the geometry cannot be used as the solver needs it (a coil without cells; in
+    /// the transient a conducting coil, a bad conductivity, or a conducting moving region that
+    /// changes shape with the gap).
     #[error("region {region}: {problem}")]
-    Region { region: String, problem: String },
+    Region {
+        /// Name of the region.
+        region: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A solve that failed (Newton or the linear solver), with the gap, the current and what
     /// the field looked like at the last iterate: the region holding most of the residual and
     /// each nonlinear region's peak |B| against its B-H table.
     #[error("solve at gap {gap_um:.4} um, current {current_a} A: {source}; {field}")]
     Solve {
+        /// Gap of the failed solve, um.
         gap_um: f64,
+        /// Coil current of the failed solve, A.
         current_a: f64,
         /// The field at the last iterate, in words (regions, materials, |B| against the tables).
         field: String,
+        /// The solver's error.
         #[source]
         source: Box<FemError>,
     },

@@ -87,8 +87,11 @@ pub struct NewtonStep {
 /// The iteration report of a converged solve.
 #[derive(Debug, Clone, Serialize)]
 pub struct NewtonReport {
+    /// Newton steps taken.
     pub iterations: usize,
+    /// Residual norm at the start, relative to the load's norm.
     pub initial_residual: f64,
+    /// Each step's relative residual, relative update and line-search length.
     pub steps: Vec<NewtonStep>,
     /// Where the time went (profiling; not serialized).
     #[serde(skip)]
@@ -100,12 +103,15 @@ pub struct NewtonReport {
 pub struct NewtonTiming {
     /// Assemblies (residual + energy + tangent) and their time.
     pub assemblies: usize,
+    /// Time in assembly, s.
     pub assemble_s: f64,
     /// Numeric factorizations and their time.
     pub factorizations: usize,
+    /// Time in numeric factorization, s.
     pub factorize_s: f64,
     /// Triangular solves and their time.
     pub solves: usize,
+    /// Time in triangular solves, s.
     pub solve_s: f64,
     /// Everything in `solve` (including vector work of the line search).
     pub total_s: f64,

@@ -11,10 +11,13 @@ use serde::Serialize;
 pub struct LineSample {
     /// Distance from the line's start, m.
     pub s_m: f64,
+    /// r of the sample, m.
     pub r_m: f64,
+    /// z of the sample, m.
     pub z_m: f64,
     /// (B_r, B_z), T; NaN outside the mesh.
     pub b_r_t: f64,
+    /// B_z, T (NaN outside the mesh).
     pub b_z_t: f64,
     /// Region name at the sample ("" outside the mesh).
     pub region: String,
@@ -23,12 +26,15 @@ pub struct LineSample {
 /// B sampled along a straight segment.
 #[derive(Debug, Clone, Serialize)]
 pub struct LineProbe {
+    /// Name of the line (the design report's `mid-gap` line or a `[[report.lines]]` name).
     pub name: String,
     /// The gap of the solved mesh, m.
     pub gap_m: f64,
     /// Start and end (r, z), m.
     pub from_m: [f64; 2],
+    /// End (r, z), m.
     pub to_m: [f64; 2],
+    /// The samples, at the midpoints of equal intervals from the start to the end.
     pub samples: Vec<LineSample>,
 }
 

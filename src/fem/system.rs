@@ -27,16 +27,22 @@ pub enum OuterCondition {
     Dirichlet,
     /// Dipole asymptotic (Robin) condition about the point (0, `center_z_m`): exact for the
     /// dipole term of the exterior field, A_phi = C sin(theta) / R^2, on a boundary of any shape.
-    Asymptotic { center_z_m: f64 },
+    Asymptotic {
+        /// z of the dipole's centre on the axis, m.
+        center_z_m: f64,
+    },
 }
 
 /// Numbering and sparsity of one mesh topology (independent of node coordinates except for
 /// which nodes lie on the axis), with the symbolic factorization.
 pub struct Topology {
+    /// Element order.
     pub order: Order,
+    /// Number of nodes (vertices and P2 midpoints).
     pub n_nodes: usize,
     /// node -> dof, or `usize::MAX` for constrained (A = 0) nodes.
     pub dof: Vec<usize>,
+    /// Number of unknowns (free nodes).
     pub n_dof: usize,
     /// Node indices of each cell (3 or 6 used).
     pub cells: Vec<[usize; 6]>,
@@ -49,7 +55,10 @@ pub struct Topology {
     /// Outer edges carrying the Robin term: node lists (2 or 3) and their slots.
     robin_edges: Vec<RobinEdge>,
     robin_slots: Vec<[usize; 9]>,
+    /// The far-field condition the numbering was built for.
     pub outer: OuterCondition,
+    /// Symbolic Cholesky factorization (AMD ordering) of the stiffness pattern, shared by every
+    /// numeric factorization on this topology.
     pub symbolic: Arc<SymbolicCholesky<usize>>,
 }
 
@@ -289,12 +298,15 @@ fn cell_nodes(mesh: &Mesh) -> Result<Vec<[usize; 6]>, FemError> {
 
 /// Quadrature data of one mesh (node coordinates) on a [`Topology`].
 pub struct Discretization {
+    /// Nodes per cell (3 or 6).
     pub nn: usize,
+    /// Quadrature points per cell.
     pub nq: usize,
     /// Per quadrature point: weight * area * r, m^3 per radian.
     pub dv: Vec<f64>,
     /// Per quadrature point: r and z, m.
     pub r: Vec<f64>,
+    /// Per quadrature point: z, m (see `r`).
     pub z: Vec<f64>,
     /// Per quadrature point and node: shape value.
     pub n: Vec<f64>,
@@ -302,6 +314,7 @@ pub struct Discretization {
     pub b: Vec<[f64; 2]>,
     /// Per cell: area (m^2) and gradients of the vertex (linear) functions (1/m).
     pub cell_area: Vec<f64>,
+    /// Per cell: gradients of the three vertex (linear) functions, 1/m (see `cell_area`).
     pub cell_grad: Vec<[[f64; 2]; 3]>,
     /// Robin edge matrices (3x3, row-major; 2x2 used for linear edges), m/H * m (per radian).
     robin: Vec<[f64; 9]>,
@@ -321,6 +334,8 @@ impl Discretization {
         b
     }
 
+    /// The quadrature data of `mesh` on `topo`. Fails with [`FemError::Mesh`] when the mesh's
+    /// topology is not `topo`'s or a cell has non-positive area (inverted or degenerate).
     pub fn new(topo: &Topology, mesh: &Mesh) -> Result<Self, FemError> {
         if !topo.matches(mesh) {
             return Err(FemError::Mesh(
@@ -446,9 +461,11 @@ pub fn robin_energy(topo: &Topology, disc: &Discretization, a: &[f64]) -> f64 {
     e
 }
 
-/// Magnetic data per cell: law index, and the source current density (A/m^2, phi-direction).
+/// Magnetic data per cell: the magnetic laws and the index of each cell's law.
 pub struct CellData<'a> {
+    /// The magnetic laws.
     pub laws: &'a [MagneticLaw],
+    /// Per cell: index into `laws`.
     pub cell_law: &'a [usize],
 }
 
@@ -560,6 +577,8 @@ pub struct LinearSolver {
 }
 
 impl LinearSolver {
+    /// Buffers for the numeric factorizations on `topo` (sized once from its symbolic
+    /// factorization).
     pub fn new(topo: &Topology) -> Self {
         let sym = &topo.symbolic;
         let req = sym

@@ -148,9 +148,13 @@ pub fn structured(
 
 /// Region indices of [`pot_core`].
 pub const POT_AIR: usize = 0;
+/// Region index of the pot core's steel.
 pub const POT_STEEL: usize = 1;
+/// Region index of the coil.
 pub const POT_COIL: usize = 2;
+/// Region index of the plate.
 pub const POT_PLATE: usize = 3;
+/// Region index of the shaft.
 pub const POT_SHAFT: usize = 4;
 
 /// Mesh controls of [`pot_core`].

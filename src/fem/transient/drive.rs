@@ -13,26 +13,48 @@ use crate::fem::FemError;
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Waveform {
     /// `value` for 0 < t (< `off_s` when given; 0 afterwards).
-    Step { value: f64, off_s: Option<f64> },
+    Step {
+        /// Level of the step, A or V.
+        value: f64,
+        /// Switch-off time, s (`None`: on to the end).
+        off_s: Option<f64>,
+    },
     /// Linear rise from 0 at t = 0 to `value` at `rise_s`, then constant.
-    Ramp { value: f64, rise_s: f64 },
+    Ramp {
+        /// Final level, A or V.
+        value: f64,
+        /// Rise time, s.
+        rise_s: f64,
+    },
     /// offset + amplitude sin(2 pi f t).
     Sine {
+        /// Amplitude, A or V.
         amplitude: f64,
+        /// Frequency f, Hz.
         frequency_hz: f64,
+        /// Constant offset, A or V.
         offset: f64,
     },
     /// `high` during the first `duty` fraction of each period, `low` for the rest.
     Pwm {
+        /// Level during the on part of the period, A or V.
         high: f64,
+        /// Level during the rest of the period, A or V.
         low: f64,
+        /// Switching frequency (1 / period), Hz.
         frequency_hz: f64,
+        /// On fraction of each period, 0 to 1.
         duty: f64,
     },
     /// Piecewise-linear through (t_s, values), t_s strictly increasing from >= 0; 0 before the
     /// first point only when it is at t = 0 with value 0 (otherwise linear from (0, 0)), the
     /// last value held after the last point.
-    Table { t_s: Vec<f64>, values: Vec<f64> },
+    Table {
+        /// Times, s.
+        t_s: Vec<f64>,
+        /// Values at those times, A or V.
+        values: Vec<f64>,
+    },
 }
 
 fn bad(what: &str, problem: String) -> FemError {
@@ -244,12 +266,16 @@ pub enum Excitation {
     Current(Waveform),
     /// A voltage V(t) (V) behind the total circuit resistance R (ohm): V = R i + d lambda/dt.
     Voltage {
+        /// The voltage waveform V(t), V.
         volts: Waveform,
+        /// Total circuit resistance R (coil plus series resistance), ohm.
         resistance_ohm: f64,
     },
 }
 
 impl Excitation {
+    /// Checks the waveform ([`Waveform::validate`]) and, for a voltage drive, that the resistance
+    /// is positive and finite; the error names the problem.
     pub fn validate(&self) -> Result<(), FemError> {
         match self {
             Excitation::Current(w) => w.validate(),
@@ -268,6 +294,7 @@ impl Excitation {
         }
     }
 
+    /// The drive waveform (current or voltage).
     pub fn waveform(&self) -> &Waveform {
         match self {
             Excitation::Current(w) => w,

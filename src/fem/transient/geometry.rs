@@ -18,8 +18,11 @@ use crate::mesh::Mesh;
 /// Settings of a geometry-level transient.
 #[derive(Debug, Clone)]
 pub struct GeometryTransientSettings {
+    /// Element order, mesh scale and Newton settings of the field solves.
     pub fem: FemSettings,
+    /// Time span, scheme and step control.
     pub transient: TransientSettings,
+    /// How the coil is driven (current or voltage).
     pub excitation: Excitation,
     /// Start gap (and the held gap when `fixed`), m; `None`: the file's nominal gap.
     pub gap_m: Option<f64>,
@@ -33,12 +36,15 @@ pub struct GeometryTransientSettings {
 /// The run and what it was run with.
 #[derive(Debug, Clone, Serialize)]
 pub struct GeometryTransient {
+    /// Time series, events and energy account of the run.
     pub result: TransientResult,
     /// The plate (mass, spring, damping, start gap, clearance) when it moved.
     pub plate: Option<Plate>,
     /// Conductivity per region, S/m, as used.
     pub conductivity_s_per_m: Vec<(String, f64)>,
+    /// Nodes of the mesh.
     pub nodes: usize,
+    /// Unknowns of the field problem.
     pub unknowns: usize,
     /// Gap the mesh was built at (then morphed), m.
     pub build_gap_m: f64,
@@ -110,7 +116,9 @@ pub fn run_geometry_with(
 /// The mesh and engine of a geometry-level transient (several runs with the same `fem`, gap
 /// and `fixed` settings, e.g. with and without eddy currents, can share one).
 pub struct TransientMesh {
+    /// The mesh, morphed to the plate's gap at each step.
     pub morph: crate::mesh::MorphableMesh,
+    /// Numbering, model and symbolic factorization on the mesh's topology.
     pub engine: crate::fem::Engine,
     /// Gap the mesh was built at, m.
     pub build_gap_m: f64,

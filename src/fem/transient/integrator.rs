@@ -25,6 +25,7 @@ pub enum Scheme {
 }
 
 impl Scheme {
+    /// Order of accuracy: 1 for backward Euler, 2 for BDF2.
     pub fn order(self) -> usize {
         match self {
             Scheme::BackwardEuler => 1,
