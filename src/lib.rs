@@ -34,7 +34,6 @@ pub mod materials;
 #[allow(missing_docs)]
 pub mod mechanics;
 pub mod mesh;
-#[allow(missing_docs)]
 pub mod report;
 pub mod schema;
 pub mod servo;

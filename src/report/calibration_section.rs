@@ -10,14 +10,20 @@ use crate::mechanics::MechanicsReport;
 /// One row: a number of the paper against the design.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PaperRow {
+    /// What is compared, with the paper's figure or table where it comes from.
     pub quantity: String,
+    /// The paper's value as printed (a number, or words such as "at 2f only").
     pub paper: String,
     /// The paper's value as a number, when it is one.
     pub paper_value: Option<f64>,
+    /// The design's value, in `unit`.
     pub computed: f64,
+    /// Unit of `paper_value` and `computed` ("" for a ratio).
     pub unit: String,
     /// (computed - paper) / paper.
     pub relative_error: Option<f64>,
+    /// Whether the row was fitted by calibration or is a prediction, and what explains a
+    /// difference.
     pub note: String,
 }
 

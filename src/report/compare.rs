@@ -23,9 +23,12 @@ const VOLATILE: [&str; 4] = [
 /// One difference.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Change {
+    /// Path of the value in the report's JSON: keys joined by `.`, array elements in `[]` (by
+    /// `name` where they have one, else by index).
     pub path: String,
     /// The value in A and in B as text ("" when absent).
     pub a: String,
+    /// The value in B as text ("" when absent).
     pub b: String,
     /// B - A for numbers.
     pub delta: Option<f64>,
@@ -37,7 +40,9 @@ pub struct Change {
 /// verdicts), then everything else.
 #[derive(Debug, Clone, Serialize)]
 pub struct Comparison {
+    /// Changes of the top-level summary numbers and of the requirement verdicts.
     pub headline: Vec<Change>,
+    /// Every other change, by path.
     pub other: Vec<Change>,
     /// Number of leaf values compared.
     pub compared: usize,

@@ -41,9 +41,13 @@ pub fn num(v: f64) -> String {
 /// One cell of a table.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Cell {
+    /// A number, written in its shortest round-trip form ([`num`]; empty when not finite).
     Num(f64),
+    /// A whole number.
     Int(i64),
+    /// `true` or `false`.
     Bool(bool),
+    /// Text (quoted by the CSV writer where needed).
     Text(String),
     /// No value (e.g. a design whose evaluation failed).
     Empty,
@@ -95,8 +99,11 @@ impl From<String> for Cell {
 /// A column: its fixed name (unit as suffix), the unit spelled out, and what it holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
+    /// Column name as written in the header, the unit as suffix (e.g. `gap_um`).
     pub name: String,
+    /// The unit spelled out (`"um"`, `"N"`, `"-"` for none).
     pub unit: String,
+    /// What the column holds, for the README.
     pub about: String,
 }
 
@@ -114,11 +121,14 @@ pub fn col(name: &str, unit: &str, about: &str) -> Column {
 pub struct Table {
     /// What one row is, for the README.
     pub about: String,
+    /// The columns, in order.
     pub columns: Vec<Column>,
+    /// The rows, one cell per column.
     pub rows: Vec<Vec<Cell>>,
 }
 
 impl Table {
+    /// An empty table with `columns`, whose row is described by `about`.
     pub fn new(about: &str, columns: Vec<Column>) -> Table {
         Table {
             about: about.into(),
@@ -171,6 +181,7 @@ impl Table {
 pub struct FileDoc {
     /// Path relative to the directory of the README.
     pub name: String,
+    /// What the file holds, one line.
     pub about: String,
     /// The columns of a CSV file (empty for other files).
     pub columns: Vec<Column>,
@@ -179,11 +190,14 @@ pub struct FileDoc {
 /// The index of an output directory, rendered as `README.txt`.
 #[derive(Debug, Clone, Default)]
 pub struct Index {
+    /// Title of the README (first line).
     pub title: String,
+    /// The documented files, in the order added.
     pub files: Vec<FileDoc>,
 }
 
 impl Index {
+    /// An empty index titled `title`.
     pub fn new(title: &str) -> Index {
         Index {
             title: title.into(),

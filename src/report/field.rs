@@ -184,8 +184,11 @@ fn iso_on(points: &[[f64; 2]], tris: &[[usize; 3]], f: &[f64], level: f64) -> Ve
 /// What colours the cells of a field picture: one value per triangle of the [`FieldData`],
 /// scaled from 0 to `top` (the picture of |B| uses the cells' peak |B|).
 pub struct CellColouring<'a> {
+    /// One value per triangle, in the unit of `bar`.
     pub values: &'a [f64],
+    /// The value drawn with the top colour of the scale (larger values are clipped to it).
     pub top: f64,
+    /// Title of the picture.
     pub title: String,
     /// Caption of the colour bar (with its unit).
     pub bar: String,

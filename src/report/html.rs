@@ -5,24 +5,33 @@
 /// A block of content.
 #[derive(Debug, Clone)]
 pub enum Block {
+    /// A paragraph of text (escaped on rendering).
     Paragraph(String),
     /// A table: header row, then rows (all text, escaped on rendering).
     Table {
+        /// Caption above the table ("" for none).
         caption: String,
+        /// Column headings.
         headers: Vec<String>,
+        /// The rows, one string per column.
         rows: Vec<Vec<String>>,
     },
     /// An inline SVG figure (trusted: produced by our own plotting code) with a caption.
     Figure {
+        /// The SVG document (its XML declaration is dropped when inlined).
         svg: String,
+        /// Caption under the figure.
         caption: String,
     },
     /// A raster picture embedded as a PNG `data:` URI, for pictures whose SVG would be megabytes
     /// (every triangle of a mesh), with a caption and optionally the relative path of the
     /// full vector version written beside the report (linked; the report reads without it).
     Image {
+        /// The PNG file's bytes.
         png: Vec<u8>,
+        /// Caption under the picture.
         caption: String,
+        /// Path of the SVG version relative to the report, linked from the caption.
         vector: Option<String>,
     },
     /// Pre-formatted text (escaped).
@@ -32,14 +41,18 @@ pub enum Block {
 /// A titled section.
 #[derive(Debug, Clone)]
 pub struct Section {
+    /// Heading of the section (also its entry in the table of contents).
     pub heading: String,
+    /// The section's content, in order.
     pub blocks: Vec<Block>,
 }
 
 /// The document.
 #[derive(Debug, Clone)]
 pub struct HtmlReport {
+    /// Title of the document (`<title>` and the first heading).
     pub title: String,
+    /// The sections, in order.
     pub sections: Vec<Section>,
 }
 
@@ -112,6 +125,7 @@ figcaption{font-size:90%;color:#444}.pass{color:#060;font-weight:bold}.fail{colo
 pre{background:#f6f6f6;padding:0.5em;overflow-x:auto}nav a{margin-right:1em}";
 
 impl HtmlReport {
+    /// An empty document titled `title`.
     pub fn new(title: &str) -> Self {
         HtmlReport {
             title: title.to_string(),
@@ -119,6 +133,7 @@ impl HtmlReport {
         }
     }
 
+    /// Appends a section with `heading` and `blocks`.
     pub fn section(&mut self, heading: &str, blocks: Vec<Block>) {
         self.sections.push(Section {
             heading: heading.to_string(),

@@ -14,6 +14,7 @@ pub struct PictureSpec {
     pub zoom_mm: [f64; 4],
     /// RGB colour per region (same order as `Mesh::region_names`).
     pub colours: Vec<[u8; 3]>,
+    /// Title of the picture.
     pub title: String,
 }
 

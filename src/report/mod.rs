@@ -24,16 +24,31 @@ use thiserror::Error;
 /// Typed errors of the report stage.
 #[derive(Debug, Error)]
 pub enum ReportError {
+    /// A file or directory could not be created, written or renamed: exit code 3.
     #[error("cannot write {path}: {source}")]
     Io {
+        /// The file or directory.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// A plot could not be drawn (plotters, PNG encoding).
     #[error("cannot draw {what}: {problem}")]
-    Plot { what: String, problem: String },
+    Plot {
+        /// Which plot.
+        what: String,
+        /// The drawing library's error.
+        problem: String,
+    },
+    /// A value could not be serialised (JSON, CSV, TOML).
     #[error("cannot serialise {what}: {problem}")]
-    Serialize { what: String, problem: String },
+    Serialize {
+        /// What was being serialised.
+        what: String,
+        /// The serialiser's error.
+        problem: String,
+    },
 }
 
 /// Writes `bytes` to `path` whole or not at all: a sibling temporary file is written, flushed

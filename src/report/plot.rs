@@ -47,8 +47,11 @@ const COLOURS: [RGBColor; 8] = [
 /// One named curve: `y[i]` plotted against `x[i]` (units given by the panel's axis labels).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Series {
+    /// Name of the curve in the legend.
     pub name: String,
+    /// Horizontal coordinates, in the unit of the panel's x label.
     pub x: Vec<f64>,
+    /// Vertical coordinates, in the unit of the panel's y label (same length as `x`).
     pub y: Vec<f64>,
     /// Draw the points as markers instead of joining them with a line (scatter plots).
     #[serde(default)]
@@ -56,6 +59,7 @@ pub struct Series {
 }
 
 impl Series {
+    /// A curve joined by lines.
     pub fn new(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
         Series {
             name: name.into(),
@@ -77,6 +81,7 @@ impl Series {
 /// One panel of lines.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LinePlot {
+    /// Title of the panel.
     pub title: String,
     /// Label of the horizontal axis, with its unit, e.g. `"Frequency (Hz)"`.
     pub x_label: String,
@@ -86,6 +91,7 @@ pub struct LinePlot {
     pub x_log: bool,
     /// Logarithmic vertical axis (decades).
     pub y_log: bool,
+    /// The curves.
     pub series: Vec<Series>,
     /// Explicit horizontal range `[lo, hi]`; `None` fits the plottable data.
     #[serde(default)]
@@ -325,6 +331,7 @@ impl Bounds {
 pub struct Figure {
     /// Figure title drawn above all panels (empty: none).
     pub title: String,
+    /// The panels, top to bottom.
     pub panels: Vec<LinePlot>,
     /// Image width, in pixels.
     pub width_px: u32,
@@ -459,9 +466,13 @@ impl Figure {
 /// One curve of a Bode figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BodeCurve {
+    /// Name of the curve in the legend.
     pub name: String,
+    /// Frequencies, Hz.
     pub frequency_hz: Vec<f64>,
+    /// Magnitude at each frequency, dB.
     pub magnitude_db: Vec<f64>,
+    /// Phase at each frequency, deg.
     pub phase_deg: Vec<f64>,
 }
 

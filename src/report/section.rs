@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 pub struct OutFile {
     /// Path relative to the output directory, `/`-separated (e.g. `plots/field.png`).
     pub name: String,
+    /// The file's bytes.
     pub bytes: Vec<u8>,
     /// One line for the README.
     pub about: String,
@@ -28,11 +29,14 @@ pub struct OutFile {
 pub enum Plot {
     /// Line plots: small SVGs, embedded inline (crisp at any zoom).
     Line(LinePlot),
+    /// A figure of stacked panels, embedded inline like a line plot.
     Fig(Figure),
     /// A picture drawn elsewhere with thousands of triangles: its SVG is megabytes, so the
     /// report embeds the PNG and links the SVG file.
     Raster {
+        /// The SVG document.
         svg: String,
+        /// The PNG file's bytes.
         png: Vec<u8>,
     },
 }
@@ -40,12 +44,16 @@ pub enum Plot {
 /// A section's heading, HTML blocks and files.
 #[derive(Debug, Clone, Default)]
 pub struct SectionOutput {
+    /// Heading of the section in the report.
     pub heading: String,
+    /// The section's HTML blocks, in order.
     pub blocks: Vec<Block>,
+    /// The files the section writes into the output directory.
     pub files: Vec<OutFile>,
 }
 
 impl SectionOutput {
+    /// An empty section headed `heading`.
     pub fn new(heading: &str) -> SectionOutput {
         SectionOutput {
             heading: heading.into(),
@@ -53,6 +61,7 @@ impl SectionOutput {
         }
     }
 
+    /// Appends an HTML block.
     pub fn block(&mut self, b: Block) {
         self.blocks.push(b);
     }
