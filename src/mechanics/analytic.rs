@@ -18,6 +18,7 @@ use crate::materials::MU0;
 /// Parameters of the reluctance model (SI).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct ReluctanceModel {
+    /// Coil turns N.
     pub turns: f64,
     /// Centre-pole area, m^2.
     pub pole_area_inner_m2: f64,

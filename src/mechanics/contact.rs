@@ -42,11 +42,14 @@ use super::spring::SpringStiffness;
 /// Elastic constants of one body (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Elastic {
+    /// Young's modulus E, Pa.
     pub youngs_modulus_pa: f64,
+    /// Poisson's ratio nu.
     pub poisson: f64,
 }
 
 impl Elastic {
+    /// Shear modulus G = E / (2 (1 + nu)), Pa.
     pub fn shear_modulus_pa(&self) -> f64 {
         self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson))
     }
@@ -55,12 +58,19 @@ impl Elastic {
 /// Hertz-Mindlin contact state.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct HertzContact {
+    /// Normal force F (negative inputs taken as 0), N.
     pub normal_force_n: f64,
+    /// Effective modulus E* of the pair, 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b, Pa.
     pub effective_modulus_pa: f64,
+    /// Effective shear modulus G* of the pair, 1/G* = (2 - nu_a)/G_a + (2 - nu_b)/G_b, Pa.
     pub effective_shear_modulus_pa: f64,
+    /// Radius a of the contact circle, m.
     pub contact_radius_m: f64,
+    /// Normal approach (indentation) delta, m.
     pub approach_m: f64,
+    /// Peak pressure 3 F / (2 pi a^2) (the mean pressure for a flat punch, see [`flat_punch`]), Pa.
     pub peak_pressure_pa: f64,
+    /// Normal contact stiffness 2 E* a, N/m.
     pub normal_stiffness_n_per_m: f64,
     /// Mindlin no-slip tangential stiffness, N/m.
     pub tangential_stiffness_n_per_m: f64,
@@ -160,7 +170,9 @@ pub enum TipCondition {
 /// A flat face pressed on the carriage with elastic tilt: its contact and rotational restraint.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct ElasticFace {
+    /// The face's normal and tangential contact (flat punch of the face radius).
     pub contact: HertzContact,
+    /// Land radius of the face, m.
     pub face_radius_m: f64,
     /// K_rot = (4/3) E* a^3, N m/rad.
     pub rotational_stiffness_nm_per_rad: f64,
@@ -179,6 +191,7 @@ pub fn elastic_face(force_n: f64, face_radius_m: f64, a: &Elastic, b: &Elastic) 
 /// The series chain at the contact point, compliances in m/N.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LateralChain {
+    /// How the tip is held against rotation (pinned, guided or restrained).
     pub tip_condition: TipCondition,
     /// Spring lateral translation alone, `C[0][0]` (tip free to rotate).
     pub spring_lateral_m_per_n: f64,
@@ -188,6 +201,7 @@ pub struct LateralChain {
     pub spring_coupling_m_per_n: f64,
     /// Shaft bending, tip free to rotate.
     pub shaft_bending_m_per_n: f64,
+    /// Contact tangential compliance, m/N.
     pub contact_m_per_n: f64,
     /// Tip stiffness without the contact, tip free to rotate, N/m.
     pub tip_lateral_pinned_n_per_m: f64,
@@ -337,6 +351,8 @@ pub struct CarriageMode {
     pub f0_hz: f64,
     /// New first mode (actuator activated), Hz.
     pub f1_hz: f64,
+    /// Damping ratio of the new first mode: the pivot damping (ratio `zeta0` of the own mode) plus
+    /// the contact's loss factor on the imparted stiffness.
     pub zeta1: f64,
 }
 

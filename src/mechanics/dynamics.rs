@@ -31,6 +31,7 @@ use super::MechanicsError;
 /// The moving part on its spring, and the stop.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Plate {
+    /// Moving mass (plate and what moves with it), kg.
     pub mass_kg: f64,
     /// Out-of-plane spring stiffness, N/m.
     pub stiffness_n_per_m: f64,
@@ -45,6 +46,7 @@ pub struct Plate {
 /// The voltage drive.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Drive {
+    /// Supply voltage of the step, V.
     pub supply_voltage_v: f64,
     /// Total circuit resistance (coil + series), ohm.
     pub resistance_ohm: f64,
@@ -53,6 +55,7 @@ pub struct Drive {
 /// Settings of the step-response run.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct TransientSettings {
+    /// Tolerances and limits of the ODE integrator.
     pub ode: OdeSettings,
     /// Time from contact to switch-off, s; `None`: 8 electrical time constants L(g)/R at contact.
     pub hold_s: Option<f64>,
@@ -84,12 +87,17 @@ impl Default for TransientSettings {
 /// One trace sample.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct TraceSample {
+    /// Time, s.
     pub t_s: f64,
+    /// Applied voltage, V.
     pub voltage_v: f64,
+    /// Coil current, A.
     pub current_a: f64,
+    /// Flux linkage of the coil, Wb.
     pub flux_linkage_wb: f64,
     /// Plate travel towards the stator, m.
     pub position_m: f64,
+    /// Plate velocity (positive towards the stator), m/s.
     pub velocity_m_per_s: f64,
     /// Magnetic force on the plate, N.
     pub force_n: f64,
@@ -98,13 +106,19 @@ pub struct TraceSample {
 /// Energy accounts from t = 0 to the first contact, J.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct EnergyBalance {
+    /// Electrical energy supplied, int V i dt, J.
     pub electrical_input_j: f64,
+    /// Resistive (copper and series resistor) loss, int R i^2 dt, J.
     pub resistive_loss_j: f64,
+    /// Magnetic energy stored at the contact, from the map, J.
     pub magnetic_energy_j: f64,
     /// int F dx.
     pub mechanical_work_j: f64,
+    /// Kinetic energy of the plate just before impact, J.
     pub kinetic_j: f64,
+    /// Energy stored in the spring at the contact, J.
     pub spring_j: f64,
+    /// Viscous damping loss, int c v^2 dt, J.
     pub damping_loss_j: f64,
     /// (input - loss - magnetic - mechanical) / input.
     pub electrical_residual_rel: f64,
@@ -119,7 +133,9 @@ pub struct Transient {
     pub operating_time_s: Option<f64>,
     /// Plate speed at impact, m/s.
     pub impact_velocity_m_per_s: f64,
+    /// Kinetic energy lost in the (perfectly plastic) impacts, J.
     pub impact_loss_j: f64,
+    /// Time of switch-off (contact plus the hold time), s (`None`: no contact, so no switch-off).
     pub switch_off_s: Option<f64>,
     /// Switch-off to loss of contact, s.
     pub release_time_s: Option<f64>,
@@ -127,11 +143,15 @@ pub struct Transient {
     pub return_time_s: Option<f64>,
     /// Current at switch-off, A.
     pub current_at_switch_off_a: f64,
+    /// Energy accounts from the step to the first contact.
     pub energy_to_contact: EnergyBalance,
+    /// Accepted integrator steps.
     pub accepted_steps: usize,
+    /// Rejected integrator steps.
     pub rejected_steps: usize,
     /// Gap evaluations clamped to the map's range.
     pub clamped_gap_evaluations: usize,
+    /// The time series: every `sample_dt_s` and at the end of every integrator step.
     pub trace: Vec<TraceSample>,
 }
 
@@ -534,7 +554,9 @@ pub fn statics(map: &MapInterp, p: &Plate) -> Result<Statics, MechanicsError> {
 /// the paper's Fig. 12).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SineResponse {
+    /// Current frequency f, Hz.
     pub frequency_hz: f64,
+    /// Current amplitude, A.
     pub amplitude_a: f64,
     /// Peak-to-peak travel over the analysed periods, m.
     pub peak_to_peak_m: f64,
@@ -544,6 +566,7 @@ pub struct SineResponse {
     pub amplitude_at_2f_m: f64,
     /// True when the shaft reached the carriage (the run stops there).
     pub reached_contact: bool,
+    /// The time series of the run.
     pub trace: Vec<TraceSample>,
 }
 

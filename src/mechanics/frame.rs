@@ -82,7 +82,9 @@ impl Section {
 /// What holds a node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Support {
+    /// All six degrees of freedom free.
     Free,
+    /// All six degrees of freedom fixed.
     Clamped,
     /// Rigidly linked to the master node.
     Hub,
@@ -93,6 +95,7 @@ pub enum Support {
 pub struct Frame {
     /// Node positions, m.
     pub nodes: Vec<[f64; 3]>,
+    /// Support of each node.
     pub supports: Vec<Support>,
     /// Elements: (node a, node b, section, local-z reference direction).
     pub elements: Vec<Element>,
@@ -103,8 +106,11 @@ pub struct Frame {
 /// One beam element.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Element {
+    /// Index of the first node.
     pub a: usize,
+    /// Index of the second node.
     pub b: usize,
+    /// Cross-section of the beam.
     pub section: Section,
     /// A vector not parallel to the beam giving the local z axis (after orthogonalisation).
     pub z_ref: [f64; 3],
@@ -113,6 +119,7 @@ pub struct Element {
 /// Forces and stresses in one element for a given hub displacement.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct ElementStress {
+    /// Index of the element in the frame.
     pub element: usize,
     /// Largest von Mises stress at either end (normal from N, M_y, M_z at the corner; shear from
     /// torsion, tau = T c / J), Pa.

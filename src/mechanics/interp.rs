@@ -17,13 +17,16 @@ use super::{MagneticMap, MechanicsError};
 /// Which table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Table {
+    /// The force table, N.
     Force,
+    /// The flux-linkage table, Wb.
     FluxLinkage,
 }
 
 /// A validated map with precomputed current-direction slopes.
 #[derive(Debug, Clone)]
 pub struct MapInterp {
+    /// The map as given.
     pub map: MagneticMap,
     /// d/di slopes of force and flux linkage at every node, same layout as the tables.
     slope_force: Vec<f64>,
@@ -138,6 +141,9 @@ impl MagneticMap {
 }
 
 impl MapInterp {
+    /// Validates `map` ([`MagneticMap::validate`]: at least 2 x 2, strictly increasing gaps > 0 and
+    /// currents from 0, finite tables of the right size; otherwise [`MechanicsError::Map`]) and
+    /// precomputes the current-direction slopes.
     pub fn new(map: &MagneticMap) -> Result<Self, MechanicsError> {
         map.validate()?;
         let nc = map.currents_a.len();

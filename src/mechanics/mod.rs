@@ -48,51 +48,91 @@ pub enum MechanicsError {
     Invalid(String),
     /// A plate or drive value of the dynamics that must be positive and finite.
     #[error("dynamics: {name} must be positive and finite, got {value}")]
-    NotPositive { name: &'static str, value: f64 },
+    NotPositive {
+        /// Name of the value (with its unit).
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// A negative or non-finite damping coefficient, N s/m.
     #[error("dynamics: damping must be >= 0, got {damping_n_s_per_m} N s/m")]
-    NegativeDamping { damping_n_s_per_m: f64 },
+    NegativeDamping {
+        /// The damping coefficient given, N s/m.
+        damping_n_s_per_m: f64,
+    },
     /// The travel to the stop is not smaller than the rest gap, m.
     #[error("dynamics: clearance {clearance_m} m must be smaller than the gap {gap_m} m")]
-    ClearanceNotBelowGap { clearance_m: f64, gap_m: f64 },
+    ClearanceNotBelowGap {
+        /// Travel of the plate to the carriage (the stop), m.
+        clearance_m: f64,
+        /// Rest gap between plate and stator, m.
+        gap_m: f64,
+    },
     /// Sine-response settings out of range.
     #[error(
         "sine response: frequency > 0, finite amplitude and >= 2 periods needed, got \
          {frequency_hz} Hz, {amplitude_a} A, {periods} periods"
     )]
     SineSettings {
+        /// Drive frequency, Hz.
         frequency_hz: f64,
+        /// Current amplitude, A.
         amplitude_a: f64,
+        /// Number of periods to simulate.
         periods: usize,
     },
     /// No arm width in the searched bracket [lo, hi] (m) gives the target stiffness.
     #[error("no arm width in [{lo_m:e}, {hi_m:e}] m gives k_z = {target_n_per_m} N/m")]
     NoArmWidth {
+        /// Smallest width searched, m.
         lo_m: f64,
+        /// Largest width searched, m.
         hi_m: f64,
+        /// The stiffness asked for, N/m.
         target_n_per_m: f64,
     },
     /// A stiffness matrix that cannot be inverted, and what that means physically.
     #[error("{matrix} is singular ({meaning})")]
     Singular {
+        /// Which matrix.
         matrix: &'static str,
+        /// What its singularity means for the structure (e.g. a mechanism).
         meaning: &'static str,
     },
     /// A frame element between nodes `a` and `b` of zero (or NaN) length.
     #[error("frame element {a}-{b} has zero or undefined length")]
-    ZeroLengthElement { a: usize, b: usize },
+    ZeroLengthElement {
+        /// Index of the first node.
+        a: usize,
+        /// Index of the second node.
+        b: usize,
+    },
     /// A frame element whose local z reference is parallel to its axis.
     #[error("frame element {a}-{b}: local z reference is parallel to the beam")]
-    ZReferenceParallel { a: usize, b: usize },
+    ZReferenceParallel {
+        /// Index of the first node.
+        a: usize,
+        /// Index of the second node.
+        b: usize,
+    },
     /// The frame's node and support lists differ in length.
     #[error("frame: nodes and supports differ in length ({nodes} nodes, {supports} supports)")]
-    SupportsMismatch { nodes: usize, supports: usize },
+    SupportsMismatch {
+        /// Number of nodes.
+        nodes: usize,
+        /// Number of supports.
+        supports: usize,
+    },
     /// A bad input value: the file, the section, the field and what is wrong.
     #[error("{file}: [{section}] {field}: {problem}")]
     Input {
+        /// The input file (`<input>` until the parser fills it in).
         file: String,
+        /// The section, e.g. `spring`.
         section: String,
+        /// The key within the section.
         field: String,
+        /// What is wrong with it.
         problem: String,
     },
     /// The magnetic map is malformed or does not cover a requested point.
@@ -105,7 +145,9 @@ pub enum MechanicsError {
     /// and the inputs it depends on (see [`MechanicsError::during`]).
     #[error("{what}: {source}")]
     During {
+        /// The quantity being computed and the inputs it depends on.
         what: String,
+        /// The error inside that computation.
         #[source]
         source: Box<MechanicsError>,
     },

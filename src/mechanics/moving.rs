@@ -16,6 +16,7 @@ use crate::geometry::Geometry;
 /// Mass properties, SI.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MassProperties {
+    /// Mass, kg.
     pub mass_kg: f64,
     /// Axial height of the centre of mass, m (geometry's z at the nominal gap).
     pub centroid_z_m: f64,

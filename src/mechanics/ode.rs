@@ -40,7 +40,9 @@ pub struct OdeOutcome {
     pub y: Vec<f64>,
     /// Index of the event that stopped the integration, if any.
     pub event: Option<usize>,
+    /// Accepted steps.
     pub accepted_steps: usize,
+    /// Rejected steps (error too large; the step was retried smaller).
     pub rejected_steps: usize,
 }
 
@@ -99,7 +101,9 @@ const D: [f64; 7] = [
 /// The dense-output polynomial of one step.
 #[derive(Debug, Clone)]
 pub struct DenseStep {
+    /// Start time of the step, s.
     pub t0: f64,
+    /// Step size, s.
     pub h: f64,
     r: [Vec<f64>; 5],
 }

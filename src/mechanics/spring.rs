@@ -28,8 +28,11 @@ use super::MechanicsError;
 /// Mechanical constants of the spring material (SI).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SpringMaterial {
+    /// Name of the material (for reports).
     pub name: String,
+    /// Young's modulus E, Pa.
     pub youngs_modulus_pa: f64,
+    /// Poisson's ratio nu.
     pub poisson: f64,
     /// 0.2 % proof strength, Pa.
     pub proof_strength_pa: f64,
@@ -74,7 +77,9 @@ pub struct Arm {
 /// A flat spring made of arms between a rigid hub (centre at the origin) and a clamped ring.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Spring {
+    /// The arms, each a polyline from the hub to the ring.
     pub arms: Vec<Arm>,
+    /// The spring's material.
     pub material: SpringMaterial,
     /// Elements per polyline segment.
     pub elements_per_segment: usize,
