@@ -15,11 +15,13 @@
 //! imparting rotational stiffness in hard disk drives" (the paper; equation and figure numbers
 //! in doc comments refer to it).
 
-// Every public item is documented; the modules listed with `allow(missing_docs)` are not yet
-// (issue 13 item 6: remove an allowance once its module is clean). Broken intra-doc links are
-// errors under `cargo doc` with `-D warnings`.
+// Every public item is documented (issue 13 item 6). The four modules still listed with
+// `allow(missing_docs)` are documented except for files under rework: cli/transient.rs `run`,
+// design/calibrate.rs, fem/transient/solver.rs, mechanics/evaluate.rs and input.rs, and
+// `FemError::Invalid`; remove an allowance once its module is clean. A broken intra-doc link
+// fails `cargo doc`.
 #![warn(missing_docs)]
-#![warn(rustdoc::broken_intra_doc_links)]
+#![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod case;
 #[allow(missing_docs)]
