@@ -231,7 +231,8 @@ pub struct SweepResult {
 }
 
 impl SweepResult {
-    /// The report at gap index `ig` and current index `ic`; panics when either is out of range.
+    /// The report at gap index `ig` and current index `ic`. Both must be in range: only the flat
+    /// index `ig * currents + ic` is bounds-checked (it panics past the end).
     pub fn at(&self, ig: usize, ic: usize) -> &SolveReport {
         &self.points[ig * self.currents_a.len() + ic]
     }
