@@ -10,11 +10,13 @@ use clap::Args;
 
 use crate::design::calibrate::{self, FitParam, Request, Target};
 
+/// Arguments of `stiffact calibrate`.
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help("Output directory for calibration.json and calibrated.toml")))]
 pub struct CalibrateArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
-    /// NAME=VALUE[+-SIGMA][@CONDITION] (repeatable), NAME one of contact_force_n,
+    /// `NAME=VALUE[+-SIGMA][@CONDITION]` (repeatable), NAME one of contact_force_n,
     /// magnetic_force_n, inductance_h, f1_hz, spring_k_n_per_m, operating_time_s; CONDITION
     /// e.g. 0.15A or 62.4um,0.15A. SIGMA defaults to half a unit of VALUE's last digit.
     #[arg(long = "target")]
@@ -35,13 +37,9 @@ pub struct CalibrateArgs {
     /// Largest number of Levenberg-Marquardt iterations.
     #[arg(long, default_value_t = 30)]
     pub max_iterations: usize,
-    /// Output directory for calibration.json and calibrated.toml.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the calibration as JSON.
     #[arg(long)]
     pub json: bool,
@@ -59,6 +57,10 @@ pub const MAX_FIT_PARAMS: usize = 20;
 /// Most `--target` flags of `calibrate`.
 pub const MAX_TARGETS: usize = 100;
 
+/// Runs `stiffact calibrate`: bounded Levenberg-Marquardt fit of the `--fit` file values to the
+/// `--target` values ([`crate::design::calibrate`]), printed as text or JSON; with `--out`,
+/// calibration.json and the calibrated geometry file. Errors: a flag out of range or unparsable
+/// (exit code 2), a bad geometry file (2), a failed solve (1), `--out` not writable (3).
 pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
     for (name, v) in [
         ("--mesh-scale", args.mesh_scale),
@@ -143,7 +145,7 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         }
     };
     // The output directory is checked before the fit and appears whole at the end.
-    let dir = crate::report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let dir = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let (cal, _) = calibrate::calibrate(&geom, &req, &mut progress)?;
     if let Some(out) = dir.as_ref().map(|d| d.path()) {
         let text = String::from_utf8_lossy(&bytes);

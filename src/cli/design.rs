@@ -7,23 +7,25 @@ use std::path::PathBuf;
 use crate::report::outdir::{self, OutDir};
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output directory for report.html, report.json, CSV tables and plots (default: \
+     `out/<geometry file stem>`)"
+)))]
+/// Arguments of `stiffact design`.
 pub struct DesignArgs {
     /// Geometry file (TOML, mm), e.g. geometries/prototype.toml.
     pub geometry: PathBuf,
-    /// Output directory for report.html, report.json, CSV tables and plots
-    /// (default: `out/<geometry file stem>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print report.json to stdout instead of the one-screen summary.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Arguments of `stiffact check-force`.
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help("Output directory for the comparison table and plot")))]
 pub struct CheckForceArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -37,19 +39,19 @@ pub struct CheckForceArgs {
     /// Factor on every mesh size (> 1 coarsens: faster fits, less accurate forces).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Output directory for the comparison table and plot.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output directory (default: `out/study-<geometry file stem>`)"
+)))]
+/// Arguments of `stiffact study`.
 pub struct StudyArgs {
     /// Geometry file (TOML, mm).
     pub geometry: PathBuf,
@@ -66,17 +68,14 @@ pub struct StudyArgs {
     /// k mod N = I - 1; join the shards' --out directories with `stiffact merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Output directory (default: `out/study-<geometry file stem>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the study table as JSON.
     #[arg(long)]
     pub json: bool,
 }
+/// Arguments of `stiffact validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
     /// Print the table as JSON instead of text.
@@ -143,15 +142,20 @@ fn default_out(geometry: &std::path::Path, prefix: &str) -> PathBuf {
     PathBuf::from("out").join(format!("{prefix}{stem}"))
 }
 
+/// Runs `stiffact design`: the whole design loop ([`crate::design::evaluate`]) on the geometry
+/// file, the report written whole into `--out` (default `out/<geometry file stem>`), then the
+/// one-screen summary or report.json on stdout. Errors: a bad geometry file (exit code 2), a failed
+/// stage (1), the output directory not writable (3).
 pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
     use crate::design::evaluate::{evaluate, EvalOptions};
     let (input, bytes) = load_input(&args.geometry)?;
     let geom = &input.geometry;
     let out = args
+        .output
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, ""));
-    let dir = OutDir::open(&out, args.force)?;
+    let dir = OutDir::open(&out, args.output.force)?;
     let pb = stage_progress();
     let eval = evaluate(&input, &bytes, EvalOptions::REPORT, &|stage| {
         pb.set_message(format!("design: {stage}"))
@@ -271,6 +275,10 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
 /// Largest `--measured` file read, bytes.
 pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
 
+/// Runs `stiffact check-force`: the contact force versus current against the measured CSV, and the
+/// fit of the `--fit` values when given ([`crate::design::check_force`]). Errors: too many `--fit`
+/// values, a measured file too large or malformed, a bad geometry file (exit code 2), a failed
+/// solve or fit (1), `--out` not writable (3).
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     if args.fit.len() > super::calibrate::MAX_FIT_PARAMS {
         return Err(crate::Error::Argument {
@@ -297,7 +305,7 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     let measured =
         crate::design::measured::parse_measured(&text, &args.measured.display().to_string())?;
     let (geom, _) = load_geometry(&args.geometry)?;
-    let dir = outdir::open_optional(args.out.as_deref(), args.force)?;
+    let dir = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let pb = stage_progress();
     pb.set_message("check-force: magnetic sweeps");
     let check =
@@ -362,6 +370,11 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     }
     Ok(())
 }
+/// Runs `stiffact study`: the grid study of the `--vary` values or the Monte Carlo study of the
+/// file's `[tolerances]`, optionally one `--shard` of it, written into `--out` (default
+/// `out/study-<geometry file stem>`). Errors: no `--vary` and no `--monte-carlo`, a bad spec or
+/// geometry file (exit code 2), a study whose points all fail (1), the output directory not
+/// writable (3).
 pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let varies = args
         .vary
@@ -386,10 +399,11 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let geom = &input.geometry;
     let file = geom.source.clone();
     let out = args
+        .output
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, "study-"));
-    let dir = OutDir::open(&out, args.force)?;
+    let dir = OutDir::open(&out, args.output.force)?;
     let mut failures = Vec::new();
     if !varies.is_empty() {
         let total: usize = varies.iter().map(|v| v.n).product();
@@ -557,6 +571,9 @@ pub fn print_monte_carlo(
     }
     Ok(all_failed(samples.iter().map(|p| p.outcome.as_ref().err())))
 }
+/// Runs `stiffact validate`: every validation case ([`crate::validation::run_all`]), printed as a
+/// table or JSON, then (text only, unless `--skip-known-differences`) the recorded, ungated paper
+/// comparisons. Errors: [`crate::Error::Validation`] (exit code 1) when any case fails.
 pub fn run_validate(args: ValidateArgs) -> crate::error::Result<()> {
     let rows = crate::validation::run_all();
     if args.json {

@@ -21,14 +21,22 @@ macro_rules! out {
     }};
 }
 
+/// Time-integration scheme (`--scheme`).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SchemeArg {
+    /// Variable-step BDF2, order 2 (its first step after a start or a breakpoint is backward
+    /// Euler).
     Bdf2,
+    /// Backward Euler, order 1.
     Be,
 }
 
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("drive").required(true).args(["current_a", "voltage_v"])))]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for transient.json and transient.csv (and the --snapshots-ms files)"
+)))]
+/// Arguments of `stiffact transient`.
 pub struct TransientArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
@@ -36,7 +44,7 @@ pub struct TransientArgs {
     #[arg(long)]
     pub current_a: Option<f64>,
     /// Voltage step at t = 0 through the circuit resistance (the coil plus the series
-    /// resistance of the file's [drive] section, as the static-map dynamics use), V.
+    /// resistance of the file's `[drive]` section, as the static-map dynamics use), V.
     #[arg(long)]
     pub voltage_v: Option<f64>,
     /// Circuit resistance for --voltage-v, ohm (default: from the file, see --voltage-v).
@@ -74,18 +82,14 @@ pub struct TransientArgs {
     #[arg(long, value_enum, default_value = "quadratic")]
     pub order: super::solve::OrderArg,
     /// Times (ms, comma-separated) at which to keep the eddy-current density field
-    /// J_phi = -sigma dA/dt: written into --out as snapshots/j_<t>ms.png, .svg and .vtk (t with
+    /// J_phi = -sigma dA/dt: written into --out as `snapshots/j_<t>ms.png`, .svg and .vtk (t with
     /// p for the decimal point, e.g. j_0p35ms; the step control lands a step on each time).
     /// Needs --out.
     #[arg(long, value_delimiter = ',')]
     pub snapshots_ms: Vec<f64>,
-    /// Directory for transient.json and transient.csv (and the --snapshots-ms files).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the JSON record instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -251,7 +255,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         }
         snapshot_times.push(t * 1e-3);
     }
-    if !snapshot_times.is_empty() && a.out.is_none() {
+    if !snapshot_times.is_empty() && a.output.out.is_none() {
         return Err(arg_err(
             "--snapshots-ms",
             "the snapshot pictures and VTK files need --out DIR".into(),
@@ -327,7 +331,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         eddy: !a.no_eddy,
     };
     // The output directory is checked before the computation and appears whole at the end.
-    let out = crate::report::outdir::open_optional(a.out.as_deref(), a.force)?;
+    let out = crate::report::outdir::open_optional(a.output.out.as_deref(), a.output.force)?;
     let snapshots = crate::fem::transient::SnapshotRequest {
         times_s: snapshot_times,
         peak_eddy_loss: false,
