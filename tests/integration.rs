@@ -2,6 +2,8 @@
 
 #[path = "integration/browser.rs"]
 mod browser;
+#[path = "integration/bundled.rs"]
+mod bundled;
 #[path = "integration/calibrate.rs"]
 mod calibrate;
 #[path = "integration/cli.rs"]

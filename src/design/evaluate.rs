@@ -611,12 +611,17 @@ mod tests {
     use super::*;
     use crate::geometry::MeshScale;
 
-    /// The bundled prototype with a `[design]` section of linear elements at `mesh_scale`.
+    /// The bundled prototype on its hand-tuned mesh (without the `refine` and `target_error`
+    /// keys it adapts with) and a `[design]` section of linear elements at `mesh_scale`.
     fn prototype(mesh_scale: f64) -> DesignInput {
-        let text = format!(
-            "{}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n",
-            super::super::validation::PROTOTYPE_TOML
-        );
+        let text: String = super::super::validation::PROTOTYPE_TOML
+            .lines()
+            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert!(text.len() < super::super::validation::PROTOTYPE_TOML.len());
+        let text =
+            format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n");
         DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
     }
 

@@ -358,7 +358,7 @@ impl Problem {
     /// [`super::estimate`]) for every pair of `gaps_m` x `currents_a`: solve each pair on the
     /// one morphable mesh (in parallel), mark the cells carrying the largest share of the
     /// estimated error at any of them (Doerfler marking, theta = 0.3, union over the pairs),
-    /// refine conformingly, repeat (at most `max_steps` refinements). The mesh keeps one
+    /// refine conformingly, repeat (at most `max_steps` refinements; [`FemError::TargetNotReached`] when they are not enough). The mesh keeps one
     /// topology for the whole gap range: refine where any gap needs it, then morph. Returns the
     /// problem and, per step, (nodes, worst estimated |force| and |flux linkage| relative error).
     pub fn adapted_over(
@@ -422,8 +422,17 @@ impl Problem {
                 previous.push(Some((mesh, fields)));
             }
             history.push((p.nodes(), worst_f, worst_l));
-            if (worst_f <= target && worst_l <= target) || step == max_steps {
+            if worst_f <= target && worst_l <= target {
                 break;
+            }
+            if step == max_steps {
+                return Err(FemError::TargetNotReached {
+                    target,
+                    steps: step,
+                    nodes: p.nodes(),
+                    force_rel: worst_f,
+                    flux_rel: worst_l,
+                });
             }
             let max_nodes = geom.mesh.max_nodes;
             if p.nodes() > max_nodes / 2 {

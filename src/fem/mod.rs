@@ -90,6 +90,23 @@ pub use validation::validation_cases;
 pub enum FemError {
     #[error("{0}")]
     Invalid(String),
+    /// The mesh adaptation used its refinements without bringing the estimated error below
+    /// `mesh.target_error` (never a silent stop: the answer would miss the file's accuracy).
+    #[error(
+        "mesh.target_error = {target:e} not reached after {steps} refinements ({nodes} nodes):          estimated relative error of force {force_rel:.2e}, of flux linkage {flux_rel:.2e};          raise the target, use quadratic elements, or start from finer [mesh] sizes"
+    )]
+    TargetNotReached {
+        /// The file's `mesh.target_error`.
+        target: f64,
+        /// Refinements made.
+        steps: usize,
+        /// Nodes of the last mesh.
+        nodes: usize,
+        /// Worst estimated |relative error| of force and of flux linkage on the last mesh.
+        force_rel: f64,
+        /// See `force_rel`.
+        flux_rel: f64,
+    },
     /// The mesh cannot be solved on: a degenerate or inverted cell, a P2 cell without its
     /// midpoints, a topology other than the factorized one, no free unknowns.
     #[error("mesh unusable by the solver: {0}")]

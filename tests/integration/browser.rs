@@ -84,7 +84,7 @@ fn report_renders_in_a_headless_browser_with_every_figure_visible() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("browser");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string("geometries/prototype.toml").unwrap();
+    let text = super::bundled::hand_tuned_text("prototype.toml");
     let geom = dir.join("prototype-coarse.toml");
     std::fs::write(
         &geom,

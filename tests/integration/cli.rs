@@ -78,7 +78,9 @@ fn assert_readme_names_every_file(dir: &std::path::Path, what: &str) {
 #[test]
 fn every_out_of_solve_mesh_mechanics_and_calibrate_gets_a_readme_naming_each_file() {
     let dir = scratch("readme");
-    let g = "geometries/prototype.toml";
+    // the hand-tuned sizes: --mesh-scale 4 of them is the coarse, fast mesh
+    let g = super::bundled::hand_tuned_file("prototype.toml", &dir.join("in"));
+    let g = g.to_str().unwrap();
     let runs: Vec<(&str, Vec<&str>)> = vec![
         (
             "solve",
@@ -175,7 +177,7 @@ fn a_calibration_that_stops_at_a_bound_says_which_bound_in_text_and_json() {
 #[test]
 fn a_line_given_in_the_file_is_plotted_and_tabulated_and_verdicts_read_as_decimals() {
     let dir = scratch("lines");
-    let text = std::fs::read_to_string("geometries/prototype.toml").unwrap();
+    let text = super::bundled::hand_tuned_text("prototype.toml");
     // A radial line through the plate 0.3 mm above the gap (z = 3.2 mm + g + 0.3 mm at the
     // rest gap 62.4 um), 31 samples.
     let g = dir.join("p.toml");

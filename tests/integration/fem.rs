@@ -5,12 +5,9 @@ use stiffact::fem::{self, FemSettings, OuterChoice};
 use stiffact::geometry::{Geometry, MeshMethod, MeshScale};
 use stiffact::mesh::Order;
 
+/// The reference geometry on its hand-tuned mesh (the bundled file adapts; see `bundled`).
 fn reference() -> Geometry {
-    Geometry::from_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/geometries/reference.toml"
-    ))
-    .unwrap()
+    super::bundled::hand_tuned("reference.toml")
 }
 
 /// Coarse settings that keep the dev-profile tests fast.
@@ -305,11 +302,7 @@ fn adaptive_refinement_reaches_the_target_at_every_gap_of_the_range_on_one_topol
 
 #[test]
 fn mesh_target_error_in_the_file_adapts_the_mesh_and_newton_stops_well_below_it() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/geometries/reference.toml"
-    ))
-    .unwrap();
+    let text = super::bundled::hand_tuned_text("reference.toml");
     let target = 2e-3;
     let edited = text.replacen(
         "[mesh]\n",
@@ -375,4 +368,49 @@ fn a_target_error_outside_its_range_is_refused_naming_the_key() {
             .to_string();
         assert!(e.contains("mesh.target_error"), "{bad}: {e}");
     }
+}
+
+#[test]
+fn with_a_target_error_mesh_scale_scales_the_start_mesh_and_the_target_still_holds() {
+    // The bundled reference.toml as shipped: `refine = 6`, `target_error = 5e-4`. A mesh
+    // scale multiplies the start mesh's sizes (2x coarser: about a quarter of the nodes); the
+    // adaptation then refines either start until the estimate meets the file's target.
+    let g = Geometry::from_file(super::bundled::root().join("geometries/reference.toml")).unwrap();
+    let target = g.mesh.target_error.expect("the bundled file adapts");
+    let mut starts = Vec::new();
+    for scale in [1.0, 2.0] {
+        let s = FemSettings {
+            mesh_scale: MeshScale::new(scale).unwrap(),
+            ..Default::default()
+        };
+        let p = fem::Problem::for_range(&g, &s, &[62.4e-6], &[0.15]).unwrap();
+        let (first, last) = (p.adaptation[0], *p.adaptation.last().unwrap());
+        assert!(last.1 <= target && last.2 <= target, "{:?}", p.adaptation);
+        assert_eq!(last.0, p.nodes());
+        starts.push(first.0);
+    }
+    let ratio = starts[0] as f64 / starts[1] as f64;
+    assert!((2.0..6.0).contains(&ratio), "start meshes {starts:?}");
+}
+
+#[test]
+fn an_adaptation_that_runs_out_of_refinements_is_an_error_naming_the_target() {
+    // Never a silent stop: one refinement from the coarse start cannot reach 1e-4.
+    let g = reference();
+    let s = FemSettings {
+        mesh_scale: MeshScale::new(8.0).unwrap(),
+        ..Default::default()
+    };
+    let e = fem::Problem::adapted(&g, &s, &[62.4e-6], 0.15, 1e-4, 1)
+        .err()
+        .expect("the target is out of reach");
+    assert!(
+        matches!(e, fem::FemError::TargetNotReached { steps: 1, .. }),
+        "{e}"
+    );
+    let text = e.to_string();
+    assert!(
+        text.contains("mesh.target_error = 1e-4 not reached"),
+        "{text}"
+    );
 }

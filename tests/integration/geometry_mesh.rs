@@ -8,8 +8,9 @@ fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A bundled geometry on its hand-tuned mesh (the bundled files adapt; see `bundled`).
 fn load(name: &str) -> Geometry {
-    Geometry::from_file(root().join("geometries").join(name)).unwrap()
+    super::bundled::hand_tuned(name)
 }
 
 /// Every vertex that lies on an edge of a triangle must be an end of that edge: no hanging
@@ -228,7 +229,7 @@ fn refinement_factor_scales_the_mesh() {
 // ---------------------------------------------------------------- bad input: clear errors
 
 fn reference_text() -> String {
-    std::fs::read_to_string(root().join("geometries/reference.toml")).unwrap()
+    super::bundled::hand_tuned_text("reference.toml")
 }
 
 /// The reference file with `from` replaced by `to` (the edit must apply).
@@ -1080,15 +1081,14 @@ mod properties {
 #[test]
 fn mesh_cli_writes_exports_and_json_report() {
     let out = std::env::temp_dir().join(format!("stiffact-mesh-cli-{}", std::process::id()));
+    let file = super::bundled::hand_tuned_file(
+        "reference.toml",
+        &std::env::temp_dir().join(format!("stiffact-mesh-cli-in-{}", std::process::id())),
+    );
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args([
-            "mesh",
-            "geometries/reference.toml",
-            "--gap-um",
-            "62.4",
-            "--json",
-            "--out",
-        ])
+        .arg("mesh")
+        .arg(&file)
+        .args(["--gap-um", "62.4", "--json", "--out"])
         .arg(&out)
         .current_dir(root())
         .output()

@@ -10,11 +10,18 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The prototype on its hand-tuned mesh, written once per test process (the bundled file
+/// adapts from a 6x coarser mesh; these limits are about the sizes as written: see `bundled`).
 fn prototype() -> String {
-    root()
-        .join("geometries/prototype.toml")
-        .display()
-        .to_string()
+    static PATH: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PATH.get_or_init(|| {
+        let dir =
+            std::env::temp_dir().join(format!("stiffact-hostile-{}-bundled", std::process::id()));
+        super::bundled::hand_tuned_file("prototype.toml", &dir)
+            .display()
+            .to_string()
+    })
+    .clone()
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -30,7 +30,7 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The bundled prototype on a coarse linear mesh.
 fn coarse_prototype(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string("geometries/prototype.toml").unwrap();
+    let text = super::bundled::hand_tuned_text("prototype.toml");
     let p = dir.join("prototype-coarse.toml");
     std::fs::write(
         &p,

@@ -305,12 +305,9 @@ fn cylinder_in_an_ac_field_matches_the_kelvin_function_flux() {
     }
 }
 
+/// reference-linear on its hand-tuned mesh (the bundled file adapts; see `bundled`).
 fn reference_linear() -> Geometry {
-    Geometry::from_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/geometries/reference-linear.toml"
-    ))
-    .unwrap()
+    super::bundled::hand_tuned("reference-linear.toml")
 }
 
 fn coarse() -> FemSettings {
@@ -440,9 +437,10 @@ fn snapshots_land_on_their_times_and_their_current_density_integrates_to_the_edd
     let dir = std::env::temp_dir().join(format!("stiffact-test-{}-snapshots", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.to_string_lossy().to_string();
+    let file = super::bundled::hand_tuned_file("prototype.toml", &dir.with_extension("in"));
     let o = stiffact_bin(&[
         "transient",
-        "geometries/prototype.toml",
+        &file.to_string_lossy(),
         "--voltage-v",
         "5",
         "--mesh-scale",
@@ -552,7 +550,7 @@ fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explai
     use stiffact::design::evaluate::{evaluate, EvalOptions};
     let text = format!(
         "{}\n[design]\nelement_order = \"linear\"\nmesh_scale = 4.0\n",
-        std::fs::read_to_string("geometries/prototype.toml").unwrap()
+        super::bundled::hand_tuned_text("prototype.toml")
     );
     let input =
         stiffact::design::input::DesignInput::from_table(text.parse().unwrap(), "prototype.toml")

@@ -1,0 +1,42 @@
+//! The bundled geometries with their hand-tuned mesh. The files in `geometries/` adapt their
+//! mesh (`mesh.refine = 6` gives the coarse start mesh, `mesh.target_error` the accuracy the
+//! solver refines to); tests of the meshers, of the solver on a fixed mesh and of coarse
+//! (`mesh_scale`, linear-element) design runs use the `[mesh]` sizes as written, i.e. the
+//! file without those two keys.
+
+use std::path::{Path, PathBuf};
+use stiffact::geometry::Geometry;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The text of `geometries/<name>` without its `refine` and `target_error` keys (whose
+/// presence is asserted, so a change to the bundled files cannot silently skip this).
+pub fn hand_tuned_text(name: &str) -> String {
+    let text = std::fs::read_to_string(root().join("geometries").join(name)).unwrap();
+    let kept: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
+        .collect();
+    assert_eq!(
+        text.lines().count() - kept.len(),
+        2,
+        "geometries/{name}: expected one refine and one target_error line"
+    );
+    kept.join("\n") + "\n"
+}
+
+/// [`hand_tuned_text`] parsed.
+pub fn hand_tuned(name: &str) -> Geometry {
+    Geometry::from_str(&hand_tuned_text(name), name).unwrap()
+}
+
+/// [`hand_tuned_text`] written to `dir/<name>` (for tests that run the binary); its path.
+pub fn hand_tuned_file(name: &str, dir: &Path) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, hand_tuned_text(name)).unwrap();
+    p
+}
