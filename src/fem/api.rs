@@ -186,9 +186,12 @@ pub const MAX_CURRENT_A: f64 = 1e4;
 
 fn check_current(i: f64) -> Result<(), FemError> {
     if !i.is_finite() || i.abs() > MAX_CURRENT_A {
-        return Err(FemError::Invalid(format!(
-            "current {i} A is not a finite value below 1e4 A"
-        )));
+        return Err(FemError::out_of_range(
+            "current",
+            i,
+            "A",
+            super::Requirement::FiniteUpTo(MAX_CURRENT_A),
+        ));
     }
     Ok(())
 }
@@ -258,9 +261,10 @@ impl SweepResult {
 
 fn sorted_unique(v: &[f64], what: &str) -> Result<Vec<f64>, FemError> {
     if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
-        return Err(FemError::Invalid(format!(
-            "{what}: need finite values, got {v:?}"
-        )));
+        return Err(FemError::NonFiniteList {
+            what: what.to_string(),
+            values: v.to_vec(),
+        });
     }
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
@@ -346,9 +350,12 @@ impl Problem {
             check_current(c)?;
         }
         if !(target.is_finite() && target > 0.0 && target < 1.0) {
-            return Err(FemError::Invalid(format!(
-                "target error {target} must be in (0, 1)"
-            )));
+            return Err(FemError::out_of_range(
+                "target error",
+                target,
+                "",
+                super::Requirement::OpenUnitInterval,
+            ));
         }
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
@@ -398,12 +405,14 @@ impl Problem {
             }
             let max_nodes = geom.mesh.max_nodes;
             if p.nodes() > max_nodes / 2 {
-                return Err(FemError::Invalid(format!(
-                    "mesh.target_error = {target:e}: the adapted mesh reached {} nodes at \
-                     refinement {step} (estimated force error {worst_f:.2e}, flux linkage \
-                     {worst_l:.2e}); one more refinement could pass mesh.max_nodes = {max_nodes}",
-                    p.nodes()
-                )));
+                return Err(FemError::AdaptedMeshTooLarge {
+                    target,
+                    nodes: p.nodes(),
+                    step,
+                    force_error: worst_f,
+                    flux_error: worst_l,
+                    max_nodes,
+                });
             }
             let morph = p.morph.refined(&marked);
             let engine = engine_for(geom, &morph, settings)?;

@@ -152,12 +152,11 @@ impl Engine {
     ) -> Result<Self, FemError> {
         let nr = mesh.region_names.len();
         if model.laws.len() != nr || model.body.len() != nr {
-            return Err(FemError::Invalid(format!(
-                "model has {} laws / {} body flags for {} mesh regions",
-                model.laws.len(),
-                model.body.len(),
-                nr
-            )));
+            return Err(FemError::ModelMismatch {
+                laws: model.laws.len(),
+                body_flags: model.body.len(),
+                regions: nr,
+            });
         }
         if let Some(&bad) = mesh.cell_region.iter().find(|&&r| r >= nr) {
             return Err(FemError::Mesh(format!(
@@ -166,7 +165,11 @@ impl Engine {
         }
         for c in &model.coils {
             if c.region >= nr || !(c.turns.is_finite() && c.turns > 0.0) {
-                return Err(FemError::Invalid(format!("bad coil {c:?}")));
+                return Err(FemError::Coil {
+                    region: c.region,
+                    turns: c.turns,
+                    regions: nr,
+                });
             }
         }
         let topo = Topology::new(mesh, outer)?;
@@ -341,9 +344,12 @@ impl Engine {
         solver: &mut LinearSolver,
     ) -> Result<Solution, FemError> {
         if !current_a.is_finite() {
-            return Err(FemError::Invalid(format!(
-                "current {current_a} A is not finite"
-            )));
+            return Err(FemError::out_of_range(
+                "current",
+                current_a,
+                "A",
+                super::Requirement::Finite,
+            ));
         }
         let mut a = match warm {
             Some(w) if w.len() == self.topo.n_nodes => w.to_vec(),

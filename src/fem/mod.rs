@@ -88,8 +88,156 @@ pub use validation::validation_cases;
 /// Typed errors of the `fem` stage.
 #[derive(Debug, Error)]
 pub enum FemError {
-    #[error("{0}")]
-    Invalid(String),
+    /// A number outside its range: the quantity, its value and unit, and the range it must lie
+    /// in (`requirement`).
+    #[error("{quantity} {} must be {requirement}", with_unit(*.value, .unit))]
+    OutOfRange {
+        /// What the number is (e.g. `end time`, `drive waveform step.off_s`).
+        quantity: String,
+        /// The value given.
+        value: f64,
+        /// Its unit ("" for a pure number).
+        unit: &'static str,
+        /// The range it must lie in.
+        requirement: Requirement,
+    },
+    /// A list of values (gaps, currents) that is empty or holds a non-finite number.
+    #[error("{what}: need a non-empty list of finite values, got {values:?}")]
+    NonFiniteList {
+        /// Which list.
+        what: String,
+        /// The values given.
+        values: Vec<f64>,
+    },
+    /// The magnetic model does not match the mesh: one law and one body flag per mesh region.
+    #[error("model has {laws} laws / {body_flags} body flags for {regions} mesh regions")]
+    ModelMismatch {
+        /// Magnetic laws given.
+        laws: usize,
+        /// Body flags given.
+        body_flags: usize,
+        /// Regions of the mesh.
+        regions: usize,
+    },
+    /// A coil whose region does not exist or whose turns are not positive and finite.
+    #[error(
+        "coil in region {region} with {turns} turns: needs a region index below {regions} and \
+         positive, finite turns"
+    )]
+    Coil {
+        /// The coil's region index.
+        region: usize,
+        /// Its turns.
+        turns: f64,
+        /// Regions of the mesh.
+        regions: usize,
+    },
+    /// The transient's conductivity list does not have one entry per mesh region.
+    #[error("{given} conductivities for {regions} regions")]
+    ConductivityCount {
+        /// Conductivities given.
+        given: usize,
+        /// Regions of the mesh.
+        regions: usize,
+    },
+    /// A step control with a non-positive or non-finite step, rtol <= 0 or dt_max < dt0.
+    #[error(
+        "bad step control {control:?}: steps must be positive and finite, rtol > 0 and \
+         dt_max_s >= dt0_s"
+    )]
+    StepControl {
+        /// The control given.
+        control: transient::StepControl,
+    },
+    /// The moving plate's data are out of range (the check of [`crate::mechanics::dynamics`]).
+    #[error(transparent)]
+    Plate(Box<crate::mechanics::MechanicsError>),
+    /// The transient used up its step budget (accepted plus rejected steps).
+    #[error(
+        "transient: more than {max_steps} steps before t = {t_end_s} s (reached {reached_s} s)"
+    )]
+    TooManySteps {
+        /// The budget, `TransientSettings::max_steps`.
+        max_steps: usize,
+        /// End time, s.
+        t_end_s: f64,
+        /// Time reached, s.
+        reached_s: f64,
+    },
+    /// The adaptive step fell below 1e-14 of the end time.
+    #[error("transient: step size underflow at t = {t_s} s (step {step_s:e} s)")]
+    StepUnderflow {
+        /// Time of the last accepted step, s.
+        t_s: f64,
+        /// The step size that was refused, s.
+        step_s: f64,
+    },
+    /// The fixed-point iteration between the plate position and the field did not settle.
+    #[error(
+        "transient: the plate-position coupling did not converge at t = {t_s} s after \
+         {field_solves} field solves"
+    )]
+    CouplingNotConverged {
+        /// Time of the step, s.
+        t_s: f64,
+        /// Field solves tried.
+        field_solves: usize,
+    },
+    /// A line of a drive-waveform CSV file that is not two numbers.
+    #[error("{file}: line {line}: expected two numbers `t_s,value`, got {text:?}")]
+    CsvLine {
+        /// The file's name.
+        file: String,
+        /// Line number (from 1).
+        line: usize,
+        /// The line (comment removed).
+        text: String,
+    },
+    /// A drive-waveform table whose times and values differ in number (or are empty).
+    #[error("drive waveform table: {times} times for {values} values")]
+    TableLengths {
+        /// Times given.
+        times: usize,
+        /// Values given.
+        values: usize,
+    },
+    /// A failure in the data of a named file.
+    #[error("{file}: {source}")]
+    InFile {
+        /// The file's name.
+        file: String,
+        /// What is wrong with it.
+        #[source]
+        source: Box<FemError>,
+    },
+    /// A point asked for outside the mesh.
+    #[error("point ({r_m}, {z_m}) outside the mesh")]
+    OutsideMesh {
+        /// Radius, m.
+        r_m: f64,
+        /// Height, m.
+        z_m: f64,
+    },
+    /// Adaptive refinement stopped: one more refinement could exceed `mesh.max_nodes`.
+    #[error(
+        "mesh.target_error = {target:e}: the adapted mesh reached {nodes} nodes at refinement \
+         {step} (estimated force error {force_error:.2e}, flux linkage {flux_error:.2e}); one \
+         more refinement could pass mesh.max_nodes = {max_nodes}"
+    )]
+    AdaptedMeshTooLarge {
+        /// The file's `mesh.target_error`.
+        target: f64,
+        /// Nodes of the last adapted mesh.
+        nodes: usize,
+        /// Refinements done.
+        step: usize,
+        /// Worst estimated relative force error.
+        force_error: f64,
+        /// Worst estimated relative flux-linkage error.
+        flux_error: f64,
+        /// The file's `mesh.max_nodes`.
+        max_nodes: usize,
+    },
     #[error("mesh unusable by the solver: {0}")]
     Mesh(String),
     #[error("linear solver: {0}")]
@@ -121,6 +269,65 @@ pub enum FemError {
         #[source]
         source: Box<FemError>,
     },
+}
+
+/// The range a number must lie in (the `requirement` of [`FemError::OutOfRange`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Requirement {
+    /// Any finite number.
+    Finite,
+    /// Positive and finite.
+    Positive,
+    /// Finite and >= 0.
+    NonNegative,
+    /// In [0, 1].
+    UnitInterval,
+    /// In (0, 1).
+    OpenUnitInterval,
+    /// Greater than the previous entry (of an increasing list).
+    Above(f64),
+    /// Finite and of magnitude at most this.
+    FiniteUpTo(f64),
+}
+
+impl std::fmt::Display for Requirement {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Requirement::Finite => write!(f, "finite"),
+            Requirement::Positive => write!(f, "positive and finite"),
+            Requirement::NonNegative => write!(f, "finite and >= 0"),
+            Requirement::UnitInterval => write!(f, "in [0, 1]"),
+            Requirement::OpenUnitInterval => write!(f, "in (0, 1)"),
+            Requirement::Above(p) => write!(f, "above the previous entry {p} (increasing)"),
+            Requirement::FiniteUpTo(m) => write!(f, "a finite value of magnitude at most {m:e}"),
+        }
+    }
+}
+
+/// `value` followed by its unit (nothing for a pure number).
+fn with_unit(value: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{value}")
+    } else {
+        format!("{value} {unit}")
+    }
+}
+
+impl FemError {
+    /// A number outside its range ([`FemError::OutOfRange`]).
+    pub fn out_of_range(
+        quantity: impl Into<String>,
+        value: f64,
+        unit: &'static str,
+        requirement: Requirement,
+    ) -> Self {
+        FemError::OutOfRange {
+            quantity: quantity.into(),
+            value,
+            unit,
+            requirement,
+        }
+    }
 }
 
 #[cfg(test)]

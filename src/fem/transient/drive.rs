@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fem::FemError;
+use crate::fem::{FemError, Requirement};
 
 /// A drive waveform w(t) (A or V).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,8 +35,9 @@ pub enum Waveform {
     Table { t_s: Vec<f64>, values: Vec<f64> },
 }
 
-fn bad(what: &str, problem: String) -> FemError {
-    FemError::Invalid(format!("drive waveform {what}: {problem}"))
+/// A waveform number `what` outside its range.
+fn bad(what: &str, value: f64, requirement: Requirement) -> FemError {
+    FemError::out_of_range(format!("drive waveform {what}"), value, "", requirement)
 }
 
 impl Waveform {
@@ -46,14 +47,14 @@ impl Waveform {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(bad(n, format!("{v} is not finite")))
+                Err(bad(n, v, Requirement::Finite))
             }
         };
         let pos = |n: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(bad(n, format!("{v} must be positive and finite")))
+                Err(bad(n, v, Requirement::Positive))
             }
         };
         match self {
@@ -86,28 +87,33 @@ impl Waveform {
                 fin("pwm.low", *low)?;
                 pos("pwm.frequency_hz", *frequency_hz)?;
                 if !(0.0..=1.0).contains(duty) {
-                    return Err(bad("pwm.duty", format!("{duty} is not in [0, 1]")));
+                    return Err(bad("pwm.duty", *duty, Requirement::UnitInterval));
                 }
             }
             Waveform::Table { t_s, values } => {
                 if t_s.is_empty() || t_s.len() != values.len() {
-                    return Err(bad(
-                        "table",
-                        format!("{} times for {} values", t_s.len(), values.len()),
-                    ));
+                    return Err(FemError::TableLengths {
+                        times: t_s.len(),
+                        values: values.len(),
+                    });
                 }
                 for (k, (&t, &v)) in t_s.iter().zip(values).enumerate() {
                     fin(&format!("table row {}", k + 1), v)?;
+                    let row = || format!("drive waveform table row {} time", k + 1);
                     if !(t.is_finite() && t >= 0.0) {
-                        return Err(bad(
-                            &format!("table row {}", k + 1),
-                            format!("time {t} s must be finite and >= 0"),
+                        return Err(FemError::out_of_range(
+                            row(),
+                            t,
+                            "s",
+                            Requirement::NonNegative,
                         ));
                     }
                     if k > 0 && t <= t_s[k - 1] {
-                        return Err(bad(
-                            &format!("table row {}", k + 1),
-                            format!("time {t} s does not increase"),
+                        return Err(FemError::out_of_range(
+                            row(),
+                            t,
+                            "s",
+                            Requirement::Above(t_s[k - 1]),
                         ));
                     }
                 }
@@ -222,16 +228,19 @@ impl Waveform {
                 }
                 None if t_s.is_empty() && k == 0 => {}
                 None => {
-                    return Err(FemError::Invalid(format!(
-                        "{name}: line {}: expected two numbers `t_s,value`, got {line:?}",
-                        k + 1
-                    )))
+                    return Err(FemError::CsvLine {
+                        file: name.to_string(),
+                        line: k + 1,
+                        text: line.to_string(),
+                    })
                 }
             }
         }
         let w = Waveform::Table { t_s, values };
-        w.validate()
-            .map_err(|e| FemError::Invalid(format!("{name}: {e}")))?;
+        w.validate().map_err(|e| FemError::InFile {
+            file: name.to_string(),
+            source: Box::new(e),
+        })?;
         Ok(w)
     }
 }
@@ -259,9 +268,12 @@ impl Excitation {
             } => {
                 volts.validate()?;
                 if !(resistance_ohm.is_finite() && *resistance_ohm > 0.0) {
-                    return Err(FemError::Invalid(format!(
-                        "circuit resistance {resistance_ohm} ohm must be positive and finite"
-                    )));
+                    return Err(FemError::out_of_range(
+                        "circuit resistance",
+                        *resistance_ohm,
+                        "ohm",
+                        Requirement::Positive,
+                    ));
                 }
                 Ok(())
             }

@@ -4,12 +4,12 @@
 use serde::Serialize;
 
 use super::drive::Excitation;
-use super::field::{to_dof, Convection, StepData, StepDrive};
+use super::field::{to_dof, Convection, FactorReuse, StepData, StepDrive};
 use super::integrator::{coefficients, divided_difference, error_factor, Scheme};
 use crate::fem::engine::{Engine, Prepared};
 use crate::fem::newton::NewtonSettings;
-use crate::fem::system::assemble_mass;
-use crate::fem::FemError;
+use crate::fem::system::{assemble_mass, LinearSolver};
+use crate::fem::{FemError, Requirement};
 use crate::mechanics::dynamics::Plate;
 use crate::mesh::{Mesh, MorphableMesh};
 
@@ -234,16 +234,24 @@ struct Kept {
     j: Vec<f64>,
 }
 
+/// The state at one time level.
 #[derive(Clone)]
 struct Level {
+    /// Time, s.
     t: f64,
+    /// Nodal A_phi, Wb/m.
     a: Vec<f64>,
+    /// Flux linkage, Wb.
     lambda: f64,
+    /// Coil current, A.
     i: f64,
+    /// Plate travel towards the stator, m.
     x: f64,
+    /// Plate velocity, m/s.
     v: f64,
 }
 
+/// What the plate does: held by the mesh (fixed run), free, or stuck on the carriage.
 #[derive(Clone, Copy, PartialEq)]
 enum Mode {
     Fixed,
@@ -251,6 +259,8 @@ enum Mode {
     Stuck,
 }
 
+/// The per-mesh data of the field solve: prepared discretisation, conductivity mass matrix and
+/// the per-cell and per-node factors of the moving-mesh correction.
 struct MeshState {
     prep: Prepared,
     mass: Vec<f64>,
@@ -302,12 +312,39 @@ struct Candidate {
 
 fn check_problem(p: &TransientProblem, s: &TransientSettings) -> Result<(), FemError> {
     p.excitation.validate()?;
+    check_conductivities(p)?;
+    if !(s.t_end_s.is_finite() && s.t_end_s > 0.0) {
+        return Err(FemError::out_of_range(
+            "end time",
+            s.t_end_s,
+            "s",
+            Requirement::Positive,
+        ));
+    }
+    check_step_control(s.control)?;
+    if let MeshMotion::Moving { morph, plate } = &p.mesh {
+        crate::mechanics::dynamics::check(
+            plate,
+            &crate::mechanics::dynamics::Drive {
+                supply_voltage_v: 1.0,
+                resistance_ohm: 1.0,
+            },
+        )
+        .map_err(|e| FemError::Plate(Box::new(e)))?;
+        morph.check_gap(plate.gap0_m)?;
+        morph.check_gap(plate.gap0_m - plate.clearance_m)?;
+    }
+    Ok(())
+}
+
+/// One finite conductivity >= 0 per region, 0 in every (stranded) coil.
+fn check_conductivities(p: &TransientProblem) -> Result<(), FemError> {
     let nr = p.engine.region_names().len();
     if p.sigma_s_per_m.len() != nr {
-        return Err(FemError::Invalid(format!(
-            "{} conductivities for {nr} regions",
-            p.sigma_s_per_m.len()
-        )));
+        return Err(FemError::ConductivityCount {
+            given: p.sigma_s_per_m.len(),
+            regions: nr,
+        });
     }
     for (k, &s) in p.sigma_s_per_m.iter().enumerate() {
         if !(s.is_finite() && s >= 0.0) {
@@ -326,13 +363,12 @@ fn check_problem(p: &TransientProblem, s: &TransientSettings) -> Result<(), FemE
             });
         }
     }
-    if !(s.t_end_s.is_finite() && s.t_end_s > 0.0) {
-        return Err(FemError::Invalid(format!(
-            "end time {} s must be positive",
-            s.t_end_s
-        )));
-    }
-    let ok = match s.control {
+    Ok(())
+}
+
+/// Positive finite steps, rtol > 0 and dt_max >= dt0.
+fn check_step_control(control: StepControl) -> Result<(), FemError> {
+    let ok = match control {
         StepControl::Fixed { dt_s } => dt_s.is_finite() && dt_s > 0.0,
         StepControl::Adaptive {
             rtol,
@@ -346,148 +382,202 @@ fn check_problem(p: &TransientProblem, s: &TransientSettings) -> Result<(), FemE
                 && dt_max_s.is_finite()
         }
     };
-    if !ok {
-        return Err(FemError::Invalid(format!(
-            "bad step control {:?}",
-            s.control
-        )));
+    if ok {
+        Ok(())
+    } else {
+        Err(FemError::StepControl { control })
     }
-    if let MeshMotion::Moving { morph, plate } = &p.mesh {
-        crate::mechanics::dynamics::check(
-            plate,
-            &crate::mechanics::dynamics::Drive {
-                supply_voltage_v: 1.0,
-                resistance_ohm: 1.0,
-            },
-        )
-        .map_err(|e| FemError::Invalid(e.to_string()))?;
-        morph.check_gap(plate.gap0_m)?;
-        morph.check_gap(plate.gap0_m - plate.clearance_m)?;
-    }
-    Ok(())
 }
 
-/// Runs the transient from rest (A = 0, i = 0, plate at rest) to `settings.t_end_s`.
-pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResult, FemError> {
-    check_problem(p, s)?;
-    let eng = p.engine;
-    let nreg = eng.region_names().len();
-    let t_end = s.t_end_s;
-    let i_scale = {
-        let v = p.excitation.current_scale(t_end);
-        if v > 0.0 {
-            v
-        } else {
-            1.0
-        }
-    };
-    let bps = p.excitation.waveform().breakpoints(t_end);
-    let (mut mode, plate, g_fixed) = match &p.mesh {
-        MeshMotion::Fixed(m) => (Mode::Fixed, None, m.gap_m),
-        MeshMotion::Moving { plate, .. } => (Mode::Free, Some(*plate), plate.gap0_m),
-    };
-    let mesh_at = |x: f64| -> Result<Mesh, FemError> {
-        match &p.mesh {
+impl TransientProblem<'_> {
+    /// The mesh at the plate travel `x` (m): the fixed mesh, or the morph at the gap g0 - x.
+    fn mesh_at(&self, x: f64) -> Result<Mesh, FemError> {
+        match &self.mesh {
             MeshMotion::Fixed(m) => Ok((*m).clone()),
             MeshMotion::Moving { morph, plate } => Ok(morph.at_gap(plate.gap0_m - x)?),
         }
-    };
-    // The mesh state for the fixed positions (fixed run, or stuck at the contact).
-    let mut fixed_state: Option<(f64, MeshState)> = None;
-    let mut solver = eng.linear_solver();
-    let mut reuse = super::field::FactorReuse {
-        enabled: s.reuse_factorization,
-        ..Default::default()
-    };
-    let linear = eng.is_linear();
+    }
+}
 
-    let n_nodes = eng.topo.n_nodes;
-    let start = Level {
-        t: 0.0,
-        a: vec![0.0; n_nodes],
-        lambda: 0.0,
-        i: 0.0,
-        x: 0.0,
-        v: 0.0,
-    };
-    let mut out = TransientResult {
-        t_s: vec![0.0],
-        current_a: vec![0.0],
-        flux_linkage_wb: vec![0.0],
-        force_n: vec![0.0],
-        gap_um: vec![g_fixed * 1e6],
-        eddy_loss_w: vec![0.0],
-        voltage_v: vec![p.excitation.waveform().value(0.0)],
-        field_energy_j: vec![0.0],
-        eddy_loss_by_region: eng
-            .region_names()
-            .iter()
-            .map(|n| RegionLoss {
-                region: n.clone(),
-                loss_w: vec![0.0],
-                energy_j: 0.0,
-            })
-            .collect(),
-        operating_time_s: None,
-        release_time_s: None,
-        impact_velocity_m_per_s: None,
-        energy: EnergyAccount::default(),
-        energy_residual: 0.0,
-        scheme: s.scheme,
-        accepted_steps: 0,
-        rejected_steps: 0,
-        newton_iterations: 0,
-        field_solves: 0,
-        factorizations: 0,
-        probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
-        final_a: Vec::new(),
-        snapshots: Vec::new(),
-    };
-    let mut lands: Vec<f64> = p
-        .snapshots
-        .times_s
-        .iter()
-        .copied()
-        .filter(|&t| t > 0.0 && t <= t_end)
-        .collect();
-    lands.sort_by(f64::total_cmp);
-    lands.dedup();
-    let mut pending = lands.clone();
-    let mut kept: Vec<Kept> = Vec::new();
-    let mut peak: Option<Kept> = None;
-    // newest first, since the last restart
-    let mut hist: Vec<Level> = vec![start];
-    let (dt0, rtol, dt_max) = match s.control {
-        StepControl::Fixed { dt_s } => (dt_s, f64::INFINITY, dt_s),
-        StepControl::Adaptive {
+/// Largest number of field solves of the motion coupling in one step.
+const MAX_COUPLING_SOLVES: usize = 30;
+
+/// What a run derives once from its problem and settings.
+struct Setup<'r, 'a> {
+    p: &'r TransientProblem<'a>,
+    s: &'r TransientSettings,
+    /// End time, s.
+    t_end: f64,
+    /// Tolerance of the time comparisons (landings, the end), s.
+    t_tol: f64,
+    /// Current scale of the local-error and residual references, A.
+    i_scale: f64,
+    /// Times at which the drive jumps (the history restarts there), s.
+    breakpoints: Vec<f64>,
+    /// The moving plate (`None`: the mesh is fixed).
+    plate: Option<Plate>,
+    /// Gap at zero travel, m.
+    g_start: f64,
+    n_regions: usize,
+    /// Every magnetic law is linear (Newton skips its update test).
+    linear: bool,
+    adaptive: bool,
+    /// First step and restart step, s (the step of a fixed control).
+    dt0: f64,
+    /// Local-error tolerance (infinite for fixed steps).
+    rtol: f64,
+    /// Largest step, s.
+    dt_max: f64,
+}
+
+impl<'r, 'a> Setup<'r, 'a> {
+    fn new(p: &'r TransientProblem<'a>, s: &'r TransientSettings) -> Self {
+        let t_end = s.t_end_s;
+        let i_scale = {
+            let v = p.excitation.current_scale(t_end);
+            if v > 0.0 {
+                v
+            } else {
+                1.0
+            }
+        };
+        let (plate, g_start) = match &p.mesh {
+            MeshMotion::Fixed(m) => (None, m.gap_m),
+            MeshMotion::Moving { plate, .. } => (Some(*plate), plate.gap0_m),
+        };
+        let (dt0, rtol, dt_max) = match s.control {
+            StepControl::Fixed { dt_s } => (dt_s, f64::INFINITY, dt_s),
+            StepControl::Adaptive {
+                rtol,
+                dt0_s,
+                dt_max_s,
+            } => (dt0_s, rtol, dt_max_s),
+        };
+        Setup {
+            p,
+            s,
+            t_end,
+            t_tol: 1e-12 * t_end,
+            i_scale,
+            breakpoints: p.excitation.waveform().breakpoints(t_end),
+            plate,
+            g_start,
+            n_regions: p.engine.region_names().len(),
+            linear: p.engine.is_linear(),
+            adaptive: matches!(s.control, StepControl::Adaptive { .. }),
+            dt0,
             rtol,
-            dt0_s,
-            dt_max_s,
-        } => (dt0_s, rtol, dt_max_s),
-    };
-    let adaptive = matches!(s.control, StepControl::Adaptive { .. });
-    let mut h = dt0;
-    let mut h_prev = dt0;
-    let mut prev_power = [0.0f64; 4]; // supply, copper, eddy, mechanical
-    let mut energy = EnergyAccount::default();
-    let mut region_energy = vec![0.0; nreg];
-    let mut prev_region = vec![0.0; nreg];
-    let (mut max_a, mut max_l) = (0.0f64, 0.0f64);
-    let mut event_refinements = 0usize;
-    let mut prev_contact_force: Option<f64> = None;
-    let mut steps = 0usize;
-    let t_tol = 1e-12 * t_end;
-
-    while hist[0].t < t_end - t_tol {
-        steps += 1;
-        if steps > s.max_steps {
-            return Err(FemError::Invalid(format!(
-                "transient: more than {} steps before t = {t_end} s (reached {} s)",
-                s.max_steps, hist[0].t
-            )));
+            dt_max,
         }
-        let t0 = hist[0].t;
-        let next_bp = bps
+    }
+
+    /// The travel at which the mesh is built: `x` within [0, clearance] (0 without a plate).
+    fn mesh_travel(&self, x: f64) -> f64 {
+        match &self.plate {
+            Some(pl) => x.clamp(0.0, pl.clearance_m),
+            None => 0.0,
+        }
+    }
+}
+
+/// The linear-algebra state carried across steps: the mesh state of the last fixed position
+/// (fixed run, or stuck at the contact), the Cholesky solver and its reuse book-keeping.
+struct Solvers {
+    fixed_state: Option<(f64, MeshState)>,
+    linear: LinearSolver,
+    reuse: FactorReuse,
+}
+
+/// The step-size control between steps.
+struct Clock {
+    /// The levels since the last restart, newest first (at most 3).
+    hist: Vec<Level>,
+    mode: Mode,
+    /// Next step, s.
+    h: f64,
+    /// Last step, s.
+    h_prev: f64,
+    /// Step cuts spent landing on the coming contact.
+    event_refinements: usize,
+    /// Contact force F - k clearance of the last stuck step, N.
+    prev_contact_force: Option<f64>,
+    /// Accepted plus rejected steps so far.
+    steps: usize,
+    /// Running maximum of |A| (the field's local-error scale), Wb/m.
+    max_a: f64,
+    /// Running maximum of |lambda|, Wb.
+    max_l: f64,
+}
+
+/// The step about to be tried.
+struct StepPlan {
+    /// Start time, s.
+    t0: f64,
+    /// End time, s.
+    t1: f64,
+    /// BDF order (1: backward Euler).
+    order: usize,
+    /// BDF coefficients (a0, a1, a2) of dy/dt = a0 y_{n+1} + a1 y_n + a2 y_{n-1}.
+    coef: [f64; 3],
+    /// The step ends on a drive breakpoint (before the end).
+    hit_bp: bool,
+}
+
+/// What the plate did in an accepted step.
+#[derive(Clone, Copy, PartialEq)]
+enum Event {
+    None,
+    Contact,
+    Release,
+}
+
+impl Clock {
+    fn new(setup: &Setup, n_nodes: usize) -> Self {
+        let start = Level {
+            t: 0.0,
+            a: vec![0.0; n_nodes],
+            lambda: 0.0,
+            i: 0.0,
+            x: 0.0,
+            v: 0.0,
+        };
+        Clock {
+            hist: vec![start],
+            mode: if setup.plate.is_some() {
+                Mode::Free
+            } else {
+                Mode::Fixed
+            },
+            h: setup.dt0,
+            h_prev: setup.dt0,
+            event_refinements: 0,
+            prev_contact_force: None,
+            steps: 0,
+            max_a: 0.0,
+            max_l: 0.0,
+        }
+    }
+
+    /// Counts one step attempt; refuses those beyond `max_steps`.
+    fn count_attempt(&mut self, setup: &Setup) -> Result<(), FemError> {
+        self.steps += 1;
+        if self.steps > setup.s.max_steps {
+            return Err(FemError::TooManySteps {
+                max_steps: setup.s.max_steps,
+                t_end_s: setup.t_end,
+                reached_s: self.hist[0].t,
+            });
+        }
+        Ok(())
+    }
+
+    /// The next step: cut to land on the next breakpoint or snapshot time (`lands`), halved
+    /// to avoid a sliver step before one; BE after a restart or for the BE scheme.
+    fn plan(&mut self, setup: &Setup, lands: &[f64]) -> StepPlan {
+        let (t_end, t_tol) = (setup.t_end, setup.t_tol);
+        let t0 = self.hist[0].t;
+        let next_bp = setup
+            .breakpoints
             .iter()
             .copied()
             .find(|&b| b > t0 + t_tol)
@@ -499,127 +589,265 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
             .find(|&b| b > t0 + t_tol)
             .map_or(next_bp, |b| b.min(next_bp));
         let mut hit_bp = false;
-        if t0 + h >= next_stop - t_tol {
-            h = next_stop - t0;
+        if t0 + self.h >= next_stop - t_tol {
+            self.h = next_stop - t0;
             hit_bp = next_stop == next_bp && next_bp < t_end;
-        } else if adaptive && t0 + 1.5 * h > next_stop {
+        } else if setup.adaptive && t0 + 1.5 * self.h > next_stop {
             // avoid a sliver step before a breakpoint
-            h = 0.5 * (next_stop - t0);
+            self.h = 0.5 * (next_stop - t0);
         }
-        let order = if s.scheme == Scheme::BackwardEuler || hist.len() < 2 {
+        let order = if setup.s.scheme == Scheme::BackwardEuler || self.hist.len() < 2 {
             1
         } else {
             2
         };
-        let coef = coefficients(order, h, h_prev);
-        let t1 = t0 + h;
-        let cand = step(
-            p,
-            s,
-            &hist,
-            coef,
+        StepPlan {
+            t0,
+            t1: t0 + self.h,
             order,
-            t1,
-            h,
-            h_prev,
-            mode,
-            plate.as_ref(),
-            &mesh_at,
-            &mut fixed_state,
-            &mut solver,
-            &mut reuse,
-            linear,
-            i_scale,
-            nreg,
-        )?;
-        // local error estimate
-        if adaptive && hist.len() > order {
-            let mut ts = vec![cand.level.t];
-            ts.extend(hist.iter().take(order + 1).map(|l| l.t));
-            let fac = error_factor(order, &ts);
-            let lv: Vec<&Level> = std::iter::once(&cand.level)
-                .chain(hist.iter().take(order + 1))
-                .collect();
-            let scal = |f: &dyn Fn(&Level) -> f64| -> f64 {
-                let ys: Vec<f64> = lv.iter().map(|l| f(l)).collect();
-                (fac * divided_difference(&ts, &ys)).abs()
+            coef: coefficients(order, self.h, self.h_prev),
+            hit_bp,
+        }
+    }
+
+    /// The candidate's local-error estimate relative to the running scales: the field, the
+    /// flux linkage, the current and (while the plate is free) the travel to the clearance.
+    fn local_error(&self, setup: &Setup, cand: &Candidate, order: usize) -> f64 {
+        let hist = &self.hist;
+        let mut ts = vec![cand.level.t];
+        ts.extend(hist.iter().take(order + 1).map(|l| l.t));
+        let fac = error_factor(order, &ts);
+        let lv: Vec<&Level> = std::iter::once(&cand.level)
+            .chain(hist.iter().take(order + 1))
+            .collect();
+        let scal = |f: &dyn Fn(&Level) -> f64| -> f64 {
+            let ys: Vec<f64> = lv.iter().map(|l| f(l)).collect();
+            (fac * divided_difference(&ts, &ys)).abs()
+        };
+        let la = cand.level.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let ll = cand.level.lambda.abs();
+        let sa = self.max_a.max(la).max(1e-300);
+        let sl = self.max_l.max(ll).max(1e-300);
+        let mut ea = 0.0f64;
+        for n in 0..setup.p.engine.topo.n_nodes {
+            let ys: Vec<f64> = lv.iter().map(|l| l.a[n]).collect();
+            ea = ea.max((fac * divided_difference(&ts, &ys)).abs());
+        }
+        let mut err = (ea / sa)
+            .max(scal(&|l| l.lambda) / sl)
+            .max(scal(&|l| l.i) / setup.i_scale);
+        if let Some(pl) = &setup.plate {
+            if self.mode == Mode::Free {
+                err = err.max(scal(&|l| l.x) / pl.clearance_m);
+            }
+        }
+        err
+    }
+
+    /// Accepts the step by its local error (when there is an estimate) and sets the next step
+    /// size; `Ok(false)`: rejected (counted in `rejected`), to be retried with a shorter step.
+    fn control(
+        &mut self,
+        setup: &Setup,
+        cand: &Candidate,
+        order: usize,
+        rejected: &mut usize,
+    ) -> Result<bool, FemError> {
+        if !(setup.adaptive && self.hist.len() > order) {
+            self.h_prev = self.h;
+            if !setup.adaptive {
+                self.h = setup.dt0;
+            }
+            // adaptive without an estimate yet: keep the start step
+            return Ok(true);
+        }
+        let err = self.local_error(setup, cand, order);
+        let p1 = (order + 1) as f64;
+        let fac_h = 0.9 * (setup.rtol / err.max(1e-300)).powf(1.0 / p1);
+        if err > setup.rtol {
+            *rejected += 1;
+            self.h *= fac_h.clamp(0.1, 0.9);
+            if self.h < 1e-14 * setup.t_end {
+                return Err(FemError::StepUnderflow {
+                    t_s: self.hist[0].t,
+                    step_s: self.h,
+                });
+            }
+            return Ok(false);
+        }
+        self.h_prev = self.h;
+        self.h *= fac_h.clamp(0.2, 2.0);
+        Ok(true)
+    }
+
+    /// The plate's event in the step: a step overshooting the clearance is cut to land on it
+    /// (up to 12 times: `None`, to be retried, counted as rejected); a stuck plate whose contact
+    /// force turns negative is released (time interpolated into `out.release_time_s`).
+    fn event(
+        &mut self,
+        setup: &Setup,
+        cand: &Candidate,
+        t0: f64,
+        out: &mut TransientResult,
+    ) -> Option<Event> {
+        let event = match (&setup.plate, self.mode) {
+            (Some(pl), Mode::Free) if cand.level.x > pl.clearance_m * (1.0 + 1e-4) => {
+                if self.event_refinements < 12 {
+                    self.cut_to_contact(pl, cand);
+                    out.rejected_steps += 1;
+                    return None;
+                }
+                Event::Contact
+            }
+            (Some(pl), Mode::Free) if cand.level.x >= pl.clearance_m * (1.0 - 1e-4) => {
+                Event::Contact
+            }
+            (Some(pl), Mode::Stuck) => self.release_check(pl, cand, t0, out),
+            _ => Event::None,
+        };
+        self.event_refinements = 0;
+        Some(event)
+    }
+
+    /// Shortens the step that overshot the clearance in proportion to the travel left.
+    fn cut_to_contact(&mut self, pl: &Plate, cand: &Candidate) {
+        let hist = &self.hist;
+        let x0 = hist[0].x;
+        self.event_refinements += 1;
+        let frac = ((pl.clearance_m - x0) / (cand.level.x - x0)).clamp(0.05, 0.999);
+        self.h = self.h_prev * frac;
+        self.h_prev = hist.get(1).map_or(self.h, |l| hist[0].t - l.t).max(1e-300);
+    }
+
+    /// Release when the contact force F - k clearance turns negative (time by linear
+    /// interpolation from the last stuck step).
+    fn release_check(
+        &mut self,
+        pl: &Plate,
+        cand: &Candidate,
+        t0: f64,
+        out: &mut TransientResult,
+    ) -> Event {
+        let fc = cand.force - pl.stiffness_n_per_m * pl.clearance_m;
+        let mut event = Event::None;
+        if fc < 0.0 {
+            event = Event::Release;
+            let tr = match self.prev_contact_force {
+                Some(f0) if f0 > 0.0 => t0 + self.h_prev * f0 / (f0 - fc),
+                _ => cand.level.t,
             };
-            let la = cand.level.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let ll = cand.level.lambda.abs();
-            let sa = max_a.max(la).max(1e-300);
-            let sl = max_l.max(ll).max(1e-300);
-            let mut ea = 0.0f64;
-            for n in 0..n_nodes {
-                let ys: Vec<f64> = lv.iter().map(|l| l.a[n]).collect();
-                ea = ea.max((fac * divided_difference(&ts, &ys)).abs());
+            out.release_time_s.get_or_insert(tr);
+        }
+        self.prev_contact_force = Some(fc);
+        event
+    }
+
+    /// Applies the event to the accepted level: at contact (perfectly plastic) the plate stops
+    /// on the clearance and sticks while the force exceeds k clearance; a release frees it.
+    /// Returns whether the history restarts.
+    fn apply_event(
+        &mut self,
+        event: Event,
+        setup: &Setup,
+        force: f64,
+        lvl: &mut Level,
+        out: &mut TransientResult,
+        book: &mut EnergyBook,
+    ) -> bool {
+        match event {
+            Event::Contact => {
+                let pl = setup.plate.as_ref().expect("contact only with a plate");
+                out.operating_time_s.get_or_insert(lvl.t);
+                out.impact_velocity_m_per_s.get_or_insert(lvl.v);
+                lvl.x = pl.clearance_m;
+                lvl.v = 0.0;
+                book.prev_power[3] = 0.0;
+                self.mode = if force - pl.stiffness_n_per_m * pl.clearance_m > 0.0 {
+                    self.prev_contact_force = Some(force - pl.stiffness_n_per_m * pl.clearance_m);
+                    Mode::Stuck
+                } else {
+                    Mode::Free
+                };
+                true
             }
-            let mut err = (ea / sa)
-                .max(scal(&|l| l.lambda) / sl)
-                .max(scal(&|l| l.i) / i_scale);
-            if let Some(pl) = &plate {
-                if mode == Mode::Free {
-                    err = err.max(scal(&|l| l.x) / pl.clearance_m);
-                }
+            Event::Release => {
+                self.mode = Mode::Free;
+                true
             }
-            let p1 = (order + 1) as f64;
-            let fac_h = 0.9 * (rtol / err.max(1e-300)).powf(1.0 / p1);
-            if err > rtol {
-                out.rejected_steps += 1;
-                h *= fac_h.clamp(0.1, 0.9);
-                if h < 1e-14 * t_end {
-                    return Err(FemError::Invalid(format!(
-                        "transient: step size underflow at t = {t0} s"
-                    )));
-                }
-                continue;
+            Event::None => false,
+        }
+    }
+
+    /// Updates the local-error scales with an accepted level.
+    fn track_scales(&mut self, lvl: &Level) {
+        self.max_a = self
+            .max_a
+            .max(lvl.a.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+        self.max_l = self.max_l.max(lvl.lambda.abs());
+    }
+
+    /// Puts the accepted level into the history (emptied on a restart, which also sets the
+    /// next step back to dt0) and bounds the next step (dt_max; BDF2 zero-stability).
+    fn advance(&mut self, setup: &Setup, lvl: Level, restart: bool) {
+        if restart {
+            self.hist.clear();
+            if setup.adaptive {
+                self.h = setup.dt0.min(setup.t_end - lvl.t).max(setup.t_tol);
             }
-            // next step
-            h_prev = h;
-            h *= fac_h.clamp(0.2, 2.0);
-        } else {
-            h_prev = h;
-            if adaptive {
-                // no estimate yet: keep the start step
-            } else {
-                h = dt0;
+            self.h_prev = self.h;
+        }
+        self.hist.insert(0, lvl);
+        self.hist.truncate(3);
+        if setup.adaptive {
+            self.h = self.h.min(setup.dt_max);
+            if self.hist.len() >= 2 {
+                // BDF2 zero-stability: step ratio at most 2
+                self.h = self.h.min(2.0 * self.h_prev);
             }
         }
-        // events
-        let mut contact_now = false;
-        let mut release_now = false;
-        if let Some(pl) = &plate {
-            match mode {
-                Mode::Free if cand.level.x > pl.clearance_m * (1.0 + 1e-4) => {
-                    let x0 = hist[0].x;
-                    if event_refinements < 12 {
-                        event_refinements += 1;
-                        let frac = ((pl.clearance_m - x0) / (cand.level.x - x0)).clamp(0.05, 0.999);
-                        h = h_prev * frac;
-                        h_prev = hist.get(1).map_or(h, |l| hist[0].t - l.t).max(1e-300);
-                        out.rejected_steps += 1;
-                        continue;
-                    }
-                    contact_now = true;
-                }
-                Mode::Free if cand.level.x >= pl.clearance_m * (1.0 - 1e-4) => contact_now = true,
-                Mode::Stuck => {
-                    let fc = cand.force - pl.stiffness_n_per_m * pl.clearance_m;
-                    if fc < 0.0 {
-                        release_now = true;
-                        let tr = match prev_contact_force {
-                            Some(f0) if f0 > 0.0 => t0 + h_prev * f0 / (f0 - fc),
-                            _ => cand.level.t,
-                        };
-                        out.release_time_s.get_or_insert(tr);
-                    }
-                    prev_contact_force = Some(fc);
-                }
-                _ => {}
-            }
+    }
+}
+
+/// The running energy integrals and the last step's powers.
+struct EnergyBook {
+    account: EnergyAccount,
+    /// Supply, copper, eddy and mechanical power of the last accepted step, W.
+    prev_power: [f64; 4],
+    /// Eddy-loss energy per region, J.
+    region: Vec<f64>,
+    /// Eddy loss per region of the last accepted step, W.
+    prev_region: Vec<f64>,
+}
+
+/// The drive value and the total eddy loss of an accepted step (for the record).
+struct StepPowers {
+    /// Supply voltage (voltage drive) or coil voltage d lambda/dt (current drive), V.
+    volt: f64,
+    /// Total eddy loss, W.
+    eddy_total: f64,
+}
+
+impl EnergyBook {
+    fn new(n_regions: usize) -> Self {
+        EnergyBook {
+            account: EnergyAccount::default(),
+            prev_power: [0.0; 4],
+            region: vec![0.0; n_regions],
+            prev_region: vec![0.0; n_regions],
         }
-        event_refinements = 0;
-        // accept
-        let mut lvl = cand.level;
+    }
+
+    /// Adds the accepted step's powers to the integrals (BE steps: the right-point rule, the
+    /// scheme's own discrete energy identity, exact across a restart; BDF2 steps: trapezoid).
+    fn accumulate(
+        &mut self,
+        p: &TransientProblem,
+        cand: &Candidate,
+        t0: f64,
+        order: usize,
+        mode: Mode,
+    ) -> StepPowers {
+        let lvl = &cand.level;
         let dt = lvl.t - t0;
         let volt = match &p.excitation {
             Excitation::Voltage { volts, .. } => volts.value(lvl.t),
@@ -640,8 +868,6 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
             0.0
         };
         let power = [supply, copper, eddy_total, mech];
-        // BE steps: right-point rule (the scheme's own discrete energy identity, exact across
-        // a restart); BDF2 steps: trapezoid (second order).
         let rule = |prev: f64, now: f64| {
             if order == 1 {
                 dt * now
@@ -649,152 +875,244 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
                 0.5 * dt * (prev + now)
             }
         };
-        let acc = |k: usize| rule(prev_power[k], power[k]);
-        energy.supplied_j += acc(0);
-        energy.copper_loss_j += acc(1);
-        energy.eddy_loss_j += acc(2);
-        energy.mechanical_work_j += acc(3);
-        for r in 0..nreg {
-            region_energy[r] += rule(prev_region[r], cand.eddy[r]);
+        let prev = self.prev_power;
+        let acc = |k: usize| rule(prev[k], power[k]);
+        let e = &mut self.account;
+        e.supplied_j += acc(0);
+        e.copper_loss_j += acc(1);
+        e.eddy_loss_j += acc(2);
+        e.mechanical_work_j += acc(3);
+        for r in 0..self.region.len() {
+            self.region[r] += rule(self.prev_region[r], cand.eddy[r]);
         }
-        prev_region.clone_from(&cand.eddy);
-        prev_power = power;
-        energy.field_energy_j = cand.energy;
-        let mut restart = hit_bp && adaptive;
-        if contact_now {
-            let pl = plate.as_ref().expect("contact only with a plate");
-            out.operating_time_s.get_or_insert(lvl.t);
-            out.impact_velocity_m_per_s.get_or_insert(lvl.v);
-            lvl.x = pl.clearance_m;
-            lvl.v = 0.0;
-            prev_power[3] = 0.0;
-            mode = if cand.force - pl.stiffness_n_per_m * pl.clearance_m > 0.0 {
-                prev_contact_force = Some(cand.force - pl.stiffness_n_per_m * pl.clearance_m);
-                Mode::Stuck
-            } else {
-                Mode::Free
-            };
-            restart = true;
-        }
-        if release_now {
-            mode = Mode::Free;
-            restart = true;
-        }
-        max_a = max_a.max(lvl.a.iter().fold(0.0f64, |m, x| m.max(x.abs())));
-        max_l = max_l.max(lvl.lambda.abs());
-        out.t_s.push(lvl.t);
-        out.current_a.push(lvl.i);
-        out.flux_linkage_wb.push(lvl.lambda);
-        out.force_n.push(cand.force);
-        out.gap_um.push((g_fixed - lvl.x) * 1e6);
-        out.eddy_loss_w.push(eddy_total);
-        out.voltage_v.push(volt);
-        out.field_energy_j.push(cand.energy);
-        for (r, l) in out.eddy_loss_by_region.iter_mut().enumerate() {
-            l.loss_w.push(cand.eddy[r]);
-        }
-        out.probe_a
-            .push(p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
-        if let Some(j) = &cand.cell_j {
-            let keep = |requested: Option<f64>| Kept {
-                t: lvl.t,
-                requested,
-                x: lvl.x,
-                i: lvl.i,
-                loss: eddy_total,
-                a: lvl.a.clone(),
-                j: j.clone(),
-            };
-            while pending.first().is_some_and(|&t| lvl.t >= t - t_tol) {
-                let t = pending.remove(0);
-                kept.push(keep(Some(t)));
-            }
-            if p.snapshots.peak_eddy_loss && peak.as_ref().is_none_or(|k| eddy_total > k.loss) {
-                peak = Some(keep(None));
-            }
-        }
-        out.accepted_steps += 1;
-        out.newton_iterations += cand.newton;
-        out.field_solves += cand.solves;
-        if restart {
-            hist.clear();
-            if adaptive {
-                h = dt0.min(t_end - lvl.t).max(t_tol);
-            }
-            h_prev = h;
-        }
-        hist.insert(0, lvl);
-        hist.truncate(3);
-        if adaptive {
-            h = h.min(dt_max);
-            if hist.len() >= 2 {
-                // BDF2 zero-stability: step ratio at most 2
-                h = h.min(2.0 * h_prev);
-            }
+        self.prev_region.clone_from(&cand.eddy);
+        self.prev_power = power;
+        self.account.field_energy_j = cand.energy;
+        StepPowers { volt, eddy_total }
+    }
+
+    /// The closed account with its balance residual, and the eddy-loss energy per region.
+    fn close(self) -> (EnergyAccount, Vec<f64>) {
+        let mut e = self.account;
+        e.residual = if e.supplied_j != 0.0 {
+            (e.supplied_j
+                - e.copper_loss_j
+                - e.eddy_loss_j
+                - e.field_energy_j
+                - e.mechanical_work_j)
+                / e.supplied_j
+        } else {
+            0.0
+        };
+        (e, self.region)
+    }
+}
+
+/// The record with its t = 0 entry (everything at rest).
+fn start_record(setup: &Setup) -> TransientResult {
+    let p = setup.p;
+    TransientResult {
+        t_s: vec![0.0],
+        current_a: vec![0.0],
+        flux_linkage_wb: vec![0.0],
+        force_n: vec![0.0],
+        gap_um: vec![setup.g_start * 1e6],
+        eddy_loss_w: vec![0.0],
+        voltage_v: vec![p.excitation.waveform().value(0.0)],
+        field_energy_j: vec![0.0],
+        eddy_loss_by_region: p
+            .engine
+            .region_names()
+            .iter()
+            .map(|n| RegionLoss {
+                region: n.clone(),
+                loss_w: vec![0.0],
+                energy_j: 0.0,
+            })
+            .collect(),
+        operating_time_s: None,
+        release_time_s: None,
+        impact_velocity_m_per_s: None,
+        energy: EnergyAccount::default(),
+        energy_residual: 0.0,
+        scheme: setup.s.scheme,
+        accepted_steps: 0,
+        rejected_steps: 0,
+        newton_iterations: 0,
+        field_solves: 0,
+        factorizations: 0,
+        probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
+        final_a: Vec::new(),
+        snapshots: Vec::new(),
+    }
+}
+
+/// Appends an accepted step to the record.
+fn record_step(out: &mut TransientResult, setup: &Setup, cand: &Candidate, pw: &StepPowers) {
+    let lvl = &cand.level;
+    out.t_s.push(lvl.t);
+    out.current_a.push(lvl.i);
+    out.flux_linkage_wb.push(lvl.lambda);
+    out.force_n.push(cand.force);
+    out.gap_um.push((setup.g_start - lvl.x) * 1e6);
+    out.eddy_loss_w.push(pw.eddy_total);
+    out.voltage_v.push(pw.volt);
+    out.field_energy_j.push(cand.energy);
+    for (r, l) in out.eddy_loss_by_region.iter_mut().enumerate() {
+        l.loss_w.push(cand.eddy[r]);
+    }
+    out.probe_a
+        .push(setup.p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
+    out.accepted_steps += 1;
+    out.newton_iterations += cand.newton;
+    out.field_solves += cand.solves;
+}
+
+/// The eddy-current fields a run keeps.
+struct Snapshots {
+    /// Requested times in (0, t_end], sorted and distinct, s: the step control lands on them.
+    lands: Vec<f64>,
+    /// Requested times not reached yet, s.
+    pending: Vec<f64>,
+    kept: Vec<Kept>,
+    /// The field of the largest total eddy loss so far (when asked for).
+    peak: Option<Kept>,
+    peak_wanted: bool,
+}
+
+impl Snapshots {
+    fn new(req: &SnapshotRequest, t_end: f64) -> Self {
+        let mut lands: Vec<f64> = req
+            .times_s
+            .iter()
+            .copied()
+            .filter(|&t| t > 0.0 && t <= t_end)
+            .collect();
+        lands.sort_by(f64::total_cmp);
+        lands.dedup();
+        Snapshots {
+            pending: lands.clone(),
+            lands,
+            kept: Vec::new(),
+            peak: None,
+            peak_wanted: req.peak_eddy_loss,
         }
     }
+
+    /// Keeps the accepted level's field for every requested time it reaches, and as the peak
+    /// when its eddy loss is the largest so far.
+    fn keep(&mut self, lvl: &Level, cell_j: Option<&Vec<f64>>, eddy_total: f64, t_tol: f64) {
+        let Some(j) = cell_j else {
+            return;
+        };
+        let keep = |requested: Option<f64>| Kept {
+            t: lvl.t,
+            requested,
+            x: lvl.x,
+            i: lvl.i,
+            loss: eddy_total,
+            a: lvl.a.clone(),
+            j: j.clone(),
+        };
+        while self.pending.first().is_some_and(|&t| lvl.t >= t - t_tol) {
+            let t = self.pending.remove(0);
+            self.kept.push(keep(Some(t)));
+        }
+        if self.peak_wanted && self.peak.as_ref().is_none_or(|k| eddy_total > k.loss) {
+            self.peak = Some(keep(None));
+        }
+    }
+
+    /// The kept fields (requested times first, in order, then the peak), each with its mesh.
+    fn finish(self, setup: &Setup) -> Result<Vec<CurrentSnapshot>, FemError> {
+        let p = setup.p;
+        let mut out = Vec::new();
+        for k in self.kept.into_iter().chain(self.peak) {
+            let mesh = p.mesh_at(setup.mesh_travel(k.x))?;
+            let cell_sigma = mesh
+                .cell_region
+                .iter()
+                .map(|&r| p.sigma_s_per_m[r])
+                .collect();
+            out.push(CurrentSnapshot {
+                t_s: k.t,
+                requested_t_s: k.requested,
+                gap_m: mesh.gap_m,
+                current_a: k.i,
+                eddy_loss_w: k.loss,
+                mesh,
+                a_nodes: k.a,
+                cell_j_a_per_m2: k.j,
+                cell_sigma_s_per_m: cell_sigma,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Runs the transient from rest (A = 0, i = 0, plate at rest) to `settings.t_end_s`.
+pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResult, FemError> {
+    check_problem(p, s)?;
+    let setup = Setup::new(p, s);
+    let mut solvers = Solvers {
+        fixed_state: None,
+        linear: p.engine.linear_solver(),
+        reuse: FactorReuse {
+            enabled: s.reuse_factorization,
+            ..Default::default()
+        },
+    };
+    let mut out = start_record(&setup);
+    let mut snaps = Snapshots::new(&p.snapshots, setup.t_end);
+    let mut clock = Clock::new(&setup, p.engine.topo.n_nodes);
+    let mut book = EnergyBook::new(setup.n_regions);
+    while clock.hist[0].t < setup.t_end - setup.t_tol {
+        clock.count_attempt(&setup)?;
+        let plan = clock.plan(&setup, &snaps.lands);
+        let mut cand = step(&setup, &mut solvers, &clock, &plan)?;
+        if !clock.control(&setup, &cand, plan.order, &mut out.rejected_steps)? {
+            continue;
+        }
+        let Some(event) = clock.event(&setup, &cand, plan.t0, &mut out) else {
+            continue;
+        };
+        let powers = book.accumulate(p, &cand, plan.t0, plan.order, clock.mode);
+        let force = cand.force;
+        let restart_event =
+            clock.apply_event(event, &setup, force, &mut cand.level, &mut out, &mut book);
+        let restart = restart_event || (plan.hit_bp && setup.adaptive);
+        clock.track_scales(&cand.level);
+        record_step(&mut out, &setup, &cand, &powers);
+        snaps.keep(
+            &cand.level,
+            cand.cell_j.as_ref(),
+            powers.eddy_total,
+            setup.t_tol,
+        );
+        clock.advance(&setup, cand.level, restart);
+    }
+    let (energy, region_energy) = book.close();
     for (l, e) in out.eddy_loss_by_region.iter_mut().zip(&region_energy) {
         l.energy_j = *e;
     }
-    let e = &mut energy;
-    e.residual = if e.supplied_j != 0.0 {
-        (e.supplied_j - e.copper_loss_j - e.eddy_loss_j - e.field_energy_j - e.mechanical_work_j)
-            / e.supplied_j
-    } else {
-        0.0
-    };
     out.energy = energy;
     out.energy_residual = energy.residual;
-    out.factorizations = reuse.factorizations;
-    out.final_a = hist[0].a.clone();
-    for k in kept.into_iter().chain(peak) {
-        let x = match &plate {
-            Some(pl) => k.x.clamp(0.0, pl.clearance_m),
-            None => 0.0,
-        };
-        let mesh = mesh_at(x)?;
-        let cell_sigma = mesh
-            .cell_region
-            .iter()
-            .map(|&r| p.sigma_s_per_m[r])
-            .collect();
-        out.snapshots.push(CurrentSnapshot {
-            t_s: k.t,
-            requested_t_s: k.requested,
-            gap_m: mesh.gap_m,
-            current_a: k.i,
-            eddy_loss_w: k.loss,
-            mesh,
-            a_nodes: k.a,
-            cell_j_a_per_m2: k.j,
-            cell_sigma_s_per_m: cell_sigma,
-        });
-    }
+    out.factorizations = solvers.reuse.factorizations;
+    out.final_a = clock.hist[0].a.clone();
+    out.snapshots = snaps.finish(&setup)?;
     Ok(out)
 }
 
-/// Solves one step (with the motion coupling iteration), without accepting it.
-#[allow(clippy::too_many_arguments)]
-fn step(
-    p: &TransientProblem,
-    s: &TransientSettings,
-    hist: &[Level],
-    coef: [f64; 3],
-    order: usize,
-    t1: f64,
-    h: f64,
-    h_prev: f64,
-    mode: Mode,
-    plate: Option<&Plate>,
-    mesh_at: &dyn Fn(f64) -> Result<Mesh, FemError>,
-    fixed_state: &mut Option<(f64, MeshState)>,
-    solver: &mut crate::fem::system::LinearSolver,
-    reuse: &mut super::field::FactorReuse,
-    linear: bool,
-    i_scale: f64,
-    nreg: usize,
-) -> Result<Candidate, FemError> {
-    let eng = p.engine;
+/// The BDF history terms of one step, a1 y_n + a2 y_{n-1}: of the field (per dof), the flux
+/// linkage (Wb), the travel (m) and the velocity (m/s).
+struct StepHistory {
+    a: Vec<f64>,
+    lambda: f64,
+    x: f64,
+    v: f64,
+}
+
+fn step_history(eng: &Engine, hist: &[Level], coef: [f64; 3], order: usize) -> StepHistory {
     let n0 = &hist[0];
     let hist_of = |f: &dyn Fn(&Level) -> f64| -> f64 {
         coef[1] * f(n0)
@@ -814,12 +1132,18 @@ fn step(
                 }
         })
         .collect();
-    let hist_a = to_dof(eng, &a_hist_nodes);
-    let hist_l = hist_of(&|l| l.lambda);
-    let hx = hist_of(&|l| l.x);
-    let hv = hist_of(&|l| l.v);
-    // initial guess: linear extrapolation of the field
-    let mut guess: Vec<f64> = match hist.get(1) {
+    StepHistory {
+        a: to_dof(eng, &a_hist_nodes),
+        lambda: hist_of(&|l| l.lambda),
+        x: hist_of(&|l| l.x),
+        v: hist_of(&|l| l.v),
+    }
+}
+
+/// The initial guess of the step's field: linear extrapolation of the last two levels.
+fn extrapolated_field(hist: &[Level], h: f64, h_prev: f64) -> Vec<f64> {
+    let n0 = &hist[0];
+    match hist.get(1) {
         Some(m1) => {
             let r = h / h_prev;
             n0.a.iter()
@@ -828,8 +1152,12 @@ fn step(
                 .collect()
         }
         None => n0.a.clone(),
-    };
-    let drive = match &p.excitation {
+    }
+}
+
+/// The drive value at the step's end time.
+fn step_drive(excitation: &Excitation, t1: f64) -> StepDrive {
+    match excitation {
         Excitation::Current(w) => StepDrive::Current(w.value(t1)),
         Excitation::Voltage {
             volts,
@@ -838,105 +1166,184 @@ fn step(
             v: volts.value(t1),
             r: *resistance_ohm,
         },
-    };
-    let mut x1 = match mode {
-        Mode::Free => n0.x + h * n0.v,
-        Mode::Stuck => plate.map_or(0.0, |pl| pl.clearance_m),
-        Mode::Fixed => 0.0,
-    };
-    let mut newton = 0;
-    let mut moving_state: Option<MeshState>;
-    for solves in 1..=30usize {
-        let mesh_x = match plate {
-            Some(pl) => x1.clamp(0.0, pl.clearance_m),
-            None => 0.0,
-        };
-        let state: &MeshState = if mode == Mode::Free {
-            let mesh = mesh_at(mesh_x)?;
-            moving_state = Some(mesh_state(eng, &mesh, &p.sigma_s_per_m, &p.region_motion)?);
-            moving_state.as_ref().expect("just set")
-        } else {
-            let stale = fixed_state.as_ref().is_none_or(|(x, _)| *x != mesh_x);
-            if stale {
-                let mesh = mesh_at(mesh_x)?;
-                *fixed_state = Some((
-                    mesh_x,
-                    mesh_state(eng, &mesh, &p.sigma_s_per_m, &p.region_motion)?,
-                ));
-            }
-            &fixed_state.as_ref().expect("just set").1
-        };
-        // dg/dt of this iterate (the gap closes as the travel grows)
-        let dgdt = match (mode, plate) {
-            (Mode::Free, Some(_)) => -(coef[0] * x1 + hx),
-            _ => 0.0,
-        };
-        let sd = StepData {
-            eng,
-            prep: &state.prep,
-            mass: &state.mass,
-            a0: coef[0],
-            hist_a: &hist_a,
-            hist_l,
-            i_scale,
-            conv: (dgdt != 0.0).then_some(Convection {
-                cell_factor: &state.cell_factor,
-                node_factor: &state.node_factor,
-                dgdt,
-                cell_sigma: &state.cell_sigma,
-            }),
-        };
-        let mut a = guess.clone();
-        let so = sd.solve(&mut a, drive, linear, &s.newton, solver, reuse)?;
-        newton += so.newton_iterations;
-        let lambda = eng.flux_linkage(&state.prep, &a);
-        let force = if plate.is_some() || mode == Mode::Fixed {
-            eng.forces(&state.prep, &a).0
-        } else {
-            0.0
-        };
-        let (x_new, v_new) = match (mode, plate) {
-            (Mode::Free, Some(pl)) => {
-                let (m, k, c) = (pl.mass_kg, pl.stiffness_n_per_m, pl.damping_n_s_per_m);
-                let a0 = coef[0];
-                let x = (force - m * a0 * hx - m * hv - c * hx) / (m * a0 * a0 + c * a0 + k);
-                (x, a0 * x + hx)
-            }
-            (Mode::Stuck, Some(pl)) => (pl.clearance_m, 0.0),
-            _ => (0.0, 0.0),
-        };
-        let converged = match (mode, plate) {
-            (Mode::Free, Some(pl)) => (x_new - x1).abs() <= s.coupling_tol * pl.clearance_m,
-            _ => true,
-        };
-        guess.clone_from(&a);
-        if converged {
-            let eddy = sd.eddy_loss(&a, &state.cell_sigma, nreg);
-            let cell_j = p
-                .snapshots
-                .any()
-                .then(|| sd.cell_current_density(&a, &state.cell_sigma));
-            return Ok(Candidate {
-                level: Level {
-                    t: t1,
-                    a,
-                    lambda,
-                    i: so.current_a,
-                    x: x_new,
-                    v: v_new,
-                },
-                force,
-                energy: so.energy_j,
-                eddy,
-                dlambda_dt: coef[0] * lambda + hist_l,
-                newton,
-                solves,
-                cell_j,
-            });
-        }
-        x1 = x_new;
     }
-    Err(FemError::Invalid(format!(
-        "transient: the plate-position coupling did not converge at t = {t1} s"
-    )))
+}
+
+/// The motion coupling's iterate: the field guess, the travel and the Newton steps so far.
+struct Coupling {
+    guess: Vec<f64>,
+    /// Travel at the step's end, m.
+    x1: f64,
+    newton: usize,
+}
+
+/// Solves one step (with the motion coupling iteration), without accepting it.
+fn step(
+    setup: &Setup,
+    solvers: &mut Solvers,
+    clock: &Clock,
+    plan: &StepPlan,
+) -> Result<Candidate, FemError> {
+    let hist = &clock.hist;
+    let n0 = &hist[0];
+    let terms = step_history(setup.p.engine, hist, plan.coef, plan.order);
+    let mut it = Coupling {
+        guess: extrapolated_field(hist, clock.h, clock.h_prev),
+        x1: match clock.mode {
+            Mode::Free => n0.x + clock.h * n0.v,
+            Mode::Stuck => setup.plate.map_or(0.0, |pl| pl.clearance_m),
+            Mode::Fixed => 0.0,
+        },
+        newton: 0,
+    };
+    let drive = step_drive(&setup.p.excitation, plan.t1);
+    for solves in 1..=MAX_COUPLING_SOLVES {
+        let cand = coupling_iteration(setup, solvers, clock.mode, plan, &terms, drive, &mut it)?;
+        if let Some(mut c) = cand {
+            c.solves = solves;
+            return Ok(c);
+        }
+    }
+    Err(FemError::CouplingNotConverged {
+        t_s: plan.t1,
+        field_solves: MAX_COUPLING_SOLVES,
+    })
+}
+
+/// The mesh state at the travel `mesh_x`: rebuilt for a free plate (into `moving`), cached in
+/// `fixed` for a held or stuck one.
+fn state_at<'s>(
+    setup: &Setup,
+    mode: Mode,
+    mesh_x: f64,
+    fixed: &'s mut Option<(f64, MeshState)>,
+    moving: &'s mut Option<MeshState>,
+) -> Result<&'s MeshState, FemError> {
+    let p = setup.p;
+    if mode == Mode::Free {
+        let mesh = p.mesh_at(mesh_x)?;
+        *moving = Some(mesh_state(
+            p.engine,
+            &mesh,
+            &p.sigma_s_per_m,
+            &p.region_motion,
+        )?);
+        return Ok(moving.as_ref().expect("just set"));
+    }
+    let stale = fixed.as_ref().is_none_or(|(x, _)| *x != mesh_x);
+    if stale {
+        let mesh = p.mesh_at(mesh_x)?;
+        *fixed = Some((
+            mesh_x,
+            mesh_state(p.engine, &mesh, &p.sigma_s_per_m, &p.region_motion)?,
+        ));
+    }
+    Ok(&fixed.as_ref().expect("just set").1)
+}
+
+/// The plate's travel and velocity at the step's end from the force: the BDF-discrete
+/// m x'' + c x' + k x = F for a free plate, the clearance for a stuck one.
+fn plate_update(
+    mode: Mode,
+    plate: Option<&Plate>,
+    a0: f64,
+    force: f64,
+    terms: &StepHistory,
+) -> (f64, f64) {
+    let (hx, hv) = (terms.x, terms.v);
+    match (mode, plate) {
+        (Mode::Free, Some(pl)) => {
+            let (m, k, c) = (pl.mass_kg, pl.stiffness_n_per_m, pl.damping_n_s_per_m);
+            let x = (force - m * a0 * hx - m * hv - c * hx) / (m * a0 * a0 + c * a0 + k);
+            (x, a0 * x + hx)
+        }
+        (Mode::Stuck, Some(pl)) => (pl.clearance_m, 0.0),
+        _ => (0.0, 0.0),
+    }
+}
+
+/// One field solve of the motion coupling on the mesh at the travel iterate: the candidate
+/// (its `solves` left to the caller) when the travel the force gives agrees with the iterate
+/// within `coupling_tol`, else `None` with the iterate moved there.
+fn coupling_iteration(
+    setup: &Setup,
+    solvers: &mut Solvers,
+    mode: Mode,
+    plan: &StepPlan,
+    terms: &StepHistory,
+    drive: StepDrive,
+    it: &mut Coupling,
+) -> Result<Option<Candidate>, FemError> {
+    let (p, eng, coef) = (setup.p, setup.p.engine, plan.coef);
+    let mut moving = None;
+    let mesh_x = setup.mesh_travel(it.x1);
+    let state = state_at(setup, mode, mesh_x, &mut solvers.fixed_state, &mut moving)?;
+    // dg/dt of this iterate (the gap closes as the travel grows)
+    let dgdt = match (mode, setup.plate) {
+        (Mode::Free, Some(_)) => -(coef[0] * it.x1 + terms.x),
+        _ => 0.0,
+    };
+    let sd = StepData {
+        eng,
+        prep: &state.prep,
+        mass: &state.mass,
+        a0: coef[0],
+        hist_a: &terms.a,
+        hist_l: terms.lambda,
+        i_scale: setup.i_scale,
+        conv: (dgdt != 0.0).then_some(Convection {
+            cell_factor: &state.cell_factor,
+            node_factor: &state.node_factor,
+            dgdt,
+            cell_sigma: &state.cell_sigma,
+        }),
+    };
+    let mut a = it.guess.clone();
+    let so = sd.solve(
+        &mut a,
+        drive,
+        setup.linear,
+        &setup.s.newton,
+        &mut solvers.linear,
+        &mut solvers.reuse,
+    )?;
+    it.newton += so.newton_iterations;
+    let lambda = eng.flux_linkage(&state.prep, &a);
+    let force = if setup.plate.is_some() || mode == Mode::Fixed {
+        eng.forces(&state.prep, &a).0
+    } else {
+        0.0
+    };
+    let (x_new, v_new) = plate_update(mode, setup.plate.as_ref(), coef[0], force, terms);
+    let converged = match (mode, &setup.plate) {
+        (Mode::Free, Some(pl)) => (x_new - it.x1).abs() <= setup.s.coupling_tol * pl.clearance_m,
+        _ => true,
+    };
+    it.guess.clone_from(&a);
+    if !converged {
+        it.x1 = x_new;
+        return Ok(None);
+    }
+    let eddy = sd.eddy_loss(&a, &state.cell_sigma, setup.n_regions);
+    let cell_j = p
+        .snapshots
+        .any()
+        .then(|| sd.cell_current_density(&a, &state.cell_sigma));
+    Ok(Some(Candidate {
+        level: Level {
+            t: plan.t1,
+            a,
+            lambda,
+            i: so.current_a,
+            x: x_new,
+            v: v_new,
+        },
+        force,
+        energy: so.energy_j,
+        eddy,
+        dlambda_dt: coef[0] * lambda + terms.lambda,
+        newton: it.newton,
+        solves: 0,
+        cell_j,
+    }))
 }
