@@ -232,41 +232,96 @@ fn write_outputs(dir: &Path, g: &GeometryTransient) -> crate::error::Result<()> 
     Ok(())
 }
 
+/// `stiffact transient`: validates the flags, runs the transient of the geometry file and
+/// writes `--out` (whole, at the end) and the summary or the JSON record.
 pub fn run(a: TransientArgs) -> crate::error::Result<()> {
-    let t_end = positive("--t-end-ms", a.t_end_ms)? * 1e-3;
-    let rtol = positive("--rtol", a.rtol)?;
-    let scale = a.mesh_scale;
-    let off_s = match a.off_ms {
-        Some(v) => Some(positive("--off-ms", v)? * 1e-3),
-        None => None,
-    };
-    let mut snapshot_times = Vec::with_capacity(a.snapshots_ms.len());
-    for &t in &a.snapshots_ms {
-        let t = positive("--snapshots-ms", t)?;
-        if t * 1e-3 > t_end {
-            return Err(arg_err(
-                "--snapshots-ms",
-                format!("{t} ms is after the end time {} ms", t_end * 1e3),
-            ));
-        }
-        snapshot_times.push(t * 1e-3);
-    }
-    if !snapshot_times.is_empty() && a.out.is_none() {
+    let times = Times::of(&a)?;
+    if !times.snapshots_s.is_empty() && a.out.is_none() {
         return Err(arg_err(
             "--snapshots-ms",
             "the snapshot pictures and VTK files need --out DIR".into(),
         ));
     }
     let geom = Geometry::from_file(&a.geometry)?;
-    let gap_m = match a.gap_um {
+    let gap_m = start_gap(&a, &geom)?;
+    let excitation = excitation(&a, &geom, times.off_s)?;
+    let s = settings(&a, &times, excitation, gap_m);
+    // The output directory is checked before the computation and appears whole at the end.
+    let out = crate::report::outdir::open_optional(a.out.as_deref(), a.force)?;
+    let snapshots = crate::fem::transient::SnapshotRequest {
+        times_s: times.snapshots_s.clone(),
+        peak_eddy_loss: false,
+    };
+    let g = run_geometry_with(&geom, &s, &snapshots)?;
+    if let Some(dir) = &out {
+        write_outputs(dir.path(), &g)?;
+    }
+    crate::report::outdir::commit_optional(out)?;
+    if a.json {
+        print_json(&g)
+    } else {
+        print_summary(&g, a.fixed, times.t_end_s);
+        Ok(())
+    }
+}
+
+/// The validated times of the flags, s.
+struct Times {
+    t_end_s: f64,
+    rtol: f64,
+    off_s: Option<f64>,
+    /// `--snapshots-ms`, each within the run.
+    snapshots_s: Vec<f64>,
+}
+
+impl Times {
+    fn of(a: &TransientArgs) -> crate::error::Result<Times> {
+        let t_end = positive("--t-end-ms", a.t_end_ms)? * 1e-3;
+        let rtol = positive("--rtol", a.rtol)?;
+        let off_s = match a.off_ms {
+            Some(v) => Some(positive("--off-ms", v)? * 1e-3),
+            None => None,
+        };
+        let mut snapshot_times = Vec::with_capacity(a.snapshots_ms.len());
+        for &t in &a.snapshots_ms {
+            let t = positive("--snapshots-ms", t)?;
+            if t * 1e-3 > t_end {
+                return Err(arg_err(
+                    "--snapshots-ms",
+                    format!("{t} ms is after the end time {} ms", t_end * 1e3),
+                ));
+            }
+            snapshot_times.push(t * 1e-3);
+        }
+        Ok(Times {
+            t_end_s: t_end,
+            rtol,
+            off_s,
+            snapshots_s: snapshot_times,
+        })
+    }
+}
+
+/// `--gap-um` in m, within the geometry's gap range (`None`: the file's nominal gap).
+fn start_gap(a: &TransientArgs, geom: &Geometry) -> crate::error::Result<Option<f64>> {
+    match a.gap_um {
         Some(g) => {
             let g = positive("--gap-um", g)? * 1e-6;
             geom.check_gap(g)?;
-            Some(g)
+            Ok(Some(g))
         }
-        None => None,
-    };
-    let excitation = match (a.current_a, a.voltage_v) {
+        None => Ok(None),
+    }
+}
+
+/// The current or voltage step of the flags (switched off at `off_s`); a voltage step's
+/// resistance from `--resistance-ohm` or the file's `[drive]`.
+fn excitation(
+    a: &TransientArgs,
+    geom: &Geometry,
+    off_s: Option<f64>,
+) -> crate::error::Result<Excitation> {
+    match (a.current_a, a.voltage_v) {
         (Some(i), None) => {
             if !i.is_finite() || i.abs() > 1e4 {
                 return Err(arg_err(
@@ -274,7 +329,7 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
                     format!("{i} is not a finite current below 1e4 A"),
                 ));
             }
-            Excitation::Current(Waveform::Step { value: i, off_s })
+            Ok(Excitation::Current(Waveform::Step { value: i, off_s }))
         }
         (None, Some(v)) => {
             if !v.is_finite() || v.abs() > 1e5 {
@@ -286,38 +341,46 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
             let r = match a.resistance_ohm {
                 Some(r) => positive("--resistance-ohm", r)?,
                 None => {
-                    let input = crate::mechanics::MechanicsInput::from_geometry(&geom)?;
+                    let input = crate::mechanics::MechanicsInput::from_geometry(geom)?;
                     input.drive.total_resistance_ohm()
                 }
             };
-            Excitation::Voltage {
+            Ok(Excitation::Voltage {
                 volts: Waveform::Step { value: v, off_s },
                 resistance_ohm: r,
-            }
+            })
         }
-        _ => {
-            return Err(arg_err(
-                "--current-a/--voltage-v",
-                "give exactly one of them".into(),
-            ))
-        }
-    };
-    let mut transient = TransientSettings::adaptive(t_end);
+        _ => Err(arg_err(
+            "--current-a/--voltage-v",
+            "give exactly one of them".into(),
+        )),
+    }
+}
+
+/// The run's settings: adaptive steps with the flags' scheme, rtol and factor reuse, the mesh
+/// of `--mesh-scale` and `--order`.
+fn settings(
+    a: &TransientArgs,
+    times: &Times,
+    excitation: Excitation,
+    gap_m: Option<f64>,
+) -> GeometryTransientSettings {
+    let mut transient = TransientSettings::adaptive(times.t_end_s);
     transient.scheme = match a.scheme {
         SchemeArg::Bdf2 => Scheme::Bdf2,
         SchemeArg::Be => Scheme::BackwardEuler,
     };
     transient.reuse_factorization = !a.no_factor_reuse;
     if let crate::fem::transient::StepControl::Adaptive { rtol: r, .. } = &mut transient.control {
-        *r = rtol;
+        *r = times.rtol;
     }
-    let s = GeometryTransientSettings {
+    GeometryTransientSettings {
         fem: FemSettings {
             order: match a.order {
                 super::solve::OrderArg::Linear => Order::Linear,
                 super::solve::OrderArg::Quadratic => Order::Quadratic,
             },
-            mesh_scale: scale,
+            mesh_scale: a.mesh_scale,
             ..FemSettings::default()
         },
         transient,
@@ -325,29 +388,25 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
         gap_m,
         fixed: a.fixed,
         eddy: !a.no_eddy,
-    };
-    // The output directory is checked before the computation and appears whole at the end.
-    let out = crate::report::outdir::open_optional(a.out.as_deref(), a.force)?;
-    let snapshots = crate::fem::transient::SnapshotRequest {
-        times_s: snapshot_times,
-        peak_eddy_loss: false,
-    };
-    let g = run_geometry_with(&geom, &s, &snapshots)?;
-    if let Some(dir) = &out {
-        write_outputs(dir.path(), &g)?;
     }
-    crate::report::outdir::commit_optional(out)?;
+}
+
+/// Prints the JSON record.
+fn print_json(g: &GeometryTransient) -> crate::error::Result<()> {
+    let text = serde_json::to_string_pretty(&record(g)).map_err(|e| {
+        crate::Error::Report(report::ReportError::Serialize {
+            what: "transient record".into(),
+            problem: e.to_string(),
+        })
+    })?;
+    out!("{text}");
+    Ok(())
+}
+
+/// Prints the summary: the run's cost, the events, the last state, the energy balance, the
+/// snapshot files and the eddy loss per conducting region.
+fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     let r = &g.result;
-    if a.json {
-        let text = serde_json::to_string_pretty(&record(&g)).map_err(|e| {
-            crate::Error::Report(report::ReportError::Serialize {
-                what: "transient record".into(),
-                problem: e.to_string(),
-            })
-        })?;
-        out!("{text}");
-        return Ok(());
-    }
     let last = r.t_s.len() - 1;
     out!(
         "{} nodes, {} unknowns, {:?}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {} factorizations, {:.2} s",
@@ -363,10 +422,10 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
     );
     match r.operating_time_s {
         Some(t) => out!("operating time (drive on to contact)  {:.4} ms", t * 1e3),
-        None if a.fixed => out!("operating time                        - (plate held)"),
+        None if fixed => out!("operating time                        - (plate held)"),
         None => out!(
             "operating time                        - (no contact by {:.3} ms)",
-            t_end * 1e3
+            t_end_s * 1e3
         ),
     }
     if let Some(t) = r.release_time_s {
@@ -407,5 +466,4 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
             peak
         );
     }
-    Ok(())
 }

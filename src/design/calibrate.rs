@@ -481,47 +481,17 @@ pub fn calibrate(
     on_iteration: &mut dyn FnMut(&LmIteration),
 ) -> Result<(Calibration, Table), crate::Error> {
     let t0 = std::time::Instant::now();
-    if req.targets.is_empty() {
-        return Err(arg_err("--target", "at least one target is needed".into()));
-    }
-    if req.params.is_empty() {
-        return Err(arg_err("--fit", "at least one parameter is needed".into()));
-    }
-    for s in std::iter::once(req.mesh_scale).chain(req.verify_mesh_scale) {
-        crate::geometry::MeshScale::new(s).map_err(|e| arg_err("--mesh-scale", e))?;
-    }
+    check_request(req)?;
     let file = geom.source.clone();
     let base = geom.raw.clone();
-    let mut initial = Vec::new();
-    for p in &req.params {
-        let v = params::get(&base, &p.path, &file)?;
-        if v < p.lo || v > p.hi {
-            return Err(arg_err(
-                &format!("--fit {}", p.path),
-                format!("the file's value {v} lies outside [{}, {}]", p.lo, p.hi),
-            ));
-        }
-        initial.push(v);
-    }
-    let with = |p: &[f64]| -> Result<Table, crate::Error> {
-        let mut t = base.clone();
-        for (fp, v) in req.params.iter().zip(p) {
-            params::set(&mut t, &fp.path, *v, &file)?;
-        }
-        Ok(t)
-    };
+    let initial = initial_values(&base, req, &file)?;
+    let with = |p: &[f64]| with_params(&base, &req.params, p, &file);
     // The model at the start must evaluate: report its error rather than a generic one.
     let start = model_values(&with(&initial)?, &file, &req.targets, req.mesh_scale)?;
-    let weigh = |vals: &[f64]| -> Vec<f64> {
-        vals.iter()
-            .zip(&req.targets)
-            .map(|(v, t)| (v - t.value) / t.sigma)
-            .collect()
-    };
     let residuals = |p: &[f64]| -> Option<Vec<f64>> {
         let t = with(p).ok()?;
         let v = model_values(&t, &file, &req.targets, req.mesh_scale).ok()?;
-        Some(weigh(&v))
+        Some(weighted_residuals(&req.targets, &v))
     };
     let lo: Vec<f64> = req.params.iter().map(|p| p.lo).collect();
     let hi: Vec<f64> = req.params.iter().map(|p| p.hi).collect();
@@ -535,22 +505,7 @@ pub fn calibrate(
         problem: "the model could not be evaluated at the initial values".into(),
     })?;
     let names: Vec<String> = req.params.iter().map(|p| p.path.clone()).collect();
-    let scales: Vec<f64> = req
-        .params
-        .iter()
-        .zip(&fit.params)
-        .map(|(p, v)| {
-            let r = p.hi - p.lo;
-            if r.is_finite() {
-                r
-            } else if *v != 0.0 {
-                v.abs()
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let id = identifiability(&fit.jacobian, &scales, &names);
+    let id = identifiability(&fit.jacobian, &param_scales(req, &fit.params), &names);
     let raw = with(&fit.params)?;
     let fitted_vals: Vec<f64> = fit
         .residuals
@@ -564,12 +519,116 @@ pub fn calibrate(
         None => None,
     };
     let mut warnings = id.warnings.clone();
-    let params_out: Vec<ParamResult> = req
-        .params
+    let params_out = param_results(req, &fit.params, &initial, &id, &mut warnings);
+    let values = TargetValues {
+        start: &start,
+        fitted: &fitted_vals,
+        verified: verified.as_deref(),
+    };
+    Ok((
+        Calibration {
+            source: file,
+            params: params_out,
+            targets: target_results(&req.targets, &values),
+            correlation: id.correlation,
+            singular_values: id.singular_values,
+            condition_number: id.condition_number,
+            warnings,
+            iterations: fit.iterations,
+            converged: fit.converged,
+            stop: fit.stop,
+            history: fit.history,
+            mesh_scale: req.mesh_scale,
+            verify_mesh_scale: req.verify_mesh_scale,
+            elapsed_s: t0.elapsed().as_secs_f64(),
+        },
+        raw,
+    ))
+}
+
+/// At least one target and one parameter, valid mesh scales.
+fn check_request(req: &Request) -> Result<(), crate::Error> {
+    if req.targets.is_empty() {
+        return Err(arg_err("--target", "at least one target is needed".into()));
+    }
+    if req.params.is_empty() {
+        return Err(arg_err("--fit", "at least one parameter is needed".into()));
+    }
+    for s in std::iter::once(req.mesh_scale).chain(req.verify_mesh_scale) {
+        crate::geometry::MeshScale::new(s).map_err(|e| arg_err("--mesh-scale", e))?;
+    }
+    Ok(())
+}
+
+/// The file's value of every fitted parameter, each within its range.
+fn initial_values(base: &Table, req: &Request, file: &str) -> Result<Vec<f64>, crate::Error> {
+    let mut initial = Vec::new();
+    for p in &req.params {
+        let v = params::get(base, &p.path, file)?;
+        if v < p.lo || v > p.hi {
+            return Err(arg_err(
+                &format!("--fit {}", p.path),
+                format!("the file's value {v} lies outside [{}, {}]", p.lo, p.hi),
+            ));
+        }
+        initial.push(v);
+    }
+    Ok(initial)
+}
+
+/// The file table `base` with the parameters set to `values`.
+fn with_params(
+    base: &Table,
+    params_: &[FitParam],
+    values: &[f64],
+    file: &str,
+) -> Result<Table, crate::Error> {
+    let mut t = base.clone();
+    for (fp, v) in params_.iter().zip(values) {
+        params::set(&mut t, &fp.path, *v, file)?;
+    }
+    Ok(t)
+}
+
+/// (model - target) / sigma per target.
+fn weighted_residuals(targets: &[Target], vals: &[f64]) -> Vec<f64> {
+    vals.iter()
+        .zip(targets)
+        .map(|(v, t)| (v - t.value) / t.sigma)
+        .collect()
+}
+
+/// Each parameter's scale for the identifiability analysis: its range, else its value (else 1).
+fn param_scales(req: &Request, values: &[f64]) -> Vec<f64> {
+    req.params
+        .iter()
+        .zip(values)
+        .map(|(p, v)| {
+            let r = p.hi - p.lo;
+            if r.is_finite() {
+                r
+            } else if *v != 0.0 {
+                v.abs()
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// The fitted parameters with their standard errors; a warning for each that ended on a bound.
+fn param_results(
+    req: &Request,
+    values: &[f64],
+    initial: &[f64],
+    id: &super::fit::Identifiability,
+    warnings: &mut Vec<String>,
+) -> Vec<ParamResult> {
+    req.params
         .iter()
         .enumerate()
         .map(|(j, p)| {
-            let v = fit.params[j];
+            let v = values[j];
             let tol = 1e-9 * (p.hi - p.lo);
             let at_bound = v <= p.lo + tol || v >= p.hi - tol;
             let side = if v <= p.lo + tol { "lower" } else { "upper" };
@@ -593,9 +652,18 @@ pub fn calibrate(
                 bound_hit: at_bound.then(|| format!("hit {side} bound")),
             }
         })
-        .collect();
-    let targets_out = req
-        .targets
+        .collect()
+}
+
+/// The model values of the targets at the start, at the fit and on the verification mesh.
+struct TargetValues<'v> {
+    start: &'v [f64],
+    fitted: &'v [f64],
+    verified: Option<&'v [f64]>,
+}
+
+fn target_results(targets: &[Target], v: &TargetValues) -> Vec<TargetResult> {
+    targets
         .iter()
         .enumerate()
         .map(|(i, t)| TargetResult {
@@ -603,32 +671,13 @@ pub fn calibrate(
             kind: t.kind,
             target: t.value,
             sigma: t.sigma,
-            initial: start[i],
-            fitted: fitted_vals[i],
-            relative_error: (fitted_vals[i] - t.value) / t.value,
-            verified: verified.as_ref().map(|v| v[i]),
-            verified_relative_error: verified.as_ref().map(|v| (v[i] - t.value) / t.value),
+            initial: v.start[i],
+            fitted: v.fitted[i],
+            relative_error: (v.fitted[i] - t.value) / t.value,
+            verified: v.verified.map(|v| v[i]),
+            verified_relative_error: v.verified.map(|v| (v[i] - t.value) / t.value),
         })
-        .collect();
-    Ok((
-        Calibration {
-            source: file,
-            params: params_out,
-            targets: targets_out,
-            correlation: id.correlation,
-            singular_values: id.singular_values,
-            condition_number: id.condition_number,
-            warnings,
-            iterations: fit.iterations,
-            converged: fit.converged,
-            stop: fit.stop,
-            history: fit.history,
-            mesh_scale: req.mesh_scale,
-            verify_mesh_scale: req.verify_mesh_scale,
-            elapsed_s: t0.elapsed().as_secs_f64(),
-        },
-        raw,
-    ))
+        .collect()
 }
 
 /// Rounds to `digits` significant digits (for writing fitted values).
@@ -649,7 +698,6 @@ pub fn calibrated_file(
     cal: &Calibration,
     command: &str,
 ) -> Result<String, crate::Error> {
-    use toml_edit::{DocumentMut, Item, Value};
     let perr = |path: &str, problem: String| -> crate::Error {
         DesignError::Parameter {
             file: file.to_string(),
@@ -662,97 +710,135 @@ pub fn calibrated_file(
         .parse()
         .map_err(|e: toml_edit::TomlError| perr("(file)", e.to_string()))?;
     for p in &cal.params {
-        let keys: Vec<&str> = p.path.split('.').collect();
         let missing = || {
             perr(
                 &p.path,
                 "not found while writing the calibrated file".into(),
             )
         };
-        // Walk to the key holding the value (a table entry); `rest` indexes into arrays.
-        let mut item: &mut Item = doc.as_item_mut();
-        let mut k = 0;
-        while k < keys.len() {
-            let key = keys[k];
-            let next: &mut Item = match item {
-                Item::Table(t) => t.get_mut(key).ok_or_else(missing)?,
-                Item::ArrayOfTables(a) => {
-                    let idx = a
-                        .iter()
-                        .position(|t| t.get("name").and_then(|n| n.as_str()) == Some(key))
-                        .or_else(|| key.parse::<usize>().ok())
-                        .ok_or_else(missing)?;
-                    let t = a.get_mut(idx).ok_or_else(missing)?;
-                    k += 1;
-                    let key2 = *keys.get(k).ok_or_else(missing)?;
-                    t.get_mut(key2).ok_or_else(missing)?
-                }
-                Item::Value(Value::InlineTable(t)) => {
-                    t.get_mut(key).map(|_| ()).ok_or_else(missing)?;
-                    break;
-                }
-                _ => break,
-            };
-            item = next;
-            k += 1;
-            if matches!(item, Item::Value(_)) {
+        mark_calibrated(&mut doc, p, &missing)?;
+    }
+    Ok(format!("{}{doc}", calibrated_header(cal, command)))
+}
+
+use toml_edit::{DocumentMut, Item, Value};
+
+/// Replaces the parameter's value in `doc` and appends the `# CALIBRATED` note to its line
+/// (keeping the line's old comment after it).
+fn mark_calibrated(
+    doc: &mut DocumentMut,
+    p: &ParamResult,
+    missing: &dyn Fn() -> crate::Error,
+) -> Result<(), crate::Error> {
+    let keys: Vec<&str> = p.path.split('.').collect();
+    let (item, k) = value_item(doc, &keys, missing)?;
+    let v = round_sig(p.value, 6);
+    let note = format!(
+        " # CALIBRATED: {} = {v} (was {}; std error {}; range {}..{}) |",
+        p.path,
+        p.initial,
+        p.std_error.map_or("n/a".into(), |s| format!("{:.2e}", s)),
+        p.lo,
+        p.hi
+    );
+    let Item::Value(val) = item else {
+        return Err(missing());
+    };
+    let old_suffix = val
+        .decor()
+        .suffix()
+        .and_then(|s| s.as_str())
+        .unwrap_or("")
+        .trim()
+        .trim_start_matches('#')
+        .to_string();
+    set_number(val, &keys[k..], v, missing)?;
+    val.decor_mut().set_suffix(format!(
+        "{note}{}",
+        if old_suffix.is_empty() {
+            String::new()
+        } else {
+            format!(" {old_suffix}")
+        }
+    ));
+    Ok(())
+}
+
+/// Walks `keys` to the item holding the value (a table entry; arrays of tables are indexed by
+/// their `name` or position); returns it and the index of the first key left (into arrays or
+/// inline tables inside the value).
+fn value_item<'d>(
+    doc: &'d mut DocumentMut,
+    keys: &[&str],
+    missing: &dyn Fn() -> crate::Error,
+) -> Result<(&'d mut Item, usize), crate::Error> {
+    let mut item: &mut Item = doc.as_item_mut();
+    let mut k = 0;
+    while k < keys.len() {
+        let key = keys[k];
+        let next: &mut Item = match item {
+            Item::Table(t) => t.get_mut(key).ok_or_else(missing)?,
+            Item::ArrayOfTables(a) => {
+                let idx = a
+                    .iter()
+                    .position(|t| t.get("name").and_then(|n| n.as_str()) == Some(key))
+                    .or_else(|| key.parse::<usize>().ok())
+                    .ok_or_else(missing)?;
+                let t = a.get_mut(idx).ok_or_else(missing)?;
+                k += 1;
+                let key2 = *keys.get(k).ok_or_else(missing)?;
+                t.get_mut(key2).ok_or_else(missing)?
+            }
+            Item::Value(Value::InlineTable(t)) => {
+                t.get_mut(key).map(|_| ()).ok_or_else(missing)?;
                 break;
             }
-        }
-        let rest = &keys[k..];
-        let v = round_sig(p.value, 6);
-        let note = format!(
-            " # CALIBRATED: {} = {v} (was {}; std error {}; range {}..{}) |",
-            p.path,
-            p.initial,
-            p.std_error.map_or("n/a".into(), |s| format!("{:.2e}", s)),
-            p.lo,
-            p.hi
-        );
-        let Item::Value(val) = item else {
-            return Err(missing());
+            _ => break,
         };
-        let old_suffix = val
-            .decor()
-            .suffix()
-            .and_then(|s| s.as_str())
-            .unwrap_or("")
-            .trim()
-            .trim_start_matches('#')
-            .to_string();
-        {
-            let mut target: &mut Value = val;
-            for key in rest {
-                target = match target {
-                    Value::Array(a) => {
-                        let i: usize = key.parse().map_err(|_| missing())?;
-                        a.get_mut(i).ok_or_else(missing)?
-                    }
-                    Value::InlineTable(t) => t.get_mut(key).ok_or_else(missing)?,
-                    _ => return Err(missing()),
-                };
-            }
-            let decor = target.decor().clone();
-            let mut new: Value = match target {
-                Value::Float(_) | Value::Integer(_) => Value::from(v),
-                Value::String(s) => {
-                    let (_, g) = params::split_coordinate(s.value()).ok_or_else(missing)?;
-                    Value::from(params::join_coordinate(v, &g))
-                }
-                _ => return Err(missing()),
-            };
-            *new.decor_mut() = decor;
-            *target = new;
+        item = next;
+        k += 1;
+        if matches!(item, Item::Value(_)) {
+            break;
         }
-        val.decor_mut().set_suffix(format!(
-            "{note}{}",
-            if old_suffix.is_empty() {
-                String::new()
-            } else {
-                format!(" {old_suffix}")
-            }
-        ));
     }
+    Ok((item, k))
+}
+
+/// Sets the number at `rest` (array indices, inline-table keys) inside `val` to `v`, keeping
+/// its decor; a gap coordinate `"x + g"` keeps its g-term.
+fn set_number(
+    val: &mut Value,
+    rest: &[&str],
+    v: f64,
+    missing: &dyn Fn() -> crate::Error,
+) -> Result<(), crate::Error> {
+    let mut target: &mut Value = val;
+    for key in rest {
+        target = match target {
+            Value::Array(a) => {
+                let i: usize = key.parse().map_err(|_| missing())?;
+                a.get_mut(i).ok_or_else(missing)?
+            }
+            Value::InlineTable(t) => t.get_mut(key).ok_or_else(missing)?,
+            _ => return Err(missing()),
+        };
+    }
+    let decor = target.decor().clone();
+    let mut new: Value = match target {
+        Value::Float(_) | Value::Integer(_) => Value::from(v),
+        Value::String(s) => {
+            let (_, g) = params::split_coordinate(s.value()).ok_or_else(missing)?;
+            Value::from(params::join_coordinate(v, &g))
+        }
+        _ => return Err(missing()),
+    };
+    *new.decor_mut() = decor;
+    *target = new;
+    Ok(())
+}
+
+/// The header of the calibrated file: the command and every target with its fit.
+fn calibrated_header(cal: &Calibration, command: &str) -> String {
     let mut head =
         String::from("# CALIBRATED by `stiffact calibrate` (src/design/calibrate.rs):\n");
     head.push_str(&format!("#   {command}\n"));
@@ -763,7 +849,7 @@ pub fn calibrated_file(
         ));
     }
     head.push_str("# Fitted values are marked \"# CALIBRATED\" on their lines.\n#\n");
-    Ok(format!("{head}{doc}"))
+    head
 }
 
 #[cfg(test)]

@@ -74,8 +74,8 @@ fn coil_axis_field(
     zs.iter()
         .map(|&z| {
             let mean = |r: f64| -> Result<f64, FemError> {
-                let (c, l) = post::locate(mesh, [r, z])
-                    .ok_or_else(|| FemError::OutsideMesh { r_m: r, z_m: z })?;
+                let (c, l) =
+                    post::locate(mesh, [r, z]).ok_or(FemError::OutsideMesh { r_m: r, z_m: z })?;
                 Ok(2.0 * post::a_at(mesh, &eng.topo.cells[c], &sol.a_phi, &l) / r)
             };
             Ok((4.0 * mean(rho)? - mean(2.0 * rho)?) / 3.0)

@@ -170,6 +170,54 @@ pub fn evaluate(
     current_a: Option<f64>,
 ) -> Result<MechanicsReport, MechanicsError> {
     let interp = MapInterp::new(map)?;
+    check_map_gaps(input, &interp)?;
+    let i_c = contact_current(input, &interp, current_a)?;
+    let sp = spring_part(input)?;
+    let c = &input.contact;
+    let plate = plate_of(input, sp.k);
+    let eq10 = eq10_readings(input, &interp, sp.k, i_c)?;
+    let f_n = eq10.chosen(c.eq10_reading);
+    let Resonance {
+        contact: hz,
+        chain,
+        carriage: mode,
+        face: crown,
+    } = resonance(input, &sp.spring, f_n).map_err(|e| {
+        e.during(format!(
+            "contact and carriage resonance at the contact force {f_n:.4} N"
+        ))
+    })?;
+    let stick = stick_of(input, &chain, &hz, f_n);
+    let motion = plate_motion(input, &interp, &plate, i_c)?;
+    let drive = drive_summary(input, &interp)?;
+    Ok(MechanicsReport {
+        source: input.source.clone(),
+        spring: sp.spring,
+        stiffness_used_n_per_m: sp.k,
+        stiffness_origin: sp.origin,
+        spring_stress_operating: sp.stress_operating,
+        spring_stress_full: sp.stress_full,
+        moving_mass_kg: input.moving.mass_kg,
+        mass_source: input.moving.mass_source.clone(),
+        chain,
+        contact_current_a: i_c,
+        eq10_reading: c.eq10_reading,
+        eq10,
+        contact_force_n: f_n,
+        hertz: hz,
+        face: crown,
+        carriage: mode,
+        stick,
+        drive,
+        statics: motion.statics,
+        transient: motion.transient,
+        sine: motion.sine,
+        assumptions: input.assumptions.clone(),
+    })
+}
+
+/// The map's gaps must cover the plate's travel, from the contact gap to the rest gap.
+fn check_map_gaps(input: &MechanicsInput, interp: &MapInterp) -> Result<(), MechanicsError> {
     let c = &input.contact;
     let (g0, cl) = (c.gap_m, c.clearance_m);
     let (glo, ghi) = interp.gap_range_m();
@@ -183,11 +231,19 @@ pub fn evaluate(
             g0 * 1e6
         )));
     }
+    Ok(())
+}
+
+/// The contact current (the override or `drive.contact_current_a`, A), positive, with the map
+/// covering every current the evaluation needs.
+fn contact_current(
+    input: &MechanicsInput,
+    interp: &MapInterp,
+    current_a: Option<f64>,
+) -> Result<f64, MechanicsError> {
     let i_c = current_a.unwrap_or(input.drive.contact_current_a);
     if !(i_c.is_finite() && i_c > 0.0) {
-        return Err(MechanicsError::Invalid(format!(
-            "contact current must be > 0, got {i_c}"
-        )));
+        return Err(MechanicsError::ContactCurrent { current_a: i_c });
     }
     let need = required_current_a(input, Some(i_c));
     if need > interp.max_current_a() {
@@ -198,6 +254,22 @@ pub fn evaluate(
             interp.max_current_a()
         )));
     }
+    Ok(i_c)
+}
+
+/// The spring's stiffness, the out-of-plane stiffness used and its origin, and the stresses at
+/// the two strokes.
+struct SpringPart {
+    spring: SpringStiffness,
+    /// N/m.
+    k: f64,
+    origin: String,
+    stress_operating: SpringStress,
+    stress_full: SpringStress,
+}
+
+fn spring_part(input: &MechanicsInput) -> Result<SpringPart, MechanicsError> {
+    let c = &input.contact;
     let spring = input
         .spring
         .stiffness()
@@ -206,22 +278,44 @@ pub fn evaluate(
         Some(k) => (k, "spring.axial_stiffness_n_per_m (override)".to_string()),
         None => (spring.axial_n_per_m, "frame model".to_string()),
     };
-    let stress_op = input
+    let stress_operating = input
         .spring
-        .stress_at_stroke(cl)
+        .stress_at_stroke(c.clearance_m)
         .map_err(|e| e.during("spring stress at the clearance stroke (contact.clearance_um)"))?;
     let stress_full = input
         .spring
-        .stress_at_stroke(g0)
+        .stress_at_stroke(c.gap_m)
         .map_err(|e| e.during("spring stress at the full stroke (gap.nominal_um)"))?;
+    Ok(SpringPart {
+        spring,
+        k,
+        origin,
+        stress_operating,
+        stress_full,
+    })
+}
+
+/// The moving plate of the dynamics with the out-of-plane stiffness `k` (N/m).
+fn plate_of(input: &MechanicsInput, k: f64) -> Plate {
     let mv = &input.moving;
-    let plate = Plate {
+    Plate {
         mass_kg: mv.mass_kg,
         stiffness_n_per_m: k,
         damping_n_s_per_m: 2.0 * mv.damping_ratio * (k * mv.mass_kg).sqrt(),
-        gap0_m: g0,
-        clearance_m: cl,
-    };
+        gap0_m: input.contact.gap_m,
+        clearance_m: input.contact.clearance_m,
+    }
+}
+
+/// The magnetic forces at the contact and rest gaps at the contact current `i_c` (A) and the
+/// three readings of Eq. 10 with the stiffness `k` (N/m).
+fn eq10_readings(
+    input: &MechanicsInput,
+    interp: &MapInterp,
+    k: f64,
+    i_c: f64,
+) -> Result<Eq10Readings, MechanicsError> {
+    let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
     let f_contact = interp.force(g0 - cl, i_c).map_err(|e| {
         e.during(format!(
             "magnetic force at the contact gap {:.4} um and the contact current {i_c} A",
@@ -234,29 +328,30 @@ pub fn evaluate(
             g0 * 1e6
         ))
     })?;
-    let eq10 = Eq10Readings {
+    Ok(Eq10Readings {
         remaining_gap_n: f_contact - k * cl,
         literal_remaining_gap_n: f_contact - k * (g0 - cl),
         literal_rest_gap_n: f_rest - k * g0,
         magnetic_at_contact_n: f_contact,
         magnetic_at_rest_n: f_rest,
-    };
-    let f_n = match c.eq10_reading {
-        Eq10Reading::RemainingGap => eq10.remaining_gap_n,
-        Eq10Reading::LiteralRemainingGap => eq10.literal_remaining_gap_n,
-        Eq10Reading::LiteralRestGap => eq10.literal_rest_gap_n,
-    };
-    let Resonance {
-        contact: hz,
-        chain,
-        carriage: mode,
-        face: crown,
-    } = resonance(input, &spring, f_n).map_err(|e| {
-        e.during(format!(
-            "contact and carriage resonance at the contact force {f_n:.4} N"
-        ))
-    })?;
-    let tip = chain.tip_condition;
+    })
+}
+
+impl Eq10Readings {
+    /// The contact force by `reading`, N.
+    fn chosen(&self, reading: Eq10Reading) -> f64 {
+        match reading {
+            Eq10Reading::RemainingGap => self.remaining_gap_n,
+            Eq10Reading::LiteralRemainingGap => self.literal_remaining_gap_n,
+            Eq10Reading::LiteralRestGap => self.literal_rest_gap_n,
+        }
+    }
+}
+
+/// The friction (and, for a flat tip, tilt) limit of the contact at the normal force `f_n` (N)
+/// against the expected air-flow amplitude.
+fn stick_of(input: &MechanicsInput, chain: &LateralChain, hz: &HertzContact, f_n: f64) -> Stick {
+    let c = &input.contact;
     let limit = c.friction_coefficient * f_n.max(0.0);
     let per_k = |f: f64| {
         if chain.chain_n_per_m > 0.0 {
@@ -265,7 +360,7 @@ pub fn evaluate(
             0.0
         }
     };
-    let tilt = match tip {
+    let tilt = match chain.tip_condition {
         TipCondition::Guided | TipCondition::Restrained if chain.moment_arm_m.abs() > 0.0 => {
             Some(f_n.max(0.0) * hz.contact_radius_m / 3.0 / chain.moment_arm_m.abs())
         }
@@ -273,27 +368,41 @@ pub fn evaluate(
         TipCondition::Pinned => None,
     };
     let x_lim = per_k(limit.min(tilt.unwrap_or(f64::INFINITY)));
-    let stick = Stick {
+    Stick {
         friction_limit_n: limit,
         stick_amplitude_m: per_k(limit),
         tilt_limit_n: tilt,
         limiting_amplitude_m: x_lim,
         expected_amplitude_m: c.airflow_amplitude_m,
         margin: x_lim / c.airflow_amplitude_m,
-    };
+    }
+}
+
+/// The plate's statics, voltage-step transient and sinusoidal response.
+struct PlateMotion {
+    statics: Statics,
+    transient: Transient,
+    sine: SineResponse,
+}
+
+fn plate_motion(
+    input: &MechanicsInput,
+    interp: &MapInterp,
+    plate: &Plate,
+    i_c: f64,
+) -> Result<PlateMotion, MechanicsError> {
     let d = &input.drive;
     let drive = Drive {
         supply_voltage_v: d.supply_voltage_v,
         resistance_ohm: d.total_resistance_ohm(),
     };
-    let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
-    let statics = dynamics::statics(&interp, &plate)
+    let statics = dynamics::statics(interp, plate)
         .map_err(|e| e.during("plate statics (pull-in current, spring against magnet)"))?;
     let settings = TransientSettings {
         hold_s: d.hold_s,
         ..TransientSettings::default()
     };
-    let transient = dynamics::step_response(&interp, &plate, &drive, &settings).map_err(|e| {
+    let transient = dynamics::step_response(interp, plate, &drive, &settings).map_err(|e| {
         e.during(format!(
             "voltage-step transient (drive.supply_voltage_v = {} V through {:.4} ohm, hold {})",
             d.supply_voltage_v,
@@ -308,46 +417,36 @@ pub fn evaluate(
     let sine_amp = d
         .sine_amplitude_a
         .unwrap_or(0.5 * statics.pull_in_current_a.unwrap_or(i_c));
-    let sine = dynamics::sine_response(&interp, &plate, d.sine_frequency_hz, sine_amp, 3).map_err(
-        |e| {
+    let sine =
+        dynamics::sine_response(interp, plate, d.sine_frequency_hz, sine_amp, 3).map_err(|e| {
             e.during(format!(
                 "sinusoidal response (drive.sine_frequency_hz = {} Hz, amplitude {sine_amp:.4} A)",
                 d.sine_frequency_hz
             ))
-        },
-    )?;
-    Ok(MechanicsReport {
-        source: input.source.clone(),
-        spring,
-        stiffness_used_n_per_m: k,
-        stiffness_origin: origin,
-        spring_stress_operating: stress_op,
-        spring_stress_full: stress_full,
-        moving_mass_kg: mv.mass_kg,
-        mass_source: mv.mass_source.clone(),
-        chain,
-        contact_current_a: i_c,
-        eq10_reading: c.eq10_reading,
-        eq10,
-        contact_force_n: f_n,
-        hertz: hz,
-        face: crown,
-        carriage: mode,
-        stick,
-        drive: DriveSummary {
-            supply_voltage_v: d.supply_voltage_v,
-            coil_resistance_ohm: d.coil_resistance_ohm,
-            series_resistance_ohm: d.series_resistance_ohm,
-            steady_current_a: i_ss,
-            inductance_rest_h: interp
-                .flux_linkage(g0, i_ss)
-                .map_err(|e| e.during("inductance at the rest gap and the steady current"))?
-                / i_ss,
-        },
+        })?;
+    Ok(PlateMotion {
         statics,
         transient,
         sine,
-        assumptions: input.assumptions.clone(),
+    })
+}
+
+/// The circuit as resolved, with the inductance at the rest gap and the steady current.
+fn drive_summary(
+    input: &MechanicsInput,
+    interp: &MapInterp,
+) -> Result<DriveSummary, MechanicsError> {
+    let d = &input.drive;
+    let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
+    Ok(DriveSummary {
+        supply_voltage_v: d.supply_voltage_v,
+        coil_resistance_ohm: d.coil_resistance_ohm,
+        series_resistance_ohm: d.series_resistance_ohm,
+        steady_current_a: i_ss,
+        inductance_rest_h: interp
+            .flux_linkage(input.contact.gap_m, i_ss)
+            .map_err(|e| e.during("inductance at the rest gap and the steady current"))?
+            / i_ss,
     })
 }
 
@@ -396,7 +495,10 @@ pub fn resonance(
         tip,
         crown.map(|c| c.rotational_stiffness_nm_per_rad),
     )
-    .ok_or_else(|| MechanicsError::Invalid("spring hub stiffness is singular".into()))?;
+    .ok_or(MechanicsError::Singular {
+        matrix: "spring hub stiffness",
+        meaning: "the spring does not restrain the hub in every direction: no lateral chain",
+    })?;
     let car = &input.carriage;
     let mode = contact::carriage_mode(
         car.inertia_kg_m2,

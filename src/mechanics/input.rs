@@ -395,6 +395,52 @@ fn parse_spring(
     };
     let kind = f.kind.unwrap_or(SpringKind::Cross);
     let mat = spring_material(&s, f, geo, notes)?;
+    let dims = spring_dims(&s, f, notes)?;
+    let n_arms = s.num("arms", f.arms, 4.0, Origin::Paper, notes)?;
+    let ne = s.num(
+        "elements_per_segment",
+        f.elements_per_segment,
+        6.0,
+        Origin::Other,
+        notes,
+    )?;
+    let k_override = match s.opt("axial_stiffness_n_per_m", f.axial_stiffness_n_per_m)? {
+        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
+        None => None,
+    };
+    if ne < 1.0 || ne.fract() != 0.0 || ne > MAX_ELEMENTS_PER_SEGMENT {
+        return Err(s.err(
+            "elements_per_segment",
+            format!(
+                "must be an integer in [1, {MAX_ELEMENTS_PER_SEGMENT}] (beam elements per arm \
+                 segment; 6 already converges the stiffness), got {ne}"
+            ),
+        ));
+    }
+    let mut spring = match kind {
+        SpringKind::Cross => cross_spring(&s, n_arms, &dims, mat)?,
+        SpringKind::Polyline => polyline_spring(&s, f, &dims, mat)?,
+    };
+    spring.elements_per_segment = ne as usize;
+    check_frame_size(&s, &spring)?;
+    spring.shear_deformation = f.shear_deformation.unwrap_or(true);
+    spring.validate().map_err(|e| e.in_file(file))?;
+    Ok((spring, k_override))
+}
+
+/// The cross spring's radii and the arms' default section, m.
+struct SpringDims {
+    hub_radius_m: f64,
+    ring_radius_m: f64,
+    arm_width_m: f64,
+    thickness_m: f64,
+}
+
+fn spring_dims(
+    s: &Keys,
+    f: &SpringFile,
+    notes: &mut Vec<String>,
+) -> Result<SpringDims, MechanicsError> {
     let rh = s.num(
         "hub_radius_mm",
         f.hub_radius_mm,
@@ -423,81 +469,80 @@ fn parse_spring(
         Origin::Assumed("typical spring sheet"),
         notes,
     )?;
-    let (rh, ro) = (
-        s.positive("hub_radius_mm", rh)? * 1e-3,
-        s.positive("ring_radius_mm", ro)? * 1e-3,
-    );
-    let (w, t) = (
-        s.positive("arm_width_mm", w)? * 1e-3,
-        s.positive("thickness_mm", t)? * 1e-3,
-    );
-    let n_arms = s.num("arms", f.arms, 4.0, Origin::Paper, notes)?;
-    let ne = s.num(
-        "elements_per_segment",
-        f.elements_per_segment,
-        6.0,
-        Origin::Other,
-        notes,
-    )?;
-    let k_override = match s.opt("axial_stiffness_n_per_m", f.axial_stiffness_n_per_m)? {
-        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
-        None => None,
-    };
-    if ne < 1.0 || ne.fract() != 0.0 || ne > MAX_ELEMENTS_PER_SEGMENT {
+    Ok(SpringDims {
+        hub_radius_m: s.positive("hub_radius_mm", rh)? * 1e-3,
+        ring_radius_m: s.positive("ring_radius_mm", ro)? * 1e-3,
+        arm_width_m: s.positive("arm_width_mm", w)? * 1e-3,
+        thickness_m: s.positive("thickness_mm", t)? * 1e-3,
+    })
+}
+
+/// `n_arms` straight arms from the hub to the ring.
+fn cross_spring(
+    s: &Keys,
+    n_arms: f64,
+    d: &SpringDims,
+    mat: SpringMaterial,
+) -> Result<Spring, MechanicsError> {
+    if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
         return Err(s.err(
-            "elements_per_segment",
+            "arms",
+            format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
+        ));
+    }
+    if d.ring_radius_m <= d.hub_radius_m {
+        return Err(s.err(
+            "ring_radius_mm",
+            format!("must exceed hub_radius_mm ({} mm)", d.hub_radius_m * 1e3),
+        ));
+    }
+    Ok(Spring::cross(
+        n_arms as usize,
+        d.hub_radius_m,
+        d.ring_radius_m,
+        d.arm_width_m,
+        d.thickness_m,
+        mat,
+    ))
+}
+
+/// The arms of the `[[spring.arm]]` tables (section defaults from `d`).
+fn polyline_spring(
+    s: &Keys,
+    f: &SpringFile,
+    d: &SpringDims,
+    mat: SpringMaterial,
+) -> Result<Spring, MechanicsError> {
+    let arms = f.arm.as_ref().ok_or_else(|| {
+        s.err(
+            "arm",
+            "kind = \"polyline\" needs [[spring.arm]] tables".into(),
+        )
+    })?;
+    if arms.len() > MAX_SPRING_ARMS {
+        return Err(s.err(
+            "arm",
             format!(
-                "must be an integer in [1, {MAX_ELEMENTS_PER_SEGMENT}] (beam elements per arm \
-                 segment; 6 already converges the stiffness), got {ne}"
+                "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
+                arms.len()
             ),
         ));
     }
-    let mut spring = match kind {
-        SpringKind::Cross => {
-            if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
-                return Err(s.err(
-                    "arms",
-                    format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
-                ));
-            }
-            if ro <= rh {
-                return Err(s.err(
-                    "ring_radius_mm",
-                    format!("must exceed hub_radius_mm ({} mm)", rh * 1e3),
-                ));
-            }
-            Spring::cross(n_arms as usize, rh, ro, w, t, mat)
-        }
-        SpringKind::Polyline => {
-            let arms = f.arm.as_ref().ok_or_else(|| {
-                s.err(
-                    "arm",
-                    "kind = \"polyline\" needs [[spring.arm]] tables".into(),
-                )
-            })?;
-            if arms.len() > MAX_SPRING_ARMS {
-                return Err(s.err(
-                    "arm",
-                    format!(
-                        "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
-                        arms.len()
-                    ),
-                ));
-            }
-            let arms = arms
-                .iter()
-                .enumerate()
-                .map(|(i, a)| parse_arm(&s, i, a, w, t))
-                .collect::<Result<_, _>>()?;
-            Spring {
-                arms,
-                material: mat,
-                elements_per_segment: 6,
-                shear_deformation: true,
-            }
-        }
-    };
-    spring.elements_per_segment = ne as usize;
+    let arms = arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| parse_arm(s, i, a, d.arm_width_m, d.thickness_m))
+        .collect::<Result<_, _>>()?;
+    Ok(Spring {
+        arms,
+        material: mat,
+        elements_per_segment: 6,
+        shear_deformation: true,
+    })
+}
+
+/// Refuses a frame model above [`MAX_FRAME_NODES`] nodes (its dense stiffness).
+fn check_frame_size(s: &Keys, spring: &Spring) -> Result<(), MechanicsError> {
     let nodes: usize = spring
         .arms
         .iter()
@@ -516,9 +561,7 @@ fn parse_spring(
             ),
         ));
     }
-    spring.shear_deformation = f.shear_deformation.unwrap_or(true);
-    spring.validate().map_err(|e| e.in_file(file))?;
-    Ok((spring, k_override))
+    Ok(())
 }
 
 fn parse_arm(s: &Keys, i: usize, a: &ArmFile, w: f64, t: f64) -> Result<Arm, MechanicsError> {

@@ -42,10 +42,13 @@ pub use input::{DriveInput, MechanicsInput};
 /// Typed errors of the mechanics stage.
 #[derive(Debug, Error)]
 pub enum MechanicsError {
-    /// Remaining catch-all (the contact current and the hub inversion in `evaluate.rs`, to be
-    /// typed once the error-context work on that file has merged).
-    #[error("{0}")]
-    Invalid(String),
+    /// The contact current of the evaluation (the override or `drive.contact_current_a`) is
+    /// not positive and finite, A.
+    #[error("contact current must be positive and finite, got {current_a} A")]
+    ContactCurrent {
+        /// The current given, A.
+        current_a: f64,
+    },
     /// A plate or drive value of the dynamics that must be positive and finite.
     #[error("dynamics: {name} must be positive and finite, got {value}")]
     NotPositive { name: &'static str, value: f64 },

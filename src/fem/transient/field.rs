@@ -114,11 +114,47 @@ pub(crate) fn to_dof(eng: &Engine, a: &[f64]) -> Vec<f64> {
     out
 }
 
+/// The residual of one iterate and what it gives.
 struct Eval {
+    /// Residual per dof.
     g: Vec<f64>,
+    /// The convex functional Phi (per radian).
     phi: f64,
+    /// Coil current, A.
     i: f64,
+    /// Stored magnetic energy, per radian, J.
     energy: f64,
+}
+
+impl Eval {
+    /// The step's result when this iterate is accepted after `iterations` Newton steps.
+    fn out(&self, iterations: usize) -> StepOut {
+        StepOut {
+            current_a: self.i,
+            energy_j: 2.0 * PI * self.energy,
+            newton_iterations: iterations,
+        }
+    }
+}
+
+/// A Newton direction `dx` (per dof) from the iterate `base` (nodal) evaluated as `cur`.
+struct Search<'s> {
+    base: &'s [f64],
+    dx: &'s [f64],
+    cur: &'s Eval,
+    /// (node, dof) of every free node.
+    free: &'s [(usize, usize)],
+}
+
+/// (node, dof) of every node that carries a dof.
+fn free_dofs(eng: &Engine) -> Vec<(usize, usize)> {
+    eng.topo
+        .dof
+        .iter()
+        .enumerate()
+        .filter(|(_, &d)| d != NONE)
+        .map(|(n, &d)| (n, d))
+        .collect()
 }
 
 impl StepData<'_> {
@@ -177,29 +213,16 @@ impl StepData<'_> {
         solver: &mut LinearSolver,
         reuse: &mut FactorReuse,
     ) -> Result<StepOut, FemError> {
-        let topo = &self.eng.topo;
-        let c = self.prep.unit_load();
-        let cnorm = norm(c);
-        let free: Vec<(usize, usize)> = topo
-            .dof
-            .iter()
-            .enumerate()
-            .filter(|(_, &d)| d != NONE)
-            .map(|(n, &d)| (n, d))
-            .collect();
+        let free = free_dofs(self.eng);
         // With a kept factor the tangent is assembled only when a new factor is due
         // (residual-only assembly skips the element matrices).
         let keep = reuse.enabled && reuse.have;
         let mut cur = self.eval(a, drive, (!keep).then_some(&mut solver.values[..]));
         let mut tangent_of_cur = !keep;
-        let gref = (cnorm * self.i_scale).max(norm(&cur.g) * 1e-300);
+        let gref = (norm(self.prep.unit_load()) * self.i_scale).max(norm(&cur.g) * 1e-300);
         let gref = if gref > 0.0 { gref } else { 1.0 };
         if norm(&cur.g) <= settings.residual_tol * gref * 1e-3 {
-            return Ok(StepOut {
-                current_a: cur.i,
-                energy_j: 2.0 * PI * cur.energy,
-                newton_iterations: 0,
-            });
+            return Ok(cur.out(0));
         }
         let mut trial = a.to_vec();
         let mut refactor = !(reuse.enabled && reuse.have);
@@ -210,56 +233,20 @@ impl StepData<'_> {
                 if !tangent_of_cur {
                     cur = self.eval(a, drive, Some(&mut solver.values));
                 }
-                for (v, m) in solver.values.iter_mut().zip(self.mass) {
-                    *v += self.a0 * m;
-                }
-                solver.factorize(topo)?;
-                reuse.have = true;
-                reuse.u = None;
-                reuse.factorizations += 1;
+                self.factorize(solver, reuse)?;
                 refactor = !reuse.enabled;
             }
-            let mut w: Vec<f64> = cur.g.iter().map(|x| -x).collect();
-            solver.solve(&mut w);
-            let dx = match drive {
-                StepDrive::Current(_) => w,
-                StepDrive::Voltage { r, .. } => {
-                    let u = reuse.u.get_or_insert_with(|| {
-                        let mut u = c.to_vec();
-                        solver.solve(&mut u);
-                        u
-                    });
-                    let beta = 2.0 * PI * self.a0 / r;
-                    let s = beta * dot(c, &w) / (1.0 + beta * dot(c, u));
-                    w.iter().zip(u.iter()).map(|(w, u)| w - s * u).collect()
-                }
-            };
-            let slope = dot(&cur.g, &dx);
+            let dx = self.direction(&cur.g, drive, solver, reuse);
             let gn = norm(&cur.g);
-            let mut alpha = 1.0;
-            let mut accepted = None;
-            for _ in 0..=settings.max_halvings {
-                trial.copy_from_slice(a);
-                for &(n, d) in &free {
-                    trial[n] += alpha * dx[d];
-                }
-                let t = self.eval(
-                    &trial,
-                    drive,
-                    (!reuse.enabled).then_some(&mut solver.values[..]),
-                );
-                let tn = norm(&t.g);
-                // with the (non-symmetric, not in the tangent) moving-mesh term the residual is
-                // no gradient of Phi: only the residual decrease counts
-                let armijo = self.conv.is_none() && t.phi <= cur.phi + 1e-4 * alpha * slope;
-                let decrease = tn <= (1.0 - 1e-4 * alpha) * gn;
-                if tn.is_finite() && (armijo || decrease) {
-                    accepted = Some(t);
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            let Some(t) = accepted else {
+            let search = Search {
+                base: a,
+                dx: &dx,
+                cur: &cur,
+                free: &free,
+            };
+            let values = (!reuse.enabled).then_some(&mut solver.values[..]);
+            let found = self.line_search(&search, drive, settings.max_halvings, &mut trial, values);
+            let Some((t, alpha)) = found else {
                 if !fresh {
                     // the kept factor is too stale for this iterate: renew it
                     tangent_of_cur = false;
@@ -282,11 +269,7 @@ impl StepData<'_> {
             let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
             let res = norm(&cur.g) / gref;
             if res <= settings.residual_tol && (linear || update <= settings.update_tol) {
-                return Ok(StepOut {
-                    current_a: cur.i,
-                    energy_j: 2.0 * PI * cur.energy,
-                    newton_iterations: it,
-                });
+                return Ok(cur.out(it));
             }
         }
         Err(FemError::NotConverged {
@@ -295,6 +278,83 @@ impl StepData<'_> {
             update: f64::NAN,
             reason: "transient step: iteration limit".into(),
         })
+    }
+
+    /// A new numeric factor of S = K + a0 M from the tangent K in `solver.values`.
+    fn factorize(
+        &self,
+        solver: &mut LinearSolver,
+        reuse: &mut FactorReuse,
+    ) -> Result<(), FemError> {
+        for (v, m) in solver.values.iter_mut().zip(self.mass) {
+            *v += self.a0 * m;
+        }
+        solver.factorize(&self.eng.topo)?;
+        reuse.have = true;
+        reuse.u = None;
+        reuse.factorizations += 1;
+        Ok(())
+    }
+
+    /// The Newton direction -(S + beta c c^T)^-1 g: S^-1 applied to -g, and for a voltage drive
+    /// the Sherman-Morrison correction with u = S^-1 c (kept with the factor).
+    fn direction(
+        &self,
+        g: &[f64],
+        drive: StepDrive,
+        solver: &mut LinearSolver,
+        reuse: &mut FactorReuse,
+    ) -> Vec<f64> {
+        let c = self.prep.unit_load();
+        let mut w: Vec<f64> = g.iter().map(|x| -x).collect();
+        solver.solve(&mut w);
+        match drive {
+            StepDrive::Current(_) => w,
+            StepDrive::Voltage { r, .. } => {
+                let u = reuse.u.get_or_insert_with(|| {
+                    let mut u = c.to_vec();
+                    solver.solve(&mut u);
+                    u
+                });
+                let beta = 2.0 * PI * self.a0 / r;
+                let s = beta * dot(c, &w) / (1.0 + beta * dot(c, u));
+                w.iter().zip(u.iter()).map(|(w, u)| w - s * u).collect()
+            }
+        }
+    }
+
+    /// Halves the step along `search.dx` (at most `max_halvings` times) until Armijo on Phi or
+    /// a residual decrease holds; the accepted iterate is left in `trial`, its evaluation and
+    /// step length returned (`values`: where to assemble the tangent, when wanted).
+    fn line_search(
+        &self,
+        search: &Search,
+        drive: StepDrive,
+        max_halvings: usize,
+        trial: &mut [f64],
+        mut values: Option<&mut [f64]>,
+    ) -> Option<(Eval, f64)> {
+        let cur = search.cur;
+        let slope = dot(&cur.g, search.dx);
+        let gn = norm(&cur.g);
+        let mut alpha = 1.0;
+        for _ in 0..=max_halvings {
+            trial.copy_from_slice(search.base);
+            for &(n, d) in search.free {
+                trial[n] += alpha * search.dx[d];
+            }
+            let t = self.eval(trial, drive, values.as_deref_mut());
+            let tn = norm(&t.g);
+            // with the (non-symmetric, not in the tangent) moving-mesh term the residual is
+            // no gradient of Phi: only the residual decrease counts
+            let armijo = self.conv.is_none() && t.phi <= cur.phi + 1e-4 * alpha * slope;
+            let decrease = tn <= (1.0 - 1e-4 * alpha) * gn;
+            if tn.is_finite() && (armijo || decrease) {
+                return Some((t, alpha));
+            }
+            alpha *= 0.5;
+        }
+        None
     }
 
     /// The moving-mesh term: adds int sigma (u - w) dA/dz N_j dV to `g` (per dof) and/or
