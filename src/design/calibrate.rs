@@ -300,80 +300,122 @@ pub fn model_values(
         }
     };
     let pts: Vec<Option<(f64, f64)>> = targets.iter().map(point).collect();
+    let settings = crate::fem::FemSettings {
+        mesh_scale: crate::geometry::MeshScale::new(mesh_scale)
+            .map_err(|e| arg_err("--mesh-scale", e))?,
+        ..crate::fem::FemSettings::default()
+    };
+    let sweep = sweep_points(&geom, &settings, &pts)?;
+    let model = Model {
+        geom: &geom,
+        input: &input,
+        spring: &spring,
+        k,
+        defl,
+        settings: &settings,
+        mesh_scale,
+        sweep: sweep.as_ref(),
+    };
+    let mut out = Vec::with_capacity(targets.len());
+    let mut op_time: Option<f64> = None;
+    for (t, p) in targets.iter().zip(&pts) {
+        out.push(model.value(t, *p, &mut op_time)?);
+    }
+    Ok(out)
+}
+
+/// One FEM sweep over every gap and every current of `pts` (None: no point needs a solve).
+fn sweep_points(
+    geom: &Geometry,
+    settings: &crate::fem::FemSettings,
+    pts: &[Option<(f64, f64)>],
+) -> Result<Option<crate::fem::SweepResult>, crate::Error> {
     let mut gaps: Vec<f64> = pts.iter().flatten().map(|p| p.0).collect();
     let mut currents: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
     gaps.sort_by(f64::total_cmp);
     gaps.dedup();
     currents.sort_by(f64::total_cmp);
     currents.dedup();
-    let settings = crate::fem::FemSettings {
-        mesh_scale: crate::geometry::MeshScale::new(mesh_scale)
-            .map_err(|e| arg_err("--mesh-scale", e))?,
-        ..crate::fem::FemSettings::default()
-    };
-    let sweep = if gaps.is_empty() {
-        None
+    if gaps.is_empty() {
+        Ok(None)
     } else {
-        Some(crate::fem::sweep(&geom, &settings, &gaps, &currents)?)
-    };
-    let solved = |g: f64, i: f64| -> Option<&crate::fem::SolveReport> {
-        let s = sweep.as_ref()?;
-        let ig = s.gaps_m.iter().position(|&x| x == g)?;
-        let ic = s.currents_a.iter().position(|&x| x == i)?;
-        Some(s.at(ig, ic))
-    };
-    let lost = || DesignError::Stage {
-        stage: "calibrate".into(),
-        problem: "a solve point went missing".into(),
-    };
-    let mut out = Vec::with_capacity(targets.len());
-    let mut op_time: Option<f64> = None;
-    for (t, p) in targets.iter().zip(&pts) {
-        let v = match t.kind {
-            TargetKind::SpringStiffness => k,
-            TargetKind::ContactForce => {
-                let (g, i) = p.ok_or_else(lost)?;
-                solved(g, i).ok_or_else(lost)?.force_n - k * defl
-            }
-            TargetKind::MagneticForce => {
-                let (g, i) = p.ok_or_else(lost)?;
-                solved(g, i).ok_or_else(lost)?.force_n
-            }
-            TargetKind::Inductance => {
-                let (g, i) = p.ok_or_else(lost)?;
-                solved(g, i).ok_or_else(lost)?.inductance_h
-            }
+        Ok(Some(crate::fem::sweep(geom, settings, &gaps, &currents)?))
+    }
+}
+
+/// The design of one parameter set, as the targets read it.
+struct Model<'m> {
+    geom: &'m Geometry,
+    input: &'m crate::mechanics::MechanicsInput,
+    spring: &'m crate::mechanics::spring::SpringStiffness,
+    /// Out-of-plane stiffness used, N/m.
+    k: f64,
+    /// Spring deflection of the chosen Eq. 10 reading, m.
+    defl: f64,
+    settings: &'m crate::fem::FemSettings,
+    mesh_scale: f64,
+    sweep: Option<&'m crate::fem::SweepResult>,
+}
+
+impl Model<'_> {
+    /// The solve at the point `p` (gap m, current A) of the sweep.
+    fn solved(&self, p: Option<(f64, f64)>) -> Result<&crate::fem::SolveReport, crate::Error> {
+        let lost = || DesignError::Stage {
+            stage: "calibrate".into(),
+            problem: "a solve point went missing".into(),
+        };
+        let (g, i) = p.ok_or_else(lost)?;
+        let s = self.sweep.ok_or_else(lost)?;
+        let ig = s.gaps_m.iter().position(|&x| x == g).ok_or_else(lost)?;
+        let ic = s.currents_a.iter().position(|&x| x == i).ok_or_else(lost)?;
+        Ok(s.at(ig, ic))
+    }
+
+    /// The model value of target `t` at its FEM point `p`; `op_time` caches the static-map
+    /// operating time (one map for every `operating_time_s` target).
+    fn value(
+        &self,
+        t: &Target,
+        p: Option<(f64, f64)>,
+        op_time: &mut Option<f64>,
+    ) -> Result<f64, crate::Error> {
+        Ok(match t.kind {
+            TargetKind::SpringStiffness => self.k,
+            TargetKind::ContactForce => self.solved(p)?.force_n - self.k * self.defl,
+            TargetKind::MagneticForce => self.solved(p)?.force_n,
+            TargetKind::Inductance => self.solved(p)?.inductance_h,
             TargetKind::F1 => {
-                let (g, i) = p.ok_or_else(lost)?;
-                let f_n = solved(g, i).ok_or_else(lost)?.force_n - k * defl;
-                crate::mechanics::evaluate::resonance(&input, &spring, f_n)?
+                let f_n = self.solved(p)?.force_n - self.k * self.defl;
+                crate::mechanics::evaluate::resonance(self.input, self.spring, f_n)?
                     .carriage
                     .f1_hz
             }
             TargetKind::OperatingTimeTransient => {
-                operating_time_transient(&geom, &input, mesh_scale)?
+                operating_time_transient(self.geom, self.input, self.mesh_scale)?
             }
-            TargetKind::OperatingTime => match op_time {
+            TargetKind::OperatingTime => match *op_time {
                 Some(v) => v,
                 None => {
-                    let (gs, cs) = crate::mechanics::map_grid(&input, None, 6, 6);
-                    let map = crate::fem::sweep(&geom, &settings, &gs, &cs)?.magnetic_map();
-                    let r = crate::mechanics::evaluate(&input, &map, None)?;
-                    let v = r
-                        .transient
-                        .operating_time_s
-                        .ok_or_else(|| DesignError::Stage {
-                            stage: "calibrate".into(),
-                            problem: "the voltage step does not reach contact".into(),
-                        })?;
-                    op_time = Some(v);
+                    let v = self.static_operating_time()?;
+                    *op_time = Some(v);
                     v
                 }
             },
-        };
-        out.push(v);
+        })
     }
-    Ok(out)
+
+    /// The operating time of the voltage step on a 6 x 6 static magnetic map, s.
+    fn static_operating_time(&self) -> Result<f64, crate::Error> {
+        let (gs, cs) = crate::mechanics::map_grid(self.input, None, 6, 6);
+        let map = crate::fem::sweep(self.geom, self.settings, &gs, &cs)?.magnetic_map();
+        let r = crate::mechanics::evaluate(self.input, &map, None)?;
+        Ok(r.transient
+            .operating_time_s
+            .ok_or_else(|| DesignError::Stage {
+                stage: "calibrate".into(),
+                problem: "the voltage step does not reach contact".into(),
+            })?)
+    }
 }
 
 /// The operating time of the design's eddy-current transient (the `[drive]` voltage step,

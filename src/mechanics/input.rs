@@ -705,22 +705,7 @@ fn parse_contact(
         file,
         section: "contact",
     };
-    // The rest gap is the geometry's `gap.nominal_um` (its one key); without a geometry the
-    // paper's measured 62.4 um. Taken through um as before (`* 1e6 * 1e-6`, which can move it
-    // by one ulp) so that reports stay bit-identical.
-    let gap = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6) * 1e-6;
-    let c = s.num("clearance_um", f.clearance_um, 50.0, Origin::Paper, notes)?;
-    let c = s.positive("clearance_um", c)? * 1e-6;
-    if c >= gap {
-        return Err(s.err(
-            "clearance_um",
-            format!(
-                "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
-                c * 1e6,
-                gap * 1e6
-            ),
-        ));
-    }
+    let (gap, c) = rest_gap_and_clearance(&s, f, geo, notes)?;
     let tip_shape = f.tip_shape.unwrap_or_else(|| {
         notes.push(
             "contact.tip_shape = \"flat\" (assumed: full-face contact of the shaft's top surface)"
@@ -728,25 +713,7 @@ fn parse_contact(
         );
         TipShape::Flat
     });
-    let r = match s.opt("tip_radius_mm", f.tip_radius_mm)? {
-        Some(r) => r,
-        None => {
-            if tip_shape == TipShape::Sphere {
-                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
-            }
-            2.0
-        }
-    };
-    let face = match s.opt("face_radius_mm", f.face_radius_mm)? {
-        Some(r) if tip_shape == TipShape::Flat => Some(s.positive("face_radius_mm", r)? * 1e-3),
-        Some(_) => {
-            return Err(s.err(
-                "face_radius_mm",
-                "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)".to_string(),
-            ))
-        }
-        None => None,
-    };
+    let (r, face) = tip_radii(&s, f, tip_shape, notes)?;
     let mu = s.num(
         "friction_coefficient",
         f.friction_coefficient,
@@ -812,6 +779,61 @@ fn parse_contact(
         airflow_amplitude_m: s.positive("airflow_amplitude_nm", amp)? * 1e-9,
         loss_factor: s.non_negative("loss_factor", eta)?,
     })
+}
+
+/// The rest gap and the clearance (travel to the carriage, smaller than the gap), m.
+fn rest_gap_and_clearance(
+    s: &Keys,
+    f: &ContactFile,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<(f64, f64), MechanicsError> {
+    // The rest gap is the geometry's `gap.nominal_um` (its one key); without a geometry the
+    // paper's measured 62.4 um. Taken through um as before (`* 1e6 * 1e-6`, which can move it
+    // by one ulp) so that reports stay bit-identical.
+    let gap = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6) * 1e-6;
+    let c = s.num("clearance_um", f.clearance_um, 50.0, Origin::Paper, notes)?;
+    let c = s.positive("clearance_um", c)? * 1e-6;
+    if c >= gap {
+        return Err(s.err(
+            "clearance_um",
+            format!(
+                "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
+                c * 1e6,
+                gap * 1e6
+            ),
+        ));
+    }
+    Ok((gap, c))
+}
+
+/// The tip radius (mm as given, checked by the caller) and the flat tip's face radius (m).
+fn tip_radii(
+    s: &Keys,
+    f: &ContactFile,
+    tip_shape: TipShape,
+    notes: &mut Vec<String>,
+) -> Result<(f64, Option<f64>), MechanicsError> {
+    let r = match s.opt("tip_radius_mm", f.tip_radius_mm)? {
+        Some(r) => r,
+        None => {
+            if tip_shape == TipShape::Sphere {
+                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
+            }
+            2.0
+        }
+    };
+    let face = match s.opt("face_radius_mm", f.face_radius_mm)? {
+        Some(r) if tip_shape == TipShape::Flat => Some(s.positive("face_radius_mm", r)? * 1e-3),
+        Some(_) => {
+            return Err(s.err(
+                "face_radius_mm",
+                "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)".to_string(),
+            ))
+        }
+        None => None,
+    };
+    Ok((r, face))
 }
 
 fn parse_carriage(
@@ -951,50 +973,9 @@ fn parse_drive(
         file,
         section: "drive",
     };
-    let v = s.num(
-        "supply_voltage_v",
-        f.supply_voltage_v,
-        5.0,
-        Origin::Paper,
-        notes,
-    )?;
-    let v = s.positive("supply_voltage_v", v)?;
-    if v > MAX_SUPPLY_VOLTAGE_V {
-        return Err(s.err(
-            "supply_voltage_v",
-            format!(
-                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
-                 magnet wire is not insulated for more)"
-            ),
-        ));
-    }
+    let v = supply_voltage(&s, f, notes)?;
     let r_coil = coil_resistance(&s, f, v, geo, notes)?;
-    let series = match (
-        s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
-        s.opt("operating_current_a", f.operating_current_a)?,
-    ) {
-        (Some(_), Some(_)) => {
-            return Err(s.err(
-                "series_resistance_ohm",
-                "give series_resistance_ohm or operating_current_a, not both".into(),
-            ))
-        }
-        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
-        (None, i) => {
-            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
-            let r = v / i - r_coil;
-            if r < -1e-9 * r_coil {
-                return Err(s.err(
-                    "operating_current_a",
-                    format!(
-                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
-                        v / i
-                    ),
-                ));
-            }
-            r.max(0.0)
-        }
-    };
+    let series = series_resistance(&s, f, v, r_coil)?;
     let ic = s.num(
         "contact_current_a",
         f.contact_current_a,
@@ -1028,6 +1009,77 @@ fn parse_drive(
         );
     }
     let hold = s.opt("hold_ms", f.hold_ms)?;
+    check_hold_and_frequency(&s, hold, fs)?;
+    Ok(DriveInput {
+        supply_voltage_v: v,
+        coil_resistance_ohm: r_coil,
+        series_resistance_ohm: series,
+        contact_current_a: s.positive("contact_current_a", ic)?,
+        sine_frequency_hz: s.positive("sine_frequency_hz", fs)?,
+        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
+        hold_s: hold
+            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
+            .transpose()?,
+    })
+}
+
+/// `drive.supply_voltage_v`, positive and at most [`MAX_SUPPLY_VOLTAGE_V`], V.
+fn supply_voltage(s: &Keys, f: &DriveFile, notes: &mut Vec<String>) -> Result<f64, MechanicsError> {
+    let v = s.num(
+        "supply_voltage_v",
+        f.supply_voltage_v,
+        5.0,
+        Origin::Paper,
+        notes,
+    )?;
+    let v = s.positive("supply_voltage_v", v)?;
+    if v > MAX_SUPPLY_VOLTAGE_V {
+        return Err(s.err(
+            "supply_voltage_v",
+            format!(
+                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
+                 magnet wire is not insulated for more)"
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// The series resistance (ohm): given, or what the operating current (default 0.145 A) at the
+/// supply voltage `v` (V) needs beyond the coil's `r_coil` (ohm).
+fn series_resistance(s: &Keys, f: &DriveFile, v: f64, r_coil: f64) -> Result<f64, MechanicsError> {
+    let series = match (
+        s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
+        s.opt("operating_current_a", f.operating_current_a)?,
+    ) {
+        (Some(_), Some(_)) => {
+            return Err(s.err(
+                "series_resistance_ohm",
+                "give series_resistance_ohm or operating_current_a, not both".into(),
+            ))
+        }
+        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
+        (None, i) => {
+            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
+            let r = v / i - r_coil;
+            if r < -1e-9 * r_coil {
+                return Err(s.err(
+                    "operating_current_a",
+                    format!(
+                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
+                        v / i
+                    ),
+                ));
+            }
+            r.max(0.0)
+        }
+    };
+    Ok(series)
+}
+
+/// `drive.hold_ms` (when given) at most [`MAX_HOLD_MS`] and `drive.sine_frequency_hz` (Hz) in
+/// [`SINE_FREQUENCY_RANGE_HZ`].
+fn check_hold_and_frequency(s: &Keys, hold: Option<f64>, fs: f64) -> Result<(), MechanicsError> {
     if let Some(h) = hold.filter(|&h| h > MAX_HOLD_MS) {
         return Err(s.err(
             "hold_ms",
@@ -1048,17 +1100,7 @@ fn parse_drive(
             ),
         ));
     }
-    Ok(DriveInput {
-        supply_voltage_v: v,
-        coil_resistance_ohm: r_coil,
-        series_resistance_ohm: series,
-        contact_current_a: s.positive("contact_current_a", ic)?,
-        sine_frequency_hz: s.positive("sine_frequency_hz", fs)?,
-        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
-        hold_s: hold
-            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
-            .transpose()?,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
