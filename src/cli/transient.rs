@@ -21,12 +21,16 @@ macro_rules! out {
     }};
 }
 
+/// The `--scheme` values.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SchemeArg {
+    /// Variable-step BDF2 (order 2).
     Bdf2,
+    /// Backward Euler (order 1).
     Be,
 }
 
+/// `stiffact transient` arguments.
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("drive").required(true).args(["current_a", "voltage_v"])))]
 pub struct TransientArgs {

@@ -35,17 +35,24 @@ use toml::Table;
 /// What a target measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum TargetKind {
+    /// Contact force by the file's `contact.eq10_reading`, N.
     ContactForce,
+    /// Magnetic force on the moving part, N.
     MagneticForce,
+    /// Inductance lambda / I, H.
     Inductance,
+    /// Engaged first resonance of the carriage, Hz.
     F1,
+    /// Out-of-plane spring stiffness used by the mechanics, N/m.
     SpringStiffness,
+    /// Operating time of the voltage step with the static magnetic map, s.
     OperatingTime,
     /// The operating time of the eddy-current transient ([`super::transient`]).
     OperatingTimeTransient,
 }
 
 impl TargetKind {
+    /// The `--target` names and their kinds.
     pub const NAMES: [(&'static str, TargetKind); 7] = [
         ("contact_force_n", TargetKind::ContactForce),
         ("magnetic_force_n", TargetKind::MagneticForce),
@@ -59,6 +66,7 @@ impl TargetKind {
         ),
     ];
 
+    /// The `--target` name of this kind.
     pub fn name(self) -> &'static str {
         Self::NAMES
             .iter()
@@ -70,11 +78,15 @@ impl TargetKind {
 /// One target.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Target {
+    /// What the target measures.
     pub kind: TargetKind,
+    /// The target value, in the kind's unit.
     pub value: f64,
     /// The target's uncertainty (> 0), same unit as `value`.
     pub sigma: f64,
+    /// Current of the condition (`@0.15A`), A.
     pub current_a: Option<f64>,
+    /// Gap of the condition (`@62.4um`), um.
     pub gap_um: Option<f64>,
     /// The spec as given (or the CSV row).
     pub label: String,
@@ -204,12 +216,16 @@ impl Target {
 /// One fitted parameter: `PATH[=LO:HI]`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitParam {
+    /// The file value's path (see [`super::params`]).
     pub path: String,
+    /// Lower bound (-inf when no range is given).
     pub lo: f64,
+    /// Upper bound (+inf when no range is given).
     pub hi: f64,
 }
 
 impl FitParam {
+    /// Parses `PATH[=LO:HI]` (LO < HI, both finite).
     pub fn parse(spec: &str) -> Result<FitParam, DesignError> {
         let bad = |problem: String| DesignError::Argument {
             arg: format!("--fit {spec}"),
@@ -255,12 +271,15 @@ impl FitParam {
 /// A calibration request.
 #[derive(Debug, Clone, Serialize)]
 pub struct Request {
+    /// The targets, in order.
     pub targets: Vec<Target>,
+    /// The fitted file values.
     pub params: Vec<FitParam>,
     /// Mesh scale of the fit's FEM solves.
     pub mesh_scale: f64,
     /// Mesh scale of the final check (None: no check).
     pub verify_mesh_scale: Option<f64>,
+    /// Largest number of Levenberg-Marquardt iterations.
     pub max_iterations: usize,
 }
 
@@ -460,13 +479,19 @@ fn operating_time_transient(
 /// Result for one parameter.
 #[derive(Debug, Clone, Serialize)]
 pub struct ParamResult {
+    /// The parameter's path in the file.
     pub path: String,
+    /// The file's value.
     pub initial: f64,
+    /// The fitted value.
     pub value: f64,
     /// Standard error from the targets' sigmas (None: not identifiable).
     pub std_error: Option<f64>,
+    /// Lower bound.
     pub lo: f64,
+    /// Upper bound.
     pub hi: f64,
+    /// The fit ended on a bound (within 1e-9 of the range).
     pub at_bound: bool,
     /// "hit lower bound" or "hit upper bound" when the fit ended on one (None inside).
     pub bound_hit: Option<String>,
@@ -475,10 +500,15 @@ pub struct ParamResult {
 /// Result for one target.
 #[derive(Debug, Clone, Serialize)]
 pub struct TargetResult {
+    /// The target as given.
     pub label: String,
+    /// What it measures.
     pub kind: TargetKind,
+    /// The target value.
     pub target: f64,
+    /// Its uncertainty, same unit.
     pub sigma: f64,
+    /// The model value at the file's parameters, fit mesh.
     pub initial: f64,
     /// At the fitted parameters, fit mesh.
     pub fitted: f64,
@@ -486,25 +516,40 @@ pub struct TargetResult {
     pub relative_error: f64,
     /// At the fitted parameters on the verification mesh.
     pub verified: Option<f64>,
+    /// (verified - target) / target.
     pub verified_relative_error: Option<f64>,
 }
 
 /// The calibration.
 #[derive(Debug, Clone, Serialize)]
 pub struct Calibration {
+    /// The calibrated file.
     pub source: String,
+    /// Per fitted parameter.
     pub params: Vec<ParamResult>,
+    /// Per target.
     pub targets: Vec<TargetResult>,
+    /// Correlation of the parameters (None: not identifiable).
     pub correlation: Option<Vec<Vec<f64>>>,
+    /// Singular values of the scaled Jacobian.
     pub singular_values: Vec<f64>,
+    /// Their ratio, largest over smallest.
     pub condition_number: f64,
+    /// Identifiability and bound warnings.
     pub warnings: Vec<String>,
+    /// Levenberg-Marquardt iterations done.
     pub iterations: usize,
+    /// The fit met its stopping test (not the iteration limit).
     pub converged: bool,
+    /// Why the fit stopped.
     pub stop: String,
+    /// Cost and parameters per iteration.
     pub history: Vec<LmIteration>,
+    /// Mesh scale of the fit's FEM solves.
     pub mesh_scale: f64,
+    /// Mesh scale of the final check (None: none).
     pub verify_mesh_scale: Option<f64>,
+    /// Wall time of the calibration, s.
     pub elapsed_s: f64,
 }
 

@@ -46,9 +46,13 @@ pub struct Stick {
 /// The coil circuit as resolved.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct DriveSummary {
+    /// Supply voltage, V.
     pub supply_voltage_v: f64,
+    /// Coil resistance, ohm.
     pub coil_resistance_ohm: f64,
+    /// Series resistance in the circuit, ohm.
     pub series_resistance_ohm: f64,
+    /// V / (R_coil + R_series), A.
     pub steady_current_a: f64,
     /// L = lambda / i at the rest gap and the steady current, H.
     pub inductance_rest_h: f64,
@@ -57,58 +61,93 @@ pub struct DriveSummary {
 /// Everything the mechanics stage computes.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MechanicsReport {
+    /// The input file.
     pub source: String,
+    /// The spring's stiffness (frame model).
     pub spring: SpringStiffness,
     /// Out-of-plane stiffness used by dynamics and contact (frame model or the override), N/m.
     pub stiffness_used_n_per_m: f64,
+    /// Where `stiffness_used_n_per_m` comes from.
     pub stiffness_origin: String,
     /// Stress with the hub at the clearance (operating stroke).
     pub spring_stress_operating: SpringStress,
     /// Stress with the hub at the full gap (plate on the stator, worst case).
     pub spring_stress_full: SpringStress,
+    /// Moving mass, kg.
     pub moving_mass_kg: f64,
+    /// Where the mass comes from ("explicit" or the geometry regions).
     pub mass_source: String,
+    /// The lateral chain from the spring to the contact.
     pub chain: LateralChain,
+    /// Current of the contact-force estimate, A.
     pub contact_current_a: f64,
+    /// The reading of Eq. 10 used for `contact_force_n`.
     pub eq10_reading: Eq10Reading,
+    /// All three readings of Eq. 10.
     pub eq10: Eq10Readings,
     /// Normal force at the contact by the chosen reading, N (<= 0: no contact).
     pub contact_force_n: f64,
+    /// The contact's stiffness (Hertz, flat punch or elastic face).
     pub hertz: HertzContact,
     /// The elastic face's contact and rotational restraint (`contact.face_radius_mm` given).
     pub face: Option<ElasticFace>,
+    /// The carriage's new first mode.
     pub carriage: CarriageMode,
+    /// Friction margin of the contact.
     pub stick: Stick,
+    /// The coil circuit.
     pub drive: DriveSummary,
+    /// Pull-in and static equilibria.
     pub statics: Statics,
+    /// Voltage-step response with the static magnetic map.
     pub transient: Transient,
+    /// Sinusoidal-current response.
     pub sine: SineResponse,
+    /// Every ASSUMED default used.
     pub assumptions: Vec<String>,
 }
 
 /// The keys `stiffact mechanics` prints.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MechanicsSummary {
+    /// Spring's out-of-plane stiffness, N/m.
     pub spring_axial_n_per_m: f64,
+    /// Spring's lateral stiffness, N/m.
     pub spring_lateral_n_per_m: f64,
+    /// Spring's rocking stiffness, N m/rad.
     pub spring_rocking_nm_per_rad: f64,
+    /// Lateral stiffness at the tip, N/m.
     pub tip_lateral_n_per_m: f64,
+    /// The path that dominates the tip's lateral compliance.
     pub tip_lateral_dominant_path: String,
+    /// Current of the contact-force estimate, A.
     pub contact_current_a: f64,
+    /// Contact normal force, N.
     pub contact_force_n: f64,
+    /// Tangential contact stiffness, N/m.
     pub contact_tangential_n_per_m: f64,
+    /// Rotational stiffness imparted to the carriage, N m/rad.
     pub rotational_stiffness_nm_per_rad: f64,
+    /// New first resonance, Hz.
     pub f1_hz: f64,
+    /// Its damping ratio.
     pub zeta1: f64,
+    /// Friction margin (> 1: the contact holds).
     pub stick_margin: f64,
+    /// Voltage step to contact, s.
     pub operating_time_s: Option<f64>,
+    /// Switch-off to loss of contact, s.
     pub release_time_s: Option<f64>,
+    /// Static pull-in current, A.
     pub pull_in_current_a: Option<f64>,
+    /// Moving mass, kg.
     pub moving_mass_kg: f64,
+    /// Fatigue safety factor of the spring at the full stroke.
     pub spring_safety_factor_fatigue: f64,
 }
 
 impl MechanicsReport {
+    /// The keys `stiffact mechanics` prints.
     pub fn summary(&self) -> MechanicsSummary {
         MechanicsSummary {
             spring_axial_n_per_m: self.spring.axial_n_per_m,
@@ -454,9 +493,13 @@ fn drive_summary(
 /// no contact, the carriage keeps its own mode).
 #[derive(Debug, Clone)]
 pub struct Resonance {
+    /// The contact's stiffness.
     pub contact: HertzContact,
+    /// The lateral chain from the spring to the contact.
     pub chain: LateralChain,
+    /// The carriage's new first mode.
     pub carriage: CarriageMode,
+    /// The elastic face (flat tip with `face_radius_mm`).
     pub face: Option<ElasticFace>,
 }
 

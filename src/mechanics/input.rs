@@ -74,15 +74,19 @@ pub use crate::schema::{Eq10Reading, TipShape};
 /// Moving-part inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MovingInput {
+    /// Moving mass, kg.
     pub mass_kg: f64,
     /// "explicit" or the list of geometry regions.
     pub mass_source: String,
     /// Diametral moment of inertia about the centre of mass, kg m^2 (when known).
     pub diametral_inertia_kg_m2: Option<f64>,
+    /// Shaft diameter, m.
     pub shaft_diameter_m: f64,
     /// Height of the contact end above the spring plane, m.
     pub tip_height_m: f64,
+    /// The shaft's elastic constants.
     pub shaft: Elastic,
+    /// Damping ratio of the plate on its spring.
     pub damping_ratio: f64,
 }
 
@@ -93,45 +97,62 @@ pub struct ContactInput {
     pub gap_m: f64,
     /// Travel to the carriage, m.
     pub clearance_m: f64,
+    /// Shape of the contact end.
     pub tip_shape: TipShape,
+    /// Radius of a spherical tip, m.
     pub tip_radius_m: f64,
     /// Flat tip only: land radius of the end face, m (`None`: the tip's rotation is held
     /// rigidly). The face then tilts elastically on the carriage with K_rot = (4/3) E* a^3 (see
     /// [`super::contact::elastic_face`]).
     pub face_radius_m: Option<f64>,
+    /// Friction coefficient of the contact.
     pub friction_coefficient: f64,
+    /// The tip's elastic constants.
     pub tip: Elastic,
+    /// The carriage surface's elastic constants.
     pub carriage_surface: Elastic,
     /// Contact point's distance from the carriage pivot, m.
     pub radius_from_pivot_m: f64,
+    /// The reading of Eq. 10 for the contact force.
     pub eq10_reading: Eq10Reading,
     /// Expected carriage vibration amplitude at the contact point, m.
     pub airflow_amplitude_m: f64,
+    /// Hysteretic loss factor of the new support path.
     pub loss_factor: f64,
 }
 
 /// Carriage inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CarriageInput {
+    /// Carriage moment of inertia, kg m^2.
     pub inertia_kg_m2: f64,
+    /// The carriage's own first mode, Hz.
     pub own_mode_hz: f64,
+    /// Its damping ratio.
     pub own_damping_ratio: f64,
 }
 
 /// Drive inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DriveInput {
+    /// Supply voltage, V.
     pub supply_voltage_v: f64,
+    /// Coil resistance, ohm.
     pub coil_resistance_ohm: f64,
+    /// Series resistance, ohm.
     pub series_resistance_ohm: f64,
+    /// Current of the contact-force estimate, A.
     pub contact_current_a: f64,
+    /// Frequency of the sinusoidal response, Hz.
     pub sine_frequency_hz: f64,
     /// `None`: half the static pull-in current.
     pub sine_amplitude_a: Option<f64>,
+    /// How long the voltage step is held (`None`: 8 time constants after contact), s.
     pub hold_s: Option<f64>,
 }
 
 impl DriveInput {
+    /// Coil plus series resistance, ohm.
     pub fn total_resistance_ohm(&self) -> f64 {
         self.coil_resistance_ohm + self.series_resistance_ohm
     }
@@ -140,13 +161,19 @@ impl DriveInput {
 /// Everything the mechanics stage reads from a file, in SI units.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MechanicsInput {
+    /// The input file.
     pub source: String,
+    /// The flat spring.
     pub spring: Spring,
     /// Override of the out-of-plane stiffness used by dynamics and contact, N/m.
     pub axial_stiffness_override_n_per_m: Option<f64>,
+    /// The moving part.
     pub moving: MovingInput,
+    /// The contact with the carriage.
     pub contact: ContactInput,
+    /// The carriage.
     pub carriage: CarriageInput,
+    /// The coil circuit and its test signals.
     pub drive: DriveInput,
     /// Every ASSUMED default that was used: "section.key = value (why)".
     pub assumptions: Vec<String>,

@@ -18,14 +18,20 @@ use crate::mesh::{Mesh, MorphableMesh};
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum StepControl {
     /// Constant steps of `dt_s` (the last one shortened to land on t_end and breakpoints).
-    Fixed { dt_s: f64 },
+    Fixed {
+        /// Step size, s.
+        dt_s: f64,
+    },
     /// Local-error control: the estimate (see [`super::integrator`]) of the flux linkage, the
     /// current, the nodal field and the plate travel, each relative to its running maximum
     /// (the travel to the clearance), kept below `rtol`; restarts (t = 0, breakpoints, contact)
     /// use `dt0_s`; steps never exceed `dt_max_s`.
     Adaptive {
+        /// Relative local-error tolerance.
         rtol: f64,
+        /// First step (and the step after each restart), s.
         dt0_s: f64,
+        /// Largest step, s.
         dt_max_s: f64,
     },
 }
@@ -33,12 +39,15 @@ pub enum StepControl {
 /// Settings of a transient run.
 #[derive(Debug, Clone, Copy, Serialize, serde::Deserialize)]
 pub struct TransientSettings {
+    /// Time integration scheme.
     pub scheme: Scheme,
+    /// How the step size is chosen.
     pub control: StepControl,
     /// End time, s.
     pub t_end_s: f64,
     /// Accepted plus rejected steps allowed.
     pub max_steps: usize,
+    /// Newton settings of every step's field solve.
     pub newton: NewtonSettings,
     /// Plate-position coupling iteration stops when the travel changes by less than this
     /// fraction of the clearance (default 1e-7).
@@ -89,17 +98,22 @@ pub enum MeshMotion<'a> {
     /// The plate starts at rest at `plate.gap0_m` and moves (travel towards the stator up to
     /// `plate.clearance_m`, where it meets the carriage).
     Moving {
+        /// The mesh and its z morph over the gap.
         morph: &'a MorphableMesh,
+        /// The moving part: mass, spring, damping, start gap and clearance.
         plate: Plate,
     },
 }
 
 /// One transient problem on an engine's topology.
 pub struct TransientProblem<'a> {
+    /// The magnetostatic engine (topology, laws, coils) the steps reuse.
     pub engine: &'a Engine,
+    /// The mesh over time.
     pub mesh: MeshMotion<'a>,
     /// Conductivity per mesh region, S/m (0: no eddy currents; coils must be 0).
     pub sigma_s_per_m: Vec<f64>,
+    /// The coil drive.
     pub excitation: Excitation,
     /// Per mesh region: dz/dg of its material, 1 for parts moving rigidly with the plate, 0 for
     /// the stator (only conducting regions matter; empty: all 0).
@@ -157,6 +171,7 @@ pub struct CurrentSnapshot {
 /// Eddy-current loss of one region.
 #[derive(Debug, Clone, Serialize)]
 pub struct RegionLoss {
+    /// Mesh region name.
     pub region: String,
     /// Loss per accepted step, W.
     pub loss_w: Vec<f64>,
@@ -172,6 +187,7 @@ pub struct EnergyAccount {
     pub supplied_j: f64,
     /// int R i^2 dt (voltage drive; 0 for a current drive).
     pub copper_loss_j: f64,
+    /// int 2 pi sigma (dA/dt)^2 dV dt, J.
     pub eddy_loss_j: f64,
     /// Stored magnetic energy at the end (zero at the start).
     pub field_energy_j: f64,
@@ -184,29 +200,42 @@ pub struct EnergyAccount {
 /// The record of a run: one entry per accepted step, plus t = 0.
 #[derive(Debug, Clone, Serialize)]
 pub struct TransientResult {
+    /// Time of each entry, s.
     pub t_s: Vec<f64>,
+    /// Coil current, A.
     pub current_a: Vec<f64>,
+    /// Coil flux linkage (full revolution), Wb.
     pub flux_linkage_wb: Vec<f64>,
     /// Magnetic force on the plate, attraction positive (virtual work), N.
     pub force_n: Vec<f64>,
+    /// Gap of the (morphed) mesh, um.
     pub gap_um: Vec<f64>,
     /// Total eddy-current loss, W.
     pub eddy_loss_w: Vec<f64>,
     /// Drive value: the supply voltage V(t) (voltage drive) or the coil voltage d lambda/dt
     /// (current drive), V.
     pub voltage_v: Vec<f64>,
+    /// Stored magnetic energy, J.
     pub field_energy_j: Vec<f64>,
+    /// Eddy-current loss per mesh region.
     pub eddy_loss_by_region: Vec<RegionLoss>,
     /// Time at which the plate reaches the contact (moving runs), s.
     pub operating_time_s: Option<f64>,
     /// Time at which the plate leaves the contact again, s.
     pub release_time_s: Option<f64>,
+    /// Plate velocity at the contact, m/s.
     pub impact_velocity_m_per_s: Option<f64>,
+    /// Energy accounts over the run.
     pub energy: EnergyAccount,
+    /// The balance residual (`energy.residual`).
     pub energy_residual: f64,
+    /// The time integration scheme used.
     pub scheme: Scheme,
+    /// Accepted steps.
     pub accepted_steps: usize,
+    /// Rejected steps (local error too large, or cut to land on a contact).
     pub rejected_steps: usize,
+    /// Newton iterations over every field solve.
     pub newton_iterations: usize,
     /// Field solves (more than the steps when the motion coupling iterates).
     pub field_solves: usize,
@@ -1346,4 +1375,65 @@ fn coupling_iteration(
         solves: 0,
         cell_j,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::transient::Waveform;
+
+    #[test]
+    fn a_step_control_with_dt_max_below_dt0_is_refused_carrying_that_control() {
+        let c = StepControl::Adaptive {
+            rtol: 1e-4,
+            dt0_s: 1e-3,
+            dt_max_s: 1e-4,
+        };
+        match check_step_control(c) {
+            Err(FemError::StepControl { control }) => assert_eq!(control, c),
+            other => panic!("{other:?}"),
+        }
+        assert!(check_step_control(StepControl::Fixed { dt_s: 1e-6 }).is_ok());
+        assert!(check_step_control(StepControl::Fixed { dt_s: f64::NAN }).is_err());
+    }
+
+    #[test]
+    fn a_waveform_number_out_of_range_names_the_quantity_the_value_and_the_range() {
+        let w = Waveform::Pwm {
+            high: 1.0,
+            low: 0.0,
+            frequency_hz: 1e3,
+            duty: 1.5,
+        };
+        let e = w.validate().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FemError::OutOfRange {
+                    value,
+                    requirement: Requirement::UnitInterval,
+                    ..
+                } if value == 1.5
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "drive waveform pwm.duty 1.5 must be in [0, 1]"
+        );
+        let t = Waveform::Table {
+            t_s: vec![0.0, 2e-3, 1e-3],
+            values: vec![0.0, 1.0, 1.0],
+        };
+        let e = t.validate().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FemError::OutOfRange { value, requirement: Requirement::Above(prev), .. }
+                    if value == 1e-3 && prev == 2e-3
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("table row 3 time 0.001 s"), "{e}");
+    }
 }
