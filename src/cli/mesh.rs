@@ -10,19 +10,19 @@ use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json"
+)))]
+/// Arguments of `stiffact mesh`.
 pub struct MeshArgs {
     /// Geometry file (TOML).
     pub geometry: PathBuf,
     /// Gap to mesh at, um (default: the file's nominal gap).
     #[arg(long)]
     pub gap_um: Option<f64>,
-    /// Directory for mesh.msh, mesh.vtk, mesh.svg, mesh.png, mesh.json.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing --out that holds other files: stiffact replaces only the files
-    /// its manifest (.stiffact-manifest) lists and never deletes the others.
-    #[arg(long)]
-    pub force: bool,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -38,10 +38,14 @@ pub struct MeshArgs {
     pub method: Option<MethodArg>,
 }
 
+/// The mesher to use (`--method`).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum MethodArg {
+    /// Structured where every region edge is horizontal or vertical, Delaunay otherwise.
     Auto,
+    /// Graded tensor-product mesh (rectangles and axis-aligned polygons only).
     Structured,
+    /// Constrained Delaunay triangulation with refinement; any straight-edged polygon.
     Delaunay,
 }
 
@@ -55,36 +59,52 @@ impl From<MethodArg> for crate::geometry::MeshMethod {
     }
 }
 
+/// Element order (`--order`).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum OrderArg {
+    /// Linear (P1) triangles.
     Linear,
+    /// Quadratic (P2) triangles, with edge-midpoint nodes.
     Quadratic,
 }
 
 /// What `stiffact mesh` prints.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MeshReport {
+    /// The geometry file as given.
     pub geometry: String,
     /// "structured" or "delaunay".
     pub method: crate::geometry::MeshMethod,
+    /// Quality of the mesh at the gap it was built at (flattened into the JSON).
     #[serde(flatten)]
     pub quality: MeshQuality,
+    /// Wall time of building the mesh, ms.
     pub build_ms: f64,
     /// Quality of the same topology morphed to the ends of the gap range.
     pub morphed: Vec<MorphedQuality>,
+    /// The files written into `--out` (empty without it), by their final path.
     pub files: Vec<String>,
 }
 
 /// Quality of the morphed mesh at one gap.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MorphedQuality {
+    /// The gap, um.
     pub gap_um: f64,
+    /// Smallest angle, deg.
     pub min_angle_deg: f64,
+    /// Largest angle, deg.
     pub max_angle_deg: f64,
+    /// Largest aspect ratio (1 for equilateral).
     pub max_aspect_ratio: f64,
+    /// Smallest triangle area, m^2 (> 0: no inverted or degenerate element).
     pub min_area_m2: f64,
 }
 
+/// Runs `stiffact mesh`: meshes the geometry at `--gap-um` (default: the nominal gap), reports its
+/// quality and that of the same topology morphed to both ends of the gap range; with `--out`,
+/// mesh.msh, mesh.vtk, mesh.svg, mesh.png and mesh.json. Errors: a bad geometry file or `--gap-um`,
+/// a mesh refused by the limits (exit code 2), a failed mesh (1), `--out` not writable (3).
 pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     let geom = Geometry::from_file(&args.geometry)?;
     let gap = match args.gap_um {
@@ -98,7 +118,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         None => geom.gap.nominal_m,
     };
     geom.check_gap(gap)?;
-    let out = crate::report::outdir::open_optional(args.out.as_deref(), args.force)?;
+    let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let order = match args.order {
         OrderArg::Linear => Order::Linear,
         OrderArg::Quadratic => Order::Quadratic,
@@ -114,7 +134,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     let quality = MeshQuality::of(m, mm.gap_layers);
     let mut files = Vec::new();
     // Files are named by their final place; they are written into the staging directory.
-    let target = args.out.clone().unwrap_or_default();
+    let target = args.output.out.clone().unwrap_or_default();
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         let put = |name: &str, text: &str| -> crate::error::Result<String> {
             crate::report::write_atomic(&dir.join(name), text.as_bytes())?;
