@@ -15,25 +15,18 @@
 //! imparting rotational stiffness in hard disk drives" (the paper; equation and figure numbers
 //! in doc comments refer to it).
 
-// Every public item is documented (issue 13 item 6). The four modules still listed with
-// `allow(missing_docs)` are documented except for files under rework: cli/transient.rs `run`,
-// design/calibrate.rs, fem/transient/solver.rs, mechanics/evaluate.rs and input.rs, and
-// `FemError::Invalid`; remove an allowance once its module is clean. A broken intra-doc link
-// fails `cargo doc`.
+// Every public item is documented (issue 13 item 6): `missing_docs` warns in every module and
+// `cargo clippy -- -D warnings` makes it an error. A broken intra-doc link fails `cargo doc`.
 #![warn(missing_docs)]
 #![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod case;
-#[allow(missing_docs)]
 pub mod cli;
-#[allow(missing_docs)]
 pub mod design;
 pub mod error;
-#[allow(missing_docs)]
 pub mod fem;
 pub mod geometry;
 pub mod materials;
-#[allow(missing_docs)]
 pub mod mechanics;
 pub mod mesh;
 pub mod report;
