@@ -74,15 +74,19 @@ pub use crate::schema::{Eq10Reading, TipShape};
 /// Moving-part inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MovingInput {
+    /// Moving mass, kg.
     pub mass_kg: f64,
     /// "explicit" or the list of geometry regions.
     pub mass_source: String,
     /// Diametral moment of inertia about the centre of mass, kg m^2 (when known).
     pub diametral_inertia_kg_m2: Option<f64>,
+    /// Shaft diameter, m.
     pub shaft_diameter_m: f64,
     /// Height of the contact end above the spring plane, m.
     pub tip_height_m: f64,
+    /// The shaft's elastic constants.
     pub shaft: Elastic,
+    /// Damping ratio of the plate on its spring.
     pub damping_ratio: f64,
 }
 
@@ -93,45 +97,62 @@ pub struct ContactInput {
     pub gap_m: f64,
     /// Travel to the carriage, m.
     pub clearance_m: f64,
+    /// Shape of the contact end.
     pub tip_shape: TipShape,
+    /// Radius of a spherical tip, m.
     pub tip_radius_m: f64,
     /// Flat tip only: land radius of the end face, m (`None`: the tip's rotation is held
     /// rigidly). The face then tilts elastically on the carriage with K_rot = (4/3) E* a^3 (see
     /// [`super::contact::elastic_face`]).
     pub face_radius_m: Option<f64>,
+    /// Friction coefficient of the contact.
     pub friction_coefficient: f64,
+    /// The tip's elastic constants.
     pub tip: Elastic,
+    /// The carriage surface's elastic constants.
     pub carriage_surface: Elastic,
     /// Contact point's distance from the carriage pivot, m.
     pub radius_from_pivot_m: f64,
+    /// The reading of Eq. 10 for the contact force.
     pub eq10_reading: Eq10Reading,
     /// Expected carriage vibration amplitude at the contact point, m.
     pub airflow_amplitude_m: f64,
+    /// Hysteretic loss factor of the new support path.
     pub loss_factor: f64,
 }
 
 /// Carriage inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CarriageInput {
+    /// Carriage moment of inertia, kg m^2.
     pub inertia_kg_m2: f64,
+    /// The carriage's own first mode, Hz.
     pub own_mode_hz: f64,
+    /// Its damping ratio.
     pub own_damping_ratio: f64,
 }
 
 /// Drive inputs (SI).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DriveInput {
+    /// Supply voltage, V.
     pub supply_voltage_v: f64,
+    /// Coil resistance, ohm.
     pub coil_resistance_ohm: f64,
+    /// Series resistance, ohm.
     pub series_resistance_ohm: f64,
+    /// Current of the contact-force estimate, A.
     pub contact_current_a: f64,
+    /// Frequency of the sinusoidal response, Hz.
     pub sine_frequency_hz: f64,
     /// `None`: half the static pull-in current.
     pub sine_amplitude_a: Option<f64>,
+    /// How long the voltage step is held (`None`: 8 time constants after contact), s.
     pub hold_s: Option<f64>,
 }
 
 impl DriveInput {
+    /// Coil plus series resistance, ohm.
     pub fn total_resistance_ohm(&self) -> f64 {
         self.coil_resistance_ohm + self.series_resistance_ohm
     }
@@ -140,13 +161,19 @@ impl DriveInput {
 /// Everything the mechanics stage reads from a file, in SI units.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MechanicsInput {
+    /// The input file.
     pub source: String,
+    /// The flat spring.
     pub spring: Spring,
     /// Override of the out-of-plane stiffness used by dynamics and contact, N/m.
     pub axial_stiffness_override_n_per_m: Option<f64>,
+    /// The moving part.
     pub moving: MovingInput,
+    /// The contact with the carriage.
     pub contact: ContactInput,
+    /// The carriage.
     pub carriage: CarriageInput,
+    /// The coil circuit and its test signals.
     pub drive: DriveInput,
     /// Every ASSUMED default that was used: "section.key = value (why)".
     pub assumptions: Vec<String>,
@@ -395,6 +422,52 @@ fn parse_spring(
     };
     let kind = f.kind.unwrap_or(SpringKind::Cross);
     let mat = spring_material(&s, f, geo, notes)?;
+    let dims = spring_dims(&s, f, notes)?;
+    let n_arms = s.num("arms", f.arms, 4.0, Origin::Paper, notes)?;
+    let ne = s.num(
+        "elements_per_segment",
+        f.elements_per_segment,
+        6.0,
+        Origin::Other,
+        notes,
+    )?;
+    let k_override = match s.opt("axial_stiffness_n_per_m", f.axial_stiffness_n_per_m)? {
+        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
+        None => None,
+    };
+    if ne < 1.0 || ne.fract() != 0.0 || ne > MAX_ELEMENTS_PER_SEGMENT {
+        return Err(s.err(
+            "elements_per_segment",
+            format!(
+                "must be an integer in [1, {MAX_ELEMENTS_PER_SEGMENT}] (beam elements per arm \
+                 segment; 6 already converges the stiffness), got {ne}"
+            ),
+        ));
+    }
+    let mut spring = match kind {
+        SpringKind::Cross => cross_spring(&s, n_arms, &dims, mat)?,
+        SpringKind::Polyline => polyline_spring(&s, f, &dims, mat)?,
+    };
+    spring.elements_per_segment = ne as usize;
+    check_frame_size(&s, &spring)?;
+    spring.shear_deformation = f.shear_deformation.unwrap_or(true);
+    spring.validate().map_err(|e| e.in_file(file))?;
+    Ok((spring, k_override))
+}
+
+/// The cross spring's radii and the arms' default section, m.
+struct SpringDims {
+    hub_radius_m: f64,
+    ring_radius_m: f64,
+    arm_width_m: f64,
+    thickness_m: f64,
+}
+
+fn spring_dims(
+    s: &Keys,
+    f: &SpringFile,
+    notes: &mut Vec<String>,
+) -> Result<SpringDims, MechanicsError> {
     let rh = s.num(
         "hub_radius_mm",
         f.hub_radius_mm,
@@ -423,81 +496,80 @@ fn parse_spring(
         Origin::Assumed("typical spring sheet"),
         notes,
     )?;
-    let (rh, ro) = (
-        s.positive("hub_radius_mm", rh)? * 1e-3,
-        s.positive("ring_radius_mm", ro)? * 1e-3,
-    );
-    let (w, t) = (
-        s.positive("arm_width_mm", w)? * 1e-3,
-        s.positive("thickness_mm", t)? * 1e-3,
-    );
-    let n_arms = s.num("arms", f.arms, 4.0, Origin::Paper, notes)?;
-    let ne = s.num(
-        "elements_per_segment",
-        f.elements_per_segment,
-        6.0,
-        Origin::Other,
-        notes,
-    )?;
-    let k_override = match s.opt("axial_stiffness_n_per_m", f.axial_stiffness_n_per_m)? {
-        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
-        None => None,
-    };
-    if ne < 1.0 || ne.fract() != 0.0 || ne > MAX_ELEMENTS_PER_SEGMENT {
+    Ok(SpringDims {
+        hub_radius_m: s.positive("hub_radius_mm", rh)? * 1e-3,
+        ring_radius_m: s.positive("ring_radius_mm", ro)? * 1e-3,
+        arm_width_m: s.positive("arm_width_mm", w)? * 1e-3,
+        thickness_m: s.positive("thickness_mm", t)? * 1e-3,
+    })
+}
+
+/// `n_arms` straight arms from the hub to the ring.
+fn cross_spring(
+    s: &Keys,
+    n_arms: f64,
+    d: &SpringDims,
+    mat: SpringMaterial,
+) -> Result<Spring, MechanicsError> {
+    if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
         return Err(s.err(
-            "elements_per_segment",
+            "arms",
+            format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
+        ));
+    }
+    if d.ring_radius_m <= d.hub_radius_m {
+        return Err(s.err(
+            "ring_radius_mm",
+            format!("must exceed hub_radius_mm ({} mm)", d.hub_radius_m * 1e3),
+        ));
+    }
+    Ok(Spring::cross(
+        n_arms as usize,
+        d.hub_radius_m,
+        d.ring_radius_m,
+        d.arm_width_m,
+        d.thickness_m,
+        mat,
+    ))
+}
+
+/// The arms of the `[[spring.arm]]` tables (section defaults from `d`).
+fn polyline_spring(
+    s: &Keys,
+    f: &SpringFile,
+    d: &SpringDims,
+    mat: SpringMaterial,
+) -> Result<Spring, MechanicsError> {
+    let arms = f.arm.as_ref().ok_or_else(|| {
+        s.err(
+            "arm",
+            "kind = \"polyline\" needs [[spring.arm]] tables".into(),
+        )
+    })?;
+    if arms.len() > MAX_SPRING_ARMS {
+        return Err(s.err(
+            "arm",
             format!(
-                "must be an integer in [1, {MAX_ELEMENTS_PER_SEGMENT}] (beam elements per arm \
-                 segment; 6 already converges the stiffness), got {ne}"
+                "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
+                arms.len()
             ),
         ));
     }
-    let mut spring = match kind {
-        SpringKind::Cross => {
-            if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
-                return Err(s.err(
-                    "arms",
-                    format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
-                ));
-            }
-            if ro <= rh {
-                return Err(s.err(
-                    "ring_radius_mm",
-                    format!("must exceed hub_radius_mm ({} mm)", rh * 1e3),
-                ));
-            }
-            Spring::cross(n_arms as usize, rh, ro, w, t, mat)
-        }
-        SpringKind::Polyline => {
-            let arms = f.arm.as_ref().ok_or_else(|| {
-                s.err(
-                    "arm",
-                    "kind = \"polyline\" needs [[spring.arm]] tables".into(),
-                )
-            })?;
-            if arms.len() > MAX_SPRING_ARMS {
-                return Err(s.err(
-                    "arm",
-                    format!(
-                        "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
-                        arms.len()
-                    ),
-                ));
-            }
-            let arms = arms
-                .iter()
-                .enumerate()
-                .map(|(i, a)| parse_arm(&s, i, a, w, t))
-                .collect::<Result<_, _>>()?;
-            Spring {
-                arms,
-                material: mat,
-                elements_per_segment: 6,
-                shear_deformation: true,
-            }
-        }
-    };
-    spring.elements_per_segment = ne as usize;
+    let arms = arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| parse_arm(s, i, a, d.arm_width_m, d.thickness_m))
+        .collect::<Result<_, _>>()?;
+    Ok(Spring {
+        arms,
+        material: mat,
+        elements_per_segment: 6,
+        shear_deformation: true,
+    })
+}
+
+/// Refuses a frame model above [`MAX_FRAME_NODES`] nodes (its dense stiffness).
+fn check_frame_size(s: &Keys, spring: &Spring) -> Result<(), MechanicsError> {
     let nodes: usize = spring
         .arms
         .iter()
@@ -516,9 +588,7 @@ fn parse_spring(
             ),
         ));
     }
-    spring.shear_deformation = f.shear_deformation.unwrap_or(true);
-    spring.validate().map_err(|e| e.in_file(file))?;
-    Ok((spring, k_override))
+    Ok(())
 }
 
 fn parse_arm(s: &Keys, i: usize, a: &ArmFile, w: f64, t: f64) -> Result<Arm, MechanicsError> {
@@ -662,22 +732,7 @@ fn parse_contact(
         file,
         section: "contact",
     };
-    // The rest gap is the geometry's `gap.nominal_um` (its one key); without a geometry the
-    // paper's measured 62.4 um. Taken through um as before (`* 1e6 * 1e-6`, which can move it
-    // by one ulp) so that reports stay bit-identical.
-    let gap = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6) * 1e-6;
-    let c = s.num("clearance_um", f.clearance_um, 50.0, Origin::Paper, notes)?;
-    let c = s.positive("clearance_um", c)? * 1e-6;
-    if c >= gap {
-        return Err(s.err(
-            "clearance_um",
-            format!(
-                "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
-                c * 1e6,
-                gap * 1e6
-            ),
-        ));
-    }
+    let (gap, c) = rest_gap_and_clearance(&s, f, geo, notes)?;
     let tip_shape = f.tip_shape.unwrap_or_else(|| {
         notes.push(
             "contact.tip_shape = \"flat\" (assumed: full-face contact of the shaft's top surface)"
@@ -685,25 +740,7 @@ fn parse_contact(
         );
         TipShape::Flat
     });
-    let r = match s.opt("tip_radius_mm", f.tip_radius_mm)? {
-        Some(r) => r,
-        None => {
-            if tip_shape == TipShape::Sphere {
-                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
-            }
-            2.0
-        }
-    };
-    let face = match s.opt("face_radius_mm", f.face_radius_mm)? {
-        Some(r) if tip_shape == TipShape::Flat => Some(s.positive("face_radius_mm", r)? * 1e-3),
-        Some(_) => {
-            return Err(s.err(
-                "face_radius_mm",
-                "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)".to_string(),
-            ))
-        }
-        None => None,
-    };
+    let (r, face) = tip_radii(&s, f, tip_shape, notes)?;
     let mu = s.num(
         "friction_coefficient",
         f.friction_coefficient,
@@ -769,6 +806,61 @@ fn parse_contact(
         airflow_amplitude_m: s.positive("airflow_amplitude_nm", amp)? * 1e-9,
         loss_factor: s.non_negative("loss_factor", eta)?,
     })
+}
+
+/// The rest gap and the clearance (travel to the carriage, smaller than the gap), m.
+fn rest_gap_and_clearance(
+    s: &Keys,
+    f: &ContactFile,
+    geo: Option<&Geometry>,
+    notes: &mut Vec<String>,
+) -> Result<(f64, f64), MechanicsError> {
+    // The rest gap is the geometry's `gap.nominal_um` (its one key); without a geometry the
+    // paper's measured 62.4 um. Taken through um as before (`* 1e6 * 1e-6`, which can move it
+    // by one ulp) so that reports stay bit-identical.
+    let gap = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6) * 1e-6;
+    let c = s.num("clearance_um", f.clearance_um, 50.0, Origin::Paper, notes)?;
+    let c = s.positive("clearance_um", c)? * 1e-6;
+    if c >= gap {
+        return Err(s.err(
+            "clearance_um",
+            format!(
+                "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
+                c * 1e6,
+                gap * 1e6
+            ),
+        ));
+    }
+    Ok((gap, c))
+}
+
+/// The tip radius (mm as given, checked by the caller) and the flat tip's face radius (m).
+fn tip_radii(
+    s: &Keys,
+    f: &ContactFile,
+    tip_shape: TipShape,
+    notes: &mut Vec<String>,
+) -> Result<(f64, Option<f64>), MechanicsError> {
+    let r = match s.opt("tip_radius_mm", f.tip_radius_mm)? {
+        Some(r) => r,
+        None => {
+            if tip_shape == TipShape::Sphere {
+                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
+            }
+            2.0
+        }
+    };
+    let face = match s.opt("face_radius_mm", f.face_radius_mm)? {
+        Some(r) if tip_shape == TipShape::Flat => Some(s.positive("face_radius_mm", r)? * 1e-3),
+        Some(_) => {
+            return Err(s.err(
+                "face_radius_mm",
+                "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)".to_string(),
+            ))
+        }
+        None => None,
+    };
+    Ok((r, face))
 }
 
 fn parse_carriage(
@@ -908,50 +1000,9 @@ fn parse_drive(
         file,
         section: "drive",
     };
-    let v = s.num(
-        "supply_voltage_v",
-        f.supply_voltage_v,
-        5.0,
-        Origin::Paper,
-        notes,
-    )?;
-    let v = s.positive("supply_voltage_v", v)?;
-    if v > MAX_SUPPLY_VOLTAGE_V {
-        return Err(s.err(
-            "supply_voltage_v",
-            format!(
-                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
-                 magnet wire is not insulated for more)"
-            ),
-        ));
-    }
+    let v = supply_voltage(&s, f, notes)?;
     let r_coil = coil_resistance(&s, f, v, geo, notes)?;
-    let series = match (
-        s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
-        s.opt("operating_current_a", f.operating_current_a)?,
-    ) {
-        (Some(_), Some(_)) => {
-            return Err(s.err(
-                "series_resistance_ohm",
-                "give series_resistance_ohm or operating_current_a, not both".into(),
-            ))
-        }
-        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
-        (None, i) => {
-            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
-            let r = v / i - r_coil;
-            if r < -1e-9 * r_coil {
-                return Err(s.err(
-                    "operating_current_a",
-                    format!(
-                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
-                        v / i
-                    ),
-                ));
-            }
-            r.max(0.0)
-        }
-    };
+    let series = series_resistance(&s, f, v, r_coil)?;
     let ic = s.num(
         "contact_current_a",
         f.contact_current_a,
@@ -985,6 +1036,77 @@ fn parse_drive(
         );
     }
     let hold = s.opt("hold_ms", f.hold_ms)?;
+    check_hold_and_frequency(&s, hold, fs)?;
+    Ok(DriveInput {
+        supply_voltage_v: v,
+        coil_resistance_ohm: r_coil,
+        series_resistance_ohm: series,
+        contact_current_a: s.positive("contact_current_a", ic)?,
+        sine_frequency_hz: s.positive("sine_frequency_hz", fs)?,
+        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
+        hold_s: hold
+            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
+            .transpose()?,
+    })
+}
+
+/// `drive.supply_voltage_v`, positive and at most [`MAX_SUPPLY_VOLTAGE_V`], V.
+fn supply_voltage(s: &Keys, f: &DriveFile, notes: &mut Vec<String>) -> Result<f64, MechanicsError> {
+    let v = s.num(
+        "supply_voltage_v",
+        f.supply_voltage_v,
+        5.0,
+        Origin::Paper,
+        notes,
+    )?;
+    let v = s.positive("supply_voltage_v", v)?;
+    if v > MAX_SUPPLY_VOLTAGE_V {
+        return Err(s.err(
+            "supply_voltage_v",
+            format!(
+                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
+                 magnet wire is not insulated for more)"
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// The series resistance (ohm): given, or what the operating current (default 0.145 A) at the
+/// supply voltage `v` (V) needs beyond the coil's `r_coil` (ohm).
+fn series_resistance(s: &Keys, f: &DriveFile, v: f64, r_coil: f64) -> Result<f64, MechanicsError> {
+    let series = match (
+        s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
+        s.opt("operating_current_a", f.operating_current_a)?,
+    ) {
+        (Some(_), Some(_)) => {
+            return Err(s.err(
+                "series_resistance_ohm",
+                "give series_resistance_ohm or operating_current_a, not both".into(),
+            ))
+        }
+        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
+        (None, i) => {
+            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
+            let r = v / i - r_coil;
+            if r < -1e-9 * r_coil {
+                return Err(s.err(
+                    "operating_current_a",
+                    format!(
+                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
+                        v / i
+                    ),
+                ));
+            }
+            r.max(0.0)
+        }
+    };
+    Ok(series)
+}
+
+/// `drive.hold_ms` (when given) at most [`MAX_HOLD_MS`] and `drive.sine_frequency_hz` (Hz) in
+/// [`SINE_FREQUENCY_RANGE_HZ`].
+fn check_hold_and_frequency(s: &Keys, hold: Option<f64>, fs: f64) -> Result<(), MechanicsError> {
     if let Some(h) = hold.filter(|&h| h > MAX_HOLD_MS) {
         return Err(s.err(
             "hold_ms",
@@ -1005,17 +1127,7 @@ fn parse_drive(
             ),
         ));
     }
-    Ok(DriveInput {
-        supply_voltage_v: v,
-        coil_resistance_ohm: r_coil,
-        series_resistance_ohm: series,
-        contact_current_a: s.positive("contact_current_a", ic)?,
-        sine_frequency_hz: s.positive("sine_frequency_hz", fs)?,
-        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
-        hold_s: hold
-            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
-            .transpose()?,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
