@@ -2,6 +2,9 @@
 //! timings. Release binary printing tables: `cargo bench --bench fem` (add `-- quick` for fewer
 //! levels). Times are wall-clock on one thread per solve (the machine is shared: quote ratios).
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::time::Instant;
 
 use stiffact::fem::{self, FemSettings};
@@ -219,8 +222,13 @@ fn sweep_profile(label: &str, geom: &Geometry, gaps: &[f64], currents: &[f64], t
 
 /// The reference geometry with a 0.2 mm x 45 deg chamfer on the outer top corner of the centre
 /// pole (a slanted edge: meshed by the Delaunay mesher).
-fn chamfered(dir: &str) -> Geometry {
+fn chamfered(dir: &str, hand_tuned: bool) -> Geometry {
     let text = std::fs::read_to_string(format!("{dir}reference.toml")).expect("reference.toml");
+    let text = if hand_tuned {
+        common::hand_tuned_text("reference.toml")
+    } else {
+        text
+    };
     let text = text.replace(
         "[3.0, 3.0], [1.2, 3.0]",
         "[3.0, 2.8], [2.8, 3.0], [1.2, 3.0]",
@@ -229,39 +237,45 @@ fn chamfered(dir: &str) -> Geometry {
     Geometry::from_table(text.parse().expect("toml"), "reference-chamfered").expect("geometry")
 }
 
-/// Error-estimate table: per case, uniform P2 meshes and the adapted mesh against a fine
-/// reference (P2, mesh scale 0.5).
+/// Error-estimate table: per case, uniform P2 meshes of the hand-tuned sizes, the mesh the
+/// bundled file adapts to (`refine = 6`, `target_error = 5e-4`: `Problem::for_range` at the
+/// case's gap and current, as `stiffact solve` does) and the fine reference (hand-tuned sizes
+/// at mesh scale 0.5). CPU is the process's (the cases run one after another).
 fn estimate_table() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
-    let reference = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
-    let chamfer = chamfered(dir);
-    let cases: [(&str, &Geometry, f64, f64); 4] = [
-        ("reference", &reference, 10e-6, 0.6),
-        ("reference", &reference, 62.4e-6, 0.15),
-        ("reference", &reference, 200e-6, 0.3),
-        ("chamfered pole", &chamfer, 62.4e-6, 0.15),
+    let tuned = common::hand_tuned("reference.toml");
+    let bundled = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let (tuned_chamfer, bundled_chamfer) = (chamfered(dir, true), chamfered(dir, false));
+    let cases: [(&str, &Geometry, &Geometry, f64, f64); 4] = [
+        ("reference", &tuned, &bundled, 10e-6, 0.6),
+        ("reference", &tuned, &bundled, 62.4e-6, 0.15),
+        ("reference", &tuned, &bundled, 200e-6, 0.3),
+        (
+            "chamfered pole",
+            &tuned_chamfer,
+            &bundled_chamfer,
+            62.4e-6,
+            0.15,
+        ),
     ];
-    println!("| case | mesh | unknowns | F N | F est. err | F true err | lambda Wb | lambda est. err | lambda true err | Newton | solve s (1 thread) |");
+    println!("| case | mesh | unknowns | F N | F est. err | F true err | lambda Wb | lambda est. err | lambda true err | Newton | CPU s |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let settings = |sc: f64| FemSettings {
         order: Order::Quadratic,
         mesh_scale: stiffact::geometry::MeshScale::new(sc).expect("scale"),
         ..Default::default()
     };
-    for (name, g, gap, cur) in cases {
-        let fine = fem::solve(g, &settings(0.5), gap, cur).expect("reference solve");
+    for (name, tuned, bundled, gap, cur) in cases {
+        let fine = fem::solve(tuned, &settings(0.5), gap, cur).expect("reference solve");
         let (f_ref, l_ref) = (
             fine.solution.report.force_n,
             fine.solution.report.flux_linkage_wb,
         );
         let case = format!("{name} {:.1} um {cur} A", gap * 1e6);
-        let row = |label: &str, p: &fem::Problem| {
-            let t = Instant::now();
-            let s = p.solve(gap, cur).expect("solve").solution.report;
-            let dt = t.elapsed().as_secs_f64();
+        let row = |label: &str, s: &fem::SolveReport, cpu: f64| {
             let e = &s.estimated_error;
             println!(
-                "| {case} | {label} | {} | {:.6} | {:+.2e} | {:+.2e} | {:.6e} | {:+.2e} | {:+.2e} | {} | {:.3} |",
+                "| {case} | {label} | {} | {:.6} | {:+.2e} | {:+.2e} | {:.6e} | {:+.2e} | {:+.2e} | {} | {cpu:.3} |",
                 s.unknowns,
                 s.force_n,
                 e.force_rel,
@@ -270,28 +284,45 @@ fn estimate_table() {
                 e.flux_linkage_rel,
                 (l_ref - s.flux_linkage_wb) / s.flux_linkage_wb,
                 s.newton_iterations,
-                dt
             );
         };
         for sc in [4.0, 2.0, 1.0] {
-            let p = fem::Problem::new(g, &settings(sc), gap).expect("problem");
-            row(&format!("uniform scale {sc}"), &p);
+            let c0 = thread_cpu_s();
+            let p = fem::Problem::new(tuned, &settings(sc), gap).expect("problem");
+            let s = p.solve(gap, cur).expect("solve").solution.report;
+            row(&format!("hand-tuned sizes x {sc}"), &s, thread_cpu_s() - c0);
         }
-        let t = Instant::now();
-        let (p, hist) =
-            fem::Problem::adapted(g, &settings(4.0), &[gap], cur, 1e-3, 8).expect("adapt");
-        let adapt_s = t.elapsed().as_secs_f64();
+        let c0 = thread_cpu_s();
+        let p = fem::Problem::for_range(bundled, &FemSettings::default(), &[gap], &[cur])
+            .expect("adapt");
+        let s = p.solve(gap, cur).expect("solve").solution.report;
+        let cpu = thread_cpu_s() - c0;
         row(
             &format!(
-                "adapted from scale 4, target 1e-3 ({} steps, {adapt_s:.2} s)",
-                hist.len() - 1
+                "as bundled: adapted, {} refinements (CPU incl. adaptation)",
+                p.adaptation.len() - 1
             ),
-            &p,
+            &s,
+            cpu,
         );
         println!(
-            "| {case} | reference: scale 0.5 | {} | {f_ref:.6} | | | {l_ref:.6e} | | | {} | |",
+            "| {case} | reference: hand-tuned x 0.5 | {} | {f_ref:.6} | | | {l_ref:.6e} | | | {} | |",
             fine.solution.report.unknowns, fine.solution.report.newton_iterations
         );
+    }
+}
+
+/// CPU time of the process, s (rayon runs even a one-gap adaptation on a pool thread; the
+/// cases run one after another, so this is the case's CPU).
+fn thread_cpu_s() -> f64 {
+    // SAFETY: getrusage writes into the zeroed struct we pass.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        u.ru_utime.tv_sec as f64
+            + u.ru_utime.tv_usec as f64 * 1e-6
+            + u.ru_stime.tv_sec as f64
+            + u.ru_stime.tv_usec as f64 * 1e-6
     }
 }
 
@@ -301,14 +332,13 @@ fn main() {
         return;
     }
     if std::env::args().any(|a| a == "sweepprofile") {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
-        let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+        let g = common::hand_tuned("reference.toml");
         let cur = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
         sweep_profile("reference, 10 um", &g, &[10e-6], &cur, 1);
         if std::env::args().any(|a| a == "ref") {
             return;
         }
-        let p = Geometry::from_file(format!("{dir}prototype.toml")).expect("prototype.toml");
+        let p = common::hand_tuned("prototype.toml");
         let input = stiffact::mechanics::MechanicsInput::from_geometry(&p).expect("mechanics");
         let (gaps, currents) = stiffact::mechanics::map_grid(
             &input,
@@ -324,17 +354,14 @@ fn main() {
     }
     let quick = std::env::args().any(|a| a == "quick");
     if std::env::args().any(|a| a == "profile") {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
-        let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+        let g = common::hand_tuned("reference.toml");
         profile(&g, Order::Quadratic, 4.0, 62.4e-6, 0.15);
         profile(&g, Order::Linear, 1.0, 62.4e-6, 0.15);
         profile(&g, Order::Quadratic, 4.0, 10e-6, 0.6);
         return;
     }
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
-    let nonlinear = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
-    let linear =
-        Geometry::from_file(format!("{dir}reference-linear.toml")).expect("reference-linear.toml");
+    let nonlinear = common::hand_tuned("reference.toml");
+    let linear = common::hand_tuned("reference-linear.toml");
     let scales: &[f64] = if quick {
         &[8.0, 4.0, 2.0, 1.0]
     } else {

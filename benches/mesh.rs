@@ -1,6 +1,9 @@
 //! Benchmark of the mesher: `cargo bench --bench mesh` prints a table of build and morph times
 //! (median of repeated runs) for the bundled reference geometry at several refinement factors.
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::time::Instant;
 use stiffact::geometry::Geometry;
 use stiffact::mesh::{self, MeshQuality, Order};
@@ -19,7 +22,7 @@ fn median_ms(mut f: impl FnMut(), reps: usize) -> f64 {
 
 fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/reference.toml");
-    let g = Geometry::from_file(path).expect("reference geometry");
+    let g = common::hand_tuned("reference.toml");
     let parse_ms = median_ms(
         || {
             let _ = Geometry::from_file(path).expect("reference geometry");

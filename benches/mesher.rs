@@ -5,10 +5,13 @@
 //! at the solve gap, and built at the nominal gap (100 um) and morphed to the solve gap, as a
 //! gap sweep uses it. `cargo bench --bench mesher` (add `-- quick` for scale 2 and 1 only).
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::time::Instant;
 
 use stiffact::fem::{self, FemSettings};
-use stiffact::geometry::{Geometry, MeshMethod};
+use stiffact::geometry::MeshMethod;
 use stiffact::mesh::{MeshQuality, Order};
 
 /// GetDP 3.2.0 on its finest meshes (validation/fem.md section 6): (gap m, current A, F N,
@@ -21,7 +24,7 @@ const CASES: [(f64, f64, f64, f64); 3] = [
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
-    let mut geom = Geometry::from_file("geometries/reference.toml").expect("reference.toml");
+    let mut geom = common::hand_tuned("reference.toml");
     let scales: &[f64] = if quick { &[2.0, 1.0] } else { &[2.0, 1.0, 0.5] };
     println!(
         "| case | method | built at um | mesh scale | nodes | build ms | min angle | max angle | \

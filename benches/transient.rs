@@ -7,13 +7,15 @@
 //! and with a new one every Newton iteration (false, plain Newton). CPU time of the process
 //! (getrusage) beside the wall time: the machine is shared.
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::time::Instant;
 
 use stiffact::fem::transient::{
     run_geometry, Excitation, GeometryTransientSettings, TransientSettings, Waveform,
 };
 use stiffact::fem::FemSettings;
-use stiffact::geometry::Geometry;
 
 #[cfg(not(unix))]
 fn cpu_s() -> f64 {
@@ -35,8 +37,7 @@ fn cpu_s() -> f64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/prototype.toml");
-    let geom = Geometry::from_file(path).expect("prototype geometry");
+    let geom = common::hand_tuned("prototype.toml");
     let input = stiffact::mechanics::MechanicsInput::from_geometry(&geom).expect("mechanics");
     let r = input.drive.total_resistance_ohm();
     let scales: &[f64] = if quick { &[4.0] } else { &[4.0, 2.0] };

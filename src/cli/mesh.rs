@@ -84,6 +84,9 @@ pub struct MeshReport {
     pub morphed: Vec<MorphedQuality>,
     /// The files written into `--out` (empty without it), by their final path.
     pub files: Vec<String>,
+    /// The file's `mesh.target_error`, when set: this mesh is then the adaptation's start
+    /// mesh, which every solve refines to that target (`sweep --json`: `adaptation`).
+    pub target_error: Option<f64>,
 }
 
 /// Quality of the morphed mesh at one gap.
@@ -171,6 +174,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         build_ms,
         morphed,
         files,
+        target_error: geom.mesh.target_error,
     };
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report
@@ -232,6 +236,12 @@ fn print_table(r: &MeshReport) {
             "morphed to    {:.3} um: min angle {:.3} deg, max angle {:.1} deg, max aspect {:.1}, \
              min area {:.3e} m2",
             m.gap_um, m.min_angle_deg, m.max_angle_deg, m.max_aspect_ratio, m.min_area_m2
+        );
+    }
+    if let Some(t) = r.target_error {
+        println!(
+            "note          mesh.target_error = {t:e}: this is the adaptation's start mesh; every \
+             solve refines it to that target (sweep --json shows the adaptation)"
         );
     }
     for f in &r.files {

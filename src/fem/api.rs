@@ -361,7 +361,7 @@ impl Problem {
     /// Adapts the mesh to `target` (relative error of force and flux linkage, as estimated by
     /// [`super::estimate`]) for every pair of `gaps_m` x `currents_a`: solve each pair on the
     /// one morphable mesh (in parallel), mark the cells carrying the largest share of the
-    /// estimated error at any of them (Doerfler marking, theta = 0.3, union over the pairs),
+    /// estimated error at any of them (Doerfler marking, [`DOERFLER_THETA`], union over the pairs),
     /// refine conformingly, repeat (at most `max_steps` refinements; [`FemError::TargetNotReached`] when they are not enough). The mesh keeps one
     /// topology for the whole gap range: refine where any gap needs it, then morph. Returns the
     /// problem and, per step, (nodes, worst estimated |force| and |flux linkage| relative error).
@@ -644,9 +644,11 @@ impl Problem {
 /// the estimated error.
 pub const DOERFLER_THETA: f64 = 0.5;
 
-/// Most refinements of [`Problem::for_range`] (each adds about 30 % of the cells' error share:
-/// Doerfler theta = 0.3).
-pub const MAX_ADAPT_STEPS: usize = 12;
+/// Most refinements of [`Problem::for_range`] (each refines the cells holding half the
+/// estimated error, [`DOERFLER_THETA`], and cuts the worst estimate by 1.4-2x: the bundled
+/// files' start meshes reach 5e-4 in 8-9; a start 6x coarser still did in 12 and needed 13-14
+/// for the flux linkage, so 20 leaves room; `mesh.max_nodes` bounds the cost).
+pub const MAX_ADAPT_STEPS: usize = 20;
 
 /// Per refinement step of [`Problem::adapted`]: (nodes, worst estimated |force| and |flux
 /// linkage| relative error).

@@ -450,6 +450,9 @@ fn design_section(
             ("maximum aspect ratio", f(q.max_aspect_ratio, 1)),
         ],
     ));
+    if let Some(block) = adaptation_block(geom.mesh.target_error, &eval.magnetics) {
+        out.block(block);
+    }
     if let Some(mesh) = mesh {
         let spec = crate::report::mesh_picture::PictureSpec::for_geometry(geom, mesh);
         let err = |e: crate::mesh::MeshError| ReportError::Plot {
@@ -465,6 +468,52 @@ fn design_section(
         )?;
     }
     Ok(out)
+}
+
+/// The mesh adaptation to `mesh.target_error` (None without a target): per refinement the
+/// nodes and the worst estimated relative errors at the adaptation's pairs, and the worst
+/// estimate over every point of the sweep on the final mesh.
+fn adaptation_block(target: Option<f64>, sw: &crate::fem::SweepResult) -> Option<Block> {
+    let target = target?;
+    let mut rows: Vec<Vec<String>> = sw
+        .adaptation
+        .iter()
+        .enumerate()
+        .map(|(k, (nodes, ef, el))| {
+            vec![
+                if k == 0 {
+                    "start".into()
+                } else {
+                    k.to_string()
+                },
+                nodes.to_string(),
+                format!("{ef:.2e}"),
+                format!("{el:.2e}"),
+            ]
+        })
+        .collect();
+    let worst = |g: fn(&crate::fem::SolveReport) -> f64| {
+        sw.points.iter().map(g).fold(0.0f64, |a, b| a.max(b.abs()))
+    };
+    rows.push(vec![
+        format!("sweep, {} points", sw.points.len()),
+        sw.nodes.to_string(),
+        format!("{:.2e}", worst(|p| p.estimated_error.force_rel)),
+        format!("{:.2e}", worst(|p| p.estimated_error.flux_linkage_rel)),
+    ]);
+    Some(table(
+        &format!(
+            "Mesh adaptation to mesh.target_error = {target:e} (estimated relative errors; the \
+             estimate is within ~2.3x of the true error, validation/fem.md section 8)"
+        ),
+        &[
+            "refinement",
+            "nodes",
+            "force error (est.)",
+            "flux linkage error (est.)",
+        ],
+        rows,
+    ))
 }
 
 /// Magnetics: the sweep, the field pictures and the saturation table.

@@ -157,8 +157,7 @@ fn the_transient_operating_time_target_is_longer_than_the_static_one() {
         t("operating_time_s").unwrap(),
         t("operating_time_transient_s").unwrap(),
     ];
-    let raw: toml::Table = std::fs::read_to_string("geometries/prototype.toml")
-        .unwrap()
+    let raw: toml::Table = super::bundled::hand_tuned_text("prototype.toml")
         .parse()
         .unwrap();
     let v =
