@@ -175,6 +175,18 @@ impl Clock {
         }
     }
 
+    /// Records stages that ran side by side, each with its own duration (s), and starts the
+    /// next lap now.
+    fn side_by_side(&mut self, stages: &[(&str, f64)]) {
+        for &(stage, seconds) in stages {
+            self.timings.push(StageTiming {
+                stage: stage.to_string(),
+                seconds,
+            });
+        }
+        self.since = Instant::now();
+    }
+
     /// Records the time since the last lap as `stage`.
     fn lap(&mut self, stage: &str) {
         self.timings.push(StageTiming {
@@ -375,28 +387,45 @@ pub fn evaluate(
     let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
     clock.lap("mechanics");
 
-    let (transient, transient_error) = if opts.transient {
-        progress("transient");
-        let t = super::transient::evaluate(
-            geom,
-            mech_input,
-            &config,
-            mechanics.transient.operating_time_s,
-            limits.operating_time_max_s,
-        );
-        clock.lap("transient");
-        match t {
-            Ok(t) => (Some(t), None),
-            Err(e) => (None, Some(e.to_string())),
-        }
+    // The transient and the servo both read only the mechanics: they run side by side, each
+    // stage timed on its own (their times overlap in the wall time).
+    progress(if opts.transient {
+        "transient and servo"
     } else {
-        (None, None)
-    };
-
-    progress("servo");
+        "servo"
+    });
     let servo_cfg = servo_config(&mechanics, opts.full_servo);
-    let servo = crate::servo::evaluate(&servo_cfg)?;
-    clock.lap("servo");
+    let ((t, transient_s), (servo, servo_s)) = rayon::join(
+        || {
+            let t0 = Instant::now();
+            let t = opts.transient.then(|| {
+                super::transient::evaluate(
+                    geom,
+                    mech_input,
+                    &config,
+                    mechanics.transient.operating_time_s,
+                    limits.operating_time_max_s,
+                )
+            });
+            (t, t0.elapsed().as_secs_f64())
+        },
+        || {
+            let t0 = Instant::now();
+            let s = crate::servo::evaluate(&servo_cfg);
+            (s, t0.elapsed().as_secs_f64())
+        },
+    );
+    let (transient, transient_error) = match t {
+        Some(Ok(t)) => (Some(t), None),
+        Some(Err(e)) => (None, Some(e.to_string())),
+        None => (None, None),
+    };
+    let servo = servo?;
+    if opts.transient {
+        clock.side_by_side(&[("transient", transient_s), ("servo", servo_s)]);
+    } else {
+        clock.side_by_side(&[("servo", servo_s)]);
+    }
 
     let summary = summarize(&mechanics, &servo);
     let requirements = requirements(

@@ -1,6 +1,6 @@
 //! PNG encoding shared by every raster picture (line plots, mesh and field pictures): lossless
 //! 8-bit RGB at the encoder's default deflate level, written twice, without row filters and with
-//! adaptive ones, keeping the smaller. Measured on the prototype's report (`cargo bench --bench
+//! adaptive ones (side by side), keeping the smaller. Measured on the prototype's report (`cargo bench --bench
 //! png`, validation/design.md, section on the report size): no filter wins for the mesh picture
 //! (dense thin edges: 238 KB against 300 KB adaptive), adaptive for most line plots; the best
 //! deflate level would gain at most 3 % for three times the time. Against the png crate's
@@ -17,8 +17,11 @@ pub fn encode_rgb(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String
             rgb.len()
         ));
     }
-    let plain = encode(rgb, width, height, false);
-    let adaptive = encode(rgb, width, height, true);
+    // the two encodings are independent: side by side (rayon) on a free core
+    let (plain, adaptive) = rayon::join(
+        || encode(rgb, width, height, false),
+        || encode(rgb, width, height, true),
+    );
     match (plain, adaptive) {
         (Ok(a), Ok(b)) => Ok(if b.len() < a.len() { b } else { a }),
         (Err(e), _) | (_, Err(e)) => Err(format!("PNG encoding: {e}")),
