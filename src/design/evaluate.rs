@@ -657,11 +657,19 @@ mod tests {
     #[test]
     fn one_design_builds_one_mesh_and_reports_the_quality_of_the_mesh_it_solved_on() {
         let input = prototype(4.0);
-        let before = crate::mesh::builds_on_this_thread();
-        let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
+        // on a one-thread pool, so every stage (the transient runs beside the servo) builds
+        // its meshes on the thread counted
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let (e, built) = pool.install(|| {
+            let before = crate::mesh::builds_on_this_thread();
+            let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
+            (e, crate::mesh::builds_on_this_thread() - before)
+        });
         assert_eq!(
-            crate::mesh::builds_on_this_thread() - before,
-            2,
+            built, 2,
             "sweep, operating point, field picture and quality share one mesh; the eddy-current \
              transient (both runs) one coarser mesh of its own (design::transient)"
         );
