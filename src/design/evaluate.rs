@@ -332,6 +332,66 @@ fn check_headlines(summary: &Summary) -> Result<(), crate::Error> {
     Ok(())
 }
 
+/// The design transient (or why it failed) and the servo evaluation.
+type TransientAndServo = (
+    Option<super::transient::DesignTransient>,
+    Option<String>,
+    ServoEvaluation,
+);
+
+/// The eddy-current transient (when `opts.transient`) and the servo stage: both read only the
+/// mechanics, so they run side by side, each stage timed on its own (their times overlap in
+/// the wall time). A transient failure is kept as its message (the design goes on with the
+/// static-map operating time); a servo failure is the design's.
+fn transient_and_servo(
+    input: &DesignInput,
+    mechanics: &MechanicsReport,
+    limits: &RequirementLimits,
+    opts: EvalOptions,
+    clock: &mut Clock,
+    progress: &dyn Fn(&str),
+) -> Result<TransientAndServo, crate::Error> {
+    let (geom, mech_input, config) = (&input.geometry, &input.mechanics, &input.design);
+    progress(if opts.transient {
+        "transient and servo"
+    } else {
+        "servo"
+    });
+    let servo_cfg = servo_config(mechanics, opts.full_servo);
+    let ((t, transient_s), (servo, servo_s)) = rayon::join(
+        || {
+            let t0 = Instant::now();
+            let t = opts.transient.then(|| {
+                super::transient::evaluate(
+                    geom,
+                    mech_input,
+                    config,
+                    mechanics.transient.operating_time_s,
+                    limits.operating_time_max_s,
+                )
+            });
+            (t, t0.elapsed().as_secs_f64())
+        },
+        || {
+            let t0 = Instant::now();
+            let s = crate::servo::evaluate(&servo_cfg);
+            (s, t0.elapsed().as_secs_f64())
+        },
+    );
+    let (transient, transient_error) = match t {
+        Some(Ok(t)) => (Some(t), None),
+        Some(Err(e)) => (None, Some(e.to_string())),
+        None => (None, None),
+    };
+    let servo = servo?;
+    if opts.transient {
+        clock.side_by_side(&[("transient", transient_s), ("servo", servo_s)]);
+    } else {
+        clock.side_by_side(&[("servo", servo_s)]);
+    }
+    Ok((transient, transient_error, servo))
+}
+
 /// Runs the loop on a validated design input. `input_bytes` are the file's bytes (for the
 /// hash); `progress` is told the name of each stage as it starts.
 pub fn evaluate(
@@ -387,45 +447,8 @@ pub fn evaluate(
     let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
     clock.lap("mechanics");
 
-    // The transient and the servo both read only the mechanics: they run side by side, each
-    // stage timed on its own (their times overlap in the wall time).
-    progress(if opts.transient {
-        "transient and servo"
-    } else {
-        "servo"
-    });
-    let servo_cfg = servo_config(&mechanics, opts.full_servo);
-    let ((t, transient_s), (servo, servo_s)) = rayon::join(
-        || {
-            let t0 = Instant::now();
-            let t = opts.transient.then(|| {
-                super::transient::evaluate(
-                    geom,
-                    mech_input,
-                    &config,
-                    mechanics.transient.operating_time_s,
-                    limits.operating_time_max_s,
-                )
-            });
-            (t, t0.elapsed().as_secs_f64())
-        },
-        || {
-            let t0 = Instant::now();
-            let s = crate::servo::evaluate(&servo_cfg);
-            (s, t0.elapsed().as_secs_f64())
-        },
-    );
-    let (transient, transient_error) = match t {
-        Some(Ok(t)) => (Some(t), None),
-        Some(Err(e)) => (None, Some(e.to_string())),
-        None => (None, None),
-    };
-    let servo = servo?;
-    if opts.transient {
-        clock.side_by_side(&[("transient", transient_s), ("servo", servo_s)]);
-    } else {
-        clock.side_by_side(&[("servo", servo_s)]);
-    }
+    let (transient, transient_error, servo) =
+        transient_and_servo(input, &mechanics, &limits, opts, &mut clock, progress)?;
 
     let summary = summarize(&mechanics, &servo);
     let requirements = requirements(
