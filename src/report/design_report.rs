@@ -132,16 +132,22 @@ pub fn sections(
     geom: &Geometry,
     mesh: Option<&Mesh>,
 ) -> Result<Vec<SectionOutput>, ReportError> {
-    Ok(vec![
-        summary_section(eval)?,
-        calibration_section(eval, geom),
-        design_section(eval, geom, mesh)?,
-        magnetics_section(eval)?,
-        mechanics_section(eval)?,
-        super::transient_section::section_of(eval)?,
-        servo_section(eval)?,
-        provenance_section(eval)?,
-    ])
+    use rayon::prelude::*;
+    type Maker<'a> = &'a (dyn Fn() -> Result<SectionOutput, ReportError> + Sync);
+    let makers: [Maker; 8] = [
+        &|| summary_section(eval),
+        &|| Ok(calibration_section(eval, geom)),
+        &|| design_section(eval, geom, mesh),
+        &|| magnetics_section(eval),
+        &|| mechanics_section(eval),
+        &|| super::transient_section::section_of(eval),
+        &|| servo_section(eval),
+        &|| provenance_section(eval),
+    ];
+    // Each section is a pure function of the evaluation (its plots encoded in it): built side
+    // by side, kept in report order, the first failure in that order reported.
+    let built: Vec<Result<SectionOutput, ReportError>> = makers.par_iter().map(|m| m()).collect();
+    built.into_iter().collect()
 }
 
 /// Every number the paper gives about the prototype against the computed one
