@@ -134,7 +134,7 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
     let tty = std::io::stderr().is_terminal();
     let mut progress = |it: &crate::design::fit::LmIteration| {
         if tty {
-            let p: Vec<String> = it.params.iter().map(|v| format!("{v:.6}")).collect();
+            let p: Vec<String> = it.params.iter().map(|&v| num(v)).collect();
             eprintln!(
                 "calibrate: iteration {:>2}  cost {:.4e}  max |r| {:.3e}  p = [{}]",
                 it.iteration,
@@ -170,6 +170,18 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
     Ok(())
 }
 
+/// A parameter or target value for the text table: 6 decimals from 1e-3 to 1e6, else 7
+/// significant digits in scientific notation (a resistivity of 1.7e-7 ohm m must not read
+/// 0.000000).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-3..1e6).contains(&a) || !v.is_finite() {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.6e}")
+    }
+}
+
 /// The text table `stiffact calibrate` prints.
 pub fn summary(cal: &calibrate::Calibration) -> String {
     let mut s = format!(
@@ -187,10 +199,10 @@ pub fn summary(cal: &calibrate::Calibration) -> String {
     ));
     for p in &cal.params {
         s.push_str(&format!(
-            "{:<34} {:>12.6} {:>12.6} {:>11} {:>21} {:>15}\n",
+            "{:<34} {:>12} {:>12} {:>11} {:>21} {:>15}\n",
             p.path,
-            p.initial,
-            p.value,
+            num(p.initial),
+            num(p.value),
             p.std_error.map_or("n/a".into(), |e| format!("{e:.2e}")),
             format!("{}..{}", p.lo, p.hi),
             p.bound_hit.as_deref().unwrap_or("-")
@@ -202,13 +214,13 @@ pub fn summary(cal: &calibrate::Calibration) -> String {
     ));
     for t in &cal.targets {
         s.push_str(&format!(
-            "{:<40} {:>12.6} {:>12.6} {:>12.6} {:>+9.2e} {:>12} {:>9}\n",
+            "{:<40} {:>12} {:>12} {:>12} {:>+9.2e} {:>12} {:>9}\n",
             t.label,
-            t.target,
-            t.initial,
-            t.fitted,
+            num(t.target),
+            num(t.initial),
+            num(t.fitted),
             t.relative_error,
-            t.verified.map_or("-".into(), |v| format!("{v:.6}")),
+            t.verified.map_or("-".into(), num),
             t.verified_relative_error
                 .map_or("-".into(), |v| format!("{v:+.2e}"))
         ));
@@ -232,4 +244,18 @@ pub fn summary(cal: &calibrate::Calibration) -> String {
         s.push_str(&format!("WARNING: {w}\n"));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn small_and_large_values_keep_their_digits_in_the_text_table() {
+        assert_eq!(num(1.7e-7), "1.700000e-7");
+        assert_eq!(num(0.0), "0.000000");
+        assert_eq!(num(1.45), "1.450000");
+        assert_eq!(num(5273.1), "5273.100000");
+        assert_eq!(num(2.5e7), "2.500000e7");
+    }
 }

@@ -246,14 +246,15 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     ));
     t.push_str("  requirements:\n");
     for r in &eval.requirements {
-        let unit = if r.unit == "-" { "" } else { r.unit.as_str() };
+        let (value, limit, unit) = r.for_display();
+        let unit = if unit == "-" { "" } else { unit };
         t.push_str(&format!(
             "    {:<30} {:>10} {:<3} {} {:>10} {:<3} {}\n",
             r.name,
-            crate::report::design_report::readable(r.value),
+            crate::report::design_report::readable(value),
             unit,
             r.bound.symbol(),
-            crate::report::design_report::readable(r.limit),
+            crate::report::design_report::readable(limit),
             unit,
             if r.pass { "pass" } else { "FAIL" }
         ));

@@ -58,6 +58,17 @@ pub struct Requirement {
 }
 
 impl Requirement {
+    /// Value, limit and unit for people (report tables, the CLI summary): times under a
+    /// second in ms (0.6476 ms, not 6.476e-4 s); everything else as stored. Data files keep
+    /// the stored SI values.
+    pub fn for_display(&self) -> (f64, f64, &str) {
+        if self.unit == "s" && self.limit.abs() < 1.0 {
+            (self.value * 1e3, self.limit * 1e3, "ms")
+        } else {
+            (self.value, self.limit, self.unit.as_str())
+        }
+    }
+
     /// A non-finite value never passes.
     pub fn new(
         name: &str,
@@ -166,6 +177,18 @@ impl RequirementLimits {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn times_under_a_second_display_in_ms_and_other_units_as_stored() {
+        let t = Requirement::new("op", 6.476e-4, Bound::AtMost, 1e-3, "s", "x");
+        let (v, l, u) = t.for_display();
+        assert_eq!(u, "ms");
+        assert!((v - 0.6476).abs() < 1e-12 && (l - 1.0).abs() < 1e-12);
+        let f = Requirement::new("force", 2.2, Bound::AtLeast, 0.03, "N", "x");
+        assert_eq!(f.for_display(), (2.2, 0.03, "N"));
+        let slow = Requirement::new("release", 3.0, Bound::AtMost, 5.0, "s", "x");
+        assert_eq!(slow.for_display(), (3.0, 5.0, "s"));
+    }
 
     #[test]
     fn limits_default_per_key_and_unknown_keys_are_refused() {

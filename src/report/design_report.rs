@@ -228,11 +228,12 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         .requirements
         .iter()
         .map(|r| {
+            let (value, limit, unit) = r.for_display();
             vec![
                 r.name.clone(),
-                readable(r.value),
-                format!("{} {}", r.bound.symbol(), readable(r.limit)),
-                r.unit.clone(),
+                readable(value),
+                format!("{} {}", r.bound.symbol(), readable(limit)),
+                unit.to_string(),
                 if r.pass { "pass".into() } else { "FAIL".into() },
                 r.source.clone(),
             ]

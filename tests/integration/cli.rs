@@ -251,7 +251,16 @@ fn a_line_given_in_the_file_is_plotted_and_tabulated_and_verdicts_read_as_decima
         .collect();
     assert!(req.len() >= 5, "{stdout}");
     for l in &req {
-        assert!(!l.contains("e1") && !l.contains("e0"), "{l}");
+        // no digit followed by an exponent (1.3019e1, 6.476e-4)
+        let b = l.as_bytes();
+        let exponent = b.windows(2).any(|w| w[0].is_ascii_digit() && w[1] == b'e');
+        assert!(!exponent, "{l}");
     }
+    // times under a second read in ms (the operating time: 0.6 ms, not 6e-4 s)
+    let op = req
+        .iter()
+        .find(|l| l.contains("operating time"))
+        .expect("an operating-time row");
+    assert!(op.contains(" ms "), "{op}");
     let _ = std::fs::remove_dir_all(&dir);
 }
