@@ -287,16 +287,20 @@ fn estimate_table() {
             );
         };
         for sc in [4.0, 2.0, 1.0] {
-            let c0 = thread_cpu_s();
+            let c0 = common::cpu_s();
             let p = fem::Problem::new(tuned, &settings(sc), gap).expect("problem");
             let s = p.solve(gap, cur).expect("solve").solution.report;
-            row(&format!("hand-tuned sizes x {sc}"), &s, thread_cpu_s() - c0);
+            row(
+                &format!("hand-tuned sizes x {sc}"),
+                &s,
+                common::cpu_s() - c0,
+            );
         }
-        let c0 = thread_cpu_s();
+        let c0 = common::cpu_s();
         let p = fem::Problem::for_range(bundled, &FemSettings::default(), &[gap], &[cur])
             .expect("adapt");
         let s = p.solve(gap, cur).expect("solve").solution.report;
-        let cpu = thread_cpu_s() - c0;
+        let cpu = common::cpu_s() - c0;
         row(
             &format!(
                 "as bundled: adapted, {} refinements (CPU incl. adaptation)",
@@ -309,20 +313,6 @@ fn estimate_table() {
             "| {case} | reference: hand-tuned x 0.5 | {} | {f_ref:.6} | | | {l_ref:.6e} | | | {} | |",
             fine.solution.report.unknowns, fine.solution.report.newton_iterations
         );
-    }
-}
-
-/// CPU time of the process, s (rayon runs even a one-gap adaptation on a pool thread; the
-/// cases run one after another, so this is the case's CPU).
-fn thread_cpu_s() -> f64 {
-    // SAFETY: getrusage writes into the zeroed struct we pass.
-    unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_SELF, &mut u);
-        u.ru_utime.tv_sec as f64
-            + u.ru_utime.tv_usec as f64 * 1e-6
-            + u.ru_stime.tv_sec as f64
-            + u.ru_stime.tv_usec as f64 * 1e-6
     }
 }
 

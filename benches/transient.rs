@@ -17,24 +17,6 @@ use stiffact::fem::transient::{
 };
 use stiffact::fem::FemSettings;
 
-#[cfg(not(unix))]
-fn cpu_s() -> f64 {
-    f64::NAN
-}
-
-#[cfg(unix)]
-fn cpu_s() -> f64 {
-    // SAFETY: getrusage writes into the zeroed struct we pass.
-    unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_SELF, &mut u);
-        u.ru_utime.tv_sec as f64
-            + u.ru_utime.tv_usec as f64 * 1e-6
-            + u.ru_stime.tv_sec as f64
-            + u.ru_stime.tv_usec as f64 * 1e-6
-    }
-}
-
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let geom = common::hand_tuned("prototype.toml");
@@ -78,9 +60,9 @@ fn main() {
                 fixed: false,
                 eddy,
             };
-            let (w0, c0) = (Instant::now(), cpu_s());
+            let (w0, c0) = (Instant::now(), common::cpu_s());
             let g = run_geometry(&geom, &s).expect("transient");
-            let (wall, cpu) = (w0.elapsed().as_secs_f64(), cpu_s() - c0);
+            let (wall, cpu) = (w0.elapsed().as_secs_f64(), common::cpu_s() - c0);
             let res = &g.result;
             println!(
                 "{:>6} {:>6} {:>6} {:>8} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9.1e} {:>8.2} {:>8.2}",

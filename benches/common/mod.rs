@@ -1,4 +1,4 @@
-//! Shared by the benchmarks: the bundled geometries on their hand-tuned mesh.
+//! Shared by the benchmarks: the bundled geometries on their hand-tuned mesh, process CPU time.
 
 use stiffact::geometry::Geometry;
 
@@ -25,4 +25,26 @@ pub fn hand_tuned_text(name: &str) -> String {
 #[allow(dead_code)]
 pub fn hand_tuned(name: &str) -> Geometry {
     Geometry::from_str(&hand_tuned_text(name), name).expect("geometry")
+}
+
+/// CPU time of the process (user + system), s; NaN where not measurable.
+#[allow(dead_code)]
+#[cfg(unix)]
+pub fn cpu_s() -> f64 {
+    // SAFETY: getrusage writes into the zeroed struct we pass.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        u.ru_utime.tv_sec as f64
+            + u.ru_utime.tv_usec as f64 * 1e-6
+            + u.ru_stime.tv_sec as f64
+            + u.ru_stime.tv_usec as f64 * 1e-6
+    }
+}
+
+/// CPU time of the process, s; NaN where not measurable.
+#[allow(dead_code)]
+#[cfg(not(unix))]
+pub fn cpu_s() -> f64 {
+    f64::NAN
 }

@@ -403,13 +403,15 @@ impl Problem {
                 .zip(&previous)
                 .map(|(&g, prev)| {
                     let mesh = p.morph.at_gap(g)?;
-                    let starts: Vec<Option<Vec<f64>>> = match prev {
+                    let prolongated: Vec<Option<Vec<f64>>> = match prev {
                         Some((m, fields)) => fields
                             .iter()
                             .map(|a| super::probe::prolongate(m, a, &mesh))
                             .collect(),
                         None => Vec::new(),
                     };
+                    let starts: Vec<Option<&[f64]>> =
+                        prolongated.iter().map(Option::as_deref).collect();
                     let seen = p.solve_continued(g, &currents, &starts, |s| {
                         (s.report.estimated_error, s.cell_indicator, s.a_phi)
                     })?;
@@ -523,30 +525,20 @@ impl Problem {
         let mesh = self.morph.at_gap(gap_m)?;
         let prep = self.engine.prepare(&mesh)?;
         let mut ls = self.engine.linear_solver();
-        let start = self.warm_starts(gap_m, &[current_a]).pop().flatten();
-        let solution = self
-            .engine
-            .solve(&prep, current_a, start.as_deref(), &mut ls)?;
+        let start = self.warm_start(gap_m, current_a);
+        let solution = self.engine.solve(&prep, current_a, start, &mut ls)?;
         Ok(Solved { mesh, solution })
     }
 
-    /// Newton starts for `currents` at `gap_m` from [`Problem::warm`]: the adaptation's field
-    /// where the pair is bitwise one it solved, else `None` (empty when nothing matches).
-    fn warm_starts(&self, gap_m: f64, currents: &[f64]) -> Vec<Option<Vec<f64>>> {
-        let find = |c: f64| {
-            self.warm
-                .iter()
-                .find(|w| {
-                    w.gap_m.to_bits() == gap_m.to_bits() && w.current_a.to_bits() == c.to_bits()
-                })
-                .map(|w| w.a_phi.clone())
-        };
-        let starts: Vec<Option<Vec<f64>>> = currents.iter().map(|&c| find(c)).collect();
-        if starts.iter().all(Option::is_none) {
-            Vec::new()
-        } else {
-            starts
-        }
+    /// The Newton start at (`gap_m`, `current_a`) from [`Problem::warm`]: the adaptation's
+    /// field where the pair is bitwise one it solved, else `None`.
+    fn warm_start(&self, gap_m: f64, current_a: f64) -> Option<&[f64]> {
+        self.warm
+            .iter()
+            .find(|w| {
+                w.gap_m.to_bits() == gap_m.to_bits() && w.current_a.to_bits() == current_a.to_bits()
+            })
+            .map(|w| w.a_phi.as_slice())
     }
 
     /// Solves at gap `gap_m` for every current of `currents` (each finite, in any order), in
@@ -561,7 +553,7 @@ impl Problem {
         &self,
         gap_m: f64,
         currents: &[f64],
-        starts: &[Option<Vec<f64>>],
+        starts: &[Option<&[f64]>],
         mut keep: impl FnMut(Solution) -> T,
     ) -> Result<Vec<T>, FemError> {
         let eng = &self.engine;
@@ -577,18 +569,18 @@ impl Problem {
         for &ic in &order {
             let i = currents[ic];
             let sign = if i < 0.0 { -1.0 } else { 1.0 };
-            let given = starts.get(ic).and_then(|a| a.clone());
-            let start: Option<Vec<f64>> = match &warm {
-                _ if given.is_some() => given,
-                None => None,
-                Some((ip, a, d)) => (i != 0.0).then(|| {
+            let given = starts.get(ic).copied().flatten();
+            // the continuation predictor, only where no start was given
+            let predicted: Option<Vec<f64>> = match (&warm, given) {
+                (Some((ip, a, d)), None) if i != 0.0 => Some(
                     a.iter()
                         .zip(d)
                         .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
-                        .collect()
-                }),
+                        .collect(),
+                ),
+                _ => None,
             };
-            let mut s = eng.solve(&prep, i, start.as_deref(), &mut ls)?;
+            let mut s = eng.solve(&prep, i, given.or(predicted.as_deref()), &mut ls)?;
             let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
             warm = Some((i.abs(), a_pos, std::mem::take(&mut s.da_di)));
             out[ic] = Some(keep(s));
@@ -613,7 +605,9 @@ impl Problem {
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                self.solve_continued(g, &currents, &self.warm_starts(g, &currents), |s| {
+                let starts: Vec<Option<&[f64]>> =
+                    currents.iter().map(|&c| self.warm_start(g, c)).collect();
+                self.solve_continued(g, &currents, &starts, |s| {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }
