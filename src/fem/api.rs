@@ -387,6 +387,11 @@ impl Problem {
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
         let mut p = Problem::new(geom, settings, gaps[0])?;
+        // the passes only estimate and mark: Newton stops at a looser share of the target than
+        // for the solves reported on the returned mesh
+        let reported = p.engine.newton;
+        let pass = reported.stopping_at(super::newton::ADAPTATION_SHARE * target);
+        p.engine.newton = pass;
         let mut history = Vec::new();
         // Per gap: the mesh at that gap and the field at every current of the last refinement.
         let mut previous: Vec<Option<(Mesh, Vec<Vec<f64>>)>> = vec![None; gaps.len()];
@@ -455,7 +460,8 @@ impl Problem {
                 });
             }
             let morph = p.morph.refined(&marked);
-            let engine = engine_for(geom, &morph, settings)?;
+            let mut engine = engine_for(geom, &morph, settings)?;
+            engine.newton = pass;
             p = Problem {
                 morph,
                 engine,
@@ -465,6 +471,7 @@ impl Problem {
             };
         }
         p.adaptation = history.clone();
+        p.engine.newton = reported;
         // The last pass solved on the mesh returned: its fields start the solves that follow.
         for (&g, prev) in gaps.iter().zip(previous) {
             if let Some((_, fields)) = prev {
@@ -566,18 +573,35 @@ impl Problem {
         // Continuation: (|I|, A, dA/dI) of the previous point, for +|I| (A_phi is odd in I,
         // dA/dI even); the start is the first-order (tangent) predictor.
         let mut warm: Option<(f64, Vec<f64>, Vec<f64>)> = None;
-        for &ic in &order {
+        for (k, &ic) in order.iter().enumerate() {
             let i = currents[ic];
             let sign = if i < 0.0 { -1.0 } else { 1.0 };
             let given = starts.get(ic).copied().flatten();
+            // the next larger |I| with a given start: the predictor interpolates towards it
+            let ahead = order[k + 1..].iter().find_map(|&j| {
+                let s = starts.get(j).copied().flatten()?;
+                (currents[j].abs() > i.abs()).then(|| (currents[j], s))
+            });
             // the continuation predictor, only where no start was given
             let predicted: Option<Vec<f64>> = match (&warm, given) {
-                (Some((ip, a, d)), None) if i != 0.0 => Some(
-                    a.iter()
-                        .zip(d)
-                        .map(|(a, d)| sign * (a + (i.abs() - ip) * d))
-                        .collect(),
-                ),
+                (Some((ip, a, d)), None) if i != 0.0 => {
+                    let t = i.abs() - ip;
+                    Some(match ahead {
+                        // A(t) = A0 + t dA/dI + (t/h)^2 (A1 - A0 - h dA/dI): through both
+                        // solutions, tangent at the first
+                        Some((i1, a1)) => {
+                            let s1 = if i1 < 0.0 { -1.0 } else { 1.0 };
+                            let h = i1.abs() - ip;
+                            let w = (t / h) * (t / h);
+                            a.iter()
+                                .zip(d)
+                                .zip(a1)
+                                .map(|((a, d), a1)| sign * (a + t * d + w * (s1 * a1 - a - h * d)))
+                                .collect()
+                        }
+                        _ => a.iter().zip(d).map(|(a, d)| sign * (a + t * d)).collect(),
+                    })
+                }
                 _ => None,
             };
             let mut s = eng.solve(&prep, i, given.or(predicted.as_deref()), &mut ls)?;

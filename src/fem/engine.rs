@@ -349,6 +349,7 @@ impl Engine {
             self.linear,
             &self.newton,
             solver,
+            None,
         )?;
         Ok((a, rep))
     }
@@ -381,6 +382,7 @@ impl Engine {
         };
         let f: Vec<f64> = prep.unit_load.iter().map(|u| u * current_a).collect();
         let data = self.cell_data();
+        let goal = |a: &[f64], delta: &[f64]| self.goal_error(prep, a, delta);
         let report = newton::solve(
             &self.topo,
             &prep.disc,
@@ -390,6 +392,7 @@ impl Engine {
             self.linear,
             &self.newton,
             solver,
+            Some(&goal),
         )
         .map_err(|e| FemError::Solve {
             gap_um: prep.gap_m * 1e6,
@@ -426,6 +429,34 @@ impl Engine {
             da_di,
             cell_indicator,
         })
+    }
+
+    /// The relative changes of the flux linkage and of the (virtual-work) force, the larger,
+    /// when the nodal field `a` moves by the small correction `delta` (linearised: the flux
+    /// linkage is linear in A, the force through its gradient at `a`): Newton's stop test.
+    fn goal_error(&self, prep: &Prepared, a: &[f64], delta: &[f64]) -> f64 {
+        let rel = |d: f64, v: f64| {
+            if v != 0.0 {
+                (d / v).abs()
+            } else if d == 0.0 {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        };
+        let flux = rel(self.flux_linkage(prep, delta), self.flux_linkage(prep, a));
+        let data = self.cell_data();
+        let (topo, disc) = (&self.topo, &prep.disc);
+        let g = super::estimate::force_gradient(topo, disc, &data, a, &prep.gap_velocity);
+        let dw: f64 = topo
+            .dof
+            .iter()
+            .enumerate()
+            .filter(|(_, &d)| d != usize::MAX)
+            .map(|(n, &d)| g[d] * delta[n])
+            .sum();
+        let w = post::virtual_work_fz(topo, disc, &data, a, &prep.gap_velocity);
+        flux.max(rel(dw, w))
     }
 
     /// The field at the last iterate `a` of a failed solve for the load `f`, in words: the

@@ -11,12 +11,29 @@
 //! Convergence (defaults in [`NewtonSettings::default`]): relative residual
 //! |R| / |f| <= `residual_tol` (1e-9) and relative update |alpha dA| / |A| <= `update_tol`
 //! (1e-6). The update criterion is waived when every material is linear (the first Newton step is
-//! then the exact solve, and its residual is checked).
+//! then the exact solve, and its residual is checked). With a target (`error_tol`, set from
+//! `mesh.target_error`) and a goal functional from the engine, Newton also stops when the force
+//! and flux linkage of the chord correction K_prev^-1 (-R) (one triangular solve) are at most
+//! `error_tol` relative: the measured remaining error is then within 1.1x of that estimate.
+//!
+//! Nonlinear elimination: after a refinement the prolongated start is within 1e-4 of the fine
+//! solution in force and flux linkage, but at a pole corner a few refined cells have |B| well
+//! below their fine value (1.25 T for 1.56 T); the first Newton step overshoots them into
+//! saturation (2.0 T), and Newton comes down the steep H(B) from there about 0.15 T per step:
+//! linear contraction (relative residuals 0.31, 0.095, 0.028, 0.0059 on the reference geometry).
+//! So before each step, when the fewest dofs holding 90 % of |R|^2 are at most 64, R = 0 is
+//! solved on them alone (dense Newton with line search, the rest fixed; Lanzkron, Rose and
+//! Wilkes 1996, Cai and Li 2011) and the residual, Pi and tangent are updated from the patch
+//! cells. The converged solution is the same; the global steps contract quadratically again.
 
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::time::Instant;
 
-use super::system::{assemble, CellData, Discretization, LinearSolver, Topology};
+use super::system::{
+    assemble, assemble_cells, each_cell_terms, robin_nodes, CellData, Discretization, LinearSolver,
+    Topology,
+};
 use super::FemError;
 
 /// Newton settings, with documented defaults.
@@ -40,7 +57,23 @@ pub struct NewtonSettings {
     /// Relative residual that goes with `error_tol` (default 1e-5).
     #[serde(default = "default_error_residual_tol")]
     pub error_residual_tol: f64,
+    /// Nonlinear elimination of a local residual before each Newton step (default on; see
+    /// [`solve`]).
+    #[serde(default = "default_eliminate")]
+    pub eliminate: bool,
 }
+
+fn default_eliminate() -> bool {
+    true
+}
+
+/// Share of the discretisation error target that Newton may leave in a reported solve's force
+/// and flux linkage (0.1 %: measured 5e-7 or less for a 5e-4 target).
+pub const REPORTED_SHARE: f64 = 1e-3;
+
+/// Share of the target that Newton may leave in the solves of a mesh adaptation pass (1 %),
+/// which only estimate and mark.
+pub const ADAPTATION_SHARE: f64 = 1e-2;
 
 /// Relative update below which Newton has reached round-off (see [`solve`]).
 pub const STAGNATION: f64 = 1e-13;
@@ -51,10 +84,16 @@ fn default_error_residual_tol() -> f64 {
 
 impl NewtonSettings {
     /// The settings for a discretisation error target `target` (relative): the error-controlled
-    /// stop at 1 % of it.
+    /// stop at [`REPORTED_SHARE`] of it.
     pub fn for_target(self, target: f64) -> NewtonSettings {
+        self.stopping_at(REPORTED_SHARE * target)
+    }
+
+    /// The settings with the error-controlled stop at `tol` (relative error of force and flux
+    /// linkage left by Newton).
+    pub fn stopping_at(self, tol: f64) -> NewtonSettings {
         NewtonSettings {
-            error_tol: Some(1e-2 * target),
+            error_tol: Some(tol),
             ..self
         }
     }
@@ -69,6 +108,7 @@ impl Default for NewtonSettings {
             max_halvings: 12,
             error_tol: None,
             error_residual_tol: default_error_residual_tol(),
+            eliminate: default_eliminate(),
         }
     }
 }
@@ -115,6 +155,11 @@ pub struct NewtonTiming {
     pub solve_s: f64,
     /// Everything in `solve` (including vector work of the line search).
     pub total_s: f64,
+    /// Nonlinear eliminations (local solves before a Newton step, see [`solve`]) and their
+    /// local Newton steps.
+    pub eliminations: usize,
+    /// Local Newton steps of the eliminations.
+    pub local_steps: usize,
 }
 
 fn norm(x: &[f64]) -> f64 {
@@ -213,6 +258,193 @@ fn line_search(
     Err(alpha)
 }
 
+/// Share of |R|^2 that the dofs of a nonlinear elimination must carry (see [`solve`]).
+pub const ELIMINATION_SHARE: f64 = 0.9;
+/// Most dofs of a nonlinear elimination: above it the residual is not local.
+pub const ELIMINATION_MAX_DOFS: usize = 64;
+/// Most local Newton steps of one elimination.
+const ELIMINATION_MAX_STEPS: usize = 16;
+
+/// The local problem of a nonlinear elimination: the dofs `dofs` (nodes `nodes`) and every
+/// cell holding one of them (their residual and tangent are complete over these cells).
+struct Patch {
+    nodes: Vec<usize>,
+    dofs: Vec<usize>,
+    cells: Vec<usize>,
+    /// node -> local index (`usize::MAX` outside the patch).
+    local: Vec<usize>,
+}
+
+/// Local residual, dense tangent and energy (cells' energy minus f . A on the patch) at `a`.
+fn local_terms(fun: &Functional, patch: &Patch, a: &[f64]) -> (DVector<f64>, DMatrix<f64>, f64) {
+    let k = patch.dofs.len();
+    let nn = fun.disc.nn;
+    let mut r = DVector::zeros(k);
+    let mut km = DMatrix::zeros(k, k);
+    let energy = each_cell_terms(
+        fun.topo,
+        fun.disc,
+        fun.data,
+        a,
+        &patch.cells,
+        |_, nodes, fe, ke| {
+            for i in 0..nn {
+                let li = patch.local[nodes[i]];
+                if li == usize::MAX {
+                    continue;
+                }
+                r[li] += fe[i];
+                for j in 0..nn {
+                    let lj = patch.local[nodes[j]];
+                    if lj != usize::MAX {
+                        km[(li, lj)] += if j <= i {
+                            ke[i * nn + j]
+                        } else {
+                            ke[j * nn + i]
+                        };
+                    }
+                }
+            }
+        },
+    );
+    let mut pi = energy;
+    for (l, (&n, &d)) in patch.nodes.iter().zip(&patch.dofs).enumerate() {
+        r[l] -= fun.f[d];
+        pi -= fun.f[d] * a[n];
+    }
+    (r, km, pi)
+}
+
+/// Nonlinear elimination (Lanzkron, Rose and Wilkes, SIAM J. Sci. Comput. 17, 1996; Cai and
+/// Li, SIAM J. Sci. Comput. 33, 2011): when the fewest dofs carrying [`ELIMINATION_SHARE`] of
+/// |R|^2 are at most [`ELIMINATION_MAX_DOFS`], solves R = 0 on them alone (the rest of `a`
+/// fixed; dense Newton with the same line search on the patch's part of Pi) until their
+/// residual is a tenth of the rest's, then updates `a`, the residual, Pi and the tangent in
+/// `values` by the patch cells' change. Returns false (nothing changed) when the residual is
+/// not local or the local solve fails.
+fn eliminate(
+    fun: &Functional,
+    eligible: &[bool],
+    a: &mut [f64],
+    cur: &mut Iterate,
+    values: &mut [f64],
+    max_halvings: usize,
+    timing: &mut NewtonTiming,
+) -> bool {
+    let total = cur.rnorm * cur.rnorm;
+    if !(total > 0.0 && total.is_finite()) {
+        return false;
+    }
+    let mut order: Vec<usize> = (0..cur.r.len()).filter(|&d| eligible[d]).collect();
+    order.sort_unstable_by(|&x, &y| (cur.r[y] * cur.r[y]).total_cmp(&(cur.r[x] * cur.r[x])));
+    let mut share = 0.0;
+    let mut dofs = Vec::new();
+    for &d in &order {
+        if share >= ELIMINATION_SHARE * total {
+            break;
+        }
+        if dofs.len() == ELIMINATION_MAX_DOFS {
+            return false;
+        }
+        share += cur.r[d] * cur.r[d];
+        dofs.push(d);
+    }
+    if share < ELIMINATION_SHARE * total {
+        return false;
+    }
+    let rest = (total - share).max(0.0).sqrt();
+    dofs.sort_unstable();
+    let topo = fun.topo;
+    let nodes: Vec<usize> = dofs.iter().map(|&d| fun.free[d].0).collect();
+    let mut local = vec![usize::MAX; topo.n_nodes];
+    for (l, &n) in nodes.iter().enumerate() {
+        local[n] = l;
+    }
+    let nn = fun.disc.nn;
+    let cells: Vec<usize> = (0..topo.cells.len())
+        .filter(|&c| topo.cells[c][..nn].iter().any(|&n| local[n] != usize::MAX))
+        .collect();
+    let patch = Patch {
+        nodes,
+        dofs,
+        cells,
+        local,
+    };
+    let old: Vec<f64> = patch.nodes.iter().map(|&n| a[n]).collect();
+    let mut trial = a.to_vec();
+    let (mut r, mut km, mut pi) = local_terms(fun, &patch, &trial);
+    let mut solved = false;
+    for _ in 0..ELIMINATION_MAX_STEPS {
+        if r.norm() <= 0.1 * rest {
+            solved = true;
+            break;
+        }
+        let Some(chol) = km.clone().cholesky() else {
+            break;
+        };
+        let dx = chol.solve(&(-&r));
+        timing.local_steps += 1;
+        let slope = r.dot(&dx);
+        let base: Vec<f64> = patch.nodes.iter().map(|&n| trial[n]).collect();
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..=max_halvings {
+            for (l, &n) in patch.nodes.iter().enumerate() {
+                trial[n] = base[l] + alpha * dx[l];
+            }
+            let t = local_terms(fun, &patch, &trial);
+            let armijo = t.2 <= pi + 1e-4 * alpha * slope;
+            let decrease = t.0.norm() <= (1.0 - 1e-4 * alpha) * r.norm();
+            if t.0.norm().is_finite() && (armijo || decrease) {
+                accepted = Some(t);
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some(t) = accepted else {
+            break;
+        };
+        (r, km, pi) = t;
+    }
+    if !solved && r.norm() > 0.5 * share.sqrt() {
+        // no real progress: leave the iterate as it was
+        return false;
+    }
+    // a, R, Pi and the tangent: the patch cells' contributions at the old values out, at the
+    // new ones in
+    let mut de = 0.0;
+    assemble_cells(
+        topo,
+        fun.disc,
+        fun.data,
+        a,
+        &patch.cells,
+        -1.0,
+        &mut cur.r,
+        &mut de,
+        Some(values),
+    );
+    for (l, &n) in patch.nodes.iter().enumerate() {
+        a[n] = trial[n];
+        de -= fun.f[patch.dofs[l]] * (a[n] - old[l]);
+    }
+    assemble_cells(
+        topo,
+        fun.disc,
+        fun.data,
+        a,
+        &patch.cells,
+        1.0,
+        &mut cur.r,
+        &mut de,
+        Some(values),
+    );
+    cur.pi += de;
+    cur.rnorm = norm(&cur.r);
+    timing.eliminations += 1;
+    true
+}
+
 /// The stopping test after a step (the last of `steps`; residual norm `rnorm`, load norm
 /// `fnorm`): the error-controlled stop, the round-off floor, or both tolerances (the update
 /// waived when `linear`).
@@ -245,8 +477,15 @@ fn is_converged(
         || (rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol))
 }
 
+/// The estimated relative error of the reported quantities (force, flux linkage) of the
+/// iterate `a` (nodal) whose remaining Newton correction is about `delta` (nodal).
+pub type GoalError<'a> = &'a dyn Fn(&[f64], &[f64]) -> f64;
+
 /// Solves R(A) = 0 for the load `f` (per dof), starting from nodal values `a` (updated in
-/// place, constrained nodes must be 0). `linear` waives the update criterion.
+/// place, constrained nodes must be 0). `linear` waives the update criterion. With
+/// `goal_error` and `settings.error_tol`, Newton also stops when the goals' error estimated
+/// from the chord correction K_prev^-1 (-R) (one triangular solve with the factorization of
+/// the step just taken) is at most `error_tol`.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     topo: &Topology,
@@ -257,6 +496,7 @@ pub fn solve(
     linear: bool,
     settings: &NewtonSettings,
     solver: &mut LinearSolver,
+    goal_error: Option<GoalError>,
 ) -> Result<NewtonReport, FemError> {
     let fnorm = norm(f);
     let mut report = NewtonReport {
@@ -286,6 +526,14 @@ pub fn solve(
     };
     let mut cur = fun.at(a, &mut solver.values, &mut report.timing);
     report.initial_residual = cur.rnorm / fnorm;
+    // dofs a nonlinear elimination may take: not on a Robin edge (its boundary term is not a
+    // cell's), and none at all when every material is linear
+    let mut eligible = vec![!linear; topo.n_dof];
+    for n in robin_nodes(topo) {
+        if topo.dof[n] != usize::MAX {
+            eligible[topo.dof[n]] = false;
+        }
+    }
     let mut trial = a.to_vec();
     for it in 1..=settings.max_iterations {
         if !cur.rnorm.is_finite() {
@@ -295,6 +543,17 @@ pub fn solve(
                 update: f64::NAN,
                 reason: "residual is not finite".into(),
             });
+        }
+        if !linear && settings.eliminate {
+            eliminate(
+                &fun,
+                &eligible,
+                a,
+                &mut cur,
+                &mut solver.values,
+                settings.max_halvings,
+                &mut report.timing,
+            );
         }
         let dx = newton_direction(topo, solver, &cur.r, &mut report.timing)?;
         let searched = line_search(
@@ -327,7 +586,23 @@ pub fn solve(
             update,
             alpha,
         });
-        let converged = is_converged(settings, &report.steps, linear, cur.rnorm, fnorm);
+        let mut converged = is_converged(settings, &report.steps, linear, cur.rnorm, fnorm);
+        if let (false, false, 1.0, Some(tol), Some(goal)) =
+            (converged, linear, alpha, settings.error_tol, goal_error)
+        {
+            // the next Newton correction, with the tangent of the step just taken
+            let t = Instant::now();
+            let mut delta: Vec<f64> = cur.r.iter().map(|v| -v).collect();
+            solver.solve(&mut delta);
+            report.timing.solves += 1;
+            report.timing.solve_s += t.elapsed().as_secs_f64();
+            let mut nodal = vec![0.0; a.len()];
+            for &(n, d) in &fun.free {
+                nodal[n] = delta[d];
+            }
+            let e = goal(a, &nodal);
+            converged = e.is_finite() && e <= tol;
+        }
         if converged {
             // The last factorization (tangent at the previous iterate, |dA|/|A| = update away:
             // <= update_tol, or with the error-controlled stop a few 1e-5 for a 1e-3 target)
@@ -344,4 +619,88 @@ pub fn solve(
         update: last.map(|s| s.update).unwrap_or(f64::NAN),
         reason: "iteration limit".into(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::testmesh::PotCoreMesh;
+    use crate::fem::tests::{pot_engine, reference_steel};
+    use crate::mesh::Order;
+
+    /// After a nonlinear elimination the residual, Pi and tangent updated from the patch
+    /// cells equal a fresh assembly at the new field (to round-off), and the patch's residual
+    /// is at most a tenth of the rest's.
+    #[test]
+    fn nonlinear_elimination_updates_residual_energy_and_tangent_exactly() {
+        let c = PotCoreMesh {
+            h_device_m: 0.8e-3,
+            ..Default::default()
+        };
+        let (eng, m) = pot_engine(Order::Quadratic, 20e-6, reference_steel(), &c);
+        let prep = eng.prepare(&m).unwrap();
+        let mut ls = eng.linear_solver();
+        let sol = eng.solve(&prep, 0.6, None, &mut ls).unwrap();
+        // a converged field disturbed at one node of the saturated plate corner: a local residual
+        let data = eng.cell_data_for_tests();
+        let topo = &eng.topo;
+        let f: Vec<f64> = prep.unit_load().iter().map(|u| 0.6 * u).collect();
+        let mut a = sol.a_phi.clone();
+        let node = (0..topo.n_nodes)
+            .filter(|&n| topo.dof[n] != usize::MAX)
+            .max_by(|&x, &y| a[x].abs().total_cmp(&a[y].abs()))
+            .unwrap();
+        a[node] *= 1.01;
+        let free: Vec<(usize, usize)> = topo
+            .dof
+            .iter()
+            .enumerate()
+            .filter(|(_, &d)| d != usize::MAX)
+            .map(|(n, &d)| (n, d))
+            .collect();
+        let fun = Functional {
+            topo,
+            disc: &prep.disc,
+            data: &data,
+            f: &f,
+            free,
+        };
+        let mut timing = NewtonTiming::default();
+        let mut values = vec![0.0; topo.nnz()];
+        let mut cur = fun.at(&a, &mut values, &mut timing);
+        let before = cur.rnorm;
+        let mut eligible = vec![true; topo.n_dof];
+        for n in robin_nodes(topo) {
+            if topo.dof[n] != usize::MAX {
+                eligible[topo.dof[n]] = false;
+            }
+        }
+        assert!(eliminate(
+            &fun,
+            &eligible,
+            &mut a,
+            &mut cur,
+            &mut values,
+            12,
+            &mut timing
+        ));
+        assert!(cur.rnorm < 0.5 * before, "{} -> {}", before, cur.rnorm);
+        let mut fresh_values = vec![0.0; topo.nnz()];
+        let fresh = fun.at(&a, &mut fresh_values, &mut timing);
+        let scale = norm(&f);
+        let dr: Vec<f64> = cur.r.iter().zip(&fresh.r).map(|(x, y)| x - y).collect();
+        assert!(norm(&dr) <= 1e-12 * scale, "residual {}", norm(&dr) / scale);
+        assert!(
+            (cur.pi - fresh.pi).abs() <= 1e-12 * fresh.pi.abs(),
+            "{} vs {}",
+            cur.pi,
+            fresh.pi
+        );
+        let vmax = fresh_values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let dv = values
+            .iter()
+            .zip(&fresh_values)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(dv <= 1e-12 * vmax, "tangent {}", dv / vmax);
+    }
 }

@@ -477,6 +477,76 @@ pub struct Assembled {
     pub energy: f64,
 }
 
+/// One cell's internal forces `fe`, tangent `ke` (lower triangle, `ke[i * nn + j]`, j <= i,
+/// filled when `tangent`) at nodal values `a`; its energy is added to `energy` point by point.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn cell_terms(
+    disc: &Discretization,
+    law: &MagneticLaw,
+    c: usize,
+    nodes: &[usize; 6],
+    a: &[f64],
+    tangent: bool,
+    fe: &mut [f64; 6],
+    ke: &mut [f64; 36],
+    energy: &mut f64,
+) {
+    let (nn, nq) = (disc.nn, disc.nq);
+    *fe = [0.0; 6];
+    ke[..nn * nn].iter_mut().for_each(|x| *x = 0.0);
+    for q in 0..nq {
+        let iq = c * nq + q;
+        let bq = &disc.b[iq * nn..iq * nn + nn];
+        let bf = disc.field_at(iq, &nodes[..], a);
+        let bm = (bf[0] * bf[0] + bf[1] * bf[1]).sqrt();
+        let (nu, nu_d) = law.reluctivity(bm);
+        let dv = disc.dv[iq];
+        *energy += dv * law.energy_density(bm);
+        for i in 0..nn {
+            fe[i] += dv * nu * (bf[0] * bq[i][0] + bf[1] * bq[i][1]);
+        }
+        if tangent {
+            let t = tangent_tensor(bf, nu, nu_d);
+            for i in 0..nn {
+                let dr = t[0] * bq[i][0] + t[1] * bq[i][1];
+                let dz = t[1] * bq[i][0] + t[2] * bq[i][1];
+                for j in 0..=i {
+                    ke[i * nn + j] += dv * (dr * bq[j][0] + dz * bq[j][1]);
+                }
+            }
+        }
+    }
+}
+
+/// Adds `scale` times the cell tangent `ke` (lower triangle) into the CSC `values`.
+#[inline]
+fn scatter_tangent(
+    topo: &Topology,
+    c: usize,
+    nn: usize,
+    ke: &[f64; 36],
+    scale: f64,
+    v: &mut [f64],
+) {
+    let slots = &topo.cell_slots[c * nn * nn..(c + 1) * nn * nn];
+    for i in 0..nn {
+        for j in 0..=i {
+            let k = scale * ke[i * nn + j];
+            let s1 = slots[i * nn + j];
+            if s1 != NONE {
+                v[s1] += k;
+            }
+            if i != j {
+                let s2 = slots[j * nn + i];
+                if s2 != NONE {
+                    v[s2] += k;
+                }
+            }
+        }
+    }
+}
+
 /// Evaluates the field energy and internal forces at nodal values `a` (all nodes), and, when
 /// `values` is given, the lower triangle of the exact tangent into it.
 pub fn assemble(
@@ -487,39 +557,26 @@ pub fn assemble(
     mut values: Option<&mut [f64]>,
 ) -> Assembled {
     let nn = disc.nn;
-    let nq = disc.nq;
     let mut internal = vec![0.0; topo.n_dof];
     let mut energy = 0.0;
     if let Some(v) = values.as_deref_mut() {
         v.iter_mut().for_each(|x| *x = 0.0);
     }
+    let mut fe = [0.0; 6];
     let mut ke = [0.0; 36];
     for (c, nodes) in topo.cells.iter().enumerate() {
         let law = &data.laws[data.cell_law[c]];
-        let mut fe = [0.0; 6];
-        ke[..nn * nn].iter_mut().for_each(|x| *x = 0.0);
-        for q in 0..nq {
-            let iq = c * nq + q;
-            let bq = &disc.b[iq * nn..iq * nn + nn];
-            let bf = disc.field_at(iq, &nodes[..], a);
-            let bm = (bf[0] * bf[0] + bf[1] * bf[1]).sqrt();
-            let (nu, nu_d) = law.reluctivity(bm);
-            let dv = disc.dv[iq];
-            energy += dv * law.energy_density(bm);
-            for i in 0..nn {
-                fe[i] += dv * nu * (bf[0] * bq[i][0] + bf[1] * bq[i][1]);
-            }
-            if values.is_some() {
-                let t = tangent_tensor(bf, nu, nu_d);
-                for i in 0..nn {
-                    let dr = t[0] * bq[i][0] + t[1] * bq[i][1];
-                    let dz = t[1] * bq[i][0] + t[2] * bq[i][1];
-                    for j in 0..=i {
-                        ke[i * nn + j] += dv * (dr * bq[j][0] + dz * bq[j][1]);
-                    }
-                }
-            }
-        }
+        cell_terms(
+            disc,
+            law,
+            c,
+            nodes,
+            a,
+            values.is_some(),
+            &mut fe,
+            &mut ke,
+            &mut energy,
+        );
         for i in 0..nn {
             let d = topo.dof[nodes[i]];
             if d != NONE {
@@ -527,22 +584,7 @@ pub fn assemble(
             }
         }
         if let Some(v) = values.as_deref_mut() {
-            let slots = &topo.cell_slots[c * nn * nn..(c + 1) * nn * nn];
-            for i in 0..nn {
-                for j in 0..=i {
-                    let k = ke[i * nn + j];
-                    let s1 = slots[i * nn + j];
-                    if s1 != NONE {
-                        v[s1] += k;
-                    }
-                    if i != j {
-                        let s2 = slots[j * nn + i];
-                        if s2 != NONE {
-                            v[s2] += k;
-                        }
-                    }
-                }
-            }
+            scatter_tangent(topo, c, nn, &ke, 1.0, v);
         }
     }
     for (e, ((nodes, k), m)) in topo.robin_edges.iter().zip(&disc.robin).enumerate() {
@@ -565,6 +607,90 @@ pub fn assemble(
         }
     }
     Assembled { internal, energy }
+}
+
+/// The nodes on outer edges carrying the Robin term (their residual has a boundary part that
+/// [`assemble_cells`] leaves out).
+pub fn robin_nodes(topo: &Topology) -> Vec<usize> {
+    let mut out: Vec<usize> = topo
+        .robin_edges
+        .iter()
+        .flat_map(|(nodes, k)| nodes[..*k].to_vec())
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// Adds `scale` times the contributions of the cells `cells` at nodal values `a` to the
+/// internal forces `internal` (per dof), the energy `energy` and, when given, the tangent
+/// `values` (CSC lower triangle): with `scale` -1 at the old and +1 at the new values of a
+/// local change of `a`, a global [`assemble`] is updated without re-assembling every cell.
+/// Robin edges are not included (change no node on them).
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_cells(
+    topo: &Topology,
+    disc: &Discretization,
+    data: &CellData,
+    a: &[f64],
+    cells: &[usize],
+    scale: f64,
+    internal: &mut [f64],
+    energy: &mut f64,
+    mut values: Option<&mut [f64]>,
+) {
+    let nn = disc.nn;
+    let mut fe = [0.0; 6];
+    let mut ke = [0.0; 36];
+    for &c in cells {
+        let nodes = &topo.cells[c];
+        let law = &data.laws[data.cell_law[c]];
+        let mut e = 0.0;
+        cell_terms(
+            disc,
+            law,
+            c,
+            nodes,
+            a,
+            values.is_some(),
+            &mut fe,
+            &mut ke,
+            &mut e,
+        );
+        *energy += scale * e;
+        for i in 0..nn {
+            let d = topo.dof[nodes[i]];
+            if d != NONE {
+                internal[d] += scale * fe[i];
+            }
+        }
+        if let Some(v) = values.as_deref_mut() {
+            scatter_tangent(topo, c, nn, &ke, scale, v);
+        }
+    }
+}
+
+/// Per cell of `cells`: its internal forces and tangent (lower triangle) at `a`, handed to
+/// `each(c, nodes, fe, ke)`, and the cells' energy (J per radian): the local problem of the
+/// nonlinear elimination in [`super::newton`].
+pub fn each_cell_terms(
+    topo: &Topology,
+    disc: &Discretization,
+    data: &CellData,
+    a: &[f64],
+    cells: &[usize],
+    mut each: impl FnMut(usize, &[usize; 6], &[f64; 6], &[f64; 36]),
+) -> f64 {
+    let mut fe = [0.0; 6];
+    let mut ke = [0.0; 36];
+    let mut energy = 0.0;
+    for &c in cells {
+        let nodes = &topo.cells[c];
+        let law = &data.laws[data.cell_law[c]];
+        cell_terms(disc, law, c, nodes, a, true, &mut fe, &mut ke, &mut energy);
+        each(c, nodes, &fe, &ke);
+    }
+    energy
 }
 
 /// Reusable numeric factorization buffers for one thread.

@@ -448,3 +448,70 @@ fn newton_failure_is_a_typed_error_with_the_last_norms() {
         ),
     }
 }
+
+/// Newton from the prolongated solution of a coarser mesh, at a current that saturates the
+/// steel, with and without the nonlinear elimination of [`newton::solve`]: (steps, residuals).
+fn prolongated_solve(eliminate: bool) -> (usize, Vec<f64>, f64) {
+    let c = PotCoreMesh {
+        h_device_m: 0.8e-3,
+        ..Default::default()
+    };
+    let (eng, m) = pot_engine(Order::Quadratic, 20e-6, reference_steel(), &c);
+    let prep = eng.prepare(&m).unwrap();
+    let mut ls = eng.linear_solver();
+    let coarse = eng.solve(&prep, 0.6, None, &mut ls).unwrap();
+    // refine the cells holding half the estimated error (as the adaptation does)
+    let ind = &coarse.cell_indicator;
+    let mut order: Vec<usize> = (0..ind.len()).collect();
+    order.sort_by(|&a, &b| ind[b].total_cmp(&ind[a]));
+    let total: f64 = ind.iter().sum();
+    let mut marked = vec![false; ind.len()];
+    let mut s = 0.0;
+    for c in order {
+        if s >= 0.5 * total {
+            break;
+        }
+        s += ind[c];
+        marked[c] = true;
+    }
+    let fine = mesh::refine::refine(&m, &marked);
+    let settings = NewtonSettings {
+        eliminate,
+        ..NewtonSettings::default()
+    };
+    let eng2 = Engine::new(
+        &fine,
+        pot_model(reference_steel()),
+        OuterCondition::Asymptotic { center_z_m: 2.5e-3 },
+        settings,
+    )
+    .unwrap();
+    let prep2 = eng2.prepare(&fine).unwrap();
+    let start = probe::prolongate(&m, &coarse.a_phi, &fine).unwrap();
+    let mut ls2 = eng2.linear_solver();
+    let s = eng2.solve(&prep2, 0.6, Some(&start), &mut ls2).unwrap();
+    let r: Vec<f64> = std::iter::once(s.report.newton.initial_residual)
+        .chain(s.report.newton.steps.iter().map(|x| x.residual))
+        .collect();
+    (s.report.newton_iterations, r, s.report.force_n)
+}
+
+/// The cause of slow Newton steps after a refinement (measured on the reference geometry, 10 um):
+/// the first step from the prolongated field overshoots into saturation in the few refined
+/// cells at a pole corner (|B| 1.25 -> 2.0 T where the solution has 1.56 T), and Newton then
+/// comes down the steep H(B) from the saturated side about 0.15 T per step: linear
+/// contraction. With the nonlinear elimination every step contracts quadratically, |R_k+1| <=
+/// |R_k|^2 (relative residuals, above the round-off floor); without it a step does not.
+#[test]
+fn newton_from_a_prolongated_start_contracts_quadratically_with_nonlinear_elimination() {
+    let (n_off, r_off, f_off) = prolongated_solve(false);
+    let (n_on, r_on, f_on) = prolongated_solve(true);
+    let quadratic = |r: &[f64]| r.windows(2).all(|w| w[1] <= w[0] * w[0] || w[1] < 1e-10);
+    assert!(quadratic(&r_on), "with elimination: {r_on:?}");
+    assert!(!quadratic(&r_off), "without elimination: {r_off:?}");
+    assert!(n_on < n_off, "{n_on} vs {n_off} steps");
+    assert!(
+        (f_on - f_off).abs() < 1e-7 * f_off.abs(),
+        "same solution: {f_on} vs {f_off}"
+    );
+}
