@@ -80,6 +80,9 @@ pub struct MeshReport {
     pub quality: MeshQuality,
     /// Wall time of building the mesh, ms.
     pub build_ms: f64,
+    /// Quality where the mesher triangulated (with the gaps closed for the Delaunay mesher):
+    /// outside the gap layers, and whether the layers are right triangles.
+    pub triangulation: mesh::TriangulationShape,
     /// Quality of the same topology morphed to the ends of the gap range.
     pub morphed: Vec<MorphedQuality>,
     /// The files written into `--out` (empty without it), by their final path.
@@ -172,6 +175,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         method: mm.method,
         quality,
         build_ms,
+        triangulation: mm.triangulation_shape(),
         morphed,
         files,
         target_error: geom.mesh.target_error,
@@ -229,6 +233,24 @@ fn print_table(r: &MeshReport) {
             rq.area_m2 * 1e6,
             rq.min_angle_deg,
             rq.max_aspect_ratio
+        );
+    }
+    let t = &r.triangulation;
+    // The structured mesher promises no angle; the Delaunay mesher 25 deg where it triangulated.
+    if r.method == crate::geometry::MeshMethod::Delaunay {
+        println!(
+            "triangulated  at {:.3} um{}: min angle {:.3} deg, max aspect {:.1} outside the {} \
+         gap-layer cells ({} of them not right triangles)",
+            t.gap_um,
+            if t.gap_um == 0.0 {
+                " (gaps closed)"
+            } else {
+                ""
+            },
+            t.min_angle_deg,
+            t.max_aspect_ratio,
+            t.layer_cells,
+            t.layer_cells_not_aligned_right
         );
     }
     for m in &r.morphed {

@@ -1,7 +1,17 @@
 //! The constrained Delaunay mesher (spade) with a graded size field, gap layers in aligned
 //! columns, and the same one-dimensional gap morph as the structured mesher.
 //!
-//! # Method
+//! # Two paths
+//! - **Closed gaps** (`closed.rs`, taken whenever it applies): the regions are triangulated with
+//!   every gap closed (g = 0), then each gap is opened into N structured layers whose columns
+//!   are the closed line's vertices: one layer height wide at the gap corners, `fine_size` along
+//!   the faces. Anisotropic gap cells, as in the structured mesher's gap strip: the chamfered
+//!   reference pole's start mesh at 10 um has 4,879 P2 nodes instead of 24,039.
+//! - **Columns** (below, the fallback, e.g. for a gap face that ends in a tangent fillet): the
+//!   gap's lines are constraints at the build gap, subdivided at the layer height: isotropic
+//!   gap cells, ~L / ((growth - 1) h) vertices for a gap of length L and layer height h.
+//!
+//! # Method (columns)
 //! 1. A planar straight-line graph: every region edge and the outer boundary (axis, bottom,
 //!    right, top). A gap is a horizontal top edge of one region facing a bottom edge of another
 //!    whose z-coordinates share their base and differ only by a multiple of g (as in the
@@ -61,6 +71,8 @@ const MAX_SIZE_ROUNDS: usize = 60;
 const TO_MM: f64 = 1e3;
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+
+mod closed;
 
 /// A gap: between the top edge of one region (z = base + f_lo g) and the bottom edge of
 /// another (z = base + f_hi g), over r in [r0, r1].
@@ -155,7 +167,10 @@ impl SizeField {
             .iter()
             .map(|s| {
                 let l = ((s.b[0] - s.a[0]).powi(2) + (s.b[1] - s.a[1]).powi(2)).sqrt();
-                2.3 * l / (self.slope * s.h) + 1.0
+                // A point source (l = 0): a graded disc out to where its cone meets `size`.
+                let disc = 1.15 * std::f64::consts::TAU / (self.slope * self.slope)
+                    * (self.size / s.h).max(1.0).ln();
+                2.3 * l / (self.slope * s.h) + 1.0 + if l == 0.0 { disc } else { 0.0 }
             })
             .sum();
         let dev = (self.bbox[1] - self.bbox[0]) * (self.bbox[3] - self.bbox[2]);
@@ -864,9 +879,19 @@ fn boundary_edges(
     Ok(boundary)
 }
 
-/// The P1 Delaunay mesh of `geom` at build gap `g0`, with its harmonic `gap_velocity`, and the
-/// number of layers across the thinnest gap (0 without a gap). The steps of the module docs.
-pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
+/// The P1 Delaunay mesh of `geom` at build gap `g0`, with its `gap_velocity`, the number of
+/// layers across the thinnest gap (0 without a gap) and the gap it was triangulated at: the
+/// closed-gap path with anisotropic gap layers (`closed.rs`, triangulated at 0) where it
+/// applies, else the column path of the module docs (at `g0`).
+pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize, f64), MeshError> {
+    match closed::mesh(geom, g0)? {
+        Some((m, n)) => Ok((m, n, 0.0)),
+        None => mesh_columns(geom, g0).map(|(m, n)| (m, n, g0)),
+    }
+}
+
+/// The column path (the steps of the module docs): gap layers of isotropic cells.
+fn mesh_columns(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
     let c = &geom.mesh;
     let n_layers = c.gap_layers.max(1);
     let dev = Device::at(geom, g0);

@@ -26,7 +26,7 @@ mod validation;
 
 use thiserror::Error;
 
-pub use quality::{MeshQuality, RegionQuality};
+pub use quality::{MeshQuality, RegionQuality, TriangulationShape};
 pub use validation::validation_cases;
 
 /// Typed errors of the mesh stage.
@@ -370,6 +370,11 @@ pub struct MorphableMesh {
     pub gap_layers: usize,
     /// The mesher that built it (never `Auto`).
     pub method: crate::geometry::MeshMethod,
+    /// The gap the mesher triangulated at, m: the Delaunay mesher triangulates with its gaps
+    /// closed (0) and opens them into layers where it can, else at the build gap (so do the
+    /// structured mesher and refinement). Its 25 deg angle limit holds at this gap, outside the
+    /// gap layers.
+    pub triangulated_gap_m: f64,
     /// The r-grid lines, m (structured meshes; empty for Delaunay meshes).
     pub r_lines_m: Vec<f64>,
     /// The z-grid lines at the build gap, m, and their dz/dg (structured meshes).
@@ -426,6 +431,12 @@ impl MorphableMesh {
             z_line_velocity: Vec::new(),
             ..self.clone()
         }
+    }
+
+    /// The mesher's guarantee, measured where it holds: angles and aspect ratios outside the
+    /// gap layers at [`MorphableMesh::triangulated_gap_m`], and the layers' shape.
+    pub fn triangulation_shape(&self) -> TriangulationShape {
+        TriangulationShape::of(&self.base, self.triangulated_gap_m)
     }
 
     /// Quality report at gap `gap_m`.
@@ -581,16 +592,16 @@ pub fn build_with(
         crate::geometry::MeshMethod::Auto => crate::geometry::MeshMethod::Delaunay,
         m => m,
     };
-    let (p1, gap_layers, r_lines_m, z_lines) = match method {
+    let (p1, gap_layers, r_lines_m, z_lines, triangulated_gap_m) = match method {
         crate::geometry::MeshMethod::Structured => {
             let grid = structured::grids(&g, gap_m).map_err(relabel)?;
             let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
             let z = grid.z.iter().map(|l| (l.z0, l.v)).collect();
-            (p1, grid.gap_layers, grid.r, z)
+            (p1, grid.gap_layers, grid.r, z, gap_m)
         }
         _ => {
-            let (p1, layers) = delaunay::mesh(&g, gap_m).map_err(relabel)?;
-            (p1, layers, Vec::new(), Vec::new())
+            let (p1, layers, at) = delaunay::mesh(&g, gap_m).map_err(relabel)?;
+            (p1, layers, Vec::new(), Vec::new(), at)
         }
     };
     let nodes = match order {
@@ -610,6 +621,7 @@ pub fn build_with(
         max_gap_m: geom.gap.max_m,
         gap_layers,
         method,
+        triangulated_gap_m,
         r_lines_m,
         z_lines_m,
         z_line_velocity,

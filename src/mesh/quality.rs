@@ -132,6 +132,65 @@ impl MeshQuality {
     }
 }
 
+/// What a mesher guarantees, measured where it guarantees it
+/// ([`MorphableMesh::triangulation_shape`](super::MorphableMesh::triangulation_shape)).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TriangulationShape {
+    /// The gap the mesh was triangulated at, um (0: gaps closed, then opened into layers).
+    pub gap_um: f64,
+    /// Smallest angle (deg) of the cells outside the gap layers, at that gap.
+    pub min_angle_deg: f64,
+    /// Largest aspect ratio of the cells outside the gap layers, at that gap.
+    pub max_aspect_ratio: f64,
+    /// Cells opened from a closed gap (zero area at that gap).
+    pub layer_cells: usize,
+    /// Those of them that are not right triangles with a horizontal and a vertical leg at the
+    /// build gap (0 for the opened layers).
+    pub layer_cells_not_aligned_right: usize,
+}
+
+impl TriangulationShape {
+    /// The shape of `mesh` (at its build gap `mesh.gap_m`) triangulated at `gap_m`: its nodes
+    /// moved back there by the gap morph.
+    pub fn of(mesh: &Mesh, gap_m: f64) -> TriangulationShape {
+        let dg = gap_m - mesh.gap_m;
+        let at = |k: usize| {
+            let p = mesh.points[k];
+            [p[0], p[1] + mesh.gap_velocity[k] * dg]
+        };
+        let area2 = |p: [[f64; 2]; 3]| {
+            (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0])
+        };
+        let mut out = TriangulationShape {
+            gap_um: gap_m * 1e6,
+            min_angle_deg: 180.0,
+            max_aspect_ratio: 0.0,
+            layer_cells: 0,
+            layer_cells_not_aligned_right: 0,
+        };
+        for t in &mesh.triangles {
+            let there = t.map(at);
+            let here = t.map(|k| mesh.points[k]);
+            if area2(there).abs() <= 1e-6 * area2(here).abs() {
+                out.layer_cells += 1;
+                let aligned = |a: [f64; 2], b: [f64; 2]| a[0] == b[0] || a[1] == b[1];
+                let legs = (0..3)
+                    .filter(|&i| aligned(here[i], here[(i + 1) % 3]))
+                    .count();
+                let (_, max_angle, _) = triangle_angles(here[0], here[1], here[2]);
+                if legs != 2 || (max_angle - 90.0).abs() > 1e-6 {
+                    out.layer_cells_not_aligned_right += 1;
+                }
+            } else {
+                let (min_angle, _, aspect) = triangle_angles(there[0], there[1], there[2]);
+                out.min_angle_deg = out.min_angle_deg.min(min_angle);
+                out.max_aspect_ratio = out.max_aspect_ratio.max(aspect);
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,5 +203,38 @@ mod tests {
         let (a, asp) = triangle_shape([0.0, 0.0], [1.0, 0.0], [0.0, 1.0]);
         assert!((a - 45.0).abs() < 1e-9);
         assert!((asp - 3f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_cell_of_zero_area_at_the_triangulation_gap_is_a_layer_cell_and_must_be_right() {
+        // Two cells: a unit right triangle moving rigidly (v = 0) and a layer cell whose top
+        // node has v = 1 (zero area at g = 0, base gap 1e-3).
+        let mesh = Mesh {
+            order: super::super::Order::Linear,
+            points: vec![[0.0, 0.0], [1.0, 0.0], [0.0, -1.0], [1.0, 1e-3]],
+            triangles: vec![[0, 2, 1], [0, 1, 3]],
+            midpoints: None,
+            cell_region: vec![0, 0],
+            region_names: vec!["air".into()],
+            boundary: Vec::new(),
+            gap_velocity: vec![0.0, 0.0, 0.0, 1.0],
+            gap_m: 1e-3,
+        };
+        let s = TriangulationShape::of(&mesh, 0.0);
+        assert_eq!(s.layer_cells, 1);
+        assert_eq!(s.layer_cells_not_aligned_right, 0);
+        assert!((s.min_angle_deg - 45.0).abs() < 1e-9);
+        // A sheared layer cell is not right.
+        let mut sheared = mesh.clone();
+        sheared.points[3] = [1.5, 1e-3];
+        sheared.points[1] = [1.5, 0.0];
+        sheared.triangles[1] = [0, 1, 3];
+        sheared.points.push([0.5, 1e-3]);
+        sheared.gap_velocity.push(1.0);
+        sheared.triangles.push([0, 3, 4]);
+        sheared.cell_region.push(0);
+        let s = TriangulationShape::of(&sheared, 0.0);
+        assert_eq!(s.layer_cells, 2);
+        assert_eq!(s.layer_cells_not_aligned_right, 1);
     }
 }

@@ -146,7 +146,8 @@ fn structured_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
 }
 
 /// The reference geometry's Delaunay mesh built at 100 um: stator area after morphing to
-/// 10 um and the minimum angle at the build gap.
+/// 10 um, the minimum angle outside the gap layers where it was triangulated (with the gap
+/// closed) and the gap layers' right angles.
 fn delaunay_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
     let mut out = Vec::new();
     let geo = GEO;
@@ -165,12 +166,21 @@ fn delaunay_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
                     .unwrap_or(f64::NAN),
                 1e-9,
             ));
+            let shape = mm.triangulation_shape();
             out.push(CaseResult::at_least(
                 "delaunay-min-angle",
                 "spade refinement asked for 25 deg",
-                "minimum angle at the build gap (deg)",
+                "minimum angle outside the gap layers where triangulated (deg)",
                 25.0 - 1e-6,
-                super::MeshQuality::of(&mm.base, mm.gap_layers).min_angle_deg,
+                shape.min_angle_deg,
+            ));
+            out.push(CaseResult::absolute(
+                "delaunay-gap-layers-right",
+                geo,
+                "gap-layer cells that are not axis-aligned right triangles",
+                0.0,
+                shape.layer_cells_not_aligned_right as f64,
+                0.0,
             ));
         }
         Err(_) => out.push(CaseResult::absolute(
@@ -190,7 +200,7 @@ mod tests {
     #[test]
     fn all_validation_cases_pass() {
         let cases = super::validation_cases();
-        assert_eq!(cases.len(), 8);
+        assert_eq!(cases.len(), 9);
         for c in cases {
             assert!(c.pass, "{c:?}");
         }

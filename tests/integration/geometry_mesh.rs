@@ -519,7 +519,7 @@ fn delaunay(name: &str) -> Geometry {
 }
 
 #[test]
-fn delaunay_meshes_are_conforming_with_exact_region_areas_and_25_degree_angles() {
+fn delaunay_meshes_are_conforming_with_exact_region_areas_25_degree_angles_and_right_gap_layers() {
     for name in ["reference.toml", "prototype.toml"] {
         let g = delaunay(name);
         for order in [Order::Linear, Order::Quadratic] {
@@ -527,13 +527,17 @@ fn delaunay_meshes_are_conforming_with_exact_region_areas_and_25_degree_angles()
             assert_eq!(mm.method, MeshMethod::Delaunay);
             assert_conforming(&mm.base);
             assert_region_areas(&g, &mm.base);
-            let q = MeshQuality::of(&mm.base, mm.gap_layers);
+            // Both files close their gaps for the triangulation.
+            assert_eq!(mm.triangulated_gap_m, 0.0, "{name}");
+            let s = mm.triangulation_shape();
             assert!(
-                q.min_angle_deg >= 25.0 - 1e-6,
+                s.min_angle_deg >= 25.0 - 1e-6,
                 "{name}: {}",
-                q.min_angle_deg
+                s.min_angle_deg
             );
-            assert!(q.max_aspect_ratio < 5.0, "{name}: {}", q.max_aspect_ratio);
+            assert!(s.max_aspect_ratio < 5.0, "{name}: {}", s.max_aspect_ratio);
+            assert!(s.layer_cells > 0, "{name}");
+            assert_eq!(s.layer_cells_not_aligned_right, 0, "{name}");
             assert_eq!(mm.gap_layers, g.mesh.gap_layers, "{name}");
         }
     }
@@ -603,7 +607,7 @@ fn delaunay_gap_has_the_requested_layers_in_columns_of_right_triangles_at_every_
             assert!((z - want).abs() < 1e-12, "gap {gap}: layer {k} at {z}");
         }
         // Those layers are columns of rectangles split in two, whose largest angle stays
-        // 90 deg at every gap (the collars keep the refinement from splitting a face).
+        // 90 deg at every gap (the gap is opened into them after the triangulation).
         let (mut cells, mut not_right) = (0usize, 0usize);
         for c in 0..m.triangles.len() {
             let p = m.triangles[c].map(|k| m.points[k]);
@@ -624,6 +628,58 @@ fn delaunay_gap_has_the_requested_layers_in_columns_of_right_triangles_at_every_
             "gap {gap}: {not_right} of {cells} gap triangles are not right triangles"
         );
     }
+}
+
+/// reference.toml (hand-tuned sizes) with a 0.2 mm x 45 deg chamfer on the pole's outer top
+/// corner: a slanted edge, so `auto` meshes it with Delaunay.
+fn chamfered_pole() -> Geometry {
+    let text = edited(
+        "[3.0, 3.0], [1.2, 3.0]",
+        "[3.0, 2.8], [2.8, 3.0], [1.2, 3.0]",
+    );
+    Geometry::from_str(&text, "chamfered.toml").unwrap()
+}
+
+#[test]
+fn delaunay_gap_layers_are_as_long_as_the_face_elements_and_one_layer_fine_at_the_gap_corners() {
+    let g = chamfered_pole();
+    let gap = g.gap.min_m;
+    let layer = gap / g.mesh.gap_layers as f64;
+    let mm = mesh::build(&g, Order::Linear, gap).unwrap();
+    assert_eq!(mm.method, MeshMethod::Delaunay);
+    assert_eq!(mm.triangulated_gap_m, 0.0);
+    // The columns: the vertices on the pole face z = 3 mm, r in [1.2, 2.8] mm (the gap's
+    // overlap; its ends are the gap corners).
+    let mut rs: Vec<f64> = mm
+        .base
+        .points
+        .iter()
+        .filter(|p| (p[1] - 3.0e-3).abs() < 1e-12 && p[0] > 1.2e-3 - 1e-12 && p[0] < 2.8e-3 + 1e-12)
+        .map(|p| p[0])
+        .collect();
+    rs.sort_by(f64::total_cmp);
+    let dr: Vec<f64> = rs.windows(2).map(|w| w[1] - w[0]).collect();
+    let face = 1.6e-3;
+    // The size field: `fine_size` on the faces, one layer height at the corners.
+    let widest = dr.iter().copied().fold(0.0, f64::max);
+    assert!(widest <= 1.5 * g.mesh.fine_size_m, "widest column {widest}");
+    assert!(
+        dr[0] <= 2.0 * layer && dr[dr.len() - 1] <= 2.0 * layer,
+        "corner columns {} {}",
+        dr[0],
+        dr[dr.len() - 1]
+    );
+    // Anisotropic: on average at least 4 layer heights long (an isotropic gap would need
+    // face / layer = 640 columns here).
+    assert!(
+        (dr.len() as f64) < face / (4.0 * layer),
+        "{} columns over {face} m at layer height {layer}",
+        dr.len()
+    );
+    let s = mm.triangulation_shape();
+    assert!(s.min_angle_deg >= 25.0 - 1e-6, "{}", s.min_angle_deg);
+    assert_eq!(s.layer_cells_not_aligned_right, 0);
+    assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.nominal_m, g.gap.max_m]);
 }
 
 #[test]
@@ -1031,8 +1087,9 @@ mod properties {
             g.mesh.method = MeshMethod::Delaunay;
             let mm = mesh::build(&g, Order::Linear, g.gap.nominal_m).unwrap();
             assert_conforming(&mm.base);
-            let q = MeshQuality::of(&mm.base, mm.gap_layers);
-            prop_assert!(q.min_angle_deg >= 25.0 - 1e-6, "min angle {}", q.min_angle_deg);
+            let s = mm.triangulation_shape();
+            prop_assert!(s.min_angle_deg >= 25.0 - 1e-6, "min angle {}", s.min_angle_deg);
+            prop_assert_eq!(s.layer_cells_not_aligned_right, 0);
             assert_morphs_exactly(&g, &mm, &[g.gap.min_m, g.gap.nominal_m, g.gap.max_m]);
         }
     }
