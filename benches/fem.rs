@@ -246,17 +246,14 @@ fn estimate_table() {
     let tuned = common::hand_tuned("reference.toml");
     let bundled = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
     let (tuned_chamfer, bundled_chamfer) = (chamfered(dir, true), chamfered(dir, false));
-    let cases: [(&str, &Geometry, &Geometry, f64, f64); 4] = [
+    let (tc, bc) = (&tuned_chamfer, &bundled_chamfer);
+    let cases: [(&str, &Geometry, &Geometry, f64, f64); 6] = [
         ("reference", &tuned, &bundled, 10e-6, 0.6),
         ("reference", &tuned, &bundled, 62.4e-6, 0.15),
         ("reference", &tuned, &bundled, 200e-6, 0.3),
-        (
-            "chamfered pole",
-            &tuned_chamfer,
-            &bundled_chamfer,
-            62.4e-6,
-            0.15,
-        ),
+        ("chamfered pole", tc, bc, 10e-6, 0.6),
+        ("chamfered pole", tc, bc, 62.4e-6, 0.15),
+        ("chamfered pole", tc, bc, 200e-6, 0.3),
     ];
     println!("| case | mesh | unknowns | F N | F est. err | F true err | lambda Wb | lambda est. err | lambda true err | Newton | CPU s |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
