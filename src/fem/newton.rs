@@ -68,7 +68,8 @@ fn default_eliminate() -> bool {
 }
 
 /// Share of the discretisation error target that Newton may leave in a reported solve's force
-/// and flux linkage (0.1 %: measured 5e-7 or less for a 5e-4 target).
+/// and flux linkage (0.1 %: 5e-7 for the bundled 5e-4 target; measured against Newton run to
+/// a 1e-11 residual on the 10 um sweep: at most 1.1e-7).
 pub const REPORTED_SHARE: f64 = 1e-3;
 
 /// Share of the target that Newton may leave in the solves of a mesh adaptation pass (1 %),
