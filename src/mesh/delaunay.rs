@@ -913,14 +913,26 @@ fn mesh_columns(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
     let mut cdt = constrained_triangulation(&pslg.vertices, &segs, &columns, &field, c.max_nodes)?;
     refine_to_size(&mut cdt, &field, c.max_nodes)?;
 
-    // 4. Extraction.
+    // 4. Extraction; 5. the gap-morphing field.
     let (points, triangles) = extract_triangles(&cdt, dev.tol)?;
+    let mesh = morphable_p1(geom, &dev, points, triangles, g0)?;
+    let layers = if strips.is_empty() { 0 } else { n_layers };
+    Ok((mesh, layers))
+}
+
+/// The P1 mesh of `points` (at build gap `g0`) and counter-clockwise `triangles`: cell regions,
+/// boundary edges, the gap morph's dz/dg, checked not to invert anywhere in the gap range.
+fn morphable_p1(
+    geom: &Geometry,
+    dev: &Device,
+    points: Vec<[f64; 2]>,
+    triangles: Vec<[usize; 3]>,
+    g0: f64,
+) -> Result<Mesh, MeshError> {
     let cell_region = cell_regions(&dev.polys, &points, &triangles);
     let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
     region_names.push("air".into());
     let boundary = boundary_edges(&points, &triangles, dev.ext, dev.tol)?;
-
-    // 5. The gap-morphing field.
     let gap_velocity = gap_velocity_field(geom, &points, g0)?;
     let mesh = Mesh {
         order: Order::Linear,
@@ -934,8 +946,7 @@ fn mesh_columns(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
         gap_m: g0,
     };
     check_morph(&mesh, geom.gap.min_m, geom.gap.max_m)?;
-    let layers = if strips.is_empty() { 0 } else { n_layers };
-    Ok((mesh, layers))
+    Ok(mesh)
 }
 
 /// v(z): linear between breakpoints.

@@ -29,12 +29,12 @@
 //! zero-angle cusp at g = 0.
 
 use super::{
-    band_run, boundary_edges, cell_regions, check_morph, constrained_triangulation,
-    extract_triangles, find_strips, gap_velocity_field, refine_to_size, split_at_vertices,
-    too_large, v_of_z, Device, SizeField, SizeSeg, Strip, VertexTable,
+    band_run, constrained_triangulation, extract_triangles, find_strips, morphable_p1,
+    refine_to_size, split_at_vertices, too_large, v_of_z, Device, SizeField, SizeSeg, Strip,
+    VertexTable,
 };
 use crate::geometry::Geometry;
-use crate::mesh::{Mesh, MeshError, Order};
+use crate::mesh::{Mesh, MeshError};
 
 /// A gap band: the strips that share a base z and a pair of gap factors (one line at g = 0).
 #[derive(Debug, Clone)]
@@ -317,23 +317,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<Option<(Mesh, usize)>, Me
         let v = v.unwrap_or_else(|| v_of_z(&bp, p[1]));
         p[1] += v * g0;
     }
-    let cell_region = cell_regions(&dev.polys, &points, &triangles);
-    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
-    region_names.push("air".into());
-    let boundary = boundary_edges(&points, &triangles, dev.ext, dev.tol)?;
-    let gap_velocity = gap_velocity_field(geom, &points, g0)?;
-    let mesh = Mesh {
-        order: Order::Linear,
-        points,
-        triangles,
-        midpoints: None,
-        cell_region,
-        region_names,
-        boundary,
-        gap_velocity,
-        gap_m: g0,
-    };
-    check_morph(&mesh, geom.gap.min_m, geom.gap.max_m)?;
+    let mesh = morphable_p1(geom, &dev, points, triangles, g0)?;
     Ok(Some((mesh, n)))
 }
 
