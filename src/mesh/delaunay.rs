@@ -573,29 +573,36 @@ fn split_at_vertices(vt: &VertexTable, raw: &[(usize, usize)]) -> Vec<(usize, us
 /// The size field (step 2): `fine_size` on region edges, min(layer height, `fine_size`) on
 /// gap lines.
 fn size_field(c: &MeshControls, dev: &Device, gap_lines: &[GapLine]) -> SizeField {
-    let mut segs: Vec<SizeSeg> = Vec::new();
-    for p in &dev.polys {
-        for i in 0..p.len() {
-            segs.push(SizeSeg {
-                a: p[i],
-                b: p[(i + 1) % p.len()],
-                h: c.fine_size_m,
-            });
+    let lines = gap_lines.iter().map(|l| SizeSeg {
+        a: l.a,
+        b: l.b,
+        h: l.h.min(c.fine_size_m),
+    });
+    SizeField::from_edges(c, dev, lines)
+}
+
+impl SizeField {
+    /// `fine_size` on every region edge of `dev`, plus the sources `more`; the grading,
+    /// `size` and `far_size` of `c`.
+    fn from_edges(c: &MeshControls, dev: &Device, more: impl Iterator<Item = SizeSeg>) -> Self {
+        let mut segs: Vec<SizeSeg> = Vec::new();
+        for p in &dev.polys {
+            for i in 0..p.len() {
+                segs.push(SizeSeg {
+                    a: p[i],
+                    b: p[(i + 1) % p.len()],
+                    h: c.fine_size_m,
+                });
+            }
         }
-    }
-    for l in gap_lines {
-        segs.push(SizeSeg {
-            a: l.a,
-            b: l.b,
-            h: l.h.min(c.fine_size_m),
-        });
-    }
-    SizeField {
-        segs,
-        slope: c.growth - 1.0,
-        size: c.size_m,
-        far: c.far_size_m,
-        bbox: dev.bbox,
+        segs.extend(more);
+        SizeField {
+            segs,
+            slope: c.growth - 1.0,
+            size: c.size_m,
+            far: c.far_size_m,
+            bbox: dev.bbox,
+        }
     }
 }
 

@@ -190,33 +190,15 @@ fn closed_size_field(
     n: usize,
     g0: f64,
 ) -> SizeField {
-    let mut segs: Vec<SizeSeg> = Vec::new();
-    for p in &dev0.polys {
-        for i in 0..p.len() {
-            segs.push(SizeSeg {
-                a: p[i],
-                b: p[(i + 1) % p.len()],
-                h: c.fine_size_m,
-            });
-        }
-    }
-    for b in bands {
+    let corners = bands.iter().flat_map(|b| {
         let h = ((b.f_hi - b.f_lo) * g0 / n as f64).min(c.fine_size_m);
-        for &r in &b.corners {
-            segs.push(SizeSeg {
-                a: [r, b.base],
-                b: [r, b.base],
-                h,
-            });
-        }
-    }
-    SizeField {
-        segs,
-        slope: c.growth - 1.0,
-        size: c.size_m,
-        far: c.far_size_m,
-        bbox: dev0.bbox,
-    }
+        b.corners.iter().map(move |&r| SizeSeg {
+            a: [r, b.base],
+            b: [r, b.base],
+            h,
+        })
+    });
+    SizeField::from_edges(c, dev0, corners)
 }
 
 /// Opens the line z = `z_b` of a triangulation into `n` layers: every vertex on it (within
