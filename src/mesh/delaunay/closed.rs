@@ -29,12 +29,12 @@
 //! zero-angle cusp at g = 0.
 
 use super::{
-    band_run, boundary_edges, cell_regions, check_morph, constrained_triangulation,
-    extract_triangles, find_strips, gap_velocity_field, refine_to_size, split_at_vertices,
-    too_large, v_of_z, Device, SizeField, SizeSeg, Strip, VertexTable,
+    band_run, constrained_triangulation, extract_triangles, find_strips, morphable_p1,
+    refine_to_size, split_at_vertices, too_large, v_of_z, Device, SizeField, SizeSeg, Strip,
+    VertexTable,
 };
 use crate::geometry::Geometry;
-use crate::mesh::{Mesh, MeshError, Order};
+use crate::mesh::{Mesh, MeshError};
 
 /// A gap band: the strips that share a base z and a pair of gap factors (one line at g = 0).
 #[derive(Debug, Clone)]
@@ -190,33 +190,15 @@ fn closed_size_field(
     n: usize,
     g0: f64,
 ) -> SizeField {
-    let mut segs: Vec<SizeSeg> = Vec::new();
-    for p in &dev0.polys {
-        for i in 0..p.len() {
-            segs.push(SizeSeg {
-                a: p[i],
-                b: p[(i + 1) % p.len()],
-                h: c.fine_size_m,
-            });
-        }
-    }
-    for b in bands {
+    let corners = bands.iter().flat_map(|b| {
         let h = ((b.f_hi - b.f_lo) * g0 / n as f64).min(c.fine_size_m);
-        for &r in &b.corners {
-            segs.push(SizeSeg {
-                a: [r, b.base],
-                b: [r, b.base],
-                h,
-            });
-        }
-    }
-    SizeField {
-        segs,
-        slope: c.growth - 1.0,
-        size: c.size_m,
-        far: c.far_size_m,
-        bbox: dev0.bbox,
-    }
+        b.corners.iter().map(move |&r| SizeSeg {
+            a: [r, b.base],
+            b: [r, b.base],
+            h,
+        })
+    });
+    SizeField::from_edges(c, dev0, corners)
 }
 
 /// Opens the line z = `z_b` of a triangulation into `n` layers: every vertex on it (within
@@ -317,23 +299,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<Option<(Mesh, usize)>, Me
         let v = v.unwrap_or_else(|| v_of_z(&bp, p[1]));
         p[1] += v * g0;
     }
-    let cell_region = cell_regions(&dev.polys, &points, &triangles);
-    let mut region_names: Vec<String> = geom.regions.iter().map(|r| r.name.clone()).collect();
-    region_names.push("air".into());
-    let boundary = boundary_edges(&points, &triangles, dev.ext, dev.tol)?;
-    let gap_velocity = gap_velocity_field(geom, &points, g0)?;
-    let mesh = Mesh {
-        order: Order::Linear,
-        points,
-        triangles,
-        midpoints: None,
-        cell_region,
-        region_names,
-        boundary,
-        gap_velocity,
-        gap_m: g0,
-    };
-    check_morph(&mesh, geom.gap.min_m, geom.gap.max_m)?;
+    let mesh = morphable_p1(geom, &dev, points, triangles, g0)?;
     Ok(Some((mesh, n)))
 }
 
