@@ -49,6 +49,8 @@ pub(crate) struct StepData<'a> {
     pub i_scale: f64,
     /// The moving-mesh (ALE) correction of dA/dt in conductors, when the mesh moves.
     pub conv: Option<Convection<'a>>,
+    /// Some cell conducts (the mass matrix is not zero).
+    pub conducts: bool,
 }
 
 /// The mesh moves with w = v_node dg/dt (v_node = dz/dg of the morph) while the material of a
@@ -70,7 +72,10 @@ pub(crate) struct Convection<'a> {
 /// (modified Newton): a stale S = K + a0 M of an earlier iterate, step size or mesh position
 /// is still SPD, so S^-1 g is a descent direction and the iteration converges to the same
 /// residual tolerance (the residual is always exact); the factor is renewed when an iteration
-/// contracts the residual by less than [`REFACTOR_CONTRACTION`] or its line search fails.
+/// contracts the residual by less than [`REFACTOR_CONTRACTION`], when the iterations still
+/// needed at the kept factor's measured rate exceed [`MAX_STALE_ITERATIONS`], when its line
+/// search fails, or (conductors) before a step whose a0 differs from the factor's by more than
+/// [`A0_DRIFT`].
 #[derive(Debug, Default)]
 pub(crate) struct FactorReuse {
     /// Reuse at all (false: a new factor every Newton iteration, plain Newton).
@@ -81,11 +86,40 @@ pub(crate) struct FactorReuse {
     pub u: Option<Vec<f64>>,
     /// Numeric factorizations done.
     pub factorizations: usize,
+    /// The a0 (BDF coefficient, 1/s) the held factor was made with.
+    pub a0: f64,
 }
 
 /// An iteration with a kept factor that reduces the residual by less than this factor asks
 /// for a new one.
 pub(crate) const REFACTOR_CONTRACTION: f64 = 0.25;
+
+/// A kept factor is renewed when the iterations it still needs at its measured contraction,
+/// ln(residual / tol) / ln(1 / contraction), exceed this. Measured on the design transient
+/// (2,279 P2 nodes): a new factor (tangent assembly and numeric Cholesky) costs about three
+/// residual iterations, and it converges the step in one or two (the problem is close to
+/// linear from step to step: 1e-4 -> 1e-13 in one iteration), so more than three stale
+/// iterations lose.
+pub(crate) const MAX_STALE_ITERATIONS: f64 = 3.0;
+
+/// Relative change of a0 (the step size) beyond which a conducting problem's kept factor is
+/// renewed before the first iteration of a step (its contraction is about that change).
+pub(crate) const A0_DRIFT: f64 = 0.1;
+
+/// Whether the factor whose last iteration took the residual from `before` to `after`
+/// (absolute; `gref` the reference) is to be renewed: it contracted by less than
+/// [`REFACTOR_CONTRACTION`], or it is a kept one (not `fresh`) and reaching `residual_tol` at
+/// that rate takes more than [`MAX_STALE_ITERATIONS`] iterations.
+fn renew_factor(after: f64, before: f64, gref: f64, fresh: bool, s: &NewtonSettings) -> bool {
+    let rho = after / before;
+    if rho > REFACTOR_CONTRACTION {
+        return true;
+    }
+    let res = after / gref;
+    !fresh
+        && res > s.residual_tol
+        && (res / s.residual_tol).ln() > MAX_STALE_ITERATIONS * (1.0 / rho).ln()
+}
 
 /// What a converged step returns.
 pub(crate) struct StepOut {
@@ -174,7 +208,12 @@ impl StepData<'_> {
             .zip(self.hist_a)
             .map(|(x, h)| self.a0 * x + h)
             .collect();
-        let mq = topo.sym_matvec(self.mass, &q);
+        // without conductors M = 0: skip its product over the whole pattern
+        let mq = if self.conducts {
+            topo.sym_matvec(self.mass, &q)
+        } else {
+            vec![0.0; q.len()]
+        };
         let ca = dot(c, &ad);
         let (i, extra) = match drive {
             StepDrive::Current(i) => (i, -i * ca),
@@ -216,7 +255,10 @@ impl StepData<'_> {
         let free = free_dofs(self.eng);
         // With a kept factor the tangent is assembled only when a new factor is due
         // (residual-only assembly skips the element matrices).
-        let keep = reuse.enabled && reuse.have;
+        // In conductors a kept factor of K + a0' M contracts by about |1 - a0' / a0| per
+        // iteration: a step size that drifted by more than A0_DRIFT asks for a new one at once.
+        let drifted = self.conducts && (self.a0 / reuse.a0 - 1.0).abs() > A0_DRIFT;
+        let keep = reuse.enabled && reuse.have && !drifted;
         let mut cur = self.eval(a, drive, (!keep).then_some(&mut solver.values[..]));
         let mut tangent_of_cur = !keep;
         let gref = (norm(self.prep.unit_load()) * self.i_scale).max(norm(&cur.g) * 1e-300);
@@ -225,7 +267,7 @@ impl StepData<'_> {
             return Ok(cur.out(0));
         }
         let mut trial = a.to_vec();
-        let mut refactor = !(reuse.enabled && reuse.have);
+        let mut refactor = !keep;
         for it in 1..=settings.max_iterations {
             // `cur` was evaluated with the tangent into solver.values: a new factor of it
             let fresh = refactor;
@@ -253,6 +295,13 @@ impl StepData<'_> {
                     refactor = true;
                     continue;
                 }
+                // No decrease from a new factor at a residual already within the tolerance:
+                // round-off (a predictor close enough starts there). Converged when the full
+                // Newton correction is below the update tolerance too.
+                let update = norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
+                if gn / gref <= settings.residual_tol && (linear || update <= settings.update_tol) {
+                    return Ok(cur.out(it));
+                }
                 return Err(FemError::NotConverged {
                     iterations: it,
                     residual: gn / gref,
@@ -261,7 +310,7 @@ impl StepData<'_> {
                 });
             };
             a.copy_from_slice(&trial);
-            if reuse.enabled && norm(&t.g) > REFACTOR_CONTRACTION * gn {
+            if reuse.enabled && renew_factor(norm(&t.g), gn, gref, fresh, settings) {
                 refactor = true;
             }
             tangent_of_cur = !reuse.enabled;
@@ -290,6 +339,7 @@ impl StepData<'_> {
             *v += self.a0 * m;
         }
         solver.factorize(&self.eng.topo)?;
+        reuse.a0 = self.a0;
         reuse.have = true;
         reuse.u = None;
         reuse.factorizations += 1;

@@ -61,6 +61,34 @@ pub fn error_factor(order: usize, ts: &[f64]) -> f64 {
     h * (h + hp) * (1.0 + w) * h / (1.0 + 2.0 * w)
 }
 
+/// Weights w with p(t) = sum_k w_k y_k, p the polynomial through the (up to 3) samples at `ts`
+/// (newest first, distinct): Lagrange's basis at `t`; entries past `ts.len()` are 0. The step's
+/// predictor (extrapolation to the step's end) of the field and the plate force.
+pub fn extrapolation_weights(ts: &[f64], t: f64) -> [f64; 3] {
+    let n = ts.len().min(3);
+    let mut w = [0.0; 3];
+    for k in 0..n {
+        w[k] = (0..n)
+            .filter(|&j| j != k)
+            .map(|j| (t - ts[j]) / (ts[k] - ts[j]))
+            .product();
+    }
+    w
+}
+
+/// Weights w with [`divided_difference`]`(ts, ys) = sum_k w_k ys_k`: w_k = 1 / prod_{j != k}
+/// (t_k - t_j) (distinct times).
+pub fn divided_difference_weights(ts: &[f64]) -> Vec<f64> {
+    (0..ts.len())
+        .map(|k| {
+            1.0 / (0..ts.len())
+                .filter(|&j| j != k)
+                .map(|j| ts[k] - ts[j])
+                .product::<f64>()
+        })
+        .collect()
+}
+
 /// Divided difference of order ts.len() - 1 of scalar samples (newest first).
 pub fn divided_difference(ts: &[f64], ys: &[f64]) -> f64 {
     let mut d: Vec<f64> = ys.to_vec();
@@ -87,6 +115,43 @@ mod tests {
             let d = c[0] * y(t1) + c[1] * y(t1 - h) + c[2] * y(t1 - h - hp);
             assert!((d - dy(t1)).abs() < 1e-10, "{h} {hp}: {d}");
         }
+    }
+
+    #[test]
+    fn extrapolation_weights_reproduce_polynomials_of_the_sample_count_minus_one() {
+        let ts = [1.0, 0.9, 0.83];
+        let t = 1.12;
+        // quadratic through 3 samples, line through 2, constant through 1: exact
+        let q = |t: f64| 2.0 - 3.0 * t + 4.0 * t * t;
+        let w = extrapolation_weights(&ts, t);
+        let p: f64 = (0..3).map(|k| w[k] * q(ts[k])).sum();
+        assert!((p - q(t)).abs() < 1e-12, "{p} vs {}", q(t));
+        let l = |t: f64| 0.5 + 7.0 * t;
+        let w = extrapolation_weights(&ts[..2], t);
+        assert_eq!(w[2], 0.0);
+        assert!((w[0] * l(ts[0]) + w[1] * l(ts[1]) - l(t)).abs() < 1e-12);
+        assert_eq!(extrapolation_weights(&ts[..1], t), [1.0, 0.0, 0.0]);
+        // a cubic is not reproduced by three samples: the weights are no identity
+        let c = |t: f64| t * t * t;
+        let w = extrapolation_weights(&ts, t);
+        let p: f64 = (0..3).map(|k| w[k] * c(ts[k])).sum();
+        assert!((p - c(t)).abs() > 1e-4);
+    }
+
+    #[test]
+    fn divided_difference_weights_give_the_recursive_divided_difference() {
+        let ts = [1.0, 0.93, 0.81, 0.8];
+        let ys = [0.3, -1.2, 2.5, 0.7];
+        for n in 1..=4 {
+            let w = divided_difference_weights(&ts[..n]);
+            let d: f64 = w.iter().zip(&ys).map(|(w, y)| w * y).sum();
+            let r = divided_difference(&ts[..n], &ys[..n]);
+            assert!((d - r).abs() <= 1e-9 * r.abs().max(1.0), "{n}: {d} vs {r}");
+        }
+        // D3 of t^3 is its leading coefficient 1
+        let w = divided_difference_weights(&ts);
+        let d: f64 = w.iter().zip(&ts).map(|(w, t)| w * t * t * t).sum();
+        assert!((d - 1.0).abs() < 1e-9, "{d}");
     }
 
     #[test]

@@ -40,7 +40,11 @@
 //! part of the DAE is exact at every step. Adaptive steps from the divided-difference
 //! estimate of the local error ([`integrator`]); measured orders in `validation/transient.md`
 //! (tests `tests/integration/transient.rs`). Nonlinear B-H: Newton in every step (and in every
-//! iteration of the motion coupling).
+//! iteration of the motion coupling), modified Newton on a kept Cholesky factor (the private
+//! `field` module: when it is renewed). Each step starts from predictions that only change how
+//! many iterations it takes, not where it converges: the field extrapolated by the polynomial
+//! through the levels since the last restart (quadratic with three, BDF2's own order) and, for
+//! a free plate, the travel the BDF plate equation gives under the extrapolated force.
 //!
 //! # Motion
 //! The plate (and everything moving with the gap) moves on the existing 1-D z morph of the

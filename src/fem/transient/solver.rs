@@ -5,7 +5,10 @@ use serde::Serialize;
 
 use super::drive::Excitation;
 use super::field::{to_dof, Convection, FactorReuse, StepData, StepDrive};
-use super::integrator::{coefficients, divided_difference, error_factor, Scheme};
+use super::integrator::{
+    coefficients, divided_difference, divided_difference_weights, error_factor,
+    extrapolation_weights, Scheme,
+};
 use crate::fem::engine::{Engine, Prepared};
 use crate::fem::newton::NewtonSettings;
 use crate::fem::system::{assemble_mass, LinearSolver};
@@ -278,6 +281,8 @@ struct Level {
     x: f64,
     /// Plate velocity, m/s.
     v: f64,
+    /// Magnetic force on the plate, N.
+    f: f64,
 }
 
 /// What the plate does: held by the mesh (fixed run), free, or stuck on the carriage.
@@ -296,6 +301,8 @@ struct MeshState {
     cell_sigma: Vec<f64>,
     cell_factor: Vec<f64>,
     node_factor: Vec<f64>,
+    /// Some cell conducts.
+    conducts: bool,
 }
 
 fn mesh_state(
@@ -320,6 +327,7 @@ fn mesh_state(
     Ok(MeshState {
         prep,
         mass,
+        conducts: cell_sigma.iter().any(|&s| s > 0.0),
         cell_sigma,
         cell_factor,
         node_factor,
@@ -513,6 +521,11 @@ impl<'r, 'a> Setup<'r, 'a> {
 /// (fixed run, or stuck at the contact), the Cholesky solver and its reuse book-keeping.
 struct Solvers {
     fixed_state: Option<(f64, MeshState)>,
+    /// The mesh state of the last free-plate field solve. Kept (and replaced only once its
+    /// successor is built) so the allocator hands its blocks to the next mesh state instead of
+    /// returning them to the system and faulting them in again (measured: page faults were
+    /// 12 % of the design transient's CPU with a state dropped after every solve).
+    moving_state: Option<MeshState>,
     linear: LinearSolver,
     reuse: FactorReuse,
 }
@@ -569,6 +582,7 @@ impl Clock {
             i: 0.0,
             x: 0.0,
             v: 0.0,
+            f: 0.0,
         };
         Clock {
             hist: vec![start],
@@ -657,10 +671,12 @@ impl Clock {
         let ll = cand.level.lambda.abs();
         let sa = self.max_a.max(la).max(1e-300);
         let sl = self.max_l.max(ll).max(1e-300);
+        // the nodal divided differences, as one weighted sum per node (no per-node buffers)
+        let w = divided_difference_weights(&ts);
         let mut ea = 0.0f64;
         for n in 0..setup.p.engine.topo.n_nodes {
-            let ys: Vec<f64> = lv.iter().map(|l| l.a[n]).collect();
-            ea = ea.max((fac * divided_difference(&ts, &ys)).abs());
+            let d: f64 = lv.iter().zip(&w).map(|(l, w)| w * l.a[n]).sum();
+            ea = ea.max((fac * d).abs());
         }
         let mut err = (ea / sa)
             .max(scal(&|l| l.lambda) / sl)
@@ -1085,6 +1101,7 @@ pub fn run(p: &TransientProblem, s: &TransientSettings) -> Result<TransientResul
     let setup = Setup::new(p, s);
     let mut solvers = Solvers {
         fixed_state: None,
+        moving_state: None,
         linear: p.engine.linear_solver(),
         reuse: FactorReuse {
             enabled: s.reuse_factorization,
@@ -1169,19 +1186,42 @@ fn step_history(eng: &Engine, hist: &[Level], coef: [f64; 3], order: usize) -> S
     }
 }
 
-/// The initial guess of the step's field: linear extrapolation of the last two levels.
-fn extrapolated_field(hist: &[Level], h: f64, h_prev: f64) -> Vec<f64> {
-    let n0 = &hist[0];
-    match hist.get(1) {
-        Some(m1) => {
-            let r = h / h_prev;
+/// The initial guess of the step's field at `t1`: the polynomial through the levels since the
+/// last restart (at most 3: quadratic, the order of BDF2's own interpolant, so the guess is off
+/// by O(h^3) and Newton starts closer than from the linear extrapolation).
+fn extrapolated_field(hist: &[Level], t1: f64) -> Vec<f64> {
+    let ts: Vec<f64> = hist.iter().map(|l| l.t).collect();
+    let w = extrapolation_weights(&ts, t1);
+    match hist {
+        [n0] => n0.a.clone(),
+        [n0, m1] => {
             n0.a.iter()
                 .zip(&m1.a)
-                .map(|(a, b)| a + r * (a - b))
+                .map(|(a, b)| w[0] * a + w[1] * b)
                 .collect()
         }
-        None => n0.a.clone(),
+        [n0, m1, m2, ..] => (n0.a.iter().zip(&m1.a).zip(&m2.a))
+            .map(|((a, b), c)| w[0] * a + w[1] * b + w[2] * c)
+            .collect(),
+        [] => unreachable!("the history holds the start level"),
     }
+}
+
+/// The plate travel at which a free plate's step starts its motion coupling: the BDF-discrete
+/// travel (`plate_update`) under the force extrapolated from the levels since the last restart
+/// (quadratic through three); with one level only, the old x_n + h v_n. The converged step does
+/// not depend on it (the coupling iterates to `coupling_tol`), only how many solves it takes:
+/// the discrete travel's sensitivity to the force is 1 / (m a0^2 + c a0 + k) ~ h^2 / m, so an
+/// O(h^3) force guess lands within the tolerance far more often than x_n + h v_n (O(h^2) in x).
+fn predicted_travel(setup: &Setup, clock: &Clock, plan: &StepPlan, terms: &StepHistory) -> f64 {
+    let hist = &clock.hist;
+    if hist.len() < 2 {
+        return hist[0].x + clock.h * hist[0].v;
+    }
+    let ts: Vec<f64> = hist.iter().map(|l| l.t).collect();
+    let w = extrapolation_weights(&ts, plan.t1);
+    let force: f64 = hist.iter().zip(w).map(|(l, w)| w * l.f).sum();
+    plate_update(clock.mode, setup.plate.as_ref(), plan.coef[0], force, terms).0
 }
 
 /// The drive value at the step's end time.
@@ -1214,12 +1254,11 @@ fn step(
     plan: &StepPlan,
 ) -> Result<Candidate, FemError> {
     let hist = &clock.hist;
-    let n0 = &hist[0];
     let terms = step_history(setup.p.engine, hist, plan.coef, plan.order);
     let mut it = Coupling {
-        guess: extrapolated_field(hist, clock.h, clock.h_prev),
+        guess: extrapolated_field(hist, plan.t1),
         x1: match clock.mode {
-            Mode::Free => n0.x + clock.h * n0.v,
+            Mode::Free => predicted_travel(setup, clock, plan, &terms),
             Mode::Stuck => setup.plate.map_or(0.0, |pl| pl.clearance_m),
             Mode::Fixed => 0.0,
         },
@@ -1304,9 +1343,14 @@ fn coupling_iteration(
     it: &mut Coupling,
 ) -> Result<Option<Candidate>, FemError> {
     let (p, eng, coef) = (setup.p, setup.p.engine, plan.coef);
-    let mut moving = None;
     let mesh_x = setup.mesh_travel(it.x1);
-    let state = state_at(setup, mode, mesh_x, &mut solvers.fixed_state, &mut moving)?;
+    let state = state_at(
+        setup,
+        mode,
+        mesh_x,
+        &mut solvers.fixed_state,
+        &mut solvers.moving_state,
+    )?;
     // dg/dt of this iterate (the gap closes as the travel grows)
     let dgdt = match (mode, setup.plate) {
         (Mode::Free, Some(_)) => -(coef[0] * it.x1 + terms.x),
@@ -1326,6 +1370,7 @@ fn coupling_iteration(
             dgdt,
             cell_sigma: &state.cell_sigma,
         }),
+        conducts: state.conducts,
     };
     let mut a = it.guess.clone();
     let so = sd.solve(
@@ -1366,6 +1411,7 @@ fn coupling_iteration(
             i: so.current_a,
             x: x_new,
             v: v_new,
+            f: force,
         },
         force,
         energy: so.energy_j,
