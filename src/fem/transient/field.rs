@@ -525,3 +525,30 @@ impl StepData<'_> {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_factor_is_renewed_when_its_contraction_is_poor_or_the_tolerance_is_over_three_kept_iterations_away(
+    ) {
+        let s = NewtonSettings::default(); // residual_tol 1e-9
+        let gref = 1.0;
+        // contraction worse than 4x: renewed, kept or new
+        assert!(renew_factor(0.3e-4, 1e-4, gref, false, &s));
+        assert!(renew_factor(0.3e-4, 1e-4, gref, true, &s));
+        // 10x per iteration from 1e-5: 4 more iterations to 1e-9 (> 3): a kept factor is renewed
+        assert!(renew_factor(1e-5, 1e-4, gref, false, &s));
+        // ... a new one is not (it is the tangent of an earlier iterate of this step)
+        assert!(!renew_factor(1e-5, 1e-4, gref, true, &s));
+        // 10x from 1e-7: 2 more iterations: kept
+        assert!(!renew_factor(1e-7, 1e-6, gref, false, &s));
+        // 1000x from 1e-5: 1.33 more iterations: kept
+        assert!(!renew_factor(1e-5, 1e-2, gref, false, &s));
+        // within the tolerance already: kept
+        assert!(!renew_factor(5e-10, 1e-8, gref, false, &s));
+        // the reference scales the residual: 1e-5 absolute on gref 1e3 is 1e-8 relative
+        assert!(!renew_factor(1e-5, 1e-4, 1e3, false, &s));
+    }
+}
