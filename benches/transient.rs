@@ -17,7 +17,7 @@ mod common;
 use std::time::Instant;
 
 use stiffact::fem::transient::{
-    run_geometry, Excitation, GeometryTransientSettings, TransientSettings, Waveform,
+    run_geometry, Excitation, GeometryTransientSettings, TransientSettings,
 };
 use stiffact::fem::FemSettings;
 use stiffact::geometry::Geometry;
@@ -33,13 +33,10 @@ fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool) {
             ..Default::default()
         },
         transient,
-        excitation: Excitation::Voltage {
-            volts: Waveform::Step {
-                value: input.drive.supply_voltage_v,
-                off_s: None,
-            },
-            resistance_ohm: input.drive.total_resistance_ohm(),
-        },
+        excitation: Excitation::voltage_step(
+            input.drive.supply_voltage_v,
+            input.drive.total_resistance_ohm(),
+        ),
         gap_m: None,
         fixed: false,
         eddy,

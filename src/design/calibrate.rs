@@ -445,7 +445,7 @@ fn operating_time_transient(
     mesh_scale: f64,
 ) -> Result<f64, crate::Error> {
     use crate::fem::transient::{
-        run_geometry, Excitation, GeometryTransientSettings, TransientSettings, Waveform,
+        run_geometry, Excitation, GeometryTransientSettings, TransientSettings,
     };
     let scale = super::transient::transient_mesh_scale(geom, mesh_scale);
     let s = GeometryTransientSettings {
@@ -455,13 +455,10 @@ fn operating_time_transient(
             ..crate::fem::FemSettings::default()
         },
         transient: TransientSettings::adaptive(4e-3),
-        excitation: Excitation::Voltage {
-            volts: Waveform::Step {
-                value: input.drive.supply_voltage_v,
-                off_s: None,
-            },
-            resistance_ohm: input.drive.total_resistance_ohm(),
-        },
+        excitation: Excitation::voltage_step(
+            input.drive.supply_voltage_v,
+            input.drive.total_resistance_ohm(),
+        ),
         gap_m: None,
         fixed: false,
         eddy: true,

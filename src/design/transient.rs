@@ -26,7 +26,7 @@ use super::config::DesignConfig;
 use crate::fem::transient::{
     geometry::{run_on, transient_mesh, TransientMesh},
     CurrentSnapshot, Excitation, GeometryTransientSettings, SnapshotRequest, TransientResult,
-    TransientSettings, Waveform,
+    TransientSettings,
 };
 use crate::fem::FemSettings;
 use crate::geometry::{Geometry, MeshScale};
@@ -216,13 +216,7 @@ pub fn evaluate(
     let s = GeometryTransientSettings {
         fem: fem.clone(),
         transient: TransientSettings::adaptive(t_end),
-        excitation: Excitation::Voltage {
-            volts: Waveform::Step {
-                value: v,
-                off_s: None,
-            },
-            resistance_ohm: r,
-        },
+        excitation: Excitation::voltage_step(v, r),
         gap_m: None,
         fixed: false,
         eddy: false,

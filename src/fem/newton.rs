@@ -185,7 +185,42 @@ struct Functional<'a> {
     free: Vec<(usize, usize)>,
 }
 
-impl Functional<'_> {
+impl<'a> Functional<'a> {
+    /// The functional of load `f` on `topo` (its free nodes listed once).
+    fn new(
+        topo: &'a Topology,
+        disc: &'a Discretization,
+        data: &'a CellData<'a>,
+        f: &'a [f64],
+    ) -> Self {
+        let free = topo
+            .dof
+            .iter()
+            .enumerate()
+            .filter(|(_, &d)| d != usize::MAX)
+            .map(|(n, &d)| (n, d))
+            .collect();
+        Functional {
+            topo,
+            disc,
+            data,
+            f,
+            free,
+        }
+    }
+
+    /// The dofs a nonlinear elimination may take: none when `linear` (every material linear),
+    /// else all but those on a Robin edge (its boundary term is not a cell's).
+    fn elimination_eligible(&self, linear: bool) -> Vec<bool> {
+        let mut eligible = vec![!linear; self.topo.n_dof];
+        for n in robin_nodes(self.topo) {
+            if self.topo.dof[n] != usize::MAX {
+                eligible[self.topo.dof[n]] = false;
+            }
+        }
+        eligible
+    }
+
     /// Assembles at nodal values `a` (the tangent into `values`), timing it.
     fn at(&self, a: &[f64], values: &mut [f64], timing: &mut NewtonTiming) -> Iterate {
         let t0 = Instant::now();
@@ -511,30 +546,10 @@ pub fn solve(
         a.iter_mut().for_each(|x| *x = 0.0);
         return Ok(report);
     }
-    let free: Vec<(usize, usize)> = topo
-        .dof
-        .iter()
-        .enumerate()
-        .filter(|(_, &d)| d != usize::MAX)
-        .map(|(n, &d)| (n, d))
-        .collect();
-    let fun = Functional {
-        topo,
-        disc,
-        data,
-        f,
-        free,
-    };
+    let fun = Functional::new(topo, disc, data, f);
     let mut cur = fun.at(a, &mut solver.values, &mut report.timing);
     report.initial_residual = cur.rnorm / fnorm;
-    // dofs a nonlinear elimination may take: not on a Robin edge (its boundary term is not a
-    // cell's), and none at all when every material is linear
-    let mut eligible = vec![!linear; topo.n_dof];
-    for n in robin_nodes(topo) {
-        if topo.dof[n] != usize::MAX {
-            eligible[topo.dof[n]] = false;
-        }
-    }
+    let eligible = fun.elimination_eligible(linear);
     let mut trial = a.to_vec();
     for it in 1..=settings.max_iterations {
         if !cur.rnorm.is_finite() {
@@ -652,30 +667,12 @@ mod tests {
             .max_by(|&x, &y| a[x].abs().total_cmp(&a[y].abs()))
             .unwrap();
         a[node] *= 1.01;
-        let free: Vec<(usize, usize)> = topo
-            .dof
-            .iter()
-            .enumerate()
-            .filter(|(_, &d)| d != usize::MAX)
-            .map(|(n, &d)| (n, d))
-            .collect();
-        let fun = Functional {
-            topo,
-            disc: &prep.disc,
-            data: &data,
-            f: &f,
-            free,
-        };
+        let fun = Functional::new(topo, &prep.disc, &data, &f);
         let mut timing = NewtonTiming::default();
         let mut values = vec![0.0; topo.nnz()];
         let mut cur = fun.at(&a, &mut values, &mut timing);
         let before = cur.rnorm;
-        let mut eligible = vec![true; topo.n_dof];
-        for n in robin_nodes(topo) {
-            if topo.dof[n] != usize::MAX {
-                eligible[topo.dof[n]] = false;
-            }
-        }
+        let eligible = fun.elimination_eligible(false);
         assert!(eliminate(
             &fun,
             &eligible,

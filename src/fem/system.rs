@@ -556,36 +556,26 @@ pub fn assemble(
     a: &[f64],
     mut values: Option<&mut [f64]>,
 ) -> Assembled {
-    let nn = disc.nn;
     let mut internal = vec![0.0; topo.n_dof];
     let mut energy = 0.0;
     if let Some(v) = values.as_deref_mut() {
         v.iter_mut().for_each(|x| *x = 0.0);
     }
-    let mut fe = [0.0; 6];
-    let mut ke = [0.0; 36];
-    for (c, nodes) in topo.cells.iter().enumerate() {
-        let law = &data.laws[data.cell_law[c]];
-        cell_terms(
+    let mut scratch = CellScratch::default();
+    for c in 0..topo.cells.len() {
+        // scale 1: every addition is the unscaled term (x * 1.0 == x)
+        add_cell(
+            topo,
             disc,
-            law,
-            c,
-            nodes,
+            data,
             a,
-            values.is_some(),
-            &mut fe,
-            &mut ke,
+            c,
+            1.0,
+            &mut internal,
             &mut energy,
+            values.as_deref_mut(),
+            &mut scratch,
         );
-        for i in 0..nn {
-            let d = topo.dof[nodes[i]];
-            if d != NONE {
-                internal[d] += fe[i];
-            }
-        }
-        if let Some(v) = values.as_deref_mut() {
-            scatter_tangent(topo, c, nn, &ke, 1.0, v);
-        }
     }
     for (e, ((nodes, k), m)) in topo.robin_edges.iter().zip(&disc.robin).enumerate() {
         for i in 0..*k {
@@ -639,34 +629,69 @@ pub fn assemble_cells(
     energy: &mut f64,
     mut values: Option<&mut [f64]>,
 ) {
-    let nn = disc.nn;
-    let mut fe = [0.0; 6];
-    let mut ke = [0.0; 36];
+    let mut scratch = CellScratch::default();
     for &c in cells {
-        let nodes = &topo.cells[c];
-        let law = &data.laws[data.cell_law[c]];
         let mut e = 0.0;
-        cell_terms(
+        add_cell(
+            topo,
             disc,
-            law,
-            c,
-            nodes,
+            data,
             a,
-            values.is_some(),
-            &mut fe,
-            &mut ke,
+            c,
+            scale,
+            internal,
             &mut e,
+            values.as_deref_mut(),
+            &mut scratch,
         );
         *energy += scale * e;
-        for i in 0..nn {
-            let d = topo.dof[nodes[i]];
-            if d != NONE {
-                internal[d] += scale * fe[i];
-            }
+    }
+}
+
+/// The element vectors of one cell (P2 at most), reused from cell to cell.
+struct CellScratch {
+    fe: [f64; 6],
+    ke: [f64; 36],
+}
+
+impl Default for CellScratch {
+    fn default() -> Self {
+        CellScratch {
+            fe: [0.0; 6],
+            ke: [0.0; 36],
         }
-        if let Some(v) = values.as_deref_mut() {
-            scatter_tangent(topo, c, nn, &ke, scale, v);
+    }
+}
+
+/// Cell `c`'s terms at `a`: `scale` times its internal forces into `internal` (per dof) and,
+/// when given, its tangent into `values`; its energy (unscaled) added to `energy`, in
+/// `cell_terms`' order of quadrature points.
+#[allow(clippy::too_many_arguments)]
+fn add_cell(
+    topo: &Topology,
+    disc: &Discretization,
+    data: &CellData,
+    a: &[f64],
+    c: usize,
+    scale: f64,
+    internal: &mut [f64],
+    energy: &mut f64,
+    values: Option<&mut [f64]>,
+    scratch: &mut CellScratch,
+) {
+    let nn = disc.nn;
+    let nodes = &topo.cells[c];
+    let law = &data.laws[data.cell_law[c]];
+    let CellScratch { fe, ke } = scratch;
+    cell_terms(disc, law, c, nodes, a, values.is_some(), fe, ke, energy);
+    for i in 0..nn {
+        let d = topo.dof[nodes[i]];
+        if d != NONE {
+            internal[d] += scale * fe[i];
         }
+    }
+    if let Some(v) = values {
+        scatter_tangent(topo, c, nn, ke, scale, v);
     }
 }
 

@@ -891,25 +891,31 @@ fn boundary_edges(
 /// closed-gap path with anisotropic gap layers (`closed.rs`, triangulated at 0) where it
 /// applies, else the column path of the module docs (at `g0`).
 pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<(Mesh, usize, f64), MeshError> {
-    match closed::mesh(geom, g0)? {
+    let dev = Device::at(geom, g0);
+    let strips = find_strips(geom, dev.tol);
+    match closed::mesh(geom, &dev, &strips, g0)? {
         Some((m, n)) => Ok((m, n, 0.0)),
-        None => mesh_columns(geom, g0).map(|(m, n)| (m, n, g0)),
+        None => mesh_columns(geom, &dev, &strips, g0).map(|(m, n)| (m, n, g0)),
     }
 }
 
-/// The column path (the steps of the module docs): gap layers of isotropic cells.
-fn mesh_columns(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
+/// The column path (the steps of the module docs): gap layers of isotropic cells; `dev` and
+/// `strips` at build gap `g0`.
+fn mesh_columns(
+    geom: &Geometry,
+    dev: &Device,
+    strips: &[Strip],
+    g0: f64,
+) -> Result<(Mesh, usize), MeshError> {
     let c = &geom.mesh;
     let n_layers = c.gap_layers.max(1);
-    let dev = Device::at(geom, g0);
-    let strips = find_strips(geom, dev.tol);
 
     // 1. The planar straight-line graph at g0.
-    let pslg = Pslg::build(&dev, &strips, n_layers, g0, c.size_m);
+    let pslg = Pslg::build(dev, strips, n_layers, g0, c.size_m);
     let segs = split_at_vertices(&pslg.vertices, &pslg.edges);
 
     // 2. The size field; absurd requests refused before any triangulation.
-    let field = size_field(c, &dev, &pslg.gap_lines);
+    let field = size_field(c, dev, &pslg.gap_lines);
     let estimate = field.estimated_vertices(2.0 * dev.ext * dev.ext);
     if estimate > c.max_nodes as f64 {
         return Err(too_large(estimate, c.max_nodes));
@@ -922,7 +928,7 @@ fn mesh_columns(geom: &Geometry, g0: f64) -> Result<(Mesh, usize), MeshError> {
 
     // 4. Extraction; 5. the gap-morphing field.
     let (points, triangles) = extract_triangles(&cdt, dev.tol)?;
-    let mesh = morphable_p1(geom, &dev, points, triangles, g0)?;
+    let mesh = morphable_p1(geom, dev, points, triangles, g0)?;
     let layers = if strips.is_empty() { 0 } else { n_layers };
     Ok((mesh, layers))
 }

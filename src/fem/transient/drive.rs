@@ -283,6 +283,18 @@ pub enum Excitation {
 }
 
 impl Excitation {
+    /// A voltage step of `volts` (V) at t = 0, held, behind `resistance_ohm` (ohm): the drive of
+    /// an operating-time run.
+    pub fn voltage_step(volts: f64, resistance_ohm: f64) -> Excitation {
+        Excitation::Voltage {
+            volts: Waveform::Step {
+                value: volts,
+                off_s: None,
+            },
+            resistance_ohm,
+        }
+    }
+
     /// Checks the waveform ([`Waveform::validate`]) and, for a voltage drive, that the resistance
     /// is positive and finite; the error names the problem.
     pub fn validate(&self) -> Result<(), FemError> {

@@ -29,9 +29,8 @@
 //! zero-angle cusp at g = 0.
 
 use super::{
-    band_run, constrained_triangulation, extract_triangles, find_strips, morphable_p1,
-    refine_to_size, split_at_vertices, too_large, v_of_z, Device, SizeField, SizeSeg, Strip,
-    VertexTable,
+    band_run, constrained_triangulation, extract_triangles, morphable_p1, refine_to_size,
+    split_at_vertices, too_large, v_of_z, Device, SizeField, SizeSeg, Strip, VertexTable,
 };
 use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MeshError};
@@ -255,14 +254,17 @@ fn open_line(
 }
 
 /// The P1 mesh with anisotropic gap layers (module docs), or None when this path does not
-/// apply.
-pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<Option<(Mesh, usize)>, MeshError> {
+/// apply; `dev` and `strips` at build gap `g0`.
+pub(super) fn mesh(
+    geom: &Geometry,
+    dev: &Device,
+    strips: &[Strip],
+    g0: f64,
+) -> Result<Option<(Mesh, usize)>, MeshError> {
     let c = &geom.mesh;
     let n = c.gap_layers.max(1);
-    let dev = Device::at(geom, g0);
     let dev0 = Device::at(geom, 0.0);
-    let strips = find_strips(geom, dev.tol);
-    let Some(bands) = bands(geom, &dev, &dev0, &strips, n, g0) else {
+    let Some(bands) = bands(geom, dev, &dev0, strips, n, g0) else {
         return Ok(None);
     };
 
@@ -299,7 +301,7 @@ pub(super) fn mesh(geom: &Geometry, g0: f64) -> Result<Option<(Mesh, usize)>, Me
         let v = v.unwrap_or_else(|| v_of_z(&bp, p[1]));
         p[1] += v * g0;
     }
-    let mesh = morphable_p1(geom, &dev, points, triangles, g0)?;
+    let mesh = morphable_p1(geom, dev, points, triangles, g0)?;
     Ok(Some((mesh, n)))
 }
 
