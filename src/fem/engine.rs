@@ -97,6 +97,15 @@ pub struct SolveReport {
     pub timing: SolveTiming,
 }
 
+impl SolveReport {
+    /// The discretisation-error bound of this solve's force and flux linkage
+    /// ([`super::estimate::Estimate::bound`]).
+    pub fn error_bound(&self) -> super::estimate::ErrorBound {
+        self.estimated_error
+            .bound(self.force_n, self.flux_linkage_wb)
+    }
+}
+
 /// A solve: the scalar report and the nodal field A_phi (Wb/m, one value per mesh point).
 #[derive(Debug, Clone, Serialize)]
 pub struct Solution {

@@ -271,6 +271,28 @@ pub struct Estimate {
     pub energy_rel: f64,
 }
 
+/// Absolute error bounds of one solve's force and flux linkage (both >= 0): what the numbers a
+/// user reads carry from the discretisation. [`Estimate::bound`] is the one place an estimate
+/// becomes a bound.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ErrorBound {
+    /// Bound on |F - F_h|, N.
+    pub force_n: f64,
+    /// Bound on |lambda - lambda_h|, Wb.
+    pub flux_linkage_wb: f64,
+}
+
+impl Estimate {
+    /// The discretisation-error bound of a solve whose force is `force_n` and flux linkage
+    /// `flux_linkage_wb`: the magnitude of the signed estimate times the value.
+    pub fn bound(&self, force_n: f64, flux_linkage_wb: f64) -> ErrorBound {
+        ErrorBound {
+            force_n: (self.force_rel * force_n).abs(),
+            flux_linkage_wb: (self.flux_linkage_rel * flux_linkage_wb).abs(),
+        }
+    }
+}
+
 /// sqrt(int B_h . T_h B_h dV) per radian (the energy-norm scale).
 pub fn energy_scale(topo: &Topology, disc: &Discretization, data: &CellData, a: &[f64]) -> f64 {
     let mut s = 0.0;
