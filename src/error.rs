@@ -46,5 +46,20 @@ pub enum Error {
     NotImplemented(&'static str),
 }
 
+/// The one mapping of the output directory's errors: a refused `--out` is a refused argument
+/// (exit 2), a write failure a report error (exit 3).
+impl From<crate::report::outdir::OutDirError> for Error {
+    fn from(e: crate::report::outdir::OutDirError) -> Self {
+        use crate::report::outdir::OutDirError as O;
+        match e {
+            O::Refused { problem } => Error::Argument {
+                arg: "--out".into(),
+                problem,
+            },
+            O::Write(r) => Error::Report(r),
+        }
+    }
+}
+
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;

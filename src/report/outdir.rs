@@ -63,7 +63,26 @@ fn active() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     ACTIVE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn io_err(path: &Path) -> impl Fn(std::io::Error) -> crate::Error + '_ {
+/// Why an output directory was refused or could not be written. The crate error maps it once
+/// (`From<OutDirError> for crate::Error`): a refusal is the argument `--out` refused (exit 2), a
+/// write failure is a report error (exit 3).
+#[derive(Debug, thiserror::Error)]
+pub enum OutDirError {
+    /// `--out` names something stiffact must not write into (or over), or changed meanwhile.
+    #[error("invalid argument --out: {problem}")]
+    Refused {
+        /// What is wrong and what to do (`--force`, another directory).
+        problem: String,
+    },
+    /// A file or directory could not be created, written, renamed or removed.
+    #[error(transparent)]
+    Write(#[from] ReportError),
+}
+
+/// The result type of this module.
+pub type Result<T> = std::result::Result<T, OutDirError>;
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> OutDirError + '_ {
     move |source| {
         ReportError::Io {
             path: path.to_path_buf(),
@@ -73,11 +92,8 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> crate::Error + '_ {
     }
 }
 
-fn refuse(problem: String) -> crate::Error {
-    crate::Error::Argument {
-        arg: "--out".into(),
-        problem,
-    }
+fn refuse(problem: String) -> OutDirError {
+    OutDirError::Refused { problem }
 }
 
 #[derive(Debug)]
@@ -226,7 +242,7 @@ fn holds_cwd(canonical: &Path) -> bool {
 impl OutDir {
     /// Checks `target` and creates the staging directory (call before computing).
     /// `force` allows writing beside a user's files (never replacing them).
-    pub fn open(target: &Path, force: bool) -> crate::error::Result<OutDir> {
+    pub fn open(target: &Path, force: bool) -> Result<OutDir> {
         let shown = target.display().to_string();
         let (mode, parent, name) = match std::fs::metadata(target) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -306,7 +322,7 @@ impl OutDir {
         Self::start(target, staging, mode)
     }
 
-    fn start(target: &Path, staging: PathBuf, mode: Mode) -> crate::error::Result<OutDir> {
+    fn start(target: &Path, staging: PathBuf, mode: Mode) -> Result<OutDir> {
         install_handler();
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
@@ -338,7 +354,7 @@ impl OutDir {
     }
 
     /// The staged files, relative, sorted.
-    fn staged_files(&self) -> crate::error::Result<Vec<String>> {
+    fn staged_files(&self) -> Result<Vec<String>> {
         let mut all = Vec::new();
         walk(&self.staging, "", &mut all).map_err(io_err(&self.staging))?;
         Ok(all
@@ -361,7 +377,7 @@ impl OutDir {
 
     /// Writes the generated `README.txt` naming each staged file, unless the command wrote
     /// its own (with the columns of its CSVs).
-    fn ensure_readme(&self) -> crate::error::Result<()> {
+    fn ensure_readme(&self) -> Result<()> {
         let readme = self.staging.join("README.txt");
         if readme.exists() {
             return Ok(());
@@ -386,7 +402,7 @@ impl OutDir {
     }
 
     /// Moves the staged files into place and writes the manifest; returns the target.
-    pub fn commit(mut self) -> crate::error::Result<PathBuf> {
+    pub fn commit(mut self) -> Result<PathBuf> {
         self.ensure_readme()?;
         let files = self.staged_files()?;
         let manifest = Self::manifest_text(&files);
@@ -405,12 +421,12 @@ impl OutDir {
         result.map(|()| self.target.clone())
     }
 
-    fn finish_staging(&self, manifest: &str) -> crate::error::Result<()> {
+    fn finish_staging(&self, manifest: &str) -> Result<()> {
         super::write_atomic(&self.staging.join(MANIFEST), manifest.as_bytes())?;
         std::fs::remove_file(self.staging.join(MARK)).map_err(io_err(&self.staging))
     }
 
-    fn commit_create(&self, manifest: &str) -> crate::error::Result<()> {
+    fn commit_create(&self, manifest: &str) -> Result<()> {
         self.finish_staging(manifest)?;
         if std::fs::symlink_metadata(&self.target).is_ok() {
             return Err(refuse(format!(
@@ -421,7 +437,7 @@ impl OutDir {
         std::fs::rename(&self.staging, &self.target).map_err(io_err(&self.target))
     }
 
-    fn commit_swap(&self, manifest: &str, previous: &BTreeSet<String>) -> crate::error::Result<()> {
+    fn commit_swap(&self, manifest: &str, previous: &BTreeSet<String>) -> Result<()> {
         let target = self.target.canonicalize().map_err(io_err(&self.target))?;
         // The user may have added a file while we computed: then merge instead.
         let now = read_manifest(&target);
@@ -461,7 +477,7 @@ impl OutDir {
         manifest: &str,
         files: &[String],
         previous: &BTreeSet<String>,
-    ) -> crate::error::Result<()> {
+    ) -> Result<()> {
         let target = &self.target;
         // Check everything before moving anything.
         for f in files {
@@ -544,12 +560,12 @@ impl Drop for OutDir {
 }
 
 /// Opens `--out` when given.
-pub fn open_optional(target: Option<&Path>, force: bool) -> crate::error::Result<Option<OutDir>> {
+pub fn open_optional(target: Option<&Path>, force: bool) -> Result<Option<OutDir>> {
     target.map(|t| OutDir::open(t, force)).transpose()
 }
 
 /// Commits an optional output directory.
-pub fn commit_optional(dir: Option<OutDir>) -> crate::error::Result<Option<PathBuf>> {
+pub fn commit_optional(dir: Option<OutDir>) -> Result<Option<PathBuf>> {
     dir.map(OutDir::commit).transpose()
 }
 
