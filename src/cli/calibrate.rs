@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use super::design::MAX_FIT_PARAMS;
 use crate::design::calibrate::{self, FitParam, Request, Target};
 
 /// Arguments of `stiffact calibrate`.
@@ -52,8 +53,6 @@ fn arg(arg: &str, problem: String) -> crate::Error {
     }
 }
 
-/// Most `--fit` parameters of `calibrate` and `check-force`.
-pub const MAX_FIT_PARAMS: usize = 20;
 /// Most `--target` flags of `calibrate`.
 pub const MAX_TARGETS: usize = 100;
 

@@ -275,19 +275,21 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
 }
 /// Largest `--measured` file read, bytes.
 pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
+/// Most `--fit` parameters of `calibrate` and `check-force`.
+pub const MAX_FIT_PARAMS: usize = 20;
 
 /// Runs `stiffact check-force`: the contact force versus current against the measured CSV, and the
 /// fit of the `--fit` values when given ([`crate::design::check_force`]). Errors: too many `--fit`
 /// values, a measured file too large or malformed, a bad geometry file (exit code 2), a failed
 /// solve or fit (1), `--out` not writable (3).
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
-    if args.fit.len() > super::calibrate::MAX_FIT_PARAMS {
+    if args.fit.len() > MAX_FIT_PARAMS {
         return Err(crate::Error::Argument {
             arg: "--fit".into(),
             problem: format!(
                 "{} parameters; at most {} (each costs one magnetic sweep per iteration)",
                 args.fit.len(),
-                super::calibrate::MAX_FIT_PARAMS
+                MAX_FIT_PARAMS
             ),
         });
     }

@@ -11,6 +11,7 @@ pub mod input;
 pub mod map_cache;
 pub mod measured;
 pub mod params;
+pub mod point;
 pub mod provenance;
 pub mod requirements;
 pub mod shard;

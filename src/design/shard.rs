@@ -10,7 +10,7 @@
 //! beside it), Monte Carlo sample k is drawn from the seed and k alone, and the points travel
 //! through JSON, whose numbers round-trip exactly (serde_json `float_roundtrip`).
 
-use super::study::{PointFailure, StudyPoint, StudyRow};
+use super::point::{PointFailure, StudyPoint, StudyRow};
 use serde::{Deserialize, Serialize};
 
 /// Largest number of shards.

@@ -6,7 +6,7 @@
 //! interrupted or failed run leaves no half-written report.
 
 use super::data::{col, Table};
-use super::html::{Block, HtmlReport};
+use super::html::{f, kv, table, Block, HtmlReport};
 use super::plot::{Figure, LinePlot, Series};
 use super::section::{write_files, Plot, SectionOutput};
 use super::ReportError;
@@ -34,14 +34,6 @@ pub fn write_report(
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let files = write_into(eval, geom, mesh, out)?;
     Ok(files.into_iter().map(|f| out.join(f)).collect())
-}
-
-pub(crate) fn f(v: f64, digits: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.digits$}")
-    } else {
-        "n/a".into()
-    }
 }
 
 pub(crate) fn g(v: f64) -> String {
@@ -84,24 +76,6 @@ pub fn readable(v: f64) -> String {
 
 pub(crate) fn of(v: Option<f64>, digits: usize) -> String {
     v.map(|x| f(x, digits)).unwrap_or_else(|| "none".into())
-}
-
-pub(crate) fn table(caption: &str, headers: &[&str], rows: Vec<Vec<String>>) -> Block {
-    Block::Table {
-        caption: caption.into(),
-        headers: headers.iter().map(|s| s.to_string()).collect(),
-        rows,
-    }
-}
-
-pub(crate) fn kv(caption: &str, rows: Vec<(&str, String)>) -> Block {
-    table(
-        caption,
-        &["quantity", "value"],
-        rows.into_iter()
-            .map(|(k, v)| vec![k.to_string(), v])
-            .collect(),
-    )
 }
 
 /// A serde value as `key = value, ...` (settings structs without Rust debug syntax).

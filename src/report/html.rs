@@ -56,6 +56,35 @@ pub struct HtmlReport {
     pub sections: Vec<Section>,
 }
 
+/// `v` with `digits` decimals for the report's text; "n/a" when not finite.
+pub(crate) fn f(v: f64, digits: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        "n/a".into()
+    }
+}
+
+/// A table block: caption, column headings and rows of text.
+pub(crate) fn table(caption: &str, headers: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table {
+        caption: caption.into(),
+        headers: headers.iter().map(|s| s.to_string()).collect(),
+        rows,
+    }
+}
+
+/// A two-column "quantity, value" table block.
+pub(crate) fn kv(caption: &str, rows: Vec<(&str, String)>) -> Block {
+    table(
+        caption,
+        &["quantity", "value"],
+        rows.into_iter()
+            .map(|(k, v)| vec![k.to_string(), v])
+            .collect(),
+    )
+}
+
 /// Escapes text for HTML element content and attribute values.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());

@@ -6,9 +6,8 @@
 //! [`snapshot_picture`] and [`snapshot_vtk`] also serve `stiffact transient --snapshots-ms`.
 
 use super::data::{col, Table};
-use super::design_report::{f, kv, table};
 use super::field::{cell_map_png, cell_map_svg, vtk_text, CellColouring};
-use super::html::Block;
+use super::html::{f, kv, table, Block};
 use super::plot::{Figure, LinePlot, Series};
 use super::section::{Plot, SectionOutput};
 use super::ReportError;
