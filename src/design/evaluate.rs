@@ -678,26 +678,22 @@ mod tests {
     }
 
     #[test]
-    fn one_design_builds_one_mesh_and_reports_the_quality_of_the_mesh_it_solved_on() {
+    fn one_design_solves_on_one_mesh_and_reports_the_quality_of_the_mesh_it_solved_on() {
         let input = prototype(4.0);
-        // on a one-thread pool, so every stage (the transient runs beside the servo) builds
-        // its meshes on the thread counted
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let (e, built) = pool.install(|| {
-            let before = crate::mesh::builds_on_this_thread();
-            let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
-            (e, crate::mesh::builds_on_this_thread() - before)
-        });
-        assert_eq!(
-            built, 2,
-            "sweep, operating point, field picture and quality share one mesh; the eddy-current \
-             transient (both runs) one coarser mesh of its own (design::transient)"
-        );
+        let geom = &input.geometry;
+        let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
         let mesh = e.mesh.as_ref().unwrap();
         let op = e.operating_point.as_ref().unwrap();
+        // Sweep, operating point, field picture and quality are of one mesh: the file's sizes
+        // built at the smallest gap solved (the sweep's and the rest gap) and morphed to the
+        // rest gap, point for point the mesh built here independently.
+        let rest_gap = input.mechanics.contact.gap_m;
+        let build_gap = e.magnetics.gaps_m.iter().copied().fold(rest_gap, f64::min);
+        let direct = crate::fem::build_mesh(geom, &e.fem_settings, build_gap)
+            .unwrap()
+            .at_gap(op.gap_m)
+            .unwrap();
+        assert_eq!(mesh.points, direct.points);
         assert_eq!(mesh.points.len(), e.magnetics.nodes);
         assert_eq!(op.nodes, e.magnetics.nodes);
         assert_eq!(e.mesh_quality.nodes, e.magnetics.nodes);
@@ -705,6 +701,15 @@ mod tests {
         // point was solved
         assert!((e.mesh_quality.gap_um * 1e-6 - op.gap_m).abs() < 1e-12 * op.gap_m.max(1.0));
         assert!((mesh.gap_m - op.gap_m).abs() < 1e-15);
+        // The eddy-current transient (both runs) has a coarser mesh of its own
+        // (design::transient).
+        let t = e.transient.as_ref().unwrap();
+        assert!(
+            t.nodes < e.magnetics.nodes,
+            "{} vs {}",
+            t.nodes,
+            e.magnetics.nodes
+        );
     }
 
     #[test]

@@ -533,16 +533,6 @@ fn check_budget(nodes: f64, max_nodes: usize) -> Result<(), MeshError> {
     Ok(())
 }
 
-thread_local! {
-    static BUILDS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
-/// How many meshes [`build_with`] has built on the calling thread so far (a diagnostic: tests
-/// use it to prove that one design builds one mesh).
-pub fn builds_on_this_thread() -> usize {
-    BUILDS.with(|b| b.get())
-}
-
 /// [`build`] with explicit mesh controls, e.g. `geom.mesh.scaled(scale)` for a finer mesh.
 pub fn build_with(
     geom: &crate::geometry::Geometry,
@@ -580,7 +570,6 @@ pub fn build_with(
             min_um: geom.gap.min_m * 1e6,
             max_um: geom.gap.max_m * 1e6,
         })?;
-    BUILDS.with(|b| b.set(b.get() + 1));
     let g = crate::geometry::Geometry {
         mesh: controls.clone(),
         ..geom.clone()
