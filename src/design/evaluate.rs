@@ -666,12 +666,13 @@ mod tests {
     /// The bundled prototype on its hand-tuned mesh (without the `refine` and `target_error`
     /// keys it adapts with) and a `[design]` section of linear elements at `mesh_scale`.
     fn prototype(mesh_scale: f64) -> DesignInput {
-        let text: String = super::super::validation::PROTOTYPE_TOML
+        const PROTOTYPE_TOML: &str = include_str!("../../geometries/prototype.toml");
+        let text: String = PROTOTYPE_TOML
             .lines()
             .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
             .map(|l| format!("{l}\n"))
             .collect();
-        assert!(text.len() < super::super::validation::PROTOTYPE_TOML.len());
+        assert!(text.len() < PROTOTYPE_TOML.len());
         let text =
             format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n");
         DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()

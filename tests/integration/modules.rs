@@ -1,13 +1,76 @@
-//! The dependencies between the crate's top-level modules point one way: no module reaches back
-//! into a module that depends on it. The graph is read from the source (every `crate::X` path
-//! outside comments in `src/X.rs` or `src/X/**.rs`), so a new back-reference fails here.
+//! The crate's modules depend on each other one way, read from the source: every `crate::`,
+//! `super::` and `self::` path outside comments (grouped imports included) in every file of
+//! `src/` is resolved to the module it names, so a new back-reference fails here.
+//!
+//! - **Layers** ([`LAYERS`]): geometry, materials -> mesh -> fem -> mechanics -> servo ->
+//!   design -> report -> cli. A module uses only its own layer and the layers before it.
+//!   Today's exceptions are listed in [`KNOWN_VIOLATIONS`], each with why it remains; an entry
+//!   that no longer matches the source fails too, so the list shrinks as the code is fixed.
+//! - **No cycles** between the top-level modules, nor between the files (submodules) of any
+//!   one folder.
+//!
+//! Both rules are about the library: test modules (`#[cfg(test)] mod tests`, inline or a file)
+//! may use any module, as a test of a lower layer sometimes builds its input with a higher one.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// `error` is the crate-level sum of every stage's error (`crate::Error`), which the
-/// orchestrating stages (`design`) return: edges into it are not layering.
-const EXEMPT: &[&str] = &["error"];
+/// The layer order, lowest first. `schema` (the serde mirror of the geometry file) and `case`
+/// (a validation case's result row) are plain data that every stage may read; `validation`
+/// runs every stage's validation cases, beside `design`.
+const LAYERS: &[&[&str]] = &[
+    &["schema", "case"],
+    &["geometry", "materials"],
+    &["mesh"],
+    &["fem"],
+    &["mechanics"],
+    &["servo"],
+    &["design", "validation"],
+    &["report"],
+    &["cli"],
+];
+
+/// `error` is the crate-level sum of every stage's error (`crate::Error`): it names every
+/// stage (its variants wrap their errors), and it may be named from this layer up, where the
+/// stages are orchestrated. Below it each stage returns its own typed error.
+const ERROR_NAMED_FROM: &str = "design";
+
+/// Uses that break the layer order today: (file under `src/`, the module it names, why it
+/// remains). Remove an entry with the code that needed it.
+const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[
+    (
+        "fem/api.rs",
+        "mechanics",
+        "SweepResult::magnetic_map builds the mechanics' MagneticMap: the map type is to move \
+         into fem with the per-design magnetic model",
+    ),
+    (
+        "fem/mod.rs",
+        "mechanics",
+        "FemError::Plate(Box<MechanicsError>), the transient's moving-plate errors",
+    ),
+    (
+        "fem/transient/geometry.rs",
+        "mechanics",
+        "the transient's plate (mechanics::dynamics::Plate) is built from MechanicsInput",
+    ),
+    (
+        "fem/transient/geometry.rs",
+        "error",
+        "the geometry transient returns the crate-level Error (mechanics and fem errors mixed)",
+    ),
+    (
+        "fem/transient/solver.rs",
+        "mechanics",
+        "the plate's equation of motion (mechanics::dynamics::Plate, dynamics::check)",
+    ),
+    (
+        "mechanics/input.rs",
+        "error",
+        "MechanicsInput::from_text and from_geometry return the crate-level Error (they parse \
+         the whole file): goes with one typed input",
+    ),
+];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -20,53 +83,146 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// Top-level module -> the top-level modules its code names (`crate::X`, `crate::Error`).
-fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
+/// A module path from the crate root: `["fem", "transient", "solver"]`.
+type ModPath = Vec<String>;
+
+/// A file of the library: its path under `src/` (`/`-separated), its module path and its
+/// code without comments and without its inline test modules.
+struct SourceFile {
+    rel: String,
+    module: ModPath,
+    code: String,
+}
+
+/// `code` cut into (module path, code) parts: the file's own and each inline module's
+/// (`mod tests { ... }`, written by rustfmt from a line `mod NAME {` to a line `}`).
+fn inline_parts(module: &ModPath, code: &str) -> Vec<(ModPath, String)> {
+    let mut parts = vec![(module.clone(), String::new())];
+    let mut inside = false;
+    for line in code.lines() {
+        let opening = line
+            .trim_start_matches("pub ")
+            .strip_prefix("mod ")
+            .and_then(|r| r.strip_suffix(" {"))
+            .filter(|name| name.chars().all(|c| c.is_alphanumeric() || c == '_'));
+        if let (false, Some(name)) = (inside, opening) {
+            let mut m = module.clone();
+            m.push(name.to_string());
+            parts.push((m, String::new()));
+            inside = true;
+        } else if inside && line == "}" {
+            parts.push((module.clone(), String::new()));
+            inside = false;
+        } else {
+            let part = &mut parts.last_mut().unwrap().1;
+            part.push_str(line);
+            part.push('\n');
+        }
+    }
+    parts
+}
+
+/// The modules declared `#[cfg(test)] mod NAME;` in `code` (test modules in files of their own).
+fn test_module_files(code: &str) -> Vec<String> {
+    let lines: Vec<&str> = code.lines().map(str::trim).collect();
+    lines
+        .windows(2)
+        .filter(|w| w[0] == "#[cfg(test)]")
+        .filter_map(|w| {
+            w[1].trim_start_matches("pub(crate) ")
+                .strip_prefix("mod ")?
+                .strip_suffix(';')
+                .map(str::to_string)
+        })
+        .collect()
+}
+
+/// Every library file of `src/` (not the crate roots: `lib.rs` declares the modules, `main.rs`
+/// is the binary; not the test modules).
+fn source_files() -> Vec<SourceFile> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut out = Vec::new();
+    let mut test_modules = BTreeSet::new();
     for f in files {
-        let rel = f.strip_prefix(&src).unwrap();
-        let first = rel
-            .components()
-            .next()
+        let rel = f
+            .strip_prefix(&src)
             .unwrap()
-            .as_os_str()
-            .to_string_lossy();
-        let module = first.trim_end_matches(".rs").to_string();
-        if module == "lib" || module == "main" {
+            .to_string_lossy()
+            .replace('\\', "/");
+        if rel == "lib.rs" || rel == "main.rs" {
             continue;
         }
-        let deps = graph.entry(module.clone()).or_default();
-        let code: String = std::fs::read_to_string(&f)
-            .unwrap()
-            .lines()
-            .map(|l| l.split("//").next().unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n");
-        for target in crate_paths(&code) {
-            if target != module && !EXEMPT.contains(&target.as_str()) {
-                deps.insert(target);
-            }
+        let mut module: ModPath = rel
+            .trim_end_matches(".rs")
+            .split('/')
+            .map(str::to_string)
+            .collect();
+        if module.last().is_some_and(|m| m == "mod") {
+            module.pop();
         }
+        let text = std::fs::read_to_string(&f).unwrap();
+        for name in test_module_files(&text) {
+            let mut m = module.clone();
+            m.push(name);
+            test_modules.insert(m);
+        }
+        let code = inline_parts(&module, &strip_comments(&text))
+            .into_iter()
+            .filter(|(m, _)| *m == module)
+            .map(|(_, c)| c)
+            .collect();
+        out.push(SourceFile { rel, module, code });
     }
-    graph
+    out.retain(|f| !test_modules.contains(&f.module));
+    assert!(
+        !out.iter().any(|f| f.rel == "fem/tests.rs") && out.iter().any(|f| f.rel == "fem/mod.rs"),
+        "fem/tests.rs is a test module"
+    );
+    out
 }
 
-/// The top-level modules named by `crate::X` paths in `code`, including grouped imports
-/// (`crate::{a::B, c}`); `crate::Error` is the `error` module.
-fn crate_paths(code: &str) -> Vec<String> {
-    let ident = |s: &str| -> String {
-        s.trim_start()
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect()
+fn strip_comments(text: &str) -> String {
+    text.lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The paths after every `KEYWORD::` in `code` (`crate`, `super` or `self`), as segments; a
+/// grouped import (`crate::{a::B, c}`) gives one path per top-level item of the group.
+fn paths_after(code: &str, keyword: &str) -> Vec<Vec<String>> {
+    let pattern = format!("{keyword}::");
+    let segments = |s: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        let mut rest = s.trim_start();
+        loop {
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if name.is_empty() {
+                break;
+            }
+            rest = &rest[name.len()..];
+            out.push(name);
+            match rest.strip_prefix("::") {
+                Some(r) if !r.starts_with('{') => rest = r,
+                _ => break,
+            }
+        }
+        out
     };
     let mut out = Vec::new();
-    for (i, _) in code.match_indices("crate::") {
-        let rest = &code[i + "crate::".len()..];
-        let names: Vec<String> = if let Some(group) = rest.strip_prefix('{') {
+    for (i, _) in code.match_indices(&pattern) {
+        // A whole word: not the tail of `$crate`, `my_crate` or `super_x`.
+        let before = code[..i].chars().next_back();
+        if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '$') {
+            continue;
+        }
+        let rest = &code[i + pattern.len()..];
+        if let Some(group) = rest.strip_prefix('{') {
             // Top-level items of the group, up to its closing brace.
             let (mut depth, mut item, mut items) = (0usize, String::new(), Vec::new());
             for c in group.chars() {
@@ -82,25 +238,147 @@ fn crate_paths(code: &str) -> Vec<String> {
                 }
             }
             items.push(item);
-            items.iter().map(|it| ident(it)).collect()
+            out.extend(items.iter().map(|it| segments(it)));
         } else {
-            vec![ident(rest)]
-        };
-        for n in names {
-            match n.as_str() {
-                "" | "self" => {}
-                "Error" => out.push("error".to_string()),
-                n => out.push(n.to_string()),
-            }
+            out.push(segments(rest));
         }
     }
     out
 }
 
+/// The module a path names: from `base`, each `super` goes up, `self` stays, and names are
+/// followed while they are modules (the rest names items inside the last one).
+fn resolve(modules: &BTreeSet<ModPath>, base: &[String], segments: &[String]) -> ModPath {
+    let mut path = base.to_vec();
+    for s in segments {
+        match s.as_str() {
+            "super" => {
+                path.pop();
+            }
+            "self" => {}
+            name => {
+                let mut next = path.clone();
+                next.push(name.to_string());
+                if modules.contains(&next) {
+                    path = next;
+                } else {
+                    break;
+                }
+            }
+        }
+    }
+    path
+}
+
+/// The top-level module of a `crate::` path's first segment (`crate::Error`, re-exported at
+/// the crate root, is `error`).
+fn top_level(first: &str) -> Option<String> {
+    match first {
+        "" | "self" => None,
+        "Error" => Some("error".to_string()),
+        n => Some(n.to_string()),
+    }
+}
+
+/// For each file: the top-level modules its code names (`crate::X`, `crate::Error`).
+fn top_level_uses(files: &[SourceFile]) -> BTreeMap<String, BTreeSet<String>> {
+    let mut uses = BTreeMap::new();
+    for f in files {
+        let names: BTreeSet<String> = paths_after(&f.code, "crate")
+            .iter()
+            .filter_map(|p| top_level(p.first().map_or("", String::as_str)))
+            .filter(|t| *t != f.module[0])
+            .collect();
+        uses.insert(f.rel.clone(), names);
+    }
+    uses
+}
+
+/// The graph between the children of each folder (`[]` for the top level), from every file's
+/// resolved `crate::`, `super::` and `self::` paths: an edge a -> b when code inside child a
+/// names something inside its sibling b. Uses of a parent or a child (a folder's `mod.rs`
+/// re-exporting its files, `super::Item` of the folder's own items) are not edges.
+fn folder_graphs(files: &[SourceFile]) -> BTreeMap<ModPath, BTreeMap<String, BTreeSet<String>>> {
+    let modules: BTreeSet<ModPath> = files.iter().map(|f| f.module.clone()).collect();
+    let mut graphs: BTreeMap<ModPath, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
+    for f in files {
+        let parent = &f.module[..f.module.len() - 1];
+        let mut targets: Vec<ModPath> = Vec::new();
+        for p in paths_after(&f.code, "crate") {
+            if p.first().is_some_and(|s| s == "Error") {
+                targets.push(vec!["error".to_string()]);
+            } else {
+                targets.push(resolve(&modules, &[], &p));
+            }
+        }
+        for p in paths_after(&f.code, "super") {
+            targets.push(resolve(&modules, parent, &p));
+        }
+        for p in paths_after(&f.code, "self") {
+            targets.push(resolve(&modules, &f.module, &p));
+        }
+        for t in targets {
+            let common = f.module.iter().zip(&t).take_while(|(a, b)| a == b).count();
+            if common < f.module.len() && common < t.len() {
+                let folder = f.module[..common].to_vec();
+                let (a, b) = (f.module[common].clone(), t[common].clone());
+                graphs
+                    .entry(folder)
+                    .or_default()
+                    .entry(a)
+                    .or_default()
+                    .insert(b);
+            }
+        }
+    }
+    graphs
+}
+
 #[test]
-fn crate_paths_reads_single_and_grouped_imports() {
-    let code = "use crate::geometry::Geometry;\nuse crate::{mesh::{self, Mesh},\n fem};\nfn f() -> crate::Error {}";
-    assert_eq!(crate_paths(code), ["geometry", "mesh", "fem", "error"]);
+fn paths_are_read_from_single_and_grouped_imports_and_resolved_to_modules() {
+    let code = "use crate::geometry::Geometry;\nuse crate::{mesh::{self, Mesh},\n fem};\n\
+                fn f() -> crate::Error {}\nuse super::{field::A, B};\nmacro_rules! m { () => { $crate::x } }";
+    let p = paths_after(code, "crate");
+    let firsts: Vec<&str> = p.iter().map(|s| s[0].as_str()).collect();
+    assert_eq!(firsts, ["geometry", "mesh", "fem", "Error"]);
+    assert_eq!(p[0], ["geometry", "Geometry"]);
+    assert_eq!(paths_after(code, "super"), [vec!["field", "A"], vec!["B"]]);
+    let m = |s: &str| -> ModPath { s.split('/').map(str::to_string).collect() };
+    let modules: BTreeSet<ModPath> = [m("fem"), m("fem/transient"), m("fem/transient/field")]
+        .into_iter()
+        .collect();
+    let seg = |s: &str| -> Vec<String> { s.split("::").map(str::to_string).collect() };
+    // super:: from fem/transient/solver.rs is fem/transient.
+    assert_eq!(
+        resolve(&modules, &m("fem/transient"), &seg("field::Thing")),
+        m("fem/transient/field")
+    );
+    assert_eq!(
+        resolve(&modules, &m("fem/transient"), &seg("super::Item")),
+        m("fem")
+    );
+    assert_eq!(resolve(&modules, &[], &seg("fem::api::x")), m("fem"));
+}
+
+#[test]
+fn test_modules_are_found_inline_and_in_files_of_their_own() {
+    assert_eq!(
+        test_module_files("pub mod a;\n#[cfg(test)]\nmod tests;\n"),
+        ["tests"]
+    );
+    let m: ModPath = vec!["design".into(), "evaluate".into()];
+    let code = "use super::a;\n#[cfg(test)]\nmod tests {\n    use super::super::b;\n}\nfn x() {}\n";
+    let parts = inline_parts(&m, code);
+    let paths: Vec<String> = parts.iter().map(|(p, _)| p.join("/")).collect();
+    assert_eq!(
+        paths,
+        [
+            "design/evaluate",
+            "design/evaluate/tests",
+            "design/evaluate"
+        ]
+    );
+    assert!(parts[1].1.contains("super::super::b") && parts[2].1.contains("fn x"));
 }
 
 /// A cycle in `graph`, if any (depth-first search).
@@ -156,14 +434,113 @@ fn the_cycle_finder_finds_a_planted_cycle() {
     );
 }
 
-#[test]
-fn no_cycle_between_top_level_modules() {
-    let g = module_graph();
-    assert!(
-        g.contains_key("geometry") && g.contains_key("design"),
-        "{g:?}"
-    );
-    if let Some(c) = find_cycle(&g) {
-        panic!("module cycle: {}\ngraph: {g:#?}", c.join(" -> "));
+fn layer_of(module: &str) -> Option<usize> {
+    LAYERS.iter().position(|l| l.contains(&module))
+}
+
+/// The uses of `uses` (file -> top-level modules named) that break the layer order:
+/// (file, module named).
+fn layer_violations(uses: &BTreeMap<String, BTreeSet<String>>) -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    for (file, names) in uses {
+        let own = file.split('/').next().unwrap().trim_end_matches(".rs");
+        if own == "error" {
+            continue;
+        }
+        let own_layer = layer_of(own).unwrap_or_else(|| {
+            panic!("src/{file}: module `{own}` is in no layer: add it to LAYERS")
+        });
+        for n in names {
+            let allowed = if n == "error" {
+                own_layer >= layer_of(ERROR_NAMED_FROM).unwrap()
+            } else {
+                let layer = layer_of(n).unwrap_or_else(|| {
+                    panic!("src/{file} names `{n}`, which is in no layer: add it to LAYERS")
+                });
+                layer <= own_layer
+            };
+            if !allowed {
+                out.insert((file.clone(), n.clone()));
+            }
+        }
     }
+    out
+}
+
+#[test]
+fn the_layer_check_finds_a_planted_upward_use() {
+    let mut uses: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    uses.entry("mesh/mod.rs".into())
+        .or_default()
+        .extend(["geometry".to_string(), "materials".to_string()]);
+    uses.entry("design/study.rs".into())
+        .or_default()
+        .insert("error".to_string());
+    assert!(layer_violations(&uses).is_empty());
+    uses.get_mut("mesh/mod.rs").unwrap().insert("report".into());
+    uses.entry("servo/tf.rs".into())
+        .or_default()
+        .insert("error".to_string());
+    let v = layer_violations(&uses);
+    assert_eq!(
+        v,
+        BTreeSet::from([
+            ("mesh/mod.rs".to_string(), "report".to_string()),
+            ("servo/tf.rs".to_string(), "error".to_string()),
+        ])
+    );
+}
+
+#[test]
+fn modules_use_only_their_own_and_lower_layers_but_for_the_known_violations() {
+    let files = source_files();
+    let uses = top_level_uses(&files);
+    assert!(
+        uses.contains_key("geometry/mod.rs") && uses.contains_key("cli/mod.rs"),
+        "{uses:?}"
+    );
+    let found = layer_violations(&uses);
+    let known: BTreeSet<(String, String)> = KNOWN_VIOLATIONS
+        .iter()
+        .map(|(f, m, _)| (f.to_string(), m.to_string()))
+        .collect();
+    let new: Vec<_> = found.difference(&known).collect();
+    assert!(
+        new.is_empty(),
+        "uses against the layer order {LAYERS:?} (file under src/, module named): {new:?}"
+    );
+    let fixed: Vec<_> = known.difference(&found).collect();
+    assert!(
+        fixed.is_empty(),
+        "no longer violations: remove them from KNOWN_VIOLATIONS: {fixed:?}"
+    );
+}
+
+#[test]
+fn no_cycle_between_top_level_modules_nor_between_the_files_of_a_folder() {
+    let graphs = folder_graphs(&source_files());
+    let mut top = graphs.get(&Vec::new()).cloned().expect("top-level graph");
+    assert!(
+        top.contains_key("geometry") && top.contains_key("design"),
+        "{top:?}"
+    );
+    // The crate error names every stage by construction (see ERROR_NAMED_FROM).
+    top.remove("error");
+    if let Some(c) = find_cycle(&top) {
+        panic!("module cycle: {}\ngraph: {top:#?}", c.join(" -> "));
+    }
+    let cycles: Vec<String> = graphs
+        .iter()
+        .filter(|(f, _)| !f.is_empty())
+        .filter_map(|(folder, g)| {
+            find_cycle(g).map(|c| format!("src/{}: {}", folder.join("/"), c.join(" -> ")))
+        })
+        .collect();
+    assert!(
+        cycles.is_empty(),
+        "cycles between the files of a folder:\n{}",
+        cycles.join("\n")
+    );
+    // The folder graphs are read at all: a sibling edge known to exist.
+    assert!(graphs[&vec!["design".to_string()]]["shard"].contains("point"));
 }
