@@ -367,25 +367,8 @@ fn open_boundary_doubling_changes_force_and_flux_linkage_below_0p1_percent() {
     }
 }
 
-#[test]
-fn validation_cases_pass() {
-    let t = std::time::Instant::now();
-    for c in validation::validation_cases() {
-        eprintln!(
-            "{:40} expected {:.6e} computed {:.6e} rel {:.2e} pass {}",
-            c.case,
-            c.expected,
-            c.computed,
-            (c.computed - c.expected) / c.expected,
-            c.pass
-        );
-        assert!(c.pass, "{} failed", c.case);
-    }
-    assert!(
-        t.elapsed().as_secs_f64() < 10.0,
-        "validation cases must stay fast"
-    );
-}
+// The validation cases run once in `cargo test`, with every stage's: the integration test
+// `design::every_validation_case_of_every_stage_passes`.
 
 #[test]
 fn newton_failure_is_a_typed_error_with_the_last_norms() {

@@ -193,12 +193,5 @@ fn dynamic_cases() -> Vec<CaseResult> {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn all_mechanics_validation_cases_pass() {
-        for c in super::validation_cases() {
-            assert!(c.pass, "{c:?}");
-        }
-    }
-}
+// The cases run once in `cargo test`, with every stage's: the integration test
+// `design::every_validation_case_of_every_stage_passes`.

@@ -195,14 +195,5 @@ fn delaunay_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn all_validation_cases_pass() {
-        let cases = super::validation_cases();
-        assert_eq!(cases.len(), 9);
-        for c in cases {
-            assert!(c.pass, "{c:?}");
-        }
-    }
-}
+// The cases run once in `cargo test`, with every stage's: the integration test
+// `design::every_validation_case_of_every_stage_passes`.

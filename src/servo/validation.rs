@@ -322,13 +322,8 @@ pub fn known_differences() -> Vec<CaseResult> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn all_servo_validation_cases_pass() {
-        let cases = validation_cases();
-        assert!(cases.len() >= 20);
-        let failed: Vec<_> = cases.iter().filter(|c| !c.pass).collect();
-        assert!(failed.is_empty(), "{failed:#?}");
-    }
+    // The gated cases run once in `cargo test`, with every stage's: the integration test
+    // `design::every_validation_case_of_every_stage_passes`.
 
     #[test]
     fn reference_file_parses_and_known_differences_are_reported() {

@@ -84,24 +84,14 @@ fn report_renders_in_a_headless_browser_with_every_figure_visible() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("browser");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let text = super::bundled::hand_tuned_text("prototype.toml");
-    let geom = dir.join("prototype-coarse.toml");
-    std::fs::write(
-        &geom,
-        format!("{text}\n[design]\nmesh_scale = 2.5\nelement_order = \"linear\"\n"),
-    )
-    .unwrap();
+    let geom = super::bundled::coarse_prototype(&dir, "");
     let out = dir.join("report");
-    let o = Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args([
-            "design",
-            geom.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    super::util::success(&[
+        "design",
+        geom.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     let n_figures = html.matches("<figure>").count();
     assert!(n_figures >= 16, "only {n_figures} figures in the report");

@@ -7,10 +7,7 @@
 use std::path::{Path, PathBuf};
 use stiffact::geometry::Geometry;
 
-/// The repository root.
-pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use super::util::root;
 
 /// The text of `geometries/<name>` without its `refine` and `target_error` keys (whose
 /// presence is asserted, so a change to the bundled files cannot silently skip this).
@@ -38,5 +35,19 @@ pub fn hand_tuned_file(name: &str, dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let p = dir.join(name);
     std::fs::write(&p, hand_tuned_text(name)).unwrap();
+    p
+}
+
+/// The prototype on its hand-tuned mesh, coarsened for fast design runs (`[design]`:
+/// `mesh_scale = 2.5`, linear elements; the physics is the same) with `extra` appended,
+/// written to `dir/prototype-coarse.toml`; its path.
+pub fn coarse_prototype(dir: &Path, extra: &str) -> PathBuf {
+    let text = hand_tuned_text("prototype.toml");
+    let p = dir.join("prototype-coarse.toml");
+    std::fs::write(
+        &p,
+        format!("{text}\n[design]\nmesh_scale = 2.5\nelement_order = \"linear\"\n{extra}"),
+    )
+    .unwrap();
     p
 }

@@ -4,31 +4,18 @@
 //! out-of-plane bending depends on t / L only), so the width that gives 5000 N/m is
 //! w0 * 5000 / k(w0).
 
-use std::process::Command;
-
-fn stiffact(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .output()
-        .expect("the stiffact binary runs")
-}
+use super::util::{json_stdout, scratch, stiffact};
 
 fn calibrate_json(extra: &[&str]) -> serde_json::Value {
     let mut args = vec!["calibrate", "geometries/prototype.toml", "--json"];
     args.extend_from_slice(extra);
-    let o = stiffact(&args);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).expect("stdout is JSON")
+    json_stdout(&args)
 }
 
 #[test]
 fn calibrate_fits_the_arm_width_to_k_as_the_linear_closed_form_says_and_marks_the_file() {
-    let dir = std::env::temp_dir().join(format!("stiffact-test-{}-calibrate", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let scratch = scratch("calibrate");
+    let dir = scratch.join("out");
     let out = dir.to_string_lossy().to_string();
     let c = calibrate_json(&[
         "--target",
@@ -54,7 +41,6 @@ fn calibrate_fits_the_arm_width_to_k_as_the_linear_closed_form_says_and_marks_th
     let t: toml::Table = text.parse().unwrap();
     let w_file = t["spring"]["arm_width_mm"].as_float().unwrap();
     assert!((w_file / w - 1.0).abs() < 1e-5);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -1,65 +1,50 @@
 //! Integration tests: the binary's exit codes and messages.
 
-use std::process::Command;
+use super::util::{files_below, scratch, stiffact};
 
-fn stiffact(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .output()
-        .expect("the stiffact binary runs")
-}
+/// Invocations refused before any work: (arguments, what stderr must name). Each exits 2
+/// without a panic.
+const REFUSED: &[(&[&str], &[&str])] = &[
+    (&["frobnicate"], &["frobnicate"]),
+    (&["design", "no/such/file.toml"], &["no/such/file.toml"]),
+    (
+        &[
+            "study",
+            "geometries/prototype.toml",
+            "--vary",
+            "spring.arm_width_mm=1:2",
+        ],
+        &["--vary", "FROM:TO:N"],
+    ),
+    (&["servo", "--f1", "0"], &["--f1"]),
+    (&["servo", "--f1", "-90"], &["--f1"]),
+    (&["servo", "--f1", "nan"], &["--f1"]),
+    (&["servo", "--f1", "inf"], &["--f1"]),
+    (&["servo", "--loop", "triple"], &["--loop", "triple"]),
+    (&["servo", "--zeta-engaged", "-1"], &["--zeta-engaged"]),
+    (
+        &[
+            "servo",
+            "--spectrum-free",
+            "/nonexistent/free.csv",
+            "--spectrum-engaged",
+            "/nonexistent/eng.csv",
+        ],
+        &["/nonexistent/free.csv"],
+    ),
+];
 
 #[test]
-fn unknown_subcommand_is_a_usage_error() {
-    let out = stiffact(&["frobnicate"]);
-    assert!(!out.status.success());
-    assert_eq!(out.status.code(), Some(2));
-}
-
-#[test]
-fn design_on_a_missing_file_names_the_file_and_exits_2() {
-    let out = stiffact(&["design", "no/such/file.toml"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert!(err.contains("no/such/file.toml"), "stderr: {err}");
-}
-
-#[test]
-fn study_with_malformed_vary_is_a_clear_error() {
-    let out = stiffact(&[
-        "study",
-        "geometries/prototype.toml",
-        "--vary",
-        "spring.arm_width_mm=1:2",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert!(err.contains("FROM:TO:N"), "stderr: {err}");
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("stiffact-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Every file below `dir` (relative paths), except the README itself.
-fn files_below(dir: &std::path::Path) -> Vec<String> {
-    fn walk(d: &std::path::Path, rel: &str, out: &mut Vec<String>) {
-        for e in std::fs::read_dir(d).unwrap().flatten() {
-            let name = format!("{rel}{}", e.file_name().to_string_lossy());
-            if e.file_type().unwrap().is_dir() {
-                walk(&e.path(), &format!("{name}/"), out);
-            } else {
-                out.push(name);
-            }
+fn refused_invocations_exit_2_naming_the_culprit() {
+    for (args, needles) in REFUSED {
+        let out = stiffact(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: stderr: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: stderr lacks {n:?}: {err}");
         }
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
-    let mut v = Vec::new();
-    walk(dir, "", &mut v);
-    v.sort();
-    v
 }
 
 fn assert_readme_names_every_file(dir: &std::path::Path, what: &str) {
@@ -176,7 +161,7 @@ fn a_calibration_that_stops_at_a_bound_says_which_bound_in_text_and_json() {
 
 #[test]
 fn a_line_given_in_the_file_is_plotted_and_tabulated_and_verdicts_read_as_decimals() {
-    let dir = scratch("lines");
+    let dir = scratch("report-lines");
     let text = super::bundled::hand_tuned_text("prototype.toml");
     // A radial line through the plate 0.3 mm above the gap (z = 3.2 mm + g + 0.3 mm at the
     // rest gap 62.4 um), 31 samples.

@@ -1,61 +1,56 @@
 //! Integration tests: the design loop end to end, studies, the force check, and the
 //! validation suite.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn stiffact(args: &[&str], threads: Option<usize>) -> std::process::Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_stiffact"));
-    c.args(args);
-    if let Some(n) = threads {
-        c.env("RAYON_NUM_THREADS", n.to_string());
-    }
-    c.output().expect("the stiffact binary runs")
-}
-
-/// Runs a command that must succeed and print JSON; returns the parsed stdout.
-fn stiffact_json(args: &[&str]) -> serde_json::Value {
-    let o = stiffact(args, None);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).expect("stdout is JSON")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stiffact-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The bundled prototype on a coarse linear mesh (fast; the physics is the same).
-fn coarse_prototype(dir: &Path, extra: &str) -> PathBuf {
-    let text = super::bundled::hand_tuned_text("prototype.toml");
-    let p = dir.join("prototype-coarse.toml");
-    std::fs::write(
-        &p,
-        format!("{text}\n[design]\nmesh_scale = 2.5\nelement_order = \"linear\"\n{extra}"),
-    )
-    .unwrap();
-    p
-}
+use super::bundled::coarse_prototype;
+use super::util::{command, files_below, json_stdout, scratch, stiffact};
+use std::path::Path;
 
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// Every stage's validation cases, what `stiffact validate` runs (`validation::run_all`: the
+/// stages in parallel). This is the one place `cargo test` runs them; at least as many per
+/// stage as there are today, so a case that disappears fails too.
 #[test]
-fn every_validation_case_passes() {
-    let rows = stiffact::validation::run_all();
-    let failed: Vec<_> = rows.iter().filter(|r| !r.pass).collect();
-    assert!(
-        failed.is_empty(),
-        "{}",
-        stiffact::validation::format_table(&rows)
-    );
+fn every_validation_case_of_every_stage_passes() {
+    let providers = stiffact::validation::providers();
+    let stages: Vec<&str> = providers.iter().map(|p| p.stage).collect();
+    assert_eq!(stages, ["mesh", "fem", "mechanics", "servo", "design"]);
+    let results: Vec<(&str, Vec<stiffact::validation::CaseResult>)> = std::thread::scope(|s| {
+        let running: Vec<_> = providers
+            .iter()
+            .map(|p| (p.stage, s.spawn(p.cases)))
+            .collect();
+        running
+            .into_iter()
+            .map(|(stage, h)| (stage, h.join().expect("a validation stage panicked")))
+            .collect()
+    });
+    let mut problems = Vec::new();
+    for (stage, rows) in &results {
+        let at_least = match *stage {
+            "mesh" => 9,
+            "fem" => 7,
+            "mechanics" => 8,
+            "servo" => 26,
+            "design" => 3,
+            other => panic!("stage {other}: add its case count here"),
+        };
+        if rows.len() < at_least {
+            problems.push(format!(
+                "{stage}: {} cases, expected at least {at_least}",
+                rows.len()
+            ));
+        }
+        if rows.iter().any(|r| !r.pass) {
+            problems.push(format!(
+                "{stage}: failed cases\n{}",
+                stiffact::validation::format_table(rows)
+            ));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
 #[test]
@@ -65,15 +60,15 @@ fn design_report_is_complete_and_independent_of_thread_count() {
     let mut reports = Vec::new();
     for threads in [1, 2] {
         let out = dir.join(format!("out{threads}"));
-        let o = stiffact(
-            &[
-                "design",
-                geom.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            Some(threads),
-        );
+        let o = command(&[
+            "design",
+            geom.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .output()
+        .unwrap();
         assert!(
             o.status.success(),
             "stderr: {}",
@@ -131,7 +126,6 @@ fn design_report_is_complete_and_independent_of_thread_count() {
             "{key} differs between 1 and 2 threads"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Reads a CSV file with the `csv` crate into (header, rows of strings).
@@ -200,12 +194,8 @@ fn csvs_load_by_fixed_column_names(out: &Path, report: &serde_json::Value) {
         report["requirements"].as_array().unwrap().len()
     );
     let readme = std::fs::read_to_string(out.join("README.txt")).unwrap();
-    for entry in walk(out) {
-        let rel = entry
-            .strip_prefix(out)
-            .unwrap()
-            .to_string_lossy()
-            .replace('\\', "/");
+    for rel in files_below(out) {
+        let entry = out.join(&rel);
         assert!(
             readme.contains(&rel) || rel.starts_with("servo/README"),
             "README.txt does not name {rel}"
@@ -232,19 +222,6 @@ fn csvs_load_by_fixed_column_names(out: &Path, report: &serde_json::Value) {
             }
         }
     }
-}
-
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
 }
 
 /// Standard base64 (RFC 4648) decoding, written here independently of the encoder under test.
@@ -327,15 +304,12 @@ fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
 fn prototype_report_is_small_and_self_contained() {
     let dir = scratch("size");
     let out = dir.join("out");
-    let o = stiffact(
-        &[
-            "design",
-            "geometries/prototype.toml",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = stiffact(&[
+        "design",
+        "geometries/prototype.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(
         o.status.success(),
         "stderr: {}",
@@ -358,7 +332,6 @@ fn prototype_report_is_small_and_self_contained() {
         })
         .collect();
     assert!(!text.contains("NaN"), "NaN in report.html");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -370,15 +343,12 @@ fn a_design_failing_in_mechanics_names_the_stage_and_writes_nothing() {
     let geom = dir.join("bad.toml");
     std::fs::write(&geom, bad).unwrap();
     let out = dir.join("out");
-    let o = stiffact(
-        &[
-            "design",
-            geom.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = stiffact(&[
+        "design",
+        geom.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "stderr: {err}");
     assert!(
@@ -392,7 +362,6 @@ fn a_design_failing_in_mechanics_names_the_stage_and_writes_nothing() {
         .filter(|e| e.file_name().to_string_lossy().contains("partial"))
         .collect();
     assert!(leftovers.is_empty());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -400,7 +369,7 @@ fn study_over_spring_arm_width_shows_the_stroke_versus_current_trade_off() {
     let dir = scratch("study");
     let geom = coarse_prototype(&dir, "");
     let out = dir.join("study");
-    let pts = stiffact_json(&[
+    let pts = json_stdout(&[
         "study",
         geom.to_str().unwrap(),
         "--vary",
@@ -440,14 +409,13 @@ fn study_over_spring_arm_width_shows_the_stroke_versus_current_trade_off() {
             && out.join("pareto.png").exists()
             && out.join("pareto.svg").exists()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn check_force_reports_the_error_against_the_papers_number() {
     let dir = scratch("check");
     let geom = coarse_prototype(&dir, "");
-    let r = stiffact_json(&[
+    let r = json_stdout(&[
         "check-force",
         geom.to_str().unwrap(),
         "--measured",
@@ -465,7 +433,6 @@ fn check_force_reports_the_error_against_the_papers_number() {
         "the prototype must meet the 30 mN requirement: {computed}"
     );
     assert!((p["error_n"].as_f64().unwrap() - (computed - 1.24)).abs() < 1e-12);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -473,7 +440,7 @@ fn monte_carlo_tolerance_study_gives_distributions() {
     let dir = scratch("mc");
     let geom = coarse_prototype(&dir, "");
     let out = dir.join("mc");
-    let d = stiffact_json(&[
+    let d = json_stdout(&[
         "study",
         geom.to_str().unwrap(),
         "--monte-carlo",
@@ -505,5 +472,4 @@ fn monte_carlo_tolerance_study_gives_distributions() {
     assert_eq!(d["yield"]["samples"], 4, "{d}");
     let csv = std::fs::read_to_string(out.join("monte_carlo.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

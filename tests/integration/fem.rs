@@ -172,46 +172,6 @@ fn field_picture_and_vtk_are_written_from_a_solve() {
 }
 
 #[test]
-#[ignore]
-fn study_morphed_vs_direct() {
-    let g = reference();
-    for order in [Order::Linear, Order::Quadratic] {
-        let s = FemSettings {
-            order,
-            mesh_scale: MeshScale::new(2.0).unwrap(),
-            ..Default::default()
-        };
-        let sw = fem::sweep(&g, &s, &[10e-6, 200e-6], &[0.15, 0.6]).unwrap();
-        for (ig, gap) in [(0, 10e-6), (1, 200e-6)] {
-            for (ic, i) in [(0, 0.15), (1, 0.6)] {
-                let d = fem::solve(&g, &s, gap, i).unwrap().solution.report;
-                let m = sw.at(ig, ic);
-                eprintln!("{order:?} gap {gap:e} I {i}: morphed F {:.5} lam {:.5e} | direct F {:.5} lam {:.5e} | dF {:+.2e} dlam {:+.2e} | mst {:.2e}", m.force_n, m.flux_linkage_wb, d.force_n, d.flux_linkage_wb, m.force_n / d.force_n - 1.0, m.flux_linkage_wb / d.flux_linkage_wb - 1.0, m.force_disagreement);
-            }
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn study_outer_boundary() {
-    let g = reference();
-    let mut raw = g.raw.clone();
-    let outer = raw.get_mut("outer").and_then(|o| o.as_table_mut()).unwrap();
-    outer.insert("extent_mm".into(), toml::Value::Float(120.0));
-    let g2 = Geometry::from_table(raw, "reference-doubled").unwrap();
-    for outer in [OuterChoice::Dirichlet, OuterChoice::Asymptotic] {
-        let s = FemSettings {
-            outer,
-            ..coarse(Order::Quadratic)
-        };
-        let a = fem::solve(&g, &s, 100e-6, 0.3).unwrap().solution.report;
-        let b = fem::solve(&g2, &s, 100e-6, 0.3).unwrap().solution.report;
-        eprintln!("{outer:?}: 60 mm F {:.6} lam {:.6e}; 120 mm F {:.6} lam {:.6e}; dF {:+.2e} dlam {:+.2e}", a.force_n, a.flux_linkage_wb, b.force_n, b.flux_linkage_wb, a.force_n / b.force_n - 1.0, a.flux_linkage_wb / b.flux_linkage_wb - 1.0);
-    }
-}
-
-#[test]
 fn delaunay_and_structured_meshes_give_the_same_force_and_flux_to_0p2_percent() {
     // Two independent meshes of the same geometry (P2, mesh scale 2), both morphed from the
     // nominal gap: the discretisation errors measured by `cargo bench --bench mesher` are
@@ -375,7 +335,7 @@ fn with_a_target_error_mesh_scale_scales_the_start_mesh_and_the_target_still_hol
     // The bundled reference.toml as shipped: `refine = 6`, `target_error = 5e-4`. A mesh
     // scale multiplies the start mesh's sizes (2x coarser: about a quarter of the nodes); the
     // adaptation then refines either start until the estimate meets the file's target.
-    let g = Geometry::from_file(super::bundled::root().join("geometries/reference.toml")).unwrap();
+    let g = Geometry::from_file(super::util::root().join("geometries/reference.toml")).unwrap();
     let target = g.mesh.target_error.expect("the bundled file adapts");
     let mut starts = Vec::new();
     for scale in [1.0, 2.0] {

@@ -4,10 +4,6 @@ use stiffact::geometry::{Geometry, MeshMethod, Shape};
 use stiffact::mesh::{self, Mesh, MeshQuality, Order};
 use stiffact::report::mesh_picture;
 
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// A bundled geometry on its hand-tuned mesh (the bundled files adapt; see `bundled`).
 fn load(name: &str) -> Geometry {
     super::bundled::hand_tuned(name)
@@ -1137,25 +1133,18 @@ mod properties {
 
 #[test]
 fn mesh_cli_writes_exports_and_json_report() {
-    let out = std::env::temp_dir().join(format!("stiffact-mesh-cli-{}", std::process::id()));
-    let file = super::bundled::hand_tuned_file(
-        "reference.toml",
-        &std::env::temp_dir().join(format!("stiffact-mesh-cli-in-{}", std::process::id())),
-    );
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .arg("mesh")
-        .arg(&file)
-        .args(["--gap-um", "62.4", "--json", "--out"])
-        .arg(&out)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let scratch = super::util::scratch("mesh-cli");
+    let out = scratch.join("out");
+    let file = super::bundled::hand_tuned_file("reference.toml", &scratch.join("in"));
+    let v = super::util::json_stdout(&[
+        "mesh",
+        file.to_str().unwrap(),
+        "--gap-um",
+        "62.4",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     for key in [
         "nodes",
         "elements",
@@ -1172,13 +1161,8 @@ fn mesh_cli_writes_exports_and_json_report() {
         let meta = std::fs::metadata(out.join(f)).unwrap();
         assert!(meta.len() > 1000, "{f} is too small");
     }
-    let _ = std::fs::remove_dir_all(&out);
     // Bad input: exit code 2 and a message naming the problem.
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(["mesh", "geometries/reference.toml", "--gap-um", "500"])
-        .current_dir(root())
-        .output()
-        .unwrap();
+    let bad = super::util::stiffact(&["mesh", "geometries/reference.toml", "--gap-um", "500"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("outside the declared range"));
 }

@@ -3,12 +3,9 @@
 //! command-line arguments. Cases that would run the FEM are refused before it, so most tests
 //! take milliseconds; the ones that compute use a coarse linear mesh.
 
+use super::util::{listing, root, scratch, stiffact, stiffact_in};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The prototype on its hand-tuned mesh, written once per test process (the bundled file
 /// adapts from a 6x coarser mesh; these limits are about the sizes as written: see `bundled`).
@@ -22,26 +19,6 @@ fn prototype() -> String {
             .to_string()
     })
     .clone()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stiffact-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stiffact_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .current_dir(cwd)
-        .env_remove("STIFFACT_MEMORY_LIMIT_GB")
-        .output()
-        .expect("the stiffact binary runs")
-}
-
-fn stiffact(args: &[&str]) -> Output {
-    stiffact_in(&root(), args)
 }
 
 /// Asserts the exit code and that stderr contains every needle.
@@ -77,25 +54,6 @@ fn coarse(dir: &Path) -> String {
     )
     .unwrap();
     p.display().to_string()
-}
-
-/// Every entry below `dir`, relative, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    fn walk(d: &Path, rel: &str, out: &mut Vec<String>) {
-        for e in std::fs::read_dir(d).unwrap().flatten() {
-            let name = format!("{rel}{}", e.file_name().to_string_lossy());
-            if e.file_type().unwrap().is_dir() {
-                walk(&e.path(), &format!("{name}/"), out);
-                out.push(format!("{name}/"));
-            } else {
-                out.push(name);
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(dir, "", &mut v);
-    v.sort();
-    v
 }
 
 // ---------------------------------------------------------------------------------------------

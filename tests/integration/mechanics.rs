@@ -61,25 +61,15 @@ fn contact_current_override_changes_contact_force_monotonically() {
 
 #[test]
 fn cli_mechanics_prints_the_issue_keys_as_json() {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args([
-            "mechanics",
-            &format!("{root}/geometries/prototype.toml"),
-            "--map",
-            &format!("{root}/validation/mechanics/prototype_fem_map.json"),
-            "--current-a",
-            "0.15",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = super::util::json_stdout(&[
+        "mechanics",
+        "geometries/prototype.toml",
+        "--map",
+        "validation/mechanics/prototype_fem_map.json",
+        "--current-a",
+        "0.15",
+        "--json",
+    ]);
     for key in [
         "spring_axial_n_per_m",
         "spring_lateral_n_per_m",
@@ -105,22 +95,18 @@ fn cli_mechanics_prints_the_issue_keys_as_json() {
 
 #[test]
 fn cli_mechanics_rejects_a_clearance_larger_than_the_gap() {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let text = std::fs::read_to_string(format!("{root}/geometries/prototype.toml"))
+    let text = std::fs::read_to_string(super::util::root().join("geometries/prototype.toml"))
         .unwrap()
         .replace("clearance_um = 50.0", "clearance_um = 80.0");
-    let dir = std::env::temp_dir().join(format!("stiffact-mech-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = super::util::scratch("mechanics-clearance");
     let path = dir.join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(["mechanics", path.to_str().unwrap(), "--map"])
-        .arg(format!(
-            "{root}/validation/mechanics/prototype_fem_map.json"
-        ))
-        .output()
-        .unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
+    let out = super::util::stiffact(&[
+        "mechanics",
+        path.to_str().unwrap(),
+        "--map",
+        "validation/mechanics/prototype_fem_map.json",
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -2,11 +2,7 @@
 //! file are refused with exit code 2, naming the file, the line and the key (and, for a
 //! duplicate, the key to use). Every bundled geometry fits the schema.
 
-use std::process::Command;
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use super::util::{root, scratch, stiffact};
 
 fn prototype() -> String {
     std::fs::read_to_string(root().join("geometries/prototype.toml")).unwrap()
@@ -14,15 +10,15 @@ fn prototype() -> String {
 
 /// `stiffact design FILE` on `text` written to a scratch file: (exit code, stderr, file path).
 fn design_on(name: &str, text: &str) -> (Option<i32>, String, String) {
-    let dir = std::env::temp_dir().join(format!("stiffact-schema-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch(&format!("schema-{name}"));
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(["design", path.to_str().unwrap(), "--out"])
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = stiffact(&[
+        "design",
+        path.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
     (
         out.status.code(),
         String::from_utf8_lossy(&out.stderr).into_owned(),

@@ -1,20 +1,11 @@
 //! Integration tests: servo (library API and the `stiffact servo` command).
 
-use std::path::PathBuf;
-use std::process::Command;
+use super::util::{json_stdout, scratch};
 use stiffact::servo::evaluate::ServoConfig;
 use stiffact::servo::loops::{DsaLoop, SasLoop};
 use stiffact::servo::models::Eq11Form;
 use stiffact::servo::spectrum::{PsdTable, VibrationSpectra};
 use stiffact::servo::{evaluate, ServoError};
-
-fn stiffact() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stiffact"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("stiffact-servo-{}-{name}", std::process::id()))
-}
 
 fn short_config() -> ServoConfig {
     ServoConfig {
@@ -25,17 +16,8 @@ fn short_config() -> ServoConfig {
 }
 
 #[test]
-fn json_summary_has_the_issue_fields_one_entry_per_f1() {
-    let out = stiffact()
-        .args(["servo", "--json", "--f1", "90,400", "--f1", "1000"])
-        .output()
-        .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+fn json_summary_has_the_documented_fields_one_entry_per_f1() {
+    let v = json_stdout(&["servo", "--json", "--f1", "90,400", "--f1", "1000"]);
     let dsa = v["dsa"].as_array().expect("dsa array");
     assert_eq!(dsa.len(), 3);
     for key in [
@@ -73,51 +55,19 @@ fn default_sweep_is_90_to_1000_hz_in_10_hz_steps() {
     assert_eq!(cfg.f1_sweep_hz[91], 1000.0);
 }
 
-#[test]
-fn bad_f1_and_unknown_loop_exit_with_code_2() {
-    for args in [
-        vec!["servo", "--f1", "0"],
-        vec!["servo", "--f1", "-90"],
-        vec!["servo", "--f1", "nan"],
-        vec!["servo", "--f1", "inf"],
-        vec!["servo", "--loop", "triple"],
-        vec!["servo", "--zeta-engaged", "-1"],
-    ] {
-        let out = stiffact().args(&args).output().expect("run");
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(!out.stderr.is_empty(), "{args:?}: no message");
-    }
-}
-
-#[test]
-fn missing_spectrum_file_is_an_argument_error() {
-    let out = stiffact()
-        .args([
-            "servo",
-            "--spectrum-free",
-            "/nonexistent/free.csv",
-            "--spectrum-engaged",
-            "/nonexistent/eng.csv",
-        ])
-        .output()
-        .expect("run");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("free.csv"));
-}
+// Refused flags (bad --f1, unknown --loop, missing spectrum files): the table in `cli`.
 
 #[test]
 fn out_dir_gets_plots_csv_and_json() {
-    let dir = tmp("out");
-    let out = stiffact()
-        .args(["servo", "--f1", "90,200,400", "--out"])
-        .arg(&dir)
-        .output()
-        .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let scratch = scratch("servo-out");
+    let dir = scratch.join("out");
+    super::util::success(&[
+        "servo",
+        "--f1",
+        "90,200,400",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     for name in [
         "servo.json",
         "summary.json",
@@ -141,7 +91,6 @@ fn out_dir_gets_plots_csv_and_json() {
     assert_eq!(csv.lines().count(), 4);
     let svg = std::fs::read_to_string(dir.join("fig5_dsa_open_loop.svg")).expect("svg");
     assert!(svg.contains("Frequency (Hz)") && svg.contains("Magnitude (dB)"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -265,19 +214,11 @@ fn unstable_loop_is_refused() {
 #[test]
 fn bundled_example_spectra_reproduce_the_model_tables_through_the_cli() {
     // validation/servo/example_spectrum_*.csv sample the default model at 100 points/decade.
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("validation/servo");
+    let dir = super::util::root().join("validation/servo");
     let run = |extra: &[&str]| {
-        let out = stiffact()
-            .args(["servo", "--json", "--f1", "90"])
-            .args(extra)
-            .output()
-            .expect("run");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let mut args = vec!["servo", "--json", "--f1", "90"];
+        args.extend_from_slice(extra);
+        let v = json_stdout(&args);
         let t = &v["tables_5_6"];
         [
             t["nrpe_reduction_percent"].as_f64().unwrap_or(f64::NAN),

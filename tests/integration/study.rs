@@ -2,48 +2,14 @@
 //! a study that varies only mechanical values reuses the magnetic map without changing any
 //! number (item 4).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn stiffact(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .output()
-        .expect("the stiffact binary runs")
-}
-
-fn ok(args: &[&str]) {
-    let o = stiffact(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stiffact-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The bundled prototype on a coarse linear mesh.
-fn coarse_prototype(dir: &Path) -> PathBuf {
-    let text = super::bundled::hand_tuned_text("prototype.toml");
-    let p = dir.join("prototype-coarse.toml");
-    std::fs::write(
-        &p,
-        format!("{text}\n[design]\nmesh_scale = 2.5\nelement_order = \"linear\"\n"),
-    )
-    .unwrap();
-    p
-}
+use super::bundled::coarse_prototype;
+use super::util::{scratch, stiffact, success};
+use std::path::Path;
 
 #[test]
 fn a_study_split_into_shards_and_merged_gives_the_same_bytes_as_one_run() {
     let dir = scratch("shards");
-    let geom = coarse_prototype(&dir);
+    let geom = coarse_prototype(&dir, "");
     let g = geom.to_str().unwrap();
     let out = |n: &str| dir.join(n).to_str().unwrap().to_string();
     let study = [
@@ -62,14 +28,14 @@ fn a_study_split_into_shards_and_merged_gives_the_same_bytes_as_one_run() {
         if let Some(s) = shard {
             a.extend(["--shard", s]);
         }
-        ok(&a);
+        success(&a);
     };
     let (whole, s1, s2, s3, merged) =
         (out("whole"), out("s1"), out("s2"), out("s3"), out("merged"));
     run(&whole, None);
     run(&s2, Some("2/2"));
     run(&s1, Some("1/2"));
-    ok(&["merge", &s2, &s1, "--out", &merged]);
+    success(&["merge", &s2, &s1, "--out", &merged]);
     let points = |d: &str| {
         let v: serde_json::Value =
             serde_json::from_slice(&std::fs::read(Path::new(d).join("study.json")).unwrap())
@@ -111,7 +77,6 @@ fn a_study_split_into_shards_and_merged_gives_the_same_bytes_as_one_run() {
         "a different study",
     );
     assert!(!Path::new(&out("m3")).exists(), "a refused merge wrote m3");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -119,7 +84,7 @@ fn a_study_varying_only_mechanics_reuses_the_magnetic_map_and_changes_no_number(
     use stiffact::design::evaluate::{evaluate, EvalOptions};
     use stiffact::design::input::DesignInput;
     let dir = scratch("reuse");
-    let geom = coarse_prototype(&dir);
+    let geom = coarse_prototype(&dir, "");
     let text = std::fs::read_to_string(&geom).unwrap();
     let with = |from: &str, to: &str| {
         assert!(text.contains(from), "{from}");
@@ -166,5 +131,4 @@ fn a_study_varying_only_mechanics_reuses_the_magnetic_map_and_changes_no_number(
         serde_json::to_string(&other.magnetics.points).unwrap(),
         serde_json::to_string(&first.magnetics.points).unwrap()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

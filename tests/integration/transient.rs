@@ -408,13 +408,6 @@ fn with_eddy_currents_the_static_solution_is_the_late_time_limit_and_energy_bala
     assert!(res.energy_residual.abs() < 1e-3, "{:?}", res.energy);
 }
 
-fn stiffact_bin(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .output()
-        .expect("the stiffact binary runs")
-}
-
 /// Numbers after a VTK section header line `HEADER ...` (the next `count` lines' first fields).
 fn vtk_block<'a>(lines: &[&'a str], header: &str, count: usize) -> Vec<&'a str> {
     let k = lines
@@ -434,11 +427,11 @@ fn snapshots_land_on_their_times_and_their_current_density_integrates_to_the_edd
     // Pappus, computed here from the file's points) is the solver's eddy loss from below:
     // J_c is the cell mean of J, so by Jensen sum J_c^2/sigma V_c <= int J^2/sigma dV, and
     // the difference is the within-cell variation the coarse mesh does not resolve.
-    let dir = std::env::temp_dir().join(format!("stiffact-test-{}-snapshots", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let scratch = super::util::scratch("snapshots");
+    let dir = scratch.join("out");
     let out = dir.to_string_lossy().to_string();
-    let file = super::bundled::hand_tuned_file("prototype.toml", &dir.with_extension("in"));
-    let o = stiffact_bin(&[
+    let file = super::bundled::hand_tuned_file("prototype.toml", &scratch.join("in"));
+    let o = super::util::stiffact(&[
         "transient",
         &file.to_string_lossy(),
         "--voltage-v",
@@ -536,7 +529,6 @@ fn snapshots_land_on_their_times_and_their_current_density_integrates_to_the_edd
     // the skin depth grows with time (sqrt(t / mu sigma)), so the cell means resolve more of
     // the field later: the lower bound tightens
     assert!(ratios[1] > ratios[0], "{ratios:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -1,0 +1,18 @@
+//! The one integration-test binary (`cargo test --test integration`): one module per concern,
+//! and `util`, the toolkit they share (the binary runner, scratch directories).
+
+mod browser;
+mod bundled;
+mod calibrate;
+mod cli;
+mod design;
+mod fem;
+mod geometry_mesh;
+mod hostile;
+mod mechanics;
+mod modules;
+mod schema;
+mod servo;
+mod study;
+mod transient;
+mod util;
