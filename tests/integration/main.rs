@@ -8,6 +8,7 @@ mod cli;
 mod design;
 mod fem;
 mod geometry_mesh;
+mod golden;
 mod hostile;
 mod mechanics;
 mod modules;
