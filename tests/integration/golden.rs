@@ -36,7 +36,8 @@ fn misses(golden: &toml::Table, report: &serde_json::Value) -> Vec<String> {
             continue;
         };
         let rel = (computed - stored).abs() / stored.abs();
-        if !(rel <= tol) {
+        // NaN (a stored 0 or a NaN computed) is a miss too.
+        if rel.is_nan() || rel > tol {
             out.push(format!(
                 "{path}: stored {stored:e}, computed {computed:e}, relative difference \
                  {rel:.3e} > {tol:e}"
