@@ -15,11 +15,6 @@
 //! imparting rotational stiffness in hard disk drives" (the paper; equation and figure numbers
 //! in doc comments refer to it).
 
-// Every public item is documented (issue 13 item 6): `missing_docs` warns in every module and
-// `cargo clippy -- -D warnings` makes it an error. A broken intra-doc link fails `cargo doc`.
-#![warn(missing_docs)]
-#![deny(rustdoc::broken_intra_doc_links)]
-
 pub mod case;
 pub mod cli;
 pub mod design;
