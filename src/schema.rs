@@ -16,7 +16,7 @@
 //! | `[spring]`, `[moving]`, `[contact]`, `[carriage]`, `[drive]` | mechanics | `mechanics::input` |
 //! | `[design]` | design loop | `design::config` |
 //! | `[tolerances]` | Monte Carlo study | `design::tolerance` |
-//! | `[requirements]` | requirement limits (owned by the results work, issue 14; accepted as a table) | - |
+//! | `[requirements]` | requirement limits (any table accepted: not typed here yet) | `design::requirements` |
 //! | `[report]`, `[[report.lines]]` | design report (B along lines) | `design::input::ReportLine` |
 
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -269,8 +269,8 @@ pub struct DesignFile {
     pub design: Option<DesignSectionFile>,
     /// `[tolerances]`: Monte Carlo spreads by dotted path.
     pub tolerances: Option<Named<ToleranceFile>>,
-    /// `[requirements]`: requirement limits. The slot belongs to the requirements work
-    /// (issue 14), which gives it its typed schema; until then any table is accepted.
+    /// `[requirements]`: requirement limits, read by `design::requirements`; any table is
+    /// accepted here (the section has no typed schema yet).
     pub requirements: Option<toml::Table>,
     /// `[calibration]`: which targets `stiffact calibrate` fitted (read by the report).
     pub calibration: Option<CalibrationFile>,

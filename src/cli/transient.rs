@@ -110,7 +110,8 @@ fn positive(arg: &str, v: f64) -> crate::error::Result<f64> {
     }
 }
 
-/// The JSON record of `stiffact transient` (issue 10's field list plus the accounts).
+/// The JSON record of `stiffact transient`: the transient's time series and results plus the
+/// energy and eddy-loss accounts.
 #[derive(serde::Serialize)]
 struct Record<'a> {
     t_s: &'a [f64],

@@ -21,8 +21,8 @@ pub struct DesignInput {
     pub design: DesignConfig,
     /// `[tolerances]` (empty when absent).
     pub tolerances: Vec<Tolerance>,
-    /// `[requirements]`: requirement limits, a table until the requirements work (issue 14)
-    /// gives it its type.
+    /// `[requirements]`: requirement limits, read as a table (the schema does not type it
+    /// yet).
     pub requirements: Option<toml::Table>,
     /// `[[report.lines]]`: lines along which the design report plots B (empty when absent).
     pub report_lines: Vec<ReportLine>,

@@ -1,4 +1,4 @@
-//! The design's eddy-current transient (issue 10, item 7): the voltage step of `[drive]`
+//! The design's eddy-current transient (validation/transient.md section 5): the voltage step of `[drive]`
 //! (supply voltage through the coil plus series resistance, as the static-map dynamics use)
 //! with the plate moving, once with the eddy currents of every conducting region and once
 //! without (every conductivity 0: the magnetostatic model through the same circuit), on one

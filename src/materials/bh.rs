@@ -303,7 +303,7 @@ fn validate_table(material: &str, h: &[f64], b: &[f64]) -> Result<(), MaterialEr
 mod tests {
     use super::*;
 
-    /// The reference steel of issue 3 (H A/m, B T).
+    /// The reference steel (`steel_reference`, H A/m, B T).
     fn reference() -> BhCurve {
         let (h, b) = crate::materials::reference_steel_table();
         BhCurve::new(h, b).unwrap()

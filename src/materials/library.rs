@@ -7,7 +7,7 @@
 //! | `copper` | mu_r = 1 | annealed copper, IACS resistivity |
 //! | `aluminium` | mu_r = 1 | A5056-class wrought alloy, typical handbook values |
 //! | `C5191P-H` | mu_r = 1 | phosphor bronze spring sheet, JIS H3110 (proxies for yield/fatigue) |
-//! | `steel_reference` | B-H table of issue 3 | authoritative for `geometries/reference.toml` |
+//! | `steel_reference` | B-H table of the reference actuator (15 points) | authoritative for `geometries/reference.toml` |
 //! | `steel_1010` | B-H table "1010 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `steel_1018` | B-H table "1018 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
 //! | `steel_1020` | B-H table "1020 Steel" | FEMM 4.2 `matlib.dat`, commit-pinned copy |
@@ -15,7 +15,8 @@
 
 use super::{BhCurve, MagneticLaw, Material, MaterialLibrary};
 
-/// The reference steel's B-H table of issue 3: (H A/m, B T).
+/// The reference steel's B-H table, given with the reference actuator (`geometries/reference.toml`,
+/// the project's verification geometry): (H A/m, B T).
 pub fn reference_steel_table() -> (Vec<f64>, Vec<f64>) {
     let pts: [(f64, f64); 15] = [
         (0.0, 0.0),
@@ -274,7 +275,8 @@ pub fn builtin() -> MaterialLibrary {
     lib.insert(steel(
         "steel_reference",
         reference_curve("steel_reference"),
-        "B-H table of issue 3 (the project's reference steel); monotone cubic H(B), mu0 tail; \
+        "B-H table of the reference actuator (geometries/reference.toml, the project's verification \
+         geometry); monotone cubic H(B), mu0 tail; \
          resistivity 1.59e-7 ohm m (AISI 1018, MatWeb, 0 C)",
         RESISTIVITY_1018_OHM_M,
     ));
@@ -393,7 +395,7 @@ mod tests {
         }
     }
 
-    /// Issue 3's bracket, stated as it is: the reference table (used for S15C) against the FEMM
+    /// The S15C bracket, stated as it is: the reference table (used for S15C) against the FEMM
     /// 4.2 low-carbon steels. Inside the 1018..1010 range at 100 and 1000 A/m and inside the
     /// 1018..1020 range at 4000 A/m; above every FEMM curve at 300 A/m (16 % above 1010).
     #[test]

@@ -39,14 +39,14 @@ pub fn validation_cases() -> Vec<CaseResult> {
     out
 }
 
-const GEO: &str = "issue 3 reference geometry";
+const GEO: &str = "reference geometry (geometries/reference.toml)";
 
 /// The B-H interpolant: reproduces its table, its co-energy integral is exact, its tail
 /// has slope mu0.
 fn bh_cases() -> Vec<CaseResult> {
     let mut out = Vec::new();
     let (h, b) = reference_steel_table();
-    let src = "issue 3 B-H table";
+    let src = "reference B-H table (geometries/reference.toml)";
     match BhCurve::new(h, b) {
         Ok(c) => {
             out.push(CaseResult::absolute(
@@ -68,7 +68,7 @@ fn bh_cases() -> Vec<CaseResult> {
             ));
             out.push(CaseResult::absolute(
                 "bh-tail-slope-mu0",
-                "issue 3: continue beyond the table with slope mu0",
+                "B-H tail: continue beyond the table with slope mu0",
                 "mu0 (H(3 T) - H(2.5 T)) / 0.5 T",
                 1.0,
                 crate::materials::MU0 * (c.h_of_b(3.0) - c.h_of_b(2.5)) / 0.5,
@@ -110,7 +110,7 @@ fn structured_mesh_cases(g: &Geometry) -> Vec<CaseResult> {
             ));
             out.push(CaseResult::absolute(
                 "mesh-gap-layers",
-                "issue 3: at least the requested layers across the gap",
+                "mesh controls: at least the requested layers across the gap",
                 "element layers across a 10 um gap",
                 g.mesh.gap_layers as f64,
                 mm.gap_layers as f64,

@@ -1,4 +1,4 @@
-//! The design report's eddy-current transient section (issue 10, item 7), drawn from the
+//! The design report's eddy-current transient section (validation/transient.md section 5), drawn from the
 //! evaluation's [`DesignTransient`] only: current, force and gap against time with and without
 //! eddy currents, the operating times beside the static-map value, the measured explanation,
 //! the eddy loss per region, and the eddy-current density at the time of peak eddy loss

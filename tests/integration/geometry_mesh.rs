@@ -102,7 +102,7 @@ fn bundled_geometries_load_and_mesh() {
 }
 
 #[test]
-fn reference_geometry_is_exactly_the_issue_layout() {
+fn reference_geometry_is_exactly_the_specified_layout() {
     let g = load("reference.toml");
     assert!((g.gap.min_m - 10e-6).abs() < 1e-18);
     assert!((g.gap.max_m - 200e-6).abs() < 1e-18);

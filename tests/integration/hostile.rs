@@ -1,4 +1,4 @@
-//! Hostile inputs (issue 15): every case of the issue with its exit code and message, a user's
+//! Hostile inputs: each refused or failing case with its exit code and message, a user's
 //! files surviving every command, interrupted runs leaving nothing behind, and a fuzz of the
 //! command-line arguments. Cases that would run the FEM are refused before it, so most tests
 //! take milliseconds; the ones that compute use a coarse linear mesh.

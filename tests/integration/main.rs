@@ -17,3 +17,4 @@ mod servo;
 mod study;
 mod transient;
 mod util;
+mod words;

@@ -60,7 +60,7 @@ fn contact_current_override_changes_contact_force_monotonically() {
 }
 
 #[test]
-fn cli_mechanics_prints_the_issue_keys_as_json() {
+fn cli_mechanics_prints_the_documented_keys_as_json() {
     let v = super::util::json_stdout(&[
         "mechanics",
         "geometries/prototype.toml",

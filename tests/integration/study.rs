@@ -1,6 +1,5 @@
-//! Studies: a split into shards merges into the same bytes as one run (issue 12 item 5), and
-//! a study that varies only mechanical values reuses the magnetic map without changing any
-//! number (item 4).
+//! Studies: a split into shards merges into the same bytes as one run, and a study that varies
+//! only mechanical values reuses the magnetic map without changing any number.
 
 use super::bundled::coarse_prototype;
 use super::util::{scratch, stiffact, success};

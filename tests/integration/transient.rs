@@ -1,4 +1,4 @@
-//! Verification of the transient magnetodynamic solver against closed forms (issue 10):
+//! Verification of the transient magnetodynamic solver against closed forms:
 //! the L-R step of the static model (sigma = 0), the long conducting cylinder in a stepped and
 //! in a sinusoidal axial field (Bessel series, Kelvin functions), the static limit, and the
 //! energy balance. Every expected value is a closed form or a separate static solve.
