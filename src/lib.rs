@@ -14,6 +14,30 @@
 //! Source: "Reduction in secondary-actuator displacement in dual-stage actuator system by
 //! imparting rotational stiffness in hard disk drives" (the paper; equation and figure numbers
 //! in doc comments refer to it).
+//!
+//! # Using the library
+//!
+//! One magnetostatic solve of the bundled reference actuator, read from its text: the file asks
+//! for a mesh adapted until force and flux linkage are estimated to `mesh.target_error`.
+//!
+//! ```
+//! use stiffact::fem::{self, FemSettings};
+//! use stiffact::geometry::Geometry;
+//!
+//! let text = include_str!("../geometries/reference.toml");
+//! let geom = Geometry::from_str(text, "reference.toml")?;
+//! // Gap 62.4 um, coil current 0.15 A; P2 elements and the default Newton settings.
+//! let solved = fem::solve(&geom, &FemSettings::default(), 62.4e-6, 0.15)?;
+//! let r = &solved.solution.report;
+//! // The plate is attracted, and the virtual-work force agrees with the stress tensor's.
+//! assert!(r.force_n > 0.0 && r.force_disagreement < 5e-3);
+//! // The adapted mesh meets the file's target on the estimated force error.
+//! let target = geom.mesh.target_error.expect("the bundled files adapt");
+//! assert!(r.estimated_error.force_rel.abs() <= target);
+//! // The inductance is the flux linkage per ampere.
+//! assert!((r.inductance_h * 0.15 - r.flux_linkage_wb).abs() <= 1e-12 * r.flux_linkage_wb);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod case;
 pub mod cli;
