@@ -46,5 +46,19 @@ pub enum Error {
     NotImplemented(&'static str),
 }
 
+impl From<crate::limits::Refusal> for Error {
+    /// A refused flag is an [`Error::Argument`] naming it; a refused file value the geometry
+    /// stage's error naming the file and the field (both exit code 2).
+    fn from(r: crate::limits::Refusal) -> Error {
+        match r.file {
+            None => Error::Argument {
+                arg: r.field(),
+                problem: r.problem,
+            },
+            Some(_) => Error::Geometry(r.into()),
+        }
+    }
+}
+
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;

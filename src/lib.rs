@@ -26,6 +26,7 @@ pub mod design;
 pub mod error;
 pub mod fem;
 pub mod geometry;
+pub mod limits;
 pub mod materials;
 pub mod mechanics;
 pub mod mesh;

@@ -12,10 +12,14 @@ mod cli;
 mod design;
 #[path = "integration/fem.rs"]
 mod fem;
+#[path = "integration/fuzz.rs"]
+mod fuzz;
 #[path = "integration/geometry_mesh.rs"]
 mod geometry_mesh;
 #[path = "integration/hostile.rs"]
 mod hostile;
+#[path = "integration/hostile_cases.rs"]
+mod hostile_cases;
 #[path = "integration/mechanics.rs"]
 mod mechanics;
 #[path = "integration/modules.rs"]

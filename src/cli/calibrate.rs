@@ -53,29 +53,27 @@ fn arg(arg: &str, problem: String) -> crate::Error {
 }
 
 /// Most `--fit` parameters of `calibrate` and `check-force`.
-pub const MAX_FIT_PARAMS: usize = 20;
+pub const MAX_FIT_PARAMS: usize = crate::limits::flags::FIT_PARAMS.max_count();
 /// Most `--target` flags of `calibrate`.
-pub const MAX_TARGETS: usize = 100;
+pub const MAX_TARGETS: usize = crate::limits::flags::TARGETS.max_count();
 
 /// Runs `stiffact calibrate`: bounded Levenberg-Marquardt fit of the `--fit` file values to the
 /// `--target` values ([`crate::design::calibrate`]), printed as text or JSON; with `--out`,
 /// calibration.json and the calibrated geometry file. Errors: a flag out of range or unparsable
 /// (exit code 2), a bad geometry file (2), a failed solve (1), `--out` not writable (3).
 pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
+    let flags = crate::limits::Source::FLAGS;
     for (name, v) in [
         ("--mesh-scale", args.mesh_scale),
         ("--verify-mesh-scale", args.verify_mesh_scale),
     ] {
-        if !(v.is_finite() && (0.1..=10.0).contains(&v)) {
-            return Err(arg(name, format!("{v} must be between 0.1 and 10")));
-        }
+        flags.check(&crate::limits::geometry::FIT_MESH_SCALE, name, v)?;
     }
-    if !(1..=1000).contains(&args.max_iterations) {
-        return Err(arg(
-            "--max-iterations",
-            format!("{} must be 1..1000", args.max_iterations),
-        ));
-    }
+    flags.count(
+        &crate::limits::flags::MAX_ITERATIONS,
+        "--max-iterations",
+        args.max_iterations,
+    )?;
     if args.fit.len() > MAX_FIT_PARAMS {
         return Err(arg(
             "--fit",
@@ -145,8 +143,24 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         }
     };
     // The output directory is checked before the fit and appears whole at the end.
-    let dir = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let mut inputs = vec![args.geometry.as_path()];
+    inputs.extend(args.measured.as_deref());
+    let dir = crate::report::outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &inputs,
+    )?;
     let (cal, _) = calibrate::calibrate(&geom, &req, &mut progress)?;
+    if !cal.converged {
+        // A fit that fails its own checks writes no file: the result is printed and named.
+        drop(dir);
+        print_result(&cal, args.json);
+        return Err(crate::design::DesignError::Stage {
+            stage: "calibrate".into(),
+            problem: failure(&cal),
+        }
+        .into());
+    }
     if let Some(out) = dir.as_ref().map(|d| d.path()) {
         let text = String::from_utf8_lossy(&bytes);
         let mut command = format!("stiffact calibrate {}", args.geometry.display());
@@ -162,12 +176,50 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         crate::report::write_atomic(&out.join("calibrated.toml"), file.as_bytes())?;
     }
     crate::report::outdir::commit_optional(dir)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&cal).unwrap_or_default());
-        return Ok(());
-    }
-    print!("{}", summary(&cal));
+    print_result(&cal, args.json);
     Ok(())
+}
+
+/// Prints the calibration as JSON or as the text table.
+fn print_result(cal: &calibrate::Calibration, json: bool) {
+    if json {
+        println!("{}", serde_json::to_string_pretty(cal).unwrap_or_default());
+    } else {
+        print!("{}", summary(cal));
+    }
+}
+
+/// Why a calibration failed its checks: the missed targets (with the bounds that held the
+/// parameters) or the stopping test it did not meet.
+fn failure(cal: &calibrate::Calibration) -> String {
+    let misses: Vec<&str> = cal
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("target "))
+        .map(String::as_str)
+        .collect();
+    let bounds: Vec<String> = cal
+        .params
+        .iter()
+        .filter(|p| p.at_bound)
+        .map(|p| format!("{} = {} on its bound [{}, {}]", p.path, p.value, p.lo, p.hi))
+        .collect();
+    let mut s = if misses.is_empty() {
+        format!(
+            "the fit did not meet its stopping test after {} iterations ({})",
+            cal.iterations, cal.stop
+        )
+    } else {
+        format!(
+            "the fit does not reproduce its targets: {}",
+            misses.join("; ")
+        )
+    };
+    if !bounds.is_empty() {
+        s.push_str(&format!("; held by: {}", bounds.join(", ")));
+    }
+    s.push_str("; no file written");
+    s
 }
 
 /// A parameter or target value for the text table: 6 decimals from 1e-3 to 1e6, else 7

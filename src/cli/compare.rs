@@ -21,13 +21,27 @@ fn read(path: &std::path::Path) -> crate::error::Result<serde_json::Value> {
         arg: path.display().to_string(),
         problem,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| arg(format!("cannot read: {e}")))?;
+    let len = std::fs::metadata(path)
+        .map_err(|e| arg(format!("cannot read: {e}")))?
+        .len();
+    crate::limits::Source::FLAGS
+        .check(&crate::limits::files::REPORT_BYTES, "size", len as f64)
+        .map_err(|e| arg(e.problem))?;
+    let bytes = std::fs::read(path).map_err(|e| arg(format!("cannot read: {e}")))?;
+    parse_report(&bytes).map_err(arg)
+}
+
+/// A design report (`report.json` of `stiffact design`) from its bytes: JSON (serde_json bounds
+/// the nesting to 128 levels) whose top level has a number `f1_hz`; the problem otherwise.
+/// The caller bounds the size ([`crate::limits::files::REPORT_BYTES`]).
+pub fn parse_report(bytes: &[u8]) -> Result<serde_json::Value, String> {
+    let text = std::str::from_utf8(bytes).map_err(|e| format!("is not UTF-8 text: {e}"))?;
     let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| arg(format!("is not JSON: {e}")))?;
+        serde_json::from_str(text).map_err(|e| format!("is not JSON: {e}"))?;
     if !v.get("f1_hz").is_some_and(|x| x.is_number()) {
-        return Err(arg(
+        return Err(
             "is not a design report (report.json of `stiffact design`): no number f1_hz".into(),
-        ));
+        );
     }
     Ok(v)
 }

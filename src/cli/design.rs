@@ -155,7 +155,7 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, ""));
-    let dir = OutDir::open(&out, args.output.force)?;
+    let dir = OutDir::open(&out, args.output.force, &[&args.geometry])?;
     let pb = stage_progress();
     let eval = evaluate(&input, &bytes, EvalOptions::REPORT, &|stage| {
         pb.set_message(format!("design: {stage}"))
@@ -274,7 +274,7 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     t
 }
 /// Largest `--measured` file read, bytes.
-pub const MAX_MEASURED_BYTES: u64 = 1 << 20;
+pub const MAX_MEASURED_BYTES: u64 = crate::limits::files::MEASURED_BYTES.max as u64;
 
 /// Runs `stiffact check-force`: the contact force versus current against the measured CSV, and the
 /// fit of the `--fit` values when given ([`crate::design::check_force`]). Errors: too many `--fit`
@@ -306,7 +306,11 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     let measured =
         crate::design::measured::parse_measured(&text, &args.measured.display().to_string())?;
     let (geom, _) = load_geometry(&args.geometry)?;
-    let dir = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let dir = outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &[&args.geometry, &args.measured],
+    )?;
     let pb = stage_progress();
     pb.set_message("check-force: magnetic sweeps");
     let check =
@@ -404,10 +408,19 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, "study-"));
-    let dir = OutDir::open(&out, args.output.force)?;
+    let total = crate::design::params::grid_size(&varies)?;
+    let dir = OutDir::open(&out, args.output.force, &[&args.geometry])?;
     let mut failures = Vec::new();
+    // The "every point failed" rule is the whole study's: a shard reports it and exits 0 (its
+    // points, failed ones included, are written); `merge` applies it to the merged study.
+    let mut fail = |what: String| match shard.recorded() {
+        None => failures.push(what),
+        Some(s) => eprintln!(
+            "study: shard {}/{}: {what} (the whole study's verdict is merge's)",
+            s.index, s.count
+        ),
+    };
     if !varies.is_empty() {
-        let total: usize = varies.iter().map(|v| v.n).product();
         let mine = (0..total).filter(|&k| shard.takes(k)).count();
         let counter = super::progress::Counter::new(mine, "study: point");
         let points = crate::design::study::run_grid(&geom.raw, &file, &varies, shard, |t| {
@@ -422,7 +435,7 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
             shard: shard.recorded(),
         };
         if let Some(e) = print_study(dir.path(), &header, &varies, &points, args.json)? {
-            failures.push(format!(
+            fail(format!(
                 "every one of the {} study points failed, e.g. {e}",
                 points.len()
             ));
@@ -442,7 +455,7 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
             shard: shard.recorded(),
         };
         if let Some((k, e)) = monte_carlo(&input, &header, args.seed, dir.path(), args.json)? {
-            failures.push(format!(
+            fail(format!(
                 "every one of the {k} Monte Carlo samples failed, e.g. {e}"
             ));
         }

@@ -79,9 +79,12 @@ fn magnetic_map(
 }
 
 /// Largest `--map` file read, bytes.
-pub const MAX_MAP_BYTES: u64 = 16 << 20;
+pub const MAX_MAP_BYTES: u64 = crate::limits::files::MAP_BYTES.max as u64;
 /// Range of `--gaps` and `--currents` (each point is a nonlinear FEM solve).
-pub const GRID_RANGE: (usize, usize) = (2, 100);
+pub const GRID_RANGE: (usize, usize) = (
+    crate::limits::flags::MECHANICS_GRID.min as usize,
+    crate::limits::flags::MECHANICS_GRID.max_count(),
+);
 
 /// Reads and checks `--map` (exit 2 naming the flag and the file on any problem).
 fn read_map(args: &MechanicsArgs) -> crate::error::Result<Option<MagneticMap>> {
@@ -98,20 +101,62 @@ fn read_map(args: &MechanicsArgs) -> crate::error::Result<Option<MagneticMap>> {
     let text = std::fs::read_to_string(p).map_err(|e| bad(e.to_string()))?;
     let map: MagneticMap = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
     map.validate().map_err(|e| bad(e.to_string()))?;
+    check_map_values(&map).map_err(bad)?;
     Ok(Some(map))
+}
+
+/// The plausibility of a map read from a file ([`crate::limits::files`]): its grid sizes,
+/// gaps and currents, and every force and flux linkage (attractive forces, flux linkages from
+/// zero up; a negative entry is a sign-convention mistake, 1e300 N no force of this device).
+/// Checked where the file is read, whatever model the mechanics then build from it.
+fn check_map_values(map: &MagneticMap) -> Result<(), String> {
+    use crate::limits::files as lim;
+    let src = crate::limits::Source::FLAGS;
+    let say = |e: crate::limits::Refusal| e.to_string();
+    src.count(&lim::MAP_GRID, "gaps_m (values)", map.gaps_m.len())
+        .map_err(say)?;
+    src.count(&lim::MAP_GRID, "currents_a (values)", map.currents_a.len())
+        .map_err(say)?;
+    for (k, &g) in map.gaps_m.iter().enumerate() {
+        src.check(&lim::MAP_GAP_M, &format!("gaps_m[{k}]"), g)
+            .map_err(say)?;
+    }
+    for (k, &i) in map.currents_a.iter().enumerate() {
+        src.check(&lim::MAP_CURRENT_A, &format!("currents_a[{k}]"), i)
+            .map_err(say)?;
+    }
+    let nc = map.currents_a.len();
+    let at = |k: usize| {
+        format!(
+            "gap {} um, current {} A",
+            map.gaps_m[k / nc] * 1e6,
+            map.currents_a[k % nc]
+        )
+    };
+    for (name, table, limit) in [
+        ("force_n", &map.force_n, &lim::MAP_FORCE_N),
+        (
+            "flux_linkage_wb",
+            &map.flux_linkage_wb,
+            &lim::MAP_FLUX_LINKAGE_WB,
+        ),
+    ] {
+        for (k, &v) in table.iter().enumerate() {
+            src.check(limit, &format!("{name}[{k}] ({})", at(k)), v)
+                .map_err(say)?;
+        }
+    }
+    Ok(())
 }
 
 /// Flag checks, before any file is read or any FEM runs.
 fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
     if let Some(i) = args.current_a {
-        if !(i.is_finite() && i > 0.0 && i <= crate::fem::MAX_CURRENT_A) {
+        let flags = crate::limits::Source::FLAGS;
+        if flags.check(&crate::limits::flags::CURRENT_A, "--current-a", i)? <= 0.0 {
             return Err(arg_err(
                 "--current-a",
-                format!(
-                    "{i} A must be a finite current in (0, {}] A (the actuator runs at about \
-                     0.15 A)",
-                    crate::fem::MAX_CURRENT_A
-                ),
+                format!("{i} A: the contact current must be positive (about 0.15 A)"),
             ));
         }
     }
@@ -136,7 +181,10 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
     let design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
     let (geo, input) = (&design_input.geometry, &design_input.mechanics);
-    let out = report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let mut inputs = vec![args.geometry.as_path()];
+    inputs.extend(args.map.as_deref());
+    let out =
+        report::outdir::open_optional(args.output.out.as_deref(), args.output.force, &inputs)?;
     let map = magnetic_map(&args, geo, input)?;
     let rep = mechanics::evaluate(input, &map, args.current_a).map_err(|e| match &args.map {
         // A map read from --map that does not cover what the mechanics needs is bad input.

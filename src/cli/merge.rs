@@ -55,10 +55,11 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             ),
         });
     }
-    let dir = OutDir::open(&out, args.output.force)?;
+    let inputs: Vec<&std::path::Path> = args.dirs.iter().map(PathBuf::as_path).collect();
+    let dir = OutDir::open(&out, args.output.force, &inputs)?;
     let mut failures = Vec::new();
     if grid == n {
-        let records = read_all(&args.dirs, "study.json", "points", &[])?;
+        let records = read_all(&args.dirs, "study.json", "points")?;
         let rest = records[0].rest.clone();
         let header = whole(&records[0].header);
         let varies: Vec<crate::design::params::Vary> = serde_json::from_value(rest["vary"].clone())
@@ -66,6 +67,18 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
                 arg: "merge".into(),
                 problem: format!("{}: study.json: vary: {e}", records[0].dir),
             })?;
+        let grid = varies.iter().try_fold(1usize, |a, v| a.checked_mul(v.n));
+        if grid != Some(header.total_points) {
+            return Err(crate::Error::Argument {
+                arg: "merge".into(),
+                problem: format!(
+                    "{}: study.json: total_points = {} but the grid of \"vary\" has {} points",
+                    records[0].dir,
+                    header.total_points,
+                    grid.map_or("too many".to_string(), |g| g.to_string())
+                ),
+            });
+        }
         let points = shard::merge(records)?;
         if let Some(e) =
             super::design::print_study(dir.path(), &header, &varies, &points, args.json)?
@@ -84,12 +97,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
         }
     }
     if mc == n {
-        let records = read_all(
-            &args.dirs,
-            "monte_carlo.json",
-            "samples",
-            &["yield", "distributions"],
-        )?;
+        let records = read_all(&args.dirs, "monte_carlo.json", "samples")?;
         let rest = records[0].rest.clone();
         let header = whole(&records[0].header);
         let bad = |what: &str| crate::Error::Argument {
@@ -123,10 +131,9 @@ fn read_all(
     dirs: &[PathBuf],
     file: &str,
     points_key: &str,
-    derived: &[&str],
 ) -> Result<Vec<ShardRecord>, shard::MergeError> {
     dirs.iter()
-        .map(|d| ShardRecord::read(d, file, points_key, derived))
+        .map(|d| ShardRecord::read(d, file, points_key))
         .collect()
 }
 

@@ -124,7 +124,11 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         None => geom.gap.nominal_m,
     };
     geom.check_gap(gap)?;
-    let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let out = crate::report::outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &[&args.geometry],
+    )?;
     let order = match args.order {
         OrderArg::Linear => Order::Linear,
         OrderArg::Quadratic => Order::Quadratic,

@@ -76,8 +76,10 @@ pub enum Command {
     Compare(compare::CompareArgs),
 }
 
-/// Runs the parsed command line.
+/// Runs the parsed command line. SIGINT, SIGTERM and SIGHUP end every command with exit code
+/// [`crate::report::outdir::EXIT_INTERRUPTED`], removing any staging directory first.
 pub fn run(cli: Cli) -> crate::error::Result<()> {
+    crate::report::outdir::install_handler();
     match cli.command {
         Command::Servo(a) => servo::run(a),
         Command::Mesh(a) => mesh::run(a),

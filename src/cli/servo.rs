@@ -92,14 +92,14 @@ fn positive(arg: &str, v: f64) -> crate::error::Result<f64> {
 }
 
 /// Most `--f1` values (each is a closed-loop evaluation).
-pub const MAX_F1_VALUES: usize = 1000;
+pub const MAX_F1_VALUES: usize = crate::limits::flags::F1_VALUES.max_count();
 /// Highest `--f1`, Hz.
-pub const MAX_F1_HZ: f64 = 1e5;
+pub const MAX_F1_HZ: f64 = crate::limits::flags::F1_HZ.max;
 
 /// A damping ratio in (0, 1].
 fn damping_ratio(arg: &str, z: f64) -> crate::error::Result<f64> {
     let z = positive(arg, z)?;
-    if z > 1.0 {
+    if !crate::limits::flags::SERVO_ZETA.accepts(z) {
         return Err(argument(
             arg,
             format!(
@@ -134,12 +134,13 @@ pub fn config_from_args(a: &ServoArgs) -> crate::error::Result<ServoConfig> {
         }
         cfg.f1_sweep_hz = a.f1.clone();
     }
-    if !(a.k_estimator.is_finite() && a.k_estimator.abs() <= 1e6) {
+    let k = &crate::limits::flags::K_ESTIMATOR;
+    if !k.accepts(a.k_estimator) {
         return Err(argument(
             "--k-estimator",
             format!(
-                "{} must be finite, |K| <= 1e6 (1 reproduces the paper)",
-                a.k_estimator
+                "{} must be finite, |K| <= {} (1 reproduces the paper)",
+                a.k_estimator, k.max
             ),
         ));
     }
@@ -206,7 +207,17 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
 /// `--out` not writable (3).
 pub fn run(args: ServoArgs) -> crate::error::Result<()> {
     let cfg = config_from_args(&args)?;
-    let out = crate::report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let out = crate::report::outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &[
+            args.spectrum_free.as_deref(),
+            args.spectrum_engaged.as_deref(),
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>(),
+    )?;
     let eval = evaluate(&cfg).map_err(map_servo)?;
     if let Some(dir) = out {
         let files = write_outputs(&eval, dir.path())?;

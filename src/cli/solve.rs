@@ -103,9 +103,9 @@ pub struct SweepArgs {
 }
 
 /// Most values of `--gaps-um` and of `--currents-a`, and most points of a sweep.
-pub const MAX_LIST: usize = 100;
+pub const MAX_LIST: usize = crate::limits::flags::LIST_VALUES.max_count();
 /// Most points (gaps x currents) of one `stiffact sweep`.
-pub const MAX_SWEEP_POINTS: usize = 1000;
+pub const MAX_SWEEP_POINTS: usize = crate::limits::flags::SWEEP_POINTS.max_count();
 
 /// A current flag: finite, |I| <= the solver's limit.
 pub fn check_current(arg: &str, i: f64) -> crate::error::Result<f64> {
@@ -182,7 +182,11 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     let current = check_current("--current-a", args.current_a)?;
     let geom = Geometry::from_file(&args.geometry)?;
     geom.check_gap(gap)?;
-    let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let out = outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &[&args.geometry],
+    )?;
     let solved = fem::solve(&geom, &s, gap, current)?;
     let r = &solved.solution.report;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
@@ -260,7 +264,11 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     for &i in &args.currents_a {
         currents.push(i);
     }
-    let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
+    let out = outdir::open_optional(
+        args.output.out.as_deref(),
+        args.output.force,
+        &[&args.geometry],
+    )?;
     let sw = fem::sweep(&geom, &s, &gaps, &currents)?;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         let mut o = report::section::SectionOutput::new("sweep");

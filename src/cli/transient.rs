@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 use clap::{ArgGroup, Args, ValueEnum};
 
 use crate::fem::transient::{
-    run_geometry_with, Excitation, GeometryTransient, GeometryTransientSettings, Scheme,
-    TransientSettings, Waveform,
+    Excitation, GeometryTransient, GeometryTransientSettings, Scheme, TransientSettings, Waveform,
 };
 use crate::fem::FemSettings;
 use crate::geometry::Geometry;
+use crate::limits;
 use crate::mesh::Order;
 use crate::report;
 
@@ -236,6 +236,29 @@ fn write_outputs(dir: &Path, g: &GeometryTransient) -> crate::error::Result<()> 
     Ok(())
 }
 
+/// CPU seconds per mesh node and time step of the transient, measured on the bundled prototype's
+/// 2 ms voltage step (`--voltage-v 5`): 7,857 nodes and 236 steps in 12.2 s (`--mesh-scale 0.5`),
+/// 42,075 nodes and 246 steps in 89.2 s (`--mesh-scale 0.2`), on a shared 2-core machine
+/// (validation/hostile.md).
+const SECONDS_PER_NODE_STEP: f64 = 9e-6;
+/// Steps of a step response (the two runs above: 236 and 246).
+const STEPS_PER_RUN: f64 = 250.0;
+/// Runs expected to take longer than this (s of CPU) are announced before they start.
+const ANNOUNCE_S: f64 = 30.0;
+
+/// Says before a long run starts how long it will take (stderr: `--json` stays clean).
+fn announce_cost(nodes: usize) {
+    let s = SECONDS_PER_NODE_STEP * nodes as f64 * STEPS_PER_RUN;
+    if s > ANNOUNCE_S {
+        eprintln!(
+            "stiffact: transient on {nodes} mesh nodes: expect about {:.0} s of CPU ({:.0e} s \
+             per node and step, about {STEPS_PER_RUN} steps for a step response); a larger \
+             --mesh-scale is faster",
+            s, SECONDS_PER_NODE_STEP
+        );
+    }
+}
+
 /// `stiffact transient`: validates the flags, runs the transient of the geometry file and
 /// writes `--out` (whole, at the end) and the summary or the JSON record.
 pub fn run(a: TransientArgs) -> crate::error::Result<()> {
@@ -251,12 +274,18 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
     let excitation = excitation(&a, &geom, times.off_s)?;
     let s = settings(&a, &times, excitation, gap_m);
     // The output directory is checked before the computation and appears whole at the end.
-    let out = crate::report::outdir::open_optional(a.output.out.as_deref(), a.output.force)?;
+    let out = crate::report::outdir::open_optional(
+        a.output.out.as_deref(),
+        a.output.force,
+        &[&a.geometry],
+    )?;
     let snapshots = crate::fem::transient::SnapshotRequest {
         times_s: times.snapshots_s.clone(),
         peak_eddy_loss: false,
     };
-    let g = run_geometry_with(&geom, &s, &snapshots)?;
+    let mesh = crate::fem::transient::geometry::transient_mesh(&geom, &s)?;
+    announce_cost(mesh.morph.base.points.len());
+    let g = crate::fem::transient::geometry::run_on(&geom, &mesh, &s, &snapshots)?;
     if let Some(dir) = &out {
         write_outputs(dir.path(), &g)?;
     }
@@ -280,37 +309,67 @@ struct Times {
 
 impl Times {
     fn of(a: &TransientArgs) -> crate::error::Result<Times> {
-        let t_end = positive("--t-end-ms", a.t_end_ms)? * 1e-3;
-        let rtol = positive("--rtol", a.rtol)?;
+        let flags = crate::limits::Source::FLAGS;
+        let t_end = flags.check(&limits::flags::T_END_MS, "--t-end-ms", a.t_end_ms)? * 1e-3;
+        let rtol = flags.check(&limits::flags::RTOL, "--rtol", a.rtol)?;
         let off_s = match a.off_ms {
-            Some(v) => Some(positive("--off-ms", v)? * 1e-3),
+            Some(v) => Some(flags.check(&limits::flags::T_END_MS, "--off-ms", v)? * 1e-3),
             None => None,
         };
-        let mut snapshot_times = Vec::with_capacity(a.snapshots_ms.len());
-        for &t in &a.snapshots_ms {
-            let t = positive("--snapshots-ms", t)?;
-            if t * 1e-3 > t_end {
-                return Err(arg_err(
-                    "--snapshots-ms",
-                    format!("{t} ms is after the end time {} ms", t_end * 1e3),
-                ));
-            }
-            snapshot_times.push(t * 1e-3);
-        }
         Ok(Times {
             t_end_s: t_end,
             rtol,
             off_s,
-            snapshots_s: snapshot_times,
+            snapshots_s: snapshot_times(&a.snapshots_ms, t_end, off_s)?,
         })
     }
+}
+
+/// `--snapshots-ms` in s: at most [`limits::flags::SNAPSHOTS`] times, each within the run and at
+/// least [`limits::flags::SNAPSHOT_SPACING_MS`] from the others, from t = 0 and from `--off-ms` (or
+/// on it), so that every step the control lands on them resolves something and every
+/// snapshot has its own file name.
+fn snapshot_times(ms: &[f64], t_end_s: f64, off_s: Option<f64>) -> crate::error::Result<Vec<f64>> {
+    let flags = crate::limits::Source::FLAGS;
+    let key = "--snapshots-ms";
+    flags.count(&limits::flags::SNAPSHOTS, key, ms.len())?;
+    let spacing = limits::flags::SNAPSHOT_SPACING_MS.min;
+    let mut sorted: Vec<f64> = Vec::with_capacity(ms.len());
+    for &t in ms {
+        let t = positive(key, t)?;
+        if t * 1e-3 > t_end_s {
+            return Err(arg_err(
+                key,
+                format!("{t} ms is after the end time {} ms", t_end_s * 1e3),
+            ));
+        }
+        sorted.push(t);
+    }
+    sorted.sort_by(f64::total_cmp);
+    // The times the steps land on besides the snapshots: the start and the switch-off.
+    let events: Vec<f64> = std::iter::once(0.0).chain(off_s.map(|o| o * 1e3)).collect();
+    for (k, &t) in sorted.iter().enumerate() {
+        let near = |u: f64| u != t && (u - t).abs() < spacing;
+        let clash = sorted[..k].iter().copied().find(|&u| near(u) || u == t);
+        if let Some(u) = clash.or_else(|| events.iter().copied().find(|&u| near(u))) {
+            return Err(arg_err(
+                key,
+                format!(
+                    "{t} ms is within {spacing} ms of {u} ms: {}",
+                    limits::flags::SNAPSHOT_SPACING_MS.why
+                ),
+            ));
+        }
+    }
+    Ok(ms.iter().map(|t| t * 1e-3).collect())
 }
 
 /// `--gap-um` in m, within the geometry's gap range (`None`: the file's nominal gap).
 fn start_gap(a: &TransientArgs, geom: &Geometry) -> crate::error::Result<Option<f64>> {
     match a.gap_um {
         Some(g) => {
-            let g = positive("--gap-um", g)? * 1e-6;
+            let g = crate::limits::Source::FLAGS.check(&limits::geometry::GAP_UM, "--gap-um", g)?
+                * 1e-6;
             geom.check_gap(g)?;
             Ok(Some(g))
         }
@@ -327,23 +386,19 @@ fn excitation(
 ) -> crate::error::Result<Excitation> {
     match (a.current_a, a.voltage_v) {
         (Some(i), None) => {
-            if !i.is_finite() || i.abs() > 1e4 {
-                return Err(arg_err(
-                    "--current-a",
-                    format!("{i} is not a finite current below 1e4 A"),
-                ));
-            }
+            let flags = crate::limits::Source::FLAGS;
+            let i = flags.check(&limits::flags::CURRENT_A, "--current-a", i)?;
             Ok(Excitation::Current(Waveform::Step { value: i, off_s }))
         }
         (None, Some(v)) => {
-            if !v.is_finite() || v.abs() > 1e5 {
-                return Err(arg_err(
-                    "--voltage-v",
-                    format!("{v} is not a finite voltage below 1e5 V"),
-                ));
-            }
+            let flags = crate::limits::Source::FLAGS;
+            let v = flags.check(&limits::mechanics::SUPPLY_VOLTAGE_V, "--voltage-v", v)?;
             let r = match a.resistance_ohm {
-                Some(r) => positive("--resistance-ohm", r)?,
+                Some(r) => flags.check(
+                    &limits::geometry::COIL_RESISTANCE_OHM,
+                    "--resistance-ohm",
+                    r,
+                )?,
                 None => {
                     let input = crate::mechanics::MechanicsInput::from_geometry(geom)?;
                     input.drive.total_resistance_ohm()

@@ -148,6 +148,10 @@ impl Target {
         if !(sigma.is_finite() && sigma > 0.0) {
             return Err(bad("SIGMA must be finite and > 0".into()));
         }
+        let rel = &crate::limits::flags::TARGET_SIGMA;
+        if let Some(p) = rel.problem(sigma / value.abs()) {
+            return Err(bad(format!("SIGMA {sigma} / |VALUE|: {p}")));
+        }
         let (mut current_a, mut gap_um) = (None, None);
         if let Some(c) = cond {
             for part in c.split(',') {
@@ -213,19 +217,22 @@ impl Target {
     }
 }
 
-/// One fitted parameter: `PATH[=LO:HI]`.
+/// One fitted parameter: `PATH[=LO:HI]`, LO:HI by default the range of PATH's entry in the
+/// plausibility table ([`crate::limits::for_path`]) and never outside it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitParam {
     /// The file value's path (see [`super::params`]).
     pub path: String,
-    /// Lower bound (-inf when no range is given).
+    /// Lower bound (the plausibility table's when no range is given).
     pub lo: f64,
-    /// Upper bound (+inf when no range is given).
+    /// Upper bound (the plausibility table's when no range is given).
     pub hi: f64,
 }
 
 impl FitParam {
-    /// Parses `PATH[=LO:HI]` (LO < HI, both finite).
+    /// Parses `PATH[=LO:HI]` (LO < HI, both finite and within the plausibility table's range
+    /// of PATH; without LO:HI, that range). A whole-number value (turns, arms) cannot be
+    /// fitted, nor a path without an entry in the table unless LO:HI is given.
     pub fn parse(spec: &str) -> Result<FitParam, DesignError> {
         let bad = |problem: String| DesignError::Argument {
             arg: format!("--fit {spec}"),
@@ -240,8 +247,24 @@ impl FitParam {
         if path.is_empty() {
             return Err(bad("empty path".into()));
         }
+        let entry = crate::limits::for_path(path);
+        if let Some(l) = entry.filter(|l| l.whole) {
+            return Err(bad(format!(
+                "{path} is a whole number ({}, {}): a fit would make it fractional",
+                l.range_text(),
+                l.why
+            )));
+        }
         let (lo, hi) = match range {
-            None => (f64::NEG_INFINITY, f64::INFINITY),
+            None => match entry {
+                Some(l) => (l.min, l.max),
+                None => {
+                    return Err(bad(format!(
+                        "{path} has no entry in the plausibility table (README, Limits): give \
+                         its physical range as PATH=LO:HI"
+                    )))
+                }
+            },
             Some(r) => {
                 let (a, b) = r
                     .split_once(':')
@@ -256,6 +279,15 @@ impl FitParam {
                 let (lo, hi) = (num(a)?, num(b)?);
                 if lo >= hi {
                     return Err(bad(format!("LO {lo} must be below HI {hi}")));
+                }
+                if let Some(l) = entry.filter(|l| lo < l.min || hi > l.max) {
+                    return Err(bad(format!(
+                        "{lo}:{hi} leaves the plausible range {} {} of {}: {}",
+                        l.range_text(),
+                        l.unit,
+                        l.name(),
+                        l.why
+                    )));
                 }
                 (lo, hi)
             }
@@ -536,8 +568,12 @@ pub struct Calibration {
     pub warnings: Vec<String>,
     /// Levenberg-Marquardt iterations done.
     pub iterations: usize,
-    /// The fit met its stopping test (not the iteration limit).
+    /// The fit met its stopping test (not the iteration limit) and every target within
+    /// [`crate::limits::flags::TARGET_MISS_SIGMA`] of its sigmas (`stiffact calibrate` exits 1
+    /// otherwise, writing no file).
     pub converged: bool,
+    /// The largest |fitted - VALUE| / SIGMA over the targets (fit mesh).
+    pub worst_miss_sigma: f64,
     /// Why the fit stopped.
     pub stop: String,
     /// Cost and parameters per iteration.
@@ -609,6 +645,24 @@ pub fn calibrate(
         fitted: &fitted_vals,
         verified: verified.as_deref(),
     };
+    let worst_miss_sigma = fit.residuals.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    let miss = &crate::limits::flags::TARGET_MISS_SIGMA;
+    let targets_met = miss.accepts(worst_miss_sigma);
+    if !targets_met {
+        for (r, t) in fit.residuals.iter().zip(&req.targets) {
+            if !miss.accepts(*r) {
+                warnings.push(format!(
+                    "target {} missed by {:.3e} sigma ({} +- {}, fitted {}): {}",
+                    t.label,
+                    r.abs(),
+                    t.value,
+                    t.sigma,
+                    t.value + r * t.sigma,
+                    miss.why
+                ));
+            }
+        }
+    }
     Ok((
         Calibration {
             source: file,
@@ -619,7 +673,8 @@ pub fn calibrate(
             condition_number: id.condition_number,
             warnings,
             iterations: fit.iterations,
-            converged: fit.converged,
+            converged: fit.converged && targets_met,
+            worst_miss_sigma,
             stop: fit.stop,
             history: fit.history,
             mesh_scale: req.mesh_scale,
@@ -637,6 +692,14 @@ fn check_request(req: &Request) -> Result<(), crate::Error> {
     }
     if req.params.is_empty() {
         return Err(arg_err("--fit", "at least one parameter is needed".into()));
+    }
+    for (k, p) in req.params.iter().enumerate() {
+        if req.params[..k].iter().any(|q| q.path == p.path) {
+            return Err(arg_err(
+                &format!("--fit {}", p.path),
+                "given twice: each file value is fitted once".into(),
+            ));
+        }
     }
     for s in std::iter::once(req.mesh_scale).chain(req.verify_mesh_scale) {
         crate::geometry::MeshScale::new(s).map_err(|e| arg_err("--mesh-scale", e))?;
@@ -1018,6 +1081,7 @@ mod tests {
             warnings: vec![],
             iterations: 1,
             converged: true,
+            worst_miss_sigma: 0.0,
             stop: String::new(),
             history: vec![],
             mesh_scale: 2.0,

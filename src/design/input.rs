@@ -51,9 +51,9 @@ pub struct ReportLine {
 }
 
 /// Most samples of one `[[report.lines]]`.
-pub const MAX_LINE_POINTS: i64 = 2000;
+pub const MAX_LINE_POINTS: i64 = crate::limits::geometry::REPORT_LINE_POINTS.max as i64;
 /// Most `[[report.lines]]`.
-pub const MAX_REPORT_LINES: usize = 20;
+pub const MAX_REPORT_LINES: usize = crate::limits::geometry::REPORT_LINES.max_count();
 
 fn report_lines(
     doc: &DesignFile,

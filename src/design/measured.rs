@@ -13,9 +13,9 @@ pub struct Measured {
 }
 
 /// Most data rows of a measured CSV.
-pub const MAX_MEASURED_ROWS: usize = 200;
+pub const MAX_MEASURED_ROWS: usize = crate::limits::files::MEASURED_ROWS.max_count();
 /// Largest current of a measured row, A (the magnetic solver's limit).
-pub const MAX_CURRENT_A: f64 = 1e4;
+pub const MAX_CURRENT_A: f64 = crate::limits::flags::CURRENT_A.max;
 
 /// Parses the CSV text (at most [`MAX_MEASURED_ROWS`] rows); `file` names it in errors. Read with the `csv` crate: fields may be
 /// quoted (`"current_a","force_n"`), surrounding spaces are trimmed, and a UTF-8 byte-order mark

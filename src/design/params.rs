@@ -28,7 +28,7 @@ pub struct Vary {
 }
 
 /// Largest number of points one study may ask for (the product over all `--vary`).
-pub const MAX_STUDY_POINTS: usize = 10_000;
+pub const MAX_STUDY_POINTS: usize = crate::limits::flags::STUDY_POINTS.max_count();
 
 impl Vary {
     /// Parses `PARAM=FROM:TO:N`.
@@ -92,20 +92,24 @@ impl Vary {
     }
 }
 
-/// The full grid of a study: every combination of the varied values (first path varies slowest).
-pub fn grid(varies: &[Vary]) -> Result<Vec<Vec<f64>>, DesignError> {
+/// The number of points of the grid of `varies` (the product of their N), refused above
+/// [`MAX_STUDY_POINTS`] (no overflow however large the N).
+pub fn grid_size(varies: &[Vary]) -> Result<usize, DesignError> {
     let total = varies
         .iter()
         .try_fold(1usize, |acc, v| acc.checked_mul(v.n));
     match total {
-        Some(t) if t <= MAX_STUDY_POINTS => {}
-        _ => {
-            return Err(DesignError::Argument {
-                arg: "--vary".into(),
-                problem: format!("the study grid has more than {MAX_STUDY_POINTS} points"),
-            })
-        }
+        Some(t) if t <= MAX_STUDY_POINTS => Ok(t),
+        _ => Err(DesignError::Argument {
+            arg: "--vary".into(),
+            problem: format!("the study grid has more than {MAX_STUDY_POINTS} points"),
+        }),
     }
+}
+
+/// The full grid of a study: every combination of the varied values (first path varies slowest).
+pub fn grid(varies: &[Vary]) -> Result<Vec<Vec<f64>>, DesignError> {
+    grid_size(varies)?;
     let mut points = vec![Vec::new()];
     for v in varies {
         let vals = v.values();

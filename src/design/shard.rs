@@ -14,7 +14,7 @@ use super::study::{PointFailure, StudyPoint, StudyRow};
 use serde::{Deserialize, Serialize};
 
 /// Largest number of shards.
-pub const MAX_SHARDS: usize = 10_000;
+pub const MAX_SHARDS: usize = crate::limits::flags::SHARDS.max_count();
 
 /// The part of a study one run evaluates: shard `index` (1-based) of `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -101,32 +101,118 @@ impl From<MergeError> for crate::Error {
     }
 }
 
-/// A study point read back from its JSON (`index`, `values`, `status`, `row` or
-/// `stage`/`error`), exactly as written.
-pub fn point_from_json(v: &serde_json::Value) -> Result<StudyPoint<StudyRow>, String> {
-    let index = v["index"]
-        .as_u64()
-        .ok_or("a point without a whole-number \"index\"")? as usize;
-    let values = v["values"]
-        .as_array()
-        .ok_or(format!("point {index}: no \"values\" array"))?
-        .iter()
-        .map(|x| x.as_f64().unwrap_or(f64::NAN))
-        .collect();
-    let outcome = match v["status"].as_str() {
-        Some("evaluated") => Ok(serde_json::from_value::<StudyRow>(v["row"].clone())
-            .map_err(|e| format!("point {index}: row: {e}"))?),
-        Some("failed") => Err(PointFailure {
-            stage: v["stage"].as_str().unwrap_or_default().to_string(),
-            message: v["error"].as_str().unwrap_or_default().to_string(),
-        }),
-        other => return Err(format!("point {index}: status {other:?}")),
-    };
-    Ok(StudyPoint {
-        index,
-        values,
-        outcome,
-    })
+/// A point as `study.json` and `monte_carlo.json` hold it.
+#[derive(Deserialize)]
+struct PointFile {
+    index: u64,
+    #[serde(deserialize_with = "point_values")]
+    values: Vec<f64>,
+    status: String,
+    #[serde(default)]
+    row: Option<StudyRow>,
+    #[serde(default)]
+    stage: Option<String>,
+    #[serde(default)]
+    error: Option<String>,
+}
+
+impl PointFile {
+    fn into_point(self) -> Result<StudyPoint<StudyRow>, String> {
+        let index = usize::try_from(self.index)
+            .ok()
+            .filter(|&i| i < crate::limits::flags::STUDY_POINTS.max_count())
+            .ok_or(format!(
+                "point index {} is beyond the largest study ({} points)",
+                self.index,
+                crate::limits::flags::STUDY_POINTS.max_count()
+            ))?;
+        let outcome = match self.status.as_str() {
+            "evaluated" => Ok(self
+                .row
+                .ok_or(format!("point {index}: evaluated but no \"row\""))?),
+            "failed" => Err(PointFailure {
+                stage: self.stage.unwrap_or_default(),
+                message: self.error.unwrap_or_default(),
+            }),
+            other => return Err(format!("point {index}: status {other:?}")),
+        };
+        Ok(StudyPoint {
+            index,
+            values: self.values,
+            outcome,
+        })
+    }
+}
+
+/// The shard of a record as written (checked before use).
+#[derive(Deserialize)]
+struct ShardFile {
+    index: u64,
+    count: u64,
+}
+
+/// `study.json` or `monte_carlo.json` as `merge` reads it: every field typed, the derived ones
+/// (`yield`, `distributions`) and unknown ones skipped without being stored, every list bounded
+/// while it is parsed (so a hostile file cannot make the parse hold more than the table's
+/// limits allow: [`crate::limits::flags::STUDY_POINTS`], [`crate::limits::files::STUDY_POINT_VALUES`]).
+#[derive(Deserialize)]
+struct RecordFile {
+    input_sha256: String,
+    total_points: u64,
+    #[serde(default)]
+    shard: Option<ShardFile>,
+    #[serde(default, deserialize_with = "bounded_opt")]
+    vary: Option<Vec<crate::design::params::Vary>>,
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default, deserialize_with = "bounded_opt")]
+    paths: Option<Vec<String>>,
+    #[serde(default, deserialize_with = "bounded_opt")]
+    points: Option<Vec<PointFile>>,
+    #[serde(default, deserialize_with = "bounded_opt")]
+    samples: Option<Vec<PointFile>>,
+}
+
+/// A JSON array of at most [`crate::limits::flags::STUDY_POINTS`] elements, refused as soon as it is
+/// longer (nothing beyond the limit is stored).
+struct Bounded<T>(usize, std::marker::PhantomData<T>);
+
+impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Bounded<T> {
+    type Value = Vec<T>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "an array of at most {} elements", self.0)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+        let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(self.0).min(1024));
+        while let Some(x) = seq.next_element()? {
+            if v.len() == self.0 {
+                return Err(serde::de::Error::custom(format!(
+                    "more than {} elements",
+                    self.0
+                )));
+            }
+            v.push(x);
+        }
+        Ok(v)
+    }
+}
+
+fn bounded_opt<'de, D, T>(d: D) -> Result<Option<Vec<T>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let max = crate::limits::flags::STUDY_POINTS.max_count();
+    d.deserialize_seq(Bounded(max, std::marker::PhantomData))
+        .map(Some)
+}
+
+/// A point's values: numbers or `null` (a NaN written by serde_json), at most
+/// [`crate::limits::files::STUDY_POINT_VALUES`].
+fn point_values<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let max = crate::limits::files::STUDY_POINT_VALUES.max_count();
+    let v: Vec<Option<f64>> = d.deserialize_seq(Bounded(max, std::marker::PhantomData))?;
+    Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
 }
 
 /// One shard's record as read from its directory.
@@ -144,46 +230,111 @@ pub struct ShardRecord {
 
 impl ShardRecord {
     /// Reads `file` (`study.json` or `monte_carlo.json`) of `dir`, whose points are in
-    /// `points_key`; `derived` lists keys recomputed at merge (not compared).
+    /// `points_key` (`points` or `samples`). The file is parsed into typed records (at most
+    /// [`crate::limits::files::STUDY_RECORD_BYTES`]), its header checked before anything is sized
+    /// by it: `total_points` within [`crate::limits::flags::STUDY_POINTS`], the shard
+    /// `1 <= index <= count <= ` [`MAX_SHARDS`], each point's index below `total_points`.
     pub fn read(
         dir: &std::path::Path,
         file: &str,
         points_key: &str,
-        derived: &[&str],
     ) -> Result<ShardRecord, MergeError> {
         let name = dir.display().to_string();
         let bad = |problem: String| MergeError::Shard {
             dir: name.clone(),
-            problem,
+            problem: format!("{file}: {problem}"),
         };
         let path = dir.join(file);
-        let meta = std::fs::metadata(&path).map_err(|e| bad(format!("{file}: {e}")))?;
-        if meta.len() > 256 * 1024 * 1024 {
-            return Err(bad(format!("{file}: {} bytes, above 256 MiB", meta.len())));
-        }
-        let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("{file}: {e}")))?;
-        let mut doc: serde_json::Map<String, serde_json::Value> =
-            serde_json::from_str(&text).map_err(|e| bad(format!("{file}: {e}")))?;
-        let header: StudyHeader = serde_json::from_value(serde_json::Value::Object(doc.clone()))
-            .map_err(|e| bad(format!("{file}: not a stiffact study record ({e})")))?;
-        let points = match doc.remove(points_key) {
-            Some(serde_json::Value::Array(a)) => a
-                .iter()
-                .map(point_from_json)
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| bad(format!("{file}: {e}")))?,
-            _ => return Err(bad(format!("{file}: no \"{points_key}\" array"))),
+        let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
+        let src = crate::limits::Source::file(file);
+        src.check(
+            &crate::limits::files::STUDY_RECORD_BYTES,
+            "size",
+            meta.len() as f64,
+        )
+        .map_err(|e| bad(e.problem))?;
+        let f = std::fs::File::open(&path).map_err(|e| bad(e.to_string()))?;
+        Self::parse(std::io::BufReader::new(f), &name, file, points_key)
+    }
+
+    /// [`ShardRecord::read`] from a reader of the file's bytes (`dir` and `file` name it in
+    /// errors); the caller bounds the size.
+    pub fn parse(
+        reader: impl std::io::Read,
+        dir: &str,
+        file: &str,
+        points_key: &str,
+    ) -> Result<ShardRecord, MergeError> {
+        let name = dir.to_string();
+        let bad = |problem: String| MergeError::Shard {
+            dir: name.clone(),
+            problem: format!("{file}: {problem}"),
         };
-        for k in ["format_version", "input_sha256", "total_points", "shard"]
-            .iter()
-            .chain(derived)
+        let src = crate::limits::Source::file(file);
+        let doc: RecordFile = serde_json::from_reader(reader)
+            .map_err(|e| bad(format!("not a stiffact study record ({e})")))?;
+        let total = src
+            .check(
+                &crate::limits::flags::STUDY_POINTS,
+                "total_points",
+                doc.total_points as f64,
+            )
+            .map_err(|e| bad(e.to_string()))? as usize;
+        let shard = match &doc.shard {
+            None => None,
+            Some(s) => {
+                let count = src
+                    .check(&crate::limits::flags::SHARDS, "shard.count", s.count as f64)
+                    .map_err(|e| bad(e.to_string()))? as usize;
+                if s.index < 1 || s.index > s.count {
+                    return Err(bad(format!(
+                        "shard.index {} is not in 1..={count} (shard I of N counts from 1)",
+                        s.index
+                    )));
+                }
+                Some(Shard {
+                    index: s.index as usize,
+                    count,
+                })
+            }
+        };
+        if doc.input_sha256.len() != 64 || !doc.input_sha256.bytes().all(|b| b.is_ascii_hexdigit())
         {
-            doc.remove(*k);
+            return Err(bad("input_sha256 is not a SHA-256 in hex".into()));
+        }
+        let (raw_points, rest) = match points_key {
+            "points" => (
+                doc.points,
+                serde_json::json!({ "vary": doc.vary.ok_or_else(|| bad("no \"vary\"".into()))? }),
+            ),
+            _ => (
+                doc.samples,
+                serde_json::json!({
+                    "paths": doc.paths.ok_or_else(|| bad("no \"paths\"".into()))?,
+                    "seed": doc.seed.ok_or_else(|| bad("no \"seed\"".into()))?,
+                }),
+            ),
+        };
+        let raw_points = raw_points.ok_or_else(|| bad(format!("no \"{points_key}\" array")))?;
+        let mut points = Vec::with_capacity(raw_points.len());
+        for p in raw_points {
+            let p = p.into_point().map_err(bad)?;
+            if p.index >= total {
+                return Err(bad(format!(
+                    "point {} is beyond total_points = {total}",
+                    p.index
+                )));
+            }
+            points.push(p);
         }
         Ok(ShardRecord {
             dir: name,
-            header,
-            rest: serde_json::Value::Object(doc),
+            header: StudyHeader {
+                input_sha256: doc.input_sha256,
+                total_points: total,
+                shard,
+            },
+            rest,
             points,
         })
     }
@@ -201,6 +352,17 @@ pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, Mer
         first.rest.clone(),
     );
     let count = first.header.shard.unwrap_or(Shard::WHOLE).count;
+    if count > MAX_SHARDS {
+        return Err(MergeError::Shard {
+            dir: first.dir.clone(),
+            problem: format!("a {count}-way split; at most {MAX_SHARDS} shards"),
+        });
+    }
+    // One value per varied (grid) or toleranced (Monte Carlo) path.
+    let width = rest["vary"]
+        .as_array()
+        .or_else(|| rest["paths"].as_array())
+        .map(Vec::len);
     let mut seen = vec![None::<String>; count];
     for r in &records {
         let bad = |problem: String| MergeError::Shard {
@@ -220,6 +382,21 @@ pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, Mer
             )));
         }
         let s = r.header.shard.unwrap_or(Shard::WHOLE);
+        if s.index == 0 || s.index > s.count {
+            return Err(bad(format!("shard {}/{} does not exist", s.index, s.count)));
+        }
+        if let Some(p) = r
+            .points
+            .iter()
+            .find(|p| Some(p.values.len()) != width && width.is_some())
+        {
+            return Err(bad(format!(
+                "point {} has {} values for {} varied paths",
+                p.index,
+                p.values.len(),
+                width.unwrap_or(0)
+            )));
+        }
         if s.count != count {
             return Err(bad(format!(
                 "shard {}/{} of a {}-way split, but {} is of a {count}-way split",
@@ -298,7 +475,7 @@ mod tests {
                 total_points: total,
                 shard: shard.recorded(),
             },
-            rest: serde_json::json!({"vary": []}),
+            rest: serde_json::json!({"vary": [{"path": "p", "from": 0.0, "to": 1.0, "n": total}]}),
             points: (0..total)
                 .filter(|&k| shard.takes(k))
                 .map(|k| StudyPoint {

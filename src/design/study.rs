@@ -129,7 +129,7 @@ where
 }
 
 /// Largest Monte Carlo sample.
-pub const MAX_MONTE_CARLO: usize = 10_000;
+pub const MAX_MONTE_CARLO: usize = crate::limits::flags::MONTE_CARLO.max_count();
 
 /// A Monte Carlo tolerance study: every sample's toleranced values (file units, in the order of
 /// `paths`) with its outcome, and the distributions of the headline numbers.

@@ -64,12 +64,23 @@ pub fn build_mesh(
     settings: &FemSettings,
     build_gap_m: f64,
 ) -> Result<MorphableMesh, FemError> {
+    build_mesh_for(geom, settings, build_gap_m, usize::MAX)
+}
+
+/// [`build_mesh`] for at most `parallel_solves` solves at once ([`mesh::build_for`]).
+fn build_mesh_for(
+    geom: &Geometry,
+    settings: &FemSettings,
+    build_gap_m: f64,
+    parallel_solves: usize,
+) -> Result<MorphableMesh, FemError> {
     let controls = geom.mesh.scaled(settings.mesh_scale);
-    Ok(mesh::build_with(
+    Ok(mesh::build_for(
         geom,
         &controls,
         settings.order,
         build_gap_m,
+        parallel_solves,
     )?)
 }
 
@@ -187,7 +198,7 @@ pub fn engine_for(
 }
 
 /// Largest |current| of a solve, A.
-pub const MAX_CURRENT_A: f64 = 1e4;
+pub const MAX_CURRENT_A: f64 = crate::limits::flags::CURRENT_A.max;
 
 fn check_current(i: f64) -> Result<(), FemError> {
     if !i.is_finite() || i.abs() > MAX_CURRENT_A {
@@ -333,7 +344,18 @@ impl Problem {
         settings: &FemSettings,
         build_gap_m: f64,
     ) -> Result<Problem, FemError> {
-        let morph = build_mesh(geom, settings, build_gap_m)?;
+        Problem::new_for(geom, settings, build_gap_m, usize::MAX)
+    }
+
+    /// [`Problem::new`] for at most `parallel_solves` solves at once (the gaps solved in
+    /// parallel): the mesh's memory estimate counts only those.
+    fn new_for(
+        geom: &Geometry,
+        settings: &FemSettings,
+        build_gap_m: f64,
+        parallel_solves: usize,
+    ) -> Result<Problem, FemError> {
+        let morph = build_mesh_for(geom, settings, build_gap_m, parallel_solves)?;
         let engine = engine_for(geom, &morph, settings)?;
         Ok(Problem {
             morph,
@@ -386,7 +408,7 @@ impl Problem {
         }
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
-        let mut p = Problem::new(geom, settings, gaps[0])?;
+        let mut p = Problem::new_for(geom, settings, gaps[0], gaps.len())?;
         // the passes only estimate and mark: Newton stops at a looser share of the target than
         // for the solves reported on the returned mesh
         let reported = p.engine.newton;
@@ -500,7 +522,7 @@ impl Problem {
     ) -> Result<Problem, FemError> {
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let Some(target) = geom.mesh.target_error else {
-            return Problem::new(geom, settings, gaps[0]);
+            return Problem::new_for(geom, settings, gaps[0], gaps.len());
         };
         let mut mags: Vec<f64> = currents_a
             .iter()
@@ -509,7 +531,7 @@ impl Problem {
             .collect();
         mags.sort_by(f64::total_cmp);
         let Some(&current) = mags.get(mags.len() / 2) else {
-            return Problem::new(geom, settings, gaps[0]);
+            return Problem::new_for(geom, settings, gaps[0], gaps.len());
         };
         let picks = [gaps[0], gaps[gaps.len() / 2], gaps[gaps.len() - 1]];
         let at = [mags[0], current, mags[mags.len() - 1]];

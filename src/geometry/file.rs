@@ -2,56 +2,52 @@
 //! `[[region]]`, lengths in mm) validated into the SI contract types. The schema itself (and
 //! its refusal of unknown sections and keys) is `crate::schema`.
 
-use super::context::Ctx;
-use super::{Coil, Coord, Gap, GeometryError, MeshControls, MeshMethod, Outer, Region, Shape};
+use super::{Coil, Coord, Gap, MeshControls, MeshMethod, Outer, Region, Shape};
+use crate::limits::{self, Refusal, Source};
 use crate::materials::{BhCurve, MagneticLaw, Material, MaterialLibrary};
 use crate::schema::{CoordFile, DesignFile, MaterialFile, RegionFile};
 
 const MM: f64 = 1e-3;
 const UM: f64 = 1e-6;
 
-/// Largest |coordinate|, mesh size and outer extent, mm.
-pub const MAX_LENGTH_MM: f64 = 1000.0;
-const WHY_LENGTH: &str = "an HDD stiffness actuator and its air box fit in 100 mm; lengths of \
-     metres are a units mistake";
-/// Gap range, um.
-pub const GAP_RANGE_UM: (f64, f64) = (0.1, 10_000.0);
-const WHY_GAP: &str = "below 0.1 um a gap is within the surface roughness of machined steel; \
-     above 10 mm it is no longer the actuator's air gap";
-/// Smallest mesh size, mm (0.1 um).
-pub const MIN_MESH_SIZE_MM: f64 = 1e-4;
-const WHY_MESH_SIZE: &str = "elements below 0.1 um resolve nothing of a gap of >= 0.1 um and \
-     make degenerate triangles next to mm-sized ones";
-/// Largest polarisation B - mu0 H accepted in a B-H table, T.
-pub const MAX_POLARIZATION_T: f64 = 2.6;
-/// Most points of a B-H table.
-pub const MAX_BH_POINTS: usize = 10_000;
+/// Largest |coordinate|, mesh size and outer extent, mm ([`limits::geometry::COORDINATE_MM`]).
+pub const MAX_LENGTH_MM: f64 = limits::geometry::COORDINATE_MM.max;
+/// Gap range, um ([`limits::geometry::GAP_UM`]).
+pub const GAP_RANGE_UM: (f64, f64) = (limits::geometry::GAP_UM.min, limits::geometry::GAP_UM.max);
+/// Smallest mesh size, mm ([`limits::geometry::MESH_SIZE_MM`]).
+pub const MIN_MESH_SIZE_MM: f64 = limits::geometry::MESH_SIZE_MM.min;
+/// Largest polarisation B - mu0 H accepted in a B-H table, T ([`limits::geometry::BH_POLARIZATION_T`]).
+pub const MAX_POLARIZATION_T: f64 = limits::geometry::BH_POLARIZATION_T.max;
+/// Most points of a B-H table ([`limits::geometry::BH_POINTS`]).
+pub const MAX_BH_POINTS: usize = limits::geometry::BH_POINTS.max_count();
 const MU0: f64 = 4e-7 * std::f64::consts::PI;
 /// Finest magnet wire considered when bounding a coil's turns, m (AWG 56 is 12 um).
 pub const MIN_WIRE_DIAMETER_M: f64 = 10e-6;
 
-/// Parses `"a"`, `"g"`, `"a + g"`, `"a - g"`, `"a + 2*g"`, `"a + 0.5 g"` (mm) into a Coord (m).
-pub(super) fn parse_coord(ctx: &Ctx, field: &str, c: &CoordFile) -> Result<Coord, GeometryError> {
-    match c {
-        CoordFile::Num(v) => Ok(Coord {
-            base_m: ctx.within(field, *v, -MAX_LENGTH_MM, MAX_LENGTH_MM, "mm", WHY_LENGTH)? * MM,
-            gap_factor: 0.0,
-        }),
-        CoordFile::Expr(s) => parse_expr(s)
-            .map(|(base, factor)| Coord {
-                base_m: base * MM,
-                gap_factor: factor,
-            })
-            .ok_or_else(|| {
-                ctx.err(
-                    field,
-                    format!(
-                        "cannot read coordinate {s:?}: write a number (mm) or \"X + g\" / \
-                         \"X - g\" / \"X + k*g\" where g is the gap"
-                    ),
-                )
-            }),
+/// Parses `"a"`, `"g"`, `"a + g"` (mm) into a Coord (m): the constant within
+/// [`limits::geometry::COORDINATE_MM`], the factor of g 0 or 1 ([`limits::geometry::GAP_FACTOR`]; other forms such
+/// as `"a - g"` or `"a + 2*g"` are read and refused).
+pub(super) fn parse_coord(ctx: &Source, field: &str, c: &CoordFile) -> Result<Coord, Refusal> {
+    let (base, factor) = match c {
+        CoordFile::Num(v) => (*v, 0.0),
+        CoordFile::Expr(s) => parse_expr(s).ok_or_else(|| {
+            ctx.err(
+                field,
+                format!(
+                    "cannot read coordinate {s:?}: write a number (mm) or \"X + g\" where g is \
+                     the gap"
+                ),
+            )
+        })?,
+    };
+    let base = ctx.check(&limits::geometry::COORDINATE_MM, field, base)?;
+    if let Some(p) = limits::geometry::GAP_FACTOR.problem(factor) {
+        return Err(ctx.err(field, format!("the factor of g: {p}")));
     }
+    Ok(Coord {
+        base_m: base * MM,
+        gap_factor: factor,
+    })
 }
 
 fn parse_expr(s: &str) -> Option<(f64, f64)> {
@@ -93,12 +89,12 @@ fn parse_expr(s: &str) -> Option<(f64, f64)> {
     (seen && base.is_finite() && factor.is_finite()).then_some((base, factor))
 }
 
-pub(super) fn read_gap(ctx: &Ctx, doc: &DesignFile) -> Result<Gap, GeometryError> {
-    let g = ctx.section(&doc.gap, "gap")?;
-    let (lo, hi) = GAP_RANGE_UM;
-    let min = ctx.within("gap.min_um", g.min_um, lo, hi, "um", WHY_GAP)? * UM;
-    let max = ctx.within("gap.max_um", g.max_um, lo, hi, "um", WHY_GAP)? * UM;
-    let nominal = ctx.within("gap.nominal_um", g.nominal_um, lo, hi, "um", WHY_GAP)? * UM;
+pub(super) fn read_gap(ctx: &Source, doc: &DesignFile) -> Result<Gap, Refusal> {
+    let g = ctx.required(&doc.gap, "gap")?;
+    let gap = &limits::geometry::GAP_UM;
+    let min = ctx.check(gap, "gap.min_um", g.min_um)? * UM;
+    let max = ctx.check(gap, "gap.max_um", g.max_um)? * UM;
+    let nominal = ctx.check(gap, "gap.nominal_um", g.nominal_um)? * UM;
     if max < min {
         return Err(ctx.err(
             "gap.max_um",
@@ -121,16 +117,12 @@ pub(super) fn read_gap(ctx: &Ctx, doc: &DesignFile) -> Result<Gap, GeometryError
     })
 }
 
-pub(super) fn read_outer(ctx: &Ctx, doc: &DesignFile) -> Result<Outer, GeometryError> {
-    let o = ctx.section(&doc.outer, "outer")?;
-    let extent = ctx.number("outer.extent_mm", o.extent_mm, true)?;
-    let extent = ctx.within(
+pub(super) fn read_outer(ctx: &Source, doc: &DesignFile) -> Result<Outer, Refusal> {
+    let o = ctx.required(&doc.outer, "outer")?;
+    let extent = ctx.check(
+        &limits::geometry::OUTER_EXTENT_MM,
         "outer.extent_mm",
-        extent,
-        0.0,
-        MAX_LENGTH_MM,
-        "mm",
-        WHY_LENGTH,
+        o.extent_mm,
     )? * MM;
     Ok(Outer {
         extent_m: extent,
@@ -138,20 +130,20 @@ pub(super) fn read_outer(ctx: &Ctx, doc: &DesignFile) -> Result<Outer, GeometryE
     })
 }
 
-pub(super) fn read_mesh(ctx: &Ctx, doc: &DesignFile) -> Result<MeshControls, GeometryError> {
-    let m = ctx.section(&doc.mesh, "mesh")?;
+pub(super) fn read_mesh(ctx: &Source, doc: &DesignFile) -> Result<MeshControls, Refusal> {
+    let m = ctx.required(&doc.mesh, "mesh")?;
     let refine = match m.refine {
         None => super::MeshScale::ONE,
         Some(v) => super::MeshScale::new(v).map_err(|e| ctx.err("mesh.refine", e))?,
     };
-    let (slo, shi) = (MIN_MESH_SIZE_MM, MAX_LENGTH_MM);
-    let size = ctx.within("mesh.size_mm", m.size_mm, slo, shi, "mm", WHY_MESH_SIZE)? * MM;
+    let sizes = &limits::geometry::MESH_SIZE_MM;
+    let size = ctx.check(sizes, "mesh.size_mm", m.size_mm)? * MM;
     let fine = match m.fine_size_mm {
-        Some(v) => ctx.within("mesh.fine_size_mm", v, slo, shi, "mm", WHY_MESH_SIZE)? * MM,
+        Some(v) => ctx.check(sizes, "mesh.fine_size_mm", v)? * MM,
         None => size / 10.0,
     };
     let far = match m.far_size_mm {
-        Some(v) => ctx.within("mesh.far_size_mm", v, slo, shi, "mm", WHY_MESH_SIZE)? * MM,
+        Some(v) => ctx.check(sizes, "mesh.far_size_mm", v)? * MM,
         None => 10.0 * size,
     };
     if fine > size {
@@ -166,49 +158,31 @@ pub(super) fn read_mesh(ctx: &Ctx, doc: &DesignFile) -> Result<MeshControls, Geo
             format!("{} mm is below mesh.size_mm = {} mm", far / MM, m.size_mm),
         ));
     }
-    let growth = ctx.number("mesh.growth", m.growth, true)?;
-    if !(growth > 1.0 && growth <= 3.0) {
-        return Err(ctx.err(
-            "mesh.growth",
-            format!("{growth} must be in (1, 3] (ratio of neighbouring element sizes)"),
-        ));
-    }
-    if !(1..=1000).contains(&m.gap_layers) {
-        return Err(ctx.err(
-            "mesh.gap_layers",
-            format!("{} must be an integer in [1, 1000]", m.gap_layers),
-        ));
-    }
-    let max_nodes = m
-        .max_nodes
-        .unwrap_or(MeshControls::DEFAULT_MAX_NODES as i64);
-    if !(100..=50_000_000).contains(&max_nodes) {
-        return Err(ctx.err(
+    let growth = ctx.check(&limits::geometry::MESH_GROWTH, "mesh.growth", m.growth)?;
+    let layers = ctx.check(
+        &limits::geometry::MESH_GAP_LAYERS,
+        "mesh.gap_layers",
+        m.gap_layers as f64,
+    )?;
+    let max_nodes = match m.max_nodes {
+        Some(n) => ctx.check(
+            &limits::geometry::MESH_MAX_NODES,
             "mesh.max_nodes",
-            format!("{max_nodes} must be in [100, 50000000]"),
-        ));
-    }
-    let method = m.method.unwrap_or(MeshMethod::Auto);
-    let target_error = match m.target_error {
-        None => None,
-        Some(t) => {
-            let (lo, hi) = MeshControls::TARGET_ERROR_RANGE;
-            Some(ctx.within(
-                "mesh.target_error",
-                t,
-                lo,
-                hi,
-                "(relative)",
-                "the error estimate cannot resolve less than 1e-4, and more than 10 % is not a \
-                 result",
-            )?)
-        }
+            n as f64,
+        )?,
+        None => MeshControls::DEFAULT_MAX_NODES as f64,
     };
+    let method = m.method.unwrap_or(MeshMethod::Auto);
+    let target_error = ctx.check_opt(
+        &limits::geometry::MESH_TARGET_ERROR,
+        "mesh.target_error",
+        m.target_error,
+    )?;
     let c = MeshControls {
         target_error,
         method,
         size_m: size,
-        gap_layers: m.gap_layers as usize,
+        gap_layers: layers as usize,
         growth,
         fine_size_m: fine,
         far_size_m: far,
@@ -217,10 +191,7 @@ pub(super) fn read_mesh(ctx: &Ctx, doc: &DesignFile) -> Result<MeshControls, Geo
     Ok(c.scaled(refine))
 }
 
-pub(super) fn read_materials(
-    ctx: &Ctx,
-    doc: &DesignFile,
-) -> Result<MaterialLibrary, GeometryError> {
+pub(super) fn read_materials(ctx: &Source, doc: &DesignFile) -> Result<MaterialLibrary, Refusal> {
     let mut lib = MaterialLibrary::builtin();
     for (name, m) in doc.materials.iter().flat_map(|m| m.0.iter()) {
         let field = format!("materials.{name}");
@@ -232,18 +203,12 @@ pub(super) fn read_materials(
 /// A `bh = [[H A/m, B T], ...]` table of material `name` (at `field`): at most
 /// [`MAX_BH_POINTS`] points, each with a polarisation B - mu0 H within
 /// +-[`MAX_POLARIZATION_T`], then the curve's own checks.
-fn read_bh(
-    ctx: &Ctx,
-    field: &str,
-    name: &str,
-    bh: &[[f64; 2]],
-) -> Result<MagneticLaw, GeometryError> {
-    if bh.len() > MAX_BH_POINTS {
-        return Err(ctx.err(
-            format!("{field}.bh"),
-            format!("{} points; at most {MAX_BH_POINTS} are read", bh.len()),
-        ));
-    }
+fn read_bh(ctx: &Source, field: &str, name: &str, bh: &[[f64; 2]]) -> Result<MagneticLaw, Refusal> {
+    ctx.count(
+        &limits::geometry::BH_POINTS,
+        &format!("{field}.bh (points)"),
+        bh.len(),
+    )?;
     for (k, p) in bh.iter().enumerate() {
         // The polarisation J = B - mu0 H saturates: no steel or alloy exceeds ~2.45 T
         // (Fe-Co); a larger value is a units mistake (e.g. gauss or mT for tesla).
@@ -274,21 +239,15 @@ fn read_bh(
 }
 
 fn read_material(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     name: &str,
     m: &MaterialFile,
     lib: &MaterialLibrary,
-) -> Result<Material, GeometryError> {
+) -> Result<Material, Refusal> {
     let magnetic = match (m.mu_r, &m.bh) {
         (Some(mu), None) => {
-            let mu = ctx.number(&format!("{field}.mu_r"), mu, true)?;
-            if mu < 1.0 {
-                return Err(ctx.err(
-                    format!("{field}.mu_r"),
-                    format!("{mu} < 1: diamagnetic materials are treated as mu_r = 1"),
-                ));
-            }
+            let mu = ctx.check(&limits::geometry::MU_R, &format!("{field}.mu_r"), mu)?;
             MagneticLaw::Linear { mu_r: mu }
         }
         (None, Some(bh)) => read_bh(ctx, field, name, bh)?,
@@ -319,43 +278,52 @@ fn read_material(
             .map_err(|e| ctx.err(field, e.to_string()))?
             .clone(),
     };
-    let opt = |key: &str, v: Option<f64>, scale: f64, dflt: f64| -> Result<f64, GeometryError> {
-        match v {
-            Some(x) => {
-                let x = ctx.number(&format!("{field}.{key}"), x, false)?;
-                if x < 0.0 {
-                    return Err(ctx.err(format!("{field}.{key}"), format!("{x} is negative")));
-                }
-                Ok(x * scale)
-            }
-            None => Ok(dflt),
-        }
+    let opt = |limit: &limits::Limit, v: Option<f64>, scale: f64, dflt: f64| {
+        let key = limit.name().rsplit('.').next().unwrap_or_default();
+        ctx.check_opt(limit, &format!("{field}.{key}"), v)
+            .map(|x| x.map_or(dflt, |x| x * scale))
+    };
+    let strength = |key: &str, v: Option<f64>, dflt: f64| {
+        ctx.check_opt(
+            &limits::geometry::MATERIAL_STRENGTH_MPA,
+            &format!("{field}.{key}"),
+            v,
+        )
+        .map(|x| x.map_or(dflt, |x| x * 1e6))
     };
     Ok(Material {
         name: name.to_string(),
         magnetic,
-        density: opt("density_kg_m3", m.density_kg_m3, 1.0, base.density)?,
+        density: opt(
+            &limits::geometry::DENSITY_KG_M3,
+            m.density_kg_m3,
+            1.0,
+            base.density,
+        )?,
         youngs_modulus: opt(
-            "youngs_modulus_gpa",
+            &limits::geometry::MATERIAL_E_GPA,
             m.youngs_modulus_gpa,
             1e9,
             base.youngs_modulus,
         )?,
-        poisson: opt("poisson", m.poisson, 1.0, base.poisson)?,
-        yield_strength: opt(
+        poisson: opt(
+            &limits::geometry::MATERIAL_POISSON,
+            m.poisson,
+            1.0,
+            base.poisson,
+        )?,
+        yield_strength: strength(
             "yield_strength_mpa",
             m.yield_strength_mpa,
-            1e6,
             base.yield_strength,
         )?,
-        fatigue_strength: opt(
+        fatigue_strength: strength(
             "fatigue_strength_mpa",
             m.fatigue_strength_mpa,
-            1e6,
             base.fatigue_strength,
         )?,
         resistivity: opt(
-            "resistivity_ohm_m",
+            &limits::geometry::RESISTIVITY_OHM_M,
             m.resistivity_ohm_m,
             1.0,
             base.resistivity,
@@ -363,11 +331,11 @@ fn read_material(
         source: m
             .source
             .clone()
-            .unwrap_or_else(|| format!("defined inline in {}", ctx.file)),
+            .unwrap_or_else(|| format!("defined inline in {}", ctx.file_name())),
     })
 }
 
-pub(super) fn read_regions(ctx: &Ctx, doc: &DesignFile) -> Result<Vec<Region>, GeometryError> {
+pub(super) fn read_regions(ctx: &Source, doc: &DesignFile) -> Result<Vec<Region>, Refusal> {
     let arr = doc
         .region
         .as_ref()
@@ -379,10 +347,14 @@ pub(super) fn read_regions(ctx: &Ctx, doc: &DesignFile) -> Result<Vec<Region>, G
     Ok(out)
 }
 
-fn read_region(ctx: &Ctx, field: &str, r: &RegionFile) -> Result<Region, GeometryError> {
+fn read_region(ctx: &Source, field: &str, r: &RegionFile) -> Result<Region, Refusal> {
     let shape = read_shape(ctx, field, r)?;
     let fillets = read_fillets(ctx, field, r)?;
     let shape = super::fillet::apply(ctx, field, shape, &fillets)?;
+    if let Shape::Polygon(p) = &shape {
+        let key = format!("{field}.polygon (vertices, fillet arcs included)");
+        ctx.count(&limits::geometry::POLYGON_VERTICES, &key, p.len())?;
+    }
     let coil = read_coil(ctx, field, r, &shape)?;
     let moving = shape_coords(&shape).any(|c| c.gap_factor != 0.0);
     if let Some(stated) = r.moving {
@@ -411,7 +383,7 @@ fn read_region(ctx: &Ctx, field: &str, r: &RegionFile) -> Result<Region, Geometr
 }
 
 /// The rectangle or polygon of a region (before fillets).
-fn read_shape(ctx: &Ctx, field: &str, r: &RegionFile) -> Result<Shape, GeometryError> {
+fn read_shape(ctx: &Source, field: &str, r: &RegionFile) -> Result<Shape, Refusal> {
     Ok(match (&r.rect, &r.polygon) {
         (Some(rect), None) => {
             if rect.len() != 4 {
@@ -433,6 +405,8 @@ fn read_shape(ctx: &Ctx, field: &str, r: &RegionFile) -> Result<Shape, GeometryE
             }
         }
         (None, Some(poly)) => {
+            let key = format!("{field}.polygon (vertices)");
+            ctx.count(&limits::geometry::POLYGON_VERTICES, &key, poly.len())?;
             let mut pts = Vec::with_capacity(poly.len());
             for (k, p) in poly.iter().enumerate() {
                 if p.len() != 2 {
@@ -459,24 +433,29 @@ fn read_shape(ctx: &Ctx, field: &str, r: &RegionFile) -> Result<Shape, GeometryE
 
 /// The fillet requests of a region (radii in m).
 fn read_fillets(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     r: &RegionFile,
-) -> Result<Vec<super::fillet::Fillet>, GeometryError> {
+) -> Result<Vec<super::fillet::Fillet>, Refusal> {
     let mut fillets = Vec::new();
     for (i, f) in r.fillets.iter().flatten().enumerate() {
         let fld = format!("{field}.fillets[{i}]");
-        let radius = ctx.number(&format!("{fld}.radius_mm"), f.radius_mm, true)? * MM;
-        if f.corner < 0 {
-            return Err(ctx.err(format!("{fld}.corner"), format!("{} is negative", f.corner)));
-        }
-        let segments = f.segments.unwrap_or(16);
-        if !(2..=1000).contains(&segments) {
-            return Err(ctx.err(
-                format!("{fld}.segments"),
-                format!("{segments} must be an integer in [2, 1000]"),
-            ));
-        }
+        let radius = ctx.check(
+            &limits::geometry::FILLET_RADIUS_MM,
+            &format!("{fld}.radius_mm"),
+            f.radius_mm,
+        )? * MM;
+        ctx.check(
+            &limits::geometry::FILLET_CORNER,
+            &format!("{fld}.corner"),
+            f.corner as f64,
+        )?;
+        let segments = ctx.or_default(
+            &limits::geometry::FILLET_SEGMENTS,
+            &format!("{fld}.segments"),
+            f.segments.map(|s| s as f64),
+            &mut Vec::new(),
+        )? as i64;
         fillets.push(super::fillet::Fillet {
             corner: f.corner as usize,
             radius_m: radius,
@@ -488,11 +467,11 @@ fn read_fillets(
 
 /// The coil of a region, if it has one.
 fn read_coil(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     r: &RegionFile,
     shape: &Shape,
-) -> Result<Option<Coil>, GeometryError> {
+) -> Result<Option<Coil>, Refusal> {
     Ok(match &r.coil {
         None => None,
         Some(c) => {
@@ -502,13 +481,11 @@ fn read_coil(
                     "missing: a coil needs its number of turns",
                 )
             })?;
-            let turns = ctx.number(&format!("{field}.coil.turns"), turns, false)?;
-            if turns < 1.0 {
-                return Err(ctx.err(
-                    format!("{field}.coil.turns"),
-                    format!("{turns}: a coil needs at least one turn"),
-                ));
-            }
+            let turns = ctx.check(
+                &limits::geometry::TURNS,
+                &format!("{field}.coil.turns"),
+                turns,
+            )?;
             // The winding window bounds the turns: each turn needs at least the cross-section
             // of the finest magnet wire.
             let window = shape.area_at(0.0).abs();
@@ -523,16 +500,18 @@ fn read_coil(
                     ),
                 ));
             }
-            let wire = match c.wire_diameter_mm {
-                Some(d) => {
-                    Some(ctx.number(&format!("{field}.coil.wire_diameter_mm"), d, true)? * MM)
-                }
-                None => None,
-            };
-            let res = match c.resistance_ohm {
-                Some(v) => Some(ctx.number(&format!("{field}.coil.resistance_ohm"), v, true)?),
-                None => None,
-            };
+            let wire = ctx
+                .check_opt(
+                    &limits::geometry::WIRE_DIAMETER_MM,
+                    &format!("{field}.coil.wire_diameter_mm"),
+                    c.wire_diameter_mm,
+                )?
+                .map(|d| d * MM);
+            let res = ctx.check_opt(
+                &limits::geometry::COIL_RESISTANCE_OHM,
+                &format!("{field}.coil.resistance_ohm"),
+                c.resistance_ohm,
+            )?;
             Some(Coil {
                 turns,
                 wire_diameter_m: wire,

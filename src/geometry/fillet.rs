@@ -3,8 +3,8 @@
 //! computed once on the base coordinates and moves with the gap like its corner, which is why
 //! the corner and both its neighbours must share their gap factor.
 
-use super::context::Ctx;
-use super::{Coord, GeometryError, Shape};
+use super::{Coord, Shape};
+use crate::limits::{Refusal, Source};
 use std::f64::consts::FRAC_PI_2;
 
 /// A fillet request: polygon vertex (or rectangle corner, counter-clockwise from (r0, z0)),
@@ -31,11 +31,11 @@ struct Corners {
 /// Checks every request (an existing corner, filleted once, whose edges move together and are
 /// not collinear) and computes its tangent length r / tan(phi / 2).
 fn corners(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     v: &[[Coord; 2]],
     fillets: &[Fillet],
-) -> Result<Corners, GeometryError> {
+) -> Result<Corners, Refusal> {
     let n = v.len();
     let mut tangent = vec![0.0; n]; // tangent length used at each vertex
     let mut by_corner: Vec<Option<Fillet>> = vec![None; n];
@@ -83,11 +83,11 @@ fn corners(
 
 /// Refuses fillets whose tangent lengths together use up an edge.
 fn check_edges_fit(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     v: &[[Coord; 2]],
     c: &Corners,
-) -> Result<(), GeometryError> {
+) -> Result<(), Refusal> {
     let n = v.len();
     let (tangent, by_corner) = (&c.tangent, &c.by_corner);
     for k in 0..n {
@@ -172,11 +172,11 @@ fn arc(v: &[[Coord; 2]], k: usize, f: &Fillet, t: f64) -> Vec<[Coord; 2]> {
 
 /// `shape` with the requested corners rounded, as a polygon; errors name `field`.
 pub(super) fn apply(
-    ctx: &Ctx,
+    ctx: &Source,
     field: &str,
     shape: Shape,
     fillets: &[Fillet],
-) -> Result<Shape, GeometryError> {
+) -> Result<Shape, Refusal> {
     if fillets.is_empty() {
         return Ok(shape);
     }

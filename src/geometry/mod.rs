@@ -8,7 +8,6 @@
 //! design studies can edit any numeric value by its dotted path and re-validate
 //! (`design::input::DesignInput::from_table`).
 
-mod context;
 mod file;
 mod fillet;
 mod validate;
@@ -51,8 +50,19 @@ pub enum GeometryError {
     Schema(#[from] SchemaError),
 }
 
+impl From<crate::limits::Refusal> for GeometryError {
+    fn from(r: crate::limits::Refusal) -> Self {
+        GeometryError::Invalid {
+            field: r.field(),
+            file: r.file.unwrap_or_default(),
+            problem: r.problem,
+        }
+    }
+}
+
 /// A coordinate that may move with the gap: value = base + gap_factor * g (metres).
-/// `gap_factor` is 0 for fixed coordinates and 1 for coordinates written `"X + g"`.
+/// `gap_factor` is 0 for fixed coordinates and 1 for coordinates written `"X + g"` (the file
+/// reader accepts no other factor: [`crate::limits::geometry::GAP_FACTOR`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Coord {
     /// Value at zero gap, m.
@@ -159,10 +169,10 @@ pub struct MeshControls {
 pub struct MeshScale(f64);
 
 impl MeshScale {
-    /// Smallest accepted factor (100x finer than the file's sizes).
-    pub const MIN: f64 = 0.01;
+    /// Smallest accepted factor (100x finer than the file's sizes; [`crate::limits::geometry::MESH_SCALE`]).
+    pub const MIN: f64 = crate::limits::geometry::MESH_SCALE.min;
     /// Largest accepted factor (100x coarser than the file's sizes).
-    pub const MAX: f64 = 100.0;
+    pub const MAX: f64 = crate::limits::geometry::MESH_SCALE.max;
     /// The file's sizes as they are.
     pub const ONE: MeshScale = MeshScale(1.0);
 
@@ -228,7 +238,10 @@ impl MeshControls {
     /// Accepted range of `mesh.target_error`: below 1e-4 the estimate itself (effectivity
     /// 0.8-4.5, validation/fem.md section 7) cannot tell the error apart; above 0.1 the mesh
     /// is not worth the name.
-    pub const TARGET_ERROR_RANGE: (f64, f64) = (1e-4, 0.1);
+    pub const TARGET_ERROR_RANGE: (f64, f64) = (
+        crate::limits::geometry::MESH_TARGET_ERROR.min,
+        crate::limits::geometry::MESH_TARGET_ERROR.max,
+    );
 
     /// The whole size field multiplied by `factor` (< 1 refines), for convergence studies
     /// (`factor` = 2, 1, 0.5, 0.25): every size is scaled, the grading slope `growth - 1` too
@@ -335,7 +348,7 @@ impl Geometry {
 
     /// Largest geometry file read, bytes (the bundled ones are a few kB; a study copies the
     /// parsed file once per point).
-    pub const MAX_FILE_BYTES: u64 = 1 << 20;
+    pub const MAX_FILE_BYTES: u64 = crate::limits::geometry::GEOMETRY_FILE_BYTES.max as u64;
 
     /// Parses and validates a geometry document; `source_name` names it in errors. The whole
     /// document must fit the schema; only the geometry sections are validated here.
@@ -364,7 +377,7 @@ impl Geometry {
         raw: toml::Table,
         source_name: &str,
     ) -> Result<Geometry, GeometryError> {
-        let ctx = context::Ctx { file: source_name };
+        let ctx = crate::limits::Source::file(source_name);
         let gap = file::read_gap(&ctx, doc)?;
         let outer = file::read_outer(&ctx, doc)?;
         let mesh = file::read_mesh(&ctx, doc)?;

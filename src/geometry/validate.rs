@@ -8,8 +8,8 @@
 //! range, the overlap state can only change where a z-coordinate of one region meets one of the
 //! other; we test at both ends of the range and between every such critical gap.
 
-use super::context::Ctx;
-use super::{Gap, GeometryError, Outer, Region, Shape};
+use super::{Gap, Outer, Region, Shape};
+use crate::limits::{Refusal, Source};
 use crate::materials::MaterialLibrary;
 
 /// Signed area of a polygon (m^2, > 0 counter-clockwise).
@@ -138,7 +138,7 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
     false
 }
 
-fn check_polygon(ctx: &Ctx, field: &str, p: &[[f64; 2]], g: f64) -> Result<(), GeometryError> {
+fn check_polygon(ctx: &Source, field: &str, p: &[[f64; 2]], g: f64) -> Result<(), Refusal> {
     let n = p.len();
     if n < 3 {
         return Err(ctx.err(
@@ -204,7 +204,7 @@ fn check_polygon(ctx: &Ctx, field: &str, p: &[[f64; 2]], g: f64) -> Result<(), G
     Ok(())
 }
 
-fn check_shape(ctx: &Ctx, field: &str, s: &Shape, gap: &Gap) -> Result<(), GeometryError> {
+fn check_shape(ctx: &Source, field: &str, s: &Shape, gap: &Gap) -> Result<(), Refusal> {
     let rs: Vec<super::Coord> = match s {
         Shape::Rect { r0, r1, .. } => vec![*r0, *r1],
         Shape::Polygon(p) => p.iter().map(|v| v[0]).collect(),
@@ -294,12 +294,12 @@ fn z_coords(s: &Shape) -> Vec<super::Coord> {
 }
 
 pub(super) fn validate(
-    ctx: &Ctx,
+    ctx: &Source,
     regions: &mut [Region],
     materials: &MaterialLibrary,
     gap: &Gap,
     outer: &Outer,
-) -> Result<(), GeometryError> {
+) -> Result<(), Refusal> {
     if regions.is_empty() {
         return Err(ctx.err("region", "no regions"));
     }
@@ -361,7 +361,7 @@ pub(super) fn validate(
     check_overlaps(ctx, regions, gap)
 }
 
-fn check_overlaps(ctx: &Ctx, regions: &[Region], gap: &Gap) -> Result<(), GeometryError> {
+fn check_overlaps(ctx: &Source, regions: &[Region], gap: &Gap) -> Result<(), Refusal> {
     for i in 0..regions.len() {
         for j in 0..i {
             let (a, b) = (&regions[i], &regions[j]);

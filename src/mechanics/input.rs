@@ -3,7 +3,8 @@
 //! Lengths in the file are in mm (clearance in um, as in the `[gap]` section), each key says
 //! its unit; values are converted to SI here, once.
 //!
-//! Every key has a documented default. Defaults taken from the paper are marked "paper", those
+//! Every key has a documented default, and every value its accepted range: both are the
+//! entries of the one table [`crate::limits`] (a test checks this table of defaults against it). Defaults taken from the paper are marked "paper", those
 //! from a standard or a handbook "handbook", and the rest "ASSUMED": each ASSUMED default that is
 //! used is listed in [`MechanicsInput::assumptions`] (and so in every report). Unknown keys are
 //! errors (typos must not silently fall back to a default). One quantity has one key: the rest
@@ -19,7 +20,11 @@
 //! | spring.arm_width_mm | 1.5 | ASSUMED |
 //! | spring.thickness_mm | 0.1 | ASSUMED |
 //! | spring.material | "C5191P-H" | paper |
-//! | spring.youngs_modulus_gpa, poisson, proof_strength_mpa, fatigue_strength_mpa, density_kg_m3 | from the material library | handbook (proxies, see materials) |
+//! | spring.youngs_modulus_gpa | from the material library | handbook (proxies, see materials) |
+//! | spring.poisson | from the material library | handbook |
+//! | spring.proof_strength_mpa | from the material library | handbook |
+//! | spring.fatigue_strength_mpa | from the material library | handbook |
+//! | spring.density_kg_m3 | from the material library | handbook |
 //! | spring.tensile_strength_mpa | 590 | handbook (JIS H3110 minimum) |
 //! | spring.elements_per_segment | 6 | numerical |
 //! | spring.shear_deformation | true | numerical (Timoshenko) |
@@ -27,24 +32,29 @@
 //! | `[[spring.arm]]` points_mm = [[x, y], ...], width_mm, thickness_mm | hub to ring | polyline arms |
 //! | moving.mass_g | none: from the geometry's moving regions | explicit path |
 //! | moving.regions | [] = all moving regions | geometry |
+//! | moving.diametral_inertia_kg_mm2 | none: from the geometry's moving regions | geometry |
 //! | moving.extra_mass_g | 0 | ASSUMED (spring hub, glue) |
 //! | moving.shaft_diameter_mm | 2 x the `shaft` region's outer radius, else 2.0 | geometry / ASSUMED |
 //! | moving.tip_height_mm | 3.6 (spring plane to the contact end) | ASSUMED |
-//! | moving.shaft_youngs_modulus_gpa, shaft_poisson | 71, 0.33 | handbook (aluminium) |
+//! | moving.shaft_youngs_modulus_gpa | 71 | handbook (aluminium) |
+//! | moving.shaft_poisson | 0.33 | handbook (aluminium) |
 //! | moving.damping_ratio | 0.02 | ASSUMED |
 //! | contact.clearance_um | 50 | paper |
 //! | contact.tip_shape | "flat" (full-face contact of the shaft's end; or "sphere") | paper ("top surface"); full-face contact ASSUMED |
 //! | contact.tip_radius_mm | 2.0 (crowned tip, used with tip_shape = "sphere") | ASSUMED |
 //! | contact.face_radius_mm | none: the tip's rotation held rigidly (guided) | calibration DOF: land radius of the flat end face (shaft radius minus its edge chamfer), 0.5 mm to the shaft radius; the face then tilts elastically with K_rot = (4/3) E* a^3 (`contact` module docs) |
 //! | contact.friction_coefficient | 0.3 | ASSUMED (Al-Al clean 1.05-1.35, Al-steel 0.61; films lower it) |
-//! | contact.tip_youngs_modulus_gpa, tip_poisson | 71, 0.33 | handbook (aluminium shaft) |
-//! | contact.carriage_youngs_modulus_gpa, carriage_poisson | 71, 0.33 | ASSUMED (aluminium carriage) |
+//! | contact.tip_youngs_modulus_gpa | 71 | handbook (aluminium shaft) |
+//! | contact.tip_poisson | 0.33 | handbook (aluminium shaft) |
+//! | contact.carriage_youngs_modulus_gpa | 71 | ASSUMED (aluminium carriage) |
+//! | contact.carriage_poisson | 0.33 | ASSUMED (aluminium carriage) |
 //! | contact.radius_from_pivot_mm | 17 | paper |
 //! | contact.eq10_reading | "remaining-gap" | ASSUMED reading of Eq. 10 |
 //! | contact.airflow_amplitude_nm | 50 (carriage vibration at the contact point) | ASSUMED |
 //! | contact.loss_factor | 0.02 (hysteretic loss of the new support path) | ASSUMED |
 //! | carriage.inertia_kg_m2 | 6.4e-6 | ASSUMED (textbook 3.5-inch carriage; the paper gives no J) |
-//! | carriage.equivalent_mass_kg + head_radius_mm | alternative: J = m r^2 | benchmark (1e-3 kg) |
+//! | carriage.equivalent_mass_kg | alternative to inertia_kg_m2, with head_radius_mm: J = m r^2 | benchmark (1e-3 kg) |
+//! | carriage.head_radius_mm | with equivalent_mass_kg | - |
 //! | carriage.own_mode_hz | 90 | paper (Table 1, benchmark plant) |
 //! | carriage.own_damping_ratio | 0.5 | paper (Table 1) |
 //! | drive.supply_voltage_v | 5 | paper |
@@ -62,6 +72,7 @@ use super::contact::Elastic;
 use super::spring::{Arm, Spring, SpringMaterial};
 use super::MechanicsError;
 use crate::geometry::Geometry;
+use crate::limits::{self, Limit, Refusal, Source};
 use crate::schema::{
     ArmFile, CarriageFile, ContactFile, DesignFile, DriveFile, MovingFile, SpringFile, SpringKind,
 };
@@ -179,110 +190,14 @@ pub struct MechanicsInput {
     pub assumptions: Vec<String>,
 }
 
-/// Errors and checks for the keys of one section.
-struct Keys<'a> {
-    file: &'a str,
-    section: &'static str,
-}
-
-/// Where a default comes from: ASSUMED defaults are listed in the report.
-enum Origin {
-    Paper,
-    Handbook,
-    Assumed(&'static str),
-    Other,
-}
-
-impl Keys<'_> {
-    fn err(&self, field: &str, problem: String) -> MechanicsError {
+impl From<Refusal> for MechanicsError {
+    fn from(r: Refusal) -> Self {
         MechanicsError::Input {
-            file: self.file.into(),
-            section: self.section.into(),
-            field: field.into(),
-            problem,
+            file: r.file.unwrap_or_else(|| "<input>".into()),
+            section: r.section,
+            field: r.key,
+            problem: r.problem,
         }
-    }
-
-    /// The file's value (which must be finite) or the default; records ASSUMED defaults.
-    fn num(
-        &self,
-        key: &str,
-        value: Option<f64>,
-        default: f64,
-        origin: Origin,
-        notes: &mut Vec<String>,
-    ) -> Result<f64, MechanicsError> {
-        match value {
-            Some(v) => self.finite(key, v),
-            None => {
-                if let Origin::Assumed(why) = origin {
-                    notes.push(format!(
-                        "{}.{key} = {default} (assumed: {why})",
-                        self.section
-                    ));
-                }
-                Ok(default)
-            }
-        }
-    }
-
-    /// An optional value, finite when given.
-    fn opt(&self, key: &str, value: Option<f64>) -> Result<Option<f64>, MechanicsError> {
-        value.map(|v| self.finite(key, v)).transpose()
-    }
-
-    fn finite(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.err(key, format!("must be a finite number, got {v}")))
-        }
-    }
-
-    fn positive(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(key, format!("must be positive, got {v}")))
-        }
-    }
-
-    fn non_negative(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(key, format!("must be >= 0, got {v}")))
-        }
-    }
-
-    fn poisson(&self, key: &str, v: f64) -> Result<f64, MechanicsError> {
-        if v > -1.0 && v < 0.5 {
-            Ok(v)
-        } else {
-            Err(self.err(
-                key,
-                format!("Poisson's ratio must lie in (-1, 0.5), got {v}"),
-            ))
-        }
-    }
-
-    /// An elastic pair (E in GPa, Poisson's ratio) with defaults.
-    #[allow(clippy::too_many_arguments)]
-    fn elastic(
-        &self,
-        (e_key, e): (&str, Option<f64>),
-        (nu_key, nu): (&str, Option<f64>),
-        e_gpa: f64,
-        nu_default: f64,
-        origin: fn() -> Origin,
-        notes: &mut Vec<String>,
-    ) -> Result<Elastic, MechanicsError> {
-        let e = self.num(e_key, e, e_gpa, origin(), notes)?;
-        let n = self.num(nu_key, nu, nu_default, origin(), notes)?;
-        Ok(Elastic {
-            youngs_modulus_pa: self.positive(e_key, e)? * 1e9,
-            poisson: self.poisson(nu_key, n)?,
-        })
     }
 }
 
@@ -313,28 +228,33 @@ impl MechanicsInput {
         geo: Option<&Geometry>,
     ) -> Result<Self, MechanicsError> {
         let mut notes = Vec::new();
+        let src = Source::file(file);
         let (spring, k_override) = parse_spring(
             &doc.spring.clone().unwrap_or_default(),
-            file,
+            src.section("spring"),
             geo,
             &mut notes,
         )?;
         let moving = parse_moving(
             &doc.moving.clone().unwrap_or_default(),
-            file,
+            src.section("moving"),
             geo,
             &mut notes,
         )?;
         let contact = parse_contact(
             &doc.contact.clone().unwrap_or_default(),
-            file,
+            src.section("contact"),
             geo,
             &mut notes,
         )?;
-        let carriage = parse_carriage(&doc.carriage.clone().unwrap_or_default(), file, &mut notes)?;
+        let carriage = parse_carriage(
+            &doc.carriage.clone().unwrap_or_default(),
+            src.section("carriage"),
+            &mut notes,
+        )?;
         let drive = parse_drive(
             &doc.drive.clone().unwrap_or_default(),
-            file,
+            src.section("drive"),
             geo,
             &mut notes,
         )?;
@@ -351,11 +271,40 @@ impl MechanicsInput {
     }
 }
 
+/// An elastic pair (E in GPa, Poisson's ratio), each with its table entry and default.
+fn elastic(
+    s: &Source,
+    (e_limit, e): (&Limit, Option<f64>),
+    (nu_limit, nu): (&Limit, Option<f64>),
+    notes: &mut Vec<String>,
+) -> Result<Elastic, MechanicsError> {
+    let key = |l: &Limit| l.name().rsplit('.').next().unwrap_or_default().to_string();
+    let e = s.or_default(e_limit, &key(e_limit), e, notes)?;
+    let n = s.or_default(nu_limit, &key(nu_limit), nu, notes)?;
+    Ok(Elastic {
+        youngs_modulus_pa: e * 1e9,
+        poisson: n,
+    })
+}
+
+/// A value given in the file (checked) or, when absent, `default` (from another input).
+fn given_or(
+    s: &Source,
+    limit: &Limit,
+    key: &str,
+    v: Option<f64>,
+    default: f64,
+) -> Result<f64, Refusal> {
+    match v {
+        Some(v) => s.check(limit, key, v),
+        None => Ok(default),
+    }
+}
+
 fn spring_material(
-    s: &Keys,
+    s: &Source,
     f: &SpringFile,
     geo: Option<&Geometry>,
-    notes: &mut Vec<String>,
 ) -> Result<SpringMaterial, MechanicsError> {
     let mat_name = f.material.clone().unwrap_or_else(|| "C5191P-H".to_string());
     let mut mat = SpringMaterial::c5191p_h();
@@ -367,91 +316,91 @@ fn spring_material(
         mat.fatigue_strength_pa = m.fatigue_strength;
         mat.density_kg_m3 = m.density;
     } else if mat_name != "C5191P-H" && geo.is_some() {
-        return Err(s.err("material", format!("unknown material {mat_name:?}")));
+        return Err(s
+            .err("material", format!("unknown material {mat_name:?}"))
+            .into());
     }
-    let e = s.num(
+    let e = given_or(
+        s,
+        &limits::mechanics::SPRING_E_GPA,
         "youngs_modulus_gpa",
         f.youngs_modulus_gpa,
         mat.youngs_modulus_pa * 1e-9,
-        Origin::Handbook,
-        notes,
     )?;
-    mat.youngs_modulus_pa = s.positive("youngs_modulus_gpa", e)? * 1e9;
-    let nu = s.num("poisson", f.poisson, mat.poisson, Origin::Handbook, notes)?;
-    mat.poisson = s.poisson("poisson", nu)?;
-    for (key, value, slot) in [
+    mat.youngs_modulus_pa =
+        s.check(&limits::mechanics::SPRING_E_GPA, "youngs_modulus_gpa", e)? * 1e9;
+    let nu = given_or(
+        s,
+        &limits::mechanics::SPRING_POISSON,
+        "poisson",
+        f.poisson,
+        mat.poisson,
+    )?;
+    mat.poisson = s.check(&limits::mechanics::SPRING_POISSON, "poisson", nu)?;
+    for (key, value, slot, limit) in [
         (
             "proof_strength_mpa",
             f.proof_strength_mpa,
             &mut mat.proof_strength_pa,
+            &limits::mechanics::SPRING_STRENGTH_MPA,
         ),
         (
             "fatigue_strength_mpa",
             f.fatigue_strength_mpa,
             &mut mat.fatigue_strength_pa,
+            &limits::mechanics::SPRING_STRENGTH_MPA,
         ),
         (
             "tensile_strength_mpa",
             f.tensile_strength_mpa,
             &mut mat.tensile_strength_pa,
+            &limits::mechanics::SPRING_TENSILE_MPA,
         ),
     ] {
-        let v = s.num(key, value, *slot * 1e-6, Origin::Handbook, notes)?;
-        *slot = s.positive(key, v)? * 1e6;
+        let v = given_or(s, limit, key, value, *slot * 1e-6)?;
+        *slot = s.check(limit, key, v)? * 1e6;
     }
-    let rho = s.num(
+    let rho = given_or(
+        s,
+        &limits::geometry::DENSITY_KG_M3,
         "density_kg_m3",
         f.density_kg_m3,
         mat.density_kg_m3,
-        Origin::Handbook,
-        notes,
     )?;
-    mat.density_kg_m3 = s.non_negative("density_kg_m3", rho)?;
+    mat.density_kg_m3 = s.check(&limits::geometry::DENSITY_KG_M3, "density_kg_m3", rho)?;
     Ok(mat)
 }
 
 fn parse_spring(
     f: &SpringFile,
-    file: &str,
+    s: Source,
     geo: Option<&Geometry>,
     notes: &mut Vec<String>,
 ) -> Result<(Spring, Option<f64>), MechanicsError> {
-    let s = Keys {
-        file,
-        section: "spring",
-    };
+    let s = &s;
     let kind = f.kind.unwrap_or(SpringKind::Cross);
-    let mat = spring_material(&s, f, geo, notes)?;
-    let dims = spring_dims(&s, f, notes)?;
-    let n_arms = s.num("arms", f.arms, 4.0, Origin::Paper, notes)?;
-    let ne = s.num(
+    let mat = spring_material(s, f, geo)?;
+    let dims = spring_dims(s, f, notes)?;
+    let n_arms = s.or_default(&limits::mechanics::SPRING_ARMS, "arms", f.arms, notes)?;
+    let ne = s.or_default(
+        &limits::mechanics::SPRING_ELEMENTS,
         "elements_per_segment",
         f.elements_per_segment,
-        6.0,
-        Origin::Other,
         notes,
     )?;
-    let k_override = match s.opt("axial_stiffness_n_per_m", f.axial_stiffness_n_per_m)? {
-        Some(k) => Some(s.positive("axial_stiffness_n_per_m", k)?),
-        None => None,
-    };
-    if ne < 1.0 || ne.fract() != 0.0 || ne > MAX_ELEMENTS_PER_SEGMENT {
-        return Err(s.err(
-            "elements_per_segment",
-            format!(
-                "must be an integer in [1, {MAX_ELEMENTS_PER_SEGMENT}] (beam elements per arm \
-                 segment; 6 already converges the stiffness), got {ne}"
-            ),
-        ));
-    }
+    let k_override = s.check_opt(
+        &limits::mechanics::SPRING_AXIAL_K,
+        "axial_stiffness_n_per_m",
+        f.axial_stiffness_n_per_m,
+    )?;
     let mut spring = match kind {
-        SpringKind::Cross => cross_spring(&s, n_arms, &dims, mat)?,
-        SpringKind::Polyline => polyline_spring(&s, f, &dims, mat)?,
+        SpringKind::Cross => cross_spring(s, n_arms, &dims, mat)?,
+        SpringKind::Polyline => polyline_spring(s, f, &dims, mat)?,
     };
     spring.elements_per_segment = ne as usize;
-    check_frame_size(&s, &spring)?;
+    check_frame_size(s, &spring)?;
     spring.shear_deformation = f.shear_deformation.unwrap_or(true);
-    spring.validate().map_err(|e| e.in_file(file))?;
+    spring.validate().map_err(|e| e.in_file(s.file_name()))?;
     Ok((spring, k_override))
 }
 
@@ -464,64 +413,56 @@ struct SpringDims {
 }
 
 fn spring_dims(
-    s: &Keys,
+    s: &Source,
     f: &SpringFile,
     notes: &mut Vec<String>,
 ) -> Result<SpringDims, MechanicsError> {
-    let rh = s.num(
+    let rh = s.or_default(
+        &limits::mechanics::SPRING_HUB_RADIUS_MM,
         "hub_radius_mm",
         f.hub_radius_mm,
-        1.5,
-        Origin::Assumed("no spring drawing in the paper"),
         notes,
     )?;
-    let ro = s.num(
+    let ro = s.or_default(
+        &limits::mechanics::SPRING_RING_RADIUS_MM,
         "ring_radius_mm",
         f.ring_radius_mm,
-        6.5,
-        Origin::Assumed("inside the 15 mm outer diameter"),
         notes,
     )?;
-    let w = s.num(
+    let w = s.or_default(
+        &limits::mechanics::SPRING_ARM_WIDTH_MM,
         "arm_width_mm",
         f.arm_width_mm,
-        1.5,
-        Origin::Assumed("round value; not fitted to k"),
         notes,
     )?;
-    let t = s.num(
+    let t = s.or_default(
+        &limits::mechanics::SPRING_THICKNESS_MM,
         "thickness_mm",
         f.thickness_mm,
-        0.1,
-        Origin::Assumed("typical spring sheet"),
         notes,
     )?;
     Ok(SpringDims {
-        hub_radius_m: s.positive("hub_radius_mm", rh)? * 1e-3,
-        ring_radius_m: s.positive("ring_radius_mm", ro)? * 1e-3,
-        arm_width_m: s.positive("arm_width_mm", w)? * 1e-3,
-        thickness_m: s.positive("thickness_mm", t)? * 1e-3,
+        hub_radius_m: rh * 1e-3,
+        ring_radius_m: ro * 1e-3,
+        arm_width_m: w * 1e-3,
+        thickness_m: t * 1e-3,
     })
 }
 
 /// `n_arms` straight arms from the hub to the ring.
 fn cross_spring(
-    s: &Keys,
+    s: &Source,
     n_arms: f64,
     d: &SpringDims,
     mat: SpringMaterial,
 ) -> Result<Spring, MechanicsError> {
-    if n_arms < 2.0 || n_arms.fract() != 0.0 || n_arms > MAX_SPRING_ARMS as f64 {
-        return Err(s.err(
-            "arms",
-            format!("must be an integer in [2, {MAX_SPRING_ARMS}], got {n_arms}"),
-        ));
-    }
     if d.ring_radius_m <= d.hub_radius_m {
-        return Err(s.err(
-            "ring_radius_mm",
-            format!("must exceed hub_radius_mm ({} mm)", d.hub_radius_m * 1e3),
-        ));
+        return Err(s
+            .err(
+                "ring_radius_mm",
+                format!("must exceed hub_radius_mm ({} mm)", d.hub_radius_m * 1e3),
+            )
+            .into());
     }
     Ok(Spring::cross(
         n_arms as usize,
@@ -535,26 +476,20 @@ fn cross_spring(
 
 /// The arms of the `[[spring.arm]]` tables (section defaults from `d`).
 fn polyline_spring(
-    s: &Keys,
+    s: &Source,
     f: &SpringFile,
     d: &SpringDims,
     mat: SpringMaterial,
 ) -> Result<Spring, MechanicsError> {
-    let arms = f.arm.as_ref().ok_or_else(|| {
-        s.err(
-            "arm",
-            "kind = \"polyline\" needs [[spring.arm]] tables".into(),
-        )
-    })?;
-    if arms.len() > MAX_SPRING_ARMS {
-        return Err(s.err(
-            "arm",
-            format!(
-                "{} [[spring.arm]] tables; at most {MAX_SPRING_ARMS}",
-                arms.len()
-            ),
-        ));
-    }
+    let arms = f
+        .arm
+        .as_ref()
+        .ok_or_else(|| s.err("arm", "kind = \"polyline\" needs [[spring.arm]] tables"))?;
+    s.count(
+        &limits::mechanics::SPRING_ARM_TABLES,
+        "arm (tables)",
+        arms.len(),
+    )?;
     let arms = arms
         .iter()
         .enumerate()
@@ -569,75 +504,81 @@ fn polyline_spring(
 }
 
 /// Refuses a frame model above [`MAX_FRAME_NODES`] nodes (its dense stiffness).
-fn check_frame_size(s: &Keys, spring: &Spring) -> Result<(), MechanicsError> {
+fn check_frame_size(s: &Source, spring: &Spring) -> Result<(), MechanicsError> {
     let nodes: usize = spring
         .arms
         .iter()
         .map(|a| a.points_m.len().saturating_sub(1) * spring.elements_per_segment)
         .sum();
     if nodes > MAX_FRAME_NODES {
-        return Err(s.err(
-            "elements_per_segment",
-            format!(
-                "the frame model would have {nodes} nodes ({} arms x segments x {} elements \
-                 per segment), above {MAX_FRAME_NODES}: its dense stiffness would need about \
-                 {:.2} GB (6 elements per segment already converge the stiffness)",
-                spring.arms.len(),
-                spring.elements_per_segment,
-                frame_bytes(nodes) / 1e9
-            ),
-        ));
+        return Err(s
+            .err(
+                "elements_per_segment",
+                format!(
+                    "the frame model would have {nodes} nodes ({} arms x segments x {} elements \
+                     per segment), above {MAX_FRAME_NODES}: its dense stiffness would need about \
+                     {:.2} GB (6 elements per segment already converge the stiffness)",
+                    spring.arms.len(),
+                    spring.elements_per_segment,
+                    frame_bytes(nodes) / 1e9
+                ),
+            )
+            .into());
     }
     Ok(())
 }
 
-fn parse_arm(s: &Keys, i: usize, a: &ArmFile, w: f64, t: f64) -> Result<Arm, MechanicsError> {
+fn parse_arm(s: &Source, i: usize, a: &ArmFile, w: f64, t: f64) -> Result<Arm, MechanicsError> {
     let field = |k: &str| format!("arm[{i}].{k}");
-    let num = |k: &str, v: Option<f64>, d: f64| -> Result<f64, MechanicsError> {
-        match v {
-            None => Ok(d),
-            Some(x) if x > 0.0 && x.is_finite() => Ok(x * 1e-3),
-            Some(x) => Err(s.err(&field(k), format!("must be a positive number, got {x}"))),
-        }
-    };
-    if a.points_mm.len() > MAX_ARM_POINTS {
-        return Err(s.err(
-            &field("points_mm"),
-            format!("{} points; at most {MAX_ARM_POINTS}", a.points_mm.len()),
-        ));
-    }
+    s.count(
+        &limits::mechanics::SPRING_ARM_POINTS,
+        &field("points_mm (points)"),
+        a.points_mm.len(),
+    )?;
     let mut points_m = Vec::with_capacity(a.points_mm.len());
-    for p in &a.points_mm {
-        match p[..] {
-            [x, y] if x.is_finite() && y.is_finite() => points_m.push([x * 1e-3, y * 1e-3]),
-            _ => {
-                return Err(s.err(
-                    &field("points_mm"),
+    for (k, p) in a.points_mm.iter().enumerate() {
+        let [x, y] = p[..] else {
+            return Err(s
+                .err(
+                    field("points_mm"),
                     format!("bad point {p:?}: write [x, y] in mm"),
-                ))
-            }
-        }
+                )
+                .into());
+        };
+        let key = field(&format!("points_mm[{k}]"));
+        let x = s.check(&limits::mechanics::SPRING_ARM_POINT_MM, &key, x)?;
+        let y = s.check(&limits::mechanics::SPRING_ARM_POINT_MM, &key, y)?;
+        points_m.push([x * 1e-3, y * 1e-3]);
     }
+    let width = s.check_opt(
+        &limits::mechanics::SPRING_ARM_WIDTH_MM,
+        &field("width_mm"),
+        a.width_mm,
+    )?;
+    let thickness = s.check_opt(
+        &limits::mechanics::SPRING_THICKNESS_MM,
+        &field("thickness_mm"),
+        a.thickness_mm,
+    )?;
     Ok(Arm {
         points_m,
-        width_m: num("width_mm", a.width_mm, w)?,
-        thickness_m: num("thickness_mm", a.thickness_mm, t)?,
+        width_m: width.map_or(w, |x| x * 1e-3),
+        thickness_m: thickness.map_or(t, |x| x * 1e-3),
     })
 }
 
 /// Moving mass (kg), its source and diametral inertia: explicit, or from the geometry.
 fn moving_mass(
-    s: &Keys,
+    s: &Source,
     f: &MovingFile,
     geo: Option<&Geometry>,
 ) -> Result<(f64, String, Option<f64>), MechanicsError> {
     let names = f.regions.clone().unwrap_or_default();
-    match (s.opt("mass_g", f.mass_g)?, geo) {
-        (Some(m), _) => Ok((
-            s.positive("mass_g", m)? * 1e-3,
-            "explicit".to_string(),
-            None,
-        )),
+    match (
+        s.check_opt(&limits::mechanics::MOVING_MASS_G, "mass_g", f.mass_g)?,
+        geo,
+    ) {
+        (Some(m), _) => Ok((m * 1e-3, "explicit".to_string(), None)),
         (None, Some(g)) => {
             let mp = super::moving::from_geometry(g, &names)?;
             let list: Vec<&str> = mp.regions.iter().map(|r| r.0.as_str()).collect();
@@ -647,31 +588,31 @@ fn moving_mass(
                 Some(mp.diametral_inertia_kg_m2),
             ))
         }
-        (None, None) => Err(s.err("mass_g", "needed when no geometry is given".into())),
+        (None, None) => Err(s.err("mass_g", "needed when no geometry is given").into()),
     }
 }
 
 fn parse_moving(
     f: &MovingFile,
-    file: &str,
+    s: Source,
     geo: Option<&Geometry>,
     notes: &mut Vec<String>,
 ) -> Result<MovingInput, MechanicsError> {
-    let s = Keys {
-        file,
-        section: "moving",
-    };
-    let extra = s.num(
+    let s = &s;
+    let extra = s.or_default(
+        &limits::mechanics::MOVING_EXTRA_MASS_G,
         "extra_mass_g",
         f.extra_mass_g,
-        0.0,
-        Origin::Assumed("spring hub and glue neglected"),
         notes,
     )?;
-    let extra = s.non_negative("extra_mass_g", extra)? * 1e-3;
-    let (mass, source, jxx) = moving_mass(&s, f, geo)?;
-    let jxx = match s.opt("diametral_inertia_kg_mm2", f.diametral_inertia_kg_mm2)? {
-        Some(j) => Some(s.positive("diametral_inertia_kg_mm2", j)? * 1e-6),
+    let extra = extra * 1e-3;
+    let (mass, source, jxx) = moving_mass(s, f, geo)?;
+    let jxx = match s.check_opt(
+        &limits::mechanics::MOVING_INERTIA_KG_MM2,
+        "diametral_inertia_kg_mm2",
+        f.diametral_inertia_kg_mm2,
+    )? {
+        Some(j) => Some(j * 1e-6),
         None => jxx,
     };
     let shaft_r = geo.and_then(|g| g.region("shaft")).map(|r| {
@@ -681,7 +622,14 @@ fn parse_moving(
             .map(|p| p[0])
             .fold(0.0, f64::max)
     });
-    let d = match (s.opt("shaft_diameter_mm", f.shaft_diameter_mm)?, shaft_r) {
+    let d = match (
+        s.check_opt(
+            &limits::mechanics::SHAFT_DIAMETER_MM,
+            "shaft_diameter_mm",
+            f.shaft_diameter_mm,
+        )?,
+        shaft_r,
+    ) {
         (Some(d), _) => d,
         (None, Some(r)) => 2e3 * r,
         (None, None) => {
@@ -689,50 +637,47 @@ fn parse_moving(
             2.0
         }
     };
-    let h = s.num(
+    let h = s.or_default(
+        &limits::mechanics::TIP_HEIGHT_MM,
         "tip_height_mm",
         f.tip_height_mm,
-        3.6,
-        Origin::Assumed("spring plane to contact end, not in the paper"),
         notes,
     )?;
-    let shaft = s.elastic(
-        ("shaft_youngs_modulus_gpa", f.shaft_youngs_modulus_gpa),
-        ("shaft_poisson", f.shaft_poisson),
-        71.0,
-        0.33,
-        || Origin::Handbook,
+    let shaft = elastic(
+        s,
+        (&limits::mechanics::SHAFT_E_GPA, f.shaft_youngs_modulus_gpa),
+        (&limits::mechanics::SHAFT_POISSON, f.shaft_poisson),
         notes,
     )?;
-    let zeta = s.num(
+    let zeta = s.or_default(
+        &limits::mechanics::MOVING_DAMPING,
         "damping_ratio",
         f.damping_ratio,
-        0.02,
-        Origin::Assumed("not measured in the paper"),
         notes,
     )?;
     Ok(MovingInput {
         mass_kg: mass + extra,
         mass_source: source,
         diametral_inertia_kg_m2: jxx,
-        shaft_diameter_m: s.positive("shaft_diameter_mm", d)? * 1e-3,
-        tip_height_m: s.positive("tip_height_mm", h)? * 1e-3,
+        shaft_diameter_m: s.check(
+            &limits::mechanics::SHAFT_DIAMETER_MM,
+            "shaft_diameter_mm",
+            d,
+        )? * 1e-3,
+        tip_height_m: h * 1e-3,
         shaft,
-        damping_ratio: s.non_negative("damping_ratio", zeta)?,
+        damping_ratio: zeta,
     })
 }
 
 fn parse_contact(
     f: &ContactFile,
-    file: &str,
+    s: Source,
     geo: Option<&Geometry>,
     notes: &mut Vec<String>,
 ) -> Result<ContactInput, MechanicsError> {
-    let s = Keys {
-        file,
-        section: "contact",
-    };
-    let (gap, c) = rest_gap_and_clearance(&s, f, geo, notes)?;
+    let s = &s;
+    let (gap, c) = rest_gap_and_clearance(s, f, geo, notes)?;
     let tip_shape = f.tip_shape.unwrap_or_else(|| {
         notes.push(
             "contact.tip_shape = \"flat\" (assumed: full-face contact of the shaft's top surface)"
@@ -740,77 +685,69 @@ fn parse_contact(
         );
         TipShape::Flat
     });
-    let (r, face) = tip_radii(&s, f, tip_shape, notes)?;
-    let mu = s.num(
+    let (r, face) = tip_radii(s, f, tip_shape, notes)?;
+    let mu = s.or_default(
+        &limits::mechanics::FRICTION,
         "friction_coefficient",
         f.friction_coefficient,
-        0.3,
-        Origin::Assumed("Al on Al with surface films"),
         notes,
     )?;
-    if mu.is_nan() || mu <= 0.0 {
-        return Err(s.err("friction_coefficient", format!("mu must be > 0, got {mu}")));
-    }
-    let tip = s.elastic(
-        ("tip_youngs_modulus_gpa", f.tip_youngs_modulus_gpa),
-        ("tip_poisson", f.tip_poisson),
-        71.0,
-        0.33,
-        || Origin::Handbook,
+    let tip = elastic(
+        s,
+        (&limits::mechanics::TIP_E_GPA, f.tip_youngs_modulus_gpa),
+        (&limits::mechanics::TIP_POISSON, f.tip_poisson),
         notes,
     )?;
-    let car = s.elastic(
-        ("carriage_youngs_modulus_gpa", f.carriage_youngs_modulus_gpa),
-        ("carriage_poisson", f.carriage_poisson),
-        71.0,
-        0.33,
-        || Origin::Assumed("aluminium carriage"),
+    let car = elastic(
+        s,
+        (
+            &limits::mechanics::CARRIAGE_E_GPA,
+            f.carriage_youngs_modulus_gpa,
+        ),
+        (&limits::mechanics::CARRIAGE_POISSON, f.carriage_poisson),
         notes,
     )?;
-    let rc = s.num(
+    let rc = s.or_default(
+        &limits::mechanics::RADIUS_FROM_PIVOT_MM,
         "radius_from_pivot_mm",
         f.radius_from_pivot_mm,
-        17.0,
-        Origin::Paper,
         notes,
     )?;
     let reading = f.eq10_reading.unwrap_or_else(|| {
         notes.push("contact.eq10_reading = \"remaining-gap\" (assumed: K(z) at the remaining gap, spring force k x clearance)".into());
         Eq10Reading::RemainingGap
     });
-    let amp = s.num(
+    let amp = s.or_default(
+        &limits::mechanics::AIRFLOW_NM,
         "airflow_amplitude_nm",
         f.airflow_amplitude_nm,
-        50.0,
-        Origin::Assumed("not given by the paper"),
         notes,
     )?;
-    let eta = s.num(
+    let eta = s.or_default(
+        &limits::mechanics::LOSS_FACTOR,
         "loss_factor",
         f.loss_factor,
-        0.02,
-        Origin::Assumed("not measured"),
         notes,
     )?;
     Ok(ContactInput {
         gap_m: gap,
         clearance_m: c,
         tip_shape,
-        tip_radius_m: s.positive("tip_radius_mm", r)? * 1e-3,
+        tip_radius_m: r * 1e-3,
         face_radius_m: face,
         friction_coefficient: mu,
         tip,
         carriage_surface: car,
-        radius_from_pivot_m: s.positive("radius_from_pivot_mm", rc)? * 1e-3,
+        radius_from_pivot_m: rc * 1e-3,
         eq10_reading: reading,
-        airflow_amplitude_m: s.positive("airflow_amplitude_nm", amp)? * 1e-9,
-        loss_factor: s.non_negative("loss_factor", eta)?,
+        airflow_amplitude_m: amp * 1e-9,
+        loss_factor: eta,
     })
 }
 
 /// The rest gap and the clearance (travel to the carriage, smaller than the gap), m.
 fn rest_gap_and_clearance(
-    s: &Keys,
+    s: &Source,
     f: &ContactFile,
     geo: Option<&Geometry>,
     notes: &mut Vec<String>,
@@ -819,44 +756,62 @@ fn rest_gap_and_clearance(
     // paper's measured 62.4 um. Taken through um as before (`* 1e6 * 1e-6`, which can move it
     // by one ulp) so that reports stay bit-identical.
     let gap = geo.map_or(62.4, |g| g.gap.nominal_m * 1e6) * 1e-6;
-    let c = s.num("clearance_um", f.clearance_um, 50.0, Origin::Paper, notes)?;
-    let c = s.positive("clearance_um", c)? * 1e-6;
+    let c = s.or_default(
+        &limits::mechanics::CLEARANCE_UM,
+        "clearance_um",
+        f.clearance_um,
+        notes,
+    )? * 1e-6;
     if c >= gap {
-        return Err(s.err(
-            "clearance_um",
-            format!(
-                "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
-                c * 1e6,
-                gap * 1e6
-            ),
-        ));
+        return Err(s
+            .err(
+                "clearance_um",
+                format!(
+                    "clearance {} um must be smaller than the gap {} um (gap.nominal_um)",
+                    c * 1e6,
+                    gap * 1e6
+                ),
+            )
+            .into());
     }
     Ok((gap, c))
 }
 
-/// The tip radius (mm as given, checked by the caller) and the flat tip's face radius (m).
+/// The tip radius (mm) and the flat tip's face radius (m).
 fn tip_radii(
-    s: &Keys,
+    s: &Source,
     f: &ContactFile,
     tip_shape: TipShape,
     notes: &mut Vec<String>,
 ) -> Result<(f64, Option<f64>), MechanicsError> {
-    let r = match s.opt("tip_radius_mm", f.tip_radius_mm)? {
-        Some(r) => r,
-        None => {
-            if tip_shape == TipShape::Sphere {
-                notes.push("contact.tip_radius_mm = 2 (assumed: crowned shaft tip)".into());
-            }
-            2.0
-        }
+    let r = match f.tip_radius_mm {
+        Some(r) => s.check(&limits::mechanics::TIP_RADIUS_MM, "tip_radius_mm", r)?,
+        None if tip_shape == TipShape::Sphere => s.or_default(
+            &limits::mechanics::TIP_RADIUS_MM,
+            "tip_radius_mm",
+            None,
+            notes,
+        )?,
+        None => s.or_default(
+            &limits::mechanics::TIP_RADIUS_MM,
+            "tip_radius_mm",
+            None,
+            &mut Vec::new(),
+        )?,
     };
-    let face = match s.opt("face_radius_mm", f.face_radius_mm)? {
-        Some(r) if tip_shape == TipShape::Flat => Some(s.positive("face_radius_mm", r)? * 1e-3),
+    let face = match s.check_opt(
+        &limits::mechanics::FACE_RADIUS_MM,
+        "face_radius_mm",
+        f.face_radius_mm,
+    )? {
+        Some(r) if tip_shape == TipShape::Flat => Some(r * 1e-3),
         Some(_) => {
-            return Err(s.err(
-                "face_radius_mm",
-                "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)".to_string(),
-            ))
+            return Err(s
+                .err(
+                    "face_radius_mm",
+                    "applies to tip_shape = \"flat\" only (a sphere has tip_radius_mm)",
+                )
+                .into())
         }
         None => None,
     };
@@ -865,45 +820,58 @@ fn tip_radii(
 
 fn parse_carriage(
     f: &CarriageFile,
-    file: &str,
+    s: Source,
     notes: &mut Vec<String>,
 ) -> Result<CarriageInput, MechanicsError> {
-    let s = Keys {
-        file,
-        section: "carriage",
-    };
+    let s = &s;
     let j = match (
-        s.opt("inertia_kg_m2", f.inertia_kg_m2)?,
-        s.opt("equivalent_mass_kg", f.equivalent_mass_kg)?,
-        s.opt("head_radius_mm", f.head_radius_mm)?,
+        s.check_opt(
+            &limits::mechanics::CARRIAGE_INERTIA,
+            "inertia_kg_m2",
+            f.inertia_kg_m2,
+        )?,
+        s.check_opt(
+            &limits::mechanics::CARRIAGE_MASS_KG,
+            "equivalent_mass_kg",
+            f.equivalent_mass_kg,
+        )?,
+        s.check_opt(
+            &limits::mechanics::HEAD_RADIUS_MM,
+            "head_radius_mm",
+            f.head_radius_mm,
+        )?,
     ) {
-        (Some(j), None, None) => s.positive("inertia_kg_m2", j)?,
-        (None, Some(m), Some(r)) => {
-            s.positive("equivalent_mass_kg", m)? * (s.positive("head_radius_mm", r)? * 1e-3).powi(2)
-        }
+        (Some(j), None, None) => j,
+        (None, Some(m), Some(r)) => m * (r * 1e-3).powi(2),
         (None, None, None) => {
             notes.push("carriage.inertia_kg_m2 = 6.4e-6 (assumed: textbook 3.5-inch carriage; the paper gives no J)".into());
             6.4e-6
         }
         _ => {
-            return Err(s.err(
-                "inertia_kg_m2",
-                "give either inertia_kg_m2 or both equivalent_mass_kg and head_radius_mm".into(),
-            ))
+            return Err(s
+                .err(
+                    "inertia_kg_m2",
+                    "give either inertia_kg_m2 or both equivalent_mass_kg and head_radius_mm",
+                )
+                .into())
         }
     };
-    let f0 = s.num("own_mode_hz", f.own_mode_hz, 90.0, Origin::Paper, notes)?;
-    let z0 = s.num(
+    let f0 = s.or_default(
+        &limits::mechanics::CARRIAGE_MODE_HZ,
+        "own_mode_hz",
+        f.own_mode_hz,
+        notes,
+    )?;
+    let z0 = s.or_default(
+        &limits::mechanics::CARRIAGE_DAMPING,
         "own_damping_ratio",
         f.own_damping_ratio,
-        0.5,
-        Origin::Paper,
         notes,
     )?;
     Ok(CarriageInput {
         inertia_kg_m2: j,
-        own_mode_hz: s.positive("own_mode_hz", f0)?,
-        own_damping_ratio: s.non_negative("own_damping_ratio", z0)?,
+        own_mode_hz: f0,
+        own_damping_ratio: z0,
     })
 }
 
@@ -924,7 +892,7 @@ fn geometry_coil_resistance(geo: Option<&Geometry>) -> Option<f64> {
 }
 
 fn coil_resistance(
-    s: &Keys,
+    s: &Source,
     f: &DriveFile,
     v: f64,
     geo: Option<&Geometry>,
@@ -934,17 +902,19 @@ fn coil_resistance(
         .and_then(|g| g.coils().next())
         .and_then(|r| r.coil.as_ref())
         .is_some_and(|c| c.resistance_ohm.is_some());
+    let limit = &limits::geometry::COIL_RESISTANCE_OHM;
     let r = match (
-        s.opt("coil_resistance_ohm", f.coil_resistance_ohm)?,
+        s.check_opt(limit, "coil_resistance_ohm", f.coil_resistance_ohm)?,
         geometry_coil_resistance(geo),
     ) {
         (Some(_), Some(_)) if stated => {
-            return Err(s.err(
-                "coil_resistance_ohm",
-                "the coil region already states resistance_ohm: the coil resistance has one key, \
-                 coil.resistance_ohm of the coil region"
-                    .into(),
-            ))
+            return Err(s
+                .err(
+                    "coil_resistance_ohm",
+                    "the coil region already states resistance_ohm: the coil resistance has \
+                     one key, coil.resistance_ohm of the coil region",
+                )
+                .into())
         }
         (Some(r), _) | (None, Some(r)) => r,
         (None, None) => {
@@ -957,32 +927,29 @@ fn coil_resistance(
             r
         }
     };
-    s.positive("coil_resistance_ohm", r)
+    Ok(s.check(limit, "coil_resistance_ohm", r)?)
 }
 
-/// Most beam elements per spring-arm segment.
-pub const MAX_ELEMENTS_PER_SEGMENT: f64 = 1000.0;
+/// Most beam elements per spring-arm segment ([`limits::mechanics::SPRING_ELEMENTS`]).
+pub const MAX_ELEMENTS_PER_SEGMENT: f64 = limits::mechanics::SPRING_ELEMENTS.max;
 /// Largest drive current in the file, A (the magnetic solver's limit).
-pub const MAX_DRIVE_CURRENT_A: f64 = 1e4;
-/// Largest supply voltage, V (the paper's supply is 5 V; magnet-wire insulation is rated for
-/// hundreds of volts, and above this the series resistance makes the electrical time constant
-/// so short that the transient exhausts its step budget).
-pub const MAX_SUPPLY_VOLTAGE_V: f64 = 1000.0;
-/// Range of `drive.sine_frequency_hz`, Hz: the sine test (paper Fig. 12, 50 Hz) integrates 3
-/// periods, so below 1 Hz it runs longer than the integrator's step budget allows; above
-/// 100 kHz the rigid plate on a massless spring (first spring mode in the kHz range) is no
-/// model.
-pub const SINE_FREQUENCY_RANGE_HZ: (f64, f64) = (1.0, 1e5);
-/// Longest `drive.hold_ms`, ms: the plate settles within a few milliseconds; a hold of 1 s
-/// already uses a large part of the transient's step budget.
-pub const MAX_HOLD_MS: f64 = 1000.0;
+pub const MAX_DRIVE_CURRENT_A: f64 = limits::mechanics::CONTACT_CURRENT_A.max;
+/// Largest supply voltage, V ([`limits::mechanics::SUPPLY_VOLTAGE_V`]).
+pub const MAX_SUPPLY_VOLTAGE_V: f64 = limits::mechanics::SUPPLY_VOLTAGE_V.max;
+/// Range of `drive.sine_frequency_hz`, Hz ([`limits::mechanics::SINE_FREQUENCY_HZ`]).
+pub const SINE_FREQUENCY_RANGE_HZ: (f64, f64) = (
+    limits::mechanics::SINE_FREQUENCY_HZ.min,
+    limits::mechanics::SINE_FREQUENCY_HZ.max,
+);
+/// Longest `drive.hold_ms`, ms ([`limits::mechanics::HOLD_MS`]).
+pub const MAX_HOLD_MS: f64 = limits::mechanics::HOLD_MS.max;
 /// Most arms of a spring (`spring.arms`, `[[spring.arm]]`).
-pub const MAX_SPRING_ARMS: usize = 64;
+pub const MAX_SPRING_ARMS: usize = limits::mechanics::SPRING_ARMS.max_count();
 /// Most points of one `[[spring.arm]]` polyline.
-pub const MAX_ARM_POINTS: usize = 1000;
+pub const MAX_ARM_POINTS: usize = limits::mechanics::SPRING_ARM_POINTS.max_count();
 /// Most nodes of the spring's frame model: its stiffness is a dense matrix of 6 dofs per node
 /// (1000 nodes: 6000 dofs, 2 x 288 MB and about 10^11 flops to factor).
-pub const MAX_FRAME_NODES: usize = 1000;
+pub const MAX_FRAME_NODES: usize = limits::mechanics::FRAME_NODES.max_count();
 /// Bytes of the frame model for `nodes` free nodes: the dense global stiffness and its free
 /// block, 8 bytes per entry.
 pub fn frame_bytes(nodes: usize) -> f64 {
@@ -992,142 +959,99 @@ pub fn frame_bytes(nodes: usize) -> f64 {
 
 fn parse_drive(
     f: &DriveFile,
-    file: &str,
+    s: Source,
     geo: Option<&Geometry>,
     notes: &mut Vec<String>,
 ) -> Result<DriveInput, MechanicsError> {
-    let s = Keys {
-        file,
-        section: "drive",
-    };
-    let v = supply_voltage(&s, f, notes)?;
-    let r_coil = coil_resistance(&s, f, v, geo, notes)?;
-    let series = series_resistance(&s, f, v, r_coil)?;
-    let ic = s.num(
+    let s = &s;
+    let v = s.or_default(
+        &limits::mechanics::SUPPLY_VOLTAGE_V,
+        "supply_voltage_v",
+        f.supply_voltage_v,
+        notes,
+    )?;
+    let r_coil = coil_resistance(s, f, v, geo, notes)?;
+    let series = series_resistance(s, f, v, r_coil)?;
+    let ic = s.or_default(
+        &limits::mechanics::CONTACT_CURRENT_A,
         "contact_current_a",
         f.contact_current_a,
-        0.15,
-        Origin::Paper,
         notes,
     )?;
-    let fs = s.num(
+    let fs = s.or_default(
+        &limits::mechanics::SINE_FREQUENCY_HZ,
         "sine_frequency_hz",
         f.sine_frequency_hz,
-        50.0,
-        Origin::Paper,
         notes,
     )?;
-    let amp = s.opt("sine_amplitude_a", f.sine_amplitude_a)?;
-    for (key, i) in [("contact_current_a", Some(ic)), ("sine_amplitude_a", amp)] {
-        if let Some(i) = i.filter(|i| i.abs() > MAX_DRIVE_CURRENT_A) {
-            return Err(s.err(
-                key,
-                format!(
-                    "{i} A is above {MAX_DRIVE_CURRENT_A} A, the magnetic solver's limit (the \
-                     actuator is driven with about 0.15 A)"
-                ),
-            ));
-        }
-    }
+    let amp = s.check_opt(
+        &limits::mechanics::SINE_AMPLITUDE_A,
+        "sine_amplitude_a",
+        f.sine_amplitude_a,
+    )?;
     if amp.is_none() {
         notes.push(
             "drive.sine_amplitude_a = 0.5 x pull-in current (assumed: Fig. 12 gives no amplitude)"
                 .into(),
         );
     }
-    let hold = s.opt("hold_ms", f.hold_ms)?;
-    check_hold_and_frequency(&s, hold, fs)?;
+    let hold = s.check_opt(&limits::mechanics::HOLD_MS, "hold_ms", f.hold_ms)?;
     Ok(DriveInput {
         supply_voltage_v: v,
         coil_resistance_ohm: r_coil,
         series_resistance_ohm: series,
-        contact_current_a: s.positive("contact_current_a", ic)?,
-        sine_frequency_hz: s.positive("sine_frequency_hz", fs)?,
-        sine_amplitude_a: amp.map(|a| s.positive("sine_amplitude_a", a)).transpose()?,
-        hold_s: hold
-            .map(|h| s.positive("hold_ms", h).map(|h| h * 1e-3))
-            .transpose()?,
+        contact_current_a: ic,
+        sine_frequency_hz: fs,
+        sine_amplitude_a: amp,
+        hold_s: hold.map(|h| h * 1e-3),
     })
-}
-
-/// `drive.supply_voltage_v`, positive and at most [`MAX_SUPPLY_VOLTAGE_V`], V.
-fn supply_voltage(s: &Keys, f: &DriveFile, notes: &mut Vec<String>) -> Result<f64, MechanicsError> {
-    let v = s.num(
-        "supply_voltage_v",
-        f.supply_voltage_v,
-        5.0,
-        Origin::Paper,
-        notes,
-    )?;
-    let v = s.positive("supply_voltage_v", v)?;
-    if v > MAX_SUPPLY_VOLTAGE_V {
-        return Err(s.err(
-            "supply_voltage_v",
-            format!(
-                "{v} V is above {MAX_SUPPLY_VOLTAGE_V} V (the paper's supply is 5 V; the coil's \
-                 magnet wire is not insulated for more)"
-            ),
-        ));
-    }
-    Ok(v)
 }
 
 /// The series resistance (ohm): given, or what the operating current (default 0.145 A) at the
 /// supply voltage `v` (V) needs beyond the coil's `r_coil` (ohm).
-fn series_resistance(s: &Keys, f: &DriveFile, v: f64, r_coil: f64) -> Result<f64, MechanicsError> {
-    let series = match (
-        s.opt("series_resistance_ohm", f.series_resistance_ohm)?,
-        s.opt("operating_current_a", f.operating_current_a)?,
-    ) {
+fn series_resistance(
+    s: &Source,
+    f: &DriveFile,
+    v: f64,
+    r_coil: f64,
+) -> Result<f64, MechanicsError> {
+    let series = match (f.series_resistance_ohm, f.operating_current_a) {
         (Some(_), Some(_)) => {
-            return Err(s.err(
-                "series_resistance_ohm",
-                "give series_resistance_ohm or operating_current_a, not both".into(),
-            ))
+            return Err(s
+                .err(
+                    "series_resistance_ohm",
+                    "give series_resistance_ohm or operating_current_a, not both",
+                )
+                .into())
         }
-        (Some(r), None) => s.non_negative("series_resistance_ohm", r)?,
+        (Some(r), None) => s.check(
+            &limits::mechanics::SERIES_RESISTANCE_OHM,
+            "series_resistance_ohm",
+            r,
+        )?,
         (None, i) => {
-            let i = s.positive("operating_current_a", i.unwrap_or(0.145))?;
+            let i = s.or_default(
+                &limits::mechanics::OPERATING_CURRENT_A,
+                "operating_current_a",
+                i,
+                &mut Vec::new(),
+            )?;
             let r = v / i - r_coil;
             if r < -1e-9 * r_coil {
-                return Err(s.err(
-                    "operating_current_a",
-                    format!(
-                        "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
-                        v / i
-                    ),
-                ));
+                return Err(s
+                    .err(
+                        "operating_current_a",
+                        format!(
+                            "{i} A needs {} ohm in total, less than the coil's {r_coil} ohm",
+                            v / i
+                        ),
+                    )
+                    .into());
             }
             r.max(0.0)
         }
     };
     Ok(series)
-}
-
-/// `drive.hold_ms` (when given) at most [`MAX_HOLD_MS`] and `drive.sine_frequency_hz` (Hz) in
-/// [`SINE_FREQUENCY_RANGE_HZ`].
-fn check_hold_and_frequency(s: &Keys, hold: Option<f64>, fs: f64) -> Result<(), MechanicsError> {
-    if let Some(h) = hold.filter(|&h| h > MAX_HOLD_MS) {
-        return Err(s.err(
-            "hold_ms",
-            format!(
-                "{h} ms is above {MAX_HOLD_MS} ms (the plate settles within milliseconds; a \
-                 longer hold only exhausts the transient's step budget)"
-            ),
-        ));
-    }
-    let (flo, fhi) = SINE_FREQUENCY_RANGE_HZ;
-    if !(flo..=fhi).contains(&fs) {
-        return Err(s.err(
-            "sine_frequency_hz",
-            format!(
-                "{fs} Hz is outside [{flo}, {fhi}] Hz (the paper's sine test is at 50 Hz; 3 \
-                 periods below 1 Hz exceed the integrator's step budget, and above 100 kHz the \
-                 rigid plate on a spring is no model)"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -1193,6 +1117,60 @@ mod tests {
             let e = parse(&text).unwrap_err().to_string();
             assert!(e.contains("test.toml") && e.contains(field), "{extra}: {e}");
         }
+    }
+
+    #[test]
+    fn the_table_of_defaults_above_is_the_limits_table() {
+        let rows: Vec<Vec<String>> = include_str!("input.rs")
+            .lines()
+            .filter_map(|l| l.strip_prefix("//! | "))
+            .map(|l| l.split(" | ").map(|c| c.trim().to_string()).collect())
+            .collect();
+        let mut checked = 0;
+        for l in crate::limits::TABLE {
+            for key in l.keys {
+                let section = key.split('.').next().unwrap_or_default();
+                if !["spring", "moving", "contact", "carriage", "drive"].contains(&section)
+                    || key.contains('*')
+                {
+                    continue;
+                }
+                let row = rows
+                    .iter()
+                    .find(|r| r[0] == *key)
+                    .unwrap_or_else(|| panic!("no row for {key} in the table of defaults"));
+                match l.default {
+                    crate::limits::Default::Value(v, origin) => {
+                        let first: f64 = row[1]
+                            .split_whitespace()
+                            .next()
+                            .and_then(|t| t.parse().ok())
+                            .unwrap_or_else(|| panic!("{key}: {:?} is not a number", row[1]));
+                        assert_eq!(first, v, "{key}: the docs say {}, the table {v}", row[1]);
+                        let word = match origin {
+                            crate::limits::Origin::Paper => "paper",
+                            crate::limits::Origin::Handbook => "handbook",
+                            crate::limits::Origin::Assumed(_) => "ASSUMED",
+                            crate::limits::Origin::Numerical => "numerical",
+                        };
+                        assert!(
+                            row[2].starts_with(word),
+                            "{key}: origin {:?} vs {word}",
+                            row[2]
+                        );
+                    }
+                    crate::limits::Default::Derived(_) | crate::limits::Default::None => {
+                        assert!(
+                            row[1].parse::<f64>().is_err(),
+                            "{key}: the docs give the number {} the table does not have",
+                            row[1]
+                        );
+                    }
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 40, "{checked}");
     }
 
     #[test]

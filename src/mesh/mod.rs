@@ -512,8 +512,9 @@ fn check_shape(m: &Mesh) -> Result<(), MeshError> {
     Ok(())
 }
 
-/// Checks `nodes` (of the final order) against `mesh.max_nodes` and the memory limit.
-fn check_budget(nodes: f64, max_nodes: usize) -> Result<(), MeshError> {
+/// Checks `nodes` (of the final order) against `mesh.max_nodes` and the memory limit, with
+/// `threads` solves on the mesh at once.
+fn check_budget(nodes: f64, max_nodes: usize, threads: usize) -> Result<(), MeshError> {
     if nodes > max_nodes as f64 {
         return Err(MeshError::TooLarge {
             estimated_nodes: nodes,
@@ -521,7 +522,6 @@ fn check_budget(nodes: f64, max_nodes: usize) -> Result<(), MeshError> {
         });
     }
     let limit_gb = memory_limit_gb()?;
-    let threads = rayon::current_num_threads().max(1);
     if nodes * (BYTES_PER_NODE * threads) as f64 > limit_gb * 1e9 {
         return Err(MeshError::Memory {
             nodes,
@@ -543,19 +543,33 @@ pub fn builds_on_this_thread() -> usize {
     BUILDS.with(|b| b.get())
 }
 
-/// [`build`] with explicit mesh controls, e.g. `geom.mesh.scaled(scale)` for a finer mesh.
+/// [`build`] with explicit mesh controls, e.g. `geom.mesh.scaled(scale)` for a finer mesh; the
+/// memory estimate counts rayon's whole pool of solves at once (see [`build_for`]).
 pub fn build_with(
     geom: &crate::geometry::Geometry,
     controls: &crate::geometry::MeshControls,
     order: Order,
     gap_m: f64,
 ) -> Result<MorphableMesh, MeshError> {
+    build_for(geom, controls, order, gap_m, usize::MAX)
+}
+
+/// [`build_with`] for a caller that runs at most `parallel_solves` solves on the mesh at once
+/// (e.g. a sweep's gaps): the memory estimate counts the threads that will really run, rayon's
+/// pool clamped by that work (`RAYON_NUM_THREADS=1000` makes a one-point solve no larger).
+pub fn build_for(
+    geom: &crate::geometry::Geometry,
+    controls: &crate::geometry::MeshControls,
+    order: Order,
+    gap_m: f64,
+    parallel_solves: usize,
+) -> Result<MorphableMesh, MeshError> {
     // Nodes per vertex: a P2 triangulation has V + E = 2V + T - 1 ~ 4V nodes (Euler).
     let per_vertex = match order {
         Order::Linear => 1.0,
         Order::Quadratic => 4.0,
     };
-    let threads = rayon::current_num_threads().max(1);
+    let threads = rayon::current_num_threads().clamp(1, parallel_solves.max(1));
     let memory_nodes = memory_limit_gb()? * 1e9 / (BYTES_PER_NODE * threads) as f64;
     let max_nodes = controls.max_nodes;
     let node_budget = (max_nodes as f64).min(memory_nodes);
@@ -565,7 +579,7 @@ pub fn build_with(
     let relabel = |e: MeshError| match e {
         MeshError::TooLarge {
             estimated_nodes, ..
-        } => check_budget(estimated_nodes * per_vertex, max_nodes)
+        } => check_budget(estimated_nodes * per_vertex, max_nodes, threads)
             .err()
             .unwrap_or(MeshError::TooLarge {
                 estimated_nodes: estimated_nodes * per_vertex,
@@ -608,7 +622,7 @@ pub fn build_with(
         Order::Linear => p1.points.len(),
         Order::Quadratic => 2 * p1.points.len() + p1.triangles.len().saturating_sub(1),
     };
-    check_budget(nodes as f64, max_nodes)?;
+    check_budget(nodes as f64, max_nodes, threads)?;
     check_shape(&p1)?;
     let base = match order {
         Order::Linear => p1,

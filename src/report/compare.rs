@@ -165,9 +165,10 @@ pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
             "path", "A", "B", "B - A", "change"
         );
         for x in list {
+            // Cut by characters: a byte index may fall inside a character (a path with "Ä").
             let short = |t: &str| {
-                if t.len() > 14 {
-                    format!("{}...", &t[..11])
+                if t.chars().count() > 14 {
+                    format!("{}...", t.chars().take(11).collect::<String>())
                 } else {
                     t.to_string()
                 }

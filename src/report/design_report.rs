@@ -31,7 +31,7 @@ pub fn write_report(
 ) -> Result<Vec<PathBuf>, ReportError> {
     // `out` is the staging directory of a `report::outdir::OutDir`, which makes the whole
     // directory appear at once.
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    super::outdir::while_writing(|| std::fs::create_dir_all(out)).map_err(io_err(out))?;
     let files = write_into(eval, geom, mesh, out)?;
     Ok(files.into_iter().map(|f| out.join(f)).collect())
 }

@@ -54,6 +54,14 @@ pub enum ReportError {
 /// Writes `bytes` to `path` whole or not at all: a sibling temporary file is written, flushed
 /// and renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    // Held off by an interrupt: the handler removes the staging directories only between
+    // writes, and none starts after it.
+    outdir::while_writing(|| write_atomic_unguarded(path, bytes))
+}
+
+/// [`write_atomic`] without holding off the interrupt handler (for the commit of an output
+/// directory, which holds it off itself).
+pub(crate) fn write_atomic_unguarded(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     use std::io::Write;
     let io_err = |source| ReportError::Io {
         path: path.to_path_buf(),

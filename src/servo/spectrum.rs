@@ -9,13 +9,13 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Most rows of a PSD table.
-pub const MAX_PSD_ROWS: usize = 100_000;
+pub const MAX_PSD_ROWS: usize = crate::limits::files::PSD_ROWS.max_count();
 /// Largest PSD file read, bytes.
-pub const MAX_PSD_FILE_BYTES: u64 = 8 << 20;
+pub const MAX_PSD_FILE_BYTES: u64 = crate::limits::files::PSD_BYTES.max as u64;
 /// Largest displacement PSD accepted, m^2/Hz (100 um rms in a 1 Hz band).
-pub const MAX_PSD_M2_PER_HZ: f64 = 1e-8;
+pub const MAX_PSD_M2_PER_HZ: f64 = crate::limits::files::PSD_M2_PER_HZ.max;
 /// Highest frequency of a PSD table, Hz.
-pub const MAX_PSD_FREQUENCY_HZ: f64 = 1e6;
+pub const MAX_PSD_FREQUENCY_HZ: f64 = crate::limits::files::PSD_FREQUENCY_HZ.max;
 
 /// A one-sided displacement PSD table: `psd_m2_per_hz[i]` (m^2/Hz) at `frequency_hz[i]` (Hz).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

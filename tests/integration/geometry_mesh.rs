@@ -281,7 +281,7 @@ fn degenerate_and_self_intersecting_polygons_are_rejected() {
     let with = |poly: &str| edited(stator, &format!("polygon = {poly}"));
     assert_rejected(
         &with("[[1.2, 0.0], [7.5, 0.0]]"),
-        &["stator", "at least 3 vertices"],
+        &["stator", "outside 3-1000"],
     );
     assert_rejected(
         &with("[[1.2, 0.0], [7.5, 0.0], [7.5, 0.0], [7.5, 0.8], [1.2, 0.8]]"),
@@ -336,7 +336,7 @@ fn missing_or_zero_turn_coils_are_rejected() {
     assert_rejected(&edited("coil = { turns = 252 }\n", ""), &["no coil"]);
     assert_rejected(
         &edited("coil = { turns = 252 }", "coil = { turns = 0 }"),
-        &["coil.turns", "at least one turn"],
+        &["coil.turns", "at least one"],
     );
     assert_rejected(
         &edited(
@@ -350,7 +350,7 @@ fn missing_or_zero_turn_coils_are_rejected() {
             "coil = { turns = 252 }",
             "coil = { turns = 252, wire_diameter_mm = -0.1 }",
         ),
-        &["wire_diameter_mm", "> 0"],
+        &["wire_diameter_mm", "[0.01, 10] mm"],
     );
 }
 
@@ -358,7 +358,7 @@ fn missing_or_zero_turn_coils_are_rejected() {
 fn bad_gaps_are_rejected() {
     assert_rejected(
         &edited("nominal_um = 100.0", "nominal_um = 0.0"),
-        &["gap.nominal_um", "outside [1e-1, 1e4] um"],
+        &["gap.nominal_um", "outside [0.1, 10000] um"],
     );
     assert_rejected(
         &edited("nominal_um = 100.0", "nominal_um = -5.0"),
@@ -386,7 +386,7 @@ fn non_finite_and_negative_sizes_are_rejected() {
     );
     assert_rejected(
         &edited("size_mm = 0.25", "size_mm = -0.25"),
-        &["mesh.size_mm", "outside [1e-4, 1e3] mm"],
+        &["mesh.size_mm", "outside [1e-4, 1000] mm"],
     );
     assert_rejected(
         &edited("extent_mm = 60.0", "extent_mm = inf"),
@@ -416,7 +416,7 @@ fn absurd_mesh_requests_are_refused_before_allocating() {
     // A file asking for 1 nm elements is refused by the validator, naming the field ...
     assert_rejected(
         &edited("fine_size_mm = 0.025", "fine_size_mm = 0.000001"),
-        &["mesh.fine_size_mm", "outside [1e-4, 1e3] mm"],
+        &["mesh.fine_size_mm", "outside [1e-4, 1000] mm"],
     );
     // ... and mesh controls built in code with such sizes are refused by the node budget.
     let g = Geometry::from_str(&edited("", ""), "x").unwrap();
@@ -760,7 +760,7 @@ fn bad_fillets_are_rejected_naming_the_field() {
     );
     assert_rejected(
         &with_fillet(steel, "{ corner = 6, radius_mm = -0.1 }"),
-        &["fillets[0].radius_mm", "> 0"],
+        &["fillets[0].radius_mm", "(0, 1000]"],
     );
     assert_rejected(
         &with_fillet(

@@ -772,7 +772,7 @@ fn a_contact_current_of_1e6_names_the_field() {
     expect(
         &stiffact(&["mechanics", &g]),
         2,
-        &["p.toml", "contact_current_a", "1000000 A"],
+        &["p.toml", "contact_current_a", "1e6 A"],
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -979,7 +979,7 @@ fn drive_values_that_would_exhaust_the_transient_are_refused_naming_the_key() {
         (
             "sine_frequency_hz = 50.0",
             "sine_frequency_hz = 1e-6",
-            ["drive", "sine_frequency_hz", "[1, 100000] Hz"],
+            ["drive", "sine_frequency_hz", "[1, 1e5] Hz"],
         ),
         (
             "sine_frequency_hz = 50.0",
@@ -1010,7 +1010,7 @@ fn spring_counts_are_capped_by_the_dense_frame_models_size() {
     expect(
         &stiffact(&["mechanics", &g]),
         2,
-        &["spring", "arms", "[2, 64]"],
+        &["spring", "arms", "2-64"],
     );
     // 1000 elements per segment is inside its own range, but 4 arms x 1000 nodes make a dense
     // frame stiffness of 24006^2 entries (2 x 4.6 GB).

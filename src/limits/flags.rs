@@ -1,0 +1,200 @@
+//! Plausibility limits: Command-line flags.
+
+use super::{Limit, Origin};
+
+const WHY_CURRENT: &str = "the magnetic solver's limit; the actuator is driven with about \
+                           0.15 A";
+
+/// A drive current.
+pub const CURRENT_A: Limit = Limit::new(
+    &[
+        "--current-a",
+        "--currents-a",
+        "design.sweep_currents_a",
+        "--measured (current_a)",
+    ],
+    "A",
+    -1e4,
+    1e4,
+    WHY_CURRENT,
+);
+/// Values of one list flag.
+pub const LIST_VALUES: Limit = Limit::new(
+    &["--gaps-um, --currents-a (values)"],
+    "",
+    1.0,
+    100.0,
+    "each value is a solve per value of the other list",
+)
+.whole();
+/// Points of a sweep.
+pub const SWEEP_POINTS: Limit = Limit::new(
+    &["sweep (gaps x currents)"],
+    "",
+    1.0,
+    1000.0,
+    "each point is a nonlinear solve (about a second)",
+)
+.whole();
+/// Grid of the mechanics' magnetic map.
+pub const MECHANICS_GRID: Limit = Limit::new(
+    &["mechanics --gaps", "mechanics --currents"],
+    "",
+    2.0,
+    100.0,
+    "the map is interpolated between at least 2 values; 100 resolve any curve",
+)
+.whole();
+/// End of the transient.
+pub const T_END_MS: Limit = Limit::new(
+    &["transient --t-end-ms", "transient --off-ms"],
+    "ms",
+    0.0,
+    1000.0,
+    "the plate reaches the carriage within about a millisecond; beyond 1 s the run only \
+     exhausts its step budget",
+)
+.above()
+.default(2.0, Origin::Numerical);
+/// Local-error tolerance of the transient.
+pub const RTOL: Limit = Limit::new(
+    &["transient --rtol"],
+    "",
+    1e-8,
+    0.1,
+    "below 1e-8 the steps chase the Newton tolerance; above 10 % the steps are not a solution",
+)
+.default(1e-4, Origin::Numerical);
+/// Snapshots of the transient.
+pub const SNAPSHOTS: Limit = Limit::new(
+    &["transient --snapshots-ms (times)"],
+    "",
+    0.0,
+    20.0,
+    "each snapshot is three files of about 1 MB and a step landed on it",
+)
+.whole();
+/// Spacing of the snapshot times (from each other and from t = 0).
+pub const SNAPSHOT_SPACING_MS: Limit = Limit::new(
+    &["transient --snapshots-ms (spacing)"],
+    "ms",
+    0.001,
+    1000.0,
+    "the file names resolve 1 ns and a step shorter than 1 us resolves nothing of the \
+     millisecond transient",
+);
+/// The f1 values of the servo study.
+pub const F1_HZ: Limit = Limit::new(
+    &["servo --f1"],
+    "Hz",
+    0.0,
+    1e5,
+    "the carriage's first mode is tens to hundreds of Hz; above 100 kHz the plant is no model",
+)
+.above();
+/// Values of `--f1`.
+pub const F1_VALUES: Limit = Limit::new(
+    &["servo --f1 (values)"],
+    "",
+    1.0,
+    1000.0,
+    "each value is a servo evaluation",
+)
+.whole();
+/// Damping ratios of the servo flags.
+pub const SERVO_ZETA: Limit = Limit::new(
+    &["servo --zeta-free", "servo --zeta-engaged"],
+    "",
+    0.0,
+    1.0,
+    "a resonance mode has a damping ratio in (0, 1]; above 1 it is no mode",
+)
+.above();
+/// Gain of the displacement estimate.
+pub const K_ESTIMATOR: Limit = Limit::new(
+    &["servo --k-estimator"],
+    "",
+    -1e6,
+    1e6,
+    "the paper's gain K is of order 1",
+);
+/// Samples of a Monte Carlo study.
+pub const MONTE_CARLO: Limit = Limit::new(
+    &["study --monte-carlo"],
+    "",
+    2.0,
+    10_000.0,
+    "two samples make a spread; each sample is a design evaluation",
+)
+.whole();
+/// Points of a study (grid or samples); also `total_points` of a study record read back.
+pub const STUDY_POINTS: Limit = Limit::new(
+    &[
+        "study (points)",
+        "study.json, monte_carlo.json total_points",
+    ],
+    "",
+    1.0,
+    10_000.0,
+    "each point is a design evaluation",
+)
+.whole();
+/// Shards of a study.
+pub const SHARDS: Limit = Limit::new(
+    &[
+        "study --shard I/N (N)",
+        "merge (directories)",
+        "shard.count, shard.index",
+    ],
+    "",
+    1.0,
+    10_000.0,
+    "one shard per point of the largest study",
+)
+.whole();
+/// Fitted parameters.
+pub const FIT_PARAMS: Limit = Limit::new(
+    &["calibrate --fit, check-force --fit (parameters)"],
+    "",
+    1.0,
+    20.0,
+    "each parameter costs one magnetic sweep per iteration for its Jacobian column",
+)
+.whole();
+/// Targets of a calibration.
+pub const TARGETS: Limit = Limit::new(
+    &["calibrate --target (targets)"],
+    "",
+    1.0,
+    100.0,
+    "each target is a model evaluation per parameter per iteration",
+)
+.whole();
+/// SIGMA of a target relative to its VALUE.
+pub const TARGET_SIGMA: Limit = Limit::new(
+    &["calibrate --target SIGMA / |VALUE|"],
+    "",
+    1e-9,
+    1e3,
+    "no measurement of this device is known to 1 part in 1e9 (the solver's own error is about \
+     1e-4), and a sigma 1000 times the value constrains nothing",
+);
+/// The worst miss of a target (in its sigmas) a calibration accepts.
+pub const TARGET_MISS_SIGMA: Limit = Limit::new(
+    &["calibrate (fitted target - VALUE) / SIGMA"],
+    "sigma",
+    -3.0,
+    3.0,
+    "a fit that misses a target by more than 3 of its sigmas does not reproduce it: the \
+     calibration fails (exit 1) naming the target",
+);
+/// Levenberg-Marquardt iterations.
+pub const MAX_ITERATIONS: Limit = Limit::new(
+    &["calibrate --max-iterations"],
+    "",
+    1.0,
+    1000.0,
+    "a fit converges in a few iterations; each costs a model evaluation per parameter",
+)
+.whole()
+.default(30.0, Origin::Numerical);
