@@ -1044,7 +1044,12 @@ mod tests {
         assert!(FitParam::parse("a=1:1").is_err());
         assert!(FitParam::parse("a=1").is_err());
         assert!(FitParam::parse("=1:2").is_err());
-        assert!(FitParam::parse("a").unwrap().lo.is_infinite());
+        // Without a range: the plausibility table's; a path it does not know needs one.
+        assert!(FitParam::parse("a").is_err());
+        let w = FitParam::parse("spring.arm_width_mm").unwrap();
+        assert_eq!((w.lo, w.hi), (0.01, 100.0));
+        assert!(FitParam::parse("spring.arm_width_mm=0:2").is_err());
+        assert!(FitParam::parse("spring.arms").is_err());
     }
 
     #[test]

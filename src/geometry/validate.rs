@@ -121,8 +121,28 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
     }
     // And the centres of the cells of the grid of all vertex coordinates (the rectilinear
     // cases), skipping centres that lie on an edge, where inside/outside is ambiguous.
-    let mut rs: Vec<f64> = p.iter().chain(q).map(|v| v[0]).collect();
-    let mut zs: Vec<f64> = p.iter().chain(q).map(|v| v[1]).collect();
+    // Only cells inside both bounding boxes can be inside both polygons: the grid is cut to
+    // their intersection (the cost stays with the vertices there, not n^2 cells of n each).
+    let bbox = |poly: &[[f64; 2]]| {
+        poly.iter()
+            .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |b, v| {
+                [
+                    b[0].min(v[0]),
+                    b[1].max(v[0]),
+                    b[2].min(v[1]),
+                    b[3].max(v[1]),
+                ]
+            })
+    };
+    let (bp, bq) = (bbox(p), bbox(q));
+    let (r_lo, r_hi) = (bp[0].max(bq[0]), bp[1].min(bq[1]));
+    let (z_lo, z_hi) = (bp[2].max(bq[2]), bp[3].min(bq[3]));
+    if r_lo >= r_hi || z_lo >= z_hi {
+        return false;
+    }
+    let clip = |x: f64, lo: f64, hi: f64| x.clamp(lo, hi);
+    let mut rs: Vec<f64> = p.iter().chain(q).map(|v| clip(v[0], r_lo, r_hi)).collect();
+    let mut zs: Vec<f64> = p.iter().chain(q).map(|v| clip(v[1], z_lo, z_hi)).collect();
     for v in [&mut rs, &mut zs] {
         v.sort_by(f64::total_cmp);
         v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * scale);

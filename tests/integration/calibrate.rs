@@ -14,11 +14,17 @@ fn stiffact(args: &[&str]) -> std::process::Output {
 }
 
 fn calibrate_json(extra: &[&str]) -> serde_json::Value {
+    calibrate_json_exiting(extra, 0)
+}
+
+/// The JSON a calibration prints, which must exit with `code` (1: it failed its checks).
+fn calibrate_json_exiting(extra: &[&str], code: i32) -> serde_json::Value {
     let mut args = vec!["calibrate", "geometries/prototype.toml", "--json"];
     args.extend_from_slice(extra);
     let o = stiffact(&args);
-    assert!(
-        o.status.success(),
+    assert_eq!(
+        o.status.code(),
+        Some(code),
         "stderr: {}",
         String::from_utf8_lossy(&o.stderr)
     );
@@ -59,15 +65,21 @@ fn calibrate_fits_the_arm_width_to_k_as_the_linear_closed_form_says_and_marks_th
 
 #[test]
 fn calibrate_flags_a_bound_and_warns_when_targets_cannot_identify_the_parameters() {
-    // 5000 N/m needs w = 1.42 mm: with w >= 1.45 the fit ends on the bound and says so.
-    let c = calibrate_json(&[
-        "--target",
-        "spring_k_n_per_m=5000",
-        "--fit",
-        "spring.arm_width_mm=1.45:2.0",
-    ]);
+    // 5000 N/m needs w = 1.42 mm: with w >= 1.45 the fit ends on the bound and says so; it
+    // misses its target by ~200 sigma, so it is not converged and exits 1.
+    let c = calibrate_json_exiting(
+        &[
+            "--target",
+            "spring_k_n_per_m=5000",
+            "--fit",
+            "spring.arm_width_mm=1.45:2.0",
+        ],
+        1,
+    );
     assert_eq!(c["params"][0]["at_bound"], true);
     assert_eq!(c["params"][0]["value"].as_f64(), Some(1.45));
+    assert_eq!(c["converged"], false);
+    assert!(c["worst_miss_sigma"].as_f64().unwrap() > 100.0, "{c}");
     // Two parameters, one target: not identifiable; a parameter no target depends on.
     let c = calibrate_json(&[
         "--target",

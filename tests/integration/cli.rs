@@ -148,9 +148,20 @@ fn a_calibration_that_stops_at_a_bound_says_which_bound_in_text_and_json() {
         "--fit",
         "spring.arm_width_mm=1.45:2.0",
     ];
+    // The fit misses the target by ~200 sigma: a failure (exit 1, nothing written) that
+    // still prints the table and names the target and the bound that held the parameter.
     let o = stiffact(&args);
     let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{text}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{text}{err}");
+    assert!(
+        err.contains("spring_k_n_per_m=5000") && err.contains("missed by"),
+        "{err}"
+    );
+    assert!(
+        err.contains("spring.arm_width_mm = 1.45 on its bound"),
+        "{err}"
+    );
     let row = text
         .lines()
         .find(|l| l.starts_with("spring.arm_width_mm"))

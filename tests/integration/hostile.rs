@@ -413,7 +413,8 @@ fn p2_nodes_count_against_mesh_max_nodes() {
 
 #[test]
 fn a_mesh_beyond_the_memory_limit_is_refused_and_the_limit_is_settable() {
-    // solve --mesh-scale 0.25 is inside the flag's range but would take ~3 GB.
+    // solve --mesh-scale 0.2 is inside the flag's range and below mesh.max_nodes, but one solve
+    // would take ~2.3 GB (one gap, one current: one solve at a time whatever the pool).
     let g = prototype();
     let args = [
         "solve",
@@ -423,7 +424,7 @@ fn a_mesh_beyond_the_memory_limit_is_refused_and_the_limit_is_settable() {
         "--current-a",
         "0.1",
         "--mesh-scale",
-        "0.25",
+        "0.2",
     ];
     let o = Command::new(env!("CARGO_BIN_EXE_stiffact"))
         .args(args)
@@ -989,12 +990,12 @@ fn drive_values_that_would_exhaust_the_transient_are_refused_naming_the_key() {
         (
             "supply_voltage_v = 5.0",
             "supply_voltage_v = 1e6",
-            ["drive", "supply_voltage_v", "above 1000 V"],
+            ["drive", "supply_voltage_v", "(0, 1000] V"],
         ),
         (
             "sine_frequency_hz = 50.0",
             "sine_frequency_hz = 50.0\nhold_ms = 1e9",
-            ["drive", "hold_ms", "above 1000 ms"],
+            ["drive", "hold_ms", "(0, 1000] ms"],
         ),
     ] {
         let g = edited(&dir, "p.toml", &[(from, to)]);
@@ -1145,6 +1146,11 @@ mod fuzz {
             let err = String::from_utf8_lossy(&out.stderr).into_owned();
             prop_assert_eq!(out.status.code(), Some(2), "{:?}: {}", args, err);
             prop_assert!(!err.contains("panicked"), "{}", err);
+            // Every refusal names its culprit: the hostile flag, or (a value it accepts) --out.
+            prop_assert!(
+                err.contains(flag) || err.contains("--out"),
+                "{:?}: the message names neither {} nor --out: {}", args, flag, err
+            );
             assert_users_files_intact(&d);
             prop_assert_eq!(
                 listing(&dir),

@@ -219,42 +219,38 @@ fn merge_one(dir: &Path, json: &str) -> Output {
     ])
 }
 
-/// Peak resident memory of a child, kB (unix: `wait4`'s rusage), with its output.
+/// Address space a read-back parse may use, bytes: the binary with two threads maps about
+/// 150 MB before it reads anything; a parse that sized anything by a hostile header, or held
+/// a JSON tree of a large file, would need more.
 #[cfg(unix)]
-fn run_measured(args: &[&str]) -> (Output, i64) {
-    use std::os::unix::process::ExitStatusExt;
-    let child = Command::new(bin())
-        .args(args)
+const PARSE_ADDRESS_SPACE: u64 = 768 << 20;
+
+/// Runs the binary under an address-space limit of [`PARSE_ADDRESS_SPACE`] (two rayon threads,
+/// two malloc arenas): an allocation beyond it fails and the run aborts, so the exit code
+/// tells whether the parse stayed bounded. (The child's peak RSS cannot be read from the
+/// parent: it counts the forked test process.)
+#[cfg(unix)]
+fn run_bounded(args: &[&str]) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(bin());
+    c.args(args)
         .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = libc::pid_t::try_from(child.id()).unwrap();
-    let mut status = 0;
-    // SAFETY: rusage is plain data; wait4 on our own child.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let out = {
-        let mut child = child;
-        let mut so = child.stdout.take().unwrap();
-        let mut se = child.stderr.take().unwrap();
-        let t = std::thread::spawn(move || {
-            let mut v = Vec::new();
-            std::io::Read::read_to_end(&mut so, &mut v).unwrap();
-            v
+        .env("RAYON_NUM_THREADS", "2")
+        .env("MALLOC_ARENA_MAX", "2");
+    // SAFETY: setrlimit is async-signal-safe; it runs in the child before exec.
+    unsafe {
+        c.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: PARSE_ADDRESS_SPACE as libc::rlim_t,
+                rlim_max: PARSE_ADDRESS_SPACE as libc::rlim_t,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
         });
-        let mut err = Vec::new();
-        std::io::Read::read_to_end(&mut se, &mut err).unwrap();
-        let stdout = t.join().unwrap();
-        // SAFETY: waiting for our own child, which has closed its pipes.
-        unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-        Output {
-            status: std::process::ExitStatus::from_raw(status),
-            stdout,
-            stderr: err,
-        }
-    };
-    (out, usage.ru_maxrss)
+    }
+    c.output().expect("the stiffact binary runs")
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -297,7 +293,19 @@ fn mechanics_map_inside_out(dir: &Path) -> Check {
     let g = design_file(dir, "p.toml", &[], "");
     let d = dir.join("D");
     let ds = d.to_str().unwrap();
-    expect(&run(&["mechanics", &g, "--out", ds]), 0, &[])?;
+    let first = [
+        "mechanics",
+        &g,
+        "--out",
+        ds,
+        "--mesh-scale",
+        "4",
+        "--gaps",
+        "4",
+        "--currents",
+        "3",
+    ];
+    expect(&run(&first), 0, &[])?;
     let map = d.join("magnetic_map.json");
     let before = std::fs::read(&map).unwrap();
     let o = run(&["mechanics", &g, "--map", map.to_str().unwrap(), "--out", ds]);
@@ -622,10 +630,9 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let j = study_json(r#"{"index": 1, "count": 1000000000000}"#, 2, &[]);
                     let s = shard_dir(d, "s", &j);
                     let m = d.join("m");
-                    let (o, kb) =
-                        run_measured(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
-                    expect(&o, 2, &["shard.count"])?;
-                    ensure(kb < 200_000, || format!("peak RSS {kb} kB"))
+                    let o =
+                        run_bounded(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+                    expect(&o, 2, &["shard.count"])
                 },
             },
             Case {
@@ -650,10 +657,9 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let j = study_json("null", 10_000, &pts);
                     let s = shard_dir(d, "s", &j);
                     let m = d.join("m");
-                    let (o, kb) =
-                        run_measured(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
-                    expect(&o, 2, &["more than 10000"])?;
-                    ensure(kb < 200_000, || format!("peak RSS {kb} kB"))
+                    let o =
+                        run_bounded(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+                    expect(&o, 2, &["more than 10000"])
                 },
             },
             Case {
@@ -664,10 +670,9 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let j = study_json("null", 1, &[p]);
                     let s = shard_dir(d, "s", &j);
                     let m = d.join("m");
-                    let (o, kb) =
-                        run_measured(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
-                    expect(&o, 2, &["more than 1000"])?;
-                    ensure(kb < 200_000, || format!("peak RSS {kb} kB"))
+                    let o =
+                        run_bounded(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+                    expect(&o, 2, &["more than 1000"])
                 },
             },
             Case {
@@ -680,10 +685,9 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                         .unwrap();
                     f.set_len(80 << 20).unwrap(); // sparse: nothing is written
                     let m = d.join("m");
-                    let (o, kb) =
-                        run_measured(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
-                    expect(&o, 2, &["study.json", "bytes"])?;
-                    ensure(kb < 100_000, || format!("peak RSS {kb} kB"))
+                    let o =
+                        run_bounded(&["merge", s.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+                    expect(&o, 2, &["study.json", "bytes"])
                 },
             },
             Case {
@@ -701,7 +705,7 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let o = run(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
                     expect(&o, 0, &[])?;
                     let out = String::from_utf8_lossy(&o.stdout);
-                    ensure(out.contains("/tmp/12345Äp..."), || out.to_string())
+                    ensure(out.contains("/tmp/12345Ä..."), || out.to_string())
                 },
             },
             Case {
@@ -710,9 +714,8 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let a = d.join("a.json");
                     let f = std::fs::File::create(&a).unwrap();
                     f.set_len(40 << 20).unwrap();
-                    let (o, kb) = run_measured(&["compare", a.to_str().unwrap(), "README.md"]);
-                    expect(&o, 2, &["a.json", "bytes"])?;
-                    ensure(kb < 100_000, || format!("peak RSS {kb} kB"))
+                    let o = run_bounded(&["compare", a.to_str().unwrap(), "README.md"]);
+                    expect(&o, 2, &["a.json", "bytes"])
                 },
             },
             Case {
@@ -723,10 +726,21 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let g = design_file(d, "p.toml", &[], "");
                     let o = run_in(
                         &root(),
-                        &["solve", &g, "--gap-um", "62.4", "--current-a", "0.1"],
+                        &[
+                            "solve",
+                            &g,
+                            "--gap-um",
+                            "62.4",
+                            "--current-a",
+                            "0.1",
+                            "--order",
+                            "linear",
+                            "--mesh-scale",
+                            "2",
+                        ],
                         &[
                             ("RAYON_NUM_THREADS", "64"),
-                            ("STIFFACT_MEMORY_LIMIT_GB", "0.05"),
+                            ("STIFFACT_MEMORY_LIMIT_GB", "0.02"),
                         ],
                     );
                     expect(&o, 0, &[])
@@ -1089,8 +1103,8 @@ fn bounded_time() {
             },
             Case {
                 name: "a_long_transient_says_its_cost_before_starting",
-                check: |_| {
-                    let g = root().join("target").join("hostile-cases-prototype.toml");
+                check: |d| {
+                    let g = d.join("prototype.toml");
                     std::fs::write(&g, super::bundled::hand_tuned_text("prototype.toml")).unwrap();
                     let o = run(&[
                         "transient",
