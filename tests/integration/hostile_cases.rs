@@ -33,7 +33,78 @@ fn run_in(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
     for (k, v) in env {
         c.env(k, v);
     }
-    c.output().expect("the stiffact binary runs")
+    output_within(c)
+}
+
+/// The longest a case's command may run, s (`STIFFACT_HOSTILE_TIMEOUT`, default 300): a
+/// command still running then is killed and reported with exit code [`TIMED_OUT`].
+fn timeout_s() -> f64 {
+    std::env::var("STIFFACT_HOSTILE_TIMEOUT")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(300.0)
+}
+
+/// The exit code reported for a command killed at the time limit (not one stiffact uses).
+const TIMED_OUT: i32 = 124;
+
+/// Runs `c` to its end, or kills it after [`timeout_s`] (then exit code [`TIMED_OUT`]).
+fn output_within(mut c: Command) -> Output {
+    use std::io::Read;
+    let mut child = c
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the stiffact binary runs");
+    let (mut so, mut se) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
+    let out = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        let _ = so.read_to_end(&mut v);
+        v
+    });
+    let err = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        let _ = se.read_to_end(&mut v);
+        v
+    });
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if t0.elapsed().as_secs_f64() > timeout_s() {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let (stdout, stderr) = (out.join().unwrap(), err.join().unwrap());
+    match status {
+        Some(status) => Output {
+            status,
+            stdout,
+            stderr,
+        },
+        None => {
+            #[cfg(unix)]
+            let status = {
+                use std::os::unix::process::ExitStatusExt;
+                std::process::ExitStatus::from_raw(TIMED_OUT << 8)
+            };
+            #[cfg(not(unix))]
+            let status = Command::new("false").status().unwrap();
+            let mut stderr = stderr;
+            stderr.extend_from_slice(
+                format!("\n(killed after {} s: timed out)", timeout_s()).as_bytes(),
+            );
+            Output {
+                status,
+                stdout,
+                stderr,
+            }
+        }
+    }
 }
 
 fn run(args: &[&str]) -> Output {
@@ -181,16 +252,24 @@ fn study_json(shard: &str, total: u64, points: &[String]) -> String {
     )
 }
 
+/// A manifest listing `files` (path, name relative to the folder) as stiffact lists them:
+/// `HASH  NAME` lines, and the bare names of the format before hashes (which this version
+/// ignores, so the same folder tests a binary of either format).
+fn own_manifest(files: &[(&Path, &str)]) -> String {
+    let mut m = String::from("# written by stiffact\n");
+    for (path, name) in files {
+        m.push_str(&format!("{}  {name}\n{name}\n", sha(path)));
+    }
+    m
+}
+
 /// A shard folder `dir/name` holding `study.json` with a manifest listing it (as a run of
 /// `study --out` leaves it).
 fn shard_dir(dir: &Path, name: &str, json: &str) -> PathBuf {
     let d = dir.join(name);
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("study.json"), json).unwrap();
-    let manifest = format!(
-        "# written by stiffact\n{}  study.json\n",
-        sha(&d.join("study.json"))
-    );
+    let manifest = own_manifest(&[(&d.join("study.json"), "study.json")]);
     std::fs::write(d.join(".stiffact-manifest"), manifest).unwrap();
     d
 }
@@ -250,7 +329,7 @@ fn run_bounded(args: &[&str]) -> Output {
             Ok(())
         });
     }
-    c.output().expect("the stiffact binary runs")
+    output_within(c)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -440,7 +519,7 @@ fn force_never_deletes_through_a_link(dir: &Path) -> Check {
     // A manifest that lists the linked file with its true hash, as if stiffact wrote it.
     std::fs::write(
         d.join(".stiffact-manifest"),
-        format!("{}  link/old.csv\n", sha(&outside.join("old.csv"))),
+        own_manifest(&[(&outside.join("old.csv"), "link/old.csv")]),
     )
     .unwrap();
     expect(
@@ -1021,7 +1100,7 @@ fn bounded_time() {
         &[
             Case {
                 name: "twenty_one_snapshots",
-                check: |_| {
+                check: |d| {
                     let t: Vec<String> = (1..=21).map(|k| format!("{}", 0.05 * k as f64)).collect();
                     let o = run(&[
                         "transient",
@@ -1031,7 +1110,7 @@ fn bounded_time() {
                         "--snapshots-ms",
                         &t.join(","),
                         "--out",
-                        "/nonexistent-never-written",
+                        d.join("o").to_str().unwrap(),
                     ]);
                     expect(&o, 2, &["--snapshots-ms", "21", "0-20"])
                 },
@@ -1264,7 +1343,7 @@ fn clear_and_consistent_exits() {
             },
             Case {
                 name: "a_study_grid_beyond_any_count_is_refused_without_overflow",
-                check: |_| {
+                check: |d| {
                     let v = "spring.thickness_mm=0.05:0.06:10000";
                     let o = run(&[
                         "study",
@@ -1280,7 +1359,7 @@ fn clear_and_consistent_exits() {
                         "--vary",
                         "moving.tip_height_mm=3:4:10000",
                         "--out",
-                        "/nonexistent-never-written",
+                        d.join("o").to_str().unwrap(),
                     ]);
                     expect(&o, 2, &["--vary", "more than 10000 points"])
                 },
