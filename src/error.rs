@@ -61,5 +61,19 @@ impl From<crate::report::outdir::OutDirError> for Error {
     }
 }
 
+impl From<crate::limits::Refusal> for Error {
+    /// A refused flag is an [`Error::Argument`] naming it; a refused file value the geometry
+    /// stage's error naming the file and the field (both exit code 2).
+    fn from(r: crate::limits::Refusal) -> Error {
+        match r.file {
+            None => Error::Argument {
+                arg: r.field(),
+                problem: r.problem,
+            },
+            Some(_) => Error::Geometry(r.into()),
+        }
+    }
+}
+
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -15,11 +15,12 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The layer order, lowest first. `schema` (the serde mirror of the geometry file) and `case`
+/// The layer order, lowest first. `schema` (the serde mirror of the geometry file), `limits` (the
+/// plausibility table every reader checks against) and `case`
 /// (a validation case's result row) are plain data that every stage may read; `validation`
 /// runs every stage's validation cases, beside `design`.
 const LAYERS: &[&[&str]] = &[
-    &["schema", "case"],
+    &["schema", "case", "limits"],
     &["geometry", "materials"],
     &["mesh"],
     &["fem"],
