@@ -313,7 +313,311 @@ fn estimate_table() {
     }
 }
 
+/// Two-level probe: per case, the bundled adaptation's mesh, the solve on it, the solve on its
+/// uniform refinement (the estimate) and on the refinement of that (a reference).
+fn bound_probe() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let bundled = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let chamfer = chamfered(dir, false);
+    let cases: [(&str, &Geometry, f64, f64, f64, f64); 6] = [
+        ("reference", &bundled, 10e-6, 0.6, 26.846518, 9.366128e-3),
+        ("reference", &bundled, 62.4e-6, 0.15, 3.570148, 3.598330e-3),
+        ("reference", &bundled, 200e-6, 0.3, 1.635686, 2.802944e-3),
+        ("chamfered", &chamfer, 10e-6, 0.6, 27.182735, 9.215917e-3),
+        ("chamfered", &chamfer, 62.4e-6, 0.15, 3.254765, 3.355389e-3),
+        ("chamfered", &chamfer, 200e-6, 0.3, 1.522118, 2.675163e-3),
+    ];
+    println!("| case | nodes | F err est (2-level) | F err (4x ref) | F true (x0.5) | recovered est | lambda est | lambda (4x ref) | lambda true | recovered | Newton f/ff | CPU coarse/fine/ff |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, g, gap, cur, f_ref, l_ref) in cases {
+        let p = fem::Problem::for_range(g, &FemSettings::default(), &[gap], &[cur]).expect("adapt");
+        let c0 = common::cpu_s();
+        let coarse = p.solve(gap, cur).expect("solve").solution;
+        let c1 = common::cpu_s();
+        let fl = fem::twolevel::FineLevel::new(&p.morph, &p.engine).expect("fine");
+        let prep = fl.prepare(gap).expect("prep");
+        let start = fl.prolong.apply(&coarse.a_phi);
+        let mut ls = fl.engine.linear_solver();
+        let fine = fl
+            .engine
+            .solve(&prep, cur, Some(&start), &mut ls)
+            .expect("fine solve");
+        {
+            let cm = p.morph.at_gap(gap).expect("gap");
+            let cprep = p.engine.prepare(&cm).expect("prep");
+            let mut cls = p.engine.linear_solver();
+            let cs = p
+                .engine
+                .solve(&cprep, cur, Some(&coarse.a_phi), &mut cls)
+                .expect("c");
+            let mut ls = fl.engine.linear_solver();
+            let fs = fl
+                .solve(&prep, cur, &p.engine, &cprep, &cs, &mut cls, &mut ls)
+                .expect("fs");
+            let sf: f64 = fs.force_share.iter().sum();
+            let sl: f64 = fs.flux_share.iter().sum();
+            let af: f64 = fs.force_share.iter().map(|x| x.abs()).sum();
+            let al: f64 = fs.flux_share.iter().map(|x| x.abs()).sum();
+            let mut one = fem::twolevel::FineLevel::new(&p.morph, &p.engine).expect("fine");
+            one.engine.newton = fem::NewtonSettings {
+                error_tol: Some(1.0),
+                error_residual_tol: 1.0,
+                eliminate: false,
+                ..one.engine.newton
+            };
+            let mut ls1 = one.engine.linear_solver();
+            let f1 = one
+                .solve(&prep, cur, &p.engine, &cprep, &cs, &mut cls, &mut ls1)
+                .expect("f1");
+            one.engine.newton.eliminate = true;
+            let f1e = one
+                .solve(&prep, cur, &p.engine, &cprep, &cs, &mut cls, &mut ls1)
+                .expect("f1");
+            eprintln!(
+                "  one step: F {:+.3e} (elim {:+.3e}) lambda {:+.3e} (elim {:+.3e}) [{} {}]",
+                f1.force_n - cs.report.force_n,
+                f1e.force_n - cs.report.force_n,
+                f1.flux_linkage_wb - cs.report.flux_linkage_wb,
+                f1e.flux_linkage_wb - cs.report.flux_linkage_wb,
+                f1.newton.iterations,
+                f1e.newton.iterations
+            );
+            eprintln!("  shares: F {:+.3e} (sum {:+.3e}, abs {:.3e}), lambda {:+.3e} (sum {:+.3e}, abs {:.3e}); newton {:?}",
+                fs.force_n - cs.report.force_n, sf, af, fs.flux_linkage_wb - cs.report.flux_linkage_wb, sl, al,
+                fs.newton.steps.iter().map(|s| s.residual).collect::<Vec<_>>());
+        }
+        let c2 = common::cpu_s();
+        let ffl = fem::twolevel::FineLevel::new(&fl.morph, &fl.engine).expect("fine fine");
+        let prep2 = ffl.prepare(gap).expect("prep");
+        let start2 = ffl.prolong.apply(&fine.a_phi);
+        let mut ls2 = ffl.engine.linear_solver();
+        let ff = ffl
+            .engine
+            .solve(&prep2, cur, Some(&start2), &mut ls2)
+            .expect("ff solve");
+        let c3 = common::cpu_s();
+        let (r, f, q) = (&coarse.report, &fine.report, &ff.report);
+        let rel = |a: f64, b: f64| (a - b) / b.abs();
+        println!(
+            "| {name} {:.1} um {cur} A | {} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} | {}/{} | {:.3}/{:.3}/{:.3} |",
+            gap * 1e6,
+            r.nodes,
+            rel(f.force_n, r.force_n),
+            rel(q.force_n, r.force_n),
+            rel(f_ref, r.force_n),
+            r.estimated_error.force_rel,
+            rel(f.flux_linkage_wb, r.flux_linkage_wb),
+            rel(q.flux_linkage_wb, r.flux_linkage_wb),
+            rel(l_ref, r.flux_linkage_wb),
+            r.estimated_error.flux_linkage_rel,
+            f.newton_iterations,
+            q.newton_iterations,
+            c1 - c0,
+            c2 - c1,
+            c3 - c2
+        );
+    }
+}
+
+/// Thread CPU time, s.
+fn tcpu() -> f64 {
+    // SAFETY: clock_gettime writes into the zeroed struct we pass.
+    unsafe {
+        let mut t: libc::timespec = std::mem::zeroed();
+        libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t);
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+}
+
+/// Least thread CPU time (ms) of `n` runs of `f`.
+fn best_ms(n: usize, mut f: impl FnMut()) -> f64 {
+    (0..n)
+        .map(|_| {
+            let t = tcpu();
+            f();
+            tcpu() - t
+        })
+        .fold(f64::INFINITY, f64::min)
+        * 1e3
+}
+
+/// Times of the pieces of a fine-level estimate on one adapted mesh (thread CPU, best of 5).
+fn bound_costs() {
+    use stiffact::fem::system;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let (gap, cur) = (10e-6, 0.6);
+    let p = fem::Problem::for_range(&g, &FemSettings::default(), &[gap], &[cur]).expect("adapt");
+    let coarse = p.solve(gap, cur).expect("solve").solution;
+    let fl = fem::twolevel::FineLevel::new(&p.morph, &p.engine).expect("fine");
+    let levels: [(&str, &stiffact::fem::Engine, stiffact::mesh::Mesh, Vec<f64>); 2] = [
+        (
+            "coarse",
+            &p.engine,
+            p.morph.at_gap(gap).expect("gap"),
+            coarse.a_phi.clone(),
+        ),
+        (
+            "fine",
+            &fl.engine,
+            fl.morph.at_gap(gap).expect("gap"),
+            fl.prolong.apply(&coarse.a_phi),
+        ),
+    ];
+    let t_ref = best_ms(5, || {
+        let _ = p.morph.refined_uniformly();
+    });
+    let t_pro = best_ms(5, || {
+        let _ = fem::twolevel::Prolongation::between(&p.morph.base, &fl.morph.base);
+    });
+    println!("refine uniformly {t_ref:.2} ms, prolongation {t_pro:.2} ms");
+    for (name, eng, m, a) in levels {
+        let outer = eng.topo.outer;
+        let t_topo = best_ms(5, || {
+            let _ = system::Topology::new(&m, outer).expect("topo");
+        });
+        let prep = eng.prepare(&m).expect("prep");
+        let t_prep = best_ms(5, || {
+            let _ = eng.prepare(&m).expect("prep");
+        });
+        let data = eng.cell_data_public();
+        let mut ls = eng.linear_solver();
+        let t_asm = best_ms(5, || {
+            let _ = system::assemble(&eng.topo, &prep.disc, &data, &a, Some(&mut ls.values));
+        });
+        let t_fac = best_ms(5, || ls.factorize(&eng.topo).expect("fac"));
+        let mut x = vec![1.0; eng.topo.n_dof];
+        let t_sol = best_ms(5, || ls.solve(&mut x));
+        println!("{name} {} dofs, nnz {}, L {}: topo+symbolic {t_topo:.2} ms, prepare {t_prep:.2} ms, assemble {t_asm:.2} ms, factorize {t_fac:.2} ms, solve {t_sol:.2} ms", eng.topo.n_dof, eng.topo.nnz(), eng.topo.symbolic.len_val());
+    }
+}
+
+/// The reference geometry with the centre pole's top outer corner (stator vertex 6, (3.0, 3.0)
+/// mm) rounded by a 0.2 mm fillet tangent to the gap face (Delaunay mesher, column path).
+fn filleted(dir: &str) -> Geometry {
+    let text = std::fs::read_to_string(format!("{dir}reference.toml")).expect("reference.toml");
+    let anchor = "material = \"steel\"";
+    let at = text.find(anchor).expect("stator") + anchor.len();
+    let end = at + text[at..].find('\n').expect("line");
+    let text = format!(
+        "{}\nfillets = [{{ corner = 6, radius_mm = 0.2 }}]{}",
+        &text[..end],
+        &text[end..]
+    );
+    Geometry::from_table(text.parse().expect("toml"), "reference-filleted").expect("geometry")
+}
+
+/// Effectivity table of the error bound: per geometry (reference, chamfered pole, filleted
+/// pole) the mesh its file's tolerance adapts to over gaps 10-200 um and currents 0.05-0.6 A
+/// (`Problem::for_range`, as `stiffact sweep` does), every point of the 5 x 4 grid solved and
+/// bounded on it, and the reference: the same point on the mesh refined uniformly twice,
+/// solved from the prolongated fine solution. Effectivity = bound / |true error|.
+fn bound_table(only: Option<&str>) {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let reference = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let geoms = [
+        ("reference", reference),
+        ("chamfered pole", chamfered(dir, false)),
+        ("filleted pole", filleted(dir)),
+    ];
+    let gaps = [10e-6, 25e-6, 62.4e-6, 100e-6, 200e-6];
+    let currents = [0.05, 0.15, 0.3, 0.6];
+    println!("| case | nodes | F N | F bound | F true err | F eff. | lambda Wb | lambda bound | lambda true err | lambda eff. | ref. nodes | ref. kappa F / lambda |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for (name, g) in &geoms {
+        if only.is_some_and(|o| !name.starts_with(o)) {
+            continue;
+        }
+        let c0 = common::cpu_s();
+        let p =
+            fem::Problem::for_range(g, &FemSettings::default(), &gaps, &currents).expect("adapt");
+        let adapt_cpu = common::cpu_s() - c0;
+        let f1 = fem::twolevel::FineLevel::new(&p.morph, &p.engine).expect("fine");
+        let f2 = fem::twolevel::FineLevel::new(&f1.morph, &f1.engine).expect("fine fine");
+        eprintln!(
+            "{name}: {} nodes after {} refinements ({adapt_cpu:.1} s CPU), reference {} nodes",
+            p.nodes(),
+            p.adaptation.len() - 1,
+            f2.morph.base.points.len()
+        );
+        for &gap in &gaps {
+            let coarse: Vec<fem::Solution> = p
+                .solve_continued(gap, &currents, &[], |s| s)
+                .expect("sweep");
+            let prep1 = f1.prepare(gap).expect("prep");
+            let prep2 = f2.prepare(gap).expect("prep");
+            let mut ls1 = f1.engine.linear_solver();
+            let mut ls2 = f2.engine.linear_solver();
+            for s in &coarse {
+                let r = &s.report;
+                let fine = s.solution_fine_a();
+                let a1 = match fine {
+                    Some(a) => a.to_vec(),
+                    None => {
+                        let start = f1.prolong.apply(&s.a_phi);
+                        f1.engine
+                            .solve_field(&prep1, r.current_a, Some(&start), &mut ls1)
+                            .expect("fine")
+                            .0
+                    }
+                };
+                let start = f2.prolong.apply(&a1);
+                let (a2, _) = f2
+                    .engine
+                    .solve_field(&prep2, r.current_a, Some(&start), &mut ls2)
+                    .expect("reference solve");
+                let (f_1, l_1) = (
+                    f1.engine.force_vw(&prep1, &a1),
+                    f1.engine.flux_linkage(&prep1, &a1),
+                );
+                let (f_ref, l_ref) = (
+                    f2.engine.force_vw(&prep2, &a2),
+                    f2.engine.flux_linkage(&prep2, &a2),
+                );
+                let b = r.error_bound();
+                let (tf, tl) = (f_ref - r.force_n, l_ref - r.flux_linkage_wb);
+                let (ef, el) = (b.force_n / tf.abs(), b.flux_linkage_wb / tl.abs());
+                lo = lo.min(ef).min(el);
+                hi = hi.max(ef).max(el);
+                let kappa = |c: f64, f: f64, r: f64| (r - f) / (r - c);
+                println!(
+                    "| {name} {:.1} um {} A | {} | {:.6} | {:.2e} | {:+.2e} | {:.2} | {:.6e} | {:.2e} | {:+.2e} | {:.2} | {} | {:.2} / {:.2} |",
+                    gap * 1e6,
+                    r.current_a,
+                    r.nodes,
+                    r.force_n,
+                    b.force_n / r.force_n.abs(),
+                    tf / r.force_n.abs(),
+                    ef,
+                    r.flux_linkage_wb,
+                    b.flux_linkage_wb / r.flux_linkage_wb.abs(),
+                    tl / r.flux_linkage_wb.abs(),
+                    el,
+                    f2.morph.base.points.len(),
+                    kappa(r.force_n, f_1, f_ref),
+                    kappa(r.flux_linkage_wb, l_1, l_ref),
+                );
+            }
+        }
+    }
+    println!("\neffectivity range {lo:.2} - {hi:.2}");
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "bound") {
+        let only = std::env::args().skip_while(|a| a != "bound").nth(1);
+        bound_table(only.as_deref());
+        return;
+    }
+    if std::env::args().any(|a| a == "boundcosts") {
+        bound_costs();
+        return;
+    }
+    if std::env::args().any(|a| a == "boundprobe") {
+        bound_probe();
+        return;
+    }
     if std::env::args().any(|a| a == "estimate") {
         estimate_table();
         return;

@@ -5,9 +5,12 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::engine::{CoilSpec, Engine, MagneticModel, Solution, SolveReport};
+pub use super::adapt::{AdaptHistory, MAX_ADAPT_STEPS};
+use super::engine::{CoilSpec, Engine, MagneticModel, Prepared, Solution, SolveReport};
 use super::newton::NewtonSettings;
+use super::system::LinearSolver;
 use super::system::OuterCondition;
+use super::twolevel::FineLevel;
 use super::FemError;
 use crate::geometry::Geometry;
 use crate::materials::MagneticLaw;
@@ -189,7 +192,7 @@ pub fn engine_for(
 /// Largest |current| of a solve, A.
 pub const MAX_CURRENT_A: f64 = 1e4;
 
-fn check_current(i: f64) -> Result<(), FemError> {
+pub(super) fn check_current(i: f64) -> Result<(), FemError> {
     if !i.is_finite() || i.abs() > MAX_CURRENT_A {
         return Err(FemError::out_of_range(
             "current",
@@ -268,7 +271,7 @@ impl SweepResult {
     }
 }
 
-fn sorted_unique(v: &[f64], what: &str) -> Result<Vec<f64>, FemError> {
+pub(super) fn sorted_unique(v: &[f64], what: &str) -> Result<Vec<f64>, FemError> {
     if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
         return Err(FemError::NonFiniteList {
             what: what.to_string(),
@@ -309,20 +312,34 @@ pub struct Problem {
     pub settings: FemSettings,
     /// Per refinement of the mesh adaptation that built it (empty: the file's sizes).
     pub adaptation: AdaptHistory,
-    /// The adaptation's converged fields on this mesh (empty without adaptation): Newton
-    /// starts for solves at exactly these (gap, current) pairs.
+    /// The adaptation's solves on this mesh (empty without adaptation): a solve at exactly one
+    /// of these (gap, current) pairs returns it as it is.
     pub warm: Vec<WarmStart>,
+    /// The uniform refinement whose solves make every solve's error bound
+    /// ([`super::estimate::EstimateMethod::TwoLevel`]); `None`: the recovered estimate, an
+    /// indicator only (a problem on the file's sizes, [`Problem::new`]).
+    pub fine: Option<FineLevel>,
 }
 
-/// A converged field at one (gap, current) pair of a [`Problem`]'s mesh, kept as a Newton start.
+/// A solve at one (gap, current) pair of a [`Problem`]'s mesh, kept for reuse.
 #[derive(Debug, Clone)]
 pub struct WarmStart {
     /// Gap, m.
     pub gap_m: f64,
     /// Current, A.
     pub current_a: f64,
-    /// Nodal A_phi on the mesh morphed to `gap_m`.
-    pub a_phi: Vec<f64>,
+    /// The solve (report with its bound, nodal A_phi and dA/dI on the mesh at `gap_m`).
+    pub solution: Solution,
+}
+
+/// One gap's solver state: the mesh morphed to it, its quadrature data and factorization
+/// buffers, and the fine level's.
+pub struct AtGap {
+    /// The mesh at the gap.
+    pub mesh: Mesh,
+    prep: Prepared,
+    ls: LinearSolver,
+    fine: Option<(Prepared, LinearSolver)>,
 }
 
 impl Problem {
@@ -341,157 +358,25 @@ impl Problem {
             settings: settings.clone(),
             adaptation: Vec::new(),
             warm: Vec::new(),
+            fine: None,
         })
     }
 
-    /// Adapts the mesh to `target` (relative error of force and flux linkage, as estimated by
-    /// [`super::estimate`]) for every gap of `gaps_m` at current `current_a`: see
-    /// [`Problem::adapted_over`].
-    pub fn adapted(
-        geom: &Geometry,
-        settings: &FemSettings,
-        gaps_m: &[f64],
-        current_a: f64,
-        target: f64,
-        max_steps: usize,
-    ) -> Result<(Problem, AdaptHistory), FemError> {
-        Problem::adapted_over(geom, settings, gaps_m, &[current_a], target, max_steps)
-    }
-
-    /// Adapts the mesh to `target` (relative error of force and flux linkage, as estimated by
-    /// [`super::estimate`]) for every pair of `gaps_m` x `currents_a`: solve each pair on the
-    /// one morphable mesh (in parallel), mark the cells carrying the largest share of the
-    /// estimated error at any of them (Doerfler marking, [`DOERFLER_THETA`], union over the pairs),
-    /// refine conformingly, repeat (at most `max_steps` refinements; [`FemError::TargetNotReached`] when they are not enough). The mesh keeps one
-    /// topology for the whole gap range: refine where any gap needs it, then morph. Returns the
-    /// problem and, per step, (nodes, worst estimated |force| and |flux linkage| relative error).
-    pub fn adapted_over(
-        geom: &Geometry,
-        settings: &FemSettings,
-        gaps_m: &[f64],
-        currents_a: &[f64],
-        target: f64,
-        max_steps: usize,
-    ) -> Result<(Problem, AdaptHistory), FemError> {
-        for &c in currents_a {
-            check_current(c)?;
-        }
-        if !(target.is_finite() && target > 0.0 && target < 1.0) {
-            return Err(FemError::out_of_range(
-                "target error",
-                target,
-                "",
-                super::Requirement::OpenUnitInterval,
-            ));
-        }
-        let gaps = sorted_unique(gaps_m, "gaps")?;
-        let currents = sorted_unique(currents_a, "currents")?;
-        let mut p = Problem::new(geom, settings, gaps[0])?;
-        // the passes only estimate and mark: Newton stops at a looser share of the target than
-        // for the solves reported on the returned mesh
-        let reported = p.engine.newton;
-        let pass = reported.stopping_at(super::newton::ADAPTATION_SHARE * target);
-        p.engine.newton = pass;
-        let mut history = Vec::new();
-        // Per gap: the mesh at that gap and the field at every current of the last refinement.
-        let mut previous: Vec<Option<(Mesh, Vec<Vec<f64>>)>> = vec![None; gaps.len()];
-        for step in 0..=max_steps {
-            let mut marked = vec![false; p.morph.base.triangles.len()];
-            let (mut worst_f, mut worst_l) = (0.0f64, 0.0f64);
-            // The gaps in parallel; marking is a union and the worst a maximum, so the mesh
-            // does not depend on the thread count. Each current starts from its own solution
-            // on the previous mesh, prolongated (exact for the element order): a few Newton
-            // steps, against 6-9 from the continuation predictor across a wide current step.
-            type Seen = (super::estimate::Estimate, Vec<f64>, Vec<f64>);
-            let solved: Vec<Result<(Mesh, Vec<Seen>), FemError>> = gaps
-                .par_iter()
-                .zip(&previous)
-                .map(|(&g, prev)| {
-                    let mesh = p.morph.at_gap(g)?;
-                    let prolongated: Vec<Option<Vec<f64>>> = match prev {
-                        Some((m, fields)) => fields
-                            .iter()
-                            .map(|a| super::probe::prolongate(m, a, &mesh))
-                            .collect(),
-                        None => Vec::new(),
-                    };
-                    let starts: Vec<Option<&[f64]>> =
-                        prolongated.iter().map(Option::as_deref).collect();
-                    let seen = p.solve_continued(g, &currents, &starts, |s| {
-                        (s.report.estimated_error, s.cell_indicator, s.a_phi)
-                    })?;
-                    Ok((mesh, seen))
-                })
-                .collect();
-            previous.clear();
-            for r in solved {
-                let (mesh, seen) = r?;
-                let mut fields = Vec::with_capacity(seen.len());
-                for (e, indicator, a) in seen {
-                    worst_f = worst_f.max(e.force_rel.abs());
-                    worst_l = worst_l.max(e.flux_linkage_rel.abs());
-                    doerfler_mark(&indicator, DOERFLER_THETA, &mut marked);
-                    fields.push(a);
-                }
-                previous.push(Some((mesh, fields)));
-            }
-            history.push((p.nodes(), worst_f, worst_l));
-            if worst_f <= target && worst_l <= target {
-                break;
-            }
-            if step == max_steps {
-                return Err(FemError::TargetNotReached {
-                    target,
-                    steps: step,
-                    nodes: p.nodes(),
-                    force_rel: worst_f,
-                    flux_rel: worst_l,
-                });
-            }
-            let max_nodes = geom.mesh.max_nodes;
-            if p.nodes() > max_nodes / 2 {
-                return Err(FemError::AdaptedMeshTooLarge {
-                    target,
-                    nodes: p.nodes(),
-                    step,
-                    force_error: worst_f,
-                    flux_error: worst_l,
-                    max_nodes,
-                });
-            }
-            let morph = p.morph.refined(&marked);
-            let mut engine = engine_for(geom, &morph, settings)?;
-            engine.newton = pass;
-            p = Problem {
-                morph,
-                engine,
-                settings: settings.clone(),
-                adaptation: Vec::new(),
-                warm: Vec::new(),
-            };
-        }
-        p.adaptation = history.clone();
-        p.engine.newton = reported;
-        // The last pass solved on the mesh returned: its fields start the solves that follow.
-        for (&g, prev) in gaps.iter().zip(previous) {
-            if let Some((_, fields)) = prev {
-                p.warm
-                    .extend(currents.iter().zip(fields).map(|(&c, a)| WarmStart {
-                        gap_m: g,
-                        current_a: c,
-                        a_phi: a,
-                    }));
-            }
-        }
-        Ok((p, history))
+    /// The same problem with the fine level that bounds every solve's error (the recovered
+    /// estimate is then not computed).
+    pub fn bounded(mut self) -> Result<Problem, FemError> {
+        let fine = FineLevel::new(&self.morph, &self.engine)?;
+        self.engine.recovered_estimate = false;
+        self.fine = Some(fine);
+        Ok(self)
     }
 
     /// The problem for solves at `gaps_m` x `currents_a`: with `mesh.target_error` set, the
     /// mesh adapted to it ([`Problem::adapted_over`], from the file's sizes as the start mesh,
     /// at the smallest, middle and largest gap of the range and the smallest, median and
-    /// largest non-zero |current|, at most
-    /// [`MAX_ADAPT_STEPS`] refinements); otherwise the file's sizes built at the smallest gap.
-    /// The adaptation history is in [`Problem::adaptation`] (empty without `target_error`).
+    /// largest non-zero |current|, at most [`MAX_ADAPT_STEPS`] refinements), every solve on it
+    /// bounded; otherwise the file's sizes built at the smallest gap. The adaptation history is
+    /// in [`Problem::adaptation`] (empty without `target_error`).
     pub fn for_range(
         geom: &Geometry,
         settings: &FemSettings,
@@ -509,7 +394,7 @@ impl Problem {
             .collect();
         mags.sort_by(f64::total_cmp);
         let Some(&current) = mags.get(mags.len() / 2) else {
-            return Problem::new(geom, settings, gaps[0]);
+            return Problem::new(geom, settings, gaps[0])?.bounded();
         };
         let picks = [gaps[0], gaps[gaps.len() / 2], gaps[gaps.len() - 1]];
         let at = [mags[0], current, mags[mags.len() - 1]];
@@ -526,32 +411,104 @@ impl Problem {
         Ok(self.morph.quality_at(gap_m)?)
     }
 
-    /// One nonlinear solve at gap `gap_m` (morphed) and current `current_a`, from A = 0.
-    pub fn solve(&self, gap_m: f64, current_a: f64) -> Result<Solved, FemError> {
-        check_current(current_a)?;
+    /// The solver state at gap `gap_m`.
+    pub fn at_gap(&self, gap_m: f64) -> Result<AtGap, FemError> {
         let mesh = self.morph.at_gap(gap_m)?;
         let prep = self.engine.prepare(&mesh)?;
-        let mut ls = self.engine.linear_solver();
-        let start = self.warm_start(gap_m, current_a);
-        let solution = self.engine.solve(&prep, current_a, start, &mut ls)?;
-        Ok(Solved { mesh, solution })
+        let ls = self.engine.linear_solver();
+        let fine = match &self.fine {
+            Some(f) => Some((f.prepare(gap_m)?, f.engine.linear_solver())),
+            None => None,
+        };
+        Ok(AtGap {
+            mesh,
+            prep,
+            ls,
+            fine,
+        })
     }
 
-    /// The Newton start at (`gap_m`, `current_a`) from [`Problem::warm`]: the adaptation's
-    /// field where the pair is bitwise one it solved, else `None`.
-    fn warm_start(&self, gap_m: f64, current_a: f64) -> Option<&[f64]> {
+    /// Solve, then estimate: the nonlinear solve at `current_a` from `start` (A = 0 when
+    /// `None`) and, with a fine level, its two-level estimate and bound (the recovered
+    /// estimate otherwise).
+    pub fn solve_point(
+        &self,
+        at: &mut AtGap,
+        current_a: f64,
+        start: Option<&[f64]>,
+    ) -> Result<Solution, FemError> {
+        let mut s = self.engine.solve(&at.prep, current_a, start, &mut at.ls)?;
+        self.estimate_point(at, &mut s)?;
+        Ok(s)
+    }
+
+    /// The two-level estimate of the solve `s` just computed in `at` (its factorization is
+    /// still in `at`): the fine solve from the prolongated `s`, the signed estimates, the
+    /// bounds ([`super::estimate::Estimate::two_level`]) and the fine data for marking. Nothing
+    /// without a fine level.
+    fn estimate_point(&self, at: &mut AtGap, s: &mut Solution) -> Result<(), FemError> {
+        let (Some(fine), Some((fprep, fls))) = (&self.fine, at.fine.as_mut()) else {
+            return Ok(());
+        };
+        let (current, force, flux) = (
+            s.report.current_a,
+            s.report.force_n,
+            s.report.flux_linkage_wb,
+        );
+        let fs = fine.solve(fprep, current, &self.engine, &at.prep, s, &mut at.ls, fls)?;
+        let tol = self.engine.newton.error_tol.unwrap_or(0.0);
+        s.report.estimated_error = super::estimate::Estimate::two_level(
+            (force, flux),
+            (fs.force_n, fs.flux_linkage_wb),
+            fs.energy_rel,
+            tol,
+        );
+        let (f, l) = (force.abs(), flux.abs());
+        let rel = |x: f64, v: f64| if v > 0.0 { x.abs() / v } else { 0.0 };
+        s.cell_indicator = fs
+            .force_share
+            .iter()
+            .zip(&fs.flux_share)
+            .map(|(a, b)| rel(*a, f) + rel(*b, l))
+            .collect();
+        s.fine = Some(Box::new(fs));
+        Ok(())
+    }
+
+    /// One nonlinear solve at gap `gap_m` (morphed) and current `current_a`, from A = 0 (or
+    /// the adaptation's solve at exactly this pair, [`Problem::warm`], returned as it is).
+    pub fn solve(&self, gap_m: f64, current_a: f64) -> Result<Solved, FemError> {
+        check_current(current_a)?;
+        if let Some(w) = self.kept(gap_m, current_a) {
+            return Ok(Solved {
+                mesh: self.morph.at_gap(gap_m)?,
+                solution: w.clone(),
+            });
+        }
+        let mut at = self.at_gap(gap_m)?;
+        let solution = self.solve_point(&mut at, current_a, None)?;
+        Ok(Solved {
+            mesh: at.mesh,
+            solution,
+        })
+    }
+
+    /// The adaptation's solve at (`gap_m`, `current_a`) from [`Problem::warm`], where the pair
+    /// is bitwise one it solved.
+    fn kept(&self, gap_m: f64, current_a: f64) -> Option<&Solution> {
         self.warm
             .iter()
             .find(|w| {
                 w.gap_m.to_bits() == gap_m.to_bits() && w.current_a.to_bits() == current_a.to_bits()
             })
-            .map(|w| w.a_phi.as_slice())
+            .map(|w| &w.solution)
     }
 
     /// Solves at gap `gap_m` for every current of `currents` (each finite, in any order), in
     /// increasing |I|, each continued from the previous solution (tangent predictor); results
     /// in the order of `currents`, each handed to `keep` as soon as it is computed (so a long
-    /// sweep holds one field at a time, not one per current, and copies nothing it keeps).
+    /// sweep holds one field at a time, not one per current, and copies nothing it keeps). A
+    /// pair the adaptation solved ([`Problem::warm`]) is taken as it is.
     ///
     /// `starts`: empty, or one entry per current of `currents`: a start for that current in
     /// place of the continuation predictor (or A = 0 for the first), e.g. its solution on a
@@ -563,10 +520,7 @@ impl Problem {
         starts: &[Option<&[f64]>],
         mut keep: impl FnMut(Solution) -> T,
     ) -> Result<Vec<T>, FemError> {
-        let eng = &self.engine;
-        let mesh = self.morph.at_gap(gap_m)?;
-        let prep = eng.prepare(&mesh)?;
-        let mut ls = eng.linear_solver();
+        let mut at = self.at_gap(gap_m)?;
         let mut order: Vec<usize> = (0..currents.len()).collect();
         order.sort_by(|&a, &b| currents[a].abs().total_cmp(&currents[b].abs()));
         let mut out: Vec<Option<T>> = (0..currents.len()).map(|_| None).collect();
@@ -576,37 +530,29 @@ impl Problem {
         for (k, &ic) in order.iter().enumerate() {
             let i = currents[ic];
             let sign = if i < 0.0 { -1.0 } else { 1.0 };
-            let given = starts.get(ic).copied().flatten();
-            // the next larger |I| with a given start: the predictor interpolates towards it
-            let ahead = order[k + 1..].iter().find_map(|&j| {
-                let s = starts.get(j).copied().flatten()?;
-                (currents[j].abs() > i.abs()).then(|| (currents[j], s))
-            });
-            // the continuation predictor, only where no start was given
-            let predicted: Option<Vec<f64>> = match (&warm, given) {
-                (Some((ip, a, d)), None) if i != 0.0 => {
-                    let t = i.abs() - ip;
-                    Some(match ahead {
-                        // A(t) = A0 + t dA/dI + (t/h)^2 (A1 - A0 - h dA/dI): through both
-                        // solutions, tangent at the first
-                        Some((i1, a1)) => {
-                            let s1 = if i1 < 0.0 { -1.0 } else { 1.0 };
-                            let h = i1.abs() - ip;
-                            let w = (t / h) * (t / h);
-                            a.iter()
-                                .zip(d)
-                                .zip(a1)
-                                .map(|((a, d), a1)| sign * (a + t * d + w * (s1 * a1 - a - h * d)))
-                                .collect()
-                        }
-                        _ => a.iter().zip(d).map(|(a, d)| sign * (a + t * d)).collect(),
-                    })
+            let s = match self.kept(gap_m, i) {
+                Some(w) => w.clone(),
+                None => {
+                    let given = starts.get(ic).copied().flatten();
+                    // the next larger |I| with a given (or kept) start: the predictor
+                    // interpolates towards it
+                    let ahead = order[k + 1..].iter().find_map(|&j| {
+                        let s = starts
+                            .get(j)
+                            .copied()
+                            .flatten()
+                            .or_else(|| self.kept(gap_m, currents[j]).map(|w| &w.a_phi[..]))?;
+                        (currents[j].abs() > i.abs()).then_some((currents[j], s))
+                    });
+                    let predicted = match given {
+                        None if i != 0.0 => warm.as_ref().map(|w| predict(w, i, ahead)),
+                        _ => None,
+                    };
+                    self.solve_point(&mut at, i, given.or(predicted.as_deref()))?
                 }
-                _ => None,
             };
-            let mut s = eng.solve(&prep, i, given.or(predicted.as_deref()), &mut ls)?;
             let a_pos = s.a_phi.iter().map(|x| sign * x).collect();
-            warm = Some((i.abs(), a_pos, std::mem::take(&mut s.da_di)));
+            warm = Some((i.abs(), a_pos, s.da_di.clone()));
             out[ic] = Some(keep(s));
         }
         Ok(out.into_iter().flatten().collect())
@@ -629,9 +575,7 @@ impl Problem {
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                let starts: Vec<Option<&[f64]>> =
-                    currents.iter().map(|&c| self.warm_start(g, c)).collect();
-                self.solve_continued(g, &currents, &starts, |s| {
+                self.solve_continued(g, &currents, &[], |s| {
                     if let Some(b) = &bar {
                         b.inc(1);
                     }
@@ -658,36 +602,27 @@ impl Problem {
     }
 }
 
-/// Doerfler's bulk parameter: each refinement marks the fewest cells carrying this share of
-/// the estimated error.
-pub const DOERFLER_THETA: f64 = 0.5;
-
-/// Most refinements of [`Problem::for_range`] (each refines the cells holding half the
-/// estimated error, [`DOERFLER_THETA`], and cuts the worst estimate by 1.4-2x: the bundled
-/// files' start meshes reach 5e-4 in 8-9; a start 6x coarser still did in 12 and needed 13-14
-/// for the flux linkage, so 20 leaves room; `mesh.max_nodes` bounds the cost).
-pub const MAX_ADAPT_STEPS: usize = 20;
-
-/// Per refinement step of [`Problem::adapted`]: (nodes, worst estimated |force| and |flux
-/// linkage| relative error).
-pub type AdaptHistory = Vec<(usize, f64, f64)>;
-
-/// Marks (sets `marked[c]`) the fewest cells with the largest indicators whose sum is at least
-/// `theta` of the total (Doerfler 1996).
-fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
-    let total: f64 = indicator.iter().sum();
-    if total.is_nan() || total <= 0.0 {
-        return;
-    }
-    let mut order: Vec<usize> = (0..indicator.len()).collect();
-    order.sort_by(|&a, &b| indicator[b].total_cmp(&indicator[a]).then(a.cmp(&b)));
-    let mut s = 0.0;
-    for c in order {
-        if s >= theta * total {
-            break;
+/// The continuation predictor at current `i` from the previous point `(|I_p|, A_p, dA/dI_p)`
+/// (for +|I|): the tangent A_p + t dA/dI, or, when `ahead` gives a solution at a larger |I|,
+/// the quadratic through both that is tangent at the first.
+fn predict(warm: &(f64, Vec<f64>, Vec<f64>), i: f64, ahead: Option<(f64, &[f64])>) -> Vec<f64> {
+    let (ip, a, d) = warm;
+    let sign = if i < 0.0 { -1.0 } else { 1.0 };
+    let t = i.abs() - ip;
+    match ahead {
+        // A(t) = A0 + t dA/dI + (t/h)^2 (A1 - A0 - h dA/dI): through both solutions, tangent
+        // at the first
+        Some((i1, a1)) => {
+            let s1 = if i1 < 0.0 { -1.0 } else { 1.0 };
+            let h = i1.abs() - ip;
+            let w = (t / h) * (t / h);
+            a.iter()
+                .zip(d)
+                .zip(a1)
+                .map(|((a, d), a1)| sign * (a + t * d + w * (s1 * a1 - a - h * d)))
+                .collect()
         }
-        s += indicator[c];
-        marked[c] = true;
+        _ => a.iter().zip(d).map(|(a, d)| sign * (a + t * d)).collect(),
     }
 }
 

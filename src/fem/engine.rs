@@ -120,6 +120,16 @@ pub struct Solution {
     /// dual-weighted terms, each relative), for marking cells to refine.
     #[serde(skip)]
     pub cell_indicator: Vec<f64>,
+    /// The fine level's solve behind the two-level estimate (with a fine level only).
+    #[serde(skip)]
+    pub fine: Option<Box<super::twolevel::FineSolve>>,
+}
+
+impl Solution {
+    /// The fine level's nodal field behind the two-level estimate, when there is one.
+    pub fn solution_fine_a(&self) -> Option<&[f64]> {
+        self.fine.as_ref().map(|f| &f.a_phi[..])
+    }
 }
 
 /// Wall time (s) of the steps of [`Engine::solve`] after Newton (for the benchmark profile).
@@ -148,6 +158,9 @@ pub struct Engine {
     region_materials: Vec<String>,
     cell_region: Vec<usize>,
     linear: bool,
+    /// Whether [`Engine::solve`] computes the recovered estimate ([`Engine::estimate`],
+    /// default true); off where the two-level estimate of [`super::twolevel`] replaces it.
+    pub recovered_estimate: bool,
 }
 
 /// Per-mesh (per-gap) data: quadrature data, source and linkage vectors, force weights.
@@ -172,6 +185,12 @@ impl Prepared {
     /// per ampere and its flux-linkage functional, lambda = 2 pi unit_load . A.
     pub fn unit_load(&self) -> &[f64] {
         &self.unit_load
+    }
+
+    /// Per node: the gap-morphing velocity dz/dg, the virtual displacement of the
+    /// virtual-work force.
+    pub fn gap_velocity(&self) -> &[f64] {
+        &self.gap_velocity
     }
 }
 
@@ -215,6 +234,7 @@ impl Engine {
             region_materials: Vec::new(),
             cell_region: mesh.cell_region.clone(),
             linear,
+            recovered_estimate: true,
         })
     }
 
@@ -239,6 +259,12 @@ impl Engine {
     /// solve.
     pub fn set_region_materials(&mut self, materials: Vec<String>) {
         self.region_materials = materials;
+    }
+
+    /// The material of each region, as set by [`Engine::set_region_materials`] (empty when
+    /// unknown).
+    pub fn region_materials(&self) -> &[String] {
+        &self.region_materials
     }
 
     /// Region names of the mesh this engine was built for.
@@ -377,6 +403,48 @@ impl Engine {
         warm: Option<&[f64]>,
         solver: &mut LinearSolver,
     ) -> Result<Solution, FemError> {
+        let (a, report) = self.solve_field(prep, current_a, warm, solver)?;
+        let t = std::time::Instant::now();
+        let (incremental, x) = self.incremental(prep, solver);
+        let mut timing = SolveTiming {
+            incremental_s: t.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        let mut da_di = vec![0.0; self.topo.n_nodes];
+        for (n, &d) in self.topo.dof.iter().enumerate() {
+            if d != usize::MAX {
+                da_di[n] = x[d];
+            }
+        }
+        let mut report = self.report(prep, &a, current_a, incremental, report, &mut timing);
+        let t = std::time::Instant::now();
+        let (estimate, cell_indicator) = if self.recovered_estimate {
+            self.estimate(prep, &a, &da_di, &report, solver)
+        } else {
+            (Default::default(), Vec::new())
+        };
+        report.estimated_error = estimate;
+        timing.estimate_s = t.elapsed().as_secs_f64();
+        report.timing = timing;
+        Ok(Solution {
+            report,
+            a_phi: a,
+            da_di,
+            cell_indicator,
+            fine: None,
+        })
+    }
+
+    /// The Newton part of [`Engine::solve`]: the nodal field at `current_a` and the iteration's
+    /// report; `solver` then holds the factorized tangent of the last step (at A = 0 for zero
+    /// current).
+    pub fn solve_field(
+        &self,
+        prep: &Prepared,
+        current_a: f64,
+        warm: Option<&[f64]>,
+        solver: &mut LinearSolver,
+    ) -> Result<(Vec<f64>, NewtonReport), FemError> {
         if !current_a.is_finite() {
             return Err(FemError::out_of_range(
                 "current",
@@ -414,30 +482,7 @@ impl Engine {
             super::system::assemble(&self.topo, &prep.disc, &data, &a, Some(&mut solver.values));
             solver.factorize(&self.topo)?;
         }
-        let t = std::time::Instant::now();
-        let (incremental, x) = self.incremental(prep, solver);
-        let mut timing = SolveTiming {
-            incremental_s: t.elapsed().as_secs_f64(),
-            ..Default::default()
-        };
-        let mut da_di = vec![0.0; self.topo.n_nodes];
-        for (n, &d) in self.topo.dof.iter().enumerate() {
-            if d != usize::MAX {
-                da_di[n] = x[d];
-            }
-        }
-        let mut report = self.report(prep, &a, current_a, incremental, report, &mut timing);
-        let t = std::time::Instant::now();
-        let (estimate, cell_indicator) = self.estimate(prep, &a, &da_di, &report, solver);
-        report.estimated_error = estimate;
-        timing.estimate_s = t.elapsed().as_secs_f64();
-        report.timing = timing;
-        Ok(Solution {
-            report,
-            a_phi: a,
-            da_di,
-            cell_indicator,
-        })
+        Ok((a, report))
     }
 
     /// The relative changes of the flux linkage and of the (virtual-work) force, the larger,
@@ -616,15 +661,15 @@ impl Engine {
                     + w_f[c].abs() / ff
             })
             .collect();
-        let e = est::Estimate {
-            force_rel: rel(d_force, report.force_n),
-            flux_linkage_rel: rel(d_lambda, report.flux_linkage_wb),
-            energy_rel: if scale > 0.0 {
+        let e = est::Estimate::recovered(
+            rel(d_force, report.force_n),
+            rel(d_lambda, report.flux_linkage_wb),
+            if scale > 0.0 {
                 e2.max(0.0).sqrt() / scale
             } else {
                 0.0
             },
-        };
+        );
         (e, cell_indicator)
     }
 
@@ -643,6 +688,12 @@ impl Engine {
     pub fn energies(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
         let (w, wc) = post::energies(&self.topo, &prep.disc, &self.cell_data(), a);
         (2.0 * PI * w, 2.0 * PI * wc)
+    }
+
+    /// The virtual-work attractive force, N, full revolution (the reported `force_n`).
+    pub fn force_vw(&self, prep: &Prepared, a: &[f64]) -> f64 {
+        let data = self.cell_data();
+        -2.0 * PI * post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.gap_velocity)
     }
 
     /// (virtual work, stress tensor) attractive forces, N, full revolution.

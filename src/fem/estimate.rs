@@ -259,8 +259,21 @@ pub fn force_quadratic_term(
     s
 }
 
+/// How an [`Estimate`] was computed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimateMethod {
+    /// Flux recovery with recovered duals on the solve's own mesh (see the module docs): an
+    /// indicator, not a bound (its magnitude is reported as the bound, with no guarantee).
+    #[default]
+    Recovered,
+    /// The two-level estimate of [`super::twolevel`]: the functionals on the uniformly refined
+    /// mesh minus those of the solve; the bound is [`BOUND_SAFETY`] times it.
+    TwoLevel,
+}
+
 /// The estimates of one solve (relative errors are estimated true minus computed, divided by
-/// |computed|; signed).
+/// |computed|; signed) and the relative bounds made from them.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Estimate {
     /// Estimated relative error of the (virtual-work) force.
@@ -269,7 +282,25 @@ pub struct Estimate {
     pub flux_linkage_rel: f64,
     /// Estimated relative error in the energy norm, eta / sqrt(int B_h . T_h B_h dV).
     pub energy_rel: f64,
+    /// Bound on |F - F_h| / |F_h| (>= 0).
+    pub force_bound_rel: f64,
+    /// Bound on |lambda - lambda_h| / |lambda_h| (>= 0).
+    pub flux_linkage_bound_rel: f64,
+    /// How the numbers were computed.
+    pub method: EstimateMethod,
 }
+
+/// The factor from the two-level estimate to the bound. With J_f the functional on the
+/// uniform refinement (every cell halved), J - J_h = (J_f - J_h) / (1 - kappa) where kappa =
+/// (J - J_f) / (J - J_h) is the error reduction of one uniform refinement: 2^-4 for a smooth
+/// solution with P2 elements, 2^(-2 lambda) where a corner singularity r^lambda dominates
+/// (functional errors converge like h^(2 lambda): the primal and the dual error each like
+/// h^lambda). At the geometry's corners lambda >= 2/3 (a right-angled corner of a material of
+/// much higher permeability: 270 degrees of the other material, Neumann-like), so kappa <=
+/// 2^(-4/3) = 0.40 and 1/(1 - kappa) <= 1.66; the factor 2 holds down to lambda = 1/2 (a slit,
+/// the strongest singularity of a Lipschitz interface) and puts the bound's effectivity
+/// between 2 (1 - kappa) >= 1.2 and 2 when the estimate is in its asymptotic range.
+pub const BOUND_SAFETY: f64 = 2.0;
 
 /// Absolute error bounds of one solve's force and flux linkage (both >= 0): what the numbers a
 /// user reads carry from the discretisation. [`Estimate::bound`] is the one place an estimate
@@ -283,12 +314,55 @@ pub struct ErrorBound {
 }
 
 impl Estimate {
+    /// The recovered estimate (an indicator): its magnitudes stand in for the bounds.
+    pub fn recovered(force_rel: f64, flux_linkage_rel: f64, energy_rel: f64) -> Estimate {
+        Estimate {
+            force_rel,
+            flux_linkage_rel,
+            energy_rel,
+            force_bound_rel: force_rel.abs(),
+            flux_linkage_bound_rel: flux_linkage_rel.abs(),
+            method: EstimateMethod::Recovered,
+        }
+    }
+
+    /// The two-level estimate of a solve whose force and flux linkage are `coarse` (F_h,
+    /// lambda_h) from the same functionals `fine` on the uniformly refined mesh, `energy_rel`
+    /// the relative energy norm of their difference, and `newton_tol` the relative error each
+    /// Newton iteration may leave in the functionals (its goal-oriented stop; 0 when it ran to
+    /// the residual tolerance). Bound: [`BOUND_SAFETY`] (|J_f - J_h| + newton_tol |J_h|) for
+    /// the fine solve's share plus newton_tol |J_h| for the coarse one.
+    pub fn two_level(
+        coarse: (f64, f64),
+        fine: (f64, f64),
+        energy_rel: f64,
+        newton_tol: f64,
+    ) -> Estimate {
+        let rel = |h: f64, f: f64| if h != 0.0 { (f - h) / h.abs() } else { 0.0 };
+        let bound = |e: f64, h: f64| {
+            if h != 0.0 {
+                BOUND_SAFETY * (e.abs() + newton_tol) + newton_tol
+            } else {
+                0.0
+            }
+        };
+        let (force_rel, flux_linkage_rel) = (rel(coarse.0, fine.0), rel(coarse.1, fine.1));
+        Estimate {
+            force_rel,
+            flux_linkage_rel,
+            energy_rel,
+            force_bound_rel: bound(force_rel, coarse.0),
+            flux_linkage_bound_rel: bound(flux_linkage_rel, coarse.1),
+            method: EstimateMethod::TwoLevel,
+        }
+    }
+
     /// The discretisation-error bound of a solve whose force is `force_n` and flux linkage
-    /// `flux_linkage_wb`: the magnitude of the signed estimate times the value.
+    /// `flux_linkage_wb`: the relative bounds times the magnitudes.
     pub fn bound(&self, force_n: f64, flux_linkage_wb: f64) -> ErrorBound {
         ErrorBound {
-            force_n: (self.force_rel * force_n).abs(),
-            flux_linkage_wb: (self.flux_linkage_rel * flux_linkage_wb).abs(),
+            force_n: self.force_bound_rel * force_n.abs(),
+            flux_linkage_wb: self.flux_linkage_bound_rel * flux_linkage_wb.abs(),
         }
     }
 }

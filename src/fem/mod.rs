@@ -60,6 +60,7 @@
 // Index loops over element nodes mirror the formulas; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+pub mod adapt;
 pub mod api;
 pub mod element;
 pub mod engine;
@@ -70,6 +71,7 @@ pub mod probe;
 pub mod system;
 pub mod testmesh;
 pub mod transient;
+pub mod twolevel;
 pub mod validation;
 
 use thiserror::Error;

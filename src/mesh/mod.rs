@@ -433,6 +433,30 @@ impl MorphableMesh {
         }
     }
 
+    /// The same morphable mesh with the marked cells split into four (conforming, see
+    /// [`refine::refine_split`]): valid for the same gap range, the new nodes morph with it.
+    pub fn split(&self, marked: &[bool]) -> MorphableMesh {
+        MorphableMesh {
+            base: refine::refine_split(&self.base, marked),
+            r_lines_m: Vec::new(),
+            z_lines_m: Vec::new(),
+            z_line_velocity: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// The uniform refinement (every cell split into four, see [`refine::refine_uniform`]):
+    /// valid for the same gap range, the new nodes morph with it.
+    pub fn refined_uniformly(&self) -> MorphableMesh {
+        MorphableMesh {
+            base: refine::refine_uniform(&self.base),
+            r_lines_m: Vec::new(),
+            z_lines_m: Vec::new(),
+            z_line_velocity: Vec::new(),
+            ..self.clone()
+        }
+    }
+
     /// The mesher's guarantee, measured where it holds: angles and aspect ratios outside the
     /// gap layers at [`MorphableMesh::triangulated_gap_m`], and the layers' shape.
     pub fn triangulation_shape(&self) -> TriangulationShape {

@@ -86,8 +86,13 @@ fn marked_edges(tris: &[[usize; 3]], longest: &[usize], marked: &[bool]) -> Edge
             }
         }
     }
-    // also every cell with a marked edge that is not its longest gets the longest marked:
-    // iterate to a fixed point
+    close(tris, longest, &mut marked_edges);
+    marked_edges
+}
+
+/// Marks the longest edge of every cell with a marked edge, to a fixed point (so that every
+/// cell with a marked edge is bisected across its longest edge first).
+fn close(tris: &[[usize; 3]], longest: &[usize], marked_edges: &mut EdgeMidpoints) {
     loop {
         let mut added = false;
         for (c, t) in tris.iter().enumerate() {
@@ -106,7 +111,6 @@ fn marked_edges(tris: &[[usize; 3]], longest: &[usize], marked: &[bool]) -> Edge
             break;
         }
     }
-    marked_edges
 }
 
 /// Numbers the midpoints of the marked edges (in sorted edge order, after the existing nodes)
@@ -203,10 +207,15 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
         .iter()
         .map(|t| longest_edge(&mesh.points, t))
         .collect();
-    let mut marked_edges = marked_edges(&mesh.triangles, &longest, marked);
+    let marked_edges = marked_edges(&mesh.triangles, &longest, marked);
+    with_edges(mesh, &longest, marked_edges)
+}
+
+/// The P1 mesh `mesh` with the marked edges bisected (see [`bisect_cells`]).
+fn with_edges(mesh: &Mesh, longest: &[usize], mut marked_edges: EdgeMidpoints) -> Mesh {
     let (points, vel) = add_midpoints(mesh, &mut marked_edges);
     let mid = |a: usize, b: usize| marked_edges.get(&key(a, b)).copied();
-    let (triangles, cell_region) = bisect_cells(mesh, &longest, mid);
+    let (triangles, cell_region) = bisect_cells(mesh, longest, mid);
     let boundary = split_boundary(mesh, mid);
     Mesh {
         order: Order::Linear,
@@ -219,6 +228,47 @@ pub fn refine_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
         gap_velocity: vel,
         gap_m: mesh.gap_m,
     }
+}
+
+/// Refines the P1 mesh `mesh` so that every cell with `marked[c]` is split into four (all
+/// three edges bisected: across the longest edge, then both children across their parent
+/// edges), the closure bisecting the neighbours as [`refine_linear`] does. With every cell
+/// marked this is the uniform refinement, the common refinement of every refinement either
+/// function makes of `mesh` (a cell split in two or three is a union of its four children):
+/// the finite-element space of any such refinement lies in the uniform one's.
+pub fn refine_split_linear(mesh: &Mesh, marked: &[bool]) -> Mesh {
+    assert_eq!(
+        mesh.order,
+        Order::Linear,
+        "refine_split_linear takes a P1 mesh"
+    );
+    let longest: Vec<usize> = mesh
+        .triangles
+        .iter()
+        .map(|t| longest_edge(&mesh.points, t))
+        .collect();
+    let mut marked_edges: EdgeMidpoints = HashMap::new();
+    for (t, _) in mesh.triangles.iter().zip(marked).filter(|(_, &m)| m) {
+        for k in 0..3 {
+            marked_edges.insert(key(t[k], t[(k + 1) % 3]), usize::MAX);
+        }
+    }
+    close(&mesh.triangles, &longest, &mut marked_edges);
+    with_edges(mesh, &longest, marked_edges)
+}
+
+/// [`refine_split_linear`] of a mesh of either order; the result has the order of the input.
+pub fn refine_split(mesh: &Mesh, marked: &[bool]) -> Mesh {
+    let p1 = refine_split_linear(&linear_part(mesh), marked);
+    match mesh.order {
+        Order::Linear => p1,
+        Order::Quadratic => p1.to_quadratic(),
+    }
+}
+
+/// The uniform refinement: [`refine_split`] with every cell marked.
+pub fn refine_uniform(mesh: &Mesh) -> Mesh {
+    refine_split(mesh, &vec![true; mesh.triangles.len()])
 }
 
 /// The P1 (vertex) mesh of a P1 or P2 mesh.

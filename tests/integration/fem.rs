@@ -342,6 +342,7 @@ fn mesh_target_error_in_the_file_adapts_the_mesh_and_newton_stops_well_below_it(
         settings: s.clone(),
         adaptation: Vec::new(),
         warm: Vec::new(),
+        fine: None,
     };
     let loose = p.solve(62.4e-6, 0.15).unwrap().solution.report;
     let tight = strict.solve(62.4e-6, 0.15).unwrap().solution.report;

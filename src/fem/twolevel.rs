@@ -1,0 +1,309 @@
+//! The two-level companion of a mesh: its uniform refinement (every cell split into four,
+//! [`crate::mesh::refine::refine_uniform`]), the engine on it, and the exact prolongation of
+//! fields from the mesh onto it.
+
+use super::element::{affine, nodes_per_cell, shape};
+use super::engine::{Engine, Prepared};
+use super::FemError;
+use crate::mesh::{Mesh, MorphableMesh};
+
+/// The interpolation of a field of a mesh at the nodes of a refinement of it: per fine node,
+/// the (up to 6) coarse nodes and shape-function weights of the coarse cell holding it. Exact
+/// for fields of the element order; the same at every gap (the gap morph is affine on each
+/// coarse cell, so barycentric coordinates in the parent do not change).
+#[derive(Debug, Clone)]
+pub struct Prolongation {
+    /// Per fine node: coarse nodes (the first `nn` used).
+    nodes: Vec<[usize; 6]>,
+    /// Per fine node: weights of those coarse nodes.
+    weights: Vec<[f64; 6]>,
+    /// Nodes per cell.
+    nn: usize,
+    /// Per fine cell: the coarse cell holding it.
+    pub parent: Vec<usize>,
+}
+
+fn nodes_of(mesh: &Mesh, c: usize) -> [usize; 6] {
+    let t = mesh.triangles[c];
+    let mut nodes = [t[0], t[1], t[2], 0, 0, 0];
+    if let Some(m) = mesh.midpoints.as_ref().and_then(|x| x.get(c)) {
+        nodes[3..].copy_from_slice(m);
+    }
+    nodes
+}
+
+/// Barycentric coordinates of `p` in cell `c` of `mesh`, if it lies inside (tolerance 1e-9).
+fn inside(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
+    let v = mesh.triangles[c].map(|i| mesh.points[i]);
+    let det = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
+    if det == 0.0 {
+        return None;
+    }
+    let l1 =
+        ((p[0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (p[1] - v[0][1])) / det;
+    let l2 =
+        ((v[1][0] - v[0][0]) * (p[1] - v[0][1]) - (p[0] - v[0][0]) * (v[1][1] - v[0][1])) / det;
+    let l = [1.0 - l1 - l2, l1, l2];
+    l.iter().all(|x| *x >= -1e-9).then_some(l)
+}
+
+impl Prolongation {
+    /// The prolongation from `from` onto `to`, a refinement of it at the same gap (the vertices
+    /// of `from` keep their indices and positions; each cell of `to` lies in one cell of
+    /// `from` and holds one of its vertices, as longest-edge bisection makes them). `None` when
+    /// `to` is not such a refinement.
+    pub fn between(from: &Mesh, to: &Mesh) -> Option<Prolongation> {
+        let nv = from.vertex_count();
+        if to.vertex_count() < nv || to.order != from.order {
+            return None;
+        }
+        if (0..nv).any(|v| to.points[v] != from.points[v]) {
+            return None;
+        }
+        let mut around: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        for (c, t) in from.triangles.iter().enumerate() {
+            for &v in t {
+                around[v].push(c);
+            }
+        }
+        let nn = nodes_per_cell(to.order);
+        let mut nodes = vec![[usize::MAX; 6]; to.points.len()];
+        let mut weights = vec![[0.0; 6]; to.points.len()];
+        let mut parent = Vec::with_capacity(to.triangles.len());
+        let mut n = [0.0; 6];
+        let mut dn = [[0.0; 2]; 6];
+        for (c, t) in to.triangles.iter().enumerate() {
+            let g = t.map(|i| to.points[i]);
+            let centroid = [
+                (g[0][0] + g[1][0] + g[2][0]) / 3.0,
+                (g[0][1] + g[1][1] + g[2][1]) / 3.0,
+            ];
+            let v = *t.iter().find(|&&v| v < nv)?;
+            let pc = *around[v]
+                .iter()
+                .find(|&&pc| inside(from, pc, centroid).is_some())?;
+            parent.push(pc);
+            let pn = nodes_of(from, pc);
+            let pv = [from.points[pn[0]], from.points[pn[1]], from.points[pn[2]]];
+            let (_, gl) = affine(&pv);
+            for &k in &nodes_of(to, c)[..nn] {
+                if nodes[k][0] != usize::MAX {
+                    continue;
+                }
+                let l = inside(from, pc, to.points[k])?;
+                shape(from.order, &l, &gl, &mut n[..nn], &mut dn[..nn]);
+                nodes[k] = pn;
+                weights[k][..nn].copy_from_slice(&n[..nn]);
+            }
+        }
+        if nodes.iter().any(|x| x[0] == usize::MAX) {
+            return None;
+        }
+        Some(Prolongation {
+            nodes,
+            weights,
+            nn,
+            parent,
+        })
+    }
+
+    /// The coarse nodal field `a` at the fine nodes.
+    pub fn apply(&self, a: &[f64]) -> Vec<f64> {
+        self.nodes
+            .iter()
+            .zip(&self.weights)
+            .map(|(n, w)| (0..self.nn).map(|i| w[i] * a[n[i]]).sum())
+            .collect()
+    }
+}
+
+/// A mesh's uniform refinement with its engine and the prolongation onto it.
+pub struct FineLevel {
+    /// The uniformly refined morphable mesh.
+    pub morph: MorphableMesh,
+    /// The engine on it (same model, far field and Newton settings as the coarse one).
+    pub engine: Engine,
+    /// Coarse fields onto the fine mesh.
+    pub prolong: Prolongation,
+}
+
+impl FineLevel {
+    /// The fine level of the morphable mesh `coarse` solved by `engine`.
+    pub fn new(coarse: &MorphableMesh, engine: &Engine) -> Result<FineLevel, FemError> {
+        let morph = coarse.refined_uniformly();
+        let prolong = Prolongation::between(&coarse.base, &morph.base).ok_or_else(|| {
+            FemError::Mesh("the uniform refinement is not nested in its mesh".into())
+        })?;
+        let mut fine = Engine::new(
+            &morph.base,
+            engine.model.clone(),
+            engine.topo.outer,
+            engine.newton,
+        )?;
+        fine.set_region_materials(engine.region_materials().to_vec());
+        Ok(FineLevel {
+            morph,
+            engine: fine,
+            prolong,
+        })
+    }
+
+    /// The fine mesh's quadrature data at gap `gap_m`.
+    pub fn prepare(&self, gap_m: f64) -> Result<Prepared, FemError> {
+        self.engine.prepare(&self.morph.at_gap(gap_m)?)
+    }
+}
+
+/// The fine level's answer for one coarse solve: the functionals of the fine solution and the
+/// per-coarse-cell shares of their difference from the coarse ones (for marking).
+#[derive(Debug, Clone)]
+pub struct FineSolve {
+    /// Virtual-work force of the fine solution, N.
+    pub force_n: f64,
+    /// Flux linkage of the fine solution, Wb.
+    pub flux_linkage_wb: f64,
+    /// The fine nodal field.
+    pub a_phi: Vec<f64>,
+    /// The fine Newton iteration.
+    pub newton: super::newton::NewtonReport,
+    /// Per coarse cell: its share of F_f - F_h (N, signed; dual-weighted, see
+    /// [`FineLevel::solve`]).
+    pub force_share: Vec<f64>,
+    /// Per coarse cell: its share of lambda_f - lambda_h (Wb, signed).
+    pub flux_share: Vec<f64>,
+    /// Energy norm of A_f - P A_h relative to that of A_f (tangent at A_f).
+    pub energy_rel: f64,
+}
+
+/// The derivative of the per-radian force integrand phi = gv_z (w - H_r B_r) + gv_r H_z B_r
+/// with respect to B, at B (reluctivity nu, differential nu_d).
+fn dphi(b: [f64; 2], nu: f64, nu_d: f64, gv: [f64; 2]) -> [f64; 2] {
+    let t = super::element::tangent_tensor(b, nu, nu_d);
+    let h = [nu * b[0], nu * b[1]];
+    let d_hrbr = [b[0] * t[0] + h[0], b[0] * t[1]];
+    let d_hzbr = [b[0] * t[1] + h[1], b[0] * t[2]];
+    [
+        gv[1] * (h[0] - d_hrbr[0]) + gv[0] * d_hzbr[0],
+        gv[1] * (h[1] - d_hrbr[1]) + gv[0] * d_hzbr[1],
+    ]
+}
+
+/// The force integrand phi at B.
+fn phi(law: &crate::materials::MagneticLaw, b: [f64; 2], gv: [f64; 2]) -> f64 {
+    let bm = (b[0] * b[0] + b[1] * b[1]).sqrt();
+    let (nu, _) = law.reluctivity(bm);
+    let w = law.energy_density(bm);
+    gv[1] * (w - nu * b[0] * b[0]) + gv[0] * nu * b[1] * b[0]
+}
+
+/// Nodal values from dof values (0 at constrained nodes).
+fn nodal(topo: &super::system::Topology, x: &[f64]) -> Vec<f64> {
+    topo.dof
+        .iter()
+        .map(|&d| if d == usize::MAX { 0.0 } else { x[d] })
+        .collect()
+}
+
+impl FineLevel {
+    /// Solves the fine problem at `current_a` from the prolongated coarse solution `coarse`
+    /// (on `coarse_engine` with `coarse_prep`; `coarse_solver` holds its factorized tangent),
+    /// with the fine quadrature data `prep` and factorization buffers `solver`. The shares of
+    /// the differences per coarse cell K are the dual-weighted terms
+    /// sum over the fine cells c of K of int_c (H(B_f) - H(B_Ph)) . (C_f - C_Ph) dV, C the
+    /// curl of each functional's dual (flux linkage: 2 pi dA/dI; force: K^-1 dF/dA, on each
+    /// mesh with its own factorized tangent), Ph the prolongated coarse fields; the force adds
+    /// its remainder F(A_f) - F(P A_h) - F'(A_f)(A_f - P A_h) in the gap cells. Their sum is
+    /// J_f - J_h to second order (coarse Galerkin orthogonality removes C_Ph).
+    pub fn solve(
+        &self,
+        prep: &Prepared,
+        current_a: f64,
+        coarse_engine: &Engine,
+        coarse_prep: &Prepared,
+        coarse: &super::engine::Solution,
+        coarse_solver: &mut super::system::LinearSolver,
+        solver: &mut super::system::LinearSolver,
+    ) -> Result<FineSolve, FemError> {
+        use std::f64::consts::PI;
+        let eng = &self.engine;
+        let start = self.prolong.apply(&coarse.a_phi);
+        let (a, newton) = eng.solve_field(prep, current_a, Some(&start), solver)?;
+        let force_n = eng.force_vw(prep, &a);
+        let flux_linkage_wb = eng.flux_linkage(prep, &a);
+        // duals: fine with the fine factorization, coarse with the coarse one, prolongated
+        let data = eng.cell_data_public();
+        let (topo, disc) = (&eng.topo, &prep.disc);
+        let mut zl = prep
+            .unit_load()
+            .iter()
+            .map(|u| 2.0 * PI * u)
+            .collect::<Vec<_>>();
+        solver.solve(&mut zl);
+        let mut zf = super::estimate::force_gradient(topo, disc, &data, &a, prep.gap_velocity());
+        zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
+        solver.solve(&mut zf);
+        let (zl, zf) = (nodal(topo, &zl), nodal(topo, &zf));
+        let cdata = coarse_engine.cell_data_public();
+        let ctopo = &coarse_engine.topo;
+        let mut czf = super::estimate::force_gradient(
+            ctopo,
+            &coarse_prep.disc,
+            &cdata,
+            &coarse.a_phi,
+            coarse_prep.gap_velocity(),
+        );
+        czf.iter_mut().for_each(|x| *x *= 2.0 * PI);
+        coarse_solver.solve(&mut czf);
+        let czf = self.prolong.apply(&nodal(ctopo, &czf));
+        let czl: Vec<f64> = coarse.da_di.iter().map(|x| 2.0 * PI * x).collect();
+        let czl = self.prolong.apply(&czl);
+        let n_coarse = coarse_engine.topo.cells.len();
+        let mut force_share = vec![0.0; n_coarse];
+        let mut flux_share = vec![0.0; n_coarse];
+        let (mut e2, mut u2) = (0.0, 0.0);
+        for (c, nodes) in topo.cells.iter().enumerate() {
+            let law = &data.laws[data.cell_law[c]];
+            let gv = super::post::weight_gradient(disc, nodes, c, prep.gap_velocity());
+            let (mut tf, mut tl) = (0.0, 0.0);
+            for q in 0..disc.nq {
+                let iq = c * disc.nq + q;
+                let dv = disc.dv[iq];
+                let b = disc.field_at(iq, &nodes[..], &a);
+                let bh = disc.field_at(iq, &nodes[..], &start);
+                let d = [b[0] - bh[0], b[1] - bh[1]];
+                let (bm, bhm) = (b[0].hypot(b[1]), bh[0].hypot(bh[1]));
+                let ((nu, nu_d), (nuh, _)) = (law.reluctivity(bm), law.reluctivity(bhm));
+                let t = super::element::tangent_tensor(b, nu, nu_d);
+                e2 +=
+                    dv * (d[0] * (t[0] * d[0] + t[1] * d[1]) + d[1] * (t[1] * d[0] + t[2] * d[1]));
+                u2 +=
+                    dv * (b[0] * (t[0] * b[0] + t[1] * b[1]) + b[1] * (t[1] * b[0] + t[2] * b[1]));
+                // H(B_f) - H(B_Ph): the secant form of T d, exact where the law is linear
+                let dh = [nu * b[0] - nuh * bh[0], nu * b[1] - nuh * bh[1]];
+                let dot = |x: [f64; 2], y: [f64; 2]| dh[0] * (x[0] - y[0]) + dh[1] * (x[1] - y[1]);
+                let on = |z: &[f64]| disc.field_at(iq, &nodes[..], z);
+                tl += dv * dot(on(&zl), on(&czl));
+                tf += dv * dot(on(&zf), on(&czf));
+                if gv[0] != 0.0 || gv[1] != 0.0 {
+                    // the force's remainder F(A_f) - F(P A_h) - F'(A_f)(A_f - P A_h)
+                    let g = dphi(b, nu, nu_d, gv);
+                    let rem = phi(law, b, gv) - phi(law, bh, gv) - (g[0] * d[0] + g[1] * d[1]);
+                    tf += 2.0 * PI * dv * rem;
+                }
+            }
+            let k = self.prolong.parent[c];
+            force_share[k] += tf;
+            flux_share[k] += tl;
+        }
+        let energy_rel = if u2 > 0.0 { (e2 / u2).sqrt() } else { 0.0 };
+        Ok(FineSolve {
+            force_n,
+            flux_linkage_wb,
+            a_phi: a,
+            newton,
+            force_share,
+            flux_share,
+            energy_rel,
+        })
+    }
+}
