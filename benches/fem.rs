@@ -604,10 +604,217 @@ fn bound_table(only: Option<&str>) {
     println!("\neffectivity range {lo:.2} - {hi:.2}");
 }
 
+/// Where the two-level difference lives: per region the signed and absolute sums of the
+/// shares, and the 12 largest cells, on the mesh adapted at one (gap, current).
+fn bound_where(gap: f64, cur: f64) {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let p = fem::Problem::for_range(&g, &FemSettings::default(), &[gap], &[cur]).expect("adapt");
+    let s = p.solve(gap, cur).expect("solve").solution;
+    let f = s.fine.as_ref().expect("fine");
+    let m = &p.morph.base;
+    println!(
+        "{} nodes; F {:.6} est {:+.2e}; lambda {:.6e} est {:+.2e}",
+        p.nodes(),
+        s.report.force_n,
+        s.report.estimated_error.force_rel,
+        s.report.flux_linkage_wb,
+        s.report.estimated_error.flux_linkage_rel
+    );
+    for (what, sh, v) in [
+        ("force", &f.force_share, s.report.force_n),
+        ("flux", &f.flux_share, s.report.flux_linkage_wb),
+    ] {
+        for (k, name) in m.region_names.iter().enumerate() {
+            let (mut a, mut b, mut n) = (0.0, 0.0, 0);
+            for c in 0..sh.len() {
+                if m.cell_region[c] == k {
+                    a += sh[c];
+                    b += sh[c].abs();
+                    n += 1;
+                }
+            }
+            println!(
+                "{what} {name}: {n} cells, sum {:+.2e}, abs {:.2e}",
+                a / v.abs(),
+                b / v.abs()
+            );
+        }
+        let mut order: Vec<usize> = (0..sh.len()).collect();
+        order.sort_by(|&a, &b| sh[b].abs().total_cmp(&sh[a].abs()));
+        for &c in order.iter().take(12) {
+            let t = m.triangles[c];
+            let cx = (m.points[t[0]][0] + m.points[t[1]][0] + m.points[t[2]][0]) / 3.0 * 1e3;
+            let cz = (m.points[t[0]][1] + m.points[t[1]][1] + m.points[t[2]][1]) / 3.0 * 1e3;
+            println!(
+                "  {what} cell {c} {} at ({cx:.4}, {cz:.4}) mm area {:.2e} mm2: {:+.2e}",
+                m.region_names[m.cell_region[c]],
+                m.triangle_area(c) * 1e6,
+                sh[c] / v.abs()
+            );
+        }
+    }
+}
+
+/// Per-cell error reduction of one uniform refinement, on one case: the two-level shares of
+/// the adapted mesh's cells against the shares one level finer, summed back onto them; split
+/// into the cells touching a region corner and the rest.
+fn bound_kappa(name: &str, gap: f64, cur: f64) {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
+    let g = match name {
+        "chamfered" => chamfered(dir, false),
+        "filleted" => filleted(dir),
+        _ => Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml"),
+    };
+    let gaps = [10e-6, 25e-6, 62.4e-6, 100e-6, 200e-6];
+    let currents = [0.05, 0.15, 0.3, 0.6];
+    let p = fem::Problem::for_range(&g, &FemSettings::default(), &gaps, &currents).expect("adapt");
+    let s = p.solve(gap, cur).expect("solve").solution;
+    let f1 = p.fine.as_ref().expect("fine");
+    let fs = s.fine.as_ref().expect("fine solve");
+    let prep1 = f1.prepare(gap).expect("prep");
+    let mut ls1 = f1.engine.linear_solver();
+    let start = f1.prolong.apply(&s.a_phi);
+    let s1 = f1
+        .engine
+        .solve(&prep1, cur, Some(&start), &mut ls1)
+        .expect("fine");
+    let f2 = fem::twolevel::FineLevel::new(&f1.morph, &f1.engine).expect("ff");
+    let prep2 = f2.prepare(gap).expect("prep");
+    let mut ls2 = f2.engine.linear_solver();
+    let fs2 = f2
+        .solve(&prep2, cur, &f1.engine, &prep1, &s1, &mut ls1, &mut ls2)
+        .expect("ff solve");
+    // corner cells: a vertex where the region boundary turns (a vertex of a cell of another
+    // region and not collinear...): approximate by vertices shared by >= 3 regions or on a
+    // region boundary with a turning angle
+    let m = &p.morph.base;
+    let nv = m.vertex_count();
+    let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    for (c, t) in m.triangles.iter().enumerate() {
+        for &v in t {
+            if !regions[v].contains(&m.cell_region[c]) {
+                regions[v].push(m.cell_region[c]);
+            }
+        }
+    }
+    // a corner vertex: its region-boundary edges are not collinear
+    let mut bedges: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    let mut edge_cells: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
+    for (c, t) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            edge_cells.entry((a, b)).or_default().push(c);
+        }
+    }
+    for (&(a, b), cs) in &edge_cells {
+        if cs.len() == 2 && m.cell_region[cs[0]] != m.cell_region[cs[1]] {
+            bedges[a].push(b);
+            bedges[b].push(a);
+        }
+    }
+    let corner: Vec<bool> = (0..nv)
+        .map(|v| {
+            let e = &bedges[v];
+            if e.len() < 2 {
+                return false;
+            }
+            if e.len() > 2 {
+                return true;
+            }
+            let p0 = m.points[v];
+            let (p1, p2) = (m.points[e[0]], m.points[e[1]]);
+            let (u, w) = (
+                [p1[0] - p0[0], p1[1] - p0[1]],
+                [p2[0] - p0[0], p2[1] - p0[1]],
+            );
+            let cross = u[0] * w[1] - u[1] * w[0];
+            let nu = u[0].hypot(u[1]) * w[0].hypot(w[1]);
+            (cross / nu).abs() > 0.05
+        })
+        .collect();
+    let at_corner: Vec<bool> = m
+        .triangles
+        .iter()
+        .map(|t| t.iter().any(|&v| corner[v]))
+        .collect();
+    let nc = m.triangles.len();
+    for (what, sh, sh2, v) in [
+        ("force", &fs.force_share, &fs2.force_share, s.report.force_n),
+        (
+            "flux",
+            &fs.flux_share,
+            &fs2.flux_share,
+            s.report.flux_linkage_wb,
+        ),
+    ] {
+        let mut back = vec![0.0; nc];
+        for (c1, x) in sh2.iter().enumerate() {
+            back[f1.prolong.parent[c1]] += x;
+        }
+        for cls in [true, false] {
+            let (mut a, mut b, mut n) = (0.0, 0.0, 0);
+            for c in 0..nc {
+                if at_corner[c] == cls {
+                    a += sh[c];
+                    b += back[c];
+                    n += 1;
+                }
+            }
+            println!("{what} corner={cls}: {n} cells, level-h shares {:+.3e}, level-h/2 shares {:+.3e}, kappa {:.3}", a / v.abs(), b / v.abs(), b / a);
+        }
+        let mut order: Vec<usize> = (0..nc).filter(|&c| !at_corner[c]).collect();
+        order.sort_by(|&a, &b| back[b].abs().total_cmp(&back[a].abs()));
+        for &c in order.iter().take(10) {
+            let t = m.triangles[c];
+            let cx = (m.points[t[0]][0] + m.points[t[1]][0] + m.points[t[2]][0]) / 3.0 * 1e3;
+            let cz = (m.points[t[0]][1] + m.points[t[1]][1] + m.points[t[2]][1]) / 3.0 * 1e3;
+            println!(
+                "  {what} cell {c} {} at ({cx:.4}, {cz:.4}) mm area {:.2e} mm2: {:+.2e} -> {:+.2e}",
+                m.region_names[m.cell_region[c]],
+                m.triangle_area(c) * 1e6,
+                sh[c] / v.abs(),
+                back[c] / v.abs()
+            );
+        }
+        let e1: f64 = sh.iter().sum::<f64>();
+        let e2: f64 = sh2.iter().sum::<f64>();
+        println!(
+            "{what}: sum {:+.3e} -> {:+.3e}; differences {:+.3e} -> {:+.3e}",
+            e1 / v.abs(),
+            e2 / v.abs(),
+            (if what == "force" {
+                fs.force_n - s.report.force_n
+            } else {
+                fs.flux_linkage_wb - s.report.flux_linkage_wb
+            }) / v.abs(),
+            (if what == "force" {
+                fs2.force_n - s1.report.force_n
+            } else {
+                fs2.flux_linkage_wb - s1.report.flux_linkage_wb
+            }) / v.abs()
+        );
+    }
+}
+
 fn main() {
     if std::env::args().any(|a| a == "bound") {
         let only = std::env::args().skip_while(|a| a != "bound").nth(1);
         bound_table(only.as_deref());
+        return;
+    }
+    if std::env::args().any(|a| a == "boundkappa") {
+        let a: Vec<String> = std::env::args().skip_while(|a| a != "boundkappa").collect();
+        bound_kappa(
+            &a[1],
+            a[2].parse::<f64>().expect("gap") * 1e-6,
+            a[3].parse().expect("I"),
+        );
+        return;
+    }
+    if std::env::args().any(|a| a == "boundwhere") {
+        bound_where(10e-6, 0.05);
+        bound_where(10e-6, 0.6);
         return;
     }
     if std::env::args().any(|a| a == "boundcosts") {

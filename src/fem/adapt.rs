@@ -9,9 +9,8 @@
 //!    within the tolerance;
 //! 3. **mark**: per pair and functional whose bound misses the tolerance, the cells with the
 //!    largest shares of the two-level difference, as many as the predicted bound after
-//!    splitting them needs to reach [`MARK_AIM`] of the tolerance ([`mark`]), but none whose
-//!    share is below the mean share the tolerance allows per cell (no refinement where the
-//!    error already is as small as the tolerance needs); the union over the pairs;
+//!    splitting them needs to reach [`MARK_AIM`] of the tolerance, at most those holding
+//!    [`MARK_MAX_SHARE`] of the shares ([`mark_cells`]); the union over the pairs;
 //! 4. **refine**: the marked cells split into four (the cells of the fine level), their
 //!    neighbours bisected to keep the mesh conforming ([`crate::mesh::refine::refine_split`]).
 
@@ -90,7 +89,7 @@ impl Problem {
         }
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
-        let mut p = Problem::new(geom, settings, gaps[0])?.bounded()?;
+        let mut p = Problem::new(&start_geometry(geom), settings, gaps[0])?.bounded()?;
         let mut history = Vec::new();
         let mut starts: Vec<Vec<Option<Vec<f64>>>> = vec![Vec::new(); gaps.len()];
         for step in 0..=max_steps {
@@ -128,7 +127,8 @@ impl Problem {
                     max_nodes,
                 });
             }
-            let tol = p.engine.newton.error_tol.unwrap_or(0.0);
+            let tol = p.engine.newton.error_tol.unwrap_or(0.0)
+                * (1.0 + super::twolevel::FINE_NEWTON_FACTOR + 1.0 / BOUND_SAFETY);
             let marked = mark(&pairs, p.engine.topo.cells.len(), target, tol);
             let next = p.refine(geom, settings, &marked)?;
             starts = injected_starts(&p, &next, &pairs, gaps.len(), currents.len())?;
@@ -185,6 +185,19 @@ impl Problem {
         }
         .bounded()
     }
+}
+
+/// The geometry the adaptation's start mesh is built from: `geom`, meshed by the Delaunay
+/// mesher where `mesh.method` is `auto`. Its graded triangles and anisotropic gap layers
+/// (`crate::mesh::delaunay`) adapt to a tolerance on far fewer nodes than the structured
+/// mesher's tensor-product grid, whose fine lines run across the whole domain (reference
+/// geometry, 5-current sweep at 10 um, bound 1e-4: 11,677 against 37,158 nodes).
+fn start_geometry(geom: &Geometry) -> Geometry {
+    let mut g = geom.clone();
+    if g.mesh.method == crate::geometry::MeshMethod::Auto {
+        g.mesh.method = crate::geometry::MeshMethod::Delaunay;
+    }
+    g
 }
 
 /// The worst relative bounds of force and flux linkage over `pairs`.

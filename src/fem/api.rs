@@ -365,9 +365,8 @@ impl Problem {
     /// The same problem with the fine level that bounds every solve's error (the recovered
     /// estimate is then not computed).
     pub fn bounded(mut self) -> Result<Problem, FemError> {
-        let fine = FineLevel::new(&self.morph, &self.engine)?;
         self.engine.recovered_estimate = false;
-        self.fine = Some(fine);
+        self.fine = Some(FineLevel::new(&self.morph, &self.engine)?);
         Ok(self)
     }
 
@@ -456,12 +455,12 @@ impl Problem {
             s.report.flux_linkage_wb,
         );
         let fs = fine.solve(fprep, current, &self.engine, &at.prep, s, &mut at.ls, fls)?;
-        let tol = self.engine.newton.error_tol.unwrap_or(0.0);
+        let tol = |n: &super::NewtonSettings| n.error_tol.unwrap_or(0.0);
         s.report.estimated_error = super::estimate::Estimate::two_level(
             (force, flux),
             (fs.force_n, fs.flux_linkage_wb),
             fs.energy_rel,
-            tol,
+            (tol(&self.engine.newton), tol(&fine.engine.newton)),
         );
         let (f, l) = (force.abs(), flux.abs());
         let rel = |x: f64, v: f64| if v > 0.0 { x.abs() / v } else { 0.0 };

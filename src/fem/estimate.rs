@@ -328,20 +328,22 @@ impl Estimate {
 
     /// The two-level estimate of a solve whose force and flux linkage are `coarse` (F_h,
     /// lambda_h) from the same functionals `fine` on the uniformly refined mesh, `energy_rel`
-    /// the relative energy norm of their difference, and `newton_tol` the relative error each
-    /// Newton iteration may leave in the functionals (its goal-oriented stop; 0 when it ran to
-    /// the residual tolerance). Bound: [`BOUND_SAFETY`] (|J_f - J_h| + newton_tol |J_h|) for
-    /// the fine solve's share plus newton_tol |J_h| for the coarse one.
+    /// the relative energy norm of their difference, and `newton_tol` the relative errors the
+    /// coarse and the fine Newton iterations may leave in the functionals (their goal-oriented
+    /// stops; 0 when they ran to the residual tolerance). Relative bound: [`BOUND_SAFETY`]
+    /// (|J_f - J_h| / |J_h| + tol_h + tol_f) + tol_h (the exact J_f - J_h is within tol_h +
+    /// tol_f of the computed one, the reported J_h within tol_h of the exact one).
     pub fn two_level(
         coarse: (f64, f64),
         fine: (f64, f64),
         energy_rel: f64,
-        newton_tol: f64,
+        newton_tol: (f64, f64),
     ) -> Estimate {
         let rel = |h: f64, f: f64| if h != 0.0 { (f - h) / h.abs() } else { 0.0 };
+        let (th, tf) = newton_tol;
         let bound = |e: f64, h: f64| {
             if h != 0.0 {
-                BOUND_SAFETY * (e.abs() + newton_tol) + newton_tol
+                BOUND_SAFETY * (e.abs() + th + tf) + th
             } else {
                 0.0
             }

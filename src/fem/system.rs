@@ -126,45 +126,88 @@ struct Pattern {
 }
 
 impl Pattern {
-    /// Every (dof, dof) pair coupled by a cell or a Robin edge, lower triangle, sorted rows.
+    /// Every (dof, dof) pair coupled by a cell or a Robin edge, lower triangle, sorted rows,
+    /// with each cell's slots (`nn * nn` per cell, `cell_slots[c][i * nn + j]` the entry of
+    /// (dof of node i, dof of node j) when that is in the lower triangle, else `NONE`). Column
+    /// by column from the elements around its node (no sort of all pairs, no search per slot).
     fn of(
         cells: &[[usize; 6]],
         nn: usize,
         robin_edges: &[RobinEdge],
         dof: &[usize],
         n_dof: usize,
-    ) -> Self {
-        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n_dof];
-        let mut add = |a: usize, b: usize| {
-            if a != NONE && b != NONE {
-                let (r, c) = if a >= b { (a, b) } else { (b, a) };
-                cols[c].push(r);
+    ) -> (Self, Vec<usize>) {
+        let n_nodes = dof.len();
+        let n_cells = cells.len();
+        let elem = |e: usize| -> &[usize] {
+            if e < n_cells {
+                &cells[e][..nn]
+            } else {
+                let (nodes, k) = &robin_edges[e - n_cells];
+                &nodes[..*k]
             }
         };
-        for c in cells {
-            for i in 0..nn {
-                for j in 0..nn {
-                    add(dof[c[i]], dof[c[j]]);
-                }
+        let n_elems = n_cells + robin_edges.len();
+        let mut start = vec![0usize; n_nodes + 1];
+        for e in 0..n_elems {
+            for &m in elem(e) {
+                start[m + 1] += 1;
             }
         }
-        for (nodes, k) in robin_edges {
-            for i in 0..*k {
-                for j in 0..*k {
-                    add(dof[nodes[i]], dof[nodes[j]]);
-                }
+        for k in 0..n_nodes {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut around = vec![0usize; start[n_nodes]];
+        for e in 0..n_elems {
+            for &m in elem(e) {
+                around[fill[m]] = e;
+                fill[m] += 1;
             }
         }
         let mut col_ptr = Vec::with_capacity(n_dof + 1);
         let mut row_idx = Vec::new();
+        let mut cell_slots = vec![NONE; n_cells * nn * nn];
+        let mut marker = vec![NONE; n_dof];
+        let mut pos = vec![0usize; n_dof];
+        let mut rows: Vec<usize> = Vec::new();
         col_ptr.push(0);
-        for col in cols.iter_mut() {
-            col.sort_unstable();
-            col.dedup();
-            row_idx.extend_from_slice(col);
+        for (n, &c) in dof.iter().enumerate() {
+            if c == NONE {
+                continue;
+            }
+            rows.clear();
+            for &e in &around[start[n]..start[n + 1]] {
+                for &m in elem(e) {
+                    let d = dof[m];
+                    if d != NONE && d >= c && marker[d] != c {
+                        marker[d] = c;
+                        rows.push(d);
+                    }
+                }
+            }
+            rows.sort_unstable();
+            let base = row_idx.len();
+            for (k, &r) in rows.iter().enumerate() {
+                pos[r] = base + k;
+            }
+            row_idx.extend_from_slice(&rows);
             col_ptr.push(row_idx.len());
+            for &e in &around[start[n]..start[n + 1]] {
+                if e >= n_cells {
+                    continue;
+                }
+                let nodes = &cells[e];
+                let j = (0..nn).find(|&j| nodes[j] == n).unwrap_or(0);
+                for i in 0..nn {
+                    let d = dof[nodes[i]];
+                    if d != NONE && d >= c {
+                        cell_slots[e * nn * nn + i * nn + j] = pos[d];
+                    }
+                }
+            }
         }
-        Pattern { col_ptr, row_idx }
+        (Pattern { col_ptr, row_idx }, cell_slots)
     }
 
     /// The index into the values of entry (a, b), a >= b; `NONE` for the upper triangle, a
@@ -192,15 +235,7 @@ impl Topology {
         if n_dof == 0 {
             return Err(FemError::Mesh("no free unknowns".into()));
         }
-        let pattern = Pattern::of(&cells, nn, &robin_edges, &dof, n_dof);
-        let mut cell_slots = Vec::with_capacity(cells.len() * nn * nn);
-        for c in &cells {
-            for i in 0..nn {
-                for j in 0..nn {
-                    cell_slots.push(pattern.slot(dof[c[i]], dof[c[j]]));
-                }
-            }
-        }
+        let (pattern, cell_slots) = Pattern::of(&cells, nn, &robin_edges, &dof, n_dof);
         let robin_slots = robin_edges
             .iter()
             .map(|(nodes, k)| {
@@ -247,16 +282,25 @@ impl Topology {
     /// y = K x for the symmetric matrix whose lower triangle is `values` (dof vectors).
     pub fn sym_matvec(&self, values: &[f64], x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.n_dof];
+        self.sym_matvec_into(values, x, &mut y);
+        y
+    }
+
+    /// y = K x into `y` (see [`Topology::sym_matvec`]).
+    pub fn sym_matvec_into(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
         for c in 0..self.n_dof {
+            let xc = x[c];
+            let mut yc = 0.0;
             for k in self.col_ptr[c]..self.col_ptr[c + 1] {
                 let r = self.row_idx[k];
-                y[r] += values[k] * x[c];
+                y[r] += values[k] * xc;
                 if r != c {
-                    y[c] += values[k] * x[r];
+                    yc += values[k] * x[r];
                 }
             }
+            y[c] += yc;
         }
-        y
     }
 
     /// True when `mesh` has this topology (same order, node count and triangles).
@@ -807,4 +851,59 @@ pub fn assemble_mass(topo: &Topology, disc: &Discretization, cell_sigma: &[f64])
         }
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::testmesh::{pot_core, PotCoreMesh};
+    use std::collections::BTreeSet;
+
+    /// The pattern holds exactly the lower-triangle pairs coupled by a cell, each column's rows
+    /// sorted, and every cell slot addresses the entry of its own (row, column) dof pair.
+    #[test]
+    fn pattern_is_the_coupled_pairs_and_cell_slots_address_their_entries() {
+        for order in [Order::Linear, Order::Quadratic] {
+            let c = PotCoreMesh {
+                h_device_m: 1.0e-3,
+                ..Default::default()
+            };
+            let m = pot_core(order, 50e-6, &c);
+            let outer = OuterCondition::Asymptotic { center_z_m: 2.5e-3 };
+            let topo = Topology::new(&m, outer).unwrap();
+            let nn = nodes_per_cell(order);
+            let mut pairs = BTreeSet::new();
+            for cell in &topo.cells {
+                for i in 0..nn {
+                    for j in 0..nn {
+                        let (a, b) = (topo.dof[cell[i]], topo.dof[cell[j]]);
+                        if a != NONE && b != NONE && a >= b {
+                            pairs.insert((b, a));
+                        }
+                    }
+                }
+            }
+            let mut got = BTreeSet::new();
+            for col in 0..topo.n_dof {
+                let rows = &topo.row_idx[topo.col_ptr[col]..topo.col_ptr[col + 1]];
+                assert!(rows.windows(2).all(|w| w[0] < w[1]), "column {col} sorted");
+                got.extend(rows.iter().map(|&r| (col, r)));
+            }
+            assert_eq!(got, pairs, "{order:?}");
+            for (c, cell) in topo.cells.iter().enumerate() {
+                for i in 0..nn {
+                    for j in 0..nn {
+                        let s = topo.cell_slots[c * nn * nn + i * nn + j];
+                        let (a, b) = (topo.dof[cell[i]], topo.dof[cell[j]]);
+                        if a == NONE || b == NONE || a < b {
+                            assert_eq!(s, NONE);
+                        } else {
+                            assert!(topo.col_ptr[b] <= s && s < topo.col_ptr[b + 1]);
+                            assert_eq!(topo.row_idx[s], a);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

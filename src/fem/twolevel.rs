@@ -117,6 +117,10 @@ impl Prolongation {
     }
 }
 
+/// The fine solve's Newton may leave this many times the coarse solve's share of the target
+/// in the functionals (it only estimates the coarse error; the bound adds its tolerance).
+pub const FINE_NEWTON_FACTOR: f64 = 10.0;
+
 /// A mesh's uniform refinement with its engine and the prolongation onto it.
 pub struct FineLevel {
     /// The uniformly refined morphable mesh.
@@ -134,12 +138,12 @@ impl FineLevel {
         let prolong = Prolongation::between(&coarse.base, &morph.base).ok_or_else(|| {
             FemError::Mesh("the uniform refinement is not nested in its mesh".into())
         })?;
-        let mut fine = Engine::new(
-            &morph.base,
-            engine.model.clone(),
-            engine.topo.outer,
-            engine.newton,
-        )?;
+        let newton = super::NewtonSettings {
+            error_tol: engine.newton.error_tol.map(|t| t * FINE_NEWTON_FACTOR),
+            ..engine.newton
+        };
+        let mut fine = Engine::new(&morph.base, engine.model.clone(), engine.topo.outer, newton)?;
+        fine.recovered_estimate = false;
         fine.set_region_materials(engine.region_materials().to_vec());
         Ok(FineLevel {
             morph,
