@@ -442,10 +442,11 @@ fn best_ms(n: usize, mut f: impl FnMut()) -> f64 {
 }
 
 /// Times of the pieces of a fine-level estimate on one adapted mesh (thread CPU, best of 5).
-fn bound_costs() {
+fn bound_costs(file: Option<&str>) {
     use stiffact::fem::system;
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/");
-    let g = Geometry::from_file(format!("{dir}reference.toml")).expect("reference.toml");
+    let path = file.map_or(format!("{dir}reference.toml"), str::to_string);
+    let g = Geometry::from_file(path).expect("geometry");
     let (gap, cur) = (10e-6, 0.6);
     let p = fem::Problem::for_range(&g, &FemSettings::default(), &[gap], &[cur]).expect("adapt");
     let coarse = p.solve(gap, cur).expect("solve").solution;
@@ -507,6 +508,29 @@ fn filleted(dir: &str) -> Geometry {
     Geometry::from_table(text.parse().expect("toml"), "reference-filleted").expect("geometry")
 }
 
+/// The reference geometry with the coil window's two bottom corners (stator vertices 4 and 5,
+/// (6.0, 0.8) and (3.0, 0.8) mm: re-entrant steel corners) rounded by 0.3 mm fillets.
+fn filleted_window(dir: &str) -> Geometry {
+    let text = std::fs::read_to_string(format!("{dir}reference.toml")).expect("reference.toml");
+    let anchor = "material = \"steel\"";
+    let at = text.find(anchor).expect("stator") + anchor.len();
+    let end = at + text[at..].find('\n').expect("line");
+    let text = format!(
+        "{}\nfillets = [{{ corner = 4, radius_mm = 0.3 }}, {{ corner = 5, radius_mm = 0.3 }}]{}",
+        &text[..end],
+        &text[end..]
+    );
+    Geometry::from_table(text.parse().expect("toml"), "reference-filleted-window").expect("geometry")
+}
+
+/// Sum of the absolute two-level shares of the force (`force`) or the flux linkage.
+fn abs_share(s: &fem::Solution, force: bool) -> f64 {
+    s.fine.as_ref().map_or(f64::NAN, |f| {
+        let v = if force { &f.force_share } else { &f.flux_share };
+        v.iter().map(|x| x.abs()).sum()
+    })
+}
+
 /// Effectivity table of the error bound: per geometry (reference, chamfered pole, filleted
 /// pole) the mesh its file's tolerance adapts to over gaps 10-200 um and currents 0.05-0.6 A
 /// (`Problem::for_range`, as `stiffact sweep` does), every point of the 5 x 4 grid solved and
@@ -519,11 +543,12 @@ fn bound_table(only: Option<&str>) {
         ("reference", reference),
         ("chamfered pole", chamfered(dir, false)),
         ("filleted pole", filleted(dir)),
+        ("filleted window", filleted_window(dir)),
     ];
     let gaps = [10e-6, 25e-6, 62.4e-6, 100e-6, 200e-6];
     let currents = [0.05, 0.15, 0.3, 0.6];
-    println!("| case | nodes | F N | F bound | F true err | F eff. | lambda Wb | lambda bound | lambda true err | lambda eff. | ref. nodes | ref. kappa F / lambda |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| case | nodes | F N | F bound | F true err | F eff. | lambda Wb | lambda bound | lambda true err | lambda eff. | ref. nodes | ref. kappa F / lambda | abs. shares F / lambda |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for (name, g) in &geoms {
         if only.is_some_and(|o| !name.starts_with(o)) {
@@ -582,7 +607,7 @@ fn bound_table(only: Option<&str>) {
                 hi = hi.max(ef).max(el);
                 let kappa = |c: f64, f: f64, r: f64| (r - f) / (r - c);
                 println!(
-                    "| {name} {:.1} um {} A | {} | {:.6} | {:.2e} | {:+.2e} | {:.2} | {:.6e} | {:.2e} | {:+.2e} | {:.2} | {} | {:.2} / {:.2} |",
+                    "| {name} {:.1} um {} A | {} | {:.6} | {:.2e} | {:+.2e} | {:.2} | {:.6e} | {:.2e} | {:+.2e} | {:.2} | {} | {:.2} / {:.2} | {:.2e} / {:.2e} |",
                     gap * 1e6,
                     r.current_a,
                     r.nodes,
@@ -597,6 +622,8 @@ fn bound_table(only: Option<&str>) {
                     f2.morph.base.points.len(),
                     kappa(r.force_n, f_1, f_ref),
                     kappa(r.flux_linkage_wb, l_1, l_ref),
+                    abs_share(s, true) / r.force_n.abs(),
+                    abs_share(s, false) / r.flux_linkage_wb.abs(),
                 );
             }
         }
@@ -818,7 +845,8 @@ fn main() {
         return;
     }
     if std::env::args().any(|a| a == "boundcosts") {
-        bound_costs();
+        let file = std::env::args().skip_while(|a| a != "boundcosts").nth(1);
+        bound_costs(file.as_deref());
         return;
     }
     if std::env::args().any(|a| a == "boundprobe") {
