@@ -123,7 +123,7 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         }
         None => geom.gap.nominal_m,
     };
-    geom.check_gap(gap)?;
+    super::check_gap_flag(&geom, "--gap-um", gap)?;
     let out = crate::report::outdir::open_optional(
         args.output.out.as_deref(),
         args.output.force,

@@ -131,3 +131,19 @@ pub fn exit_code(err: &crate::Error) -> i32 {
         _ => 1,
     }
 }
+
+/// Checks that `gap_m`, given by the flag `arg`, lies in the geometry file's declared gap range:
+/// a refusal names the flag (the value is the user's, the range the file's).
+fn check_gap_flag(
+    geom: &crate::geometry::Geometry,
+    arg: &str,
+    gap_m: f64,
+) -> crate::error::Result<()> {
+    geom.check_gap(gap_m).map_err(|e| match e {
+        crate::geometry::GeometryError::Invalid { file, problem, .. } => crate::Error::Argument {
+            arg: arg.into(),
+            problem: format!("{problem} (gap.min_um .. gap.max_um of {file})"),
+        },
+        other => other.into(),
+    })
+}

@@ -181,7 +181,7 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     let gap = finite("--gap-um", args.gap_um)? / 1e6;
     let current = check_current("--current-a", args.current_a)?;
     let geom = Geometry::from_file(&args.geometry)?;
-    geom.check_gap(gap)?;
+    super::check_gap_flag(&geom, "--gap-um", gap)?;
     let out = outdir::open_optional(
         args.output.out.as_deref(),
         args.output.force,
@@ -257,7 +257,7 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     let mut gaps = Vec::new();
     for &g in &args.gaps_um {
         let g = finite("--gaps-um", g)? / 1e6;
-        geom.check_gap(g)?;
+        super::check_gap_flag(&geom, "--gaps-um", g)?;
         gaps.push(g);
     }
     let mut currents = Vec::new();

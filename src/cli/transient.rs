@@ -371,7 +371,7 @@ fn start_gap(a: &TransientArgs, geom: &Geometry) -> crate::error::Result<Option<
         Some(g) => {
             let g = crate::limits::Source::FLAGS.check(&limits::geometry::GAP_UM, "--gap-um", g)?
                 * 1e-6;
-            geom.check_gap(g)?;
+            super::check_gap_flag(geom, "--gap-um", g)?;
             Ok(Some(g))
         }
         None => Ok(None),

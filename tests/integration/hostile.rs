@@ -1070,7 +1070,13 @@ mod fuzz {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+        // A fixed seed: the same 24 cases on every run (a failure reproduces).
+        #![proptest_config(ProptestConfig {
+            cases: 24,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5717_ac7),
+            ..ProptestConfig::default()
+        })]
         #[test]
         fn hostile_arguments_exit_2_and_touch_no_user_file(
             (cmd, flag) in command(),
@@ -1097,16 +1103,19 @@ mod fuzz {
                 args.push(&hostile);
                 args.extend(["--out", ds]);
             } else {
-                // --out given twice: clap refuses, or the last (the user's) is used.
-                args.extend(["--out", value, "--out", ds]);
+                // --out given twice, the hostile value attached (`--out=-inf`, so clap does not
+                // read it as flags): clap refuses, or the last (the user's) is used.
+                args.push(&hostile);
+                args.extend(["--out", ds]);
             }
             let out = stiffact(&args);
             let err = String::from_utf8_lossy(&out.stderr).into_owned();
             prop_assert_eq!(out.status.code(), Some(2), "{:?}: {}", args, err);
             prop_assert!(!err.contains("panicked"), "{}", err);
-            // Every refusal names its culprit: the hostile flag, or (a value it accepts) --out.
+            // Every refusal names its culprit: the hostile flag, or (a value it accepts) --out
+            // or check-force's missing measured file.
             prop_assert!(
-                err.contains(flag) || err.contains("--out"),
+                err.contains(flag) || err.contains("--out") || err.contains("no-such.csv"),
                 "{:?}: the message names neither {} nor --out: {}", args, flag, err
             );
             assert_users_files_intact(&d);
