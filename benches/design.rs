@@ -13,7 +13,7 @@ fn main() {
     let mut totals = Vec::new();
     for _ in 0..runs {
         let t0 = std::time::Instant::now();
-        let e = evaluate(&input, text.as_bytes(), EvalOptions::REPORT, &|_| {})
+        let e = evaluate(&input, text.as_bytes(), EvalOptions::REPORT, None, &|_| {})
             .expect("prototype evaluates");
         totals.push(t0.elapsed().as_secs_f64());
         for t in &e.timings {

@@ -326,13 +326,14 @@ fn main() {
             return;
         }
         let p = common::hand_tuned("prototype.toml");
-        let input = stiffact::mechanics::MechanicsInput::from_geometry(&p).expect("mechanics");
-        let (gaps, currents) = stiffact::mechanics::map_grid(
-            &input,
-            None,
-            stiffact::design::evaluate::DEFAULT_SWEEP_GAPS,
-            stiffact::design::evaluate::DEFAULT_SWEEP_CURRENTS,
-        );
+        let input = stiffact::design::input::DesignInput::from_text(
+            &common::hand_tuned_text("prototype.toml"),
+            "prototype.toml",
+        )
+        .expect("design input");
+        let (gaps, currents) = stiffact::design::model::domain(&input)
+            .expect("domain")
+            .start_nodes();
         sweep_profile("prototype, design grid", &p, &gaps, &currents, 1);
         if std::env::args().any(|a| a == "threads2") {
             sweep_profile("prototype, design grid", &p, &gaps, &currents, 2);

@@ -157,7 +157,7 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
         .unwrap_or_else(|| default_out(&args.geometry, ""));
     let dir = OutDir::open(&out, args.output.force)?;
     let pb = stage_progress();
-    let eval = evaluate(&input, &bytes, EvalOptions::REPORT, &|stage| {
+    let eval = evaluate(&input, &bytes, EvalOptions::REPORT, None, &|stage| {
         pb.set_message(format!("design: {stage}"))
     })?;
     pb.set_message("design: report");
@@ -410,8 +410,9 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         let total: usize = varies.iter().map(|v| v.n).product();
         let mine = (0..total).filter(|&k| shard.takes(k)).count();
         let counter = super::progress::Counter::new(mine, "study: point");
+        let cache = crate::design::model::ModelCache::new();
         let points = crate::design::study::run_grid(&geom.raw, &file, &varies, shard, |t| {
-            let r = crate::design::study::evaluate_table(t, &file);
+            let r = crate::design::study::evaluate_table(t, &file, &cache);
             counter.inc();
             r
         })?;

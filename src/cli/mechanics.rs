@@ -1,20 +1,20 @@
 //! `stiffact mechanics GEOMETRY [--current-a I] [--json] [--map FILE] [--out DIR]`: the
-//! spring, moving-part dynamics and friction contact of a geometry file, with the magnetic map
-//! from the FEM sweep (`fem::sweep` on the grid of `mechanics::map_grid`) or from a
-//! `magnetic_map.json` written by `stiffact sweep --out`.
+//! spring, moving-part dynamics and friction contact of a geometry file, on the design's one
+//! magnetic model (`design::model::build`, the same as `stiffact design` reads) or on a
+//! `--map` file: a `magnetic_model.json` (`mechanics --out`; the same numbers again) or a plain
+//! `magnetic_map.json` table (`sweep --out`; interpolated by PCHIP, no bounds).
 
 use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::fem::{self, FemSettings};
-use crate::geometry::Geometry;
-use crate::mechanics::{self, MagneticMap, MechanicsInput, MechanicsReport};
+use crate::fem::response::{MagneticMap, MapInterp, Response, ResponseTable};
+use crate::mechanics::{self, MechanicsReport};
 use crate::report::{self, plot};
 
 #[derive(Debug, Args)]
 #[command(mut_arg("out", |a| a.help(
-    "Directory for mechanics.json (the full report), magnetic_map.json and the plots \
+    "Directory for mechanics.json (the full report), magnetic_model.json and the plots \
      (transient.png/svg, sine.png/svg)"
 )))]
 /// Arguments of `stiffact mechanics`.
@@ -28,17 +28,13 @@ pub struct MechanicsArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Use this magnetic map (JSON of `MagneticMap`, e.g. from `stiffact sweep --out`) instead
-    /// of running the FEM sweep.
+    /// Use this magnetic model instead of building the file's: a `magnetic_model.json`
+    /// (`stiffact mechanics --out`) or a plain `magnetic_map.json` table (`stiffact sweep
+    /// --out`).
     #[arg(long)]
     pub map: Option<PathBuf>,
-    /// Gaps in the FEM sweep.
-    #[arg(long, default_value_t = 10)]
-    pub gaps: usize,
-    /// Currents in the FEM sweep (including 0).
-    #[arg(long, default_value_t = 9)]
-    pub currents: usize,
-    /// Factor on the geometry's mesh sizes for the FEM sweep (< 1 refines).
+    /// Factor on the start mesh of the magnetic model, on top of the file's `[design]
+    /// mesh_scale` (> 1 coarsens the start; the adaptation sets the accuracy).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
     /// `--out` and `--force`.
@@ -58,33 +54,27 @@ fn arg_err(arg: &str, problem: String) -> crate::Error {
     }
 }
 
-/// The magnetic map: read from `--map`, or computed by the FEM sweep.
-fn magnetic_map(
-    args: &MechanicsArgs,
-    geo: &Geometry,
-    input: &MechanicsInput,
-) -> crate::error::Result<MagneticMap> {
-    if let Some(m) = read_map(args)? {
-        return Ok(m);
-    }
-    let (gaps, currents) = mechanics::map_grid(input, args.current_a, args.gaps, args.currents);
-    for g in [gaps[0], gaps[gaps.len() - 1]] {
-        geo.check_gap(g)?;
-    }
-    let settings = FemSettings {
-        mesh_scale: args.mesh_scale,
-        ..FemSettings::default()
-    };
-    Ok(fem::sweep(geo, &settings, &gaps, &currents)?.magnetic_map())
-}
-
 /// Largest `--map` file read, bytes.
 pub const MAX_MAP_BYTES: u64 = 16 << 20;
-/// Range of `--gaps` and `--currents` (each point is a nonlinear FEM solve).
-pub const GRID_RANGE: (usize, usize) = (2, 100);
 
-/// Reads and checks `--map` (exit 2 naming the flag and the file on any problem).
-fn read_map(args: &MechanicsArgs) -> crate::error::Result<Option<MagneticMap>> {
+/// A `--map` file: the model's table or a plain table.
+enum MapFile {
+    Model(crate::fem::response::TableInterp),
+    Plain(MapInterp),
+}
+
+impl MapFile {
+    fn response(&self) -> &dyn Response {
+        match self {
+            MapFile::Model(m) => m,
+            MapFile::Plain(m) => m,
+        }
+    }
+}
+
+/// Reads and checks `--map` (exit 2 naming the flag and the file on any problem): a
+/// `magnetic_model.json` (an object with a `table`) or a plain `magnetic_map.json`.
+fn read_map(args: &MechanicsArgs) -> crate::error::Result<Option<MapFile>> {
     let Some(p) = &args.map else {
         return Ok(None);
     };
@@ -96,9 +86,16 @@ fn read_map(args: &MechanicsArgs) -> crate::error::Result<Option<MagneticMap>> {
         )));
     }
     let text = std::fs::read_to_string(p).map_err(|e| bad(e.to_string()))?;
-    let map: MagneticMap = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    map.validate().map_err(|e| bad(e.to_string()))?;
-    Ok(Some(map))
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    if let Some(t) = value.get("table") {
+        let table: ResponseTable =
+            serde_json::from_value(t.clone()).map_err(|e| bad(format!("table: {e}")))?;
+        let m = table.interpolant().map_err(|e| bad(e.to_string()))?;
+        return Ok(Some(MapFile::Model(m)));
+    }
+    let map: MagneticMap = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+    let m = MapInterp::new(&map).map_err(|e| bad(e.to_string()))?;
+    Ok(Some(MapFile::Plain(m)))
 }
 
 /// Flag checks, before any file is read or any FEM runs.
@@ -115,44 +112,54 @@ fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
             ));
         }
     }
-    let (lo, hi) = GRID_RANGE;
-    for (flag, n) in [("--gaps", args.gaps), ("--currents", args.currents)] {
-        if !(lo..=hi).contains(&n) {
-            return Err(arg_err(
-                flag,
-                format!("{n} must be in [{lo}, {hi}] (each grid point is a nonlinear FEM solve)"),
-            ));
-        }
-    }
     Ok(())
 }
 
-/// Runs `stiffact mechanics`: the mechanics stage ([`crate::mechanics::evaluate()`]) on a magnetic
-/// map read from `--map` or computed by a FEM sweep, printed as text or JSON; with `--out`,
-/// mechanics.json, magnetic_map.json and the plots. Errors: bad flags, geometry file or a `--map`
-/// that does not cover what the mechanics needs (exit code 2), a failed solve or mechanics stage
-/// (1), `--out` not writable (3).
+/// Runs `stiffact mechanics`: the mechanics stage ([`crate::mechanics::evaluate()`]) on the
+/// design's magnetic model or a `--map` file, printed as text or JSON; with `--out`,
+/// mechanics.json, magnetic_model.json (without `--map`) and the plots. Errors: bad flags,
+/// geometry file or a `--map` that does not cover what the mechanics needs (exit code 2), a
+/// failed solve or mechanics stage (1), `--out` not writable (3).
 pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
-    let design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
+    let mut design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
+    if args.mesh_scale != crate::geometry::MeshScale::ONE {
+        let f = design_input.design.mesh_scale.get() * args.mesh_scale.get();
+        design_input.design.mesh_scale =
+            crate::geometry::MeshScale::new(f).map_err(|e| arg_err("--mesh-scale", e))?;
+    }
     let (geo, input) = (&design_input.geometry, &design_input.mechanics);
     let out = report::outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
-    let map = magnetic_map(&args, geo, input)?;
-    let rep = mechanics::evaluate(input, &map, args.current_a).map_err(|e| match &args.map {
-        // A map read from --map that does not cover what the mechanics needs is bad input.
-        Some(p) if e.is_map() => arg_err(
-            "--map",
-            format!(
-                "{}: does not cover what the mechanics of {} needs: {e}",
-                p.display(),
-                args.geometry.display()
+    let file = read_map(&args)?;
+    let model = match &file {
+        Some(_) => None,
+        None => Some(crate::design::model::build(&design_input, None, &|| {})?.0),
+    };
+    let response: &dyn Response = match (&file, &model) {
+        (Some(f), _) => f.response(),
+        (_, Some(m)) => m.as_ref(),
+        (None, None) => {
+            return Err(arg_err("--map", "neither a --map file nor a model".into()));
+        }
+    };
+    let rep =
+        mechanics::evaluate(input, response, args.current_a).map_err(|e| match &args.map {
+            // A map read from --map that does not cover what the mechanics needs is bad input.
+            Some(p) if e.is_map() => arg_err(
+                "--map",
+                format!(
+                    "{}: does not cover what the mechanics of {} needs: {e}",
+                    p.display(),
+                    args.geometry.display()
+                ),
             ),
-        ),
-        _ => crate::Error::Mechanics(e),
-    })?;
+            _ => crate::Error::Mechanics(e),
+        })?;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report::write_json(&dir.join("mechanics.json"), &rep)?;
-        report::write_json(&dir.join("magnetic_map.json"), &map)?;
+        if let Some(m) = &model {
+            report::write_json(&dir.join("magnetic_model.json"), m.as_ref())?;
+        }
         for (name, fig) in figures(&rep)? {
             fig.write_png(&dir.join(format!("{name}.png")))?;
             fig.write_svg(&dir.join(format!("{name}.svg")))?;

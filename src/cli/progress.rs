@@ -5,18 +5,14 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 
 /// A counter over `len` items labelled `what` (e.g. "study point"); hidden off a terminal.
-/// While it lives, the per-sweep bars of the inner magnetic solves are switched off (their
-/// "1/42" would overwrite it); dropping it switches them back on.
 pub struct Counter {
     /// The indicatif bar (hidden when stderr is not a terminal).
     pub bar: ProgressBar,
 }
 
 impl Counter {
-    /// A counter over `len` items labelled `what`; switches the inner sweeps' bars off until it is
-    /// dropped.
+    /// A counter over `len` items labelled `what`.
     pub fn new(len: usize, what: &str) -> Counter {
-        crate::fem::api::SWEEP_PROGRESS.store(false, std::sync::atomic::Ordering::Relaxed);
         if !std::io::stderr().is_terminal() {
             return Counter {
                 bar: ProgressBar::hidden(),
@@ -42,6 +38,5 @@ impl Counter {
 impl Drop for Counter {
     fn drop(&mut self) {
         self.bar.finish_and_clear();
-        crate::fem::api::SWEEP_PROGRESS.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }

@@ -283,18 +283,25 @@ pub struct Request {
     pub max_iterations: usize,
 }
 
-/// Model values of every target for the design in `raw` (in target order).
+/// Model values of every target for the design in `raw` (in target order), its start mesh
+/// scaled by `mesh_scale` on top of the file's `[design] mesh_scale`. Force, inductance and f1
+/// targets are direct solves at their exact points on the mesh of the design's magnetic model
+/// ([`super::model::problem`]: at a node of the model, the model's value); the static-map
+/// operating time needs the whole model ([`super::model::build`]), which then answers every
+/// target.
 pub fn model_values(
     raw: &Table,
     file: &str,
     targets: &[Target],
     mesh_scale: f64,
 ) -> Result<Vec<f64>, crate::Error> {
-    let super::input::DesignInput {
-        geometry: geom,
-        mechanics: input,
-        ..
-    } = super::input::DesignInput::from_table(raw.clone(), file)?;
+    let mut design = super::input::DesignInput::from_table(raw.clone(), file)?;
+    if mesh_scale != 1.0 {
+        let f = design.design.mesh_scale.get() * mesh_scale;
+        design.design.mesh_scale =
+            crate::geometry::MeshScale::new(f).map_err(|e| arg_err("--mesh-scale", e))?;
+    }
+    let input = &design.mechanics;
     let spring = input.spring.stiffness()?;
     let k = input
         .axial_stiffness_override_n_per_m
@@ -319,47 +326,50 @@ pub fn model_values(
         }
     };
     let pts: Vec<Option<(f64, f64)>> = targets.iter().map(point).collect();
-    let settings = crate::fem::FemSettings {
-        mesh_scale: crate::geometry::MeshScale::new(mesh_scale)
-            .map_err(|e| arg_err("--mesh-scale", e))?,
-        ..crate::fem::FemSettings::default()
+    let whole = targets.iter().any(|t| t.kind == TargetKind::OperatingTime);
+    let magnetic = if whole {
+        Some(Magnetic::Model(
+            super::model::build(&design, None, &|| {})?.0,
+        ))
+    } else if pts.iter().any(Option::is_some) {
+        Some(Magnetic::Solves(solve_points(
+            &super::model::problem(&design)?,
+            &pts,
+        )?))
+    } else {
+        None
     };
-    let sweep = sweep_points(&geom, &settings, &pts)?;
     let model = Model {
-        geom: &geom,
-        input: &input,
+        geom: &design.geometry,
+        input,
         spring: &spring,
         k,
         defl,
-        settings: &settings,
         mesh_scale,
-        sweep: sweep.as_ref(),
+        magnetic: magnetic.as_ref(),
     };
     let mut out = Vec::with_capacity(targets.len());
-    let mut op_time: Option<f64> = None;
     for (t, p) in targets.iter().zip(&pts) {
-        out.push(model.value(t, *p, &mut op_time)?);
+        out.push(model.value(t, *p)?);
     }
     Ok(out)
 }
 
-/// One FEM sweep over every gap and every current of `pts` (None: no point needs a solve).
-fn sweep_points(
-    geom: &Geometry,
-    settings: &crate::fem::FemSettings,
+/// Where the magnetic targets come from: the whole model, or direct solves at their points on
+/// its mesh.
+enum Magnetic {
+    Model(std::sync::Arc<crate::fem::response::MagneticResponse>),
+    Solves(crate::fem::SweepResult),
+}
+
+/// One sweep on `problem` over every gap and every current of `pts`.
+fn solve_points(
+    problem: &crate::fem::Problem,
     pts: &[Option<(f64, f64)>],
-) -> Result<Option<crate::fem::SweepResult>, crate::Error> {
-    let mut gaps: Vec<f64> = pts.iter().flatten().map(|p| p.0).collect();
-    let mut currents: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
-    gaps.sort_by(f64::total_cmp);
-    gaps.dedup();
-    currents.sort_by(f64::total_cmp);
-    currents.dedup();
-    if gaps.is_empty() {
-        Ok(None)
-    } else {
-        Ok(Some(crate::fem::sweep(geom, settings, &gaps, &currents)?))
-    }
+) -> Result<crate::fem::SweepResult, crate::Error> {
+    let gaps: Vec<f64> = pts.iter().flatten().map(|p| p.0).collect();
+    let currents: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
+    Ok(problem.sweep(&gaps, &currents, &|| {})?)
 }
 
 /// The design of one parameter set, as the targets read it.
@@ -371,40 +381,47 @@ struct Model<'m> {
     k: f64,
     /// Spring deflection of the chosen Eq. 10 reading, m.
     defl: f64,
-    settings: &'m crate::fem::FemSettings,
     mesh_scale: f64,
-    sweep: Option<&'m crate::fem::SweepResult>,
+    magnetic: Option<&'m Magnetic>,
 }
 
 impl Model<'_> {
-    /// The solve at the point `p` (gap m, current A) of the sweep.
-    fn solved(&self, p: Option<(f64, f64)>) -> Result<&crate::fem::SolveReport, crate::Error> {
+    /// (force N, inductance lambda / I H) at the point `p` (gap m, current A).
+    fn solved(&self, p: Option<(f64, f64)>) -> Result<(f64, f64), crate::Error> {
         let lost = || DesignError::Stage {
             stage: "calibrate".into(),
             problem: "a solve point went missing".into(),
         };
         let (g, i) = p.ok_or_else(lost)?;
-        let s = self.sweep.ok_or_else(lost)?;
-        let ig = s.gaps_m.iter().position(|&x| x == g).ok_or_else(lost)?;
-        let ic = s.currents_a.iter().position(|&x| x == i).ok_or_else(lost)?;
-        Ok(s.at(ig, ic))
+        match self.magnetic.ok_or_else(lost)? {
+            Magnetic::Solves(s) => {
+                let ig = s.gaps_m.iter().position(|&x| x == g).ok_or_else(lost)?;
+                let ic = s.currents_a.iter().position(|&x| x == i).ok_or_else(lost)?;
+                let r = s.at(ig, ic);
+                Ok((r.force_n, r.inductance_h))
+            }
+            Magnetic::Model(m) => {
+                use crate::fem::response::Response;
+                let f = m
+                    .force_at_point(g, i)
+                    .map_err(crate::mechanics::MechanicsError::from)?;
+                let l = m
+                    .flux_linkage(g, i)
+                    .map_err(crate::mechanics::MechanicsError::from)?;
+                Ok((f.value, l.value / i))
+            }
+        }
     }
 
-    /// The model value of target `t` at its FEM point `p`; `op_time` caches the static-map
-    /// operating time (one map for every `operating_time_s` target).
-    fn value(
-        &self,
-        t: &Target,
-        p: Option<(f64, f64)>,
-        op_time: &mut Option<f64>,
-    ) -> Result<f64, crate::Error> {
+    /// The model value of target `t` at its FEM point `p`.
+    fn value(&self, t: &Target, p: Option<(f64, f64)>) -> Result<f64, crate::Error> {
         Ok(match t.kind {
             TargetKind::SpringStiffness => self.k,
-            TargetKind::ContactForce => self.solved(p)?.force_n - self.k * self.defl,
-            TargetKind::MagneticForce => self.solved(p)?.force_n,
-            TargetKind::Inductance => self.solved(p)?.inductance_h,
+            TargetKind::ContactForce => self.solved(p)?.0 - self.k * self.defl,
+            TargetKind::MagneticForce => self.solved(p)?.0,
+            TargetKind::Inductance => self.solved(p)?.1,
             TargetKind::F1 => {
-                let f_n = self.solved(p)?.force_n - self.k * self.defl;
+                let f_n = self.solved(p)?.0 - self.k * self.defl;
                 crate::mechanics::evaluate::resonance(self.input, self.spring, f_n)?
                     .carriage
                     .f1_hz
@@ -412,22 +429,20 @@ impl Model<'_> {
             TargetKind::OperatingTimeTransient => {
                 operating_time_transient(self.geom, self.input, self.mesh_scale)?
             }
-            TargetKind::OperatingTime => match *op_time {
-                Some(v) => v,
-                None => {
-                    let v = self.static_operating_time()?;
-                    *op_time = Some(v);
-                    v
-                }
-            },
+            TargetKind::OperatingTime => self.static_operating_time()?,
         })
     }
 
-    /// The operating time of the voltage step on a 6 x 6 static magnetic map, s.
+    /// The operating time of the voltage step with the static magnetic model, s.
     fn static_operating_time(&self) -> Result<f64, crate::Error> {
-        let (gs, cs) = crate::mechanics::map_grid(self.input, None, 6, 6);
-        let map = crate::fem::sweep(self.geom, self.settings, &gs, &cs)?.magnetic_map();
-        let r = crate::mechanics::evaluate(self.input, &map, None)?;
+        let Some(Magnetic::Model(m)) = self.magnetic else {
+            return Err(DesignError::Stage {
+                stage: "calibrate".into(),
+                problem: "the operating time needs the magnetic model".into(),
+            }
+            .into());
+        };
+        let r = crate::mechanics::evaluate(self.input, m.as_ref(), None)?;
         Ok(r.transient
             .operating_time_s
             .ok_or_else(|| DesignError::Stage {

@@ -2,9 +2,10 @@
 //! least-squares fit of named uncertain geometry-file values (e.g. the effective gap) to them.
 //!
 //! The model force at a current is the mechanics stage's contact force (magnetic force at the
-//! contact by the file's Eq. 10 reading, minus the spring force), from one magnetic sweep over
-//! the travel and the currents needed. Fitting re-runs the sweep for every parameter trial, so
-//! its cost is (parameters + 1) sweeps per Levenberg-Marquardt iteration.
+//! contact by the file's Eq. 10 reading, minus the spring force) on the design's one magnetic
+//! model ([`super::model`]; a current outside its domain is a direct solve on its mesh).
+//! Fitting builds the model again for every parameter trial, so its cost is (parameters + 1)
+//! models per Levenberg-Marquardt iteration.
 
 use super::fit::{levenberg_marquardt, FitResult, FitSettings};
 use super::input::DesignInput;
@@ -23,6 +24,8 @@ pub struct ForcePoint {
     pub measured_n: f64,
     /// Contact force computed by the model at that current, N.
     pub computed_n: f64,
+    /// Bound on `computed_n` from the magnetic model (discretisation and interpolation), N.
+    pub computed_bound_n: f64,
     /// computed - measured, N.
     pub error_n: f64,
     /// (computed - measured) / measured (None when the measured force is 0).
@@ -83,34 +86,40 @@ pub fn validity_bound(raw: &Table, file: &str, path: &str, v: f64, initial: f64)
     None
 }
 
-/// Contact force (N) at each current of `currents_a` for the design in `raw`.
+/// Contact force (N) and its bound (N) at each current of `currents_a` for the design in
+/// `raw`, its start mesh scaled by `mesh_scale` on top of the file's `[design] mesh_scale`.
 pub fn contact_forces(
     raw: &Table,
     file: &str,
     mesh_scale: crate::geometry::MeshScale,
     currents_a: &[f64],
-) -> Result<Vec<f64>, crate::Error> {
-    let DesignInput {
-        geometry: geom,
-        mechanics: input,
-        ..
-    } = DesignInput::from_table(raw.clone(), file)?;
-    let i_max = currents_a.iter().cloned().fold(0.0, f64::max);
-    let (gaps, currents) = crate::mechanics::map_grid(&input, Some(i_max), 5, 8);
-    let settings = crate::fem::FemSettings {
-        mesh_scale,
-        ..crate::fem::FemSettings::default()
-    };
-    let map = crate::fem::sweep(&geom, &settings, &gaps, &currents)?.magnetic_map();
+) -> Result<Vec<(f64, f64)>, crate::Error> {
+    let mut input = DesignInput::from_table(raw.clone(), file)?;
+    if mesh_scale != crate::geometry::MeshScale::ONE {
+        let f = input.design.mesh_scale.get() * mesh_scale.get();
+        input.design.mesh_scale =
+            crate::geometry::MeshScale::new(f).map_err(|problem| DesignError::Argument {
+                arg: "--mesh-scale".into(),
+                problem,
+            })?;
+    }
+    let (model, _) = super::model::build(&input, None, &|| {})?;
+    let mech = &input.mechanics;
     currents_a
         .iter()
         .map(|&i| {
             if i == 0.0 {
                 // No current, no magnetic force: the spring alone (the mechanics stage needs I > 0).
-                let r = crate::mechanics::evaluate(&input, &map, Some(currents[1].max(1e-6)))?;
-                Ok(-r.stiffness_used_n_per_m * input.contact.clearance_m)
+                let k = mech
+                    .axial_stiffness_override_n_per_m
+                    .map_or_else(|| mech.spring.stiffness().map(|s| s.axial_n_per_m), Ok)?;
+                Ok((-k * mech.contact.clearance_m, 0.0))
             } else {
-                Ok(crate::mechanics::evaluate(&input, &map, Some(i))?.contact_force_n)
+                Ok(crate::mechanics::evaluate::contact_force(
+                    mech,
+                    model.as_ref(),
+                    i,
+                )?)
             }
         })
         .collect()
@@ -124,6 +133,7 @@ fn compare(measured: &[Measured], computed: &[f64]) -> (Vec<ForcePoint>, f64, f6
             current_a: m.current_a,
             measured_n: m.force_n,
             computed_n: c,
+            computed_bound_n: 0.0,
             error_n: c - m.force_n,
             relative_error: (m.force_n != 0.0).then(|| (c - m.force_n) / m.force_n),
         })
@@ -169,7 +179,12 @@ pub fn check_force(
                 params::set(&mut t, path, *v, &file).ok()?;
             }
             let f = contact_forces(&t, &file, mesh_scale, &currents).ok()?;
-            Some(f.iter().zip(measured).map(|(c, m)| c - m.force_n).collect())
+            Some(
+                f.iter()
+                    .zip(measured)
+                    .map(|(c, m)| c.0 - m.force_n)
+                    .collect(),
+            )
         };
         let settings = FitSettings {
             max_iterations: 20,
@@ -204,14 +219,18 @@ pub fn check_force(
     all.extend(&curve_currents_a);
     let computed_all = contact_forces(&raw, &file, mesh_scale, &all)?;
     let (computed, curve) = computed_all.split_at(currents.len());
-    let (points, rms_error_n, max_abs_error_n) = compare(measured, computed);
+    let values: Vec<f64> = computed.iter().map(|c| c.0).collect();
+    let (mut points, rms_error_n, max_abs_error_n) = compare(measured, &values);
+    for (p, c) in points.iter_mut().zip(computed) {
+        p.computed_bound_n = c.1;
+    }
     Ok(ForceCheck {
         points,
         rms_error_n,
         max_abs_error_n,
         fitted,
         curve_currents_a,
-        curve_force_n: curve.to_vec(),
+        curve_force_n: curve.iter().map(|c| c.0).collect(),
     })
 }
 

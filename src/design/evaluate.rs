@@ -2,28 +2,31 @@
 //! requirement verdicts, stage timings and provenance, as one serde-serializable
 //! [`Evaluation`]. The stages and what flows between them:
 //!
-//! 1. mesh: one [`fem::Problem`](crate::fem::Problem) (morphable mesh, engine, symbolic
-//!    factorization) built at the smallest gap solved, `[design] mesh_scale` applied; its
-//!    quality is reported at the rest gap, morphed, i.e. of the mesh the forces are computed on;
-//! 2. magnetics: a gap x current sweep on that problem over the travel the mechanics needs
-//!    (`mechanics::map_grid`), giving force and flux-linkage maps, K(z) and inductances; one
-//!    more solve on it at the rest gap and contact current for the field picture;
+//! 1. mesh and magnetic model: the design's one magnetic model ([`super::model`]: the
+//!    [`fem::Problem`](crate::fem::Problem) adapted over the model's domain, then the gap x
+//!    current response sampled on it to its tolerance), its mesh quality reported at the rest
+//!    gap, morphed, i.e. of the mesh the forces are computed on; the node solves give the
+//!    force and flux-linkage maps, K(z) and inductances; one more solve on the same mesh at the
+//!    rest gap and contact current for the field picture;
 //! 3. mechanics: spring, moving part, transient, contact and the new first resonance f1
-//!    (`mechanics::evaluate` on the magnetic map);
+//!    (`mechanics::evaluate` on the model);
 //! 4. servo: the paper's dual-stage loop (Table 1 carriage, f1 = 90 Hz) against the SAS with the
 //!    carriage mode computed in 3 (`servo::evaluate`), and the carriage-vibration model with
 //!    the engaged mode at the computed f1.
 
 use super::config::DesignConfig;
 use super::input::DesignInput;
+use super::model::ModelCache;
 use super::provenance::Provenance;
 use super::requirements::{Bound, Requirement, RequirementLimits};
 use super::StageTiming;
+use crate::fem::response::MagneticResponse;
 use crate::fem::{FemSettings, FieldData, SolveReport, SweepResult};
 use crate::mechanics::MechanicsReport;
 use crate::mesh::MeshQuality;
 use crate::servo::{ServoConfig, ServoEvaluation};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What a study needs from each point, and the headline numbers of a report.
@@ -85,8 +88,13 @@ pub struct Evaluation {
     pub mesh_quality: MeshQuality,
     /// The mesher that built the mesh ("structured" or "delaunay").
     pub mesh_method: crate::geometry::MeshMethod,
-    /// The gap x current sweep: force and flux-linkage maps, K(z), inductances.
+    /// The magnetic model's node solves as a gap x current sweep: force and flux-linkage maps,
+    /// K(z), inductances.
     pub magnetics: SweepResult,
+    /// The magnetic model every stage read: domain, node table with slopes and bounds, cell
+    /// interpolation estimates, sampling statistics.
+    #[serde(serialize_with = "serialize_model")]
+    pub magnetic_model: Arc<MagneticResponse>,
     /// The solve at the rest gap and the contact current (field picture).
     pub operating_point: Option<SolveReport>,
     /// Field samples of `operating_point` for the picture (not in report.json: large).
@@ -125,9 +133,13 @@ pub struct EvalOptions {
     pub field: bool,
     /// The eddy-current transient (operating time with eddy currents); off in studies.
     pub transient: bool,
-    /// Reuse the magnetic map of an earlier design with the same magnetic inputs
-    /// ([`super::map_cache`]); on in studies.
-    pub reuse_map: bool,
+}
+
+fn serialize_model<S: serde::Serializer>(
+    m: &Arc<MagneticResponse>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    m.as_ref().serialize(s)
 }
 
 impl EvalOptions {
@@ -136,23 +148,14 @@ impl EvalOptions {
         full_servo: true,
         field: true,
         transient: true,
-        reuse_map: false,
     };
-    /// What a study point needs: the headline numbers only, the magnetic map reused where it can
-    /// be.
+    /// What a study point needs: the headline numbers only.
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
         transient: false,
-        reuse_map: true,
     };
 }
-
-/// Number of gaps and currents of the magnetic sweep when the file's `[design]` section does
-/// not give them.
-pub const DEFAULT_SWEEP_GAPS: usize = 7;
-/// Number of currents of the default sweep (see [`DEFAULT_SWEEP_GAPS`]).
-pub const DEFAULT_SWEEP_CURRENTS: usize = 6;
 
 fn stage_err(stage: &str, e: impl std::fmt::Display) -> crate::Error {
     crate::Error::Design(super::DesignError::Stage {
@@ -197,66 +200,39 @@ impl Clock {
     }
 }
 
-/// The sweep's gaps and currents: the file's `[design]` lists, else the travel the mechanics
-/// needs (`mechanics::map_grid`).
-fn sweep_grid(input: &DesignInput) -> (Vec<f64>, Vec<f64>) {
-    let (auto_gaps, auto_currents) = crate::mechanics::map_grid(
-        &input.mechanics,
-        None,
-        DEFAULT_SWEEP_GAPS,
-        DEFAULT_SWEEP_CURRENTS,
-    );
-    (
-        input.design.sweep_gaps_m.clone().unwrap_or(auto_gaps),
-        input
-            .design
-            .sweep_currents_a
-            .clone()
-            .unwrap_or(auto_currents),
-    )
-}
-
-/// One problem (mesh, engine, symbolic factorization) for the whole design, built at the
-/// smallest gap it is solved at (the sweep's and the rest gap) and morphed to the others, and
-/// the sweep on it; or, with `reuse`, the stage of an earlier design with the same magnetic
-/// inputs ([`super::map_cache`]: no problem is built then).
+/// The design's magnetic model ([`super::model::build`], from `cache` when it holds one for
+/// the same magnetic inputs) and the quality of its mesh at the rest gap; the mesh adaptation
+/// and the sampling are timed as the stages "mesh" and "magnetic model".
 fn magnetic_stage(
     input: &DesignInput,
-    fem_settings: &FemSettings,
-    (gaps, currents): (&[f64], &[f64]),
-    reuse: bool,
+    cache: Option<&ModelCache>,
     clock: &mut Clock,
     progress: &dyn Fn(&str),
-) -> Result<(Option<crate::fem::Problem>, super::map_cache::MagneticStage), crate::Error> {
-    progress("mesh");
-    let geom = &input.geometry;
-    let rest_gap = input.mechanics.contact.gap_m;
-    let build_gap = gaps.iter().copied().fold(rest_gap, f64::min);
-    let key = reuse
-        .then(|| super::map_cache::key(geom, fem_settings, build_gap, rest_gap, gaps, currents));
-    if let Some(stage) = key.as_deref().and_then(super::map_cache::get) {
-        clock.lap("mesh (reused)");
-        clock.lap("magnetic sweep (reused)");
-        return Ok((None, (*stage).clone()));
+) -> Result<MagneticStage, crate::Error> {
+    progress("mesh and magnetic model");
+    let t0 = Instant::now();
+    let (model, reused) = super::model::build(input, cache, &|| {})?;
+    let total = t0.elapsed().as_secs_f64();
+    let problem = model
+        .problem()
+        .ok_or_else(|| stage_err("mesh", "the magnetic model has no mesh"))?;
+    let mesh_quality = problem.quality_at(input.mechanics.contact.gap_m)?;
+    let mesh_method = problem.morph.method;
+    if reused {
+        clock.side_by_side(&[("mesh (reused)", 0.0), ("magnetic model (reused)", 0.0)]);
+    } else {
+        let sampling = model.stats.elapsed_s.min(total);
+        clock.side_by_side(&[("mesh", total - sampling), ("magnetic model", sampling)]);
     }
-    let mut solve_gaps = gaps.to_vec();
-    solve_gaps.push(rest_gap);
-    let problem = crate::fem::Problem::for_range(geom, fem_settings, &solve_gaps, currents)?;
-    let mesh_quality = problem.quality_at(rest_gap)?;
-    clock.lap("mesh");
-    progress("magnetic sweep");
-    let magnetics = problem.sweep(gaps, currents)?;
-    clock.lap("magnetic sweep");
-    let stage = super::map_cache::MagneticStage {
-        mesh_quality,
-        mesh_method: problem.morph.method,
-        magnetics,
-    };
-    if let Some(k) = key {
-        super::map_cache::put(k, stage.clone());
-    }
-    Ok((Some(problem), stage))
+    Ok((model, mesh_quality, mesh_method))
 }
+
+/// The model, the quality of its mesh at the rest gap and the mesher that built it.
+type MagneticStage = (
+    Arc<MagneticResponse>,
+    MeshQuality,
+    crate::geometry::MeshMethod,
+);
 
 /// The solves for the field pictures: at the rest gap and (when it is in the mesh's range) at
 /// the contact gap, both at the contact current, with the mid-gap line and the file's
@@ -275,12 +251,8 @@ fn field_pictures(
     problem: Option<&crate::fem::Problem>,
 ) -> Result<FieldPictures, crate::Error> {
     let (geom, mech_input) = (&input.geometry, &input.mechanics);
-    let problem = problem.ok_or_else(|| {
-        stage_err(
-            "field pictures",
-            "no FEM problem: the magnetic map was reused",
-        )
-    })?;
+    let problem =
+        problem.ok_or_else(|| stage_err("field pictures", "the magnetic model has no mesh"))?;
     let rest_gap = mech_input.contact.gap_m;
     let contact_gap = rest_gap - mech_input.contact.clearance_m;
     let solve_at = |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
@@ -393,11 +365,13 @@ fn transient_and_servo(
 }
 
 /// Runs the loop on a validated design input. `input_bytes` are the file's bytes (for the
-/// hash); `progress` is told the name of each stage as it starts.
+/// hash); `cache` holds the magnetic models of earlier designs (a study's points with equal
+/// magnetic inputs share one); `progress` is told the name of each stage as it starts.
 pub fn evaluate(
     input: &DesignInput,
     input_bytes: &[u8],
     opts: EvalOptions,
+    cache: Option<&ModelCache>,
     progress: &dyn Fn(&str),
 ) -> Result<Evaluation, crate::Error> {
     let mut clock = Clock::new();
@@ -406,31 +380,15 @@ pub fn evaluate(
     let config = input.design.clone();
     let mech_input = &input.mechanics;
     let (limits, limits_set) = RequirementLimits::from_table(&geom.raw, &geom.source)?;
-    let fem_settings = FemSettings {
-        order: config.order,
-        mesh_scale: config.mesh_scale,
-        ..FemSettings::default()
-    };
-    let (gaps, currents) = sweep_grid(input);
+    let fem_settings = super::model::fem_settings(input);
     clock.lap("inputs");
 
-    let (problem, stage) = magnetic_stage(
-        input,
-        &fem_settings,
-        (&gaps, &currents),
-        opts.reuse_map,
-        &mut clock,
-        progress,
-    )?;
-    let super::map_cache::MagneticStage {
-        mesh_quality,
-        mesh_method,
-        magnetics,
-    } = stage;
+    let (model, mesh_quality, mesh_method) = magnetic_stage(input, cache, &mut clock, progress)?;
+    let magnetics = model.sweep.clone();
 
     let pictures = if opts.field {
         progress("field pictures");
-        let p = field_pictures(input, problem.as_ref())?;
+        let p = field_pictures(input, model.problem())?;
         clock.lap("field pictures");
         p
     } else {
@@ -444,7 +402,7 @@ pub fn evaluate(
         .collect();
 
     progress("mechanics");
-    let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
+    let mechanics = crate::mechanics::evaluate(mech_input, model.as_ref(), None)?;
     clock.lap("mechanics");
 
     let (transient, transient_error, servo) =
@@ -469,6 +427,7 @@ pub fn evaluate(
         mesh_quality,
         mesh_method,
         magnetics,
+        magnetic_model: model,
         operating_point: pictures.operating_point,
         field: pictures.field,
         operating_point_contact: pictures.operating_point_contact,
@@ -688,7 +647,7 @@ mod tests {
             .unwrap();
         let (e, built) = pool.install(|| {
             let before = crate::mesh::builds_on_this_thread();
-            let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
+            let e = evaluate(&input, b"", EvalOptions::REPORT, None, &|_| {}).unwrap();
             (e, crate::mesh::builds_on_this_thread() - before)
         });
         assert_eq!(
@@ -713,7 +672,7 @@ mod tests {
         for scale in [3.0, 6.0] {
             let input = prototype(scale);
             let geom = &input.geometry;
-            let e = evaluate(&input, b"", EvalOptions::STUDY, &|_| {}).unwrap();
+            let e = evaluate(&input, b"", EvalOptions::STUDY, None, &|_| {}).unwrap();
             assert_eq!(e.fem_settings.mesh_scale.get(), scale);
             // the mesh the design solved on is the file's [mesh] scaled by mesh_scale, built
             // independently here at the sweep's smallest gap

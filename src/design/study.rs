@@ -171,6 +171,7 @@ pub fn monte_carlo(
         .into());
     }
     let paths: Vec<String> = tols.iter().map(|t| t.path().to_string()).collect();
+    let cache = super::model::ModelCache::new();
     // Sample k is drawn from seed + k where it is evaluated (one table per thread in flight).
     let samples: Vec<StudyPoint<StudyRow>> = (0..n)
         .filter(|k| shard.takes(*k))
@@ -184,7 +185,7 @@ pub fn monte_carlo(
                         .iter()
                         .map(|p| params::get(&t, p, &file).unwrap_or(f64::NAN))
                         .collect(),
-                    outcome: evaluate_table(t, &file).map_err(|e| PointFailure::of(&e)),
+                    outcome: evaluate_table(t, &file, &cache).map_err(|e| PointFailure::of(&e)),
                 },
                 Err(e) => StudyPoint {
                     index,
@@ -320,8 +321,13 @@ impl StudyRow {
     }
 }
 
-/// Evaluates one edited copy of a geometry file through the whole loop (study settings).
-pub fn evaluate_table(table: Table, file: &str) -> Result<StudyRow, crate::Error> {
+/// Evaluates one edited copy of a geometry file through the whole loop (study settings), its
+/// magnetic model taken from `cache` when an earlier point had the same magnetic inputs.
+pub fn evaluate_table(
+    table: Table,
+    file: &str,
+    cache: &super::model::ModelCache,
+) -> Result<StudyRow, crate::Error> {
     let text = toml::to_string(&table).map_err(|e| DesignError::Parameter {
         file: file.to_string(),
         path: "(file)".into(),
@@ -332,6 +338,7 @@ pub fn evaluate_table(table: Table, file: &str) -> Result<StudyRow, crate::Error
         &input,
         text.as_bytes(),
         super::evaluate::EvalOptions::STUDY,
+        Some(cache),
         &|_| {},
     )?;
     Ok(StudyRow::of(&eval))

@@ -39,6 +39,7 @@ pub fn prototype_evaluation(
         &input,
         PROTOTYPE_TOML.as_bytes(),
         EvalOptions::STUDY,
+        None,
         &|_| {},
     )
 }
@@ -62,6 +63,7 @@ pub fn calibrated_evaluation(mesh_scale: f64) -> Result<Evaluation, crate::Error
         &input,
         CALIBRATED_TOML.as_bytes(),
         EvalOptions::STUDY,
+        None,
         &|_| {},
     )
 }

@@ -1,17 +1,17 @@
 //! Geometry-level entry points: one solve at a gap and current, and the gap x current sweep
 //! (parallel over gaps, each gap's currents continued from the previous solution), with the
-//! conversion into the [`MagneticMap`] the mechanics stage reads.
+//! conversion into a plain [`MagneticMap`] table (`magnetic_map.json`).
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::engine::{CoilSpec, Engine, MagneticModel, Solution, SolveReport};
 use super::newton::NewtonSettings;
+use super::response::MagneticMap;
 use super::system::OuterCondition;
 use super::FemError;
 use crate::geometry::Geometry;
 use crate::materials::MagneticLaw;
-use crate::mechanics::MagneticMap;
 use crate::mesh::{self, Mesh, MorphableMesh, Order};
 
 /// Which far-field condition to use.
@@ -293,7 +293,7 @@ pub fn sweep(
     for &i in &sorted_unique(currents_a, "currents")? {
         check_current(i)?;
     }
-    Problem::for_range(geom, settings, &gaps, currents_a)?.sweep(&gaps, currents_a)
+    Problem::for_range(geom, settings, &gaps, currents_a)?.sweep(&gaps, currents_a, &|| {})
 }
 
 /// One magnetic problem: the morphable mesh (one topology for every gap of the geometry's
@@ -614,8 +614,14 @@ impl Problem {
 
     /// Sweeps `gaps_m` x `currents_a` on this topology: gaps in parallel (rayon), each gap's
     /// currents in increasing |I| continued from the previous solution. The result does not
-    /// depend on the number of threads. A progress bar is drawn only when stderr is a terminal.
-    pub fn sweep(&self, gaps_m: &[f64], currents_a: &[f64]) -> Result<SweepResult, FemError> {
+    /// depend on the number of threads. `on_solve` is called after every solve (from any
+    /// thread), e.g. to draw a progress bar.
+    pub fn sweep(
+        &self,
+        gaps_m: &[f64],
+        currents_a: &[f64],
+        on_solve: &(dyn Fn() + Sync),
+    ) -> Result<SweepResult, FemError> {
         let t0 = std::time::Instant::now();
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
@@ -625,23 +631,17 @@ impl Problem {
         for &g in &gaps {
             self.morph.check_gap(g)?;
         }
-        let bar = progress_bar((gaps.len() * currents.len()) as u64);
         let rows: Vec<Result<Vec<SolveReport>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
                 let starts: Vec<Option<&[f64]>> =
                     currents.iter().map(|&c| self.warm_start(g, c)).collect();
                 self.solve_continued(g, &currents, &starts, |s| {
-                    if let Some(b) = &bar {
-                        b.inc(1);
-                    }
+                    on_solve();
                     s.report
                 })
             })
             .collect();
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        }
         let mut points = Vec::with_capacity(gaps.len() * currents.len());
         for r in rows {
             points.extend(r?);
@@ -689,26 +689,6 @@ fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
         s += indicator[c];
         marked[c] = true;
     }
-}
-
-/// Whether [`sweep`] draws its own progress bar on a terminal (a study or Monte Carlo run
-/// switches it off while it shows its own "point k of N").
-pub static SWEEP_PROGRESS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
-
-fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal()
-        || !SWEEP_PROGRESS.load(std::sync::atomic::Ordering::Relaxed)
-    {
-        return None;
-    }
-    let b = indicatif::ProgressBar::new(n);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "magnetic sweep: solve {pos} of {len} [{elapsed_precise}, ETA {eta_precise}] {bar:40}",
-    ) {
-        b.set_style(style);
-    }
-    Some(b)
 }
 
 /// Field data for pictures and VTK export, computed from a solve (vertices and straight

@@ -71,6 +71,9 @@ pub struct SolveReport {
     pub inductance_h: f64,
     /// d lambda / dI, H.
     pub incremental_inductance_h: f64,
+    /// dF/dI = F'(A)\[dA/dI\] (the virtual-work force's derivative along the tangent's
+    /// dA/dI), N/A; 0 at I = 0 (F is even in I).
+    pub force_di_n_per_a: f64,
     /// Stored magnetic energy int int H dB dV, J.
     pub energy_j: f64,
     /// Magnetic co-energy int int B dH dV, J.
@@ -427,6 +430,7 @@ impl Engine {
             }
         }
         let mut report = self.report(prep, &a, current_a, incremental, report, &mut timing);
+        report.force_di_n_per_a = self.force_derivative(prep, &a, &da_di);
         let t = std::time::Instant::now();
         let (estimate, cell_indicator) = self.estimate(prep, &a, &da_di, &report, solver);
         report.estimated_error = estimate;
@@ -438,6 +442,22 @@ impl Engine {
             da_di,
             cell_indicator,
         })
+    }
+
+    /// The derivative of the (virtual-work) force at the nodal field `a` along the nodal
+    /// direction `dir`, N per unit of `dir` (with `dir` = dA/dI: dF/dI).
+    pub fn force_derivative(&self, prep: &Prepared, a: &[f64], dir: &[f64]) -> f64 {
+        let data = self.cell_data();
+        let (topo, disc) = (&self.topo, &prep.disc);
+        let g = super::estimate::force_gradient(topo, disc, &data, a, &prep.gap_velocity);
+        let d: f64 = topo
+            .dof
+            .iter()
+            .enumerate()
+            .filter(|(_, &k)| k != usize::MAX)
+            .map(|(n, &k)| g[k] * dir[n])
+            .sum();
+        2.0 * PI * d
     }
 
     /// The relative changes of the flux linkage and of the (virtual-work) force, the larger,
@@ -701,6 +721,7 @@ impl Engine {
                 incremental
             },
             incremental_inductance_h: incremental,
+            force_di_n_per_a: 0.0,
             energy_j: energy,
             coenergy_j: coenergy,
             k_permeance: k,

@@ -67,6 +67,7 @@ pub mod estimate;
 pub mod newton;
 pub mod post;
 pub mod probe;
+pub mod response;
 pub mod system;
 pub mod testmesh;
 pub mod transient;

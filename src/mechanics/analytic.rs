@@ -1,6 +1,6 @@
-//! A closed-form reluctance model of the pot-core actuator, used ONLY to build test maps and
-//! sanity checks for the mechanics stage. It is not the design answer: the magnetic solver's
-//! map (`fem::sweep`) is. Linear steel (constant mu_r), no fringing, no saturation.
+//! A closed-form reluctance model of the pot-core actuator, used ONLY for tests and sanity
+//! checks of the mechanics stage. It is not the design answer: the design's magnetic model
+//! (`design::model`) is. Linear steel (constant mu_r), no fringing, no saturation.
 //!
 //! Magnetic circuit: the flux crosses the working gap twice (centre pole of area A_1, outer
 //! pole of area A_2) and returns through a steel path of length l_fe and area A_fe:
@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::MagneticMap;
+use crate::fem::response::{MagneticMap, Response, ResponseError, Value};
 use crate::materials::MU0;
 
 /// Parameters of the reluctance model (SI).
@@ -73,6 +73,39 @@ impl ReluctanceModel {
         self.flux_linkage(g_m, 1.0)
     }
 
+    /// Force and flux linkage with their exact derivatives at (g, i).
+    pub fn values(&self, g: f64, i: f64) -> (Value, Value) {
+        let r = self.reluctance(g);
+        let dr = 1.0 / (MU0 * self.pole_area_inner_m2) + 1.0 / (MU0 * self.pole_area_outer_m2);
+        let n2 = self.turns * self.turns;
+        let f = Value {
+            value: 0.5 * n2 * i * i * dr / (r * r),
+            d_gap_per_m: -n2 * i * i * dr * dr / (r * r * r),
+            d_current_per_a: n2 * i * dr / (r * r),
+            bound: 0.0,
+        };
+        let l = Value {
+            value: n2 * i * (1.0 / r + self.leakage_permeance_h),
+            d_gap_per_m: -n2 * i * dr / (r * r),
+            d_current_per_a: n2 * (1.0 / r + self.leakage_permeance_h),
+            bound: 0.0,
+        };
+        (f, l)
+    }
+
+    /// The model as a [`Response`] on gaps `gap_range_m` and |I| <= `max_current_a`.
+    pub fn response(
+        self,
+        gap_range_m: (f64, f64),
+        max_current_a: f64,
+    ) -> ClosedForm<impl Fn(f64, f64) -> (Value, Value) + Sync> {
+        ClosedForm {
+            eval: move |g, i| self.values(g, i),
+            gap_range_m,
+            max_current_a,
+        }
+    }
+
     /// Tabulates the model on a gap x current grid.
     pub fn map(&self, gaps_m: &[f64], currents_a: &[f64]) -> MagneticMap {
         let mut force_n = Vec::with_capacity(gaps_m.len() * currents_a.len());
@@ -89,6 +122,81 @@ impl ReluctanceModel {
             force_n,
             flux_linkage_wb,
         }
+    }
+}
+
+/// A closed-form magnetic response on a domain: `eval(g, i)` gives (force, flux linkage).
+pub struct ClosedForm<F> {
+    /// (force, flux linkage) with their derivatives at (gap m, current A).
+    pub eval: F,
+    /// Gap range of the domain, m.
+    pub gap_range_m: (f64, f64),
+    /// Largest |current| of the domain, A.
+    pub max_current_a: f64,
+}
+
+impl<F: Fn(f64, f64) -> (Value, Value) + Sync> ClosedForm<F> {
+    fn check(&self, g: f64, i: f64, what: &'static str) -> Result<(), ResponseError> {
+        let (lo, hi) = self.gap_range_m;
+        if !(g.is_finite() && i.is_finite()) {
+            return Err(ResponseError::NonFinite { gap_m: g, x: i });
+        }
+        if g < lo || g > hi || i.abs() > self.max_current_a {
+            return Err(ResponseError::OutOfDomain {
+                what,
+                gap_um: g * 1e6,
+                current_a: i,
+                gap_lo_um: lo * 1e6,
+                gap_hi_um: hi * 1e6,
+                current_max_a: self.max_current_a,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl<F: Fn(f64, f64) -> (Value, Value) + Sync> Response for ClosedForm<F> {
+    fn force(&self, gap_m: f64, current_a: f64) -> Result<Value, ResponseError> {
+        self.check(gap_m, current_a, "force")?;
+        Ok((self.eval)(gap_m, current_a).0)
+    }
+    fn flux_linkage(&self, gap_m: f64, current_a: f64) -> Result<Value, ResponseError> {
+        self.check(gap_m, current_a, "flux linkage")?;
+        Ok((self.eval)(gap_m, current_a).1)
+    }
+    fn gap_range_m(&self) -> (f64, f64) {
+        self.gap_range_m
+    }
+    fn max_current_a(&self) -> f64 {
+        self.max_current_a
+    }
+}
+
+/// Force `force_per_a2 i^2` independent of the gap and flux linkage `l_h i` (a constant
+/// inductance), on gaps 1-200 um and |I| <= 1 A.
+pub fn constant_circuit(
+    force_per_a2: f64,
+    l_h: f64,
+) -> ClosedForm<impl Fn(f64, f64) -> (Value, Value) + Sync> {
+    ClosedForm {
+        eval: move |_g: f64, i: f64| {
+            (
+                Value {
+                    value: force_per_a2 * i * i,
+                    d_gap_per_m: 0.0,
+                    d_current_per_a: 2.0 * force_per_a2 * i,
+                    bound: 0.0,
+                },
+                Value {
+                    value: l_h * i,
+                    d_gap_per_m: 0.0,
+                    d_current_per_a: l_h,
+                    bound: 0.0,
+                },
+            )
+        },
+        gap_range_m: (1e-6, 200e-6),
+        max_current_a: 1.0,
     }
 }
 

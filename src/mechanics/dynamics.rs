@@ -24,9 +24,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interp::MapInterp;
 use super::ode::{integrate, DenseStep, OdeSettings};
 use super::MechanicsError;
+use crate::fem::response::Response;
+use std::cell::Cell;
 
 /// The moving part on its spring, and the stop.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -149,7 +150,8 @@ pub struct Transient {
     pub accepted_steps: usize,
     /// Rejected integrator steps.
     pub rejected_steps: usize,
-    /// Gap evaluations clamped to the map's range.
+    /// Magnetic evaluations of the integrator's trial states past the stop (travel beyond the
+    /// clearance, which the carriage does not allow), taken at the stop's gap.
     pub clamped_gap_evaluations: usize,
     /// The time series: every `sample_dt_s` and at the end of every integrator step.
     pub trace: Vec<TraceSample>,
@@ -161,8 +163,67 @@ enum Mode {
     Stuck,
 }
 
+/// The magnetic response as the plate sees it: a trial state of the integrator past the stop
+/// (travel beyond the clearance) is evaluated at the stop's gap and counted; every other gap
+/// goes to the response as it is (outside its domain: an error, never a clamp).
+pub struct Magnet<'a> {
+    response: &'a dyn Response,
+    stop_gap_m: f64,
+    clamped: Cell<usize>,
+}
+
+impl<'a> Magnet<'a> {
+    /// The response `response` for a plate whose stop is at gap `stop_gap_m`.
+    pub fn new(response: &'a dyn Response, stop_gap_m: f64) -> Magnet<'a> {
+        Magnet {
+            response,
+            stop_gap_m,
+            clamped: Cell::new(0),
+        }
+    }
+
+    fn gap(&self, g: f64) -> f64 {
+        if g < self.stop_gap_m {
+            self.clamped.set(self.clamped.get() + 1);
+            self.stop_gap_m
+        } else {
+            g
+        }
+    }
+
+    /// Force on the plate at gap `g` (m) and current `i` (A), N.
+    pub fn force(&self, g: f64, i: f64) -> Result<f64, MechanicsError> {
+        Ok(self.response.force(self.gap(g), i)?.value)
+    }
+
+    /// Flux linkage at gap `g` and current `i`, Wb.
+    pub fn flux_linkage(&self, g: f64, i: f64) -> Result<f64, MechanicsError> {
+        Ok(self.response.flux_linkage(self.gap(g), i)?.value)
+    }
+
+    /// The current of flux linkage `lambda` at gap `g`, A.
+    pub fn current_from_flux(&self, g: f64, lambda: f64) -> Result<f64, MechanicsError> {
+        Ok(self.response.current_from_flux(self.gap(g), lambda)?)
+    }
+
+    /// Stored magnetic energy at gap `g` and current `i`, J.
+    pub fn energy(&self, g: f64, i: f64) -> Result<f64, MechanicsError> {
+        Ok(self.response.energy(self.gap(g), i)?)
+    }
+
+    /// Largest current of the response, A.
+    pub fn max_current_a(&self) -> f64 {
+        self.response.max_current_a()
+    }
+
+    /// Evaluations taken at the stop so far.
+    pub fn clamped(&self) -> usize {
+        self.clamped.get()
+    }
+}
+
 struct Sys<'a> {
-    map: &'a MapInterp,
+    map: &'a Magnet<'a>,
     p: Plate,
     r: f64,
 }
@@ -411,12 +472,14 @@ fn segment_ended(
 
 /// Runs the voltage step, hold and switch-off.
 pub fn step_response(
-    map: &MapInterp,
+    response: &dyn Response,
     plate: &Plate,
     drive: &Drive,
     settings: &TransientSettings,
 ) -> Result<Transient, MechanicsError> {
     check(plate, drive)?;
+    let magnet = Magnet::new(response, plate.gap0_m - plate.clearance_m);
+    let map = &magnet;
     let i_ss = drive.supply_voltage_v / drive.resistance_ohm;
     if i_ss > map.max_current_a() {
         return Err(MechanicsError::Map(format!(
@@ -461,12 +524,12 @@ pub fn step_response(
             break;
         }
     }
-    out.clamped_gap_evaluations = map.clamped_gap_evaluations();
+    out.clamped_gap_evaluations = map.clamped();
     Ok(out)
 }
 
 fn balance(
-    map: &MapInterp,
+    map: &Magnet,
     plate: &Plate,
     y: &[f64],
     acc: &[f64; 4],
@@ -503,12 +566,14 @@ pub struct Statics {
 }
 
 /// Net force at travel x and current i, N (positive towards the stator).
-fn net(map: &MapInterp, p: &Plate, x: f64, i: f64) -> Result<f64, MechanicsError> {
+fn net(map: &Magnet, p: &Plate, x: f64, i: f64) -> Result<f64, MechanicsError> {
     Ok(map.force(p.gap0_m - x, i)? - p.stiffness_n_per_m * x)
 }
 
 /// Pull-in and drop-out currents by bisection (the force grows with |i|).
-pub fn statics(map: &MapInterp, p: &Plate) -> Result<Statics, MechanicsError> {
+pub fn statics(response: &dyn Response, p: &Plate) -> Result<Statics, MechanicsError> {
+    let magnet = Magnet::new(response, p.gap0_m - p.clearance_m);
+    let map = &magnet;
     let imax = map.max_current_a();
     let nx = 400;
     let min_net = |i: f64| -> Result<(f64, f64), MechanicsError> {
@@ -573,7 +638,7 @@ pub struct SineResponse {
 /// Integrates the current-driven plate for `periods` periods from rest and analyses the last
 /// `periods - 1`.
 pub fn sine_response(
-    map: &MapInterp,
+    response: &dyn Response,
     p: &Plate,
     frequency_hz: f64,
     amplitude_a: f64,
@@ -595,6 +660,8 @@ pub fn sine_response(
     let mut next = 0.0;
     let mut first_err = None;
     let cur = |t: f64| amplitude_a * (w * t).sin();
+    let magnet = Magnet::new(response, p.gap0_m - p.clearance_m);
+    let map = &magnet;
     let res = integrate(
         |t, y, d| {
             let f = map.force(p.gap0_m - y[0], cur(t))?;
@@ -664,8 +731,8 @@ pub fn sine_response(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fem::response::{MagneticMap, MapInterp};
     use crate::mechanics::analytic::{linspace, ReluctanceModel};
-    use crate::mechanics::MagneticMap;
 
     fn plate() -> Plate {
         Plate {
@@ -802,7 +869,7 @@ mod tests {
         let has_eq = |i: f64| {
             (0..=400).any(|k| {
                 let x = p.clearance_m * k as f64 / 400.0;
-                net(&map, &p, x, i).unwrap() <= 0.0
+                net(&Magnet::new(&map, 0.0), &p, x, i).unwrap() <= 0.0
             })
         };
         assert!(has_eq(i * 0.999) && !has_eq(i * 1.001));
@@ -823,7 +890,7 @@ mod tests {
         // cent (and dips the travel slightly below zero: measured -0.15 um of 3.4 um).
         let mut x_eq = 0.0;
         for _ in 0..200 {
-            x_eq = map.force(p.gap0_m - x_eq, r.amplitude_a).unwrap() / p.stiffness_n_per_m;
+            x_eq = map.force(p.gap0_m - x_eq, r.amplitude_a).unwrap().value / p.stiffness_n_per_m;
         }
         assert!(
             (r.peak_to_peak_m / x_eq - 1.0).abs() < 0.1,

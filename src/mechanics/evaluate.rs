@@ -1,14 +1,14 @@
 //! The mechanics evaluation: spring, moving part, dynamics and contact from an input and a
-//! magnetic map, into one serialisable [`MechanicsReport`].
+//! magnetic response ([`Response`]), into one serialisable [`MechanicsReport`].
 
 use serde::{Deserialize, Serialize};
 
 use super::contact::{self, CarriageMode, ElasticFace, HertzContact, LateralChain, TipCondition};
 use super::dynamics::{self, Drive, Plate, SineResponse, Statics, Transient, TransientSettings};
 use super::input::{Eq10Reading, MechanicsInput, TipShape};
-use super::interp::MapInterp;
 use super::spring::{SpringStiffness, SpringStress};
-use super::{MagneticMap, MechanicsError};
+use super::MechanicsError;
+use crate::fem::response::Response;
 
 /// Contact force by the three readings of Eq. 10, N.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -171,50 +171,27 @@ impl MechanicsReport {
     }
 }
 
-/// The gap x current grid the magnetic map must cover for [`evaluate`]: gaps from the
-/// remaining gap at contact to 10 % above the rest gap (denser at small gaps), currents from 0
-/// to 1.25 x the largest current the evaluation needs (steady drive current, contact current).
-pub fn map_grid(
-    input: &MechanicsInput,
-    current_a: Option<f64>,
-    n_gaps: usize,
-    n_currents: usize,
-) -> (Vec<f64>, Vec<f64>) {
-    let g0 = input.contact.gap_m;
-    let gmin = g0 - input.contact.clearance_m;
-    let gmax = 1.1 * g0;
-    let n = n_gaps.max(2);
-    // Geometric spacing: equal ratios between successive gaps.
-    let gaps = (0..n)
-        .map(|k| gmin * (gmax / gmin).powf(k as f64 / (n - 1) as f64))
-        .collect();
-    let imax = 1.25 * required_current_a(input, current_a);
-    (
-        gaps,
-        super::analytic::linspace(0.0, imax, n_currents.max(2)),
-    )
-}
-
-fn required_current_a(input: &MechanicsInput, current_a: Option<f64>) -> f64 {
+/// The largest current the dynamics drive the response to: the steady current V / R and the
+/// sine amplitude (the contact force is taken at its exact point, [`Response::force_at_point`]).
+fn required_current_a(input: &MechanicsInput) -> f64 {
     let d = &input.drive;
     let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
-    i_ss.max(current_a.unwrap_or(d.contact_current_a))
-        .max(d.sine_amplitude_a.unwrap_or(0.0))
+    i_ss.max(d.sine_amplitude_a.unwrap_or(0.0))
 }
 
 /// Runs the whole mechanics evaluation. `current_a` overrides the contact current.
 pub fn evaluate(
     input: &MechanicsInput,
-    map: &MagneticMap,
+    model: &dyn Response,
     current_a: Option<f64>,
 ) -> Result<MechanicsReport, MechanicsError> {
-    let interp = MapInterp::new(map)?;
-    check_map_gaps(input, &interp)?;
-    let i_c = contact_current(input, &interp, current_a)?;
+    let interp = model;
+    check_map_gaps(input, interp)?;
+    let i_c = contact_current(input, interp, current_a)?;
     let sp = spring_part(input)?;
     let c = &input.contact;
     let plate = plate_of(input, sp.k);
-    let eq10 = eq10_readings(input, &interp, sp.k, i_c)?;
+    let eq10 = eq10_readings(input, interp, sp.k, i_c)?;
     let f_n = eq10.chosen(c.eq10_reading);
     let Resonance {
         contact: hz,
@@ -227,8 +204,8 @@ pub fn evaluate(
         ))
     })?;
     let stick = stick_of(input, &chain, &hz, f_n);
-    let motion = plate_motion(input, &interp, &plate, i_c)?;
-    let drive = drive_summary(input, &interp)?;
+    let motion = plate_motion(input, interp, &plate, i_c)?;
+    let drive = drive_summary(input, interp)?;
     Ok(MechanicsReport {
         source: input.source.clone(),
         spring: sp.spring,
@@ -256,7 +233,7 @@ pub fn evaluate(
 }
 
 /// The map's gaps must cover the plate's travel, from the contact gap to the rest gap.
-fn check_map_gaps(input: &MechanicsInput, interp: &MapInterp) -> Result<(), MechanicsError> {
+fn check_map_gaps(input: &MechanicsInput, interp: &dyn Response) -> Result<(), MechanicsError> {
     let c = &input.contact;
     let (g0, cl) = (c.gap_m, c.clearance_m);
     let (glo, ghi) = interp.gap_range_m();
@@ -277,19 +254,18 @@ fn check_map_gaps(input: &MechanicsInput, interp: &MapInterp) -> Result<(), Mech
 /// covering every current the evaluation needs.
 fn contact_current(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     current_a: Option<f64>,
 ) -> Result<f64, MechanicsError> {
     let i_c = current_a.unwrap_or(input.drive.contact_current_a);
     if !(i_c.is_finite() && i_c > 0.0) {
         return Err(MechanicsError::ContactCurrent { current_a: i_c });
     }
-    let need = required_current_a(input, Some(i_c));
+    let need = required_current_a(input);
     if need > interp.max_current_a() {
         return Err(MechanicsError::Map(format!(
-            "currents up to {} A do not cover the {need} A needed (the largest of the \
-             steady current drive.supply_voltage_v / R, the contact current and \
-             drive.sine_amplitude_a)",
+            "currents up to {} A do not cover the {need} A needed (the larger of the \
+             steady current drive.supply_voltage_v / R and drive.sine_amplitude_a)",
             interp.max_current_a()
         )));
     }
@@ -350,23 +326,24 @@ fn plate_of(input: &MechanicsInput, k: f64) -> Plate {
 /// three readings of Eq. 10 with the stiffness `k` (N/m).
 fn eq10_readings(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     k: f64,
     i_c: f64,
 ) -> Result<Eq10Readings, MechanicsError> {
     let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
-    let f_contact = interp.force(g0 - cl, i_c).map_err(|e| {
-        e.during(format!(
+    let f_contact = interp.force_at_point(g0 - cl, i_c).map_err(|e| {
+        MechanicsError::from(e).during(format!(
             "magnetic force at the contact gap {:.4} um and the contact current {i_c} A",
             (g0 - cl) * 1e6
         ))
     })?;
-    let f_rest = interp.force(g0, i_c).map_err(|e| {
-        e.during(format!(
+    let f_rest = interp.force_at_point(g0, i_c).map_err(|e| {
+        MechanicsError::from(e).during(format!(
             "magnetic force at the rest gap {:.4} um and the contact current {i_c} A",
             g0 * 1e6
         ))
     })?;
+    let (f_contact, f_rest) = (f_contact.value, f_rest.value);
     Ok(Eq10Readings {
         remaining_gap_n: f_contact - k * cl,
         literal_remaining_gap_n: f_contact - k * (g0 - cl),
@@ -385,6 +362,25 @@ impl Eq10Readings {
             Eq10Reading::LiteralRestGap => self.literal_rest_gap_n,
         }
     }
+}
+
+/// The contact force (N) at the contact current `i_c` (A) by the file's reading of Eq. 10, and
+/// its bound from the magnetic model's (N): the number [`evaluate`] reports as
+/// `contact_force_n`, without the dynamics.
+pub fn contact_force(
+    input: &MechanicsInput,
+    model: &dyn Response,
+    i_c: f64,
+) -> Result<(f64, f64), MechanicsError> {
+    let sp = spring_part(input)?;
+    let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
+    let g = match input.contact.eq10_reading {
+        Eq10Reading::RemainingGap | Eq10Reading::LiteralRemainingGap => g0 - cl,
+        Eq10Reading::LiteralRestGap => g0,
+    };
+    let bound = model.force_at_point(g, i_c)?.bound;
+    let e = eq10_readings(input, model, sp.k, i_c)?;
+    Ok((e.chosen(input.contact.eq10_reading), bound))
 }
 
 /// The friction (and, for a flat tip, tilt) limit of the contact at the normal force `f_n` (N)
@@ -426,7 +422,7 @@ struct PlateMotion {
 
 fn plate_motion(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     plate: &Plate,
     i_c: f64,
 ) -> Result<PlateMotion, MechanicsError> {
@@ -473,7 +469,7 @@ fn plate_motion(
 /// The circuit as resolved, with the inductance at the rest gap and the steady current.
 fn drive_summary(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
 ) -> Result<DriveSummary, MechanicsError> {
     let d = &input.drive;
     let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
@@ -484,7 +480,10 @@ fn drive_summary(
         steady_current_a: i_ss,
         inductance_rest_h: interp
             .flux_linkage(input.contact.gap_m, i_ss)
-            .map_err(|e| e.during("inductance at the rest gap and the steady current"))?
+            .map_err(|e| {
+                MechanicsError::from(e).during("inductance at the rest gap and the steady current")
+            })?
+            .value
             / i_ss,
     })
 }

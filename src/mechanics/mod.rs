@@ -1,17 +1,17 @@
 //! Mechanics: the flat spring, the moving part's dynamics and the friction contact with the
 //! carriage, giving the imparted rotational stiffness and the new first resonance f1.
 //!
-//! CONTRACT: the magnetic solver hands mechanics a [`MagneticMap`]: force on the plate and coil
-//! flux linkage tabulated over gap x current (`fem::SweepResult::magnetic_map`).
+//! CONTRACT: mechanics reads the magnetic response through [`crate::fem::response::Response`]
+//! (force and flux linkage with their derivatives and bounds at any gap and current of its
+//! domain): the design's one magnetic model (`design::model::build`), a `--map` table, or a
+//! closed-form model in tests.
 //!
 //! Use: `let input = MechanicsInput::from_geometry(&geo)?;` (or `from_table` without a
-//! geometry), `let (gaps, currents) = map_grid(&input, None, 10, 9);`, the FEM sweep on that grid,
-//! then `evaluate(&input, &map, current_a)? -> MechanicsReport` (`report.summary()` holds the
-//! CLI keys). Modules:
+//! geometry), then `evaluate(&input, &model, current_a)? -> MechanicsReport`
+//! (`report.summary()` holds the CLI keys). Modules:
 //! - [`frame`]: 3-D Timoshenko frame FE, rigid hub, condensation to the hub's 6x6 stiffness;
 //! - [`spring`]: cross-shaped and polyline springs, stiffness, stroke stress and safety factors;
 //! - [`moving`]: mass properties of the moving regions (solids of revolution);
-//! - [`interp`]: monotone C1 interpolation of the map, flux-linkage inversion, co-energy;
 //! - [`ode`]: Dormand-Prince 5(4) with dense output and event location;
 //! - [`dynamics`]: voltage-driven coil + plate + end stop, pull-in statics, sinusoidal response;
 //! - [`contact`]: Hertz / flat punch, Mindlin, lateral chain, carriage mode f1;
@@ -26,7 +26,6 @@ pub mod dynamics;
 pub mod evaluate;
 pub mod frame;
 pub mod input;
-pub mod interp;
 pub mod moving;
 pub mod ode;
 pub mod spring;
@@ -36,7 +35,7 @@ pub use validation::validation_cases;
 
 use thiserror::Error;
 
-pub use evaluate::{evaluate, map_grid, MechanicsReport, MechanicsSummary};
+pub use evaluate::{evaluate, MechanicsReport, MechanicsSummary};
 pub use input::{DriveInput, MechanicsInput};
 
 /// Typed errors of the mechanics stage.
@@ -138,8 +137,9 @@ pub enum MechanicsError {
         /// What is wrong with it.
         problem: String,
     },
-    /// The magnetic map is malformed or does not cover a requested point.
-    #[error("magnetic map: {0}")]
+    /// The magnetic model (or a `--map` table) is malformed or does not cover a requested
+    /// point.
+    #[error("magnetic model: {0}")]
     Map(String),
     /// The time integrator failed (step size underflow, too many steps).
     #[error("integrator: {0}")]
@@ -179,7 +179,7 @@ impl MechanicsError {
         }
     }
 
-    /// True when the failure is the magnetic map's (it does not cover a point asked for).
+    /// True when the failure is the magnetic model's (it does not cover a point asked for).
     pub fn is_map(&self) -> bool {
         match self {
             MechanicsError::Map(_) => true,
@@ -207,17 +207,10 @@ impl MechanicsError {
     }
 }
 
-/// Force and flux linkage tables from the magnetic solver, on a tensor grid.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct MagneticMap {
-    /// Gaps, m, strictly increasing.
-    pub gaps_m: Vec<f64>,
-    /// Currents, A, strictly increasing, starting at 0.
-    pub currents_a: Vec<f64>,
-    /// Attractive force on the plate, N (full revolution), row-major: `force_n[ig * nc + ic]`.
-    pub force_n: Vec<f64>,
-    /// Coil flux linkage, Wb, same layout.
-    pub flux_linkage_wb: Vec<f64>,
+impl From<crate::fem::response::ResponseError> for MechanicsError {
+    fn from(e: crate::fem::response::ResponseError) -> Self {
+        MechanicsError::Map(e.to_string())
+    }
 }
 
 #[cfg(test)]

@@ -3,13 +3,11 @@
 //! is meaningful as pass/fail. Paper figures that depend on unknown dimensions (operating time,
 //! contact force, f1) are compared in the note, not here. Runs in well under a second.
 
-use super::analytic::{linspace, ReluctanceModel};
+use super::analytic::{constant_circuit, ReluctanceModel};
 use super::contact::{self, Elastic};
 use super::dynamics::{self, Drive, Plate, TransientSettings};
 use super::frame::Section;
-use super::interp::MapInterp;
 use super::spring::{Spring, SpringMaterial};
-use super::MagneticMap;
 use crate::case::CaseResult;
 
 const SRC_CF: &str = "closed form";
@@ -104,26 +102,6 @@ pub fn validation_cases() -> Vec<CaseResult> {
     out
 }
 
-fn constant_map(force_per_a2: f64, l_h: f64) -> Option<MapInterp> {
-    let gaps = linspace(1e-6, 200e-6, 5);
-    let cur = linspace(0.0, 1.0, 201);
-    let mut f = vec![];
-    let mut lam = vec![];
-    for _ in &gaps {
-        for i in &cur {
-            f.push(force_per_a2 * i * i);
-            lam.push(l_h * i);
-        }
-    }
-    MapInterp::new(&MagneticMap {
-        gaps_m: gaps,
-        currents_a: cur,
-        force_n: f,
-        flux_linkage_wb: lam,
-    })
-    .ok()
-}
-
 fn dynamic_cases() -> Vec<CaseResult> {
     let mut out = Vec::new();
     let plate = Plate {
@@ -139,21 +117,19 @@ fn dynamic_cases() -> Vec<CaseResult> {
     let w = (plate.stiffness_n_per_m / plate.mass_kg).sqrt();
     let t_exact =
         (1.0 - plate.clearance_m * plate.stiffness_n_per_m / f0).acos() / w + 1.5 * l_h / r;
-    let t = constant_map(20.0, l_h)
-        .and_then(|m| {
-            dynamics::step_response(
-                &m,
-                &plate,
-                &Drive {
-                    supply_voltage_v: v,
-                    resistance_ohm: r,
-                },
-                &TransientSettings::default(),
-            )
-            .ok()
-        })
-        .and_then(|tr| tr.operating_time_s)
-        .unwrap_or(f64::NAN);
+    let constant = constant_circuit(20.0, l_h);
+    let t = dynamics::step_response(
+        &constant,
+        &plate,
+        &Drive {
+            supply_voltage_v: v,
+            resistance_ohm: r,
+        },
+        &TransientSettings::default(),
+    )
+    .ok()
+    .and_then(|tr| tr.operating_time_s)
+    .unwrap_or(f64::NAN);
     out.push(CaseResult::relative(
         "mech-dyn-constant-force",
         SRC_CF,
@@ -162,26 +138,21 @@ fn dynamic_cases() -> Vec<CaseResult> {
         t,
         1e-6,
     ));
-    // 8. Energy balance to contact with a consistent (reluctance) map.
-    let model = ReluctanceModel::test_actuator();
-    let map = MapInterp::new(&model.map(&linspace(5e-6, 120e-6, 116), &linspace(0.0, 0.3, 61)));
+    // 8. Energy balance to contact with a consistent (reluctance) model.
+    let model = ReluctanceModel::test_actuator().response((5e-6, 120e-6), 0.3);
     let mut p2 = plate;
     p2.damping_n_s_per_m = 2.0 * 0.02 * (5000.0f64 * 1e-3).sqrt();
-    let resid = map
-        .ok()
-        .and_then(|m| {
-            dynamics::step_response(
-                &m,
-                &p2,
-                &Drive {
-                    supply_voltage_v: 5.0,
-                    resistance_ohm: 34.5,
-                },
-                &TransientSettings::default(),
-            )
-            .ok()
-        })
-        .map_or(f64::NAN, |tr| tr.energy_to_contact.electrical_residual_rel);
+    let resid = dynamics::step_response(
+        &model,
+        &p2,
+        &Drive {
+            supply_voltage_v: 5.0,
+            resistance_ohm: 34.5,
+        },
+        &TransientSettings::default(),
+    )
+    .ok()
+    .map_or(f64::NAN, |tr| tr.energy_to_contact.electrical_residual_rel);
     out.push(CaseResult::absolute(
         "mech-dyn-energy-balance",
         "conservation: V i = R i^2 + dW/dt + F v",

@@ -265,7 +265,7 @@ fn adaptive_refinement_reaches_the_target_at_every_gap_of_the_range_on_one_topol
     assert!(last.1 <= target && last.2 <= target, "{hist:?}");
     assert!(hist.len() > 1 && last.0 > hist[0].0, "it refined: {hist:?}");
     // one topology for the range: the sweep morphs it to gaps it was not adapted at
-    let sw = p.sweep(&[10e-6, 62.4e-6, 200e-6], &[0.3]).unwrap();
+    let sw = p.sweep(&[10e-6, 62.4e-6, 200e-6], &[0.3], &|| {}).unwrap();
     assert_eq!(sw.nodes, last.0);
     // the true error fell: against the default mesh (8x finer than the start), at 10 um
     let fine = fem::solve(

@@ -1,11 +1,12 @@
-//! Integration tests: mechanics on the bundled geometries. The magnetic map is either the stored
-//! FEM map of the prototype (`validation/mechanics/prototype_fem_map.json`, written by
-//! `stiffact mechanics geometries/prototype.toml --out DIR`) or a closed-form reluctance map (a
-//! test stand-in for the FEM map, never presented as the design answer).
+//! Integration tests: mechanics on the bundled geometries. The magnetic response is either the
+//! stored FEM map of the prototype (`validation/mechanics/prototype_fem_map.json`, a plain table
+//! interpolated by PCHIP) or a closed-form reluctance model (a test stand-in for the FEM model,
+//! never presented as the design answer).
 
+use stiffact::fem::response::{MagneticMap, MapInterp};
 use stiffact::geometry::Geometry;
 use stiffact::mechanics::analytic::ReluctanceModel;
-use stiffact::mechanics::{evaluate, map_grid, MagneticMap, MechanicsInput};
+use stiffact::mechanics::{evaluate, MechanicsInput};
 
 fn input(name: &str) -> MechanicsInput {
     let path = format!("{}/geometries/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -13,20 +14,22 @@ fn input(name: &str) -> MechanicsInput {
     MechanicsInput::from_geometry(&geo).unwrap()
 }
 
-fn stored_fem_map() -> MagneticMap {
+fn stored_fem_map() -> MapInterp {
     let p = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/validation/mechanics/prototype_fem_map.json"
     );
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    let map: MagneticMap = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    MapInterp::new(&map).unwrap()
 }
 
 #[test]
 fn every_bundled_geometry_evaluates_with_a_reluctance_map() {
     for name in ["prototype", "reference", "reference-linear"] {
         let inp = input(name);
-        let (g, i) = map_grid(&inp, None, 40, 41);
-        let map = ReluctanceModel::test_actuator().map(&g, &i);
+        let g0 = inp.contact.gap_m;
+        let map = ReluctanceModel::test_actuator()
+            .response((g0 - inp.contact.clearance_m, 1.2 * g0), 1.0);
         let r = evaluate(&inp, &map, None).unwrap_or_else(|e| panic!("{name}: {e}"));
         let s = r.summary();
         assert!(s.f1_hz > r.carriage.f0_hz, "{name}");

@@ -115,9 +115,10 @@ fn a_study_split_into_shards_and_merged_gives_the_same_bytes_as_one_run() {
 }
 
 #[test]
-fn a_study_varying_only_mechanics_reuses_the_magnetic_map_and_changes_no_number() {
+fn a_study_varying_only_mechanics_reuses_the_magnetic_model_and_changes_no_number() {
     use stiffact::design::evaluate::{evaluate, EvalOptions};
     use stiffact::design::input::DesignInput;
+    use stiffact::design::model::ModelCache;
     let dir = scratch("reuse");
     let geom = coarse_prototype(&dir);
     let text = std::fs::read_to_string(&geom).unwrap();
@@ -132,36 +133,33 @@ fn a_study_varying_only_mechanics_reuses_the_magnetic_map_and_changes_no_number(
             .map(|t| t.stage.clone())
             .collect::<Vec<_>>()
     };
-    let first = evaluate(&base, b"a", EvalOptions::STUDY, &|_| {}).unwrap();
-    // A spring change (mechanics only): the map is reused ...
+    let cache = ModelCache::new();
+    let first = evaluate(&base, b"a", EvalOptions::STUDY, Some(&cache), &|_| {}).unwrap();
+    // A spring change (mechanics only): the model is reused ...
     let arm = text
         .lines()
         .find(|l| l.trim_start().starts_with("arm_width_mm"))
         .expect("the prototype states spring.arm_width_mm")
         .to_string();
     let wider = with(&arm, "arm_width_mm = 1.3");
-    let reused = evaluate(&wider, b"b", EvalOptions::STUDY, &|_| {}).unwrap();
+    let reused = evaluate(&wider, b"b", EvalOptions::STUDY, Some(&cache), &|_| {}).unwrap();
     assert!(
-        stages(&reused).contains(&"magnetic sweep (reused)".to_string()),
+        stages(&reused).contains(&"magnetic model (reused)".to_string()),
         "{:?}",
         stages(&reused)
     );
     // ... and gives bitwise the numbers of a fresh evaluation.
-    let fresh_opts = EvalOptions {
-        reuse_map: false,
-        ..EvalOptions::STUDY
-    };
-    let fresh = evaluate(&wider, b"b", fresh_opts, &|_| {}).unwrap();
-    assert!(stages(&fresh).contains(&"magnetic sweep".to_string()));
+    let fresh = evaluate(&wider, b"b", EvalOptions::STUDY, None, &|_| {}).unwrap();
+    assert!(stages(&fresh).contains(&"magnetic model".to_string()));
     let summary = |e: &stiffact::design::evaluate::Evaluation| {
         serde_json::to_string(&(&e.summary, &e.magnetics.points)).unwrap()
     };
     assert_eq!(summary(&reused), summary(&fresh));
     assert_ne!(summary(&first), summary(&reused), "the spring change shows");
-    // A magnetic change (coil turns) is never served the stale map.
+    // A magnetic change (coil turns) is never served the stale model.
     let more_turns = with("turns = 252", "turns = 260");
-    let other = evaluate(&more_turns, b"c", EvalOptions::STUDY, &|_| {}).unwrap();
-    assert!(stages(&other).contains(&"magnetic sweep".to_string()));
+    let other = evaluate(&more_turns, b"c", EvalOptions::STUDY, Some(&cache), &|_| {}).unwrap();
+    assert!(stages(&other).contains(&"magnetic model".to_string()));
     assert_ne!(
         serde_json::to_string(&other.magnetics.points).unwrap(),
         serde_json::to_string(&first.magnetics.points).unwrap()

@@ -559,7 +559,7 @@ fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explai
         transient: true,
         ..EvalOptions::STUDY
     };
-    let e = evaluate(&input, b"", opts, &|_| {}).unwrap();
+    let e = evaluate(&input, b"", opts, None, &|_| {}).unwrap();
     let t = e.transient.as_ref().expect("transient");
     let with = t
         .with_eddy
