@@ -190,17 +190,23 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
         "stiffact design: {}\n",
         eval.provenance.input_file
     ));
+    use crate::report::design_report::{opt_with_bound, with_bound};
     t.push_str(&format!(
-        "  new first resonance f1      {:10.1} Hz (zeta {:.3})\n",
-        s.f1_hz, s.zeta1
+        "  new first resonance f1      {} Hz (zeta {:.3})\n",
+        with_bound(s.f1_hz, s.f1_bound_hz, 1),
+        s.zeta1
     ));
     t.push_str(&format!(
-        "  contact force               {:10.4} N\n",
-        s.contact_force_n
+        "  contact force               {} N\n",
+        with_bound(s.contact_force_n, s.contact_force_bound_n, 4)
     ));
     t.push_str(&format!(
-        "  operating time              {:>10} ms\n",
-        opt(s.operating_time_s, 1e3, 3)
+        "  magnetic force, rest gap    {} N\n",
+        with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n, 4)
+    ));
+    t.push_str(&format!(
+        "  operating time              {} ms\n",
+        opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3, 3)
     ));
     if let Some(tr) = &eval.transient {
         t.push_str(&format!(
@@ -219,8 +225,16 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
         ));
     }
     t.push_str(&format!(
-        "  stick margin                {:10.3}\n",
-        s.stick_margin
+        "  release time                {} ms\n",
+        opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3, 3)
+    ));
+    t.push_str(&format!(
+        "  pull-in current             {} A\n",
+        opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4)
+    ));
+    t.push_str(&format!(
+        "  stick margin                {}\n",
+        with_bound(s.stick_margin, s.stick_margin_bound, 3)
     ));
     t.push_str(&format!(
         "  stroke reduction (3 sigma)  {:10.1} %\n",
@@ -324,15 +338,16 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
         return Ok(());
     }
     println!(
-        "{:>10} {:>12} {:>12} {:>12} {:>9}",
-        "current A", "measured N", "computed N", "error N", "error %"
+        "{:>10} {:>12} {:>12} {:>10} {:>12} {:>9}",
+        "current A", "measured N", "computed N", "+/- N", "error N", "error %"
     );
     for p in &check.points {
         println!(
-            "{:10.4} {:12.5} {:12.5} {:12.5} {:>9}",
+            "{:10.4} {:12.5} {:12.5} {:>10.1e} {:12.5} {:>9}",
             p.current_a,
             p.measured_n,
             p.computed_n,
+            p.computed_bound_n,
             p.error_n,
             p.relative_error
                 .map(|r| format!("{:.1}", 100.0 * r))

@@ -230,10 +230,11 @@ fn print_text(r: &MechanicsReport) {
         r.chain.tip_lateral_guided_n_per_m,
         s.tip_lateral_dominant_path
     );
+    use crate::report::design_report::{opt_with_bound, with_bound};
     println!(
-        "contact at {:.4} A: {:.4} N ({:?}; readings of Eq. 10: remaining gap {:.4} N, literal remaining {:.4} N, literal rest {:.4} N)",
+        "contact at {:.4} A: {} N ({:?}; readings of Eq. 10: remaining gap {:.4} N, literal remaining {:.4} N, literal rest {:.4} N)",
         s.contact_current_a,
-        s.contact_force_n,
+        with_bound(s.contact_force_n, s.contact_force_bound_n, 4),
         r.eq10_reading,
         r.eq10.remaining_gap_n,
         r.eq10.literal_remaining_gap_n,
@@ -244,23 +245,38 @@ fn print_text(r: &MechanicsReport) {
         s.contact_tangential_n_per_m, r.chain.chain_n_per_m, s.rotational_stiffness_nm_per_rad
     );
     println!(
-        "carriage: f0 {:.1} Hz -> f1 {:.1} Hz, zeta1 {:.4}; stick margin {:.3} (limit {:.3e} m vs expected {:.3e} m)",
+        "carriage: f0 {:.1} Hz -> f1 {} Hz, zeta1 {:.4}; stick margin {} (limit {:.3e} m vs expected {:.3e} m)",
         r.carriage.f0_hz,
-        s.f1_hz,
+        with_bound(s.f1_hz, s.f1_bound_hz, 1),
         s.zeta1,
-        s.stick_margin,
+        with_bound(s.stick_margin, s.stick_margin_bound, 3),
         r.stick.limiting_amplitude_m,
         r.stick.expected_amplitude_m
     );
     println!(
-        "drive: {:.2} V, R {:.2} + {:.2} ohm, steady {:.4} A; operating time {}, release time {}, pull-in current {}",
+        "magnetic force at the rest gap {} N, at the contact gap {} N",
+        with_bound(
+            r.eq10.magnetic_at_rest_n,
+            s.contact_force_bound_n
+                .map(|_| r.eq10.magnetic_at_rest_bound_n),
+            4
+        ),
+        with_bound(
+            r.eq10.magnetic_at_contact_n,
+            s.contact_force_bound_n
+                .map(|_| r.eq10.magnetic_at_contact_bound_n),
+            4
+        ),
+    );
+    println!(
+        "drive: {:.2} V, R {:.2} + {:.2} ohm, steady {:.4} A; operating time {} ms, release time {} ms, pull-in current {} A",
         r.drive.supply_voltage_v,
         r.drive.coil_resistance_ohm,
         r.drive.series_resistance_ohm,
         r.drive.steady_current_a,
-        opt(s.operating_time_s, 1e3, "ms"),
-        opt(s.release_time_s, 1e3, "ms"),
-        opt(s.pull_in_current_a, 1.0, "A")
+        opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3, 3),
+        opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3, 3),
+        opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4)
     );
     println!(
         "{} Hz sine of {:.4} A: travel {:.4} um peak-to-peak, {:.4} um at 2f vs {:.4} um at f",

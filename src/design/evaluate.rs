@@ -29,28 +29,55 @@ use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// What a study needs from each point, and the headline numbers of a report.
+/// What a study needs from each point, and the headline numbers of a report. Every headline
+/// `X_unit` that the magnetic model's error reaches carries its bound as the sibling
+/// `X_bound_unit`: absolute, in the same unit, >= 0 (null: no bound available, e.g. the file
+/// opted out of error control or the quantity itself is null). Method: `mechanics::bounds`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     /// New first resonance of the carriage with the actuator engaged, Hz.
     pub f1_hz: f64,
+    /// Bound on `f1_hz`, Hz.
+    pub f1_bound_hz: Option<f64>,
     /// Damping ratio of that new first mode (pivot damping plus the contact's loss factor).
     pub zeta1: f64,
     /// Normal contact force at the contact current, N.
     pub contact_force_n: f64,
+    /// Bound on `contact_force_n`, N.
+    pub contact_force_bound_n: Option<f64>,
+    /// Magnetic force on the plate at the rest gap and the contact current, N.
+    pub magnetic_force_rest_n: f64,
+    /// Bound on `magnetic_force_rest_n`, N.
+    pub magnetic_force_rest_bound_n: Option<f64>,
+    /// Magnetic force on the plate at the contact gap and the contact current, N.
+    pub magnetic_force_contact_n: f64,
+    /// Bound on `magnetic_force_contact_n`, N.
+    pub magnetic_force_contact_bound_n: Option<f64>,
     /// Voltage step to contact, s (null: no contact reached).
     pub operating_time_s: Option<f64>,
+    /// Bound on `operating_time_s`, s.
+    pub operating_time_bound_s: Option<f64>,
     /// Switch-off to loss of contact, s (null: the plate did not release within the simulated
     /// time).
     pub release_time_s: Option<f64>,
+    /// Bound on `release_time_s`, s.
+    pub release_time_bound_s: Option<f64>,
     /// Smallest current at which the plate snaps through to the carriage, A (null: not within the
     /// magnetic map).
     pub pull_in_current_a: Option<f64>,
+    /// Bound on `pull_in_current_a`, A.
+    pub pull_in_current_bound_a: Option<f64>,
     /// Stick margin: the largest carriage amplitude the friction contact holds over the expected
     /// vibration amplitude (> 1: the contact holds).
     pub stick_margin: f64,
+    /// Bound on `stick_margin`.
+    pub stick_margin_bound: Option<f64>,
     /// Secondary-actuator stroke (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub stroke_reduction_pct: f64,
+    /// Bound on the servo numbers (stroke and NRPE reductions in %, the 120 Hz ratio, the SAS
+    /// margins): 0 when f1's bound is 0 (the servo reads only f1 and its damping, which the
+    /// magnetic model then does not move), null otherwise (not propagated).
+    pub servo_bound: Option<f64>,
     /// NRPE (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub nrpe_reduction_pct: f64,
     /// 120 Hz RRO current of the SAS relative to a typical VCM servo.
@@ -467,14 +494,30 @@ pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
 }
 
 fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
+    let b = &m.bounds;
     Summary {
         f1_hz: m.carriage.f1_hz,
+        f1_bound_hz: b.f1_bound_hz,
         zeta1: m.carriage.zeta1,
         contact_force_n: m.contact_force_n,
+        contact_force_bound_n: b.contact_force_bound_n,
+        magnetic_force_rest_n: m.eq10.magnetic_at_rest_n,
+        magnetic_force_rest_bound_n: b
+            .contact_force_bound_n
+            .map(|_| m.eq10.magnetic_at_rest_bound_n),
+        magnetic_force_contact_n: m.eq10.magnetic_at_contact_n,
+        magnetic_force_contact_bound_n: b
+            .contact_force_bound_n
+            .map(|_| m.eq10.magnetic_at_contact_bound_n),
         operating_time_s: m.transient.operating_time_s,
+        operating_time_bound_s: b.operating_time_bound_s,
         release_time_s: m.transient.release_time_s,
+        release_time_bound_s: b.release_time_bound_s,
         pull_in_current_a: m.statics.pull_in_current_a,
+        pull_in_current_bound_a: b.pull_in_current_bound_a,
         stick_margin: m.stick.margin,
+        stick_margin_bound: b.stick_margin_bound,
+        servo_bound: b.f1_bound_hz.and_then(|f| (f == 0.0).then_some(0.0)),
         stroke_reduction_pct: s.noise.stroke_reduction_percent,
         nrpe_reduction_pct: s.noise.nrpe_reduction_percent,
         current_120hz_ratio: s.sas.rro_current_ratio,

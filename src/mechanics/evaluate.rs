@@ -21,8 +21,12 @@ pub struct Eq10Readings {
     pub literal_rest_gap_n: f64,
     /// Magnetic force at the remaining gap, N.
     pub magnetic_at_contact_n: f64,
+    /// Bound on `magnetic_at_contact_n` from the magnetic model, N.
+    pub magnetic_at_contact_bound_n: f64,
     /// Magnetic force at the rest gap, N.
     pub magnetic_at_rest_n: f64,
+    /// Bound on `magnetic_at_rest_n` from the magnetic model, N.
+    pub magnetic_at_rest_bound_n: f64,
 }
 
 /// Friction margin of the activated contact.
@@ -103,6 +107,8 @@ pub struct MechanicsReport {
     pub transient: Transient,
     /// Sinusoidal-current response.
     pub sine: SineResponse,
+    /// Error bounds of the headline numbers from the magnetic model.
+    pub bounds: super::bounds::MechanicsBounds,
     /// Every ASSUMED default used.
     pub assumptions: Vec<String>,
 }
@@ -124,22 +130,34 @@ pub struct MechanicsSummary {
     pub contact_current_a: f64,
     /// Contact normal force, N.
     pub contact_force_n: f64,
+    /// Bound on `contact_force_n` from the magnetic model, N (null: no bound available).
+    pub contact_force_bound_n: Option<f64>,
     /// Tangential contact stiffness, N/m.
     pub contact_tangential_n_per_m: f64,
     /// Rotational stiffness imparted to the carriage, N m/rad.
     pub rotational_stiffness_nm_per_rad: f64,
     /// New first resonance, Hz.
     pub f1_hz: f64,
+    /// Bound on `f1_hz`, Hz.
+    pub f1_bound_hz: Option<f64>,
     /// Its damping ratio.
     pub zeta1: f64,
     /// Friction margin (> 1: the contact holds).
     pub stick_margin: f64,
+    /// Bound on `stick_margin`.
+    pub stick_margin_bound: Option<f64>,
     /// Voltage step to contact, s.
     pub operating_time_s: Option<f64>,
+    /// Bound on `operating_time_s`, s.
+    pub operating_time_bound_s: Option<f64>,
     /// Switch-off to loss of contact, s.
     pub release_time_s: Option<f64>,
+    /// Bound on `release_time_s`, s.
+    pub release_time_bound_s: Option<f64>,
     /// Static pull-in current, A.
     pub pull_in_current_a: Option<f64>,
+    /// Bound on `pull_in_current_a`, A.
+    pub pull_in_current_bound_a: Option<f64>,
     /// Moving mass, kg.
     pub moving_mass_kg: f64,
     /// Fatigue safety factor of the spring at the full stroke.
@@ -149,6 +167,7 @@ pub struct MechanicsSummary {
 impl MechanicsReport {
     /// The keys `stiffact mechanics` prints.
     pub fn summary(&self) -> MechanicsSummary {
+        let b = &self.bounds;
         MechanicsSummary {
             spring_axial_n_per_m: self.spring.axial_n_per_m,
             spring_lateral_n_per_m: self.spring.lateral_n_per_m,
@@ -157,14 +176,20 @@ impl MechanicsReport {
             tip_lateral_dominant_path: self.chain.dominant.clone(),
             contact_current_a: self.contact_current_a,
             contact_force_n: self.contact_force_n,
+            contact_force_bound_n: b.contact_force_bound_n,
             contact_tangential_n_per_m: self.hertz.tangential_stiffness_n_per_m,
             rotational_stiffness_nm_per_rad: self.carriage.rotational_stiffness_nm_per_rad,
             f1_hz: self.carriage.f1_hz,
+            f1_bound_hz: b.f1_bound_hz,
             zeta1: self.carriage.zeta1,
             stick_margin: self.stick.margin,
+            stick_margin_bound: b.stick_margin_bound,
             operating_time_s: self.transient.operating_time_s,
+            operating_time_bound_s: b.operating_time_bound_s,
             release_time_s: self.transient.release_time_s,
+            release_time_bound_s: b.release_time_bound_s,
             pull_in_current_a: self.statics.pull_in_current_a,
+            pull_in_current_bound_a: b.pull_in_current_bound_a,
             moving_mass_kg: self.moving_mass_kg,
             spring_safety_factor_fatigue: self.spring_stress_full.safety_factor_fatigue,
         }
@@ -206,6 +231,18 @@ pub fn evaluate(
     let stick = stick_of(input, &chain, &hz, f_n);
     let motion = plate_motion(input, interp, &plate, i_c)?;
     let drive = drive_summary(input, interp)?;
+    let bounds = super::bounds::Nominal {
+        input,
+        spring: &sp.spring,
+        plate: &plate,
+        contact_force_n: f_n,
+        contact_force_bound_n: eq10.chosen_bound(c.eq10_reading),
+        f1_hz: mode.f1_hz,
+        stick_margin: stick.margin,
+        statics: &motion.statics,
+        transient: &motion.transient,
+    }
+    .bounds(interp)?;
     Ok(MechanicsReport {
         source: input.source.clone(),
         spring: sp.spring,
@@ -228,6 +265,7 @@ pub fn evaluate(
         statics: motion.statics,
         transient: motion.transient,
         sine: motion.sine,
+        bounds,
         assumptions: input.assumptions.clone(),
     })
 }
@@ -343,23 +381,37 @@ fn eq10_readings(
             g0 * 1e6
         ))
     })?;
+    let (bc, br) = (f_contact.bound, f_rest.bound);
     let (f_contact, f_rest) = (f_contact.value, f_rest.value);
     Ok(Eq10Readings {
         remaining_gap_n: f_contact - k * cl,
         literal_remaining_gap_n: f_contact - k * (g0 - cl),
         literal_rest_gap_n: f_rest - k * g0,
         magnetic_at_contact_n: f_contact,
+        magnetic_at_contact_bound_n: bc,
         magnetic_at_rest_n: f_rest,
+        magnetic_at_rest_bound_n: br,
     })
 }
 
 impl Eq10Readings {
     /// The contact force by `reading`, N.
-    fn chosen(&self, reading: Eq10Reading) -> f64 {
+    pub fn chosen(&self, reading: Eq10Reading) -> f64 {
         match reading {
             Eq10Reading::RemainingGap => self.remaining_gap_n,
             Eq10Reading::LiteralRemainingGap => self.literal_remaining_gap_n,
             Eq10Reading::LiteralRestGap => self.literal_rest_gap_n,
+        }
+    }
+
+    /// The bound of the contact force by `reading` (that of the magnetic force it reads; the
+    /// spring term is exact), N.
+    pub fn chosen_bound(&self, reading: Eq10Reading) -> f64 {
+        match reading {
+            Eq10Reading::RemainingGap | Eq10Reading::LiteralRemainingGap => {
+                self.magnetic_at_contact_bound_n
+            }
+            Eq10Reading::LiteralRestGap => self.magnetic_at_rest_bound_n,
         }
     }
 }
@@ -373,19 +425,19 @@ pub fn contact_force(
     i_c: f64,
 ) -> Result<(f64, f64), MechanicsError> {
     let sp = spring_part(input)?;
-    let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
-    let g = match input.contact.eq10_reading {
-        Eq10Reading::RemainingGap | Eq10Reading::LiteralRemainingGap => g0 - cl,
-        Eq10Reading::LiteralRestGap => g0,
-    };
-    let bound = model.force_at_point(g, i_c)?.bound;
     let e = eq10_readings(input, model, sp.k, i_c)?;
-    Ok((e.chosen(input.contact.eq10_reading), bound))
+    let r = input.contact.eq10_reading;
+    Ok((e.chosen(r), e.chosen_bound(r)))
 }
 
 /// The friction (and, for a flat tip, tilt) limit of the contact at the normal force `f_n` (N)
 /// against the expected air-flow amplitude.
-fn stick_of(input: &MechanicsInput, chain: &LateralChain, hz: &HertzContact, f_n: f64) -> Stick {
+pub(super) fn stick_of(
+    input: &MechanicsInput,
+    chain: &LateralChain,
+    hz: &HertzContact,
+    f_n: f64,
+) -> Stick {
     let c = &input.contact;
     let limit = c.friction_coefficient * f_n.max(0.0);
     let per_k = |f: f64| {
@@ -420,6 +472,21 @@ struct PlateMotion {
     sine: SineResponse,
 }
 
+/// The drive circuit and the settings of the voltage-step transient of `input`.
+pub(super) fn step_setup(input: &MechanicsInput) -> (Drive, TransientSettings) {
+    let d = &input.drive;
+    (
+        Drive {
+            supply_voltage_v: d.supply_voltage_v,
+            resistance_ohm: d.total_resistance_ohm(),
+        },
+        TransientSettings {
+            hold_s: d.hold_s,
+            ..TransientSettings::default()
+        },
+    )
+}
+
 fn plate_motion(
     input: &MechanicsInput,
     interp: &dyn Response,
@@ -427,16 +494,9 @@ fn plate_motion(
     i_c: f64,
 ) -> Result<PlateMotion, MechanicsError> {
     let d = &input.drive;
-    let drive = Drive {
-        supply_voltage_v: d.supply_voltage_v,
-        resistance_ohm: d.total_resistance_ohm(),
-    };
+    let (drive, settings) = step_setup(input);
     let statics = dynamics::statics(interp, plate)
         .map_err(|e| e.during("plate statics (pull-in current, spring against magnet)"))?;
-    let settings = TransientSettings {
-        hold_s: d.hold_s,
-        ..TransientSettings::default()
-    };
     let transient = dynamics::step_response(interp, plate, &drive, &settings).map_err(|e| {
         e.during(format!(
             "voltage-step transient (drive.supply_voltage_v = {} V through {:.4} ohm, hold {})",

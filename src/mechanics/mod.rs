@@ -17,10 +17,12 @@
 //! - [`contact`]: Hertz / flat punch, Mindlin, lateral chain, carriage mode f1;
 //! - [`input`]: the file's mechanics sections (mm at the boundary, defaults and assumptions);
 //! - [`evaluate`](mod@evaluate): the whole evaluation and its report;
+//! - [`bounds`]: the error bounds the headlines inherit from the magnetic model;
 //! - [`analytic`]: a closed-form reluctance model for tests only (never the design answer);
 //! - [`validation`]: the validation cases.
 
 pub mod analytic;
+pub mod bounds;
 pub mod contact;
 pub mod dynamics;
 pub mod evaluate;

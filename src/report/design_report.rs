@@ -82,6 +82,26 @@ pub fn readable(v: f64) -> String {
     }
 }
 
+/// A value with its bound, "2.2877 +/- 0.0012" (`digits` decimals; a bound below half a unit of
+/// the last decimal in one significant digit, "+/- 4e-6"); "(no bound)" when there is none.
+pub fn with_bound(v: f64, bound: Option<f64>, digits: usize) -> String {
+    let b = match bound {
+        None => "(no bound)".to_string(),
+        Some(b) if b == 0.0 => "+/- 0".to_string(),
+        Some(b) if b >= 0.5 * 10f64.powi(-(digits as i32)) => format!("+/- {b:.digits$}"),
+        Some(b) => format!("+/- {b:.0e}"),
+    };
+    format!("{} {b}", f(v, digits))
+}
+
+/// [`with_bound`] of an optional value ("none" when absent), scaled by `scale`.
+pub fn opt_with_bound(v: Option<f64>, bound: Option<f64>, scale: f64, digits: usize) -> String {
+    match v {
+        Some(x) => with_bound(x * scale, bound.map(|b| b * scale), digits),
+        None => "none".into(),
+    }
+}
+
 pub(crate) fn of(v: Option<f64>, digits: usize) -> String {
     v.map(|x| f(x, digits)).unwrap_or_else(|| "none".into())
 }
@@ -275,12 +295,30 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     out.block(kv(
         "",
         vec![
-            ("new first resonance f1 (Hz)", f(s.f1_hz, 1)),
+            (
+                "new first resonance f1 (Hz)",
+                with_bound(s.f1_hz, s.f1_bound_hz, 1),
+            ),
             ("damping ratio of the new mode", f(s.zeta1, 4)),
-            ("contact force (N)", f(s.contact_force_n, 4)),
+            (
+                "contact force (N)",
+                with_bound(s.contact_force_n, s.contact_force_bound_n, 4),
+            ),
+            (
+                "magnetic force at the rest gap, contact current (N)",
+                with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n, 4),
+            ),
+            (
+                "magnetic force at the contact gap, contact current (N)",
+                with_bound(
+                    s.magnetic_force_contact_n,
+                    s.magnetic_force_contact_bound_n,
+                    4,
+                ),
+            ),
             (
                 "operating time, static map (ms)",
-                of(s.operating_time_s.map(|t| t * 1e3), 3),
+                opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3, 3),
             ),
             (
                 "operating time, eddy-current transient (ms)",
@@ -294,10 +332,16 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             ),
             (
                 "release time (ms)",
-                of(s.release_time_s.map(|t| t * 1e3), 3),
+                opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3, 3),
             ),
-            ("pull-in current (A)", of(s.pull_in_current_a, 4)),
-            ("stick margin (-)", f(s.stick_margin, 3)),
+            (
+                "pull-in current (A)",
+                opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4),
+            ),
+            (
+                "stick margin (-)",
+                with_bound(s.stick_margin, s.stick_margin_bound, 3),
+            ),
             (
                 "secondary-actuator stroke reduction, 3 sigma (%)",
                 f(s.stroke_reduction_pct, 1),
@@ -692,7 +736,10 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
             format!("{} ({})", g(m.moving_mass_kg), m.mass_source),
         ),
         ("contact current (A)", f(m.contact_current_a, 4)),
-        ("contact force (N)", f(m.contact_force_n, 4)),
+        (
+            "contact force (N)",
+            with_bound(m.contact_force_n, m.bounds.contact_force_bound_n, 4),
+        ),
         ("Eq. 10, F(g0 - c) - k c (N)", f(m.eq10.remaining_gap_n, 4)),
         (
             "Eq. 10, F(g0 - c) - k (g0 - c) (N)",
@@ -732,13 +779,31 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
         ),
         (
             "operating time (ms)",
-            of(m.transient.operating_time_s.map(|t| t * 1e3), 3),
+            opt_with_bound(
+                m.transient.operating_time_s,
+                m.bounds.operating_time_bound_s,
+                1e3,
+                3,
+            ),
         ),
         (
             "release time (ms)",
-            of(m.transient.release_time_s.map(|t| t * 1e3), 3),
+            opt_with_bound(
+                m.transient.release_time_s,
+                m.bounds.release_time_bound_s,
+                1e3,
+                3,
+            ),
         ),
-        ("pull-in current (A)", of(m.statics.pull_in_current_a, 4)),
+        (
+            "pull-in current (A)",
+            opt_with_bound(
+                m.statics.pull_in_current_a,
+                m.bounds.pull_in_current_bound_a,
+                1.0,
+                4,
+            ),
+        ),
     ]
 }
 
