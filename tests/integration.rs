@@ -18,6 +18,8 @@ mod geometry_mesh;
 mod hostile;
 #[path = "integration/mechanics.rs"]
 mod mechanics;
+#[path = "integration/model.rs"]
+mod model;
 #[path = "integration/modules.rs"]
 mod modules;
 #[path = "integration/schema.rs"]

@@ -1,5 +1,6 @@
-//! `stiffact solve` and `stiffact sweep`: raw arguments -> validated [`FemSettings`] -> the
-//! library -> printed results (text or JSON) and files in `--out`.
+//! `stiffact solve` and `stiffact sweep`: raw arguments -> validated [`FemSettings`] -> solves
+//! on the mesh of the file's magnetic model (`design::model::problem_covering`) -> printed
+//! results (text or JSON) and files in `--out`.
 
 use std::path::PathBuf;
 
@@ -38,13 +39,16 @@ pub enum OuterArg {
     Asymptotic,
 }
 
-/// Options shared by solve and sweep.
+/// Options shared by solve and sweep. With none of them given, the solves run on the mesh of
+/// the file's magnetic model (the one `design` and `mechanics` read), so a point of the model's
+/// domain gives the model's number.
 #[derive(Debug, Args)]
 pub struct SolverArgs {
-    /// Element order.
-    #[arg(long, value_enum, default_value = "quadratic")]
-    pub order: OrderArg,
-    /// Factor on all mesh sizes of the geometry file (< 1 refines).
+    /// Element order (default: the file's `[design] element_order`, quadratic when absent).
+    #[arg(long, value_enum)]
+    pub order: Option<OrderArg>,
+    /// Factor on the start mesh of the file's sizes, on top of `[design] mesh_scale` (> 1
+    /// coarsens the start; the adaptation sets the accuracy).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
     /// Far-field boundary condition.
@@ -136,20 +140,64 @@ fn check_list(arg: &str, v: &[f64]) -> crate::error::Result<()> {
     Ok(())
 }
 
-fn settings(a: &SolverArgs) -> crate::error::Result<FemSettings> {
-    Ok(FemSettings {
-        order: match a.order {
+/// The solver settings: the file's model's (`base`, [`crate::design::model::fem_settings`]) with
+/// the flags given applied.
+fn settings(a: &SolverArgs, base: FemSettings) -> crate::error::Result<FemSettings> {
+    let mut s = base;
+    if let Some(o) = a.order {
+        s.order = match o {
             OrderArg::Linear => Order::Linear,
             OrderArg::Quadratic => Order::Quadratic,
-        },
-        mesh_scale: a.mesh_scale,
-        outer: match a.outer {
-            OuterArg::File => OuterChoice::FromGeometry,
-            OuterArg::Dirichlet => OuterChoice::Dirichlet,
-            OuterArg::Asymptotic => OuterChoice::Asymptotic,
-        },
-        ..FemSettings::default()
-    })
+        };
+    }
+    if a.mesh_scale != crate::geometry::MeshScale::ONE {
+        s.mesh_scale = crate::geometry::MeshScale::new(s.mesh_scale.get() * a.mesh_scale.get())
+            .map_err(|problem| crate::Error::Argument {
+                arg: "--mesh-scale".into(),
+                problem,
+            })?;
+    }
+    s.outer = match a.outer {
+        OuterArg::File => OuterChoice::FromGeometry,
+        OuterArg::Dirichlet => OuterChoice::Dirichlet,
+        OuterArg::Asymptotic => OuterChoice::Asymptotic,
+    };
+    Ok(s)
+}
+
+/// A deferred problem build (so flags and `--out` are checked before the mesh is built).
+type LazyProblem = Box<dyn FnOnce() -> crate::error::Result<fem::Problem>>;
+
+/// The geometry of `path` and the problem for solves at `gaps` x `currents`: on the mesh of the
+/// file's magnetic model when the file is a whole design file
+/// ([`crate::design::model::problem_covering`]); a file whose mechanics sections do not
+/// validate is solved on the mesh adapted at those points alone.
+fn problem_for(
+    path: &std::path::Path,
+    flags: &SolverArgs,
+    gaps: &[f64],
+    currents: &[f64],
+) -> crate::error::Result<(Geometry, LazyProblem)> {
+    let (g, c) = (gaps.to_vec(), currents.to_vec());
+    match crate::design::input::DesignInput::from_file(path) {
+        Ok(input) => {
+            let s = settings(flags, crate::design::model::fem_settings(&input))?;
+            let geom = input.geometry.clone();
+            Ok((
+                geom,
+                Box::new(move || crate::design::model::problem_covering(&input, &s, &g, &c)),
+            ))
+        }
+        Err(_) => {
+            let geom = Geometry::from_file(path)?;
+            let s = settings(flags, FemSettings::default())?;
+            let gm = geom.clone();
+            Ok((
+                geom,
+                Box::new(move || Ok(fem::Problem::for_range(&gm, &s, &g, &c)?)),
+            ))
+        }
+    }
 }
 
 fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
@@ -172,18 +220,18 @@ fn to_json<T: serde::Serialize>(v: &T) -> crate::error::Result<String> {
     })
 }
 
-/// Runs `stiffact solve`: one magnetostatic solve at `--gap-um` and `--current-a`, printed as text
-/// or JSON; with `--out`, solve.json, the field picture (SVG, PNG) and VTK. Errors: a bad flag,
-/// geometry file or a gap outside the file's range (exit code 2), a failed solve (1), `--out` not
-/// writable (3).
+/// Runs `stiffact solve`: one magnetostatic solve at `--gap-um` and `--current-a` on the mesh of
+/// the file's magnetic model ([`crate::design::model::problem_covering`]), printed as text or
+/// JSON; with `--out`, solve.json, the field picture (SVG, PNG) and VTK. Errors: a bad flag,
+/// geometry file or a gap outside the file's range (exit code 2), a failed solve (1), `--out`
+/// not writable (3).
 pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
-    let s = settings(&args.solver)?;
     let gap = finite("--gap-um", args.gap_um)? / 1e6;
     let current = check_current("--current-a", args.current_a)?;
-    let geom = Geometry::from_file(&args.geometry)?;
+    let (geom, problem) = problem_for(&args.geometry, &args.solver, &[gap], &[current])?;
     geom.check_gap(gap)?;
     let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
-    let solved = fem::solve(&geom, &s, gap, current)?;
+    let solved = problem()?.solve(gap, current)?;
     let r = &solved.solution.report;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report::write_json(&dir.join("solve.json"), r)?;
@@ -203,16 +251,23 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
             r.nodes,
             r.newton_iterations
         );
+        let b = r.error_bound();
         out!(
-            "force (virtual work)        {:.6} N",
-            r.force_virtual_work_n
+            "force (virtual work)        {:.6} N  (+/- {:.1e} N discretisation bound)",
+            r.force_virtual_work_n,
+            b.force_n
         );
         out!(
             "force (weighted stress)     {:.6} N  (disagreement {:.2e})",
             r.force_stress_tensor_n,
             r.force_disagreement
         );
-        out!("flux linkage                {:.6e} Wb", r.flux_linkage_wb);
+        out!(
+            "flux linkage                {:.6e} Wb  (+/- {:.1e} Wb)",
+            r.flux_linkage_wb,
+            b.flux_linkage_wb
+        );
+        out!("dF/dI (tangent)             {:.6} N/A", r.force_di_n_per_a);
         out!("inductance lambda/I         {:.6e} H", r.inductance_h);
         out!(
             "incremental dlambda/dI      {:.6e} H",
@@ -236,7 +291,6 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
 /// values or points), a bad geometry file or a gap outside its range (exit code 2), a failed solve
 /// (1), `--out` not writable (3).
 pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
-    let s = settings(&args.solver)?;
     check_list("--gaps-um", &args.gaps_um)?;
     check_list("--currents-a", &args.currents_a)?;
     let points = args.gaps_um.len() * args.currents_a.len();
@@ -261,7 +315,11 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
         currents.push(i);
     }
     let out = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
-    let sw = fem::sweep(&geom, &s, &gaps, &currents)?;
+    let (_, problem) = problem_for(&args.geometry, &args.solver, &gaps, &currents)?;
+    let problem = problem()?;
+    let bar = super::progress::Counter::new(gaps.len() * currents.len(), "sweep: solve");
+    let sw = problem.sweep(&gaps, &currents, &|| bar.inc())?;
+    drop(bar);
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         let mut o = report::section::SectionOutput::new("sweep");
         o.table("sweep.csv", &report::field::sweep_table(&sw))?;

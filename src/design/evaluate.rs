@@ -275,15 +275,21 @@ struct FieldPictures {
 
 fn field_pictures(
     input: &DesignInput,
-    problem: Option<&crate::fem::Problem>,
+    model: &MagneticResponse,
 ) -> Result<FieldPictures, crate::Error> {
     let (geom, mech_input) = (&input.geometry, &input.mechanics);
-    let problem =
-        problem.ok_or_else(|| stage_err("field pictures", "the magnetic model has no mesh"))?;
+    let problem = model
+        .problem()
+        .ok_or_else(|| stage_err("field pictures", "the magnetic model has no mesh"))?;
     let rest_gap = mech_input.contact.gap_m;
     let contact_gap = rest_gap - mech_input.contact.clearance_m;
     let solve_at = |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
-        let solved = problem.solve(gap, mech_input.drive.contact_current_a)?;
+        let i_c = mech_input.drive.contact_current_a;
+        // the model's own node solve (the same numbers as every stage read), else a solve
+        let solved = match model.node_solve(gap, i_c) {
+            Some(s) => s?,
+            None => problem.solve(gap, i_c)?,
+        };
         let mut field = crate::fem::field_data(&solved);
         let probe = |name: &str, from, to, n| {
             crate::fem::probe::probe_line(&solved.mesh, &solved.solution.a_phi, name, from, to, n)
@@ -415,7 +421,7 @@ pub fn evaluate(
 
     let pictures = if opts.field {
         progress("field pictures");
-        let p = field_pictures(input, model.problem())?;
+        let p = field_pictures(input, &model)?;
         clock.lap("field pictures");
         p
     } else {

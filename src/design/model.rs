@@ -75,13 +75,33 @@ pub fn response_settings(input: &DesignInput) -> ResponseSettings {
 
 /// The mesh and engine the model of `input` is solved on (adapted over the domain's starting
 /// nodes when the file asks for adaptation): a direct solve on it at a node of the model gives
-/// the model's value there.
+/// the model's value there (to Newton's tolerance, a share of the target below 1e-6).
 pub fn problem(input: &DesignInput) -> Result<Problem, crate::Error> {
+    problem_covering(input, &fem_settings(input), &[], &[])
+}
+
+/// The mesh for solves at `gaps_m` x `currents_a` with `settings`: the model's mesh
+/// ([`problem`]) when the settings are the model's and every point lies in its domain; else the
+/// mesh adapted over the domain's starting nodes and those points (a request outside the
+/// model's domain, or other solver settings, is another problem).
+pub fn problem_covering(
+    input: &DesignInput,
+    settings: &FemSettings,
+    gaps_m: &[f64],
+    currents_a: &[f64],
+) -> Result<Problem, crate::Error> {
     let domain = domain(input)?;
-    let (gaps, currents) = domain.start_nodes();
+    let (mut gaps, mut currents) = domain.start_nodes();
+    let (lo, hi) = domain.gap_range_m();
+    let inside = gaps_m.iter().all(|g| *g >= lo && *g <= hi)
+        && currents_a.iter().all(|i| i.abs() <= domain.max_current_a());
+    if !inside {
+        gaps.extend(gaps_m);
+        currents.extend(currents_a.iter().map(|i| i.abs()));
+    }
     Ok(Problem::for_range(
         &input.geometry,
-        &fem_settings(input),
+        settings,
         &gaps,
         &currents,
     )?)

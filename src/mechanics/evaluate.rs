@@ -132,6 +132,14 @@ pub struct MechanicsSummary {
     pub contact_force_n: f64,
     /// Bound on `contact_force_n` from the magnetic model, N (null: no bound available).
     pub contact_force_bound_n: Option<f64>,
+    /// Magnetic force at the rest gap and the contact current, N.
+    pub magnetic_force_rest_n: f64,
+    /// Bound on `magnetic_force_rest_n`, N.
+    pub magnetic_force_rest_bound_n: Option<f64>,
+    /// Magnetic force at the contact gap and the contact current, N.
+    pub magnetic_force_contact_n: f64,
+    /// Bound on `magnetic_force_contact_n`, N.
+    pub magnetic_force_contact_bound_n: Option<f64>,
     /// Tangential contact stiffness, N/m.
     pub contact_tangential_n_per_m: f64,
     /// Rotational stiffness imparted to the carriage, N m/rad.
@@ -177,6 +185,14 @@ impl MechanicsReport {
             contact_current_a: self.contact_current_a,
             contact_force_n: self.contact_force_n,
             contact_force_bound_n: b.contact_force_bound_n,
+            magnetic_force_rest_n: self.eq10.magnetic_at_rest_n,
+            magnetic_force_rest_bound_n: b
+                .contact_force_bound_n
+                .map(|_| self.eq10.magnetic_at_rest_bound_n),
+            magnetic_force_contact_n: self.eq10.magnetic_at_contact_n,
+            magnetic_force_contact_bound_n: b
+                .contact_force_bound_n
+                .map(|_| self.eq10.magnetic_at_contact_bound_n),
             contact_tangential_n_per_m: self.hertz.tangential_stiffness_n_per_m,
             rotational_stiffness_nm_per_rad: self.carriage.rotational_stiffness_nm_per_rad,
             f1_hz: self.carriage.f1_hz,

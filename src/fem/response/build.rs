@@ -87,6 +87,10 @@ pub struct MagneticResponse {
     interp: TableInterp,
     #[serde(skip)]
     problem: Option<Problem>,
+    /// The node solves at the domain's required points (gaps x currents of [`Domain`]), with
+    /// their fields: field pictures and probes there show the model's own solve.
+    #[serde(skip)]
+    kept: Vec<crate::fem::Solution>,
 }
 
 impl std::fmt::Debug for MagneticResponse {
@@ -354,6 +358,21 @@ impl MagneticResponse {
             .iter()
             .flat_map(|r| r.iter().map(|n| n.report.clone()))
             .collect();
+        let kept = grid
+            .rows
+            .iter_mut()
+            .flatten()
+            .filter(|n| {
+                domain.gaps_m.contains(&n.report.gap_m)
+                    && domain.currents_a.contains(&n.report.current_a)
+            })
+            .map(|n| crate::fem::Solution {
+                report: n.report.clone(),
+                a_phi: std::mem::take(&mut n.a),
+                da_di: std::mem::take(&mut n.da),
+                cell_indicator: Vec::new(),
+            })
+            .collect();
         let relb = |f: &dyn Fn(&SolveReport) -> (f64, f64)| {
             reports
                 .iter()
@@ -396,7 +415,31 @@ impl MagneticResponse {
             sweep,
             interp,
             problem: Some(problem),
+            kept,
         })
+    }
+
+    /// The model's own solve at a required point of its domain (bitwise the node), with its
+    /// mesh: None elsewhere.
+    pub fn node_solve(
+        &self,
+        gap_m: f64,
+        current_a: f64,
+    ) -> Option<Result<crate::fem::Solved, FemError>> {
+        let s = self
+            .kept
+            .iter()
+            .find(|s| s.report.gap_m == gap_m && s.report.current_a == current_a)?;
+        let p = self.problem.as_ref()?;
+        Some(
+            p.morph
+                .at_gap(gap_m)
+                .map_err(FemError::from)
+                .map(|mesh| crate::fem::Solved {
+                    mesh,
+                    solution: s.clone(),
+                }),
+        )
     }
 
     /// The problem (mesh and engine) the model was solved on.
