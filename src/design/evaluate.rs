@@ -2,52 +2,82 @@
 //! requirement verdicts, stage timings and provenance, as one serde-serializable
 //! [`Evaluation`]. The stages and what flows between them:
 //!
-//! 1. mesh: one [`fem::Problem`](crate::fem::Problem) (morphable mesh, engine, symbolic
-//!    factorization) built at the smallest gap solved, `[design] mesh_scale` applied; its
-//!    quality is reported at the rest gap, morphed, i.e. of the mesh the forces are computed on;
-//! 2. magnetics: a gap x current sweep on that problem over the travel the mechanics needs
-//!    (`mechanics::map_grid`), giving force and flux-linkage maps, K(z) and inductances; one
-//!    more solve on it at the rest gap and contact current for the field picture;
+//! 1. mesh and magnetic model: the design's one magnetic model ([`super::model`]: the
+//!    [`fem::Problem`](crate::fem::Problem) adapted over the model's domain, then the gap x
+//!    current response sampled on it to its tolerance), its mesh quality reported at the rest
+//!    gap, morphed, i.e. of the mesh the forces are computed on; the node solves give the
+//!    force and flux-linkage maps, K(z) and inductances; one more solve on the same mesh at the
+//!    rest gap and contact current for the field picture;
 //! 3. mechanics: spring, moving part, transient, contact and the new first resonance f1
-//!    (`mechanics::evaluate` on the magnetic map);
+//!    (`mechanics::evaluate` on the model);
 //! 4. servo: the paper's dual-stage loop (Table 1 carriage, f1 = 90 Hz) against the SAS with the
 //!    carriage mode computed in 3 (`servo::evaluate`), and the carriage-vibration model with
 //!    the engaged mode at the computed f1.
 
 use super::config::DesignConfig;
 use super::input::DesignInput;
+use super::model::ModelCache;
 use super::provenance::Provenance;
 use super::requirements::{Bound, Requirement, RequirementLimits};
 use super::StageTiming;
+use crate::fem::response::MagneticResponse;
 use crate::fem::{FemSettings, FieldData, SolveReport, SweepResult};
 use crate::mechanics::MechanicsReport;
 use crate::mesh::MeshQuality;
 use crate::servo::{ServoConfig, ServoEvaluation};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
-/// What a study needs from each point, and the headline numbers of a report.
+/// What a study needs from each point, and the headline numbers of a report. Every headline
+/// `X_unit` that the magnetic model's error reaches carries its bound as the sibling
+/// `X_bound_unit`: absolute, in the same unit, >= 0 (null: no bound available, e.g. the file
+/// opted out of error control or the quantity itself is null). Method: `mechanics::bounds`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     /// New first resonance of the carriage with the actuator engaged, Hz.
     pub f1_hz: f64,
+    /// Bound on `f1_hz`, Hz.
+    pub f1_bound_hz: Option<f64>,
     /// Damping ratio of that new first mode (pivot damping plus the contact's loss factor).
     pub zeta1: f64,
     /// Normal contact force at the contact current, N.
     pub contact_force_n: f64,
+    /// Bound on `contact_force_n`, N.
+    pub contact_force_bound_n: Option<f64>,
+    /// Magnetic force on the plate at the rest gap and the contact current, N.
+    pub magnetic_force_rest_n: f64,
+    /// Bound on `magnetic_force_rest_n`, N.
+    pub magnetic_force_rest_bound_n: Option<f64>,
+    /// Magnetic force on the plate at the contact gap and the contact current, N.
+    pub magnetic_force_contact_n: f64,
+    /// Bound on `magnetic_force_contact_n`, N.
+    pub magnetic_force_contact_bound_n: Option<f64>,
     /// Voltage step to contact, s (null: no contact reached).
     pub operating_time_s: Option<f64>,
+    /// Bound on `operating_time_s`, s.
+    pub operating_time_bound_s: Option<f64>,
     /// Switch-off to loss of contact, s (null: the plate did not release within the simulated
     /// time).
     pub release_time_s: Option<f64>,
+    /// Bound on `release_time_s`, s.
+    pub release_time_bound_s: Option<f64>,
     /// Smallest current at which the plate snaps through to the carriage, A (null: not within the
     /// magnetic map).
     pub pull_in_current_a: Option<f64>,
+    /// Bound on `pull_in_current_a`, A.
+    pub pull_in_current_bound_a: Option<f64>,
     /// Stick margin: the largest carriage amplitude the friction contact holds over the expected
     /// vibration amplitude (> 1: the contact holds).
     pub stick_margin: f64,
+    /// Bound on `stick_margin`.
+    pub stick_margin_bound: Option<f64>,
     /// Secondary-actuator stroke (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub stroke_reduction_pct: f64,
+    /// Bound on the servo numbers (stroke and NRPE reductions in %, the 120 Hz ratio, the SAS
+    /// margins): 0 when f1's bound is 0 (the servo reads only f1 and its damping, which the
+    /// magnetic model then does not move), null otherwise (not propagated).
+    pub servo_bound: Option<f64>,
     /// NRPE (3 sigma) reduction of the SAS against the dual-stage loop, %.
     pub nrpe_reduction_pct: f64,
     /// 120 Hz RRO current of the SAS relative to a typical VCM servo.
@@ -85,8 +115,13 @@ pub struct Evaluation {
     pub mesh_quality: MeshQuality,
     /// The mesher that built the mesh ("structured" or "delaunay").
     pub mesh_method: crate::geometry::MeshMethod,
-    /// The gap x current sweep: force and flux-linkage maps, K(z), inductances.
+    /// The magnetic model's node solves as a gap x current sweep: force and flux-linkage maps,
+    /// K(z), inductances.
     pub magnetics: SweepResult,
+    /// The magnetic model every stage read: domain, node table with slopes and bounds, cell
+    /// interpolation estimates, sampling statistics.
+    #[serde(serialize_with = "serialize_model")]
+    pub magnetic_model: Arc<MagneticResponse>,
     /// The solve at the rest gap and the contact current (field picture).
     pub operating_point: Option<SolveReport>,
     /// Field samples of `operating_point` for the picture (not in report.json: large).
@@ -125,9 +160,13 @@ pub struct EvalOptions {
     pub field: bool,
     /// The eddy-current transient (operating time with eddy currents); off in studies.
     pub transient: bool,
-    /// Reuse the magnetic map of an earlier design with the same magnetic inputs
-    /// ([`super::map_cache`]); on in studies.
-    pub reuse_map: bool,
+}
+
+fn serialize_model<S: serde::Serializer>(
+    m: &Arc<MagneticResponse>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    m.as_ref().serialize(s)
 }
 
 impl EvalOptions {
@@ -136,23 +175,14 @@ impl EvalOptions {
         full_servo: true,
         field: true,
         transient: true,
-        reuse_map: false,
     };
-    /// What a study point needs: the headline numbers only, the magnetic map reused where it can
-    /// be.
+    /// What a study point needs: the headline numbers only.
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
         transient: false,
-        reuse_map: true,
     };
 }
-
-/// Number of gaps and currents of the magnetic sweep when the file's `[design]` section does
-/// not give them.
-pub const DEFAULT_SWEEP_GAPS: usize = 7;
-/// Number of currents of the default sweep (see [`DEFAULT_SWEEP_GAPS`]).
-pub const DEFAULT_SWEEP_CURRENTS: usize = 6;
 
 fn stage_err(stage: &str, e: impl std::fmt::Display) -> crate::Error {
     crate::Error::Design(super::DesignError::Stage {
@@ -197,66 +227,39 @@ impl Clock {
     }
 }
 
-/// The sweep's gaps and currents: the file's `[design]` lists, else the travel the mechanics
-/// needs (`mechanics::map_grid`).
-fn sweep_grid(input: &DesignInput) -> (Vec<f64>, Vec<f64>) {
-    let (auto_gaps, auto_currents) = crate::mechanics::map_grid(
-        &input.mechanics,
-        None,
-        DEFAULT_SWEEP_GAPS,
-        DEFAULT_SWEEP_CURRENTS,
-    );
-    (
-        input.design.sweep_gaps_m.clone().unwrap_or(auto_gaps),
-        input
-            .design
-            .sweep_currents_a
-            .clone()
-            .unwrap_or(auto_currents),
-    )
-}
-
-/// One problem (mesh, engine, symbolic factorization) for the whole design, built at the
-/// smallest gap it is solved at (the sweep's and the rest gap) and morphed to the others, and
-/// the sweep on it; or, with `reuse`, the stage of an earlier design with the same magnetic
-/// inputs ([`super::map_cache`]: no problem is built then).
+/// The design's magnetic model ([`super::model::build`], from `cache` when it holds one for
+/// the same magnetic inputs) and the quality of its mesh at the rest gap; the mesh adaptation
+/// and the sampling are timed as the stages "mesh" and "magnetic model".
 fn magnetic_stage(
     input: &DesignInput,
-    fem_settings: &FemSettings,
-    (gaps, currents): (&[f64], &[f64]),
-    reuse: bool,
+    cache: Option<&ModelCache>,
     clock: &mut Clock,
     progress: &dyn Fn(&str),
-) -> Result<(Option<crate::fem::Problem>, super::map_cache::MagneticStage), crate::Error> {
-    progress("mesh");
-    let geom = &input.geometry;
-    let rest_gap = input.mechanics.contact.gap_m;
-    let build_gap = gaps.iter().copied().fold(rest_gap, f64::min);
-    let key = reuse
-        .then(|| super::map_cache::key(geom, fem_settings, build_gap, rest_gap, gaps, currents));
-    if let Some(stage) = key.as_deref().and_then(super::map_cache::get) {
-        clock.lap("mesh (reused)");
-        clock.lap("magnetic sweep (reused)");
-        return Ok((None, (*stage).clone()));
+) -> Result<MagneticStage, crate::Error> {
+    progress("mesh and magnetic model");
+    let t0 = Instant::now();
+    let (model, reused) = super::model::build(input, cache, &|| {})?;
+    let total = t0.elapsed().as_secs_f64();
+    let problem = model
+        .problem()
+        .ok_or_else(|| stage_err("mesh", "the magnetic model has no mesh"))?;
+    let mesh_quality = problem.quality_at(input.mechanics.contact.gap_m)?;
+    let mesh_method = problem.morph.method;
+    if reused {
+        clock.side_by_side(&[("mesh (reused)", 0.0), ("magnetic model (reused)", 0.0)]);
+    } else {
+        let sampling = model.stats.elapsed_s.min(total);
+        clock.side_by_side(&[("mesh", total - sampling), ("magnetic model", sampling)]);
     }
-    let mut solve_gaps = gaps.to_vec();
-    solve_gaps.push(rest_gap);
-    let problem = crate::fem::Problem::for_range(geom, fem_settings, &solve_gaps, currents)?;
-    let mesh_quality = problem.quality_at(rest_gap)?;
-    clock.lap("mesh");
-    progress("magnetic sweep");
-    let magnetics = problem.sweep(gaps, currents)?;
-    clock.lap("magnetic sweep");
-    let stage = super::map_cache::MagneticStage {
-        mesh_quality,
-        mesh_method: problem.morph.method,
-        magnetics,
-    };
-    if let Some(k) = key {
-        super::map_cache::put(k, stage.clone());
-    }
-    Ok((Some(problem), stage))
+    Ok((model, mesh_quality, mesh_method))
 }
+
+/// The model, the quality of its mesh at the rest gap and the mesher that built it.
+type MagneticStage = (
+    Arc<MagneticResponse>,
+    MeshQuality,
+    crate::geometry::MeshMethod,
+);
 
 /// The solves for the field pictures: at the rest gap and (when it is in the mesh's range) at
 /// the contact gap, both at the contact current, with the mid-gap line and the file's
@@ -272,19 +275,21 @@ struct FieldPictures {
 
 fn field_pictures(
     input: &DesignInput,
-    problem: Option<&crate::fem::Problem>,
+    model: &MagneticResponse,
 ) -> Result<FieldPictures, crate::Error> {
     let (geom, mech_input) = (&input.geometry, &input.mechanics);
-    let problem = problem.ok_or_else(|| {
-        stage_err(
-            "field pictures",
-            "no FEM problem: the magnetic map was reused",
-        )
-    })?;
+    let problem = model
+        .problem()
+        .ok_or_else(|| stage_err("field pictures", "the magnetic model has no mesh"))?;
     let rest_gap = mech_input.contact.gap_m;
     let contact_gap = rest_gap - mech_input.contact.clearance_m;
     let solve_at = |gap: f64| -> Result<(SolveReport, FieldData, crate::mesh::Mesh), crate::Error> {
-        let solved = problem.solve(gap, mech_input.drive.contact_current_a)?;
+        let i_c = mech_input.drive.contact_current_a;
+        // the model's own node solve (the same numbers as every stage read), else a solve
+        let solved = match model.node_solve(gap, i_c) {
+            Some(s) => s?,
+            None => problem.solve(gap, i_c)?,
+        };
         let mut field = crate::fem::field_data(&solved);
         let probe = |name: &str, from, to, n| {
             crate::fem::probe::probe_line(&solved.mesh, &solved.solution.a_phi, name, from, to, n)
@@ -393,11 +398,13 @@ fn transient_and_servo(
 }
 
 /// Runs the loop on a validated design input. `input_bytes` are the file's bytes (for the
-/// hash); `progress` is told the name of each stage as it starts.
+/// hash); `cache` holds the magnetic models of earlier designs (a study's points with equal
+/// magnetic inputs share one); `progress` is told the name of each stage as it starts.
 pub fn evaluate(
     input: &DesignInput,
     input_bytes: &[u8],
     opts: EvalOptions,
+    cache: Option<&ModelCache>,
     progress: &dyn Fn(&str),
 ) -> Result<Evaluation, crate::Error> {
     let mut clock = Clock::new();
@@ -406,31 +413,15 @@ pub fn evaluate(
     let config = input.design.clone();
     let mech_input = &input.mechanics;
     let (limits, limits_set) = RequirementLimits::from_table(&geom.raw, &geom.source)?;
-    let fem_settings = FemSettings {
-        order: config.order,
-        mesh_scale: config.mesh_scale,
-        ..FemSettings::default()
-    };
-    let (gaps, currents) = sweep_grid(input);
+    let fem_settings = super::model::fem_settings(input);
     clock.lap("inputs");
 
-    let (problem, stage) = magnetic_stage(
-        input,
-        &fem_settings,
-        (&gaps, &currents),
-        opts.reuse_map,
-        &mut clock,
-        progress,
-    )?;
-    let super::map_cache::MagneticStage {
-        mesh_quality,
-        mesh_method,
-        magnetics,
-    } = stage;
+    let (model, mesh_quality, mesh_method) = magnetic_stage(input, cache, &mut clock, progress)?;
+    let magnetics = model.sweep.clone();
 
     let pictures = if opts.field {
         progress("field pictures");
-        let p = field_pictures(input, problem.as_ref())?;
+        let p = field_pictures(input, &model)?;
         clock.lap("field pictures");
         p
     } else {
@@ -444,7 +435,7 @@ pub fn evaluate(
         .collect();
 
     progress("mechanics");
-    let mechanics = crate::mechanics::evaluate(mech_input, &magnetics.magnetic_map(), None)?;
+    let mechanics = crate::mechanics::evaluate(mech_input, model.as_ref(), None)?;
     clock.lap("mechanics");
 
     let (transient, transient_error, servo) =
@@ -469,6 +460,7 @@ pub fn evaluate(
         mesh_quality,
         mesh_method,
         magnetics,
+        magnetic_model: model,
         operating_point: pictures.operating_point,
         field: pictures.field,
         operating_point_contact: pictures.operating_point_contact,
@@ -508,14 +500,30 @@ pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
 }
 
 fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
+    let b = &m.bounds;
     Summary {
         f1_hz: m.carriage.f1_hz,
+        f1_bound_hz: b.f1_bound_hz,
         zeta1: m.carriage.zeta1,
         contact_force_n: m.contact_force_n,
+        contact_force_bound_n: b.contact_force_bound_n,
+        magnetic_force_rest_n: m.eq10.magnetic_at_rest_n,
+        magnetic_force_rest_bound_n: b
+            .contact_force_bound_n
+            .map(|_| m.eq10.magnetic_at_rest_bound_n),
+        magnetic_force_contact_n: m.eq10.magnetic_at_contact_n,
+        magnetic_force_contact_bound_n: b
+            .contact_force_bound_n
+            .map(|_| m.eq10.magnetic_at_contact_bound_n),
         operating_time_s: m.transient.operating_time_s,
+        operating_time_bound_s: b.operating_time_bound_s,
         release_time_s: m.transient.release_time_s,
+        release_time_bound_s: b.release_time_bound_s,
         pull_in_current_a: m.statics.pull_in_current_a,
+        pull_in_current_bound_a: b.pull_in_current_bound_a,
         stick_margin: m.stick.margin,
+        stick_margin_bound: b.stick_margin_bound,
+        servo_bound: b.f1_bound_hz.and_then(|f| (f == 0.0).then_some(0.0)),
         stroke_reduction_pct: s.noise.stroke_reduction_percent,
         nrpe_reduction_pct: s.noise.nrpe_reduction_percent,
         current_120hz_ratio: s.sas.rro_current_ratio,
@@ -682,7 +690,7 @@ mod tests {
     fn one_design_solves_on_one_mesh_and_reports_the_quality_of_the_mesh_it_solved_on() {
         let input = prototype(4.0);
         let geom = &input.geometry;
-        let e = evaluate(&input, b"", EvalOptions::REPORT, &|_| {}).unwrap();
+        let e = evaluate(&input, b"", EvalOptions::REPORT, None, &|_| {}).unwrap();
         let mesh = e.mesh.as_ref().unwrap();
         let op = e.operating_point.as_ref().unwrap();
         // Sweep, operating point, field picture and quality are of one mesh: the file's sizes
@@ -719,7 +727,7 @@ mod tests {
         for scale in [3.0, 6.0] {
             let input = prototype(scale);
             let geom = &input.geometry;
-            let e = evaluate(&input, b"", EvalOptions::STUDY, &|_| {}).unwrap();
+            let e = evaluate(&input, b"", EvalOptions::STUDY, None, &|_| {}).unwrap();
             assert_eq!(e.fem_settings.mesh_scale.get(), scale);
             // the mesh the design solved on is the file's [mesh] scaled by mesh_scale, built
             // independently here at the sweep's smallest gap

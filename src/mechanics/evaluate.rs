@@ -1,14 +1,14 @@
 //! The mechanics evaluation: spring, moving part, dynamics and contact from an input and a
-//! magnetic map, into one serialisable [`MechanicsReport`].
+//! magnetic response ([`Response`]), into one serialisable [`MechanicsReport`].
 
 use serde::{Deserialize, Serialize};
 
 use super::contact::{self, CarriageMode, ElasticFace, HertzContact, LateralChain, TipCondition};
 use super::dynamics::{self, Drive, Plate, SineResponse, Statics, Transient, TransientSettings};
 use super::input::{Eq10Reading, MechanicsInput, TipShape};
-use super::interp::MapInterp;
 use super::spring::{SpringStiffness, SpringStress};
-use super::{MagneticMap, MechanicsError};
+use super::MechanicsError;
+use crate::fem::response::Response;
 
 /// Contact force by the three readings of Eq. 10, N.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -21,8 +21,12 @@ pub struct Eq10Readings {
     pub literal_rest_gap_n: f64,
     /// Magnetic force at the remaining gap, N.
     pub magnetic_at_contact_n: f64,
+    /// Bound on `magnetic_at_contact_n` from the magnetic model, N.
+    pub magnetic_at_contact_bound_n: f64,
     /// Magnetic force at the rest gap, N.
     pub magnetic_at_rest_n: f64,
+    /// Bound on `magnetic_at_rest_n` from the magnetic model, N.
+    pub magnetic_at_rest_bound_n: f64,
 }
 
 /// Friction margin of the activated contact.
@@ -103,6 +107,8 @@ pub struct MechanicsReport {
     pub transient: Transient,
     /// Sinusoidal-current response.
     pub sine: SineResponse,
+    /// Error bounds of the headline numbers from the magnetic model.
+    pub bounds: super::bounds::MechanicsBounds,
     /// Every ASSUMED default used.
     pub assumptions: Vec<String>,
 }
@@ -124,22 +130,42 @@ pub struct MechanicsSummary {
     pub contact_current_a: f64,
     /// Contact normal force, N.
     pub contact_force_n: f64,
+    /// Bound on `contact_force_n` from the magnetic model, N (null: no bound available).
+    pub contact_force_bound_n: Option<f64>,
+    /// Magnetic force at the rest gap and the contact current, N.
+    pub magnetic_force_rest_n: f64,
+    /// Bound on `magnetic_force_rest_n`, N.
+    pub magnetic_force_rest_bound_n: Option<f64>,
+    /// Magnetic force at the contact gap and the contact current, N.
+    pub magnetic_force_contact_n: f64,
+    /// Bound on `magnetic_force_contact_n`, N.
+    pub magnetic_force_contact_bound_n: Option<f64>,
     /// Tangential contact stiffness, N/m.
     pub contact_tangential_n_per_m: f64,
     /// Rotational stiffness imparted to the carriage, N m/rad.
     pub rotational_stiffness_nm_per_rad: f64,
     /// New first resonance, Hz.
     pub f1_hz: f64,
+    /// Bound on `f1_hz`, Hz.
+    pub f1_bound_hz: Option<f64>,
     /// Its damping ratio.
     pub zeta1: f64,
     /// Friction margin (> 1: the contact holds).
     pub stick_margin: f64,
+    /// Bound on `stick_margin`.
+    pub stick_margin_bound: Option<f64>,
     /// Voltage step to contact, s.
     pub operating_time_s: Option<f64>,
+    /// Bound on `operating_time_s`, s.
+    pub operating_time_bound_s: Option<f64>,
     /// Switch-off to loss of contact, s.
     pub release_time_s: Option<f64>,
+    /// Bound on `release_time_s`, s.
+    pub release_time_bound_s: Option<f64>,
     /// Static pull-in current, A.
     pub pull_in_current_a: Option<f64>,
+    /// Bound on `pull_in_current_a`, A.
+    pub pull_in_current_bound_a: Option<f64>,
     /// Moving mass, kg.
     pub moving_mass_kg: f64,
     /// Fatigue safety factor of the spring at the full stroke.
@@ -149,6 +175,7 @@ pub struct MechanicsSummary {
 impl MechanicsReport {
     /// The keys `stiffact mechanics` prints.
     pub fn summary(&self) -> MechanicsSummary {
+        let b = &self.bounds;
         MechanicsSummary {
             spring_axial_n_per_m: self.spring.axial_n_per_m,
             spring_lateral_n_per_m: self.spring.lateral_n_per_m,
@@ -157,64 +184,55 @@ impl MechanicsReport {
             tip_lateral_dominant_path: self.chain.dominant.clone(),
             contact_current_a: self.contact_current_a,
             contact_force_n: self.contact_force_n,
+            contact_force_bound_n: b.contact_force_bound_n,
+            magnetic_force_rest_n: self.eq10.magnetic_at_rest_n,
+            magnetic_force_rest_bound_n: b
+                .contact_force_bound_n
+                .map(|_| self.eq10.magnetic_at_rest_bound_n),
+            magnetic_force_contact_n: self.eq10.magnetic_at_contact_n,
+            magnetic_force_contact_bound_n: b
+                .contact_force_bound_n
+                .map(|_| self.eq10.magnetic_at_contact_bound_n),
             contact_tangential_n_per_m: self.hertz.tangential_stiffness_n_per_m,
             rotational_stiffness_nm_per_rad: self.carriage.rotational_stiffness_nm_per_rad,
             f1_hz: self.carriage.f1_hz,
+            f1_bound_hz: b.f1_bound_hz,
             zeta1: self.carriage.zeta1,
             stick_margin: self.stick.margin,
+            stick_margin_bound: b.stick_margin_bound,
             operating_time_s: self.transient.operating_time_s,
+            operating_time_bound_s: b.operating_time_bound_s,
             release_time_s: self.transient.release_time_s,
+            release_time_bound_s: b.release_time_bound_s,
             pull_in_current_a: self.statics.pull_in_current_a,
+            pull_in_current_bound_a: b.pull_in_current_bound_a,
             moving_mass_kg: self.moving_mass_kg,
             spring_safety_factor_fatigue: self.spring_stress_full.safety_factor_fatigue,
         }
     }
 }
 
-/// The gap x current grid the magnetic map must cover for [`evaluate`]: gaps from the
-/// remaining gap at contact to 10 % above the rest gap (denser at small gaps), currents from 0
-/// to 1.25 x the largest current the evaluation needs (steady drive current, contact current).
-pub fn map_grid(
-    input: &MechanicsInput,
-    current_a: Option<f64>,
-    n_gaps: usize,
-    n_currents: usize,
-) -> (Vec<f64>, Vec<f64>) {
-    let g0 = input.contact.gap_m;
-    let gmin = g0 - input.contact.clearance_m;
-    let gmax = 1.1 * g0;
-    let n = n_gaps.max(2);
-    // Geometric spacing: equal ratios between successive gaps.
-    let gaps = (0..n)
-        .map(|k| gmin * (gmax / gmin).powf(k as f64 / (n - 1) as f64))
-        .collect();
-    let imax = 1.25 * required_current_a(input, current_a);
-    (
-        gaps,
-        super::analytic::linspace(0.0, imax, n_currents.max(2)),
-    )
-}
-
-fn required_current_a(input: &MechanicsInput, current_a: Option<f64>) -> f64 {
+/// The largest current the dynamics drive the response to: the steady current V / R and the
+/// sine amplitude (the contact force is taken at its exact point, [`Response::force_at_point`]).
+fn required_current_a(input: &MechanicsInput) -> f64 {
     let d = &input.drive;
     let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
-    i_ss.max(current_a.unwrap_or(d.contact_current_a))
-        .max(d.sine_amplitude_a.unwrap_or(0.0))
+    i_ss.max(d.sine_amplitude_a.unwrap_or(0.0))
 }
 
 /// Runs the whole mechanics evaluation. `current_a` overrides the contact current.
 pub fn evaluate(
     input: &MechanicsInput,
-    map: &MagneticMap,
+    model: &dyn Response,
     current_a: Option<f64>,
 ) -> Result<MechanicsReport, MechanicsError> {
-    let interp = MapInterp::new(map)?;
-    check_map_gaps(input, &interp)?;
-    let i_c = contact_current(input, &interp, current_a)?;
+    let interp = model;
+    check_map_gaps(input, interp)?;
+    let i_c = contact_current(input, interp, current_a)?;
     let sp = spring_part(input)?;
     let c = &input.contact;
     let plate = plate_of(input, sp.k);
-    let eq10 = eq10_readings(input, &interp, sp.k, i_c)?;
+    let eq10 = eq10_readings(input, interp, sp.k, i_c)?;
     let f_n = eq10.chosen(c.eq10_reading);
     let Resonance {
         contact: hz,
@@ -227,8 +245,20 @@ pub fn evaluate(
         ))
     })?;
     let stick = stick_of(input, &chain, &hz, f_n);
-    let motion = plate_motion(input, &interp, &plate, i_c)?;
-    let drive = drive_summary(input, &interp)?;
+    let motion = plate_motion(input, interp, &plate, i_c)?;
+    let drive = drive_summary(input, interp)?;
+    let bounds = super::bounds::Nominal {
+        input,
+        spring: &sp.spring,
+        plate: &plate,
+        contact_force_n: f_n,
+        contact_force_bound_n: eq10.chosen_bound(c.eq10_reading),
+        f1_hz: mode.f1_hz,
+        stick_margin: stick.margin,
+        statics: &motion.statics,
+        transient: &motion.transient,
+    }
+    .bounds(interp)?;
     Ok(MechanicsReport {
         source: input.source.clone(),
         spring: sp.spring,
@@ -251,12 +281,13 @@ pub fn evaluate(
         statics: motion.statics,
         transient: motion.transient,
         sine: motion.sine,
+        bounds,
         assumptions: input.assumptions.clone(),
     })
 }
 
 /// The map's gaps must cover the plate's travel, from the contact gap to the rest gap.
-fn check_map_gaps(input: &MechanicsInput, interp: &MapInterp) -> Result<(), MechanicsError> {
+fn check_map_gaps(input: &MechanicsInput, interp: &dyn Response) -> Result<(), MechanicsError> {
     let c = &input.contact;
     let (g0, cl) = (c.gap_m, c.clearance_m);
     let (glo, ghi) = interp.gap_range_m();
@@ -277,19 +308,18 @@ fn check_map_gaps(input: &MechanicsInput, interp: &MapInterp) -> Result<(), Mech
 /// covering every current the evaluation needs.
 fn contact_current(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     current_a: Option<f64>,
 ) -> Result<f64, MechanicsError> {
     let i_c = current_a.unwrap_or(input.drive.contact_current_a);
     if !(i_c.is_finite() && i_c > 0.0) {
         return Err(MechanicsError::ContactCurrent { current_a: i_c });
     }
-    let need = required_current_a(input, Some(i_c));
+    let need = required_current_a(input);
     if need > interp.max_current_a() {
         return Err(MechanicsError::Map(format!(
-            "currents up to {} A do not cover the {need} A needed (the largest of the \
-             steady current drive.supply_voltage_v / R, the contact current and \
-             drive.sine_amplitude_a)",
+            "currents up to {} A do not cover the {need} A needed (the larger of the \
+             steady current drive.supply_voltage_v / R and drive.sine_amplitude_a)",
             interp.max_current_a()
         )));
     }
@@ -350,46 +380,80 @@ fn plate_of(input: &MechanicsInput, k: f64) -> Plate {
 /// three readings of Eq. 10 with the stiffness `k` (N/m).
 fn eq10_readings(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     k: f64,
     i_c: f64,
 ) -> Result<Eq10Readings, MechanicsError> {
     let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
-    let f_contact = interp.force(g0 - cl, i_c).map_err(|e| {
-        e.during(format!(
+    let f_contact = interp.force_at_point(g0 - cl, i_c).map_err(|e| {
+        MechanicsError::from(e).during(format!(
             "magnetic force at the contact gap {:.4} um and the contact current {i_c} A",
             (g0 - cl) * 1e6
         ))
     })?;
-    let f_rest = interp.force(g0, i_c).map_err(|e| {
-        e.during(format!(
+    let f_rest = interp.force_at_point(g0, i_c).map_err(|e| {
+        MechanicsError::from(e).during(format!(
             "magnetic force at the rest gap {:.4} um and the contact current {i_c} A",
             g0 * 1e6
         ))
     })?;
+    let (bc, br) = (f_contact.bound, f_rest.bound);
+    let (f_contact, f_rest) = (f_contact.value, f_rest.value);
     Ok(Eq10Readings {
         remaining_gap_n: f_contact - k * cl,
         literal_remaining_gap_n: f_contact - k * (g0 - cl),
         literal_rest_gap_n: f_rest - k * g0,
         magnetic_at_contact_n: f_contact,
+        magnetic_at_contact_bound_n: bc,
         magnetic_at_rest_n: f_rest,
+        magnetic_at_rest_bound_n: br,
     })
 }
 
 impl Eq10Readings {
     /// The contact force by `reading`, N.
-    fn chosen(&self, reading: Eq10Reading) -> f64 {
+    pub fn chosen(&self, reading: Eq10Reading) -> f64 {
         match reading {
             Eq10Reading::RemainingGap => self.remaining_gap_n,
             Eq10Reading::LiteralRemainingGap => self.literal_remaining_gap_n,
             Eq10Reading::LiteralRestGap => self.literal_rest_gap_n,
         }
     }
+
+    /// The bound of the contact force by `reading` (that of the magnetic force it reads; the
+    /// spring term is exact), N.
+    pub fn chosen_bound(&self, reading: Eq10Reading) -> f64 {
+        match reading {
+            Eq10Reading::RemainingGap | Eq10Reading::LiteralRemainingGap => {
+                self.magnetic_at_contact_bound_n
+            }
+            Eq10Reading::LiteralRestGap => self.magnetic_at_rest_bound_n,
+        }
+    }
+}
+
+/// The contact force (N) at the contact current `i_c` (A) by the file's reading of Eq. 10, and
+/// its bound from the magnetic model's (N): the number [`evaluate`] reports as
+/// `contact_force_n`, without the dynamics.
+pub fn contact_force(
+    input: &MechanicsInput,
+    model: &dyn Response,
+    i_c: f64,
+) -> Result<(f64, f64), MechanicsError> {
+    let sp = spring_part(input)?;
+    let e = eq10_readings(input, model, sp.k, i_c)?;
+    let r = input.contact.eq10_reading;
+    Ok((e.chosen(r), e.chosen_bound(r)))
 }
 
 /// The friction (and, for a flat tip, tilt) limit of the contact at the normal force `f_n` (N)
 /// against the expected air-flow amplitude.
-fn stick_of(input: &MechanicsInput, chain: &LateralChain, hz: &HertzContact, f_n: f64) -> Stick {
+pub(super) fn stick_of(
+    input: &MechanicsInput,
+    chain: &LateralChain,
+    hz: &HertzContact,
+    f_n: f64,
+) -> Stick {
     let c = &input.contact;
     let limit = c.friction_coefficient * f_n.max(0.0);
     let per_k = |f: f64| {
@@ -424,23 +488,31 @@ struct PlateMotion {
     sine: SineResponse,
 }
 
+/// The drive circuit and the settings of the voltage-step transient of `input`.
+pub(super) fn step_setup(input: &MechanicsInput) -> (Drive, TransientSettings) {
+    let d = &input.drive;
+    (
+        Drive {
+            supply_voltage_v: d.supply_voltage_v,
+            resistance_ohm: d.total_resistance_ohm(),
+        },
+        TransientSettings {
+            hold_s: d.hold_s,
+            ..TransientSettings::default()
+        },
+    )
+}
+
 fn plate_motion(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
     plate: &Plate,
     i_c: f64,
 ) -> Result<PlateMotion, MechanicsError> {
     let d = &input.drive;
-    let drive = Drive {
-        supply_voltage_v: d.supply_voltage_v,
-        resistance_ohm: d.total_resistance_ohm(),
-    };
+    let (drive, settings) = step_setup(input);
     let statics = dynamics::statics(interp, plate)
         .map_err(|e| e.during("plate statics (pull-in current, spring against magnet)"))?;
-    let settings = TransientSettings {
-        hold_s: d.hold_s,
-        ..TransientSettings::default()
-    };
     let transient = dynamics::step_response(interp, plate, &drive, &settings).map_err(|e| {
         e.during(format!(
             "voltage-step transient (drive.supply_voltage_v = {} V through {:.4} ohm, hold {})",
@@ -473,7 +545,7 @@ fn plate_motion(
 /// The circuit as resolved, with the inductance at the rest gap and the steady current.
 fn drive_summary(
     input: &MechanicsInput,
-    interp: &MapInterp,
+    interp: &dyn Response,
 ) -> Result<DriveSummary, MechanicsError> {
     let d = &input.drive;
     let i_ss = d.supply_voltage_v / d.total_resistance_ohm();
@@ -484,7 +556,10 @@ fn drive_summary(
         steady_current_a: i_ss,
         inductance_rest_h: interp
             .flux_linkage(input.contact.gap_m, i_ss)
-            .map_err(|e| e.during("inductance at the rest gap and the steady current"))?
+            .map_err(|e| {
+                MechanicsError::from(e).during("inductance at the rest gap and the steady current")
+            })?
+            .value
             / i_ss,
     })
 }

@@ -13,6 +13,7 @@ mod golden;
 mod hostile;
 mod hostile_cases;
 mod mechanics;
+mod model;
 mod modules;
 mod schema;
 mod servo;
