@@ -1074,7 +1074,7 @@ mod fuzz {
         #![proptest_config(ProptestConfig {
             cases: 24,
             failure_persistence: None,
-            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5717_ac7),
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x0571_7ac7),
             ..ProptestConfig::default()
         })]
         #[test]
