@@ -520,7 +520,8 @@ fn filleted_window(dir: &str) -> Geometry {
         &text[..end],
         &text[end..]
     );
-    Geometry::from_table(text.parse().expect("toml"), "reference-filleted-window").expect("geometry")
+    Geometry::from_table(text.parse().expect("toml"), "reference-filleted-window")
+        .expect("geometry")
 }
 
 /// Sum of the absolute two-level shares of the force (`force`) or the flux linkage.
@@ -654,12 +655,10 @@ fn bound_where(gap: f64, cur: f64) {
     ] {
         for (k, name) in m.region_names.iter().enumerate() {
             let (mut a, mut b, mut n) = (0.0, 0.0, 0);
-            for c in 0..sh.len() {
-                if m.cell_region[c] == k {
-                    a += sh[c];
-                    b += sh[c].abs();
-                    n += 1;
-                }
+            for (x, _) in sh.iter().zip(&m.cell_region).filter(|(_, &r)| r == k) {
+                a += x;
+                b += x.abs();
+                n += 1;
             }
             println!(
                 "{what} {name}: {n} cells, sum {:+.2e}, abs {:.2e}",

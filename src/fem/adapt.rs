@@ -89,7 +89,8 @@ impl Problem {
         }
         let gaps = sorted_unique(gaps_m, "gaps")?;
         let currents = sorted_unique(currents_a, "currents")?;
-        let mut p = Problem::new_for(&start_geometry(geom), settings, gaps[0], gaps.len())?.bounded()?;
+        let mut p =
+            Problem::new_for(&start_geometry(geom), settings, gaps[0], gaps.len())?.bounded()?;
         let mut history = Vec::new();
         let mut starts: Vec<Vec<Option<Vec<f64>>>> = vec![Vec::new(); gaps.len()];
         for step in 0..=max_steps {

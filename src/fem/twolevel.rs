@@ -218,6 +218,7 @@ impl FineLevel {
     /// mesh with its own factorized tangent), Ph the prolongated coarse fields; the force adds
     /// its remainder F(A_f) - F(P A_h) - F'(A_f)(A_f - P A_h) in the gap cells. Their sum is
     /// J_f - J_h to second order (coarse Galerkin orthogonality removes C_Ph).
+    #[allow(clippy::too_many_arguments)] // both levels' problem, field and solver
     pub fn solve(
         &self,
         prep: &Prepared,

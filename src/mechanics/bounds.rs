@@ -91,7 +91,8 @@ impl Nominal<'_> {
         let (ef, el) = model.worst_relative_bounds();
         let (drive, settings) = step_setup(input);
         let combos = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
-        let runs: Vec<Result<(Option<f64>, Option<f64>, Option<f64>), MechanicsError>> = combos
+        type Run = Result<(Option<f64>, Option<f64>, Option<f64>), MechanicsError>;
+        let runs: Vec<Run> = combos
             .par_iter()
             .map(|&(sf, sl)| {
                 let scaled = Scaled {

@@ -79,7 +79,7 @@ pub fn readable(v: f64) -> String {
 pub fn with_bound(v: f64, bound: Option<f64>, digits: usize) -> String {
     let b = match bound {
         None => "(no bound)".to_string(),
-        Some(b) if b == 0.0 => "+/- 0".to_string(),
+        Some(0.0) => "+/- 0".to_string(),
         Some(b) if b >= 0.5 * 10f64.powi(-(digits as i32)) => format!("+/- {b:.digits$}"),
         Some(b) => format!("+/- {b:.0e}"),
     };

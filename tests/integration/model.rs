@@ -3,27 +3,8 @@
 //! 3 of ms, 4 of A).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stiffact-model-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> serde_json::Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_stiffact"))
-        .args(args)
-        .output()
-        .expect("the stiffact binary runs");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}"))
-}
+use super::util::{json_stdout as run, scratch};
 
 fn num(v: &serde_json::Value, what: &str) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{what}: {v}"))
@@ -53,7 +34,7 @@ fn agree(what: &str, a: f64, b: f64, decimals: i32) {
 }
 
 fn consistent(name: &str) {
-    let dir = scratch(name.trim_end_matches(".toml"));
+    let dir = scratch(&format!("model-{}", name.trim_end_matches(".toml")));
     let file = loose(name, &dir);
     let f = file.to_str().unwrap();
     let out = dir.join("design");
@@ -85,9 +66,8 @@ fn consistent(name: &str) {
         num(&mech["magnetic_force_rest_n"], "m"),
         4,
     );
-    for key in ["pull_in_current_a"] {
-        agree(key, num(&design[key], key), num(&mech[key], key), 4);
-    }
+    let key = "pull_in_current_a";
+    agree(key, num(&design[key], key), num(&mech[key], key), 4);
     for key in ["release_time_s", "operating_time_s"] {
         agree(
             key,

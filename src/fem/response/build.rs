@@ -719,7 +719,9 @@ fn insert(
         .filter(|(j, _, _)| split.gaps.contains(j))
         .collect();
     let grid_ref = &*grid;
-    let added: Vec<Result<(f64, Vec<Node>, usize), FemError>> = new_rows
+    // per new row: its gap, its nodes and the solves it took
+    type Added = Result<(f64, Vec<Node>, usize), FemError>;
+    let added: Vec<Added> = new_rows
         .into_par_iter()
         .map(|(j, g, mut nodes)| {
             let jobs: Vec<Job> = (0..grid_ref.currents.len())

@@ -71,15 +71,12 @@ impl Domain {
     /// most [`START_GAP_RATIO`] and currents by at most [`START_CURRENT_SHARE`] of the largest.
     pub fn start_nodes(&self) -> (Vec<f64>, Vec<f64>) {
         let mut gaps = self.gaps_m.clone();
-        loop {
-            let Some((k, r)) = gaps
-                .windows(2)
-                .map(|w| w[1] / w[0])
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-            else {
-                break;
-            };
+        while let Some((k, r)) = gaps
+            .windows(2)
+            .map(|w| w[1] / w[0])
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        {
             if r <= START_GAP_RATIO {
                 break;
             }
@@ -87,15 +84,12 @@ impl Domain {
         }
         let mut cur = self.currents_a.clone();
         let wide = START_CURRENT_SHARE * self.max_current_a();
-        loop {
-            let Some((k, d)) = cur
-                .windows(2)
-                .map(|w| w[1] - w[0])
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-            else {
-                break;
-            };
+        while let Some((k, d)) = cur
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        {
             if d <= wide * (1.0 + 1e-12) {
                 break;
             }
