@@ -38,8 +38,11 @@ fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool) {
             input.drive.total_resistance_ohm(),
         ),
         gap_m: None,
-        fixed: false,
+        plate: Some(
+            stiffact::mechanics::dynamics::plate_at(&input, geom.gap.nominal_m).expect("plate"),
+        ),
         eddy,
+        tolerance: None,
     };
     let (w0, c0) = (Instant::now(), common::cpu_s());
     let g = run_geometry(geom, &s).expect("transient");

@@ -75,9 +75,20 @@ pub struct TransientArgs {
     /// Relative local-error tolerance of the adaptive steps.
     #[arg(long, default_value_t = 1e-4)]
     pub rtol: f64,
-    /// Factor on all mesh sizes of the geometry file (< 1 refines).
+    /// Factor on all mesh sizes of the geometry file (< 1 refines). With error control (the
+    /// default) it scales the start mesh; with --no-adapt the mesh the run stays on.
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
+    /// No error control of the mesh: run on the file's sizes times --mesh-scale as built
+    /// (default: start from a coarse mesh and refine it during the run until the estimated
+    /// error of current, flux linkage and force is within the file's tolerance,
+    /// `mesh.target_error`, default 1e-3; validation/transient.md section 7).
+    #[arg(long)]
+    pub no_adapt: bool,
+    /// Times (ms, comma-separated) the step control lands an accepted step on, so that the
+    /// record holds them exactly (e.g. to compare with another solver at those times).
+    #[arg(long, value_delimiter = ',')]
+    pub land_ms: Vec<f64>,
     /// Element order.
     #[arg(long, value_enum, default_value = "quadratic")]
     pub order: super::solve::OrderArg,
@@ -137,6 +148,8 @@ struct Record<'a> {
     unknowns: usize,
     elapsed_s: f64,
     snapshots: Vec<SnapshotRecord<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    space: Option<&'a crate::fem::transient::SpaceReport>,
 }
 
 /// One kept eddy-current density field in the JSON record.
@@ -199,6 +212,7 @@ fn record(g: &GeometryTransient) -> Record<'_> {
                 file_stem: snapshot_stem(s),
             })
             .collect(),
+        space: r.space.as_ref(),
     }
 }
 
@@ -249,12 +263,18 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
     let geom = Geometry::from_file(&a.geometry)?;
     let gap_m = start_gap(&a, &geom)?;
     let excitation = excitation(&a, &geom, times.off_s)?;
-    let s = settings(&a, &times, excitation, gap_m);
+    let mut s = settings(&a, &geom, &times, excitation, gap_m)?;
     // The output directory is checked before the computation and appears whole at the end.
     let out = crate::report::outdir::open_optional(a.output.out.as_deref(), a.output.force)?;
+    if !a.fixed {
+        let input = crate::mechanics::MechanicsInput::from_geometry(&geom)?;
+        let g0 = gap_m.unwrap_or(geom.gap.nominal_m);
+        s.plate = Some(crate::mechanics::dynamics::plate_at(&input, g0)?);
+    }
     let snapshots = crate::fem::transient::SnapshotRequest {
         times_s: times.snapshots_s.clone(),
         peak_eddy_loss: false,
+        land_only_s: times.land_s.clone(),
     };
     let g = run_geometry_with(&geom, &s, &snapshots)?;
     if let Some(dir) = &out {
@@ -276,6 +296,8 @@ struct Times {
     off_s: Option<f64>,
     /// `--snapshots-ms`, each within the run.
     snapshots_s: Vec<f64>,
+    /// `--land-ms`, each within the run.
+    land_s: Vec<f64>,
 }
 
 impl Times {
@@ -286,22 +308,26 @@ impl Times {
             Some(v) => Some(positive("--off-ms", v)? * 1e-3),
             None => None,
         };
-        let mut snapshot_times = Vec::with_capacity(a.snapshots_ms.len());
-        for &t in &a.snapshots_ms {
-            let t = positive("--snapshots-ms", t)?;
-            if t * 1e-3 > t_end {
-                return Err(arg_err(
-                    "--snapshots-ms",
-                    format!("{t} ms is after the end time {} ms", t_end * 1e3),
-                ));
+        let within = |flag: &str, list: &[f64]| -> crate::error::Result<Vec<f64>> {
+            let mut out = Vec::with_capacity(list.len());
+            for &t in list {
+                let t = positive(flag, t)?;
+                if t * 1e-3 > t_end {
+                    return Err(arg_err(
+                        flag,
+                        format!("{t} ms is after the end time {} ms", t_end * 1e3),
+                    ));
+                }
+                out.push(t * 1e-3);
             }
-            snapshot_times.push(t * 1e-3);
-        }
+            Ok(out)
+        };
         Ok(Times {
             t_end_s: t_end,
             rtol,
             off_s,
-            snapshots_s: snapshot_times,
+            snapshots_s: within("--snapshots-ms", &a.snapshots_ms)?,
+            land_s: within("--land-ms", &a.land_ms)?,
         })
     }
 }
@@ -362,13 +388,24 @@ fn excitation(
 }
 
 /// The run's settings: adaptive steps with the flags' scheme, rtol and factor reuse, the mesh
-/// of `--mesh-scale` and `--order`.
+/// of `--mesh-scale` and `--order` (error-controlled to the file's tolerance from the start
+/// mesh unless `--no-adapt`), the plate held (the caller sets the moving one).
 fn settings(
     a: &TransientArgs,
+    geom: &Geometry,
     times: &Times,
     excitation: Excitation,
     gap_m: Option<f64>,
-) -> GeometryTransientSettings {
+) -> crate::error::Result<GeometryTransientSettings> {
+    use crate::fem::transient::adapt;
+    let (mesh_scale, tolerance) = if a.no_adapt {
+        (a.mesh_scale, None)
+    } else {
+        let start = adapt::start_mesh_scale(geom, a.mesh_scale.get());
+        let scale =
+            crate::geometry::MeshScale::new(start).map_err(|e| arg_err("--mesh-scale", e))?;
+        (scale, Some(adapt::tolerance_of(geom)))
+    };
     let mut transient = TransientSettings::adaptive(times.t_end_s);
     transient.scheme = match a.scheme {
         SchemeArg::Bdf2 => Scheme::Bdf2,
@@ -378,21 +415,22 @@ fn settings(
     if let crate::fem::transient::StepControl::Adaptive { rtol: r, .. } = &mut transient.control {
         *r = times.rtol;
     }
-    GeometryTransientSettings {
+    Ok(GeometryTransientSettings {
         fem: FemSettings {
             order: match a.order {
                 super::solve::OrderArg::Linear => Order::Linear,
                 super::solve::OrderArg::Quadratic => Order::Quadratic,
             },
-            mesh_scale: a.mesh_scale,
+            mesh_scale,
             ..FemSettings::default()
         },
         transient,
         excitation,
         gap_m,
-        fixed: a.fixed,
+        plate: None,
         eddy: !a.no_eddy,
-    }
+        tolerance,
+    })
 }
 
 /// Prints the JSON record.
@@ -424,6 +462,20 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
         r.factorizations,
         g.elapsed_s
     );
+    if let Some(sp) = &r.space {
+        let w = sp.worst();
+        out!(
+            "mesh error control: tolerance {:.1e}; {} -> {} nodes in {} refinements ({} steps computed again); estimated spatial error at the checks: current {:.1e}, flux linkage {:.1e}, force {:.1e}",
+            sp.tolerance,
+            sp.start_nodes,
+            sp.final_nodes,
+            sp.refinements,
+            sp.recomputed_steps,
+            w[0],
+            w[1],
+            w[2]
+        );
+    }
     match r.operating_time_s {
         Some(t) => out!("operating time (drive on to contact)  {:.4} ms", t * 1e3),
         None if fixed => out!("operating time                        - (plate held)"),

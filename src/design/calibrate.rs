@@ -460,8 +460,12 @@ fn operating_time_transient(
             input.drive.total_resistance_ohm(),
         ),
         gap_m: None,
-        fixed: false,
+        plate: Some(crate::mechanics::dynamics::plate_at(
+            input,
+            geom.gap.nominal_m,
+        )?),
         eddy: true,
+        tolerance: None,
     };
     let g = run_geometry(geom, &s)?;
     g.result.operating_time_s.ok_or_else(|| {

@@ -218,8 +218,12 @@ pub fn evaluate(
         transient: TransientSettings::adaptive(t_end),
         excitation: Excitation::voltage_step(v, r),
         gap_m: None,
-        fixed: false,
+        plate: Some(crate::mechanics::dynamics::plate_at(
+            mech,
+            geom.gap.nominal_m,
+        )?),
         eddy: false,
+        tolerance: None,
     };
     // one mesh for both runs (same settings but the conductivities); with eddy currents keeps
     // the peak-loss field. When something conducts, the two runs are independent and run side
@@ -228,8 +232,8 @@ pub fn evaluate(
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
     let conducts = sigma.iter().any(|&x| x > 0.0);
     let snap = SnapshotRequest {
-        times_s: Vec::new(),
         peak_eddy_loss: true,
+        ..SnapshotRequest::default()
     };
     let timed = |eddy: bool, snap: &SnapshotRequest| {
         let c0 = thread_cpu_s();

@@ -165,17 +165,24 @@ pub fn engine_for(
     morph: &MorphableMesh,
     settings: &FemSettings,
 ) -> Result<Engine, FemError> {
-    let model = model_of(geom, &morph.base)?;
-    let outer = outer_condition(geom, &morph.base, settings.outer)?;
+    engine_for_mesh(geom, &morph.base, settings)
+}
+
+/// [`engine_for`] on the topology of `mesh` (e.g. a refinement of a morphable mesh's base).
+pub fn engine_for_mesh(
+    geom: &Geometry,
+    mesh: &Mesh,
+    settings: &FemSettings,
+) -> Result<Engine, FemError> {
+    let model = model_of(geom, mesh)?;
+    let outer = outer_condition(geom, mesh, settings.outer)?;
     let newton = match geom.mesh.target_error {
         Some(t) => settings.newton.for_target(t),
         None => settings.newton,
     };
-    let mut engine = Engine::new(&morph.base, model, outer, newton)?;
+    let mut engine = Engine::new(mesh, model, outer, newton)?;
     engine.set_region_materials(
-        morph
-            .base
-            .region_names
+        mesh.region_names
             .iter()
             .map(|n| {
                 geom.region(n)
@@ -674,7 +681,7 @@ pub type AdaptHistory = Vec<(usize, f64, f64)>;
 
 /// Marks (sets `marked[c]`) the fewest cells with the largest indicators whose sum is at least
 /// `theta` of the total (Doerfler 1996).
-fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
+pub(crate) fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
     let total: f64 = indicator.iter().sum();
     if total.is_nan() || total <= 0.0 {
         return;

@@ -173,6 +173,17 @@ impl Prepared {
     pub fn unit_load(&self) -> &[f64] {
         &self.unit_load
     }
+
+    /// Node coordinates of the mesh, m (what the flux recovery of an error estimate averages
+    /// over).
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// Per node: the virtual-work displacement field (the mesh's gap velocity) of the force.
+    pub fn gap_velocity(&self) -> &[f64] {
+        &self.gap_velocity
+    }
 }
 
 impl Engine {

@@ -168,9 +168,25 @@ pub enum FemError {
         /// The control given.
         control: transient::StepControl,
     },
-    /// The moving plate's data are out of range (the check of [`crate::mechanics::dynamics`]).
-    #[error(transparent)]
-    Plate(Box<crate::mechanics::MechanicsError>),
+    /// The error control of the transient's mesh could not bring the estimated spatial error
+    /// below its share of the tolerance (too many refinements at one check, or the node budget).
+    #[error(
+        "transient: the estimated spatial error {worst_rel:.2e} at t = {t_s:e} s is above the \
+         tolerance share after {refinements} refinements ({nodes} nodes); raise the tolerance \
+         (mesh.target_error) or start from a finer mesh"
+    )]
+    TransientTolerance {
+        /// The tolerance (relative).
+        tolerance: f64,
+        /// Time of the failing check, s.
+        t_s: f64,
+        /// Nodes of the mesh that would come next.
+        nodes: usize,
+        /// The largest relative estimate at the failing check.
+        worst_rel: f64,
+        /// Refinements made at that check.
+        refinements: usize,
+    },
     /// The transient used up its step budget (accepted plus rejected steps).
     #[error(
         "transient: more than {max_steps} steps before t = {t_end_s} s (reached {reached_s} s)"
@@ -328,6 +344,13 @@ pub enum Requirement {
     Above(f64),
     /// Finite and of magnitude at most this.
     FiniteUpTo(f64),
+    /// Below `limit`, which is `what`.
+    Below {
+        /// The bound.
+        limit: f64,
+        /// What the bound is.
+        what: &'static str,
+    },
 }
 
 impl std::fmt::Display for Requirement {
@@ -340,6 +363,7 @@ impl std::fmt::Display for Requirement {
             Requirement::OpenUnitInterval => write!(f, "in (0, 1)"),
             Requirement::Above(p) => write!(f, "above the previous entry {p} (increasing)"),
             Requirement::FiniteUpTo(m) => write!(f, "a finite value of magnitude at most {m:e}"),
+            Requirement::Below { limit, what } => write!(f, "below {limit} ({what})"),
         }
     }
 }

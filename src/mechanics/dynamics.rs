@@ -28,19 +28,26 @@ use super::interp::MapInterp;
 use super::ode::{integrate, DenseStep, OdeSettings};
 use super::MechanicsError;
 
-/// The moving part on its spring, and the stop.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Plate {
-    /// Moving mass (plate and what moves with it), kg.
-    pub mass_kg: f64,
-    /// Out-of-plane spring stiffness, N/m.
-    pub stiffness_n_per_m: f64,
-    /// Viscous damping, N s/m.
-    pub damping_n_s_per_m: f64,
-    /// Gap at rest, m.
-    pub gap0_m: f64,
-    /// Travel to the carriage, m.
-    pub clearance_m: f64,
+/// The moving part on its spring, and the stop (the eddy-current transient's plate, defined
+/// below the mechanics stage so that `fem` can carry it).
+pub use crate::fem::transient::Plate;
+
+/// The plate of the mechanics sections at rest gap `gap0_m`: the moving mass, the axial spring
+/// (`spring.axial_stiffness_n_per_m` when given, else the frame model), the damping of
+/// `moving.damping_ratio` and the clearance. What the eddy-current transient moves.
+pub fn plate_at(input: &super::MechanicsInput, gap0_m: f64) -> Result<Plate, MechanicsError> {
+    let k = match input.axial_stiffness_override_n_per_m {
+        Some(k) => k,
+        None => input.spring.stiffness()?.axial_n_per_m,
+    };
+    let mv = &input.moving;
+    Ok(Plate {
+        mass_kg: mv.mass_kg,
+        stiffness_n_per_m: k,
+        damping_n_s_per_m: 2.0 * mv.damping_ratio * (k * mv.mass_kg).sqrt(),
+        gap0_m,
+        clearance_m: input.contact.clearance_m,
+    })
 }
 
 /// The voltage drive.

@@ -340,8 +340,9 @@ fn without_conductivity_a_voltage_step_gives_the_lr_response_of_the_static_model
             resistance_ohm: r,
         },
         gap_m: Some(gap),
-        fixed: true,
+        plate: None,
         eddy: false,
+        tolerance: None,
     };
     let res = run_geometry(&g, &s).unwrap().result;
     let mut worst = 0.0f64;
@@ -386,8 +387,9 @@ fn with_eddy_currents_the_static_solution_is_the_late_time_limit_and_energy_bala
             resistance_ohm: r,
         },
         gap_m: Some(gap),
-        fixed: true,
+        plate: None,
         eddy: true,
+        tolerance: None,
     };
     let res = run_geometry(&g, &s).unwrap().result;
     let k = res.t_s.len() - 1;

@@ -370,4 +370,44 @@ mod tests {
         assert!(Waveform::from_csv("0,0\n1,x\n", "x.csv").is_err());
         assert!(Waveform::from_csv("0,0\n0,1\n", "x.csv").is_err());
     }
+
+    #[test]
+    fn a_waveform_number_out_of_range_names_the_quantity_the_value_and_the_range() {
+        let w = Waveform::Pwm {
+            high: 1.0,
+            low: 0.0,
+            frequency_hz: 1e3,
+            duty: 1.5,
+        };
+        let e = w.validate().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FemError::OutOfRange {
+                    value,
+                    requirement: Requirement::UnitInterval,
+                    ..
+                } if value == 1.5
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "drive waveform pwm.duty 1.5 must be in [0, 1]"
+        );
+        let t = Waveform::Table {
+            t_s: vec![0.0, 2e-3, 1e-3],
+            values: vec![0.0, 1.0, 1.0],
+        };
+        let e = t.validate().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FemError::OutOfRange { value, requirement: Requirement::Above(prev), .. }
+                    if value == 1e-3 && prev == 2e-3
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("table row 3 time 0.001 s"), "{e}");
+    }
 }

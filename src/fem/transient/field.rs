@@ -121,6 +121,28 @@ fn renew_factor(after: f64, before: f64, gref: f64, fresh: bool, s: &NewtonSetti
         && (res / s.residual_tol).ln() > MAX_STALE_ITERATIONS * (1.0 / rho).ln()
 }
 
+/// A line search that finds no decrease from a new factor at a relative residual `res` already
+/// within the tolerance is round-off (a predictor close enough starts there): converged when the
+/// full Newton correction (`update`, relative) is below the update tolerance too; else the
+/// error of iteration `it`.
+fn no_decrease_converged(
+    res: f64,
+    update: f64,
+    it: usize,
+    linear: bool,
+    settings: &NewtonSettings,
+) -> Result<(), FemError> {
+    if res <= settings.residual_tol && (linear || update <= settings.update_tol) {
+        return Ok(());
+    }
+    Err(FemError::NotConverged {
+        iterations: it,
+        residual: res,
+        update: f64::NAN,
+        reason: "transient step: line search found no decrease".into(),
+    })
+}
+
 /// What a converged step returns.
 pub(crate) struct StepOut {
     pub current_a: f64,
@@ -295,19 +317,9 @@ impl StepData<'_> {
                     refactor = true;
                     continue;
                 }
-                // No decrease from a new factor at a residual already within the tolerance:
-                // round-off (a predictor close enough starts there). Converged when the full
-                // Newton correction is below the update tolerance too.
                 let update = norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
-                if gn / gref <= settings.residual_tol && (linear || update <= settings.update_tol) {
-                    return Ok(cur.out(it));
-                }
-                return Err(FemError::NotConverged {
-                    iterations: it,
-                    residual: gn / gref,
-                    update: f64::NAN,
-                    reason: "transient step: line search found no decrease".into(),
-                });
+                no_decrease_converged(gn / gref, update, it, linear, settings)?;
+                return Ok(cur.out(it));
             };
             a.copy_from_slice(&trial);
             if reuse.enabled && renew_factor(norm(&t.g), gn, gref, fresh, settings) {

@@ -1,18 +1,20 @@
 //! The transient of a geometry file: mesh, conductivities from the materials and the `eddy`
-//! flags, the plate and the circuit from the mechanics sections (the same values as the
-//! static-map dynamics of [`crate::mechanics::dynamics`], so the two operating times compare).
+//! flags; the plate and the circuit are given by the caller (the mechanics stage builds them
+//! from the file's mechanics sections, the same values its static-map dynamics use, so the two
+//! operating times compare).
 
 use serde::Serialize;
 
+use super::adapt::SpaceControl;
 use super::drive::Excitation;
-use super::solver::{
-    run, MeshMotion, SnapshotRequest, TransientProblem, TransientResult, TransientSettings,
-};
+use super::plate::Plate;
+use super::problem::{MeshMotion, SnapshotRequest, TransientProblem};
+use super::record::TransientResult;
+use super::settings::TransientSettings;
+use super::solver::{run_controlled, Controlled};
 use crate::fem::api::{build_mesh, engine_for, FemSettings};
 use crate::fem::FemError;
 use crate::geometry::Geometry;
-use crate::mechanics::dynamics::Plate;
-use crate::mechanics::MechanicsInput;
 use crate::mesh::Mesh;
 
 /// Settings of a geometry-level transient.
@@ -24,13 +26,18 @@ pub struct GeometryTransientSettings {
     pub transient: TransientSettings,
     /// How the coil is driven (current or voltage).
     pub excitation: Excitation,
-    /// Start gap (and the held gap when `fixed`), m; `None`: the file's nominal gap.
+    /// Gap of the held plate, m; `None`: the file's nominal gap. (A moving plate starts at its
+    /// own `gap0_m`.)
     pub gap_m: Option<f64>,
-    /// Hold the plate (no motion).
-    pub fixed: bool,
+    /// The moving plate, from rest at its `gap0_m`; `None`: the plate is held at `gap_m`.
+    pub plate: Option<Plate>,
     /// false: every conductivity 0 (the magnetostatic model driven through the circuit, for
     /// comparison).
     pub eddy: bool,
+    /// Some(tolerance): the mesh of `fem` is the start mesh, refined during the run until the
+    /// estimated relative error of current, flux linkage and force is within the tolerance's
+    /// spatial share at every check ([`super::adapt`]); None: the run stays on that mesh.
+    pub tolerance: Option<f64>,
 }
 
 /// The run and what it was run with.
@@ -42,9 +49,9 @@ pub struct GeometryTransient {
     pub plate: Option<Plate>,
     /// Conductivity per region, S/m, as used.
     pub conductivity_s_per_m: Vec<(String, f64)>,
-    /// Nodes of the mesh.
+    /// Nodes of the mesh (the final mesh of an error-controlled run).
     pub nodes: usize,
-    /// Unknowns of the field problem.
+    /// Unknowns of the field problem (on that mesh).
     pub unknowns: usize,
     /// Gap the mesh was built at (then morphed), m.
     pub build_gap_m: f64,
@@ -77,22 +84,6 @@ pub fn conductivities(geom: &Geometry, mesh: &Mesh) -> Result<Vec<f64>, FemError
         .collect()
 }
 
-/// The plate of the mechanics sections (mass, axial spring, damping) at start gap `gap0_m`.
-pub fn plate_of(input: &MechanicsInput, gap0_m: f64) -> Result<Plate, crate::Error> {
-    let k = match input.axial_stiffness_override_n_per_m {
-        Some(k) => k,
-        None => input.spring.stiffness()?.axial_n_per_m,
-    };
-    let mv = &input.moving;
-    Ok(Plate {
-        mass_kg: mv.mass_kg,
-        stiffness_n_per_m: k,
-        damping_n_s_per_m: 2.0 * mv.damping_ratio * (k * mv.mass_kg).sqrt(),
-        gap0_m,
-        clearance_m: input.contact.clearance_m,
-    })
-}
-
 /// Runs the transient of `geom`. The moving run's mesh is built at the geometric mean of the
 /// start and contact gaps and morphed (its gap layers are then at most sqrt(g0 / g_contact)
 /// too thick or too thin).
@@ -114,7 +105,7 @@ pub fn run_geometry_with(
 }
 
 /// The mesh and engine of a geometry-level transient (several runs with the same `fem`, gap
-/// and `fixed` settings, e.g. with and without eddy currents, can share one).
+/// and plate settings, e.g. with and without eddy currents, can share one).
 pub struct TransientMesh {
     /// The mesh, morphed to the plate's gap at each step.
     pub morph: crate::mesh::MorphableMesh,
@@ -124,18 +115,13 @@ pub struct TransientMesh {
     pub build_gap_m: f64,
 }
 
-fn start_gap_and_plate(
-    geom: &Geometry,
-    s: &GeometryTransientSettings,
-) -> Result<(f64, Option<Plate>), crate::Error> {
-    let g0 = s.gap_m.unwrap_or(geom.gap.nominal_m);
-    let plate = if s.fixed {
-        None
-    } else {
-        let input = MechanicsInput::from_geometry(geom)?;
-        Some(plate_of(&input, g0)?)
-    };
-    Ok((g0, plate))
+/// The start gap and the plate of `s`: the moving plate's rest gap, else the held gap (default
+/// the file's nominal gap).
+fn start_gap_and_plate(geom: &Geometry, s: &GeometryTransientSettings) -> (f64, Option<Plate>) {
+    match s.plate {
+        Some(p) => (p.gap0_m, Some(p)),
+        None => (s.gap_m.unwrap_or(geom.gap.nominal_m), None),
+    }
 }
 
 /// Meshes `geom` for the transient `s`: at the start gap when held, else at the geometric mean
@@ -144,7 +130,7 @@ pub fn transient_mesh(
     geom: &Geometry,
     s: &GeometryTransientSettings,
 ) -> Result<TransientMesh, crate::Error> {
-    let (g0, plate) = start_gap_and_plate(geom, s)?;
+    let (g0, plate) = start_gap_and_plate(geom, s);
     let build_gap = match &plate {
         Some(p) => (g0 * (g0 - p.clearance_m)).sqrt(),
         None => g0,
@@ -159,7 +145,7 @@ pub fn transient_mesh(
 }
 
 /// [`run_geometry_with`] on a mesh from [`transient_mesh`] built with the same `fem`, gap and
-/// `fixed` settings.
+/// plate settings.
 pub fn run_on(
     geom: &Geometry,
     tm: &TransientMesh,
@@ -167,7 +153,7 @@ pub fn run_on(
     snapshots: &SnapshotRequest,
 ) -> Result<GeometryTransient, crate::Error> {
     let t0 = std::time::Instant::now();
-    let (g0, plate) = start_gap_and_plate(geom, s)?;
+    let (g0, plate) = start_gap_and_plate(geom, s);
     let (morph, eng, build_gap) = (&tm.morph, &tm.engine, tm.build_gap_m);
     let mut sigma = conductivities(geom, &morph.base)?;
     // A conductor moving with the plate must keep its shape (every vertex moves with g): its
@@ -175,7 +161,7 @@ pub fn run_on(
     for (k, name) in morph.base.region_names.iter().enumerate() {
         if let Some(reg) = geom.region(name) {
             let rigid = reg.shape.vertices().iter().all(|v| v[1].gap_factor == 1.0);
-            if reg.moving && sigma[k] > 0.0 && s.eddy && !s.fixed && !rigid {
+            if reg.moving && sigma[k] > 0.0 && s.eddy && plate.is_some() && !rigid {
                 return Err(FemError::Region {
                     region: name.clone(),
                     problem: "a conducting region that changes shape with the gap has no rigid \
@@ -215,13 +201,25 @@ pub fn run_on(
         probe_nodes: Vec::new(),
         snapshots: snapshots.clone(),
     };
-    let result = run(&problem, &s.transient)?;
+    let engine_for = |m: &Mesh| crate::fem::api::engine_for_mesh(geom, m, &s.fem);
+    let controlled = s.tolerance.map(|tolerance| Controlled {
+        control: SpaceControl {
+            tolerance,
+            max_nodes: geom.mesh.max_nodes / 2,
+        },
+        engine_for: &engine_for,
+    });
+    let result = run_controlled(&problem, &s.transient, controlled.as_ref())?;
+    let (nodes, unknowns) = match &result.space {
+        Some(r) => (r.final_nodes, r.final_unknowns),
+        None => (eng.topo.n_nodes, eng.topo.n_dof),
+    };
     Ok(GeometryTransient {
         result,
         plate,
         conductivity_s_per_m: morph.base.region_names.iter().cloned().zip(sigma).collect(),
-        nodes: eng.topo.n_nodes,
-        unknowns: eng.topo.n_dof,
+        nodes,
+        unknowns,
         build_gap_m: build_gap,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })

@@ -71,8 +71,8 @@
 //! the eddy currents' J x B), discretised by the same BDF; per step the position and the field
 //! are iterated to a fixed point (tolerance `coupling_tol` of the clearance), remeshing by the
 //! morph each time. Events: contact (the plate reaches the clearance; the step is cut to land
-//! on it within 1e-4 of the clearance; perfectly plastic impact as in
-//! [`crate::mechanics::dynamics`], the plate then stays while F > k clearance) and release
+//! on it within 1e-4 of the clearance; perfectly plastic impact, as the static-map
+//! dynamics of the mechanics stage model it; the plate then stays while F > k clearance) and release
 //! (the contact force F - k clearance changes sign, time by linear interpolation).
 //!
 //! # Energy
@@ -80,19 +80,31 @@
 //! trapezoidal time integral of the per-step powers (eddy loss 2 pi int sigma (dA/dt)^2 dV with
 //! the scheme's dA/dt); the relative residual measures the time-discretisation error.
 
+pub mod adapt;
+mod clock;
 pub mod closed_form;
 pub mod drive;
+mod energy;
+mod estimate;
 mod field;
 pub mod geometry;
 pub mod integrator;
-pub mod solver;
+mod plate;
+mod problem;
+mod record;
+mod settings;
+mod snapshots;
+mod solver;
+mod step;
 
+pub use adapt::{SpaceCheck, SpaceControl, SpaceReport};
 pub use drive::{Excitation, Waveform};
 pub use geometry::{
     conductivities, run_geometry, run_geometry_with, GeometryTransient, GeometryTransientSettings,
 };
 pub use integrator::Scheme;
-pub use solver::{
-    run, CurrentSnapshot, EnergyAccount, MeshMotion, RegionLoss, SnapshotRequest, StepControl,
-    TransientProblem, TransientResult, TransientSettings,
-};
+pub use plate::Plate;
+pub use problem::{MeshMotion, SnapshotRequest, TransientProblem};
+pub use record::{CurrentSnapshot, EnergyAccount, RegionLoss, TransientResult};
+pub use settings::{StepControl, TransientSettings};
+pub use solver::{run, run_controlled, Controlled};

@@ -1,0 +1,216 @@
+//! Error control of the transient's mesh: the mesh is refined during the run, where and when
+//! the eddy currents need it.
+//!
+//! # Method
+//! The run starts on a coarse mesh and checks its spatial error at times that grow
+//! geometrically, t_k = t_1 r^k (t_1 = [`FIRST_CHECK_FRACTION`] of the end time, r =
+//! [`CHECK_RATIO`], and the end time), on which the step control lands. At a check the accepted
+//! step's field gets the goal-oriented estimate of [`super::estimate`] (coil current, flux
+//! linkage and force, each relative to its largest magnitude so far). When the largest of the
+//! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying half of the indicator
+//! (Doerfler marking, [`crate::fem::api::DOERFLER_THETA`]) are refined (longest-edge bisection,
+//! [`crate::mesh::refine`], which keeps the gap morph valid), the time levels of the last passed
+//! check are prolongated onto the finer mesh (exactly: a P1/P2 field on a cell is one on its
+//! children, [`crate::fem::probe::prolongate`]) and the run goes on from that check (from
+//! t = 0 before the first). The mesh is only refined, never coarsened: the skin layer
+//! resolved at early checks stays resolved, and the later checks add the refinement the
+//! deeper-diffused field and, finally, the static field need.
+//!
+//! Every step after a passed check is therefore computed on a mesh that passes the next one,
+//! and what a check estimates (the error of its own step) is the error the field carries into
+//! the following steps: for diffusion problems an error control of the spatial residual at each
+//! time, with the time steps' own local-error control beside it, bounds the error at later times
+//! up to a logarithmic stability factor (Eriksson and Johnson, SIAM J. Numer. Anal. 28(1), 1991;
+//! 32(3), 1995). The other half of the tolerance is left to the time integration
+//! ([`super::settings::StepControl::Adaptive`]: its local error relative to the running maxima).
+//!
+//! Before the first check nothing is controlled: the first check is at 1 % of the end time,
+//! where the quantities are still rising (the field has reached a tenth of the depth it reaches
+//! by the end, sqrt(1 %)).
+//!
+//! The tolerance is one number for the whole run: `[mesh] target_error` of the file when it
+//! has one, else [`DEFAULT_TOLERANCE`] ([`tolerance_of`], the one place that reads it).
+
+use serde::Serialize;
+
+use super::plate::Plate;
+use super::problem::MeshMotion;
+use crate::fem::FemError;
+use crate::geometry::Geometry;
+use crate::mesh::{Mesh, MorphableMesh};
+
+/// The tolerance on the relative error of the coil current, flux linkage and force of a file
+/// without `mesh.target_error`: the order a designer needs for the operating time and the
+/// force (0.1 %).
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+
+/// Share of the tolerance given to the spatial error; the time steps' local-error control
+/// (rtol) keeps the rest.
+pub const SPACE_SHARE: f64 = 0.5;
+
+/// The first check of the spatial error, as a fraction of the end time.
+pub const FIRST_CHECK_FRACTION: f64 = 1e-2;
+
+/// Ratio of successive check times.
+pub const CHECK_RATIO: f64 = 2.0;
+
+/// Refinements allowed at one check before the run gives up.
+pub const MAX_REFINEMENTS_PER_CHECK: usize = 12;
+
+/// The coarsening of the file's sizes the error-controlled transient starts from when the file
+/// has no `mesh.target_error` (its sizes are then the fine mesh a user asked for; with the key
+/// they already are the coarse start, as in the bundled files' `mesh.refine = 6`).
+pub const START_COARSENING: f64 = 6.0;
+
+/// The transient's tolerance for `geom`: `mesh.target_error`, else [`DEFAULT_TOLERANCE`].
+pub fn tolerance_of(geom: &Geometry) -> f64 {
+    geom.mesh.target_error.unwrap_or(DEFAULT_TOLERANCE)
+}
+
+/// The mesh scale of the error-controlled transient's start mesh for a run asked at `scale`:
+/// `scale` when the file adapts (its sizes are the start mesh), else `scale` times
+/// [`START_COARSENING`] (capped at the largest scale).
+pub fn start_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
+    if geom.mesh.target_error.is_some() {
+        scale
+    } else {
+        (scale * START_COARSENING).min(crate::geometry::MeshScale::MAX)
+    }
+}
+
+/// How the run controls its mesh.
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize)]
+pub struct SpaceControl {
+    /// Tolerance on the relative error of current, flux linkage and force (the spatial
+    /// estimate must stay below [`SPACE_SHARE`] of it at every check).
+    pub tolerance: f64,
+    /// Refuse to refine beyond this many nodes.
+    pub max_nodes: usize,
+}
+
+/// One check of the spatial error.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpaceCheck {
+    /// Time of the check, s.
+    pub t_s: f64,
+    /// Nodes of the mesh checked.
+    pub nodes: usize,
+    /// Estimated relative error of the coil current (0 for a current drive).
+    pub current_rel: f64,
+    /// Estimated relative error of the flux linkage.
+    pub flux_linkage_rel: f64,
+    /// Estimated relative error of the force.
+    pub force_rel: f64,
+    /// Within [`SPACE_SHARE`] of the tolerance (else the mesh was refined and the interval
+    /// since the last passed check computed again).
+    pub passed: bool,
+}
+
+/// What the error control of the mesh did in a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpaceReport {
+    /// The tolerance (relative, on current, flux linkage and force).
+    pub tolerance: f64,
+    /// Every check, failed ones included, in the order made.
+    pub checks: Vec<SpaceCheck>,
+    /// Nodes of the start mesh.
+    pub start_nodes: usize,
+    /// Nodes of the final mesh.
+    pub final_nodes: usize,
+    /// Unknowns of the field problem on the final mesh.
+    pub final_unknowns: usize,
+    /// Refinements made.
+    pub refinements: usize,
+    /// Accepted steps computed again after a refinement.
+    pub recomputed_steps: usize,
+    /// Per accepted step of the record: the estimated relative spatial errors of current, flux
+    /// linkage and force of the check that covers it (the next passed check; its values hold
+    /// for the steps since the previous one).
+    pub step_bound_rel: Vec<[f64; 3]>,
+}
+
+impl SpaceReport {
+    /// The estimated relative spatial error (current, flux linkage, force) of the passed
+    /// checks: the largest over the run.
+    pub fn worst(&self) -> [f64; 3] {
+        let mut w = [0.0f64; 3];
+        for c in self.checks.iter().filter(|c| c.passed) {
+            w[0] = w[0].max(c.current_rel);
+            w[1] = w[1].max(c.flux_linkage_rel);
+            w[2] = w[2].max(c.force_rel);
+        }
+        w
+    }
+}
+
+/// The check times of a run to `t_end`: t_1 r^k below t_end, and t_end.
+pub(super) fn check_times(t_end: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut t = FIRST_CHECK_FRACTION * t_end;
+    while t < t_end * (1.0 - 1e-9) {
+        out.push(t);
+        t *= CHECK_RATIO;
+    }
+    out.push(t_end);
+    out
+}
+
+/// The mesh of a run after a refinement (owned; the problem's own mesh is borrowed).
+pub(super) enum OwnedMotion {
+    /// A refined fixed mesh.
+    Fixed(Mesh),
+    /// A refined morphable mesh and the plate.
+    Moving {
+        /// The refined morph.
+        morph: MorphableMesh,
+        /// The plate.
+        plate: Plate,
+    },
+}
+
+impl OwnedMotion {
+    /// The motion borrowing this mesh.
+    pub(super) fn motion(&self) -> MeshMotion<'_> {
+        match self {
+            OwnedMotion::Fixed(m) => MeshMotion::Fixed(m),
+            OwnedMotion::Moving { morph, plate } => MeshMotion::Moving {
+                morph,
+                plate: *plate,
+            },
+        }
+    }
+}
+
+/// `motion` refined at the marked cells.
+pub(super) fn refined(motion: &MeshMotion, marked: &[bool]) -> OwnedMotion {
+    match motion {
+        MeshMotion::Fixed(m) => OwnedMotion::Fixed(crate::mesh::refine::refine(m, marked)),
+        MeshMotion::Moving { morph, plate } => OwnedMotion::Moving {
+            morph: morph.refined(marked),
+            plate: *plate,
+        },
+    }
+}
+
+/// The nodal field `a` of `from` on `to`, a refinement of it.
+pub(super) fn prolongated(from: &Mesh, a: &[f64], to: &Mesh) -> Result<Vec<f64>, FemError> {
+    crate::fem::probe::prolongate(from, a, to).ok_or_else(|| {
+        FemError::Mesh("the refined transient mesh is not a refinement of the previous one".into())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_double_from_a_hundredth_of_the_end_time_and_end_on_it() {
+        let t = check_times(5e-3);
+        assert_eq!(t.len(), 8);
+        assert!((t[0] - 5e-5).abs() < 1e-18);
+        for w in t.windows(2).take(6) {
+            assert!((w[1] / w[0] - 2.0).abs() < 1e-12);
+        }
+        assert_eq!(*t.last().unwrap(), 5e-3);
+    }
+}

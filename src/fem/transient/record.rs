@@ -1,0 +1,192 @@
+//! What a run returns: the per-step record, the energy accounts, the eddy loss per region and
+//! the kept current-density fields.
+
+use serde::Serialize;
+
+use super::adapt::SpaceReport;
+use super::energy::StepPowers;
+use super::integrator::Scheme;
+use super::solver::Setup;
+use super::step::Candidate;
+use crate::mesh::Mesh;
+
+/// The eddy-current density J_phi = -sigma DA/Dt of one accepted step.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurrentSnapshot {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// The requested time it answers (None: the peak-eddy-loss snapshot), s.
+    pub requested_t_s: Option<f64>,
+    /// Gap of the (morphed) mesh at that time, m.
+    pub gap_m: f64,
+    /// Coil current at that time, A.
+    pub current_a: f64,
+    /// The solver's total eddy loss at that step (2 pi int sigma (DA/Dt)^2 dV over the
+    /// quadrature points), W.
+    pub eddy_loss_w: f64,
+    /// The mesh at that time.
+    #[serde(skip)]
+    pub mesh: Mesh,
+    /// Nodal A_phi, Wb/m.
+    #[serde(skip)]
+    pub a_nodes: Vec<f64>,
+    /// Per cell of `mesh`: mean J_phi over the cell, A/m^2.
+    #[serde(skip)]
+    pub cell_j_a_per_m2: Vec<f64>,
+    /// Per cell: conductivity, S/m.
+    #[serde(skip)]
+    pub cell_sigma_s_per_m: Vec<f64>,
+}
+
+/// Eddy-current loss of one region.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegionLoss {
+    /// Mesh region name.
+    pub region: String,
+    /// Loss per accepted step, W.
+    pub loss_w: Vec<f64>,
+    /// Time integral of the loss, J.
+    pub energy_j: f64,
+}
+
+/// Energy accounts over the run (J) and the balance residual.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct EnergyAccount {
+    /// int V i dt (voltage drive) or int i d lambda/dt dt (current drive: the power into the
+    /// coil's field, copper loss not counted on either side).
+    pub supplied_j: f64,
+    /// int R i^2 dt (voltage drive; 0 for a current drive).
+    pub copper_loss_j: f64,
+    /// int 2 pi sigma (dA/dt)^2 dV dt, J.
+    pub eddy_loss_j: f64,
+    /// Stored magnetic energy at the end (zero at the start).
+    pub field_energy_j: f64,
+    /// int F v dt (work on the plate, including what the impact dissipates).
+    pub mechanical_work_j: f64,
+    /// (supplied - copper - eddy - field - mechanical) / supplied.
+    pub residual: f64,
+}
+
+/// The record of a run: one entry per accepted step, plus t = 0.
+#[derive(Debug, Clone, Serialize)]
+pub struct TransientResult {
+    /// Time of each entry, s.
+    pub t_s: Vec<f64>,
+    /// Coil current, A.
+    pub current_a: Vec<f64>,
+    /// Coil flux linkage (full revolution), Wb.
+    pub flux_linkage_wb: Vec<f64>,
+    /// Magnetic force on the plate, attraction positive (virtual work), N.
+    pub force_n: Vec<f64>,
+    /// Gap of the (morphed) mesh, um.
+    pub gap_um: Vec<f64>,
+    /// Total eddy-current loss, W.
+    pub eddy_loss_w: Vec<f64>,
+    /// Drive value: the supply voltage V(t) (voltage drive) or the coil voltage d lambda/dt
+    /// (current drive), V.
+    pub voltage_v: Vec<f64>,
+    /// Stored magnetic energy, J.
+    pub field_energy_j: Vec<f64>,
+    /// Eddy-current loss per mesh region.
+    pub eddy_loss_by_region: Vec<RegionLoss>,
+    /// Time at which the plate reaches the contact (moving runs), s.
+    pub operating_time_s: Option<f64>,
+    /// Time at which the plate leaves the contact again, s.
+    pub release_time_s: Option<f64>,
+    /// Plate velocity at the contact, m/s.
+    pub impact_velocity_m_per_s: Option<f64>,
+    /// Energy accounts over the run.
+    pub energy: EnergyAccount,
+    /// The balance residual (`energy.residual`).
+    pub energy_residual: f64,
+    /// The time integration scheme used.
+    pub scheme: Scheme,
+    /// Accepted steps.
+    pub accepted_steps: usize,
+    /// Rejected steps (local error too large, or cut to land on a contact).
+    pub rejected_steps: usize,
+    /// Newton iterations over every field solve.
+    pub newton_iterations: usize,
+    /// Field solves (more than the steps when the motion coupling iterates).
+    pub field_solves: usize,
+    /// Numeric Cholesky factorizations (fewer than the Newton steps when they are reused).
+    pub factorizations: usize,
+    /// A_phi at the probe nodes per entry, Wb/m.
+    #[serde(skip)]
+    pub probe_a: Vec<Vec<f64>>,
+    /// Nodal A_phi at the end, Wb/m.
+    #[serde(skip)]
+    pub final_a: Vec<f64>,
+    /// The requested eddy-current density fields (requested times first, in order, then the
+    /// peak-loss one).
+    pub snapshots: Vec<CurrentSnapshot>,
+    /// What the error control of the mesh did (None: the run stayed on its mesh).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub space: Option<SpaceReport>,
+}
+
+/// The record with its t = 0 entry (everything at rest).
+pub(super) fn start_record(setup: &Setup) -> TransientResult {
+    let p = setup.p;
+    TransientResult {
+        t_s: vec![0.0],
+        current_a: vec![0.0],
+        flux_linkage_wb: vec![0.0],
+        force_n: vec![0.0],
+        gap_um: vec![setup.g_start * 1e6],
+        eddy_loss_w: vec![0.0],
+        voltage_v: vec![p.excitation.waveform().value(0.0)],
+        field_energy_j: vec![0.0],
+        eddy_loss_by_region: setup
+            .eng
+            .region_names()
+            .iter()
+            .map(|n| RegionLoss {
+                region: n.clone(),
+                loss_w: vec![0.0],
+                energy_j: 0.0,
+            })
+            .collect(),
+        operating_time_s: None,
+        release_time_s: None,
+        impact_velocity_m_per_s: None,
+        energy: EnergyAccount::default(),
+        energy_residual: 0.0,
+        scheme: setup.s.scheme,
+        accepted_steps: 0,
+        rejected_steps: 0,
+        newton_iterations: 0,
+        field_solves: 0,
+        factorizations: 0,
+        probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
+        final_a: Vec::new(),
+        snapshots: Vec::new(),
+        space: None,
+    }
+}
+
+/// Appends an accepted step to the record.
+pub(super) fn record_step(
+    out: &mut TransientResult,
+    setup: &Setup,
+    cand: &Candidate,
+    pw: &StepPowers,
+) {
+    let lvl = &cand.level;
+    out.t_s.push(lvl.t);
+    out.current_a.push(lvl.i);
+    out.flux_linkage_wb.push(lvl.lambda);
+    out.force_n.push(cand.force);
+    out.gap_um.push((setup.g_start - lvl.x) * 1e6);
+    out.eddy_loss_w.push(pw.eddy_total);
+    out.voltage_v.push(pw.volt);
+    out.field_energy_j.push(cand.energy);
+    for (r, l) in out.eddy_loss_by_region.iter_mut().enumerate() {
+        l.loss_w.push(cand.eddy[r]);
+    }
+    out.probe_a
+        .push(setup.p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
+    out.accepted_steps += 1;
+    out.newton_iterations += cand.newton;
+    out.field_solves += cand.solves;
+}

@@ -1,0 +1,437 @@
+//! One time step: the BDF history, the predictors, the field solve on the mesh at the plate's
+//! travel and the fixed-point iteration of the motion coupling.
+
+use super::clock::{Clock, StepPlan};
+use super::drive::Excitation;
+use super::estimate::{estimate_step, Scales, SpaceEstimate};
+use super::field::{to_dof, Convection, FactorReuse, StepData, StepDrive};
+use super::integrator::extrapolation_weights;
+use super::plate::Plate;
+use super::solver::Setup;
+use crate::fem::engine::{Engine, Prepared};
+use crate::fem::system::{assemble_mass, LinearSolver};
+use crate::fem::FemError;
+use crate::mesh::Mesh;
+
+/// The state at one time level.
+#[derive(Clone)]
+pub(super) struct Level {
+    /// Time, s.
+    pub(super) t: f64,
+    /// Nodal A_phi, Wb/m.
+    pub(super) a: Vec<f64>,
+    /// Flux linkage, Wb.
+    pub(super) lambda: f64,
+    /// Coil current, A.
+    pub(super) i: f64,
+    /// Plate travel towards the stator, m.
+    pub(super) x: f64,
+    /// Plate velocity, m/s.
+    pub(super) v: f64,
+    /// Magnetic force on the plate, N.
+    pub(super) f: f64,
+}
+
+/// What the plate does: held by the mesh (fixed run), free, or stuck on the carriage.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Mode {
+    Fixed,
+    Free,
+    Stuck,
+}
+
+/// The per-mesh data of the field solve: prepared discretisation, conductivity mass matrix and
+/// the per-cell and per-node factors of the moving-mesh correction.
+pub(super) struct MeshState {
+    pub(super) prep: Prepared,
+    pub(super) mass: Vec<f64>,
+    pub(super) cell_sigma: Vec<f64>,
+    pub(super) cell_factor: Vec<f64>,
+    pub(super) node_factor: Vec<f64>,
+    /// Some cell conducts.
+    pub(super) conducts: bool,
+}
+
+pub(super) fn mesh_state(
+    eng: &Engine,
+    mesh: &Mesh,
+    sigma: &[f64],
+    motion: &[f64],
+) -> Result<MeshState, FemError> {
+    let prep = eng.prepare(mesh)?;
+    let cell_sigma: Vec<f64> = mesh.cell_region.iter().map(|&r| sigma[r]).collect();
+    let cell_factor = mesh
+        .cell_region
+        .iter()
+        .map(|&r| motion.get(r).copied().unwrap_or(0.0))
+        .collect();
+    let mass = assemble_mass(&eng.topo, &prep.disc, &cell_sigma);
+    let node_factor = if mesh.gap_velocity.len() == mesh.points.len() {
+        mesh.gap_velocity.clone()
+    } else {
+        vec![0.0; mesh.points.len()]
+    };
+    Ok(MeshState {
+        prep,
+        mass,
+        conducts: cell_sigma.iter().any(|&s| s > 0.0),
+        cell_sigma,
+        cell_factor,
+        node_factor,
+    })
+}
+
+impl MeshState {
+    /// The field solve's data on this mesh for a step with BDF coefficient `a0`, history
+    /// `terms`, current scale `i_scale` (A) and gap velocity `dgdt` (m/s; 0: no moving-mesh
+    /// term).
+    fn step_data<'s>(
+        &'s self,
+        eng: &'s Engine,
+        a0: f64,
+        terms: &'s StepHistory,
+        i_scale: f64,
+        dgdt: f64,
+    ) -> StepData<'s> {
+        StepData {
+            eng,
+            prep: &self.prep,
+            mass: &self.mass,
+            a0,
+            hist_a: &terms.a,
+            hist_l: terms.lambda,
+            i_scale,
+            conv: (dgdt != 0.0).then_some(Convection {
+                cell_factor: &self.cell_factor,
+                node_factor: &self.node_factor,
+                dgdt,
+                cell_sigma: &self.cell_sigma,
+            }),
+            conducts: self.conducts,
+        }
+    }
+}
+
+/// One converged step candidate.
+pub(super) struct Candidate {
+    pub(super) level: Level,
+    pub(super) force: f64,
+    pub(super) energy: f64,
+    pub(super) eddy: Vec<f64>,
+    pub(super) dlambda_dt: f64,
+    pub(super) newton: usize,
+    pub(super) solves: usize,
+    /// Cell-mean J_phi (when snapshots are requested), A/m^2.
+    pub(super) cell_j: Option<Vec<f64>>,
+}
+
+/// Largest number of field solves of the motion coupling in one step.
+pub(super) const MAX_COUPLING_SOLVES: usize = 30;
+
+/// The linear-algebra state carried across steps: the mesh state of the last fixed position
+/// (fixed run, or stuck at the contact), the Cholesky solver and its reuse book-keeping.
+pub(super) struct Solvers {
+    pub(super) fixed_state: Option<(f64, MeshState)>,
+    /// The mesh state of the last free-plate field solve. Kept (and replaced only once its
+    /// successor is built) so the allocator hands its blocks to the next mesh state instead of
+    /// returning them to the system and faulting them in again (measured: page faults were
+    /// 12 % of the design transient's CPU with a state dropped after every solve).
+    pub(super) moving_state: Option<MeshState>,
+    pub(super) linear: LinearSolver,
+    pub(super) reuse: FactorReuse,
+}
+
+/// The BDF history terms of one step, a1 y_n + a2 y_{n-1}: of the field (per dof), the flux
+/// linkage (Wb), the travel (m) and the velocity (m/s).
+pub(super) struct StepHistory {
+    pub(super) a: Vec<f64>,
+    pub(super) lambda: f64,
+    pub(super) x: f64,
+    pub(super) v: f64,
+}
+
+pub(super) fn step_history(
+    eng: &Engine,
+    hist: &[Level],
+    coef: [f64; 3],
+    order: usize,
+) -> StepHistory {
+    let n0 = &hist[0];
+    let hist_of = |f: &dyn Fn(&Level) -> f64| -> f64 {
+        coef[1] * f(n0)
+            + if order == 2 {
+                coef[2] * f(&hist[1])
+            } else {
+                0.0
+            }
+    };
+    let a_hist_nodes: Vec<f64> = (0..n0.a.len())
+        .map(|n| {
+            coef[1] * n0.a[n]
+                + if order == 2 {
+                    coef[2] * hist[1].a[n]
+                } else {
+                    0.0
+                }
+        })
+        .collect();
+    StepHistory {
+        a: to_dof(eng, &a_hist_nodes),
+        lambda: hist_of(&|l| l.lambda),
+        x: hist_of(&|l| l.x),
+        v: hist_of(&|l| l.v),
+    }
+}
+
+/// The initial guess of the step's field at `t1`: the polynomial through the levels since the
+/// last restart (at most 3: quadratic, the order of BDF2's own interpolant, so the guess is off
+/// by O(h^3) and Newton starts closer than from the linear extrapolation).
+pub(super) fn extrapolated_field(hist: &[Level], t1: f64) -> Vec<f64> {
+    let ts: Vec<f64> = hist.iter().map(|l| l.t).collect();
+    let w = extrapolation_weights(&ts, t1);
+    match hist {
+        [n0] => n0.a.clone(),
+        [n0, m1] => {
+            n0.a.iter()
+                .zip(&m1.a)
+                .map(|(a, b)| w[0] * a + w[1] * b)
+                .collect()
+        }
+        [n0, m1, m2, ..] => (n0.a.iter().zip(&m1.a).zip(&m2.a))
+            .map(|((a, b), c)| w[0] * a + w[1] * b + w[2] * c)
+            .collect(),
+        [] => unreachable!("the history holds the start level"),
+    }
+}
+
+/// The plate travel at which a free plate's step starts its motion coupling: the BDF-discrete
+/// travel (`plate_update`) under the force extrapolated from the levels since the last restart
+/// (quadratic through three); with one level only, the old x_n + h v_n. The converged step does
+/// not depend on it (the coupling iterates to `coupling_tol`), only how many solves it takes:
+/// the discrete travel's sensitivity to the force is 1 / (m a0^2 + c a0 + k) ~ h^2 / m, so an
+/// O(h^3) force guess lands within the tolerance far more often than x_n + h v_n (O(h^2) in x).
+pub(super) fn predicted_travel(
+    setup: &Setup,
+    clock: &Clock,
+    plan: &StepPlan,
+    terms: &StepHistory,
+) -> f64 {
+    let hist = &clock.hist;
+    if hist.len() < 2 {
+        return hist[0].x + clock.h * hist[0].v;
+    }
+    let ts: Vec<f64> = hist.iter().map(|l| l.t).collect();
+    let w = extrapolation_weights(&ts, plan.t1);
+    let force: f64 = hist.iter().zip(w).map(|(l, w)| w * l.f).sum();
+    plate_update(clock.mode, setup.plate.as_ref(), plan.coef[0], force, terms).0
+}
+
+/// The drive value at the step's end time.
+pub(super) fn step_drive(excitation: &Excitation, t1: f64) -> StepDrive {
+    match excitation {
+        Excitation::Current(w) => StepDrive::Current(w.value(t1)),
+        Excitation::Voltage {
+            volts,
+            resistance_ohm,
+        } => StepDrive::Voltage {
+            v: volts.value(t1),
+            r: *resistance_ohm,
+        },
+    }
+}
+
+/// The motion coupling's iterate: the field guess, the travel and the Newton steps so far.
+pub(super) struct Coupling {
+    pub(super) guess: Vec<f64>,
+    /// Travel at the step's end, m.
+    pub(super) x1: f64,
+    pub(super) newton: usize,
+}
+
+/// Solves one step (with the motion coupling iteration), without accepting it.
+pub(super) fn step(
+    setup: &Setup,
+    solvers: &mut Solvers,
+    clock: &Clock,
+    plan: &StepPlan,
+) -> Result<Candidate, FemError> {
+    let hist = &clock.hist;
+    let terms = step_history(setup.eng, hist, plan.coef, plan.order);
+    let mut it = Coupling {
+        guess: extrapolated_field(hist, plan.t1),
+        x1: match clock.mode {
+            Mode::Free => predicted_travel(setup, clock, plan, &terms),
+            Mode::Stuck => setup.plate.map_or(0.0, |pl| pl.clearance_m),
+            Mode::Fixed => 0.0,
+        },
+        newton: 0,
+    };
+    let drive = step_drive(&setup.p.excitation, plan.t1);
+    for solves in 1..=MAX_COUPLING_SOLVES {
+        let cand = coupling_iteration(setup, solvers, clock.mode, plan, &terms, drive, &mut it)?;
+        if let Some(mut c) = cand {
+            c.solves = solves;
+            return Ok(c);
+        }
+    }
+    Err(FemError::CouplingNotConverged {
+        t_s: plan.t1,
+        field_solves: MAX_COUPLING_SOLVES,
+    })
+}
+
+/// The mesh state at the travel `mesh_x`: rebuilt for a free plate (into `moving`), cached in
+/// `fixed` for a held or stuck one.
+pub(super) fn state_at<'s>(
+    setup: &Setup,
+    mode: Mode,
+    mesh_x: f64,
+    fixed: &'s mut Option<(f64, MeshState)>,
+    moving: &'s mut Option<MeshState>,
+) -> Result<&'s MeshState, FemError> {
+    let p = setup.p;
+    if mode == Mode::Free {
+        let mesh = setup.motion.mesh_at(mesh_x)?;
+        *moving = Some(mesh_state(
+            setup.eng,
+            &mesh,
+            &p.sigma_s_per_m,
+            &p.region_motion,
+        )?);
+        return Ok(moving.as_ref().expect("just set"));
+    }
+    let stale = fixed.as_ref().is_none_or(|(x, _)| *x != mesh_x);
+    if stale {
+        let mesh = setup.motion.mesh_at(mesh_x)?;
+        *fixed = Some((
+            mesh_x,
+            mesh_state(setup.eng, &mesh, &p.sigma_s_per_m, &p.region_motion)?,
+        ));
+    }
+    Ok(&fixed.as_ref().expect("just set").1)
+}
+
+/// The plate's travel and velocity at the step's end from the force: the BDF-discrete
+/// m x'' + c x' + k x = F for a free plate, the clearance for a stuck one.
+pub(super) fn plate_update(
+    mode: Mode,
+    plate: Option<&Plate>,
+    a0: f64,
+    force: f64,
+    terms: &StepHistory,
+) -> (f64, f64) {
+    let (hx, hv) = (terms.x, terms.v);
+    match (mode, plate) {
+        (Mode::Free, Some(pl)) => {
+            let (m, k, c) = (pl.mass_kg, pl.stiffness_n_per_m, pl.damping_n_s_per_m);
+            let x = (force - m * a0 * hx - m * hv - c * hx) / (m * a0 * a0 + c * a0 + k);
+            (x, a0 * x + hx)
+        }
+        (Mode::Stuck, Some(pl)) => (pl.clearance_m, 0.0),
+        _ => (0.0, 0.0),
+    }
+}
+
+/// One field solve of the motion coupling on the mesh at the travel iterate: the candidate
+/// (its `solves` left to the caller) when the travel the force gives agrees with the iterate
+/// within `coupling_tol`, else `None` with the iterate moved there.
+pub(super) fn coupling_iteration(
+    setup: &Setup,
+    solvers: &mut Solvers,
+    mode: Mode,
+    plan: &StepPlan,
+    terms: &StepHistory,
+    drive: StepDrive,
+    it: &mut Coupling,
+) -> Result<Option<Candidate>, FemError> {
+    let (p, eng, coef) = (setup.p, setup.eng, plan.coef);
+    let mesh_x = setup.mesh_travel(it.x1);
+    let state = state_at(
+        setup,
+        mode,
+        mesh_x,
+        &mut solvers.fixed_state,
+        &mut solvers.moving_state,
+    )?;
+    // dg/dt of this iterate (the gap closes as the travel grows)
+    let dgdt = match (mode, setup.plate) {
+        (Mode::Free, Some(_)) => -(coef[0] * it.x1 + terms.x),
+        _ => 0.0,
+    };
+    let sd = state.step_data(eng, coef[0], terms, setup.i_scale, dgdt);
+    let mut a = it.guess.clone();
+    let so = sd.solve(
+        &mut a,
+        drive,
+        setup.linear,
+        &setup.s.newton,
+        &mut solvers.linear,
+        &mut solvers.reuse,
+    )?;
+    it.newton += so.newton_iterations;
+    let lambda = eng.flux_linkage(&state.prep, &a);
+    let force = if setup.plate.is_some() || mode == Mode::Fixed {
+        eng.forces(&state.prep, &a).0
+    } else {
+        0.0
+    };
+    let (x_new, v_new) = plate_update(mode, setup.plate.as_ref(), coef[0], force, terms);
+    let converged = match (mode, &setup.plate) {
+        (Mode::Free, Some(pl)) => (x_new - it.x1).abs() <= setup.s.coupling_tol * pl.clearance_m,
+        _ => true,
+    };
+    it.guess.clone_from(&a);
+    if !converged {
+        it.x1 = x_new;
+        return Ok(None);
+    }
+    let eddy = sd.eddy_loss(&a, &state.cell_sigma, setup.n_regions);
+    let cell_j = p
+        .snapshots
+        .any()
+        .then(|| sd.cell_current_density(&a, &state.cell_sigma));
+    Ok(Some(Candidate {
+        level: Level {
+            t: plan.t1,
+            a,
+            lambda,
+            i: so.current_a,
+            x: x_new,
+            v: v_new,
+            f: force,
+        },
+        force,
+        energy: so.energy_j,
+        eddy,
+        dlambda_dt: coef[0] * lambda + terms.lambda,
+        newton: it.newton,
+        solves: 0,
+        cell_j,
+    }))
+}
+
+/// The spatial error estimate of the converged candidate `cand` of step `plan` (on the mesh
+/// state and Cholesky factor its last field solve used; [`super::estimate`]).
+pub(super) fn estimate_candidate(
+    setup: &Setup,
+    solvers: &mut Solvers,
+    mode: Mode,
+    plan: &StepPlan,
+    cand: &Candidate,
+    scales: Scales,
+) -> SpaceEstimate {
+    let state = match mode {
+        Mode::Free => solvers.moving_state.as_ref(),
+        Mode::Fixed | Mode::Stuck => solvers.fixed_state.as_ref().map(|(_, s)| s),
+    }
+    .expect("a converged step has a mesh state");
+    estimate_step(
+        setup.eng,
+        &state.prep,
+        &cand.level.a,
+        plan.coef[0],
+        step_drive(&setup.p.excitation, plan.t1),
+        scales,
+        &mut solvers.linear,
+    )
+}
