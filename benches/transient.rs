@@ -5,11 +5,20 @@
 //! validation/fem.md; add `-- design` for the design rows only).
 //!
 //! The first rows ("design") are the design report's transient (`stiffact design`, stage
-//! "transient"): `geometries/prototype.toml` as bundled (its adaptation's start mesh, P2, 2,279
-//! nodes), one run per row here (the design runs the two side by side). The other rows run each
-//! case with the numeric factorization kept across Newton iterations and steps (`reuse` true,
-//! the default) and with a new one every Newton iteration (false, plain Newton). CPU time of
-//! the process (getrusage) beside the wall time: the machine is shared.
+//! "transient"): `geometries/prototype.toml` as bundled, error-controlled to its
+//! `mesh.target_error` from its start mesh (P2), one run per row here (the design runs the two
+//! side by side). The other rows run each case on a fixed mesh with the numeric factorization
+//! kept across Newton iterations and steps (`reuse` true, the default) and with a new one every
+//! Newton iteration (false, plain Newton). CPU time of the process (getrusage) beside the wall
+//! time: the machine is shared.
+//!
+//! `cargo bench --bench transient -- reference`: the accuracy and speed table of
+//! validation/transient.md section 7: `stiffact transient` of the 5 ms voltage step, plate held,
+//! on the prototype without adaptation keys at the default tolerance, against the GetDP runs
+//! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
+//! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
+//! relative error from 50 us on against the finest GetDP run, and the CPU ratio to the cheapest
+//! GetDP run at least as accurate as stiffact.
 
 #[path = "common/mod.rs"]
 mod common;
@@ -22,8 +31,9 @@ use stiffact::fem::transient::{
 use stiffact::fem::FemSettings;
 use stiffact::geometry::Geometry;
 
-/// One row: the case, the run's counters and its times.
-fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool) {
+/// One row: the case, the run's counters and its times (`tolerance`: error-controlled from
+/// the mesh at `scale`).
+fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool, tolerance: Option<f64>) {
     let input = stiffact::mechanics::MechanicsInput::from_geometry(geom).expect("mechanics");
     let mut transient = TransientSettings::adaptive(2e-3);
     transient.reuse_factorization = reuse;
@@ -42,7 +52,7 @@ fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool) {
             stiffact::mechanics::dynamics::plate_at(&input, geom.gap.nominal_m).expect("plate"),
         ),
         eddy,
-        tolerance: None,
+        tolerance,
     };
     let (w0, c0) = (Instant::now(), common::cpu_s());
     let g = run_geometry(geom, &s).expect("transient");
@@ -69,6 +79,9 @@ fn row(label: &str, geom: &Geometry, scale: f64, eddy: bool, reuse: bool) {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "reference") {
+        return reference::table();
+    }
     let quick = std::env::args().any(|a| a == "quick");
     let design_only = std::env::args().any(|a| a == "design");
     println!(
@@ -90,8 +103,9 @@ fn main() {
     );
     let path = format!("{}/geometries/prototype.toml", env!("CARGO_MANIFEST_DIR"));
     let bundled = Geometry::from_file(&path).expect("bundled geometry");
+    let tol = Some(stiffact::fem::transient::adapt::tolerance_of(&bundled));
     for eddy in [true, false] {
-        row("design", &bundled, 1.0, eddy, true);
+        row("design", &bundled, 1.0, eddy, true, tol);
     }
     if design_only {
         return;
@@ -100,7 +114,155 @@ fn main() {
     let scales: &[f64] = if quick { &[4.0] } else { &[4.0, 2.0] };
     for &scale in scales {
         for (eddy, reuse) in [(true, true), (true, false), (false, true)] {
-            row("hand", &geom, scale, eddy, reuse);
+            row("hand", &geom, scale, eddy, reuse, None);
+        }
+    }
+}
+
+mod reference {
+    //! The accuracy-and-speed table against the stored GetDP runs.
+
+    use super::common;
+    use stiffact::fem::transient::{
+        adapt, run_geometry_with, Excitation, GeometryTransientSettings, SnapshotRequest,
+        TransientSettings,
+    };
+    use stiffact::fem::FemSettings;
+    use stiffact::geometry::MeshScale;
+
+    /// Errors are taken from this time on, s (the first check of the mesh's error control:
+    /// 1 % of the 5 ms run).
+    const FROM_S: f64 = 50e-6;
+
+    /// Rows (t, current, flux linkage, force) of a comparison CSV.
+    fn rows(path: &std::path::Path) -> Vec<[f64; 4]> {
+        let text = std::fs::read_to_string(path).expect("reference CSV");
+        text.lines()
+            .skip(1)
+            .map(|l| {
+                let v: Vec<f64> = l
+                    .split(',')
+                    .map(|x| x.trim().parse().expect("number"))
+                    .collect();
+                [v[0], v[1], v[2], v[3]]
+            })
+            .collect()
+    }
+
+    /// Largest relative error of current, flux linkage and force from FROM_S on.
+    fn errors(run: &[[f64; 4]], reference: &[[f64; 4]]) -> [f64; 3] {
+        let mut e = [0.0f64; 3];
+        for r in reference.iter().filter(|r| r[0] >= FROM_S * (1.0 - 1e-9)) {
+            let x = run
+                .iter()
+                .find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6)
+                .expect("the run lands on every comparison time");
+            for q in 0..3 {
+                e[q] = e[q].max((x[q + 1] / r[q + 1] - 1.0).abs());
+            }
+        }
+        e
+    }
+
+    /// The stored GetDP runs: (name, rows, unknowns, steps, CPU s), the finest (most unknowns,
+    /// then the tightest tolerance) first.
+    fn getdp_runs() -> Vec<(String, Vec<[f64; 4]>, f64, f64, f64)> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/transient");
+        let mut out = Vec::new();
+        for e in std::fs::read_dir(&dir).expect("validation/transient") {
+            let p = e.expect("entry").path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if !(name.starts_with("getdp_") && name.ends_with(".csv")) {
+                continue;
+            }
+            let meta: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(p.with_extension("json")).expect("run JSON"),
+            )
+            .expect("JSON");
+            let num = |k: &str| meta[k].as_f64().unwrap_or(f64::NAN);
+            out.push((
+                name.trim_end_matches(".csv").to_string(),
+                rows(&p),
+                num("unknowns"),
+                num("accepted_steps"),
+                num("cpu_s"),
+            ));
+        }
+        out.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+        out
+    }
+
+    pub fn table() {
+        let runs = getdp_runs();
+        let Some(finest) = runs.first() else {
+            println!("no validation/transient/getdp_*.csv: run validation/transient/getdp/run.py");
+            return;
+        };
+        let reference = finest.1.clone();
+        let geom = common::hand_tuned("prototype.toml");
+        let input = stiffact::mechanics::MechanicsInput::from_geometry(&geom).expect("mechanics");
+        let scale = adapt::start_mesh_scale(&geom, 1.0);
+        let s = GeometryTransientSettings {
+            fem: FemSettings {
+                mesh_scale: MeshScale::new(scale).expect("scale"),
+                ..Default::default()
+            },
+            transient: TransientSettings::adaptive(5e-3),
+            excitation: Excitation::voltage_step(
+                input.drive.supply_voltage_v,
+                input.drive.total_resistance_ohm(),
+            ),
+            gap_m: None,
+            plate: None,
+            eddy: true,
+            tolerance: Some(adapt::tolerance_of(&geom)),
+        };
+        let lands = SnapshotRequest {
+            land_only_s: reference.iter().map(|r| r[0]).collect(),
+            ..Default::default()
+        };
+        let c0 = common::cpu_s();
+        let g = run_geometry_with(&geom, &s, &lands).expect("transient");
+        let cpu = common::cpu_s() - c0;
+        let r = &g.result;
+        let ours: Vec<[f64; 4]> = (0..r.t_s.len())
+            .map(|k| [r.t_s[k], r.current_a[k], r.flux_linkage_wb[k], r.force_n[k]])
+            .collect();
+        let e = errors(&ours, &reference);
+        println!(
+            "reference: {} (errors from {} us on, relative)",
+            finest.0,
+            FROM_S * 1e6
+        );
+        println!(
+            "{:<28} {:>9} {:>6} {:>9} {:>9} {:>9} {:>8}",
+            "run", "unknowns", "steps", "current", "flux", "force", "cpu_s"
+        );
+        println!(
+            "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.2}",
+            "stiffact (tolerance 1e-3)", g.unknowns, r.accepted_steps, e[0], e[1], e[2], cpu
+        );
+        let worst = e.iter().copied().fold(0.0, f64::max);
+        let mut equal: Option<(String, f64)> = None;
+        for (name, rows, unknowns, steps, cpu_g) in runs.iter().skip(1) {
+            let eg = errors(rows, &reference);
+            println!(
+                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.1}",
+                name, unknowns, steps, eg[0], eg[1], eg[2], cpu_g
+            );
+            let w = eg.iter().copied().fold(0.0, f64::max);
+            if w <= worst && equal.as_ref().is_none_or(|(_, c)| cpu_g < c) {
+                equal = Some((name.clone(), *cpu_g));
+            }
+        }
+        match equal {
+            Some((name, c)) => println!(
+                "GetDP at equal accuracy: {name}, {c:.1} s CPU; ratio GetDP / stiffact {:.1}",
+                c / cpu
+            ),
+            None => println!(
+                "no stored GetDP run (but the reference) is as accurate as stiffact's {worst:.1e}"
+            ),
         }
     }
 }

@@ -204,13 +204,15 @@ pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path:
     ));
     if let Some(tr) = &eval.transient {
         t.push_str(&format!(
-            "  {}{:>10} ms (transient; the above: static map)\n",
+            "  {}{:>10} ms{} (transient; the above: static map)\n",
             if tr.with_eddy.is_some() {
                 "... with eddy currents      "
             } else {
                 "... transient, no conductor "
             },
-            opt(tr.operating_time_s, 1e3, 3)
+            opt(tr.operating_time_s, 1e3, 3),
+            tr.operating_time_bound_s
+                .map_or(String::new(), |b| format!(" +/- {:.1e}", b * 1e3))
         ));
     }
     if let Some(e) = &eval.transient_error {

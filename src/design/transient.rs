@@ -1,22 +1,19 @@
-//! The design's eddy-current transient (issue 10, item 7): the voltage step of `[drive]`
-//! (supply voltage through the coil plus series resistance, as the static-map dynamics use)
-//! with the plate moving, once with the eddy currents of every conducting region and once
-//! without (every conductivity 0: the magnetostatic model through the same circuit), on one
-//! coarse mesh of the design ([`transient_fem_settings`]). The operating time of the
-//! transient with eddy currents is the one the `operating_time_max_s` requirement is judged
-//! on when the geometry has conducting parts; the static-map value stays beside it.
+//! The design's eddy-current transient: the voltage step of `[drive]` (supply voltage through
+//! the coil plus series resistance, as the static-map dynamics use) with the plate moving, once
+//! with the eddy currents of every conducting region and once without (every conductivity 0:
+//! the magnetostatic model through the same circuit). The operating time of the transient with
+//! eddy currents is the one the `operating_time_max_s` requirement is judged on when the
+//! geometry has conducting parts; the static-map value stays beside it.
 //!
-//! Mesh: the design's own [`crate::fem::Problem`] is built for the sweep's force accuracy; a
-//! transient on it costs ~100 s at the prototype's default mesh. The operating time converges
-//! much faster than the force (validation/transient.md, "operating time vs mesh scale": P2 at
-//! mesh scale 6, 2.3k nodes, is within 0.1 % of scale 2 with and without eddy currents), so the
-//! transient runs on its own, unadapted mesh, same element order ([`transient_mesh_scale`]):
-//! - with `mesh.target_error`, on the adaptation's start mesh (the file's sizes, times the
-//!   design's `mesh_scale`): the file's sizes are then the coarse mesh the adaptation refines
-//!   from (the bundled files: their hand-tuned sizes times `mesh.refine = 6`, the validated
-//!   transient mesh);
-//! - without it, at [`TRANSIENT_MESH_SCALE`] times the file's sizes (or the design's scale when
-//!   that is coarser).
+//! Mesh: each run is error-controlled ([`crate::fem::transient::adapt`]): it starts from the
+//! coarse start mesh ([`transient_fem_settings`]: the file's sizes when it adapts,
+//! `mesh.target_error`, else 6 times them; the design's element order and mesh scale on top)
+//! and refines it during the run until the estimated spatial error of current, flux linkage
+//! and force is within half the file's tolerance at every check (the eddy-current run in the
+//! skin layers where the flux enters the steel, both runs where the static field needs it).
+//! The two runs share the start mesh and refine it each on its own. The operating time carries
+//! the bound of [`crate::fem::transient::bound`] (the force's spatial estimate and the travel's
+//! local time-step errors, carried through the linearised motion).
 //!
 //! Nothing here draws: [`crate::report::transient_section`] plots from [`DesignTransient`].
 
@@ -24,30 +21,22 @@ use serde::Serialize;
 
 use super::config::DesignConfig;
 use crate::fem::transient::{
+    adapt,
     geometry::{run_on, transient_mesh, TransientMesh},
-    CurrentSnapshot, Excitation, GeometryTransientSettings, SnapshotRequest, TransientResult,
-    TransientSettings,
+    operating_time_bound, CurrentSnapshot, Excitation, GeometryTransientSettings,
+    OperatingTimeBound, SnapshotRequest, TransientResult, TransientSettings,
 };
 use crate::fem::FemSettings;
 use crate::geometry::{Geometry, MeshScale};
 use crate::mechanics::MechanicsInput;
 
-/// Mesh scale (factor on the file's `[mesh]` sizes) of the design transient: the coarsest that
-/// gives the prototype's operating time to 0.1 % with P2 elements (validation/transient.md).
-pub const TRANSIENT_MESH_SCALE: f64 = 6.0;
-
-/// Mesh scale of the design transient for a design (or fit) at mesh scale `scale`: `scale`
-/// itself when the geometry adapts (`mesh.target_error`: its sizes are the coarse start mesh),
-/// else max(`scale`, [`TRANSIENT_MESH_SCALE`]).
+/// Mesh scale of the design transient's start mesh for a design (or fit) at mesh scale
+/// `scale` ([`adapt::start_mesh_scale`]: `scale` when the file adapts, else 6 `scale`).
 pub fn transient_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
-    if geom.mesh.target_error.is_some() {
-        scale
-    } else {
-        scale.max(TRANSIENT_MESH_SCALE)
-    }
+    adapt::start_mesh_scale(geom, scale)
 }
 
-/// The FEM settings of the design transient: the design's order, mesh scale
+/// The FEM settings of the design transient's start mesh: the design's order, mesh scale
 /// [`transient_mesh_scale`].
 pub fn transient_fem_settings(
     geom: &Geometry,
@@ -80,6 +69,10 @@ pub struct DesignRun {
     pub supplied_to_contact_j: f64,
     /// Current at the contact, A.
     pub current_at_contact_a: Option<f64>,
+    /// Nodes of the run's final (error-controlled) mesh.
+    pub nodes: usize,
+    /// The operating time's error bound (None without contact).
+    pub operating_time_bound: Option<OperatingTimeBound>,
     /// Wall time of the run, s.
     pub elapsed_s: f64,
 }
@@ -97,12 +90,15 @@ pub struct DesignTransient {
     /// Simulated time: max(2 ms, 2 x the operating-time limit, 2 x the static-map operating time),
     /// s.
     pub t_end_s: f64,
-    /// Mesh scale and element order of the transient's mesh, and its nodes.
+    /// Mesh scale of the runs' start mesh (on the file's sizes).
     pub mesh_scale: f64,
     /// Element order of the transient's mesh (see `mesh_scale`).
     pub order: crate::mesh::Order,
-    /// Number of nodes of the transient's mesh (see `mesh_scale`).
+    /// Nodes of the start mesh (each run's final mesh: its `nodes`).
     pub nodes: usize,
+    /// The tolerance the runs' meshes are controlled to (relative, on current, flux linkage
+    /// and force).
+    pub tolerance: f64,
     /// The run with eddy currents (None when nothing conducts).
     pub with_eddy: Option<DesignRun>,
     /// The run without eddy currents (every conductivity 0).
@@ -110,6 +106,8 @@ pub struct DesignTransient {
     /// The operating time the requirement is judged on: with eddy currents when the geometry
     /// conducts, else the transient without them, s.
     pub operating_time_s: Option<f64>,
+    /// Its error bound, s (mesh and time-step parts added; [`OperatingTimeBound`]).
+    pub operating_time_bound_s: Option<f64>,
     /// The static-map operating time (`mechanics`), s.
     pub static_map_operating_time_s: Option<f64>,
     /// With minus without eddy currents, s.
@@ -156,13 +154,13 @@ fn integral_to(t: &[f64], y: &[f64], t_stop: f64) -> f64 {
     s
 }
 
-/// One transient run on `tm` and what the report needs of it, with the mesh's node count.
+/// One transient run on `tm` and what the report needs of it.
 fn design_run(
     geom: &Geometry,
     tm: &TransientMesh,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
-) -> Result<(DesignRun, usize), crate::Error> {
+) -> Result<DesignRun, crate::Error> {
     let g = run_on(geom, tm, s, snapshots)?;
     let r = &g.result;
     let (eddy_e, supplied, i_c) = match r.operating_time_s {
@@ -182,23 +180,58 @@ fn design_run(
         }
         None => (0.0, 0.0, None),
     };
-    Ok((
-        DesignRun {
-            eddy: s.eddy,
-            result: g.result,
-            eddy_energy_to_contact_j: eddy_e,
-            supplied_to_contact_j: supplied,
-            current_at_contact_a: i_c,
-            elapsed_s: g.elapsed_s,
-        },
-        g.nodes,
-    ))
+    let bound = g.plate.as_ref().and_then(|p| operating_time_bound(r, p));
+    Ok(DesignRun {
+        eddy: s.eddy,
+        eddy_energy_to_contact_j: eddy_e,
+        supplied_to_contact_j: supplied,
+        current_at_contact_a: i_c,
+        nodes: g.nodes,
+        operating_time_bound: bound,
+        elapsed_s: g.elapsed_s,
+        result: g.result,
+    })
+}
+
+/// The run with eddy currents (when anything conducts, keeping the current density at peak
+/// eddy loss) and the one without, side by side (rayon::join; the solver is serial), and the
+/// CPU time of both (each measured on its own thread).
+fn run_pair(
+    geom: &Geometry,
+    tm: &TransientMesh,
+    s: &GeometryTransientSettings,
+    conducts: bool,
+) -> Result<(Option<DesignRun>, DesignRun, Option<f64>), crate::Error> {
+    let snap = SnapshotRequest {
+        peak_eddy_loss: true,
+        ..SnapshotRequest::default()
+    };
+    let timed = |eddy: bool, snap: &SnapshotRequest| {
+        let c0 = thread_cpu_s();
+        let s = GeometryTransientSettings { eddy, ..s.clone() };
+        let r = design_run(geom, tm, &s, snap);
+        let cpu = match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) => Some(b - a),
+            _ => None,
+        };
+        r.map(|r| (r, cpu))
+    };
+    if conducts {
+        let (a, b) = rayon::join(
+            || timed(true, &snap),
+            || timed(false, &SnapshotRequest::default()),
+        );
+        let ((w, cpu_w), (wo, cpu_wo)) = (a?, b?);
+        Ok((Some(w), wo, cpu_w.zip(cpu_wo).map(|(a, b)| a + b)))
+    } else {
+        let (wo, cpu) = timed(false, &snap)?;
+        Ok((None, wo, cpu))
+    }
 }
 
 /// Runs the design transient: the `[drive]` voltage step with the plate moving, with eddy
-/// currents (when anything conducts; keeping the current density at peak eddy loss) and
-/// without. `static_op_s` is the static-map operating time, `op_limit_s` the requirement's
-/// limit (the run lasts max(2 ms, 2 x either)).
+/// currents (when anything conducts) and without. `static_op_s` is the static-map operating
+/// time, `op_limit_s` the requirement's limit (the run lasts max(2 ms, 2 x either)).
 pub fn evaluate(
     geom: &Geometry,
     mech: &MechanicsInput,
@@ -213,6 +246,7 @@ pub fn evaluate(
         .into_iter()
         .filter(|x| x.is_finite())
         .fold(0.0f64, f64::max);
+    let tolerance = adapt::tolerance_of(geom);
     let s = GeometryTransientSettings {
         fem: fem.clone(),
         transient: TransientSettings::adaptive(t_end),
@@ -223,49 +257,17 @@ pub fn evaluate(
             geom.gap.nominal_m,
         )?),
         eddy: false,
-        tolerance: None,
+        tolerance: Some(tolerance),
     };
-    // one mesh for both runs (same settings but the conductivities); with eddy currents keeps
-    // the peak-loss field. When something conducts, the two runs are independent and run side
-    // by side (rayon::join); each measures the CPU of its own thread (the solver is serial).
+    // one start mesh for both runs (same settings but the conductivities)
     let tm = transient_mesh(geom, &s)?;
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
     let conducts = sigma.iter().any(|&x| x > 0.0);
-    let snap = SnapshotRequest {
-        peak_eddy_loss: true,
-        ..SnapshotRequest::default()
-    };
-    let timed = |eddy: bool, snap: &SnapshotRequest| {
-        let c0 = thread_cpu_s();
-        let s = GeometryTransientSettings { eddy, ..s.clone() };
-        let r = design_run(geom, &tm, &s, snap);
-        let cpu = match (c0, thread_cpu_s()) {
-            (Some(a), Some(b)) => Some(b - a),
-            _ => None,
-        };
-        r.map(|r| (r, cpu))
-    };
-    let (with, (without, cpu_without)) = if conducts {
-        let (a, b) = rayon::join(
-            || timed(true, &snap),
-            || timed(false, &SnapshotRequest::default()),
-        );
-        let ((w, cpu_w), b) = (a?, b?);
-        (Some((w, cpu_w)), b)
-    } else {
-        (None, timed(false, &snap)?)
-    };
-    let nodes = without.1;
-    let without = without.0;
+    let (with, without, cpu_s) = run_pair(geom, &tm, &s, conducts)?;
     let conducting: Vec<(String, f64)> = (tm.morph.base.region_names.iter().cloned())
         .zip(sigma)
         .filter(|(_, s)| *s > 0.0)
         .collect();
-    let cpu_s = match &with {
-        Some((_, c)) => c.zip(cpu_without).map(|(a, b)| a + b),
-        None => cpu_without,
-    };
-    let with = with.map(|((w, _), _)| w);
     let peak_eddy = with
         .as_ref()
         .and_then(|w| {
@@ -275,14 +277,9 @@ pub fn evaluate(
                 .find(|k| k.requested_t_s.is_none())
         })
         .cloned();
-    let op = |r: &Option<DesignRun>| r.as_ref().and_then(|r| r.result.operating_time_s);
-    let op_without = without.result.operating_time_s;
-    let operating_time_s = if with.is_some() {
-        op(&with)
-    } else {
-        op_without
-    };
-    let eddy_delay_s = match (op(&with), op_without) {
+    let op = |r: Option<&DesignRun>| r.and_then(|r| r.result.operating_time_s);
+    let judged = with.as_ref().unwrap_or(&without);
+    let eddy_delay_s = match (op(with.as_ref()), op(Some(&without))) {
         (Some(a), Some(b)) => Some(a - b),
         _ => None,
     };
@@ -300,10 +297,12 @@ pub fn evaluate(
         t_end_s: t_end,
         mesh_scale: fem.mesh_scale.get(),
         order: fem.order,
-        nodes,
+        nodes: tm.engine.topo.n_nodes,
+        tolerance,
+        operating_time_s: op(Some(judged)),
+        operating_time_bound_s: judged.operating_time_bound.map(|b| b.total_s()),
         with_eddy: with,
         without_eddy: without,
-        operating_time_s,
         static_map_operating_time_s: static_op_s,
         eddy_delay_s,
         peak_eddy,
@@ -314,6 +313,23 @@ pub fn evaluate(
 
 fn ms(t: Option<f64>) -> String {
     t.map_or("none (no contact)".into(), |t| format!("{:.3} ms", t * 1e3))
+}
+
+/// The run's operating time with its bound, "0.648 +/- 0.002 ms" (the bound's digits at
+/// least to the first significant one).
+fn ms_bounded(r: &DesignRun) -> String {
+    match (r.result.operating_time_s, r.operating_time_bound) {
+        (Some(t), Some(b)) => {
+            let e = b.total_s() * 1e3;
+            let digits = if e > 0.0 {
+                (-e.log10().floor()).clamp(3.0, 6.0) as usize
+            } else {
+                3
+            };
+            format!("{:.*} +/- {:.*} ms", digits, t * 1e3, digits, e)
+        }
+        (t, _) => ms(t),
+    }
 }
 
 /// The sentence(s) explaining the transient's operating time against the static map, from the
@@ -329,9 +345,9 @@ fn explain(
     let vs_static = match (no_eddy, static_op_s) {
         (Some(a), Some(b)) => format!(
             "Without eddy currents the transient reaches the contact at {} against the static \
-             map's {} ({:+.1} %: the same magnetostatic physics, solved on the transient's \
-             coarser mesh with its own time steps instead of the flux-linkage ODE on the FEM map).",
-            ms(Some(a)),
+             map's {} ({:+.1} %: the same magnetostatic physics, solved on the transient's own \
+             mesh with its own time steps instead of the flux-linkage ODE on the FEM map).",
+            ms_bounded(without),
             ms(Some(b)),
             (a / b - 1.0) * 100.0
         ),
@@ -358,8 +374,8 @@ fn explain(
             names.join(", "),
             d * 1e3,
             (t / t0 - 1.0) * 100.0,
-            ms(Some(t)),
-            ms(Some(t0)),
+            ms_bounded(w),
+            ms_bounded(without),
             w.eddy_energy_to_contact_j * 1e6,
             w.supplied_to_contact_j * 1e6,
             w.current_at_contact_a

@@ -133,6 +133,11 @@ fn operating_times(t: &DesignTransient) -> Block {
                 }),
             ),
             (
+                "error bound of the judged transient's operating time (ms; mesh and time steps)",
+                t.operating_time_bound_s
+                    .map_or("n/a".into(), |b| format!("{:.2e}", b * 1e3)),
+            ),
+            (
                 "transient without eddy currents (ms)",
                 ms(t.without_eddy.result.operating_time_s),
             ),

@@ -8,8 +8,9 @@ use std::f64::consts::PI;
 use stiffact::fem::engine::{CoilSpec, Engine, MagneticModel};
 use stiffact::fem::testmesh;
 use stiffact::fem::transient::{
-    closed_form, run, run_geometry, Excitation, GeometryTransientSettings, MeshMotion, Scheme,
-    StepControl, TransientProblem, TransientSettings, Waveform,
+    closed_form, run, run_controlled, run_geometry, Controlled, Excitation,
+    GeometryTransientSettings, MeshMotion, Scheme, SnapshotRequest, SpaceControl, StepControl,
+    TransientProblem, TransientResult, TransientSettings, Waveform,
 };
 use stiffact::fem::{FemSettings, NewtonSettings, OuterCondition};
 use stiffact::geometry::Geometry;
@@ -129,6 +130,115 @@ fn run_cylinder(
         .map(|a| 2.0 * PI * A_CYL * a[0] / phi_inf)
         .collect();
     (r.t_s, phi)
+}
+
+/// The cylinder's current step on `c` (BDF2, rtol 1e-6), its steps landing on `lands`; with
+/// `tolerance`, the mesh error-controlled from `c` (engines of refined meshes built like
+/// `c.engine`).
+fn cylinder_record(c: &Cylinder, lands: &[f64], tolerance: Option<f64>) -> TransientResult {
+    let t_end = 0.5 * tau();
+    let mut settings = TransientSettings::adaptive(t_end);
+    settings.control = StepControl::Adaptive {
+        rtol: 1e-6,
+        dt0_s: 1e-6 * t_end,
+        dt_max_s: t_end / 50.0,
+    };
+    let p = TransientProblem {
+        engine: &c.engine,
+        mesh: MeshMotion::Fixed(&c.mesh),
+        sigma_s_per_m: vec![SIGMA, 0.0, 0.0],
+        excitation: Excitation::Current(Waveform::Step {
+            value: 1.0,
+            off_s: None,
+        }),
+        region_motion: Vec::new(),
+        probe_nodes: Vec::new(),
+        snapshots: SnapshotRequest {
+            land_only_s: lands.to_vec(),
+            ..Default::default()
+        },
+    };
+    let engine_for = |m: &Mesh| {
+        Engine::new(
+            m,
+            c.engine.model.clone(),
+            OuterCondition::Dirichlet,
+            NewtonSettings::default(),
+        )
+    };
+    let control = tolerance.map(|tolerance| Controlled {
+        control: SpaceControl {
+            tolerance,
+            max_nodes: 100_000,
+        },
+        engine_for: &engine_for,
+    });
+    run_controlled(&p, &settings, control.as_ref()).unwrap()
+}
+
+#[test]
+fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_flux_tolerance() {
+    // Current step on the cylinder (the skin layer diffuses in from r = a): P1 on 4 uniform
+    // intervals is far off; controlled to 1e-3 from that mesh, the flux linkage at the landing
+    // times (the check times included) is within 1e-3 of a fine uniform P2 mesh (64 intervals,
+    // converged to ~1e-6, validation/transient.md section 1), each passed check's estimate
+    // within half of it.
+    let t_end = 0.5 * tau();
+    let lands: Vec<f64> = [0.02, 0.05, 0.1, 0.2, 0.35]
+        .iter()
+        .map(|f| f * tau())
+        .collect();
+    let fine = cylinder_record(&cylinder(uniform(64), Order::Quadratic), &lands, None);
+    let coarse_mesh = cylinder(uniform(4), Order::Linear);
+    let coarse = cylinder_record(&coarse_mesh, &lands, None);
+    let ctrl = cylinder_record(&coarse_mesh, &lands, Some(1e-3));
+    let at = |r: &TransientResult, t: f64| {
+        let k = r
+            .t_s
+            .iter()
+            .position(|x| (x - t).abs() < 1e-9 * t_end)
+            .unwrap();
+        r.flux_linkage_wb[k]
+    };
+    let space = ctrl.space.as_ref().unwrap();
+    eprintln!(
+        "controlled: {} -> {} nodes, {} refinements, {} steps recomputed",
+        space.start_nodes, space.final_nodes, space.refinements, space.recomputed_steps
+    );
+    for c in &space.checks {
+        eprintln!(
+            "  check t/tau {:.4}: {} nodes, estimated flux error {:.2e}, passed {}",
+            c.t_s / tau(),
+            c.nodes,
+            c.flux_linkage_rel,
+            c.passed
+        );
+    }
+    let mut worst_coarse = 0.0f64;
+    let times: Vec<f64> = lands
+        .iter()
+        .chain(space.checks.iter().map(|c| &c.t_s))
+        .copied()
+        .collect();
+    for &t in &times {
+        let (f, c, k) = (at(&fine, t), at(&coarse, t), at(&ctrl, t));
+        let (ec, ek) = ((c / f - 1.0).abs(), (k / f - 1.0).abs());
+        eprintln!(
+            "  t/tau {:.4}: flux error coarse {ec:.2e}, controlled {ek:.2e}",
+            t / tau()
+        );
+        worst_coarse = worst_coarse.max(ec);
+        assert!(ek < 1e-3, "t = {t}: controlled error {ek}");
+    }
+    assert!(
+        worst_coarse > 1e-2,
+        "the start mesh is already fine: {worst_coarse}"
+    );
+    assert!(space.refinements > 0 && space.final_nodes > space.start_nodes);
+    let last_passed = space.checks.iter().filter(|c| c.passed);
+    for c in last_passed {
+        assert!(c.flux_linkage_rel <= 0.5e-3);
+    }
 }
 
 fn tau() -> f64 {

@@ -7,12 +7,12 @@
 //! [`CHECK_RATIO`], and the end time), on which the step control lands. At a check the accepted
 //! step's field gets the goal-oriented estimate of [`super::estimate`] (coil current, flux
 //! linkage and force, each relative to its largest magnitude so far). When the largest of the
-//! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying half of the indicator
-//! (Doerfler marking, [`crate::fem::api::DOERFLER_THETA`]) are refined (longest-edge bisection,
+//! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the
+//! indicator (Doerfler marking, the share from [`marking_share`]) are refined (longest-edge bisection,
 //! [`crate::mesh::refine`], which keeps the gap morph valid), the time levels of the last passed
 //! check are prolongated onto the finer mesh (exactly: a P1/P2 field on a cell is one on its
-//! children, [`crate::fem::probe::prolongate`]) and the run goes on from that check (from
-//! t = 0 before the first). The mesh is only refined, never coarsened: the skin layer
+//! children, [`crate::fem::probe::prolongate`]) and the run goes on from that check (before
+//! the first: from the state kept at [`PRE_CHECK_FRACTION`] of its time). The mesh is only refined, never coarsened: the skin layer
 //! resolved at early checks stays resolved, and the later checks add the refinement the
 //! deeper-diffused field and, finally, the static field need.
 //!
@@ -143,6 +143,31 @@ impl SpaceReport {
     }
 }
 
+/// The time before the first check (as a fraction of it) at which the state is kept without a
+/// check, so that refinements at the first check go on from there rather than from rest: the
+/// steps from rest (log-spaced from dt0) are most of a run's steps, and the field's error from
+/// before it (on the coarser mesh) is confined to a skin layer half as deep as the first
+/// check's, which the refined steps after it diffuse (measured against the reference in
+/// validation/transient.md section 7).
+pub const PRE_CHECK_FRACTION: f64 = 0.25;
+
+/// The share of the estimated error a refinement marks (Doerfler's bulk parameter) when the
+/// estimate `worst` is `worst / target` above its target: enough cells that, if each marked
+/// cell's contribution dropped to the fraction 2^-p a bisection gives a smooth P_p field
+/// (half the area, sizes / sqrt 2, a product of primal and dual errors of order p each), the
+/// total would reach the target in one round, theta = (1 - target / worst) / (1 - 2^-p); at
+/// least [`crate::fem::api::DOERFLER_THETA`], at most 0.9 (a check costs a recomputed
+/// interval, so fewer and larger rounds pay; what is not smooth yet gets the next round).
+pub fn marking_share(worst: f64, target: f64, order: crate::mesh::Order) -> f64 {
+    let p = match order {
+        crate::mesh::Order::Linear => 1,
+        crate::mesh::Order::Quadratic => 2,
+    };
+    let reduction = 0.5f64.powi(p);
+    let theta = (1.0 - target / worst.max(target)) / (1.0 - reduction);
+    theta.clamp(crate::fem::api::DOERFLER_THETA, 0.9)
+}
+
 /// The check times of a run to `t_end`: t_1 r^k below t_end, and t_end.
 pub(super) fn check_times(t_end: f64) -> Vec<f64> {
     let mut out = Vec::new();
@@ -169,6 +194,14 @@ pub(super) enum OwnedMotion {
 }
 
 impl OwnedMotion {
+    /// The mesh whose node values the time levels hold (see [`MeshMotion::base`]).
+    pub(super) fn base(&self) -> &Mesh {
+        match self {
+            OwnedMotion::Fixed(m) => m,
+            OwnedMotion::Moving { morph, .. } => &morph.base,
+        }
+    }
+
     /// The motion borrowing this mesh.
     pub(super) fn motion(&self) -> MeshMotion<'_> {
         match self {
@@ -202,6 +235,18 @@ pub(super) fn prolongated(from: &Mesh, a: &[f64], to: &Mesh) -> Result<Vec<f64>,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::Order;
+
+    #[test]
+    fn the_marking_share_reaches_the_target_in_one_round_for_smooth_fields_within_its_bounds() {
+        // P2 bisection leaves a quarter: from 2x the target, (1 - 1/2) / (3/4) = 2/3
+        assert!((marking_share(2.0, 1.0, Order::Quadratic) - 2.0 / 3.0).abs() < 1e-12);
+        // P1 leaves a half: from 1.5x, (1/3) / (1/2) = 2/3
+        assert!((marking_share(1.5, 1.0, Order::Linear) - 2.0 / 3.0).abs() < 1e-12);
+        // far above the target: capped; just above: Doerfler's 0.5
+        assert_eq!(marking_share(100.0, 1.0, Order::Quadratic), 0.9);
+        assert_eq!(marking_share(1.01, 1.0, Order::Quadratic), 0.5);
+    }
 
     #[test]
     fn checks_double_from_a_hundredth_of_the_end_time_and_end_on_it() {

@@ -31,6 +31,8 @@ pub(super) struct Clock {
     pub(super) max_a: f64,
     /// Running maximum of |lambda|, Wb.
     pub(super) max_l: f64,
+    /// The local-error estimate of the travel of the last step the control accepted, m.
+    pub(super) travel_error: f64,
 }
 
 /// The step about to be tried.
@@ -80,6 +82,7 @@ impl Clock {
             steps: 0,
             max_a: 0.0,
             max_l: 0.0,
+            travel_error: 0.0,
         }
     }
 
@@ -136,8 +139,9 @@ impl Clock {
     }
 
     /// The candidate's local-error estimate relative to the running scales: the field, the
-    /// flux linkage, the current and (while the plate is free) the travel to the clearance.
-    pub(super) fn local_error(&self, setup: &Setup, cand: &Candidate, order: usize) -> f64 {
+    /// flux linkage, the current and (while the plate is free) the travel to the clearance;
+    /// and the travel's own (m, 0 unless the plate is free).
+    pub(super) fn local_error(&self, setup: &Setup, cand: &Candidate, order: usize) -> (f64, f64) {
         let hist = &self.hist;
         let mut ts = vec![cand.level.t];
         ts.extend(hist.iter().take(order + 1).map(|l| l.t));
@@ -163,12 +167,14 @@ impl Clock {
         let mut err = (ea / sa)
             .max(scal(&|l| l.lambda) / sl)
             .max(scal(&|l| l.i) / setup.i_scale);
+        let mut travel = 0.0;
         if let Some(pl) = &setup.plate {
             if self.mode == Mode::Free {
-                err = err.max(scal(&|l| l.x) / pl.clearance_m);
+                travel = scal(&|l| l.x);
+                err = err.max(travel / pl.clearance_m);
             }
         }
-        err
+        (err, travel)
     }
 
     /// Accepts the step by its local error (when there is an estimate) and sets the next step
@@ -186,9 +192,11 @@ impl Clock {
                 self.h = setup.dt0;
             }
             // adaptive without an estimate yet: keep the start step
+            self.travel_error = 0.0;
             return Ok(true);
         }
-        let err = self.local_error(setup, cand, order);
+        let (err, travel) = self.local_error(setup, cand, order);
+        self.travel_error = travel;
         let p1 = (order + 1) as f64;
         let fac_h = 0.9 * (setup.rtol / err.max(1e-300)).powf(1.0 / p1);
         if err > setup.rtol {

@@ -1,39 +1,41 @@
-//! The spatial error estimate of one accepted time step: goal-oriented (dual-weighted residual
+//! The spatial error estimate of the field at one time: goal-oriented (dual-weighted residual
 //! with recovered fields, as [`crate::fem::estimate`]) for the coil current, the flux linkage
-//! and the force, on the step's own operator.
+//! and the force.
 //!
-//! # The step's error representation
-//! A step of the scheme solves g(A) = f_int(A) + M (a0 A + h_A) - c i = 0 with the history h_A
-//! given; its Newton operator is S = K + a0 M (K the magnetostatic tangent, M the conductivity
-//! mass matrix) plus, for a voltage drive, the circuit's rank-one term beta c c^T,
-//! beta = 2 pi a0 / R ([`super::field`]). For a functional J of the step's field the dual z
-//! solves the same operator, (S + beta c c^T) z = J', and to first order
-//! J(A) - J(A_h) = (S e, z - z_h). Its curl part is estimated as in the magnetostatic case by
-//! the recovered fields, sum_K int (B* - B_h) . T_h (C* - C_h) dV with C = curl z; the mass
-//! part a0 int sigma e (z - z_h) is of one order higher in h (values, not curls) and left out.
-//! * Flux linkage lambda = 2 pi c . A: z_lambda = 2 pi S^-1 c / (1 + beta c . S^-1 c) (the
-//!   Sherman-Morrison solution of the bordered system; current drive: beta = 0).
-//! * Current (voltage drive): i = (V - a0 lambda - h_lambda) / R, so the step's current error
-//!   is -(a0 / R) times its flux-linkage error. A current drive prescribes i.
+//! # The error representation
+//! The field at time t carries the spatial error of the whole diffusion since the drive started,
+//! not of its last step only. Its dual is taken on the operator of one backward-Euler step from
+//! rest to t: S_t = K + M / t (K the magnetostatic tangent at the field, M the conductivity mass
+//! matrix), whose conductors screen the dual over the diffusion depth the field itself has at t,
+//! sqrt(t / (mu sigma)); plus, for a voltage drive, the circuit's rank-one term beta c c^T,
+//! beta = 2 pi / (R t) (as [`super::field`] eliminates the current). (The last step's own
+//! operator K + a0 M would screen over its step's depth only, so its estimate would depend on
+//! the step size: measured, it dropped 100-fold on a short step landing on a check time.)
+//! For a functional J of the field the dual z solves (S_t + beta c c^T) z = J', and to first
+//! order J(A) - J(A_h) = (S_t e, z - z_h). Its curl part is estimated as in the magnetostatic
+//! case by the recovered fields, sum_K int (B* - B_h) . T_h (C* - C_h) dV with C = curl z; the
+//! mass part int sigma e (z - z_h) / t is of one order higher in h (values, not curls) and left
+//! out.
+//! * Flux linkage lambda = 2 pi c . A: z_lambda = 2 pi S_t^-1 c / (1 + beta c . S_t^-1 c)
+//!   (Sherman-Morrison on the bordered system; current drive: beta = 0).
+//! * Current (voltage drive): on that step i = (V - lambda / t) / R, so the current's error is
+//!   -1 / (R t) times the flux linkage's (for t R / L << 1 this is -i dL / L, the current a
+//!   wrong inductance gives; for t R / L >> 1 it vanishes with the steady current V / R). A
+//!   current drive prescribes i.
 //! * Force (virtual work): z_F from the force's gradient, plus the exact quadratic remainder
 //!   in the gap layers ([`crate::fem::estimate::force_quadratic_term`]).
 //!
-//! The duals use the step's kept Cholesky factor of S (the one Newton used last: two triangular
-//! solves each). At large steps (a0 M small against K) the estimate becomes the magnetostatic
-//! one of the same field; at small steps the duals are confined to the skin layer of one step,
-//! sqrt(dt / (mu sigma)) deep, where the step's residual lives.
-//!
-//! This weighs the residual of the current step only: the error carried in from earlier steps
-//! (the field of the conductors) is not part of the estimate. The run controls it by checking
-//! at times that grow geometrically and recomputing from the last passed check after a
-//! refinement (`super::adapt`), so every step from there on is solved on a mesh that passed.
+//! S_t gets its own numeric factorization (the tangent assembled at the field, M / t added):
+//! one per check. At late times (M / t small against K) the estimate becomes the
+//! magnetostatic one of the same field.
 
 use std::f64::consts::PI;
 
 use super::field::StepDrive;
 use crate::fem::engine::{Engine, Prepared};
 use crate::fem::estimate as est;
-use crate::fem::system::LinearSolver;
+use crate::fem::system::{assemble, LinearSolver};
+use crate::fem::FemError;
 
 /// Estimated spatial errors of one step, relative to the scales given, and the per-cell
 /// refinement indicator.
@@ -81,17 +83,20 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// The estimate of the step whose converged nodal field is `a`, with BDF coefficient `a0`
-/// (1/s) and drive `drive`, on the mesh of `prep`; `solver` holds the factor of S.
+/// The estimate of the nodal field `a` at time `t_s` (s) under `drive` on the mesh of `prep`
+/// with conductivity mass matrix `mass`; `solver` receives the factor of S_t (the caller's kept
+/// factor is gone afterwards).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn estimate_step(
     eng: &Engine,
     prep: &Prepared,
+    mass: &[f64],
     a: &[f64],
-    a0: f64,
+    t_s: f64,
     drive: StepDrive,
     scales: Scales,
     solver: &mut LinearSolver,
-) -> SpaceEstimate {
+) -> Result<SpaceEstimate, FemError> {
     let data = eng.cell_data_public();
     let (topo, disc) = (&eng.topo, &prep.disc);
     let nr = eng.region_names().len();
@@ -105,6 +110,12 @@ pub(super) fn estimate_step(
             x,
         )
     };
+    let a0 = 1.0 / t_s;
+    assemble(topo, disc, &data, a, Some(&mut solver.values));
+    for (v, m) in solver.values.iter_mut().zip(mass) {
+        *v += a0 * m;
+    }
+    solver.factorize(topo)?;
     let c = prep.unit_load();
     let mut u = c.to_vec();
     solver.solve(&mut u);
@@ -155,10 +166,10 @@ pub(super) fn estimate_step(
                 + w_f[k].abs() / sf
         })
         .collect();
-    SpaceEstimate {
+    Ok(SpaceEstimate {
         current_rel: di_dl * d_l.abs() / si,
         flux_rel: d_l.abs() / sl,
         force_rel: d_f.abs() / sf,
         cell,
-    }
+    })
 }

@@ -81,6 +81,7 @@
 //! the scheme's dA/dt); the relative residual measures the time-discretisation error.
 
 pub mod adapt;
+pub mod bound;
 mod clock;
 pub mod closed_form;
 pub mod drive;
@@ -98,6 +99,7 @@ mod solver;
 mod step;
 
 pub use adapt::{SpaceCheck, SpaceControl, SpaceReport};
+pub use bound::{operating_time_bound, OperatingTimeBound};
 pub use drive::{Excitation, Waveform};
 pub use geometry::{
     conductivities, run_geometry, run_geometry_with, GeometryTransient, GeometryTransientSettings,

@@ -110,7 +110,7 @@ pub(super) fn check_conductivities(p: &TransientProblem) -> Result<(), FemError>
     Ok(())
 }
 
-impl MeshMotion<'_> {
+impl<'a> MeshMotion<'a> {
     /// The mesh at the plate travel `x` (m): the fixed mesh, or the morph at the gap g0 - x.
     pub(super) fn mesh_at(&self, x: f64) -> Result<Mesh, FemError> {
         match self {
@@ -121,8 +121,8 @@ impl MeshMotion<'_> {
 
     /// The mesh whose node values the time levels hold (the fixed mesh, or the morph's base:
     /// the morph moves nodes, not values).
-    pub(super) fn base(&self) -> &Mesh {
-        match self {
+    pub(super) fn base(&self) -> &'a Mesh {
+        match *self {
             MeshMotion::Fixed(m) => m,
             MeshMotion::Moving { morph, .. } => &morph.base,
         }

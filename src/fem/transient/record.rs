@@ -120,6 +120,10 @@ pub struct TransientResult {
     /// The requested eddy-current density fields (requested times first, in order, then the
     /// peak-loss one).
     pub snapshots: Vec<CurrentSnapshot>,
+    /// Per entry: the local-error estimate of the plate travel of its step, m (0 while the
+    /// plate is held or stuck, and for steps without an estimate).
+    #[serde(skip)]
+    pub travel_local_error_m: Vec<f64>,
     /// What the error control of the mesh did (None: the run stayed on its mesh).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub space: Option<SpaceReport>,
@@ -161,6 +165,7 @@ pub(super) fn start_record(setup: &Setup) -> TransientResult {
         probe_a: vec![p.probe_nodes.iter().map(|_| 0.0).collect()],
         final_a: Vec::new(),
         snapshots: Vec::new(),
+        travel_local_error_m: vec![0.0],
         space: None,
     }
 }
@@ -171,7 +176,9 @@ pub(super) fn record_step(
     setup: &Setup,
     cand: &Candidate,
     pw: &StepPowers,
+    travel_error: f64,
 ) {
+    out.travel_local_error_m.push(travel_error);
     let lvl = &cand.level;
     out.t_s.push(lvl.t);
     out.current_a.push(lvl.i);

@@ -5,10 +5,10 @@
 //! [`super::energy`], [`super::record`], [`super::snapshots`].
 
 use super::adapt::{check_times, prolongated, refined, OwnedMotion, SpaceCheck, SpaceControl};
-use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, SPACE_SHARE};
+use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, PRE_CHECK_FRACTION, SPACE_SHARE};
 use super::clock::Clock;
 use super::energy::EnergyBook;
-use super::estimate::Scales;
+use super::estimate::{Scales, SpaceEstimate};
 use super::field::FactorReuse;
 use super::plate::Plate;
 use super::problem::{check_problem, MeshMotion, TransientProblem};
@@ -167,15 +167,7 @@ pub fn run_controlled(
     }
     let checks = space.map_or_else(Vec::new, |_| check_times(s.t_end_s));
     let mut owned: Option<(Engine, OwnedMotion)> = None;
-    let start = Setup::new(p, s, p.engine, p.mesh);
-    let mut progress = Progress {
-        clock: Clock::new(&start, p.engine.topo.n_nodes),
-        book: EnergyBook::new(start.n_regions),
-        out: start_record(&start),
-        snaps: Snapshots::new(&p.snapshots, start.t_end),
-        next_check: 0,
-        bounds: Vec::new(),
-    };
+    let mut progress = start_progress(&Setup::new(p, s, p.engine, p.mesh));
     let mut saved = progress.clone();
     let mut report = space.map(|c| SpaceReport {
         tolerance: c.control.tolerance,
@@ -187,29 +179,29 @@ pub fn run_controlled(
         recomputed_steps: 0,
         step_bound_rel: Vec::new(),
     });
-    let (mut factorizations, mut discarded) = (0, [0usize; 3]);
-    // refinements made at the check that failed last (its index)
-    let (mut failed_check, mut failures_here) = (usize::MAX, 0);
+    let mut work = Work::default();
     loop {
         let (eng, motion) = match &owned {
             Some((e, m)) => (e, m.motion()),
             None => (p.engine, p.mesh),
         };
         let setup = Setup::new(p, s, eng, motion);
-        let lands = landing_times(&progress.snaps.lands, &checks);
-        let outcome = epoch(
-            &setup,
-            &mut progress,
-            &mut saved,
-            &lands,
-            &checks,
+        let pre = checks.first().map(|t| t * PRE_CHECK_FRACTION);
+        let lands = landing_times(
+            &progress.snaps.lands,
+            &[&checks[..], pre.as_slice()].concat(),
+        );
+        let passes = Passes {
+            checks: &checks,
+            order: motion.base().order,
+            pre_check: pre,
             space,
-            report.as_mut(),
-        )?;
-        match outcome {
+            report: report.as_mut(),
+        };
+        match epoch(&setup, &mut progress, &mut saved, &lands, passes)? {
             Epoch::Done(f) => {
-                factorizations += f;
-                let (mut out, bounds) = finish(progress, &setup, factorizations, discarded);
+                work.factorizations += f;
+                let (mut out, bounds) = finish(progress, &setup, &work);
                 if let Some(mut r) = report {
                     r.final_nodes = eng.topo.n_nodes;
                     r.final_unknowns = eng.topo.n_dof;
@@ -220,39 +212,70 @@ pub fn run_controlled(
             }
             Epoch::Refine {
                 marked,
-                factorizations: f,
+                factorizations,
             } => {
-                factorizations += f;
-                let (control, r) = match (space, report.as_mut()) {
-                    (Some(c), Some(r)) => (c, r),
-                    _ => unreachable!("only a controlled run refines"),
+                let (Some(control), Some(r)) = (space, report.as_mut()) else {
+                    unreachable!("only a controlled run refines");
                 };
-                failures_here = if progress.next_check == failed_check {
-                    failures_here + 1
-                } else {
-                    1
-                };
-                failed_check = progress.next_check;
-                for (d, (a, b)) in discarded.iter_mut().zip([
-                    (progress.out.newton_iterations, saved.out.newton_iterations),
-                    (progress.out.field_solves, saved.out.field_solves),
-                    (progress.out.rejected_steps, saved.out.rejected_steps),
-                ]) {
-                    *d += a - b;
-                }
-                r.recomputed_steps += progress.out.accepted_steps - saved.out.accepted_steps;
-                r.refinements += 1;
+                work.factorizations += factorizations;
+                work.rolled_back(&progress, &saved, r);
                 let new_motion = refined(&motion, &marked);
-                let new_base = new_motion.motion().base().clone();
-                check_budget(&control.control, &new_base, failures_here, r)?;
-                let new_eng = (control.engine_for)(&new_base)?;
+                let new_base = new_motion.base();
+                check_budget(&control.control, new_base, work.failures_here, r)?;
+                let new_eng = (control.engine_for)(new_base)?;
                 for l in &mut saved.clock.hist {
-                    l.a = prolongated(motion.base(), &l.a, &new_base)?;
+                    l.a = prolongated(motion.base(), &l.a, new_base)?;
                 }
                 progress = saved.clone();
                 owned = Some((new_eng, new_motion));
             }
         }
+    }
+}
+
+/// The state at t = 0 (everything at rest) on the problem's mesh.
+fn start_progress(start: &Setup) -> Progress {
+    Progress {
+        clock: Clock::new(start, start.eng.topo.n_nodes),
+        book: EnergyBook::new(start.n_regions),
+        out: start_record(start),
+        snaps: Snapshots::new(&start.p.snapshots, start.t_end),
+        next_check: 0,
+        bounds: Vec::new(),
+    }
+}
+
+/// The work of a run across its epochs: factorizations, and the Newton iterations, field
+/// solves and rejected steps of the intervals computed again after a refinement.
+#[derive(Default)]
+struct Work {
+    factorizations: usize,
+    discarded: [usize; 3],
+    /// Index of the check that failed last, and the refinements made at it.
+    failed_check: Option<usize>,
+    failures_here: usize,
+}
+
+impl Work {
+    /// Books the interval from `saved` to `progress` as computed again.
+    fn rolled_back(&mut self, progress: &Progress, saved: &Progress, r: &mut SpaceReport) {
+        let k = progress.next_check;
+        self.failures_here = if self.failed_check == Some(k) {
+            self.failures_here + 1
+        } else {
+            1
+        };
+        self.failed_check = Some(k);
+        let (a, b) = (&progress.out, &saved.out);
+        for (d, n) in self.discarded.iter_mut().zip([
+            a.newton_iterations - b.newton_iterations,
+            a.field_solves - b.field_solves,
+            a.rejected_steps - b.rejected_steps,
+        ]) {
+            *d += n;
+        }
+        r.recomputed_steps += a.accepted_steps - b.accepted_steps;
+        r.refinements += 1;
     }
 }
 
@@ -288,12 +311,7 @@ fn landing_times(snapshots: &[f64], checks: &[f64]) -> Vec<f64> {
 
 /// The closed record (energy accounts, counters with the work of recomputed intervals, final
 /// field, snapshots) and the per-step spatial estimates.
-fn finish(
-    progress: Progress,
-    setup: &Setup,
-    factorizations: usize,
-    discarded: [usize; 3],
-) -> (TransientResult, Vec<[f64; 3]>) {
+fn finish(progress: Progress, setup: &Setup, work: &Work) -> (TransientResult, Vec<[f64; 3]>) {
     let Progress {
         clock,
         book,
@@ -308,13 +326,24 @@ fn finish(
     }
     out.energy = energy;
     out.energy_residual = energy.residual;
-    out.factorizations = factorizations;
-    out.newton_iterations += discarded[0];
-    out.field_solves += discarded[1];
-    out.rejected_steps += discarded[2];
+    out.factorizations = work.factorizations;
+    out.newton_iterations += work.discarded[0];
+    out.field_solves += work.discarded[1];
+    out.rejected_steps += work.discarded[2];
     out.final_a = clock.hist[0].a.clone();
     out.snapshots = snaps.finish(setup);
     (out, bounds)
+}
+
+/// The checks of an epoch: their times, the control, and where to record them.
+struct Passes<'a, 'c> {
+    checks: &'a [f64],
+    /// Element order of the mesh (the marking share depends on it).
+    order: crate::mesh::Order,
+    /// The time before the first check at which the state is kept unchecked.
+    pre_check: Option<f64>,
+    space: Option<&'a Controlled<'c>>,
+    report: Option<&'a mut SpaceReport>,
 }
 
 /// The time loop on one mesh, from `progress` to the end time or to a failed check; each
@@ -324,9 +353,7 @@ fn epoch(
     progress: &mut Progress,
     saved: &mut Progress,
     lands: &[f64],
-    checks: &[f64],
-    space: Option<&Controlled>,
-    mut report: Option<&mut SpaceReport>,
+    mut passes: Passes,
 ) -> Result<Epoch, FemError> {
     let mut solvers = Solvers {
         fixed_state: None,
@@ -355,28 +382,14 @@ fn epoch(
         let Some(event) = clock.event(setup, &cand, plan.t0, out) else {
             continue;
         };
-        let check = checks
+        let check = passes
+            .checks
             .get(*next_check)
             .is_some_and(|&t| (cand.level.t - t).abs() <= setup.t_tol);
-        if let (true, Some(c), Some(r)) = (check, space, report.as_deref_mut()) {
+        if check {
             let scales = scales_with(out, &cand.level);
-            let e = estimate_candidate(setup, &mut solvers, clock.mode, &plan, &cand, scales);
-            let passed = e.worst() <= SPACE_SHARE * c.control.tolerance;
-            r.checks.push(SpaceCheck {
-                t_s: cand.level.t,
-                nodes: setup.eng.topo.n_nodes,
-                current_rel: e.current_rel,
-                flux_linkage_rel: e.flux_rel,
-                force_rel: e.force_rel,
-                passed,
-            });
-            if !passed {
-                let mut marked = vec![false; e.cell.len()];
-                crate::fem::api::doerfler_mark(
-                    &e.cell,
-                    crate::fem::api::DOERFLER_THETA,
-                    &mut marked,
-                );
+            let e = estimate_candidate(setup, &mut solvers, clock.mode, &plan, &cand, scales)?;
+            if let Some(marked) = passes.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
                 return Ok(Epoch::Refine {
                     marked,
                     factorizations: solvers.reuse.factorizations,
@@ -392,11 +405,14 @@ fn epoch(
         let restart_event = clock.apply_event(event, setup, force, &mut cand.level, out, book);
         let restart = restart_event || (plan.hit_bp && setup.adaptive);
         clock.track_scales(&cand.level);
-        record_step(out, setup, &cand, &powers);
+        record_step(out, setup, &cand, &powers, clock.travel_error);
         snaps.keep(setup, &cand.level, cand.cell_j.as_ref(), powers.eddy_total)?;
         clock.advance(setup, cand.level, restart);
-        if check {
-            *next_check += 1;
+        let at = |t: Option<f64>| t.is_some_and(|t| (clock.hist[0].t - t).abs() <= setup.t_tol);
+        if check || (*next_check == 0 && at(passes.pre_check)) {
+            if check {
+                *next_check += 1;
+            }
             *saved = Progress {
                 clock: clock.clone(),
                 book: book.clone(),
@@ -408,6 +424,33 @@ fn epoch(
         }
     }
     Ok(Epoch::Done(solvers.reuse.factorizations))
+}
+
+impl Passes<'_, '_> {
+    /// Records the check of the step at `t_s` on a mesh of `nodes` nodes with estimate `e`;
+    /// the cells to refine when it fails (Doerfler marking of its indicator), else `None`.
+    fn judge(&mut self, e: &SpaceEstimate, t_s: f64, nodes: usize) -> Option<Vec<bool>> {
+        let (Some(c), Some(r)) = (self.space, self.report.as_deref_mut()) else {
+            return None;
+        };
+        let passed = e.worst() <= SPACE_SHARE * c.control.tolerance;
+        r.checks.push(SpaceCheck {
+            t_s,
+            nodes,
+            current_rel: e.current_rel,
+            flux_linkage_rel: e.flux_rel,
+            force_rel: e.force_rel,
+            passed,
+        });
+        if passed {
+            return None;
+        }
+        let mut marked = vec![false; e.cell.len()];
+        let target = SPACE_SHARE * c.control.tolerance;
+        let theta = super::adapt::marking_share(e.worst(), target, self.order);
+        crate::fem::api::doerfler_mark(&e.cell, theta, &mut marked);
+        Some(marked)
+    }
 }
 
 /// The largest magnitudes of current, flux linkage and force so far, the candidate's included.

@@ -411,7 +411,8 @@ pub(super) fn coupling_iteration(
 }
 
 /// The spatial error estimate of the converged candidate `cand` of step `plan` (on the mesh
-/// state and Cholesky factor its last field solve used; [`super::estimate`]).
+/// state its last field solve used; [`super::estimate`]). The estimate factorizes its own
+/// operator into the solver, so the kept factor is dropped (the next step makes a new one).
 pub(super) fn estimate_candidate(
     setup: &Setup,
     solvers: &mut Solvers,
@@ -419,19 +420,24 @@ pub(super) fn estimate_candidate(
     plan: &StepPlan,
     cand: &Candidate,
     scales: Scales,
-) -> SpaceEstimate {
+) -> Result<SpaceEstimate, FemError> {
     let state = match mode {
         Mode::Free => solvers.moving_state.as_ref(),
         Mode::Fixed | Mode::Stuck => solvers.fixed_state.as_ref().map(|(_, s)| s),
     }
     .expect("a converged step has a mesh state");
-    estimate_step(
+    let e = estimate_step(
         setup.eng,
         &state.prep,
+        &state.mass,
         &cand.level.a,
-        plan.coef[0],
+        plan.t1,
         step_drive(&setup.p.excitation, plan.t1),
         scales,
         &mut solvers.linear,
-    )
+    );
+    solvers.reuse.have = false;
+    solvers.reuse.u = None;
+    solvers.reuse.factorizations += 1;
+    e
 }
