@@ -190,6 +190,12 @@ impl Prepared {
         &self.unit_load
     }
 
+    /// Node coordinates of the mesh, m (what the flux recovery of an error estimate averages
+    /// over).
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
     /// Per node: the gap-morphing velocity dz/dg, the virtual displacement of the
     /// virtual-work force.
     pub fn gap_velocity(&self) -> &[f64] {
