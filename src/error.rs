@@ -41,9 +41,27 @@ pub enum Error {
         /// What is wrong and what is accepted.
         problem: String,
     },
+    /// `design --check`: the design (whose report was written) fails requirements: exit code
+    /// [`REQUIREMENT_FAILED_EXIT_CODE`].
+    #[error("{} failed (design --check): {}", plural(failed.len()), failed.join("; "))]
+    RequirementsFailed {
+        /// Each failed requirement with its value and limit, e.g. "contact force 0.01 N < 0.03 N".
+        failed: Vec<String>,
+    },
     /// A feature that does not exist yet.
     #[error("{0} is not implemented yet")]
     NotImplemented(&'static str),
+}
+
+/// Exit code of `design --check` when a requirement fails (the report is written whole first).
+pub const REQUIREMENT_FAILED_EXIT_CODE: i32 = 4;
+
+fn plural(n: usize) -> String {
+    if n == 1 {
+        "1 requirement".into()
+    } else {
+        format!("{n} requirements")
+    }
 }
 
 /// The crate's result type.

@@ -554,7 +554,7 @@ pub struct MovingFile {
 
 /// Shape of the shaft's contact end (`contact.tip_shape`: "flat" or "sphere").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize)]
-#[serde(rename_all(deserialize = "lowercase"))]
+#[serde(rename_all = "lowercase")]
 pub enum TipShape {
     /// Flat end face of the shaft's diameter, full-face contact; the carriage holds the tip's
     /// rotation.
@@ -566,7 +566,7 @@ pub enum TipShape {
 /// How to read the paper's Eq. 10, F = K(z) (N I)^2 / (2 mu0) - k z, where z is used both
 /// for the gap (in K) and for the spring deflection (`contact.eq10_reading`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize)]
-#[serde(rename_all(deserialize = "kebab-case"))]
+#[serde(rename_all = "kebab-case")]
 pub enum Eq10Reading {
     /// Physically consistent: K at the remaining gap g0 - c, spring force at the travelled
     /// clearance c (default).

@@ -20,6 +20,8 @@ mod hostile;
 mod mechanics;
 #[path = "integration/modules.rs"]
 mod modules;
+#[path = "integration/report.rs"]
+mod report;
 #[path = "integration/schema.rs"]
 mod schema;
 #[path = "integration/servo.rs"]

@@ -1,4 +1,4 @@
-//! `stiffact compare A.json B.json [--json]`: what changed between two design reports
+//! `stiffact compare A.json B.json [--rtol R] [--atol A] [--json]`: what changed between two design reports
 //! (`report.json` of `stiffact design`), and by how much.
 
 use clap::Args;
@@ -14,6 +14,14 @@ pub struct CompareArgs {
     /// Print the comparison as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Relative threshold: numbers with |B - A| <= atol + rtol x scale are equal (the scale is
+    /// max(|A|, |B|), for an array element its array's largest |value|); the default hides
+    /// round-off.
+    #[arg(long, default_value_t = crate::report::compare::DEFAULT_RTOL)]
+    pub rtol: f64,
+    /// Absolute threshold, in each value's own unit (default 0).
+    #[arg(long, default_value_t = crate::report::compare::DEFAULT_ATOL)]
+    pub atol: f64,
 }
 
 fn read(path: &std::path::Path) -> crate::error::Result<serde_json::Value> {
@@ -36,8 +44,20 @@ fn read(path: &std::path::Path) -> crate::error::Result<serde_json::Value> {
 /// ([`crate::report::compare`]) as text or JSON. Errors: a file that cannot be read, is not JSON or
 /// is not a design report (no number `f1_hz`): [`crate::Error::Argument`] (exit code 2).
 pub fn run(args: CompareArgs) -> crate::error::Result<()> {
+    for (flag, v) in [("--rtol", args.rtol), ("--atol", args.atol)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(crate::Error::Argument {
+                arg: flag.into(),
+                problem: format!("{v} must be a finite number >= 0"),
+            });
+        }
+    }
     let (a, b) = (read(&args.a)?, read(&args.b)?);
-    let c = crate::report::compare::compare(&a, &b);
+    let tol = crate::report::compare::Tolerance {
+        rtol: args.rtol,
+        atol: args.atol,
+    };
+    let c = crate::report::compare::compare_with(&a, &b, tol);
     if args.json {
         let text = crate::report::data::versioned_json(&c)?;
         println!("{text}");

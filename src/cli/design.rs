@@ -21,6 +21,10 @@ pub struct DesignArgs {
     /// Print report.json to stdout instead of the one-screen summary.
     #[arg(long)]
     pub json: bool,
+    /// Exit with code 4 when a requirement fails (the report is written whole first): for
+    /// scripts and CI. Without it a failed requirement is a verdict in the report, exit 0.
+    #[arg(long)]
+    pub check: bool,
 }
 
 /// Arguments of `stiffact check-force`.
@@ -175,90 +179,173 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
     } else {
         print!("{}", summary_text(&eval, &out));
     }
+    if args.check {
+        check_requirements(&eval.requirements)?;
+    }
     Ok(())
 }
 
-/// The one-screen summary printed by `stiffact design`.
-pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path::Path) -> String {
+/// `design --check`: an error (exit code 4) listing every failed requirement with its value
+/// and limit.
+pub fn check_requirements(
+    reqs: &[crate::design::requirements::Requirement],
+) -> crate::error::Result<()> {
+    use crate::report::format::readable;
+    let failed: Vec<String> = reqs
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| {
+            let (value, limit, unit) = r.for_display();
+            let unit = if unit == "-" { "" } else { unit };
+            format!(
+                "{} {} {unit} (limit {} {} {unit})",
+                r.name,
+                readable(value),
+                r.bound.symbol(),
+                readable(limit)
+            )
+            .replace("  ", " ")
+            .replace(" )", ")")
+        })
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(crate::Error::RequirementsFailed { failed })
+    }
+}
+
+/// The headline rows of the summary: (label, value with unit).
+fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, String)> {
+    use crate::report::format::{readable, readable_opt};
     let s = &eval.summary;
-    let opt = |v: Option<f64>, scale: f64, d: usize| {
-        v.map(|x| format!("{:.d$}", x * scale))
-            .unwrap_or_else(|| "none".into())
+    let ms = |v: Option<f64>| {
+        v.map_or("no contact".to_string(), |t| {
+            format!("{} ms", readable(t * 1e3))
+        })
     };
-    let mut t = String::new();
-    t.push_str(&format!(
-        "stiffact design: {}\n",
-        eval.provenance.input_file
-    ));
-    t.push_str(&format!(
-        "  new first resonance f1      {:10.1} Hz (zeta {:.3})\n",
-        s.f1_hz, s.zeta1
-    ));
-    t.push_str(&format!(
-        "  contact force               {:10.4} N\n",
-        s.contact_force_n
-    ));
-    t.push_str(&format!(
-        "  operating time              {:>10} ms\n",
-        opt(s.operating_time_s, 1e3, 3)
-    ));
+    let mut rows = vec![
+        (
+            "new first resonance f1".to_string(),
+            format!("{} Hz (zeta {})", readable(s.f1_hz), readable(s.zeta1)),
+        ),
+        (
+            "contact force".into(),
+            format!("{} N", readable(s.contact_force_n)),
+        ),
+        ("operating time, static map".into(), ms(s.operating_time_s)),
+    ];
     if let Some(tr) = &eval.transient {
-        t.push_str(&format!(
-            "  {}{:>10} ms (transient; the above: static map)\n",
+        rows.push((
             if tr.with_eddy.is_some() {
-                "... with eddy currents      "
+                "... with eddy currents (transient)".into()
             } else {
-                "... transient, no conductor "
+                "... transient, nothing conducts".into()
             },
-            opt(tr.operating_time_s, 1e3, 3)
+            ms(tr.operating_time_s),
         ));
     }
     if let Some(e) = &eval.transient_error {
-        t.push_str(&format!(
-            "  eddy-current transient failed ({e}): operating time from the static map\n"
+        rows.push((
+            "eddy-current transient".into(),
+            format!("failed ({e}): operating time from the static map"),
         ));
     }
-    t.push_str(&format!(
-        "  stick margin                {:10.3}\n",
-        s.stick_margin
+    let margins = |gm: Option<f64>, pm: Option<f64>| {
+        format!("{} dB, {} deg", readable_opt(gm), readable_opt(pm))
+    };
+    rows.extend([
+        ("stick margin".to_string(), readable(s.stick_margin)),
+        (
+            "stroke reduction (3 sigma)".into(),
+            format!("{} %", readable(s.stroke_reduction_pct)),
+        ),
+        (
+            "NRPE reduction (3 sigma)".into(),
+            format!("{} %", readable(s.nrpe_reduction_pct)),
+        ),
+        (
+            "120 Hz current ratio".into(),
+            format!(
+                "{} (the paper's design: {}x, reported as the SAS's drawback)",
+                readable(s.current_120hz_ratio),
+                crate::design::requirements::PAPER_CURRENT_120HZ_RATIO
+            ),
+        ),
+        (
+            "DSA margins".into(),
+            margins(s.dsa_gain_margin_db, s.dsa_phase_margin_deg),
+        ),
+        (
+            "SAS margins".into(),
+            margins(s.sas_gain_margin_db, s.sas_phase_margin_deg),
+        ),
+    ]);
+    rows
+}
+
+/// The requirement table of the summary and, per failed requirement, the file values that
+/// move it most.
+fn requirements_text(reqs: &[crate::design::requirements::Requirement]) -> String {
+    use crate::report::format::{readable, spelling, text_table, Align};
+    let rows: Vec<Vec<String>> = reqs
+        .iter()
+        .map(|r| {
+            let (value, limit, unit) = r.for_display();
+            let unit = if unit == "-" { "" } else { unit };
+            vec![
+                r.name.clone(),
+                format!("{} {unit}", readable(value)).trim_end().to_string(),
+                format!("{} {} {unit}", r.bound.symbol(), readable(limit))
+                    .trim_end()
+                    .to_string(),
+                if r.pass { "pass" } else { "FAIL" }.to_string(),
+                spelling(&r.basis),
+            ]
+        })
+        .collect();
+    let mut t = String::from("  requirements:\n");
+    t.push_str(&text_table(
+        4,
+        &[
+            Align::Left,
+            Align::Right,
+            Align::Left,
+            Align::Left,
+            Align::Left,
+        ],
+        &["requirement", "value", "limit", "verdict", "basis"],
+        &rows,
     ));
-    t.push_str(&format!(
-        "  stroke reduction (3 sigma)  {:10.1} %\n",
-        s.stroke_reduction_pct
-    ));
-    t.push_str(&format!(
-        "  NRPE reduction (3 sigma)    {:10.1} %\n",
-        s.nrpe_reduction_pct
-    ));
-    t.push_str(&format!(
-        "  120 Hz current ratio        {:10.1}\n",
-        s.current_120hz_ratio
-    ));
-    t.push_str(&format!(
-        "  DSA margins                 {:>10} dB {:>7} deg\n",
-        opt(s.dsa_gain_margin_db, 1.0, 2),
-        opt(s.dsa_phase_margin_deg, 1.0, 1)
-    ));
-    t.push_str(&format!(
-        "  SAS margins                 {:>10} dB {:>7} deg\n",
-        opt(s.sas_gain_margin_db, 1.0, 2),
-        opt(s.sas_phase_margin_deg, 1.0, 1)
-    ));
-    t.push_str("  requirements:\n");
-    for r in &eval.requirements {
-        let (value, limit, unit) = r.for_display();
-        let unit = if unit == "-" { "" } else { unit };
+    for r in reqs.iter().filter(|r| !r.pass) {
+        if r.depends_on.is_empty() {
+            continue;
+        }
         t.push_str(&format!(
-            "    {:<30} {:>10} {:<3} {} {:>10} {:<3} {}\n",
+            "  FAIL {}: the file values that move it most (by the model's structure): {}\n",
             r.name,
-            crate::report::design_report::readable(value),
-            unit,
-            r.bound.symbol(),
-            crate::report::design_report::readable(limit),
-            unit,
-            if r.pass { "pass" } else { "FAIL" }
+            r.depends_on.join(", ")
         ));
     }
+    t
+}
+
+/// The one-screen summary printed by `stiffact design`: numbers by the report's rule
+/// ([`crate::report::format`]), text left-aligned and numbers right-aligned.
+pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path::Path) -> String {
+    use crate::report::format::{text_table, Align};
+    let mut t = format!("stiffact design: {}\n", eval.provenance.input_file);
+    let rows: Vec<Vec<String>> = headline_rows(eval)
+        .into_iter()
+        .map(|(k, v)| vec![k, v])
+        .collect();
+    t.push_str(&text_table(
+        2,
+        &[Align::Left, Align::Left],
+        &["", ""],
+        &rows,
+    ));
+    t.push_str(&requirements_text(&eval.requirements));
     let total: f64 = eval.timings.iter().map(|x| x.seconds).sum();
     let profile: Vec<String> = eval
         .timings
@@ -308,9 +395,38 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     let (geom, _) = load_geometry(&args.geometry)?;
     let dir = outdir::open_optional(args.output.out.as_deref(), args.output.force)?;
     let pb = stage_progress();
-    pb.set_message("check-force: magnetic sweeps");
-    let check =
-        crate::design::check_force::check_force(&geom, &measured, &args.fit, args.mesh_scale)?;
+    use std::io::IsTerminal;
+    let tty = std::io::stderr().is_terminal();
+    let mut progress = |p: crate::design::check_force::Progress| match p {
+        crate::design::check_force::Progress::Sweep(k) => {
+            pb.set_message(format!("check-force: magnetic sweep {k}"))
+        }
+        crate::design::check_force::Progress::Iteration(it) => {
+            if tty {
+                let p: Vec<String> = it
+                    .params
+                    .iter()
+                    .map(|&v| crate::report::data::num(v))
+                    .collect();
+                pb.suspend(|| {
+                    eprintln!(
+                        "check-force: iteration {:>2}  cost {:.4e}  max |r| {:.3e}  p = [{}]",
+                        it.iteration,
+                        it.cost,
+                        it.max_abs_residual,
+                        p.join(", ")
+                    )
+                });
+            }
+        }
+    };
+    let check = crate::design::check_force::check_force(
+        &geom,
+        &measured,
+        &args.fit,
+        args.mesh_scale,
+        &mut progress,
+    )?;
     pb.finish_and_clear();
     if let Some(dir) = &dir {
         crate::report::study_report::write_check_force(dir.path(), &check)?;
@@ -319,58 +435,103 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&check).unwrap_or_default()
+            crate::report::data::versioned_json(&check).unwrap_or_default()
         );
         return Ok(());
     }
-    println!(
-        "{:>10} {:>12} {:>12} {:>12} {:>9}",
-        "current A", "measured N", "computed N", "error N", "error %"
+    print!("{}", check_force_text(&check));
+    Ok(())
+}
+
+/// The text `stiffact check-force` prints: the points (a computed force <= 0 is "no contact"),
+/// the errors, the fit and its iterations.
+pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> String {
+    use crate::report::format::{readable, spelling, text_table, Align};
+    let mut t = format!(
+        "Eq. 10 read as {} for every point (contact.eq10_reading)\n",
+        spelling(&check.eq10_reading)
     );
-    for p in &check.points {
-        println!(
-            "{:10.4} {:12.5} {:12.5} {:12.5} {:>9}",
-            p.current_a,
-            p.measured_n,
-            p.computed_n,
-            p.error_n,
-            p.relative_error
-                .map(|r| format!("{:.1}", 100.0 * r))
-                .unwrap_or_else(|| "n/a".into())
-        );
-    }
-    println!(
-        "rms error {:.5} N, max |error| {:.5} N",
-        check.rms_error_n, check.max_abs_error_n
-    );
+    let rows: Vec<Vec<String>> = check
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                readable(p.current_a),
+                readable(p.measured_n),
+                if p.contact {
+                    readable(p.computed_n)
+                } else {
+                    "no contact".into()
+                },
+                readable(p.error_n),
+                p.relative_error
+                    .map(|r| crate::report::format::fixed(100.0 * r, 1))
+                    .unwrap_or_else(|| "n/a".into()),
+            ]
+        })
+        .collect();
+    t.push_str(&text_table(
+        0,
+        &[Align::Right; 5],
+        &[
+            "current A",
+            "measured N",
+            "computed N",
+            "error N",
+            "error %",
+        ],
+        &rows,
+    ));
+    t.push_str(&format!(
+        "rms error {} N, max |error| {} N; first contact on the curve at {}\n",
+        readable(check.rms_error_n),
+        readable(check.max_abs_error_n),
+        check.first_contact_current_a.map_or(
+            "no current up to the largest measured one".into(),
+            |i| format!("{} A", readable(i))
+        )
+    ));
     if let Some(f) = &check.fitted {
-        println!(
-            "fit ({} iterations, {}):",
+        t.push_str(&format!(
+            "fit ({} iterations, {}):\n",
             f.fit.iterations,
             if f.fit.converged {
                 "converged".to_string()
             } else {
                 format!("did not converge within {} iterations", f.fit.iterations)
             }
-        );
+        ));
+        for it in &f.history {
+            let p: Vec<String> = it.params.iter().map(|&v| readable(v)).collect();
+            t.push_str(&format!(
+                "  iteration {:>2}  cost {}  max |r| {} N  p = [{}]\n",
+                it.iteration,
+                crate::report::format::sig(it.cost, 3),
+                crate::report::format::sig(it.max_abs_residual, 3),
+                p.join(", ")
+            ));
+        }
         for (k, path) in f.paths.iter().enumerate() {
-            println!(
-                "  {path}: {} -> {} +/- {}{}",
-                f.initial[k],
-                crate::report::design_report::readable(f.fit.params[k]),
-                f.fit.std_errors[k]
-                    .map(crate::report::design_report::readable)
-                    .unwrap_or_else(|| "n/a (no residual degrees of freedom)".into()),
+            t.push_str(&format!(
+                "  {path}: {} -> {}{}\n",
+                readable(f.initial[k]),
+                crate::report::format::with_bound(f.fit.params[k], f.fit.std_errors[k], "")
+                    + if f.fit.std_errors[k].is_none() {
+                        " (no standard error: no residual degrees of freedom)"
+                    } else {
+                        " (standard error)"
+                    },
                 f.bound_hit
                     .get(k)
                     .and_then(|b| b.as_ref())
                     .map(|b| format!("; {b}"))
                     .unwrap_or_default()
-            );
+            ));
         }
     }
-    Ok(())
+    t
 }
+
 /// Runs `stiffact study`: the grid study of the `--vary` values or the Monte Carlo study of the
 /// file's `[tolerances]`, optionally one `--shard` of it, written into `--out` (default
 /// `out/study-<geometry file stem>`). Errors: no `--vary` and no `--monte-carlo`, a bad spec or

@@ -179,11 +179,11 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
                 f64::NAN,
             )?;
             println!(
-                "operating time: static map {}, eddy-current transient {}, transient without eddy currents {} ({:?} elements, mesh scale {}, {} nodes)",
+                "operating time: static map {}, eddy-current transient {}, transient without eddy currents {} ({} elements, mesh scale {}, {} nodes)",
                 opt(s.operating_time_s, 1e3, "ms"),
                 opt(t.with_eddy.as_ref().and_then(|w| w.result.operating_time_s), 1e3, "ms"),
                 opt(t.without_eddy.result.operating_time_s, 1e3, "ms"),
-                t.order,
+                crate::report::format::spelling(&t.order),
                 t.mesh_scale,
                 t.nodes
             );
@@ -216,18 +216,18 @@ fn print_text(r: &MechanicsReport) {
         r.mass_source
     );
     println!(
-        "tip lateral: {:.4e} N/m ({:?}; pinned {:.4e}, guided {:.4e}); dominant path: {}",
+        "tip lateral: {:.4e} N/m ({}; pinned {:.4e}, guided {:.4e}); dominant path: {}",
         s.tip_lateral_n_per_m,
-        r.chain.tip_condition,
+        crate::report::format::spelling(&r.chain.tip_condition),
         r.chain.tip_lateral_pinned_n_per_m,
         r.chain.tip_lateral_guided_n_per_m,
         s.tip_lateral_dominant_path
     );
     println!(
-        "contact at {:.4} A: {:.4} N ({:?}; readings of Eq. 10: remaining gap {:.4} N, literal remaining {:.4} N, literal rest {:.4} N)",
+        "contact at {:.4} A: {:.4} N ({}; readings of Eq. 10: remaining-gap {:.4} N, literal-remaining-gap {:.4} N, literal-rest-gap {:.4} N)",
         s.contact_current_a,
         s.contact_force_n,
-        r.eq10_reading,
+        crate::report::format::spelling(&r.eq10_reading),
         r.eq10.remaining_gap_n,
         r.eq10.literal_remaining_gap_n,
         r.eq10.literal_rest_gap_n

@@ -209,8 +209,8 @@ fn print_table(r: &MeshReport) {
         q.gap_um, q.gap_layers
     );
     println!(
-        "mesh          {:?} {}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
-        q.order,
+        "mesh          {} {}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
+        crate::report::format::spelling(&q.order),
         r.method.name(),
         q.nodes,
         q.vertices,

@@ -108,10 +108,12 @@ fn mesh_refused(m: &crate::mesh::MeshError) -> bool {
 }
 
 /// Exit codes: 0 success, 1 a computation failed (solver, validation), 2 bad input
-/// (arguments, geometry file), 3 output could not be written.
+/// (arguments, geometry file), 3 output could not be written, 4 a requirement failed
+/// (`design --check`, [`crate::error::REQUIREMENT_FAILED_EXIT_CODE`]).
 pub fn exit_code(err: &crate::Error) -> i32 {
     use crate::Error as E;
     match err {
+        E::RequirementsFailed { .. } => crate::error::REQUIREMENT_FAILED_EXIT_CODE,
         E::Geometry(_) | E::Material(_) | E::Argument { .. } => 2,
         E::Design(
             crate::design::DesignError::Argument { .. }

@@ -246,7 +246,10 @@ pub fn run(args: ServoArgs) -> crate::error::Result<()> {
     }
     if args.loop_choice != LoopChoice::Dsa {
         let s = &eval.sas;
-        println!("SAS loop (Fig. 16, Eq. 11 {:?}):", cfg.eq11);
+        println!(
+            "SAS loop (Fig. 16, Eq. 11 {}):",
+            crate::report::format::spelling(&cfg.eq11)
+        );
         println!(
             "  stable {}  GM {} dB  PM {} deg  f_gc {} Hz  f_pc {} Hz  120 Hz current ratio {:.1}",
             s.closed_loop_stable,

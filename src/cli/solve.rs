@@ -196,39 +196,80 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     if args.json {
         out!("{}", to_json(r)?);
     } else {
-        out!(
-            "gap {:.2} um, current {:.4} A, {} nodes, {} Newton steps",
-            r.gap_m * 1e6,
-            r.current_a,
-            r.nodes,
-            r.newton_iterations
-        );
-        out!(
-            "force (virtual work)        {:.6} N",
-            r.force_virtual_work_n
-        );
-        out!(
-            "force (weighted stress)     {:.6} N  (disagreement {:.2e})",
-            r.force_stress_tensor_n,
-            r.force_disagreement
-        );
-        out!("flux linkage                {:.6e} Wb", r.flux_linkage_wb);
-        out!("inductance lambda/I         {:.6e} H", r.inductance_h);
-        out!(
-            "incremental dlambda/dI      {:.6e} H",
-            r.incremental_inductance_h
-        );
-        out!(
-            "energy / co-energy          {:.6e} / {:.6e} J",
-            r.energy_j,
-            r.coenergy_j
-        );
-        out!("K(z) = 2 mu0 F / (N I)^2    {:.6e} m", r.k_permeance);
-        for p in &r.region_b_max {
-            out!("peak |B| {:<18} {:.3} T", p.region, p.b_max_t);
-        }
+        print!("{}", solve_text(r));
     }
     Ok(())
+}
+
+/// The text `stiffact solve` prints: every number by the report's rule
+/// ([`crate::report::format`]: 4 significant digits, SI prefixes), K(z) in (H/m)^2, "n/a" for
+/// what is undefined at zero current.
+pub fn solve_text(r: &fem::SolveReport) -> String {
+    use crate::report::format::{readable, si};
+    use std::fmt::Write as _;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "gap {} um, current {} A, {} nodes, {} Newton steps",
+        crate::report::format::um(r.gap_m),
+        readable(r.current_a),
+        r.nodes,
+        r.newton_iterations
+    );
+    let rows = [
+        ("force (virtual work)", si(r.force_virtual_work_n, "N")),
+        (
+            "force (weighted stress)",
+            format!(
+                "{} (disagreement {})",
+                si(r.force_stress_tensor_n, "N"),
+                r.force_disagreement.map_or_else(
+                    || "n/a: no force".into(),
+                    |d| crate::report::format::sig(d, 2)
+                )
+            ),
+        ),
+        ("flux linkage", si(r.flux_linkage_wb, "Wb")),
+        ("inductance lambda/I", si(r.inductance_h, "H")),
+        (
+            "incremental dlambda/dI",
+            si(r.incremental_inductance_h, "H"),
+        ),
+        (
+            "energy / co-energy",
+            format!("{} / {}", si(r.energy_j, "J"), si(r.coenergy_j, "J")),
+        ),
+        (
+            "K(z) = 2 mu0 F / (N I)^2",
+            r.k_permeance.map_or_else(
+                || "n/a (zero current)".into(),
+                |k| format!("{} (H/m)^2", readable(k)),
+            ),
+        ),
+    ];
+    let peaks: Vec<(String, String)> = r
+        .region_b_max
+        .iter()
+        .map(|p| {
+            (
+                format!("peak |B| {}", p.region),
+                format!("{} T", readable(p.b_max_t)),
+            )
+        })
+        .collect();
+    let all: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(k, v)| vec![k.to_string(), v.clone()])
+        .chain(peaks.into_iter().map(|(k, v)| vec![k, v]))
+        .collect();
+    use crate::report::format::Align;
+    t.push_str(&crate::report::format::text_table(
+        0,
+        &[Align::Left, Align::Left],
+        &["", ""],
+        &all,
+    ));
+    t
 }
 
 /// Runs `stiffact sweep`: the gap x current sweep, printed as a table or JSON; with `--out`,
@@ -287,34 +328,48 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     if args.json {
         out!("{}", to_json(&sw)?);
     } else {
-        out!(
-            "{} nodes, {:?} elements, {:.2} s",
-            sw.nodes,
-            sw.order,
-            sw.elapsed_s
-        );
-        out!(
-            "{:>9} {:>9} {:>11} {:>11} {:>12} {:>11} {:>6}",
-            "gap_um",
-            "I_A",
-            "F_N",
-            "F_mst_N",
-            "lambda_Wb",
-            "K",
-            "iters"
-        );
-        for p in &sw.points {
-            out!(
-                "{:>9.2} {:>9.4} {:>11.5} {:>11.5} {:>12.5e} {:>11.4e} {:>6}",
-                p.gap_m * 1e6,
-                p.current_a,
-                p.force_n,
-                p.force_stress_tensor_n,
-                p.flux_linkage_wb,
-                p.k_permeance,
-                p.newton_iterations
-            );
-        }
+        print!("{}", sweep_text(&sw));
     }
     Ok(())
+}
+
+/// The table `stiffact sweep` prints: one row per point, numbers by the report's rule, gaps
+/// without binary round-off, K "n/a" at zero current.
+pub fn sweep_text(sw: &fem::SweepResult) -> String {
+    use crate::report::format::{readable, spelling, text_table, um, Align};
+    let head = format!(
+        "{} nodes, {} elements, {} s\n",
+        sw.nodes,
+        spelling(&sw.order),
+        crate::report::format::fixed(sw.elapsed_s, 2)
+    );
+    let rows: Vec<Vec<String>> = sw
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                um(p.gap_m),
+                readable(p.current_a),
+                readable(p.force_n),
+                readable(p.force_stress_tensor_n),
+                readable(p.flux_linkage_wb),
+                p.k_permeance.map_or_else(|| "n/a".into(), readable),
+                p.newton_iterations.to_string(),
+            ]
+        })
+        .collect();
+    head + &text_table(
+        0,
+        &[Align::Right; 7],
+        &[
+            "gap_um",
+            "current_a",
+            "force_n",
+            "force_mst_n",
+            "flux_linkage_wb",
+            "k_h2_per_m2",
+            "newton",
+        ],
+        &rows,
+    )
 }

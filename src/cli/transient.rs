@@ -413,10 +413,10 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     let r = &g.result;
     let last = r.t_s.len() - 1;
     out!(
-        "{} nodes, {} unknowns, {:?}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {} factorizations, {:.2} s",
+        "{} nodes, {} unknowns, {}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {} factorizations, {:.2} s",
         g.nodes,
         g.unknowns,
-        r.scheme,
+        crate::report::format::spelling(&r.scheme),
         r.accepted_steps,
         r.rejected_steps,
         r.field_solves,

@@ -33,7 +33,8 @@ use serde::Serialize;
 use toml::Table;
 
 /// What a target measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// Serialised as the `--target` name (`contact_force_n`, `f1_hz`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TargetKind {
     /// Contact force by the file's `contact.eq10_reading`, N.
     ContactForce,
@@ -49,6 +50,12 @@ pub enum TargetKind {
     OperatingTime,
     /// The operating time of the eddy-current transient ([`super::transient`]).
     OperatingTimeTransient,
+}
+
+impl Serialize for TargetKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
 }
 
 impl TargetKind {

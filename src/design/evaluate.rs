@@ -17,7 +17,7 @@
 use super::config::DesignConfig;
 use super::input::DesignInput;
 use super::provenance::Provenance;
-use super::requirements::{Bound, Requirement, RequirementLimits};
+use super::requirements::{Requirement, RequirementLimits};
 use super::StageTiming;
 use crate::fem::{FemSettings, FieldData, SolveReport, SweepResult};
 use crate::mechanics::MechanicsReport;
@@ -114,6 +114,9 @@ pub struct Evaluation {
     pub transient_error: Option<String>,
     /// The servo stage's evaluation (dual-stage loop, SAS, vibration and noise).
     pub servo: ServoEvaluation,
+    /// The geometry file's values as read (every section, the file's own keys and units), so
+    /// `stiffact compare` can say which inputs differ between two reports.
+    pub inputs: toml::Table,
 }
 
 /// How much of the loop to run.
@@ -451,10 +454,8 @@ pub fn evaluate(
         transient_and_servo(input, &mechanics, &limits, opts, &mut clock, progress)?;
 
     let summary = summarize(&mechanics, &servo);
-    let requirements = requirements(
-        &summary,
-        &mechanics,
-        transient.as_ref(),
+    let requirements = super::requirements::verdicts(
+        &super::requirements::Values::of(&summary, &mechanics, transient.as_ref(), geom),
         &limits,
         &limits_set,
     );
@@ -479,6 +480,7 @@ pub fn evaluate(
         transient,
         transient_error,
         servo,
+        inputs: geom.raw.clone(),
     })
 }
 
@@ -525,137 +527,6 @@ fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
         sas_phase_margin_deg: s.sas.phase_margin_deg,
         sas_closed_loop_stable: s.sas.closed_loop_stable,
     }
-}
-
-/// The requirement verdicts with the limits of the file's `[requirements]` section (defaults
-/// where it says nothing); each verdict's source says which.
-fn requirements(
-    s: &Summary,
-    m: &MechanicsReport,
-    transient: Option<&super::transient::DesignTransient>,
-    limits: &RequirementLimits,
-    set: &[String],
-) -> Vec<Requirement> {
-    let opt = |v: Option<f64>| v.unwrap_or(f64::NAN);
-    let src = |key: &str, default: &str| {
-        if set.iter().any(|k| k == key) {
-            format!("file [requirements] {key}")
-        } else {
-            format!("default: {default}")
-        }
-    };
-    let sas = |v: Option<f64>| {
-        if s.sas_closed_loop_stable {
-            opt(v)
-        } else {
-            f64::NAN
-        }
-    };
-    vec![
-        Requirement::new(
-            "contact force",
-            s.contact_force_n,
-            Bound::AtLeast,
-            limits.contact_force_min_n,
-            "N",
-            &src("contact_force_min_n", "paper Table 4 (> 30 mN)"),
-        ),
-        operating_time_requirement(s, transient, limits, &src),
-        Requirement::new(
-            "stick margin",
-            s.stick_margin,
-            Bound::AtLeast,
-            limits.stick_margin_min,
-            "-",
-            &src("stick_margin_min", "friction limit over expected vibration"),
-        ),
-        Requirement::new(
-            "spring fatigue safety factor",
-            m.spring_stress_full.safety_factor_fatigue,
-            Bound::AtLeast,
-            limits.fatigue_safety_factor_min,
-            "-",
-            &src("fatigue_safety_factor_min", "stress at full stroke vs fatigue strength"),
-        ),
-        Requirement::new(
-            "DSA gain margin",
-            opt(s.dsa_gain_margin_db),
-            Bound::AtLeast,
-            limits.dsa_gain_margin_min_db,
-            "dB",
-            &src("dsa_gain_margin_min_db", "assumed servo practice"),
-        ),
-        Requirement::new(
-            "DSA phase margin",
-            opt(s.dsa_phase_margin_deg),
-            Bound::AtLeast,
-            limits.dsa_phase_margin_min_deg,
-            "deg",
-            &src("dsa_phase_margin_min_deg", "assumed servo practice"),
-        ),
-        Requirement::new(
-            "SAS gain margin",
-            sas(s.sas_gain_margin_db),
-            Bound::AtLeast,
-            limits.dsa_gain_margin_min_db,
-            "dB",
-            &src("dsa_gain_margin_min_db", "assumed servo practice"),
-        ),
-        Requirement::new(
-            "SAS phase margin",
-            sas(s.sas_phase_margin_deg),
-            Bound::AtLeast,
-            limits.dsa_phase_margin_min_deg,
-            "deg",
-            &src("dsa_phase_margin_min_deg", "assumed servo practice"),
-        ),
-        Requirement::new(
-            "120 Hz current ratio",
-            s.current_120hz_ratio,
-            Bound::AtMost,
-            limits.current_120hz_ratio_max,
-            "-",
-            &src(
-                "current_120hz_ratio_max",
-                "the paper's design, 60x, accepted as the SAS's drawback (Sect. 4.2; assumed bound)",
-            ),
-        ),
-    ]
-}
-
-/// The operating-time verdict: on the eddy-current transient when the design ran it and
-/// something conducts (the static-map value named beside it), else on the static map.
-fn operating_time_requirement(
-    s: &Summary,
-    transient: Option<&super::transient::DesignTransient>,
-    limits: &RequirementLimits,
-    src: &dyn Fn(&str, &str) -> String,
-) -> Requirement {
-    let source = src("operating_time_max_s", "paper Table 4 (< 1 ms)");
-    let stat = s
-        .operating_time_s
-        .map_or("no contact".to_string(), |t| format!("{:.4} ms", t * 1e3));
-    let (name, value, source) = match transient {
-        Some(t) if t.with_eddy.is_some() => (
-            "operating time (eddy-current transient)",
-            t.operating_time_s,
-            format!("{source}; static map {stat}"),
-        ),
-        Some(t) => (
-            "operating time (transient, nothing conducts)",
-            t.operating_time_s,
-            format!("{source}; static map {stat}"),
-        ),
-        None => ("operating time", s.operating_time_s, source),
-    };
-    Requirement::new(
-        name,
-        value.unwrap_or(f64::NAN),
-        Bound::AtMost,
-        limits.operating_time_max_s,
-        "s",
-        &source,
-    )
 }
 
 #[cfg(test)]

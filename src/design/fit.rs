@@ -53,10 +53,20 @@ impl Default for FitSettings {
 
 /// Minimises |r(p)|^2 from `p0`. `residuals` returns `None` where the model cannot be evaluated
 /// (the step is then rejected as if it increased the cost).
-pub fn levenberg_marquardt<F>(
+pub fn levenberg_marquardt<F>(residuals: F, p0: &[f64], settings: &FitSettings) -> Option<FitResult>
+where
+    F: FnMut(&[f64]) -> Option<Vec<f64>>,
+{
+    levenberg_marquardt_observed(residuals, p0, settings, &mut |_| {})
+}
+
+/// [`levenberg_marquardt`] telling `on_iteration` the starting point (iteration 0) and every
+/// accepted iteration, as [`bounded_levenberg_marquardt`] does (for progress lines).
+pub fn levenberg_marquardt_observed<F>(
     mut residuals: F,
     p0: &[f64],
     settings: &FitSettings,
+    on_iteration: &mut dyn FnMut(&LmIteration),
 ) -> Option<FitResult>
 where
     F: FnMut(&[f64]) -> Option<Vec<f64>>,
@@ -67,6 +77,14 @@ where
     let m = r.len();
     let mut cost = r.norm_squared();
     let mut lambda = 1e-3;
+    let max_abs = |r: &DVector<f64>| r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    on_iteration(&LmIteration {
+        iteration: 0,
+        cost,
+        max_abs_residual: max_abs(&r),
+        params: p.iter().copied().collect(),
+        lambda: 0.0,
+    });
     let mut iterations = 0;
     let mut converged = false;
     let mut jac = DMatrix::zeros(m, n);
@@ -105,6 +123,13 @@ where
                     p = q;
                     r = rq;
                     cost = c;
+                    on_iteration(&LmIteration {
+                        iteration: iterations,
+                        cost,
+                        max_abs_residual: max_abs(&r),
+                        params: p.iter().copied().collect(),
+                        lambda,
+                    });
                     lambda = (lambda * 0.3).max(1e-12);
                     accepted = true;
                     if small {

@@ -1,22 +1,41 @@
-//! Requirement verdicts (paper Table 4 and the servo margins), with the limits read from the
-//! geometry file's optional `[requirements]` section:
+//! Requirement verdicts, with the limits read from the geometry file's optional
+//! `[requirements]` section:
 //!
 //! ```toml
 //! [requirements]
 //! contact_force_min_n = 0.030        # paper Table 4 (> 30 mN)
 //! operating_time_max_s = 1.0e-3      # paper Table 4 (< 1 ms)
-//! dsa_gain_margin_min_db = 6.0       # assumed servo practice (also applied to the SAS loop)
-//! dsa_phase_margin_min_deg = 30.0    # assumed servo practice (also applied to the SAS loop)
-//! current_120hz_ratio_max = 60.0     # the paper's design (Sect. 4.2, "the drawback"): accepted there, not a stated requirement
-//! stick_margin_min = 1.0             # friction limit over expected vibration
-//! fatigue_safety_factor_min = 1.0    # spring stress at full stroke vs fatigue strength
+//! total_height_max_mm = 4.0          # paper Table 4 (total height 4 mm)
+//! diameter_max_mm = 15.0             # paper Table 4 (diameter 15 mm)
+//! stick_margin_min = 1.0             # physical: the friction contact must hold the vibration
+//! fatigue_safety_factor_min = 1.0    # physical: spring stress at full stroke vs fatigue strength
+//! dsa_gain_margin_min_db = 6.0       # convention of servo practice (also applied to the SAS loop)
+//! dsa_phase_margin_min_deg = 30.0    # convention of servo practice (also applied to the SAS loop)
+//! current_120hz_ratio_max = 60.0     # no default: judged only when the file sets it
 //! ```
 //!
-//! Every key is optional (the defaults above); an unknown key is an error naming it. Each
-//! verdict in the report carries the limit used and whether it came from the file or the
-//! default.
+//! Where each default comes from is part of the verdict ([`Basis`]):
+//! - **paper**: the design specifications of the paper's Table 4 (contact force > 30 mN,
+//!   operating time < 1 ms, the 4 mm x 15 mm envelope);
+//! - **physical**: what the device needs to work at all (the contact sticks under the expected
+//!   vibration; the spring survives its stroke);
+//! - **convention**: common servo practice (gain margin >= 6 dB, phase margin >= 30 deg), not a
+//!   number of the paper, which reports 20 dB / 78 deg and 19.8 dB / 70 deg and sets no limit;
+//! - **file**: a limit the file's `[requirements]` section sets.
+//!
+//! The 120 Hz current ratio is a result the paper reports as the SAS's drawback ("60 times
+//! greater"), not a specification: it is reported beside the paper's 60x always
+//! ([`PAPER_CURRENT_120HZ_RATIO`]) and judged only when the file sets
+//! `current_120hz_ratio_max`.
+//!
+//! Every key is optional; an unknown key is an error naming it. Each verdict names the file
+//! values that move it most ([`depends_on`], from the model's structure).
 
 use serde::{Deserialize, Serialize};
+
+/// The 120 Hz RRO current ratio of the paper's own SAS design (Sect. 4.2, "60 times greater"),
+/// reported beside the computed ratio.
+pub const PAPER_CURRENT_120HZ_RATIO: f64 = 60.0;
 
 /// Whether the value must be at least or at most the limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -38,12 +57,27 @@ impl Bound {
     }
 }
 
+/// Where a limit comes from (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Basis {
+    /// The paper's Table 4.
+    Paper,
+    /// A physical necessity of the device.
+    Physical,
+    /// A convention of servo practice, not from the paper.
+    Convention,
+    /// The file's `[requirements]` section.
+    File,
+}
+
 /// One requirement and its verdict.
 #[derive(Debug, Clone, Serialize)]
 pub struct Requirement {
     /// Name of the requirement, e.g. "contact force".
     pub name: String,
-    /// The design's value (NaN when it could not be computed, e.g. no contact reached), in `unit`.
+    /// The design's value (NaN, JSON null, when it could not be computed, e.g. no contact
+    /// reached), in `unit`.
     pub value: f64,
     /// The limit, in `unit`.
     pub limit: f64,
@@ -53,8 +87,12 @@ pub struct Requirement {
     pub bound: Bound,
     /// True when the value is finite and on the right side of the limit.
     pub pass: bool,
-    /// Where the limit comes from.
+    /// Where the limit comes from, in words.
     pub source: String,
+    /// Where the limit comes from: `paper`, `physical`, `convention` or `file`.
+    pub basis: Basis,
+    /// The file values that move this value most, most influential first ([`depends_on`]).
+    pub depends_on: Vec<String>,
 }
 
 impl Requirement {
@@ -69,14 +107,14 @@ impl Requirement {
         }
     }
 
-    /// A non-finite value never passes.
+    /// A non-finite value never passes; `depends_on` is filled from [`depends_on`] by name.
     pub fn new(
         name: &str,
         value: f64,
         bound: Bound,
         limit: f64,
         unit: &str,
-        source: &str,
+        source: (Basis, &str),
     ) -> Requirement {
         let pass = value.is_finite()
             && match bound {
@@ -90,12 +128,80 @@ impl Requirement {
             unit: unit.into(),
             bound,
             pass,
-            source: source.into(),
+            source: source.1.into(),
+            basis: source.0,
+            depends_on: depends_on(name).iter().map(|s| s.to_string()).collect(),
         }
     }
 }
 
-/// The requirement limits (the `[requirements]` section; SI units as the key says).
+/// The file values that move a requirement's value most, most influential first, from the
+/// model's structure (the chain geometry -> magnetics -> contact force -> contact stiffness ->
+/// f1 -> servo; the report's "depends on" table). Paths are `--vary`/`--fit` paths where the
+/// key is the same in every file; `[[region]] KEY` names a key of the regions.
+pub fn depends_on(requirement: &str) -> &'static [&'static str] {
+    const FORCE: &[&str] = &[
+        "gap.nominal_um",
+        "drive.contact_current_a",
+        "[[region]] coil.turns",
+        "contact.clearance_um",
+        "contact.eq10_reading",
+        "[[region]] material (steel B-H curve)",
+        "spring.thickness_mm",
+        "spring.arm_width_mm",
+    ];
+    const TIME: &[&str] = &[
+        "drive.supply_voltage_v",
+        "[[region]] coil.resistance_ohm",
+        "drive.operating_current_a (series resistance)",
+        "gap.nominal_um",
+        "contact.clearance_um",
+        "[[region]] coil.turns",
+        "[materials] conductivity (eddy currents)",
+        "spring.thickness_mm",
+        "moving.extra_mass_g",
+    ];
+    const STICK: &[&str] = &[
+        "contact.friction_coefficient",
+        "contact.airflow_amplitude_nm",
+        "gap.nominal_um",
+        "drive.contact_current_a",
+        "spring.arm_width_mm",
+        "contact.face_radius_mm",
+    ];
+    const FATIGUE: &[&str] = &[
+        "spring.thickness_mm",
+        "gap.nominal_um (stroke)",
+        "spring.ring_radius_mm",
+        "spring.hub_radius_mm",
+        "spring.material",
+    ];
+    const F1: &[&str] = &[
+        "spring.arm_width_mm",
+        "spring.thickness_mm",
+        "contact.face_radius_mm",
+        "moving.tip_height_mm",
+        "carriage.inertia_kg_m2",
+        "contact.radius_from_pivot_mm",
+        "carriage.own_damping_ratio",
+    ];
+    const HEIGHT: &[&str] = &["[[region]] z coordinates", "gap.nominal_um"];
+    const DIAMETER: &[&str] = &["[[region]] r coordinates"];
+    const DSA: &[&str] = &[];
+    match requirement {
+        "contact force" => FORCE,
+        n if n.starts_with("operating time") => TIME,
+        "stick margin" => STICK,
+        "spring fatigue safety factor" => FATIGUE,
+        "total height" => HEIGHT,
+        "outer diameter" => DIAMETER,
+        "SAS gain margin" | "SAS phase margin" | "120 Hz current ratio" => F1,
+        // the paper's benchmark loop at f1 = 90 Hz: no value of this design moves it
+        _ => DSA,
+    }
+}
+
+/// The requirement limits (the `[requirements]` section; units as the key says).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RequirementLimits {
@@ -103,18 +209,23 @@ pub struct RequirementLimits {
     pub contact_force_min_n: f64,
     /// Maximum operating time (voltage step to contact), s (paper Table 4: < 1 ms).
     pub operating_time_max_s: f64,
-    /// Minimum gain margin of both loops, dB (assumed servo practice; the paper reports 20 dB
-    /// and 19.8 dB but states no requirement).
+    /// Maximum total height of the device (all regions, at the rest gap), mm (paper Table 4:
+    /// 4 mm).
+    pub total_height_max_mm: f64,
+    /// Maximum outer diameter of the device (twice the largest radius of a region), mm
+    /// (paper Table 4: 15 mm).
+    pub diameter_max_mm: f64,
+    /// Minimum gain margin of both loops, dB (convention of servo practice; the paper reports
+    /// 20 dB and 19.8 dB but states no requirement).
     pub dsa_gain_margin_min_db: f64,
-    /// Minimum phase margin of both loops, deg (assumed servo practice).
+    /// Minimum phase margin of both loops, deg (convention of servo practice).
     pub dsa_phase_margin_min_deg: f64,
-    /// Maximum 120 Hz RRO current of the SAS relative to a typical VCM servo. Default 60: the
-    /// ratio of the paper's own design, which the paper names as the SAS's drawback and
-    /// accepts (Sect. 4.2); it states no requirement, so this is an assumption.
-    pub current_120hz_ratio_max: f64,
-    /// Minimum stick margin (friction limit over expected vibration).
+    /// Maximum 120 Hz RRO current of the SAS relative to a typical VCM servo; no default (the
+    /// paper reports 60x as a drawback, not as a requirement): judged only when set.
+    pub current_120hz_ratio_max: Option<f64>,
+    /// Minimum stick margin (friction limit over expected vibration; physical).
     pub stick_margin_min: f64,
-    /// Minimum spring fatigue safety factor at full stroke.
+    /// Minimum spring fatigue safety factor at full stroke (physical).
     pub fatigue_safety_factor_min: f64,
 }
 
@@ -123,9 +234,11 @@ impl Default for RequirementLimits {
         RequirementLimits {
             contact_force_min_n: 0.030,
             operating_time_max_s: 1.0e-3,
+            total_height_max_mm: 4.0,
+            diameter_max_mm: 15.0,
             dsa_gain_margin_min_db: 6.0,
             dsa_phase_margin_min_deg: 30.0,
-            current_120hz_ratio_max: 60.0,
+            current_120hz_ratio_max: None,
             stick_margin_min: 1.0,
             fatigue_safety_factor_min: 1.0,
         }
@@ -174,20 +287,311 @@ impl RequirementLimits {
     }
 }
 
+/// The values the verdicts judge, gathered from one evaluation ([`Values::of`]).
+#[derive(Debug, Clone)]
+pub struct Values {
+    /// Contact force at the contact current, N.
+    pub contact_force_n: f64,
+    /// Name of the operating-time requirement (which model gave the time).
+    pub operating_time_name: &'static str,
+    /// The operating time judged, s (None: no contact).
+    pub operating_time_s: Option<f64>,
+    /// The static-map operating time, named beside a transient's, s.
+    pub static_operating_time_s: Option<f64>,
+    /// Total height of the device at the rest gap, m.
+    pub total_height_m: f64,
+    /// Outer diameter of the device, m.
+    pub diameter_m: f64,
+    /// Stick margin.
+    pub stick_margin: f64,
+    /// Spring fatigue safety factor at full stroke.
+    pub fatigue_safety_factor: f64,
+    /// DSA gain and phase margin, dB and deg (None: no crossover).
+    pub dsa_margins: (Option<f64>, Option<f64>),
+    /// SAS gain and phase margin (None: no crossover or an unstable loop).
+    pub sas_margins: (Option<f64>, Option<f64>),
+    /// 120 Hz current ratio, SAS over a typical VCM servo.
+    pub current_120hz_ratio: f64,
+}
+
+impl Values {
+    /// The values of one evaluation: the operating time of the eddy-current transient when the
+    /// design ran it (else the static map's), the envelope of `geom` at its rest gap.
+    pub fn of(
+        s: &super::evaluate::Summary,
+        m: &crate::mechanics::MechanicsReport,
+        transient: Option<&super::transient::DesignTransient>,
+        geom: &crate::geometry::Geometry,
+    ) -> Values {
+        let (name, time) = match transient {
+            Some(t) if t.with_eddy.is_some() => (
+                "operating time (eddy-current transient)",
+                t.operating_time_s,
+            ),
+            Some(t) => (
+                "operating time (transient, nothing conducts)",
+                t.operating_time_s,
+            ),
+            None => ("operating time", s.operating_time_s),
+        };
+        let (height, diameter) = envelope(geom, geom.gap.nominal_m);
+        let stable = |v: Option<f64>| v.filter(|_| s.sas_closed_loop_stable);
+        Values {
+            contact_force_n: s.contact_force_n,
+            operating_time_name: name,
+            operating_time_s: time,
+            static_operating_time_s: transient.and(s.operating_time_s),
+            total_height_m: height,
+            diameter_m: diameter,
+            stick_margin: s.stick_margin,
+            fatigue_safety_factor: m.spring_stress_full.safety_factor_fatigue,
+            dsa_margins: (s.dsa_gain_margin_db, s.dsa_phase_margin_deg),
+            sas_margins: (stable(s.sas_gain_margin_db), stable(s.sas_phase_margin_deg)),
+            current_120hz_ratio: s.current_120hz_ratio,
+        }
+    }
+}
+
+/// Total height (z extent of every region) and outer diameter (twice the largest r) of the
+/// device at gap `gap_m`, m.
+pub fn envelope(geom: &crate::geometry::Geometry, gap_m: f64) -> (f64, f64) {
+    let (mut z0, mut z1, mut r1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for p in geom.regions.iter().flat_map(|r| r.shape.polygon_at(gap_m)) {
+        z0 = z0.min(p[1]);
+        z1 = z1.max(p[1]);
+        r1 = r1.max(p[0]);
+    }
+    if z1 >= z0 {
+        (z1 - z0, 2.0 * r1)
+    } else {
+        (f64::NAN, f64::NAN)
+    }
+}
+
+/// The verdicts of `v` against `limits`; `set` names the keys the file's `[requirements]`
+/// section set (their basis is `file`).
+pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<Requirement> {
+    let src = |key: &str, basis: Basis, default: &str| -> (Basis, String) {
+        if set.iter().any(|k| k == key) {
+            (Basis::File, format!("file [requirements] {key}"))
+        } else {
+            (basis, default.to_string())
+        }
+    };
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let req = |name: &str, value: f64, bound, limit, unit, s: (Basis, String)| {
+        Requirement::new(name, value, bound, limit, unit, (s.0, &s.1))
+    };
+    let time_source = {
+        let (b, t) = src(
+            "operating_time_max_s",
+            Basis::Paper,
+            "paper Table 4 (operating time < 1 ms)",
+        );
+        let beside = v
+            .static_operating_time_s
+            .map_or(String::new(), |t| format!("; static map {:.4} ms", t * 1e3));
+        (b, format!("{t}{beside}"))
+    };
+    let mut out = vec![
+        req(
+            "contact force",
+            v.contact_force_n,
+            Bound::AtLeast,
+            limits.contact_force_min_n,
+            "N",
+            src(
+                "contact_force_min_n",
+                Basis::Paper,
+                "paper Table 4 (required contact force > 30 mN)",
+            ),
+        ),
+        req(
+            v.operating_time_name,
+            nan(v.operating_time_s),
+            Bound::AtMost,
+            limits.operating_time_max_s,
+            "s",
+            time_source,
+        ),
+        req(
+            "total height",
+            v.total_height_m * 1e3,
+            Bound::AtMost,
+            limits.total_height_max_mm,
+            "mm",
+            src(
+                "total_height_max_mm",
+                Basis::Paper,
+                "paper Table 4 (total height 4 mm)",
+            ),
+        ),
+        req(
+            "outer diameter",
+            v.diameter_m * 1e3,
+            Bound::AtMost,
+            limits.diameter_max_mm,
+            "mm",
+            src(
+                "diameter_max_mm",
+                Basis::Paper,
+                "paper Table 4 (diameter 15 mm)",
+            ),
+        ),
+        req(
+            "stick margin",
+            v.stick_margin,
+            Bound::AtLeast,
+            limits.stick_margin_min,
+            "-",
+            src(
+                "stick_margin_min",
+                Basis::Physical,
+                "physical: the friction contact holds the expected vibration",
+            ),
+        ),
+        req(
+            "spring fatigue safety factor",
+            v.fatigue_safety_factor,
+            Bound::AtLeast,
+            limits.fatigue_safety_factor_min,
+            "-",
+            src(
+                "fatigue_safety_factor_min",
+                Basis::Physical,
+                "physical: spring stress at full stroke below the fatigue strength",
+            ),
+        ),
+    ];
+    let servo = [
+        ("DSA gain margin", v.dsa_margins.0, "dsa_gain_margin_min_db"),
+        (
+            "DSA phase margin",
+            v.dsa_margins.1,
+            "dsa_phase_margin_min_deg",
+        ),
+        ("SAS gain margin", v.sas_margins.0, "dsa_gain_margin_min_db"),
+        (
+            "SAS phase margin",
+            v.sas_margins.1,
+            "dsa_phase_margin_min_deg",
+        ),
+    ];
+    for (name, value, key) in servo {
+        let (limit, unit) = if key.ends_with("_db") {
+            (limits.dsa_gain_margin_min_db, "dB")
+        } else {
+            (limits.dsa_phase_margin_min_deg, "deg")
+        };
+        out.push(req(
+            name,
+            nan(value),
+            Bound::AtLeast,
+            limit,
+            unit,
+            src(
+                key,
+                Basis::Convention,
+                "convention of servo practice (GM >= 6 dB, PM >= 30 deg), not from the paper",
+            ),
+        ));
+    }
+    if let Some(max) = limits.current_120hz_ratio_max {
+        out.push(req(
+            "120 Hz current ratio",
+            v.current_120hz_ratio,
+            Bound::AtMost,
+            max,
+            "-",
+            (
+                Basis::File,
+                format!(
+                    "file [requirements] current_120hz_ratio_max (the paper reports {}x as a \
+                     drawback, not as a requirement)",
+                    PAPER_CURRENT_120HZ_RATIO
+                ),
+            ),
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn values() -> Values {
+        Values {
+            contact_force_n: 2.2,
+            operating_time_name: "operating time",
+            operating_time_s: Some(0.6e-3),
+            static_operating_time_s: None,
+            total_height_m: 3.96e-3,
+            diameter_m: 15e-3,
+            stick_margin: 2.0,
+            fatigue_safety_factor: 2.9,
+            dsa_margins: (Some(19.9), Some(78.5)),
+            sas_margins: (Some(19.8), Some(70.3)),
+            current_120hz_ratio: 184.5,
+        }
+    }
+
     #[test]
     fn times_under_a_second_display_in_ms_and_other_units_as_stored() {
-        let t = Requirement::new("op", 6.476e-4, Bound::AtMost, 1e-3, "s", "x");
+        let t = Requirement::new(
+            "op",
+            6.476e-4,
+            Bound::AtMost,
+            1e-3,
+            "s",
+            (Basis::Paper, "x"),
+        );
         let (v, l, u) = t.for_display();
         assert_eq!(u, "ms");
         assert!((v - 0.6476).abs() < 1e-12 && (l - 1.0).abs() < 1e-12);
-        let f = Requirement::new("force", 2.2, Bound::AtLeast, 0.03, "N", "x");
+        let f = Requirement::new("force", 2.2, Bound::AtLeast, 0.03, "N", (Basis::Paper, "x"));
         assert_eq!(f.for_display(), (2.2, 0.03, "N"));
-        let slow = Requirement::new("release", 3.0, Bound::AtMost, 5.0, "s", "x");
+        let slow = Requirement::new("release", 3.0, Bound::AtMost, 5.0, "s", (Basis::Paper, "x"));
         assert_eq!(slow.for_display(), (3.0, 5.0, "s"));
+    }
+
+    #[test]
+    fn defaults_are_the_papers_table_4_physics_and_labelled_servo_convention() {
+        let r = verdicts(&values(), &RequirementLimits::default(), &[]);
+        let by = |n: &str| r.iter().find(|q| q.name == n).unwrap();
+        for (name, limit, basis) in [
+            ("contact force", 0.030, Basis::Paper),
+            ("operating time", 1e-3, Basis::Paper),
+            ("total height", 4.0, Basis::Paper),
+            ("outer diameter", 15.0, Basis::Paper),
+            ("stick margin", 1.0, Basis::Physical),
+            ("spring fatigue safety factor", 1.0, Basis::Physical),
+            ("DSA gain margin", 6.0, Basis::Convention),
+            ("SAS phase margin", 30.0, Basis::Convention),
+        ] {
+            assert_eq!(by(name).limit, limit, "{name}");
+            assert_eq!(by(name).basis, basis, "{name}");
+        }
+        assert!(by("SAS gain margin").source.contains("not from the paper"));
+        // 184.5x is reported but, with no limit in the file, not judged
+        assert!(r.iter().all(|q| q.name != "120 Hz current ratio"));
+        assert!(r.iter().all(|q| q.pass), "{r:?}");
+        // the envelope of the paper's prototype: 15 mm diameter is on the limit and passes
+        assert!(by("outer diameter").pass);
+        assert!(!by("contact force").depends_on.is_empty());
+        assert_eq!(by("contact force").depends_on[0], "gap.nominal_um");
+    }
+
+    #[test]
+    fn the_120_hz_ratio_is_judged_only_against_a_limit_the_file_sets() {
+        let raw: toml::Table = "[requirements]\ncurrent_120hz_ratio_max = 100\n"
+            .parse()
+            .unwrap();
+        let (l, set) = RequirementLimits::from_table(&raw, "g.toml").unwrap();
+        let r = verdicts(&values(), &l, &set);
+        let q = r.iter().find(|q| q.name == "120 Hz current ratio").unwrap();
+        assert!(!q.pass && q.basis == Basis::File && q.limit == 100.0);
+        assert!(q.source.contains("60x"), "{}", q.source);
     }
 
     #[test]
@@ -198,9 +602,12 @@ mod tests {
                 .unwrap();
         let (l, set) = RequirementLimits::from_table(&raw, "g.toml").unwrap();
         assert_eq!(l.contact_force_min_n, 0.5);
-        assert_eq!(l.current_120hz_ratio_max, 80.0);
+        assert_eq!(l.current_120hz_ratio_max, Some(80.0));
         assert_eq!(l.operating_time_max_s, 1.0e-3);
         assert_eq!(set.len(), 2);
+        let r = verdicts(&values(), &l, &set);
+        let f = r.iter().find(|q| q.name == "contact force").unwrap();
+        assert_eq!(f.basis, Basis::File);
         let (d, set) = RequirementLimits::from_table(&toml::Table::new(), "g.toml").unwrap();
         assert_eq!(d, RequirementLimits::default());
         assert!(set.is_empty());
@@ -228,9 +635,14 @@ mod tests {
 
     #[test]
     fn verdicts_follow_the_bound_and_reject_nan() {
-        assert!(Requirement::new("f", 0.04, Bound::AtLeast, 0.03, "N", "").pass);
-        assert!(!Requirement::new("f", 0.02, Bound::AtLeast, 0.03, "N", "").pass);
-        assert!(Requirement::new("t", 0.9e-3, Bound::AtMost, 1e-3, "s", "").pass);
-        assert!(!Requirement::new("t", f64::NAN, Bound::AtMost, 1e-3, "s", "").pass);
+        let p = (Basis::Paper, "");
+        assert!(Requirement::new("f", 0.04, Bound::AtLeast, 0.03, "N", p).pass);
+        assert!(!Requirement::new("f", 0.02, Bound::AtLeast, 0.03, "N", p).pass);
+        assert!(Requirement::new("t", 0.9e-3, Bound::AtMost, 1e-3, "s", p).pass);
+        assert!(!Requirement::new("t", f64::NAN, Bound::AtMost, 1e-3, "s", p).pass);
+        let mut v = values();
+        v.sas_margins = (None, None);
+        let r = verdicts(&v, &RequirementLimits::default(), &[]);
+        assert!(!r.iter().find(|q| q.name == "SAS gain margin").unwrap().pass);
     }
 }

@@ -21,6 +21,7 @@ use toml::Table;
 
 /// One toleranced parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "distribution", rename_all = "lowercase")]
 pub enum Tolerance {
     /// Normal about the file's value with standard deviation `sigma` (file units).
     Normal {

@@ -84,11 +84,33 @@ pub struct DesignRun {
     pub elapsed_s: f64,
 }
 
+fn serialize_conducting<S: serde::Serializer>(
+    regions: &[(String, f64)],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    #[derive(Serialize)]
+    struct Conducting<'a> {
+        region: &'a str,
+        conductivity_s_per_m: f64,
+    }
+    let mut seq = s.serialize_seq(Some(regions.len()))?;
+    for (region, sigma) in regions {
+        seq.serialize_element(&Conducting {
+            region,
+            conductivity_s_per_m: *sigma,
+        })?;
+    }
+    seq.end()
+}
+
 /// The design's transient with and without eddy currents.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignTransient {
     /// Regions with eddy currents and their conductivity, S/m (empty: nothing conducts, and
-    /// only the run without eddy currents is made).
+    /// only the run without eddy currents is made). Serialised as objects
+    /// `{"region": "shaft", "conductivity_s_per_m": 1.69e7}`.
+    #[serde(serialize_with = "serialize_conducting")]
     pub conducting_regions: Vec<(String, f64)>,
     /// Voltage step of the `[drive]` section, V.
     pub supply_voltage_v: f64,

@@ -15,13 +15,18 @@ use crate::mechanics::MagneticMap;
 use crate::mesh::{self, Mesh, MorphableMesh, Order};
 
 /// Which far-field condition to use.
+/// Serialised as the `--outer` flag spells it: `file`, `dirichlet`, `asymptotic`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OuterChoice {
     /// As the geometry file's `[outer] kind` says ("dirichlet" or "asymptotic").
+    #[serde(rename = "file", alias = "FromGeometry")]
     FromGeometry,
     /// A_phi = 0 on the outer boundary.
+    #[serde(alias = "Dirichlet")]
     Dirichlet,
     /// Dipole asymptotic (Robin) condition about the middle of the z-range of the non-air cells.
+    #[serde(alias = "Asymptotic")]
     Asymptotic,
 }
 
@@ -226,6 +231,8 @@ pub struct SweepResult {
     pub nodes: usize,
     /// Mesh adaptation to `mesh.target_error` per refinement: (nodes, worst estimated
     /// |force| and |flux linkage| relative error); empty when the file's sizes were used.
+    /// Serialised as objects ([`serialize_adaptation`]).
+    #[serde(serialize_with = "serialize_adaptation")]
     pub adaptation: AdaptHistory,
     /// Element order of the sweep.
     pub order: Order,
@@ -671,6 +678,30 @@ pub const MAX_ADAPT_STEPS: usize = 20;
 /// Per refinement step of [`Problem::adapted`]: (nodes, worst estimated |force| and |flux
 /// linkage| relative error).
 pub type AdaptHistory = Vec<(usize, f64, f64)>;
+
+/// Serialises an [`AdaptHistory`] as one object per refinement, keyed like
+/// [`super::estimate::Estimate`]: `{"nodes": 2365, "force_rel": 0.044, "flux_linkage_rel": 0.012}`.
+pub fn serialize_adaptation<S: serde::Serializer>(
+    history: &AdaptHistory,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    #[derive(Serialize)]
+    struct Step {
+        nodes: usize,
+        force_rel: f64,
+        flux_linkage_rel: f64,
+    }
+    let mut seq = s.serialize_seq(Some(history.len()))?;
+    for &(nodes, force_rel, flux_linkage_rel) in history {
+        seq.serialize_element(&Step {
+            nodes,
+            force_rel,
+            flux_linkage_rel,
+        })?;
+    }
+    seq.end()
+}
 
 /// Marks (sets `marked[c]`) the fewest cells with the largest indicators whose sum is at least
 /// `theta` of the total (Doerfler 1996).

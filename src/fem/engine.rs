@@ -63,8 +63,9 @@ pub struct SolveReport {
     pub force_stress_tensor_n: f64,
     /// Local Jacobian derivative virtual work on the gap-morphing field, N.
     pub force_virtual_work_n: f64,
-    /// |F_vw - F_mst| / |F_vw|: the accuracy indicator.
-    pub force_disagreement: f64,
+    /// |F_vw - F_mst| / |F_vw|: the accuracy indicator (None, JSON null, when F_vw = 0, e.g.
+    /// at zero current: a ratio of two zeros is not defined).
+    pub force_disagreement: Option<f64>,
     /// Flux linkage of the coils lambda = 2 pi c . A, Wb.
     pub flux_linkage_wb: f64,
     /// lambda / I, H.
@@ -75,8 +76,9 @@ pub struct SolveReport {
     pub energy_j: f64,
     /// Magnetic co-energy int int B dH dV, J.
     pub coenergy_j: f64,
-    /// K(z) = 2 mu0 F / (N I)^2 (Eq. 10), m.
-    pub k_permeance: f64,
+    /// K(z) = 2 mu0 F / (N I)^2 (Eq. 10), (H/m)^2 = N^2/A^4 (None, JSON null, at zero current,
+    /// where it is 0/0).
+    pub k_permeance: Option<f64>,
     /// Peak |B| over all regions, T.
     pub b_max_t: f64,
     /// Peak |B| per region (the saturation table).
@@ -677,16 +679,8 @@ impl Engine {
         );
         timing.other_post_s = t.elapsed().as_secs_f64();
         let ni = self.model.total_turns() * current_a;
-        let k = if ni != 0.0 {
-            2.0 * MU0 * f_vw / (ni * ni)
-        } else {
-            0.0
-        };
-        let disagreement = if f_vw != 0.0 {
-            ((f_vw - f_mst) / f_vw).abs()
-        } else {
-            0.0
-        };
+        let k = (ni != 0.0).then(|| 2.0 * MU0 * f_vw / (ni * ni));
+        let disagreement = (f_vw != 0.0).then(|| ((f_vw - f_mst) / f_vw).abs());
         SolveReport {
             gap_m: prep.gap_m,
             current_a,

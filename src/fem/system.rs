@@ -22,6 +22,7 @@ const NONE: usize = usize::MAX;
 
 /// The far-field condition on `BoundaryKind::Outer` edges.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OuterCondition {
     /// A_phi = 0.
     Dirichlet,

@@ -296,7 +296,7 @@ fn force_methods_agree_with_each_other_and_with_coenergy_finite_difference() {
             r.force_virtual_work_n
         );
         assert!(
-            r.force_disagreement < 5e-3,
+            r.force_disagreement.is_some_and(|d| d < 5e-3),
             "{order:?}: VW {} vs MST {}",
             r.force_virtual_work_n,
             r.force_stress_tensor_n

@@ -70,6 +70,7 @@ impl Coord {
 
 /// The shape of a region in the r-z half-plane.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Shape {
     /// [r0, r1] x [z0, z1].
     Rect {

@@ -156,14 +156,18 @@ pub fn shaft_compliance(d_m: f64, h_m: f64, mat: &Elastic) -> f64 {
 
 /// How the carriage holds the shaft tip.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum TipCondition {
     /// Point contact (crowned tip): the tip is free to rotate (no moment).
+    #[serde(alias = "Pinned")]
     Pinned,
     /// Flat face pressed on the carriage: the tip's rotation is held (a moment is transmitted,
     /// up to lift-off of the face edge at M = F_n a / 3 for a rigid flat punch).
+    #[serde(alias = "Guided")]
     Guided,
     /// Elastic flat face: the tip's rotation is restrained by a rotational spring K_rot (N m/rad,
     /// `LateralChain::tip_rotational_stiffness_nm_per_rad`), between `Pinned` and `Guided`.
+    #[serde(alias = "Restrained")]
     Restrained,
 }
 

@@ -81,6 +81,7 @@ impl Section {
 
 /// What holds a node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Support {
     /// All six degrees of freedom free.
     Free,

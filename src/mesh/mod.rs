@@ -192,15 +192,19 @@ pub enum MeshError {
 
 /// Element order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Order {
-    /// P1: 3-node triangles.
+    /// P1: 3-node triangles (`linear`, as `design.element_order` spells it).
+    #[serde(alias = "Linear")]
     Linear,
-    /// P2: 6-node triangles (edge midpoints added).
+    /// P2: 6-node triangles, edge midpoints added (`quadratic`).
+    #[serde(alias = "Quadratic")]
     Quadratic,
 }
 
 /// Kind of a boundary edge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BoundaryKind {
     /// r = 0: A_phi = 0 by symmetry.
     Axis,

@@ -8,7 +8,11 @@
 //!   (e.g. a `f1_hz` column in a Bode table) or in the JSON files;
 //! - lengths at the interface are in um where the geometry file speaks um (gaps, clearances),
 //!   otherwise SI; the unit is the name's suffix (`_um`, `_m`, `_n`, `_a`, `_hz`, `_db`, `_deg`,
-//!   `_s`, `_t`, `_wb`, `_h`, `_j`, `_pct`; `_1` or no suffix: dimensionless);
+//!   `_s`, `_t`, `_wb`, `_h`, `_j`, `_pct`, compound units spelled out: `_n_per_m`,
+//!   `_h2_per_m2` for (H/m)^2); a dimensionless number ends in `_ratio`; a count is a plural
+//!   noun (`newton_iterations`, `nodes`); text and true/false columns have no suffix
+//!   (`region`, `pass`); the one exception is `requirements.csv`, whose `value` and `limit`
+//!   carry their unit in the `unit` column;
 //! - numbers are written by [`num`]: the shortest text that reads back to the same f64,
 //!   plain decimal for 1e-3 <= |x| < 1e15, scientific (`1.5e-25`) outside, `0` for zero; a
 //!   missing or non-finite value is an empty cell (read as NaN by pandas and numpy);
@@ -19,8 +23,11 @@ use super::ReportError;
 use std::fmt::Write as _;
 
 /// Version of the layout of every JSON and CSV file written by stiffact; bumped when a key or a
-/// column is renamed or changes meaning (adding one does not bump it).
-pub const FORMAT_VERSION: u32 = 1;
+/// column is renamed or changes meaning (adding one does not bump it). Version 2: enumerated
+/// values in the file's spellings (`quadratic`, `literal-rest-gap`, `guided`), tuples as keyed
+/// objects, K(z) in (H/m)^2 and null at zero current, dimensionless CSV columns ending in
+/// `_ratio` (`docs/report-json.md` lists every change).
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The shortest round-trip text of `v` (see the module rules); empty for non-finite values.
 pub fn num(v: f64) -> String {
@@ -226,8 +233,9 @@ impl Index {
              CSV files: UTF-8, comma-separated, one header line of fixed column names whose\n\
              suffix is the unit (_um micrometre, _m metre, _n newton, _a ampere, _hz hertz,\n\
              _db decibel, _deg degree, _s second, _t tesla, _wb weber, _h henry, _j joule,\n\
-             _pct percent); numbers in shortest round-trip form; an empty cell is a missing\n\
-             value. JSON files carry \"format_version\". Load with e.g.\n\
+             _pct percent, _ratio dimensionless); numbers in shortest round-trip form; an\n\
+             empty cell is a missing or undefined value. JSON files carry \"format_version\".\n\
+             Load with e.g.\n\
              pandas.read_csv(\"magnetics_sweep.csv\")[\"force_n\"].\n",
             env!("CARGO_PKG_VERSION")
         );

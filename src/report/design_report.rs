@@ -36,55 +36,11 @@ pub fn write_report(
     Ok(files.into_iter().map(|f| out.join(f)).collect())
 }
 
-pub(crate) fn f(v: f64, digits: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.digits$}")
-    } else {
-        "n/a".into()
-    }
-}
-
 pub(crate) fn g(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4e}")
-    } else {
-        "n/a".into()
-    }
+    readable(v)
 }
 
-/// A number for people: 4 significant digits in plain decimals for 1e-3 <= |v| < 1e6 (trailing
-/// zeros dropped: 13.02, 0.03, 1500), else in scientific notation with a short mantissa
-/// (1.24e-5); "n/a" when not finite. Data files keep full precision (`data::num`).
-pub fn readable(v: f64) -> String {
-    if !v.is_finite() {
-        return "n/a".into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    let trim = |t: String| -> String {
-        if t.contains('.') {
-            t.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            t
-        }
-    };
-    if (1e-3..1e6).contains(&a) {
-        let digits = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
-        trim(format!("{v:.digits$}"))
-    } else {
-        let t = format!("{v:.3e}");
-        match t.split_once('e') {
-            Some((m, e)) => format!("{}e{e}", trim(m.to_string())),
-            None => t,
-        }
-    }
-}
-
-pub(crate) fn of(v: Option<f64>, digits: usize) -> String {
-    v.map(|x| f(x, digits)).unwrap_or_else(|| "none".into())
-}
+pub use super::format::{readable, readable_opt};
 
 pub(crate) fn table(caption: &str, headers: &[&str], rows: Vec<Vec<String>>) -> Block {
     Block::Table {
@@ -235,7 +191,9 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
                 format!("{} {}", r.bound.symbol(), readable(limit)),
                 unit.to_string(),
                 if r.pass { "pass".into() } else { "FAIL".into() },
+                super::format::spelling(&r.basis),
                 r.source.clone(),
+                r.depends_on.join(", "),
             ]
         })
         .collect();
@@ -248,6 +206,7 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             col("limit", "see unit", "the limit used"),
             col("unit", "", "unit of value and limit"),
             col("pass", "", "true or false"),
+            col("basis", "", "paper, physical, convention or file"),
             col("source", "", "where the limit comes from"),
         ],
     );
@@ -262,6 +221,7 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             r.limit.into(),
             r.unit.as_str().into(),
             r.pass.into(),
+            super::format::spelling(&r.basis).into(),
             r.source.as_str().into(),
         ]);
     }
@@ -275,59 +235,63 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     out.block(kv(
         "",
         vec![
-            ("new first resonance f1 (Hz)", f(s.f1_hz, 1)),
-            ("damping ratio of the new mode", f(s.zeta1, 4)),
-            ("contact force (N)", f(s.contact_force_n, 4)),
+            ("new first resonance f1 (Hz)", readable(s.f1_hz)),
+            ("damping ratio of the new mode", readable(s.zeta1)),
+            ("contact force (N)", readable(s.contact_force_n)),
             (
                 "operating time, static map (ms)",
-                of(s.operating_time_s.map(|t| t * 1e3), 3),
+                readable_opt(s.operating_time_s.map(|t| t * 1e3)),
             ),
             (
                 "operating time, eddy-current transient (ms)",
-                of(
+                readable_opt(
                     eval.transient
                         .as_ref()
                         .and_then(|t| t.operating_time_s)
                         .map(|t| t * 1e3),
-                    3,
                 ),
             ),
             (
                 "release time (ms)",
-                of(s.release_time_s.map(|t| t * 1e3), 3),
+                readable_opt(s.release_time_s.map(|t| t * 1e3)),
             ),
-            ("pull-in current (A)", of(s.pull_in_current_a, 4)),
-            ("stick margin (-)", f(s.stick_margin, 3)),
+            ("pull-in current (A)", readable_opt(s.pull_in_current_a)),
+            ("stick margin (-)", readable(s.stick_margin)),
             (
                 "secondary-actuator stroke reduction, 3 sigma (%)",
-                f(s.stroke_reduction_pct, 1),
+                readable(s.stroke_reduction_pct),
             ),
-            ("NRPE reduction, 3 sigma (%)", f(s.nrpe_reduction_pct, 1)),
+            (
+                "NRPE reduction, 3 sigma (%)",
+                readable(s.nrpe_reduction_pct),
+            ),
             (
                 "120 Hz RRO current ratio SAS / typical VCM servo",
-                f(s.current_120hz_ratio, 1),
+                readable(s.current_120hz_ratio),
             ),
             (
                 "DSA gain / phase margin (dB / deg)",
                 format!(
                     "{} / {}",
-                    of(s.dsa_gain_margin_db, 2),
-                    of(s.dsa_phase_margin_deg, 2)
+                    readable_opt(s.dsa_gain_margin_db),
+                    readable_opt(s.dsa_phase_margin_deg)
                 ),
             ),
             (
                 "SAS gain / phase margin (dB / deg)",
                 format!(
                     "{} / {}",
-                    of(s.sas_gain_margin_db, 2),
-                    of(s.sas_phase_margin_deg, 2)
+                    readable_opt(s.sas_gain_margin_db),
+                    readable_opt(s.sas_phase_margin_deg)
                 ),
             ),
         ],
     ));
     out.block(table(
-        "Requirement verdicts (the limit used, and where it comes from: the file's [requirements] section or the default)",
-        &["requirement", "value", "limit", "unit", "verdict", "source"],
+        "Requirement verdicts: the limit used and its basis (paper: Table 4; physical: needed for the device to work; \
+         convention: servo practice, not from the paper; file: the file's [requirements] section), and the file values \
+         that move each value most (from the model's structure)",
+        &["requirement", "value", "limit", "unit", "verdict", "basis", "source", "moved most by"],
         req_rows,
     ));
     out.block(dependencies(eval));
@@ -399,10 +363,10 @@ fn design_section(
             let shape = match &r.shape {
                 Shape::Rect { r0, r1, z0, z1 } => format!(
                     "rect r [{}, {}] z [{}, {}] mm at rest gap",
-                    f(r0.at(geom.gap.nominal_m) * 1e3, 3),
-                    f(r1.at(geom.gap.nominal_m) * 1e3, 3),
-                    f(z0.at(geom.gap.nominal_m) * 1e3, 4),
-                    f(z1.at(geom.gap.nominal_m) * 1e3, 4)
+                    readable(r0.at(geom.gap.nominal_m) * 1e3),
+                    readable(r1.at(geom.gap.nominal_m) * 1e3),
+                    readable(z0.at(geom.gap.nominal_m) * 1e3),
+                    readable(z1.at(geom.gap.nominal_m) * 1e3)
                 ),
                 Shape::Polygon(p) => format!("polygon, {} vertices", p.len()),
             };
@@ -435,7 +399,12 @@ fn design_section(
                     format!("B-H table, {} points", c.h.len())
                 }
             };
-            vec![mat.name.clone(), law, f(mat.density, 0), mat.source.clone()]
+            vec![
+                mat.name.clone(),
+                law,
+                readable(mat.density),
+                mat.source.clone(),
+            ]
         })
         .collect();
     out.block(table(
@@ -452,9 +421,9 @@ fn design_section(
             ("nodes", q.nodes.to_string()),
             ("elements", q.elements.to_string()),
             ("element layers across the gap", q.gap_layers.to_string()),
-            ("minimum angle (deg)", f(q.min_angle_deg, 3)),
-            ("maximum angle (deg)", f(q.max_angle_deg, 3)),
-            ("maximum aspect ratio", f(q.max_aspect_ratio, 1)),
+            ("minimum angle (deg)", readable(q.min_angle_deg)),
+            ("maximum angle (deg)", readable(q.max_angle_deg)),
+            ("maximum aspect ratio", readable(q.max_aspect_ratio)),
         ],
     ));
     if let Some(block) = adaptation_block(geom.mesh.target_error, &eval.magnetics) {
@@ -596,17 +565,18 @@ fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             let mut rows: Vec<Vec<String>> = op
                 .region_b_max
                 .iter()
-                .map(|p| vec![p.region.clone(), f(p.b_max_t, 3)])
+                .map(|p| vec![p.region.clone(), readable(p.b_max_t)])
                 .collect();
-            rows.push(vec!["(all)".into(), f(op.b_max_t, 3)]);
+            rows.push(vec!["(all)".into(), readable(op.b_max_t)]);
             out.block(table(
                 &format!(
-                    "Saturation at the {what} ({:.1} um) and contact current: peak |B| per region over the quadrature points \
-                     (force {:.4} N, stress tensor {:.4} N, disagreement {:.2e})",
-                    op.gap_m * 1e6,
-                    op.force_n,
-                    op.force_stress_tensor_n,
+                    "Saturation at the {what} ({} um) and contact current: peak |B| per region over the quadrature points \
+                     (force {} N, stress tensor {} N, disagreement {})",
+                    super::format::um(op.gap_m),
+                    readable(op.force_n),
+                    readable(op.force_stress_tensor_n),
                     op.force_disagreement
+                        .map_or_else(|| "n/a".into(), |d| super::format::sig(d, 2))
                 ),
                 &["region", "peak |B| (T)"],
                 rows,
@@ -688,17 +658,27 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
             ),
         ),
         (
-            "moving mass (kg)",
-            format!("{} ({})", g(m.moving_mass_kg), m.mass_source),
+            "moving mass",
+            format!(
+                "{} ({})",
+                super::format::si(m.moving_mass_kg * 1e3, "g"),
+                m.mass_source
+            ),
         ),
-        ("contact current (A)", f(m.contact_current_a, 4)),
-        ("contact force (N)", f(m.contact_force_n, 4)),
-        ("Eq. 10, F(g0 - c) - k c (N)", f(m.eq10.remaining_gap_n, 4)),
+        ("contact current (A)", readable(m.contact_current_a)),
+        ("contact force (N)", readable(m.contact_force_n)),
+        (
+            "Eq. 10, F(g0 - c) - k c (N)",
+            readable(m.eq10.remaining_gap_n),
+        ),
         (
             "Eq. 10, F(g0 - c) - k (g0 - c) (N)",
-            f(m.eq10.literal_remaining_gap_n, 4),
+            readable(m.eq10.literal_remaining_gap_n),
         ),
-        ("Eq. 10, F(g0) - k g0 (N)", f(m.eq10.literal_rest_gap_n, 4)),
+        (
+            "Eq. 10, F(g0) - k g0 (N)",
+            readable(m.eq10.literal_rest_gap_n),
+        ),
         (
             "contact tangential stiffness (N/m)",
             g(m.hertz.tangential_stiffness_n_per_m),
@@ -707,38 +687,41 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
             "imparted rotational stiffness (N m/rad)",
             g(m.carriage.rotational_stiffness_nm_per_rad),
         ),
-        ("carriage own first mode (Hz)", f(m.carriage.f0_hz, 1)),
-        ("new first mode f1 (Hz)", f(m.carriage.f1_hz, 1)),
+        ("carriage own first mode (Hz)", readable(m.carriage.f0_hz)),
+        ("new first mode f1 (Hz)", readable(m.carriage.f1_hz)),
         (
-            "stick: limiting / expected amplitude (m)",
+            "stick: limiting / expected amplitude",
             format!(
                 "{} / {}",
-                g(m.stick.limiting_amplitude_m),
-                g(m.stick.expected_amplitude_m)
+                super::format::si(m.stick.limiting_amplitude_m, "m"),
+                super::format::si(m.stick.expected_amplitude_m, "m")
             ),
         ),
         (
             "spring fatigue safety factor at full stroke",
-            f(m.spring_stress_full.safety_factor_fatigue, 2),
+            readable(m.spring_stress_full.safety_factor_fatigue),
         ),
         (
             "supply (V) / coil resistance (ohm) / steady current (A)",
             format!(
                 "{} / {} / {}",
-                f(m.drive.supply_voltage_v, 2),
-                f(m.drive.coil_resistance_ohm, 2),
-                f(m.drive.steady_current_a, 4)
+                readable(m.drive.supply_voltage_v),
+                readable(m.drive.coil_resistance_ohm),
+                readable(m.drive.steady_current_a)
             ),
         ),
         (
             "operating time (ms)",
-            of(m.transient.operating_time_s.map(|t| t * 1e3), 3),
+            readable_opt(m.transient.operating_time_s.map(|t| t * 1e3)),
         ),
         (
             "release time (ms)",
-            of(m.transient.release_time_s.map(|t| t * 1e3), 3),
+            readable_opt(m.transient.release_time_s.map(|t| t * 1e3)),
         ),
-        ("pull-in current (A)", of(m.statics.pull_in_current_a, 4)),
+        (
+            "pull-in current (A)",
+            readable_opt(m.statics.pull_in_current_a),
+        ),
     ]
 }
 
@@ -860,15 +843,15 @@ fn servo_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         vec![
             vec![
                 "NRPE".into(),
-                f(n.nrpe_3sigma_dsa_m * 1e9, 2),
-                f(n.nrpe_3sigma_sas_m * 1e9, 2),
-                f(n.nrpe_reduction_percent, 1),
+                readable(n.nrpe_3sigma_dsa_m * 1e9),
+                readable(n.nrpe_3sigma_sas_m * 1e9),
+                readable(n.nrpe_reduction_percent),
             ],
             vec![
                 "secondary-actuator stroke".into(),
-                f(n.stroke_3sigma_dsa_m * 1e9, 2),
-                f(n.stroke_3sigma_sas_m * 1e9, 2),
-                f(n.stroke_reduction_percent, 1),
+                readable(n.stroke_3sigma_dsa_m * 1e9),
+                readable(n.stroke_3sigma_sas_m * 1e9),
+                readable(n.stroke_reduction_percent),
             ],
         ],
     ));
@@ -886,17 +869,17 @@ fn servo_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         vec![
             vec![
                 "DSA".into(),
-                of(d.gain_margin_db, 2),
-                of(d.phase_margin_deg, 2),
-                of(d.gain_crossover_hz, 0),
-                of(d.phase_crossover_hz, 0),
+                readable_opt(d.gain_margin_db),
+                readable_opt(d.phase_margin_deg),
+                readable_opt(d.gain_crossover_hz),
+                readable_opt(d.phase_crossover_hz),
             ],
             vec![
                 "SAS".into(),
-                of(a.gain_margin_db, 2),
-                of(a.phase_margin_deg, 2),
-                of(a.gain_crossover_hz, 0),
-                of(a.phase_crossover_hz, 0),
+                readable_opt(a.gain_margin_db),
+                readable_opt(a.phase_margin_deg),
+                readable_opt(a.gain_crossover_hz),
+                readable_opt(a.phase_crossover_hz),
             ],
         ],
     ));
@@ -924,10 +907,10 @@ fn servo_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             .iter()
             .map(|t| {
                 vec![
-                    of(t.zeta_free, 3),
-                    of(t.zeta_engaged, 3),
-                    f(t.nrpe_reduction_percent, 1),
-                    f(t.stroke_reduction_percent, 1),
+                    readable_opt(t.zeta_free),
+                    readable_opt(t.zeta_engaged),
+                    readable(t.nrpe_reduction_percent),
+                    readable(t.stroke_reduction_percent),
                 ]
             })
             .collect();
@@ -953,16 +936,16 @@ fn provenance_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         "wall time per stage of the evaluation: one row per stage",
         vec![
             col("stage", "", "stage name"),
-            col("seconds", "s", "wall time"),
+            col("wall_time_s", "s", "wall time"),
         ],
     );
     let total: f64 = eval.timings.iter().map(|t| t.seconds).sum();
     let mut rows = Vec::new();
     for x in &eval.timings {
         t.row(vec![x.stage.as_str().into(), x.seconds.into()]);
-        rows.push(vec![x.stage.clone(), f(x.seconds, 3)]);
+        rows.push(vec![x.stage.clone(), readable(x.seconds)]);
     }
-    rows.push(vec!["total".into(), f(total, 3)]);
+    rows.push(vec!["total".into(), readable(total)]);
     out.table("timings.csv", &t)?;
     out.block(kv(
         "",
@@ -976,7 +959,7 @@ fn provenance_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
                 "element order",
                 order_name(eval.fem_settings.order).to_string(),
             ),
-            ("mesh scale", f(eval.fem_settings.mesh_scale.get(), 3)),
+            ("mesh scale", readable(eval.fem_settings.mesh_scale.get())),
             ("Newton settings", settings_text(&eval.fem_settings.newton)),
             (
                 "data format version",
@@ -986,29 +969,4 @@ fn provenance_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     ));
     out.block(table("Time per stage", &["stage", "seconds"], rows));
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::readable;
-
-    #[test]
-    fn numbers_for_people_are_short_decimals_with_exponents_only_far_from_one() {
-        // The verdict table printed 1.3019e1 for 13.019 N.
-        assert_eq!(readable(13.019), "13.02");
-        assert_eq!(readable(0.03), "0.03");
-        assert_eq!(readable(0.001), "0.001");
-        assert_eq!(readable(1500.0), "1500");
-        assert_eq!(readable(60.0), "60");
-        assert_eq!(readable(-2.5), "-2.5");
-        assert_eq!(readable(0.0), "0");
-        assert_eq!(readable(1.24e-5), "1.24e-5");
-        assert_eq!(readable(6.02e23), "6.02e23");
-        assert_eq!(readable(999_999.0), "999999");
-        assert_eq!(readable(f64::NAN), "n/a");
-        for v in [13.019, 0.0312, 4.567e-4, 2.5e7, 1.0] {
-            let back: f64 = readable(v).parse().unwrap();
-            assert!((back / v - 1.0).abs() < 5e-4, "{v}: {}", readable(v));
-        }
-    }
 }

@@ -431,7 +431,11 @@ pub fn write_vtk(data: &FieldData, path: &Path) -> Result<(), ReportError> {
 pub fn sweep_plots(sw: &crate::fem::SweepResult) -> Vec<(String, super::plot::LinePlot)> {
     use super::plot::{LinePlot, Series};
     let (ng, nc) = (sw.gaps_m.len(), sw.currents_a.len());
-    let gaps_um: Vec<f64> = sw.gaps_m.iter().map(|g| g * 1e6).collect();
+    let gaps_um: Vec<f64> = sw
+        .gaps_m
+        .iter()
+        .map(|g| super::format::clean(g * 1e6))
+        .collect();
     let per_gap = |f: &dyn Fn(&crate::fem::SolveReport) -> f64, title: &str, y: &str| {
         let mut p = LinePlot::new(title, "Current (A)", y);
         for (ig, g) in gaps_um.iter().enumerate() {
@@ -446,10 +450,11 @@ pub fn sweep_plots(sw: &crate::fem::SweepResult) -> Vec<(String, super::plot::Li
     };
     let per_current = |f: &dyn Fn(&crate::fem::SolveReport) -> f64, title: &str, y: &str| {
         let mut p = LinePlot::new(title, "Gap (um)", y);
-        for ic in 0..nc {
+        // a quantity undefined at a current (K at I = 0) has no curve there
+        for ic in (0..nc).filter(|&ic| (0..ng).any(|ig| f(sw.at(ig, ic)).is_finite())) {
             let ys = (0..ng).map(|ig| f(sw.at(ig, ic))).collect();
             p = p.with_series(Series::new(
-                format!("I = {:.3} A", sw.currents_a[ic]),
+                format!("I = {} A", super::format::readable(sw.currents_a[ic])),
                 gaps_um.clone(),
                 ys,
             ));
@@ -468,9 +473,9 @@ pub fn sweep_plots(sw: &crate::fem::SweepResult) -> Vec<(String, super::plot::Li
         (
             "k_vs_gap".into(),
             per_current(
-                &|r| r.k_permeance,
+                &|r| r.k_permeance.unwrap_or(f64::NAN),
                 "Permeance coefficient K(z) = 2 mu0 F / (N I)^2",
-                "K (m)",
+                "K ((H/m)^2 = N^2/A^4)",
             ),
         ),
         (
@@ -516,9 +521,9 @@ pub fn sweep_table(sw: &crate::fem::SweepResult) -> super::data::Table {
                 "the virtual-work force (= force_n)",
             ),
             col(
-                "force_disagreement",
+                "force_disagreement_ratio",
                 "1",
-                "|virtual work - stress tensor| / |virtual work|",
+                "|virtual work - stress tensor| / |virtual work| (empty at zero force)",
             ),
             col("flux_linkage_wb", "Wb", "coil flux linkage"),
             col(
@@ -534,9 +539,9 @@ pub fn sweep_table(sw: &crate::fem::SweepResult) -> super::data::Table {
             col("energy_j", "J", "magnetic energy"),
             col("coenergy_j", "J", "magnetic co-energy"),
             col(
-                "k_permeance_m",
-                "m",
-                "K(z) = 2 mu0 F / (N I)^2 (paper Eq. 10)",
+                "k_permeance_h2_per_m2",
+                "(H/m)^2",
+                "K(z) = 2 mu0 F / (N I)^2 (paper Eq. 10), (H/m)^2 = N^2/A^4 (empty at zero current)",
             ),
             col(
                 "b_max_t",
@@ -552,7 +557,7 @@ pub fn sweep_table(sw: &crate::fem::SweepResult) -> super::data::Table {
     );
     for p in &sw.points {
         t.row(vec![
-            (p.gap_m * 1e6).into(),
+            super::format::clean(p.gap_m * 1e6).into(),
             p.current_a.into(),
             p.force_n.into(),
             p.force_stress_tensor_n.into(),
@@ -627,7 +632,7 @@ pub fn line_table(p: &crate::fem::probe::LineProbe, gap_m: f64) -> super::data::
         &format!(
             "B along the line '{}' at gap {} um: one row per sample",
             p.name,
-            super::data::num(gap_m * 1e6)
+            super::format::um(gap_m)
         ),
         vec![
             col("s_mm", "mm", "distance from the line's start"),

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod data;
 pub mod design_report;
 pub mod field;
+pub mod format;
 pub mod html;
 pub mod mesh_picture;
 pub mod outdir;

@@ -229,7 +229,7 @@ pub fn f1_sweep_files(e: &ServoEvaluation) -> Result<Vec<OutFile>, ReportError> 
         "dual-stage loop at each f1 of the sweep (Figs. 7, 8): one row per f1",
         vec![
             col("f1_hz", "Hz", "first carriage resonance"),
-            col("zeta1", "1", "its damping ratio"),
+            col("zeta1_ratio", "1", "its damping ratio"),
             col("closed_loop_stable", "", "true or false"),
             col("gain_margin_db", "dB", "gain margin (empty: none)"),
             col("phase_margin_deg", "deg", "phase margin (empty: none)"),
@@ -240,18 +240,18 @@ pub fn f1_sweep_files(e: &ServoEvaluation) -> Result<Vec<OutFile>, ReportError> 
                 "where the phase of L is -180 deg",
             ),
             col(
-                "ym_rms_normalized",
+                "ym_rms_ratio",
                 "1",
                 "RMS y_m, white d, over its value at the reference f1 (Fig. 7)",
             ),
             col(
-                "ym_peak_normalized",
+                "ym_peak_ratio",
                 "1",
                 "peak |y_m/d| over its value at the reference f1",
             ),
             col("ym_peak_hz", "Hz", "frequency of the peak of |y_m/d|"),
             col(
-                "stiffness_120hz_normalized",
+                "stiffness_120hz_ratio",
                 "1",
                 "1/|P_v| at the RRO frequency over its value at the reference f1 (Fig. 8)",
             ),
@@ -329,11 +329,11 @@ fn noise_table(about: &str, rows: &[&NoiseTable]) -> Table {
         about,
         vec![
             col(
-                "zeta_free",
+                "zeta_free_ratio",
                 "1",
                 "damping of the free carriage mode (empty: configured spectra)",
             ),
-            col("zeta_engaged", "1", "damping of the engaged mode"),
+            col("zeta_engaged_ratio", "1", "damping of the engaged mode"),
             col(
                 "acceleration_psd_m2_s4_per_hz",
                 "(m/s^2)^2/Hz",

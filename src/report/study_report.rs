@@ -46,7 +46,7 @@ fn row_columns() -> Vec<Column> {
             "120 Hz RRO current, SAS over a typical VCM servo",
         ),
         col(
-            "stick_margin",
+            "stick_margin_ratio",
             "1",
             "friction limit over expected vibration",
         ),
@@ -322,7 +322,21 @@ pub fn write_check_force(
         vec![
             col("current_a", "A", "coil current"),
             col("measured_n", "N", "measured force"),
-            col("computed_n", "N", "computed contact force"),
+            col(
+                "computed_n",
+                "N",
+                "computed contact force (0 where there is no contact, never negative)",
+            ),
+            col(
+                "contact",
+                "",
+                "true: the plate presses on the carriage (Eq. 10 > 0)",
+            ),
+            col(
+                "eq10_balance_n",
+                "N",
+                "Eq. 10 magnetic minus spring force by the file's reading (<= 0: no contact)",
+            ),
             col("error_n", "N", "computed - measured"),
         ],
     );
@@ -331,6 +345,8 @@ pub fn write_check_force(
             p.current_a.into(),
             p.measured_n.into(),
             p.computed_n.into(),
+            p.contact.into(),
+            p.eq10_balance_n.into(),
             p.error_n.into(),
         ]);
     }
@@ -343,7 +359,10 @@ pub fn write_check_force(
     )?;
     let i: Vec<f64> = check.points.iter().map(|p| p.current_a).collect();
     let plot = LinePlot::new(
-        "Contact force versus current (paper Fig. 13 form)",
+        format!(
+            "Contact force versus current (paper Fig. 13 form; Eq. 10 read as {}, 0 = no contact)",
+            super::format::spelling(&check.eq10_reading)
+        ),
         "Current (A)",
         "Contact force (N)",
     )

@@ -6,7 +6,7 @@
 //! [`snapshot_picture`] and [`snapshot_vtk`] also serve `stiffact transient --snapshots-ms`.
 
 use super::data::{col, Table};
-use super::design_report::{f, kv, table};
+use super::design_report::{kv, readable, table};
 use super::field::{cell_map_png, cell_map_svg, vtk_text, CellColouring};
 use super::html::Block;
 use super::plot::{Figure, LinePlot, Series};
@@ -76,7 +76,7 @@ pub fn snapshot_vtk(snap: &CurrentSnapshot) -> String {
 }
 
 fn ms(t: Option<f64>) -> String {
-    t.map_or("none".into(), |t| f(t * 1e3, 4))
+    t.map_or("none".into(), |t| readable(t * 1e3))
 }
 
 /// The section.
@@ -108,15 +108,15 @@ fn intro(t: &DesignTransient) -> Block {
          validation/transient.md). Once with eddy currents and once with every conductivity 0. \
          Mesh: {} elements at mesh scale {} ({} nodes), the coarsest that gives the operating \
          time to 0.1 % (validation/transient.md); CPU {} s for both runs.",
-        f(t.supply_voltage_v, 2),
-        f(t.resistance_ohm, 3),
+        readable(t.supply_voltage_v),
+        readable(t.resistance_ohm),
         match t.order {
             crate::mesh::Order::Linear => "P1",
             crate::mesh::Order::Quadratic => "P2",
         },
         t.mesh_scale,
         t.nodes,
-        t.cpu_s.map_or("n/a".into(), |c| f(c, 2)),
+        t.cpu_s.map_or("n/a".into(), readable),
     ))
 }
 
@@ -142,7 +142,7 @@ fn operating_times(t: &DesignTransient) -> Block {
             ),
             (
                 "eddy-current delay (ms)",
-                t.eddy_delay_s.map_or("n/a".into(), |d| f(d * 1e3, 4)),
+                t.eddy_delay_s.map_or("n/a".into(), |d| readable(d * 1e3)),
             ),
             (
                 "energy balance residual with / without eddy currents",
@@ -185,7 +185,7 @@ fn runs_table(t: &DesignTransient) -> Table {
                 r.current_a[k].into(),
                 r.flux_linkage_wb[k].into(),
                 r.force_n[k].into(),
-                r.gap_um[k].into(),
+                super::format::clean(r.gap_um[k]).into(),
                 r.eddy_loss_w[k].into(),
             ]);
         }
@@ -241,13 +241,17 @@ fn losses(t: &DesignTransient, w: &crate::design::transient::DesignRun) -> Block
         .filter(|l| l.energy_j > 0.0)
         .map(|l| {
             let peak = l.loss_w.iter().copied().fold(0.0, f64::max);
-            vec![l.region.clone(), f(l.energy_j * 1e6, 2), f(peak * 1e3, 2)]
+            vec![
+                l.region.clone(),
+                readable(l.energy_j * 1e6),
+                readable(peak * 1e3),
+            ]
         })
         .collect();
     table(
         &format!(
             "Eddy-current loss per region over the run (0 to {} ms)",
-            f(t.t_end_s * 1e3, 2)
+            readable(t.t_end_s * 1e3)
         ),
         &["region", "energy (uJ)", "peak power (mW)"],
         rows,
@@ -263,8 +267,8 @@ fn peak_snapshot(out: &mut SectionOutput, t: &DesignTransient) -> Result<(), Rep
             &Plot::Raster { svg, png },
             &format!(
                 "Eddy-current density |J_phi| = |sigma dA/dt| (cell means) at the time of peak eddy loss, t = {} ms ({} W).",
-                f(snap.t_s * 1e3, 4),
-                f(snap.eddy_loss_w, 4)
+                readable(snap.t_s * 1e3),
+                readable(snap.eddy_loss_w)
             ),
         )?;
         out.file(

@@ -181,6 +181,32 @@ pub struct NoiseTable {
     pub stroke_reduction_percent: f64,
 }
 
+/// `Vec<(String, f64)>` as `[{"variant": name, "ratio": value}, ...]` (JSON objects with
+/// names, not tuples), both ways.
+mod variants_as_objects {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct Variant {
+        variant: String,
+        ratio: f64,
+    }
+
+    pub fn serialize<S: Serializer>(v: &[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|(n, r)| Variant {
+            variant: n.clone(),
+            ratio: *r,
+        }))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(String, f64)>, D::Error> {
+        Ok(Vec::<Variant>::deserialize(d)?
+            .into_iter()
+            .map(|v| (v.variant, v.ratio))
+            .collect())
+    }
+}
+
 /// SAS results (Figs. 17, 18, the 120 Hz current ratio).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SasResult {
@@ -196,7 +222,9 @@ pub struct SasResult {
     pub phase_crossover_hz: Option<f64>,
     /// `|1/P_v,engaged| / |1/P_v,reference|` at `rro_frequency_hz` (the paper: 60).
     pub rro_current_ratio: f64,
-    /// The ratio for every reference/plant variant, for the record (`validation/servo.md`).
+    /// The ratio for every reference/plant variant, for the record (`validation/servo.md`);
+    /// in JSON one object per variant, `{"variant": "...", "ratio": 184.5}`.
+    #[serde(with = "variants_as_objects")]
     pub rro_current_ratio_variants: Vec<(String, f64)>,
     /// All crossings, the headline margins and the closed-loop poles.
     pub margins: LoopMargins,

@@ -113,7 +113,7 @@ fn design_report_is_complete_and_independent_of_thread_count() {
         assert!(reqs
             .iter()
             .all(|q| q["name"].is_string() && q["pass"].is_boolean()));
-        assert_eq!(r["format_version"], 1);
+        assert_eq!(r["format_version"], 2);
         if threads == 1 {
             csvs_load_by_fixed_column_names(&out, &r);
         }

@@ -28,7 +28,7 @@ fn reference_solve_attracts_the_plate_and_force_methods_agree() {
         .report;
     assert!(r.force_n > 0.0 && r.force_n.is_finite());
     assert!(
-        r.force_disagreement < 5e-3,
+        r.force_disagreement.is_some_and(|d| d < 5e-3),
         "VW {} vs MST {}",
         r.force_virtual_work_n,
         r.force_stress_tensor_n
@@ -36,7 +36,7 @@ fn reference_solve_attracts_the_plate_and_force_methods_agree() {
     assert!(r.newton_iterations > 1, "the steel is nonlinear");
     let ni = 252.0 * 0.15;
     let k = 2.0 * stiffact::materials::MU0 * r.force_n / (ni * ni);
-    assert!((k - r.k_permeance).abs() <= 1e-12 * k);
+    assert!((k - r.k_permeance.unwrap()).abs() <= 1e-12 * k);
     assert!((r.inductance_h - r.flux_linkage_wb / 0.15).abs() <= 1e-12 * r.inductance_h);
     let json = serde_json::to_value(&r).unwrap();
     for key in [
@@ -186,7 +186,7 @@ fn study_morphed_vs_direct() {
             for (ic, i) in [(0, 0.15), (1, 0.6)] {
                 let d = fem::solve(&g, &s, gap, i).unwrap().solution.report;
                 let m = sw.at(ig, ic);
-                eprintln!("{order:?} gap {gap:e} I {i}: morphed F {:.5} lam {:.5e} | direct F {:.5} lam {:.5e} | dF {:+.2e} dlam {:+.2e} | mst {:.2e}", m.force_n, m.flux_linkage_wb, d.force_n, d.flux_linkage_wb, m.force_n / d.force_n - 1.0, m.flux_linkage_wb / d.flux_linkage_wb - 1.0, m.force_disagreement);
+                eprintln!("{order:?} gap {gap:e} I {i}: morphed F {:.5} lam {:.5e} | direct F {:.5} lam {:.5e} | dF {:+.2e} dlam {:+.2e} | mst {:.2e}", m.force_n, m.flux_linkage_wb, d.force_n, d.flux_linkage_wb, m.force_n / d.force_n - 1.0, m.flux_linkage_wb / d.flux_linkage_wb - 1.0, m.force_disagreement.unwrap_or(0.0));
             }
         }
     }

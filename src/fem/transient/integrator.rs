@@ -18,7 +18,8 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Scheme {
-    /// Backward Euler (BDF1), order 1, L-stable.
+    /// Backward Euler (BDF1), order 1, L-stable (`be`, as `--scheme` spells it).
+    #[serde(rename = "be", alias = "backward_euler")]
     BackwardEuler,
     /// Variable-step BDF2, order 2, L-stable (first step after a start or a breakpoint: BE).
     Bdf2,
