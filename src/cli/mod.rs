@@ -11,6 +11,7 @@ pub mod design;
 pub mod mechanics;
 pub mod merge;
 pub mod mesh;
+pub mod probe;
 pub mod progress;
 pub mod servo;
 pub mod solve;
@@ -56,6 +57,8 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Gap x current sweep of the magnetostatic solve.
     Sweep(solve::SweepArgs),
+    /// FEMM's post-processing on one solve: B, H, A, mu at points; block integrals per region.
+    Probe(probe::ProbeArgs),
     /// Spring, moving-part dynamics and friction contact: the carriage's new first resonance.
     Mechanics(mechanics::MechanicsArgs),
     /// The whole design loop: geometry file to an end-to-end report.
@@ -83,6 +86,7 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::Mesh(a) => mesh::run(a),
         Command::Solve(a) => solve::run_solve(a),
         Command::Sweep(a) => solve::run_sweep(a),
+        Command::Probe(a) => probe::run(a),
         Command::Mechanics(a) => mechanics::run(a),
         Command::Design(a) => design::run_design(a),
         Command::CheckForce(a) => design::run_check_force(a),

@@ -54,7 +54,8 @@ pub struct SolverArgs {
 
 #[derive(Debug, Args)]
 #[command(mut_arg("out", |a| a.help(
-    "Directory for solve.json, the field picture (field.svg) and VTK (field.vtk)"
+    "Directory for solve.json, the field picture (field.svg, field.png) and the field for ParaView, \
+     meshio and Gmsh (field.vtu, field.vtk, field.msh)"
 )))]
 /// Arguments of `stiffact solve`.
 pub struct SolveArgs {
@@ -136,7 +137,7 @@ fn check_list(arg: &str, v: &[f64]) -> crate::error::Result<()> {
     Ok(())
 }
 
-fn settings(a: &SolverArgs) -> crate::error::Result<FemSettings> {
+pub(crate) fn settings(a: &SolverArgs) -> crate::error::Result<FemSettings> {
     Ok(FemSettings {
         order: match a.order {
             OrderArg::Linear => Order::Linear,
@@ -152,7 +153,7 @@ fn settings(a: &SolverArgs) -> crate::error::Result<FemSettings> {
     })
 }
 
-fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
+pub(crate) fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -191,6 +192,14 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
         report::field::write_field_svg(&data, &dir.join("field.svg"))?;
         report::field::write_field_png(&data, &dir.join("field.png"))?;
         report::field::write_vtk(&data, &dir.join("field.vtk"))?;
+        report::write_atomic(
+            &dir.join("field.vtu"),
+            report::export::vtu_text(&data, &[]).as_bytes(),
+        )?;
+        report::write_atomic(
+            &dir.join("field.msh"),
+            report::export::msh_text(&data).as_bytes(),
+        )?;
     }
     outdir::commit_optional(out)?;
     if args.json {

@@ -225,13 +225,37 @@ fn csv(g: &GeometryTransient) -> String {
 fn write_outputs(dir: &Path, g: &GeometryTransient) -> crate::error::Result<()> {
     report::write_json(&dir.join("transient.json"), &record(g))?;
     report::write_atomic(&dir.join("transient.csv"), csv(g).as_bytes())?;
+    // one colour scale for every snapshot of the run
+    let all: Vec<&crate::fem::transient::CurrentSnapshot> = g.result.snapshots.iter().collect();
+    let scale = report::transient_section::j_scale_a_per_mm2(&all);
     for s in &g.result.snapshots {
         let stem = snapshot_stem(s);
-        let (svg, png) = report::transient_section::snapshot_picture(s)?;
+        let (svg, png) = report::transient_section::snapshot_picture(s, scale)?;
         report::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
         report::write_atomic(&dir.join(format!("{stem}.png")), &png)?;
         let vtk = report::transient_section::snapshot_vtk(s);
         report::write_atomic(&dir.join(format!("{stem}.vtk")), vtk.as_bytes())?;
+        let vtu = report::transient_section::snapshot_vtu(s);
+        report::write_atomic(&dir.join(format!("{stem}.vtu")), vtu.as_bytes())?;
+    }
+    if !g.result.snapshots.is_empty() {
+        // one time series for ParaView: the snapshots in time order with their times
+        let mut series: Vec<(f64, String)> = g
+            .result
+            .snapshots
+            .iter()
+            .map(|s| {
+                let stem = snapshot_stem(s);
+                let file = stem.trim_start_matches("snapshots/").to_string();
+                (s.t_s, format!("{file}.vtu"))
+            })
+            .collect();
+        series.sort_by(|a, b| a.0.total_cmp(&b.0));
+        series.dedup_by(|a, b| a.1 == b.1);
+        report::write_atomic(
+            &dir.join("snapshots/snapshots.pvd"),
+            report::export::pvd_text(&series).as_bytes(),
+        )?;
     }
     Ok(())
 }

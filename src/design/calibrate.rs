@@ -575,7 +575,7 @@ pub fn calibrate(
     check_request(req)?;
     let file = geom.source.clone();
     let base = geom.raw.clone();
-    let initial = initial_values(&base, req, &file)?;
+    let (initial, start_notes) = initial_values(&base, req, &file)?;
     let with = |p: &[f64]| with_params(&base, &req.params, p, &file);
     // The model at the start must evaluate: report its error rather than a generic one.
     let start = model_values(&with(&initial)?, &file, &req.targets, req.mesh_scale)?;
@@ -609,7 +609,8 @@ pub fn calibrate(
         Some(_) => Some(fitted_vals.clone()),
         None => None,
     };
-    let mut warnings = id.warnings.clone();
+    let mut warnings = start_notes;
+    warnings.extend(id.warnings.iter().cloned());
     let params_out = param_results(req, &fit.params, &initial, &id, &mut warnings);
     let values = TargetValues {
         start: &start,
@@ -651,20 +652,29 @@ fn check_request(req: &Request) -> Result<(), crate::Error> {
     Ok(())
 }
 
-/// The file's value of every fitted parameter, each within its range.
-fn initial_values(base: &Table, req: &Request, file: &str) -> Result<Vec<f64>, crate::Error> {
+/// The starting value of every fitted parameter: the file's value, or the nearest end of its
+/// range when the file's value lies outside it (a range written from physics, e.g. a joint gap
+/// of 1-50 um, need not hold a reconstruction's round value); each such start is named in
+/// the returned notes.
+fn initial_values(
+    base: &Table,
+    req: &Request,
+    file: &str,
+) -> Result<(Vec<f64>, Vec<String>), crate::Error> {
     let mut initial = Vec::new();
+    let mut notes = Vec::new();
     for p in &req.params {
         let v = params::get(base, &p.path, file)?;
-        if v < p.lo || v > p.hi {
-            return Err(arg_err(
-                &format!("--fit {}", p.path),
-                format!("the file's value {v} lies outside [{}, {}]", p.lo, p.hi),
+        let start = v.clamp(p.lo, p.hi);
+        if start != v {
+            notes.push(format!(
+                "{}: the file's value {v} lies outside the range [{}, {}]; the fit starts at {start}",
+                p.path, p.lo, p.hi
             ));
         }
-        initial.push(v);
+        initial.push(start);
     }
-    Ok(initial)
+    Ok((initial, notes))
 }
 
 /// The file table `base` with the parameters set to `values`.
@@ -979,6 +989,30 @@ mod tests {
         ] {
             assert!(Target::parse(bad).is_err(), "{bad} accepted");
         }
+    }
+
+    #[test]
+    fn a_range_that_excludes_the_files_value_starts_the_fit_at_its_nearest_end() {
+        // geometries/README.md's joint-gap range 0.701:0.750 (t = 1-50 um) against
+        // prototype.toml's bobbin bottom 0.7 (no joint gap)
+        let raw: Table = crate::design::validation::PROTOTYPE_TOML.parse().unwrap();
+        let req = Request {
+            targets: vec![Target::parse("contact_force_n=1.24@0.15A").unwrap()],
+            params: vec![
+                FitParam::parse("region.bobbin.rect.2=0.701:0.750").unwrap(),
+                FitParam::parse("spring.arm_width_mm=1.0:2.0").unwrap(),
+            ],
+            mesh_scale: 2.0,
+            verify_mesh_scale: None,
+            max_iterations: 1,
+        };
+        let (start, notes) = initial_values(&raw, &req, "prototype.toml").unwrap();
+        assert_eq!(start, vec![0.701, 1.5]);
+        assert_eq!(notes.len(), 1);
+        assert!(
+            notes[0].contains("0.7") && notes[0].contains("starts at 0.701"),
+            "{notes:?}"
+        );
     }
 
     #[test]

@@ -1,6 +1,10 @@
-//! Sampling a solved field at arbitrary points: B along a line (the "B along the gap" plot of
-//! FEMM users), and the refined flux function for smooth flux lines. Point location is a plain
-//! scan of the triangles' bounding boxes (a few hundred samples on ~10^5 triangles: milliseconds).
+//! Sampling a solved field as FEMM users do: the field at points (B, H, A, mu: the point
+//! probe), B along a line (the "B along the gap" plot), block integrals per region (area,
+//! volume, energy, co-energy, mean flux, mean and peak |B|, force by the weighted stress
+//! tensor), and the refined flux function for smooth flux lines. Point location is a plain
+//! scan of the triangles' bounding boxes (a few hundred samples on ~10^5 triangles:
+//! milliseconds). The integrals use the solver's quadrature rule, so the regions' energies sum
+//! to the solve's energy and the moving body's stress-tensor force is the solve's.
 
 use super::post::{a_at, b_at};
 use crate::mesh::Mesh;
@@ -237,6 +241,213 @@ pub fn refined_flux_cells(
     (pts, tris, vals)
 }
 
+/// The field at one point, as FEMM's point probe gives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointValue {
+    /// r of the point, m.
+    pub r_m: f64,
+    /// z of the point, m.
+    pub z_m: f64,
+    /// Region holding the point.
+    pub region: String,
+    /// A_phi, Wb/m.
+    pub a_phi_wb_per_m: f64,
+    /// Flux through the circle of the point, 2 pi r A_phi, Wb.
+    pub flux_wb: f64,
+    /// B_r, T.
+    pub b_r_t: f64,
+    /// B_z, T.
+    pub b_z_t: f64,
+    /// |B|, T.
+    pub b_abs_t: f64,
+    /// H_r = nu(|B|) B_r, A/m.
+    pub h_r_a_per_m: f64,
+    /// H_z, A/m.
+    pub h_z_a_per_m: f64,
+    /// |H|, A/m.
+    pub h_abs_a_per_m: f64,
+    /// Permeability B/H = 1/nu at the point, H/m.
+    pub mu_h_per_m: f64,
+    /// Relative permeability mu / mu0.
+    pub mu_r_ratio: f64,
+}
+
+/// The field of `a` on `mesh` at `p` (m) with the region laws `laws` (per region index, as
+/// [`super::api::model_of`] gives them); None outside the mesh. On a cell edge the first
+/// cell found gives B (A is continuous, B is not).
+pub fn point_value(
+    mesh: &Mesh,
+    a: &[f64],
+    laws: &[crate::materials::MagneticLaw],
+    p: [f64; 2],
+) -> Option<PointValue> {
+    let (c, l) = locate(mesh, p)?;
+    let nodes = nodes_of(mesh, c);
+    // on the axis B_z = A/r + dA/dr is a 0/0 limit: evaluate a hair off it
+    let l = if p[0] == 0.0 {
+        let e = 1e-7;
+        l.map(|x| (1.0 - e) * x + e / 3.0)
+    } else {
+        l
+    };
+    let b = b_at(mesh, &nodes, a, &l);
+    let am = a_at(mesh, &nodes, a, &l);
+    let region = mesh.cell_region[c];
+    let bm = b[0].hypot(b[1]);
+    let (nu, _) = laws.get(region)?.reluctivity(bm);
+    let mu = 1.0 / nu;
+    Some(PointValue {
+        r_m: p[0],
+        z_m: p[1],
+        region: mesh.region_names[region].clone(),
+        a_phi_wb_per_m: am,
+        flux_wb: 2.0 * std::f64::consts::PI * p[0] * am,
+        b_r_t: b[0],
+        b_z_t: b[1],
+        b_abs_t: bm,
+        h_r_a_per_m: nu * b[0],
+        h_z_a_per_m: nu * b[1],
+        h_abs_a_per_m: nu * bm,
+        mu_h_per_m: mu,
+        mu_r_ratio: mu / crate::materials::MU0,
+    })
+}
+
+/// FEMM's block integrals over one region, full revolution.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegionIntegral {
+    /// The region.
+    pub region: String,
+    /// Cross-section area in the r-z plane, m^2.
+    pub area_m2: f64,
+    /// Volume of revolution, m^3.
+    pub volume_m3: f64,
+    /// Magnetic energy int w(|B|) dV, J.
+    pub energy_j: f64,
+    /// Magnetic co-energy int (B H - w) dV, J.
+    pub coenergy_j: f64,
+    /// Mean flux (1/S) int 2 pi r A_phi dS, Wb: the flux a one-turn coil spread over the
+    /// region links (for the coil region, times its turns, the flux linkage).
+    pub mean_flux_wb: f64,
+    /// Volume average of |B|, T.
+    pub b_mean_t: f64,
+    /// Peak |B| over the region's quadrature points, T.
+    pub b_max_t: f64,
+    /// Axial force on the region by the weighted Maxwell stress tensor (weight 1 on the
+    /// region's vertices, 0 elsewhere, FEMM's "weighted stress tensor"), +z positive, N.
+    pub force_z_n: f64,
+}
+
+/// Calls `f(cell, dV (m^3, full revolution), B, r, A_phi)` at every quadrature point of
+/// `mesh` (the solver's stiffness rule).
+fn each_point(mesh: &Mesh, a: &[f64], mut f: impl FnMut(usize, f64, [f64; 2], f64, f64)) {
+    let rule = super::element::stiffness_rule(mesh.order);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    for c in 0..mesh.triangles.len() {
+        let v = mesh.triangles[c].map(|i| mesh.points[i]);
+        let (area, _) = super::element::affine(&v);
+        let nodes = nodes_of(mesh, c);
+        for (l, w) in rule.points.iter().zip(rule.weights) {
+            let r = l[0] * v[0][0] + l[1] * v[1][0] + l[2] * v[2][0];
+            let b = b_at(mesh, &nodes, a, l);
+            f(
+                c,
+                two_pi * r * area.abs() * w,
+                b,
+                r,
+                a_at(mesh, &nodes, a, l),
+            );
+        }
+    }
+}
+
+/// Axial force (+z, N, full revolution) on the regions `in_group` selects, by the weighted
+/// Maxwell stress tensor: the virtual work at fixed A_phi of a displacement field that is 1
+/// on the group's vertices and 0 elsewhere, dW/ds = int [dw/dz (w_B - H_r B_r) + dw/dr H_z
+/// B_r] dV, F_z = -dW/ds (the solver's `force_stress_tensor_n` for the moving body).
+pub fn stress_tensor_force_z(
+    mesh: &Mesh,
+    a: &[f64],
+    laws: &[crate::materials::MagneticLaw],
+    in_group: &dyn Fn(usize) -> bool,
+) -> f64 {
+    let mut weight = vec![0.0; mesh.points.len()];
+    for (c, t) in mesh.triangles.iter().enumerate() {
+        if in_group(mesh.cell_region[c]) {
+            for &v in t {
+                weight[v] = 1.0;
+            }
+        }
+    }
+    let grad: Vec<[f64; 2]> = (0..mesh.triangles.len())
+        .map(|c| {
+            let t = mesh.triangles[c];
+            let (_, gl) = super::element::affine(&t.map(|i| mesh.points[i]));
+            let mut g = [0.0; 2];
+            for k in 0..3 {
+                g[0] += weight[t[k]] * gl[k][0];
+                g[1] += weight[t[k]] * gl[k][1];
+            }
+            g
+        })
+        .collect();
+    let mut dw = 0.0;
+    each_point(mesh, a, |c, dv, b, _, _| {
+        let g = grad[c];
+        if g == [0.0, 0.0] {
+            return;
+        }
+        let law = &laws[mesh.cell_region[c]];
+        let bm = b[0].hypot(b[1]);
+        let (nu, _) = law.reluctivity(bm);
+        let w = law.energy_density(bm);
+        dw += dv * (g[1] * (w - nu * b[0] * b[0]) + g[0] * nu * b[1] * b[0]);
+    });
+    -dw
+}
+
+/// The block integrals of every region of `mesh` ([`RegionIntegral`]), in the order of
+/// `mesh.region_names`.
+pub fn region_integrals(
+    mesh: &Mesh,
+    a: &[f64],
+    laws: &[crate::materials::MagneticLaw],
+) -> Vec<RegionIntegral> {
+    let n = mesh.region_names.len();
+    let mut acc = vec![[0.0f64; 7]; n];
+    each_point(mesh, a, |c, dv, b, r, am| {
+        let k = mesh.cell_region[c];
+        let bm = b[0].hypot(b[1]);
+        let (nu, _) = laws[k].reluctivity(bm);
+        let w = laws[k].energy_density(bm);
+        let ds = dv / (2.0 * std::f64::consts::PI * r.max(f64::MIN_POSITIVE));
+        let x = &mut acc[k];
+        x[0] += ds;
+        x[1] += dv;
+        x[2] += dv * w;
+        x[3] += dv * (nu * bm * bm - w);
+        x[4] += ds * 2.0 * std::f64::consts::PI * r * am;
+        x[5] += dv * bm;
+        x[6] = x[6].max(bm);
+    });
+    (0..n)
+        .map(|k| {
+            let x = acc[k];
+            RegionIntegral {
+                region: mesh.region_names[k].clone(),
+                area_m2: x[0],
+                volume_m3: x[1],
+                energy_j: x[2],
+                coenergy_j: x[3],
+                mean_flux_wb: if x[0] > 0.0 { x[4] / x[0] } else { 0.0 },
+                b_mean_t: if x[1] > 0.0 { x[5] / x[1] } else { 0.0 },
+                b_max_t: x[6],
+                force_z_n: stress_tensor_force_z(mesh, a, laws, &|r| r == k),
+            }
+        })
+        .collect()
+}
+
 /// The default line across the gap: horizontal at mid-gap height (half the gap below the
 /// lowest face of the moving magnetic regions), from the axis to the device's outer radius.
 /// `None` when the geometry has no moving magnetic region.
@@ -332,5 +543,42 @@ mod tests {
                 assert!((v - exact).abs() < 1e-12, "{v} vs {exact}");
             }
         }
+    }
+
+    #[test]
+    fn block_integrals_of_a_uniform_field_are_its_closed_forms() {
+        use crate::materials::{MagneticLaw, MU0};
+        // A_phi = B0 r / 2 in a linear region of mu_r: w = B0^2 / (2 mu), H = B0 / mu
+        let (b0, mu_r) = (0.7, 500.0);
+        let m = one_triangle(crate::mesh::Order::Quadratic);
+        let a: Vec<f64> = m.points.iter().map(|p| b0 * p[0] / 2.0).collect();
+        let laws = [MagneticLaw::Linear { mu_r }];
+        let g = &region_integrals(&m, &a, &laws)[0];
+        // the triangle (1,0), (2,0), (1,1): area 1/2, volume 2 pi int r dS = 2 pi (4/3) / 2
+        let vol = 2.0 * std::f64::consts::PI * (4.0 / 3.0) / 2.0;
+        assert!((g.area_m2 - 0.5).abs() < 1e-12);
+        assert!((g.volume_m3 - vol).abs() < 1e-12 * vol);
+        let w = b0 * b0 / (2.0 * MU0 * mu_r);
+        assert!((g.energy_j - w * vol).abs() < 1e-9 * w * vol);
+        assert!(
+            (g.coenergy_j - g.energy_j).abs() < 1e-9 * g.energy_j,
+            "linear law"
+        );
+        // mean flux pi B0 <r^2>, <r^2> = int r^2 dS / S = 11/6 for this triangle
+        let flux = std::f64::consts::PI * b0 * 11.0 / 6.0;
+        assert!(
+            (g.mean_flux_wb - flux).abs() < 1e-12 * flux,
+            "{}",
+            g.mean_flux_wb
+        );
+        assert!((g.b_mean_t - b0).abs() < 1e-12 && (g.b_max_t - b0).abs() < 1e-12);
+        // a region whose every vertex has weight 1 moves rigidly: no force from inside
+        assert!(g.force_z_n.abs() < 1e-12, "{}", g.force_z_n);
+        let p = point_value(&m, &a, &laws, [1.2, 0.3]).unwrap();
+        assert!((p.b_z_t - b0).abs() < 1e-12 && p.b_r_t.abs() < 1e-12);
+        assert!((p.h_z_a_per_m - b0 / (MU0 * mu_r)).abs() < 1e-9 * p.h_z_a_per_m);
+        assert!((p.mu_r_ratio - mu_r).abs() < 1e-9 * mu_r);
+        assert!((p.flux_wb - std::f64::consts::PI * 1.2 * 1.2 * b0).abs() < 1e-12);
+        assert!(point_value(&m, &a, &laws, [5.0, 5.0]).is_none());
     }
 }

@@ -32,19 +32,38 @@ fn cell_nodes(mesh: &Mesh, c: usize) -> Vec<usize> {
 
 /// The mesh as a Gmsh MSH 4.1 ASCII document.
 pub fn to_gmsh(mesh: &Mesh) -> String {
+    gmsh(mesh, true)
+}
+
+/// [`to_gmsh`] without the boundary line elements (and their physical groups): only the
+/// triangles, numbered 1.. region by region, so element data can be given for every element
+/// block (meshio refuses a file whose element data skips a block).
+pub fn to_gmsh_cells(mesh: &Mesh) -> String {
+    gmsh(mesh, false)
+}
+
+fn gmsh(mesh: &Mesh, boundary: bool) -> String {
     let mut s = String::with_capacity(64 * mesh.points.len() + 48 * mesh.triangles.len());
     let nreg = mesh.region_names.len();
     let _ = writeln!(s, "$MeshFormat\n4.1 0 8\n$EndMeshFormat");
-    let _ = writeln!(s, "$PhysicalNames\n{}", nreg + 2);
-    let _ = writeln!(s, "1 1 \"axis\"\n1 2 \"outer\"");
+    let nb = if boundary { 2 } else { 0 };
+    let _ = writeln!(s, "$PhysicalNames\n{}", nreg + nb);
+    if boundary {
+        let _ = writeln!(s, "1 1 \"axis\"\n1 2 \"outer\"");
+    }
     for (k, n) in mesh.region_names.iter().enumerate() {
         let _ = writeln!(s, "2 {} \"{}\"", k + 1, n.replace('"', "'"));
     }
     let _ = writeln!(s, "$EndPhysicalNames");
 
     let edges_of = |kind: BoundaryKind| mesh.boundary.iter().filter(move |e| e.kind == kind);
-    let _ = writeln!(s, "$Entities\n0 2 {nreg} 0");
-    for (tag, kind) in [(1, BoundaryKind::Axis), (2, BoundaryKind::Outer)] {
+    let _ = writeln!(s, "$Entities\n0 {nb} {nreg} 0");
+    let kinds: &[(usize, BoundaryKind)] = if boundary {
+        &[(1, BoundaryKind::Axis), (2, BoundaryKind::Outer)]
+    } else {
+        &[]
+    };
+    for &(tag, kind) in kinds {
         let b = bbox(mesh, edges_of(kind).flat_map(|e| e.nodes));
         let _ = writeln!(s, "{tag} {} {} 0 {} {} 0 1 {tag} 0", b[0], b[1], b[2], b[3]);
     }
@@ -79,10 +98,10 @@ pub fn to_gmsh(mesh: &Mesh) -> String {
         Order::Linear => (2, 1),
         Order::Quadratic => (9, 8),
     };
-    let ne = mesh.triangles.len() + mesh.boundary.len();
-    let _ = writeln!(s, "$Elements\n{} {ne} 1 {ne}", nreg + 2);
+    let ne = mesh.triangles.len() + if boundary { mesh.boundary.len() } else { 0 };
+    let _ = writeln!(s, "$Elements\n{} {ne} 1 {ne}", nreg + nb);
     let mut tag = 1;
-    for (etag, kind) in [(1, BoundaryKind::Axis), (2, BoundaryKind::Outer)] {
+    for &(etag, kind) in kinds {
         let edges: Vec<_> = edges_of(kind).collect();
         let _ = writeln!(s, "1 {etag} {line_type} {}", edges.len());
         for e in edges {

@@ -356,9 +356,8 @@ pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
                     shown(&x.a),
                     shown(&x.b),
                     // the difference of two shortest-form values, without binary round-off
-                    x.delta.map_or(String::new(), |d| {
-                        super::data::num(super::format::clean(d))
-                    }),
+                    x.delta
+                        .map_or(String::new(), |d| super::data::num(super::format::clean(d))),
                     x.relative.map_or(String::new(), |r| {
                         format!(
                             "{}{} %",

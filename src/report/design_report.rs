@@ -94,7 +94,7 @@ pub fn sections(
         &|| summary_section(eval),
         &|| Ok(calibration_section(eval, geom)),
         &|| design_section(eval, geom, mesh),
-        &|| magnetics_section(eval),
+        &|| magnetics_section(eval, geom),
         &|| mechanics_section(eval),
         &|| super::transient_section::section_of(eval),
         &|| servo_section(eval),
@@ -493,7 +493,7 @@ fn adaptation_block(target: Option<f64>, sw: &crate::fem::SweepResult) -> Option
 }
 
 /// Magnetics: the sweep, the field pictures and the saturation table.
-fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
+fn magnetics_section(eval: &Evaluation, geom: &Geometry) -> Result<SectionOutput, ReportError> {
     let mut out = SectionOutput::new("Magnetics");
     let sw = &eval.magnetics;
     out.table("magnetics_sweep.csv", &super::field::sweep_table(sw))?;
@@ -510,6 +510,15 @@ fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     for (stem, plot) in super::field::sweep_plots(sw) {
         let cap = plot.title.clone();
         out.plot(&format!("magnetics_{stem}"), &Plot::Line(plot), &cap)?;
+    }
+    if let Some(plot) = super::bh_plot::bh_plot(eval, geom) {
+        out.plot(
+            "magnetics_bh_curves",
+            &Plot::Line(plot),
+            "B-H curves of the nonlinear materials (the solver's interpolation of the table), each region's \
+             peak |B| over its quadrature points marked at the rest and the contact gap: how far into saturation \
+             each part works.",
+        )?;
     }
     let pictures = [
         (
@@ -532,28 +541,38 @@ fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         } else {
             format!("field_{key}")
         };
-        let svg = super::field::field_svg(field, 24)?;
-        let png = super::field::field_png(field, 24)?;
+        let pic = super::field::b_picture(field, 24)?;
         out.plot(
             &stem,
-            &Plot::Raster { svg, png },
+            &Plot::Raster {
+                svg: pic.svg,
+                png: pic.png,
+            },
             &format!(
-                "|B| (colour, bar in T up to the peak {:.3} T over the quadrature points, as in the saturation table), \
-                 region outlines (white) and flux lines (contours of 2 pi r A_phi) at the {what} {:.1} um and {:.3} A.",
-                super::field::b_scale_t(field),
-                field.gap_m * 1e6,
-                field.current_a
+                "|B| (colour at every pixel from the P2 field; one scale for both panels, its top the largest value drawn, \
+                 {} T; the saturation table's peak over the quadrature points is {} T), region outlines (white), region \
+                 names and flux lines (contours of 2 pi r A_phi) at the {what} {} um and {} A; right: the zoom on the gap \
+                 (red frame on the left).",
+                readable(pic.max_drawn),
+                readable(super::field::b_scale_t(field)),
+                super::format::um(field.gap_m),
+                readable(field.current_a)
             ),
         )?;
         out.file(
+            &format!("{stem}.vtu"),
+            super::export::vtu_text(field, &[]).into_bytes(),
+            &format!("the field at the {what} for ParaView and meshio (VTK XML, the solved mesh's quadratic triangles; point data A_phi, flux, B_r, B_z, |B|, B; cell data region, field data region:NAME; coordinates in m)"),
+        );
+        out.file(
             &format!("{stem}.vtk"),
             super::field::vtk_text(field).into_bytes(),
-            &format!("the field at the {what} (legacy VTK: A_phi, flux 2 pi r A_phi, B, |B|, region; coordinates in m)"),
+            &format!("the field at the {what} on the vertices (legacy VTK for older readers: A_phi, flux 2 pi r A_phi, cell B, |B|, region; coordinates in m; the P2 field is {stem}.vtu)"),
         );
         out.file(
             &format!("{stem}.msh"),
-            super::field::msh_text(field).into_bytes(),
-            &format!("the solved mesh and field at the {what} (Gmsh MSH 4.1: $NodeData A_phi and flux, $ElementData B and peak |B|; coordinates in m)"),
+            super::export::msh_text(field).into_bytes(),
+            &format!("the solved mesh and field at the {what} (Gmsh MSH 4.1, triangles only: $NodeData A_phi, flux and nodal B, $ElementData B at the centroid and peak |B|; coordinates in m)"),
         );
         for line in &field.lines {
             out.table(
@@ -597,7 +616,8 @@ fn magnetics_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
     for name in names {
         if let Some(plot) = super::field::line_plot(name, &fields) {
             let cap = format!(
-                "{}: |B|, B_z and B_r along the line (CSV: b_line_{}_*_gap.csv), at each gap drawn above.",
+                "{}: |B|, B_z and B_r along the line (for a slanted line also B_n and B_t; the CSV b_line_{}_*_gap.csv has \
+                 all of them), at each gap drawn above.",
                 plot.title,
                 name.replace(' ', "_")
             );

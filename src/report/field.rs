@@ -1,7 +1,7 @@
-//! Field pictures and VTK export of a magnetostatic solve, drawn from [`FieldData`] only:
-//! |B| as filled triangles (colour) with flux lines as iso-lines of 2 pi r A_phi (marching
-//! triangles on the vertex values), and a legacy-ASCII VTK unstructured grid with A_phi, the flux
-//! function, B and the region index.
+//! Field pictures and exports of a magnetostatic solve, drawn from [`FieldData`] only: the |B|
+//! picture ([`super::field_picture`]: per-pixel colour from the P2 field, a zoom on the gap,
+//! region names), iso-lines of 2 pi r A_phi (marching triangles), VTK and Gmsh files, the sweep
+//! plots and tables, and B along line probes.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -10,31 +10,6 @@ use plotters::prelude::*;
 
 use super::{write_atomic, ReportError};
 use crate::fem::api::FieldData;
-
-/// A perceptually ordered colour scale (viridis, 5 anchors, linear between them); t in [0, 1].
-fn viridis(t: f64) -> RGBColor {
-    const C: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * 4.0;
-    let i = (x.floor() as usize).min(3);
-    let f = x - i as f64;
-    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
-    RGBColor(
-        lerp(C[i].0, C[i + 1].0),
-        lerp(C[i].1, C[i + 1].1),
-        lerp(C[i].2, C[i + 1].2),
-    )
-}
 
 /// Segments of the iso-line `level` of the vertex function `f` (marching triangles).
 pub fn iso_segments(data: &FieldData, f: &[f64], level: f64) -> Vec<[[f64; 2]; 2]> {
@@ -92,25 +67,6 @@ pub fn register_font() -> bool {
     })
 }
 
-fn plot_err(e: impl ToString) -> ReportError {
-    ReportError::Plot {
-        what: "field picture".into(),
-        problem: e.to_string(),
-    }
-}
-
-/// Width of the colour-bar strip at the right of the field picture, px.
-const COLOUR_BAR_PX: u32 = 110;
-
-/// Picture size in pixels for the window's aspect ratio (the map plus the colour bar).
-fn picture_size(data: &FieldData) -> (u32, u32) {
-    let (rw, zw) = device_window(data);
-    let aspect = (zw[1] - zw[0]) / (rw[1] - rw[0]);
-    let width = 900u32;
-    let height = ((width as f64 - 120.0) * aspect + 120.0).clamp(300.0, 2000.0) as u32;
-    (width + COLOUR_BAR_PX, height)
-}
-
 /// The colour scale's top: the peak |B| over the quadrature points of all cells, the same
 /// quantity and samples as the saturation table (`SolveReport::b_max_t`).
 pub fn b_scale_t(data: &FieldData) -> f64 {
@@ -144,24 +100,13 @@ pub fn region_edges(data: &FieldData) -> Vec<[usize; 2]> {
     out
 }
 
-/// Flux levels: `n` evenly spaced contours strictly inside the range of the flux function.
-fn flux_levels(values: &[f64], n: usize) -> Vec<f64> {
-    let (lo, hi) = values
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        return vec![];
-    }
-    (1..=n)
-        .map(|k| lo + (hi - lo) * k as f64 / (n + 1) as f64)
-        .collect()
-}
-
 /// Segments of the iso-line `level` of `f` on the triangles `tris` of `points`.
-fn iso_on(points: &[[f64; 2]], tris: &[[usize; 3]], f: &[f64], level: f64) -> Vec<[[f64; 2]; 2]> {
+pub fn iso_on_cells(
+    points: &[[f64; 2]],
+    tris: &[[usize; 3]],
+    f: &[f64],
+    level: f64,
+) -> Vec<[[f64; 2]; 2]> {
     let mut out = Vec::new();
     for t in tris {
         let mut pts = Vec::with_capacity(2);
@@ -181,183 +126,33 @@ fn iso_on(points: &[[f64; 2]], tris: &[[usize; 3]], f: &[f64], level: f64) -> Ve
     out
 }
 
-/// What colours the cells of a field picture: one value per triangle of the [`FieldData`],
-/// scaled from 0 to `top` (the picture of |B| uses the cells' peak |B|).
-pub struct CellColouring<'a> {
-    /// One value per triangle, in the unit of `bar`.
-    pub values: &'a [f64],
-    /// The value drawn with the top colour of the scale (larger values are clipped to it).
-    pub top: f64,
-    /// Title of the picture.
-    pub title: String,
-    /// Caption of the colour bar (with its unit).
-    pub bar: String,
-}
-
-fn b_colouring(data: &FieldData) -> CellColouring<'_> {
-    CellColouring {
-        values: &data.cell_b_peak_t,
-        top: b_scale_t(data),
-        title: format!(
-            "|B| (colour) and flux lines (2 pi r A_phi); gap {:.1} um, I = {:.3} A",
-            data.gap_m * 1e6,
-            data.current_a
-        ),
-        bar: "|B| (T)".into(),
-    }
-}
-
-fn draw_field<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
+/// The |B| picture of a solve ([`super::field_picture`]): SVG, PNG and the scale drawn.
+pub fn b_picture(
     data: &FieldData,
     flux_lines: usize,
-    colouring: &CellColouring,
-) -> Result<(), ReportError> {
-    if !register_font() {
-        return Err(plot_err("the bundled font could not be loaded"));
-    }
-    let (rw, zw) = device_window(data);
-    root.fill(&WHITE).map_err(plot_err)?;
-    let bmax = colouring.top.max(f64::MIN_POSITIVE);
-    let (w, _) = root.dim_in_pixel();
-    let (map_area, bar_area) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_PX));
-    let title = colouring.title.clone();
-    let mut chart = ChartBuilder::on(&map_area)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(rw[0] * 1e3..rw[1] * 1e3, zw[0] * 1e3..zw[1] * 1e3)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("r (mm)")
-        .y_desc("z (mm)")
-        .disable_mesh()
-        .draw()
-        .map_err(plot_err)?;
-    let inside = |p: [f64; 2]| p[0] <= rw[1] && p[1] >= zw[0] && p[1] <= zw[1];
-    let tris = data.triangles.iter().enumerate().filter_map(|(c, t)| {
-        let p = t.map(|v| data.points[v]);
-        if !p.iter().any(|&q| inside(q)) {
-            return None;
-        }
-        let col = viridis(colouring.values.get(c).copied().unwrap_or(0.0) / bmax);
-        Some(Polygon::new(
-            p.iter()
-                .map(|q| (q[0] * 1e3, q[1] * 1e3))
-                .collect::<Vec<_>>(),
-            col.filled(),
-        ))
-    });
-    chart.draw_series(tris).map_err(plot_err)?;
-    // Smooth flux lines: contours of the flux function on each cell refined into 9 (its own
-    // P2 interpolation inside), drawn dark so they show over the bright (saturated) colours.
-    let in_window: Vec<usize> = (0..data.triangles.len())
-        .filter(|&c| data.triangles[c].iter().any(|&v| inside(data.points[v])))
-        .collect();
-    let sub = crate::fem::probe::refined_flux_cells(&data.mesh, &data.a_nodes, 3, &in_window);
-    let line_style = RGBColor(20, 20, 20).stroke_width(1);
-    for level in flux_levels(&data.flux_wb, flux_lines) {
-        let segs = iso_on(&sub.0, &sub.1, &sub.2, level);
-        chart
-            .draw_series(segs.into_iter().map(|s| {
-                PathElement::new(
-                    vec![
-                        (s[0][0] * 1e3, s[0][1] * 1e3),
-                        (s[1][0] * 1e3, s[1][1] * 1e3),
-                    ],
-                    line_style,
-                )
-            }))
-            .map_err(plot_err)?;
-    }
-    // Region outlines.
-    let outline = WHITE.stroke_width(2);
-    chart
-        .draw_series(
-            region_edges(data)
-                .into_iter()
-                .filter(|e| inside(data.points[e[0]]) || inside(data.points[e[1]]))
-                .map(|e| {
-                    let (a, b) = (data.points[e[0]], data.points[e[1]]);
-                    PathElement::new(
-                        vec![(a[0] * 1e3, a[1] * 1e3), (b[0] * 1e3, b[1] * 1e3)],
-                        outline,
-                    )
-                }),
-        )
-        .map_err(plot_err)?;
-    // Colour bar in T.
-    let mut bar = ChartBuilder::on(&bar_area)
-        .margin_top(40)
-        .margin_bottom(50)
-        .margin_right(30)
-        .y_label_area_size(50)
-        .caption(colouring.bar.as_str(), ("sans-serif", 16))
-        .build_cartesian_2d(0.0..1.0, 0.0..bmax)
-        .map_err(plot_err)?;
-    bar.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(8)
-        .label_style(("sans-serif", 14))
-        .y_label_formatter(&|v| format!("{v:.2}"))
-        .draw()
-        .map_err(plot_err)?;
-    let steps = 100;
-    bar.draw_series((0..steps).map(|k| {
-        let (y0, y1) = (
-            bmax * k as f64 / steps as f64,
-            bmax * (k + 1) as f64 / steps as f64,
-        );
-        Rectangle::new(
-            [(0.0, y0), (1.0, y1)],
-            viridis((k as f64 + 0.5) / steps as f64).filled(),
-        )
-    }))
-    .map_err(plot_err)?;
-    root.present().map_err(plot_err)?;
-    Ok(())
+) -> Result<super::field_picture::Rendered, ReportError> {
+    super::field_picture::render(&super::field_picture::Picture {
+        data,
+        values: super::field_picture::Values::BAbs,
+        scale: None,
+        title: format!(
+            "|B| (colour, interpolated from the P2 field) and flux lines (2 pi r A_phi); gap {} um, I = {} A",
+            super::format::um(data.gap_m),
+            super::format::readable(data.current_a)
+        ),
+        bar: "|B| (T)".into(),
+        flux_lines,
+    })
 }
 
 /// Draws the field picture (SVG text).
 pub fn field_svg(data: &FieldData, flux_lines: usize) -> Result<String, ReportError> {
-    cell_map_svg(data, flux_lines, &b_colouring(data))
+    Ok(b_picture(data, flux_lines)?.svg)
 }
 
 /// Draws the field picture as PNG bytes.
 pub fn field_png(data: &FieldData, flux_lines: usize) -> Result<Vec<u8>, ReportError> {
-    cell_map_png(data, flux_lines, &b_colouring(data))
-}
-
-/// The field picture with the cells coloured by `colouring` (SVG text).
-pub fn cell_map_svg(
-    data: &FieldData,
-    flux_lines: usize,
-    colouring: &CellColouring,
-) -> Result<String, ReportError> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, picture_size(data)).into_drawing_area();
-        draw_field(root, data, flux_lines, colouring)?;
-    }
-    Ok(svg)
-}
-
-/// The field picture with the cells coloured by `colouring` (PNG bytes).
-pub fn cell_map_png(
-    data: &FieldData,
-    flux_lines: usize,
-    colouring: &CellColouring,
-) -> Result<Vec<u8>, ReportError> {
-    let (w, h) = picture_size(data);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw_field(root, data, flux_lines, colouring)?;
-    }
-    super::png::encode_rgb(&buf, w, h).map_err(plot_err)
+    Ok(b_picture(data, flux_lines)?.png)
 }
 
 /// Writes the field picture as PNG.
@@ -576,55 +371,6 @@ pub fn sweep_table(sw: &crate::fem::SweepResult) -> super::data::Table {
     t
 }
 
-/// The solved mesh as Gmsh MSH 4.1 with the field: `$NodeData` "A_phi (Wb/m)" and
-/// "flux 2 pi r A_phi (Wb)" at every node, `$ElementData` "B (T)" (B_r, B_z, 0 at the cell
-/// centroid) and "|B| peak (T)" (over the cell's quadrature points) on every triangle.
-/// Coordinates in m; open with `gmsh field.msh` (Tools > Visibility, Views).
-pub fn msh_text(data: &FieldData) -> String {
-    let mesh = &data.mesh;
-    let mut s = crate::mesh::export::to_gmsh(mesh);
-    let n = mesh.points.len();
-    let header = |s: &mut String, kind: &str, name: &str, comps: usize, count: usize| {
-        let _ = writeln!(s, "${kind}\n1\n\"{name}\"\n1\n0\n3\n0\n{comps}\n{count}");
-    };
-    if data.a_nodes.len() == n {
-        header(&mut s, "NodeData", "A_phi (Wb/m)", 1, n);
-        for (k, a) in data.a_nodes.iter().enumerate() {
-            let _ = writeln!(s, "{} {a:e}", k + 1);
-        }
-        let _ = writeln!(s, "$EndNodeData");
-        header(&mut s, "NodeData", "flux 2 pi r A_phi (Wb)", 1, n);
-        for (k, (a, p)) in data.a_nodes.iter().zip(&mesh.points).enumerate() {
-            let _ = writeln!(s, "{} {:e}", k + 1, 2.0 * std::f64::consts::PI * p[0] * a);
-        }
-        let _ = writeln!(s, "$EndNodeData");
-    }
-    // Element tags as to_gmsh numbers them: boundary edges first, then triangles by region.
-    let nb = mesh.boundary.len();
-    let nreg = mesh.region_names.len();
-    let mut tags = Vec::with_capacity(mesh.triangles.len());
-    let mut tag = nb + 1;
-    for k in 0..nreg {
-        for c in (0..mesh.triangles.len()).filter(|&c| mesh.cell_region[c] == k) {
-            tags.push((tag, c));
-            tag += 1;
-        }
-    }
-    let nc = tags.len();
-    header(&mut s, "ElementData", "B (T)", 3, nc);
-    for &(t, c) in &tags {
-        let b = data.cell_b_t[c];
-        let _ = writeln!(s, "{t} {:e} {:e} 0", b[0], b[1]);
-    }
-    let _ = writeln!(s, "$EndElementData");
-    header(&mut s, "ElementData", "|B| peak (T)", 1, nc);
-    for &(t, c) in &tags {
-        let _ = writeln!(s, "{t} {:e}", data.cell_b_peak_t[c]);
-    }
-    let _ = writeln!(s, "$EndElementData");
-    s
-}
-
 /// B along a line probe as a table: distance along the line in mm, position, B_r, B_z, |B|.
 pub fn line_table(p: &crate::fem::probe::LineProbe, gap_m: f64) -> super::data::Table {
     use super::data::{col, Table};
@@ -641,25 +387,52 @@ pub fn line_table(p: &crate::fem::probe::LineProbe, gap_m: f64) -> super::data::
             col("b_r_t", "T", "radial flux density (empty outside the mesh)"),
             col("b_z_t", "T", "axial flux density"),
             col("b_abs_t", "T", "|B|"),
+            col(
+                "b_t_t",
+                "T",
+                "tangential B = B . t, t the unit vector from the line's start to its end",
+            ),
+            col(
+                "b_n_t",
+                "T",
+                "normal B = B . n, n = t turned +90 deg (for a line outward along r: B_z)",
+            ),
             col("region", "", "region at the sample"),
         ],
     );
+    let (tv, nv) = line_frame(p);
     for x in &p.samples {
+        let b = [x.b_r_t, x.b_z_t];
         t.row(vec![
-            (x.s_m * 1e3).into(),
-            (x.r_m * 1e3).into(),
-            (x.z_m * 1e3).into(),
+            super::format::clean(x.s_m * 1e3).into(),
+            super::format::clean(x.r_m * 1e3).into(),
+            super::format::clean(x.z_m * 1e3).into(),
             x.b_r_t.into(),
             x.b_z_t.into(),
             x.b_r_t.hypot(x.b_z_t).into(),
+            (b[0] * tv[0] + b[1] * tv[1]).into(),
+            (b[0] * nv[0] + b[1] * nv[1]).into(),
             x.region.as_str().into(),
         ]);
     }
     t
 }
 
+/// The unit tangent t (start to end) of a line probe and its normal n = t turned +90 deg.
+pub fn line_frame(p: &crate::fem::probe::LineProbe) -> ([f64; 2], [f64; 2]) {
+    let d = [p.to_m[0] - p.from_m[0], p.to_m[1] - p.from_m[1]];
+    let len = d[0].hypot(d[1]);
+    let t = if len > 0.0 {
+        [d[0] / len, d[1] / len]
+    } else {
+        [1.0, 0.0]
+    };
+    (t, [-t[1], t[0]])
+}
+
 /// Plot of |B|, B_z and B_r along the line probes of the field pictures (one panel per line,
-/// the gaps as series).
+/// the gaps as series); for a line that is neither radial nor axial also its normal and
+/// tangential components B_n and B_t ([`line_frame`]).
 pub fn line_plot(name: &str, fields: &[&FieldData]) -> Option<super::plot::LinePlot> {
     use super::plot::{LinePlot, Series};
     let mut plot = LinePlot::new(
@@ -670,7 +443,14 @@ pub fn line_plot(name: &str, fields: &[&FieldData]) -> Option<super::plot::LineP
     for f in fields {
         if let Some(p) = f.lines.iter().find(|l| l.name == name) {
             let s: Vec<f64> = p.samples.iter().map(|x| x.s_m * 1e3).collect();
-            let gap = format!("gap {:.1} um", f.gap_m * 1e6);
+            let gap = format!("gap {} um", super::format::um(f.gap_m));
+            let (tv, nv) = line_frame(p);
+            let along = |v: [f64; 2]| -> Vec<f64> {
+                p.samples
+                    .iter()
+                    .map(|x| x.b_r_t * v[0] + x.b_z_t * v[1])
+                    .collect()
+            };
             plot = plot
                 .with_series(Series::new(
                     format!("|B|, {gap}"),
@@ -684,9 +464,17 @@ pub fn line_plot(name: &str, fields: &[&FieldData]) -> Option<super::plot::LineP
                 ))
                 .with_series(Series::new(
                     format!("B_r, {gap}"),
-                    s,
+                    s.clone(),
                     p.samples.iter().map(|x| x.b_r_t).collect(),
                 ));
+            // a slanted line: its normal and tangential components too (for a line along r
+            // or z they are B_z and B_r already drawn)
+            let axis_aligned = tv[0] == 0.0 || tv[1] == 0.0;
+            if !axis_aligned {
+                plot = plot
+                    .with_series(Series::new(format!("B_n, {gap}"), s.clone(), along(nv)))
+                    .with_series(Series::new(format!("B_t, {gap}"), s, along(tv)));
+            }
         }
     }
     (!plot.series.is_empty()).then_some(plot)

@@ -3,11 +3,14 @@
 //! before computing, staged, renamed into place whole; a user's files are never deleted), and
 //! [`write_atomic`] writes each file to a temporary name and renames it.
 
+pub mod bh_plot;
 pub mod calibration_section;
 pub mod compare;
 pub mod data;
 pub mod design_report;
+pub mod export;
 pub mod field;
+pub mod field_picture;
 pub mod format;
 pub mod html;
 pub mod mesh_picture;

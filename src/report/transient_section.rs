@@ -2,12 +2,12 @@
 //! evaluation's [`DesignTransient`] only: current, force and gap against time with and without
 //! eddy currents, the operating times beside the static-map value, the measured explanation,
 //! the eddy loss per region, and the eddy-current density at the time of peak eddy loss
-//! (picture via [`super::field::cell_map_png`], the field picture's drawing, and VTK).
+//! (picture via [`super::field_picture`], the field picture's drawing, and VTK).
 //! [`snapshot_picture`] and [`snapshot_vtk`] also serve `stiffact transient --snapshots-ms`.
 
 use super::data::{col, Table};
 use super::design_report::{kv, readable, table};
-use super::field::{cell_map_png, cell_map_svg, vtk_text, CellColouring};
+use super::field::vtk_text;
 use super::html::Block;
 use super::plot::{Figure, LinePlot, Series};
 use super::section::{Plot, SectionOutput};
@@ -22,41 +22,96 @@ pub fn snapshot_field(snap: &CurrentSnapshot) -> FieldData {
     crate::fem::field_data_of(&snap.mesh, &snap.a_nodes, snap.current_a)
 }
 
-/// |J_phi| in A/mm^2 per cell of a snapshot, and its largest value.
-fn j_abs_a_per_mm2(snap: &CurrentSnapshot) -> (Vec<f64>, f64) {
-    let v: Vec<f64> = snap
-        .cell_j_a_per_m2
+/// Signed J_phi (A/mm^2) at the corners of every cell of a snapshot: at each vertex the
+/// area-weighted mean of the cell means of the cells of the same region around it (J is
+/// discontinuous across regions of different conductivity), interpolated linearly in the
+/// picture. The transient keeps cell means of J only.
+pub fn j_corners_a_per_mm2(snap: &CurrentSnapshot) -> Vec<[f64; 3]> {
+    let m = &snap.mesh;
+    let nv = m.vertex_count();
+    let area = |c: usize| {
+        let p = m.triangles[c].map(|v| m.points[v]);
+        0.5 * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+            - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]))
+            .abs()
+    };
+    let mut sums: std::collections::HashMap<(usize, usize), (f64, f64)> = Default::default();
+    for (c, t) in m.triangles.iter().enumerate() {
+        let (a, j) = (
+            area(c),
+            snap.cell_j_a_per_m2.get(c).copied().unwrap_or(0.0) * 1e-6,
+        );
+        for &v in t.iter().filter(|&&v| v < nv) {
+            let e = sums.entry((v, m.cell_region[c])).or_insert((0.0, 0.0));
+            e.0 += a * j;
+            e.1 += a;
+        }
+    }
+    m.triangles
         .iter()
-        .map(|j| (j * 1e-6).abs())
-        .collect();
-    let top = v
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite())
-        .fold(0.0, f64::max);
-    (v, top)
+        .enumerate()
+        .map(|(c, t)| {
+            t.map(|v| {
+                sums.get(&(v, m.cell_region[c]))
+                    .map_or(0.0, |(s, a)| if *a > 0.0 { s / a } else { 0.0 })
+            })
+        })
+        .collect()
 }
 
-/// The eddy-current density picture of a snapshot (SVG text, PNG bytes): cells coloured by
-/// |J_phi| (cell mean, A/mm^2), the flux lines of the same instant on top.
-pub fn snapshot_picture(snap: &CurrentSnapshot) -> Result<(String, Vec<u8>), ReportError> {
+/// The largest |J_phi| (A/mm^2) over the cell means of the snapshots: the shared scale of a
+/// run's pictures.
+pub fn j_scale_a_per_mm2(snaps: &[&CurrentSnapshot]) -> f64 {
+    snaps
+        .iter()
+        .flat_map(|s| s.cell_j_a_per_m2.iter())
+        .filter(|j| j.is_finite())
+        .fold(0.0f64, |a, j| a.max((j * 1e-6).abs()))
+}
+
+/// The eddy-current density picture of a snapshot (SVG text, PNG bytes): signed J_phi on a
+/// diverging scale of +-`max_abs_a_per_mm2` (one scale for every snapshot of a run), the flux
+/// lines of the same instant on top, a zoom on the gap.
+pub fn snapshot_picture(
+    snap: &CurrentSnapshot,
+    max_abs_a_per_mm2: f64,
+) -> Result<(String, Vec<u8>), ReportError> {
     let data = snapshot_field(snap);
-    let (values, top) = j_abs_a_per_mm2(snap);
-    let colouring = CellColouring {
-        values: &values,
-        top,
+    let corners = j_corners_a_per_mm2(snap);
+    let pic = super::field_picture::render(&super::field_picture::Picture {
+        data: &data,
+        values: super::field_picture::Values::Corners(&corners),
+        scale: Some(super::field_picture::Scale::Diverging {
+            max_abs: if max_abs_a_per_mm2 > 0.0 {
+                max_abs_a_per_mm2
+            } else {
+                1.0
+            },
+        }),
         title: format!(
-            "eddy current |J_phi| (colour) and flux lines; t = {:.4} ms, gap {:.1} um, i = {:.4} A",
-            snap.t_s * 1e3,
-            snap.gap_m * 1e6,
-            snap.current_a
+            "eddy-current density J_phi (colour, signed) and flux lines; t = {} ms, gap {} um, i = {} A",
+            readable(snap.t_s * 1e3),
+            super::format::um(snap.gap_m),
+            readable(snap.current_a)
         ),
-        bar: "|J| (A/mm2)".into(),
-    };
-    Ok((
-        cell_map_svg(&data, 24, &colouring)?,
-        cell_map_png(&data, 24, &colouring)?,
-    ))
+        bar: "J_phi (A/mm2)".into(),
+        // the eddy currents crowd the flux at the surfaces: fewer lines stay readable
+        flux_lines: 12,
+    })?;
+    Ok((pic.svg, pic.png))
+}
+
+/// The snapshot as VTK XML ([`super::export::vtu_text`]): the P2 field, plus the cell data
+/// `j_phi_a_per_m2` (cell mean of the eddy-current density) and `sigma_s_per_m`.
+pub fn snapshot_vtu(snap: &CurrentSnapshot) -> String {
+    let data = snapshot_field(snap);
+    super::export::vtu_text(
+        &data,
+        &[
+            ("j_phi_a_per_m2", &snap.cell_j_a_per_m2),
+            ("sigma_s_per_m", &snap.cell_sigma_s_per_m),
+        ],
+    )
 }
 
 /// The snapshot as legacy VTK: the field file's grid, A_phi, flux and B, plus the cell data
@@ -261,12 +316,13 @@ fn losses(t: &DesignTransient, w: &crate::design::transient::DesignRun) -> Block
 /// The |J| picture and VTK at the time of peak eddy loss.
 fn peak_snapshot(out: &mut SectionOutput, t: &DesignTransient) -> Result<(), ReportError> {
     if let Some(snap) = &t.peak_eddy {
-        let (svg, png) = snapshot_picture(snap)?;
+        let (svg, png) = snapshot_picture(snap, j_scale_a_per_mm2(&[snap]))?;
         out.plot(
             "transient_eddy_current",
             &Plot::Raster { svg, png },
             &format!(
-                "Eddy-current density |J_phi| = |sigma dA/dt| (cell means) at the time of peak eddy loss, t = {} ms ({} W).",
+                "Eddy-current density J_phi = -sigma dA/dt (signed: red along +phi, blue against; linear between the \
+                 node averages of the cell means of each region) at the time of peak eddy loss, t = {} ms ({} W).",
                 readable(snap.t_s * 1e3),
                 readable(snap.eddy_loss_w)
             ),
@@ -274,7 +330,12 @@ fn peak_snapshot(out: &mut SectionOutput, t: &DesignTransient) -> Result<(), Rep
         out.file(
             "transient_eddy_current.vtk",
             snapshot_vtk(snap).into_bytes(),
-            "eddy-current density at peak eddy loss (legacy VTK: A_phi, B, j_phi_a_per_m2, sigma_s_per_m)",
+            "eddy-current density at peak eddy loss on the vertices (legacy VTK: A_phi, B, j_phi_a_per_m2, sigma_s_per_m)",
+        );
+        out.file(
+            "transient_eddy_current.vtu",
+            snapshot_vtu(snap).into_bytes(),
+            "eddy-current density at peak eddy loss for ParaView and meshio (VTK XML, quadratic triangles: point data A_phi, flux, B_r, B_z, |B|; cell data region, j_phi_a_per_m2, sigma_s_per_m)",
         );
     }
     Ok(())

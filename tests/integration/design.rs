@@ -305,10 +305,14 @@ fn check_embedded_figures(html: &str, out: &Path) -> Vec<Vec<u8>> {
     for stem in ["mesh", "field", "field_contact", "transient_eddy_current"] {
         assert!(html.contains(&format!("<a href=\"plots/{stem}.svg\"><img ")));
         let svg = std::fs::read_to_string(out.join(format!("plots/{stem}.svg"))).unwrap();
-        assert!(
-            svg.contains("<svg") && svg.contains("<polygon"),
-            "{stem}.svg"
-        );
+        // the mesh is drawn as polygons; a field's colour is a per-pixel raster embedded as a
+        // PNG <image> under the vector outlines and flux lines
+        let drawn = if stem == "mesh" {
+            svg.contains("<polygon")
+        } else {
+            svg.contains("<image") && svg.contains("<polyline")
+        };
+        assert!(svg.contains("<svg") && drawn, "{stem}.svg");
         let png = std::fs::read(out.join(format!("plots/{stem}.png"))).unwrap();
         assert!(
             pngs.contains(&png),

@@ -75,7 +75,9 @@ fn design_run(name: &str, extra: &str, flags: &[&str]) -> Run {
 pub fn shared_design() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
-        let r = design_run("shared", "", &["--check"]);
+        // a slanted line through the gap for the B_n / B_t columns
+        let line = "[[report.lines]]\nname = \"slant\"\nfrom_mm = [2.0, 3.0]\nto_mm = [3.0, 3.4]\n";
+        let r = design_run("shared", line, &["--check"]);
         assert_eq!(r.code, Some(0), "stdout {}\nstderr {}", r.stdout, r.stderr);
         r
     })
@@ -503,4 +505,316 @@ fn compare_lists_inputs_first_hides_round_off_and_shows_full_values_by_named_pat
     assert!(String::from_utf8_lossy(&o.stdout).contains(", 0 differ"));
     let o = stiffact(&["compare", a, bp, "--rtol", "-1"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// Reads files with meshio (PyPI, `pip install meshio`; `.ci/run` installs it) and prints, per
+/// file, its cell types, array names, point count and the arrays' extreme values as JSON;
+/// a `.pvd` is parsed as XML and each of its data sets read. None (with a message) where
+/// python3 or meshio is missing.
+fn meshio_summary(files: &[PathBuf]) -> Option<serde_json::Value> {
+    const SCRIPT: &str = r#"
+import json, sys, os
+import xml.etree.ElementTree as ET
+import meshio, numpy as np
+def summary(m):
+    arr = lambda d: {k: [float(np.min(v)), float(np.max(v)), int(np.size(v))] for k, v in d.items()}
+    return {"cells": [c.type for c in m.cells], "points": int(len(m.points)),
+            "point_data": arr(m.point_data),
+            "cell_data": {k: [float(min(np.min(x) for x in v)), float(max(np.max(x) for x in v))] for k, v in m.cell_data.items()},
+            "field_data": {k: np.asarray(v).ravel().tolist() for k, v in m.field_data.items()},
+            "a_first": [float(x) for x in np.asarray(m.point_data.get("A_phi", m.point_data.get("A_phi (Wb/m)", [0]))).ravel()[:5]]}
+out = {}
+for f in sys.argv[1:]:
+    if f.endswith(".pvd"):
+        sets = ET.parse(f).getroot().find("Collection").findall("DataSet")
+        base = os.path.dirname(f)
+        out[f] = {"times": [float(d.get("timestep")) for d in sets],
+                  "sets": [summary(meshio.read(os.path.join(base, d.get("file")))) for d in sets]}
+    else:
+        out[f] = summary(meshio.read(f))
+print(json.dumps(out))
+"#;
+    let probe = Command::new("python3")
+        .args(["-c", "import meshio"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        println!(
+            "SKIPPED the meshio read-back: python3 with meshio not found (pip install meshio; \
+             .ci/run installs it)"
+        );
+        return None;
+    }
+    let mut args = vec!["-c".to_string(), SCRIPT.to_string()];
+    args.extend(files.iter().map(|f| f.to_string_lossy().into_owned()));
+    let o = Command::new("python3").args(&args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "meshio could not read the exports: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    Some(serde_json::from_slice(&o.stdout).expect("the script prints JSON"))
+}
+
+#[test]
+fn field_exports_read_back_with_meshio_and_the_snapshots_form_one_time_series() {
+    let run = shared_design();
+    let r = json(&run.out.join("report.json"));
+    let vtu = run.out.join("field.vtu");
+    let msh = run.out.join("field.msh");
+    let eddy = run.out.join("transient_eddy_current.vtu");
+    // the snapshots of a transient run, one time series
+    let dir = scratch("snapshots");
+    let geom = coarse_prototype(&dir, "");
+    let tout = dir.join("t");
+    let o = stiffact(&[
+        "transient",
+        geom.to_str().unwrap(),
+        "--voltage-v",
+        "5",
+        "--t-end-ms",
+        "0.4",
+        "--snapshots-ms",
+        "0.3,0.1",
+        "--out",
+        tout.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pvd = tout.join("snapshots/snapshots.pvd");
+    let text = std::fs::read_to_string(&pvd).unwrap();
+    assert!(text.contains("type=\"Collection\"") && text.matches("<DataSet").count() == 2);
+    let Some(m) = meshio_summary(&[vtu.clone(), msh.clone(), eddy.clone(), pvd.clone()]) else {
+        return;
+    };
+    let key = |p: &PathBuf| p.to_string_lossy().into_owned();
+    let v = &m[key(&vtu)];
+    let order_cells = if r["config"]["order"] == "linear" {
+        "triangle"
+    } else {
+        "triangle6"
+    };
+    assert!(
+        v["cells"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|c| c == order_cells),
+        "{v}"
+    );
+    assert_eq!(
+        v["points"], r["operating_point"]["nodes"],
+        "every node of the solve"
+    );
+    for a in ["A_phi", "B_r", "B_z", "|B|", "flux"] {
+        assert!(v["point_data"].get(a).is_some(), "{a}: {v}");
+    }
+    assert!(v["cell_data"].get("region").is_some(), "{v}");
+    assert!(v["field_data"].get("region:yoke").is_some(), "{v}");
+    // nodal |B| (means of the cells' own B) lies below the peak over the quadrature points
+    let bmax = v["point_data"]["|B|"][1].as_f64().unwrap();
+    let peak = r["operating_point"]["b_max_t"].as_f64().unwrap();
+    assert!(
+        bmax > 0.3 * peak && bmax <= peak * 1.0001,
+        "{bmax} vs {peak}"
+    );
+    let g = &m[key(&msh)];
+    assert_eq!(g["points"], v["points"]);
+    assert_eq!(
+        g["a_first"], v["a_first"],
+        "the same A_phi at the same nodes"
+    );
+    assert!(g["cell_data"].get("|B| peak (T)").is_some(), "{g}");
+    let e = &m[key(&eddy)];
+    assert!(e["cell_data"].get("j_phi_a_per_m2").is_some(), "{e}");
+    let p = &m[key(&pvd)];
+    let times: Vec<f64> = p["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_f64().unwrap())
+        .collect();
+    assert_eq!(times.len(), 2);
+    assert!(times[0] < times[1], "in time order: {times:?}");
+    assert!(
+        (times[0] - 1e-4).abs() < 2e-5 && (times[1] - 3e-4).abs() < 2e-5,
+        "{times:?}"
+    );
+    assert!(p["sets"][1]["cell_data"].get("j_phi_a_per_m2").is_some());
+}
+
+#[test]
+fn probe_gives_b_h_mu_at_points_and_block_integrals_that_add_up_to_the_solve() {
+    let dir = scratch("probe");
+    let geom = coarse_prototype(&dir, "");
+    let g = geom.to_str().unwrap();
+    let base = [
+        "probe",
+        g,
+        "--gap-um",
+        "62.4",
+        "--current-a",
+        "0.15",
+        "--order",
+        "linear",
+        "--mesh-scale",
+        "2.5",
+    ];
+    let out = dir.join("p");
+    let o = stiffact(
+        &[
+            &base[..],
+            &[
+                "--at",
+                "2.0,2.0",
+                "--at",
+                "2.0,3.23",
+                "--integrals",
+                "--json",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let bobbin = &r["points"][0];
+    assert_eq!(bobbin["region"], "bobbin");
+    let (b, h, mu_r) = (
+        bobbin["b_abs_t"].as_f64().unwrap(),
+        bobbin["h_abs_a_per_m"].as_f64().unwrap(),
+        bobbin["mu_r_ratio"].as_f64().unwrap(),
+    );
+    assert!(mu_r > 50.0, "steel: {bobbin}");
+    let mu0 = stiffact::materials::MU0;
+    assert!(
+        (b / h - mu_r * mu0).abs() < 1e-9 * b / h,
+        "H = B / mu: {bobbin}"
+    );
+    assert_eq!(r["points"][1]["region"], "air", "mid-gap point");
+    assert!((r["points"][1]["mu_r_ratio"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    let ints = r["integrals"].as_array().unwrap();
+    let energy: f64 = ints.iter().map(|x| x["energy_j"].as_f64().unwrap()).sum();
+    let solve = r["energy_j"].as_f64().unwrap();
+    assert!(
+        (energy - solve).abs() < 1e-9 * solve,
+        "regions {energy} vs solve {solve}"
+    );
+    let plate = ints.iter().find(|x| x["region"] == "plate").unwrap();
+    let fz = plate["force_z_n"].as_f64().unwrap();
+    let mst = r["force_stress_tensor_n"].as_f64().unwrap();
+    assert!(
+        (fz + mst).abs() < 1e-9 * mst.abs(),
+        "the plate's stress-tensor force {fz} (+z) is the solve's {mst} (attraction)"
+    );
+    for f in ["probe.json", "points.csv", "integrals.csv", "README.txt"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let o = stiffact(&[&base[..], &["--at", "100,0"]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("outside the mesh"));
+}
+
+#[test]
+fn lines_carry_normal_and_tangential_b_and_the_report_plots_the_b_h_curves() {
+    let run = shared_design();
+    let f = run.out.join("b_line_slant_rest_gap.csv");
+    let mut rd = csv::Reader::from_path(&f).unwrap();
+    let h: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
+    let col = |n: &str| {
+        h.iter()
+            .position(|c| c == n)
+            .unwrap_or_else(|| panic!("{n}: {h:?}"))
+    };
+    let (ir, iz, it, inn) = (col("b_r_t"), col("b_z_t"), col("b_t_t"), col("b_n_t"));
+    let t = [1.0 / 0.4f64.hypot(1.0), 0.4 / 0.4f64.hypot(1.0)];
+    let mut n = 0;
+    for rec in rd.records() {
+        let rec = rec.unwrap();
+        let v = |i: usize| rec[i].parse::<f64>().unwrap();
+        let (br, bz, bt, bn) = (v(ir), v(iz), v(it), v(inn));
+        assert!((bt - (br * t[0] + bz * t[1])).abs() < 1e-12 + 1e-9 * bt.abs());
+        assert!((bn - (-br * t[1] + bz * t[0])).abs() < 1e-12 + 1e-9 * bn.abs());
+        n += 1;
+    }
+    assert!(n > 10);
+    let svg = std::fs::read_to_string(run.out.join("plots/magnetics_bh_curves.svg")).unwrap();
+    for needle in [
+        "S15C (B-H)",
+        "yoke at the rest gap",
+        "plate at the contact gap",
+        "H (A/m)",
+    ] {
+        assert!(svg.contains(needle), "{needle} not in the B-H plot");
+    }
+    let html = std::fs::read_to_string(run.out.join("report.html")).unwrap();
+    assert!(html.contains("B-H curves of the nonlinear materials"));
+}
+
+#[test]
+fn report_json_is_documented_key_by_key() {
+    let run = shared_design();
+    let r = json(&run.out.join("report.json"));
+    let mut keys = std::collections::BTreeSet::new();
+    for (k, v) in r.as_object().unwrap() {
+        keys.insert(k.clone());
+        if k == "inputs" {
+            continue; // the file's own keys
+        }
+        if let Some(m) = v.as_object() {
+            keys.extend(m.keys().map(|c| format!("{k}.{c}")));
+        }
+        if let Some(m) = v
+            .as_array()
+            .and_then(|a| a.first())
+            .and_then(|e| e.as_object())
+        {
+            keys.extend(m.keys().map(|c| format!("{k}[].{c}")));
+        }
+    }
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/report-json.md"))
+            .unwrap();
+    let documented: std::collections::BTreeSet<String> = doc
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once('`').map(|(k, _)| k.to_string()))
+        .collect();
+    let missing: Vec<_> = keys.difference(&documented).collect();
+    let stale: Vec<_> = documented.difference(&keys).collect();
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "docs/report-json.md: undocumented keys {missing:?}; documented keys report.json lacks {stale:?}"
+    );
+}
+
+#[test]
+fn the_fit_ranges_of_geometries_readme_are_accepted_as_written() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("geometries/README.md")).unwrap();
+    let section = readme
+        .split("### Calibration degrees of freedom")
+        .nth(1)
+        .and_then(|s| s.split("\n### ").next())
+        .expect("the calibration section");
+    let specs: Vec<&str> = section
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|t| t.contains('=') && t.contains(':') && !t.contains(' '))
+        .collect();
+    assert!(specs.len() >= 4, "{specs:?}");
+    let calibrated = std::fs::read_to_string(root.join("geometries/prototype-calibrated.toml"))
+        .unwrap()
+        .parse::<toml::Table>()
+        .unwrap();
+    for spec in specs {
+        let p = stiffact::design::calibrate::FitParam::parse(spec)
+            .unwrap_or_else(|e| panic!("{spec}: {e}"));
+        let v = stiffact::design::params::get(&calibrated, &p.path, "prototype-calibrated.toml")
+            .unwrap_or_else(|e| panic!("{spec}: {e}"));
+        assert!(
+            p.lo <= v && v <= p.hi,
+            "{spec}: the calibrated file's {v} is outside"
+        );
+    }
 }
