@@ -35,7 +35,7 @@ fn morphed_vs_direct(g: &Geometry) {
                     d.flux_linkage_wb,
                     m.force_n / d.force_n - 1.0,
                     m.flux_linkage_wb / d.flux_linkage_wb - 1.0,
-                    m.force_disagreement
+                    m.force_disagreement.unwrap_or(0.0)
                 );
             }
         }

@@ -58,7 +58,8 @@ pub struct SolverArgs {
 
 #[derive(Debug, Args)]
 #[command(mut_arg("out", |a| a.help(
-    "Directory for solve.json, the field picture (field.svg) and VTK (field.vtk)"
+    "Directory for solve.json, the field picture (field.svg, field.png) and the field for ParaView, \
+     meshio and Gmsh (field.vtu, field.vtk, field.msh)"
 )))]
 /// Arguments of `stiffact solve`.
 pub struct SolveArgs {
@@ -142,7 +143,7 @@ fn check_list(arg: &str, v: &[f64]) -> crate::error::Result<()> {
 
 /// The solver settings: the file's model's (`base`, [`crate::design::model::fem_settings`]) with
 /// the flags given applied.
-fn settings(a: &SolverArgs, base: FemSettings) -> crate::error::Result<FemSettings> {
+pub(crate) fn settings(a: &SolverArgs, base: FemSettings) -> crate::error::Result<FemSettings> {
     let mut s = base;
     if let Some(o) = a.order {
         s.order = match o {
@@ -166,13 +167,13 @@ fn settings(a: &SolverArgs, base: FemSettings) -> crate::error::Result<FemSettin
 }
 
 /// A deferred problem build (so flags and `--out` are checked before the mesh is built).
-type LazyProblem = Box<dyn FnOnce() -> crate::error::Result<fem::Problem>>;
+pub(crate) type LazyProblem = Box<dyn FnOnce() -> crate::error::Result<fem::Problem>>;
 
 /// The geometry of `path` and the problem for solves at `gaps` x `currents`: on the mesh of the
 /// file's magnetic model when the file is a whole design file
 /// ([`crate::design::model::problem_covering`]); a file whose mechanics sections do not
 /// validate is solved on the mesh adapted at those points alone.
-fn problem_for(
+pub(crate) fn problem_for(
     path: &std::path::Path,
     flags: &SolverArgs,
     gaps: &[f64],
@@ -200,7 +201,7 @@ fn problem_for(
     }
 }
 
-fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
+pub(crate) fn finite(arg: &str, v: f64) -> crate::error::Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -243,51 +244,109 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
         report::field::write_field_svg(&data, &dir.join("field.svg"))?;
         report::field::write_field_png(&data, &dir.join("field.png"))?;
         report::field::write_vtk(&data, &dir.join("field.vtk"))?;
+        report::write_atomic(
+            &dir.join("field.vtu"),
+            report::export::vtu_text(&data, &[]).as_bytes(),
+        )?;
+        report::write_atomic(
+            &dir.join("field.msh"),
+            report::export::msh_text(&data).as_bytes(),
+        )?;
     }
     outdir::commit_optional(out)?;
     if args.json {
         out!("{}", to_json(r)?);
     } else {
-        out!(
-            "gap {:.2} um, current {:.4} A, {} nodes, {} Newton steps",
-            r.gap_m * 1e6,
-            r.current_a,
-            r.nodes,
-            r.newton_iterations
-        );
-        let b = r.error_bound();
-        out!(
-            "force (virtual work)        {:.6} N  (+/- {:.1e} N discretisation bound)",
-            r.force_virtual_work_n,
-            b.force_n
-        );
-        out!(
-            "force (weighted stress)     {:.6} N  (disagreement {:.2e})",
-            r.force_stress_tensor_n,
-            r.force_disagreement
-        );
-        out!(
-            "flux linkage                {:.6e} Wb  (+/- {:.1e} Wb)",
-            r.flux_linkage_wb,
-            b.flux_linkage_wb
-        );
-        out!("dF/dI (tangent)             {:.6} N/A", r.force_di_n_per_a);
-        out!("inductance lambda/I         {:.6e} H", r.inductance_h);
-        out!(
-            "incremental dlambda/dI      {:.6e} H",
-            r.incremental_inductance_h
-        );
-        out!(
-            "energy / co-energy          {:.6e} / {:.6e} J",
-            r.energy_j,
-            r.coenergy_j
-        );
-        out!("K(z) = 2 mu0 F / (N I)^2    {:.6e} m", r.k_permeance);
-        for p in &r.region_b_max {
-            out!("peak |B| {:<18} {:.3} T", p.region, p.b_max_t);
-        }
+        print!("{}", solve_text(r));
     }
     Ok(())
+}
+
+/// The text `stiffact solve` prints: every number by the report's rule
+/// ([`crate::report::format`]: 4 significant digits, SI prefixes), K(z) in (H/m)^2, "n/a" for
+/// what is undefined at zero current.
+pub fn solve_text(r: &fem::SolveReport) -> String {
+    use crate::report::format::{readable, si};
+    use std::fmt::Write as _;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "gap {} um, current {} A, {} nodes, {} Newton steps",
+        crate::report::format::um(r.gap_m),
+        readable(r.current_a),
+        r.nodes,
+        r.newton_iterations
+    );
+    let b = r.error_bound();
+    let rows = [
+        (
+            "force (virtual work)",
+            format!(
+                "{} (+/- {} discretisation bound)",
+                si(r.force_virtual_work_n, "N"),
+                si(b.force_n, "N")
+            ),
+        ),
+        (
+            "force (weighted stress)",
+            format!(
+                "{} (disagreement {})",
+                si(r.force_stress_tensor_n, "N"),
+                r.force_disagreement.map_or_else(
+                    || "n/a: no force".into(),
+                    |d| crate::report::format::sig(d, 2)
+                )
+            ),
+        ),
+        (
+            "flux linkage",
+            format!(
+                "{} (+/- {})",
+                si(r.flux_linkage_wb, "Wb"),
+                si(b.flux_linkage_wb, "Wb")
+            ),
+        ),
+        ("dF/dI (tangent)", si(r.force_di_n_per_a, "N/A")),
+        ("inductance lambda/I", si(r.inductance_h, "H")),
+        (
+            "incremental dlambda/dI",
+            si(r.incremental_inductance_h, "H"),
+        ),
+        (
+            "energy / co-energy",
+            format!("{} / {}", si(r.energy_j, "J"), si(r.coenergy_j, "J")),
+        ),
+        (
+            "K(z) = 2 mu0 F / (N I)^2",
+            r.k_permeance.map_or_else(
+                || "n/a (zero current)".into(),
+                |k| format!("{} (H/m)^2", readable(k)),
+            ),
+        ),
+    ];
+    let peaks: Vec<(String, String)> = r
+        .region_b_max
+        .iter()
+        .map(|p| {
+            (
+                format!("peak |B| {}", p.region),
+                format!("{} T", readable(p.b_max_t)),
+            )
+        })
+        .collect();
+    let all: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(k, v)| vec![k.to_string(), v.clone()])
+        .chain(peaks.into_iter().map(|(k, v)| vec![k, v]))
+        .collect();
+    use crate::report::format::Align;
+    t.push_str(&crate::report::format::text_table(
+        0,
+        &[Align::Left, Align::Left],
+        &["", ""],
+        &all,
+    ));
+    t
 }
 
 /// Runs `stiffact sweep`: the gap x current sweep, printed as a table or JSON; with `--out`,
@@ -353,34 +412,48 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
     if args.json {
         out!("{}", to_json(&sw)?);
     } else {
-        out!(
-            "{} nodes, {:?} elements, {:.2} s",
-            sw.nodes,
-            sw.order,
-            sw.elapsed_s
-        );
-        out!(
-            "{:>9} {:>9} {:>11} {:>11} {:>12} {:>11} {:>6}",
-            "gap_um",
-            "I_A",
-            "F_N",
-            "F_mst_N",
-            "lambda_Wb",
-            "K",
-            "iters"
-        );
-        for p in &sw.points {
-            out!(
-                "{:>9.2} {:>9.4} {:>11.5} {:>11.5} {:>12.5e} {:>11.4e} {:>6}",
-                p.gap_m * 1e6,
-                p.current_a,
-                p.force_n,
-                p.force_stress_tensor_n,
-                p.flux_linkage_wb,
-                p.k_permeance,
-                p.newton_iterations
-            );
-        }
+        print!("{}", sweep_text(&sw));
     }
     Ok(())
+}
+
+/// The table `stiffact sweep` prints: one row per point, numbers by the report's rule, gaps
+/// without binary round-off, K "n/a" at zero current.
+pub fn sweep_text(sw: &fem::SweepResult) -> String {
+    use crate::report::format::{readable, spelling, text_table, um, Align};
+    let head = format!(
+        "{} nodes, {} elements, {} s\n",
+        sw.nodes,
+        spelling(&sw.order),
+        crate::report::format::fixed(sw.elapsed_s, 2)
+    );
+    let rows: Vec<Vec<String>> = sw
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                um(p.gap_m),
+                readable(p.current_a),
+                readable(p.force_n),
+                readable(p.force_stress_tensor_n),
+                readable(p.flux_linkage_wb),
+                p.k_permeance.map_or_else(|| "n/a".into(), readable),
+                p.newton_iterations.to_string(),
+            ]
+        })
+        .collect();
+    head + &text_table(
+        0,
+        &[Align::Right; 7],
+        &[
+            "gap_um",
+            "current_a",
+            "force_n",
+            "force_mst_n",
+            "flux_linkage_wb",
+            "k_h2_per_m2",
+            "newton",
+        ],
+        &rows,
+    )
 }

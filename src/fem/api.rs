@@ -18,13 +18,18 @@ use crate::materials::MagneticLaw;
 use crate::mesh::{self, Mesh, MorphableMesh, Order};
 
 /// Which far-field condition to use.
+/// Serialised as the `--outer` flag spells it: `file`, `dirichlet`, `asymptotic`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OuterChoice {
     /// As the geometry file's `[outer] kind` says ("dirichlet" or "asymptotic").
+    #[serde(rename = "file", alias = "FromGeometry")]
     FromGeometry,
     /// A_phi = 0 on the outer boundary.
+    #[serde(alias = "Dirichlet")]
     Dirichlet,
     /// Dipole asymptotic (Robin) condition about the middle of the z-range of the non-air cells.
+    #[serde(alias = "Asymptotic")]
     Asymptotic,
 }
 
@@ -247,6 +252,8 @@ pub struct SweepResult {
     pub nodes: usize,
     /// Mesh adaptation to `mesh.target_error` per refinement: (nodes, worst estimated
     /// |force| and |flux linkage| relative error); empty when the file's sizes were used.
+    /// Serialised as objects ([`serialize_adaptation`]).
+    #[serde(serialize_with = "serialize_adaptation")]
     pub adaptation: AdaptHistory,
     /// Element order of the sweep.
     pub order: Order,
@@ -652,6 +659,30 @@ fn predict(warm: &(f64, Vec<f64>, Vec<f64>), i: f64, ahead: Option<(f64, &[f64])
         }
         _ => a.iter().zip(d).map(|(a, d)| sign * (a + t * d)).collect(),
     }
+}
+
+/// Serialises an [`AdaptHistory`] as one object per refinement, keyed like
+/// [`super::estimate::Estimate`]: `{"nodes": 2365, "force_rel": 0.044, "flux_linkage_rel": 0.012}`.
+pub fn serialize_adaptation<S: serde::Serializer>(
+    history: &AdaptHistory,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    #[derive(Serialize)]
+    struct Step {
+        nodes: usize,
+        force_rel: f64,
+        flux_linkage_rel: f64,
+    }
+    let mut seq = s.serialize_seq(Some(history.len()))?;
+    for &(nodes, force_rel, flux_linkage_rel) in history {
+        seq.serialize_element(&Step {
+            nodes,
+            force_rel,
+            flux_linkage_rel,
+        })?;
+    }
+    seq.end()
 }
 
 /// Field data for pictures and VTK export, computed from a solve (vertices and straight

@@ -28,7 +28,7 @@ fn reference_solve_attracts_the_plate_and_force_methods_agree() {
         .report;
     assert!(r.force_n > 0.0 && r.force_n.is_finite());
     assert!(
-        r.force_disagreement < 5e-3,
+        r.force_disagreement.is_some_and(|d| d < 5e-3),
         "VW {} vs MST {}",
         r.force_virtual_work_n,
         r.force_stress_tensor_n
@@ -36,7 +36,7 @@ fn reference_solve_attracts_the_plate_and_force_methods_agree() {
     assert!(r.newton_iterations > 1, "the steel is nonlinear");
     let ni = 252.0 * 0.15;
     let k = 2.0 * stiffact::materials::MU0 * r.force_n / (ni * ni);
-    assert!((k - r.k_permeance).abs() <= 1e-12 * k);
+    assert!((k - r.k_permeance.unwrap()).abs() <= 1e-12 * k);
     assert!((r.inductance_h - r.flux_linkage_wb / 0.15).abs() <= 1e-12 * r.inductance_h);
     let json = serde_json::to_value(&r).unwrap();
     for key in [
@@ -160,7 +160,7 @@ fn field_picture_and_vtk_are_written_from_a_solve() {
     let solved = fem::solve(&g, &coarse(Order::Linear), 62.4e-6, 0.15).unwrap();
     let data = fem::field_data(&solved);
     let svg = stiffact::report::field::field_svg(&data, 10).unwrap();
-    assert!(svg.contains("<svg") && svg.contains("polygon"));
+    assert!(svg.contains("<svg") && svg.contains("<image") && svg.contains("<polyline"));
     let vtk = stiffact::report::field::vtk_text(&data);
     assert!(vtk.contains(&format!("POINTS {} double", data.points.len())));
     let segs = stiffact::report::field::iso_segments(

@@ -15,6 +15,7 @@ mod hostile_cases;
 mod mechanics;
 mod model;
 mod modules;
+mod report;
 mod schema;
 mod servo;
 mod study;
