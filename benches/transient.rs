@@ -166,7 +166,8 @@ mod reference {
 
     /// The stored GetDP runs: (name, rows, unknowns, steps, CPU s), the finest (most unknowns,
     /// then the tightest tolerance) first.
-    fn getdp_runs() -> Vec<(String, Vec<[f64; 4]>, f64, f64, f64)> {
+    type GetdpRun = (String, Vec<[f64; 4]>, f64, f64, f64);
+    fn getdp_runs() -> Vec<GetdpRun> {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/transient");
         let mut out = Vec::new();
         for e in std::fs::read_dir(&dir).expect("validation/transient") {

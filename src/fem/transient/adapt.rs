@@ -232,6 +232,29 @@ pub(super) fn prolongated(from: &Mesh, a: &[f64], to: &Mesh) -> Result<Vec<f64>,
     })
 }
 
+/// Doerfler's bulk parameter: each refinement marks at least the fewest cells carrying this
+/// share of the estimated error.
+pub const DOERFLER_THETA: f64 = 0.5;
+
+/// Marks (sets `marked[c]`) the fewest cells with the largest indicators whose sum is at least
+/// `theta` of the total (Doerfler 1996).
+pub(crate) fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
+    let total: f64 = indicator.iter().sum();
+    if total.is_nan() || total <= 0.0 {
+        return;
+    }
+    let mut order: Vec<usize> = (0..indicator.len()).collect();
+    order.sort_by(|&a, &b| indicator[b].total_cmp(&indicator[a]).then(a.cmp(&b)));
+    let mut s = 0.0;
+    for c in order {
+        if s >= theta * total {
+            break;
+        }
+        s += indicator[c];
+        marked[c] = true;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,28 +280,5 @@ mod tests {
             assert!((w[1] / w[0] - 2.0).abs() < 1e-12);
         }
         assert_eq!(*t.last().unwrap(), 5e-3);
-    }
-}
-
-/// Doerfler's bulk parameter: each refinement marks at least the fewest cells carrying this
-/// share of the estimated error.
-pub const DOERFLER_THETA: f64 = 0.5;
-
-/// Marks (sets `marked[c]`) the fewest cells with the largest indicators whose sum is at least
-/// `theta` of the total (Doerfler 1996).
-pub(crate) fn doerfler_mark(indicator: &[f64], theta: f64, marked: &mut [bool]) {
-    let total: f64 = indicator.iter().sum();
-    if total.is_nan() || total <= 0.0 {
-        return;
-    }
-    let mut order: Vec<usize> = (0..indicator.len()).collect();
-    order.sort_by(|&a, &b| indicator[b].total_cmp(&indicator[a]).then(a.cmp(&b)));
-    let mut s = 0.0;
-    for c in order {
-        if s >= theta * total {
-            break;
-        }
-        s += indicator[c];
-        marked[c] = true;
     }
 }
