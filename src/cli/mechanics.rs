@@ -56,11 +56,6 @@ fn arg_err(arg: &str, problem: String) -> crate::Error {
 
 /// Largest `--map` file read, bytes.
 pub const MAX_MAP_BYTES: u64 = crate::limits::files::MAP_BYTES.max as u64;
-/// Range of `--gaps` and `--currents` (each point is a nonlinear FEM solve).
-pub const GRID_RANGE: (usize, usize) = (
-    crate::limits::flags::MECHANICS_GRID.min as usize,
-    crate::limits::flags::MECHANICS_GRID.max_count(),
-);
 
 /// A `--map` file: the model's table or a plain table.
 enum MapFile {

@@ -241,8 +241,8 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report::write_json(&dir.join("solve.json"), r)?;
         let data = fem::field_data(&solved);
-        report::field::write_field_svg(&data, &dir.join("field.svg"))?;
-        report::field::write_field_png(&data, &dir.join("field.png"))?;
+        report::field_picture::write_field_svg(&data, &dir.join("field.svg"))?;
+        report::field_picture::write_field_png(&data, &dir.join("field.png"))?;
         report::field::write_vtk(&data, &dir.join("field.vtk"))?;
         report::write_atomic(
             &dir.join("field.vtu"),

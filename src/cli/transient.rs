@@ -75,16 +75,17 @@ pub struct TransientArgs {
     /// Relative local-error tolerance of the adaptive steps.
     #[arg(long, default_value_t = 1e-4)]
     pub rtol: f64,
-    /// Factor on all mesh sizes of the geometry file (< 1 refines). With error control (the
-    /// default) it scales the start mesh; with --no-adapt the mesh the run stays on.
+    /// Factor on all mesh sizes of the geometry file (< 1 refines): the mesh the run stays on
+    /// (with --adapt: the start mesh of the error control).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// No error control of the mesh: run on the file's sizes times --mesh-scale as built
-    /// (default: start from a coarse mesh and refine it during the run until the estimated
-    /// error of current, flux linkage and force is within the file's tolerance,
-    /// `mesh.target_error`, default 1e-3; validation/transient.md section 7).
+    /// Error control of the mesh during the run (not verified yet, off by default): start from
+    /// a coarse mesh and refine it until the estimated error of current, flux linkage and force
+    /// is within the file's tolerance (`mesh.target_error`, default 1e-3). On the cylinder
+    /// check of validation/transient.md the estimate is 7x below the true flux-linkage error,
+    /// so its tolerance is not a bound.
     #[arg(long)]
-    pub no_adapt: bool,
+    pub adapt: bool,
     /// Times (ms, comma-separated) the step control lands an accepted step on, so that the
     /// record holds them exactly (e.g. to compare with another solver at those times).
     #[arg(long, value_delimiter = ',')]
@@ -480,7 +481,7 @@ fn excitation(
 
 /// The run's settings: adaptive steps with the flags' scheme, rtol and factor reuse, the mesh
 /// of `--mesh-scale` and `--order` (error-controlled to the file's tolerance from the start
-/// mesh unless `--no-adapt`), the plate held (the caller sets the moving one).
+/// mesh with `--adapt`), the plate held (the caller sets the moving one).
 fn settings(
     a: &TransientArgs,
     geom: &Geometry,
@@ -489,7 +490,7 @@ fn settings(
     gap_m: Option<f64>,
 ) -> crate::error::Result<GeometryTransientSettings> {
     use crate::fem::transient::adapt;
-    let (mesh_scale, tolerance) = if a.no_adapt {
+    let (mesh_scale, tolerance) = if !a.adapt {
         (a.mesh_scale, None)
     } else {
         let start = adapt::start_mesh_scale(geom, a.mesh_scale.get());

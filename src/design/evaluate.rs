@@ -446,7 +446,7 @@ pub fn evaluate(
 
     let summary = summarize(&mechanics, &servo);
     let requirements = super::requirements::verdicts(
-        &super::requirements::Values::of(&summary, &mechanics, transient.as_ref(), geom),
+        &requirement_values(&summary, &mechanics, transient.as_ref(), geom),
         &limits,
         &limits_set,
     );
@@ -537,6 +537,42 @@ fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
     }
 }
 
+/// The values of one evaluation: the operating time of the eddy-current transient when the
+/// design ran it (else the static map's), the envelope of `geom` at its rest gap.
+pub(crate) fn requirement_values(
+    s: &Summary,
+    m: &crate::mechanics::MechanicsReport,
+    transient: Option<&super::transient::DesignTransient>,
+    geom: &crate::geometry::Geometry,
+) -> super::requirements::Values {
+    let (name, time) = match transient {
+        Some(t) if t.with_eddy.is_some() => (
+            "operating time (eddy-current transient)",
+            t.operating_time_s,
+        ),
+        Some(t) => (
+            "operating time (transient, nothing conducts)",
+            t.operating_time_s,
+        ),
+        None => ("operating time", s.operating_time_s),
+    };
+    let (height, diameter) = super::requirements::envelope(geom, geom.gap.nominal_m);
+    let stable = |v: Option<f64>| v.filter(|_| s.sas_closed_loop_stable);
+    super::requirements::Values {
+        contact_force_n: s.contact_force_n,
+        operating_time_name: name,
+        operating_time_s: time,
+        static_operating_time_s: transient.and(s.operating_time_s),
+        total_height_m: height,
+        diameter_m: diameter,
+        stick_margin: s.stick_margin,
+        fatigue_safety_factor: m.spring_stress_full.safety_factor_fatigue,
+        dsa_margins: (s.dsa_gain_margin_db, s.dsa_phase_margin_deg),
+        sas_margins: (stable(s.sas_gain_margin_db), stable(s.sas_phase_margin_deg)),
+        current_120hz_ratio: s.current_120hz_ratio,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -583,7 +619,10 @@ mod tests {
         assert!((mesh.gap_m - op.gap_m).abs() < 1e-15);
         // The eddy-current transient (both runs) has a coarser mesh of its own
         // (design::transient).
-        let t = e.transient.as_ref().unwrap();
+        let t = e
+            .transient
+            .as_ref()
+            .unwrap_or_else(|| panic!("no transient: {:?}", e.transient_error));
         assert!(
             t.nodes < e.magnetics.nodes,
             "{} vs {}",

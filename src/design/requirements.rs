@@ -287,7 +287,8 @@ impl RequirementLimits {
     }
 }
 
-/// The values the verdicts judge, gathered from one evaluation ([`Values::of`]).
+/// The values the verdicts judge, gathered from one evaluation
+/// (`design::evaluate::requirement_values`).
 #[derive(Debug, Clone)]
 pub struct Values {
     /// Contact force at the contact current, N.
@@ -312,44 +313,6 @@ pub struct Values {
     pub sas_margins: (Option<f64>, Option<f64>),
     /// 120 Hz current ratio, SAS over a typical VCM servo.
     pub current_120hz_ratio: f64,
-}
-
-impl Values {
-    /// The values of one evaluation: the operating time of the eddy-current transient when the
-    /// design ran it (else the static map's), the envelope of `geom` at its rest gap.
-    pub fn of(
-        s: &super::evaluate::Summary,
-        m: &crate::mechanics::MechanicsReport,
-        transient: Option<&super::transient::DesignTransient>,
-        geom: &crate::geometry::Geometry,
-    ) -> Values {
-        let (name, time) = match transient {
-            Some(t) if t.with_eddy.is_some() => (
-                "operating time (eddy-current transient)",
-                t.operating_time_s,
-            ),
-            Some(t) => (
-                "operating time (transient, nothing conducts)",
-                t.operating_time_s,
-            ),
-            None => ("operating time", s.operating_time_s),
-        };
-        let (height, diameter) = envelope(geom, geom.gap.nominal_m);
-        let stable = |v: Option<f64>| v.filter(|_| s.sas_closed_loop_stable);
-        Values {
-            contact_force_n: s.contact_force_n,
-            operating_time_name: name,
-            operating_time_s: time,
-            static_operating_time_s: transient.and(s.operating_time_s),
-            total_height_m: height,
-            diameter_m: diameter,
-            stick_margin: s.stick_margin,
-            fatigue_safety_factor: m.spring_stress_full.safety_factor_fatigue,
-            dsa_margins: (s.dsa_gain_margin_db, s.dsa_phase_margin_deg),
-            sas_margins: (stable(s.sas_gain_margin_db), stable(s.sas_phase_margin_deg)),
-            current_120hz_ratio: s.current_120hz_ratio,
-        }
-    }
 }
 
 /// Total height (z extent of every region) and outer diameter (twice the largest r) of the

@@ -5,15 +5,14 @@
 //! eddy currents is the one the `operating_time_max_s` requirement is judged on when the
 //! geometry has conducting parts; the static-map value stays beside it.
 //!
-//! Mesh: each run is error-controlled ([`crate::fem::transient::adapt`]): it starts from the
-//! coarse start mesh ([`transient_fem_settings`]: the file's sizes when it adapts,
-//! `mesh.target_error`, else 6 times them; the design's element order and mesh scale on top)
-//! and refines it during the run until the estimated spatial error of current, flux linkage
-//! and force is within half the file's tolerance at every check (the eddy-current run in the
-//! skin layers where the flux enters the steel, both runs where the static field needs it).
-//! The two runs share the start mesh and refine it each on its own. The operating time carries
-//! the bound of [`crate::fem::transient::bound`] (the force's spatial estimate and the travel's
-//! local time-step errors, carried through the linearised motion).
+//! Mesh: both runs are on one coarse mesh of the design ([`transient_fem_settings`]: the
+//! file's sizes when it adapts, `mesh.target_error`, else the sizes times
+//! [`TRANSIENT_MESH_SCALE`]; the design's element order and mesh scale on top). The
+//! error-controlled mesh of [`crate::fem::transient::adapt`] exists (`stiffact transient
+//! --adapt`) but is not used here: on the cylinder check its estimate is several times below
+//! the true flux-linkage error (validation/transient.md), so it does not bound. Without it the
+//! operating time carries no spatial bound ([`crate::fem::transient::bound`] needs the
+//! controlled run's estimates).
 //!
 //! Nothing here draws: [`crate::report::transient_section`] plots from [`DesignTransient`].
 
@@ -21,7 +20,6 @@ use serde::Serialize;
 
 use super::config::DesignConfig;
 use crate::fem::transient::{
-    adapt,
     geometry::{run_on, transient_mesh, TransientMesh},
     operating_time_bound, CurrentSnapshot, Excitation, GeometryTransientSettings,
     OperatingTimeBound, SnapshotRequest, TransientResult, TransientSettings,
@@ -30,10 +28,19 @@ use crate::fem::FemSettings;
 use crate::geometry::{Geometry, MeshScale};
 use crate::mechanics::MechanicsInput;
 
-/// Mesh scale of the design transient's start mesh for a design (or fit) at mesh scale
-/// `scale` ([`adapt::start_mesh_scale`]: `scale` when the file adapts, else 6 `scale`).
+/// Mesh scale (factor on the file's `[mesh]` sizes) of the design transient: the coarsest that
+/// gives the prototype's operating time to 0.1 % with P2 elements (validation/transient.md).
+pub const TRANSIENT_MESH_SCALE: f64 = 6.0;
+
+/// Mesh scale of the design transient for a design (or fit) at mesh scale `scale`: `scale`
+/// itself when the geometry adapts (`mesh.target_error`: its sizes are the coarse start mesh),
+/// else max(`scale`, [`TRANSIENT_MESH_SCALE`]).
 pub fn transient_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
-    adapt::start_mesh_scale(geom, scale)
+    if geom.mesh.target_error.is_some() {
+        scale
+    } else {
+        scale.max(TRANSIENT_MESH_SCALE)
+    }
 }
 
 /// The FEM settings of the design transient's start mesh: the design's order, mesh scale
@@ -119,8 +126,8 @@ pub struct DesignTransient {
     /// Nodes of the start mesh (each run's final mesh: its `nodes`).
     pub nodes: usize,
     /// The tolerance the runs' meshes are controlled to (relative, on current, flux linkage
-    /// and force).
-    pub tolerance: f64,
+    /// and force); None: the runs stay on their start mesh (the default, see the module docs).
+    pub tolerance: Option<f64>,
     /// The run with eddy currents (None when nothing conducts).
     pub with_eddy: Option<DesignRun>,
     /// The run without eddy currents (every conductivity 0).
@@ -268,7 +275,10 @@ pub fn evaluate(
         .into_iter()
         .filter(|x| x.is_finite())
         .fold(0.0f64, f64::max);
-    let tolerance = adapt::tolerance_of(geom);
+    // The error-controlled mesh (fem::transient::adapt) is not used here: its estimate is not
+    // yet a bound (validation/transient.md, error-controlled mesh), so the runs stay on the
+    // coarse mesh of [`transient_fem_settings`], as measured against GetDP.
+    let tolerance: Option<f64> = None;
     let s = GeometryTransientSettings {
         fem: fem.clone(),
         transient: TransientSettings::adaptive(t_end),
@@ -279,7 +289,7 @@ pub fn evaluate(
             geom.gap.nominal_m,
         )?),
         eddy: false,
-        tolerance: Some(tolerance),
+        tolerance,
     };
     // one start mesh for both runs (same settings but the conductivities)
     let tm = transient_mesh(geom, &s)?;

@@ -17,21 +17,14 @@
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-use super::api::{check_current, engine_for, sorted_unique, FemSettings, Problem, WarmStart};
+use super::api::{
+    check_current, engine_for, sorted_unique, AdaptHistory, FemSettings, Problem, WarmStart,
+};
 use super::engine::Solution;
 use super::estimate::BOUND_SAFETY;
 use super::FemError;
 use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MorphableMesh};
-
-/// Most refinements of [`Problem::for_range`] (a refinement splits the cells the bound needs,
-/// [`mark`]; the bundled files reach their tolerance in a few; `mesh.max_nodes` bounds the
-/// cost).
-pub const MAX_ADAPT_STEPS: usize = 20;
-
-/// Per refinement step of [`Problem::adapted`]: (nodes, worst relative bound of the force and
-/// of the flux linkage over the pairs).
-pub type AdaptHistory = Vec<(usize, f64, f64)>;
 
 /// The marking aims the predicted bound after a refinement at this share of the tolerance.
 pub const MARK_AIM: f64 = 0.5;

@@ -1,14 +1,12 @@
 //! Geometry-level entry points: one solve at a gap and current, and the gap x current sweep
 //! (parallel over gaps, each gap's currents continued from the previous solution), with the
-//! conversion into a plain [`MagneticMap`] table (`magnetic_map.json`).
+//! conversion into a plain `MagneticMap` table (`magnetic_map.json`, in `fem::response`).
 
 use rayon::prelude::*;
 use serde::Serialize;
 
-pub use super::adapt::{AdaptHistory, MAX_ADAPT_STEPS};
 use super::engine::{CoilSpec, Engine, MagneticModel, Prepared, Solution, SolveReport};
 use super::newton::NewtonSettings;
-use super::response::MagneticMap;
 use super::system::LinearSolver;
 use super::system::OuterCondition;
 use super::twolevel::FineLevel;
@@ -16,6 +14,15 @@ use super::FemError;
 use crate::geometry::Geometry;
 use crate::materials::MagneticLaw;
 use crate::mesh::{self, Mesh, MorphableMesh, Order};
+
+/// Most refinements of [`Problem::for_range`] (a refinement splits the cells the bound needs,
+/// `adapt::mark`; the bundled files reach their tolerance in a few; `mesh.max_nodes` bounds the
+/// cost).
+pub const MAX_ADAPT_STEPS: usize = 20;
+
+/// Per refinement step of [`Problem::adapted`]: (nodes, worst relative bound of the force and
+/// of the flux linkage over the pairs).
+pub type AdaptHistory = Vec<(usize, f64, f64)>;
 
 /// Which far-field condition to use.
 /// Serialised as the `--outer` flag spells it: `file`, `dirichlet`, `asymptotic`.
@@ -266,33 +273,6 @@ impl SweepResult {
     /// index `ig * currents + ic` is bounds-checked (it panics past the end).
     pub fn at(&self, ig: usize, ic: usize) -> &SolveReport {
         &self.points[ig * self.currents_a.len() + ic]
-    }
-
-    /// The force and flux linkage tables for the mechanics stage; a zero-current column
-    /// (force and flux linkage 0, exact without permanent magnets) is added when the sweep has
-    /// none, and negative currents are dropped (the force is even in I).
-    pub fn magnetic_map(&self) -> MagneticMap {
-        let cols: Vec<usize> = (0..self.currents_a.len())
-            .filter(|&c| self.currents_a[c] > 0.0)
-            .collect();
-        let mut currents = vec![0.0];
-        currents.extend(cols.iter().map(|&c| self.currents_a[c]));
-        let mut force = Vec::new();
-        let mut flux = Vec::new();
-        for ig in 0..self.gaps_m.len() {
-            force.push(0.0);
-            flux.push(0.0);
-            for &c in &cols {
-                force.push(self.at(ig, c).force_n);
-                flux.push(self.at(ig, c).flux_linkage_wb);
-            }
-        }
-        MagneticMap {
-            gaps_m: self.gaps_m.clone(),
-            currents_a: currents,
-            force_n: force,
-            flux_linkage_wb: flux,
-        }
     }
 }
 

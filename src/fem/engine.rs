@@ -111,6 +111,27 @@ impl SolveReport {
     }
 }
 
+/// The fine level's answer for one coarse solve: the functionals of the fine solution and the
+/// per-coarse-cell shares of their difference from the coarse ones (for marking).
+#[derive(Debug, Clone)]
+pub struct FineSolve {
+    /// Virtual-work force of the fine solution, N.
+    pub force_n: f64,
+    /// Flux linkage of the fine solution, Wb.
+    pub flux_linkage_wb: f64,
+    /// The fine nodal field.
+    pub a_phi: Vec<f64>,
+    /// The fine Newton iteration.
+    pub newton: super::newton::NewtonReport,
+    /// Per coarse cell: its share of F_f - F_h (N, signed; dual-weighted, see
+    /// the two-level estimate's `FineLevel::solve`).
+    pub force_share: Vec<f64>,
+    /// Per coarse cell: its share of lambda_f - lambda_h (Wb, signed).
+    pub flux_share: Vec<f64>,
+    /// Energy norm of A_f - P A_h relative to that of A_f (tangent at A_f).
+    pub energy_rel: f64,
+}
+
 /// A solve: the scalar report and the nodal field A_phi (Wb/m, one value per mesh point).
 #[derive(Debug, Clone, Serialize)]
 pub struct Solution {
@@ -127,7 +148,7 @@ pub struct Solution {
     pub cell_indicator: Vec<f64>,
     /// The fine level's solve behind the two-level estimate (with a fine level only).
     #[serde(skip)]
-    pub fine: Option<Box<super::twolevel::FineSolve>>,
+    pub fine: Option<Box<FineSolve>>,
 }
 
 impl Solution {
@@ -164,7 +185,7 @@ pub struct Engine {
     cell_region: Vec<usize>,
     linear: bool,
     /// Whether [`Engine::solve`] computes the recovered estimate ([`Engine::estimate`],
-    /// default true); off where the two-level estimate of [`super::twolevel`] replaces it.
+    /// default true); off where the two-level estimate (`fem::twolevel`) replaces it.
     pub recovered_estimate: bool,
 }
 

@@ -3,7 +3,7 @@
 //! fields from the mesh onto it.
 
 use super::element::{affine, nodes_per_cell, shape};
-use super::engine::{Engine, Prepared};
+use super::engine::{Engine, FineSolve, Prepared};
 use super::FemError;
 use crate::mesh::{Mesh, MorphableMesh};
 
@@ -156,27 +156,6 @@ impl FineLevel {
     pub fn prepare(&self, gap_m: f64) -> Result<Prepared, FemError> {
         self.engine.prepare(&self.morph.at_gap(gap_m)?)
     }
-}
-
-/// The fine level's answer for one coarse solve: the functionals of the fine solution and the
-/// per-coarse-cell shares of their difference from the coarse ones (for marking).
-#[derive(Debug, Clone)]
-pub struct FineSolve {
-    /// Virtual-work force of the fine solution, N.
-    pub force_n: f64,
-    /// Flux linkage of the fine solution, Wb.
-    pub flux_linkage_wb: f64,
-    /// The fine nodal field.
-    pub a_phi: Vec<f64>,
-    /// The fine Newton iteration.
-    pub newton: super::newton::NewtonReport,
-    /// Per coarse cell: its share of F_f - F_h (N, signed; dual-weighted, see
-    /// [`FineLevel::solve`]).
-    pub force_share: Vec<f64>,
-    /// Per coarse cell: its share of lambda_f - lambda_h (Wb, signed).
-    pub flux_share: Vec<f64>,
-    /// Energy norm of A_f - P A_h relative to that of A_f (tangent at A_f).
-    pub energy_rel: f64,
 }
 
 /// The derivative of the per-radian force integrand phi = gv_z (w - H_r B_r) + gv_r H_z B_r

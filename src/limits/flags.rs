@@ -36,15 +36,6 @@ pub const SWEEP_POINTS: Limit = Limit::new(
     "each point is a nonlinear solve (about a second)",
 )
 .whole();
-/// Grid of the mechanics' magnetic map.
-pub const MECHANICS_GRID: Limit = Limit::new(
-    &["mechanics --gaps", "mechanics --currents"],
-    "",
-    2.0,
-    100.0,
-    "the map is interpolated between at least 2 values; 100 resolve any curve",
-)
-.whole();
 /// End of the transient.
 pub const T_END_MS: Limit = Limit::new(
     &["transient --t-end-ms", "transient --off-ms"],

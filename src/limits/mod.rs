@@ -460,7 +460,6 @@ pub const TABLE: &[&Limit] = &[
     &flags::CURRENT_A,
     &flags::LIST_VALUES,
     &flags::SWEEP_POINTS,
-    &flags::MECHANICS_GRID,
     &flags::T_END_MS,
     &flags::RTOL,
     &flags::SNAPSHOTS,

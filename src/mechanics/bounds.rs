@@ -18,8 +18,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::dynamics::{self, Plate, Statics, Transient};
-use super::evaluate::{resonance, step_setup, stick_of};
 use super::input::MechanicsInput;
+use super::parts::{resonance, step_setup, stick_of};
 use super::spring::SpringStiffness;
 use super::MechanicsError;
 use crate::fem::response::{Response, Scaled};

@@ -30,6 +30,7 @@ pub mod frame;
 pub mod input;
 pub mod moving;
 pub mod ode;
+pub mod parts;
 pub mod spring;
 pub mod validation;
 

@@ -567,7 +567,7 @@ fn magnetics_section(eval: &Evaluation, geom: &Geometry) -> Result<SectionOutput
         } else {
             format!("field_{key}")
         };
-        let pic = super::field::b_picture(field, 24)?;
+        let pic = super::field_picture::b_picture(field, 24)?;
         out.plot(
             &stem,
             &Plot::Raster {

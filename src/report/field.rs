@@ -1,5 +1,5 @@
 //! Field pictures and exports of a magnetostatic solve, drawn from [`FieldData`] only: the |B|
-//! picture ([`super::field_picture`]: per-pixel colour from the P2 field, a zoom on the gap,
+//! picture (drawn by [`super::field_picture`]: per-pixel colour from the P2 field, a zoom on the gap,
 //! region names), iso-lines of 2 pi r A_phi (marching triangles), VTK and Gmsh files, the sweep
 //! plots and tables, and B along line probes.
 
@@ -124,46 +124,6 @@ pub fn iso_on_cells(
         }
     }
     out
-}
-
-/// The |B| picture of a solve ([`super::field_picture`]): SVG, PNG and the scale drawn.
-pub fn b_picture(
-    data: &FieldData,
-    flux_lines: usize,
-) -> Result<super::field_picture::Rendered, ReportError> {
-    super::field_picture::render(&super::field_picture::Picture {
-        data,
-        values: super::field_picture::Values::BAbs,
-        scale: None,
-        title: format!(
-            "|B| (colour, interpolated from the P2 field) and flux lines (2 pi r A_phi); gap {} um, I = {} A",
-            super::format::um(data.gap_m),
-            super::format::readable(data.current_a)
-        ),
-        bar: "|B| (T)".into(),
-        flux_lines,
-    })
-}
-
-/// Draws the field picture (SVG text).
-pub fn field_svg(data: &FieldData, flux_lines: usize) -> Result<String, ReportError> {
-    Ok(b_picture(data, flux_lines)?.svg)
-}
-
-/// Draws the field picture as PNG bytes.
-pub fn field_png(data: &FieldData, flux_lines: usize) -> Result<Vec<u8>, ReportError> {
-    Ok(b_picture(data, flux_lines)?.png)
-}
-
-/// Writes the field picture as PNG.
-pub fn write_field_png(data: &FieldData, path: &Path) -> Result<(), ReportError> {
-    write_atomic(path, &field_png(data, 24)?)
-}
-
-/// Writes the field picture as SVG.
-pub fn write_field_svg(data: &FieldData, path: &Path) -> Result<(), ReportError> {
-    let svg = field_svg(data, 24)?;
-    write_atomic(path, svg.as_bytes())
 }
 
 /// The fields as a legacy ASCII VTK unstructured grid (coordinates in m, (r, z, 0)).

@@ -899,6 +899,43 @@ fn colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The |B| picture of a solve : SVG, PNG and the scale drawn.
+pub fn b_picture(data: &FieldData, flux_lines: usize) -> Result<Rendered, ReportError> {
+    render(&Picture {
+        data,
+        values: Values::BAbs,
+        scale: None,
+        title: format!(
+            "|B| (colour, interpolated from the P2 field) and flux lines (2 pi r A_phi); gap {} um, I = {} A",
+            super::format::um(data.gap_m),
+            super::format::readable(data.current_a)
+        ),
+        bar: "|B| (T)".into(),
+        flux_lines,
+    })
+}
+
+/// Draws the field picture (SVG text).
+pub fn field_svg(data: &FieldData, flux_lines: usize) -> Result<String, ReportError> {
+    Ok(b_picture(data, flux_lines)?.svg)
+}
+
+/// Draws the field picture as PNG bytes.
+pub fn field_png(data: &FieldData, flux_lines: usize) -> Result<Vec<u8>, ReportError> {
+    Ok(b_picture(data, flux_lines)?.png)
+}
+
+/// Writes the field picture as PNG.
+pub fn write_field_png(data: &FieldData, path: &std::path::Path) -> Result<(), ReportError> {
+    super::write_atomic(path, &field_png(data, 24)?)
+}
+
+/// Writes the field picture as SVG.
+pub fn write_field_svg(data: &FieldData, path: &std::path::Path) -> Result<(), ReportError> {
+    let svg = field_svg(data, 24)?;
+    super::write_atomic(path, svg.as_bytes())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -221,8 +221,14 @@ mod tests {
         let (colour, _, _, back) = decode(&bytes);
         assert_eq!(colour, png::ColorType::Indexed);
         assert_eq!(back.len(), (w * h) as usize, "one index per pixel");
-        // many colours (a gradient) go to the nearest of a two-colour palette
-        let grad: Vec<u8> = (0..w * h).flat_map(|i| [(i % 256) as u8; 3]).collect();
+        // many colours (a grey ramp, then its blue-tinted copies: 800 pixels, more than 256
+        // colours) go to the nearest of a two-colour palette
+        let grad: Vec<u8> = (0..w * h)
+            .flat_map(|i| {
+                let g = (i % 256) as u8;
+                [g, g, g.wrapping_add((i / 256) as u8)]
+            })
+            .collect();
         let pal = [[0, 0, 0], [255, 255, 255]];
         let bytes = encode_indexed(&grad, w, h, &pal).unwrap();
         let mut reader = png::Decoder::new(bytes.as_slice()).read_info().unwrap();

@@ -115,12 +115,6 @@ fn calibrate_rejects_bad_targets_and_paths_with_exit_2() {
         ],
         vec!["--target", "f1_hz=930", "--fit", "spring.arm_widht_mm=1:2"],
         vec!["--target", "f1_hz=930", "--fit", "spring.arm_width_mm=2:1"],
-        vec![
-            "--target",
-            "f1_hz=930",
-            "--fit",
-            "spring.arm_width_mm=1.6:2",
-        ],
     ] {
         let mut a = vec!["calibrate", "geometries/prototype.toml"];
         a.extend(args.iter());
@@ -168,4 +162,22 @@ fn the_transient_operating_time_target_is_longer_than_the_static_one() {
         stiffact::design::calibrate::model_values(&raw, "prototype.toml", &targets, 6.0).unwrap();
     eprintln!("static {:e} s, transient {:e} s", v[0], v[1]);
     assert!(v[1] > v[0] && v[1] < 1.3 * v[0], "{v:?}");
+}
+
+#[test]
+fn a_fit_whose_range_cannot_reach_its_target_fails_naming_the_missed_target() {
+    // The file's arm width lies below the range 1.6-2 mm: the fit starts inside it (with a
+    // note) and cannot reach f1 = 930 Hz there (stiffer arms raise f1): a computation that
+    // failed its own check, exit 1, never a "converged" success.
+    let o = stiffact(&[
+        "calibrate",
+        "geometries/prototype.toml",
+        "--target",
+        "f1_hz=930",
+        "--fit",
+        "spring.arm_width_mm=1.6:2",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("f1_hz") && err.contains("missed"), "{err}");
 }

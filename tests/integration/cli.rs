@@ -81,19 +81,7 @@ fn every_out_of_solve_mesh_mechanics_and_calibrate_gets_a_readme_naming_each_fil
             ],
         ),
         ("mesh", vec!["mesh", g]),
-        (
-            "mechanics",
-            vec![
-                "mechanics",
-                g,
-                "--mesh-scale",
-                "4",
-                "--gaps",
-                "2",
-                "--currents",
-                "2",
-            ],
-        ),
+        ("mechanics", vec!["mechanics", g, "--mesh-scale", "4"]),
         (
             "calibrate",
             vec![

@@ -159,7 +159,7 @@ fn field_picture_and_vtk_are_written_from_a_solve() {
     let g = reference();
     let solved = fem::solve(&g, &coarse(Order::Linear), 62.4e-6, 0.15).unwrap();
     let data = fem::field_data(&solved);
-    let svg = stiffact::report::field::field_svg(&data, 10).unwrap();
+    let svg = stiffact::report::field_picture::field_svg(&data, 10).unwrap();
     assert!(svg.contains("<svg") && svg.contains("<image") && svg.contains("<polyline"));
     let vtk = stiffact::report::field::vtk_text(&data);
     assert!(vtk.contains(&format!("POINTS {} double", data.points.len())));

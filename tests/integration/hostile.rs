@@ -448,21 +448,6 @@ fn elements_per_segment_1e9_is_refused() {
 }
 
 #[test]
-fn mechanics_currents_1e9_and_gaps_100000_are_refused() {
-    let g = prototype();
-    expect(
-        &stiffact(&["mechanics", &g, "--currents", "1000000000"]),
-        2,
-        &["--currents", "[2, 100]"],
-    );
-    expect(
-        &stiffact(&["mechanics", &g, "--gaps", "100000"]),
-        2,
-        &["--gaps", "[2, 100]"],
-    );
-}
-
-#[test]
 fn a_geometry_file_above_1_mib_is_refused_before_parsing() {
     let dir = scratch("big");
     let mut text = std::fs::read_to_string(prototype()).unwrap();

@@ -372,23 +372,12 @@ fn mechanics_map_inside_out(dir: &Path) -> Check {
     let g = design_file(dir, "p.toml", &[], "");
     let d = dir.join("D");
     let ds = d.to_str().unwrap();
-    let first = [
-        "mechanics",
-        &g,
-        "--out",
-        ds,
-        "--mesh-scale",
-        "4",
-        "--gaps",
-        "4",
-        "--currents",
-        "3",
-    ];
+    let first = ["mechanics", &g, "--out", ds, "--mesh-scale", "4"];
     expect(&run(&first), 0, &[])?;
-    let map = d.join("magnetic_map.json");
+    let map = d.join("magnetic_model.json");
     let before = std::fs::read(&map).unwrap();
     let o = run(&["mechanics", &g, "--map", map.to_str().unwrap(), "--out", ds]);
-    expect(&o, 2, &["magnetic_map.json", "input"])?;
+    expect(&o, 2, &["magnetic_model.json", "input"])?;
     ensure(std::fs::read(&map).unwrap() == before, || {
         "the input map changed".into()
     })

@@ -287,6 +287,35 @@ impl Response for MapInterp {
     }
 }
 
+impl crate::fem::SweepResult {
+    /// The force and flux linkage tables for the mechanics stage; a zero-current column
+    /// (force and flux linkage 0, exact without permanent magnets) is added when the sweep has
+    /// none, and negative currents are dropped (the force is even in I).
+    pub fn magnetic_map(&self) -> MagneticMap {
+        let cols: Vec<usize> = (0..self.currents_a.len())
+            .filter(|&c| self.currents_a[c] > 0.0)
+            .collect();
+        let mut currents = vec![0.0];
+        currents.extend(cols.iter().map(|&c| self.currents_a[c]));
+        let mut force = Vec::new();
+        let mut flux = Vec::new();
+        for ig in 0..self.gaps_m.len() {
+            force.push(0.0);
+            flux.push(0.0);
+            for &c in &cols {
+                force.push(self.at(ig, c).force_n);
+                flux.push(self.at(ig, c).flux_linkage_wb);
+            }
+        }
+        MagneticMap {
+            gaps_m: self.gaps_m.clone(),
+            currents_a: currents,
+            force_n: force,
+            flux_linkage_wb: flux,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,9 +6,9 @@ use super::integrator::{
     coefficients, divided_difference, divided_difference_weights, error_factor, Scheme,
 };
 use super::plate::Plate;
+use super::problem::Setup;
 use super::record::TransientResult;
-use super::solver::Setup;
-use super::step::{Candidate, Level, Mode};
+use super::state::{Candidate, Level, Mode};
 use crate::fem::FemError;
 
 /// The step-size control between steps.

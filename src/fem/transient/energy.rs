@@ -1,10 +1,25 @@
 //! The energy accounts: trapezoidal (BDF2) or right-point (BE) time integrals of the supplied
 //! power, the copper and eddy losses and the mechanical work, and the balance residual.
 
-use super::drive::Excitation;
-use super::problem::TransientProblem;
-use super::record::EnergyAccount;
-use super::step::{Candidate, Mode};
+use serde::Serialize;
+
+/// Energy accounts over the run (J) and the balance residual.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct EnergyAccount {
+    /// int V i dt (voltage drive) or int i d lambda/dt dt (current drive: the power into the
+    /// coil's field, copper loss not counted on either side).
+    pub supplied_j: f64,
+    /// int R i^2 dt (voltage drive; 0 for a current drive).
+    pub copper_loss_j: f64,
+    /// int 2 pi sigma (dA/dt)^2 dV dt, J.
+    pub eddy_loss_j: f64,
+    /// Stored magnetic energy at the end (zero at the start).
+    pub field_energy_j: f64,
+    /// int F v dt (work on the plate, including what the impact dissipates).
+    pub mechanical_work_j: f64,
+    /// (supplied - copper - eddy - field - mechanical) / supplied.
+    pub residual: f64,
+}
 
 /// The running energy integrals and the last step's powers.
 #[derive(Clone)]
@@ -34,60 +49,6 @@ impl EnergyBook {
             region: vec![0.0; n_regions],
             prev_region: vec![0.0; n_regions],
         }
-    }
-
-    /// Adds the accepted step's powers to the integrals (BE steps: the right-point rule, the
-    /// scheme's own discrete energy identity, exact across a restart; BDF2 steps: trapezoid).
-    pub(super) fn accumulate(
-        &mut self,
-        p: &TransientProblem,
-        cand: &Candidate,
-        t0: f64,
-        order: usize,
-        mode: Mode,
-    ) -> StepPowers {
-        let lvl = &cand.level;
-        let dt = lvl.t - t0;
-        let volt = match &p.excitation {
-            Excitation::Voltage { volts, .. } => volts.value(lvl.t),
-            Excitation::Current(_) => cand.dlambda_dt,
-        };
-        let supply = match &p.excitation {
-            Excitation::Voltage { .. } => volt * lvl.i,
-            Excitation::Current(_) => lvl.i * cand.dlambda_dt,
-        };
-        let copper = match &p.excitation {
-            Excitation::Voltage { resistance_ohm, .. } => resistance_ohm * lvl.i * lvl.i,
-            Excitation::Current(_) => 0.0,
-        };
-        let eddy_total: f64 = cand.eddy.iter().sum();
-        let mech = if mode == Mode::Free {
-            cand.force * lvl.v
-        } else {
-            0.0
-        };
-        let power = [supply, copper, eddy_total, mech];
-        let rule = |prev: f64, now: f64| {
-            if order == 1 {
-                dt * now
-            } else {
-                0.5 * dt * (prev + now)
-            }
-        };
-        let prev = self.prev_power;
-        let acc = |k: usize| rule(prev[k], power[k]);
-        let e = &mut self.account;
-        e.supplied_j += acc(0);
-        e.copper_loss_j += acc(1);
-        e.eddy_loss_j += acc(2);
-        e.mechanical_work_j += acc(3);
-        for r in 0..self.region.len() {
-            self.region[r] += rule(self.prev_region[r], cand.eddy[r]);
-        }
-        self.prev_region.clone_from(&cand.eddy);
-        self.prev_power = power;
-        self.account.field_energy_j = cand.energy;
-        StepPowers { volt, eddy_total }
     }
 
     /// The closed account with its balance residual, and the eddy-loss energy per region.

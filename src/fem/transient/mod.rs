@@ -96,17 +96,19 @@ mod record;
 mod settings;
 mod snapshots;
 mod solver;
+mod state;
 mod step;
 
 pub use adapt::{SpaceCheck, SpaceControl, SpaceReport};
 pub use bound::{operating_time_bound, OperatingTimeBound};
 pub use drive::{Excitation, Waveform};
+pub use energy::EnergyAccount;
 pub use geometry::{
     conductivities, run_geometry, run_geometry_with, GeometryTransient, GeometryTransientSettings,
 };
 pub use integrator::Scheme;
 pub use plate::Plate;
 pub use problem::{MeshMotion, SnapshotRequest, TransientProblem};
-pub use record::{CurrentSnapshot, EnergyAccount, RegionLoss, TransientResult};
+pub use record::{CurrentSnapshot, RegionLoss, TransientResult};
 pub use settings::{StepControl, TransientSettings};
 pub use solver::{run, run_controlled, Controlled};

@@ -128,3 +128,34 @@ impl<'a> MeshMotion<'a> {
         }
     }
 }
+/// What a run derives once from its problem and settings.
+pub(super) struct Setup<'r, 'a> {
+    pub(super) p: &'r TransientProblem<'a>,
+    pub(super) s: &'r TransientSettings,
+    /// The engine of the mesh in use (the problem's, or one of a refinement of it).
+    pub(super) eng: &'r Engine,
+    /// The mesh in use over time.
+    pub(super) motion: MeshMotion<'r>,
+    /// End time, s.
+    pub(super) t_end: f64,
+    /// Tolerance of the time comparisons (landings, the end), s.
+    pub(super) t_tol: f64,
+    /// Current scale of the local-error and residual references, A.
+    pub(super) i_scale: f64,
+    /// Times at which the drive jumps (the history restarts there), s.
+    pub(super) breakpoints: Vec<f64>,
+    /// The moving plate (`None`: the mesh is fixed).
+    pub(super) plate: Option<Plate>,
+    /// Gap at zero travel, m.
+    pub(super) g_start: f64,
+    pub(super) n_regions: usize,
+    /// Every magnetic law is linear (Newton skips its update test).
+    pub(super) linear: bool,
+    pub(super) adaptive: bool,
+    /// First step and restart step, s (the step of a fixed control).
+    pub(super) dt0: f64,
+    /// Local-error tolerance (infinite for fixed steps).
+    pub(super) rtol: f64,
+    /// Largest step, s.
+    pub(super) dt_max: f64,
+}

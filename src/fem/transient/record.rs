@@ -4,10 +4,9 @@
 use serde::Serialize;
 
 use super::adapt::SpaceReport;
-use super::energy::StepPowers;
+use super::energy::EnergyAccount;
 use super::integrator::Scheme;
-use super::solver::Setup;
-use super::step::Candidate;
+use super::problem::Setup;
 use crate::mesh::Mesh;
 
 /// The eddy-current density J_phi = -sigma DA/Dt of one accepted step.
@@ -47,24 +46,6 @@ pub struct RegionLoss {
     pub loss_w: Vec<f64>,
     /// Time integral of the loss, J.
     pub energy_j: f64,
-}
-
-/// Energy accounts over the run (J) and the balance residual.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct EnergyAccount {
-    /// int V i dt (voltage drive) or int i d lambda/dt dt (current drive: the power into the
-    /// coil's field, copper loss not counted on either side).
-    pub supplied_j: f64,
-    /// int R i^2 dt (voltage drive; 0 for a current drive).
-    pub copper_loss_j: f64,
-    /// int 2 pi sigma (dA/dt)^2 dV dt, J.
-    pub eddy_loss_j: f64,
-    /// Stored magnetic energy at the end (zero at the start).
-    pub field_energy_j: f64,
-    /// int F v dt (work on the plate, including what the impact dissipates).
-    pub mechanical_work_j: f64,
-    /// (supplied - copper - eddy - field - mechanical) / supplied.
-    pub residual: f64,
 }
 
 /// The record of a run: one entry per accepted step, plus t = 0.
@@ -168,32 +149,4 @@ pub(super) fn start_record(setup: &Setup) -> TransientResult {
         travel_local_error_m: vec![0.0],
         space: None,
     }
-}
-
-/// Appends an accepted step to the record.
-pub(super) fn record_step(
-    out: &mut TransientResult,
-    setup: &Setup,
-    cand: &Candidate,
-    pw: &StepPowers,
-    travel_error: f64,
-) {
-    out.travel_local_error_m.push(travel_error);
-    let lvl = &cand.level;
-    out.t_s.push(lvl.t);
-    out.current_a.push(lvl.i);
-    out.flux_linkage_wb.push(lvl.lambda);
-    out.force_n.push(cand.force);
-    out.gap_um.push((setup.g_start - lvl.x) * 1e6);
-    out.eddy_loss_w.push(pw.eddy_total);
-    out.voltage_v.push(pw.volt);
-    out.field_energy_j.push(cand.energy);
-    for (r, l) in out.eddy_loss_by_region.iter_mut().enumerate() {
-        l.loss_w.push(cand.eddy[r]);
-    }
-    out.probe_a
-        .push(setup.p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
-    out.accepted_steps += 1;
-    out.newton_iterations += cand.newton;
-    out.field_solves += cand.solves;
 }

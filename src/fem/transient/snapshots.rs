@@ -1,10 +1,10 @@
 //! The eddy-current density fields a run keeps: at requested times (the step control lands on
 //! them) and at the step of peak eddy loss.
 
+use super::problem::Setup;
 use super::problem::SnapshotRequest;
 use super::record::CurrentSnapshot;
-use super::solver::Setup;
-use super::step::Level;
+use super::state::Level;
 use crate::fem::FemError;
 use crate::mesh::Mesh;
 

@@ -10,47 +10,16 @@ use super::clock::Clock;
 use super::energy::EnergyBook;
 use super::estimate::{Scales, SpaceEstimate};
 use super::field::FactorReuse;
-use super::plate::Plate;
+use super::problem::Setup;
 use super::problem::{check_problem, MeshMotion, TransientProblem};
-use super::record::{record_step, start_record, TransientResult};
+use super::record::{start_record, TransientResult};
 use super::settings::{StepControl, TransientSettings};
 use super::snapshots::Snapshots;
+use super::step::record_step;
 use super::step::{estimate_candidate, step, Solvers};
 use crate::fem::engine::Engine;
 use crate::fem::FemError;
 use crate::mesh::Mesh;
-
-/// What a run derives once from its problem and settings.
-pub(super) struct Setup<'r, 'a> {
-    pub(super) p: &'r TransientProblem<'a>,
-    pub(super) s: &'r TransientSettings,
-    /// The engine of the mesh in use (the problem's, or one of a refinement of it).
-    pub(super) eng: &'r Engine,
-    /// The mesh in use over time.
-    pub(super) motion: MeshMotion<'r>,
-    /// End time, s.
-    pub(super) t_end: f64,
-    /// Tolerance of the time comparisons (landings, the end), s.
-    pub(super) t_tol: f64,
-    /// Current scale of the local-error and residual references, A.
-    pub(super) i_scale: f64,
-    /// Times at which the drive jumps (the history restarts there), s.
-    pub(super) breakpoints: Vec<f64>,
-    /// The moving plate (`None`: the mesh is fixed).
-    pub(super) plate: Option<Plate>,
-    /// Gap at zero travel, m.
-    pub(super) g_start: f64,
-    pub(super) n_regions: usize,
-    /// Every magnetic law is linear (Newton skips its update test).
-    pub(super) linear: bool,
-    pub(super) adaptive: bool,
-    /// First step and restart step, s (the step of a fixed control).
-    pub(super) dt0: f64,
-    /// Local-error tolerance (infinite for fixed steps).
-    pub(super) rtol: f64,
-    /// Largest step, s.
-    pub(super) dt_max: f64,
-}
 
 impl<'r, 'a> Setup<'r, 'a> {
     pub(super) fn new(
@@ -454,7 +423,7 @@ impl Passes<'_, '_> {
 }
 
 /// The largest magnitudes of current, flux linkage and force so far, the candidate's included.
-fn scales_with(out: &TransientResult, lvl: &super::step::Level) -> Scales {
+fn scales_with(out: &TransientResult, lvl: &super::state::Level) -> Scales {
     let max = |v: &[f64], x: f64| v.iter().fold(x.abs(), |m, y| m.max(y.abs()));
     Scales {
         current_a: max(&out.current_a, lvl.i),

@@ -7,38 +7,12 @@ use super::estimate::{estimate_step, Scales, SpaceEstimate};
 use super::field::{to_dof, Convection, FactorReuse, StepData, StepDrive};
 use super::integrator::extrapolation_weights;
 use super::plate::Plate;
-use super::solver::Setup;
+use super::problem::Setup;
+use super::state::{Candidate, Level, Mode};
 use crate::fem::engine::{Engine, Prepared};
 use crate::fem::system::{assemble_mass, LinearSolver};
 use crate::fem::FemError;
 use crate::mesh::Mesh;
-
-/// The state at one time level.
-#[derive(Clone)]
-pub(super) struct Level {
-    /// Time, s.
-    pub(super) t: f64,
-    /// Nodal A_phi, Wb/m.
-    pub(super) a: Vec<f64>,
-    /// Flux linkage, Wb.
-    pub(super) lambda: f64,
-    /// Coil current, A.
-    pub(super) i: f64,
-    /// Plate travel towards the stator, m.
-    pub(super) x: f64,
-    /// Plate velocity, m/s.
-    pub(super) v: f64,
-    /// Magnetic force on the plate, N.
-    pub(super) f: f64,
-}
-
-/// What the plate does: held by the mesh (fixed run), free, or stuck on the carriage.
-#[derive(Clone, Copy, PartialEq)]
-pub(super) enum Mode {
-    Fixed,
-    Free,
-    Stuck,
-}
 
 /// The per-mesh data of the field solve: prepared discretisation, conductivity mass matrix and
 /// the per-cell and per-node factors of the moving-mesh correction.
@@ -110,19 +84,6 @@ impl MeshState {
             conducts: self.conducts,
         }
     }
-}
-
-/// One converged step candidate.
-pub(super) struct Candidate {
-    pub(super) level: Level,
-    pub(super) force: f64,
-    pub(super) energy: f64,
-    pub(super) eddy: Vec<f64>,
-    pub(super) dlambda_dt: f64,
-    pub(super) newton: usize,
-    pub(super) solves: usize,
-    /// Cell-mean J_phi (when snapshots are requested), A/m^2.
-    pub(super) cell_j: Option<Vec<f64>>,
 }
 
 /// Largest number of field solves of the motion coupling in one step.
@@ -440,4 +401,90 @@ pub(super) fn estimate_candidate(
     solvers.reuse.u = None;
     solvers.reuse.factorizations += 1;
     e
+}
+
+/// The energy integrals of an accepted step (here, beside the step's [`Candidate`] and
+/// [`Mode`] it reads).
+impl super::energy::EnergyBook {
+    /// Adds the accepted step's powers to the integrals (BE steps: the right-point rule, the
+    /// scheme's own discrete energy identity, exact across a restart; BDF2 steps: trapezoid).
+    pub(super) fn accumulate(
+        &mut self,
+        p: &super::problem::TransientProblem,
+        cand: &Candidate,
+        t0: f64,
+        order: usize,
+        mode: Mode,
+    ) -> super::energy::StepPowers {
+        let lvl = &cand.level;
+        let dt = lvl.t - t0;
+        let volt = match &p.excitation {
+            Excitation::Voltage { volts, .. } => volts.value(lvl.t),
+            Excitation::Current(_) => cand.dlambda_dt,
+        };
+        let supply = match &p.excitation {
+            Excitation::Voltage { .. } => volt * lvl.i,
+            Excitation::Current(_) => lvl.i * cand.dlambda_dt,
+        };
+        let copper = match &p.excitation {
+            Excitation::Voltage { resistance_ohm, .. } => resistance_ohm * lvl.i * lvl.i,
+            Excitation::Current(_) => 0.0,
+        };
+        let eddy_total: f64 = cand.eddy.iter().sum();
+        let mech = if mode == Mode::Free {
+            cand.force * lvl.v
+        } else {
+            0.0
+        };
+        let power = [supply, copper, eddy_total, mech];
+        let rule = |prev: f64, now: f64| {
+            if order == 1 {
+                dt * now
+            } else {
+                0.5 * dt * (prev + now)
+            }
+        };
+        let prev = self.prev_power;
+        let acc = |k: usize| rule(prev[k], power[k]);
+        let e = &mut self.account;
+        e.supplied_j += acc(0);
+        e.copper_loss_j += acc(1);
+        e.eddy_loss_j += acc(2);
+        e.mechanical_work_j += acc(3);
+        for r in 0..self.region.len() {
+            self.region[r] += rule(self.prev_region[r], cand.eddy[r]);
+        }
+        self.prev_region.clone_from(&cand.eddy);
+        self.prev_power = power;
+        self.account.field_energy_j = cand.energy;
+        super::energy::StepPowers { volt, eddy_total }
+    }
+}
+
+/// Appends an accepted step to the record.
+pub(super) fn record_step(
+    out: &mut super::record::TransientResult,
+    setup: &Setup,
+    cand: &Candidate,
+    pw: &super::energy::StepPowers,
+    travel_error: f64,
+) {
+    out.travel_local_error_m.push(travel_error);
+    let lvl = &cand.level;
+    out.t_s.push(lvl.t);
+    out.current_a.push(lvl.i);
+    out.flux_linkage_wb.push(lvl.lambda);
+    out.force_n.push(cand.force);
+    out.gap_um.push((setup.g_start - lvl.x) * 1e6);
+    out.eddy_loss_w.push(pw.eddy_total);
+    out.voltage_v.push(pw.volt);
+    out.field_energy_j.push(cand.energy);
+    for (r, l) in out.eddy_loss_by_region.iter_mut().enumerate() {
+        l.loss_w.push(cand.eddy[r]);
+    }
+    out.probe_a
+        .push(setup.p.probe_nodes.iter().map(|&n| lvl.a[n]).collect());
+    out.accepted_steps += 1;
+    out.newton_iterations += cand.newton;
+    out.field_solves += cand.solves;
 }
