@@ -67,6 +67,7 @@ pub mod estimate;
 pub mod newton;
 pub mod post;
 pub mod probe;
+pub mod sensitivity;
 pub mod system;
 pub mod testmesh;
 pub mod transient;

@@ -63,6 +63,9 @@ impl Segment {
     fn dh(&self, t: f64) -> f64 {
         self.d0 + t * (2.0 * self.c2 + 3.0 * t * self.c3)
     }
+    fn d2h(&self, t: f64) -> f64 {
+        2.0 * self.c2 + 6.0 * t * self.c3
+    }
     fn integral(&self, t: f64) -> f64 {
         t * (self.h0 + t * (self.d0 / 2.0 + t * (self.c2 / 3.0 + t * self.c3 / 4.0)))
     }
@@ -171,6 +174,16 @@ impl BhCurve {
         match self.locate(a) {
             Some(i) => self.segment(i).dh(a - self.b[i]),
             None => 1.0 / MU0,
+        }
+    }
+
+    /// d^2 H / dB^2 at |B| = `b` (m/(H T)): the derivative of [`BhCurve::dh_db`] on the cubic
+    /// segments (one-sided at the knots, where the interpolant is only C1), 0 on the mu0 tail.
+    pub fn d2h_db2(&self, b: f64) -> f64 {
+        let a = b.abs();
+        match self.locate(a) {
+            Some(i) => self.segment(i).d2h(a - self.b[i]),
+            None => 0.0,
         }
     }
 

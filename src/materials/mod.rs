@@ -74,6 +74,15 @@ impl MagneticLaw {
         }
     }
 
+    /// d^2 H / d|B|^2 at |B| = `b` (m/(H T)): 0 for a linear law (see [`BhCurve::d2h_db2`]);
+    /// the third derivative of the energy density, for design sensitivities of the tangent.
+    pub fn d2h_db2(&self, b: f64) -> f64 {
+        match self {
+            MagneticLaw::Linear { .. } => 0.0,
+            MagneticLaw::Nonlinear(c) => c.d2h_db2(b),
+        }
+    }
+
     /// True for a linear law.
     pub fn is_linear(&self) -> bool {
         matches!(self, MagneticLaw::Linear { .. })
