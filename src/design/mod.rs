@@ -13,6 +13,7 @@ pub mod measured;
 pub mod params;
 pub mod provenance;
 pub mod requirements;
+pub mod shape;
 pub mod shard;
 pub mod study;
 pub mod tolerance;

@@ -23,6 +23,7 @@ pub mod quality;
 pub mod refine;
 mod structured;
 mod validation;
+pub mod velocity;
 
 use thiserror::Error;
 
@@ -175,6 +176,24 @@ pub enum MeshError {
         min_um: f64,
         /// Largest valid gap, um.
         max_um: f64,
+    },
+    /// A shape parameter that moves one region's edge off another region's edge it shares (a
+    /// vertex or a face): varied alone it would change the mesh topology.
+    #[error(
+        "moving this value alone separates region {region:?} from {other} at ({r_mm:.4}, \
+         {z_mm:.4}) mm (component {component}): they share that boundary, vary them together"
+    )]
+    ParameterTears {
+        /// The region whose edge moves.
+        region: String,
+        /// The region (or "the axis or outer boundary") it would separate from.
+        other: String,
+        /// Radius of the node, mm.
+        r_mm: f64,
+        /// Height of the node, mm.
+        z_mm: f64,
+        /// "r" or "z".
+        component: &'static str,
     },
     /// A mesh file could not be written.
     #[error("cannot write {path}: {source}")]
