@@ -37,6 +37,26 @@ use crate::materials::MagneticLaw;
 use crate::mesh::velocity::ParameterMorph;
 use crate::mesh::Mesh;
 
+/// Why a trial point of the parameters is refused.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum InvalidPoint {
+    /// Wrong number of values, a non-finite one, or a value that cannot be set.
+    #[error("parameters: {0}")]
+    Values(String),
+    /// The moved file does not validate (regions overlap, a gap closes, a coil leaves its
+    /// window, a fillet does not fit): the geometry's own message.
+    #[error("invalid geometry: {0}")]
+    Geometry(String),
+    /// A linear validity constraint is violated (by `slack` mm).
+    #[error("{what}: violated by {slack:.3e} mm")]
+    Constraint {
+        /// The constraint, in words.
+        what: String,
+        /// Its slack (negative), mm.
+        slack: f64,
+    },
+}
+
 /// What kind of value a parameter is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum ParamKind {
@@ -422,6 +442,53 @@ impl ParameterSet {
                 Effect::Turns { coil } => Ok(s.turns(*coil)),
             })
             .collect()
+    }
+
+    /// The geometry with the parameters at `x` (one value per parameter, in its unit): every
+    /// file value of a parameter moved by x_k minus its value, re-validated, then the linear
+    /// validity constraints ([`super::size::constraints`]) checked. A permeability factor is
+    /// not a file value: it must stay at its value here. Refuses an invalid point with the
+    /// reason, never panics.
+    pub fn check(&self, x: &[f64]) -> Result<Geometry, InvalidPoint> {
+        if x.len() != self.params.len() || x.iter().any(|v| !v.is_finite()) {
+            return Err(InvalidPoint::Values(format!(
+                "{} values for {} parameters, all finite",
+                x.len(),
+                self.params.len()
+            )));
+        }
+        let mut raw = self.base.raw.clone();
+        for (p, &v) in self.params.iter().zip(x) {
+            let delta = v - p.value;
+            if delta == 0.0 {
+                continue;
+            }
+            if p.kind == ParamKind::PermeabilityFactor {
+                return Err(InvalidPoint::Values(format!(
+                    "{} is not a file value and stays at {}",
+                    p.name(),
+                    p.value
+                )));
+            }
+            for path in &p.paths {
+                let old = params::get(&raw, path, &self.base.source)
+                    .map_err(|e| InvalidPoint::Values(e.to_string()))?;
+                params::set(&mut raw, path, old + delta, &self.base.source)
+                    .map_err(|e| InvalidPoint::Values(e.to_string()))?;
+            }
+        }
+        let geom = Geometry::from_table(raw, &self.base.source)
+            .map_err(|e| InvalidPoint::Geometry(e.to_string()))?;
+        for c in super::size::constraints(self) {
+            let slack = c.slack(x);
+            if slack < -1e-9 {
+                return Err(InvalidPoint::Constraint {
+                    what: c.what,
+                    slack,
+                });
+            }
+        }
+        Ok(geom)
     }
 
     /// The geometry the set was enumerated from.

@@ -253,3 +253,131 @@ fn quadratic_elements_keep_the_gradients_exact() {
     );
     assert_eq!(n, 3);
 }
+
+fn prototype() -> Geometry {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/geometries/prototype.toml");
+    Geometry::from_file(path).unwrap()
+}
+
+#[test]
+fn prototype_size_is_its_regions_extent_and_iron_volume() {
+    let g = prototype();
+    let s = super::super::size::size_of(&g);
+    // yoke base z 0 up to the plate top 3.9 mm + the 62.4 um gap; r up to 7.5 mm
+    assert!((s.actuator_height_mm - 3.9624).abs() < 1e-9, "{s:?}");
+    assert!((s.actuator_outer_diameter_mm - 15.0).abs() < 1e-9, "{s:?}");
+    // yoke (base ring and wall), bobbin and plate: S15C; shaft aluminium and coil copper not
+    let pi = std::f64::consts::PI;
+    let ring = |r0: f64, r1: f64, h: f64| pi * (r1 * r1 - r0 * r0) * h;
+    let iron =
+        ring(1.2, 7.5, 0.7) + ring(6.3, 7.5, 2.5) + ring(1.2, 2.6, 2.5) + ring(1.0, 7.5, 0.7);
+    assert!(
+        (s.magnet_volume_mm3 - iron).abs() < 1e-9 * iron,
+        "{} {iron}",
+        s.magnet_volume_mm3
+    );
+}
+
+#[test]
+fn size_derivatives_are_exact_against_central_differences() {
+    let g = prototype();
+    let mesh = crate::mesh::build(&g, Order::Linear, g.gap.nominal_m)
+        .unwrap()
+        .base;
+    let set = ParameterSet::enumerate(&g, &mesh).unwrap();
+    let d = super::super::size::size_derivatives(&set);
+    let mut checked = 0;
+    for (k, p) in set.params.iter().enumerate() {
+        if set.vertex_velocity[k].is_empty() {
+            continue;
+        }
+        let h = 1e-4 * p.value.abs().max(1.0);
+        let (Ok(a), Ok(b)) = (moved(&g, &p.paths, h), moved(&g, &p.paths, -h)) else {
+            continue;
+        };
+        let s0 = super::super::size::size_of(&g);
+        let (sa, sb) = (
+            super::super::size::size_of(&a),
+            super::super::size::size_of(&b),
+        );
+        // height and diameter are extremes, piecewise linear: the one-sided difference for an
+        // increase (the derivative given); the volume is smooth: central
+        let fd = [
+            (sa.actuator_height_mm - s0.actuator_height_mm) / h,
+            (sa.actuator_outer_diameter_mm - s0.actuator_outer_diameter_mm) / h,
+            (sa.magnet_volume_mm3 - sb.magnet_volume_mm3) / (2.0 * h),
+        ];
+        let ad = [
+            d[k].actuator_height_mm,
+            d[k].actuator_outer_diameter_mm,
+            d[k].magnet_volume_mm3,
+        ];
+        for i in 0..3 {
+            assert!(
+                (ad[i] - fd[i]).abs() <= 1e-6 * (1.0 + fd[i].abs()),
+                "{} size {i}: {} vs {}",
+                p.name(),
+                ad[i],
+                fd[i]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 15, "{checked}");
+    // the plate's top sets the height, the yoke's base its bottom
+    let top = set
+        .params
+        .iter()
+        .position(|p| p.name().contains("region.plate.rect.3"))
+        .unwrap();
+    assert!(
+        (d[top].actuator_height_mm - 1.0).abs() < 1e-8,
+        "{:?}",
+        d[top]
+    );
+}
+
+#[test]
+fn the_file_point_is_valid_and_overlaps_or_a_closed_gap_are_refused_with_a_reason() {
+    let g = geometry(&[]);
+    let mesh = crate::mesh::build(&g, Order::Linear, g.gap.nominal_m)
+        .unwrap()
+        .base;
+    let set = ParameterSet::enumerate(&g, &mesh).unwrap();
+    let cons = super::super::size::constraints(&set);
+    assert!(cons.len() > 10, "{}", cons.len());
+    let x0: Vec<f64> = set.params.iter().map(|p| p.value).collect();
+    for c in &cons {
+        assert!(c.slack(&x0) >= -1e-9, "{}: {}", c.what, c.slack(&x0));
+    }
+    set.check(&x0).unwrap();
+    let with = |path: &str, v: f64| {
+        let k = set
+            .params
+            .iter()
+            .position(|p| p.paths.iter().any(|q| q == path))
+            .unwrap();
+        let mut x = x0.clone();
+        x[k] = v;
+        x
+    };
+    // the coil into the centre pole (r 3.0 mm): a linear constraint says so
+    let e = set.check(&with("region.coil.rect.0", 2.9)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            InvalidPoint::Constraint { .. } | InvalidPoint::Geometry(_)
+        ),
+        "{e}"
+    );
+    // the plate down onto the stator at the smallest gap (10 um): 3.0 mm - 20 um + g
+    let e = set.check(&with("region.plate.rect.2", 2.98)).unwrap_err();
+    eprintln!("closed gap: {e}");
+    // a small valid move passes
+    set.check(&with("region.coil.rect.1", 5.7)).unwrap();
+    // the linear constraints alone catch the coil leaving its window, before any meshing
+    let x = with("region.coil.rect.1", 6.2);
+    assert!(cons.iter().any(|c| c.slack(&x) < 0.0));
+    // garbage is refused, not a panic
+    assert!(set.check(&[f64::NAN]).is_err());
+}

@@ -1,0 +1,477 @@
+//! The optimiser core: a gradient-based constrained minimisation over a small [`Model`] trait
+//! (objective, nonlinear constraints, their gradients, bounds and linear constraints), with the
+//! history of every evaluation, invalid trial points cut back instead of ending the run, and
+//! the Lagrange multipliers of the active constraints at the end.
+//!
+//! # Method
+//! SLSQP (Kraft 1988; the `slsqp` crate, a pure-Rust translation of NLopt's SLSQP): a
+//! sequential quadratic programme with a BFGS Hessian of the Lagrangian, bounds handled
+//! exactly, inequality constraints g_j(x) >= 0 with user gradients. Chosen because it is the
+//! method with the fewest function-plus-gradient evaluations on small smooth constrained
+//! problems (28-71 on 5-20 variables), it takes the exact gradients the adjoint gives, it is
+//! pure Rust without dependencies (no C build), MIT licensed, and maintained (releases in 2026).
+//!
+//! # Invalid trial points
+//! [`Model::evaluate`] may refuse a point ([`Refused`]: a geometry that does not validate, a
+//! mesh morph that would invert a cell). The driver then returns +inf to SLSQP, whose line
+//! search halves the step on a non-finite merit function (NLopt's rule), records the point in
+//! the history as refused and goes on. The start point must be valid.
+//!
+//! # Multipliers
+//! At the returned point, the constraints with |g_j| <= `active_tol` are active; their
+//! multipliers solve min |grad f - sum_j lambda_j grad g_j| (least squares over the active
+//! set, bounds at their limits included as constraints): lambda_j is what the optimum would
+//! gain in f per unit of constraint j relaxed.
+
+use std::cell::RefCell;
+
+use serde::Serialize;
+
+use super::DesignError;
+
+/// A trial point the model cannot evaluate, and why.
+#[derive(Debug, Clone)]
+pub struct Refused(pub String);
+
+/// The objective, constraints and their gradients at one point.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Objective (minimised).
+    pub objective: f64,
+    /// d objective / dx.
+    pub gradient: Vec<f64>,
+    /// Nonlinear constraints g_j(x), feasible when >= 0.
+    pub constraints: Vec<f64>,
+    /// Per constraint: dg_j/dx.
+    pub jacobian: Vec<Vec<f64>>,
+}
+
+/// A linear constraint sum_i coefficients_i x_i >= lower.
+#[derive(Debug, Clone, Serialize)]
+pub struct Linear {
+    /// One coefficient per variable.
+    pub coefficients: Vec<f64>,
+    /// The lower bound.
+    pub lower: f64,
+    /// What it keeps, in words.
+    pub what: String,
+}
+
+/// What the optimiser needs of a model.
+pub trait Model {
+    /// Number of variables.
+    fn dim(&self) -> usize;
+    /// (lower, upper) per variable.
+    fn bounds(&self) -> Vec<(f64, f64)>;
+    /// Linear constraints (validity of the geometry).
+    fn linear(&self) -> Vec<Linear>;
+    /// Names of the nonlinear constraints (their number is the length).
+    fn constraint_names(&self) -> Vec<String>;
+    /// The objective, constraints and gradients at `x`, or why `x` cannot be evaluated.
+    fn evaluate(&mut self, x: &[f64]) -> Result<Evaluation, Refused>;
+}
+
+/// One evaluation of the run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Iterate {
+    /// Evaluation number (from 1).
+    pub k: usize,
+    /// The point.
+    pub x: Vec<f64>,
+    /// Objective (None when refused).
+    pub objective: Option<f64>,
+    /// The most violated constraint value min_j g_j, linear ones included (None when refused).
+    pub worst_constraint: Option<f64>,
+    /// |grad f| (None when refused).
+    pub gradient_norm: Option<f64>,
+    /// Why the point was refused (None when evaluated).
+    pub refused: Option<String>,
+}
+
+/// An active constraint at the optimum and its multiplier.
+#[derive(Debug, Clone, Serialize)]
+pub struct Active {
+    /// The constraint (name of a nonlinear one, a linear one's words, or "bound on x_i").
+    pub what: String,
+    /// Its value at the optimum (about 0).
+    pub value: f64,
+    /// Multiplier: d(optimal objective) / d(constraint relaxed by one unit), >= 0.
+    pub multiplier: f64,
+}
+
+/// Settings of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct Settings {
+    /// Largest number of evaluations.
+    pub max_evaluations: usize,
+    /// Stop when the objective changes by less than this, relative (default 1e-8).
+    pub ftol_rel: f64,
+    /// Constraints with |g| below this are active (default 1e-6, in the constraint's unit).
+    pub active_tol: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_evaluations: 100,
+            ftol_rel: 1e-8,
+            active_tol: 1e-6,
+        }
+    }
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// The best feasible point found.
+    pub x: Vec<f64>,
+    /// Its objective.
+    pub objective: f64,
+    /// SLSQP's termination status.
+    pub status: String,
+    /// Every evaluation, in order.
+    pub history: Vec<Iterate>,
+    /// The active constraints at `x` with their multipliers.
+    pub active: Vec<Active>,
+}
+
+/// The last evaluation, shared by SLSQP's objective and constraint callbacks (it asks for them
+/// one after another at the same point).
+struct Cache<'m> {
+    model: &'m mut dyn Model,
+    last: Option<(Vec<f64>, Result<Evaluation, Refused>)>,
+    history: Vec<Iterate>,
+    linear: Vec<Linear>,
+}
+
+impl Cache<'_> {
+    fn at(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
+        if let Some((lx, e)) = &self.last {
+            if lx.as_slice() == x {
+                return e.clone();
+            }
+        }
+        let e = self.model.evaluate(x);
+        let worst = e.as_ref().ok().map(|e| {
+            let lin = self.linear.iter().map(|c| slack(c, x));
+            e.constraints
+                .iter()
+                .copied()
+                .chain(lin)
+                .fold(f64::INFINITY, f64::min)
+        });
+        self.history.push(Iterate {
+            k: self.history.len() + 1,
+            x: x.to_vec(),
+            objective: e.as_ref().ok().map(|e| e.objective),
+            worst_constraint: worst,
+            gradient_norm: e
+                .as_ref()
+                .ok()
+                .map(|e| e.gradient.iter().map(|g| g * g).sum::<f64>().sqrt()),
+            refused: e.as_ref().err().map(|r| r.0.clone()),
+        });
+        self.last = Some((x.to_vec(), e.clone()));
+        e
+    }
+}
+
+fn slack(c: &Linear, x: &[f64]) -> f64 {
+    c.coefficients
+        .iter()
+        .zip(x)
+        .map(|(a, b)| a * b)
+        .sum::<f64>()
+        - c.lower
+}
+
+/// Minimises `model` from `x0` (which must be valid and within the bounds).
+pub fn minimize(
+    model: &mut dyn Model,
+    x0: &[f64],
+    settings: &Settings,
+) -> Result<Outcome, DesignError> {
+    let n = model.dim();
+    let bounds = model.bounds();
+    let names = model.constraint_names();
+    let linear = model.linear();
+    let bad = |problem: String| DesignError::Argument {
+        arg: "optimisation start".into(),
+        problem,
+    };
+    if x0.len() != n || bounds.len() != n {
+        return Err(bad(format!(
+            "{} values and {} bounds for {n} variables",
+            x0.len(),
+            bounds.len()
+        )));
+    }
+    if let Some(i) = (0..n).find(|&i| !(bounds[i].0..=bounds[i].1).contains(&x0[i])) {
+        return Err(bad(format!(
+            "x_{i} = {} outside its bounds {:?}",
+            x0[i], bounds[i]
+        )));
+    }
+    let cache = RefCell::new(Cache {
+        model,
+        last: None,
+        history: Vec::new(),
+        linear: linear.clone(),
+    });
+    if let Err(r) = cache.borrow_mut().at(x0) {
+        return Err(bad(format!("the start point is refused: {}", r.0)));
+    }
+    let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+        match cache.borrow_mut().at(x) {
+            Ok(e) => {
+                if let Some(g) = grad {
+                    g.copy_from_slice(&e.gradient);
+                }
+                e.objective
+            }
+            Err(_) => {
+                if let Some(g) = grad {
+                    g.iter_mut().for_each(|v| *v = 0.0);
+                }
+                f64::INFINITY
+            }
+        }
+    };
+    // SLSQP's constraints are c(x) <= 0: c = -g.
+    let nonlinear: Vec<Box<dyn slsqp::Func<()> + '_>> = (0..names.len())
+        .map(|j| {
+            let cache = &cache;
+            Box::new(
+                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    match cache.borrow_mut().at(x) {
+                        Ok(e) => {
+                            if let Some(g) = grad {
+                                for (gi, d) in g.iter_mut().zip(&e.jacobian[j]) {
+                                    *gi = -d;
+                                }
+                            }
+                            -e.constraints[j]
+                        }
+                        Err(_) => 0.0,
+                    }
+                },
+            ) as Box<dyn slsqp::Func<()> + '_>
+        })
+        .collect();
+    let lin: Vec<Box<dyn slsqp::Func<()> + '_>> = linear
+        .iter()
+        .map(|c| {
+            Box::new(
+                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    if let Some(g) = grad {
+                        for (gi, a) in g.iter_mut().zip(&c.coefficients) {
+                            *gi = -a;
+                        }
+                    }
+                    -slack(c, x)
+                },
+            ) as Box<dyn slsqp::Func<()> + '_>
+        })
+        .collect();
+    let cons: Vec<&dyn slsqp::Func<()>> = nonlinear
+        .iter()
+        .chain(lin.iter())
+        .map(|b| b.as_ref())
+        .collect();
+    let stop = slsqp::StopTols {
+        ftol_rel: settings.ftol_rel,
+        ..Default::default()
+    };
+    let result = slsqp::minimize(
+        objective,
+        x0,
+        &bounds,
+        &cons,
+        (),
+        settings.max_evaluations,
+        Some(stop),
+    );
+    let (status, x, f) = match result {
+        Ok((s, x, f)) => (format!("{s:?}"), x, f),
+        Err((s, x, f)) => (format!("{s:?}"), x, f),
+    };
+    drop(cons);
+    drop(nonlinear);
+    drop(lin);
+    let mut cache = cache.into_inner();
+    let at_x = cache.at(&x).map_err(|r| DesignError::Stage {
+        stage: "optimisation".into(),
+        problem: format!("the returned point is refused: {}", r.0),
+    })?;
+    let active = multipliers(&at_x, &x, &bounds, &names, &linear, settings.active_tol);
+    Ok(Outcome {
+        x,
+        objective: f,
+        status,
+        history: cache.history,
+        active,
+    })
+}
+
+/// The active constraints at `x` and their least-squares multipliers (module docs).
+fn multipliers(
+    e: &Evaluation,
+    x: &[f64],
+    bounds: &[(f64, f64)],
+    names: &[String],
+    linear: &[Linear],
+    tol: f64,
+) -> Vec<Active> {
+    let n = x.len();
+    let mut rows: Vec<(String, f64, Vec<f64>)> = Vec::new();
+    for (j, g) in e.constraints.iter().enumerate() {
+        if g.abs() <= tol {
+            rows.push((names[j].clone(), *g, e.jacobian[j].clone()));
+        }
+    }
+    for c in linear {
+        let s = slack(c, x);
+        if s.abs() <= tol {
+            rows.push((c.what.clone(), s, c.coefficients.clone()));
+        }
+    }
+    for i in 0..n {
+        let unit = |s: f64| {
+            (0..n)
+                .map(|k| if k == i { s } else { 0.0 })
+                .collect::<Vec<f64>>()
+        };
+        let span = (bounds[i].1 - bounds[i].0).abs().max(1.0);
+        if (x[i] - bounds[i].0).abs() <= tol * span {
+            rows.push((
+                format!("lower bound on x_{i}"),
+                x[i] - bounds[i].0,
+                unit(1.0),
+            ));
+        } else if (bounds[i].1 - x[i]).abs() <= tol * span {
+            rows.push((
+                format!("upper bound on x_{i}"),
+                bounds[i].1 - x[i],
+                unit(-1.0),
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return Vec::new();
+    }
+    let a = nalgebra::DMatrix::from_fn(n, rows.len(), |i, j| rows[j].2[i]);
+    let g = nalgebra::DVector::from_column_slice(&e.gradient);
+    let lambda = a
+        .clone()
+        .svd(true, true)
+        .solve(&g, 1e-12)
+        .unwrap_or_else(|_| nalgebra::DVector::zeros(rows.len()));
+    rows.into_iter()
+        .zip(lambda.iter())
+        .map(|((what, value, _), &m)| Active {
+            what,
+            value,
+            multiplier: m,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in model with a known constrained optimum: minimise the "height" x0 + x1 under
+    /// a "force" x0 x1 >= 1 and a linear constraint x0 >= 1.5; the optimum is (1.5, 2/3), with
+    /// multipliers 2/3 on the force and 5/9 on the linear constraint. It refuses the
+    /// evaluations numbered in `refuse` (as an invalid geometry would).
+    struct StandIn {
+        calls: usize,
+        refuse: Vec<usize>,
+    }
+
+    impl Model for StandIn {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn bounds(&self) -> Vec<(f64, f64)> {
+            vec![(0.1, 10.0), (0.1, 10.0)]
+        }
+        fn linear(&self) -> Vec<Linear> {
+            vec![Linear {
+                coefficients: vec![1.0, 0.0],
+                lower: 1.5,
+                what: "x0 >= 1.5".into(),
+            }]
+        }
+        fn constraint_names(&self) -> Vec<String> {
+            vec!["force x0 x1 >= 1".into()]
+        }
+        fn evaluate(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
+            self.calls += 1;
+            if self.refuse.contains(&self.calls) {
+                return Err(Refused(format!("evaluation {} refused", self.calls)));
+            }
+            Ok(Evaluation {
+                objective: x[0] + x[1],
+                gradient: vec![1.0, 1.0],
+                constraints: vec![x[0] * x[1] - 1.0],
+                jacobian: vec![vec![x[1], x[0]]],
+            })
+        }
+    }
+
+    #[test]
+    fn slsqp_finds_the_known_constrained_optimum_and_its_multipliers() {
+        let mut m = StandIn {
+            calls: 0,
+            refuse: Vec::new(),
+        };
+        let out = minimize(&mut m, &[4.0, 3.0], &Settings::default()).unwrap();
+        eprintln!(
+            "{:?} {} {}: {:?}",
+            out.x, out.objective, out.status, out.active
+        );
+        assert!(
+            (out.x[0] - 1.5).abs() < 1e-6 && (out.x[1] - 2.0 / 3.0).abs() < 1e-6,
+            "{:?}",
+            out.x
+        );
+        assert!((out.objective - (1.5 + 2.0 / 3.0)).abs() < 1e-8);
+        let mult = |w: &str| {
+            out.active
+                .iter()
+                .find(|a| a.what.contains(w))
+                .unwrap()
+                .multiplier
+        };
+        assert!((mult("force") - 2.0 / 3.0).abs() < 1e-5);
+        assert!((mult("x0 >= 1.5") - 5.0 / 9.0).abs() < 1e-5);
+        assert!(out.history.len() < 40, "{} evaluations", out.history.len());
+    }
+
+    #[test]
+    fn refused_trial_points_are_cut_back_and_the_run_goes_on() {
+        let mut m = StandIn {
+            calls: 0,
+            refuse: vec![2, 3],
+        };
+        let out = minimize(&mut m, &[4.0, 3.0], &Settings::default()).unwrap();
+        let refused = out.history.iter().filter(|h| h.refused.is_some()).count();
+        assert_eq!(refused, 2, "{:?}", out.history);
+        assert!(
+            (out.x[0] - 1.5).abs() < 1e-6 && (out.x[1] - 2.0 / 3.0).abs() < 1e-6,
+            "{:?}",
+            out.x
+        );
+    }
+
+    #[test]
+    fn a_refused_start_point_is_a_typed_error() {
+        let mut m = StandIn {
+            calls: 0,
+            refuse: vec![1],
+        };
+        let e = minimize(&mut m, &[4.0, 3.0], &Settings::default()).unwrap_err();
+        assert!(e.to_string().contains("start point is refused"), "{e}");
+    }
+}

@@ -1,0 +1,320 @@
+//! Derived size quantities of a design and their exact derivatives with respect to the
+//! parameters of [`super::shape`], and the linear validity constraints an optimiser keeps.
+//!
+//! # Size (at the nominal gap, over every region of the file)
+//! - `actuator_height_mm`: highest minus lowest z of any region vertex;
+//! - `actuator_outer_diameter_mm`: twice the largest r;
+//! - `magnet_volume_mm3`: the volume of revolution of the regions of magnetic material (a B-H
+//!   curve or mu_r != 1: the electromagnet's iron, yoke, bobbin and plate), by Pappus,
+//!   V = 2 pi sum_i (r_i + r_{i+1}) (r_i z_{i+1} - r_{i+1} z_i) / 6 over each polygon.
+//!
+//! Their derivatives are exact (geometric): the vertex velocities of each parameter through the
+//! formulas above. Height and diameter are extremes: where several vertices attain them with
+//! different velocities the derivative given is the one-sided one for an increase of the
+//! parameter (the largest velocity of the top, the smallest of the bottom).
+//!
+//! # Validity constraints
+//! For every vertex v and every edge e of another region (or a non-adjacent edge of its own
+//! region) that v faces (its projection on e's line falls on e, v outside e's region), at the
+//! smallest and the largest gap of the file's range: the distance d(v, e) must stay at least
+//! [`MIN_CLEARANCE_MM`]; for every edge, its length too (fillets fit their corners). Each is
+//! written as a linear constraint in the parameters by linearising d at the file's values:
+//! exact for axis-aligned edges, first order for slanted ones (the trial point check then
+//! decides, [`super::shape::ParameterSet::check`]). Only the nearest facing edge of each other
+//! region is kept per vertex (farther ones are implied).
+
+use super::shape::{ParamKind, ParameterSet};
+use crate::geometry::Geometry;
+use crate::materials::MagneticLaw;
+
+/// Smallest clearance kept between regions (and smallest edge length), mm.
+pub const MIN_CLEARANCE_MM: f64 = 1e-3;
+
+/// The size of a design.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Size {
+    /// Highest minus lowest z of the regions, mm.
+    pub actuator_height_mm: f64,
+    /// Twice the largest r of the regions, mm.
+    pub actuator_outer_diameter_mm: f64,
+    /// Volume of revolution of the magnetic-material regions, mm^3.
+    pub magnet_volume_mm3: f64,
+}
+
+fn magnetic(geom: &Geometry, material: &str) -> bool {
+    match geom.materials.get(material).map(|m| &m.magnetic) {
+        Ok(MagneticLaw::Nonlinear(_)) => true,
+        Ok(MagneticLaw::Linear { mu_r }) => (mu_r - 1.0).abs() > 1e-12,
+        Err(_) => false,
+    }
+}
+
+/// Sum over the polygon of (r_i + r_j)(r_i z_j - r_j z_i) / 6 (= int r dA, signed), and its
+/// gradient with respect to each vertex's (r, z) contracted with `vel` (None: 0).
+fn first_moment(p: &[[f64; 2]], vel: Option<&[[f64; 2]]>) -> (f64, f64) {
+    let (mut m, mut dm) = (0.0, 0.0);
+    for i in 0..p.len() {
+        let j = (i + 1) % p.len();
+        let (ri, zi, rj, zj) = (p[i][0], p[i][1], p[j][0], p[j][1]);
+        let (s, c) = (ri + rj, ri * zj - rj * zi);
+        m += s * c / 6.0;
+        if let Some(v) = vel {
+            let d_ri = (c + s * zj) / 6.0;
+            let d_rj = (c - s * zi) / 6.0;
+            let d_zj = s * ri / 6.0;
+            let d_zi = -s * rj / 6.0;
+            dm += d_ri * v[i][0] + d_zi * v[i][1] + d_rj * v[j][0] + d_zj * v[j][1];
+        }
+    }
+    (m, dm)
+}
+
+/// The size of `geom` (see the module docs).
+pub fn size_of(geom: &Geometry) -> Size {
+    size_and_rate(geom, None)
+}
+
+/// The size and, with `vel` (vertex velocities at the nominal gap, m per unit), its rate.
+fn size_and_rate(geom: &Geometry, vel: Option<&[Vec<[f64; 2]>]>) -> Size {
+    let g = geom.gap.nominal_m;
+    let polys: Vec<Vec<[f64; 2]>> = geom.regions.iter().map(|r| r.shape.polygon_at(g)).collect();
+    let tol = 1e-12;
+    let (mut zmax, mut zmin, mut rmax) = (f64::NEG_INFINITY, f64::INFINITY, 0.0f64);
+    for p in polys.iter().flatten() {
+        zmax = zmax.max(p[1]);
+        zmin = zmin.min(p[1]);
+        rmax = rmax.max(p[0]);
+    }
+    let mut volume = 0.0;
+    let mut rate = [f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY, 0.0];
+    for (k, p) in polys.iter().enumerate() {
+        let v = vel.map(|v| v[k].as_slice());
+        if magnetic(geom, &geom.regions[k].material) {
+            let (m, dm) = first_moment(p, v);
+            volume += 2.0 * std::f64::consts::PI * m.abs();
+            rate[3] += 2.0 * std::f64::consts::PI * dm * m.signum();
+        }
+        if let Some(v) = v {
+            for (q, w) in p.iter().zip(v) {
+                if (q[1] - zmax).abs() <= tol {
+                    rate[0] = rate[0].max(w[1]);
+                }
+                if (q[1] - zmin).abs() <= tol {
+                    rate[1] = rate[1].min(w[1]);
+                }
+                if (q[0] - rmax).abs() <= tol {
+                    rate[2] = rate[2].max(w[0]);
+                }
+            }
+        }
+    }
+    match vel {
+        None => Size {
+            actuator_height_mm: (zmax - zmin) * 1e3,
+            actuator_outer_diameter_mm: 2.0 * rmax * 1e3,
+            magnet_volume_mm3: volume * 1e9,
+        },
+        Some(_) => Size {
+            actuator_height_mm: (rate[0] - rate[1]) * 1e3,
+            actuator_outer_diameter_mm: 2.0 * rate[2] * 1e3,
+            magnet_volume_mm3: rate[3] * 1e9,
+        },
+    }
+}
+
+/// d(size)/d(parameter) for every parameter of `set` (per unit of its value; zero for
+/// non-geometric parameters).
+pub fn size_derivatives(set: &ParameterSet) -> Vec<Size> {
+    let geom = set.geometry();
+    set.vertex_velocity
+        .iter()
+        .map(|v| {
+            if v.is_empty() {
+                Size {
+                    actuator_height_mm: 0.0,
+                    actuator_outer_diameter_mm: 0.0,
+                    magnet_volume_mm3: 0.0,
+                }
+            } else {
+                size_and_rate(geom, Some(v))
+            }
+        })
+        .collect()
+}
+
+/// A linear constraint on the parameters: sum_i coefficients_i x_i >= lower (x in file units).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LinearConstraint {
+    /// One coefficient per parameter of the set.
+    pub coefficients: Vec<f64>,
+    /// The lower bound.
+    pub lower: f64,
+    /// What it keeps, in words.
+    pub what: String,
+}
+
+impl LinearConstraint {
+    /// sum c_i x_i - lower: >= 0 when satisfied.
+    pub fn slack(&self, x: &[f64]) -> f64 {
+        self.coefficients
+            .iter()
+            .zip(x)
+            .map(|(c, x)| c * x)
+            .sum::<f64>()
+            - self.lower
+    }
+}
+
+/// Signed distance of `v` outside the edge a -> b of a counter-clockwise polygon (> 0 outside)
+/// and its rate for velocities (dv, da, db); None when v does not project onto the edge.
+fn facing(v: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<(f64, [f64; 2], f64)> {
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let len = e[0].hypot(e[1]);
+    let w = [v[0] - a[0], v[1] - a[1]];
+    let t = (w[0] * e[0] + w[1] * e[1]) / (len * len);
+    if !(0.0..=1.0).contains(&t) {
+        return None;
+    }
+    let cross = e[0] * w[1] - e[1] * w[0];
+    Some((-cross / len, e, t))
+}
+
+/// d/dp of the distance of `facing` for vertex velocities dv, da, db.
+fn facing_rate(
+    v: [f64; 2],
+    a: [f64; 2],
+    b: [f64; 2],
+    dv: [f64; 2],
+    da: [f64; 2],
+    db: [f64; 2],
+) -> f64 {
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let w = [v[0] - a[0], v[1] - a[1]];
+    let de = [db[0] - da[0], db[1] - da[1]];
+    let dw = [dv[0] - da[0], dv[1] - da[1]];
+    let len = e[0].hypot(e[1]);
+    let cross = e[0] * w[1] - e[1] * w[0];
+    let dcross = de[0] * w[1] - de[1] * w[0] + e[0] * dw[1] - e[1] * dw[0];
+    let dlen = (e[0] * de[0] + e[1] * de[1]) / len;
+    -(dcross / len) + cross * dlen / (len * len)
+}
+
+/// The validity constraints of `set` (see the module docs).
+pub fn constraints(set: &ParameterSet) -> Vec<LinearConstraint> {
+    let geom = set.geometry();
+    let np = set.params.len();
+    let x0: Vec<f64> = set.params.iter().map(|p| p.value).collect();
+    let geometric: Vec<bool> = set
+        .params
+        .iter()
+        .map(|p| matches!(p.kind, ParamKind::Coordinate | ParamKind::FilletRadius))
+        .collect();
+    let vel = |k: usize, reg: usize, i: usize| -> [f64; 2] {
+        if geometric[k] {
+            set.vertex_velocity[k][reg][i]
+        } else {
+            [0.0; 2]
+        }
+    };
+    let mut out: Vec<LinearConstraint> = Vec::new();
+    for g in [geom.gap.min_m, geom.gap.max_m] {
+        let polys: Vec<Vec<[f64; 2]>> =
+            geom.regions.iter().map(|r| r.shape.polygon_at(g)).collect();
+        for (ra, pa) in polys.iter().enumerate() {
+            for (i, &v) in pa.iter().enumerate() {
+                for (rb, pb) in polys.iter().enumerate() {
+                    let n = pb.len();
+                    let mut best: Option<(f64, usize)> = None;
+                    for e in 0..n {
+                        if ra == rb && (e == i || (e + 1) % n == i) {
+                            continue;
+                        }
+                        let (a, b) = (pb[e], pb[(e + 1) % n]);
+                        if let Some((d, _, _)) = facing(v, a, b) {
+                            if d > 1e-12 && best.is_none_or(|x| d < x.0) {
+                                best = Some((d, e));
+                            }
+                        }
+                    }
+                    let Some((d, e)) = best else { continue };
+                    let (a, b) = (pb[e], pb[(e + 1) % n]);
+                    let coef: Vec<f64> = (0..np)
+                        .map(|k| {
+                            facing_rate(
+                                v,
+                                a,
+                                b,
+                                vel(k, ra, i),
+                                vel(k, rb, e),
+                                vel(k, rb, (e + 1) % n),
+                            ) * 1e3
+                        })
+                        .collect();
+                    if coef.iter().all(|c| c.abs() < 1e-12) {
+                        continue;
+                    }
+                    // d(x) ~ d0 + c . (x - x0) >= dmin, in mm
+                    let c0: f64 = coef.iter().zip(&x0).map(|(c, x)| c * x).sum();
+                    out.push(LinearConstraint {
+                        coefficients: coef,
+                        lower: MIN_CLEARANCE_MM - d * 1e3 + c0,
+                        what: format!(
+                            "vertex {i} of {} clear of edge {e} of {} ({:.4} mm at gap {:.1} um)",
+                            geom.regions[ra].name,
+                            geom.regions[rb].name,
+                            d * 1e3,
+                            g * 1e6
+                        ),
+                    });
+                }
+            }
+        }
+        // every edge keeps a length (a fillet fits its corner, a thickness stays positive)
+        for (ra, pa) in polys.iter().enumerate() {
+            let n = pa.len();
+            for e in 0..n {
+                let (a, b) = (pa[e], pa[(e + 1) % n]);
+                let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+                let coef: Vec<f64> = (0..np)
+                    .map(|k| {
+                        let (da, db) = (vel(k, ra, e), vel(k, ra, (e + 1) % n));
+                        ((b[0] - a[0]) * (db[0] - da[0]) + (b[1] - a[1]) * (db[1] - da[1])) / len
+                            * 1e3
+                    })
+                    .collect();
+                if coef.iter().all(|c| c.abs() < 1e-12) {
+                    continue;
+                }
+                let c0: f64 = coef.iter().zip(&x0).map(|(c, x)| c * x).sum();
+                out.push(LinearConstraint {
+                    coefficients: coef,
+                    lower: MIN_CLEARANCE_MM - len * 1e3 + c0,
+                    what: format!(
+                        "edge {e} of {} keeps a length ({:.4} mm)",
+                        geom.regions[ra].name,
+                        len * 1e3
+                    ),
+                });
+            }
+        }
+    }
+    dedup(out)
+}
+
+/// Drops constraints whose coefficients and bound repeat another's.
+fn dedup(mut v: Vec<LinearConstraint>) -> Vec<LinearConstraint> {
+    let mut keep: Vec<LinearConstraint> = Vec::new();
+    for c in v.drain(..) {
+        let dup = keep.iter().any(|k| {
+            (k.lower - c.lower).abs() <= 1e-12 * (1.0 + c.lower.abs())
+                && k.coefficients
+                    .iter()
+                    .zip(&c.coefficients)
+                    .all(|(a, b)| (a - b).abs() <= 1e-12)
+        });
+        if !dup {
+            keep.push(c);
+        }
+    }
+    keep
+}
