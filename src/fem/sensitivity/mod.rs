@@ -38,9 +38,9 @@
 //! so dE/ds = sum int [(tr D + U_r/r) w + H . dB/ds] dV: for U = V_g = (0, v_g) this is
 //! `post::virtual_work_fz`'s integrand. Every derivative below of a cell integral with
 //! respect to its six vertex coordinates (or to its nodal a) is computed exactly by
-//! forward-mode dual numbers ([`dual`]) running the same integrand ([`kernel`]); the law enters
+//! forward-mode dual numbers (module `dual`) running the same integrand (module `kernel`); the law enters
 //! with its exact derivatives: H = nu B, the tangent T = nu I + (nu_d - nu) b b^T, and, for the
-//! inductance, dT/dB[dB] = q (b.dB) I + (H'' - 3 q)(b.dB) b b^T + q (dB b^T + b dB^T) with
+//! inductance, dT/dB \[dB\] = q (b.dB) I + (H'' - 3 q)(b.dB) b b^T + q (dB b^T + b dB^T) with
 //! q = (nu_d - nu)/|B|, b = B/|B| and H'' = d^2H/dB^2 (the d nu / d|B|^2 terms of the nonlinear
 //! B-H curve; a linear law has q = H'' = 0).
 //!
