@@ -11,7 +11,9 @@ pub mod design;
 pub mod mechanics;
 pub mod merge;
 pub mod mesh;
+pub mod optimize;
 pub mod progress;
+pub mod sensitivities;
 pub mod servo;
 pub mod solve;
 pub mod transient;
@@ -74,6 +76,10 @@ pub enum Command {
     Validate(design::ValidateArgs),
     /// What changed between two design reports (report.json), and by how much.
     Compare(compare::CompareArgs),
+    /// Constrained optimum of file values (SLSQP with adjoint gradients), checked by the full loop.
+    Optimize(optimize::OptimizeArgs),
+    /// Derivatives of every headline with respect to every file value (absolute, normalised).
+    Sensitivities(sensitivities::SensitivitiesArgs),
 }
 
 /// Runs the parsed command line.
@@ -92,6 +98,8 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::Validate(a) => design::run_validate(a),
         Command::Transient(a) => transient::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Sensitivities(a) => sensitivities::run(a),
+        Command::Optimize(a) => optimize::run(a),
     }
 }
 

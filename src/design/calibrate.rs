@@ -814,8 +814,6 @@ fn mark_calibrated(
     p: &ParamResult,
     missing: &dyn Fn() -> crate::Error,
 ) -> Result<(), crate::Error> {
-    let keys: Vec<&str> = p.path.split('.').collect();
-    let (item, k) = value_item(doc, &keys, missing)?;
     let v = round_sig(p.value, 6);
     let note = format!(
         " # CALIBRATED: {} = {v} (was {}; std error {}; range {}..{}) |",
@@ -825,6 +823,21 @@ fn mark_calibrated(
         p.lo,
         p.hi
     );
+    mark_value(doc, &p.path, v, &note, missing)
+}
+
+/// Replaces the number at `path` in `doc` by `v` (a gap coordinate keeps its g-term) and puts
+/// `note` (a comment, `" # ..."`) after it, before the line's old comment: the writer of
+/// `calibrated.toml` and `optimized.toml`.
+pub fn mark_value(
+    doc: &mut DocumentMut,
+    path: &str,
+    v: f64,
+    note: &str,
+    missing: &dyn Fn() -> crate::Error,
+) -> Result<(), crate::Error> {
+    let keys: Vec<&str> = path.split('.').collect();
+    let (item, k) = value_item(doc, &keys, missing)?;
     let Item::Value(val) = item else {
         return Err(missing());
     };

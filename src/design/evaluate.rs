@@ -199,7 +199,7 @@ impl Clock {
 
 /// The sweep's gaps and currents: the file's `[design]` lists, else the travel the mechanics
 /// needs (`mechanics::map_grid`).
-fn sweep_grid(input: &DesignInput) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn sweep_grid(input: &DesignInput) -> (Vec<f64>, Vec<f64>) {
     let (auto_gaps, auto_currents) = crate::mechanics::map_grid(
         &input.mechanics,
         None,
@@ -485,11 +485,19 @@ pub fn evaluate(
 /// The servo study for this design: the paper's conventional loop, and the SAS with the
 /// carriage mode the mechanics computed (also used as the engaged mode of the vibration model).
 pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
+    servo_config_for(
+        crate::servo::evaluate::FirstMode {
+            f1_hz: mech.carriage.f1_hz,
+            zeta: mech.carriage.zeta1,
+        },
+        full,
+    )
+}
+
+/// [`servo_config`] for the engaged carriage mode `engaged` (the servo numbers depend on the
+/// design through it alone).
+pub fn servo_config_for(engaged: crate::servo::evaluate::FirstMode, full: bool) -> ServoConfig {
     let mut cfg = ServoConfig::default();
-    let engaged = crate::servo::evaluate::FirstMode {
-        f1_hz: mech.carriage.f1_hz,
-        zeta: mech.carriage.zeta1,
-    };
     cfg.sas_mode = engaged;
     if let crate::servo::spectrum::VibrationSpectra::Model { engaged: e, .. } = &mut cfg.vibration {
         e.f_hz = engaged.f1_hz;

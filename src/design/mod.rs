@@ -3,17 +3,21 @@
 //! Nothing here draws or writes files: `report` does, from the evaluation only.
 
 pub mod calibrate;
+pub mod chain;
 pub mod check_force;
 pub mod config;
+pub mod design_model;
 pub mod evaluate;
 pub mod fit;
 pub mod input;
 pub mod map_cache;
 pub mod measured;
 pub mod optimize;
+pub mod optimum;
 pub mod params;
 pub mod provenance;
 pub mod requirements;
+pub mod sensitivities;
 pub mod shape;
 pub mod shard;
 pub mod size;

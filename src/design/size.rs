@@ -142,6 +142,62 @@ pub fn size_derivatives(set: &ParameterSet) -> Vec<Size> {
         .collect()
 }
 
+/// d(size)/d(parameter) of `geom` (a point of the set's parameters other than its own,
+/// with the same vertices) with the set's vertex velocities: exact where the vertices move
+/// linearly with the parameters (straight edges), as a fixed-topology optimisation moves them.
+/// None when a region's vertex count differs from the set's (a fillet changed its segments).
+pub fn size_derivatives_at(geom: &Geometry, set: &ParameterSet) -> Option<Vec<Size>> {
+    let g = geom.gap.nominal_m;
+    let counts: Vec<usize> = geom
+        .regions
+        .iter()
+        .map(|r| r.shape.polygon_at(g).len())
+        .collect();
+    set.vertex_velocity
+        .iter()
+        .map(|v| {
+            if v.is_empty() {
+                return Some(Size {
+                    actuator_height_mm: 0.0,
+                    actuator_outer_diameter_mm: 0.0,
+                    magnet_volume_mm3: 0.0,
+                });
+            }
+            let same = v.len() == counts.len() && v.iter().zip(&counts).all(|(a, &n)| a.len() == n);
+            same.then(|| size_and_rate(geom, Some(v)))
+        })
+        .collect()
+}
+
+/// Area of region `region` of `geom` (mm^2, at the nominal gap) and its derivative with
+/// respect to every parameter of `set` (mm^2 per unit, from the vertex velocities).
+pub fn region_area(geom: &Geometry, set: &ParameterSet, region: usize) -> (f64, Vec<f64>) {
+    let p = geom.regions[region].shape.polygon_at(geom.gap.nominal_m);
+    let n = p.len();
+    let mut a = 0.0;
+    for i in 0..n {
+        let j = (i + 1) % n;
+        a += 0.5 * (p[i][0] * p[j][1] - p[j][0] * p[i][1]);
+    }
+    let rates = set
+        .vertex_velocity
+        .iter()
+        .map(|v| {
+            let Some(w) = v.get(region).filter(|w| w.len() == n) else {
+                return 0.0;
+            };
+            let mut d = 0.0;
+            for i in 0..n {
+                let j = (i + 1) % n;
+                d += 0.5
+                    * (w[i][0] * p[j][1] + p[i][0] * w[j][1] - w[j][0] * p[i][1] - p[j][0] * w[i][1]);
+            }
+            d * a.signum() * 1e6
+        })
+        .collect();
+    (a.abs() * 1e6, rates)
+}
+
 /// A linear constraint on the parameters: sum_i coefficients_i x_i >= lower (x in file units).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct LinearConstraint {

@@ -559,3 +559,69 @@ pub fn resonance(
         face: crown,
     })
 }
+
+/// The headline mechanics at given magnetic forces: what [`evaluate`] computes from the map at
+/// the contact current (Eq. 10, contact, carriage mode, friction margin, spring stress at the
+/// full stroke), without the map and the plate's dynamics. For sensitivities and optimisation:
+/// the magnetic forces are inputs here, their derivatives come from the field solution.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactPoint {
+    /// Out-of-plane stiffness used (frame model or the override), N/m.
+    pub stiffness_n_per_m: f64,
+    /// All three readings of Eq. 10.
+    pub eq10: Eq10Readings,
+    /// Normal force at the contact by the file's reading, N.
+    pub contact_force_n: f64,
+    /// The carriage's new first mode.
+    pub carriage: CarriageMode,
+    /// Friction margin of the contact.
+    pub stick: Stick,
+    /// Goodman safety factor of the spring at the full stroke (the gap).
+    pub fatigue_safety_factor: f64,
+}
+
+/// [`ContactPoint`] with the magnetic force `f_contact_n` at the contact gap (rest gap minus
+/// the clearance) and `f_rest_n` at the rest gap, both at the contact current, N.
+pub fn contact_point(
+    input: &MechanicsInput,
+    f_contact_n: f64,
+    f_rest_n: f64,
+) -> Result<ContactPoint, MechanicsError> {
+    let sp = spring_part(input)?;
+    let eq10 = Eq10Readings::from_forces(input, sp.k, f_contact_n, f_rest_n);
+    let f_n = eq10.chosen(input.contact.eq10_reading);
+    let r = resonance(input, &sp.spring, f_n).map_err(|e| {
+        e.during(format!(
+            "contact and carriage resonance at the contact force {f_n:.4} N"
+        ))
+    })?;
+    let stick = stick_of(input, &r.chain, &r.contact, f_n);
+    Ok(ContactPoint {
+        stiffness_n_per_m: sp.k,
+        eq10,
+        contact_force_n: f_n,
+        carriage: r.carriage,
+        stick,
+        fatigue_safety_factor: sp.stress_full.safety_factor_fatigue,
+    })
+}
+
+impl Eq10Readings {
+    /// The readings from the magnetic forces at the contact gap and at the rest gap (N) and
+    /// the stiffness `k` (N/m).
+    pub fn from_forces(input: &MechanicsInput, k: f64, f_contact: f64, f_rest: f64) -> Self {
+        let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
+        Eq10Readings {
+            remaining_gap_n: f_contact - k * cl,
+            literal_remaining_gap_n: f_contact - k * (g0 - cl),
+            literal_rest_gap_n: f_rest - k * g0,
+            magnetic_at_contact_n: f_contact,
+            magnetic_at_rest_n: f_rest,
+        }
+    }
+
+    /// True when the file's reading uses the force at the rest gap (else the contact gap).
+    pub fn reads_rest_gap(reading: Eq10Reading) -> bool {
+        matches!(reading, Eq10Reading::LiteralRestGap)
+    }
+}

@@ -329,3 +329,174 @@ impl Extension {
         (0..n).map(|i| x[(i, 0)]).collect()
     }
 }
+
+/// A separable piecewise-linear morph for devices whose region polygons have only horizontal
+/// and vertical edges (the structured mesher's designs): the distinct r values of the
+/// vertices are breakpoints of a map r -> R(r), the z values of a map z -> Z(z), each linear
+/// between breakpoints; moving a breakpoint moves every node by the hat function of its
+/// interval. Inside the device's bounding box the moved mesh follows the moved polygons
+/// exactly for any step (not only to first order) and no cell inverts while the breakpoints
+/// keep their order; around the box the motion decays linearly to zero over `margin` (the
+/// r-motion with the distance in z from the box, the z-motion with the distance in r), so the
+/// axis and everything beyond the margin stay fixed.
+///
+/// It can move a breakpoint only as a whole: a parameter that moves some but not all of the
+/// vertices on one line needs [`ParameterMorph`] (see [`GridMorph::breakpoint_velocities`]).
+#[derive(Debug, Clone)]
+pub struct GridMorph {
+    /// Breakpoints in r, m, increasing: 0 (the axis), the vertices' r values, the box's edge
+    /// plus the margin.
+    pub r: Vec<f64>,
+    /// Breakpoints in z, m, increasing: the box's bottom minus the margin, the vertices' z
+    /// values, its top plus the margin.
+    pub z: Vec<f64>,
+    /// Per node: its interval and fraction in r (None beyond the last breakpoint).
+    node_r: Vec<Option<(usize, f64)>>,
+    /// Per node: its interval and fraction in z (None outside).
+    node_z: Vec<Option<(usize, f64)>>,
+    /// Per node: the weight of the r-motion (1 within the device's z range, down to 0 at the
+    /// margin) and of the z-motion (1 within its r range).
+    weight: Vec<[f64; 2]>,
+    /// P2: (midpoint, end, end): midpoints move with the mean of their ends (cells stay
+    /// straight).
+    midpoints: Vec<(usize, usize, usize)>,
+}
+
+/// Two coordinates closer than this (m) are one breakpoint.
+const BREAKPOINT_TOL: f64 = 1e-10;
+
+fn interval(bp: &[f64], x: f64) -> Option<(usize, f64)> {
+    let n = bp.len();
+    if x < bp[0] - BREAKPOINT_TOL || x > bp[n - 1] + BREAKPOINT_TOL {
+        return None;
+    }
+    let i = bp.partition_point(|&b| b <= x).clamp(1, n - 1) - 1;
+    let t = ((x - bp[i]) / (bp[i + 1] - bp[i])).clamp(0.0, 1.0);
+    Some((i, t))
+}
+
+fn distinct(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= BREAKPOINT_TOL);
+    v
+}
+
+impl GridMorph {
+    /// The morph of `mesh` for the region polygons `polygons` (m, at the mesh's gap); None
+    /// when an edge is neither horizontal nor vertical (or there are no polygons).
+    pub fn new(mesh: &Mesh, polygons: &[Vec<[f64; 2]>], margin: f64) -> Option<GridMorph> {
+        let pts: Vec<[f64; 2]> = polygons.iter().flatten().copied().collect();
+        if pts.is_empty() || !(margin > 0.0) {
+            return None;
+        }
+        for p in polygons {
+            for i in 0..p.len() {
+                let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                let axis = (a[0] - b[0]).abs() <= BREAKPOINT_TOL || (a[1] - b[1]).abs() <= BREAKPOINT_TOL;
+                if !axis {
+                    return None;
+                }
+            }
+        }
+        let rmax = pts.iter().map(|p| p[0]).fold(0.0, f64::max);
+        let zmin = pts.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+        let zmax = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        let mut r: Vec<f64> = pts.iter().map(|p| p[0]).filter(|&x| x > BREAKPOINT_TOL).collect();
+        r.push(0.0);
+        r.push(rmax + margin);
+        let mut z: Vec<f64> = pts.iter().map(|p| p[1]).collect();
+        z.push(zmin - margin);
+        z.push(zmax + margin);
+        let (r, z) = (distinct(r), distinct(z));
+        let ramp = |d: f64| (1.0 - d / margin).clamp(0.0, 1.0);
+        let weight = mesh
+            .points
+            .iter()
+            .map(|p| {
+                let dz = (zmin - p[1]).max(p[1] - zmax).max(0.0);
+                let dr = (p[0] - rmax).max(0.0);
+                [ramp(dz), ramp(dr)]
+            })
+            .collect();
+        let mut midpoints = Vec::new();
+        if let Some(mids) = &mesh.midpoints {
+            for (t, m) in mesh.triangles.iter().zip(mids) {
+                for e in 0..3 {
+                    midpoints.push((m[e], t[e], t[(e + 1) % 3]));
+                }
+            }
+        }
+        Some(GridMorph {
+            midpoints,
+            node_r: mesh.points.iter().map(|p| interval(&r, p[0])).collect(),
+            node_z: mesh.points.iter().map(|p| interval(&z, p[1])).collect(),
+            r,
+            z,
+            weight,
+        })
+    }
+
+    /// The breakpoint velocities (per r and z breakpoint, m per unit) that move the polygon
+    /// vertices with `vertex_velocity` (per region, per vertex, m per unit; `polygons` as in
+    /// [`GridMorph::new`]); None when some vertices on one line move differently from others
+    /// (or a vertex of the axis or the box's margin lines would move).
+    pub fn breakpoint_velocities(
+        &self,
+        polygons: &[Vec<[f64; 2]>],
+        vertex_velocity: &[Vec<[f64; 2]>],
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut vr: Vec<Option<f64>> = vec![None; self.r.len()];
+        let mut vz: Vec<Option<f64>> = vec![None; self.z.len()];
+        let same = |slot: &mut Option<f64>, v: f64| -> bool {
+            match slot {
+                None => {
+                    *slot = Some(v);
+                    true
+                }
+                Some(w) => (*w - v).abs() <= 1e-9 * (w.abs() + v.abs()) + 1e-15,
+            }
+        };
+        for (poly, vel) in polygons.iter().zip(vertex_velocity) {
+            if vel.len() != poly.len() {
+                return None;
+            }
+            for (p, v) in poly.iter().zip(vel) {
+                let ir = self.r.iter().position(|&b| (b - p[0]).abs() <= BREAKPOINT_TOL)?;
+                let iz = self.z.iter().position(|&b| (b - p[1]).abs() <= BREAKPOINT_TOL)?;
+                if !same(&mut vr[ir], v[0]) || !same(&mut vz[iz], v[1]) {
+                    return None;
+                }
+            }
+        }
+        let (nr, nz) = (self.r.len(), self.z.len());
+        let fixed_moves = vr[0].is_some_and(|v| v != 0.0)
+            || vr[nr - 1].is_some_and(|v| v != 0.0)
+            || vz[0].is_some_and(|v| v != 0.0)
+            || vz[nz - 1].is_some_and(|v| v != 0.0);
+        if fixed_moves {
+            return None;
+        }
+        Some((
+            vr.into_iter().map(|v| v.unwrap_or(0.0)).collect(),
+            vz.into_iter().map(|v| v.unwrap_or(0.0)).collect(),
+        ))
+    }
+
+    /// The node velocities for breakpoint velocities `vr`, `vz` (m per unit).
+    pub fn velocity(&self, vr: &[f64], vz: &[f64]) -> Vec<[f64; 2]> {
+        let hat = |iv: Option<(usize, f64)>, v: &[f64]| {
+            iv.map_or(0.0, |(i, t)| (1.0 - t) * v[i] + t * v[i + 1])
+        };
+        let mut v: Vec<[f64; 2]> = self
+            .node_r
+            .iter()
+            .zip(&self.node_z)
+            .zip(&self.weight)
+            .map(|((&ir, &iz), w)| [w[0] * hat(ir, vr), w[1] * hat(iz, vz)])
+            .collect();
+        for &(m, a, b) in &self.midpoints {
+            v[m] = [0.5 * (v[a][0] + v[b][0]), 0.5 * (v[a][1] + v[b][1])];
+        }
+        v
+    }
+}

@@ -1,0 +1,507 @@
+//! `stiffact optimize GEOMETRY --vary PATH[,PATH...]=LO:HI ... (--minimize | --maximize)
+//! QUANTITY [--require NAME<=VALUE | NAME>=VALUE ...] [--max-evaluations N] [--out DIR]
+//! [--json]`: the constrained optimum of a design ([`crate::design::optimum`]), re-evaluated by
+//! the full design loop. Writes `optimized.toml`, `optimization.json`, `history.csv`,
+//! `history.json`, the convergence plot and the design report of the optimum (`design/`).
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::design::chain::Quantity;
+use crate::design::design_model::Record;
+use crate::design::optimum::{self, Optimum, Request};
+use crate::report::data::{col, Cell, Table};
+use crate::report::plot::{Figure, LinePlot, Series};
+use crate::report::section::{write_files, OutFile};
+
+/// Arguments of `stiffact optimize`.
+#[derive(Debug, Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output directory (default: `out/optimize-<geometry file stem>`)"
+)))]
+pub struct OptimizeArgs {
+    /// Geometry file (TOML, mm).
+    pub geometry: PathBuf,
+    /// PATH[,PATH...]=LO:HI: file values moved together by the same amount (repeatable), the
+    /// bounds those of the first, e.g. region.coil.rect.3=2.0:3.1. Values tied on the mesh
+    /// (a shared boundary) move with the one named.
+    #[arg(long = "vary", required = true)]
+    pub vary: Vec<String>,
+    /// Minimise this quantity (report.json key, e.g. actuator_height_mm).
+    #[arg(long, conflicts_with = "maximize")]
+    pub minimize: Option<String>,
+    /// Maximise this quantity.
+    #[arg(long)]
+    pub maximize: Option<String>,
+    /// NAME<=VALUE or NAME>=VALUE (repeatable); default: the file's [requirements] (with the
+    /// defaults where it says nothing).
+    #[arg(long = "require")]
+    pub require: Vec<String>,
+    /// Model evaluations allowed (all rounds).
+    #[arg(long, default_value_t = 100)]
+    pub max_evaluations: usize,
+    /// Rounds (a re-adapted mesh each).
+    #[arg(long, default_value_t = 10)]
+    pub max_rounds: usize,
+    /// Largest move of a variable in one round, as a share of its range (0 to 1).
+    #[arg(long, default_value_t = 0.2)]
+    pub move_limit: f64,
+    /// `--out` and `--force`.
+    #[command(flatten)]
+    pub output: super::OutArgs,
+    /// Print optimization.json to stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn bad(arg: &str, problem: String) -> crate::Error {
+    crate::Error::Argument {
+        arg: arg.into(),
+        problem,
+    }
+}
+
+/// The request of the flags (the file's requirements when no --require).
+fn request(
+    args: &OptimizeArgs,
+    input: &crate::design::input::DesignInput,
+) -> crate::error::Result<Request> {
+    let (name, maximize) = match (&args.minimize, &args.maximize) {
+        (Some(n), None) => (n, false),
+        (None, Some(n)) => (n, true),
+        _ => {
+            return Err(bad(
+                "--minimize/--maximize",
+                "give one of them with a quantity".into(),
+            ))
+        }
+    };
+    let objective = Quantity::parse(name).ok_or_else(|| {
+        bad(
+            if maximize { "--maximize" } else { "--minimize" },
+            format!("{name:?} is not a quantity; one of {}", Quantity::keys()),
+        )
+    })?;
+    if !(2..=10_000).contains(&args.max_evaluations) {
+        return Err(bad(
+            "--max-evaluations",
+            format!("{} must be 2..10000", args.max_evaluations),
+        ));
+    }
+    if !(1..=20).contains(&args.max_rounds) {
+        return Err(bad(
+            "--max-rounds",
+            format!("{} must be 1..20", args.max_rounds),
+        ));
+    }
+    if !(args.move_limit > 0.0 && args.move_limit <= 1.0) {
+        return Err(bad(
+            "--move-limit",
+            format!("{} must be in (0, 1]", args.move_limit),
+        ));
+    }
+    if args.vary.len() > 30 {
+        return Err(bad(
+            "--vary",
+            format!("{} variables; at most 30", args.vary.len()),
+        ));
+    }
+    let vars = args
+        .vary
+        .iter()
+        .map(|s| optimum::parse_vary(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let constraints = if args.require.is_empty() {
+        optimum::file_constraints(input)?
+    } else {
+        args.require
+            .iter()
+            .map(|s| optimum::parse_require(s))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    Ok(Request {
+        vars,
+        objective,
+        maximize,
+        constraints,
+        max_evaluations: args.max_evaluations,
+        max_rounds: args.max_rounds,
+        move_limit: args.move_limit,
+    })
+}
+
+fn command_line(args: &OptimizeArgs) -> String {
+    let mut c = format!("stiffact optimize {}", args.geometry.display());
+    for v in &args.vary {
+        c.push_str(&format!(" --vary {v}"));
+    }
+    if let Some(m) = &args.minimize {
+        c.push_str(&format!(" --minimize {m}"));
+    }
+    if let Some(m) = &args.maximize {
+        c.push_str(&format!(" --maximize {m}"));
+    }
+    for r in &args.require {
+        c.push_str(&format!(" --require \"{r}\""));
+    }
+    c
+}
+
+/// The run's outcome with the full design loop's values at the optimum.
+#[derive(Debug, serde::Serialize)]
+pub struct OptimizeOutput {
+    /// The optimisation.
+    pub optimum: Optimum,
+    /// Every quantity by the full design loop on the written file (re-adapted mesh), in
+    /// `design::chain::QUANTITIES` order.
+    pub full_loop: Vec<Option<f64>>,
+    /// Every constraint's value g (>= 0 met) by the full design loop.
+    pub constraints_full_loop: Vec<f64>,
+    /// The design report's requirement verdicts at the optimum.
+    pub requirements: Vec<crate::design::requirements::Requirement>,
+}
+
+/// Runs `stiffact optimize` (see the module docs). Exit: 2 bad flags or file, 1 a failed
+/// computation or an optimum that fails a constraint or requirement in the full design loop
+/// (its files are written), 3 output not written.
+pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
+    let (input, _) = super::design::load_input(&args.geometry)?;
+    let req = request(&args, &input)?;
+    let out = args.output.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .geometry
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "design".into());
+        PathBuf::from("out").join(format!("optimize-{stem}"))
+    });
+    let dir = crate::report::outdir::OutDir::open(&out, args.output.force)?;
+    use std::io::IsTerminal;
+    let tty = std::io::stderr().is_terminal();
+    let unit = req.objective.unit();
+    let progress = move |r: &Record, _names: &[String]| {
+        if !tty {
+            return;
+        }
+        match (&r.refused, r.objective, &r.worst) {
+            (Some(why), _, _) => eprintln!("optimize: round {}: refused: {why}", r.round),
+            (None, Some(f), Some((name, g))) => eprintln!(
+                "optimize: round {}, evaluation: objective {f:.6} {unit}, worst constraint \
+                 {name} at {:+.3e} of its limit",
+                r.round, g
+            ),
+            (None, Some(f), None) => {
+                eprintln!("optimize: round {}, evaluation: objective {f:.6} {unit}", r.round)
+            }
+            _ => {}
+        }
+    };
+    let opt = optimum::run(&input, &req, &progress)?;
+    let text = std::fs::read_to_string(&args.geometry).map_err(|source| {
+        crate::geometry::GeometryError::Io {
+            file: args.geometry.display().to_string(),
+            source,
+        }
+    })?;
+    let summary = header_summary(&opt);
+    let file = optimum::optimized_file(&text, &opt, &command_line(&args), &summary)?;
+    let final_input = crate::design::input::DesignInput::from_text(
+        &file,
+        &format!("{} (optimized)", args.geometry.display()),
+    )?;
+    if tty {
+        eprintln!("optimize: the full design loop at the optimum");
+    }
+    let eval = crate::design::evaluate::evaluate(
+        &final_input,
+        file.as_bytes(),
+        crate::design::evaluate::EvalOptions::REPORT,
+        &|_| {},
+    )?;
+    let full_loop = optimum::full_loop_values(&eval, &final_input.geometry);
+    let constraints_full_loop: Vec<f64> = opt
+        .request
+        .constraints
+        .iter()
+        .map(|c| c.slack(full_loop[c.quantity.index()].unwrap_or(f64::NAN)).0)
+        .collect();
+    let output = OptimizeOutput {
+        optimum: opt,
+        full_loop,
+        constraints_full_loop,
+        requirements: eval.requirements.clone(),
+    };
+    crate::report::design_report::write_report(
+        &eval,
+        &final_input.geometry,
+        eval.mesh.as_ref(),
+        &dir.path().join("design"),
+    )?;
+    write_outputs(&output, &file, dir.path())?;
+    let out = dir.commit()?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&output).unwrap_or_default()
+        );
+    } else {
+        print!("{}", text_summary(&output, &out));
+    }
+    let failed: Vec<String> = output
+        .optimum
+        .request
+        .constraints
+        .iter()
+        .zip(&output.constraints_full_loop)
+        .filter(|(_, g)| !(**g >= 0.0))
+        .map(|(c, g)| format!("{} (g = {g:.4e})", c.name()))
+        .chain(
+            output
+                .requirements
+                .iter()
+                .filter(|r| !r.pass && args.require.is_empty())
+                .map(|r| format!("requirement {}", r.name)),
+        )
+        .collect();
+    if !failed.is_empty() {
+        return Err(crate::Error::Design(crate::design::DesignError::Stage {
+            stage: "optimisation".into(),
+            problem: format!(
+                "the optimum fails in the full design loop (files written to {}): {}",
+                out.display(),
+                failed.join("; ")
+            ),
+        }));
+    }
+    Ok(())
+}
+
+fn header_summary(opt: &Optimum) -> Vec<String> {
+    let q = opt.request.objective;
+    let first = opt.rounds.first().map_or(f64::NAN, |r| r.objective[0]);
+    let last = opt.fixed_mesh[q.index()].unwrap_or(f64::NAN);
+    let mut s = vec![format!(
+        "{} {}: {} -> {} {} (fixed mesh of the last round; the full design loop on this file \
+         is in the run's optimization.json)",
+        if opt.request.maximize { "maximise" } else { "minimise" },
+        q.key(),
+        num(first),
+        num(last),
+        q.unit()
+    )];
+    s.push(format!(
+        "{} model evaluations in {} rounds, {} transient runs",
+        opt.evaluations,
+        opt.rounds.len(),
+        opt.transient_runs
+    ));
+    for a in opt.active() {
+        s.push(format!(
+            "active: {} (multiplier {:.4e} {} per unit)",
+            a.what,
+            a.multiplier,
+            q.unit()
+        ));
+    }
+    s
+}
+
+fn num(v: f64) -> String {
+    crate::report::design_report::readable(v)
+}
+
+/// history.csv: one line per evaluation.
+fn history_table(opt: &Optimum) -> Table {
+    let mut cols = vec![
+        col("evaluation", "", "evaluation number, from 1"),
+        col("round", "", "round (mesh) of the run"),
+    ];
+    for v in &opt.request.vars {
+        cols.push(col(&v.paths[0], "", "variable value (the file's unit)"));
+    }
+    cols.push(col("objective", "", "objective value (the quantity's unit)"));
+    for c in &opt.request.constraints {
+        cols.push(col(
+            &format!("g: {}", c.name()),
+            "",
+            "constraint value g (>= 0 met), the quantity's unit",
+        ));
+    }
+    cols.push(col("worst_share", "", "smallest g / |limit| (negative: violated)"));
+    cols.push(col("refused", "", "why the point was refused (empty: evaluated)"));
+    let mut t = Table::new("every evaluation of the run", cols);
+    let nc = opt.request.constraints.len();
+    for (k, r) in opt.history.iter().enumerate() {
+        let mut row = vec![Cell::Int(k as i64 + 1), Cell::Int(r.round as i64)];
+        row.extend(r.values.iter().map(|&v| Cell::Num(v)));
+        row.push(r.objective.map_or(Cell::Empty, Cell::Num));
+        for j in 0..nc {
+            row.push(r.constraints.get(j).map_or(Cell::Empty, |&g| Cell::Num(g)));
+        }
+        row.push(r.worst.as_ref().map_or(Cell::Empty, |w| Cell::Num(w.1)));
+        row.push(Cell::Text(r.refused.clone().unwrap_or_default()));
+        t.row(row);
+    }
+    t
+}
+
+fn convergence_plot(opt: &Optimum) -> Figure {
+    let q = opt.request.objective;
+    let (mut k, mut f, mut w) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, r) in opt.history.iter().enumerate() {
+        if let (Some(obj), Some(worst)) = (r.objective, &r.worst) {
+            k.push(i as f64 + 1.0);
+            f.push(obj);
+            w.push(worst.1);
+        }
+    }
+    let mut top = LinePlot::new(
+        "Objective",
+        "Evaluation",
+        format!("{} ({})", q.key(), q.unit()),
+    );
+    top.series.push(Series::new(q.key(), k.clone(), f));
+    let mut bottom = LinePlot::new(
+        "Worst constraint",
+        "Evaluation",
+        "g / |limit| (>= 0 met)",
+    );
+    bottom
+        .series
+        .push(Series::new("worst constraint", k.clone(), w));
+    bottom
+        .series
+        .push(Series::new("limit", vec![1.0, k.len().max(1) as f64], vec![0.0, 0.0]));
+    Figure::stacked(
+        format!("stiffact optimize: {}", opt.source),
+        vec![top, bottom],
+    )
+}
+
+fn write_outputs(
+    o: &OptimizeOutput,
+    file: &str,
+    dir: &std::path::Path,
+) -> crate::error::Result<()> {
+    let history = history_table(&o.optimum);
+    let fig = convergence_plot(&o.optimum);
+    let files = vec![
+        OutFile {
+            name: "optimized.toml".into(),
+            bytes: file.as_bytes().to_vec(),
+            about: "the input file at the optimum: changed values marked # OPTIMIZED".into(),
+            columns: vec![],
+        },
+        OutFile {
+            name: "optimization.json".into(),
+            bytes: json(o)?,
+            about: "the run: request, rounds, active constraints and multipliers, every \
+                    quantity at the optimum on the fixed mesh and by the full design loop"
+                .into(),
+            columns: vec![],
+        },
+        OutFile {
+            name: "history.json".into(),
+            bytes: json(&o.optimum.history)?,
+            about: "every evaluation: variables, every quantity, constraints, refusals".into(),
+            columns: vec![],
+        },
+        OutFile {
+            name: "history.csv".into(),
+            bytes: history.to_csv()?,
+            about: history.about.clone(),
+            columns: history.columns.clone(),
+        },
+        OutFile {
+            name: "plots/convergence.svg".into(),
+            bytes: fig.to_svg()?.into_bytes(),
+            about: "objective and worst constraint per evaluation (SVG)".into(),
+            columns: vec![],
+        },
+        OutFile {
+            name: "plots/convergence.png".into(),
+            bytes: fig.to_png()?,
+            about: "objective and worst constraint per evaluation (PNG)".into(),
+            columns: vec![],
+        },
+    ];
+    write_files(
+        dir,
+        &format!("stiffact optimize: {}", o.optimum.source),
+        &files,
+    )?;
+    Ok(())
+}
+
+/// A value as versioned JSON bytes.
+fn json<T: serde::Serialize>(v: &T) -> crate::error::Result<Vec<u8>> {
+    Ok(crate::report::data::versioned_json(v)?.into_bytes())
+}
+
+/// The text summary: the objective, each constraint on the fixed mesh and in the full loop,
+/// the active ones with their multipliers, the variables.
+pub fn text_summary(o: &OptimizeOutput, out: &std::path::Path) -> String {
+    let opt = &o.optimum;
+    let q = opt.request.objective;
+    let mut t = format!(
+        "stiffact optimize: {} ({} evaluations, {} rounds, {} transient runs, {:.1} s)\n",
+        opt.source,
+        opt.evaluations,
+        opt.rounds.len(),
+        opt.transient_runs,
+        opt.elapsed_s
+    );
+    let first = opt.rounds.first().map_or(f64::NAN, |r| r.objective[0]);
+    let opt_v = |v: Option<f64>| v.map_or("n/a".to_string(), num);
+    t.push_str(&format!(
+        "  {} {}: start {} -> optimum {} (fixed mesh), {} (full design loop) {}\n",
+        if opt.request.maximize { "maximise" } else { "minimise" },
+        q.key(),
+        num(first),
+        opt_v(opt.fixed_mesh[q.index()]),
+        opt_v(o.full_loop[q.index()]),
+        q.unit()
+    ));
+    t.push_str("  variables:\n");
+    for (v, x) in opt.request.vars.iter().zip(&opt.values) {
+        t.push_str(&format!(
+            "    {:<44} {:>10} -> {:>10}   [{}, {}]\n",
+            v.paths.join(" = "),
+            num(v.start),
+            num(*x),
+            v.lo,
+            v.hi
+        ));
+    }
+    t.push_str("  constraints (values):          fixed mesh   full loop\n");
+    for (j, c) in opt.request.constraints.iter().enumerate() {
+        let i = c.quantity.index();
+        t.push_str(&format!(
+            "    {:<34} {:>10} {:>10}  {}\n",
+            c.name(),
+            opt_v(opt.fixed_mesh[i]),
+            opt_v(o.full_loop[i]),
+            if o.constraints_full_loop[j] >= 0.0 { "met" } else { "VIOLATED" }
+        ));
+    }
+    t.push_str("  active at the optimum (multiplier: objective gained per unit relaxed):\n");
+    for a in opt.active() {
+        t.push_str(&format!("    {:<60} {:+.4e}\n", a.what, a.multiplier));
+    }
+    t.push_str("  requirements of the full design loop:\n");
+    for r in &o.requirements {
+        let (v, l, u) = r.for_display();
+        t.push_str(&format!(
+            "    {:<42} {:>10} {:<3} {} {:>8} {}\n",
+            r.name,
+            num(v),
+            u,
+            r.bound.symbol(),
+            num(l),
+            if r.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    t.push_str(&format!("  written: {}\n", out.display()));
+    t
+}

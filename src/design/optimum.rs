@@ -1,0 +1,591 @@
+//! `stiffact optimize`'s run: SLSQP ([`super::optimize`]) over the design model
+//! ([`super::design_model`]) in rounds, each on one mesh, the mesh re-adapted at the point the
+//! last round reached; the operating time's linear model renewed by transient runs at each
+//! round's start and checked by one at its end.
+//!
+//! # Rounds
+//! Round 1 runs on the design's mesh at the file's values (adapted there when the file asks
+//! for adaptation); each next round re-builds the mesh at the point the last one reached (the
+//! re-adaptation) and goes on from there. A round's objective is smooth (fixed topology: the
+//! mesh moves, its connectivity does not). Each round moves every variable by at most
+//! [`Request::move_limit`] of its range (a trust region: SLSQP's first steps, with an identity
+//! Hessian, would otherwise jump across the design space to where the linearised constraints
+//! mean nothing, e.g. a plate of no thickness); the limit is halved after a round that ends
+//! with a constraint violated. The rounds stop when one ends inside its move limits, moves the
+//! objective by less than [`ROUND_TOL`] of itself and meets every constraint (the operating
+//! time by its transient), or after [`Request::max_rounds`], or when the evaluation budget is
+//! spent.
+//!
+//! # Constraints
+//! The `--require` constraints, or without them the file's `[requirements]` (defaults where it
+//! says nothing: [`file_constraints`]); the validity of the geometry (bounds, the linear
+//! clearance and edge-length constraints of [`super::size`], the moved file validating, the
+//! moved mesh not tangling); each coil holding its turns of its wire (N d^2 <= window area)
+//! where the file gives the wire diameter.
+
+use serde::Serialize;
+
+use super::chain::{self, Quantity, N_QUANTITIES};
+use super::design_model::{
+    moved_input, values_in, Constraint, DesignModel, OperatingTimeModel, Record, RoundSpec,
+    Variable,
+};
+use super::input::DesignInput;
+use super::optimize::{self, Active, Model, Settings};
+use super::requirements::{Bound, RequirementLimits};
+use super::DesignError;
+
+/// A round that moves the objective by less than this (relative) ends the run.
+pub const ROUND_TOL: f64 = 1e-4;
+
+/// What to optimise.
+#[derive(Debug, Clone, Serialize)]
+pub struct Request {
+    /// The variables (paths moved together, bounds of the first).
+    pub vars: Vec<Variable>,
+    /// The objective.
+    pub objective: Quantity,
+    /// Maximise instead of minimise.
+    pub maximize: bool,
+    /// The constraints.
+    pub constraints: Vec<Constraint>,
+    /// Model evaluations allowed over all rounds.
+    pub max_evaluations: usize,
+    /// Most rounds (meshes).
+    pub max_rounds: usize,
+    /// Largest move of a variable in one round, as a share of its range (the trust region:
+    /// halved after a round that ends infeasible).
+    pub move_limit: f64,
+}
+
+fn arg(arg: &str, problem: String) -> crate::Error {
+    DesignError::Argument {
+        arg: arg.into(),
+        problem,
+    }
+    .into()
+}
+
+/// Parses `--vary PATH[,PATH...]=LO:HI` (the paths moved together by the same amount; the
+/// bounds are those of the first path's value).
+pub fn parse_vary(spec: &str) -> Result<Variable, crate::Error> {
+    let bad = |p: &str| {
+        arg(
+            &format!("--vary {spec}"),
+            format!("{p}; expected PATH[,PATH...]=LO:HI, e.g. region.coil.rect.3=2.0:3.1"),
+        )
+    };
+    let (paths, range) = spec.split_once('=').ok_or_else(|| bad("no '='"))?;
+    let paths: Vec<String> = paths
+        .split(',')
+        .map(|p| p.trim().to_string())
+        .filter(|p| !p.is_empty())
+        .collect();
+    if paths.is_empty() {
+        return Err(bad("no path"));
+    }
+    let (lo, hi) = range.split_once(':').ok_or_else(|| bad("no ':' in LO:HI"))?;
+    let num = |s: &str| -> Result<f64, crate::Error> {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(&format!("{s:?} is not a finite number")))
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if lo >= hi {
+        return Err(bad("LO must be below HI"));
+    }
+    Ok(Variable {
+        paths,
+        lo,
+        hi,
+        start: f64::NAN,
+        shape: Vec::new(),
+        current: false,
+    })
+}
+
+/// Parses `--require NAME<=VALUE` or `NAME>=VALUE`.
+pub fn parse_require(spec: &str) -> Result<Constraint, crate::Error> {
+    let bad = |p: String| arg(&format!("--require {spec}"), p);
+    let (name, bound, value) = if let Some((n, v)) = spec.split_once("<=") {
+        (n, Bound::AtMost, v)
+    } else if let Some((n, v)) = spec.split_once(">=") {
+        (n, Bound::AtLeast, v)
+    } else {
+        return Err(bad("expected NAME<=VALUE or NAME>=VALUE".into()));
+    };
+    let quantity = Quantity::parse(name)
+        .ok_or_else(|| bad(format!("{name:?} is not a quantity; one of {}", Quantity::keys())))?;
+    let limit = value
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| bad(format!("{value:?} is not a finite number")))?;
+    Ok(Constraint {
+        quantity,
+        bound,
+        limit,
+        source: format!("--require {spec}"),
+    })
+}
+
+/// The file's `[requirements]` as constraints (defaults where it says nothing), as the design
+/// report judges them; both loops' margins (the dual-stage loop's are constants of the design:
+/// the paper's f1 = 90 Hz).
+pub fn file_constraints(input: &DesignInput) -> Result<Vec<Constraint>, crate::Error> {
+    let g = &input.geometry;
+    let (l, set) = RequirementLimits::from_table(&g.raw, &g.source)?;
+    let src = |key: &str| {
+        if set.iter().any(|k| k == key) {
+            format!("file [requirements] {key}")
+        } else {
+            format!("default requirements.{key}")
+        }
+    };
+    let c = |q: Quantity, b: Bound, limit: f64, key: &str| Constraint {
+        quantity: q,
+        bound: b,
+        limit,
+        source: src(key),
+    };
+    use Bound::{AtLeast, AtMost};
+    Ok(vec![
+        c(Quantity::ContactForce, AtLeast, l.contact_force_min_n, "contact_force_min_n"),
+        c(Quantity::OperatingTime, AtMost, l.operating_time_max_s, "operating_time_max_s"),
+        c(Quantity::StickMargin, AtLeast, l.stick_margin_min, "stick_margin_min"),
+        c(
+            Quantity::FatigueSafetyFactor,
+            AtLeast,
+            l.fatigue_safety_factor_min,
+            "fatigue_safety_factor_min",
+        ),
+        c(Quantity::DsaGainMargin, AtLeast, l.dsa_gain_margin_min_db, "dsa_gain_margin_min_db"),
+        c(Quantity::DsaPhaseMargin, AtLeast, l.dsa_phase_margin_min_deg, "dsa_phase_margin_min_deg"),
+        c(Quantity::SasGainMargin, AtLeast, l.dsa_gain_margin_min_db, "dsa_gain_margin_min_db"),
+        c(Quantity::SasPhaseMargin, AtLeast, l.dsa_phase_margin_min_deg, "dsa_phase_margin_min_deg"),
+        c(Quantity::Current120Hz, AtMost, l.current_120hz_ratio_max, "current_120hz_ratio_max"),
+    ])
+}
+
+/// An active constraint at the optimum, in physical units.
+#[derive(Debug, Clone, Serialize)]
+pub struct ActiveConstraint {
+    /// The constraint.
+    pub what: String,
+    /// Its value (about 0), in its unit.
+    pub value: f64,
+    /// What the objective would gain per unit of the constraint relaxed (objective unit per
+    /// constraint unit; a variable's bound: per unit of the variable).
+    pub multiplier: f64,
+}
+
+/// One round (one mesh).
+#[derive(Debug, Clone, Serialize)]
+pub struct Round {
+    /// Round number, from 1.
+    pub round: usize,
+    /// Nodes of its mesh.
+    pub nodes: usize,
+    /// Variable values at its start.
+    pub start: Vec<f64>,
+    /// Variable values at its end.
+    pub end: Vec<f64>,
+    /// Objective at its start and end on its mesh.
+    pub objective: [f64; 2],
+    /// SLSQP's termination status.
+    pub status: String,
+    /// Model evaluations (refused ones included).
+    pub evaluations: usize,
+    /// Refused trial points.
+    pub refused: usize,
+    /// The operating time's linear model at its start.
+    pub operating_time_model: Option<OperatingTimeModel>,
+    /// The operating time by the transient at its end, s.
+    pub operating_time_end_s: Option<f64>,
+    /// Active constraints at its end.
+    pub active: Vec<ActiveConstraint>,
+}
+
+/// The run's outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct Optimum {
+    /// The input file.
+    pub source: String,
+    /// What was asked.
+    pub request: Request,
+    /// The variables at the optimum (rounded to 6 significant digits, as written).
+    pub values: Vec<f64>,
+    /// Every quantity at the optimum on the last round's fixed mesh (the operating time by
+    /// its transient).
+    pub fixed_mesh: Vec<Option<f64>>,
+    /// Every constraint's value g (>= 0 met) there.
+    pub constraints_fixed_mesh: Vec<f64>,
+    /// The rounds.
+    pub rounds: Vec<Round>,
+    /// Every evaluation.
+    pub history: Vec<Record>,
+    /// Model evaluations over all rounds.
+    pub evaluations: usize,
+    /// Transient runs (two solves each: with and without eddy currents).
+    pub transient_runs: usize,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
+impl Optimum {
+    /// The active constraints of the last round.
+    pub fn active(&self) -> &[ActiveConstraint] {
+        self.rounds.last().map_or(&[], |r| r.active.as_slice())
+    }
+}
+
+/// The operating time at `input` by its transient (s), or an error naming the point.
+fn op_time(input: &DesignInput, limit: f64) -> Result<f64, crate::Error> {
+    chain::operating_time(input, None, limit)?.ok_or_else(|| {
+        DesignError::Stage {
+            stage: "optimisation".into(),
+            problem: "the transient reaches no contact at this point".into(),
+        }
+        .into()
+    })
+}
+
+/// The operating time's linear model at `v`: the transient there and at v + h_i e_i for every
+/// variable (forward differences, in parallel).
+fn op_model(
+    input: &DesignInput,
+    vars: &[Variable],
+    v: &[f64],
+    limit: f64,
+) -> Result<OperatingTimeModel, crate::Error> {
+    use rayon::prelude::*;
+    let t0 = op_time(input, limit)?;
+    let gradient = (0..vars.len())
+        .into_par_iter()
+        .map(|i| -> Result<f64, crate::Error> {
+            let span = vars[i].hi - vars[i].lo;
+            let unit = super::sensitivities::path_unit(&vars[i].paths[0]);
+            let mut h = chain::transient_step(v[i], &unit);
+            if v[i] + h > vars[i].hi {
+                h = -h.min(span);
+            }
+            let mut w = v.to_vec();
+            w[i] += h;
+            let moved = moved_input(input, vars, &w)?;
+            Ok((op_time(&moved, limit)? - t0) / h)
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
+    Ok(OperatingTimeModel {
+        at: v.to_vec(),
+        value_s: t0,
+        gradient,
+    })
+}
+
+/// The active constraints of `out` in physical units.
+fn physical_active(model: &DesignModel, active: &[Active]) -> Vec<ActiveConstraint> {
+    let names = model.constraint_names();
+    active
+        .iter()
+        .map(|a| {
+            let (scale, what) = if let Some(j) = names.iter().position(|n| *n == a.what) {
+                (model.g_scale.get(j).copied().unwrap_or(1.0), a.what.clone())
+            } else if let Some(i) = a
+                .what
+                .strip_prefix("lower bound on x_")
+                .or_else(|| a.what.strip_prefix("upper bound on x_"))
+                .and_then(|i| i.parse::<usize>().ok())
+            {
+                let var = &model.vars[i];
+                let side = if a.what.starts_with("lower") { "lower" } else { "upper" };
+                (
+                    var.hi - var.lo,
+                    format!(
+                        "{side} bound of {} ({})",
+                        var.paths[0],
+                        if side == "lower" { var.lo } else { var.hi }
+                    ),
+                )
+            } else {
+                (1.0, a.what.clone())
+            };
+            ActiveConstraint {
+                what,
+                value: a.value * scale,
+                multiplier: a.multiplier * model.f_scale / scale,
+            }
+        })
+        .collect()
+}
+
+/// True when the last evaluation of the model at scaled point `u` met every constraint (to
+/// 1e-6 of its scale).
+fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
+    let v = model.physical(u);
+    model
+        .log
+        .iter()
+        .rev()
+        .find(|r| r.values == v)
+        .is_some_and(|r| r.refused.is_none() && r.worst.as_ref().is_none_or(|w| w.1 >= -1e-6))
+}
+
+/// Rounds `v` to 6 significant digits (the precision the file writer keeps).
+fn rounded(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|&x| super::calibrate::round_sig(x, 6)).collect()
+}
+
+/// Runs the optimisation of `input` (see the module docs); `on_record` sees every evaluation.
+pub fn run(
+    input: &DesignInput,
+    req: &Request,
+    on_record: super::design_model::OnRecord<'_>,
+) -> Result<Optimum, crate::Error> {
+    let t0 = std::time::Instant::now();
+    let mut vars = req.vars.clone();
+    let start = values_in(input, &vars)?;
+    for (var, &x) in vars.iter_mut().zip(&start) {
+        if !(var.lo..=var.hi).contains(&x) {
+            return Err(arg(
+                &format!("--vary {}", var.paths[0]),
+                format!("the file's value {x} is outside {}..{}", var.lo, var.hi),
+            ));
+        }
+        var.start = x;
+    }
+    let limit_op = RequirementLimits::from_table(&input.geometry.raw, &input.geometry.source)?
+        .0
+        .operating_time_max_s;
+    let needs_op = req.objective == Quantity::OperatingTime
+        || req.constraints.iter().any(|c| c.quantity == Quantity::OperatingTime);
+    let mut v = start.clone();
+    let mut cur = input.clone();
+    let mut rounds: Vec<Round> = Vec::new();
+    let mut history: Vec<Record> = Vec::new();
+    let mut transient_runs = 0;
+    let mut f_scale = f64::NAN;
+    let mut last_model: Option<DesignModel> = None;
+    let mut op_end: Option<f64> = None;
+    let mut move_limit = req.move_limit;
+    for round in 1..=req.max_rounds.max(1) {
+        let budget = req.max_evaluations.saturating_sub(history.len());
+        if budget < 2 {
+            break;
+        }
+        let problem = chain::design_problem(&cur)?;
+        let nodes = problem.nodes();
+        let om = if needs_op {
+            transient_runs += 1 + vars.len();
+            Some(op_model(&cur, &vars, &v, limit_op)?)
+        } else {
+            None
+        };
+        let spec = RoundSpec {
+            start: cur.clone(),
+            vars: vars.clone(),
+            objective: (req.objective, req.maximize),
+            f_scale: 1.0,
+            constraints: req.constraints.clone(),
+            op_model: om.clone(),
+            round,
+            move_limit,
+        };
+        let mut model = DesignModel::new(spec, problem)?;
+        if round == 1 {
+            vars = model.vars.clone();
+        }
+        let u0: Vec<f64> = model.scaled(&v).iter().map(|u| u.clamp(0.0, 1.0)).collect();
+        let q0 = model.quantities(&model.physical(&u0)).map_err(|r| {
+            arg(
+                "optimisation start",
+                format!("the start point cannot be evaluated: {}", r.0),
+            )
+        })?;
+        let f0 = q0.values[req.objective.index()];
+        if round == 1 {
+            f_scale = f0.abs().max(1e-12);
+        }
+        model.f_scale = f_scale;
+        let settings = Settings {
+            max_evaluations: budget,
+            ftol_rel: 1e-8,
+            active_tol: 1e-4,
+        };
+        model.on_record = Some(on_record);
+        let out = optimize::minimize(&mut model, &u0, &settings)?;
+        let v_new = model.physical(&out.x);
+        let f1 = out.objective * f_scale * if req.maximize { -1.0 } else { 1.0 };
+        let next = moved_input(&cur, &vars, &v_new)?;
+        op_end = if needs_op {
+            transient_runs += 1;
+            Some(op_time(&next, limit_op)?)
+        } else {
+            None
+        };
+        let refused = model.log.iter().filter(|r| r.refused.is_some()).count();
+        rounds.push(Round {
+            round,
+            nodes,
+            start: v.clone(),
+            end: v_new.clone(),
+            objective: [f0, f1],
+            status: out.status.clone(),
+            evaluations: model.log.len(),
+            refused,
+            operating_time_model: om,
+            operating_time_end_s: op_end,
+            active: physical_active(&model, &out.active),
+        });
+        history.append(&mut model.log);
+        let op_ok = op_end.is_none_or(|t| {
+            req.constraints
+                .iter()
+                .filter(|c| c.quantity == Quantity::OperatingTime)
+                .all(|c| c.slack(t).0 >= 0.0)
+        });
+        let feasible = op_ok && end_feasible(&model, &out.x);
+        let at_limit = model.move_box.iter().zip(&out.x).any(|(b, &u)| {
+            (b.0 > 0.0 && u - b.0 < 1e-6) || (b.1 < 1.0 && b.1 - u < 1e-6)
+        });
+        let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
+        if !feasible {
+            move_limit *= 0.5;
+        }
+        v = v_new;
+        cur = next;
+        last_model = Some(model);
+        if feasible && !at_limit && !moved {
+            break;
+        }
+    }
+    let Some(mut model) = last_model else {
+        return Err(arg(
+            "--max-evaluations",
+            format!("{} evaluations are too few for a round", req.max_evaluations),
+        ));
+    };
+    let v_final = rounded(&v);
+    let q = model.quantities(&v_final).map_err(|r| {
+        crate::Error::Design(DesignError::Stage {
+            stage: "optimisation".into(),
+            problem: format!("the optimum (rounded) cannot be evaluated: {}", r.0),
+        })
+    })?;
+    let mut fixed: Vec<Option<f64>> = q.values.iter().map(|x| x.is_finite().then_some(*x)).collect();
+    if needs_op {
+        let final_input = moved_input(input, &vars, &v_final)?;
+        transient_runs += 1;
+        fixed[Quantity::OperatingTime.index()] = Some(op_time(&final_input, limit_op)?);
+    } else {
+        fixed[Quantity::OperatingTime.index()] = None;
+    }
+    let constraints_fixed_mesh = req
+        .constraints
+        .iter()
+        .map(|c| c.slack(fixed[c.quantity.index()].unwrap_or(f64::NAN)).0)
+        .collect();
+    let _ = op_end;
+    debug_assert_eq!(fixed.len(), N_QUANTITIES);
+    let evaluations = history.len();
+    Ok(Optimum {
+        source: input.geometry.source.clone(),
+        request: Request {
+            vars,
+            ..req.clone()
+        },
+        values: v_final,
+        fixed_mesh: fixed,
+        constraints_fixed_mesh,
+        rounds,
+        history,
+        evaluations,
+        transient_runs,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Every quantity of a full design evaluation (the values `stiffact design` reports; the
+/// operating time the one its requirement is judged on), [`chain::QUANTITIES`] order.
+pub fn full_loop_values(
+    eval: &super::evaluate::Evaluation,
+    geom: &crate::geometry::Geometry,
+) -> Vec<Option<f64>> {
+    let s = &eval.summary;
+    let size = super::size::size_of(geom);
+    let op = eval
+        .transient
+        .as_ref()
+        .map_or(s.operating_time_s, |t| t.operating_time_s);
+    chain::QUANTITIES
+        .iter()
+        .map(|q| match q {
+            Quantity::ContactForce => Some(s.contact_force_n),
+            Quantity::OperatingTime => op,
+            Quantity::F1 => Some(s.f1_hz),
+            Quantity::Zeta1 => Some(s.zeta1),
+            Quantity::StickMargin => Some(s.stick_margin),
+            Quantity::FatigueSafetyFactor => {
+                Some(eval.mechanics.spring_stress_full.safety_factor_fatigue)
+            }
+            Quantity::StrokeReduction => Some(s.stroke_reduction_pct),
+            Quantity::NrpeReduction => Some(s.nrpe_reduction_pct),
+            Quantity::Current120Hz => Some(s.current_120hz_ratio),
+            Quantity::DsaGainMargin => s.dsa_gain_margin_db,
+            Quantity::DsaPhaseMargin => s.dsa_phase_margin_deg,
+            Quantity::SasGainMargin => s.sas_gain_margin_db,
+            Quantity::SasPhaseMargin => s.sas_phase_margin_deg,
+            Quantity::Height => Some(size.actuator_height_mm),
+            Quantity::OuterDiameter => Some(size.actuator_outer_diameter_mm),
+            Quantity::MagnetVolume => Some(size.magnet_volume_mm3),
+        })
+        .map(|v| v.filter(|x| x.is_finite()))
+        .collect()
+}
+
+/// The input file `text` with every variable's values replaced by the optimum and their lines
+/// marked `# OPTIMIZED ...` (comments kept, by the writer of `calibrated.toml`); a header gives
+/// the command and the result.
+pub fn optimized_file(
+    text: &str,
+    opt: &Optimum,
+    command: &str,
+    summary: &[String],
+) -> Result<String, crate::Error> {
+    let perr = |path: &str, problem: String| -> crate::Error {
+        DesignError::Parameter {
+            file: opt.source.clone(),
+            path: path.to_string(),
+            problem,
+        }
+        .into()
+    };
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| perr("(file)", e.to_string()))?;
+    let raw: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| perr("(file)", e.to_string()))?;
+    for (var, &v) in opt.request.vars.iter().zip(&opt.values) {
+        let delta = v - var.start;
+        for p in &var.paths {
+            let old = super::params::get(&raw, p, &opt.source)?;
+            let new = super::calibrate::round_sig(old + delta, 6);
+            let note = format!(
+                " # OPTIMIZED: {p} = {new} (was {old}; {} in {}..{}) |",
+                var.paths[0], var.lo, var.hi
+            );
+            let missing = || perr(p, "not found while writing the optimized file".into());
+            super::calibrate::mark_value(&mut doc, p, new, &note, &missing)?;
+        }
+    }
+    let mut head = String::from("# OPTIMIZED by `stiffact optimize` (src/design/optimum.rs):\n");
+    head.push_str(&format!("#   {command}\n"));
+    for line in summary {
+        head.push_str(&format!("#   {line}\n"));
+    }
+    head.push_str("# Optimized values are marked \"# OPTIMIZED\" on their lines.\n#\n");
+    Ok(format!("{head}{doc}"))
+}
