@@ -38,6 +38,12 @@ use crate::mesh::MorphableMesh;
 /// tangles the mesh, or squeezes a cell flat).
 pub const MIN_AREA_RATIO: f64 = 1e-3;
 
+/// Share of its limit by which the optimiser keeps each requirement constraint met (g / limit
+/// >= this, not >= 0): the written file's values (9 significant digits) and the full design
+/// loop's re-adapted mesh move an active constraint by less than that, so the optimum meets its
+/// constraints when re-evaluated; a larger difference shows in that re-evaluation (exit 1).
+pub const CONSTRAINT_MARGIN: f64 = 1e-4;
+
 /// One variable: the file values moved together by the same amount.
 #[derive(Debug, Clone, Serialize)]
 pub struct Variable {
@@ -219,11 +225,22 @@ fn refuse(e: impl std::fmt::Display) -> Refused {
 pub fn values_in(input: &DesignInput, vars: &[Variable]) -> Result<Vec<f64>, crate::Error> {
     vars.iter()
         .map(|v| {
-            Ok(params::get(
-                &input.geometry.raw,
-                &v.paths[0],
-                &input.geometry.source,
-            )?)
+            // every path of the variable must name a number of the file: a flag error
+            let mut first = None;
+            for p in &v.paths {
+                let x =
+                    params::get(&input.geometry.raw, p, &input.geometry.source).map_err(|e| {
+                        crate::Error::Argument {
+                            arg: format!("--vary {p}"),
+                            problem: e.to_string(),
+                        }
+                    })?;
+                first.get_or_insert(x);
+            }
+            first.ok_or_else(|| crate::Error::Argument {
+                arg: "--vary".into(),
+                problem: "no path".into(),
+            })
         })
         .collect()
 }
@@ -609,7 +626,7 @@ impl Model for DesignModel<'_> {
             let i = c.quantity.index();
             let (val, sign) = c.slack(q.values[i]);
             g_phys.push(val);
-            g.push(val / s);
+            g.push(val / s - CONSTRAINT_MARGIN);
             jac.push(
                 q.grads
                     .iter()

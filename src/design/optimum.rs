@@ -387,10 +387,13 @@ fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
         .is_some_and(|r| r.refused.is_none() && r.worst.as_ref().is_none_or(|w| w.1 >= -1e-6))
 }
 
-/// Rounds `v` to 6 significant digits (the precision the file writer keeps).
+/// Significant digits of the optimized values written to the file.
+pub const WRITTEN_DIGITS: i32 = 9;
+
+/// Rounds `v` to [`WRITTEN_DIGITS`] significant digits (the precision the file writer keeps).
 fn rounded(v: &[f64]) -> Vec<f64> {
     v.iter()
-        .map(|&x| super::calibrate::round_sig(x, 6))
+        .map(|&x| super::calibrate::round_sig(x, WRITTEN_DIGITS))
         .collect()
 }
 
@@ -640,7 +643,7 @@ pub fn optimized_file(
         let delta = v - var.start;
         for p in &var.paths {
             let old = super::params::get(&raw, p, &opt.source)?;
-            let new = super::calibrate::round_sig(old + delta, 6);
+            let new = super::calibrate::round_sig(old + delta, WRITTEN_DIGITS);
             let note = format!(
                 " # OPTIMIZED: {p} = {new} (was {old}; {} in {}..{}) |",
                 var.paths[0], var.lo, var.hi

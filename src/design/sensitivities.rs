@@ -387,9 +387,10 @@ fn operating_time_column(
 
 fn method_notes(opts: Options) -> Vec<String> {
     let mut m = vec![
-        "magnetic force: direct solve at the exact point (contact current, the gap of the \
-         file's Eq. 10 reading) on the design's mesh; its derivatives by the adjoint through \
-         each parameter's mesh velocity field (fixed topology)"
+        "magnetic force: the design's magnetic model at the exact point (contact current, the \
+         gap of the file's Eq. 10 reading: a node of the model, the number the design reads); \
+         its derivatives by the adjoint on the model's converged field there, through each \
+         parameter's mesh velocity field (fixed topology)"
             .to_string(),
         format!(
             "mechanics (contact force, f1, zeta1, stick margin, spring fatigue): central \

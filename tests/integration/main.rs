@@ -17,6 +17,7 @@ mod model;
 mod modules;
 mod report;
 mod schema;
+mod sensitivity;
 mod servo;
 mod study;
 mod transient;
