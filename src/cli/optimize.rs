@@ -34,7 +34,7 @@ pub struct OptimizeArgs {
     /// Maximise this quantity.
     #[arg(long)]
     pub maximize: Option<String>,
-    /// NAME<=VALUE or NAME>=VALUE (repeatable); default: the file's [requirements] (with the
+    /// NAME<=VALUE or NAME>=VALUE (repeatable); default: the file's `[requirements]` (with the
     /// defaults where it says nothing).
     #[arg(long = "require")]
     pub require: Vec<String>,
@@ -258,7 +258,7 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
         .constraints
         .iter()
         .zip(&output.constraints_full_loop)
-        .filter(|(_, g)| !(**g >= 0.0))
+        .filter(|(_, g)| g.is_nan() || **g < 0.0)
         .map(|(c, g)| format!("{} (g = {g:.4e})", c.name()))
         .chain(
             output

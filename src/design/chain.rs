@@ -117,7 +117,7 @@ pub const QUANTITIES: [Quantity; N_QUANTITIES] = [
 ];
 
 /// The mechanics quantities (functions of the file and F), in [`Mechanics::values`] order.
-const MECHANICS: [Quantity; 5] = [
+pub const MECHANICS: [Quantity; 5] = [
     Quantity::ContactForce,
     Quantity::F1,
     Quantity::Zeta1,
@@ -126,7 +126,7 @@ const MECHANICS: [Quantity; 5] = [
 ];
 
 /// The servo quantities (functions of f1, zeta1), in [`ServoNumbers::values`] order.
-const SERVO: [Quantity; 7] = [
+pub const SERVO: [Quantity; 7] = [
     Quantity::StrokeReduction,
     Quantity::NrpeReduction,
     Quantity::Current120Hz,

@@ -38,11 +38,15 @@ use crate::mesh::MorphableMesh;
 /// tangles the mesh, or squeezes a cell flat).
 pub const MIN_AREA_RATIO: f64 = 1e-3;
 
-/// Share of its limit by which the optimiser keeps each requirement constraint met (g / limit
-/// >= this, not >= 0): the written file's values (9 significant digits) and the full design
+/// Share of its limit by which the optimiser keeps each requirement constraint met (it asks
+/// for g / limit at least this, not 0): the written file's values (9 significant digits) and the full design
 /// loop's re-adapted mesh move an active constraint by less than that, so the optimum meets its
 /// constraints when re-evaluated; a larger difference shows in that re-evaluation (exit 1).
 pub const CONSTRAINT_MARGIN: f64 = 1e-4;
+
+/// A variable's node velocity field on the mesh (m per unit of the variable, per node) and the
+/// name of what it moves.
+pub type NodeVelocity = (Vec<[f64; 2]>, &'static str);
 
 /// One variable: the file values moved together by the same amount.
 #[derive(Debug, Clone, Serialize)]
@@ -189,7 +193,7 @@ pub struct DesignModel<'a> {
     start_area: Vec<f64>,
     /// Per variable: the node velocity of the mesh (None: it moves no node) and how it was
     /// built ("grid lines" or "Laplace extension").
-    pub node_velocity: Vec<Option<(Vec<[f64; 2]>, &'static str)>>,
+    pub node_velocity: Vec<Option<NodeVelocity>>,
     /// Every evaluation.
     pub log: Vec<Record>,
     /// Told of every evaluation.
@@ -374,7 +378,7 @@ impl<'a> DesignModel<'a> {
         }
         for (c, &a0) in self.start_area.iter().enumerate() {
             let a = morph.base.triangle_area(c);
-            if !(a > MIN_AREA_RATIO * a0) {
+            if a.is_nan() || a <= MIN_AREA_RATIO * a0 {
                 return Err(Refused(format!(
                     "the moved mesh tangles: cell {c} keeps {:.3} of its area (region {})",
                     a / a0,
@@ -693,7 +697,7 @@ fn node_velocities(
     set: &ParameterSet,
     mesh: &crate::mesh::Mesh,
     vars: &[Variable],
-) -> Vec<Option<(Vec<[f64; 2]>, &'static str)>> {
+) -> Vec<Option<NodeVelocity>> {
     let polys = super::shape::polygons(set.geometry(), mesh.gap_m);
     let pts = polys.iter().flatten();
     let rmax = pts.clone().map(|p| p[0]).fold(0.0, f64::max);

@@ -491,8 +491,10 @@ pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
 /// [`servo_config`] for the engaged carriage mode `engaged` (the servo numbers depend on the
 /// design through it alone).
 pub fn servo_config_for(engaged: crate::servo::evaluate::FirstMode, full: bool) -> ServoConfig {
-    let mut cfg = ServoConfig::default();
-    cfg.sas_mode = engaged;
+    let mut cfg = ServoConfig {
+        sas_mode: engaged,
+        ..ServoConfig::default()
+    };
     if let crate::servo::spectrum::VibrationSpectra::Model { engaged: e, .. } = &mut cfg.vibration {
         e.f_hz = engaged.f1_hz;
         e.zeta = engaged.zeta;

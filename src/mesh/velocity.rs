@@ -386,7 +386,7 @@ impl GridMorph {
     /// when an edge is neither horizontal nor vertical (or there are no polygons).
     pub fn new(mesh: &Mesh, polygons: &[Vec<[f64; 2]>], margin: f64) -> Option<GridMorph> {
         let pts: Vec<[f64; 2]> = polygons.iter().flatten().copied().collect();
-        if pts.is_empty() || !(margin > 0.0) {
+        if pts.is_empty() || margin.is_nan() || margin <= 0.0 {
             return None;
         }
         for p in polygons {
