@@ -40,30 +40,9 @@ const ERROR_NAMED_FROM: &str = "design";
 /// remains). Remove an entry with the code that needed it.
 const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[
     (
-        "fem/api.rs",
-        "mechanics",
-        "SweepResult::magnetic_map builds the mechanics' MagneticMap: the map type is to move \
-         into fem with the per-design magnetic model",
-    ),
-    (
-        "fem/mod.rs",
-        "mechanics",
-        "FemError::Plate(Box<MechanicsError>), the transient's moving-plate errors",
-    ),
-    (
-        "fem/transient/geometry.rs",
-        "mechanics",
-        "the transient's plate (mechanics::dynamics::Plate) is built from MechanicsInput",
-    ),
-    (
         "fem/transient/geometry.rs",
         "error",
         "the geometry transient returns the crate-level Error (mechanics and fem errors mixed)",
-    ),
-    (
-        "fem/transient/solver.rs",
-        "mechanics",
-        "the plate's equation of motion (mechanics::dynamics::Plate, dynamics::check)",
     ),
     (
         "mechanics/input.rs",
