@@ -481,12 +481,17 @@ impl Point {
     }
 
     /// dM/dp at fixed F for the file values `paths` moved together (value `value`): central
-    /// differences, one-sided where one side does not validate. Err: why neither side does.
+    /// differences (a whole turn for a coil's turns, which the file keeps whole), one-sided
+    /// where one side does not validate. Err: why neither side does.
     pub fn mechanics_partial(&self, paths: &[String], value: f64) -> Result<[f64; 5], String> {
         if paths.is_empty() {
             return Ok([0.0; 5]);
         }
-        let h = FD_STEP * value.abs().max(1e-3);
+        let h = if paths.iter().all(|p| p.ends_with(".turns")) {
+            1.0
+        } else {
+            FD_STEP * value.abs().max(1e-3)
+        };
         let base = self.mechanics.values();
         match (
             self.moved_mechanics(paths, h),

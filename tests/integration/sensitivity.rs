@@ -101,6 +101,17 @@ fn sensitivities_print_the_model_numbers_and_derivatives_central_differences_rep
     let adjoint = num(&m["d_force_d_gap_um"], "dF/dg");
     eprintln!("dF/dg: adjoint {adjoint} N/um, central difference {fd} N/um");
     assert!(relative(adjoint, fd) < 1e-3, "dF/dg {adjoint} vs {fd}");
+    // the field depends on N I alone: N dQ/dN = I dQ/dI for the contact force (the spring term
+    // moves with neither)
+    let (_, d_turns) = printed(&s, "contact_force_n", "region.coil.coil.turns");
+    let (_, d_current) = printed(&s, "contact_force_n", "drive.contact_current_a");
+    let n_turns = 252.0;
+    assert!(
+        relative(n_turns * d_turns, i_a * d_current) < 1e-6,
+        "N dF/dN {} vs I dF/dI {}",
+        n_turns * d_turns,
+        i_a * d_current
+    );
     // the chain through the mechanics at the fixed magnetic force: a spring value moves the
     // contact force and f1; central differences of two mechanics runs with the file edited
     let t0 = 0.1;
