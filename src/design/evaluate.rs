@@ -479,12 +479,22 @@ pub fn evaluate(
 /// The servo study for this design: the paper's conventional loop, and the SAS with the
 /// carriage mode the mechanics computed (also used as the engaged mode of the vibration model).
 pub fn servo_config(mech: &MechanicsReport, full: bool) -> ServoConfig {
-    let mut cfg = ServoConfig::default();
-    let engaged = crate::servo::evaluate::FirstMode {
-        f1_hz: mech.carriage.f1_hz,
-        zeta: mech.carriage.zeta1,
+    servo_config_for(
+        crate::servo::evaluate::FirstMode {
+            f1_hz: mech.carriage.f1_hz,
+            zeta: mech.carriage.zeta1,
+        },
+        full,
+    )
+}
+
+/// [`servo_config`] for the engaged carriage mode `engaged` (the servo numbers depend on the
+/// design through it alone).
+pub fn servo_config_for(engaged: crate::servo::evaluate::FirstMode, full: bool) -> ServoConfig {
+    let mut cfg = ServoConfig {
+        sas_mode: engaged,
+        ..ServoConfig::default()
     };
-    cfg.sas_mode = engaged;
     if let crate::servo::spectrum::VibrationSpectra::Model { engaged: e, .. } = &mut cfg.vibration {
         e.f_hz = engaged.f1_hz;
         e.zeta = engaged.zeta;

@@ -69,6 +69,7 @@ pub mod newton;
 pub mod post;
 pub mod probe;
 pub mod response;
+pub mod sensitivity;
 pub mod system;
 pub mod testmesh;
 pub mod transient;

@@ -94,7 +94,7 @@ pub struct Resonance {
 }
 
 /// Contact stiffness, lateral chain and new first resonance at the normal force `f_n`, N. This is
-/// the part of [`evaluate`] that needs no magnetic map (the calibration evaluates f1 with it).
+/// the part of [`super::evaluate::evaluate`] that needs no magnetic map (the calibration evaluates f1 with it).
 pub fn resonance(
     input: &MechanicsInput,
     spring: &SpringStiffness,
