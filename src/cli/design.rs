@@ -222,14 +222,14 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
     let s = &eval.summary;
     let ms_bound = |v: Option<f64>, b: Option<f64>| match v {
         None => "no contact".to_string(),
-        Some(_) => format!("{} ms", opt_with_bound(v, b, 1e3, 3)),
+        Some(_) => format!("{} ms", opt_with_bound(v, b, 1e3)),
     };
     let mut rows = vec![
         (
             "new first resonance f1".to_string(),
             format!(
                 "{} Hz (zeta {})",
-                with_bound(s.f1_hz, s.f1_bound_hz, 1),
+                with_bound(s.f1_hz, s.f1_bound_hz),
                 readable(s.zeta1)
             ),
         ),
@@ -237,14 +237,14 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             "contact force".into(),
             format!(
                 "{} N",
-                with_bound(s.contact_force_n, s.contact_force_bound_n, 4)
+                with_bound(s.contact_force_n, s.contact_force_bound_n)
             ),
         ),
         (
             "magnetic force, rest gap".into(),
             format!(
                 "{} N",
-                with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n, 4)
+                with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n)
             ),
         ),
         (
@@ -280,12 +280,12 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             "pull-in current".into(),
             format!(
                 "{} A",
-                opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4)
+                opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0)
             ),
         ),
         (
             "stick margin".into(),
-            with_bound(s.stick_margin, s.stick_margin_bound, 3),
+            with_bound(s.stick_margin, s.stick_margin_bound),
         ),
         (
             "stroke reduction (3 sigma)".into(),

@@ -280,7 +280,7 @@ fn print_text(r: &MechanicsReport) {
     println!(
         "contact at {:.4} A: {} N ({}; readings of Eq. 10: remaining-gap {:.4} N, literal-remaining-gap {:.4} N, literal-rest-gap {:.4} N)",
         s.contact_current_a,
-        with_bound(s.contact_force_n, s.contact_force_bound_n, 4),
+        with_bound(s.contact_force_n, s.contact_force_bound_n),
         crate::report::format::spelling(&r.eq10_reading),
         r.eq10.remaining_gap_n,
         r.eq10.literal_remaining_gap_n,
@@ -293,9 +293,9 @@ fn print_text(r: &MechanicsReport) {
     println!(
         "carriage: f0 {:.1} Hz -> f1 {} Hz, zeta1 {:.4}; stick margin {} (limit {:.3e} m vs expected {:.3e} m)",
         r.carriage.f0_hz,
-        with_bound(s.f1_hz, s.f1_bound_hz, 1),
+        with_bound(s.f1_hz, s.f1_bound_hz),
         s.zeta1,
-        with_bound(s.stick_margin, s.stick_margin_bound, 3),
+        with_bound(s.stick_margin, s.stick_margin_bound),
         r.stick.limiting_amplitude_m,
         r.stick.expected_amplitude_m
     );
@@ -304,14 +304,12 @@ fn print_text(r: &MechanicsReport) {
         with_bound(
             r.eq10.magnetic_at_rest_n,
             s.contact_force_bound_n
-                .map(|_| r.eq10.magnetic_at_rest_bound_n),
-            4
+                .map(|_| r.eq10.magnetic_at_rest_bound_n)
         ),
         with_bound(
             r.eq10.magnetic_at_contact_n,
             s.contact_force_bound_n
-                .map(|_| r.eq10.magnetic_at_contact_bound_n),
-            4
+                .map(|_| r.eq10.magnetic_at_contact_bound_n)
         ),
     );
     println!(
@@ -320,9 +318,9 @@ fn print_text(r: &MechanicsReport) {
         r.drive.coil_resistance_ohm,
         r.drive.series_resistance_ohm,
         r.drive.steady_current_a,
-        opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3, 3),
-        opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3, 3),
-        opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4)
+        opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3),
+        opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3),
+        opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0)
     );
     println!(
         "{} Hz sine of {:.4} A: travel {:.4} um peak-to-peak, {:.4} um at 2f vs {:.4} um at f",

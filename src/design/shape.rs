@@ -444,53 +444,6 @@ impl ParameterSet {
             .collect()
     }
 
-    /// The geometry with the parameters at `x` (one value per parameter, in its unit): every
-    /// file value of a parameter moved by x_k minus its value, re-validated, then the linear
-    /// validity constraints ([`super::size::constraints`]) checked. A permeability factor is
-    /// not a file value: it must stay at its value here. Refuses an invalid point with the
-    /// reason, never panics.
-    pub fn check(&self, x: &[f64]) -> Result<Geometry, InvalidPoint> {
-        if x.len() != self.params.len() || x.iter().any(|v| !v.is_finite()) {
-            return Err(InvalidPoint::Values(format!(
-                "{} values for {} parameters, all finite",
-                x.len(),
-                self.params.len()
-            )));
-        }
-        let mut raw = self.base.raw.clone();
-        for (p, &v) in self.params.iter().zip(x) {
-            let delta = v - p.value;
-            if delta == 0.0 {
-                continue;
-            }
-            if p.kind == ParamKind::PermeabilityFactor {
-                return Err(InvalidPoint::Values(format!(
-                    "{} is not a file value and stays at {}",
-                    p.name(),
-                    p.value
-                )));
-            }
-            for path in &p.paths {
-                let old = params::get(&raw, path, &self.base.source)
-                    .map_err(|e| InvalidPoint::Values(e.to_string()))?;
-                params::set(&mut raw, path, old + delta, &self.base.source)
-                    .map_err(|e| InvalidPoint::Values(e.to_string()))?;
-            }
-        }
-        let geom = Geometry::from_table(raw, &self.base.source)
-            .map_err(|e| InvalidPoint::Geometry(e.to_string()))?;
-        for c in super::size::constraints(self) {
-            let slack = c.slack(x);
-            if slack < -1e-9 {
-                return Err(InvalidPoint::Constraint {
-                    what: c.what,
-                    slack,
-                });
-            }
-        }
-        Ok(geom)
-    }
-
     /// The geometry the set was enumerated from.
     pub fn geometry(&self) -> &Geometry {
         &self.base

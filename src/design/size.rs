@@ -376,3 +376,55 @@ fn dedup(mut v: Vec<LinearConstraint>) -> Vec<LinearConstraint> {
     }
     keep
 }
+
+impl ParameterSet {
+    /// The geometry with the parameters at `x` (one value per parameter, in its unit): every
+    /// file value of a parameter moved by x_k minus its value, re-validated, then the linear
+    /// validity constraints ([`constraints`]) checked. A permeability factor is
+    /// not a file value: it must stay at its value here. Refuses an invalid point with the
+    /// reason, never panics.
+    pub fn check(
+        &self,
+        x: &[f64],
+    ) -> Result<crate::geometry::Geometry, super::shape::InvalidPoint> {
+        if x.len() != self.params.len() || x.iter().any(|v| !v.is_finite()) {
+            return Err(super::shape::InvalidPoint::Values(format!(
+                "{} values for {} parameters, all finite",
+                x.len(),
+                self.params.len()
+            )));
+        }
+        let mut raw = self.geometry().raw.clone();
+        for (p, &v) in self.params.iter().zip(x) {
+            let delta = v - p.value;
+            if delta == 0.0 {
+                continue;
+            }
+            if p.kind == ParamKind::PermeabilityFactor {
+                return Err(super::shape::InvalidPoint::Values(format!(
+                    "{} is not a file value and stays at {}",
+                    p.name(),
+                    p.value
+                )));
+            }
+            for path in &p.paths {
+                let old = super::params::get(&raw, path, &self.geometry().source)
+                    .map_err(|e| super::shape::InvalidPoint::Values(e.to_string()))?;
+                super::params::set(&mut raw, path, old + delta, &self.geometry().source)
+                    .map_err(|e| super::shape::InvalidPoint::Values(e.to_string()))?;
+            }
+        }
+        let geom = crate::geometry::Geometry::from_table(raw, &self.geometry().source)
+            .map_err(|e| super::shape::InvalidPoint::Geometry(e.to_string()))?;
+        for c in constraints(self) {
+            let slack = c.slack(x);
+            if slack < -1e-9 {
+                return Err(super::shape::InvalidPoint::Constraint {
+                    what: c.what,
+                    slack,
+                });
+            }
+        }
+        Ok(geom)
+    }
+}

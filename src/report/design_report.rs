@@ -6,7 +6,7 @@
 //! interrupted or failed run leaves no half-written report.
 
 use super::data::{col, Table};
-use super::html::{f, kv, table, Block, HtmlReport};
+use super::html::{kv, table, Block, HtmlReport};
 use super::plot::{Figure, LinePlot, Series};
 use super::section::{write_files, Plot, SectionOutput};
 use super::ReportError;
@@ -42,22 +42,22 @@ pub(crate) fn g(v: f64) -> String {
 
 pub use super::format::{readable, readable_opt};
 
-/// A value with its bound, "2.2877 +/- 0.0012" (`digits` decimals; a bound below half a unit of
-/// the last decimal in one significant digit, "+/- 4e-6"); "(no bound)" when there is none.
-pub fn with_bound(v: f64, bound: Option<f64>, digits: usize) -> String {
+/// A value with its bound, "2.288 +/- 0.0012": the value by the one rule for numbers people
+/// read ([`super::format::readable`]), the bound to 2 significant digits; "(no bound)" when
+/// there is none.
+pub fn with_bound(v: f64, bound: Option<f64>) -> String {
     let b = match bound {
         None => "(no bound)".to_string(),
         Some(0.0) => "+/- 0".to_string(),
-        Some(b) if b >= 0.5 * 10f64.powi(-(digits as i32)) => format!("+/- {b:.digits$}"),
-        Some(b) => format!("+/- {b:.0e}"),
+        Some(b) => format!("+/- {}", super::format::sig(b, 2)),
     };
-    format!("{} {b}", f(v, digits))
+    format!("{} {b}", readable(v))
 }
 
 /// [`with_bound`] of an optional value ("none" when absent), scaled by `scale`.
-pub fn opt_with_bound(v: Option<f64>, bound: Option<f64>, scale: f64, digits: usize) -> String {
+pub fn opt_with_bound(v: Option<f64>, bound: Option<f64>, scale: f64) -> String {
     match v {
-        Some(x) => with_bound(x * scale, bound.map(|b| b * scale), digits),
+        Some(x) => with_bound(x * scale, bound.map(|b| b * scale)),
         None => "none".into(),
     }
 }
@@ -239,28 +239,24 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         vec![
             (
                 "new first resonance f1 (Hz)",
-                with_bound(s.f1_hz, s.f1_bound_hz, 1),
+                with_bound(s.f1_hz, s.f1_bound_hz),
             ),
             ("damping ratio of the new mode", readable(s.zeta1)),
             (
                 "contact force (N)",
-                with_bound(s.contact_force_n, s.contact_force_bound_n, 4),
+                with_bound(s.contact_force_n, s.contact_force_bound_n),
             ),
             (
                 "magnetic force at the rest gap, contact current (N)",
-                with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n, 4),
+                with_bound(s.magnetic_force_rest_n, s.magnetic_force_rest_bound_n),
             ),
             (
                 "magnetic force at the contact gap, contact current (N)",
-                with_bound(
-                    s.magnetic_force_contact_n,
-                    s.magnetic_force_contact_bound_n,
-                    4,
-                ),
+                with_bound(s.magnetic_force_contact_n, s.magnetic_force_contact_bound_n),
             ),
             (
                 "operating time, static map (ms)",
-                opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3, 3),
+                opt_with_bound(s.operating_time_s, s.operating_time_bound_s, 1e3),
             ),
             (
                 "operating time, eddy-current transient (ms)",
@@ -273,15 +269,15 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
             ),
             (
                 "release time (ms)",
-                opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3, 3),
+                opt_with_bound(s.release_time_s, s.release_time_bound_s, 1e3),
             ),
             (
                 "pull-in current (A)",
-                opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0, 4),
+                opt_with_bound(s.pull_in_current_a, s.pull_in_current_bound_a, 1.0),
             ),
             (
                 "stick margin (-)",
-                with_bound(s.stick_margin, s.stick_margin_bound, 3),
+                with_bound(s.stick_margin, s.stick_margin_bound),
             ),
             (
                 "secondary-actuator stroke reduction, 3 sigma (%)",
@@ -714,7 +710,7 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
         ("contact current (A)", readable(m.contact_current_a)),
         (
             "contact force (N)",
-            with_bound(m.contact_force_n, m.bounds.contact_force_bound_n, 4),
+            with_bound(m.contact_force_n, m.bounds.contact_force_bound_n),
         ),
         (
             "Eq. 10, F(g0 - c) - k c (N)",
@@ -765,7 +761,6 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
                 m.transient.operating_time_s,
                 m.bounds.operating_time_bound_s,
                 1e3,
-                3,
             ),
         ),
         (
@@ -774,7 +769,6 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
                 m.transient.release_time_s,
                 m.bounds.release_time_bound_s,
                 1e3,
-                3,
             ),
         ),
         (
@@ -783,7 +777,6 @@ fn mechanics_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, S
                 m.statics.pull_in_current_a,
                 m.bounds.pull_in_current_bound_a,
                 1.0,
-                4,
             ),
         ),
     ]

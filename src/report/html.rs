@@ -56,15 +56,6 @@ pub struct HtmlReport {
     pub sections: Vec<Section>,
 }
 
-/// `v` with `digits` decimals for the report's text; "n/a" when not finite.
-pub(crate) fn f(v: f64, digits: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.digits$}")
-    } else {
-        "n/a".into()
-    }
-}
-
 /// A table block: caption, column headings and rows of text.
 pub(crate) fn table(caption: &str, headers: &[&str], rows: Vec<Vec<String>>) -> Block {
     Block::Table {

@@ -218,7 +218,8 @@ fn adaptive_refinement_reaches_the_target_at_every_gap_of_the_range_on_one_topol
         mesh_scale: MeshScale::new(8.0).unwrap(),
         ..Default::default()
     };
-    let target = 5e-3;
+    // 1e-3: the Delaunay start mesh of the adaptation (mesh.method auto) already meets 5e-3
+    let target = 1e-3;
     let (p, hist) = fem::Problem::adapted(&g, &s, &[10e-6, 200e-6], 0.3, target, 6).unwrap();
     eprintln!("adaptive history (nodes, |F est|, |lambda est|): {hist:?}");
     let last = hist.last().unwrap();
@@ -334,7 +335,7 @@ fn a_target_error_outside_its_range_is_refused_naming_the_key() {
 #[test]
 fn with_a_target_error_mesh_scale_scales_the_start_mesh_and_the_target_still_holds() {
     // The bundled reference.toml as shipped: `refine = 6`, `target_error = 5e-4`. A mesh
-    // scale multiplies the start mesh's sizes (2x coarser: about a quarter of the nodes); the
+    // scale multiplies the start mesh's sizes (2x coarser: fewer nodes); the
     // adaptation then refines either start until the estimate meets the file's target.
     let g = Geometry::from_file(super::util::root().join("geometries/reference.toml")).unwrap();
     let target = g.mesh.target_error.expect("the bundled file adapts");
@@ -350,8 +351,10 @@ fn with_a_target_error_mesh_scale_scales_the_start_mesh_and_the_target_still_hol
         assert_eq!(last.0, p.nodes());
         starts.push(first.0);
     }
+    // The start mesh is the Delaunay mesher's: the gap keeps its structured layers at any
+    // scale, so twice the sizes gives about half the nodes (4151 and 2102 on 2026-12-23).
     let ratio = starts[0] as f64 / starts[1] as f64;
-    assert!((2.0..6.0).contains(&ratio), "start meshes {starts:?}");
+    assert!((1.5..6.0).contains(&ratio), "start meshes {starts:?}");
 }
 
 #[test]

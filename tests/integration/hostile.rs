@@ -806,6 +806,10 @@ fn a_newton_failure_names_gap_current_residual_region_and_the_b_h_table() {
         "1",
         "--mesh-scale",
         "2.5",
+        // quadratic elements, as the solve of this case ran before `solve` took the file's
+        // [design] element_order (linear converges here)
+        "--order",
+        "quadratic",
     ]);
     let err = expect(
         &o,

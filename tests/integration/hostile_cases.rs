@@ -773,7 +773,11 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let o = run(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
                     expect(&o, 0, &[])?;
                     let out = String::from_utf8_lossy(&o.stdout);
-                    ensure(out.contains("/tmp/12345Ä..."), || out.to_string())
+                    // the text column is shown whole (left-aligned, measured in characters):
+                    // nothing is cut, at a character boundary or elsewhere
+                    ensure(out.contains("/tmp/12345Äpfel/proto.toml"), || {
+                        out.to_string()
+                    })
                 },
             },
             Case {

@@ -105,7 +105,7 @@ fn consistent(name: &str) {
         "--mesh-scale",
         "1",
         "--max-iterations",
-        "1",
+        "4",
         "--json",
     ]);
     agree(
