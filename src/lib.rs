@@ -30,7 +30,7 @@
 //! let solved = fem::solve(&geom, &FemSettings::default(), 62.4e-6, 0.15)?;
 //! let r = &solved.solution.report;
 //! // The plate is attracted, and the virtual-work force agrees with the stress tensor's.
-//! assert!(r.force_n > 0.0 && r.force_disagreement < 5e-3);
+//! assert!(r.force_n > 0.0 && r.force_disagreement.is_some_and(|d| d < 5e-3));
 //! // The adapted mesh meets the file's target on the estimated force error.
 //! let target = geom.mesh.target_error.expect("the bundled files adapt");
 //! assert!(r.estimated_error.force_rel.abs() <= target);

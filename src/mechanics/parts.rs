@@ -1,7 +1,7 @@
 //! The parts of the mechanics evaluation that need no magnetic model: the contact's stiffness,
 //! lateral chain and new first resonance at a normal force ([`resonance`]), the friction and
 //! tilt margin of the contact ([`stick_of`]) and the voltage-step drive of the dynamics
-//! ([`step_setup`]). [`super::evaluate`] and [`super::bounds`] both build on them.
+//! ([`step_setup`]). [`super::evaluate()`] and [`super::bounds`] both build on them.
 
 use serde::{Deserialize, Serialize};
 
