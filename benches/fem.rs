@@ -469,7 +469,7 @@ fn bound_costs(file: Option<&str>) {
         let _ = p.morph.refined_uniformly();
     });
     let t_pro = best_ms(5, || {
-        let _ = fem::twolevel::Prolongation::between(&p.morph.base, &fl.morph.base);
+        let _ = fem::probe::Prolongation::between(&p.morph.base, &fl.morph.base);
     });
     println!("refine uniformly {t_ref:.2} ms, prolongation {t_pro:.2} ms");
     for (name, eng, m, a) in levels {

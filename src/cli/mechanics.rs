@@ -166,11 +166,11 @@ fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
 pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
     let mut design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
-    if args.mesh_scale != crate::geometry::MeshScale::ONE {
-        let f = design_input.design.mesh_scale.get() * args.mesh_scale.get();
-        design_input.design.mesh_scale =
-            crate::geometry::MeshScale::new(f).map_err(|e| arg_err("--mesh-scale", e))?;
-    }
+    design_input.design.mesh_scale = design_input
+        .design
+        .mesh_scale
+        .then(args.mesh_scale.get())
+        .map_err(|e| arg_err("--mesh-scale", e))?;
     let (geo, input) = (&design_input.geometry, &design_input.mechanics);
     let mut inputs = vec![args.geometry.as_path()];
     inputs.extend(args.map.as_deref());

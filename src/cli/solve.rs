@@ -151,13 +151,13 @@ pub(crate) fn settings(a: &SolverArgs, base: FemSettings) -> crate::error::Resul
             OrderArg::Quadratic => Order::Quadratic,
         };
     }
-    if a.mesh_scale != crate::geometry::MeshScale::ONE {
-        s.mesh_scale = crate::geometry::MeshScale::new(s.mesh_scale.get() * a.mesh_scale.get())
+    s.mesh_scale =
+        s.mesh_scale
+            .then(a.mesh_scale.get())
             .map_err(|problem| crate::Error::Argument {
                 arg: "--mesh-scale".into(),
                 problem,
             })?;
-    }
     s.outer = match a.outer {
         OuterArg::File => OuterChoice::FromGeometry,
         OuterArg::Dirichlet => OuterChoice::Dirichlet,

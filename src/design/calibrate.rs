@@ -335,11 +335,11 @@ pub fn model_values(
     mesh_scale: f64,
 ) -> Result<Vec<f64>, crate::Error> {
     let mut design = super::input::DesignInput::from_table(raw.clone(), file)?;
-    if mesh_scale != 1.0 {
-        let f = design.design.mesh_scale.get() * mesh_scale;
-        design.design.mesh_scale =
-            crate::geometry::MeshScale::new(f).map_err(|e| arg_err("--mesh-scale", e))?;
-    }
+    design.design.mesh_scale = design
+        .design
+        .mesh_scale
+        .then(mesh_scale)
+        .map_err(|e| arg_err("--mesh-scale", e))?;
     let input = &design.mechanics;
     let spring = input.spring.stiffness()?;
     let k = input

@@ -126,14 +126,15 @@ pub fn eq10_forces(
     currents_a: &[f64],
 ) -> Result<(Vec<(f64, f64)>, crate::mechanics::input::Eq10Reading), crate::Error> {
     let mut input = DesignInput::from_table(raw.clone(), file)?;
-    if mesh_scale != crate::geometry::MeshScale::ONE {
-        let f = input.design.mesh_scale.get() * mesh_scale.get();
-        input.design.mesh_scale =
-            crate::geometry::MeshScale::new(f).map_err(|problem| DesignError::Argument {
+    input.design.mesh_scale =
+        input
+            .design
+            .mesh_scale
+            .then(mesh_scale.get())
+            .map_err(|problem| DesignError::Argument {
                 arg: "--mesh-scale".into(),
                 problem,
             })?;
-    }
     let (model, _) = super::model::build(&input, None, &|| {})?;
     let mech = &input.mechanics;
     // At I = 0 the model's force is exactly 0 (F = I^2 k), so Eq. 10 is its spring term in the

@@ -6,6 +6,7 @@
 //! milliseconds). The integrals use the solver's quadrature rule, so the regions' energies sum
 //! to the solve's energy and the moving body's stress-tensor force is the solve's.
 
+use super::element::{affine, nodes_per_cell, shape};
 use super::post::{a_at, b_at};
 use crate::mesh::Mesh;
 use serde::Serialize;
@@ -42,7 +43,8 @@ pub struct LineProbe {
     pub samples: Vec<LineSample>,
 }
 
-fn nodes_of(mesh: &Mesh, c: usize) -> [usize; 6] {
+/// The nodes of cell `c`: its corners, then (P2) its edge midpoints (0 for P1).
+pub(super) fn nodes_of(mesh: &Mesh, c: usize) -> [usize; 6] {
     let t = mesh.triangles[c];
     let mut nodes = [t[0], t[1], t[2], 0, 0, 0];
     if let Some(m) = mesh.midpoints.as_ref().and_then(|x| x.get(c)) {
@@ -68,25 +70,16 @@ pub fn locate(mesh: &Mesh, p: [f64; 2]) -> Option<(usize, [f64; 3])> {
         if p[0] < rmin || p[0] > rmax || p[1] < zmin || p[1] > zmax {
             continue;
         }
-        let det =
-            (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
-        if det == 0.0 {
-            continue;
-        }
-        let l1 =
-            ((p[0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (p[1] - v[0][1])) / det;
-        let l2 =
-            ((v[1][0] - v[0][0]) * (p[1] - v[0][1]) - (p[0] - v[0][0]) * (v[1][1] - v[0][1])) / det;
-        let l0 = 1.0 - l1 - l2;
-        if l0 >= -tol && l1 >= -tol && l2 >= -tol {
-            return Some((c, [l0, l1, l2]));
+        if let Some(l) = inside(mesh, c, p, tol) {
+            return Some((c, l));
         }
     }
     None
 }
 
-/// Barycentric coordinates of `p` in cell `c` of `mesh`, if it lies inside (tolerance 1e-9).
-fn inside(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
+/// Barycentric coordinates of `p` in cell `c` of `mesh` (its straight triangle), None for a
+/// degenerate cell.
+fn barycentric(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
     let v = mesh.triangles[c].map(|i| mesh.points[i]);
     let det = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
     if det == 0.0 {
@@ -96,8 +89,13 @@ fn inside(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
         ((p[0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (p[1] - v[0][1])) / det;
     let l2 =
         ((v[1][0] - v[0][0]) * (p[1] - v[0][1]) - (p[0] - v[0][0]) * (v[1][1] - v[0][1])) / det;
-    let l = [1.0 - l1 - l2, l1, l2];
-    l.iter().all(|x| *x >= -1e-9).then_some(l)
+    Some([1.0 - l1 - l2, l1, l2])
+}
+
+/// Barycentric coordinates of `p` in cell `c` of `mesh`, if it lies inside (each coordinate at
+/// least `-tol`).
+pub(super) fn inside(mesh: &Mesh, c: usize, p: [f64; 2], tol: f64) -> Option<[f64; 3]> {
+    barycentric(mesh, c, p).filter(|l| l.iter().all(|x| *x >= -tol))
 }
 
 /// The field `a` of `from` at the nodes of `to`, a refinement of it by
@@ -107,40 +105,100 @@ fn inside(mesh: &Mesh, c: usize, p: [f64; 2]) -> Option<[f64; 3]> {
 /// around that vertex. Exact for fields of the element order (a P2 function on the parent is
 /// P2 on each child). `None` when `to` is not such a refinement of `from`.
 pub fn prolongate(from: &Mesh, a: &[f64], to: &Mesh) -> Option<Vec<f64>> {
-    let nv = from.vertex_count();
-    if a.len() != from.points.len() || to.vertex_count() < nv || to.order != from.order {
+    if a.len() != from.points.len() {
         return None;
     }
-    if (0..nv).any(|v| to.points[v] != from.points[v]) {
-        return None;
-    }
-    let mut around: Vec<Vec<usize>> = vec![Vec::new(); nv];
-    for (c, t) in from.triangles.iter().enumerate() {
-        for &v in t {
-            around[v].push(c);
+    let out = Prolongation::between(from, to)?.apply(a);
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
+/// How far outside its parent (in barycentric coordinates) a refinement's node may lie.
+const INSIDE_TOL: f64 = 1e-9;
+
+/// The interpolation of a field of a mesh at the nodes of a refinement of it: per fine node,
+/// the (up to 6) coarse nodes and shape-function weights of the coarse cell holding it. Exact
+/// for fields of the element order; the same at every gap (the gap morph is affine on each
+/// coarse cell, so barycentric coordinates in the parent do not change).
+#[derive(Debug, Clone)]
+pub struct Prolongation {
+    /// Per fine node: coarse nodes (the first `nn` used).
+    nodes: Vec<[usize; 6]>,
+    /// Per fine node: weights of those coarse nodes.
+    weights: Vec<[f64; 6]>,
+    /// Nodes per cell.
+    nn: usize,
+    /// Per fine cell: the coarse cell holding it.
+    pub parent: Vec<usize>,
+}
+
+impl Prolongation {
+    /// The prolongation from `from` onto `to`, a refinement of it at the same gap (the vertices
+    /// of `from` keep their indices and positions; each cell of `to` lies in one cell of
+    /// `from` and holds one of its vertices, as longest-edge bisection makes them). `None` when
+    /// `to` is not such a refinement.
+    pub fn between(from: &Mesh, to: &Mesh) -> Option<Prolongation> {
+        let nv = from.vertex_count();
+        if to.vertex_count() < nv || to.order != from.order {
+            return None;
         }
-    }
-    let nn = crate::fem::element::nodes_per_cell(to.order);
-    let mut out = vec![f64::NAN; to.points.len()];
-    for (c, t) in to.triangles.iter().enumerate() {
-        let g = t.map(|i| to.points[i]);
-        let centroid = [
-            (g[0][0] + g[1][0] + g[2][0]) / 3.0,
-            (g[0][1] + g[1][1] + g[2][1]) / 3.0,
-        ];
-        let v = *t.iter().find(|&&v| v < nv)?;
-        let parent = *around[v]
-            .iter()
-            .find(|&&pc| inside(from, pc, centroid).is_some())?;
-        let pn = nodes_of(from, parent);
-        for &n in &nodes_of(to, c)[..nn] {
-            if out[n].is_nan() {
-                let l = inside(from, parent, to.points[n])?;
-                out[n] = a_at(from, &pn, a, &l);
+        if (0..nv).any(|v| to.points[v] != from.points[v]) {
+            return None;
+        }
+        let mut around: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        for (c, t) in from.triangles.iter().enumerate() {
+            for &v in t {
+                around[v].push(c);
             }
         }
+        let nn = nodes_per_cell(to.order);
+        let mut nodes = vec![[usize::MAX; 6]; to.points.len()];
+        let mut weights = vec![[0.0; 6]; to.points.len()];
+        let mut parent = Vec::with_capacity(to.triangles.len());
+        let mut n = [0.0; 6];
+        let mut dn = [[0.0; 2]; 6];
+        for (c, t) in to.triangles.iter().enumerate() {
+            let g = t.map(|i| to.points[i]);
+            let centroid = [
+                (g[0][0] + g[1][0] + g[2][0]) / 3.0,
+                (g[0][1] + g[1][1] + g[2][1]) / 3.0,
+            ];
+            let v = *t.iter().find(|&&v| v < nv)?;
+            let pc = *around[v]
+                .iter()
+                .find(|&&pc| inside(from, pc, centroid, INSIDE_TOL).is_some())?;
+            parent.push(pc);
+            let pn = nodes_of(from, pc);
+            let pv = [from.points[pn[0]], from.points[pn[1]], from.points[pn[2]]];
+            let (_, gl) = affine(&pv);
+            for &k in &nodes_of(to, c)[..nn] {
+                if nodes[k][0] != usize::MAX {
+                    continue;
+                }
+                let l = inside(from, pc, to.points[k], INSIDE_TOL)?;
+                shape(from.order, &l, &gl, &mut n[..nn], &mut dn[..nn]);
+                nodes[k] = pn;
+                weights[k][..nn].copy_from_slice(&n[..nn]);
+            }
+        }
+        if nodes.iter().any(|x| x[0] == usize::MAX) {
+            return None;
+        }
+        Some(Prolongation {
+            nodes,
+            weights,
+            nn,
+            parent,
+        })
     }
-    out.iter().all(|x| x.is_finite()).then_some(out)
+
+    /// The coarse nodal field `a` at the fine nodes.
+    pub fn apply(&self, a: &[f64]) -> Vec<f64> {
+        self.nodes
+            .iter()
+            .zip(&self.weights)
+            .map(|(n, w)| (0..self.nn).map(|i| w[i] * a[n[i]]).sum())
+            .collect()
+    }
 }
 
 /// B at the midpoints of `n` (>= 2) equal intervals from `from` to `to` (m) of the field `a`

@@ -195,6 +195,12 @@ impl MeshScale {
     pub fn get(self) -> f64 {
         self.0
     }
+
+    /// `factor` applied on top of this scale (a flag's factor on the file's `[design]
+    /// mesh_scale`), validated as [`MeshScale::new`].
+    pub fn then(self, factor: f64) -> Result<MeshScale, String> {
+        MeshScale::new(self.0 * factor)
+    }
 }
 
 impl Default for MeshScale {
