@@ -449,10 +449,14 @@ impl Engine {
             }
         }
         let mut report = self.report(prep, &a, current_a, incremental, report, &mut timing);
-        report.force_di_n_per_a = self.force_derivative(prep, &a, &da_di);
+        // dF/dA at the solution, once: for dF/dI here and the force's dual in the estimate
+        let data = self.cell_data();
+        let g =
+            super::estimate::force_gradient(&self.topo, &prep.disc, &data, &a, &prep.gap_velocity);
+        report.force_di_n_per_a = self.along(&g, &da_di);
         let t = std::time::Instant::now();
         let (estimate, cell_indicator) = if self.recovered_estimate {
-            self.estimate(prep, &a, &da_di, &report, solver)
+            self.estimate(prep, &a, &da_di, &g, &report, solver)
         } else {
             (Default::default(), Vec::new())
         };
@@ -522,8 +526,15 @@ impl Engine {
     /// direction `dir`, N per unit of `dir` (with `dir` = dA/dI: dF/dI).
     pub fn force_derivative(&self, prep: &Prepared, a: &[f64], dir: &[f64]) -> f64 {
         let data = self.cell_data();
-        let (topo, disc) = (&self.topo, &prep.disc);
-        let g = super::estimate::force_gradient(topo, disc, &data, a, &prep.gap_velocity);
+        let g =
+            super::estimate::force_gradient(&self.topo, &prep.disc, &data, a, &prep.gap_velocity);
+        self.along(&g, dir)
+    }
+
+    /// The force gradient `g` (per dof, per radian, [`super::estimate::force_gradient`]) along
+    /// the nodal direction `dir`: 2 pi g . dir, N per unit of `dir`.
+    fn along(&self, g: &[f64], dir: &[f64]) -> f64 {
+        let topo = &self.topo;
         let d: f64 = topo
             .dof
             .iter()
@@ -648,13 +659,15 @@ impl Engine {
         (l, x)
     }
 
-    /// The error estimate (and per-cell indicators) of a solve `a` with dA/dI `da_di` (nodal) and its report, using the
+    /// The error estimate (and per-cell indicators) of a solve `a` with dA/dI `da_di` (nodal),
+    /// the force gradient at `a` (per dof, as [`super::estimate::force_gradient`]) and its report, using the
     /// factorized tangent in `solver` for the force's dual problem (see [`super::estimate`]).
     pub fn estimate(
         &self,
         prep: &Prepared,
         a: &[f64],
         da_di: &[f64],
+        force_gradient: &[f64],
         report: &SolveReport,
         solver: &mut LinearSolver,
     ) -> (super::estimate::Estimate, Vec<f64>) {
@@ -684,7 +697,7 @@ impl Engine {
         let rec_l = recover(&z_l);
         let w_l = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_l, &rec_l);
         // force: dual K z = dF/dA
-        let mut g = est::force_gradient(topo, disc, &data, a, &prep.gap_velocity);
+        let mut g = force_gradient.to_vec();
         g.iter_mut().for_each(|x| *x *= 2.0 * PI);
         solver.solve(&mut g);
         let mut z_f = vec![0.0; topo.n_nodes];
