@@ -342,7 +342,7 @@ pub struct WarmStart {
 pub struct AtGap {
     /// The mesh at the gap.
     pub mesh: Mesh,
-    prep: Prepared,
+    pub(super) prep: Prepared,
     ls: LinearSolver,
     fine: Option<(Prepared, LinearSolver)>,
 }

@@ -123,9 +123,9 @@ type Job = (f64, Option<Vec<f64>>);
 /// Solves the jobs at one gap in increasing |I|, each without a start continued from the
 /// previous (first-order predictor A + dI dA/dI).
 fn solve_row(p: &Problem, gap: f64, mut jobs: Vec<Job>) -> Result<Vec<Node>, FemError> {
-    let mesh = p.morph.at_gap(gap)?;
-    let prep = p.engine.prepare(&mesh)?;
-    let mut ls = p.engine.linear_solver();
+    // the problem's own solve: with a fine level (an adapted problem) each node carries its
+    // two-level bound
+    let mut at = p.at_gap(gap)?;
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by(|&a, &b| jobs[a].0.total_cmp(&jobs[b].0));
     let mut out: Vec<Option<Node>> = (0..jobs.len()).map(|_| None).collect();
@@ -136,9 +136,9 @@ fn solve_row(p: &Problem, gap: f64, mut jobs: Vec<Job>) -> Result<Vec<Node>, Fem
             prev.as_ref()
                 .map(|(ip, a, d)| a.iter().zip(d).map(|(a, d)| a + (i - ip) * d).collect())
         });
-        let s = p.engine.solve(&prep, i, start.as_deref(), &mut ls)?;
+        let s = p.solve_point(&mut at, i, start.as_deref())?;
         let k0 = if i == 0.0 {
-            force_per_a2_at_zero(p, &prep, &s.da_di)
+            force_per_a2_at_zero(p, &at.prep, &s.da_di)
         } else {
             0.0
         };
