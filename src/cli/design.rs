@@ -217,7 +217,7 @@ pub fn check_requirements(
 
 /// The headline rows of the summary: (label, value with unit).
 fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, String)> {
-    use crate::report::design_report::{opt_with_bound, with_bound};
+    use crate::report::design_report::{f1_note, opt_with_bound, with_bound};
     use crate::report::format::{readable, readable_opt};
     let s = &eval.summary;
     let ms_bound = |v: Option<f64>, b: Option<f64>| match v {
@@ -228,9 +228,10 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
         (
             "new first resonance f1".to_string(),
             format!(
-                "{} Hz (zeta {})",
+                "{} Hz (zeta {}{})",
                 with_bound(s.f1_hz, s.f1_bound_hz),
-                readable(s.zeta1)
+                readable(s.zeta1),
+                f1_note(s.f1_bound_hz)
             ),
         ),
         (

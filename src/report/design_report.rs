@@ -54,6 +54,16 @@ pub fn with_bound(v: f64, bound: Option<f64>) -> String {
     format!("{} {b}", readable(v))
 }
 
+/// The note after f1 when its bound is exactly 0 (the magnetic error reaches f1 only through
+/// the contact force, and a flat punch's stiffness does not depend on it): "" otherwise.
+pub fn f1_note(bound: Option<f64>) -> &'static str {
+    if bound == Some(0.0) {
+        "; does not move with the contact force within its bound"
+    } else {
+        ""
+    }
+}
+
 /// [`with_bound`] of an optional value ("none" when absent), scaled by `scale`.
 pub fn opt_with_bound(v: Option<f64>, bound: Option<f64>, scale: f64) -> String {
     match v {
@@ -239,7 +249,11 @@ fn summary_section(eval: &Evaluation) -> Result<SectionOutput, ReportError> {
         vec![
             (
                 "new first resonance f1 (Hz)",
-                with_bound(s.f1_hz, s.f1_bound_hz),
+                format!(
+                    "{}{}",
+                    with_bound(s.f1_hz, s.f1_bound_hz),
+                    f1_note(s.f1_bound_hz)
+                ),
             ),
             ("damping ratio of the new mode", readable(s.zeta1)),
             (

@@ -112,6 +112,11 @@ struct Node {
 
 /// The node grid during sampling: `rows[ig][ic]`.
 struct Grid {
+    /// The domain's required gaps: their rows are solved bounded.
+    required: Vec<f64>,
+    /// The problem has a fine level: the other rows' nodes take the relative bound of the
+    /// nearest required row ([`Grid::node_bounds`]).
+    borrow: bool,
     gaps: Vec<f64>,
     currents: Vec<f64>,
     rows: Vec<Vec<Node>>,
@@ -121,11 +126,25 @@ struct Grid {
 type Job = (f64, Option<Vec<f64>>);
 
 /// Solves the jobs at one gap in increasing |I|, each without a start continued from the
-/// previous (first-order predictor A + dI dA/dI).
-fn solve_row(p: &Problem, gap: f64, mut jobs: Vec<Job>) -> Result<Vec<Node>, FemError> {
-    // the problem's own solve: with a fine level (an adapted problem) each node carries its
-    // two-level bound
-    let mut at = p.at_gap(gap)?;
+/// previous (first-order predictor A + dI dA/dI). `bounded`: through the problem's own solve,
+/// so that with a fine level (an adapted problem) each node carries its two-level bound;
+/// otherwise the coarse solve alone (module docs of [`super`]: which rows are bounded).
+fn solve_row(
+    p: &Problem,
+    gap: f64,
+    mut jobs: Vec<Job>,
+    bounded: bool,
+) -> Result<Vec<Node>, FemError> {
+    enum State {
+        Bounded(crate::fem::api::AtGap),
+        Coarse(crate::fem::Prepared, crate::fem::system::LinearSolver),
+    }
+    let mut state = if bounded {
+        State::Bounded(p.at_gap(gap)?)
+    } else {
+        let mesh = p.morph.at_gap(gap)?;
+        State::Coarse(p.engine.prepare(&mesh)?, p.engine.linear_solver())
+    };
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by(|&a, &b| jobs[a].0.total_cmp(&jobs[b].0));
     let mut out: Vec<Option<Node>> = (0..jobs.len()).map(|_| None).collect();
@@ -136,9 +155,12 @@ fn solve_row(p: &Problem, gap: f64, mut jobs: Vec<Job>) -> Result<Vec<Node>, Fem
             prev.as_ref()
                 .map(|(ip, a, d)| a.iter().zip(d).map(|(a, d)| a + (i - ip) * d).collect())
         });
-        let s = p.solve_point(&mut at, i, start.as_deref())?;
+        let (s, prep) = match &mut state {
+            State::Bounded(at) => (p.solve_point(at, i, start.as_deref())?, &at.prep),
+            State::Coarse(prep, ls) => (p.engine.solve(prep, i, start.as_deref(), ls)?, &*prep),
+        };
         let k0 = if i == 0.0 {
-            force_per_a2_at_zero(p, &at.prep, &s.da_di)
+            force_per_a2_at_zero(p, prep, &s.da_di)
         } else {
             0.0
         };
@@ -210,12 +232,66 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 impl Grid {
+    /// Whether the row at `gap` is solved bounded (a required gap of the domain).
+    fn bounded(&self, gap: f64) -> bool {
+        self.required.contains(&gap)
+    }
+
+    /// Per node (row-major): the discretisation bounds (force N, flux linkage Wb). A bounded
+    /// row's nodes carry their own; with [`Grid::borrow`], a node of another row takes the
+    /// larger of the worst relative bounds (over the row's currents) of the two required rows
+    /// that bracket it, times its own values. (On geometries/prototype.toml this is at or above
+    /// every node's own two-level bound: module docs of [`super`].)
+    fn node_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let own = |n: &Node| {
+            let b = n.report.error_bound();
+            (b.force_n, b.flux_linkage_wb)
+        };
+        let rel = |b: f64, v: f64| if v != 0.0 { (b / v).abs() } else { 0.0 };
+        let worst = |ig: usize| {
+            self.rows[ig].iter().fold((0.0f64, 0.0f64), |w, n| {
+                let (bf, bl) = own(n);
+                (
+                    w.0.max(rel(bf, n.report.force_n)),
+                    w.1.max(rel(bl, n.report.flux_linkage_wb)),
+                )
+            })
+        };
+        let donors: Vec<usize> = (0..self.gaps.len())
+            .filter(|&ig| self.bounded(self.gaps[ig]))
+            .collect();
+        let (mut fb, mut lb) = (Vec::new(), Vec::new());
+        for (ig, row) in self.rows.iter().enumerate() {
+            let borrowed = (self.borrow && !self.bounded(self.gaps[ig])).then(|| {
+                let below = donors.iter().rev().find(|&&d| d < ig);
+                let above = donors.iter().find(|&&d| d > ig);
+                below
+                    .into_iter()
+                    .chain(above)
+                    .map(|&d| worst(d))
+                    .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)))
+            });
+            for n in row {
+                let (f, l) = match borrowed {
+                    Some((rf, rl)) => (
+                        rf * n.report.force_n.abs(),
+                        rl * n.report.flux_linkage_wb.abs(),
+                    ),
+                    None => own(n),
+                };
+                fb.push(f);
+                lb.push(l);
+            }
+        }
+        (fb, lb)
+    }
+
     fn table(&self, cells: &[CellBound]) -> ResponseTable {
         let (ng, nc) = (self.gaps.len(), self.currents.len());
         let all = |f: &dyn Fn(&Node) -> f64| -> Vec<f64> {
             self.rows.iter().flat_map(|r| r.iter().map(f)).collect()
         };
-        let bound = |n: &Node| n.report.error_bound();
+        let (force_bound_n, flux_linkage_bound_wb) = self.node_bounds();
         ResponseTable {
             gaps_m: self.gaps.clone(),
             currents_a: self.currents.clone(),
@@ -224,8 +300,8 @@ impl Grid {
             force_per_a2_at_zero: self.rows.iter().map(|r| r[0].k0).collect(),
             flux_linkage_wb: all(&|n| n.report.flux_linkage_wb),
             flux_linkage_di_h: all(&|n| n.report.incremental_inductance_h),
-            force_bound_n: all(&|n| bound(n).force_n),
-            flux_linkage_bound_wb: all(&|n| bound(n).flux_linkage_wb),
+            force_bound_n,
+            flux_linkage_bound_wb,
             cells: if cells.len() == (ng - 1) * (nc - 1) {
                 cells.to_vec()
             } else {
@@ -299,7 +375,8 @@ impl MagneticResponse {
         let rows: Vec<Result<Vec<Node>, FemError>> = gaps
             .par_iter()
             .map(|&g| {
-                let r = solve_row(&problem, g, currents.iter().map(|&i| (i, None)).collect());
+                let jobs = currents.iter().map(|&i| (i, None)).collect();
+                let r = solve_row(&problem, g, jobs, domain.gaps_m.contains(&g));
                 for _ in &currents {
                     on_solve();
                 }
@@ -307,6 +384,8 @@ impl MagneticResponse {
             })
             .collect();
         let mut grid = Grid {
+            required: domain.gaps_m.clone(),
+            borrow: problem.fine.is_some(),
             gaps,
             currents,
             rows: rows.into_iter().collect::<Result<_, _>>()?,
@@ -374,17 +453,16 @@ impl MagneticResponse {
                 fine: None,
             })
             .collect();
-        let relb = |f: &dyn Fn(&SolveReport) -> (f64, f64)| {
-            reports
-                .iter()
-                .map(f)
-                .filter(|(_, v)| *v != 0.0)
+        let relb = |b: &[f64], v: &[f64]| {
+            b.iter()
+                .zip(v)
+                .filter(|(_, v)| **v != 0.0)
                 .map(|(b, v)| (b / v).abs())
                 .fold(0.0f64, f64::max)
         };
-        stats.worst_force_discretisation_rel = relb(&|r| (r.error_bound().force_n, r.force_n));
+        stats.worst_force_discretisation_rel = relb(&table.force_bound_n, &table.force_n);
         stats.worst_flux_linkage_discretisation_rel =
-            relb(&|r| (r.error_bound().flux_linkage_wb, r.flux_linkage_wb));
+            relb(&table.flux_linkage_bound_wb, &table.flux_linkage_wb);
         stats.node_solves = reports.len();
         stats.elapsed_s = t0.elapsed().as_secs_f64();
         if std::env::var_os("STIFFACT_MODEL_DEBUG").is_some() {
@@ -508,7 +586,7 @@ fn check_solves(
                 ),
             };
             let n = jobs.len();
-            let r = solve_row(p, gap, jobs);
+            let r = solve_row(p, gap, jobs, grid.bounded(gap));
             for _ in 0..n {
                 on_solve();
             }
@@ -680,7 +758,8 @@ fn insert(
                     })
                     .collect();
                 let n = jobs.len();
-                let out = solve_row(p, grid.gaps[ig], jobs);
+                let g = grid.gaps[ig];
+                let out = solve_row(p, g, jobs, grid.bounded(g));
                 for _ in 0..n {
                     on_solve();
                 }
@@ -735,7 +814,7 @@ fn insert(
                 })
                 .collect();
             let n = jobs.len();
-            let more = solve_row(p, g, jobs)?;
+            let more = solve_row(p, g, jobs, grid_ref.bounded(g))?;
             for _ in 0..n {
                 on_solve();
             }
@@ -872,5 +951,74 @@ mod tests {
         let k = at(i).report.force_n / (i * i);
         eprintln!("k0 {k0} vs F/I^2 at {i} A: {k}");
         assert!((k0 / k - 1.0).abs() < 1e-4);
+    }
+}
+
+#[cfg(test)]
+mod borrowed_bounds {
+    use super::*;
+    use crate::fem::response::grid::Domain;
+    use crate::fem::FemSettings;
+    use crate::geometry::{Geometry, MeshScale};
+
+    const REFERENCE: &str = include_str!("../../../geometries/reference.toml");
+
+    /// The model of reference.toml on a coarse mesh (sizes x 4) with the fine level, sampled
+    /// with `gaps` required.
+    fn model(gaps: &[f64]) -> MagneticResponse {
+        let geom = Geometry::from_str(REFERENCE, "geometries/reference.toml").unwrap();
+        let settings = FemSettings {
+            mesh_scale: MeshScale::new(4.0).unwrap(),
+            ..Default::default()
+        };
+        let p = Problem::new(&geom, &settings, gaps[0])
+            .unwrap()
+            .bounded()
+            .unwrap();
+        let domain = Domain::new(gaps, &[0.0, 0.3]).unwrap();
+        let s = ResponseSettings {
+            max_rounds: 1,
+            ..ResponseSettings::with_tolerance(1e-2)
+        };
+        MagneticResponse::build(p, &domain, &s, &|| ()).unwrap()
+    }
+
+    #[test]
+    fn a_row_between_bounded_rows_borrows_a_relative_bound_at_or_above_its_own() {
+        let sparse = model(&[20e-6, 100e-6]);
+        let t = &sparse.table;
+        assert!(t.gaps_m.len() > 2, "rows were inserted: {:?}", t.gaps_m);
+        // the same rows all required: every node carries its own two-level bound
+        let dense = model(&t.gaps_m);
+        let d = &dense.table;
+        let (mut compared, mut worst) = (0, f64::INFINITY);
+        for (ig, g) in t.gaps_m.iter().enumerate() {
+            for (ic, i) in t.currents_a.iter().enumerate() {
+                let (Some(jg), Some(jc)) = (
+                    d.gaps_m.iter().position(|x| x == g),
+                    d.currents_a.iter().position(|x| x == i),
+                ) else {
+                    continue;
+                };
+                let (n, m) = (ig * t.currents_a.len() + ic, jg * d.currents_a.len() + jc);
+                if *i == 0.0 || t.gaps_m[0] == *g || t.gaps_m[t.gaps_m.len() - 1] == *g {
+                    continue;
+                }
+                // the same node to the Newton tolerance, far below its bound (the starts differ)
+                let same = (t.force_n[n] / d.force_n[m] - 1.0).abs();
+                assert!(same < 1e-5, "same solve at {g} m, {i} A: {same:e}");
+                assert!(d.force_bound_n[m] > 0.0 && d.flux_linkage_bound_wb[m] > 0.0);
+                let rf = t.force_bound_n[n] / d.force_bound_n[m];
+                let rl = t.flux_linkage_bound_wb[n] / d.flux_linkage_bound_wb[m];
+                worst = worst.min(rf).min(rl);
+                compared += 1;
+            }
+        }
+        eprintln!("{compared} nodes, smallest borrowed / own bound {worst:.3}");
+        assert!(compared >= 3, "{compared}");
+        assert!(
+            worst >= 1.0,
+            "a borrowed bound below the node's own: {worst}"
+        );
     }
 }

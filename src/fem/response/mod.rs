@@ -37,6 +37,20 @@
 //! solves become nodes); a passing interval keeps its estimate. The bound of a value is the
 //! discretisation bound of the solves ([`super::SolveReport::error_bound`]) plus that
 //! interpolation estimate (0 at nodes).
+//!
+//! # Which nodes carry their own discretisation bound
+//! On an adapted problem (one with the fine level of [`super::twolevel`]) the two-level bound
+//! of a solve costs a fine solve with about four times the unknowns. The rows of the required
+//! gaps are solved with it, so every headline at an exact point carries its own bound; the
+//! rows inserted between them are solved on the coarse level alone and take the larger of the
+//! worst relative bounds (over the currents) of the two required rows that bracket them.
+//! Measured on geometries/prototype.toml (13 rows, 3 of them required): the borrowed bound is
+//! 1.0-9.0 times the node's own two-level bound, never below it, and the magnetic model takes
+//! 6.6 s instead of 22.6 s with every row bounded (the headline numbers and bounds are the
+//! same: the worst relative bound lies on a required row). The unit test
+//! `a_row_between_bounded_rows_borrows_a_relative_bound_at_or_above_its_own` checks the
+//! property on reference.toml. Without a fine level every solve carries its recovered
+//! estimate.
 
 mod build;
 mod grid;
