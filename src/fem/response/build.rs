@@ -136,11 +136,11 @@ fn solve_row(
     bounded: bool,
 ) -> Result<Vec<Node>, FemError> {
     enum State {
-        Bounded(crate::fem::api::AtGap),
+        Bounded(Box<crate::fem::api::AtGap>),
         Coarse(crate::fem::Prepared, crate::fem::system::LinearSolver),
     }
     let mut state = if bounded {
-        State::Bounded(p.at_gap(gap)?)
+        State::Bounded(Box::new(p.at_gap(gap)?))
     } else {
         let mesh = p.morph.at_gap(gap)?;
         State::Coarse(p.engine.prepare(&mesh)?, p.engine.linear_solver())
