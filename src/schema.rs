@@ -399,8 +399,12 @@ pub struct MeshFile {
     /// The mesher (default auto).
     pub method: Option<MeshMethod>,
     /// Relative error of force and flux linkage the mesh is adapted to (the sizes above are
-    /// then the start mesh); absent: the sizes as given.
+    /// then the start mesh); absent: the default tolerance
+    /// ([`crate::geometry::DEFAULT_TARGET_ERROR`]) from a start mesh 6x coarser than the sizes.
     pub target_error: Option<f64>,
+    /// `false`: no adaptation, the sizes as given (the one opt-out of error control; `true` is
+    /// the default and may be written).
+    pub adapt: Option<bool>,
 }
 
 /// `[materials.NAME]`.

@@ -4,7 +4,8 @@ use stiffact::geometry::Geometry;
 
 /// `geometries/<name>` with its `[mesh]` sizes as written: without the `refine` and
 /// `target_error` lines with which the bundled files adapt from a 6x coarser start mesh
-/// (tables of fixed mesh scales are about those sizes).
+/// (tables of fixed mesh scales are about those sizes), with `adapt = false` (a file without
+/// `target_error` adapts to the default tolerance).
 #[allow(dead_code)]
 pub fn hand_tuned_text(name: &str) -> String {
     let path = format!("{}/geometries/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -18,7 +19,7 @@ pub fn hand_tuned_text(name: &str) -> String {
         kept.len() + 2,
         "{path}: refine and target_error lines"
     );
-    kept.join("\n") + "\n"
+    (kept.join("\n") + "\n").replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1)
 }
 
 /// [`hand_tuned_text`] parsed.

@@ -29,10 +29,12 @@ pub struct CalibrateArgs {
     /// e.g. region.bobbin.rect.2=0.70:0.76.
     #[arg(long = "fit")]
     pub fit: Vec<String>,
-    /// Mesh scale of the fit's FEM solves (> 1 coarsens).
+    /// Factor on the start mesh of the fit's FEM solves (> 1 coarsens the start; the tolerance,
+    /// not this factor, sets the accuracy of each solve; with `mesh.adapt = false` it scales
+    /// the mesh the solves run on).
     #[arg(long, default_value_t = 2.0)]
     pub mesh_scale: f64,
-    /// Mesh scale of the final check of every target (default 1: the design mesh).
+    /// Factor on the start mesh of the final check of every target (default 1: the design's).
     #[arg(long, default_value_t = 1.0)]
     pub verify_mesh_scale: f64,
     /// Largest number of Levenberg-Marquardt iterations.
@@ -44,6 +46,9 @@ pub struct CalibrateArgs {
     /// Print the calibration as JSON.
     #[arg(long)]
     pub json: bool,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
 }
 
 fn arg(arg: &str, problem: String) -> crate::Error {
@@ -120,6 +125,7 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         .map(|f| FitParam::parse(f))
         .collect::<Result<Vec<_>, _>>()?;
     let (geom, bytes) = super::design::load_geometry(&args.geometry)?;
+    let geom = args.accuracy.geometry(geom)?;
     let req = Request {
         targets,
         params,

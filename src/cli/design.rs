@@ -25,6 +25,9 @@ pub struct DesignArgs {
     /// scripts and CI. Without it a failed requirement is a verdict in the report, exit 0.
     #[arg(long)]
     pub check: bool,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
 }
 
 /// Arguments of `stiffact check-force`.
@@ -40,9 +43,12 @@ pub struct CheckForceArgs {
     /// e.g. --fit gap.nominal_um.
     #[arg(long = "fit")]
     pub fit: Vec<String>,
-    /// Factor on every mesh size (> 1 coarsens: faster fits, less accurate forces).
-    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
+    /// Factor on the start mesh ([`super::MESH_SCALE_HELP`]).
+    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE, help = super::MESH_SCALE_HELP)]
     pub mesh_scale: crate::geometry::MeshScale,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
     /// `--out` and `--force`.
     #[command(flatten)]
     pub output: super::OutArgs,
@@ -78,6 +84,9 @@ pub struct StudyArgs {
     /// Print the study table as JSON.
     #[arg(long)]
     pub json: bool,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
 }
 /// Arguments of `stiffact validate`.
 #[derive(Debug, Args)]
@@ -153,6 +162,7 @@ fn default_out(geometry: &std::path::Path, prefix: &str) -> PathBuf {
 pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
     use crate::design::evaluate::{evaluate, EvalOptions};
     let (input, bytes) = load_input(&args.geometry)?;
+    let input = args.accuracy.input(input)?;
     let geom = &input.geometry;
     let out = args
         .output
@@ -426,6 +436,7 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     let measured =
         crate::design::measured::parse_measured(&text, &args.measured.display().to_string())?;
     let (geom, _) = load_geometry(&args.geometry)?;
+    let geom = args.accuracy.geometry(geom)?;
     let dir = outdir::open_optional(
         args.output.out.as_deref(),
         args.output.force,
@@ -596,6 +607,7 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         None => crate::design::shard::Shard::WHOLE,
     };
     let (input, bytes) = load_input(&args.geometry)?;
+    let input = args.accuracy.input(input)?;
     let sha = crate::design::provenance::sha256_hex(&bytes);
     let geom = &input.geometry;
     let file = geom.source.clone();

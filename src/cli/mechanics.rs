@@ -33,10 +33,12 @@ pub struct MechanicsArgs {
     /// --out`).
     #[arg(long)]
     pub map: Option<PathBuf>,
-    /// Factor on the start mesh of the magnetic model, on top of the file's `[design]
-    /// mesh_scale` (> 1 coarsens the start; the adaptation sets the accuracy).
-    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
+    /// Factor on the start mesh of the magnetic model ([`super::MESH_SCALE_HELP`]).
+    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE, help = super::MESH_SCALE_HELP)]
     pub mesh_scale: crate::geometry::MeshScale,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
     /// `--out` and `--force`.
     #[command(flatten)]
     pub output: super::OutArgs,
@@ -170,7 +172,11 @@ fn check_args(args: &MechanicsArgs) -> crate::error::Result<()> {
 /// failed solve or mechanics stage (1), `--out` not writable (3).
 pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     check_args(&args)?;
-    let mut design_input = crate::design::input::DesignInput::from_file(&args.geometry)?;
+    let mut design_input = args
+        .accuracy
+        .input(crate::design::input::DesignInput::from_file(
+            &args.geometry,
+        )?)?;
     if args.mesh_scale != crate::geometry::MeshScale::ONE {
         let f = design_input.design.mesh_scale.get() * args.mesh_scale.get();
         design_input.design.mesh_scale =

@@ -1,7 +1,11 @@
 //! `stiffact mesh GEOMETRY [--gap-um G] [--out DIR] [--json] [--order linear|quadratic]
-//! [--refine F]`: meshes a geometry file, prints the quality report (a table, or JSON with
-//! `--json`), and with `--out` writes `mesh.msh` (Gmsh 4.1), `mesh.vtk`, `mesh.svg`, `mesh.png`
-//! and `mesh.json`.
+//! [--refine F] [--tolerance REL] [--start] [--currents-a I,..]`: the mesh the solves run on at
+//! gap G (the adapted mesh: for a design file the mesh of its magnetic model, for a bare
+//! geometry the mesh `stiffact solve` adapts at G and the currents), or with `--start` the
+//! adaptation's start mesh (without adaptation, `mesh.adapt = false`, both are the file's
+//! sizes); prints the quality report (a table, or JSON with `--json`) with the node counts of
+//! the start and the adapted mesh, and with `--out` writes `mesh.msh` (Gmsh 4.1), `mesh.vtk`,
+//! `mesh.svg`, `mesh.png` and `mesh.json` of the mesh shown.
 
 use crate::geometry::Geometry;
 use crate::mesh::{self, MeshQuality, Order};
@@ -26,12 +30,24 @@ pub struct MeshArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Element order.
-    #[arg(long, value_enum, default_value = "linear")]
-    pub order: OrderArg,
-    /// Multiply all element sizes by this factor (< 1 refines).
-    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
+    /// Element order (default: the solves' order, the file's `[design] element_order`,
+    /// for the adapted mesh; linear for the start mesh and a mesh without adaptation).
+    #[arg(long, value_enum)]
+    pub order: Option<OrderArg>,
+    /// Factor on the start mesh ([`super::MESH_SCALE_HELP`]).
+    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE, help = super::MESH_SCALE_HELP)]
     pub refine: crate::geometry::MeshScale,
+    /// Show the adaptation's start mesh instead of the adapted one (no solves).
+    #[arg(long)]
+    pub start: bool,
+    /// Currents the adapted mesh is adapted at, A, comma-separated (as `stiffact solve` /
+    /// `sweep` at them; default: a design file's model, or 0.15 A for a geometry without
+    /// `[drive]`).
+    #[arg(long, value_delimiter = ',')]
+    pub currents_a: Vec<f64>,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
     /// Mesher (default: the file's `mesh.method`, else auto: structured when every region
     /// edge is horizontal or vertical, Delaunay otherwise).
     #[arg(long, value_enum)]
@@ -87,9 +103,98 @@ pub struct MeshReport {
     pub morphed: Vec<MorphedQuality>,
     /// The files written into `--out` (empty without it), by their final path.
     pub files: Vec<String>,
-    /// The file's `mesh.target_error`, when set: this mesh is then the adaptation's start
-    /// mesh, which every solve refines to that target (`sweep --json`: `adaptation`).
+    /// The mesh tolerance of the run (`mesh.target_error`, its default or `--tolerance`);
+    /// `None`: `mesh.adapt = false`, the file's sizes are the mesh.
     pub target_error: Option<f64>,
+    /// Which mesh this report is of: `adapted` (the mesh the solves run on), `start` (the
+    /// adaptation's start mesh, `--start`) or `fixed` (no adaptation: the file's sizes).
+    pub shown: &'static str,
+    /// Nodes of the adaptation's start mesh (the order of the mesh shown).
+    pub start_nodes: usize,
+    /// Nodes of the adapted mesh (`None` with `--start` or without adaptation).
+    pub adapted_nodes: Option<usize>,
+    /// Per refinement of the adaptation: (nodes, worst relative bound of force, of flux
+    /// linkage); empty unless adapted.
+    pub adaptation: Vec<(usize, f64, f64)>,
+}
+
+/// The current of the adapted mesh of a geometry without `[drive]` when `--currents-a` is not
+/// given, A (the paper's operating current).
+pub const DEFAULT_CURRENT_A: f64 = 0.15;
+
+/// The mesh to report: its morphable mesh, which it is, and what the adaptation did.
+struct Shown {
+    mm: mesh::MorphableMesh,
+    shown: &'static str,
+    start_nodes: usize,
+    adaptation: Vec<(usize, f64, f64)>,
+}
+
+fn order_of(o: OrderArg) -> Order {
+    match o {
+        OrderArg::Linear => Order::Linear,
+        OrderArg::Quadratic => Order::Quadratic,
+    }
+}
+
+/// The start mesh (`--start`), or the file's sizes without adaptation: no solves.
+fn start_mesh(args: &MeshArgs, geom: &Geometry, gap: f64) -> crate::error::Result<Shown> {
+    let order = order_of(args.order.unwrap_or(OrderArg::Linear));
+    let adapts = geom.mesh.target_error.is_some();
+    let mut g = if adapts {
+        crate::fem::adapt::start_geometry(geom)
+    } else {
+        geom.clone()
+    };
+    g.mesh = g.mesh.scaled(args.refine);
+    if let Some(m) = args.method {
+        g.mesh.method = m.into();
+    }
+    let mm = mesh::build_with(&g, &g.mesh, order, gap)?;
+    Ok(Shown {
+        start_nodes: mm.base.points.len(),
+        shown: if adapts { "start" } else { "fixed" },
+        mm,
+        adaptation: Vec::new(),
+    })
+}
+
+/// The adapted mesh the solves at `gap` run on ([`super::solve::problem_for`], as `solve`).
+fn adapted_mesh(args: &MeshArgs, geom: &Geometry, gap: f64) -> crate::error::Result<Shown> {
+    if args.method.is_some() {
+        return Err(crate::Error::Argument {
+            arg: "--method".into(),
+            problem: "chooses the mesher of the start mesh: give it with --start (the adapted \
+                      mesh is refined from the start mesh the solves use)"
+                .into(),
+        });
+    }
+    let bare = geom.raw.get("drive").is_none();
+    let currents = match (&args.currents_a[..], bare) {
+        ([], true) => vec![DEFAULT_CURRENT_A],
+        (c, _) => c.to_vec(),
+    };
+    for &i in &currents {
+        super::solve::check_current("--currents-a", i)?;
+    }
+    let flags = super::solve::SolverArgs {
+        order: args.order.map(|o| match o {
+            OrderArg::Linear => super::solve::OrderArg::Linear,
+            OrderArg::Quadratic => super::solve::OrderArg::Quadratic,
+        }),
+        mesh_scale: args.refine,
+        accuracy: args.accuracy.clone(),
+        outer: super::solve::OuterArg::File,
+    };
+    let (_, problem) = super::solve::problem_for(&args.geometry, &flags, &[gap], &currents)?;
+    let p = problem()?;
+    let adaptation = p.adaptation.clone();
+    Ok(Shown {
+        start_nodes: adaptation.first().map_or(p.nodes(), |a| a.0),
+        shown: "adapted",
+        mm: p.morph,
+        adaptation,
+    })
 }
 
 /// Quality of the morphed mesh at one gap.
@@ -112,7 +217,9 @@ pub struct MorphedQuality {
 /// mesh.msh, mesh.vtk, mesh.svg, mesh.png and mesh.json. Errors: a bad geometry file or `--gap-um`,
 /// a mesh refused by the limits (exit code 2), a failed mesh (1), `--out` not writable (3).
 pub fn run(args: MeshArgs) -> crate::error::Result<()> {
-    let geom = Geometry::from_file(&args.geometry)?;
+    let geom = args
+        .accuracy
+        .geometry(Geometry::from_file(&args.geometry)?)?;
     let gap = match args.gap_um {
         Some(g) if g.is_finite() && g > 0.0 => g * 1e-6,
         Some(g) => {
@@ -129,18 +236,16 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         args.output.force,
         &[&args.geometry],
     )?;
-    let order = match args.order {
-        OrderArg::Linear => Order::Linear,
-        OrderArg::Quadratic => Order::Quadratic,
-    };
     let t0 = std::time::Instant::now();
-    let mut controls = geom.mesh.scaled(args.refine);
-    if let Some(m) = args.method {
-        controls.method = m.into();
-    }
-    let mm = mesh::build_with(&geom, &controls, order, gap)?;
+    let shown = if args.start || geom.mesh.target_error.is_none() {
+        start_mesh(&args, &geom, gap)?
+    } else {
+        adapted_mesh(&args, &geom, gap)?
+    };
     let build_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let m = &mm.base;
+    let mm = &shown.mm;
+    let at_gap = mm.at_gap(gap)?;
+    let m = &at_gap;
     let quality = MeshQuality::of(m, mm.gap_layers);
     let mut files = Vec::new();
     // Files are named by their final place; they are written into the staging directory.
@@ -183,6 +288,10 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         morphed,
         files,
         target_error: geom.mesh.target_error,
+        shown: shown.shown,
+        start_nodes: shown.start_nodes,
+        adapted_nodes: (shown.shown == "adapted").then_some(mm.base.points.len()),
+        adaptation: shown.adaptation.clone(),
     };
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
         report
@@ -264,11 +373,27 @@ fn print_table(r: &MeshReport) {
             m.gap_um, m.min_angle_deg, m.max_angle_deg, m.max_aspect_ratio, m.min_area_m2
         );
     }
-    if let Some(t) = r.target_error {
-        println!(
-            "note          mesh.target_error = {t:e}: this is the adaptation's start mesh; every \
-             solve refines it to that target (sweep --json shows the adaptation)"
-        );
+    match (r.target_error, r.adapted_nodes) {
+        (Some(t), Some(n)) => {
+            let (k, f, l) = r.adaptation.last().copied().unwrap_or((n, 0.0, 0.0));
+            println!(
+                "adaptation    tolerance {t:e}: start mesh {} nodes, adapted {k} nodes after {} \
+                 refinements (worst bound: force {f:.2e}, flux linkage {l:.2e}); this is the \
+                 adapted mesh the solves run on (--start: the start mesh)",
+                r.start_nodes,
+                r.adaptation.len().saturating_sub(1)
+            );
+        }
+        (Some(t), None) => println!(
+            "adaptation    tolerance {t:e}: this is the adaptation's start mesh ({} nodes); \
+             every solve refines it to that tolerance (without --start: the adapted mesh)",
+            r.start_nodes
+        ),
+        (None, _) => println!(
+            "adaptation    off (mesh.adapt = false): this is the mesh the solves run on ({} \
+             nodes)",
+            r.start_nodes
+        ),
     }
     for f in &r.files {
         println!("wrote         {f}");

@@ -36,6 +36,65 @@ pub struct OutArgs {
     pub force: bool,
 }
 
+/// `--tolerance REL`, shared by every command that solves (flattened into its argument struct,
+/// or through [`solve::SolverArgs`]): the one accuracy knob.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ToleranceArgs {
+    /// Relative error bound of force and flux linkage for this run (1e-4 to 0.1): the mesh is
+    /// adapted until every solve's bound is within it and the design's gap x current model is
+    /// sampled to it. Replaces the file's `mesh.target_error` (default 1e-3) and turns the
+    /// adaptation on for a file with `mesh.adapt = false`.
+    #[arg(long, value_name = "REL")]
+    pub tolerance: Option<f64>,
+}
+
+impl ToleranceArgs {
+    /// The flag's value, checked against the limit of `mesh.target_error` (refused naming
+    /// `--tolerance`, exit 2).
+    pub fn checked(&self) -> crate::error::Result<Option<f64>> {
+        Ok(self
+            .tolerance
+            .map(|t| {
+                crate::limits::Source::FLAGS.check(
+                    &crate::limits::geometry::MESH_TARGET_ERROR,
+                    "--tolerance",
+                    t,
+                )
+            })
+            .transpose()?)
+    }
+
+    /// `input` solved to the flag's tolerance (unchanged without the flag).
+    pub fn input(
+        &self,
+        input: crate::design::input::DesignInput,
+    ) -> crate::error::Result<crate::design::input::DesignInput> {
+        match self.checked()? {
+            Some(t) => input.with_tolerance(t),
+            None => Ok(input),
+        }
+    }
+
+    /// `geom` solved to the flag's tolerance (unchanged without the flag).
+    pub fn geometry(
+        &self,
+        geom: crate::geometry::Geometry,
+    ) -> crate::error::Result<crate::geometry::Geometry> {
+        match self.checked()? {
+            Some(t) => Ok(geom.with_tolerance(t)?),
+            None => Ok(geom),
+        }
+    }
+}
+
+/// The help of the start-mesh factors (`--mesh-scale`, `mesh --refine`), one text.
+pub const MESH_SCALE_HELP: &str = "Factor on the start mesh of the adaptation (the file's \
+    sizes; > 1 coarsens, < 1 refines), on top of `[design] mesh_scale`. The tolerance, not this \
+    factor, sets the final accuracy; the final mesh depends on the start only through the \
+    refinements it needs (reference geometry, 9-point sweep at 1e-3: --mesh-scale 3 ends on \
+    6,243 nodes, 1 on 7,427). With `mesh.adapt = false` it scales the mesh the \
+    solves run on.";
+
 /// stiffact: from an actuator geometry file to a verdict on the dual-stage servo.
 #[derive(Debug, Parser)]
 #[command(name = "stiffact", version, about)]

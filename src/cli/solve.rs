@@ -47,10 +47,12 @@ pub struct SolverArgs {
     /// Element order (default: the file's `[design] element_order`, quadratic when absent).
     #[arg(long, value_enum)]
     pub order: Option<OrderArg>,
-    /// Factor on the start mesh of the file's sizes, on top of `[design] mesh_scale` (> 1
-    /// coarsens the start; the adaptation sets the accuracy).
-    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
+    /// Factor on the start mesh ([`super::MESH_SCALE_HELP`]).
+    #[arg(long, default_value_t = crate::geometry::MeshScale::ONE, help = super::MESH_SCALE_HELP)]
     pub mesh_scale: crate::geometry::MeshScale,
+    /// `--tolerance`.
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
     /// Far-field boundary condition.
     #[arg(long, value_enum, default_value = "file")]
     pub outer: OuterArg,
@@ -182,6 +184,7 @@ pub(crate) fn problem_for(
     let (g, c) = (gaps.to_vec(), currents.to_vec());
     match crate::design::input::DesignInput::from_file(path) {
         Ok(input) => {
+            let input = flags.accuracy.input(input)?;
             let s = settings(flags, crate::design::model::fem_settings(&input))?;
             let geom = input.geometry.clone();
             Ok((
@@ -190,7 +193,7 @@ pub(crate) fn problem_for(
             ))
         }
         Err(_) => {
-            let geom = Geometry::from_file(path)?;
+            let geom = flags.accuracy.geometry(Geometry::from_file(path)?)?;
             let s = settings(flags, FemSettings::default())?;
             let gm = geom.clone();
             Ok((

@@ -81,8 +81,8 @@ pub struct TransientArgs {
     pub mesh_scale: crate::geometry::MeshScale,
     /// No error control of the mesh: run on the file's sizes times --mesh-scale as built
     /// (default: start from a coarse mesh and refine it during the run until the estimated
-    /// error of current, flux linkage and force is within the file's tolerance,
-    /// `mesh.target_error`, default 1e-3; validation/transient.md section 7).
+    /// error of current, flux linkage and force is within the tolerance: --tolerance, else the
+    /// file's `mesh.target_error`, default 1e-3; validation/transient.md section 7).
     #[arg(long)]
     pub no_adapt: bool,
     /// Times (ms, comma-separated) the step control lands an accepted step on, so that the
@@ -104,6 +104,9 @@ pub struct TransientArgs {
     /// Print the JSON record instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// `--tolerance` (the run's error control; refused with --no-adapt).
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
 }
 
 fn arg_err(arg: &str, problem: String) -> crate::Error {
@@ -308,7 +311,14 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
             "the snapshot pictures and VTK files need --out DIR".into(),
         ));
     }
-    let geom = Geometry::from_file(&a.geometry)?;
+    if a.no_adapt && a.accuracy.tolerance.is_some() {
+        return Err(arg_err(
+            "--tolerance",
+            "sets the error control of the mesh, which --no-adapt turns off: give one of them"
+                .into(),
+        ));
+    }
+    let geom = a.accuracy.geometry(Geometry::from_file(&a.geometry)?)?;
     let gap_m = start_gap(&a, &geom)?;
     let excitation = excitation(&a, &geom, times.off_s)?;
     let mut s = settings(&a, &geom, &times, excitation, gap_m)?;

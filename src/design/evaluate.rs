@@ -543,7 +543,8 @@ mod tests {
     use crate::geometry::MeshScale;
 
     /// The bundled prototype on its hand-tuned mesh (without the `refine` and `target_error`
-    /// keys it adapts with) and a `[design]` section of linear elements at `mesh_scale`.
+    /// keys it adapts with, and `adapt = false`) and a `[design]` section of linear elements at
+    /// `mesh_scale`.
     fn prototype(mesh_scale: f64) -> DesignInput {
         const PROTOTYPE_TOML: &str = include_str!("../../geometries/prototype.toml");
         let text: String = PROTOTYPE_TOML
@@ -552,6 +553,7 @@ mod tests {
             .map(|l| format!("{l}\n"))
             .collect();
         assert!(text.len() < PROTOTYPE_TOML.len());
+        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
         let text =
             format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n");
         DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()

@@ -172,6 +172,15 @@ impl DesignInput {
         DesignInput::from_document(&doc, raw, source_name)
     }
 
+    /// The input solved to `tolerance` (`--tolerance`): its document edited by
+    /// [`crate::geometry::set_tolerance`] (mesh adaptation and the model's interpolation to
+    /// that tolerance) and validated again, so studies and fits that edit the document keep it.
+    pub fn with_tolerance(&self, tolerance: f64) -> Result<DesignInput, crate::Error> {
+        let mut raw = self.geometry.raw.clone();
+        crate::geometry::set_tolerance(&mut raw, tolerance);
+        DesignInput::from_table(raw, &self.geometry.source)
+    }
+
     /// The one validator: every section of `doc` (whose TOML table is `raw`).
     pub fn from_document(
         doc: &DesignFile,

@@ -18,7 +18,8 @@ use super::input::DesignInput;
 use crate::fem::response::{round_between, Domain, MagneticResponse, ResponseSettings};
 use crate::fem::{FemSettings, Problem};
 
-/// Interpolation tolerance when the file sets no `mesh.target_error` (relative).
+/// Interpolation tolerance of a file with `mesh.adapt = false` (relative; every other file's
+/// model is sampled to its mesh tolerance, `mesh.target_error`, the default or `--tolerance`).
 pub const DEFAULT_INTERPOLATION_TOLERANCE: f64 = 5e-4;
 
 /// The FEM settings of a design's model: element order and start-mesh factor from `[design]`.
@@ -60,8 +61,10 @@ pub fn domain(input: &DesignInput) -> Result<Domain, crate::Error> {
     })
 }
 
-/// The sampling settings of the model of `input`: the interpolation tolerance is the file's
-/// `mesh.target_error` (the share of the accuracy the discretisation gets), else
+/// The sampling settings of the model of `input`: the interpolation tolerance is the mesh
+/// tolerance (`mesh.target_error`, [`crate::geometry::DEFAULT_TARGET_ERROR`] when the file has
+/// none, `--tolerance` when given: the share of the accuracy the discretisation gets), else
+/// ([`crate::geometry::MeshControls::target_error`] `None`, `mesh.adapt = false`)
 /// [`DEFAULT_INTERPOLATION_TOLERANCE`].
 pub fn response_settings(input: &DesignInput) -> ResponseSettings {
     ResponseSettings::with_tolerance(

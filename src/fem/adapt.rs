@@ -188,13 +188,15 @@ impl Problem {
     }
 }
 
-/// The geometry the adaptation's start mesh is built from: `geom`, meshed by the Delaunay
-/// mesher where `mesh.method` is `auto`. Its graded triangles and anisotropic gap layers
+/// The geometry the adaptation's start mesh is built from: `geom` with its start mesh controls
+/// ([`crate::geometry::MeshControls::start`]: the sizes times `start_factor`, 6 for a file
+/// without `mesh.target_error`), meshed by the Delaunay mesher where `mesh.method` is `auto`. Its graded triangles and anisotropic gap layers
 /// (`crate::mesh::delaunay`) adapt to a tolerance on far fewer nodes than the structured
 /// mesher's tensor-product grid, whose fine lines run across the whole domain (reference
 /// geometry, 5-current sweep at 10 um, bound 1e-4: 11,677 against 37,158 nodes).
-fn start_geometry(geom: &Geometry) -> Geometry {
+pub fn start_geometry(geom: &Geometry) -> Geometry {
     let mut g = geom.clone();
+    g.mesh = g.mesh.start();
     if g.mesh.method == crate::geometry::MeshMethod::Auto {
         g.mesh.method = crate::geometry::MeshMethod::Delaunay;
     }

@@ -406,12 +406,14 @@ impl Problem {
         Ok(self)
     }
 
-    /// The problem for solves at `gaps_m` x `currents_a`: with `mesh.target_error` set, the
-    /// mesh adapted to it ([`Problem::adapted_over`], from the file's sizes as the start mesh,
+    /// The problem for solves at `gaps_m` x `currents_a`: with a mesh tolerance
+    /// ([`crate::geometry::MeshControls::target_error`]: the file's `mesh.target_error`, the
+    /// default, or `--tolerance`), the mesh adapted to it ([`Problem::adapted_over`], from the
+    /// start mesh [`crate::geometry::MeshControls::start`],
     /// at the smallest, middle and largest gap of the range and the smallest, median and
     /// largest non-zero |current|, at most [`MAX_ADAPT_STEPS`] refinements), every solve on it
-    /// bounded; otherwise the file's sizes built at the smallest gap. The adaptation history is
-    /// in [`Problem::adaptation`] (empty without `target_error`).
+    /// bounded; otherwise (`mesh.adapt = false`) the file's sizes built at the smallest gap. The
+    /// adaptation history is in [`Problem::adaptation`] (empty without adaptation).
     pub fn for_range(
         geom: &Geometry,
         settings: &FemSettings,

@@ -173,13 +173,31 @@ pub(super) fn read_mesh(ctx: &Source, doc: &DesignFile) -> Result<MeshControls, 
         None => MeshControls::DEFAULT_MAX_NODES as f64,
     };
     let method = m.method.unwrap_or(MeshMethod::Auto);
-    let target_error = ctx.check_opt(
+    let given = ctx.check_opt(
         &limits::geometry::MESH_TARGET_ERROR,
         "mesh.target_error",
         m.target_error,
     )?;
+    let (target_error, start_factor) = match (m.adapt, given) {
+        (Some(false), Some(e)) => {
+            return Err(ctx.err(
+                "mesh.adapt",
+                format!(
+                    "false together with mesh.target_error = {e}: adapt = false solves on the \
+                     sizes as given, target_error adapts the mesh; remove one of them"
+                ),
+            ))
+        }
+        (Some(false), None) => (None, super::DEFAULT_START_COARSENING),
+        (_, Some(e)) => (Some(e), 1.0),
+        (_, None) => (
+            Some(super::DEFAULT_TARGET_ERROR),
+            super::DEFAULT_START_COARSENING,
+        ),
+    };
     let c = MeshControls {
         target_error,
+        start_factor,
         method,
         size_m: size,
         gap_layers: layers as usize,

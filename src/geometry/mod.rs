@@ -7,6 +7,40 @@
 //! validates its geometry sections. The TOML document is kept in [`Geometry::raw`] so that
 //! design studies can edit any numeric value by its dotted path and re-validate
 //! (`design::input::DesignInput::from_table`).
+//!
+//! # Error control: `mesh.target_error`, `mesh.adapt`, `--tolerance`
+//! Every file is solved to a tolerance on the relative error of force and flux linkage: the
+//! mesh is adapted until the two-level bound of every solve (`fem::twolevel`,
+//! `fem::estimate::BOUND_SAFETY` times the difference to the uniformly refined mesh) is within
+//! it (`fem::Problem::for_range`), and the design's gap x current model is sampled to the same
+//! tolerance (`design::model`). Three cases, one rule each ([`MeshControls::target_error`],
+//! [`MeshControls::start_factor`]):
+//! - `target_error = E` (1e-4 to 0.1): tolerance E; the `[mesh]` sizes (times `refine`) are
+//!   the adaptation's start mesh.
+//! - no `target_error`: tolerance [`DEFAULT_TARGET_ERROR`] = 1e-3; the sizes are read as the
+//!   fixed mesh such a file was written for, and the adaptation starts from them times
+//!   [`DEFAULT_START_COARSENING`] = 6 (what the bundled files write as `refine = 6`; the
+//!   transient's start rule, `fem::transient::adapt`). Starting from the written sizes would
+//!   only add nodes: the adaptation refines, it never coarsens (reference geometry, sweep
+//!   10/62.4/200 um x 0.05/0.15/0.6 A at 1e-3: 109,813 nodes and 54.6 s CPU from its
+//!   hand-tuned sizes, 7,427 nodes and 4.7 s from 6x them, both within 1e-3).
+//! - `adapt = false`: no adaptation; the sizes (times `refine`) are the mesh, every solve
+//!   reports the recovered estimate (an indicator, not a bound). `adapt = false` together with
+//!   `target_error` is refused (one of them is a mistake).
+//!
+//! Why 1e-3: it is the order a designer quotes the actuator's force and flux linkage to (the
+//! prototype's contact force, 2.29 N, to a few mN; the measured forces of the paper scatter by
+//! more). The two-level estimate is a bound (its factor `BOUND_SAFETY` puts the effectivity
+//! between 1.2 and 2 in the asymptotic range, validation/fem.md), so the default is the error
+//! wanted, not half of it as the older recovered estimate needed. A tighter default costs
+//! every run without a reader using it: the bound's fine level quadruples each solve, and each
+//! halving of the tolerance adds refinements. The transient's default is the same number
+//! (`fem::transient::adapt::DEFAULT_TOLERANCE`), so a design carries one tolerance.
+//!
+//! The command-line `--tolerance REL` of every solving command replaces the tolerance for the
+//! run ([`Geometry::with_tolerance`]: the document is edited as if the file said
+//! `target_error = REL`, with its start mesh kept; the same limit as the key, refused naming
+//! the flag), and turns the adaptation on for a file with `adapt = false`.
 
 mod file;
 mod fillet;
@@ -154,11 +188,27 @@ pub struct MeshControls {
     pub max_nodes: usize,
     /// Which mesher builds the mesh.
     pub method: MeshMethod,
-    /// `mesh.target_error`: the relative error of force and flux linkage (estimated,
-    /// `fem::estimate`) the mesh is adapted to, the sizes above being the start mesh
-    /// (`fem::Problem::for_range`); `None`: the sizes as given.
+    /// The relative error bound of force and flux linkage the mesh is adapted to
+    /// (`fem::Problem::for_range`): `mesh.target_error`, else [`DEFAULT_TARGET_ERROR`];
+    /// `None`: `mesh.adapt = false`, the sizes as given (see the module docs).
     pub target_error: Option<f64>,
+    /// Factor from the sizes above to the adaptation's start mesh: 1 when the file sets
+    /// `mesh.target_error` (its sizes are the start mesh), else [`DEFAULT_START_COARSENING`]
+    /// (the sizes are a fixed mesh; the transient's start mesh uses the same factor).
+    pub start_factor: f64,
 }
+
+/// The tolerance of a file without `mesh.target_error` (relative bound on force and flux
+/// linkage; see the module docs for why 1e-3): the default of
+/// [`crate::limits::geometry::MESH_TARGET_ERROR`].
+pub const DEFAULT_TARGET_ERROR: f64 = match crate::limits::geometry::MESH_TARGET_ERROR.default {
+    crate::limits::Default::Value(v, _) => v,
+    _ => panic!("mesh.target_error has a default"),
+};
+
+/// The coarsening of a file's sizes the adaptation starts from when the file has no
+/// `mesh.target_error` (its sizes then describe the fixed mesh it was written for).
+pub const DEFAULT_START_COARSENING: f64 = 6.0;
 
 /// A factor on every element size of a mesh (< 1 refines, > 1 coarsens), validated once:
 /// the one type behind `mesh.refine`, `[design] mesh_scale`, `FemSettings::mesh_scale` and every
@@ -259,7 +309,24 @@ impl MeshControls {
             max_nodes: self.max_nodes,
             method: self.method,
             target_error: self.target_error,
+            start_factor: self.start_factor,
         }
+    }
+
+    /// The controls of the adaptation's start mesh: these times [`MeshControls::start_factor`]
+    /// (capped at [`MeshScale::MAX`]), with a start factor of 1; without adaptation
+    /// (`target_error` `None`) these as they are, the mesh the solves run on.
+    pub fn start(&self) -> MeshControls {
+        if self.target_error.is_none() {
+            return self.clone();
+        }
+        let f = self.start_factor.min(MeshScale::MAX);
+        let mut c = match MeshScale::new(f) {
+            Ok(s) if f != 1.0 => self.scaled(s),
+            _ => self.clone(),
+        };
+        c.start_factor = 1.0;
+        c
     }
 }
 
@@ -396,6 +463,15 @@ impl Geometry {
         })
     }
 
+    /// The geometry solved to `tolerance` instead of the file's (`--tolerance`): the document
+    /// edited by [`set_tolerance`] and validated again (so a study or fit that re-validates
+    /// the document keeps it).
+    pub fn with_tolerance(&self, tolerance: f64) -> Result<Geometry, GeometryError> {
+        let mut raw = self.raw.clone();
+        set_tolerance(&mut raw, tolerance);
+        Geometry::from_table(raw, &self.source)
+    }
+
     /// The region called `name`.
     pub fn region(&self, name: &str) -> Option<&Region> {
         self.regions.iter().find(|r| r.name == name)
@@ -423,6 +499,27 @@ impl Geometry {
         }
         Ok(())
     }
+}
+
+/// Edits a document to be solved to `tolerance`: `mesh.target_error = tolerance`; a document
+/// without `target_error` (or with `adapt = false`) also gets `refine` times
+/// [`DEFAULT_START_COARSENING`] and loses `adapt`, so its start mesh is the one its default
+/// adaptation starts from (see the module docs). The value is checked by the validator.
+pub fn set_tolerance(raw: &mut toml::Table, tolerance: f64) {
+    let Some(toml::Value::Table(m)) = raw.get_mut("mesh") else {
+        return;
+    };
+    if !m.contains_key("target_error") {
+        let refine = match m.get("refine") {
+            Some(toml::Value::Float(v)) => *v,
+            Some(toml::Value::Integer(v)) => *v as f64,
+            _ => 1.0,
+        };
+        let start = (refine * DEFAULT_START_COARSENING).min(MeshScale::MAX);
+        m.insert("refine".into(), toml::Value::Float(start));
+        m.remove("adapt");
+    }
+    m.insert("target_error".into(), toml::Value::Float(tolerance));
 }
 
 /// Refuses a geometry file above [`Geometry::MAX_FILE_BYTES`] before reading it.

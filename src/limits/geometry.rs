@@ -130,12 +130,14 @@ pub const MESH_MAX_NODES: Limit = Limit::new(
 .default(2e6, Origin::Numerical);
 /// Target of the mesh adaptation.
 pub const MESH_TARGET_ERROR: Limit = Limit::new(
-    &["mesh.target_error"],
+    &["mesh.target_error", "--tolerance"],
     "(relative)",
     1e-4,
     0.1,
-    "the error estimate cannot resolve less than 1e-4, and more than 10 % is not a result",
-);
+    "the error estimate cannot resolve less than 1e-4, and more than 10 % is not a result; \
+     the default 1e-3 is the bound a designer quotes (`[mesh] adapt = false` opts out)",
+)
+.default(1e-3, Origin::Numerical);
 /// Relative permeability of a linear material.
 pub const MU_R: Limit = Limit::new(
     &["materials.*.mu_r"],

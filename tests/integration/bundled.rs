@@ -2,7 +2,8 @@
 //! mesh (`mesh.refine = 6` gives the coarse start mesh, `mesh.target_error` the accuracy the
 //! solver refines to); tests of the meshers, of the solver on a fixed mesh and of coarse
 //! (`mesh_scale`, linear-element) design runs use the `[mesh]` sizes as written, i.e. the
-//! file without those two keys.
+//! file without those two keys and with `adapt = false` (a file without `target_error` adapts
+//! to the default tolerance).
 
 use std::path::{Path, PathBuf};
 use stiffact::geometry::Geometry;
@@ -10,7 +11,8 @@ use stiffact::geometry::Geometry;
 use super::util::root;
 
 /// The text of `geometries/<name>` without its `refine` and `target_error` keys (whose
-/// presence is asserted, so a change to the bundled files cannot silently skip this).
+/// presence is asserted, so a change to the bundled files cannot silently skip this) and with
+/// `adapt = false`: the `[mesh]` sizes as written are the mesh.
 pub fn hand_tuned_text(name: &str) -> String {
     let text = std::fs::read_to_string(root().join("geometries").join(name)).unwrap();
     let kept: Vec<&str> = text
@@ -22,7 +24,13 @@ pub fn hand_tuned_text(name: &str) -> String {
         2,
         "geometries/{name}: expected one refine and one target_error line"
     );
-    kept.join("\n") + "\n"
+    let text = kept.join("\n") + "\n";
+    assert_eq!(
+        text.matches("\n[mesh]\n").count(),
+        1,
+        "geometries/{name}: one [mesh]"
+    );
+    text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1)
 }
 
 /// [`hand_tuned_text`] parsed.

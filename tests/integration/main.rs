@@ -19,6 +19,7 @@ mod report;
 mod schema;
 mod servo;
 mod study;
+mod tolerance;
 mod transient;
 mod util;
 mod words;

@@ -40,9 +40,10 @@ use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MorphableMesh};
 
 /// The tolerance on the relative error of the coil current, flux linkage and force of a file
-/// without `mesh.target_error`: the order a designer needs for the operating time and the
+/// with `mesh.adapt = false` (the static default, [`crate::geometry::DEFAULT_TARGET_ERROR`]):
+/// the order a designer needs for the operating time and the
 /// force (0.1 %).
-pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+pub const DEFAULT_TOLERANCE: f64 = crate::geometry::DEFAULT_TARGET_ERROR;
 
 /// Share of the tolerance given to the spatial error; the time steps' local-error control
 /// (rtol) keeps the rest.
@@ -59,23 +60,23 @@ pub const MAX_REFINEMENTS_PER_CHECK: usize = 12;
 
 /// The coarsening of the file's sizes the error-controlled transient starts from when the file
 /// has no `mesh.target_error` (its sizes are then the fine mesh a user asked for; with the key
-/// they already are the coarse start, as in the bundled files' `mesh.refine = 6`).
-pub const START_COARSENING: f64 = 6.0;
+/// they already are the coarse start, as in the bundled files' `mesh.refine = 6`): the static
+/// adaptation's ([`crate::geometry::DEFAULT_START_COARSENING`]).
+pub const START_COARSENING: f64 = crate::geometry::DEFAULT_START_COARSENING;
 
-/// The transient's tolerance for `geom`: `mesh.target_error`, else [`DEFAULT_TOLERANCE`].
+/// The transient's tolerance for `geom`: its mesh tolerance (`mesh.target_error`, the default
+/// tolerance when the file has none, `--tolerance` when given), else [`DEFAULT_TOLERANCE`]
+/// (`mesh.adapt = false`: the static solves are not adapted, the transient still is).
 pub fn tolerance_of(geom: &Geometry) -> f64 {
     geom.mesh.target_error.unwrap_or(DEFAULT_TOLERANCE)
 }
 
 /// The mesh scale of the error-controlled transient's start mesh for a run asked at `scale`:
-/// `scale` when the file adapts (its sizes are the start mesh), else `scale` times
-/// [`START_COARSENING`] (capped at the largest scale).
+/// `scale` times the file's start factor ([`crate::geometry::MeshControls::start_factor`]: 1
+/// when the file sets `mesh.target_error`, else [`START_COARSENING`]), capped at the largest
+/// scale.
 pub fn start_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
-    if geom.mesh.target_error.is_some() {
-        scale
-    } else {
-        (scale * START_COARSENING).min(crate::geometry::MeshScale::MAX)
-    }
+    (scale * geom.mesh.start_factor).min(crate::geometry::MeshScale::MAX)
 }
 
 /// How the run controls its mesh.
