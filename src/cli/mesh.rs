@@ -37,7 +37,9 @@ pub struct MeshArgs {
     /// Factor on the start mesh ([`super::MESH_SCALE_HELP`]).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE, help = super::MESH_SCALE_HELP)]
     pub refine: crate::geometry::MeshScale,
-    /// Show the adaptation's start mesh instead of the adapted one (no solves).
+    /// Show the adaptation's start mesh instead of the adapted one (no solves), built at
+    /// --gap-um (the adaptation builds it at the smallest gap it adapts over: the counts of the
+    /// gap layers' columns can differ).
     #[arg(long)]
     pub start: bool,
     /// Currents the adapted mesh is adapted at, A, comma-separated (as `stiffact solve` /

@@ -4,7 +4,7 @@
 //! 0.15 A) and coarse tolerances, so each solve takes about a second.
 
 use std::path::{Path, PathBuf};
-use stiffact::geometry::{Geometry, DEFAULT_TARGET_ERROR};
+use stiffact::geometry::{Geometry, MeshControls, DEFAULT_TARGET_ERROR};
 
 use super::util::{json_stdout, root, scratch, stiffact, success};
 
@@ -86,15 +86,26 @@ fn adapt_false_solves_on_the_file_sizes_and_is_refused_with_target_error() {
     let fixed = reference_without_keys(&dir, "fixed.toml", "adapt = false\n");
     let f = fixed.to_string_lossy().to_string();
     let s = solve(&f, &["--order", "linear"]);
-    let m = json_stdout(&[
-        "mesh", &f, "--gap-um", "62.4", "--order", "linear", "--json",
-    ]);
-    assert_eq!(nodes(&s, "nodes"), nodes(&m, "nodes"));
     assert_eq!(
         bound(&s).1,
         "recovered",
         "no adaptation: an estimate, not a bound"
     );
+    // the solve's mesh is the file's sizes as given, built where the solve builds it
+    let input = stiffact::design::input::DesignInput::from_file(&fixed).unwrap();
+    let settings = stiffact::fem::FemSettings {
+        order: stiffact::mesh::Order::Linear,
+        ..stiffact::design::model::fem_settings(&input)
+    };
+    let p =
+        stiffact::design::model::problem_covering(&input, &settings, &[62.4e-6], &[0.15]).unwrap();
+    assert!(p.adaptation.is_empty());
+    assert_eq!(p.nodes(), nodes(&s, "nodes"));
+    let g = &input.geometry;
+    let sizes = stiffact::mesh::build_with(g, &g.mesh, settings.order, p.morph.base.gap_m);
+    assert_eq!(sizes.unwrap().base.points.len(), p.nodes());
+    let m = json_stdout(&["mesh", &f, "--order", "linear", "--json"]);
+    assert_eq!(m["shown"], "fixed");
     assert!(m["target_error"].is_null() && m["adapted_nodes"].is_null());
     let both = reference_without_keys(&dir, "both.toml", "adapt = false\ntarget_error = 1e-3\n");
     let o = stiffact(&["mesh", &both.to_string_lossy()]);
@@ -131,9 +142,12 @@ fn a_looser_tolerance_gives_a_coarser_mesh_both_bounds_hold_and_mesh_shows_it() 
         text.contains(&format!("start mesh {start} nodes, adapted {nl} nodes")),
         "{text}"
     );
+    // --start: the start mesh, built at --gap-um (the adaptation builds it at the smallest gap
+    // it adapts over, so its node count differs by the gap layers' columns)
     let s = json_stdout(&[&args[..], &["--start", "--order", "quadratic", "--json"]].concat());
     assert_eq!(s["shown"], "start");
-    assert_eq!(nodes(&s, "nodes"), start);
+    let n = nodes(&s, "nodes") as f64;
+    assert!((n / start as f64 - 1.0).abs() < 0.05, "{n} vs {start}");
     assert!(s["adapted_nodes"].is_null());
 }
 
@@ -143,16 +157,29 @@ fn the_tolerance_flag_keeps_the_start_mesh_and_reaches_the_model() {
     let keyless = Geometry::from_file(reference_without_keys(&dir, "k.toml", "")).unwrap();
     let fixed =
         Geometry::from_file(reference_without_keys(&dir, "f.toml", "adapt = false\n")).unwrap();
+    // the start mesh's controls but the tolerance
+    let sizes = |c: MeshControls| MeshControls {
+        target_error: None,
+        ..c
+    };
     for g in [&keyless, &fixed] {
         let t = g.with_tolerance(1e-2).unwrap();
         assert_eq!(t.mesh.target_error, Some(1e-2));
-        assert_eq!(t.mesh.start(), keyless.mesh.start(), "{}", g.source);
+        assert_eq!(
+            sizes(t.mesh.start()),
+            sizes(keyless.mesh.start()),
+            "{}",
+            g.source
+        );
     }
     let p =
         stiffact::design::input::DesignInput::from_file(root().join("geometries/prototype.toml"))
             .unwrap();
     let t = p.with_tolerance(2e-3).unwrap();
-    assert_eq!(t.geometry.mesh.start(), p.geometry.mesh.start());
+    assert_eq!(
+        sizes(t.geometry.mesh.start()),
+        sizes(p.geometry.mesh.start())
+    );
     assert_eq!(
         stiffact::design::model::response_settings(&t).tolerance,
         2e-3
