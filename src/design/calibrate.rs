@@ -13,7 +13,7 @@
 //! | `f1_hz` | engaged first resonance of the carriage, Hz | none (at the contact current) | one FEM solve (the contact force sets the contact) |
 //! | `spring_k_n_per_m` | out-of-plane spring stiffness used by the mechanics, N/m | none | frame model only |
 //! | `operating_time_s` | voltage step to contact with the static magnetic map, s | none | a 6 x 6 FEM map and the transient |
-//! | `operating_time_transient_s` | voltage step (`[drive]`) to contact by the eddy-current transient, s | none | one transient with eddy currents (mesh scale max(`mesh_scale`, [`super::transient::TRANSIENT_MESH_SCALE`]), ~3 s) |
+//! | `operating_time_transient_s` | voltage step (`[drive]`) to contact by the eddy-current transient, s | none | one transient with eddy currents (mesh scale max(`mesh_scale`, [`super::transient::transient_mesh_scale`]), ~3 s) |
 //!
 //! `--measured FILE.csv` (`current_a,force_n`) adds one `contact_force_n` target per row.
 //! SIGMA defaults to half a unit of VALUE's last printed digit (`1.24` -> 0.005, `930` -> 0.5):

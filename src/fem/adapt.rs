@@ -25,7 +25,7 @@ use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MorphableMesh};
 
 /// Most refinements of [`Problem::for_range`] (a refinement splits the cells the bound needs,
-/// [`mark`]; the bundled files reach their tolerance in a few; `mesh.max_nodes` bounds the
+/// `mark`; the bundled files reach their tolerance in a few; `mesh.max_nodes` bounds the
 /// cost).
 pub const MAX_ADAPT_STEPS: usize = 20;
 

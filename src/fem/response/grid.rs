@@ -68,7 +68,7 @@ impl Domain {
 
     /// The starting nodes: the required points, with round values inserted (in the middle
     /// third of the widest interval, [`round_between`]) until neighbouring gaps differ by at
-    /// most [`START_GAP_RATIO`] and currents by at most [`START_CURRENT_SHARE`] of the largest.
+    /// most `START_GAP_RATIO` and currents by at most `START_CURRENT_SHARE` of the largest.
     pub fn start_nodes(&self) -> (Vec<f64>, Vec<f64>) {
         let mut gaps = self.gaps_m.clone();
         while let Some((k, r)) = gaps

@@ -5,7 +5,7 @@
 //! The run starts on a coarse mesh and checks its spatial error at times that grow
 //! geometrically, t_k = t_1 r^k (t_1 = [`FIRST_CHECK_FRACTION`] of the end time, r =
 //! [`CHECK_RATIO`], and the end time), on which the step control lands. At a check the accepted
-//! step's field gets the goal-oriented estimate of [`super::estimate`] (coil current, flux
+//! step's field gets the goal-oriented estimate of `super::estimate` (coil current, flux
 //! linkage and force, each relative to its largest magnitude so far). When the largest of the
 //! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the
 //! indicator (Doerfler marking, the share from [`marking_share`]) are refined (longest-edge bisection,

@@ -38,7 +38,7 @@ pub struct TransientProblem<'a> {
     pub region_motion: Vec<f64>,
     /// Nodes whose A_phi is recorded at every accepted step (tests, probes).
     pub probe_nodes: Vec<usize>,
-    /// Eddy-current density fields to keep ([`CurrentSnapshot`]).
+    /// Eddy-current density fields to keep ([`super::CurrentSnapshot`]).
     pub snapshots: SnapshotRequest,
 }
 
