@@ -265,7 +265,7 @@ fn mesh_target_error_in_the_file_adapts_the_mesh_and_newton_stops_well_below_it(
     let text = super::bundled::hand_tuned_text("reference.toml");
     let target = 2e-3;
     let edited = text.replacen(
-        "[mesh]\n",
+        "[mesh]\nadapt = false\n",
         &format!("[mesh]\nrefine = 6\ntarget_error = {target}\n"),
         1,
     );
