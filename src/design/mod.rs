@@ -3,18 +3,25 @@
 //! Nothing here draws or writes files: `report` does, from the evaluation only.
 
 pub mod calibrate;
+pub mod chain;
 pub mod check_force;
 pub mod config;
+pub mod design_model;
 pub mod evaluate;
 pub mod fit;
 pub mod input;
 pub mod measured;
 pub mod model;
+pub mod optimize;
+pub mod optimum;
 pub mod params;
 pub mod point;
 pub mod provenance;
 pub mod requirements;
+pub mod sensitivities;
+pub mod shape;
 pub mod shard;
+pub mod size;
 pub mod study;
 pub mod tolerance;
 pub mod transient;

@@ -3,9 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::contact::{self, CarriageMode, ElasticFace, HertzContact, LateralChain, TipCondition};
-use super::dynamics::{self, Drive, Plate, SineResponse, Statics, Transient, TransientSettings};
-use super::input::{Eq10Reading, MechanicsInput, TipShape};
+use super::contact::{CarriageMode, ElasticFace, HertzContact, LateralChain};
+use super::dynamics::{self, Plate, SineResponse, Statics, Transient};
+use super::input::{Eq10Reading, MechanicsInput};
+pub use super::parts::{resonance, Resonance, Stick};
+use super::parts::{step_setup, stick_of};
 use super::spring::{SpringStiffness, SpringStress};
 use super::MechanicsError;
 use crate::fem::response::Response;
@@ -27,24 +29,6 @@ pub struct Eq10Readings {
     pub magnetic_at_rest_n: f64,
     /// Bound on `magnetic_at_rest_n` from the magnetic model, N.
     pub magnetic_at_rest_bound_n: f64,
-}
-
-/// Friction margin of the activated contact.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Stick {
-    /// mu F_n, N.
-    pub friction_limit_n: f64,
-    /// Largest carriage amplitude at the contact that sticks: mu F_n / k_chain, m.
-    pub stick_amplitude_m: f64,
-    /// Flat tip only: the tangential force at which the moment carried by the face
-    /// (|moment arm| x F_t) reaches the lift-off limit F_n a / 3, N (`None` for a sphere).
-    pub tilt_limit_n: Option<f64>,
-    /// The smaller of the friction and tilt limits over k_chain, m.
-    pub limiting_amplitude_m: f64,
-    /// Expected air-flow vibration amplitude at the contact (input), m.
-    pub expected_amplitude_m: f64,
-    /// limiting amplitude / expected amplitude (> 1: the contact holds).
-    pub margin: f64,
 }
 
 /// The coil circuit as resolved.
@@ -397,17 +381,12 @@ fn eq10_readings(
             g0 * 1e6
         ))
     })?;
-    let (bc, br) = (f_contact.bound, f_rest.bound);
-    let (f_contact, f_rest) = (f_contact.value, f_rest.value);
-    Ok(Eq10Readings {
-        remaining_gap_n: f_contact - k * cl,
-        literal_remaining_gap_n: f_contact - k * (g0 - cl),
-        literal_rest_gap_n: f_rest - k * g0,
-        magnetic_at_contact_n: f_contact,
-        magnetic_at_contact_bound_n: bc,
-        magnetic_at_rest_n: f_rest,
-        magnetic_at_rest_bound_n: br,
-    })
+    Ok(Eq10Readings::from_forces(
+        input,
+        k,
+        (f_contact.value, f_contact.bound),
+        (f_rest.value, f_rest.bound),
+    ))
 }
 
 impl Eq10Readings {
@@ -446,61 +425,11 @@ pub fn contact_force(
     Ok((e.chosen(r), e.chosen_bound(r)))
 }
 
-/// The friction (and, for a flat tip, tilt) limit of the contact at the normal force `f_n` (N)
-/// against the expected air-flow amplitude.
-pub(super) fn stick_of(
-    input: &MechanicsInput,
-    chain: &LateralChain,
-    hz: &HertzContact,
-    f_n: f64,
-) -> Stick {
-    let c = &input.contact;
-    let limit = c.friction_coefficient * f_n.max(0.0);
-    let per_k = |f: f64| {
-        if chain.chain_n_per_m > 0.0 {
-            f / chain.chain_n_per_m
-        } else {
-            0.0
-        }
-    };
-    let tilt = match chain.tip_condition {
-        TipCondition::Guided | TipCondition::Restrained if chain.moment_arm_m.abs() > 0.0 => {
-            Some(f_n.max(0.0) * hz.contact_radius_m / 3.0 / chain.moment_arm_m.abs())
-        }
-        TipCondition::Guided | TipCondition::Restrained => Some(f64::INFINITY),
-        TipCondition::Pinned => None,
-    };
-    let x_lim = per_k(limit.min(tilt.unwrap_or(f64::INFINITY)));
-    Stick {
-        friction_limit_n: limit,
-        stick_amplitude_m: per_k(limit),
-        tilt_limit_n: tilt,
-        limiting_amplitude_m: x_lim,
-        expected_amplitude_m: c.airflow_amplitude_m,
-        margin: x_lim / c.airflow_amplitude_m,
-    }
-}
-
 /// The plate's statics, voltage-step transient and sinusoidal response.
 struct PlateMotion {
     statics: Statics,
     transient: Transient,
     sine: SineResponse,
-}
-
-/// The drive circuit and the settings of the voltage-step transient of `input`.
-pub(super) fn step_setup(input: &MechanicsInput) -> (Drive, TransientSettings) {
-    let d = &input.drive;
-    (
-        Drive {
-            supply_voltage_v: d.supply_voltage_v,
-            resistance_ohm: d.total_resistance_ohm(),
-        },
-        TransientSettings {
-            hold_s: d.hold_s,
-            ..TransientSettings::default()
-        },
-    )
 }
 
 fn plate_motion(
@@ -563,74 +492,75 @@ fn drive_summary(
             / i_ss,
     })
 }
-
-/// The contact, the lateral chain and the carriage's new mode for a normal force `f_n` (N; <= 0:
-/// no contact, the carriage keeps its own mode).
-#[derive(Debug, Clone)]
-pub struct Resonance {
-    /// The contact's stiffness.
-    pub contact: HertzContact,
-    /// The lateral chain from the spring to the contact.
-    pub chain: LateralChain,
+/// The headline mechanics at given magnetic forces: what [`evaluate`] computes from the map at
+/// the contact current (Eq. 10, contact, carriage mode, friction margin, spring stress at the
+/// full stroke), without the map and the plate's dynamics. For sensitivities and optimisation:
+/// the magnetic forces are inputs here, their derivatives come from the field solution.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactPoint {
+    /// Out-of-plane stiffness used (frame model or the override), N/m.
+    pub stiffness_n_per_m: f64,
+    /// All three readings of Eq. 10.
+    pub eq10: Eq10Readings,
+    /// Normal force at the contact by the file's reading, N.
+    pub contact_force_n: f64,
     /// The carriage's new first mode.
     pub carriage: CarriageMode,
-    /// The elastic face (flat tip with `face_radius_mm`).
-    pub face: Option<ElasticFace>,
+    /// Friction margin of the contact.
+    pub stick: Stick,
+    /// Goodman safety factor of the spring at the full stroke (the gap).
+    pub fatigue_safety_factor: f64,
 }
 
-/// Contact stiffness, lateral chain and new first resonance at the normal force `f_n`, N. This is
-/// the part of [`evaluate`] that needs no magnetic map (the calibration evaluates f1 with it).
-pub fn resonance(
+/// [`ContactPoint`] with the magnetic force at the contact gap (rest gap minus the clearance)
+/// and at the rest gap, both at the contact current, each as (value, bound), N.
+pub fn contact_point(
     input: &MechanicsInput,
-    spring: &SpringStiffness,
-    f_n: f64,
-) -> Result<Resonance, MechanicsError> {
-    let c = &input.contact;
-    let mv = &input.moving;
-    let face = 0.5 * mv.shaft_diameter_m;
-    let (hz, tip, crown) = match (c.tip_shape, c.face_radius_m) {
-        (TipShape::Sphere, _) => (
-            contact::hertz(f_n.max(0.0), c.tip_radius_m, &c.tip, &c.carriage_surface),
-            TipCondition::Pinned,
-            None,
-        ),
-        (TipShape::Flat, None) => (
-            contact::flat_punch(f_n.max(0.0), face, &c.tip, &c.carriage_surface),
-            TipCondition::Guided,
-            None,
-        ),
-        (TipShape::Flat, Some(a)) => {
-            let ef = contact::elastic_face(f_n.max(0.0), a, &c.tip, &c.carriage_surface);
-            (ef.contact, TipCondition::Restrained, Some(ef))
-        }
-    };
-    let shaft = contact::shaft_tip_compliance(mv.shaft_diameter_m, mv.tip_height_m, &mv.shaft);
-    let chain = contact::lateral_chain_restrained(
-        spring,
-        mv.tip_height_m,
-        shaft,
-        hz.tangential_stiffness_n_per_m,
-        tip,
-        crown.map(|c| c.rotational_stiffness_nm_per_rad),
-    )
-    .ok_or(MechanicsError::Singular {
-        matrix: "spring hub stiffness",
-        meaning: "the spring does not restrain the hub in every direction: no lateral chain",
+    contact: (f64, f64),
+    rest: (f64, f64),
+) -> Result<ContactPoint, MechanicsError> {
+    let sp = spring_part(input)?;
+    let eq10 = Eq10Readings::from_forces(input, sp.k, contact, rest);
+    let f_n = eq10.chosen(input.contact.eq10_reading);
+    let r = resonance(input, &sp.spring, f_n).map_err(|e| {
+        e.during(format!(
+            "contact and carriage resonance at the contact force {f_n:.4} N"
+        ))
     })?;
-    let car = &input.carriage;
-    let mode = contact::carriage_mode(
-        car.inertia_kg_m2,
-        car.own_mode_hz,
-        car.own_damping_ratio,
-        c.radius_from_pivot_m,
-        if f_n > 0.0 { chain.chain_n_per_m } else { 0.0 },
-        if f_n > 0.0 { mv.mass_kg } else { 0.0 },
-        c.loss_factor,
-    );
-    Ok(Resonance {
-        contact: hz,
-        chain,
-        carriage: mode,
-        face: crown,
+    let stick = stick_of(input, &r.chain, &r.contact, f_n);
+    Ok(ContactPoint {
+        stiffness_n_per_m: sp.k,
+        eq10,
+        contact_force_n: f_n,
+        carriage: r.carriage,
+        stick,
+        fatigue_safety_factor: sp.stress_full.safety_factor_fatigue,
     })
+}
+
+impl Eq10Readings {
+    /// The readings from the magnetic forces at the contact gap and at the rest gap, each
+    /// (value, bound) in N, and the stiffness `k` (N/m).
+    pub fn from_forces(
+        input: &MechanicsInput,
+        k: f64,
+        (f_contact, bound_contact): (f64, f64),
+        (f_rest, bound_rest): (f64, f64),
+    ) -> Self {
+        let (g0, cl) = (input.contact.gap_m, input.contact.clearance_m);
+        Eq10Readings {
+            remaining_gap_n: f_contact - k * cl,
+            literal_remaining_gap_n: f_contact - k * (g0 - cl),
+            literal_rest_gap_n: f_rest - k * g0,
+            magnetic_at_contact_n: f_contact,
+            magnetic_at_contact_bound_n: bound_contact,
+            magnetic_at_rest_n: f_rest,
+            magnetic_at_rest_bound_n: bound_rest,
+        }
+    }
+
+    /// True when the file's reading uses the force at the rest gap (else the contact gap).
+    pub fn reads_rest_gap(reading: Eq10Reading) -> bool {
+        matches!(reading, Eq10Reading::LiteralRestGap)
+    }
 }
