@@ -20,6 +20,7 @@ mod schema;
 mod sensitivity;
 mod servo;
 mod study;
+mod tolerance;
 mod transient;
 mod util;
 mod words;
