@@ -137,13 +137,16 @@ fn solve_row(
 ) -> Result<Vec<Node>, FemError> {
     enum State {
         Bounded(Box<crate::fem::api::AtGap>),
-        Coarse(crate::fem::Prepared, crate::fem::system::LinearSolver),
+        Coarse(Box<(crate::fem::Prepared, crate::fem::system::LinearSolver)>),
     }
     let mut state = if bounded {
         State::Bounded(Box::new(p.at_gap(gap)?))
     } else {
         let mesh = p.morph.at_gap(gap)?;
-        State::Coarse(p.engine.prepare(&mesh)?, p.engine.linear_solver())
+        State::Coarse(Box::new((
+            p.engine.prepare(&mesh)?,
+            p.engine.linear_solver(),
+        )))
     };
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by(|&a, &b| jobs[a].0.total_cmp(&jobs[b].0));
@@ -157,7 +160,10 @@ fn solve_row(
         });
         let (s, prep) = match &mut state {
             State::Bounded(at) => (p.solve_point(at, i, start.as_deref())?, &at.prep),
-            State::Coarse(prep, ls) => (p.engine.solve(prep, i, start.as_deref(), ls)?, &*prep),
+            State::Coarse(c) => {
+                let (prep, ls) = &mut **c;
+                (p.engine.solve(prep, i, start.as_deref(), ls)?, &*prep)
+            }
         };
         let k0 = if i == 0.0 {
             force_per_a2_at_zero(p, prep, &s.da_di)
