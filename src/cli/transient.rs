@@ -81,7 +81,8 @@ pub struct TransientArgs {
     pub mesh_scale: crate::geometry::MeshScale,
     /// Error control of the mesh during the run (not verified yet, off by default): start from
     /// a coarse mesh and refine it until the estimated error of current, flux linkage and force
-    /// is within the file's tolerance (`mesh.target_error`, default 1e-3). On the cylinder
+    /// is within the tolerance (--tolerance, else the file's `mesh.target_error`, default
+    /// 1e-3). On the cylinder
     /// check of validation/transient.md the estimate is 7x below the true flux-linkage error,
     /// so its tolerance is not a bound.
     #[arg(long)]
@@ -105,6 +106,9 @@ pub struct TransientArgs {
     /// Print the JSON record instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// `--tolerance` (the run's error control; only with --adapt).
+    #[command(flatten)]
+    pub accuracy: super::ToleranceArgs,
 }
 
 fn arg_err(arg: &str, problem: String) -> crate::Error {
@@ -309,7 +313,15 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
             "the snapshot pictures and VTK files need --out DIR".into(),
         ));
     }
-    let geom = Geometry::from_file(&a.geometry)?;
+    if !a.adapt && a.accuracy.tolerance.is_some() {
+        return Err(arg_err(
+            "--tolerance",
+            "sets the error control of the transient's mesh, which is on only with --adapt: \
+             give both or neither"
+                .into(),
+        ));
+    }
+    let geom = a.accuracy.geometry(Geometry::from_file(&a.geometry)?)?;
     let gap_m = start_gap(&a, &geom)?;
     let excitation = excitation(&a, &geom, times.off_s)?;
     let mut s = settings(&a, &geom, &times, excitation, gap_m)?;
