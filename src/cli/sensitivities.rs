@@ -10,7 +10,7 @@ use clap::Args;
 
 use crate::design::chain::{Quantity, QUANTITIES};
 use crate::design::sensitivities::{self, Options, Sensitivities};
-use crate::report::data::{col, Cell, Table};
+use crate::report::data::{Cell, Table};
 use crate::report::section::{write_files, OutFile};
 
 /// Arguments of `stiffact sensitivities`.
@@ -97,24 +97,7 @@ pub fn run(args: SensitivitiesArgs) -> crate::error::Result<()> {
 pub fn csv_table(s: &Sensitivities) -> Table {
     let mut t = Table::new(
         "derivative of every quantity with respect to every parameter (one line each)",
-        vec![
-            col("quantity", "", "report.json key of the quantity"),
-            col("quantity_unit", "", "its unit"),
-            col("quantity_value", "", "its value at the design point"),
-            col(
-                "parameter",
-                "",
-                "file path(s) of the parameter (tied values joined by =)",
-            ),
-            col("parameter_unit", "", "its unit"),
-            col("parameter_value", "", "its value"),
-            col("derivative", "", "dQ/dp, quantity unit per parameter unit"),
-            col(
-                "normalised_pct_per_pct",
-                "",
-                "(p / Q) dQ/dp: % of Q per % of p",
-            ),
-        ],
+        crate::report::what_moves_section::sensitivity_columns(),
     );
     let cell = |v: Option<f64>| v.map_or(Cell::Empty, Cell::Num);
     for q in QUANTITIES {

@@ -120,6 +120,100 @@ impl Sensitivities {
     }
 }
 
+/// The headlines of the design report's "What moves each headline": every quantity of the
+/// table except the operating time (two transient runs per parameter: `stiffact
+/// sensitivities` computes it) and the size (exact, from the regions).
+pub const REPORT_HEADLINES: [Quantity; 12] = [
+    Quantity::ContactForce,
+    Quantity::F1,
+    Quantity::Zeta1,
+    Quantity::StickMargin,
+    Quantity::FatigueSafetyFactor,
+    Quantity::StrokeReduction,
+    Quantity::NrpeReduction,
+    Quantity::Current120Hz,
+    Quantity::DsaGainMargin,
+    Quantity::DsaPhaseMargin,
+    Quantity::SasGainMargin,
+    Quantity::SasPhaseMargin,
+];
+
+/// A file value that moves a headline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Driver {
+    /// The file path(s), tied values joined by " = ".
+    pub parameter: String,
+    /// Its value, in `unit`.
+    pub value: f64,
+    /// Unit of the value.
+    pub unit: String,
+    /// dQ/dp, the headline's unit per the parameter's.
+    pub derivative: f64,
+    /// (p / Q) dQ/dp: % of the headline per % of the parameter (null where p or Q is 0).
+    pub normalised_pct_per_pct: Option<f64>,
+}
+
+/// One headline and the file values that move it most.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Headline {
+    /// report.json key of the headline.
+    pub quantity: &'static str,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Its value at the design point (the design's number).
+    pub value: Option<f64>,
+    /// The largest |normalised| sensitivities first ([`Sensitivities::largest`]).
+    pub drivers: Vec<Driver>,
+}
+
+/// The design report's "What moves each headline": the few largest sensitivities of each
+/// headline ([`REPORT_HEADLINES`]), from the table of [`compute`] without the operating time.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct WhatMoves {
+    /// Per headline, its largest drivers.
+    pub headlines: Vec<Headline>,
+    /// Parameters differentiated (rows of the whole table).
+    pub parameters: usize,
+    /// How each part was differentiated.
+    pub method: Vec<String>,
+    /// Why the table could not be computed (the design goes on without it).
+    pub error: Option<String>,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
+impl Sensitivities {
+    /// The `n` largest drivers of every report headline.
+    pub fn what_moves(&self, n: usize) -> WhatMoves {
+        let headlines = REPORT_HEADLINES
+            .iter()
+            .map(|&q| Headline {
+                quantity: q.key(),
+                unit: q.unit(),
+                value: self.value(q),
+                drivers: self
+                    .largest(q, n)
+                    .into_iter()
+                    .map(|r| Driver {
+                        parameter: r.parameter.name(),
+                        value: r.parameter.value,
+                        unit: r.parameter.unit.clone(),
+                        derivative: r.derivative[q.index()].unwrap_or(0.0),
+                        normalised_pct_per_pct: r.normalised[q.index()],
+                    })
+                    .collect(),
+            })
+            .collect();
+        WhatMoves {
+            headlines,
+            parameters: self.rows.len(),
+            method: self.method.clone(),
+            error: None,
+            elapsed_s: self.elapsed_s,
+        }
+    }
+}
+
 /// What to compute.
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
@@ -371,7 +465,11 @@ fn operating_time_column(
                 .push("operating time: not a file value (the transient reads the file)".into());
             return;
         }
-        let h = chain::transient_step(r.parameter.value, &r.parameter.unit);
+        let mut h = chain::transient_step(r.parameter.value, &r.parameter.unit);
+        if r.parameter.kind == "turns" {
+            // a winding has a whole number of turns: the file refuses 254.52
+            h = h.round().max(1.0);
+        }
         match chain::transient_derivative(input, &paths, h, static_op_s, limit) {
             Ok(d) => r.derivative[iq] = Some(d),
             Err(why) => r.notes.push(format!("operating time not computed: {why}")),
@@ -406,8 +504,8 @@ fn method_notes(opts: Options) -> Vec<String> {
     m.push(if opts.operating_time {
         format!(
             "operating time: central differences of the design's eddy-current transient, the \
-             file value moved by {:e} of itself (of 1 mm, 10 um, 0.1 g where larger; its mesh \
-             rebuilt from the moved file)",
+             file value moved by {:e} of itself (of 1 mm, 10 um, 0.1 g where larger; turns by \
+             a whole number, at least 1; its mesh rebuilt from the moved file)",
             chain::TRANSIENT_STEP
         )
     } else {

@@ -102,7 +102,7 @@ pub fn sections(
 ) -> Result<Vec<SectionOutput>, ReportError> {
     use rayon::prelude::*;
     type Maker<'a> = &'a (dyn Fn() -> Result<SectionOutput, ReportError> + Sync);
-    let makers: [Maker; 8] = [
+    let makers: [Maker; 9] = [
         &|| summary_section(eval),
         &|| Ok(calibration_section(eval, geom)),
         &|| design_section(eval, geom, mesh),
@@ -110,6 +110,7 @@ pub fn sections(
         &|| mechanics_section(eval),
         &|| super::transient_section::section_of(eval),
         &|| servo_section(eval),
+        &|| super::what_moves_section::section_of(eval),
         &|| provenance_section(eval),
     ];
     // Each section is a pure function of the evaluation (its plots encoded in it): built side

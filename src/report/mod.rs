@@ -21,6 +21,7 @@ pub mod section;
 pub mod servo_files;
 pub mod study_report;
 pub mod transient_section;
+pub mod what_moves_section;
 
 use std::path::{Path, PathBuf};
 use thiserror::Error;

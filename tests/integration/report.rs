@@ -261,6 +261,14 @@ const NOT_NUMBERS: &[&str] = &[
     "newton_iterations",
     "value",
     "limit",
+    // a sensitivity table: text, and values whose unit is in the *_unit column beside them
+    "quantity",
+    "quantity_unit",
+    "quantity_value",
+    "parameter",
+    "parameter_unit",
+    "parameter_value",
+    "derivative",
 ];
 
 #[test]
@@ -817,4 +825,73 @@ fn the_fit_ranges_of_geometries_readme_are_accepted_as_written() {
             "{spec}: the calibrated file's {v} is outside"
         );
     }
+}
+
+#[test]
+fn the_reports_what_moves_section_is_the_sensitivities_commands_table_at_the_designs_numbers() {
+    let run = shared_design();
+    let r = json(&run.out.join("report.json"));
+    let w = &r["what_moves"];
+    assert!(w["error"].is_null(), "{}", w["error"]);
+    let heads = w["headlines"].as_array().unwrap();
+    let geom = run.out.parent().unwrap().join("prototype-coarse.toml");
+    let o = stiffact(&[
+        "sensitivities",
+        geom.to_str().unwrap(),
+        "--of",
+        "contact_force_n",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let keys: Vec<&str> = s["quantities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| q["key"].as_str().unwrap())
+        .collect();
+    let mut drivers_seen = 0;
+    for h in heads {
+        let q = h["quantity"].as_str().unwrap();
+        let i = keys.iter().position(|k| *k == q).unwrap();
+        // the headline is the design's number, bitwise (the summary's, where it has the key)
+        if let Some(v) = r.get(q) {
+            assert_eq!(h["value"], *v, "{q}");
+        }
+        assert_eq!(h["value"], s["quantities"][i]["value"], "{q}");
+        // its drivers: the command's rows with the largest |normalised| (same derivative)
+        let mut rows: Vec<(String, f64, f64)> = s["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|row| {
+                let d = row["derivative"][i].as_f64().filter(|d| *d != 0.0)?;
+                let n = row["normalised"][i].as_f64()?;
+                let name = row["parameter"]["paths"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|p| p.as_str().unwrap())
+                    .collect::<Vec<_>>()
+                    .join(" = ");
+                Some((name, d, n))
+            })
+            .collect();
+        rows.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()));
+        for (d, (name, der, _)) in h["drivers"].as_array().unwrap().iter().zip(&rows) {
+            assert_eq!(d["parameter"].as_str().unwrap(), name, "{q}");
+            assert_eq!(d["derivative"].as_f64().unwrap(), *der, "{q} {name}");
+            drivers_seen += 1;
+        }
+    }
+    assert!(drivers_seen >= 10, "{drivers_seen}");
+    let contact = heads
+        .iter()
+        .find(|h| h["quantity"] == "contact_force_n")
+        .unwrap();
+    assert_eq!(contact["drivers"].as_array().unwrap().len(), 3);
+    let html = std::fs::read_to_string(run.out.join("report.html")).unwrap();
+    assert!(html.contains("What moves each headline"));
+    let csv = std::fs::read_to_string(run.out.join("what_moves.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + drivers_seen, "{csv}");
 }
