@@ -20,7 +20,7 @@ pub enum Error {
     Fem(#[from] crate::fem::FemError),
     /// Spring, contact and dynamics.
     #[error("mechanics: {0}")]
-    Mechanics(#[from] crate::mechanics::MechanicsError),
+    Mechanics(crate::mechanics::MechanicsError),
     /// The servo evaluation.
     #[error("servo: {0}")]
     Servo(#[from] crate::servo::ServoError),
@@ -64,6 +64,17 @@ impl From<crate::report::outdir::OutDirError> for Error {
                 problem,
             },
             O::Write(r) => Error::Report(r),
+        }
+    }
+}
+
+/// A mechanics error; a document that does not fit the schema is the geometry file's error
+/// (the message and exit code of every other reader of the file).
+impl From<crate::mechanics::MechanicsError> for Error {
+    fn from(e: crate::mechanics::MechanicsError) -> Self {
+        match e {
+            crate::mechanics::MechanicsError::Document(s) => Error::Geometry(s.into()),
+            e => Error::Mechanics(e),
         }
     }
 }

@@ -204,19 +204,17 @@ impl From<Refusal> for MechanicsError {
 impl MechanicsInput {
     /// Parses the mechanics sections of a document given as text, without a geometry: mass and
     /// coil data must then be explicit (or the defaults are used).
-    pub fn from_text(text: &str, source_name: &str) -> Result<Self, crate::Error> {
-        let doc = DesignFile::from_text(text, source_name)
-            .map_err(crate::geometry::GeometryError::from)?;
-        Ok(Self::from_document(&doc, source_name, None)?)
+    pub fn from_text(text: &str, source_name: &str) -> Result<Self, MechanicsError> {
+        let doc = DesignFile::from_text(text, source_name)?;
+        Self::from_document(&doc, source_name, None)
     }
 
     /// The mechanics sections of a validated geometry's document (`geo.raw`), validated with
     /// that geometry: the same validator as [`MechanicsInput::from_document`], which
     /// `design::input::DesignInput` runs.
-    pub fn from_geometry(geo: &Geometry) -> Result<Self, crate::Error> {
-        let doc = DesignFile::from_table(&geo.raw, &geo.source)
-            .map_err(crate::geometry::GeometryError::from)?;
-        Ok(Self::from_document(&doc, &geo.source, Some(geo))?)
+    pub fn from_geometry(geo: &Geometry) -> Result<Self, MechanicsError> {
+        let doc = DesignFile::from_table(&geo.raw, &geo.source)?;
+        Self::from_document(&doc, &geo.source, Some(geo))
     }
 
     /// Validates the mechanics sections of a deserialised document. With a geometry, the
@@ -1058,7 +1056,7 @@ fn series_resistance(
 mod tests {
     use super::*;
 
-    fn parse(text: &str) -> Result<MechanicsInput, crate::Error> {
+    fn parse(text: &str) -> Result<MechanicsInput, MechanicsError> {
         MechanicsInput::from_text(text, "test.toml")
     }
 

@@ -140,6 +140,11 @@ pub enum MechanicsError {
         /// What is wrong with it.
         problem: String,
     },
+    /// The file does not fit the schema (TOML syntax, unknown section or key, wrong type):
+    /// names the file, the line and the key. The crate-level error reports it as the geometry
+    /// file's ([`crate::Error::Geometry`]), as every reader of the file does.
+    #[error("{0}")]
+    Document(#[from] crate::schema::SchemaError),
     /// The magnetic model (or a `--map` table) is malformed or does not cover a requested
     /// point.
     #[error("magnetic model: {0}")]

@@ -38,19 +38,7 @@ const ERROR_NAMED_FROM: &str = "design";
 
 /// Uses that break the layer order today: (file under `src/`, the module it names, why it
 /// remains). Remove an entry with the code that needed it.
-const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[
-    (
-        "fem/transient/geometry.rs",
-        "error",
-        "the geometry transient returns the crate-level Error (mechanics and fem errors mixed)",
-    ),
-    (
-        "mechanics/input.rs",
-        "error",
-        "MechanicsInput::from_text and from_geometry return the crate-level Error (they parse \
-         the whole file): goes with one typed input",
-    ),
-];
+const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {

@@ -90,7 +90,7 @@ pub fn conductivities(geom: &Geometry, mesh: &Mesh) -> Result<Vec<f64>, FemError
 pub fn run_geometry(
     geom: &Geometry,
     s: &GeometryTransientSettings,
-) -> Result<GeometryTransient, crate::Error> {
+) -> Result<GeometryTransient, FemError> {
     run_geometry_with(geom, s, &SnapshotRequest::default())
 }
 
@@ -100,7 +100,7 @@ pub fn run_geometry_with(
     geom: &Geometry,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
-) -> Result<GeometryTransient, crate::Error> {
+) -> Result<GeometryTransient, FemError> {
     run_on(geom, &transient_mesh(geom, s)?, s, snapshots)
 }
 
@@ -129,7 +129,7 @@ fn start_gap_and_plate(geom: &Geometry, s: &GeometryTransientSettings) -> (f64, 
 pub fn transient_mesh(
     geom: &Geometry,
     s: &GeometryTransientSettings,
-) -> Result<TransientMesh, crate::Error> {
+) -> Result<TransientMesh, FemError> {
     let (g0, plate) = start_gap_and_plate(geom, s);
     let build_gap = match &plate {
         Some(p) => (g0 * (g0 - p.clearance_m)).sqrt(),
@@ -151,7 +151,7 @@ pub fn run_on(
     tm: &TransientMesh,
     s: &GeometryTransientSettings,
     snapshots: &SnapshotRequest,
-) -> Result<GeometryTransient, crate::Error> {
+) -> Result<GeometryTransient, FemError> {
     let t0 = std::time::Instant::now();
     let (g0, plate) = start_gap_and_plate(geom, s);
     let (morph, eng, build_gap) = (&tm.morph, &tm.engine, tm.build_gap_m);
@@ -168,8 +168,7 @@ pub fn run_on(
                               motion for its eddy currents; set eddy = false for it or make all \
                               its z coordinates move with g"
                         .into(),
-                }
-                .into());
+                });
             }
         }
     }
@@ -180,7 +179,7 @@ pub fn run_on(
     let mesh = match plate {
         Some(p) => MeshMotion::Moving { morph, plate: p },
         None => {
-            fixed_mesh = morph.at_gap(g0).map_err(FemError::from)?;
+            fixed_mesh = morph.at_gap(g0)?;
             MeshMotion::Fixed(&fixed_mesh)
         }
     };
