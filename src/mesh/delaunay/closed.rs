@@ -28,10 +28,12 @@
 //! (`super::mesh_columns`), e.g. for a gap face ending in a tangent fillet, which would make a
 //! zero-angle cusp at g = 0.
 
-use super::{
-    band_run, constrained_triangulation, extract_triangles, morphable_p1, refine_to_size,
-    split_at_vertices, too_large, v_of_z, Device, SizeField, SizeSeg, Strip, VertexTable,
-};
+use super::device::{band_run, edge_hits, Device, Obstacles, Strip};
+use super::morph::{morphable_p1, v_of_z};
+use super::pslg::{split_at_vertices, VertexTable};
+use super::size::{SizeField, SizeSeg};
+use super::too_large;
+use super::triangulate::{constrained_triangulation, extract_triangles, refine_to_size};
 use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MeshError};
 
@@ -85,7 +87,7 @@ fn bands(
     // function of z alone, so such a region's interior stretches in the band's z-range anyway,
     // and its edges keep their shape (checked by `gap_velocity_field`).
     let through = vec![false; dev.polys.len()];
-    let obs = super::Obstacles {
+    let obs = Obstacles {
         rigid: &through,
         ..dev.obstacles()
     };
@@ -167,7 +169,7 @@ fn closed_pslg(dev0: &Device, bands: &[Band]) -> (VertexTable, Vec<(usize, usize
     }
     for b in bands {
         let mut rs = vec![0.0, ext];
-        for (lo, hi) in super::edge_hits(&dev0.polys, b.base, dev0.tol) {
+        for (lo, hi) in edge_hits(&dev0.polys, b.base, dev0.tol) {
             rs.extend([lo, hi]);
         }
         rs.retain(|&r| (0.0..=ext).contains(&r));
