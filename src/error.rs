@@ -20,7 +20,7 @@ pub enum Error {
     Fem(#[from] crate::fem::FemError),
     /// Spring, contact and dynamics.
     #[error("mechanics: {0}")]
-    Mechanics(crate::mechanics::MechanicsError),
+    Mechanics(#[source] crate::mechanics::MechanicsError),
     /// The servo evaluation.
     #[error("servo: {0}")]
     Servo(#[from] crate::servo::ServoError),
