@@ -160,7 +160,6 @@ fn default_out(geometry: &std::path::Path, prefix: &str) -> PathBuf {
 /// one-screen summary or report.json on stdout. Errors: a bad geometry file (exit code 2), a failed
 /// stage (1), the output directory not writable (3).
 pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
-    use crate::design::evaluate::{evaluate, EvalOptions};
     let (input, bytes) = load_input(&args.geometry)?;
     let input = args.accuracy.input(input)?;
     let geom = &input.geometry;
@@ -171,7 +170,7 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
         .unwrap_or_else(|| default_out(&args.geometry, ""));
     let dir = OutDir::open(&out, args.output.force, &[&args.geometry])?;
     let pb = stage_progress();
-    let eval = evaluate(&input, &bytes, EvalOptions::REPORT, None, &|stage| {
+    let eval = crate::design::sensitivities::evaluate_for_report(&input, &bytes, None, &|stage| {
         pb.set_message(format!("design: {stage}"))
     })?;
     pb.set_message("design: report");

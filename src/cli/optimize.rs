@@ -216,10 +216,9 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
     if tty {
         eprintln!("optimize: the full design loop at the optimum");
     }
-    let eval = crate::design::evaluate::evaluate(
+    let eval = crate::design::sensitivities::evaluate_for_report(
         &final_input,
         file.as_bytes(),
-        crate::design::evaluate::EvalOptions::REPORT,
         None,
         &|_| {},
     )?;

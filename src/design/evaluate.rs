@@ -149,9 +149,10 @@ pub struct Evaluation {
     pub transient_error: Option<String>,
     /// The servo stage's evaluation (dual-stage loop, SAS, vibration and noise).
     pub servo: ServoEvaluation,
-    /// The largest sensitivities of each headline (empty in studies; its `error` says why
+    /// The largest sensitivities of each headline (filled for a report by
+    /// [`super::sensitivities::evaluate_for_report`], empty otherwise; its `error` says why
     /// when they could not be computed: the design goes on without them).
-    pub what_moves: super::sensitivities::WhatMoves,
+    pub what_moves: super::what_moves::WhatMoves,
     /// The geometry file's values as read (every section, the file's own keys and units), so
     /// `stiffact compare` can say which inputs differ between two reports.
     pub inputs: toml::Table,
@@ -166,8 +167,6 @@ pub struct EvalOptions {
     pub field: bool,
     /// The eddy-current transient (operating time with eddy currents); off in studies.
     pub transient: bool,
-    /// The sensitivities of the headlines ("What moves each headline"); off in studies.
-    pub sensitivities: bool,
 }
 
 fn serialize_model<S: serde::Serializer>(
@@ -183,14 +182,12 @@ impl EvalOptions {
         full_servo: true,
         field: true,
         transient: true,
-        sensitivities: true,
     };
     /// What a study point needs: the headline numbers only.
     pub const STUDY: EvalOptions = EvalOptions {
         full_servo: false,
         field: false,
         transient: false,
-        sensitivities: false,
     };
 }
 
@@ -458,14 +455,6 @@ pub fn evaluate(
         &limits_set,
     );
     check_headlines(&summary)?;
-    let what_moves = if opts.sensitivities {
-        progress("sensitivities");
-        let w = what_moves(input, &model);
-        clock.lap("sensitivities");
-        w
-    } else {
-        Default::default()
-    };
     Ok(Evaluation {
         summary,
         requirements,
@@ -487,32 +476,9 @@ pub fn evaluate(
         transient,
         transient_error,
         servo,
-        what_moves,
+        what_moves: Default::default(),
         inputs: geom.raw.clone(),
     })
-}
-
-/// Drivers shown per headline in the design report.
-pub const DRIVERS_PER_HEADLINE: usize = 3;
-
-/// The design report's sensitivities: the table of [`super::sensitivities::compute`] on the
-/// design's own model (so its values are the design's numbers), without the operating time.
-fn what_moves(input: &DesignInput, model: &MagneticResponse) -> super::sensitivities::WhatMoves {
-    use super::sensitivities::{compute, Options, WhatMoves};
-    match compute(
-        input,
-        model,
-        Options {
-            operating_time: false,
-        },
-        &|_| {},
-    ) {
-        Ok(s) => s.what_moves(DRIVERS_PER_HEADLINE),
-        Err(e) => WhatMoves {
-            error: Some(e.to_string()),
-            ..Default::default()
-        },
-    }
 }
 
 /// The servo study for this design: the paper's conventional loop, and the SAS with the

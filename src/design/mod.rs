@@ -26,6 +26,7 @@ pub mod study;
 pub mod tolerance;
 pub mod transient;
 pub mod validation;
+pub mod what_moves;
 
 use thiserror::Error;
 

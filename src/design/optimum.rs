@@ -335,8 +335,10 @@ fn op_model(
     })
 }
 
-/// The active constraints of `out` in physical units.
-fn physical_active(model: &DesignModel, active: &[Active]) -> Vec<ActiveConstraint> {
+/// The active constraints of `out` in physical units, at the round's end values `end`. A
+/// variable on a bound of the round that is not its `--vary` bound is on the round's move
+/// limit (the next round may go further), and is named so.
+fn physical_active(model: &DesignModel, active: &[Active], end: &[f64]) -> Vec<ActiveConstraint> {
     let names = model.constraint_names();
     active
         .iter()
@@ -355,14 +357,20 @@ fn physical_active(model: &DesignModel, active: &[Active]) -> Vec<ActiveConstrai
                 } else {
                     "upper"
                 };
-                (
-                    var.hi - var.lo,
+                let bound = if side == "lower" { var.lo } else { var.hi };
+                let on_bound = end
+                    .get(i)
+                    .is_some_and(|x| (x - bound).abs() <= 1e-6 * (var.hi - var.lo));
+                let what = if on_bound {
+                    format!("{side} bound of {} ({bound})", var.paths[0])
+                } else {
                     format!(
-                        "{side} bound of {} ({})",
+                        "{side} move limit of the round on {} (at {})",
                         var.paths[0],
-                        if side == "lower" { var.lo } else { var.hi }
-                    ),
-                )
+                        end.get(i).copied().unwrap_or(f64::NAN)
+                    )
+                };
+                (var.hi - var.lo, what)
             } else {
                 (1.0, a.what.clone())
             };
@@ -499,7 +507,7 @@ pub fn run(
             refused,
             operating_time_model: om,
             operating_time_end_s: op_end,
-            active: physical_active(&model, &out.active),
+            active: physical_active(&model, &out.active, &v_new),
         });
         history.append(&mut model.log);
         let op_ok = op_end.is_none_or(|t| {

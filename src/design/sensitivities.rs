@@ -20,6 +20,7 @@ use super::chain::{self, MagneticPoint, Quantity, Values, N_QUANTITIES, QUANTITI
 use super::input::DesignInput;
 use super::shape::{FixedValue, ParamKind, ParameterSet};
 use super::size::{self, Size};
+pub use super::what_moves::{Driver, Headline, WhatMoves};
 use crate::fem::response::MagneticResponse;
 
 /// A parameter of the table: the file values moved together.
@@ -138,50 +139,6 @@ pub const REPORT_HEADLINES: [Quantity; 12] = [
     Quantity::SasPhaseMargin,
 ];
 
-/// A file value that moves a headline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Driver {
-    /// The file path(s), tied values joined by " = ".
-    pub parameter: String,
-    /// Its value, in `unit`.
-    pub value: f64,
-    /// Unit of the value.
-    pub unit: String,
-    /// dQ/dp, the headline's unit per the parameter's.
-    pub derivative: f64,
-    /// (p / Q) dQ/dp: % of the headline per % of the parameter (null where p or Q is 0).
-    pub normalised_pct_per_pct: Option<f64>,
-}
-
-/// One headline and the file values that move it most.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Headline {
-    /// report.json key of the headline.
-    pub quantity: &'static str,
-    /// Its unit.
-    pub unit: &'static str,
-    /// Its value at the design point (the design's number).
-    pub value: Option<f64>,
-    /// The largest |normalised| sensitivities first ([`Sensitivities::largest`]).
-    pub drivers: Vec<Driver>,
-}
-
-/// The design report's "What moves each headline": the few largest sensitivities of each
-/// headline ([`REPORT_HEADLINES`]), from the table of [`compute`] without the operating time.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct WhatMoves {
-    /// Per headline, its largest drivers.
-    pub headlines: Vec<Headline>,
-    /// Parameters differentiated (rows of the whole table).
-    pub parameters: usize,
-    /// How each part was differentiated.
-    pub method: Vec<String>,
-    /// Why the table could not be computed (the design goes on without it).
-    pub error: Option<String>,
-    /// Wall time, s.
-    pub elapsed_s: f64,
-}
-
 impl Sensitivities {
     /// The `n` largest drivers of every report headline.
     pub fn what_moves(&self, n: usize) -> WhatMoves {
@@ -212,6 +169,45 @@ impl Sensitivities {
             elapsed_s: self.elapsed_s,
         }
     }
+}
+
+/// Drivers shown per headline in the design report.
+pub const DRIVERS_PER_HEADLINE: usize = 3;
+
+/// The design report's sensitivities of `input` on its own model (so their values are the
+/// design's numbers), without the operating time; an error is kept in [`WhatMoves::error`].
+pub fn what_moves_of(input: &DesignInput, model: &MagneticResponse) -> WhatMoves {
+    let opts = Options {
+        operating_time: false,
+    };
+    match compute(input, model, opts, &|_| {}) {
+        Ok(s) => s.what_moves(DRIVERS_PER_HEADLINE),
+        Err(e) => WhatMoves {
+            error: Some(e.to_string()),
+            ..Default::default()
+        },
+    }
+}
+
+/// The design loop for a report: [`super::evaluate::evaluate`], then "What moves each
+/// headline" ([`what_moves_of`]) on the evaluation's model, timed as the stage
+/// `sensitivities`.
+pub fn evaluate_for_report(
+    input: &DesignInput,
+    input_bytes: &[u8],
+    cache: Option<&super::model::ModelCache>,
+    progress: &dyn Fn(&str),
+) -> Result<super::evaluate::Evaluation, crate::Error> {
+    use super::evaluate::{evaluate, EvalOptions};
+    let mut e = evaluate(input, input_bytes, EvalOptions::REPORT, cache, progress)?;
+    progress("sensitivities");
+    let t0 = std::time::Instant::now();
+    e.what_moves = what_moves_of(input, &e.magnetic_model);
+    e.timings.push(super::StageTiming {
+        stage: "sensitivities".into(),
+        seconds: t0.elapsed().as_secs_f64(),
+    });
+    Ok(e)
 }
 
 /// What to compute.

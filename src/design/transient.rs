@@ -10,9 +10,11 @@
 //! [`TRANSIENT_MESH_SCALE`]; the design's element order and mesh scale on top). The
 //! error-controlled mesh of [`crate::fem::transient::adapt`] exists (`stiffact transient
 //! --adapt`) but is not used here: on the cylinder check its estimate is several times below
-//! the true flux-linkage error (validation/transient.md), so it does not bound. Without it the
-//! operating time carries no spatial bound ([`crate::fem::transient::bound`] needs the
-//! controlled run's estimates).
+//! the true flux-linkage error (validation/transient.md), so it does not bound.
+//!
+//! Bound: the judged run is made again as a check ([`TwoLevelCheck`]: every mesh size halved,
+//! a tenth of the time-step tolerance, to 1.5 times the operating time) and the operating
+//! time's bound is twice the difference, the two-level rule of the magnetostatic bound.
 //!
 //! Nothing here draws: [`crate::report::transient_section`] plots from [`DesignTransient`].
 
@@ -104,6 +106,33 @@ fn serialize_conducting<S: serde::Serializer>(
     seq.end()
 }
 
+/// Factor on the mesh sizes of the check run: every size halved.
+pub const CHECK_SIZE_FACTOR: f64 = 0.5;
+/// Factor on the time-step tolerance of the check run.
+pub const CHECK_RTOL_FACTOR: f64 = 0.1;
+/// The check run lasts this many times the judged run's operating time (it needs only that).
+pub const CHECK_DURATION_FACTOR: f64 = 1.5;
+
+/// The two-level bound of the operating time, as the magnetostatic one
+/// ([`crate::fem::twolevel`]): the judged run again on the mesh with every size halved and
+/// with a tenth of the time-step tolerance; bound = 2 |t_op - t_op,check| (the check is taken
+/// as much closer to the truth, in space and in time, and the factor 2 covers an error of the
+/// check up to the difference itself). Measured on geometries/prototype.toml:
+/// validation/transient.md, the design transient's bound.
+#[derive(Debug, Clone, Serialize)]
+pub struct TwoLevelCheck {
+    /// The check run's operating time, s.
+    pub operating_time_s: f64,
+    /// Its mesh scale (on the file's sizes).
+    pub mesh_scale: f64,
+    /// Its nodes.
+    pub nodes: usize,
+    /// Its time-step tolerance (relative).
+    pub rtol: f64,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
 /// The design's transient with and without eddy currents.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignTransient {
@@ -135,8 +164,12 @@ pub struct DesignTransient {
     /// The operating time the requirement is judged on: with eddy currents when the geometry
     /// conducts, else the transient without them, s.
     pub operating_time_s: Option<f64>,
-    /// Its error bound, s (mesh and time-step parts added; [`OperatingTimeBound`]).
+    /// Its error bound, s: twice the difference to the check run ([`TwoLevelCheck`]).
     pub operating_time_bound_s: Option<f64>,
+    /// The check run the bound comes from (None without contact or when it failed).
+    pub check: Option<TwoLevelCheck>,
+    /// Why the check run failed (the operating time then has no bound).
+    pub check_error: Option<String>,
     /// The static-map operating time (`mechanics`), s.
     pub static_map_operating_time_s: Option<f64>,
     /// With minus without eddy currents, s.
@@ -258,6 +291,64 @@ fn run_pair(
     }
 }
 
+/// The check run of [`TwoLevelCheck`]: the judged run (with eddy currents when anything
+/// conducts) on the mesh with every size times [`CHECK_SIZE_FACTOR`], the time-step tolerance
+/// times [`CHECK_RTOL_FACTOR`], to [`CHECK_DURATION_FACTOR`] times its operating time `t_op`.
+fn check_run(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+    conducts: bool,
+    t_op: f64,
+) -> Result<TwoLevelCheck, crate::Error> {
+    let t0 = std::time::Instant::now();
+    let stage = |e: String| {
+        crate::Error::Design(super::DesignError::Stage {
+            stage: "transient check".into(),
+            problem: e,
+        })
+    };
+    let scale = MeshScale::new(s.fem.mesh_scale.get() * CHECK_SIZE_FACTOR)
+        .map_err(|e| stage(e.to_string()))?;
+    let t_end = (CHECK_DURATION_FACTOR * t_op).min(s.transient.t_end_s);
+    let mut transient = TransientSettings::adaptive(t_end);
+    let rtol = match (&mut transient.control, &s.transient.control) {
+        (
+            crate::fem::transient::StepControl::Adaptive { rtol, .. },
+            crate::fem::transient::StepControl::Adaptive { rtol: r0, .. },
+        ) => {
+            *rtol = r0 * CHECK_RTOL_FACTOR;
+            *rtol
+        }
+        _ => return Err(stage("the design transient is not adaptive in time".into())),
+    };
+    let fine = GeometryTransientSettings {
+        fem: FemSettings {
+            mesh_scale: scale,
+            ..s.fem.clone()
+        },
+        transient,
+        eddy: conducts,
+        ..s.clone()
+    };
+    let tm = transient_mesh(geom, &fine)?;
+    let r = run_on(geom, &tm, &fine, &SnapshotRequest::default())?;
+    let t = r.result.operating_time_s.ok_or_else(|| {
+        stage(format!(
+            "the check run (sizes x {CHECK_SIZE_FACTOR}, rtol {rtol:e}) reaches no contact \
+             within {:.4} ms, where the design run reached it at {:.4} ms",
+            t_end * 1e3,
+            t_op * 1e3
+        ))
+    })?;
+    Ok(TwoLevelCheck {
+        operating_time_s: t,
+        mesh_scale: scale.get(),
+        nodes: tm.engine.topo.n_nodes,
+        rtol,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
 /// Runs the design transient: the `[drive]` voltage step with the plate moving, with eddy
 /// currents (when anything conducts) and without. `static_op_s` is the static-map operating
 /// time, `op_limit_s` the requirement's limit (the run lasts max(2 ms, 2 x either)).
@@ -296,6 +387,12 @@ pub fn evaluate(
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
     let conducts = sigma.iter().any(|&x| x > 0.0);
     let (with, without, cpu_s) = run_pair(geom, &tm, &s, conducts)?;
+    let judged_op = with.as_ref().unwrap_or(&without).result.operating_time_s;
+    let (check, check_error) = match judged_op.map(|t| check_run(geom, &s, conducts, t)) {
+        Some(Ok(c)) => (Some(c), None),
+        Some(Err(e)) => (None, Some(e.to_string())),
+        None => (None, None),
+    };
     let conducting: Vec<(String, f64)> = (tm.morph.base.region_names.iter().cloned())
         .zip(sigma)
         .filter(|(_, s)| *s > 0.0)
@@ -332,7 +429,12 @@ pub fn evaluate(
         nodes: tm.engine.topo.n_nodes,
         tolerance,
         operating_time_s: op(Some(judged)),
-        operating_time_bound_s: judged.operating_time_bound.map(|b| b.total_s()),
+        operating_time_bound_s: match (op(Some(judged)), &check) {
+            (Some(t), Some(c)) => Some(2.0 * (t - c.operating_time_s).abs()),
+            _ => judged.operating_time_bound.map(|b| b.total_s()),
+        },
+        check,
+        check_error,
         with_eddy: with,
         without_eddy: without,
         static_map_operating_time_s: static_op_s,
