@@ -149,6 +149,10 @@ pub struct Evaluation {
     pub transient_error: Option<String>,
     /// The servo stage's evaluation (dual-stage loop, SAS, vibration and noise).
     pub servo: ServoEvaluation,
+    /// The largest sensitivities of each headline (filled for a report by
+    /// [`super::sensitivities::evaluate_for_report`], empty otherwise; its `error` says why
+    /// when they could not be computed: the design goes on without them).
+    pub what_moves: super::what_moves::WhatMoves,
     /// The geometry file's values as read (every section, the file's own keys and units), so
     /// `stiffact compare` can say which inputs differ between two reports.
     pub inputs: toml::Table,
@@ -472,6 +476,7 @@ pub fn evaluate(
         transient,
         transient_error,
         servo,
+        what_moves: Default::default(),
         inputs: geom.raw.clone(),
     })
 }

@@ -20,6 +20,7 @@ use super::chain::{self, MagneticPoint, Quantity, Values, N_QUANTITIES, QUANTITI
 use super::input::DesignInput;
 use super::shape::{FixedValue, ParamKind, ParameterSet};
 use super::size::{self, Size};
+pub use super::what_moves::{Driver, Headline, WhatMoves};
 use crate::fem::response::MagneticResponse;
 
 /// A parameter of the table: the file values moved together.
@@ -118,6 +119,95 @@ impl Sensitivities {
     pub fn value(&self, q: Quantity) -> Option<f64> {
         self.quantities[q.index()].value
     }
+}
+
+/// The headlines of the design report's "What moves each headline": every quantity of the
+/// table except the operating time (two transient runs per parameter: `stiffact
+/// sensitivities` computes it) and the size (exact, from the regions).
+pub const REPORT_HEADLINES: [Quantity; 12] = [
+    Quantity::ContactForce,
+    Quantity::F1,
+    Quantity::Zeta1,
+    Quantity::StickMargin,
+    Quantity::FatigueSafetyFactor,
+    Quantity::StrokeReduction,
+    Quantity::NrpeReduction,
+    Quantity::Current120Hz,
+    Quantity::DsaGainMargin,
+    Quantity::DsaPhaseMargin,
+    Quantity::SasGainMargin,
+    Quantity::SasPhaseMargin,
+];
+
+impl Sensitivities {
+    /// The `n` largest drivers of every report headline.
+    pub fn what_moves(&self, n: usize) -> WhatMoves {
+        let headlines = REPORT_HEADLINES
+            .iter()
+            .map(|&q| Headline {
+                quantity: q.key(),
+                unit: q.unit(),
+                value: self.value(q),
+                drivers: self
+                    .largest(q, n)
+                    .into_iter()
+                    .map(|r| Driver {
+                        parameter: r.parameter.name(),
+                        value: r.parameter.value,
+                        unit: r.parameter.unit.clone(),
+                        derivative: r.derivative[q.index()].unwrap_or(0.0),
+                        normalised_pct_per_pct: r.normalised[q.index()],
+                    })
+                    .collect(),
+            })
+            .collect();
+        WhatMoves {
+            headlines,
+            parameters: self.rows.len(),
+            method: self.method.clone(),
+            error: None,
+            elapsed_s: self.elapsed_s,
+        }
+    }
+}
+
+/// Drivers shown per headline in the design report.
+pub const DRIVERS_PER_HEADLINE: usize = 3;
+
+/// The design report's sensitivities of `input` on its own model (so their values are the
+/// design's numbers), without the operating time; an error is kept in [`WhatMoves::error`].
+pub fn what_moves_of(input: &DesignInput, model: &MagneticResponse) -> WhatMoves {
+    let opts = Options {
+        operating_time: false,
+    };
+    match compute(input, model, opts, &|_| {}) {
+        Ok(s) => s.what_moves(DRIVERS_PER_HEADLINE),
+        Err(e) => WhatMoves {
+            error: Some(e.to_string()),
+            ..Default::default()
+        },
+    }
+}
+
+/// The design loop for a report: [`super::evaluate::evaluate`], then "What moves each
+/// headline" ([`what_moves_of`]) on the evaluation's model, timed as the stage
+/// `sensitivities`.
+pub fn evaluate_for_report(
+    input: &DesignInput,
+    input_bytes: &[u8],
+    cache: Option<&super::model::ModelCache>,
+    progress: &dyn Fn(&str),
+) -> Result<super::evaluate::Evaluation, crate::Error> {
+    use super::evaluate::{evaluate, EvalOptions};
+    let mut e = evaluate(input, input_bytes, EvalOptions::REPORT, cache, progress)?;
+    progress("sensitivities");
+    let t0 = std::time::Instant::now();
+    e.what_moves = what_moves_of(input, &e.magnetic_model);
+    e.timings.push(super::StageTiming {
+        stage: "sensitivities".into(),
+        seconds: t0.elapsed().as_secs_f64(),
+    });
+    Ok(e)
 }
 
 /// What to compute.
@@ -371,7 +461,11 @@ fn operating_time_column(
                 .push("operating time: not a file value (the transient reads the file)".into());
             return;
         }
-        let h = chain::transient_step(r.parameter.value, &r.parameter.unit);
+        let mut h = chain::transient_step(r.parameter.value, &r.parameter.unit);
+        if r.parameter.kind == "turns" {
+            // a winding has a whole number of turns: the file refuses 254.52
+            h = h.round().max(1.0);
+        }
         match chain::transient_derivative(input, &paths, h, static_op_s, limit) {
             Ok(d) => r.derivative[iq] = Some(d),
             Err(why) => r.notes.push(format!("operating time not computed: {why}")),
@@ -406,8 +500,8 @@ fn method_notes(opts: Options) -> Vec<String> {
     m.push(if opts.operating_time {
         format!(
             "operating time: central differences of the design's eddy-current transient, the \
-             file value moved by {:e} of itself (of 1 mm, 10 um, 0.1 g where larger; its mesh \
-             rebuilt from the moved file)",
+             file value moved by {:e} of itself (of 1 mm, 10 um, 0.1 g where larger; turns by \
+             a whole number, at least 1; its mesh rebuilt from the moved file)",
             chain::TRANSIENT_STEP
         )
     } else {
