@@ -303,6 +303,36 @@ fn op_time(input: &DesignInput, limit: f64) -> Result<f64, crate::Error> {
     })
 }
 
+/// Cuts back: the round's end `end` when the file moved there is valid, else the point
+/// halfway back towards the round's start `start`, halved again up to
+/// [`MAX_CUT_BACKS`] times (an invalid end, e.g. regions that overlap, never ends the run).
+fn valid_end(
+    cur: &DesignInput,
+    vars: &[Variable],
+    start: &[f64],
+    end: Vec<f64>,
+) -> Result<(Vec<f64>, DesignInput), crate::Error> {
+    let mut x = end;
+    let mut last_err = None;
+    for _ in 0..=MAX_CUT_BACKS {
+        match moved_input(cur, vars, &x) {
+            Ok(next) => return Ok((x, next)),
+            Err(e) => last_err = Some(e),
+        }
+        x = x.iter().zip(start).map(|(a, b)| 0.5 * (a + b)).collect();
+    }
+    Err(last_err.unwrap_or_else(|| {
+        DesignError::Stage {
+            stage: "optimisation".into(),
+            problem: "no valid point between the round's start and end".into(),
+        }
+        .into()
+    }))
+}
+
+/// Halvings of an invalid round end towards its start ([`valid_end`]).
+pub const MAX_CUT_BACKS: usize = 12;
+
 /// The operating time's linear model at `v`: the transient there and at v + h_i e_i for every
 /// variable (forward differences, in parallel).
 fn op_model(
@@ -322,10 +352,14 @@ fn op_model(
             if v[i] + h > vars[i].hi {
                 h = -h.min(span);
             }
-            let mut w = v.to_vec();
-            w[i] += h;
-            let moved = moved_input(input, vars, &w)?;
-            Ok((op_time(&moved, limit)? - t0) / h)
+            // a step that makes the file invalid (regions overlapping) is taken the other way
+            let at = |h: f64| -> Result<f64, crate::Error> {
+                let mut w = v.to_vec();
+                w[i] += h;
+                let moved = moved_input(input, vars, &w)?;
+                Ok((op_time(&moved, limit)? - t0) / h)
+            };
+            at(h).or_else(|_| at(-h))
         })
         .collect::<Result<Vec<f64>, _>>()?;
     Ok(OperatingTimeModel {
@@ -486,9 +520,8 @@ pub fn run(
         };
         model.on_record = Some(on_record);
         let out = optimize::minimize(&mut model, &u0, &settings)?;
-        let v_new = model.physical(&out.x);
+        let (v_new, next) = valid_end(&cur, &vars, &v, model.physical(&out.x))?;
         let f1 = out.objective * f_scale * if req.maximize { -1.0 } else { 1.0 };
-        let next = moved_input(&cur, &vars, &v_new)?;
         op_end = if needs_op {
             transient_runs += 1;
             Some(op_time(&next, limit_op)?)
