@@ -330,7 +330,7 @@ fn valid_end(
     }))
 }
 
-/// Halvings of an invalid round end towards its start ([`valid_end`]).
+/// Halvings of an invalid round end towards its start (`valid_end`).
 pub const MAX_CUT_BACKS: usize = 12;
 
 /// The operating time's linear model at `v`: the transient there and at v + h_i e_i for every
