@@ -363,12 +363,12 @@ fn dependencies(eval: &Evaluation) -> Block {
         vec![
             vec!["new first resonance f1".into(), f1_inputs.into()],
             vec![
-                "stroke and NRPE reduction, 120 Hz current ratio, SAS margins".into(),
+                "stroke and NRPE reduction, 120 Hz current ratio".into(),
                 servo_inputs.into(),
             ],
             vec![
-                "DSA margins".into(),
-                "the paper's benchmark loop only (f1 = 90 Hz): no input of this design".into(),
+                "DSA and SAS margins".into(),
+                "the paper's loops only (the dual-stage benchmark at f1 = 90 Hz, the SAS loop of Fig. 17): no input of this design".into(),
             ],
             vec![
                 "contact force".into(),
