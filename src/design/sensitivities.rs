@@ -121,30 +121,19 @@ impl Sensitivities {
     }
 }
 
-/// The headlines of the design report's "What moves each headline": every quantity of the
-/// table except the operating time (two transient runs per parameter: `stiffact
-/// sensitivities` computes it) and the size (exact, from the regions).
-pub const REPORT_HEADLINES: [Quantity; 12] = [
-    Quantity::ContactForce,
-    Quantity::F1,
-    Quantity::Zeta1,
-    Quantity::StickMargin,
-    Quantity::FatigueSafetyFactor,
-    Quantity::StrokeReduction,
-    Quantity::NrpeReduction,
-    Quantity::Current120Hz,
-    Quantity::DsaGainMargin,
-    Quantity::DsaPhaseMargin,
-    Quantity::SasGainMargin,
-    Quantity::SasPhaseMargin,
-];
+/// The headlines of the design report's "What moves each headline": the mechanics and the
+/// servo quantities of the table ([`chain::MECHANICS`], [`chain::SERVO`]), so not the
+/// operating time (two transient runs per parameter: `stiffact sensitivities` computes it) nor
+/// the size (exact, from the regions).
+pub fn report_headlines() -> impl Iterator<Item = Quantity> {
+    chain::MECHANICS.into_iter().chain(chain::SERVO)
+}
 
 impl Sensitivities {
     /// The `n` largest drivers of every report headline.
     pub fn what_moves(&self, n: usize) -> WhatMoves {
-        let headlines = REPORT_HEADLINES
-            .iter()
-            .map(|&q| Headline {
+        let headlines = report_headlines()
+            .map(|q| Headline {
                 quantity: q.key(),
                 unit: q.unit(),
                 value: self.value(q),

@@ -310,17 +310,15 @@ fn check_run(
     let scale = MeshScale::new(s.fem.mesh_scale.get() * CHECK_SIZE_FACTOR)
         .map_err(|e| stage(e.to_string()))?;
     let t_end = (CHECK_DURATION_FACTOR * t_op).min(s.transient.t_end_s);
-    let mut transient = TransientSettings::adaptive(t_end);
-    let rtol = match (&mut transient.control, &s.transient.control) {
-        (
-            crate::fem::transient::StepControl::Adaptive { rtol, .. },
-            crate::fem::transient::StepControl::Adaptive { rtol: r0, .. },
-        ) => {
-            *rtol = r0 * CHECK_RTOL_FACTOR;
-            *rtol
-        }
-        _ => return Err(stage("the design transient is not adaptive in time".into())),
+    use crate::fem::transient::StepControl::Adaptive;
+    let Adaptive { rtol: r0, .. } = s.transient.control else {
+        return Err(stage("the design transient is not adaptive in time".into()));
     };
+    let rtol = r0 * CHECK_RTOL_FACTOR;
+    let mut transient = TransientSettings::adaptive(t_end);
+    if let Adaptive { rtol: r, .. } = &mut transient.control {
+        *r = rtol;
+    }
     let fine = GeometryTransientSettings {
         fem: FemSettings {
             mesh_scale: scale,

@@ -33,7 +33,7 @@ pub struct Headline {
 }
 
 /// The design report's "What moves each headline": the few largest sensitivities of each
-/// headline (`sensitivities::REPORT_HEADLINES`), from the table of `sensitivities::compute` without the operating time.
+/// headline (`sensitivities::report_headlines`), from the table of `sensitivities::compute` without the operating time.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct WhatMoves {
     /// Per headline, its largest drivers.

@@ -459,16 +459,10 @@ impl MagneticResponse {
                 fine: None,
             })
             .collect();
-        let relb = |b: &[f64], v: &[f64]| {
-            b.iter()
-                .zip(v)
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(b, v)| (b / v).abs())
-                .fold(0.0f64, f64::max)
-        };
-        stats.worst_force_discretisation_rel = relb(&table.force_bound_n, &table.force_n);
-        stats.worst_flux_linkage_discretisation_rel =
-            relb(&table.flux_linkage_bound_wb, &table.flux_linkage_wb);
+        (
+            stats.worst_force_discretisation_rel,
+            stats.worst_flux_linkage_discretisation_rel,
+        ) = table.worst_discretisation_rel();
         stats.node_solves = reports.len();
         stats.elapsed_s = t0.elapsed().as_secs_f64();
         if std::env::var_os("STIFFACT_MODEL_DEBUG").is_some() {

@@ -314,9 +314,9 @@ impl ResponseTable {
         })
     }
 
-    /// The worst relative bound of force and flux linkage: the largest relative
-    /// discretisation bound of a node plus the largest interpolation estimate of a cell.
-    pub fn worst_relative_bounds(&self) -> (f64, f64) {
+    /// The largest relative discretisation bound of a node (|bound / value| over the nodes
+    /// of non-zero value), of the force and of the flux linkage.
+    pub fn worst_discretisation_rel(&self) -> (f64, f64) {
         let rel = |b: &[f64], v: &[f64]| {
             b.iter()
                 .zip(v)
@@ -324,6 +324,16 @@ impl ResponseTable {
                 .map(|(b, v)| (b / v).abs())
                 .fold(0.0f64, f64::max)
         };
+        (
+            rel(&self.force_bound_n, &self.force_n),
+            rel(&self.flux_linkage_bound_wb, &self.flux_linkage_wb),
+        )
+    }
+
+    /// The worst relative bound of force and flux linkage: the largest relative
+    /// discretisation bound of a node plus the largest interpolation estimate of a cell.
+    pub fn worst_relative_bounds(&self) -> (f64, f64) {
+        let (df, dl) = self.worst_discretisation_rel();
         let cf = self
             .cells
             .iter()
@@ -334,10 +344,7 @@ impl ResponseTable {
             .iter()
             .map(|c| c.flux_linkage_rel)
             .fold(0.0f64, f64::max);
-        (
-            rel(&self.force_bound_n, &self.force_n) + cf,
-            rel(&self.flux_linkage_bound_wb, &self.flux_linkage_wb) + cl,
-        )
+        (df + cf, dl + cl)
     }
 }
 
