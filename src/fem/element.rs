@@ -2,7 +2,7 @@
 //! in barycentric coordinates, symmetric quadrature rules, and the axisymmetric curl operator
 //! that maps nodal A_phi values to (B_r, B_z).
 //!
-//! Pure functions; no mesh numbering here (the assembler in `system.rs` owns that).
+//! Pure functions; no mesh numbering here (the assembler in `system/` owns that).
 
 use crate::mesh::Order;
 
