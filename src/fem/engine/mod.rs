@@ -1,15 +1,19 @@
 //! The solve driver on a given mesh topology: setup (numbering, symbolic factorization) once,
 //! then `prepare` per node-coordinate set (morphed gap) and `solve` per current, with
-//! continuation from a previous field.
+//! continuation from a previous field. What a solve reports is computed in `quantities.rs`,
+//! its error estimate in `error_estimate.rs`, the words of a failed solve in `diagnose.rs`.
+
+mod diagnose;
+mod error_estimate;
+mod quantities;
 
 use serde::Serialize;
 use std::f64::consts::PI;
 
 use super::newton::{self, NewtonReport, NewtonSettings};
-use super::post;
 use super::system::{CellData, Discretization, LinearSolver, OuterCondition, Topology};
 use super::FemError;
-use crate::materials::{MagneticLaw, MU0};
+use crate::materials::MagneticLaw;
 use crate::mesh::Mesh;
 
 /// A coil: a region index (into `Mesh::region_names`) and its turns; connected in series.
@@ -522,128 +526,6 @@ impl Engine {
         Ok((a, report))
     }
 
-    /// The derivative of the (virtual-work) force at the nodal field `a` along the nodal
-    /// direction `dir`, N per unit of `dir` (with `dir` = dA/dI: dF/dI).
-    pub fn force_derivative(&self, prep: &Prepared, a: &[f64], dir: &[f64]) -> f64 {
-        let data = self.cell_data();
-        let g =
-            super::estimate::force_gradient(&self.topo, &prep.disc, &data, a, &prep.gap_velocity);
-        self.along(&g, dir)
-    }
-
-    /// The force gradient `g` (per dof, per radian, [`super::estimate::force_gradient`]) along
-    /// the nodal direction `dir`: 2 pi g . dir, N per unit of `dir`.
-    fn along(&self, g: &[f64], dir: &[f64]) -> f64 {
-        let topo = &self.topo;
-        let d: f64 = topo
-            .dof
-            .iter()
-            .enumerate()
-            .filter(|(_, &k)| k != usize::MAX)
-            .map(|(n, &k)| g[k] * dir[n])
-            .sum();
-        2.0 * PI * d
-    }
-
-    /// The relative changes of the flux linkage and of the (virtual-work) force, the larger,
-    /// when the nodal field `a` moves by the small correction `delta` (linearised: the flux
-    /// linkage is linear in A, the force through its gradient at `a`): Newton's stop test.
-    fn goal_error(&self, prep: &Prepared, a: &[f64], delta: &[f64]) -> f64 {
-        let rel = |d: f64, v: f64| {
-            if v != 0.0 {
-                (d / v).abs()
-            } else if d == 0.0 {
-                0.0
-            } else {
-                f64::INFINITY
-            }
-        };
-        let flux = rel(self.flux_linkage(prep, delta), self.flux_linkage(prep, a));
-        let data = self.cell_data();
-        let (topo, disc) = (&self.topo, &prep.disc);
-        let g = super::estimate::force_gradient(topo, disc, &data, a, &prep.gap_velocity);
-        let dw: f64 = topo
-            .dof
-            .iter()
-            .enumerate()
-            .filter(|(_, &d)| d != usize::MAX)
-            .map(|(n, &d)| g[d] * delta[n])
-            .sum();
-        let w = post::virtual_work_fz(topo, disc, &data, a, &prep.gap_velocity);
-        flux.max(rel(dw, w))
-    }
-
-    /// The field at the last iterate `a` of a failed solve for the load `f`, in words: the
-    /// region holding the largest share of the squared residual, and each nonlinear region's
-    /// peak |B| against the end of its B-H table (beyond it the curve is extrapolated with
-    /// slope mu0).
-    fn diagnose(&self, prep: &Prepared, a: &[f64], f: &[f64]) -> String {
-        if a.iter().any(|x| !x.is_finite()) {
-            return "the field of the last iterate is not finite".into();
-        }
-        let name = |k: usize| match self.region_materials.get(k) {
-            Some(m) => format!("{} ({m})", self.region_names[k]),
-            None => self.region_names[k].clone(),
-        };
-        let nr = self.region_names.len();
-        let data = self.cell_data();
-        let asm = super::system::assemble(&self.topo, &prep.disc, &data, a, None);
-        let nn = prep.disc.nn;
-        let mut share = vec![0.0f64; nr];
-        let mut seen = vec![usize::MAX; self.topo.n_nodes];
-        for k in 0..nr {
-            for (c, nodes) in self.topo.cells.iter().enumerate() {
-                if self.cell_region[c] != k {
-                    continue;
-                }
-                for &n in &nodes[..nn] {
-                    let d = self.topo.dof[n];
-                    if d != usize::MAX && seen[n] != k {
-                        seen[n] = k;
-                        let r = asm.internal[d] - f[d];
-                        share[k] += r * r;
-                    }
-                }
-            }
-        }
-        let total: f64 = share.iter().sum();
-        let mut parts = Vec::new();
-        if let Some(k) = (0..nr).max_by(|&x, &y| share[x].total_cmp(&share[y])) {
-            if total > 0.0 && total.is_finite() {
-                parts.push(format!(
-                    "largest residual in region {} ({:.0} % of |R|^2)",
-                    name(k),
-                    100.0 * share[k] / total
-                ));
-            }
-        }
-        let peaks = post::region_peaks(&self.topo, &prep.disc, &self.cell_region, nr, a);
-        for (k, law) in self.model.laws.iter().enumerate() {
-            if let MagneticLaw::Nonlinear(curve) = law {
-                let (h_end, b_end) = (
-                    curve.h.last().copied().unwrap_or(0.0),
-                    curve.b.last().copied().unwrap_or(0.0),
-                );
-                let verdict = if peaks[k] > b_end {
-                    "beyond its B-H table, extrapolated with slope mu0"
-                } else {
-                    "within its B-H table"
-                };
-                parts.push(format!(
-                    "region {}: peak |B| {:.3} T at the last iterate, {verdict} (last point \
-                     {b_end:.3} T at {h_end:.4e} A/m)",
-                    name(k),
-                    peaks[k]
-                ));
-            }
-        }
-        if parts.is_empty() {
-            "every material is linear".into()
-        } else {
-            parts.join("; ")
-        }
-    }
-
     /// (d lambda / dI in H, dA/dI per dof) from the factorized tangent at the solution.
     fn incremental(&self, prep: &Prepared, solver: &mut LinearSolver) -> (f64, Vec<f64>) {
         let mut x = prep.unit_load.clone();
@@ -657,175 +539,5 @@ impl Engine {
                 .map(|(u, x)| u * x)
                 .sum::<f64>();
         (l, x)
-    }
-
-    /// The error estimate (and per-cell indicators) of a solve `a` with dA/dI `da_di` (nodal),
-    /// the force gradient at `a` (per dof, as [`super::estimate::force_gradient`]) and its report, using the
-    /// factorized tangent in `solver` for the force's dual problem (see [`super::estimate`]).
-    pub fn estimate(
-        &self,
-        prep: &Prepared,
-        a: &[f64],
-        da_di: &[f64],
-        force_gradient: &[f64],
-        report: &SolveReport,
-        solver: &mut LinearSolver,
-    ) -> (super::estimate::Estimate, Vec<f64>) {
-        use super::estimate as est;
-        if report.current_a == 0.0 {
-            return (est::Estimate::default(), vec![0.0; self.topo.cells.len()]);
-        }
-        let data = self.cell_data();
-        let (topo, disc) = (&self.topo, &prep.disc);
-        let nr = self.region_names.len();
-        let recover = |x: &[f64]| {
-            est::recover(
-                topo,
-                &prep.points,
-                &self.cell_region,
-                &disc.cell_area,
-                nr,
-                x,
-            )
-        };
-        let rec_a = recover(a);
-        // energy norm
-        let eta2: Vec<f64> = est::dual_weighted(topo, disc, &data, a, &rec_a, a, &rec_a);
-        let scale = est::energy_scale(topo, disc, &data, a);
-        // flux linkage: dual 2 pi dA/dI
-        let z_l: Vec<f64> = da_di.iter().map(|x| 2.0 * PI * x).collect();
-        let rec_l = recover(&z_l);
-        let w_l = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_l, &rec_l);
-        // force: dual K z = dF/dA
-        let mut g = force_gradient.to_vec();
-        g.iter_mut().for_each(|x| *x *= 2.0 * PI);
-        solver.solve(&mut g);
-        let mut z_f = vec![0.0; topo.n_nodes];
-        for (n, &d) in topo.dof.iter().enumerate() {
-            if d != usize::MAX {
-                z_f[n] = g[d];
-            }
-        }
-        let rec_f = recover(&z_f);
-        let w_f = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_f, &rec_f);
-        let q =
-            2.0 * PI * est::force_quadratic_term(topo, disc, &data, a, &rec_a, &prep.gap_velocity);
-        let d_lambda: f64 = w_l.iter().sum();
-        let d_force: f64 = w_f.iter().sum::<f64>() + q;
-        let rel = |d: f64, v: f64| if v != 0.0 { d / v.abs() } else { 0.0 };
-        let e2: f64 = eta2.iter().sum();
-        let fl = report.flux_linkage_wb.abs().max(f64::MIN_POSITIVE);
-        let ff = report.force_n.abs().max(f64::MIN_POSITIVE);
-        let cell_indicator = (0..eta2.len())
-            .map(|c| {
-                eta2[c].abs() / (scale * scale).max(f64::MIN_POSITIVE)
-                    + w_l[c].abs() / fl
-                    + w_f[c].abs() / ff
-            })
-            .collect();
-        let e = est::Estimate::recovered(
-            rel(d_force, report.force_n),
-            rel(d_lambda, report.flux_linkage_wb),
-            if scale > 0.0 {
-                e2.max(0.0).sqrt() / scale
-            } else {
-                0.0
-            },
-        );
-        (e, cell_indicator)
-    }
-
-    /// Flux linkage (Wb, full revolution) of the coils in series for nodal field `a`.
-    pub fn flux_linkage(&self, prep: &Prepared, a: &[f64]) -> f64 {
-        let mut s = 0.0;
-        for (n, &d) in self.topo.dof.iter().enumerate() {
-            if d != usize::MAX {
-                s += prep.unit_load[d] * a[n];
-            }
-        }
-        2.0 * PI * s
-    }
-
-    /// (energy, co-energy), J, full revolution.
-    pub fn energies(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
-        let (w, wc) = post::energies(&self.topo, &prep.disc, &self.cell_data(), a);
-        (2.0 * PI * w, 2.0 * PI * wc)
-    }
-
-    /// The virtual-work attractive force, N, full revolution (the reported `force_n`).
-    pub fn force_vw(&self, prep: &Prepared, a: &[f64]) -> f64 {
-        let data = self.cell_data();
-        -2.0 * PI * post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.gap_velocity)
-    }
-
-    /// (virtual work, stress tensor) attractive forces, N, full revolution.
-    pub fn forces(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
-        let data = self.cell_data();
-        let fg = post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.gap_velocity);
-        let fz = post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.body_weight);
-        (-2.0 * PI * fg, -2.0 * PI * prep.direction * fz)
-    }
-
-    fn report(
-        &self,
-        prep: &Prepared,
-        a: &[f64],
-        current_a: f64,
-        incremental: f64,
-        newton: NewtonReport,
-        timing: &mut SolveTiming,
-    ) -> SolveReport {
-        let t = std::time::Instant::now();
-        let (f_vw, f_mst) = self.forces(prep, a);
-        timing.forces_s = t.elapsed().as_secs_f64();
-        let t = std::time::Instant::now();
-        let lambda = self.flux_linkage(prep, a);
-        let (energy, coenergy) = self.energies(prep, a);
-        let peaks = post::region_peaks(
-            &self.topo,
-            &prep.disc,
-            &self.cell_region,
-            self.region_names.len(),
-            a,
-        );
-        timing.other_post_s = t.elapsed().as_secs_f64();
-        let ni = self.model.total_turns() * current_a;
-        let k = (ni != 0.0).then(|| 2.0 * MU0 * f_vw / (ni * ni));
-        let disagreement = (f_vw != 0.0).then(|| ((f_vw - f_mst) / f_vw).abs());
-        SolveReport {
-            gap_m: prep.gap_m,
-            current_a,
-            force_n: f_vw,
-            force_stress_tensor_n: f_mst,
-            force_virtual_work_n: f_vw,
-            force_disagreement: disagreement,
-            flux_linkage_wb: lambda,
-            inductance_h: if current_a != 0.0 {
-                lambda / current_a
-            } else {
-                incremental
-            },
-            incremental_inductance_h: incremental,
-            force_di_n_per_a: 0.0,
-            energy_j: energy,
-            coenergy_j: coenergy,
-            k_permeance: k,
-            b_max_t: peaks.iter().cloned().fold(0.0, f64::max),
-            region_b_max: self
-                .region_names
-                .iter()
-                .zip(&peaks)
-                .map(|(n, &b)| RegionPeak {
-                    region: n.clone(),
-                    b_max_t: b,
-                })
-                .collect(),
-            nodes: self.topo.n_nodes,
-            unknowns: self.topo.n_dof,
-            newton_iterations: newton.iterations,
-            estimated_error: Default::default(),
-            newton,
-            timing: SolveTiming::default(),
-        }
     }
 }
