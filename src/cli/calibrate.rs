@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::design::MAX_FIT_PARAMS;
+use super::check_force::MAX_FIT_PARAMS;
 use crate::design::calibrate::{self, FitParam, Request, Target};
 
 /// Arguments of `stiffact calibrate`.
@@ -95,7 +95,7 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         ));
     }
     if let Some(m) = &args.measured {
-        let max = super::design::MAX_MEASURED_BYTES;
+        let max = super::check_force::MAX_MEASURED_BYTES;
         if std::fs::metadata(m).is_ok_and(|md| md.len() > max) {
             return Err(arg(
                 "--measured",

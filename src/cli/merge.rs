@@ -81,7 +81,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
         }
         let points = shard::merge(records)?;
         if let Some(e) =
-            super::design::print_study(dir.path(), &header, &varies, &points, args.json)?
+            super::study::print_study(dir.path(), &header, &varies, &points, args.json)?
         {
             failures.push(format!(
                 "every one of the {} study points failed, e.g. {e}",
@@ -109,7 +109,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             serde_json::from_value(rest["paths"].clone()).map_err(|_| bad("paths"))?;
         let samples = shard::merge(records)?;
         let dists = crate::design::study::distributions(&samples)?;
-        if let Some(e) = super::design::print_monte_carlo(
+        if let Some(e) = super::study::print_monte_carlo(
             dir.path(),
             &header,
             seed,
@@ -124,7 +124,7 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
             ));
         }
     }
-    super::design::commit_study(dir, &failures)
+    super::study::commit_study(dir, &failures)
 }
 
 fn read_all(

@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
+pub mod check_force;
 pub mod compare;
 pub mod design;
 pub mod mechanics;
@@ -17,7 +18,9 @@ pub mod progress;
 pub mod sensitivities;
 pub mod servo;
 pub mod solve;
+pub mod study;
 pub mod transient;
+pub mod validate;
 
 /// `--out DIR` and `--force`, shared by every command that writes files (flattened into its
 /// argument struct with `#[command(flatten)]`).
@@ -125,17 +128,17 @@ pub enum Command {
     /// The whole design loop: geometry file to an end-to-end report.
     Design(design::DesignArgs),
     /// Compare computed contact force versus current with measured points (paper Fig. 13).
-    CheckForce(design::CheckForceArgs),
+    CheckForce(check_force::CheckForceArgs),
     /// Bounded least squares of file values against several targets (force, f1, k, ...).
     Calibrate(calibrate::CalibrateArgs),
     /// Parameter study over geometry-file values, or a Monte Carlo tolerance study.
-    Study(design::StudyArgs),
+    Study(study::StudyArgs),
     /// Join the --out directories of `study --shard I/N` runs into the whole study's outputs.
     Merge(merge::MergeArgs),
     /// Eddy-current transient under a current or voltage step, the plate moving or held.
     Transient(transient::TransientArgs),
     /// Run every validation case and print the table; non-zero exit on any failure.
-    Validate(design::ValidateArgs),
+    Validate(validate::ValidateArgs),
     /// What changed between two design reports (report.json), and by how much.
     Compare(compare::CompareArgs),
     /// Constrained optimum of file values (SLSQP with adjoint gradients), checked by the full loop.
@@ -156,11 +159,11 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::Probe(a) => probe::run(a),
         Command::Mechanics(a) => mechanics::run(a),
         Command::Design(a) => design::run_design(a),
-        Command::CheckForce(a) => design::run_check_force(a),
+        Command::CheckForce(a) => check_force::run_check_force(a),
         Command::Calibrate(a) => calibrate::run(a),
-        Command::Study(a) => design::run_study(a),
+        Command::Study(a) => study::run_study(a),
         Command::Merge(a) => merge::run(a),
-        Command::Validate(a) => design::run_validate(a),
+        Command::Validate(a) => validate::run_validate(a),
         Command::Transient(a) => transient::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Sensitivities(a) => sensitivities::run(a),
