@@ -155,7 +155,7 @@ fn probe(
 ) -> crate::error::Result<ProbeResult> {
     let mesh = &solved.mesh;
     let a = &solved.solution.a_phi;
-    let laws = fem::api::model_of(geom, mesh)?.laws;
+    let laws = fem::problem::model_of(geom, mesh)?.laws;
     let values = points
         .iter()
         .zip(specs)

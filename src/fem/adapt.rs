@@ -17,11 +17,11 @@
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-use super::api::{
-    check_current, engine_for, sorted_unique, AdaptHistory, FemSettings, Problem, WarmStart,
-};
 use super::engine::Solution;
 use super::estimate::BOUND_SAFETY;
+use super::problem::{
+    check_current, engine_for, sorted_unique, AdaptHistory, FemSettings, Problem, WarmStart,
+};
 use super::FemError;
 use crate::geometry::Geometry;
 use crate::mesh::{Mesh, MorphableMesh};

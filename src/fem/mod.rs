@@ -61,13 +61,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod adapt;
-pub mod api;
 pub mod element;
 pub mod engine;
 pub mod estimate;
 pub mod newton;
 pub mod post;
 pub mod probe;
+pub mod problem;
 pub mod response;
 pub mod sensitivity;
 pub mod system;
@@ -78,14 +78,14 @@ pub mod validation;
 
 use thiserror::Error;
 
-pub use api::{
-    build_mesh, engine_for, field_data, field_data_of, model_of, solve, sweep, FemSettings,
-    FieldData, OuterChoice, Problem, Solved, SweepResult, MAX_CURRENT_A,
-};
 pub use engine::{
     CoilSpec, Engine, MagneticModel, Prepared, RegionPeak, Solution, SolveReport, SolveTiming,
 };
 pub use newton::{NewtonReport, NewtonSettings, NewtonTiming};
+pub use problem::{
+    build_mesh, engine_for, field_data, field_data_of, model_of, solve, sweep, FemSettings,
+    FieldData, OuterChoice, Problem, Solved, SweepResult, MAX_CURRENT_A,
+};
 pub use system::OuterCondition;
 pub use validation::validation_cases;
 

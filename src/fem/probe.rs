@@ -331,7 +331,7 @@ pub struct PointValue {
 }
 
 /// The field of `a` on `mesh` at `p` (m) with the region laws `laws` (per region index, as
-/// [`super::api::model_of`] gives them); None outside the mesh. On a cell edge the first
+/// [`super::problem::model_of`] gives them); None outside the mesh. On a cell edge the first
 /// cell found gives B (A is continuous, B is not).
 pub fn point_value(
     mesh: &Mesh,

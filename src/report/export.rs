@@ -16,7 +16,7 @@
 
 use std::fmt::Write as _;
 
-use crate::fem::api::FieldData;
+use crate::fem::problem::FieldData;
 use crate::mesh::Order;
 
 fn cell_nodes(data: &FieldData, c: usize) -> [usize; 6] {

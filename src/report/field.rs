@@ -9,7 +9,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{write_atomic, ReportError};
-use crate::fem::api::FieldData;
+use crate::fem::problem::FieldData;
 
 /// Segments of the iso-line `level` of the vertex function `f` (marching triangles).
 pub fn iso_segments(data: &FieldData, f: &[f64], level: f64) -> Vec<[[f64; 2]; 2]> {

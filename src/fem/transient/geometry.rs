@@ -12,7 +12,7 @@ use super::problem::{MeshMotion, SnapshotRequest, TransientProblem};
 use super::record::TransientResult;
 use super::settings::TransientSettings;
 use super::solver::{run_controlled, Controlled};
-use crate::fem::api::{build_mesh, engine_for, FemSettings};
+use crate::fem::problem::{build_mesh, engine_for, FemSettings};
 use crate::fem::FemError;
 use crate::geometry::Geometry;
 use crate::mesh::Mesh;
@@ -200,7 +200,7 @@ pub fn run_on(
         probe_nodes: Vec::new(),
         snapshots: snapshots.clone(),
     };
-    let engine_for = |m: &Mesh| crate::fem::api::engine_for_mesh(geom, m, &s.fem);
+    let engine_for = |m: &Mesh| crate::fem::problem::engine_for_mesh(geom, m, &s.fem);
     let controlled = s.tolerance.map(|tolerance| Controlled {
         control: SpaceControl {
             tolerance,

@@ -24,7 +24,7 @@ pub use lines::{chain, clip_segment};
 pub use raster::{device_window, zoom_window, Raster};
 
 use super::ReportError;
-use crate::fem::api::FieldData;
+use crate::fem::problem::FieldData;
 use draw::{draw, layout, Layout};
 
 /// What colours the pixels.

@@ -3,7 +3,7 @@
 
 use super::colour::Scale;
 use super::Values;
-use crate::fem::api::FieldData;
+use crate::fem::problem::FieldData;
 
 /// The full view: the bounding box of the non-air cells with a 15 % margin, m.
 pub fn device_window(data: &FieldData) -> [f64; 4] {

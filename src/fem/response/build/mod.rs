@@ -13,7 +13,7 @@ use super::grid::Domain;
 use super::table::{ResponseTable, TableInterp};
 use super::{Response, ResponseError, Value};
 use crate::fem::engine::SolveReport;
-use crate::fem::api::{Problem, SweepResult};
+use crate::fem::problem::{Problem, SweepResult};
 use crate::fem::FemError;
 use nodes::{solve_row, Grid, Node};
 use rounds::{cell_bounds, check_solves, insert, judge, key, Estimates};

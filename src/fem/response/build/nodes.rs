@@ -4,7 +4,7 @@
 
 use super::response_err;
 use crate::fem::engine::SolveReport;
-use crate::fem::api::Problem;
+use crate::fem::problem::Problem;
 use crate::fem::response::table::{CellBound, ResponseTable, TableInterp};
 use crate::fem::FemError;
 
@@ -42,7 +42,7 @@ pub(super) fn solve_row(
     bounded: bool,
 ) -> Result<Vec<Node>, FemError> {
     enum State {
-        Bounded(Box<crate::fem::api::AtGap>),
+        Bounded(Box<crate::fem::problem::AtGap>),
         Coarse(Box<(crate::fem::Prepared, crate::fem::system::LinearSolver)>),
     }
     let mut state = if bounded {

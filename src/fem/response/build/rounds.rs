@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::nodes::{gap_field, hermite_field, solve_row, Grid, Job, Node};
 use super::{response_err, BuildStats, ResponseSettings};
-use crate::fem::api::Problem;
+use crate::fem::problem::Problem;
 use crate::fem::response::grid::{split_current, split_gap};
 use crate::fem::response::table::{CellBound, TableInterp};
 use crate::fem::response::{Response, Value};

@@ -1,6 +1,9 @@
-//! Geometry-level entry points: one solve at a gap and current, and the gap x current sweep
-//! (parallel over gaps, each gap's currents continued from the previous solution), with the
-//! conversion into a plain `MagneticMap` table (`magnetic_map.json`, in `fem::response`).
+//! The magnetic problem of a geometry ([`Problem`]: its morphable mesh, the engine on it and,
+//! when bounded, the fine level) with its settings and entry points: one solve at a gap and
+//! current, and the gap x current sweep (parallel over gaps, each gap's currents continued
+//! from the previous solution), with the conversion into a plain `MagneticMap` table
+//! (`magnetic_map.json`, in `fem::response`) and the field data of a solve for pictures and
+//! exports.
 
 use rayon::prelude::*;
 use serde::Serialize;
