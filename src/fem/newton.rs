@@ -126,7 +126,7 @@ pub struct NewtonStep {
 }
 
 /// The iteration report of a converged solve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct NewtonReport {
     /// Newton steps taken.
     pub iterations: usize,
@@ -367,9 +367,32 @@ fn eliminate(
     max_halvings: usize,
     timing: &mut NewtonTiming,
 ) -> bool {
+    let Some((patch, share, rest)) = elimination_patch(fun, eligible, cur) else {
+        return false;
+    };
+    let old: Vec<f64> = patch.nodes.iter().map(|&n| a[n]).collect();
+    let mut trial = a.to_vec();
+    let (solved, rnorm) = solve_patch(fun, &patch, &mut trial, rest, max_halvings, timing);
+    if !solved && rnorm > 0.5 * share.sqrt() {
+        // no real progress: leave the iterate as it was
+        return false;
+    }
+    update_from_patch(fun, &patch, a, &trial, &old, cur, values);
+    timing.eliminations += 1;
+    true
+}
+
+/// The patch of a nonlinear elimination: the fewest eligible dofs carrying
+/// [`ELIMINATION_SHARE`] of |R|^2, when at most [`ELIMINATION_MAX_DOFS`], with their share
+/// of |R|^2 and the norm of the rest of the residual; None when the residual is not local.
+fn elimination_patch(
+    fun: &Functional,
+    eligible: &[bool],
+    cur: &Iterate,
+) -> Option<(Patch, f64, f64)> {
     let total = cur.rnorm * cur.rnorm;
     if !(total > 0.0 && total.is_finite()) {
-        return false;
+        return None;
     }
     let mut order: Vec<usize> = (0..cur.r.len()).filter(|&d| eligible[d]).collect();
     order.sort_unstable_by(|&x, &y| (cur.r[y] * cur.r[y]).total_cmp(&(cur.r[x] * cur.r[x])));
@@ -380,13 +403,13 @@ fn eliminate(
             break;
         }
         if dofs.len() == ELIMINATION_MAX_DOFS {
-            return false;
+            return None;
         }
         share += cur.r[d] * cur.r[d];
         dofs.push(d);
     }
     if share < ELIMINATION_SHARE * total {
-        return false;
+        return None;
     }
     let rest = (total - share).max(0.0).sqrt();
     dofs.sort_unstable();
@@ -406,9 +429,21 @@ fn eliminate(
         cells,
         local,
     };
-    let old: Vec<f64> = patch.nodes.iter().map(|&n| a[n]).collect();
-    let mut trial = a.to_vec();
-    let (mut r, mut km, mut pi) = local_terms(fun, &patch, &trial);
+    Some((patch, share, rest))
+}
+
+/// Dense Newton on the patch (the rest of `trial` fixed) with the line search on the patch's
+/// part of Pi, until its residual is a tenth of `rest` (solved) or a step fails. Returns
+/// whether it was solved and the patch residual's norm at the end.
+fn solve_patch(
+    fun: &Functional,
+    patch: &Patch,
+    trial: &mut [f64],
+    rest: f64,
+    max_halvings: usize,
+    timing: &mut NewtonTiming,
+) -> (bool, f64) {
+    let (mut r, mut km, mut pi) = local_terms(fun, patch, trial);
     let mut solved = false;
     for _ in 0..ELIMINATION_MAX_STEPS {
         if r.norm() <= 0.1 * rest {
@@ -428,7 +463,7 @@ fn eliminate(
             for (l, &n) in patch.nodes.iter().enumerate() {
                 trial[n] = base[l] + alpha * dx[l];
             }
-            let t = local_terms(fun, &patch, &trial);
+            let t = local_terms(fun, patch, trial);
             let armijo = t.2 <= pi + 1e-4 * alpha * slope;
             let decrease = t.0.norm() <= (1.0 - 1e-4 * alpha) * r.norm();
             if t.0.norm().is_finite() && (armijo || decrease) {
@@ -442,12 +477,21 @@ fn eliminate(
         };
         (r, km, pi) = t;
     }
-    if !solved && r.norm() > 0.5 * share.sqrt() {
-        // no real progress: leave the iterate as it was
-        return false;
-    }
-    // a, R, Pi and the tangent: the patch cells' contributions at the old values out, at the
-    // new ones in
+    (solved, r.norm())
+}
+
+/// `a`, R, Pi and the tangent in `values` after the patch moved from `old` to its values in
+/// `trial`: the patch cells' contributions at the old values out, at the new ones in.
+fn update_from_patch(
+    fun: &Functional,
+    patch: &Patch,
+    a: &mut [f64],
+    trial: &[f64],
+    old: &[f64],
+    cur: &mut Iterate,
+    values: &mut [f64],
+) {
+    let topo = fun.topo;
     let mut de = 0.0;
     assemble_cells(
         topo,
@@ -477,8 +521,6 @@ fn eliminate(
     );
     cur.pi += de;
     cur.rnorm = norm(&cur.r);
-    timing.eliminations += 1;
-    true
 }
 
 /// The stopping test after a step (the last of `steps`; residual norm `rnorm`, load norm
@@ -513,6 +555,79 @@ fn is_converged(
         || (rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol))
 }
 
+/// One damped Newton step from the iterate `a` (residual in `cur`; both updated): the
+/// nonlinear elimination first (nonlinear materials, when enabled), the Newton direction, the
+/// line search (`trial` its scratch). Returns the step length and the relative update |dA|/|A|;
+/// Ok(Err(update)) with that update at the last step length tried when the line search found
+/// no decrease; Err when the tangent cannot be factorized.
+#[allow(clippy::too_many_arguments)]
+fn damped_step(
+    fun: &Functional,
+    eligible: &[bool],
+    a: &mut [f64],
+    cur: &mut Iterate,
+    trial: &mut [f64],
+    (linear, settings): (bool, &NewtonSettings),
+    solver: &mut LinearSolver,
+    timing: &mut NewtonTiming,
+) -> Result<Result<(f64, f64), f64>, FemError> {
+    if !linear && settings.eliminate {
+        eliminate(
+            fun,
+            eligible,
+            a,
+            cur,
+            &mut solver.values,
+            settings.max_halvings,
+            timing,
+        );
+    }
+    let dx = newton_direction(fun.topo, solver, &cur.r, timing)?;
+    let searched = line_search(
+        fun,
+        a,
+        &dx,
+        cur,
+        settings.max_halvings,
+        trial,
+        &mut solver.values,
+        timing,
+    );
+    let (alpha, next) = match searched {
+        Ok(found) => found,
+        Err(alpha) => return Ok(Err(alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE))),
+    };
+    a.copy_from_slice(trial);
+    *cur = next;
+    Ok(Ok((
+        alpha,
+        alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE),
+    )))
+}
+
+/// The goals' estimated error (`goal`) at the iterate `a` from its next Newton correction
+/// K^-1 (-R) with the tangent of the step just taken (factorized in `solver`; one
+/// triangular solve).
+fn goal_error_of_next_step(
+    fun: &Functional,
+    solver: &mut LinearSolver,
+    r: &[f64],
+    a: &[f64],
+    goal: GoalError,
+    timing: &mut NewtonTiming,
+) -> f64 {
+    let t = Instant::now();
+    let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
+    solver.solve(&mut delta);
+    timing.solves += 1;
+    timing.solve_s += t.elapsed().as_secs_f64();
+    let mut nodal = vec![0.0; a.len()];
+    for &(n, d) in &fun.free {
+        nodal[n] = delta[d];
+    }
+    goal(a, &nodal)
+}
+
 /// The estimated relative error of the reported quantities (force, flux linkage) of the
 /// iterate `a` (nodal) whose remaining Newton correction is about `delta` (nodal).
 pub type GoalError<'a> = &'a dyn Fn(&[f64], &[f64]) -> f64;
@@ -522,6 +637,11 @@ pub type GoalError<'a> = &'a dyn Fn(&[f64], &[f64]) -> f64;
 /// `goal_error` and `settings.error_tol`, Newton also stops when the goals' error estimated
 /// from the chord correction K_prev^-1 (-R) (one triangular solve with the factorization of
 /// the step just taken) is at most `error_tol`.
+///
+/// The last factorization (tangent at the previous iterate, |dA|/|A| = update away: <=
+/// update_tol, or with the error-controlled stop a few 1e-5 for a 1e-3 target) is kept in
+/// `solver` for the incremental inductance and the continuation predictor: its error is
+/// O(update), far below the discretisation error; for linear materials it is exact.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     topo: &Topology,
@@ -535,12 +655,7 @@ pub fn solve(
     goal_error: Option<GoalError>,
 ) -> Result<NewtonReport, FemError> {
     let fnorm = norm(f);
-    let mut report = NewtonReport {
-        iterations: 0,
-        initial_residual: 0.0,
-        steps: Vec::new(),
-        timing: NewtonTiming::default(),
-    };
+    let mut report = NewtonReport::default();
     let t_total = Instant::now();
     if fnorm == 0.0 {
         a.iter_mut().for_each(|x| *x = 0.0);
@@ -550,91 +665,61 @@ pub fn solve(
     let mut cur = fun.at(a, &mut solver.values, &mut report.timing);
     report.initial_residual = cur.rnorm / fnorm;
     let eligible = fun.elimination_eligible(linear);
+    let not_converged = |iterations, rnorm: f64, update, reason: &str| FemError::NotConverged {
+        iterations,
+        residual: rnorm / fnorm,
+        update,
+        reason: reason.into(),
+    };
     let mut trial = a.to_vec();
     for it in 1..=settings.max_iterations {
         if !cur.rnorm.is_finite() {
-            return Err(FemError::NotConverged {
-                iterations: it - 1,
-                residual: cur.rnorm / fnorm,
-                update: f64::NAN,
-                reason: "residual is not finite".into(),
-            });
+            return Err(not_converged(
+                it - 1,
+                cur.rnorm,
+                f64::NAN,
+                "residual is not finite",
+            ));
         }
-        if !linear && settings.eliminate {
-            eliminate(
-                &fun,
-                &eligible,
-                a,
-                &mut cur,
-                &mut solver.values,
-                settings.max_halvings,
-                &mut report.timing,
-            );
-        }
-        let dx = newton_direction(topo, solver, &cur.r, &mut report.timing)?;
-        let searched = line_search(
+        let (alpha, update) = damped_step(
             &fun,
+            &eligible,
             a,
-            &dx,
-            &cur,
-            settings.max_halvings,
+            &mut cur,
             &mut trial,
-            &mut solver.values,
+            (linear, settings),
+            solver,
             &mut report.timing,
-        );
-        let (alpha, next) = match searched {
-            Ok(found) => found,
-            Err(alpha) => {
-                return Err(FemError::NotConverged {
-                    iterations: it,
-                    residual: cur.rnorm / fnorm,
-                    update: alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE),
-                    reason: "line search found no decrease".into(),
-                })
-            }
-        };
-        a.copy_from_slice(&trial);
-        cur = next;
-        let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
+        )?
+        .map_err(|update| not_converged(it, cur.rnorm, update, "line search found no decrease"))?;
         report.iterations = it;
         report.steps.push(NewtonStep {
             residual: cur.rnorm / fnorm,
             update,
             alpha,
         });
-        let mut converged = is_converged(settings, &report.steps, linear, cur.rnorm, fnorm);
-        if let (false, false, 1.0, Some(tol), Some(goal)) =
-            (converged, linear, alpha, settings.error_tol, goal_error)
-        {
-            // the next Newton correction, with the tangent of the step just taken
-            let t = Instant::now();
-            let mut delta: Vec<f64> = cur.r.iter().map(|v| -v).collect();
-            solver.solve(&mut delta);
-            report.timing.solves += 1;
-            report.timing.solve_s += t.elapsed().as_secs_f64();
-            let mut nodal = vec![0.0; a.len()];
-            for &(n, d) in &fun.free {
-                nodal[n] = delta[d];
-            }
-            let e = goal(a, &nodal);
-            converged = e.is_finite() && e <= tol;
-        }
+        // the goals' error is estimated only after a full step that did not stop otherwise
+        let converged = is_converged(settings, &report.steps, linear, cur.rnorm, fnorm)
+            || match (linear, alpha, settings.error_tol, goal_error) {
+                (false, 1.0, Some(tol), Some(goal)) => {
+                    let e =
+                        goal_error_of_next_step(&fun, solver, &cur.r, a, goal, &mut report.timing);
+                    e.is_finite() && e <= tol
+                }
+                _ => false,
+            };
         if converged {
-            // The last factorization (tangent at the previous iterate, |dA|/|A| = update away:
-            // <= update_tol, or with the error-controlled stop a few 1e-5 for a 1e-3 target)
-            // is kept for the incremental inductance and the continuation predictor: its error
-            // is O(update), far below the discretisation error; for linear materials it is exact.
             report.timing.total_s = t_total.elapsed().as_secs_f64();
             return Ok(report);
         }
     }
-    let last = report.steps.last().cloned();
-    Err(FemError::NotConverged {
-        iterations: settings.max_iterations,
-        residual: cur.rnorm / fnorm,
-        update: last.map(|s| s.update).unwrap_or(f64::NAN),
-        reason: "iteration limit".into(),
-    })
+    let update = report.steps.last().map_or(f64::NAN, |s| s.update);
+    Err(not_converged(
+        settings.max_iterations,
+        cur.rnorm,
+        update,
+        "iteration limit",
+    ))
 }
 
 #[cfg(test)]

@@ -60,21 +60,7 @@ pub fn structured(
             points.push([r, z]);
         }
     }
-    let id = |i: usize, j: usize| j * nr + i;
-    let mut triangles = Vec::new();
-    for j in 0..nz - 1 {
-        for i in 0..nr - 1 {
-            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            // alternate the diagonal for a less biased mesh
-            if (i + j) % 2 == 0 {
-                triangles.push([a, b, c]);
-                triangles.push([a, c, d]);
-            } else {
-                triangles.push([a, b, d]);
-                triangles.push([b, c, d]);
-            }
-        }
-    }
+    let triangles = grid_triangles(nr, nz);
     let cell_region = triangles
         .iter()
         .map(|t| {
@@ -83,47 +69,10 @@ pub fn structured(
             region_of(r, z)
         })
         .collect();
-    let mut boundary = Vec::new();
-    let axis_r = rs[0] == 0.0;
-    for j in 0..nz - 1 {
-        boundary.push((
-            id(0, j),
-            id(0, j + 1),
-            if axis_r {
-                BoundaryKind::Axis
-            } else {
-                BoundaryKind::Outer
-            },
-        ));
-        boundary.push((id(nr - 1, j), id(nr - 1, j + 1), BoundaryKind::Outer));
-    }
-    for i in 0..nr - 1 {
-        boundary.push((id(i, 0), id(i + 1, 0), BoundaryKind::Outer));
-        boundary.push((id(i, nz - 1), id(i + 1, nz - 1), BoundaryKind::Outer));
-    }
-    let mut midpoints = None;
+    let boundary = grid_boundary(rs, nr, nz);
     let mut edge_mid: HashMap<(usize, usize), usize> = HashMap::new();
-    if order == Order::Quadratic {
-        let mut mids = Vec::with_capacity(triangles.len());
-        for t in &triangles {
-            let mut m = [0; 3];
-            for (k, (a, b)) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
-                .into_iter()
-                .enumerate()
-            {
-                let key = (a.min(b), a.max(b));
-                m[k] = *edge_mid.entry(key).or_insert_with(|| {
-                    points.push([
-                        0.5 * (points[a][0] + points[b][0]),
-                        0.5 * (points[a][1] + points[b][1]),
-                    ]);
-                    points.len() - 1
-                });
-            }
-            mids.push(m);
-        }
-        midpoints = Some(mids);
-    }
+    let midpoints =
+        (order == Order::Quadratic).then(|| edge_midpoints(&mut points, &triangles, &mut edge_mid));
     let boundary = boundary
         .into_iter()
         .map(|(a, b, kind)| BoundaryEdge {
@@ -144,6 +93,80 @@ pub fn structured(
         gap_velocity: gv,
         gap_m: 0.0,
     }
+}
+
+/// The triangles of an `nr` x `nz` node grid (row-major from the bottom left), two per
+/// grid cell, counter-clockwise, the diagonal alternating.
+fn grid_triangles(nr: usize, nz: usize) -> Vec<[usize; 3]> {
+    let id = |i: usize, j: usize| j * nr + i;
+    let mut triangles = Vec::new();
+    for j in 0..nz - 1 {
+        for i in 0..nr - 1 {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            // alternate the diagonal for a less biased mesh
+            if (i + j) % 2 == 0 {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([a, b, d]);
+                triangles.push([b, c, d]);
+            }
+        }
+    }
+    triangles
+}
+
+/// The boundary edges of an `nr` x `nz` node grid over the r lines `rs`: (from, to, kind),
+/// the r = `rs[0]` side the axis when it is at r = 0.
+fn grid_boundary(rs: &[f64], nr: usize, nz: usize) -> Vec<(usize, usize, BoundaryKind)> {
+    let id = |i: usize, j: usize| j * nr + i;
+    let mut boundary = Vec::new();
+    let axis_r = rs[0] == 0.0;
+    for j in 0..nz - 1 {
+        boundary.push((
+            id(0, j),
+            id(0, j + 1),
+            if axis_r {
+                BoundaryKind::Axis
+            } else {
+                BoundaryKind::Outer
+            },
+        ));
+        boundary.push((id(nr - 1, j), id(nr - 1, j + 1), BoundaryKind::Outer));
+    }
+    for i in 0..nr - 1 {
+        boundary.push((id(i, 0), id(i + 1, 0), BoundaryKind::Outer));
+        boundary.push((id(i, nz - 1), id(i + 1, nz - 1), BoundaryKind::Outer));
+    }
+    boundary
+}
+
+/// The P2 midpoints of `triangles`, one new point per edge (appended to `points`, recorded
+/// in `edge_mid` by the edge's sorted ends), per triangle in edge order 01, 12, 20.
+fn edge_midpoints(
+    points: &mut Vec<[f64; 2]>,
+    triangles: &[[usize; 3]],
+    edge_mid: &mut HashMap<(usize, usize), usize>,
+) -> Vec<[usize; 3]> {
+    let mut mids = Vec::with_capacity(triangles.len());
+    for t in triangles {
+        let mut m = [0; 3];
+        for (k, (a, b)) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+            .into_iter()
+            .enumerate()
+        {
+            let key = (a.min(b), a.max(b));
+            m[k] = *edge_mid.entry(key).or_insert_with(|| {
+                points.push([
+                    0.5 * (points[a][0] + points[b][0]),
+                    0.5 * (points[a][1] + points[b][1]),
+                ]);
+                points.len() - 1
+            });
+        }
+        mids.push(m);
+    }
+    mids
 }
 
 /// Region indices of [`pot_core`].
@@ -229,28 +252,7 @@ pub fn pot_core(order: Order, gap_m: f64, c: &PotCoreMesh) -> Mesh {
     }
     let _ = z_gap0;
     let z_split = zs[moving_from];
-    let region = move |r: f64, z: f64| -> usize {
-        let g = gap_m;
-        let (r, z) = (r / mm, z / mm);
-        let gz = g / mm;
-        if z > 3.0 + gz && z < 3.8 + gz && r < 7.5 {
-            POT_PLATE
-        } else if z > 3.8 + gz && z < 5.0 + gz && r < 1.0 {
-            POT_SHAFT
-        } else if (2.7..5.8).contains(&r) && (1.0..2.9).contains(&z) {
-            POT_COIL
-        } else if z > 0.0 && z < 3.0 && r < 7.5 {
-            let window = r > 2.5 && r < 6.0 && z > 0.8;
-            let bore = r < 1.2 && z > 0.8;
-            if window || bore {
-                POT_AIR
-            } else {
-                POT_STEEL
-            }
-        } else {
-            POT_AIR
-        }
-    };
+    let region = move |r: f64, z: f64| pot_core_region(r, z, gap_m);
     let gv = move |_r: f64, z: f64| {
         if z >= z_split - 1e-12 {
             1.0
@@ -270,4 +272,29 @@ pub fn pot_core(order: Order, gap_m: f64, c: &PotCoreMesh) -> Mesh {
     );
     m.gap_m = gap_m;
     m
+}
+
+/// The region of [`pot_core`] at (r, z), m, for the gap `gap_m`.
+fn pot_core_region(r: f64, z: f64, gap_m: f64) -> usize {
+    let mm = 1e-3;
+    let g = gap_m;
+    let (r, z) = (r / mm, z / mm);
+    let gz = g / mm;
+    if z > 3.0 + gz && z < 3.8 + gz && r < 7.5 {
+        POT_PLATE
+    } else if z > 3.8 + gz && z < 5.0 + gz && r < 1.0 {
+        POT_SHAFT
+    } else if (2.7..5.8).contains(&r) && (1.0..2.9).contains(&z) {
+        POT_COIL
+    } else if z > 0.0 && z < 3.0 && r < 7.5 {
+        let window = r > 2.5 && r < 6.0 && z > 0.8;
+        let bore = r < 1.2 && z > 0.8;
+        if window || bore {
+            POT_AIR
+        } else {
+            POT_STEEL
+        }
+    } else {
+        POT_AIR
+    }
 }

@@ -83,7 +83,7 @@ use serde::Serialize;
 
 use self::dual::{Dual, N};
 use self::kernel::{cell, CellIn, CellOut, FIELDS};
-use super::engine::{Engine, Prepared};
+use super::engine::{CoilSpec, Engine, Prepared};
 use super::system::{assemble, robin_nodes, LinearSolver, OuterCondition};
 use super::FemError;
 use crate::mesh::{Mesh, Order};
@@ -361,6 +361,52 @@ fn field_pass(cells: &Cells, a: &[f64], w: &[f64]) -> (f64, Vec<f64>, Vec<f64>) 
     (f, fa, g)
 }
 
+/// Per node, d/dX of (force, flux linkage, incremental inductance) per radian x 2 pi, at
+/// current `i`: the shape pass's terms and the coils' current density change with their
+/// cross-section (module docs).
+fn node_shape(p: &ShapePass, coils: &[CoilSpec], i: f64, n: usize) -> Vec<[[f64; 2]; 3]> {
+    let tp = 2.0 * PI;
+    let mut shape = vec![[[0.0; 2]; 3]; n];
+    for node in 0..n {
+        for c in 0..2 {
+            // d(v . u)/dX for v = a, z, w, y: sum over coils of N (dm_v / S - m_v dS / S^2)
+            let mut du = [0.0; FIELDS + 1];
+            for (k, coil) in coils.iter().enumerate() {
+                let s = p.coil[k][FIELDS + 1];
+                let ds = p.coil_m[k][FIELDS + 1][node][c];
+                for (j, d) in du.iter_mut().enumerate() {
+                    let m = p.coil[k][j];
+                    *d += coil.turns * (p.coil_m[k][j][node][c] / s - m * ds / (s * s));
+                }
+            }
+            let [du_a, du_z, du_w, du_y] = du;
+            shape[node][0][c] = tp * p.force[node][c] - p.rho[0][node][c] + i * du_z;
+            shape[node][1][c] = tp * (du_a - p.rho[1][node][c] + i * du_w);
+            shape[node][2][c] = tp * (2.0 * du_w - p.sigma[node][c] + p.rho[2][node][c] - i * du_y);
+        }
+    }
+    shape
+}
+
+/// Per coil, the derivatives with respect to its turns at current `i`.
+fn turn_derivatives(p: &ShapePass, coils: &[CoilSpec], i: f64) -> Vec<Derivatives> {
+    let tp = 2.0 * PI;
+    coils
+        .iter()
+        .enumerate()
+        .map(|(k, _)| {
+            let v = &p.coil[k];
+            let s = v[FIELDS + 1];
+            let per = |m: f64| m / s; // v . u_c / N_c
+            Derivatives {
+                force_n: i * per(v[1]),
+                flux_linkage_wb: tp * (per(v[0]) + i * per(v[2])),
+                incremental_inductance_h: tp * (2.0 * per(v[2]) - i * per(v[3])),
+            }
+        })
+        .collect()
+}
+
 /// The sensitivities of a converged solve `a` (nodal A_phi at `current_a` A) on `mesh`, the
 /// mesh `prep` was prepared from. Reassembles and refactorizes the tangent at `a` in `solver`
 /// (one assembly and factorization), then three triangular solves and two passes over the
@@ -407,26 +453,7 @@ pub fn sensitivity(
     let p = shape_pass(&cells, a, [&z, &w, &y], coils.len());
     let i = current_a;
     let tp = 2.0 * PI;
-    let n = mesh.points.len();
-    let mut shape = vec![[[0.0; 2]; 3]; n];
-    for node in 0..n {
-        for c in 0..2 {
-            // d(v . u)/dX for v = a, z, w, y: sum over coils of N (dm_v / S - m_v dS / S^2)
-            let mut du = [0.0; FIELDS + 1];
-            for (k, coil) in coils.iter().enumerate() {
-                let s = p.coil[k][FIELDS + 1];
-                let ds = p.coil_m[k][FIELDS + 1][node][c];
-                for (j, d) in du.iter_mut().enumerate() {
-                    let m = p.coil[k][j];
-                    *d += coil.turns * (p.coil_m[k][j][node][c] / s - m * ds / (s * s));
-                }
-            }
-            let [du_a, du_z, du_w, du_y] = du;
-            shape[node][0][c] = tp * p.force[node][c] - p.rho[0][node][c] + i * du_z;
-            shape[node][1][c] = tp * (du_a - p.rho[1][node][c] + i * du_w);
-            shape[node][2][c] = tp * (2.0 * du_w - p.sigma[node][c] + p.rho[2][node][c] - i * du_y);
-        }
-    }
+    let shape = node_shape(&p, coils, i, mesh.points.len());
     let energy_shape = p.energy.iter().map(|e| [tp * e[0], tp * e[1]]).collect();
     let region_factor = p
         .region
@@ -437,20 +464,7 @@ pub fn sensitivity(
             incremental_inductance_h: tp * (r[4] - r[3]),
         })
         .collect();
-    let turns = coils
-        .iter()
-        .enumerate()
-        .map(|(k, _)| {
-            let v = &p.coil[k];
-            let s = v[FIELDS + 1];
-            let per = |m: f64| m / s; // v . u_c / N_c
-            Derivatives {
-                force_n: i * per(v[1]),
-                flux_linkage_wb: tp * (per(v[0]) + i * per(v[2])),
-                incremental_inductance_h: tp * (2.0 * per(v[2]) - i * per(v[3])),
-            }
-        })
-        .collect();
+    let turns = turn_derivatives(&p, coils, i);
     let fixed_nodes = match topo.outer {
         OuterCondition::Asymptotic { .. } => robin_nodes(topo),
         OuterCondition::Dirichlet => Vec::new(),
