@@ -278,6 +278,47 @@ pub fn lateral_chain_restrained(
     } else {
         f64::INFINITY
     };
+    let dominant = dominant_part(
+        tip,
+        shaft,
+        kr,
+        (lat, rock, coup, contact),
+        (guided, restrained),
+    );
+    let guided_arm = -ct[(1, 0)] / ct[(1, 1)];
+    let (tip_k, arm) = match (tip, restrained) {
+        (TipCondition::Restrained, Some(r)) => r,
+        (TipCondition::Guided, _) => (guided, guided_arm),
+        _ => (pinned, 0.0),
+    };
+    Some(LateralChain {
+        tip_condition: tip,
+        spring_lateral_m_per_n: lat,
+        spring_rocking_m_per_n: rock,
+        spring_coupling_m_per_n: coup,
+        shaft_bending_m_per_n: shaft[0][0],
+        contact_m_per_n: contact,
+        tip_lateral_pinned_n_per_m: pinned,
+        tip_lateral_guided_n_per_m: guided,
+        guided_moment_arm_m: guided_arm,
+        tip_rotational_stiffness_nm_per_rad: kr,
+        moment_arm_m: arm,
+        tip_lateral_n_per_m: tip_k,
+        chain_n_per_m: 1.0 / (1.0 / tip_k + contact),
+        dominant,
+    })
+}
+
+/// The largest part of the chosen tip condition's compliance, by name: "spring lateral",
+/// "spring rocking", "shaft bending" or "contact" (the spring's lateral, rocking and coupling
+/// compliances and the contact's as given; the tip stiffness guided and restrained).
+fn dominant_part(
+    tip: TipCondition,
+    shaft: [[f64; 2]; 2],
+    kr: Option<f64>,
+    (lat, rock, coup, contact): (f64, f64, f64, f64),
+    (guided, restrained): (f64, Option<(f64, f64)>),
+) -> String {
     // Breakdown of the chosen condition's compliance. Guided: the shaft bends as a guided
     // beam (cs00 - cs01^2/cs11) and "spring rocking" is the remainder of the tip compliance.
     let shaft_g = shaft[0][0] - shaft[0][1] * shaft[1][0] / shaft[1][1];
@@ -308,36 +349,14 @@ pub fn lateral_chain_restrained(
             ]
         }
     };
-    let dominant = parts
+    parts
         .iter()
         .fold(
             ("", f64::NEG_INFINITY),
             |b, p| if p.1 > b.1 { *p } else { b },
         )
         .0
-        .to_string();
-    let guided_arm = -ct[(1, 0)] / ct[(1, 1)];
-    let (tip_k, arm) = match (tip, restrained) {
-        (TipCondition::Restrained, Some(r)) => r,
-        (TipCondition::Guided, _) => (guided, guided_arm),
-        _ => (pinned, 0.0),
-    };
-    Some(LateralChain {
-        tip_condition: tip,
-        spring_lateral_m_per_n: lat,
-        spring_rocking_m_per_n: rock,
-        spring_coupling_m_per_n: coup,
-        shaft_bending_m_per_n: shaft[0][0],
-        contact_m_per_n: contact,
-        tip_lateral_pinned_n_per_m: pinned,
-        tip_lateral_guided_n_per_m: guided,
-        guided_moment_arm_m: guided_arm,
-        tip_rotational_stiffness_nm_per_rad: kr,
-        moment_arm_m: arm,
-        tip_lateral_n_per_m: tip_k,
-        chain_n_per_m: 1.0 / (1.0 / tip_k + contact),
-        dominant,
-    })
+        .to_string()
 }
 
 /// The carriage and its new first mode.

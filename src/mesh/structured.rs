@@ -254,12 +254,34 @@ pub(super) fn z_breakpoints(geom: &Geometry, g0: f64) -> Result<Vec<Coord>, Mesh
 /// Builds the r and z grids at build gap `g0`.
 pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
     check_axis_aligned(geom, g0)?;
+    // z breakpoints: Coords, deduplicated on (base, factor), sorted at g0.
+    let zc = z_breakpoints(geom, g0)?;
+    // Refuse absurd requests before allocating: each 1-D grid is capped while it is built,
+    // then the product.
+    let cap = geom.mesh.max_nodes as f64;
+    let r = r_lines(geom, cap)?;
+    let (z, gap_layers) = z_lines(geom, &zc, g0, cap)?;
+    let nodes = r.len() as f64 * z.len() as f64;
+    if nodes > cap {
+        return Err(too_large(geom, nodes));
+    }
+    Ok(Grid { r, z, gap_layers })
+}
+
+/// The refusal of a grid of `estimated_nodes` nodes (over `mesh.max_nodes`).
+fn too_large(geom: &Geometry, estimated_nodes: f64) -> MeshError {
+    MeshError::TooLarge {
+        estimated_nodes,
+        max_nodes: geom.mesh.max_nodes,
+    }
+}
+
+/// The r grid lines: the region edges, the axis and the outer extent, graded between them
+/// by the size function (fine at the edges); refused beyond `cap` lines.
+fn r_lines(geom: &Geometry, cap: f64) -> Result<Vec<f64>, MeshError> {
     let c = &geom.mesh;
     let tol = tol_of(geom);
     let ext = geom.outer.extent_m;
-    let slope = c.growth - 1.0;
-
-    // r direction.
     let mut rb = region_r_coords(geom);
     let r_dev_hi = rb.iter().cloned().fold(0.0, f64::max);
     rb.push(0.0);
@@ -275,15 +297,38 @@ pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
         .collect();
     let r_size = SizeFn {
         breaks: &r_breaks,
-        slope,
+        slope: c.growth - 1.0,
         size: c.size_m,
         far: c.far_size_m,
         lo: 0.0,
         hi: r_dev_hi,
     };
+    let mut r = vec![0.0];
+    for w in rb.windows(2) {
+        let nodes = r_size
+            .interior_nodes(w[0], w[1], cap)
+            .ok_or_else(|| too_large(geom, f64::INFINITY))?;
+        r.extend(nodes);
+        r.push(w[1]);
+        if r.len() as f64 > cap {
+            return Err(too_large(geom, r.len() as f64));
+        }
+    }
+    Ok(r)
+}
 
-    // z direction: Coords, deduplicated on (base, factor), sorted at g0.
-    let zc = z_breakpoints(geom, g0)?;
+/// The z grid lines at `g0` between the breakpoints `zc`, each with its gap factor: `layers`
+/// uniform layers across each gap, graded by the size function elsewhere; refused beyond
+/// `cap` lines. Returns them with the fewest layers across a gap (0 without a gap).
+fn z_lines(
+    geom: &Geometry,
+    zc: &[Coord],
+    g0: f64,
+    cap: f64,
+) -> Result<(Vec<ZLine>, usize), MeshError> {
+    let c = &geom.mesh;
+    let tol = tol_of(geom);
+    let ext = geom.outer.extent_m;
     let is_gap =
         |a: &Coord, b: &Coord| (a.base_m - b.base_m).abs() <= tol && b.gap_factor > a.gap_factor;
     let layers = c.gap_layers;
@@ -305,31 +350,12 @@ pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
     let zs_dev: Vec<f64> = region_z_coords(geom).iter().map(|z| z.at(g0)).collect();
     let z_size = SizeFn {
         breaks: &z_breaks,
-        slope,
+        slope: c.growth - 1.0,
         size: c.size_m,
         far: c.far_size_m,
         lo: zs_dev.iter().cloned().fold(f64::INFINITY, f64::min),
         hi: zs_dev.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
     };
-
-    // Refuse absurd requests before allocating: each 1-D grid is capped while it is built,
-    // then the product.
-    let cap = c.max_nodes as f64;
-    let too_large = |estimated_nodes: f64| MeshError::TooLarge {
-        estimated_nodes,
-        max_nodes: c.max_nodes,
-    };
-    let mut r = vec![0.0];
-    for w in rb.windows(2) {
-        let nodes = r_size
-            .interior_nodes(w[0], w[1], cap)
-            .ok_or_else(|| too_large(f64::INFINITY))?;
-        r.extend(nodes);
-        r.push(w[1]);
-        if r.len() as f64 > cap {
-            return Err(too_large(r.len() as f64));
-        }
-    }
     let mut z = vec![ZLine {
         z0: zc[0].at(g0),
         v: zc[0].gap_factor,
@@ -345,7 +371,7 @@ pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
         } else {
             z_size
                 .interior_nodes(a, b, cap)
-                .ok_or_else(|| too_large(f64::INFINITY))?
+                .ok_or_else(|| too_large(geom, f64::INFINITY))?
         };
         for x in interior.into_iter().chain(std::iter::once(b)) {
             let s = (x - a) / (b - a);
@@ -359,17 +385,13 @@ pub(super) fn grids(geom: &Geometry, g0: f64) -> Result<Grid, MeshError> {
             last.v = w[1].gap_factor;
         }
         if z.len() as f64 > cap {
-            return Err(too_large(z.len() as f64));
+            return Err(too_large(geom, z.len() as f64));
         }
-    }
-    let nodes = r.len() as f64 * z.len() as f64;
-    if nodes > cap {
-        return Err(too_large(nodes));
     }
     if gap_layers == usize::MAX {
         gap_layers = 0;
     }
-    Ok(Grid { r, z, gap_layers })
+    Ok((z, gap_layers))
 }
 
 /// Builds the P1 mesh of a grid at build gap `g0`.
@@ -431,6 +453,24 @@ pub(super) fn mesh_from_grid(geom: &Geometry, grid: &Grid, g0: f64) -> Mesh {
             cell_region.push(reg);
         }
     }
+    let boundary = grid_boundary(nr, nz);
+    Mesh {
+        order: Order::Linear,
+        points,
+        triangles,
+        midpoints: None,
+        cell_region,
+        region_names,
+        boundary,
+        gap_velocity,
+        gap_m: g0,
+    }
+}
+
+/// The boundary edges of an `nr` x `nz` cell grid: the axis (r = 0) and the outer boundary
+/// on the other three sides.
+fn grid_boundary(nr: usize, nz: usize) -> Vec<BoundaryEdge> {
+    let stride = nr + 1;
     let mut boundary = Vec::with_capacity(2 * (nr + nz));
     for j in 0..nz {
         let a = j * stride;
@@ -459,15 +499,5 @@ pub(super) fn mesh_from_grid(geom: &Geometry, grid: &Grid, g0: f64) -> Mesh {
             kind: BoundaryKind::Outer,
         });
     }
-    Mesh {
-        order: Order::Linear,
-        points,
-        triangles,
-        midpoints: None,
-        cell_region,
-        region_names,
-        boundary,
-        gap_velocity,
-        gap_m: g0,
-    }
+    boundary
 }
