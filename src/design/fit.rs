@@ -77,68 +77,33 @@ where
     let m = r.len();
     let mut cost = r.norm_squared();
     let mut lambda = 1e-3;
-    let max_abs = |r: &DVector<f64>| r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    on_iteration(&LmIteration {
-        iteration: 0,
-        cost,
-        max_abs_residual: max_abs(&r),
-        params: p.iter().copied().collect(),
-        lambda: 0.0,
-    });
+    on_iteration(&LmIteration::at(0, cost, &r, &p, 0.0));
     let mut iterations = 0;
     let mut converged = false;
     let mut jac = DMatrix::zeros(m, n);
     while iterations < settings.max_iterations {
         iterations += 1;
-        for j in 0..n {
-            let h = if p[j] == 0.0 {
-                settings.fd_step
-            } else {
-                settings.fd_step * p[j].abs()
-            };
-            let mut q = p.clone();
-            q[j] += h;
-            let rq = DVector::from_vec(residuals(q.as_slice())?);
-            jac.set_column(j, &((rq - &r) / h));
-        }
+        forward_jacobian(&mut residuals, &p, &r, settings.fd_step, &mut jac)?;
         let jtj = jac.transpose() * &jac;
         let jtr = jac.transpose() * &r;
-        let mut accepted = false;
-        for _ in 0..30 {
-            let mut a = jtj.clone();
-            for k in 0..n {
-                a[(k, k)] += lambda * jtj[(k, k)].max(1e-300);
+        let trial = unbounded_trial(
+            &mut residuals,
+            (&jtj, &jtr),
+            &p,
+            cost,
+            &mut lambda,
+            settings,
+        );
+        let accepted = trial.is_some();
+        if let Some((q, rq, c, small)) = trial {
+            p = q;
+            r = rq;
+            cost = c;
+            on_iteration(&LmIteration::at(iterations, cost, &r, &p, lambda));
+            lambda = (lambda * 0.3).max(1e-12);
+            if small {
+                converged = true;
             }
-            let Some(step) = a.lu().solve(&(-&jtr)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let q = &p + &step;
-            if let Some(rq) = residuals(q.as_slice()) {
-                let rq = DVector::from_vec(rq);
-                let c = rq.norm_squared();
-                if c.is_finite() && c <= cost {
-                    let small =
-                        step.norm() <= settings.rel_tolerance * (p.norm() + settings.rel_tolerance);
-                    p = q;
-                    r = rq;
-                    cost = c;
-                    on_iteration(&LmIteration {
-                        iteration: iterations,
-                        cost,
-                        max_abs_residual: max_abs(&r),
-                        params: p.iter().copied().collect(),
-                        lambda,
-                    });
-                    lambda = (lambda * 0.3).max(1e-12);
-                    accepted = true;
-                    if small {
-                        converged = true;
-                    }
-                    break;
-                }
-            }
-            lambda *= 10.0;
         }
         if !accepted || converged {
             // No step decreases the cost: a (local) minimum to the resolution of the Jacobian.
@@ -146,9 +111,85 @@ where
             break;
         }
     }
-    let std_errors = if m > n {
+    Some(FitResult {
+        params: p.iter().copied().collect(),
+        std_errors: standard_errors(&jac, cost, m, n),
+        rms_residual: (cost / m.max(1) as f64).sqrt(),
+        iterations,
+        converged,
+    })
+}
+
+/// The forward-difference Jacobian of `residuals` at `p` (residuals `r`) into `jac`: step
+/// `fd_step` relative to |p_j| (absolute at p_j = 0). None when the model cannot be evaluated.
+fn forward_jacobian<F>(
+    residuals: &mut F,
+    p: &DVector<f64>,
+    r: &DVector<f64>,
+    fd_step: f64,
+    jac: &mut DMatrix<f64>,
+) -> Option<()>
+where
+    F: FnMut(&[f64]) -> Option<Vec<f64>>,
+{
+    for j in 0..p.len() {
+        let h = if p[j] == 0.0 {
+            fd_step
+        } else {
+            fd_step * p[j].abs()
+        };
+        let mut q = p.clone();
+        q[j] += h;
+        let rq = DVector::from_vec(residuals(q.as_slice())?);
+        jac.set_column(j, &((rq - r) / h));
+    }
+    Some(())
+}
+
+/// Up to 30 damped Gauss-Newton trials (J^T J + lambda diag(J^T J)) dp = -J^T r from `p`
+/// (`lambda` x10 after each rejected one): the first that does not raise the cost, as (point,
+/// residuals, cost, whether the step was small), `lambda` as it was accepted; None when none.
+fn unbounded_trial<F>(
+    residuals: &mut F,
+    (jtj, jtr): (&DMatrix<f64>, &DVector<f64>),
+    p: &DVector<f64>,
+    cost: f64,
+    lambda: &mut f64,
+    settings: &FitSettings,
+) -> Option<(DVector<f64>, DVector<f64>, f64, bool)>
+where
+    F: FnMut(&[f64]) -> Option<Vec<f64>>,
+{
+    for _ in 0..30 {
+        let mut a = jtj.clone();
+        for k in 0..p.len() {
+            a[(k, k)] += *lambda * jtj[(k, k)].max(1e-300);
+        }
+        let Some(step) = a.lu().solve(&(-jtr)) else {
+            *lambda *= 10.0;
+            continue;
+        };
+        let q = p + &step;
+        if let Some(rq) = residuals(q.as_slice()) {
+            let rq = DVector::from_vec(rq);
+            let c = rq.norm_squared();
+            if c.is_finite() && c <= cost {
+                let small =
+                    step.norm() <= settings.rel_tolerance * (p.norm() + settings.rel_tolerance);
+                return Some((q, rq, c, small));
+            }
+        }
+        *lambda *= 10.0;
+    }
+    None
+}
+
+/// The parameters' standard errors from the Gauss-Newton covariance s^2 (J^T J)^-1,
+/// s^2 = cost / (m - n): None each when m <= n or J^T J is singular.
+fn standard_errors(jac: &DMatrix<f64>, cost: f64, m: usize, n: usize) -> Vec<Option<f64>> {
+    if m > n {
         let s2 = cost / (m - n) as f64;
-        match (jac.transpose() * &jac).try_inverse() {
+        match (jac.transpose() * jac).try_inverse() {
             Some(cov) => (0..n)
                 .map(|k| Some((s2 * cov[(k, k)]).max(0.0).sqrt()))
                 .collect(),
@@ -156,14 +197,7 @@ where
         }
     } else {
         vec![None; n]
-    };
-    Some(FitResult {
-        params: p.iter().copied().collect(),
-        std_errors,
-        rms_residual: (cost / m.max(1) as f64).sqrt(),
-        iterations,
-        converged,
-    })
+    }
 }
 
 /// One accepted (or final) iteration of [`bounded_levenberg_marquardt`].
@@ -179,6 +213,19 @@ pub struct LmIteration {
     pub params: Vec<f64>,
     /// Damping parameter lambda of the accepted step (0 for the starting point).
     pub lambda: f64,
+}
+
+impl LmIteration {
+    /// The record of iteration `iteration` at parameters `p` with residuals `r`.
+    fn at(iteration: usize, cost: f64, r: &DVector<f64>, p: &DVector<f64>, lambda: f64) -> Self {
+        LmIteration {
+            iteration,
+            cost,
+            max_abs_residual: r.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+            params: p.iter().copied().collect(),
+            lambda,
+        }
+    }
 }
 
 /// Result of [`bounded_levenberg_marquardt`].
@@ -368,13 +415,7 @@ where
     let mut r = DVector::from_vec(residuals(p.as_slice())?);
     let mut cost = r.norm_squared();
     let max_abs = |r: &DVector<f64>| r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    let mut history = vec![LmIteration {
-        iteration: 0,
-        cost,
-        max_abs_residual: max_abs(&r),
-        params: p.iter().copied().collect(),
-        lambda: 0.0,
-    }];
+    let mut history = vec![LmIteration::at(0, cost, &r, &p, 0.0)];
     on_iteration(&history[0]);
     let mut lambda = 1e-3;
     let mut iterations = 0;
@@ -416,13 +457,7 @@ where
         };
         let small_gain = cost - t.cost <= settings.cost_tolerance * cost;
         (p, r, cost) = (t.p, t.r, t.cost);
-        let it = LmIteration {
-            iteration: iterations,
-            cost,
-            max_abs_residual: max_abs(&r),
-            params: p.iter().copied().collect(),
-            lambda,
-        };
+        let it = LmIteration::at(iterations, cost, &r, &p, lambda);
         on_iteration(&it);
         history.push(it);
         jac = jacobian_at(&mut residuals, &p, &r, lo, hi, settings.fd_step)?;

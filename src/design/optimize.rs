@@ -199,19 +199,7 @@ pub fn minimize(
         arg: "optimisation start".into(),
         problem,
     };
-    if x0.len() != n || bounds.len() != n {
-        return Err(bad(format!(
-            "{} values and {} bounds for {n} variables",
-            x0.len(),
-            bounds.len()
-        )));
-    }
-    if let Some(i) = (0..n).find(|&i| !(bounds[i].0..=bounds[i].1).contains(&x0[i])) {
-        return Err(bad(format!(
-            "x_{i} = {} outside its bounds {:?}",
-            x0[i], bounds[i]
-        )));
-    }
+    check_start(x0, &bounds, n).map_err(bad)?;
     let cache = RefCell::new(Cache {
         model,
         last: None,
@@ -221,58 +209,10 @@ pub fn minimize(
     if let Err(r) = cache.borrow_mut().at(x0) {
         return Err(bad(format!("the start point is refused: {}", r.0)));
     }
-    let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        match cache.borrow_mut().at(x) {
-            Ok(e) => {
-                if let Some(g) = grad {
-                    g.copy_from_slice(&e.gradient);
-                }
-                e.objective
-            }
-            Err(_) => {
-                if let Some(g) = grad {
-                    g.iter_mut().for_each(|v| *v = 0.0);
-                }
-                f64::INFINITY
-            }
-        }
-    };
+    let objective = objective_of(&cache);
     // SLSQP's constraints are c(x) <= 0: c = -g.
-    let nonlinear: Vec<Box<dyn slsqp::Func<()> + '_>> = (0..names.len())
-        .map(|j| {
-            let cache = &cache;
-            Box::new(
-                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-                    match cache.borrow_mut().at(x) {
-                        Ok(e) => {
-                            if let Some(g) = grad {
-                                for (gi, d) in g.iter_mut().zip(&e.jacobian[j]) {
-                                    *gi = -d;
-                                }
-                            }
-                            -e.constraints[j]
-                        }
-                        Err(_) => 0.0,
-                    }
-                },
-            ) as Box<dyn slsqp::Func<()> + '_>
-        })
-        .collect();
-    let lin: Vec<Box<dyn slsqp::Func<()> + '_>> = linear
-        .iter()
-        .map(|c| {
-            Box::new(
-                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-                    if let Some(g) = grad {
-                        for (gi, a) in g.iter_mut().zip(&c.coefficients) {
-                            *gi = -a;
-                        }
-                    }
-                    -slack(c, x)
-                },
-            ) as Box<dyn slsqp::Func<()> + '_>
-        })
-        .collect();
+    let nonlinear = nonlinear_constraints(&cache, names.len());
+    let lin = linear_constraints(&linear);
     let cons: Vec<&dyn slsqp::Func<()>> = nonlinear
         .iter()
         .chain(lin.iter())
@@ -311,6 +251,92 @@ pub fn minimize(
         history: cache.history,
         active,
     })
+}
+
+/// Why `x0` cannot start the minimisation of `n` variables within `bounds`, if it cannot.
+fn check_start(x0: &[f64], bounds: &[(f64, f64)], n: usize) -> Result<(), String> {
+    if x0.len() != n || bounds.len() != n {
+        return Err(format!(
+            "{} values and {} bounds for {n} variables",
+            x0.len(),
+            bounds.len()
+        ));
+    }
+    if let Some(i) = (0..n).find(|&i| !(bounds[i].0..=bounds[i].1).contains(&x0[i])) {
+        return Err(format!(
+            "x_{i} = {} outside its bounds {:?}",
+            x0[i], bounds[i]
+        ));
+    }
+    Ok(())
+}
+
+/// SLSQP's objective: the model's through `cache` (a refused point costs infinity, gradient 0).
+fn objective_of<'c, 'm: 'c>(
+    cache: &'c RefCell<Cache<'m>>,
+) -> impl Fn(&[f64], Option<&mut [f64]>, &mut ()) -> f64 + use<'c, 'm> {
+    move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+        match cache.borrow_mut().at(x) {
+            Ok(e) => {
+                if let Some(g) = grad {
+                    g.copy_from_slice(&e.gradient);
+                }
+                e.objective
+            }
+            Err(_) => {
+                if let Some(g) = grad {
+                    g.iter_mut().for_each(|v| *v = 0.0);
+                }
+                f64::INFINITY
+            }
+        }
+    }
+}
+
+/// SLSQP's form (c(x) <= 0, c = -g) of the model's `count` nonlinear constraints, each
+/// evaluated through `cache` (a refused point gives 0).
+fn nonlinear_constraints<'c>(
+    cache: &'c RefCell<Cache<'_>>,
+    count: usize,
+) -> Vec<Box<dyn slsqp::Func<()> + 'c>> {
+    (0..count)
+        .map(|j| {
+            Box::new(
+                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    match cache.borrow_mut().at(x) {
+                        Ok(e) => {
+                            if let Some(g) = grad {
+                                for (gi, d) in g.iter_mut().zip(&e.jacobian[j]) {
+                                    *gi = -d;
+                                }
+                            }
+                            -e.constraints[j]
+                        }
+                        Err(_) => 0.0,
+                    }
+                },
+            ) as Box<dyn slsqp::Func<()> + 'c>
+        })
+        .collect()
+}
+
+/// SLSQP's form (c(x) <= 0) of the linear constraints.
+fn linear_constraints(linear: &[Linear]) -> Vec<Box<dyn slsqp::Func<()> + '_>> {
+    linear
+        .iter()
+        .map(|c| {
+            Box::new(
+                move |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    if let Some(g) = grad {
+                        for (gi, a) in g.iter_mut().zip(&c.coefficients) {
+                            *gi = -a;
+                        }
+                    }
+                    -slack(c, x)
+                },
+            ) as Box<dyn slsqp::Func<()> + '_>
+        })
+        .collect()
 }
 
 /// The active constraints at `x` and their least-squares multipliers (module docs).

@@ -440,6 +440,8 @@ fn rounded(v: &[f64]) -> Vec<f64> {
 }
 
 /// Runs the optimisation of `input` (see the module docs); `on_record` sees every evaluation.
+/// The steps: the variables' start values checked, the rounds (`Trust::round`) until one
+/// ends the run or the budget is spent, the optimum rounded and evaluated (`Trust::finish`).
 pub fn run(
     input: &DesignInput,
     req: &Request,
@@ -465,43 +467,79 @@ pub fn run(
             .constraints
             .iter()
             .any(|c| c.quantity == Quantity::OperatingTime);
-    let mut v = start.clone();
-    let mut cur = input.clone();
-    let mut rounds: Vec<Round> = Vec::new();
-    let mut history: Vec<Record> = Vec::new();
-    let mut transient_runs = 0;
-    let mut f_scale = f64::NAN;
+    let mut trust = Trust {
+        req,
+        limit_op,
+        needs_op,
+        vars,
+        v: start.clone(),
+        cur: input.clone(),
+        rounds: Vec::new(),
+        history: Vec::new(),
+        transient_runs: 0,
+        f_scale: f64::NAN,
+        move_limit: req.move_limit,
+    };
     let mut last_model: Option<DesignModel> = None;
-    let mut op_end: Option<f64> = None;
-    let mut move_limit = req.move_limit;
     for round in 1..=req.max_rounds.max(1) {
-        let budget = req.max_evaluations.saturating_sub(history.len());
+        let budget = req.max_evaluations.saturating_sub(trust.history.len());
         if budget < 2 {
             break;
         }
-        let problem = chain::design_problem(&cur)?;
-        let nodes = problem.nodes();
-        let om = if needs_op {
-            transient_runs += 1 + vars.len();
-            Some(op_model(&cur, &vars, &v, limit_op)?)
-        } else {
-            None
-        };
-        let spec = RoundSpec {
-            start: cur.clone(),
-            vars: vars.clone(),
-            objective: (req.objective, req.maximize),
-            f_scale: 1.0,
-            constraints: req.constraints.clone(),
-            op_model: om.clone(),
-            round,
-            move_limit,
-        };
-        let mut model = DesignModel::new(spec, problem)?;
-        if round == 1 {
-            vars = model.vars.clone();
+        let (model, done) = trust.round(round, budget, on_record)?;
+        last_model = Some(model);
+        if done {
+            break;
         }
-        let u0: Vec<f64> = model.scaled(&v).iter().map(|u| u.clamp(0.0, 1.0)).collect();
+    }
+    let Some(model) = last_model else {
+        return Err(arg(
+            "--max-evaluations",
+            format!(
+                "{} evaluations are too few for a round",
+                req.max_evaluations
+            ),
+        ));
+    };
+    trust.finish(input, model, t0)
+}
+
+/// The optimisation between its rounds: the request, the point reached (values `v`, the file
+/// moved there `cur`), the rounds and evaluations so far, the objective's scale (from the
+/// first round's start) and the move limit of the next round.
+struct Trust<'r> {
+    req: &'r Request,
+    /// The operating-time requirement's limit (the transient's end).
+    limit_op: f64,
+    /// The objective or a constraint is the operating time (transient runs needed).
+    needs_op: bool,
+    vars: Vec<Variable>,
+    v: Vec<f64>,
+    cur: DesignInput,
+    rounds: Vec<Round>,
+    history: Vec<Record>,
+    transient_runs: usize,
+    f_scale: f64,
+    move_limit: f64,
+}
+
+impl Trust<'_> {
+    /// One round on the mesh at the point reached: SLSQP within the move limits, the end cut
+    /// back to a valid file, the round recorded. Returns its model and whether the run ends
+    /// (the round ended feasible, inside its move limits, the objective not moved).
+    fn round<'a>(
+        &mut self,
+        round: usize,
+        budget: usize,
+        on_record: super::design_model::OnRecord<'a>,
+    ) -> Result<(DesignModel<'a>, bool), crate::Error> {
+        let req = self.req;
+        let (mut model, nodes, om) = self.round_model(round)?;
+        let u0: Vec<f64> = model
+            .scaled(&self.v)
+            .iter()
+            .map(|u| u.clamp(0.0, 1.0))
+            .collect();
         let q0 = model.quantities(&model.physical(&u0)).map_err(|r| {
             arg(
                 "optimisation start",
@@ -510,9 +548,9 @@ pub fn run(
         })?;
         let f0 = q0.values[req.objective.index()];
         if round == 1 {
-            f_scale = f0.abs().max(1e-12);
+            self.f_scale = f0.abs().max(1e-12);
         }
-        model.f_scale = f_scale;
+        model.f_scale = self.f_scale;
         let settings = Settings {
             max_evaluations: budget,
             ftol_rel: 1e-8,
@@ -520,19 +558,19 @@ pub fn run(
         };
         model.on_record = Some(on_record);
         let out = optimize::minimize(&mut model, &u0, &settings)?;
-        let (v_new, next) = valid_end(&cur, &vars, &v, model.physical(&out.x))?;
-        let f1 = out.objective * f_scale * if req.maximize { -1.0 } else { 1.0 };
-        op_end = if needs_op {
-            transient_runs += 1;
-            Some(op_time(&next, limit_op)?)
+        let (v_new, next) = valid_end(&self.cur, &self.vars, &self.v, model.physical(&out.x))?;
+        let f1 = out.objective * self.f_scale * if req.maximize { -1.0 } else { 1.0 };
+        let op_end = if self.needs_op {
+            self.transient_runs += 1;
+            Some(op_time(&next, self.limit_op)?)
         } else {
             None
         };
         let refused = model.log.iter().filter(|r| r.refused.is_some()).count();
-        rounds.push(Round {
+        self.rounds.push(Round {
             round,
             nodes,
-            start: v.clone(),
+            start: self.v.clone(),
             end: v_new.clone(),
             objective: [f0, f1],
             status: out.status.clone(),
@@ -542,81 +580,120 @@ pub fn run(
             operating_time_end_s: op_end,
             active: physical_active(&model, &out.active, &v_new),
         });
-        history.append(&mut model.log);
+        self.history.append(&mut model.log);
+        let (feasible, at_limit) = self.judge_end(&model, &out.x, op_end);
+        let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
+        if !feasible {
+            self.move_limit *= 0.5;
+        }
+        self.v = v_new;
+        self.cur = next;
+        Ok((model, feasible && !at_limit && !moved))
+    }
+
+    /// The round's model on the mesh at the point reached (re-adapted there), with the mesh's
+    /// nodes and the operating time's linear model there (when needed); after round 1 the
+    /// variables are the model's (their scales set).
+    fn round_model<'a>(
+        &mut self,
+        round: usize,
+    ) -> Result<(DesignModel<'a>, usize, Option<OperatingTimeModel>), crate::Error> {
+        let problem = chain::design_problem(&self.cur)?;
+        let nodes = problem.nodes();
+        let om = if self.needs_op {
+            self.transient_runs += 1 + self.vars.len();
+            Some(op_model(&self.cur, &self.vars, &self.v, self.limit_op)?)
+        } else {
+            None
+        };
+        let spec = RoundSpec {
+            start: self.cur.clone(),
+            vars: self.vars.clone(),
+            objective: (self.req.objective, self.req.maximize),
+            f_scale: 1.0,
+            constraints: self.req.constraints.clone(),
+            op_model: om.clone(),
+            round,
+            move_limit: self.move_limit,
+        };
+        let model = DesignModel::new(spec, problem)?;
+        if round == 1 {
+            self.vars = model.vars.clone();
+        }
+        Ok((model, nodes, om))
+    }
+
+    /// Whether the round's end `x` (scaled; `op_end` its operating time by the transient) met
+    /// every constraint, and whether it is at its move limits.
+    fn judge_end(&self, model: &DesignModel, x: &[f64], op_end: Option<f64>) -> (bool, bool) {
         let op_ok = op_end.is_none_or(|t| {
-            req.constraints
+            self.req
+                .constraints
                 .iter()
                 .filter(|c| c.quantity == Quantity::OperatingTime)
                 .all(|c| c.slack(t).0 >= 0.0)
         });
-        let feasible = op_ok && end_feasible(&model, &out.x);
+        let feasible = op_ok && end_feasible(model, x);
         let at_limit = model
             .move_box
             .iter()
-            .zip(&out.x)
+            .zip(x)
             .any(|(b, &u)| (b.0 > 0.0 && u - b.0 < 1e-6) || (b.1 < 1.0 && b.1 - u < 1e-6));
-        let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
-        if !feasible {
-            move_limit *= 0.5;
-        }
-        v = v_new;
-        cur = next;
-        last_model = Some(model);
-        if feasible && !at_limit && !moved {
-            break;
-        }
+        (feasible, at_limit)
     }
-    let Some(mut model) = last_model else {
-        return Err(arg(
-            "--max-evaluations",
-            format!(
-                "{} evaluations are too few for a round",
-                req.max_evaluations
-            ),
-        ));
-    };
-    let v_final = rounded(&v);
-    let q = model.quantities(&v_final).map_err(|r| {
-        crate::Error::Design(DesignError::Stage {
-            stage: "optimisation".into(),
-            problem: format!("the optimum (rounded) cannot be evaluated: {}", r.0),
+
+    /// The optimum: the values reached rounded as the file keeps them, every quantity there on
+    /// the last round's mesh (the operating time by its transient), the record of the run.
+    fn finish(
+        self,
+        input: &DesignInput,
+        mut model: DesignModel,
+        t0: std::time::Instant,
+    ) -> Result<Optimum, crate::Error> {
+        let req = self.req;
+        let v_final = rounded(&self.v);
+        let q = model.quantities(&v_final).map_err(|r| {
+            crate::Error::Design(DesignError::Stage {
+                stage: "optimisation".into(),
+                problem: format!("the optimum (rounded) cannot be evaluated: {}", r.0),
+            })
+        })?;
+        let mut fixed: Vec<Option<f64>> = q
+            .values
+            .iter()
+            .map(|x| x.is_finite().then_some(*x))
+            .collect();
+        let mut transient_runs = self.transient_runs;
+        if self.needs_op {
+            let final_input = moved_input(input, &self.vars, &v_final)?;
+            transient_runs += 1;
+            fixed[Quantity::OperatingTime.index()] = Some(op_time(&final_input, self.limit_op)?);
+        } else {
+            fixed[Quantity::OperatingTime.index()] = None;
+        }
+        let constraints_fixed_mesh = req
+            .constraints
+            .iter()
+            .map(|c| c.slack(fixed[c.quantity.index()].unwrap_or(f64::NAN)).0)
+            .collect();
+        debug_assert_eq!(fixed.len(), N_QUANTITIES);
+        let evaluations = self.history.len();
+        Ok(Optimum {
+            source: input.geometry.source.clone(),
+            request: Request {
+                vars: self.vars,
+                ..req.clone()
+            },
+            values: v_final,
+            fixed_mesh: fixed,
+            constraints_fixed_mesh,
+            rounds: self.rounds,
+            history: self.history,
+            evaluations,
+            transient_runs,
+            elapsed_s: t0.elapsed().as_secs_f64(),
         })
-    })?;
-    let mut fixed: Vec<Option<f64>> = q
-        .values
-        .iter()
-        .map(|x| x.is_finite().then_some(*x))
-        .collect();
-    if needs_op {
-        let final_input = moved_input(input, &vars, &v_final)?;
-        transient_runs += 1;
-        fixed[Quantity::OperatingTime.index()] = Some(op_time(&final_input, limit_op)?);
-    } else {
-        fixed[Quantity::OperatingTime.index()] = None;
     }
-    let constraints_fixed_mesh = req
-        .constraints
-        .iter()
-        .map(|c| c.slack(fixed[c.quantity.index()].unwrap_or(f64::NAN)).0)
-        .collect();
-    let _ = op_end;
-    debug_assert_eq!(fixed.len(), N_QUANTITIES);
-    let evaluations = history.len();
-    Ok(Optimum {
-        source: input.geometry.source.clone(),
-        request: Request {
-            vars,
-            ..req.clone()
-        },
-        values: v_final,
-        fixed_mesh: fixed,
-        constraints_fixed_mesh,
-        rounds,
-        history,
-        evaluations,
-        transient_runs,
-        elapsed_s: t0.elapsed().as_secs_f64(),
-    })
 }
 
 /// Every quantity of a full design evaluation (the values `stiffact design` reports; the

@@ -107,6 +107,18 @@ impl Requirement {
         }
     }
 
+    /// [`Requirement::new`] with the source as [`verdicts`] builds it (basis, words).
+    fn with_source(
+        name: &str,
+        value: f64,
+        bound: Bound,
+        limit: f64,
+        unit: &str,
+        source: (Basis, String),
+    ) -> Requirement {
+        Requirement::new(name, value, bound, limit, unit, (source.0, &source.1))
+    }
+
     /// A non-finite value never passes; `depends_on` is filled from [`depends_on`] by name.
     pub fn new(
         name: &str,
@@ -334,98 +346,8 @@ pub fn envelope(geom: &crate::geometry::Geometry, gap_m: f64) -> (f64, f64) {
 /// The verdicts of `v` against `limits`; `set` names the keys the file's `[requirements]`
 /// section set (their basis is `file`).
 pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<Requirement> {
-    let src = |key: &str, basis: Basis, default: &str| -> (Basis, String) {
-        if set.iter().any(|k| k == key) {
-            (Basis::File, format!("file [requirements] {key}"))
-        } else {
-            (basis, default.to_string())
-        }
-    };
-    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
-    let req = |name: &str, value: f64, bound, limit, unit, s: (Basis, String)| {
-        Requirement::new(name, value, bound, limit, unit, (s.0, &s.1))
-    };
-    let time_source = {
-        let (b, t) = src(
-            "operating_time_max_s",
-            Basis::Paper,
-            "paper Table 4 (operating time < 1 ms)",
-        );
-        let beside = v
-            .static_operating_time_s
-            .map_or(String::new(), |t| format!("; static map {:.4} ms", t * 1e3));
-        (b, format!("{t}{beside}"))
-    };
-    let mut out = vec![
-        req(
-            "contact force",
-            v.contact_force_n,
-            Bound::AtLeast,
-            limits.contact_force_min_n,
-            "N",
-            src(
-                "contact_force_min_n",
-                Basis::Paper,
-                "paper Table 4 (required contact force > 30 mN)",
-            ),
-        ),
-        req(
-            v.operating_time_name,
-            nan(v.operating_time_s),
-            Bound::AtMost,
-            limits.operating_time_max_s,
-            "s",
-            time_source,
-        ),
-        req(
-            "total height",
-            v.total_height_m * 1e3,
-            Bound::AtMost,
-            limits.total_height_max_mm,
-            "mm",
-            src(
-                "total_height_max_mm",
-                Basis::Paper,
-                "paper Table 4 (total height 4 mm)",
-            ),
-        ),
-        req(
-            "outer diameter",
-            v.diameter_m * 1e3,
-            Bound::AtMost,
-            limits.diameter_max_mm,
-            "mm",
-            src(
-                "diameter_max_mm",
-                Basis::Paper,
-                "paper Table 4 (diameter 15 mm)",
-            ),
-        ),
-        req(
-            "stick margin",
-            v.stick_margin,
-            Bound::AtLeast,
-            limits.stick_margin_min,
-            "-",
-            src(
-                "stick_margin_min",
-                Basis::Physical,
-                "physical: the friction contact holds the expected vibration",
-            ),
-        ),
-        req(
-            "spring fatigue safety factor",
-            v.fatigue_safety_factor,
-            Bound::AtLeast,
-            limits.fatigue_safety_factor_min,
-            "-",
-            src(
-                "fatigue_safety_factor_min",
-                Basis::Physical,
-                "physical: spring stress at full stroke below the fatigue strength",
-            ),
-        ),
-    ];
+    let mut out = table_4_verdicts(v, limits, set);
+    out.extend(physical_verdicts(v, limits, set));
     let servo = [
         ("DSA gain margin", v.dsa_margins.0, "dsa_gain_margin_min_db"),
         (
@@ -446,13 +368,14 @@ pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<R
         } else {
             (limits.dsa_phase_margin_min_deg, "deg")
         };
-        out.push(req(
+        out.push(Requirement::with_source(
             name,
-            nan(value),
+            value.unwrap_or(f64::NAN),
             Bound::AtLeast,
             limit,
             unit,
-            src(
+            source(
+                set,
                 key,
                 Basis::Convention,
                 "convention of servo practice (GM >= 6 dB, PM >= 30 deg), not from the paper",
@@ -460,7 +383,7 @@ pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<R
         ));
     }
     if let Some(max) = limits.current_120hz_ratio_max {
-        out.push(req(
+        out.push(Requirement::with_source(
             "120 Hz current ratio",
             v.current_120hz_ratio,
             Bound::AtMost,
@@ -477,6 +400,114 @@ pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<R
         ));
     }
     out
+}
+
+/// Where a limit comes from: the file when its `[requirements]` section set `key`, else
+/// `basis` with the words `default`.
+fn source(set: &[String], key: &str, basis: Basis, default: &str) -> (Basis, String) {
+    if set.iter().any(|k| k == key) {
+        (Basis::File, format!("file [requirements] {key}"))
+    } else {
+        (basis, default.to_string())
+    }
+}
+
+/// The verdicts on the paper's Table 4: contact force, operating time, height, diameter.
+fn table_4_verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<Requirement> {
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let time_source = {
+        let (b, t) = source(
+            set,
+            "operating_time_max_s",
+            Basis::Paper,
+            "paper Table 4 (operating time < 1 ms)",
+        );
+        let beside = v
+            .static_operating_time_s
+            .map_or(String::new(), |t| format!("; static map {:.4} ms", t * 1e3));
+        (b, format!("{t}{beside}"))
+    };
+    vec![
+        Requirement::with_source(
+            "contact force",
+            v.contact_force_n,
+            Bound::AtLeast,
+            limits.contact_force_min_n,
+            "N",
+            source(
+                set,
+                "contact_force_min_n",
+                Basis::Paper,
+                "paper Table 4 (required contact force > 30 mN)",
+            ),
+        ),
+        Requirement::with_source(
+            v.operating_time_name,
+            nan(v.operating_time_s),
+            Bound::AtMost,
+            limits.operating_time_max_s,
+            "s",
+            time_source,
+        ),
+        Requirement::with_source(
+            "total height",
+            v.total_height_m * 1e3,
+            Bound::AtMost,
+            limits.total_height_max_mm,
+            "mm",
+            source(
+                set,
+                "total_height_max_mm",
+                Basis::Paper,
+                "paper Table 4 (total height 4 mm)",
+            ),
+        ),
+        Requirement::with_source(
+            "outer diameter",
+            v.diameter_m * 1e3,
+            Bound::AtMost,
+            limits.diameter_max_mm,
+            "mm",
+            source(
+                set,
+                "diameter_max_mm",
+                Basis::Paper,
+                "paper Table 4 (diameter 15 mm)",
+            ),
+        ),
+    ]
+}
+
+/// The physical verdicts: the contact holds against vibration, the spring against fatigue.
+fn physical_verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<Requirement> {
+    vec![
+        Requirement::with_source(
+            "stick margin",
+            v.stick_margin,
+            Bound::AtLeast,
+            limits.stick_margin_min,
+            "-",
+            source(
+                set,
+                "stick_margin_min",
+                Basis::Physical,
+                "physical: the friction contact holds the expected vibration",
+            ),
+        ),
+        Requirement::with_source(
+            "spring fatigue safety factor",
+            v.fatigue_safety_factor,
+            Bound::AtLeast,
+            limits.fatigue_safety_factor_min,
+            "-",
+            source(
+                set,
+                "fatigue_safety_factor_min",
+                Basis::Physical,
+                "physical: spring stress at full stroke below the fatigue strength",
+            ),
+        ),
+    ]
 }
 
 #[cfg(test)]

@@ -340,17 +340,76 @@ impl ShardRecord {
     }
 }
 
+/// Checks the shard record `r` against the `first` of the set (one file, one study, one
+/// split into `count`, each point of `width` values and of this shard) and marks it in `seen`
+/// (per shard index, the directory that gave it), refusing a shard given twice.
+fn check_record(
+    r: &ShardRecord,
+    first: &ShardRecord,
+    (width, count): (Option<usize>, usize),
+    seen: &mut [Option<String>],
+) -> Result<(), MergeError> {
+    let bad = |problem: String| MergeError::Shard {
+        dir: r.dir.clone(),
+        problem,
+    };
+    if r.header.input_sha256 != first.header.input_sha256 {
+        return Err(bad(format!(
+            "input file hash {} differs from {}'s {}: shards of different files",
+            r.header.input_sha256, first.dir, first.header.input_sha256
+        )));
+    }
+    if r.header.total_points != first.header.total_points || r.rest != first.rest {
+        return Err(bad(format!(
+            "a different study from {}'s (grid, tolerances, seed or size differ)",
+            first.dir
+        )));
+    }
+    let s = r.header.shard.unwrap_or(Shard::WHOLE);
+    if s.index == 0 || s.index > s.count {
+        return Err(bad(format!("shard {}/{} does not exist", s.index, s.count)));
+    }
+    if let Some(p) = r
+        .points
+        .iter()
+        .find(|p| Some(p.values.len()) != width && width.is_some())
+    {
+        return Err(bad(format!(
+            "point {} has {} values for {} varied paths",
+            p.index,
+            p.values.len(),
+            width.unwrap_or(0)
+        )));
+    }
+    if s.count != count {
+        return Err(bad(format!(
+            "shard {}/{} of a {}-way split, but {} is of a {count}-way split",
+            s.index, s.count, s.count, first.dir
+        )));
+    }
+    if let Some(other) = &seen[s.index - 1] {
+        return Err(bad(format!(
+            "shard {}/{count} given twice (also {other})",
+            s.index
+        )));
+    }
+    seen[s.index - 1] = Some(r.dir.clone());
+    if let Some(p) = r.points.iter().find(|p| !s.takes(p.index)) {
+        return Err(bad(format!(
+            "point {} does not belong to shard {}/{count}",
+            p.index, s.index
+        )));
+    }
+    Ok(())
+}
+
 /// Joins shard records into the whole study's points, in index order, after checking that
 /// they are the N shards of one study, each once, covering every point once.
 pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, MergeError> {
     let first = records
         .first()
         .ok_or_else(|| MergeError::Set("no shard directories given".into()))?;
-    let (sha, total, rest) = (
-        first.header.input_sha256.clone(),
-        first.header.total_points,
-        first.rest.clone(),
-    );
+    let (total, rest) = (first.header.total_points, first.rest.clone());
     let count = first.header.shard.unwrap_or(Shard::WHOLE).count;
     if count > MAX_SHARDS {
         return Err(MergeError::Shard {
@@ -365,57 +424,7 @@ pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, Mer
         .map(Vec::len);
     let mut seen = vec![None::<String>; count];
     for r in &records {
-        let bad = |problem: String| MergeError::Shard {
-            dir: r.dir.clone(),
-            problem,
-        };
-        if r.header.input_sha256 != sha {
-            return Err(bad(format!(
-                "input file hash {} differs from {}'s {sha}: shards of different files",
-                r.header.input_sha256, first.dir
-            )));
-        }
-        if r.header.total_points != total || r.rest != rest {
-            return Err(bad(format!(
-                "a different study from {}'s (grid, tolerances, seed or size differ)",
-                first.dir
-            )));
-        }
-        let s = r.header.shard.unwrap_or(Shard::WHOLE);
-        if s.index == 0 || s.index > s.count {
-            return Err(bad(format!("shard {}/{} does not exist", s.index, s.count)));
-        }
-        if let Some(p) = r
-            .points
-            .iter()
-            .find(|p| Some(p.values.len()) != width && width.is_some())
-        {
-            return Err(bad(format!(
-                "point {} has {} values for {} varied paths",
-                p.index,
-                p.values.len(),
-                width.unwrap_or(0)
-            )));
-        }
-        if s.count != count {
-            return Err(bad(format!(
-                "shard {}/{} of a {}-way split, but {} is of a {count}-way split",
-                s.index, s.count, s.count, first.dir
-            )));
-        }
-        if let Some(other) = &seen[s.index - 1] {
-            return Err(bad(format!(
-                "shard {}/{count} given twice (also {other})",
-                s.index
-            )));
-        }
-        seen[s.index - 1] = Some(r.dir.clone());
-        if let Some(p) = r.points.iter().find(|p| !s.takes(p.index)) {
-            return Err(bad(format!(
-                "point {} does not belong to shard {}/{count}",
-                p.index, s.index
-            )));
-        }
+        check_record(r, first, (width, count), &mut seen)?;
     }
     let missing: Vec<String> = seen
         .iter()

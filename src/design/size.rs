@@ -260,103 +260,155 @@ fn facing_rate(
 /// The validity constraints of `set` (see the module docs).
 pub fn constraints(set: &ParameterSet) -> Vec<LinearConstraint> {
     let geom = set.geometry();
-    let np = set.params.len();
-    let x0: Vec<f64> = set.params.iter().map(|p| p.value).collect();
-    let geometric: Vec<bool> = set
-        .params
-        .iter()
-        .map(|p| matches!(p.kind, ParamKind::Coordinate | ParamKind::FilletRadius))
-        .collect();
-    let vel = |k: usize, reg: usize, i: usize| -> [f64; 2] {
-        if geometric[k] {
-            set.vertex_velocity[k][reg][i]
-        } else {
-            [0.0; 2]
-        }
+    let rates = Rates {
+        set,
+        x0: set.params.iter().map(|p| p.value).collect(),
+        geometric: set
+            .params
+            .iter()
+            .map(|p| matches!(p.kind, ParamKind::Coordinate | ParamKind::FilletRadius))
+            .collect(),
     };
     let mut out: Vec<LinearConstraint> = Vec::new();
     for g in [geom.gap.min_m, geom.gap.max_m] {
         let polys: Vec<Vec<[f64; 2]>> =
             geom.regions.iter().map(|r| r.shape.polygon_at(g)).collect();
-        for (ra, pa) in polys.iter().enumerate() {
-            for (i, &v) in pa.iter().enumerate() {
-                for (rb, pb) in polys.iter().enumerate() {
-                    let n = pb.len();
-                    let mut best: Option<(f64, usize)> = None;
-                    for e in 0..n {
-                        if ra == rb && (e == i || (e + 1) % n == i) {
-                            continue;
-                        }
-                        let (a, b) = (pb[e], pb[(e + 1) % n]);
-                        if let Some((d, _, _)) = facing(v, a, b) {
-                            if d > 1e-12 && best.is_none_or(|x| d < x.0) {
-                                best = Some((d, e));
-                            }
-                        }
-                    }
-                    let Some((d, e)) = best else { continue };
-                    let (a, b) = (pb[e], pb[(e + 1) % n]);
-                    let coef: Vec<f64> = (0..np)
-                        .map(|k| {
-                            facing_rate(
-                                v,
-                                a,
-                                b,
-                                vel(k, ra, i),
-                                vel(k, rb, e),
-                                vel(k, rb, (e + 1) % n),
-                            ) * 1e3
-                        })
-                        .collect();
-                    if coef.iter().all(|c| c.abs() < 1e-12) {
-                        continue;
-                    }
-                    // d(x) ~ d0 + c . (x - x0) >= dmin, in mm
-                    let c0: f64 = coef.iter().zip(&x0).map(|(c, x)| c * x).sum();
-                    out.push(LinearConstraint {
-                        coefficients: coef,
-                        lower: MIN_CLEARANCE_MM - d * 1e3 + c0,
-                        what: format!(
-                            "vertex {i} of {} clear of edge {e} of {} ({:.4} mm at gap {:.1} um)",
-                            geom.regions[ra].name,
-                            geom.regions[rb].name,
-                            d * 1e3,
-                            g * 1e6
-                        ),
-                    });
-                }
-            }
-        }
+        clearance_constraints(&rates, &polys, g, &mut out);
         // every edge keeps a length (a fillet fits its corner, a thickness stays positive)
-        for (ra, pa) in polys.iter().enumerate() {
-            let n = pa.len();
-            for e in 0..n {
-                let (a, b) = (pa[e], pa[(e + 1) % n]);
-                let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-                let coef: Vec<f64> = (0..np)
-                    .map(|k| {
-                        let (da, db) = (vel(k, ra, e), vel(k, ra, (e + 1) % n));
-                        ((b[0] - a[0]) * (db[0] - da[0]) + (b[1] - a[1]) * (db[1] - da[1])) / len
-                            * 1e3
-                    })
-                    .collect();
-                if coef.iter().all(|c| c.abs() < 1e-12) {
-                    continue;
-                }
-                let c0: f64 = coef.iter().zip(&x0).map(|(c, x)| c * x).sum();
-                out.push(LinearConstraint {
-                    coefficients: coef,
-                    lower: MIN_CLEARANCE_MM - len * 1e3 + c0,
-                    what: format!(
-                        "edge {e} of {} keeps a length ({:.4} mm)",
-                        geom.regions[ra].name,
-                        len * 1e3
-                    ),
-                });
+        edge_length_constraints(&rates, &polys, &mut out);
+    }
+    dedup(out)
+}
+
+/// The parameters' vertex velocities (zero for a parameter that moves no vertex) and their
+/// values `x0`, for the linearised constraints.
+struct Rates<'a> {
+    set: &'a ParameterSet,
+    x0: Vec<f64>,
+    /// Per parameter: it moves vertices (a coordinate or a fillet radius).
+    geometric: Vec<bool>,
+}
+
+impl Rates<'_> {
+    /// The velocity of vertex `i` of region `reg` with parameter `k`.
+    fn vel(&self, k: usize, reg: usize, i: usize) -> [f64; 2] {
+        if self.geometric[k] {
+            self.set.vertex_velocity[k][reg][i]
+        } else {
+            [0.0; 2]
+        }
+    }
+
+    /// The constraint `coef . x >= lower` that keeps a distance `d0 + coef . (x - x0)` (mm) at
+    /// least `MIN_CLEARANCE_MM`; None when no parameter moves it.
+    fn linearised(&self, coef: Vec<f64>, d0_mm: f64, what: String) -> Option<LinearConstraint> {
+        if coef.iter().all(|c| c.abs() < 1e-12) {
+            return None;
+        }
+        let c0: f64 = coef.iter().zip(&self.x0).map(|(c, x)| c * x).sum();
+        Some(LinearConstraint {
+            coefficients: coef,
+            lower: MIN_CLEARANCE_MM - d0_mm + c0,
+            what,
+        })
+    }
+}
+
+/// The nearest edge of `pb` (region `rb`) that vertex `i` at `v` of region `ra` faces, not one
+/// of its own edges: (distance, edge).
+fn nearest_facing(
+    v: [f64; 2],
+    (ra, i): (usize, usize),
+    rb: usize,
+    pb: &[[f64; 2]],
+) -> Option<(f64, usize)> {
+    let n = pb.len();
+    let mut best: Option<(f64, usize)> = None;
+    for e in 0..n {
+        if ra == rb && (e == i || (e + 1) % n == i) {
+            continue;
+        }
+        let (a, b) = (pb[e], pb[(e + 1) % n]);
+        if let Some((d, _, _)) = facing(v, a, b) {
+            if d > 1e-12 && best.is_none_or(|x| d < x.0) {
+                best = Some((d, e));
             }
         }
     }
-    dedup(out)
+    best
+}
+
+/// At gap `g` (region polygons `polys`): every vertex keeps its clearance to the nearest edge
+/// of every region it faces.
+fn clearance_constraints(
+    rates: &Rates,
+    polys: &[Vec<[f64; 2]>],
+    g: f64,
+    out: &mut Vec<LinearConstraint>,
+) {
+    let geom = rates.set.geometry();
+    let np = rates.x0.len();
+    for (ra, pa) in polys.iter().enumerate() {
+        for (i, &v) in pa.iter().enumerate() {
+            for (rb, pb) in polys.iter().enumerate() {
+                let n = pb.len();
+                let Some((d, e)) = nearest_facing(v, (ra, i), rb, pb) else {
+                    continue;
+                };
+                let (a, b) = (pb[e], pb[(e + 1) % n]);
+                let coef: Vec<f64> = (0..np)
+                    .map(|k| {
+                        facing_rate(
+                            v,
+                            a,
+                            b,
+                            rates.vel(k, ra, i),
+                            rates.vel(k, rb, e),
+                            rates.vel(k, rb, (e + 1) % n),
+                        ) * 1e3
+                    })
+                    .collect();
+                // d(x) ~ d0 + c . (x - x0) >= dmin, in mm
+                let what = format!(
+                    "vertex {i} of {} clear of edge {e} of {} ({:.4} mm at gap {:.1} um)",
+                    geom.regions[ra].name,
+                    geom.regions[rb].name,
+                    d * 1e3,
+                    g * 1e6
+                );
+                out.extend(rates.linearised(coef, d * 1e3, what));
+            }
+        }
+    }
+}
+
+/// Every edge of the region polygons `polys` keeps a length.
+fn edge_length_constraints(
+    rates: &Rates,
+    polys: &[Vec<[f64; 2]>],
+    out: &mut Vec<LinearConstraint>,
+) {
+    let geom = rates.set.geometry();
+    let np = rates.x0.len();
+    for (ra, pa) in polys.iter().enumerate() {
+        let n = pa.len();
+        for e in 0..n {
+            let (a, b) = (pa[e], pa[(e + 1) % n]);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let coef: Vec<f64> = (0..np)
+                .map(|k| {
+                    let (da, db) = (rates.vel(k, ra, e), rates.vel(k, ra, (e + 1) % n));
+                    ((b[0] - a[0]) * (db[0] - da[0]) + (b[1] - a[1]) * (db[1] - da[1])) / len * 1e3
+                })
+                .collect();
+            let what = format!(
+                "edge {e} of {} keeps a length ({:.4} mm)",
+                geom.regions[ra].name,
+                len * 1e3
+            );
+            out.extend(rates.linearised(coef, len * 1e3, what));
+        }
+    }
 }
 
 /// Drops constraints whose coefficients and bound repeat another's.
