@@ -134,86 +134,8 @@ pub fn vtu_text(data: &FieldData, cell_extra: &[(&str, &[f64])]) -> String {
     }
     s.push_str("</FieldData>\n");
     let _ = writeln!(s, "<Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">");
-    s.push_str("<Points>\n");
-    data_array(
-        &mut s,
-        "Float64",
-        "Points",
-        3,
-        m.points.iter().map(|p| format!("{:e} {:e} 0", p[0], p[1])),
-    );
-    s.push_str("</Points>\n<Cells>\n");
-    data_array(
-        &mut s,
-        "Int64",
-        "connectivity",
-        1,
-        (0..nc)
-            .flat_map(|c| cell_nodes(data, c)[..nn].to_vec())
-            .map(|v| v.to_string()),
-    );
-    data_array(
-        &mut s,
-        "Int64",
-        "offsets",
-        1,
-        (1..=nc).map(|c| (c * nn).to_string()),
-    );
-    data_array(
-        &mut s,
-        "UInt8",
-        "types",
-        1,
-        (0..nc).map(|_| vtk_type.to_string()),
-    );
-    s.push_str("</Cells>\n<PointData Scalars=\"|B|\">\n");
-    let b = nodal_b(data);
-    let two_pi = 2.0 * std::f64::consts::PI;
-    data_array(
-        &mut s,
-        "Float64",
-        "A_phi",
-        1,
-        data.a_nodes.iter().map(|a| format!("{a:e}")),
-    );
-    data_array(
-        &mut s,
-        "Float64",
-        "flux",
-        1,
-        data.a_nodes
-            .iter()
-            .zip(&m.points)
-            .map(|(a, p)| format!("{:e}", two_pi * p[0] * a)),
-    );
-    data_array(
-        &mut s,
-        "Float64",
-        "B_r",
-        1,
-        b.iter().map(|x| format!("{:e}", x[0])),
-    );
-    data_array(
-        &mut s,
-        "Float64",
-        "B_z",
-        1,
-        b.iter().map(|x| format!("{:e}", x[1])),
-    );
-    data_array(
-        &mut s,
-        "Float64",
-        "|B|",
-        1,
-        b.iter().map(|x| format!("{:e}", x[0].hypot(x[1]))),
-    );
-    data_array(
-        &mut s,
-        "Float64",
-        "B",
-        3,
-        b.iter().map(|x| format!("{:e} {:e} 0", x[0], x[1])),
-    );
+    vtu_points_and_cells(&mut s, data, nn, vtk_type);
+    vtu_point_data(&mut s, data);
     s.push_str("</PointData>\n<CellData Scalars=\"region\">\n");
     data_array(
         &mut s,
@@ -233,6 +155,98 @@ pub fn vtu_text(data: &FieldData, cell_extra: &[(&str, &[f64])]) -> String {
     }
     s.push_str("</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     s
+}
+
+/// The `<Points>` and `<Cells>` of [`vtu_text`]: coordinates, connectivity (`nn` nodes per
+/// cell), offsets and the VTK cell type.
+fn vtu_points_and_cells(s: &mut String, data: &FieldData, nn: usize, vtk_type: u8) {
+    let m = &data.mesh;
+    let nc = m.triangles.len();
+    s.push_str("<Points>\n");
+    data_array(
+        s,
+        "Float64",
+        "Points",
+        3,
+        m.points.iter().map(|p| format!("{:e} {:e} 0", p[0], p[1])),
+    );
+    s.push_str("</Points>\n<Cells>\n");
+    data_array(
+        s,
+        "Int64",
+        "connectivity",
+        1,
+        (0..nc)
+            .flat_map(|c| cell_nodes(data, c)[..nn].to_vec())
+            .map(|v| v.to_string()),
+    );
+    data_array(
+        s,
+        "Int64",
+        "offsets",
+        1,
+        (1..=nc).map(|c| (c * nn).to_string()),
+    );
+    data_array(
+        s,
+        "UInt8",
+        "types",
+        1,
+        (0..nc).map(|_| vtk_type.to_string()),
+    );
+}
+
+/// The `<PointData>` of [`vtu_text`] (opened): A_phi, flux, B_r, B_z, |B| and B at the nodes.
+fn vtu_point_data(s: &mut String, data: &FieldData) {
+    let m = &data.mesh;
+    s.push_str("</Cells>\n<PointData Scalars=\"|B|\">\n");
+    let b = nodal_b(data);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    data_array(
+        s,
+        "Float64",
+        "A_phi",
+        1,
+        data.a_nodes.iter().map(|a| format!("{a:e}")),
+    );
+    data_array(
+        s,
+        "Float64",
+        "flux",
+        1,
+        data.a_nodes
+            .iter()
+            .zip(&m.points)
+            .map(|(a, p)| format!("{:e}", two_pi * p[0] * a)),
+    );
+    data_array(
+        s,
+        "Float64",
+        "B_r",
+        1,
+        b.iter().map(|x| format!("{:e}", x[0])),
+    );
+    data_array(
+        s,
+        "Float64",
+        "B_z",
+        1,
+        b.iter().map(|x| format!("{:e}", x[1])),
+    );
+    data_array(
+        s,
+        "Float64",
+        "|B|",
+        1,
+        b.iter().map(|x| format!("{:e}", x[0].hypot(x[1]))),
+    );
+    data_array(
+        s,
+        "Float64",
+        "B",
+        3,
+        b.iter().map(|x| format!("{:e} {:e} 0", x[0], x[1])),
+    );
 }
 
 /// A ParaView collection of `(time s, file relative to the .pvd)` entries: one time series.

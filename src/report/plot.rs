@@ -593,58 +593,7 @@ fn draw_panel_dispatch<DB: DrawingBackend>(
     }
     mesh.draw().map_err(fail)?;
     for (i, s) in series.iter().enumerate() {
-        let colour = COLOURS[i % COLOURS.len()];
-        let style = ShapeStyle::from(&colour).stroke_width(2);
-        let sparse = s.runs.iter().map(Vec::len).sum::<usize>() <= SPARSE_POINTS;
-        let mut first = true;
-        for run in &s.runs {
-            let pts = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
-            let drawn = if s.markers {
-                chart
-                    .draw_series(pts.map(|p| Circle::new(p, 5, style.filled())))
-                    .map_err(fail)?
-            } else {
-                if sparse {
-                    // Few points: mark them, so a one-point run is visible and the samples
-                    // are not mistaken for a smooth curve.
-                    let marks = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
-                    chart
-                        .draw_series(marks.map(|p| Circle::new(p, 4, style.filled())))
-                        .map_err(fail)?;
-                }
-                chart
-                    .draw_series(LineSeries::new(pts, style))
-                    .map_err(fail)?
-            };
-            if first {
-                if s.markers {
-                    drawn
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
-                } else if sparse {
-                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                        EmptyElement::at((x, y))
-                            + PathElement::new(vec![(0, 0), (20, 0)], colour.stroke_width(2))
-                            + Circle::new((10, 0), 4, colour.filled())
-                    });
-                } else {
-                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
-                }
-                first = false;
-            }
-        }
-        if s.runs.is_empty() {
-            // Nothing drawable: still list the series in the legend, so the gap is visible.
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .map_err(fail)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-        }
+        draw_series(&mut chart, panel, COLOURS[i % COLOURS.len()], s, (&xa, &ya))?;
     }
     chart
         .configure_series_labels()
@@ -654,6 +603,77 @@ fn draw_panel_dispatch<DB: DrawingBackend>(
         .position(legend_corner(series, &xa, &ya))
         .draw()
         .map_err(fail)?;
+    Ok(())
+}
+
+/// A panel's chart: linear coordinates (log axes are mapped by their [`Axis`]).
+type PanelChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// One series of a panel in `colour`: its runs as lines (marked when sparse) or as markers,
+/// and its legend entry (also for a series with nothing drawable).
+fn draw_series<'a, DB: DrawingBackend + 'a>(
+    chart: &mut PanelChart<'a, DB>,
+    panel: &LinePlot,
+    colour: RGBColor,
+    s: &PreparedSeries,
+    (xa, ya): (&Axis, &Axis),
+) -> Result<(), ReportError> {
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| panel.error(e.to_string());
+    let style = ShapeStyle::from(&colour).stroke_width(2);
+    let sparse = s.runs.iter().map(Vec::len).sum::<usize>() <= SPARSE_POINTS;
+    let mut first = true;
+    for run in &s.runs {
+        let pts = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
+        let drawn = if s.markers {
+            chart
+                .draw_series(pts.map(|p| Circle::new(p, 5, style.filled())))
+                .map_err(fail)?
+        } else {
+            if sparse {
+                // Few points: mark them, so a one-point run is visible and the samples
+                // are not mistaken for a smooth curve.
+                let marks = run.iter().map(|&(x, y)| (xa.map(x), ya.map(y)));
+                chart
+                    .draw_series(marks.map(|p| Circle::new(p, 4, style.filled())))
+                    .map_err(fail)?;
+            }
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(fail)?
+        };
+        if first {
+            if s.markers {
+                drawn
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+            } else if sparse {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], colour.stroke_width(2))
+                        + Circle::new((10, 0), 4, colour.filled())
+                });
+            } else {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+            first = false;
+        }
+    }
+    if s.runs.is_empty() {
+        // Nothing drawable: still list the series in the legend, so the gap is visible.
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+            .map_err(fail)?
+            .label(s.label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
     Ok(())
 }
 

@@ -225,54 +225,7 @@ pub fn bode_files(e: &ServoEvaluation) -> Result<Vec<OutFile>, ReportError> {
 /// The dual-stage sweep over f1: Figs. 7, 8 (CSV, PNG, SVG).
 pub fn f1_sweep_files(e: &ServoEvaluation) -> Result<Vec<OutFile>, ReportError> {
     let mut out = SectionOutput::new("f1 sweep");
-    let mut t = Table::new(
-        "dual-stage loop at each f1 of the sweep (Figs. 7, 8): one row per f1",
-        vec![
-            col("f1_hz", "Hz", "first carriage resonance"),
-            col("zeta1_ratio", "1", "its damping ratio"),
-            col("closed_loop_stable", "", "true or false"),
-            col("gain_margin_db", "dB", "gain margin (empty: none)"),
-            col("phase_margin_deg", "deg", "phase margin (empty: none)"),
-            col("gain_crossover_hz", "Hz", "where |L| = 0 dB"),
-            col(
-                "phase_crossover_hz",
-                "Hz",
-                "where the phase of L is -180 deg",
-            ),
-            col(
-                "ym_rms_ratio",
-                "1",
-                "RMS y_m, white d, over its value at the reference f1 (Fig. 7)",
-            ),
-            col(
-                "ym_peak_ratio",
-                "1",
-                "peak |y_m/d| over its value at the reference f1",
-            ),
-            col("ym_peak_hz", "Hz", "frequency of the peak of |y_m/d|"),
-            col(
-                "stiffness_120hz_ratio",
-                "1",
-                "1/|P_v| at the RRO frequency over its value at the reference f1 (Fig. 8)",
-            ),
-        ],
-    );
-    for p in &e.dsa {
-        t.row(vec![
-            p.f1_hz.into(),
-            p.zeta1.into(),
-            p.closed_loop_stable.into(),
-            p.gain_margin_db.into(),
-            p.phase_margin_deg.into(),
-            p.gain_crossover_hz.into(),
-            p.phase_crossover_hz.into(),
-            p.ym_rms_normalized.into(),
-            p.ym_peak_normalized.into(),
-            p.ym_peak_hz.into(),
-            p.stiffness_120hz_normalized.into(),
-        ]);
-    }
-    out.table("fig7_fig8_vs_f1.csv", &t)?;
+    out.table("fig7_fig8_vs_f1.csv", &f1_sweep_table(e))?;
     let f1: Vec<f64> = e.dsa.iter().map(|p| p.f1_hz).collect();
     let reference = e.config.f1_reference_hz;
     let fig7 = Figure::stacked(
@@ -322,6 +275,58 @@ pub fn f1_sweep_files(e: &ServoEvaluation) -> Result<Vec<OutFile>, ReportError> 
         &fig8,
     )?;
     Ok(out.files)
+}
+
+/// `fig7_fig8_vs_f1.csv`: the dual-stage loop at each f1 of the sweep.
+fn f1_sweep_table(e: &ServoEvaluation) -> Table {
+    let mut t = Table::new(
+        "dual-stage loop at each f1 of the sweep (Figs. 7, 8): one row per f1",
+        vec![
+            col("f1_hz", "Hz", "first carriage resonance"),
+            col("zeta1_ratio", "1", "its damping ratio"),
+            col("closed_loop_stable", "", "true or false"),
+            col("gain_margin_db", "dB", "gain margin (empty: none)"),
+            col("phase_margin_deg", "deg", "phase margin (empty: none)"),
+            col("gain_crossover_hz", "Hz", "where |L| = 0 dB"),
+            col(
+                "phase_crossover_hz",
+                "Hz",
+                "where the phase of L is -180 deg",
+            ),
+            col(
+                "ym_rms_ratio",
+                "1",
+                "RMS y_m, white d, over its value at the reference f1 (Fig. 7)",
+            ),
+            col(
+                "ym_peak_ratio",
+                "1",
+                "peak |y_m/d| over its value at the reference f1",
+            ),
+            col("ym_peak_hz", "Hz", "frequency of the peak of |y_m/d|"),
+            col(
+                "stiffness_120hz_ratio",
+                "1",
+                "1/|P_v| at the RRO frequency over its value at the reference f1 (Fig. 8)",
+            ),
+        ],
+    );
+    for p in &e.dsa {
+        t.row(vec![
+            p.f1_hz.into(),
+            p.zeta1.into(),
+            p.closed_loop_stable.into(),
+            p.gain_margin_db.into(),
+            p.phase_margin_deg.into(),
+            p.gain_crossover_hz.into(),
+            p.phase_crossover_hz.into(),
+            p.ym_rms_normalized.into(),
+            p.ym_peak_normalized.into(),
+            p.ym_peak_hz.into(),
+            p.stiffness_120hz_normalized.into(),
+        ]);
+    }
+    t
 }
 
 fn noise_table(about: &str, rows: &[&NoiseTable]) -> Table {
