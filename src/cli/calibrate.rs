@@ -66,59 +66,8 @@ pub const MAX_TARGETS: usize = crate::limits::flags::TARGETS.max_count();
 /// calibration.json and the calibrated geometry file. Errors: a flag out of range or unparsable
 /// (exit code 2), a bad geometry file (2), a failed solve (1), `--out` not writable (3).
 pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
-    let flags = crate::limits::Source::FLAGS;
-    for (name, v) in [
-        ("--mesh-scale", args.mesh_scale),
-        ("--verify-mesh-scale", args.verify_mesh_scale),
-    ] {
-        flags.check(&crate::limits::geometry::FIT_MESH_SCALE, name, v)?;
-    }
-    flags.count(
-        &crate::limits::flags::MAX_ITERATIONS,
-        "--max-iterations",
-        args.max_iterations,
-    )?;
-    if args.fit.len() > MAX_FIT_PARAMS {
-        return Err(arg(
-            "--fit",
-            format!(
-                "{} parameters; at most {MAX_FIT_PARAMS} (each costs one magnetic sweep per \
-                 iteration for its Jacobian column)",
-                args.fit.len()
-            ),
-        ));
-    }
-    if args.target.len() > MAX_TARGETS {
-        return Err(arg(
-            "--target",
-            format!("{} targets; at most {MAX_TARGETS}", args.target.len()),
-        ));
-    }
-    if let Some(m) = &args.measured {
-        let max = super::check_force::MAX_MEASURED_BYTES;
-        if std::fs::metadata(m).is_ok_and(|md| md.len() > max) {
-            return Err(arg(
-                "--measured",
-                format!(
-                    "{} is larger than {max} bytes (at most {} rows are read)",
-                    m.display(),
-                    crate::design::measured::MAX_MEASURED_ROWS
-                ),
-            ));
-        }
-    }
-    let mut targets = args
-        .target
-        .iter()
-        .map(|t| Target::parse(t))
-        .collect::<Result<Vec<_>, _>>()?;
-    if let Some(m) = &args.measured {
-        let bytes =
-            std::fs::read(m).map_err(|e| arg("--measured", format!("{}: {e}", m.display())))?;
-        let text = String::from_utf8_lossy(&bytes);
-        let pts = crate::design::measured::parse_measured(&text, &m.display().to_string())?;
-        targets.extend(Target::from_measured(&pts, &m.display().to_string()));
-    }
+    check_flags(&args)?;
+    let targets = targets_of(&args)?;
     let params = args
         .fit
         .iter()
@@ -167,21 +116,97 @@ pub fn run(args: CalibrateArgs) -> crate::error::Result<()> {
         .into());
     }
     if let Some(out) = dir.as_ref().map(|d| d.path()) {
-        let text = String::from_utf8_lossy(&bytes);
-        let mut command = format!("stiffact calibrate {}", args.geometry.display());
-        for t in &args.target {
-            command.push_str(&format!(" --target {t}"));
-        }
-        for f in &args.fit {
-            command.push_str(&format!(" --fit {f}"));
-        }
-        command.push_str(&format!(" --mesh-scale {}", args.mesh_scale));
-        let file = calibrate::calibrated_file(&text, &geom.source, &cal, &command)?;
-        crate::report::write_json(&out.join("calibration.json"), &cal)?;
-        crate::report::write_atomic(&out.join("calibrated.toml"), file.as_bytes())?;
+        write_outputs(out, &args, &bytes, &geom, &cal)?;
     }
     crate::report::outdir::commit_optional(dir)?;
     print_result(&cal, args.json);
+    Ok(())
+}
+
+/// The flags' ranges and counts (before anything is read).
+fn check_flags(args: &CalibrateArgs) -> crate::error::Result<()> {
+    let flags = crate::limits::Source::FLAGS;
+    for (name, v) in [
+        ("--mesh-scale", args.mesh_scale),
+        ("--verify-mesh-scale", args.verify_mesh_scale),
+    ] {
+        flags.check(&crate::limits::geometry::FIT_MESH_SCALE, name, v)?;
+    }
+    flags.count(
+        &crate::limits::flags::MAX_ITERATIONS,
+        "--max-iterations",
+        args.max_iterations,
+    )?;
+    if args.fit.len() > MAX_FIT_PARAMS {
+        return Err(arg(
+            "--fit",
+            format!(
+                "{} parameters; at most {MAX_FIT_PARAMS} (each costs one magnetic sweep per \
+                 iteration for its Jacobian column)",
+                args.fit.len()
+            ),
+        ));
+    }
+    if args.target.len() > MAX_TARGETS {
+        return Err(arg(
+            "--target",
+            format!("{} targets; at most {MAX_TARGETS}", args.target.len()),
+        ));
+    }
+    if let Some(m) = &args.measured {
+        let max = super::check_force::MAX_MEASURED_BYTES;
+        if std::fs::metadata(m).is_ok_and(|md| md.len() > max) {
+            return Err(arg(
+                "--measured",
+                format!(
+                    "{} is larger than {max} bytes (at most {} rows are read)",
+                    m.display(),
+                    crate::design::measured::MAX_MEASURED_ROWS
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The `--target` values and, with `--measured`, one force target per measured point.
+fn targets_of(args: &CalibrateArgs) -> crate::error::Result<Vec<Target>> {
+    let mut targets = args
+        .target
+        .iter()
+        .map(|t| Target::parse(t))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(m) = &args.measured {
+        let bytes =
+            std::fs::read(m).map_err(|e| arg("--measured", format!("{}: {e}", m.display())))?;
+        let text = String::from_utf8_lossy(&bytes);
+        let pts = crate::design::measured::parse_measured(&text, &m.display().to_string())?;
+        targets.extend(Target::from_measured(&pts, &m.display().to_string()));
+    }
+    Ok(targets)
+}
+
+/// calibration.json and the calibrated geometry file (the file's text `bytes` with the fitted
+/// values marked, and the command that fitted them) into `out`.
+fn write_outputs(
+    out: &std::path::Path,
+    args: &CalibrateArgs,
+    bytes: &[u8],
+    geom: &crate::geometry::Geometry,
+    cal: &calibrate::Calibration,
+) -> crate::error::Result<()> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut command = format!("stiffact calibrate {}", args.geometry.display());
+    for t in &args.target {
+        command.push_str(&format!(" --target {t}"));
+    }
+    for f in &args.fit {
+        command.push_str(&format!(" --fit {f}"));
+    }
+    command.push_str(&format!(" --mesh-scale {}", args.mesh_scale));
+    let file = calibrate::calibrated_file(&text, &geom.source, cal, &command)?;
+    crate::report::write_json(&out.join("calibration.json"), cal)?;
+    crate::report::write_atomic(&out.join("calibrated.toml"), file.as_bytes())?;
     Ok(())
 }
 

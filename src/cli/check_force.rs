@@ -44,26 +44,7 @@ pub const MAX_FIT_PARAMS: usize = crate::limits::flags::FIT_PARAMS.max_count();
 /// values, a measured file too large or malformed, a bad geometry file (exit code 2), a failed
 /// solve or fit (1), `--out` not writable (3).
 pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
-    if args.fit.len() > MAX_FIT_PARAMS {
-        return Err(crate::Error::Argument {
-            arg: "--fit".into(),
-            problem: format!(
-                "{} parameters; at most {} (each costs one magnetic sweep per iteration)",
-                args.fit.len(),
-                MAX_FIT_PARAMS
-            ),
-        });
-    }
-    if std::fs::metadata(&args.measured).is_ok_and(|m| m.len() > MAX_MEASURED_BYTES) {
-        return Err(crate::Error::Argument {
-            arg: "--measured".into(),
-            problem: format!(
-                "{} is larger than {MAX_MEASURED_BYTES} bytes (at most {} rows are read)",
-                args.measured.display(),
-                crate::design::measured::MAX_MEASURED_ROWS
-            ),
-        });
-    }
+    check_flags(&args)?;
     let text = read_input(&args.measured)?;
     let text = String::from_utf8_lossy(&text);
     let measured =
@@ -124,6 +105,31 @@ pub fn run_check_force(args: CheckForceArgs) -> crate::error::Result<()> {
     Ok(())
 }
 
+/// The flags' limits: the `--fit` count and the `--measured` file's size.
+fn check_flags(args: &CheckForceArgs) -> crate::error::Result<()> {
+    if args.fit.len() > MAX_FIT_PARAMS {
+        return Err(crate::Error::Argument {
+            arg: "--fit".into(),
+            problem: format!(
+                "{} parameters; at most {} (each costs one magnetic sweep per iteration)",
+                args.fit.len(),
+                MAX_FIT_PARAMS
+            ),
+        });
+    }
+    if std::fs::metadata(&args.measured).is_ok_and(|m| m.len() > MAX_MEASURED_BYTES) {
+        return Err(crate::Error::Argument {
+            arg: "--measured".into(),
+            problem: format!(
+                "{} is larger than {MAX_MEASURED_BYTES} bytes (at most {} rows are read)",
+                args.measured.display(),
+                crate::design::measured::MAX_MEASURED_ROWS
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// The text `stiffact check-force` prints: the points (a computed force <= 0 is "no contact"),
 /// the errors, the fit and its iterations.
 pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> String {
@@ -175,42 +181,51 @@ pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> Strin
         )
     ));
     if let Some(f) = &check.fitted {
+        t.push_str(&fit_text(f));
+    }
+    t
+}
+
+/// The fit's lines: its iterations and each fitted value with its standard error and the
+/// bound that held it.
+fn fit_text(f: &crate::design::check_force::FittedParams) -> String {
+    use crate::report::format::readable;
+    let mut t = String::new();
+    t.push_str(&format!(
+        "fit ({} iterations, {}):\n",
+        f.fit.iterations,
+        if f.fit.converged {
+            "converged".to_string()
+        } else {
+            format!("did not converge within {} iterations", f.fit.iterations)
+        }
+    ));
+    for it in &f.history {
+        let p: Vec<String> = it.params.iter().map(|&v| readable(v)).collect();
         t.push_str(&format!(
-            "fit ({} iterations, {}):\n",
-            f.fit.iterations,
-            if f.fit.converged {
-                "converged".to_string()
-            } else {
-                format!("did not converge within {} iterations", f.fit.iterations)
-            }
+            "  iteration {:>2}  cost {}  max |r| {} N  p = [{}]\n",
+            it.iteration,
+            crate::report::format::sig(it.cost, 3),
+            crate::report::format::sig(it.max_abs_residual, 3),
+            p.join(", ")
         ));
-        for it in &f.history {
-            let p: Vec<String> = it.params.iter().map(|&v| readable(v)).collect();
-            t.push_str(&format!(
-                "  iteration {:>2}  cost {}  max |r| {} N  p = [{}]\n",
-                it.iteration,
-                crate::report::format::sig(it.cost, 3),
-                crate::report::format::sig(it.max_abs_residual, 3),
-                p.join(", ")
-            ));
-        }
-        for (k, path) in f.paths.iter().enumerate() {
-            t.push_str(&format!(
-                "  {path}: {} -> {}{}\n",
-                readable(f.initial[k]),
-                crate::report::format::with_bound(f.fit.params[k], f.fit.std_errors[k], "")
-                    + if f.fit.std_errors[k].is_none() {
-                        " (no standard error: no residual degrees of freedom)"
-                    } else {
-                        " (standard error)"
-                    },
-                f.bound_hit
-                    .get(k)
-                    .and_then(|b| b.as_ref())
-                    .map(|b| format!("; {b}"))
-                    .unwrap_or_default()
-            ));
-        }
+    }
+    for (k, path) in f.paths.iter().enumerate() {
+        t.push_str(&format!(
+            "  {path}: {} -> {}{}\n",
+            readable(f.initial[k]),
+            crate::report::format::with_bound(f.fit.params[k], f.fit.std_errors[k], "")
+                + if f.fit.std_errors[k].is_none() {
+                    " (no standard error: no residual degrees of freedom)"
+                } else {
+                    " (standard error)"
+                },
+            f.bound_hit
+                .get(k)
+                .and_then(|b| b.as_ref())
+                .map(|b| format!("; {b}"))
+                .unwrap_or_default()
+        ));
     }
     t
 }

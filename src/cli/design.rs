@@ -158,7 +158,7 @@ pub fn check_requirements(
 /// The headline rows of the summary: (label, value with unit).
 fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, String)> {
     use crate::report::design_report::{f1_note, opt_with_bound, with_bound};
-    use crate::report::format::{readable, readable_opt};
+    use crate::report::format::readable;
     let s = &eval.summary;
     let ms_bound = |v: Option<f64>, b: Option<f64>| match v {
         None => "no contact".to_string(),
@@ -209,9 +209,6 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             format!("failed ({e}): operating time from the static map"),
         ));
     }
-    let margins = |gm: Option<f64>, pm: Option<f64>| {
-        format!("{} dB, {} deg", readable_opt(gm), readable_opt(pm))
-    };
     rows.extend([
         (
             "release time".to_string(),
@@ -228,8 +225,21 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             "stick margin".into(),
             with_bound(s.stick_margin, s.stick_margin_bound),
         ),
+    ]);
+    rows.extend(servo_rows(&eval.summary));
+    rows
+}
+
+/// The servo rows of the summary: what the SAS gains over the DSA, the 120 Hz current and
+/// both loops' margins.
+fn servo_rows(s: &crate::design::evaluate::Summary) -> Vec<(String, String)> {
+    use crate::report::format::{readable, readable_opt};
+    let margins = |gm: Option<f64>, pm: Option<f64>| {
+        format!("{} dB, {} deg", readable_opt(gm), readable_opt(pm))
+    };
+    vec![
         (
-            "stroke reduction (3 sigma)".into(),
+            "stroke reduction (3 sigma)".to_string(),
             format!("{} %", readable(s.stroke_reduction_pct)),
         ),
         (
@@ -252,8 +262,7 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             "SAS margins".into(),
             margins(s.sas_gain_margin_db, s.sas_phase_margin_deg),
         ),
-    ]);
-    rows
+    ]
 }
 
 /// The requirement table of the summary and, per failed requirement, the file values that

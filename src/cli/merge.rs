@@ -59,72 +59,89 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
     let dir = OutDir::open(&out, args.output.force, &inputs)?;
     let mut failures = Vec::new();
     if grid == n {
-        let records = read_all(&args.dirs, "study.json", "points")?;
-        let rest = records[0].rest.clone();
-        let header = whole(&records[0].header);
-        let varies: Vec<crate::design::params::Vary> = serde_json::from_value(rest["vary"].clone())
-            .map_err(|e| crate::Error::Argument {
-                arg: "merge".into(),
-                problem: format!("{}: study.json: vary: {e}", records[0].dir),
-            })?;
-        let grid = varies.iter().try_fold(1usize, |a, v| a.checked_mul(v.n));
-        if grid != Some(header.total_points) {
-            return Err(crate::Error::Argument {
-                arg: "merge".into(),
-                problem: format!(
-                    "{}: study.json: total_points = {} but the grid of \"vary\" has {} points",
-                    records[0].dir,
-                    header.total_points,
-                    grid.map_or("too many".to_string(), |g| g.to_string())
-                ),
-            });
-        }
-        let points = shard::merge(records)?;
-        if let Some(e) =
-            super::study::print_study(dir.path(), &header, &varies, &points, args.json)?
-        {
-            failures.push(format!(
-                "every one of the {} study points failed, e.g. {e}",
-                points.len()
-            ));
-        }
-        if !args.json {
-            println!(
-                "merge: {} study points from {n} shards written to {}",
-                points.len(),
-                out.display()
-            );
-        }
+        failures.extend(merge_grid(&args, &dir, &out)?);
     }
     if mc == n {
-        let records = read_all(&args.dirs, "monte_carlo.json", "samples")?;
-        let rest = records[0].rest.clone();
-        let header = whole(&records[0].header);
-        let bad = |what: &str| crate::Error::Argument {
-            arg: "merge".into(),
-            problem: format!("{}: monte_carlo.json: no valid \"{what}\"", records[0].dir),
-        };
-        let seed = rest["seed"].as_u64().ok_or_else(|| bad("seed"))?;
-        let paths: Vec<String> =
-            serde_json::from_value(rest["paths"].clone()).map_err(|_| bad("paths"))?;
-        let samples = shard::merge(records)?;
-        let dists = crate::design::study::distributions(&samples)?;
-        if let Some(e) = super::study::print_monte_carlo(
-            dir.path(),
-            &header,
-            seed,
-            &paths,
-            &samples,
-            &dists,
-            args.json,
-        )? {
-            failures.push(format!(
-                "every one of the {} Monte Carlo samples failed, e.g. {e}",
-                samples.len()
-            ));
-        }
+        failures.extend(merge_monte_carlo(&args, &dir)?);
     }
     super::study::commit_study(dir, &failures)
+}
+
+/// Merges the shards of a grid study into `dir` (printing it unless `--json`); the failure
+/// when every point failed.
+fn merge_grid(
+    args: &MergeArgs,
+    dir: &OutDir,
+    out: &std::path::Path,
+) -> crate::error::Result<Option<String>> {
+    let n = args.dirs.len();
+    let records = read_all(&args.dirs, "study.json", "points")?;
+    let rest = records[0].rest.clone();
+    let header = whole(&records[0].header);
+    let varies: Vec<crate::design::params::Vary> = serde_json::from_value(rest["vary"].clone())
+        .map_err(|e| crate::Error::Argument {
+            arg: "merge".into(),
+            problem: format!("{}: study.json: vary: {e}", records[0].dir),
+        })?;
+    let grid = varies.iter().try_fold(1usize, |a, v| a.checked_mul(v.n));
+    if grid != Some(header.total_points) {
+        return Err(crate::Error::Argument {
+            arg: "merge".into(),
+            problem: format!(
+                "{}: study.json: total_points = {} but the grid of \"vary\" has {} points",
+                records[0].dir,
+                header.total_points,
+                grid.map_or("too many".to_string(), |g| g.to_string())
+            ),
+        });
+    }
+    let points = shard::merge(records)?;
+    let failure =
+        super::study::print_study(dir.path(), &header, &varies, &points, args.json)?.map(|e| {
+            format!(
+                "every one of the {} study points failed, e.g. {e}",
+                points.len()
+            )
+        });
+    if !args.json {
+        println!(
+            "merge: {} study points from {n} shards written to {}",
+            points.len(),
+            out.display()
+        );
+    }
+    Ok(failure)
+}
+
+/// Merges the shards of a Monte Carlo study into `dir`; the failure when every sample failed.
+fn merge_monte_carlo(args: &MergeArgs, dir: &OutDir) -> crate::error::Result<Option<String>> {
+    let records = read_all(&args.dirs, "monte_carlo.json", "samples")?;
+    let rest = records[0].rest.clone();
+    let header = whole(&records[0].header);
+    let bad = |what: &str| crate::Error::Argument {
+        arg: "merge".into(),
+        problem: format!("{}: monte_carlo.json: no valid \"{what}\"", records[0].dir),
+    };
+    let seed = rest["seed"].as_u64().ok_or_else(|| bad("seed"))?;
+    let paths: Vec<String> =
+        serde_json::from_value(rest["paths"].clone()).map_err(|_| bad("paths"))?;
+    let samples = shard::merge(records)?;
+    let dists = crate::design::study::distributions(&samples)?;
+    let failure = super::study::print_monte_carlo(
+        dir.path(),
+        &header,
+        seed,
+        &paths,
+        &samples,
+        &dists,
+        args.json,
+    )?;
+    Ok(failure.map(|e| {
+        format!(
+            "every one of the {} Monte Carlo samples failed, e.g. {e}",
+            samples.len()
+        )
+    }))
 }
 
 fn read_all(

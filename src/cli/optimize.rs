@@ -168,38 +168,15 @@ pub struct OptimizeOutput {
 pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
     let (input, _) = super::design::load_input(&args.geometry)?;
     let req = request(&args, &input)?;
-    let out = args.output.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .geometry
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "design".into());
-        PathBuf::from("out").join(format!("optimize-{stem}"))
-    });
+    let out = args
+        .output
+        .out
+        .clone()
+        .unwrap_or_else(|| super::design::default_out(&args.geometry, "optimize-"));
     let dir = crate::report::outdir::OutDir::open(&out, args.output.force, &[&args.geometry])?;
     use std::io::IsTerminal;
     let tty = std::io::stderr().is_terminal();
-    let unit = req.objective.unit();
-    let progress = move |r: &Record, _names: &[String]| {
-        if !tty {
-            return;
-        }
-        match (&r.refused, r.objective, &r.worst) {
-            (Some(why), _, _) => eprintln!("optimize: round {}: refused: {why}", r.round),
-            (None, Some(f), Some((name, g))) => eprintln!(
-                "optimize: round {}, evaluation: objective {f:.6} {unit}, worst constraint \
-                 {name} at {:+.3e} of its limit",
-                r.round, g
-            ),
-            (None, Some(f), None) => {
-                eprintln!(
-                    "optimize: round {}, evaluation: objective {f:.6} {unit}",
-                    r.round
-                )
-            }
-            _ => {}
-        }
-    };
+    let progress = progress_printer(tty, req.objective.unit());
     let opt = optimum::run(&input, &req, &progress)?;
     let text = std::fs::read_to_string(&args.geometry).map_err(|source| {
         crate::geometry::GeometryError::Io {
@@ -251,22 +228,7 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
     } else {
         print!("{}", text_summary(&output, &out));
     }
-    let failed: Vec<String> = output
-        .optimum
-        .request
-        .constraints
-        .iter()
-        .zip(&output.constraints_full_loop)
-        .filter(|(_, g)| g.is_nan() || **g < 0.0)
-        .map(|(c, g)| format!("{} (g = {g:.4e})", c.name()))
-        .chain(
-            output
-                .requirements
-                .iter()
-                .filter(|r| !r.pass && args.require.is_empty())
-                .map(|r| format!("requirement {}", r.name)),
-        )
-        .collect();
+    let failed = full_loop_failures(&output, args.require.is_empty());
     if !failed.is_empty() {
         return Err(crate::Error::Design(crate::design::DesignError::Stage {
             stage: "optimisation".into(),
@@ -278,6 +240,53 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
         }));
     }
     Ok(())
+}
+
+/// The progress line of every evaluation (on a terminal only): refused, or the objective in
+/// `unit` with the worst constraint.
+fn progress_printer(tty: bool, unit: &'static str) -> impl Fn(&Record, &[String]) {
+    move |r: &Record, _names: &[String]| {
+        if !tty {
+            return;
+        }
+        match (&r.refused, r.objective, &r.worst) {
+            (Some(why), _, _) => eprintln!("optimize: round {}: refused: {why}", r.round),
+            (None, Some(f), Some((name, g))) => eprintln!(
+                "optimize: round {}, evaluation: objective {f:.6} {unit}, worst constraint \
+                 {name} at {:+.3e} of its limit",
+                r.round, g
+            ),
+            (None, Some(f), None) => {
+                eprintln!(
+                    "optimize: round {}, evaluation: objective {f:.6} {unit}",
+                    r.round
+                )
+            }
+            _ => {}
+        }
+    }
+}
+
+/// What fails at the optimum in the full design loop: each constraint violated (or not
+/// evaluated) and, when `requirements_judged` (no `--require`: the file's requirements are the
+/// constraints), each failed requirement.
+fn full_loop_failures(output: &OptimizeOutput, requirements_judged: bool) -> Vec<String> {
+    output
+        .optimum
+        .request
+        .constraints
+        .iter()
+        .zip(&output.constraints_full_loop)
+        .filter(|(_, g)| g.is_nan() || **g < 0.0)
+        .map(|(c, g)| format!("{} (g = {g:.4e})", c.name()))
+        .chain(
+            output
+                .requirements
+                .iter()
+                .filter(|r| !r.pass && requirements_judged)
+                .map(|r| format!("requirement {}", r.name)),
+        )
+        .collect()
 }
 
 fn header_summary(opt: &Optimum) -> Vec<String> {

@@ -67,7 +67,6 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
     let input = args.accuracy.input(input)?;
     let sha = crate::design::provenance::sha256_hex(&bytes);
     let geom = &input.geometry;
-    let file = geom.source.clone();
     let out = args
         .output
         .out
@@ -86,32 +85,13 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         ),
     };
     if !varies.is_empty() {
-        let mine = (0..total).filter(|&k| shard.takes(k)).count();
-        let counter = super::progress::Counter::new(mine, "study: point");
-        let cache = crate::design::model::ModelCache::new();
-        let points = crate::design::study::run_grid(&geom.raw, &file, &varies, shard, |t| {
-            let r = crate::design::study::evaluate_table(t, &file, &cache);
-            counter.inc();
-            r
-        })?;
-        drop(counter);
         let header = crate::design::shard::StudyHeader {
             input_sha256: sha.clone(),
             total_points: total,
             shard: shard.recorded(),
         };
-        if let Some(e) = print_study(dir.path(), &header, &varies, &points, args.json)? {
-            fail(format!(
-                "every one of the {} study points failed, e.g. {e}",
-                points.len()
-            ));
-        }
-        if !args.json {
-            println!(
-                "study: {} points written to {}",
-                points.len(),
-                out.display()
-            );
+        if let Some(f) = grid_study(&args, geom, (&varies, shard, &header), dir.path(), &out)? {
+            fail(f);
         }
     }
     if let Some(n) = args.monte_carlo {
@@ -127,6 +107,45 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         }
     }
     commit_study(dir, &failures)
+}
+
+/// The grid study of `varies` (this shard's points, counted on the progress line) written
+/// into `dir` and printed; the failure when every point failed.
+fn grid_study(
+    args: &StudyArgs,
+    geom: &crate::geometry::Geometry,
+    (varies, shard, header): (
+        &[crate::design::params::Vary],
+        crate::design::shard::Shard,
+        &crate::design::shard::StudyHeader,
+    ),
+    dir: &std::path::Path,
+    out: &std::path::Path,
+) -> crate::error::Result<Option<String>> {
+    let file = geom.source.clone();
+    let mine = (0..header.total_points).filter(|&k| shard.takes(k)).count();
+    let counter = super::progress::Counter::new(mine, "study: point");
+    let cache = crate::design::model::ModelCache::new();
+    let points = crate::design::study::run_grid(&geom.raw, &file, varies, shard, |t| {
+        let r = crate::design::study::evaluate_table(t, &file, &cache);
+        counter.inc();
+        r
+    })?;
+    drop(counter);
+    let failure = print_study(dir, header, varies, &points, args.json)?.map(|e| {
+        format!(
+            "every one of the {} study points failed, e.g. {e}",
+            points.len()
+        )
+    });
+    if !args.json {
+        println!(
+            "study: {} points written to {}",
+            points.len(),
+            out.display()
+        );
+    }
+    Ok(failure)
 }
 
 /// Commits a study's (or a merge's) output directory; then an error (exit 1) naming why when
