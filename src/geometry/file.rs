@@ -256,14 +256,16 @@ fn read_bh(ctx: &Source, field: &str, name: &str, bh: &[[f64; 2]]) -> Result<Mag
     Ok(MagneticLaw::Nonlinear(c))
 }
 
-fn read_material(
+/// The magnetic law of material `name` (`field` its place in the file): `mu_r`, a B-H table,
+/// or with `like` alone the library material's.
+fn read_magnetic_law(
     ctx: &Source,
     field: &str,
     name: &str,
     m: &MaterialFile,
     lib: &MaterialLibrary,
-) -> Result<Material, Refusal> {
-    let magnetic = match (m.mu_r, &m.bh) {
+) -> Result<MagneticLaw, Refusal> {
+    let law = match (m.mu_r, &m.bh) {
         (Some(mu), None) => {
             let mu = ctx.check(&limits::geometry::MU_R, &format!("{field}.mu_r"), mu)?;
             MagneticLaw::Linear { mu_r: mu }
@@ -286,6 +288,17 @@ fn read_material(
             ))
         }
     };
+    Ok(law)
+}
+
+fn read_material(
+    ctx: &Source,
+    field: &str,
+    name: &str,
+    m: &MaterialFile,
+    lib: &MaterialLibrary,
+) -> Result<Material, Refusal> {
+    let magnetic = read_magnetic_law(ctx, field, name, m, lib)?;
     let base = match &m.like {
         Some(l) => lib
             .get(l)

@@ -82,6 +82,13 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
         .chain(q)
         .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
     let tol = 1e-14 * scale * scale;
+    boundaries_cross(p, q, tol)
+        || edge_interior_inside(p, q, scale)
+        || grid_cell_inside_both(p, q, scale)
+}
+
+/// Whether an edge of `p` properly crosses an edge of `q`.
+fn boundaries_cross(p: &[[f64; 2]], q: &[[f64; 2]], tol: f64) -> bool {
     for i in 0..p.len() {
         for j in 0..q.len() {
             let (a, b) = (p[i], p[(i + 1) % p.len()]);
@@ -91,18 +98,27 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
             }
         }
     }
-    // Boundaries that do not cross: the interiors still meet if a point just inside one
-    // polygon (next to the middle of any of its edges) is strictly inside the other. This
-    // catches containment and shared edges with both interiors on the same side, and never
-    // fires for polygons that only touch (e.g. two triangles sharing a slanted edge).
-    let near_edge = |poly: &[[f64; 2]], x: f64, y: f64| {
+    false
+}
+
+/// Whether (x, y) is inside `poly` and not within 1e-12 `scale` of one of its edges.
+fn strictly_inside(poly: &[[f64; 2]], x: f64, y: f64, scale: f64) -> bool {
+    let near_edge = || {
         (0..poly.len()).any(|k| {
             let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
             segment_distance([x, y], a, b) <= 1e-12 * scale
         })
     };
-    let strictly_inside =
-        |poly: &[[f64; 2]], x: f64, y: f64| point_in_polygon(poly, x, y) && !near_edge(poly, x, y);
+    point_in_polygon(poly, x, y) && !near_edge()
+}
+
+/// Whether a point just inside one polygon, next to the middle of one of its edges, is
+/// strictly inside the other.
+fn edge_interior_inside(p: &[[f64; 2]], q: &[[f64; 2]], scale: f64) -> bool {
+    // Boundaries that do not cross: the interiors still meet if a point just inside one
+    // polygon (next to the middle of any of its edges) is strictly inside the other. This
+    // catches containment and shared edges with both interiors on the same side, and never
+    // fires for polygons that only touch (e.g. two triangles sharing a slanted edge).
     for (a_poly, b_poly) in [(p, q), (q, p)] {
         let ccw = signed_area(a_poly) > 0.0;
         for k in 0..a_poly.len() {
@@ -114,11 +130,17 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
             }
             let s = if ccw { 1e-6 } else { -1e-6 };
             let (x, y) = (0.5 * (a[0] + b[0]) - s * dy, 0.5 * (a[1] + b[1]) + s * dx);
-            if strictly_inside(b_poly, x, y) {
+            if strictly_inside(b_poly, x, y, scale) {
                 return true;
             }
         }
     }
+    false
+}
+
+/// Whether the centre of a cell of the grid of both polygons' vertex coordinates is strictly
+/// inside both.
+fn grid_cell_inside_both(p: &[[f64; 2]], q: &[[f64; 2]], scale: f64) -> bool {
     // And the centres of the cells of the grid of all vertex coordinates (the rectilinear
     // cases), skipping centres that lie on an edge, where inside/outside is ambiguous.
     // Only cells inside both bounding boxes can be inside both polygons: the grid is cut to
@@ -150,7 +172,7 @@ pub fn polygons_overlap(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
     for r in rs.windows(2) {
         for z in zs.windows(2) {
             let (x, y) = (0.5 * (r[0] + r[1]), 0.5 * (z[0] + z[1]));
-            if strictly_inside(p, x, y) && strictly_inside(q, x, y) {
+            if strictly_inside(p, x, y, scale) && strictly_inside(q, x, y, scale) {
                 return true;
             }
         }

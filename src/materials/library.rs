@@ -233,6 +233,13 @@ fn steel(name: &str, curve: BhCurve, source: &str, resistivity: f64) -> Material
 /// Builds the built-in library.
 pub fn builtin() -> MaterialLibrary {
     let mut lib = MaterialLibrary::default();
+    insert_nonmagnetic(&mut lib);
+    insert_steels(&mut lib);
+    lib
+}
+
+/// Air, copper, aluminium and the spring's phosphor bronze.
+fn insert_nonmagnetic(lib: &mut MaterialLibrary) {
     lib.insert(Material {
         density: 1.204,
         source: "dry air at 20 C, 1 atm; mu_r = 1".into(),
@@ -272,6 +279,10 @@ pub fn builtin() -> MaterialLibrary {
             .into(),
         ..nonmagnetic("C5191P-H")
     });
+}
+
+/// The steels: the reference table, FEMM's 1010, 1018 and 1020, and S15C.
+fn insert_steels(lib: &mut MaterialLibrary) {
     lib.insert(steel(
         "steel_reference",
         reference_curve("steel_reference"),
@@ -316,7 +327,6 @@ pub fn builtin() -> MaterialLibrary {
          1018's)",
         RESISTIVITY_1018_OHM_M,
     ));
-    lib
 }
 
 #[cfg(test)]

@@ -56,13 +56,35 @@ fn gmsh(mesh: &Mesh, boundary: bool) -> String {
     }
     let _ = writeln!(s, "$EndPhysicalNames");
 
-    let edges_of = |kind: BoundaryKind| mesh.boundary.iter().filter(move |e| e.kind == kind);
-    let _ = writeln!(s, "$Entities\n0 {nb} {nreg} 0");
     let kinds: &[(usize, BoundaryKind)] = if boundary {
         &[(1, BoundaryKind::Axis), (2, BoundaryKind::Outer)]
     } else {
         &[]
     };
+    gmsh_entities(&mut s, mesh, kinds);
+    let _ = writeln!(s, "$EndEntities");
+
+    let n = mesh.points.len();
+    let _ = writeln!(s, "$Nodes\n1 {n} 1 {n}\n2 1 0 {n}");
+    for k in 1..=n {
+        let _ = writeln!(s, "{k}");
+    }
+    for p in &mesh.points {
+        let _ = writeln!(s, "{:.17e} {:.17e} 0", p[0], p[1]);
+    }
+    let _ = writeln!(s, "$EndNodes");
+
+    gmsh_elements(&mut s, mesh, kinds, boundary);
+    let _ = writeln!(s, "$EndElements");
+    s
+}
+
+/// The `$Entities` of [`gmsh`]: a curve per boundary kind of `kinds` (tag, kind), a surface
+/// per region, each with its bounding box.
+fn gmsh_entities(s: &mut String, mesh: &Mesh, kinds: &[(usize, BoundaryKind)]) {
+    let nreg = mesh.region_names.len();
+    let edges_of = |kind: BoundaryKind| mesh.boundary.iter().filter(move |e| e.kind == kind);
+    let _ = writeln!(s, "$Entities\n0 {} {nreg} 0", kinds.len());
     for &(tag, kind) in kinds {
         let b = bbox(mesh, edges_of(kind).flat_map(|e| e.nodes));
         let _ = writeln!(s, "{tag} {} {} 0 {} {} 0 1 {tag} 0", b[0], b[1], b[2], b[3]);
@@ -82,24 +104,19 @@ fn gmsh(mesh: &Mesh, boundary: bool) -> String {
             k + 1
         );
     }
-    let _ = writeln!(s, "$EndEntities");
+}
 
-    let n = mesh.points.len();
-    let _ = writeln!(s, "$Nodes\n1 {n} 1 {n}\n2 1 0 {n}");
-    for k in 1..=n {
-        let _ = writeln!(s, "{k}");
-    }
-    for p in &mesh.points {
-        let _ = writeln!(s, "{:.17e} {:.17e} 0", p[0], p[1]);
-    }
-    let _ = writeln!(s, "$EndNodes");
-
+/// The `$Elements` of [`gmsh`] (without the `$EndElements`): the boundary lines of `kinds`
+/// (when `boundary`), then the triangles region by region, numbered from 1.
+fn gmsh_elements(s: &mut String, mesh: &Mesh, kinds: &[(usize, BoundaryKind)], boundary: bool) {
+    let nreg = mesh.region_names.len();
+    let edges_of = |kind: BoundaryKind| mesh.boundary.iter().filter(move |e| e.kind == kind);
     let (tri_type, line_type) = match mesh.order {
         Order::Linear => (2, 1),
         Order::Quadratic => (9, 8),
     };
     let ne = mesh.triangles.len() + if boundary { mesh.boundary.len() } else { 0 };
-    let _ = writeln!(s, "$Elements\n{} {ne} 1 {ne}", nreg + nb);
+    let _ = writeln!(s, "$Elements\n{} {ne} 1 {ne}", nreg + kinds.len());
     let mut tag = 1;
     for &(etag, kind) in kinds {
         let edges: Vec<_> = edges_of(kind).collect();
@@ -127,8 +144,6 @@ fn gmsh(mesh: &Mesh, boundary: bool) -> String {
             tag += 1;
         }
     }
-    let _ = writeln!(s, "$EndElements");
-    s
 }
 
 /// The mesh as a legacy VTK ASCII unstructured grid.

@@ -591,6 +591,43 @@ pub fn build_with(
     build_for(geom, controls, order, gap_m, usize::MAX)
 }
 
+/// The P1 mesh of `g` at `gap_m` by its mesher (`Auto`: structured where every region edge
+/// is axis-aligned, Delaunay otherwise; `relabel` words a refusal): the method with (mesh,
+/// gap layers, r lines, z lines with their gap velocity, the gap it was triangulated at).
+#[allow(clippy::type_complexity)]
+fn p1_mesh(
+    g: &crate::geometry::Geometry,
+    gap_m: f64,
+    relabel: &dyn Fn(MeshError) -> MeshError,
+) -> Result<
+    (
+        crate::geometry::MeshMethod,
+        (Mesh, usize, Vec<f64>, Vec<(f64, f64)>, f64),
+    ),
+    MeshError,
+> {
+    let method = match g.mesh.method {
+        crate::geometry::MeshMethod::Auto if structured::is_axis_aligned(g, gap_m) => {
+            crate::geometry::MeshMethod::Structured
+        }
+        crate::geometry::MeshMethod::Auto => crate::geometry::MeshMethod::Delaunay,
+        m => m,
+    };
+    let mesh = match method {
+        crate::geometry::MeshMethod::Structured => {
+            let grid = structured::grids(g, gap_m).map_err(relabel)?;
+            let p1 = structured::mesh_from_grid(g, &grid, gap_m);
+            let z = grid.z.iter().map(|l| (l.z0, l.v)).collect();
+            (p1, grid.gap_layers, grid.r, z, gap_m)
+        }
+        _ => {
+            let (p1, layers, at) = delaunay::mesh(g, gap_m).map_err(relabel)?;
+            (p1, layers, Vec::new(), Vec::new(), at)
+        }
+    };
+    Ok((method, mesh))
+}
+
 /// [`build_with`] for a caller that runs at most `parallel_solves` solves on the mesh at once
 /// (e.g. a sweep's gaps): the memory estimate counts the threads that will really run, rayon's
 /// pool clamped by that work (`RAYON_NUM_THREADS=1000` makes a one-point solve no larger).
@@ -635,25 +672,8 @@ pub fn build_for(
         mesh: controls.clone(),
         ..geom.clone()
     };
-    let method = match controls.method {
-        crate::geometry::MeshMethod::Auto if structured::is_axis_aligned(&g, gap_m) => {
-            crate::geometry::MeshMethod::Structured
-        }
-        crate::geometry::MeshMethod::Auto => crate::geometry::MeshMethod::Delaunay,
-        m => m,
-    };
-    let (p1, gap_layers, r_lines_m, z_lines, triangulated_gap_m) = match method {
-        crate::geometry::MeshMethod::Structured => {
-            let grid = structured::grids(&g, gap_m).map_err(relabel)?;
-            let p1 = structured::mesh_from_grid(&g, &grid, gap_m);
-            let z = grid.z.iter().map(|l| (l.z0, l.v)).collect();
-            (p1, grid.gap_layers, grid.r, z, gap_m)
-        }
-        _ => {
-            let (p1, layers, at) = delaunay::mesh(&g, gap_m).map_err(relabel)?;
-            (p1, layers, Vec::new(), Vec::new(), at)
-        }
-    };
+    let (method, (p1, gap_layers, r_lines_m, z_lines, triangulated_gap_m)) =
+        p1_mesh(&g, gap_m, &relabel)?;
     let nodes = match order {
         Order::Linear => p1.points.len(),
         Order::Quadratic => 2 * p1.points.len() + p1.triangles.len().saturating_sub(1),

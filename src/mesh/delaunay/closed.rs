@@ -60,52 +60,9 @@ fn bands(
     if strips.is_empty() {
         return None;
     }
-    let mut bands: Vec<Band> = Vec::new();
-    for s in strips {
-        let same = |b: &Band| {
-            (b.base - s.base).abs() <= tol
-                && (b.f_lo - s.f_lo).abs() < 1e-12
-                && (b.f_hi - s.f_hi).abs() < 1e-12
-        };
-        match bands.iter_mut().find(|b| same(b)) {
-            Some(b) => b.corners.extend([s.r0, s.r1]),
-            None => {
-                if bands.iter().any(|b| (b.base - s.base).abs() <= tol) {
-                    return None; // two bands would close onto one line
-                }
-                bands.push(Band {
-                    base: s.base,
-                    f_lo: s.f_lo,
-                    f_hi: s.f_hi,
-                    corners: vec![s.r0, s.r1],
-                });
-            }
-        }
-    }
-    // Every layer line of every strip runs from its mouths to the axis and the outer boundary.
-    // It may cross regions that move rigidly (unlike the column path's lines): the morph is a
-    // function of z alone, so such a region's interior stretches in the band's z-range anyway,
-    // and its edges keep their shape (checked by `gap_velocity_field`).
-    let through = vec![false; dev.polys.len()];
-    let obs = Obstacles {
-        rigid: &through,
-        ..dev.obstacles()
-    };
-    for s in strips {
-        for k in 0..=n {
-            let (z, _) = s.line(k, n, g0);
-            let left = s.r0 <= tol || {
-                let run = band_run(&obs, z, s.r0, -1.0, 0.0);
-                run.last().is_some_and(|&r| r <= tol)
-            };
-            let right = {
-                let run = band_run(&obs, z, s.r1, 1.0, dev.ext);
-                run.last().is_some_and(|&r| r >= dev.ext - tol)
-            };
-            if !(left && right) {
-                return None;
-            }
-        }
+    let mut bands = group_bands(strips, tol)?;
+    if !lines_reach_the_boundaries(dev, strips, n, g0) {
+        return None;
     }
     // No region vanishes when the gaps close.
     if dev0
@@ -133,6 +90,66 @@ fn bands(
         super::super::structured::dedup_sorted(&mut b.corners, tol);
     }
     Some(bands)
+}
+
+/// The strips grouped into bands (same base z and gap factors, within `tol`); None when two
+/// bands would close onto one line.
+fn group_bands(strips: &[Strip], tol: f64) -> Option<Vec<Band>> {
+    let mut bands: Vec<Band> = Vec::new();
+    for s in strips {
+        let same = |b: &Band| {
+            (b.base - s.base).abs() <= tol
+                && (b.f_lo - s.f_lo).abs() < 1e-12
+                && (b.f_hi - s.f_hi).abs() < 1e-12
+        };
+        match bands.iter_mut().find(|b| same(b)) {
+            Some(b) => b.corners.extend([s.r0, s.r1]),
+            None => {
+                if bands.iter().any(|b| (b.base - s.base).abs() <= tol) {
+                    return None; // two bands would close onto one line
+                }
+                bands.push(Band {
+                    base: s.base,
+                    f_lo: s.f_lo,
+                    f_hi: s.f_hi,
+                    corners: vec![s.r0, s.r1],
+                });
+            }
+        }
+    }
+    Some(bands)
+}
+
+/// Whether every layer line of every strip (`n` layers at build gap `g0`) runs from its
+/// mouths to the axis and the outer boundary.
+fn lines_reach_the_boundaries(dev: &Device, strips: &[Strip], n: usize, g0: f64) -> bool {
+    let tol = dev.tol;
+    // Every layer line of every strip runs from its mouths to the axis and the outer boundary.
+    // It may cross regions that move rigidly (unlike the column path's lines): the morph is a
+    // function of z alone, so such a region's interior stretches in the band's z-range anyway,
+    // and its edges keep their shape (checked by `gap_velocity_field`).
+    let through = vec![false; dev.polys.len()];
+    let obs = Obstacles {
+        rigid: &through,
+        ..dev.obstacles()
+    };
+    for s in strips {
+        for k in 0..=n {
+            let (z, _) = s.line(k, n, g0);
+            let left = s.r0 <= tol || {
+                let run = band_run(&obs, z, s.r0, -1.0, 0.0);
+                run.last().is_some_and(|&r| r <= tol)
+            };
+            let right = {
+                let run = band_run(&obs, z, s.r1, 1.0, dev.ext);
+                run.last().is_some_and(|&r| r >= dev.ext - tol)
+            };
+            if !(left && right) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 fn polygon_area(p: &[[f64; 2]]) -> f64 {
