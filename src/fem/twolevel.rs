@@ -107,30 +107,8 @@ impl FineLevel {
         // duals: fine with the fine factorization, coarse with the coarse one, prolongated
         let data = eng.cell_data_public();
         let (topo, disc) = (&eng.topo, &prep.disc);
-        let mut zl = prep
-            .unit_load()
-            .iter()
-            .map(|u| 2.0 * PI * u)
-            .collect::<Vec<_>>();
-        solver.solve(&mut zl);
-        let mut zf = super::estimate::force_gradient(topo, disc, &data, &a, prep.gap_velocity());
-        zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
-        solver.solve(&mut zf);
-        let (zl, zf) = (nodal(topo, &zl), nodal(topo, &zf));
-        let cdata = coarse_engine.cell_data_public();
-        let ctopo = &coarse_engine.topo;
-        let mut czf = super::estimate::force_gradient(
-            ctopo,
-            &coarse_prep.disc,
-            &cdata,
-            &coarse.a_phi,
-            coarse_prep.gap_velocity(),
-        );
-        czf.iter_mut().for_each(|x| *x *= 2.0 * PI);
-        coarse_solver.solve(&mut czf);
-        let czf = self.prolong.apply(&nodal(ctopo, &czf));
-        let czl: Vec<f64> = coarse.da_di.iter().map(|x| 2.0 * PI * x).collect();
-        let czl = self.prolong.apply(&czl);
+        let (zl, zf) = self.fine_duals(prep, &a, solver);
+        let (czl, czf) = self.coarse_duals(coarse_engine, coarse_prep, coarse, coarse_solver);
         let n_coarse = coarse_engine.topo.cells.len();
         let mut force_share = vec![0.0; n_coarse];
         let mut flux_share = vec![0.0; n_coarse];
@@ -179,5 +157,56 @@ impl FineLevel {
             flux_share,
             energy_rel,
         })
+    }
+
+    /// The fine level's duals at its solution `a` (nodal), with its factorization in
+    /// `solver`: flux linkage 2 pi K^-1 u and force K^-1 2 pi dF/dA.
+    fn fine_duals(
+        &self,
+        prep: &Prepared,
+        a: &[f64],
+        solver: &mut super::system::LinearSolver,
+    ) -> (Vec<f64>, Vec<f64>) {
+        use std::f64::consts::PI;
+        let eng = &self.engine;
+        let data = eng.cell_data_public();
+        let (topo, disc) = (&eng.topo, &prep.disc);
+        let mut zl = prep
+            .unit_load()
+            .iter()
+            .map(|u| 2.0 * PI * u)
+            .collect::<Vec<_>>();
+        solver.solve(&mut zl);
+        let mut zf = super::estimate::force_gradient(topo, disc, &data, a, prep.gap_velocity());
+        zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
+        solver.solve(&mut zf);
+        (nodal(topo, &zl), nodal(topo, &zf))
+    }
+
+    /// The coarse solve's duals prolongated to the fine mesh: flux linkage 2 pi dA/dI and force
+    /// K_h^-1 2 pi dF/dA (the coarse factorization in `coarse_solver`).
+    fn coarse_duals(
+        &self,
+        coarse_engine: &Engine,
+        coarse_prep: &Prepared,
+        coarse: &super::engine::Solution,
+        coarse_solver: &mut super::system::LinearSolver,
+    ) -> (Vec<f64>, Vec<f64>) {
+        use std::f64::consts::PI;
+        let cdata = coarse_engine.cell_data_public();
+        let ctopo = &coarse_engine.topo;
+        let mut czf = super::estimate::force_gradient(
+            ctopo,
+            &coarse_prep.disc,
+            &cdata,
+            &coarse.a_phi,
+            coarse_prep.gap_velocity(),
+        );
+        czf.iter_mut().for_each(|x| *x *= 2.0 * PI);
+        coarse_solver.solve(&mut czf);
+        let czf = self.prolong.apply(&nodal(ctopo, &czf));
+        let czl: Vec<f64> = coarse.da_di.iter().map(|x| 2.0 * PI * x).collect();
+        let czl = self.prolong.apply(&czl);
+        (czl, czf)
     }
 }

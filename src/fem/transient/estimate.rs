@@ -145,6 +145,24 @@ pub(super) fn estimate_step(
     let z_f = to_nodes(eng, &bordered(g));
     let w_f = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_f, &recover(&z_f));
     let q = 2.0 * PI * est::force_quadratic_term(topo, disc, &data, a, &rec_a, prep.gap_velocity());
+    Ok(relative_estimate(
+        (drive, a0),
+        scales,
+        (&eta2, energy),
+        (&w_l, &w_f, q),
+    ))
+}
+
+/// The step's relative estimates from its indicators: the energy norm's `eta2` (per cell, over
+/// `energy`), the flux linkage's dual-weighted `w_l`, the force's `w_f` with its quadratic
+/// term `q`, each over its scale; the current's from the flux linkage's through the circuit
+/// (a voltage drive: dI = dlambda / (r dt), `a0` = 1/dt).
+fn relative_estimate(
+    (drive, a0): (StepDrive, f64),
+    scales: Scales,
+    (eta2, energy): (&[f64], f64),
+    (w_l, w_f, q): (&[f64], &[f64], f64),
+) -> SpaceEstimate {
     // the current's sensitivity to the step's flux-linkage error
     let di_dl = match drive {
         StepDrive::Voltage { r, .. } => a0 / r,
@@ -166,10 +184,10 @@ pub(super) fn estimate_step(
                 + w_f[k].abs() / sf
         })
         .collect();
-    Ok(SpaceEstimate {
+    SpaceEstimate {
         current_rel: di_dl * d_l.abs() / si,
         flux_rel: d_l.abs() / sl,
         force_rel: d_f.abs() / sf,
         cell,
-    })
+    }
 }
