@@ -642,6 +642,50 @@ pub struct SineResponse {
     pub trace: Vec<TraceSample>,
 }
 
+/// The trace sample of a current-driven run at `t_s` (current `i`, state `y` = travel,
+/// velocity; `gap0_m` the rest gap): the voltage undefined (NaN), the flux linkage 0 where
+/// the model cannot give it.
+fn current_driven_sample(
+    map: &Magnet,
+    gap0_m: f64,
+    t_s: f64,
+    i: f64,
+    y: &[f64],
+) -> Result<TraceSample, MechanicsError> {
+    let f = map.force(gap0_m - y[0], i)?;
+    Ok(TraceSample {
+        t_s,
+        voltage_v: f64::NAN,
+        current_a: i,
+        flux_linkage_wb: map.flux_linkage(gap0_m - y[0], i).unwrap_or(0.0),
+        position_m: y[0],
+        velocity_m_per_s: y[1],
+        force_n: f,
+    })
+}
+
+/// The travel after the first `period` of `trace`: its peak-to-peak and its Fourier
+/// amplitudes at the current's angular frequency `w` and at 2 `w`, m.
+fn travel_harmonics(trace: &[TraceSample], period: f64, w: f64) -> (f64, f64, f64) {
+    let tail: Vec<&TraceSample> = trace.iter().filter(|s| s.t_s >= period - 1e-12).collect();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut c1, mut s1, mut c2, mut s2) = (0.0, 0.0, 0.0, 0.0);
+    let n = tail.len().saturating_sub(1).max(1) as f64;
+    for s in tail.iter().skip(1) {
+        lo = lo.min(s.position_m);
+        hi = hi.max(s.position_m);
+        c1 += s.position_m * (w * s.t_s).cos();
+        s1 += s.position_m * (w * s.t_s).sin();
+        c2 += s.position_m * (2.0 * w * s.t_s).cos();
+        s2 += s.position_m * (2.0 * w * s.t_s).sin();
+    }
+    (
+        hi - lo,
+        2.0 * (c1 * c1 + s1 * s1).sqrt() / n,
+        2.0 * (c2 * c2 + s2 * s2).sqrt() / n,
+    )
+}
+
 /// Integrates the current-driven plate for `periods` periods from rest and analyses the last
 /// `periods - 1`.
 pub fn sine_response(
@@ -688,17 +732,8 @@ pub fn sine_response(
         |st, t1| {
             while next <= t1 + 1e-15 && first_err.is_none() {
                 let y = st.eval(next.min(t1));
-                let i = cur(next);
-                match map.force(p.gap0_m - y[0], i) {
-                    Ok(f) => trace.push(TraceSample {
-                        t_s: next,
-                        voltage_v: f64::NAN,
-                        current_a: i,
-                        flux_linkage_wb: map.flux_linkage(p.gap0_m - y[0], i).unwrap_or(0.0),
-                        position_m: y[0],
-                        velocity_m_per_s: y[1],
-                        force_n: f,
-                    }),
+                match current_driven_sample(map, p.gap0_m, next, cur(next), &y) {
+                    Ok(sample) => trace.push(sample),
                     Err(e) => first_err = Some(e),
                 }
                 next += dt;
@@ -712,24 +747,13 @@ pub fn sine_response(
     for s in trace.iter_mut() {
         s.voltage_v = 0.0;
     }
-    let tail: Vec<&TraceSample> = trace.iter().filter(|s| s.t_s >= period - 1e-12).collect();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut c1, mut s1, mut c2, mut s2) = (0.0, 0.0, 0.0, 0.0);
-    let n = tail.len().saturating_sub(1).max(1) as f64;
-    for s in tail.iter().skip(1) {
-        lo = lo.min(s.position_m);
-        hi = hi.max(s.position_m);
-        c1 += s.position_m * (w * s.t_s).cos();
-        s1 += s.position_m * (w * s.t_s).sin();
-        c2 += s.position_m * (2.0 * w * s.t_s).cos();
-        s2 += s.position_m * (2.0 * w * s.t_s).sin();
-    }
+    let (peak_to_peak_m, amplitude_at_f_m, amplitude_at_2f_m) = travel_harmonics(&trace, period, w);
     Ok(SineResponse {
         frequency_hz,
         amplitude_a,
-        peak_to_peak_m: hi - lo,
-        amplitude_at_f_m: 2.0 * (c1 * c1 + s1 * s1).sqrt() / n,
-        amplitude_at_2f_m: 2.0 * (c2 * c2 + s2 * s2).sqrt() / n,
+        peak_to_peak_m,
+        amplitude_at_f_m,
+        amplitude_at_2f_m,
         reached_contact: res.event.is_some(),
         trace,
     })

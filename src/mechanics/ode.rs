@@ -154,9 +154,7 @@ where
     let span = t_end - t0;
     let mut h = initial_step(&y, &k[0], span, settings);
     let (mut acc, mut rej) = (0usize, 0usize);
-    let mut ytmp = vec![0.0; n];
-    let mut ynew = vec![0.0; n];
-    let mut g_new = vec![0.0; ne];
+    let (mut ytmp, mut ynew, mut g_new) = (vec![0.0; n], vec![0.0; n], vec![0.0; ne]);
     while t < t_end {
         if acc + rej >= settings.max_steps {
             return Err(MechanicsError::Integrator(format!(
@@ -170,27 +168,14 @@ where
         }
         stages(&mut f, t, h, &y, &mut k, &mut ytmp, &mut ynew)?;
         let err = error_norm(h, &y, &ynew, &k, settings);
-        if !err.is_finite() {
-            h *= 0.2;
-            rej += 1;
-            if h < 1e-15 * span.abs() {
-                return Err(MechanicsError::Integrator(format!(
-                    "non-finite error estimate at t = {t:.4e} s"
-                )));
+        let fac = match judge_step(err, h, t, span)? {
+            Trial::Rejected(next) => {
+                h = next;
+                rej += 1;
+                continue;
             }
-            continue;
-        }
-        let fac = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
-        if err > 1.0 {
-            h *= fac.min(1.0);
-            rej += 1;
-            if h < 1e-15 * span.abs().max(t.abs()) {
-                return Err(MechanicsError::Integrator(format!(
-                    "step size underflow at t = {t:.4e} s"
-                )));
-            }
-            continue;
-        }
+            Trial::Accepted(fac) => fac,
+        };
         acc += 1;
         let dense = dense_step(t, h, &y, &ynew, &k);
         events(t + h, &ynew, &mut g_new);
@@ -220,6 +205,40 @@ where
         accepted_steps: acc,
         rejected_steps: rej,
     })
+}
+
+/// The verdict on a trial step.
+enum Trial {
+    /// Rejected: the next trial step size.
+    Rejected(f64),
+    /// Accepted: the factor on the next step's size.
+    Accepted(f64),
+}
+
+/// The verdict on a trial step of size `h` at `t` (of an integration over `span`) with the
+/// error norm `err`: a non-finite error shrinks the step 5x, an error above 1 by the
+/// controller's factor (at most 1); an error when the step underflows.
+fn judge_step(err: f64, h: f64, t: f64, span: f64) -> Result<Trial, MechanicsError> {
+    if !err.is_finite() {
+        let h = h * 0.2;
+        if h < 1e-15 * span.abs() {
+            return Err(MechanicsError::Integrator(format!(
+                "non-finite error estimate at t = {t:.4e} s"
+            )));
+        }
+        return Ok(Trial::Rejected(h));
+    }
+    let fac = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+    if err > 1.0 {
+        let h = h * fac.min(1.0);
+        if h < 1e-15 * span.abs().max(t.abs()) {
+            return Err(MechanicsError::Integrator(format!(
+                "step size underflow at t = {t:.4e} s"
+            )));
+        }
+        return Ok(Trial::Rejected(h));
+    }
+    Ok(Trial::Accepted(fac))
 }
 
 /// The first trial step from the scaled derivative `dy` at `y` (Hairer II.4), within

@@ -2,7 +2,7 @@
 //! first (H2 norms, textbook margins, Lyapunov versus quadrature), then the paper's printed
 //! numbers within their printed rounding.
 
-use super::evaluate::{evaluate, ServoConfig};
+use super::evaluate::{evaluate, ServoConfig, ServoEvaluation};
 use super::loops::{DsaLoop, IN_D, OUT_YM};
 use super::margins::margins;
 use super::quad::h2_squared_by_quadrature;
@@ -181,6 +181,21 @@ pub fn paper_cases_with_k(k: f64) -> Vec<CaseResult> {
             )]
         }
     };
+    let mut out = dsa_cases(&r, &e);
+    out.extend(sas_cases(&r, &e));
+    let p8 = e.dsa.iter().find(|p| p.f1_hz == fig8_f1);
+    out.push(check(
+        &format!("servo/fig8-stiffness-{fig8_f1}"),
+        "the paper, Fig. 8",
+        "normalised 1/|P_v(j 2 pi 120)|",
+        &r.fig8_stiffness_normalized,
+        p8.map_or(f64::NAN, |p| p.stiffness_120hz_normalized),
+    ));
+    out
+}
+
+/// The dual-stage loop at each of the paper's f1: stable, and its margins and crossover.
+fn dsa_cases(r: &PaperReference, e: &ServoEvaluation) -> Vec<CaseResult> {
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let mut out = Vec::new();
     for p in e.dsa.iter().filter(|p| r.dsa_f1_hz.contains(&p.f1_hz)) {
@@ -215,6 +230,13 @@ pub fn paper_cases_with_k(k: f64) -> Vec<CaseResult> {
             nan(p.gain_crossover_hz),
         ));
     }
+    out
+}
+
+/// The SAS loop's margins, crossover and 120 Hz current ratio.
+fn sas_cases(r: &PaperReference, e: &ServoEvaluation) -> Vec<CaseResult> {
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let mut out = Vec::new();
     let s = &e.sas;
     let sas_src = "the paper, Sect. 4.2 (Eq. 11 corrected)";
     out.push(check(
@@ -244,14 +266,6 @@ pub fn paper_cases_with_k(k: f64) -> Vec<CaseResult> {
         "120 Hz current ratio SAS / typical VCM",
         &r.rro_current_ratio,
         s.rro_current_ratio,
-    ));
-    let p8 = e.dsa.iter().find(|p| p.f1_hz == fig8_f1);
-    out.push(check(
-        &format!("servo/fig8-stiffness-{fig8_f1}"),
-        "the paper, Fig. 8",
-        "normalised 1/|P_v(j 2 pi 120)|",
-        &r.fig8_stiffness_normalized,
-        p8.map_or(f64::NAN, |p| p.stiffness_120hz_normalized),
     ));
     out
 }
