@@ -185,22 +185,9 @@ pub fn calibrate(
         verified: verified.as_deref(),
     };
     let worst_miss_sigma = fit.residuals.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-    let miss = &crate::limits::flags::TARGET_MISS_SIGMA;
-    let targets_met = miss.accepts(worst_miss_sigma);
+    let targets_met = crate::limits::flags::TARGET_MISS_SIGMA.accepts(worst_miss_sigma);
     if !targets_met {
-        for (r, t) in fit.residuals.iter().zip(&req.targets) {
-            if !miss.accepts(*r) {
-                warnings.push(format!(
-                    "target {} missed by {:.3e} sigma ({} +- {}, fitted {}): {}",
-                    t.label,
-                    r.abs(),
-                    t.value,
-                    t.sigma,
-                    t.value + r * t.sigma,
-                    miss.why
-                ));
-            }
-        }
+        warnings.extend(missed_targets(&req.targets, &fit.residuals));
     }
     Ok((
         Calibration {
@@ -222,6 +209,26 @@ pub fn calibrate(
         },
         raw,
     ))
+}
+
+/// The warning for each target the fit missed by more than the accepted weighted residual.
+fn missed_targets(targets: &[Target], residuals: &[f64]) -> Vec<String> {
+    let miss = &crate::limits::flags::TARGET_MISS_SIGMA;
+    let mut out = Vec::new();
+    for (r, t) in residuals.iter().zip(targets) {
+        if !miss.accepts(*r) {
+            out.push(format!(
+                "target {} missed by {:.3e} sigma ({} +- {}, fitted {}): {}",
+                t.label,
+                r.abs(),
+                t.value,
+                t.sigma,
+                t.value + r * t.sigma,
+                miss.why
+            ));
+        }
+    }
+    out
 }
 
 /// At least one target and one parameter, valid mesh scales.

@@ -55,6 +55,41 @@ pub const MAX_LINE_POINTS: i64 = crate::limits::geometry::REPORT_LINE_POINTS.max
 /// Most `[[report.lines]]`.
 pub const MAX_REPORT_LINES: usize = crate::limits::geometry::REPORT_LINES.max_count();
 
+/// Why `name` cannot name a report line (it names the CSV file; `taken` the lines so far), if
+/// it cannot.
+fn line_name_problem(name: &str, taken: &[ReportLine]) -> Option<String> {
+    let name_ok = !name.is_empty()
+        && name.len() <= 40
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if !name_ok {
+        return Some(format!(
+            "{name:?}: 1 to 40 letters, digits, '-' or '_' (it names the CSV file)"
+        ));
+    }
+    if name == "mid-gap" || taken.iter().any(|o| o.name == name) {
+        return Some(format!(
+            "{name:?} is taken (the mid-gap line or another line)"
+        ));
+    }
+    None
+}
+
+/// Why the end point `p` (mm) of a report line lies outside the domain of half-size `ext_mm`,
+/// if it does.
+fn endpoint_problem(p: [f64; 2], ext_mm: f64) -> Option<String> {
+    let inside =
+        p.iter().all(|v| v.is_finite()) && p[0] >= 0.0 && p[0] < ext_mm && p[1].abs() < ext_mm;
+    (!inside).then(|| {
+        format!(
+            "[{}, {}] mm is outside the domain (0 <= r < {ext_mm} mm, |z| < {ext_mm} mm: \
+             outer.extent_mm)",
+            p[0], p[1]
+        )
+    })
+}
+
 fn report_lines(
     doc: &DesignFile,
     geometry: &Geometry,
@@ -80,40 +115,12 @@ fn report_lines(
     let mut out: Vec<ReportLine> = Vec::with_capacity(lines.len());
     for (i, l) in lines.iter().enumerate() {
         let key = |k: &str| format!("report.lines[{i}].{k}");
-        let name_ok = !l.name.is_empty()
-            && l.name.len() <= 40
-            && l.name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if !name_ok {
-            return Err(bad(
-                key("name"),
-                format!(
-                    "{:?}: 1 to 40 letters, digits, '-' or '_' (it names the CSV file)",
-                    l.name
-                ),
-            ));
-        }
-        if l.name == "mid-gap" || out.iter().any(|o| o.name == l.name) {
-            return Err(bad(
-                key("name"),
-                format!("{:?} is taken (the mid-gap line or another line)", l.name),
-            ));
+        if let Some(problem) = line_name_problem(&l.name, &out) {
+            return Err(bad(key("name"), problem));
         }
         for (k, p) in [("from_mm", l.from_mm), ("to_mm", l.to_mm)] {
-            let inside = p.iter().all(|v| v.is_finite())
-                && p[0] >= 0.0
-                && p[0] < ext_mm
-                && p[1].abs() < ext_mm;
-            if !inside {
-                return Err(bad(
-                    key(k),
-                    format!(
-                        "[{}, {}] mm is outside the domain (0 <= r < {ext_mm} mm, |z| < \
-                         {ext_mm} mm: outer.extent_mm)",
-                        p[0], p[1]
-                    ),
-                ));
+            if let Some(problem) = endpoint_problem(p, ext_mm) {
+                return Err(bad(key(k), problem));
             }
         }
         if l.from_mm == l.to_mm {

@@ -66,44 +66,53 @@ pub fn parse_measured(text: &str, file: &str) -> Result<Vec<Measured>, DesignErr
             bad(line, e.to_string())
         })?;
         let ln = line_of(&rec);
-        if rec.len() != cols.len() {
-            return Err(bad(
-                ln,
-                format!("{} fields, the header has {}", rec.len(), cols.len()),
-            ));
-        }
-        let num = |i: usize, what: &str| -> Result<f64, DesignError> {
-            let v: f64 = rec[i]
-                .parse()
-                .map_err(|_| bad(ln, format!("{what} {:?} is not a number", &rec[i])))?;
-            if !v.is_finite() {
-                return Err(bad(ln, format!("{what} is not finite")));
-            }
-            Ok(v)
-        };
-        let current_a = num(ic, "current_a")?;
-        let force_n = num(ifo, "force_n")?;
-        if current_a < 0.0 {
-            return Err(bad(ln, format!("current_a {current_a} is negative; give the magnitude (the force does not depend on the sign)")));
-        }
-        if current_a > MAX_CURRENT_A {
-            return Err(bad(
-                ln,
-                format!("current_a {current_a} A is above {MAX_CURRENT_A} A, the solver's limit (the actuator's coil is driven with about 0.1 A)"),
-            ));
-        }
+        let row = measured_row(&rec, (cols.len(), ic, ifo), &|problem| bad(ln, problem))?;
         if out.len() == MAX_MEASURED_ROWS {
             return Err(bad(
                 ln,
                 format!("more than {MAX_MEASURED_ROWS} data rows (each is a magnetic solve)"),
             ));
         }
-        out.push(Measured { current_a, force_n });
+        out.push(row);
     }
     if out.is_empty() {
         return Err(bad(hl, "no data rows".into()));
     }
     Ok(out)
+}
+
+/// One data row: `n_cols` fields, the current (column `ic`: >= 0, within the solver's limit)
+/// and the force (column `ifo`), both finite numbers; `bad` words a refusal of the row.
+fn measured_row(
+    rec: &csv::StringRecord,
+    (n_cols, ic, ifo): (usize, usize, usize),
+    bad: &dyn Fn(String) -> DesignError,
+) -> Result<Measured, DesignError> {
+    if rec.len() != n_cols {
+        return Err(bad(format!(
+            "{} fields, the header has {n_cols}",
+            rec.len()
+        )));
+    }
+    let num = |i: usize, what: &str| -> Result<f64, DesignError> {
+        let v: f64 = rec[i]
+            .parse()
+            .map_err(|_| bad(format!("{what} {:?} is not a number", &rec[i])))?;
+        if !v.is_finite() {
+            return Err(bad(format!("{what} is not finite")));
+        }
+        Ok(v)
+    };
+    let current_a = num(ic, "current_a")?;
+    let force_n = num(ifo, "force_n")?;
+    if current_a < 0.0 {
+        return Err(bad(format!("current_a {current_a} is negative; give the magnitude (the force does not depend on the sign)")));
+    }
+    if current_a > MAX_CURRENT_A {
+        return Err(bad(format!("current_a {current_a} A is above {MAX_CURRENT_A} A, the solver's limit (the actuator's coil is driven with about 0.1 A)"),
+        ));
+    }
+    Ok(Measured { current_a, force_n })
 }
 
 #[cfg(test)]

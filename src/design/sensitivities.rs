@@ -337,6 +337,38 @@ fn normalised(p: f64, q: f64, d: Option<f64>) -> Option<f64> {
     (p != 0.0 && q.is_finite() && q != 0.0 && d.is_finite()).then(|| d * p / q)
 }
 
+/// The row of parameter `p`: every quantity's derivative from the magnetic point `mag`, the
+/// sizes' derivatives `sizes` and the mechanics and servo partials at `point` (NaN with a note
+/// where the partial cannot be computed).
+fn partial_row(
+    p: Parameter,
+    set: &ParameterSet,
+    (mag, point): (&MagneticPoint, &chain::Point),
+    sizes: &[Size],
+) -> Row {
+    let zero = Size {
+        actuator_height_mm: 0.0,
+        actuator_outer_diameter_mm: 0.0,
+        magnet_volume_mm3: 0.0,
+    };
+    let mut notes = Vec::new();
+    let dm = match point.mechanics_partial(&file_paths(&p, set), p.value) {
+        Ok(d) => d,
+        Err(why) => {
+            notes.push(format!("mechanics partial not computed: {why}"));
+            [f64::NAN; 5]
+        }
+    };
+    let d_size = p.shape.map_or(zero, |k| sizes[k]);
+    let d: Values = point.derivative(force_derivative(&p, mag), dm, d_size);
+    Row {
+        derivative: d.iter().map(|v| v.is_finite().then_some(*v)).collect(),
+        normalised: Vec::new(),
+        parameter: p,
+        notes,
+    }
+}
+
 /// The table for `input` read from its magnetic model `model` ([`super::model::build`] of the
 /// same input; see the module docs); `progress` is told what runs.
 pub fn compute(
@@ -358,33 +390,11 @@ pub fn compute(
     progress("magnetic adjoint");
     let (mag, point) = chain::solve_point(input, model, &set)?;
     let sizes = size::size_derivatives(&set);
-    let zero = Size {
-        actuator_height_mm: 0.0,
-        actuator_outer_diameter_mm: 0.0,
-        magnet_volume_mm3: 0.0,
-    };
     progress("mechanics and servo partials");
     use rayon::prelude::*;
     let mut rows: Vec<Row> = params
         .into_par_iter()
-        .map(|p| {
-            let mut notes = Vec::new();
-            let dm = match point.mechanics_partial(&file_paths(&p, &set), p.value) {
-                Ok(d) => d,
-                Err(why) => {
-                    notes.push(format!("mechanics partial not computed: {why}"));
-                    [f64::NAN; 5]
-                }
-            };
-            let d_size = p.shape.map_or(zero, |k| sizes[k]);
-            let d: Values = point.derivative(force_derivative(&p, &mag), dm, d_size);
-            Row {
-                derivative: d.iter().map(|v| v.is_finite().then_some(*v)).collect(),
-                normalised: Vec::new(),
-                parameter: p,
-                notes,
-            }
-        })
+        .map(|p| partial_row(p, &set, (&mag, &point), &sizes))
         .collect();
     let mut values = point.values;
     let mut transient_runs = 0;

@@ -347,6 +347,35 @@ fn check_run(
     })
 }
 
+/// The settings of the design transient's runs: the `[drive]` voltage step through the coil
+/// and series resistance for `t_end`, the plate moving from the rest gap, on the mesh of `fem`.
+fn run_settings(
+    geom: &Geometry,
+    mech: &MechanicsInput,
+    fem: &crate::fem::FemSettings,
+    t_end: f64,
+) -> Result<GeometryTransientSettings, crate::Error> {
+    // The error-controlled mesh (fem::transient::adapt) is not used here: its estimate is not
+    // yet a bound (validation/transient.md, error-controlled mesh), so the runs stay on the
+    // coarse mesh of [`transient_fem_settings`], as measured against GetDP.
+    let tolerance: Option<f64> = None;
+    Ok(GeometryTransientSettings {
+        fem: fem.clone(),
+        transient: TransientSettings::adaptive(t_end),
+        excitation: Excitation::voltage_step(
+            mech.drive.supply_voltage_v,
+            mech.drive.total_resistance_ohm(),
+        ),
+        gap_m: None,
+        plate: Some(crate::mechanics::dynamics::plate_at(
+            mech,
+            geom.gap.nominal_m,
+        )?),
+        eddy: false,
+        tolerance,
+    })
+}
+
 /// Runs the design transient: the `[drive]` voltage step with the plate moving, with eddy
 /// currents (when anything conducts) and without. `static_op_s` is the static-map operating
 /// time, `op_limit_s` the requirement's limit (the run lasts max(2 ms, 2 x either)).
@@ -364,22 +393,8 @@ pub fn evaluate(
         .into_iter()
         .filter(|x| x.is_finite())
         .fold(0.0f64, f64::max);
-    // The error-controlled mesh (fem::transient::adapt) is not used here: its estimate is not
-    // yet a bound (validation/transient.md, error-controlled mesh), so the runs stay on the
-    // coarse mesh of [`transient_fem_settings`], as measured against GetDP.
-    let tolerance: Option<f64> = None;
-    let s = GeometryTransientSettings {
-        fem: fem.clone(),
-        transient: TransientSettings::adaptive(t_end),
-        excitation: Excitation::voltage_step(v, r),
-        gap_m: None,
-        plate: Some(crate::mechanics::dynamics::plate_at(
-            mech,
-            geom.gap.nominal_m,
-        )?),
-        eddy: false,
-        tolerance,
-    };
+    let s = run_settings(geom, mech, &fem, t_end)?;
+    let tolerance = s.tolerance;
     // one start mesh for both runs (same settings but the conductivities)
     let tm = transient_mesh(geom, &s)?;
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
@@ -395,15 +410,7 @@ pub fn evaluate(
         .zip(sigma)
         .filter(|(_, s)| *s > 0.0)
         .collect();
-    let peak_eddy = with
-        .as_ref()
-        .and_then(|w| {
-            w.result
-                .snapshots
-                .iter()
-                .find(|k| k.requested_t_s.is_none())
-        })
-        .cloned();
+    let peak_eddy = with.as_ref().and_then(peak_snapshot);
     let op = |r: Option<&DesignRun>| r.and_then(|r| r.result.operating_time_s);
     let judged = with.as_ref().unwrap_or(&without);
     let eddy_delay_s = match (op(with.as_ref()), op(Some(&without))) {
@@ -441,6 +448,15 @@ pub fn evaluate(
         explanation,
         cpu_s,
     })
+}
+
+/// The snapshot of the eddy currents at their peak (the one not at a requested time).
+fn peak_snapshot(run: &DesignRun) -> Option<CurrentSnapshot> {
+    run.result
+        .snapshots
+        .iter()
+        .find(|k| k.requested_t_s.is_none())
+        .cloned()
 }
 
 fn ms(t: Option<f64>) -> String {

@@ -84,6 +84,36 @@ pub fn printed_half_unit(text: &str) -> Option<f64> {
     Some(0.5 * 10f64.powi(exp - decimals))
 }
 
+/// The condition of a target, a comma list of `<number>A` and `<number>um`: (current A,
+/// gap um), each at most once and > 0; `bad` words a refusal.
+fn parse_condition(
+    c: &str,
+    bad: &impl Fn(String) -> DesignError,
+) -> Result<(Option<f64>, Option<f64>), DesignError> {
+    let (mut current_a, mut gap_um) = (None, None);
+    for part in c.split(',') {
+        let p = part.trim();
+        let (num, slot, unit) = if let Some(n) = p.strip_suffix("um") {
+            (n, &mut gap_um, "um")
+        } else if let Some(n) = p.strip_suffix('A') {
+            (n, &mut current_a, "A")
+        } else {
+            return Err(bad(format!(
+                "condition {p:?} must end in A (current) or um (gap)"
+            )));
+        };
+        let v: f64 = num
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("condition {p:?} is not a number with {unit}")))?;
+        if !(v.is_finite() && v > 0.0) || slot.is_some() {
+            return Err(bad(format!("condition {p:?} must be > 0 and given once")));
+        }
+        *slot = Some(v);
+    }
+    Ok((current_a, gap_um))
+}
+
 impl Target {
     /// Parses `NAME=VALUE[+-SIGMA][@CONDITION]`, CONDITION a comma list of `<number>A` and
     /// `<number>um`.
@@ -132,29 +162,10 @@ impl Target {
         if let Some(p) = rel.problem(sigma / value.abs()) {
             return Err(bad(format!("SIGMA {sigma} / |VALUE|: {p}")));
         }
-        let (mut current_a, mut gap_um) = (None, None);
-        if let Some(c) = cond {
-            for part in c.split(',') {
-                let p = part.trim();
-                let (num, slot, unit) = if let Some(n) = p.strip_suffix("um") {
-                    (n, &mut gap_um, "um")
-                } else if let Some(n) = p.strip_suffix('A') {
-                    (n, &mut current_a, "A")
-                } else {
-                    return Err(bad(format!(
-                        "condition {p:?} must end in A (current) or um (gap)"
-                    )));
-                };
-                let v: f64 = num
-                    .trim()
-                    .parse()
-                    .map_err(|_| bad(format!("condition {p:?} is not a number with {unit}")))?;
-                if !(v.is_finite() && v > 0.0) || slot.is_some() {
-                    return Err(bad(format!("condition {p:?} must be > 0 and given once")));
-                }
-                *slot = Some(v);
-            }
-        }
+        let (current_a, gap_um) = match cond {
+            Some(c) => parse_condition(c, &bad)?,
+            None => (None, None),
+        };
         let allowed = match kind {
             TargetKind::ContactForce => current_a.is_some() || gap_um.is_none(),
             TargetKind::MagneticForce | TargetKind::Inductance => true,
