@@ -63,7 +63,6 @@ pub fn encode_indexed(
     height: u32,
     palette: &[[u8; 3]],
 ) -> Result<Vec<u8>, String> {
-    use std::collections::HashMap;
     let n = width as usize * height as usize;
     if rgb.len() != n * 3 {
         return Err(format!(
@@ -72,6 +71,37 @@ pub fn encode_indexed(
             n * 3
         ));
     }
+    let Some((pal, idx, lossless)) = palette_indices(rgb, palette) else {
+        return encode_rgb(rgb, width, height);
+    };
+    let enc = |adaptive: bool| indexed_png(&idx, &pal, (width, height), adaptive);
+    let (a, b) = rayon::join(|| enc(false), || enc(true));
+    let best = match (a, b) {
+        (Ok(a), Ok(b)) => {
+            if b.len() < a.len() {
+                b
+            } else {
+                a
+            }
+        }
+        (Err(e), _) | (_, Err(e)) => return Err(format!("PNG encoding: {e}")),
+    };
+    if lossless {
+        Ok(best)
+    } else {
+        let rgb_png = encode_rgb(rgb, width, height)?;
+        Ok(if rgb_png.len() < best.len() {
+            rgb_png
+        } else {
+            best
+        })
+    }
+}
+
+/// The palette and the one-byte pixels of `rgb`: its own colours when there are at most 256
+/// (lossless), else each pixel's nearest colour of `palette`; None when that is empty.
+fn palette_indices(rgb: &[u8], palette: &[[u8; 3]]) -> Option<(Vec<[u8; 3]>, Vec<u8>, bool)> {
+    use std::collections::HashMap;
     let mut exact: Vec<[u8; 3]> = Vec::new();
     let mut index: HashMap<[u8; 3], u8> = HashMap::new();
     for p in rgb.chunks_exact(3) {
@@ -94,7 +124,7 @@ pub fn encode_indexed(
         let mut p: Vec<[u8; 3]> = palette.iter().copied().take(256).collect();
         p.dedup();
         if p.is_empty() {
-            return encode_rgb(rgb, width, height);
+            return None;
         }
         index.clear();
         p
@@ -107,53 +137,39 @@ pub fn encode_indexed(
         };
         (0..pal.len()).min_by_key(|&k| d(&pal[k])).unwrap_or(0) as u8
     };
-    let mut idx = Vec::with_capacity(n);
+    let mut idx = Vec::with_capacity(rgb.len() / 3);
     for p in rgb.chunks_exact(3) {
         let c = [p[0], p[1], p[2]];
         let k = *index.entry(c).or_insert_with(|| nearest(c));
         idx.push(k);
     }
-    let flat: Vec<u8> = pal.iter().flatten().copied().collect();
-    let enc = |adaptive: bool| -> Result<Vec<u8>, png::EncodingError> {
-        let mut out = Vec::new();
-        {
-            let mut e = png::Encoder::new(&mut out, width, height);
-            e.set_color(png::ColorType::Indexed);
-            e.set_depth(png::BitDepth::Eight);
-            e.set_palette(flat.clone());
-            e.set_compression(png::Compression::Default);
-            if adaptive {
-                e.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-            } else {
-                e.set_filter(png::FilterType::NoFilter);
-            }
-            let mut w = e.write_header()?;
-            w.write_image_data(&idx)?;
-            w.finish()?;
-        }
-        Ok(out)
-    };
-    let (a, b) = rayon::join(|| enc(false), || enc(true));
-    let best = match (a, b) {
-        (Ok(a), Ok(b)) => {
-            if b.len() < a.len() {
-                b
-            } else {
-                a
-            }
-        }
-        (Err(e), _) | (_, Err(e)) => return Err(format!("PNG encoding: {e}")),
-    };
-    if lossless {
-        Ok(best)
-    } else {
-        let rgb_png = encode_rgb(rgb, width, height)?;
-        Ok(if rgb_png.len() < best.len() {
-            rgb_png
+    Some((pal, idx, lossless))
+}
+
+/// The indexed PNG of the pixels `idx` into `pal`, with adaptive filtering or none.
+fn indexed_png(
+    idx: &[u8],
+    pal: &[[u8; 3]],
+    (width, height): (u32, u32),
+    adaptive: bool,
+) -> Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, width, height);
+        e.set_color(png::ColorType::Indexed);
+        e.set_depth(png::BitDepth::Eight);
+        e.set_palette(pal.iter().flatten().copied().collect::<Vec<u8>>());
+        e.set_compression(png::Compression::Default);
+        if adaptive {
+            e.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         } else {
-            best
-        })
+            e.set_filter(png::FilterType::NoFilter);
+        }
+        let mut w = e.write_header()?;
+        w.write_image_data(idx)?;
+        w.finish()?;
     }
+    Ok(out)
 }
 
 /// The PNG file signature.
