@@ -177,7 +177,7 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
         .mesh_scale
         .then(args.mesh_scale.get())
         .map_err(|e| arg_err("--mesh-scale", e))?;
-    let (geo, input) = (&design_input.geometry, &design_input.mechanics);
+    let input = &design_input.mechanics;
     let mut inputs = vec![args.geometry.as_path()];
     inputs.extend(args.map.as_deref());
     let out =
@@ -208,14 +208,7 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
             _ => crate::Error::Mechanics(e),
         })?;
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
-        report::write_json(&dir.join("mechanics.json"), &rep)?;
-        if let Some(m) = &model {
-            report::write_json(&dir.join("magnetic_model.json"), m.as_ref())?;
-        }
-        for (name, fig) in figures(&rep)? {
-            fig.write_png(&dir.join(format!("{name}.png")))?;
-            fig.write_svg(&dir.join(format!("{name}.svg")))?;
-        }
+        write_outputs(dir, &rep, model.as_deref())?;
     }
     report::outdir::commit_optional(out)?;
     let s = rep.summary();
@@ -230,25 +223,53 @@ pub fn run(args: MechanicsArgs) -> crate::error::Result<()> {
     } else {
         print_text(&rep);
         if args.eddy {
-            let t = crate::design::transient::evaluate(
-                geo,
-                input,
-                &design_input.design,
-                s.operating_time_s,
-                f64::NAN,
-            )?;
-            println!(
-                "operating time: static map {}, eddy-current transient {}, transient without eddy currents {} ({} elements, mesh scale {}, {} nodes)",
-                opt(s.operating_time_s, 1e3, "ms"),
-                opt(t.with_eddy.as_ref().and_then(|w| w.result.operating_time_s), 1e3, "ms"),
-                opt(t.without_eddy.result.operating_time_s, 1e3, "ms"),
-                crate::report::format::spelling(&t.order),
-                t.mesh_scale,
-                t.nodes
-            );
-            println!("{}", t.explanation);
+            print_eddy(&design_input, &s)?;
         }
     }
+    Ok(())
+}
+
+/// mechanics.json, the magnetic model (when built, not read from `--map`) and the plots into
+/// `dir`.
+fn write_outputs(
+    dir: &std::path::Path,
+    rep: &MechanicsReport,
+    model: Option<&crate::fem::response::MagneticResponse>,
+) -> crate::error::Result<()> {
+    report::write_json(&dir.join("mechanics.json"), rep)?;
+    if let Some(m) = model {
+        report::write_json(&dir.join("magnetic_model.json"), m)?;
+    }
+    for (name, fig) in figures(rep)? {
+        fig.write_png(&dir.join(format!("{name}.png")))?;
+        fig.write_svg(&dir.join(format!("{name}.svg")))?;
+    }
+    Ok(())
+}
+
+/// `--eddy`: the design's eddy-current transient, with and without eddy currents, beside the
+/// static map's operating time of the summary `s`.
+fn print_eddy(
+    design_input: &crate::design::input::DesignInput,
+    s: &crate::mechanics::evaluate::MechanicsSummary,
+) -> crate::error::Result<()> {
+    let t = crate::design::transient::evaluate(
+        &design_input.geometry,
+        &design_input.mechanics,
+        &design_input.design,
+        s.operating_time_s,
+        f64::NAN,
+    )?;
+    println!(
+        "operating time: static map {}, eddy-current transient {}, transient without eddy currents {} ({} elements, mesh scale {}, {} nodes)",
+        opt(s.operating_time_s, 1e3, "ms"),
+        opt(t.with_eddy.as_ref().and_then(|w| w.result.operating_time_s), 1e3, "ms"),
+        opt(t.without_eddy.result.operating_time_s, 1e3, "ms"),
+        crate::report::format::spelling(&t.order),
+        t.mesh_scale,
+        t.nodes
+    );
+    println!("{}", t.explanation);
     Ok(())
 }
 
@@ -282,7 +303,7 @@ fn print_text(r: &MechanicsReport) {
         r.chain.tip_lateral_guided_n_per_m,
         s.tip_lateral_dominant_path
     );
-    use crate::report::design_report::{opt_with_bound, with_bound};
+    use crate::report::design_report::with_bound;
     println!(
         "contact at {:.4} A: {} N ({}; readings of Eq. 10: remaining-gap {:.4} N, literal-remaining-gap {:.4} N, literal-rest-gap {:.4} N)",
         s.contact_current_a,
@@ -296,6 +317,17 @@ fn print_text(r: &MechanicsReport) {
         "contact tangential: {:.4e} N/m; chain {:.4e} N/m; K_theta {:.4} N m/rad",
         s.contact_tangential_n_per_m, r.chain.chain_n_per_m, s.rotational_stiffness_nm_per_rad
     );
+    print_mode_and_drive(r, &s);
+    println!("assumptions used ({}):", r.assumptions.len());
+    for a in &r.assumptions {
+        println!("  {a}");
+    }
+}
+
+/// The lines of `stiffact mechanics` on the carriage mode, the magnetic forces, the drive and
+/// the sine response (`s` the report's summary).
+fn print_mode_and_drive(r: &MechanicsReport, s: &crate::mechanics::evaluate::MechanicsSummary) {
+    use crate::report::design_report::{opt_with_bound, with_bound};
     println!(
         "carriage: f0 {:.1} Hz -> f1 {} Hz, zeta1 {:.4}; stick margin {} (limit {:.3e} m vs expected {:.3e} m)",
         r.carriage.f0_hz,
@@ -336,10 +368,6 @@ fn print_text(r: &MechanicsReport) {
         r.sine.amplitude_at_2f_m * 1e6,
         r.sine.amplitude_at_f_m * 1e6
     );
-    println!("assumptions used ({}):", r.assumptions.len());
-    for a in &r.assumptions {
-        println!("  {a}");
-    }
 }
 
 /// Plots of the step response and the sinusoidal response, from the report only.

@@ -253,34 +253,9 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
     // Files are named by their final place; they are written into the staging directory.
     let target = args.output.out.clone().unwrap_or_default();
     if let Some(dir) = out.as_ref().map(|o| o.path()) {
-        let put = |name: &str, text: &str| -> crate::error::Result<String> {
-            crate::report::write_atomic(&dir.join(name), text.as_bytes())?;
-            Ok(target.join(name).display().to_string())
-        };
-        files.push(put("mesh.msh", &mesh::export::to_gmsh(m))?);
-        files.push(put("mesh.vtk", &mesh::export::to_vtk(m))?);
-        let spec = PictureSpec::for_geometry(&geom, m);
-        files.push(put("mesh.svg", &mesh_picture::render_svg(m, &spec)?)?);
-        let png = dir.join("mesh.png");
-        let tmp = dir.join(format!(".mesh.{}.tmp.png", std::process::id()));
-        mesh_picture::render_png(m, &spec, &tmp)?;
-        std::fs::rename(&tmp, &png).map_err(|source| crate::report::ReportError::Io {
-            path: png.clone(),
-            source,
-        })?;
-        files.push(target.join("mesh.png").display().to_string());
+        files = write_mesh_files(dir, &target, &geom, m)?;
     }
-    let mut morphed = Vec::new();
-    for g in [geom.gap.min_m, geom.gap.max_m] {
-        let q = mm.quality_at(g)?;
-        morphed.push(MorphedQuality {
-            gap_um: q.gap_um,
-            min_angle_deg: q.min_angle_deg,
-            max_angle_deg: q.max_angle_deg,
-            max_aspect_ratio: q.max_aspect_ratio,
-            min_area_m2: q.min_area_m2,
-        });
-    }
+    let morphed = morphed_quality(mm, &geom)?;
     let mut report = MeshReport {
         geometry: geom.source.clone(),
         method: mm.method,
@@ -314,6 +289,53 @@ pub fn run(args: MeshArgs) -> crate::error::Result<()> {
         print_table(&report);
     }
     Ok(())
+}
+
+/// mesh.msh, mesh.vtk, mesh.svg and mesh.png of `m` written into `dir`; returns their names
+/// in their final place `target`.
+fn write_mesh_files(
+    dir: &std::path::Path,
+    target: &std::path::Path,
+    geom: &Geometry,
+    m: &mesh::Mesh,
+) -> crate::error::Result<Vec<String>> {
+    let mut files = Vec::new();
+    let put = |name: &str, text: &str| -> crate::error::Result<String> {
+        crate::report::write_atomic(&dir.join(name), text.as_bytes())?;
+        Ok(target.join(name).display().to_string())
+    };
+    files.push(put("mesh.msh", &mesh::export::to_gmsh(m))?);
+    files.push(put("mesh.vtk", &mesh::export::to_vtk(m))?);
+    let spec = PictureSpec::for_geometry(geom, m);
+    files.push(put("mesh.svg", &mesh_picture::render_svg(m, &spec)?)?);
+    let png = dir.join("mesh.png");
+    let tmp = dir.join(format!(".mesh.{}.tmp.png", std::process::id()));
+    mesh_picture::render_png(m, &spec, &tmp)?;
+    std::fs::rename(&tmp, &png).map_err(|source| crate::report::ReportError::Io {
+        path: png.clone(),
+        source,
+    })?;
+    files.push(target.join("mesh.png").display().to_string());
+    Ok(files)
+}
+
+/// The quality of the mesh `mm` morphed to both ends of the gap range.
+fn morphed_quality(
+    mm: &mesh::MorphableMesh,
+    geom: &Geometry,
+) -> crate::error::Result<Vec<MorphedQuality>> {
+    let mut morphed = Vec::new();
+    for g in [geom.gap.min_m, geom.gap.max_m] {
+        let q = mm.quality_at(g)?;
+        morphed.push(MorphedQuality {
+            gap_um: q.gap_um,
+            min_angle_deg: q.min_angle_deg,
+            max_angle_deg: q.max_angle_deg,
+            max_aspect_ratio: q.max_aspect_ratio,
+            min_area_m2: q.min_area_m2,
+        });
+    }
+    Ok(morphed)
 }
 
 fn print_table(r: &MeshReport) {
@@ -350,6 +372,15 @@ fn print_table(r: &MeshReport) {
             rq.max_aspect_ratio
         );
     }
+    print_morph_and_adaptation(r);
+    for f in &r.files {
+        println!("wrote         {f}");
+    }
+}
+
+/// The lines of `stiffact mesh` after the region table: the Delaunay triangulation's quality,
+/// the morphed meshes' and the adaptation.
+fn print_morph_and_adaptation(r: &MeshReport) {
     let t = &r.triangulation;
     // The structured mesher promises no angle; the Delaunay mesher 25 deg where it triangulated.
     if r.method == crate::geometry::MeshMethod::Delaunay {
@@ -396,8 +427,5 @@ fn print_table(r: &MeshReport) {
              nodes)",
             r.start_nodes
         ),
-    }
-    for f in &r.files {
-        println!("wrote         {f}");
     }
 }

@@ -289,7 +289,7 @@ fn write_outputs(dir: &std::path::Path, r: &ProbeResult) -> crate::error::Result
 /// The text `stiffact probe` prints: the points, then the integrals, numbers by the report's
 /// rule.
 pub fn probe_text(r: &ProbeResult) -> String {
-    use report::format::{readable, si, text_table, um, Align};
+    use report::format::{readable, si, um};
     let mut t = format!(
         "gap {} um, current {} A: force {} (virtual work), energy {}\n",
         um(r.gap_m),
@@ -298,80 +298,95 @@ pub fn probe_text(r: &ProbeResult) -> String {
         si(r.energy_j, "J")
     );
     if !r.points.is_empty() {
-        let rows: Vec<Vec<String>> = r
-            .points
-            .iter()
-            .map(|p| {
-                vec![
-                    readable(p.r_m * 1e3),
-                    readable(p.z_m * 1e3),
-                    p.region.clone(),
-                    readable(p.b_abs_t),
-                    readable(p.b_r_t),
-                    readable(p.b_z_t),
-                    readable(p.h_abs_a_per_m),
-                    readable(p.mu_r_ratio),
-                    readable(p.a_phi_wb_per_m),
-                ]
-            })
-            .collect();
-        let mut align = vec![Align::Right; 9];
-        align[2] = Align::Left;
-        t.push_str(&text_table(
-            0,
-            &align,
-            &[
-                "r mm",
-                "z mm",
-                "region",
-                "|B| T",
-                "B_r T",
-                "B_z T",
-                "|H| A/m",
-                "mu_r",
-                "A_phi Wb/m",
-            ],
-            &rows,
-        ));
+        t.push_str(&points_text(r));
     }
     if !r.integrals.is_empty() {
-        let rows: Vec<Vec<String>> = r
-            .integrals
-            .iter()
-            .map(|g| {
-                vec![
-                    g.region.clone(),
-                    readable(g.area_m2 * 1e6),
-                    readable(g.volume_m3 * 1e9),
-                    si(g.energy_j, "J"),
-                    si(g.coenergy_j, "J"),
-                    si(g.mean_flux_wb, "Wb"),
-                    readable(g.b_mean_t),
-                    readable(g.b_max_t),
-                    si(g.force_z_n, "N"),
-                ]
-            })
-            .collect();
-        let mut align = vec![Align::Right; 9];
-        align[0] = Align::Left;
-        t.push_str("block integrals (full revolution; force +z by the weighted stress tensor):\n");
-        t.push_str(&text_table(
-            0,
-            &align,
-            &[
-                "region",
-                "area mm2",
-                "volume mm3",
-                "energy",
-                "co-energy",
-                "mean flux",
-                "mean |B| T",
-                "peak |B| T",
-                "force z",
-            ],
-            &rows,
-        ));
+        t.push_str(&integrals_text(r));
     }
+    t
+}
+
+/// The table of the probed points.
+fn points_text(r: &ProbeResult) -> String {
+    use report::format::{readable, text_table, Align};
+    let rows: Vec<Vec<String>> = r
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                readable(p.r_m * 1e3),
+                readable(p.z_m * 1e3),
+                p.region.clone(),
+                readable(p.b_abs_t),
+                readable(p.b_r_t),
+                readable(p.b_z_t),
+                readable(p.h_abs_a_per_m),
+                readable(p.mu_r_ratio),
+                readable(p.a_phi_wb_per_m),
+            ]
+        })
+        .collect();
+    let mut align = vec![Align::Right; 9];
+    align[2] = Align::Left;
+    text_table(
+        0,
+        &align,
+        &[
+            "r mm",
+            "z mm",
+            "region",
+            "|B| T",
+            "B_r T",
+            "B_z T",
+            "|H| A/m",
+            "mu_r",
+            "A_phi Wb/m",
+        ],
+        &rows,
+    )
+}
+
+/// The table of the block integrals per region.
+fn integrals_text(r: &ProbeResult) -> String {
+    use report::format::{readable, si, text_table, Align};
+    let rows: Vec<Vec<String>> = r
+        .integrals
+        .iter()
+        .map(|g| {
+            vec![
+                g.region.clone(),
+                readable(g.area_m2 * 1e6),
+                readable(g.volume_m3 * 1e9),
+                si(g.energy_j, "J"),
+                si(g.coenergy_j, "J"),
+                si(g.mean_flux_wb, "Wb"),
+                readable(g.b_mean_t),
+                readable(g.b_max_t),
+                si(g.force_z_n, "N"),
+            ]
+        })
+        .collect();
+    let mut align = vec![Align::Right; 9];
+    align[0] = Align::Left;
+    let mut t = String::from(
+        "block integrals (full revolution; force +z by the weighted stress tensor):\n",
+    );
+    t.push_str(&text_table(
+        0,
+        &align,
+        &[
+            "region",
+            "area mm2",
+            "volume mm3",
+            "energy",
+            "co-energy",
+            "mean flux",
+            "mean |B| T",
+            "peak |B| T",
+            "force z",
+        ],
+        &rows,
+    ));
     t
 }
 

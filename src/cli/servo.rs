@@ -7,7 +7,7 @@ use crate::report::servo_files::write_outputs;
 use crate::servo::evaluate::{CurrentReference, DampingScaling, FirstMode};
 use crate::servo::models::Eq11Form;
 use crate::servo::spectrum::{PsdTable, VibrationSpectra};
-use crate::servo::{evaluate, summary, ServoConfig, ServoError};
+use crate::servo::{evaluate, summary, ServoConfig, ServoError, ServoEvaluation};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -239,50 +239,61 @@ pub fn run(args: ServoArgs) -> crate::error::Result<()> {
         return Ok(());
     }
     if args.loop_choice != LoopChoice::Sas {
-        println!("Dual-stage loop (Eq. 1, K = {}):", cfg.k_estimator);
-        println!("  f1 (Hz)  stable  GM (dB)  PM (deg)  f_gc (Hz)  f_pc (Hz)  y_m RMS (norm.)  stiffness@120Hz (norm.)");
-        for p in &eval.dsa {
-            println!(
-                "  {:7.1}  {:6}  {:>7}  {:>8}  {:>9}  {:>9}  {:15.4}  {:23.3}",
-                p.f1_hz,
-                p.closed_loop_stable,
-                fmt(p.gain_margin_db, 2),
-                fmt(p.phase_margin_deg, 2),
-                fmt(p.gain_crossover_hz, 0),
-                fmt(p.phase_crossover_hz, 0),
-                p.ym_rms_normalized,
-                p.stiffness_120hz_normalized
-            );
-        }
+        print_dsa(&cfg, &eval);
     }
     if args.loop_choice != LoopChoice::Dsa {
-        let s = &eval.sas;
-        println!(
-            "SAS loop (Fig. 16, Eq. 11 {}):",
-            crate::report::format::spelling(&cfg.eq11)
-        );
-        println!(
-            "  stable {}  GM {} dB  PM {} deg  f_gc {} Hz  f_pc {} Hz  120 Hz current ratio {:.1}",
-            s.closed_loop_stable,
-            fmt(s.gain_margin_db, 2),
-            fmt(s.phase_margin_deg, 2),
-            fmt(s.gain_crossover_hz, 0),
-            fmt(s.phase_crossover_hz, 0),
-            s.rro_current_ratio
-        );
-        let n = &eval.noise;
-        println!(
-            "  NRPE 3 sigma: DSA {:.2} nm, SAS {:.2} nm, reduction {:.1} %",
-            n.nrpe_3sigma_dsa_m * 1e9,
-            n.nrpe_3sigma_sas_m * 1e9,
-            n.nrpe_reduction_percent
-        );
-        println!(
-            "  stroke 3 sigma: DSA {:.2} nm, SAS {:.2} nm, reduction {:.1} %",
-            n.stroke_3sigma_dsa_m * 1e9,
-            n.stroke_3sigma_sas_m * 1e9,
-            n.stroke_reduction_percent
-        );
+        print_sas(&cfg, &eval);
     }
     Ok(())
+}
+
+/// The dual-stage loop's table: per f1 its stability, margins, crossovers and the normalised
+/// y_m and stiffness.
+fn print_dsa(cfg: &ServoConfig, eval: &ServoEvaluation) {
+    println!("Dual-stage loop (Eq. 1, K = {}):", cfg.k_estimator);
+    println!("  f1 (Hz)  stable  GM (dB)  PM (deg)  f_gc (Hz)  f_pc (Hz)  y_m RMS (norm.)  stiffness@120Hz (norm.)");
+    for p in &eval.dsa {
+        println!(
+            "  {:7.1}  {:6}  {:>7}  {:>8}  {:>9}  {:>9}  {:15.4}  {:23.3}",
+            p.f1_hz,
+            p.closed_loop_stable,
+            fmt(p.gain_margin_db, 2),
+            fmt(p.phase_margin_deg, 2),
+            fmt(p.gain_crossover_hz, 0),
+            fmt(p.phase_crossover_hz, 0),
+            p.ym_rms_normalized,
+            p.stiffness_120hz_normalized
+        );
+    }
+}
+
+/// The SAS loop's margins and 120 Hz current ratio, and the NRPE and stroke of both loops.
+fn print_sas(cfg: &ServoConfig, eval: &ServoEvaluation) {
+    let s = &eval.sas;
+    println!(
+        "SAS loop (Fig. 16, Eq. 11 {}):",
+        crate::report::format::spelling(&cfg.eq11)
+    );
+    println!(
+        "  stable {}  GM {} dB  PM {} deg  f_gc {} Hz  f_pc {} Hz  120 Hz current ratio {:.1}",
+        s.closed_loop_stable,
+        fmt(s.gain_margin_db, 2),
+        fmt(s.phase_margin_deg, 2),
+        fmt(s.gain_crossover_hz, 0),
+        fmt(s.phase_crossover_hz, 0),
+        s.rro_current_ratio
+    );
+    let n = &eval.noise;
+    println!(
+        "  NRPE 3 sigma: DSA {:.2} nm, SAS {:.2} nm, reduction {:.1} %",
+        n.nrpe_3sigma_dsa_m * 1e9,
+        n.nrpe_3sigma_sas_m * 1e9,
+        n.nrpe_reduction_percent
+    );
+    println!(
+        "  stroke 3 sigma: DSA {:.2} nm, SAS {:.2} nm, reduction {:.1} %",
+        n.stroke_3sigma_dsa_m * 1e9,
+        n.stroke_3sigma_sas_m * 1e9,
+        n.stroke_reduction_percent
+    );
 }

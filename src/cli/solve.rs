@@ -269,7 +269,7 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
 /// ([`crate::report::format`]: 4 significant digits, SI prefixes), K(z) in (H/m)^2, "n/a" for
 /// what is undefined at zero current.
 pub fn solve_text(r: &fem::SolveReport) -> String {
-    use crate::report::format::{readable, si};
+    use crate::report::format::readable;
     use std::fmt::Write as _;
     let mut t = String::new();
     let _ = writeln!(
@@ -280,8 +280,38 @@ pub fn solve_text(r: &fem::SolveReport) -> String {
         r.nodes,
         r.newton_iterations
     );
+    let rows = solve_rows(r);
+    let peaks: Vec<(String, String)> = r
+        .region_b_max
+        .iter()
+        .map(|p| {
+            (
+                format!("peak |B| {}", p.region),
+                format!("{} T", readable(p.b_max_t)),
+            )
+        })
+        .collect();
+    let all: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(k, v)| vec![k.to_string(), v.clone()])
+        .chain(peaks.into_iter().map(|(k, v)| vec![k, v]))
+        .collect();
+    use crate::report::format::Align;
+    t.push_str(&crate::report::format::text_table(
+        0,
+        &[Align::Left, Align::Left],
+        &["", ""],
+        &all,
+    ));
+    t
+}
+
+/// The rows of [`solve_text`] before the peaks: forces with their bound and disagreement,
+/// flux linkage, slopes, inductances, energies and K(z).
+fn solve_rows(r: &fem::SolveReport) -> [(&'static str, String); 8] {
+    use crate::report::format::{readable, si};
     let b = r.error_bound();
-    let rows = [
+    [
         (
             "force (virtual work)",
             format!(
@@ -326,30 +356,7 @@ pub fn solve_text(r: &fem::SolveReport) -> String {
                 |k| format!("{} (H/m)^2", readable(k)),
             ),
         ),
-    ];
-    let peaks: Vec<(String, String)> = r
-        .region_b_max
-        .iter()
-        .map(|p| {
-            (
-                format!("peak |B| {}", p.region),
-                format!("{} T", readable(p.b_max_t)),
-            )
-        })
-        .collect();
-    let all: Vec<Vec<String>> = rows
-        .iter()
-        .map(|(k, v)| vec![k.to_string(), v.clone()])
-        .chain(peaks.into_iter().map(|(k, v)| vec![k, v]))
-        .collect();
-    use crate::report::format::Align;
-    t.push_str(&crate::report::format::text_table(
-        0,
-        &[Align::Left, Align::Left],
-        &["", ""],
-        &all,
-    ));
-    t
+    ]
 }
 
 /// Runs `stiffact sweep`: the gap x current sweep, printed as a table or JSON; with `--out`,
