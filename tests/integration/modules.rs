@@ -8,8 +8,11 @@
 //!   that no longer matches the source fails too, so the list shrinks as the code is fixed.
 //! - **No cycles** between the top-level modules, nor between the files (submodules) of any
 //!   one folder.
+//! - **Sizes**: no library file over [`MAX_FILE_LINES`] lines outside its test items, no
+//!   function outside them over [`MAX_FN_LINES`] lines (a longer one is cut into named steps,
+//!   a longer file at its seams into a folder of one concern per file).
 //!
-//! Both rules are about the library: test modules (`#[cfg(test)] mod tests`, inline or a file)
+//! The rules are about the library: test modules (`#[cfg(test)] mod tests`, inline or a file)
 //! may use any module, as a test of a lower layer sometimes builds its input with a higher one.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -105,9 +108,9 @@ fn test_module_files(code: &str) -> Vec<String> {
         .collect()
 }
 
-/// Every library file of `src/` (not the crate roots: `lib.rs` declares the modules, `main.rs`
-/// is the binary; not the test modules).
-fn source_files() -> Vec<SourceFile> {
+/// Every `.rs` file of `src/` but the test modules in files of their own (`#[cfg(test)] mod
+/// tests;`): (path under `src/`, `/`-separated; module path; text).
+fn library_texts() -> Vec<(String, ModPath, String)> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
@@ -119,9 +122,6 @@ fn source_files() -> Vec<SourceFile> {
             .unwrap()
             .to_string_lossy()
             .replace('\\', "/");
-        if rel == "lib.rs" || rel == "main.rs" {
-            continue;
-        }
         let mut module: ModPath = rel
             .trim_end_matches(".rs")
             .split('/')
@@ -136,14 +136,27 @@ fn source_files() -> Vec<SourceFile> {
             m.push(name);
             test_modules.insert(m);
         }
-        let code = inline_parts(&module, &strip_comments(&text))
-            .into_iter()
-            .filter(|(m, _)| *m == module)
-            .map(|(_, c)| c)
-            .collect();
-        out.push(SourceFile { rel, module, code });
+        out.push((rel, module, text));
     }
-    out.retain(|f| !test_modules.contains(&f.module));
+    out.retain(|(_, m, _)| !test_modules.contains(m));
+    out
+}
+
+/// Every library file of `src/` (not the crate roots: `lib.rs` declares the modules, `main.rs`
+/// is the binary; not the test modules).
+fn source_files() -> Vec<SourceFile> {
+    let out: Vec<SourceFile> = library_texts()
+        .into_iter()
+        .filter(|(rel, _, _)| rel != "lib.rs" && rel != "main.rs")
+        .map(|(rel, module, text)| {
+            let code = inline_parts(&module, &strip_comments(&text))
+                .into_iter()
+                .filter(|(m, _)| *m == module)
+                .map(|(_, c)| c)
+                .collect();
+            SourceFile { rel, module, code }
+        })
+        .collect();
     assert!(
         !out.iter().any(|f| f.rel == "fem/tests.rs") && out.iter().any(|f| f.rel == "fem/mod.rs"),
         "fem/tests.rs is a test module"
@@ -325,7 +338,7 @@ fn paths_are_read_from_single_and_grouped_imports_and_resolved_to_modules() {
         resolve(&modules, &m("fem/transient"), &seg("super::Item")),
         m("fem")
     );
-    assert_eq!(resolve(&modules, &[], &seg("fem::api::x")), m("fem"));
+    assert_eq!(resolve(&modules, &[], &seg("fem::problem::x")), m("fem"));
 }
 
 #[test]
@@ -511,4 +524,150 @@ fn no_cycle_between_top_level_modules_nor_between_the_files_of_a_folder() {
     );
     // The folder graphs are read at all: a sibling edge known to exist.
     assert!(graphs[&vec!["design".to_string()]]["shard"].contains("point"));
+}
+
+/// A library file's length limit, in lines outside its test items (STYLE: files of a few
+/// hundred lines, one concern each).
+const MAX_FILE_LINES: usize = 800;
+
+/// A library function's length limit, in lines from its `fn` line to its closing brace.
+const MAX_FN_LINES: usize = 80;
+
+/// The lines of `text` outside its test items, with their 1-based line numbers. A test item is
+/// what follows a `#[cfg(test)]` line (at any indentation: `mod tests { .. }`, `mod tests;`, a
+/// helper `fn`), up to its end as rustfmt writes it: the first line at the attribute's own
+/// indentation that is `}` or ends with `;`.
+fn non_test_lines(text: &str) -> Vec<(usize, &str)> {
+    let mut out = Vec::new();
+    let mut lines = text.lines().enumerate();
+    while let Some((k, line)) = lines.next() {
+        if line.trim() != "#[cfg(test)]" {
+            out.push((k + 1, line));
+            continue;
+        }
+        let indent = &line[..line.len() - line.trim_start().len()];
+        for (_, l) in lines.by_ref() {
+            let at_indent = l
+                .strip_prefix(indent)
+                .is_some_and(|r| !r.starts_with(char::is_whitespace));
+            if at_indent && !l.trim().starts_with("#[") && (l.trim() == "}" || l.ends_with(';')) {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The functions of `lines` (as [`non_test_lines`] gives them) with their length in lines:
+/// (1-based line of `fn`, name, lines from the `fn` line to the closing brace at its
+/// indentation). Declarations without a body (`fn f();` in a trait) are not functions here.
+fn function_lengths(lines: &[(usize, &str)]) -> Vec<(usize, String, usize)> {
+    let mut out = Vec::new();
+    for (i, &(line_no, line)) in lines.iter().enumerate() {
+        let trimmed = line.trim_start();
+        let indent = &line[..line.len() - trimmed.len()];
+        let mut rest = trimmed;
+        if let Some(r) = rest.strip_prefix("pub") {
+            rest = match r.strip_prefix('(') {
+                Some(scoped) => scoped.split_once(") ").map_or("", |(_, after)| after),
+                None => r.strip_prefix(' ').unwrap_or(""),
+            };
+        }
+        for qualifier in ["const ", "async ", "unsafe "] {
+            rest = rest.strip_prefix(qualifier).unwrap_or(rest);
+        }
+        let Some(signature) = rest.strip_prefix("fn ") else {
+            continue;
+        };
+        let name: String = signature
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        if line.ends_with(';') || line.ends_with('}') {
+            continue; // a declaration or a one-line function
+        }
+        let end = lines[i + 1..].iter().find_map(|&(n, l)| {
+            let at_indent = l
+                .strip_prefix(indent)
+                .is_some_and(|r| !r.starts_with(char::is_whitespace));
+            match (at_indent, l.trim()) {
+                (true, "}") => Some(Some(n)),
+                (true, t) if t.ends_with(';') => Some(None),
+                _ => None,
+            }
+        });
+        if let Some(Some(end)) = end {
+            out.push((line_no, name, end - line_no + 1));
+        }
+    }
+    out
+}
+
+#[test]
+fn the_size_counter_skips_test_items_and_measures_functions_to_their_closing_brace() {
+    let text = "\
+pub(crate) fn short() -> u8 {
+    1
+}
+trait T {
+    fn declared(
+        &self,
+    ) -> u8;
+    fn provided(&self) {
+        let _ = 0;
+    }
+}
+#[cfg(test)]
+fn helper() {
+    let _ = 0;
+}
+const fn one_line() -> u8 { 1 }
+#[cfg(test)]
+mod tests {
+    fn inside() {}
+}
+pub fn after() {
+    let _ = 0;
+    let _ = 1;
+}
+";
+    let lines = non_test_lines(text);
+    assert_eq!(lines.len(), 16, "{lines:?}");
+    assert!(lines
+        .iter()
+        .all(|(_, l)| !l.contains("helper") && !l.contains("inside")));
+    let fns = function_lengths(&lines);
+    let got: Vec<(&str, usize)> = fns.iter().map(|(_, n, len)| (n.as_str(), *len)).collect();
+    assert_eq!(got, [("short", 3), ("provided", 3), ("after", 4)]);
+    assert_eq!(fns[2].0, 21, "the line of `fn after` in the file");
+}
+
+#[test]
+fn no_library_file_over_800_lines_nor_function_over_80_outside_tests() {
+    let (mut long_files, mut long_fns) = (Vec::new(), Vec::new());
+    let texts = library_texts();
+    assert!(texts.iter().any(|(rel, _, _)| rel == "fem/mod.rs"));
+    for (rel, _, text) in &texts {
+        let lines = non_test_lines(text);
+        if lines.len() > MAX_FILE_LINES {
+            long_files.push(format!("src/{rel}: {} lines", lines.len()));
+        }
+        for (line, name, len) in function_lengths(&lines) {
+            if len > MAX_FN_LINES {
+                long_fns.push((len, format!("src/{rel}:{line} fn {name}: {len} lines")));
+            }
+        }
+    }
+    long_files.sort();
+    long_fns.sort_by(|a, b| b.cmp(a));
+    let long_fns: Vec<String> = long_fns.into_iter().map(|(_, s)| s).collect();
+    assert!(
+        long_files.is_empty() && long_fns.is_empty(),
+        "files over {MAX_FILE_LINES} lines outside their test items ({}):\n{}\n\
+         functions over {MAX_FN_LINES} lines outside tests ({}):\n{}",
+        long_files.len(),
+        long_files.join("\n"),
+        long_fns.len(),
+        long_fns.join("\n")
+    );
 }
