@@ -242,7 +242,7 @@ fn add_cell(
 
 /// Per cell of `cells`: its internal forces and tangent (lower triangle) at `a`, handed to
 /// `each(c, nodes, fe, ke)`, and the cells' energy (J per radian): the local problem of the
-/// nonlinear elimination in [`super::newton`].
+/// nonlinear elimination in [`crate::fem::newton`].
 pub fn each_cell_terms(
     topo: &Topology,
     disc: &Discretization,
