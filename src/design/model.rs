@@ -197,3 +197,114 @@ impl ModelCache {
         self.len() == 0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::response::{Response, INTERPOLATION_SAFETY};
+
+    /// The bundled prototype on a coarse fixed mesh (hand-tuned sizes x 3, linear elements, no
+    /// adaptation): fast, and every property below holds on any mesh.
+    fn coarse() -> DesignInput {
+        let text: String = super::super::validation::PROTOTYPE_TOML
+            .lines()
+            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
+        let text = format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = 3.0\n");
+        DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
+    }
+
+    /// At 50 random (g, I) points (log-uniform in g over the model's range, uniform in I over
+    /// 2-100 % of its top current, a fixed seed) the model of `input` against a direct solve on
+    /// the model's own mesh: the difference is within the point's interpolation bound (plus
+    /// the Newton tolerance of the two solves compared) and the bound within its stated share
+    /// of the tolerance. Returns the worst errors and the worst error / bound.
+    fn random_points_within_the_interpolation_bound(input: &DesignInput) -> (f64, f64, f64) {
+        let (model, _) = build(input, None, &|| {}).unwrap();
+        assert!(model.stats.tolerance_met, "{:?}", model.stats);
+        let p = model.problem().unwrap();
+        let interp = model.interpolant();
+        let tol = model.settings.tolerance;
+        let (lo, hi) = model.gap_range_m();
+        let imax = model.max_current_a();
+        let mut seed = 12345u64;
+        let mut u = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut worst_f, mut worst_l, mut worst_ratio) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..50 {
+            let g = lo * (hi / lo).powf(u());
+            let i = imax * (0.02 + 0.98 * u());
+            let direct = p.solve(g, i).unwrap().solution.report;
+            let ef = (model.force(g, i).unwrap().value / direct.force_n - 1.0).abs();
+            let el = (model.flux_linkage(g, i).unwrap().value / direct.flux_linkage_wb - 1.0).abs();
+            let (bf, bl) = interp.interpolation_estimate(g, i);
+            let newton = 2e-6;
+            assert!(
+                ef <= bf + newton && el <= bl + newton,
+                "({:.3} um, {i:.4} A): error {ef:.2e} / {el:.2e} against the bound {bf:.2e} / {bl:.2e}",
+                g * 1e6
+            );
+            // within the tolerance on each of the two directions of the cell
+            let share = INTERPOLATION_SAFETY * 2.0 * tol;
+            assert!(bf <= share && bl <= share, "{bf} {bl} > {share}");
+            worst_f = worst_f.max(ef);
+            worst_l = worst_l.max(el);
+            worst_ratio = worst_ratio
+                .max(ef / bf.max(1e-300))
+                .max(el / bl.max(1e-300));
+        }
+        eprintln!(
+            "{}: worst interpolation error at 50 random points: force {worst_f:.2e}, flux \
+             linkage {worst_l:.2e}; worst error / bound {worst_ratio:.2}; {} node + {} check solves",
+            input.geometry.source, model.stats.node_solves, model.stats.check_solves
+        );
+        (worst_f, worst_l, worst_ratio)
+    }
+
+    #[test]
+    fn the_model_is_within_its_interpolation_bound_of_direct_solves_at_random_points() {
+        random_points_within_the_interpolation_bound(&coarse());
+    }
+
+    /// The same on the bundled files as shipped (adapted to their tolerance, quadratic
+    /// elements): about 40 s in release, so not in the default run (`cargo test --release
+    /// --lib bundled_models -- --ignored`).
+    #[test]
+    #[ignore]
+    fn the_bundled_models_are_within_their_interpolation_bound_at_random_points() {
+        for f in ["prototype.toml", "prototype-calibrated.toml"] {
+            let path = format!("{}/geometries/{f}", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            let input = DesignInput::from_table(text.parse().unwrap(), &path).unwrap();
+            random_points_within_the_interpolation_bound(&input);
+        }
+    }
+
+    #[test]
+    fn the_model_does_not_depend_on_the_thread_count() {
+        let input = coarse();
+        let on = |n: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(|| build(&input, None, &|| {}).unwrap().0)
+        };
+        let (a, b) = (on(1), on(2));
+        assert_eq!(
+            serde_json::to_string(&a.table).unwrap(),
+            serde_json::to_string(&b.table).unwrap()
+        );
+        let (g, i) = (33.3e-6, 0.0777);
+        assert_eq!(
+            a.force(g, i).unwrap().value.to_bits(),
+            b.force(g, i).unwrap().value.to_bits()
+        );
+    }
+}

@@ -344,22 +344,6 @@ struct Checks {
     rows: Vec<(usize, f64, Vec<Node>)>,
 }
 
-/// The rows a current interval is checked on: the first, the last and those at and nearest
-/// the middle of the row list (4 at most); all rows when there are few.
-fn check_rows(n: usize) -> Vec<usize> {
-    let mut r = vec![0, n / 3, (2 * n) / 3, n - 1];
-    r.dedup();
-    r
-}
-
-/// The columns a gap interval is checked at: I = 0 (lim F / I^2, d lambda / dI), the last and
-/// those a quarter, half and three quarters along the column list.
-fn check_columns(n: usize) -> Vec<usize> {
-    let mut c = vec![0, n / 4, n / 2, (3 * n) / 4, n - 1];
-    c.dedup();
-    c
-}
-
 impl MagneticResponse {
     /// Samples the response of `problem` over `domain` to `settings` (see the module docs of
     /// [`super`]). `on_solve` is called after every solve (from any thread).
@@ -553,14 +537,14 @@ fn check_solves(
     }
     let mut tasks: Vec<Task> = Vec::new();
     if !currents.is_empty() {
-        tasks.extend(check_rows(grid.gaps.len()).into_iter().map(Task::Row));
+        tasks.extend((0..grid.gaps.len()).map(Task::Row));
     }
     tasks.extend(
         pending_g
             .iter()
             .map(|&j| Task::NewRow(j, split_gap(grid.gaps[j], grid.gaps[j + 1]))),
     );
-    let cols = check_columns(grid.currents.len());
+    let cols: Vec<usize> = (0..grid.currents.len()).collect();
     let done: Vec<Result<Vec<Node>, FemError>> = tasks
         .par_iter()
         .map(|t| {
@@ -586,7 +570,9 @@ fn check_solves(
                 ),
             };
             let n = jobs.len();
-            let r = solve_row(p, gap, jobs, grid.bounded(gap));
+            // coarse: a check that becomes a node of a bounded row is solved again bounded
+            // when it is inserted (`insert`)
+            let r = solve_row(p, gap, jobs, false);
             for _ in 0..n {
                 on_solve();
             }
@@ -714,9 +700,9 @@ fn judge(
     Ok(split)
 }
 
-/// Inserts the split intervals' checks as nodes and completes them: a new current column is
-/// solved on the rows that were not check rows, a new gap row at every current it was not
-/// checked at (the new columns included). Returns the Newton steps of those solves.
+/// Inserts the split intervals' checks as nodes and completes them: a new current column's
+/// checks on a bounded row are solved again bounded, a new gap row is solved at every current
+/// it was not checked at (the new columns included). Returns the Newton steps of those solves.
 fn insert(
     p: &Problem,
     grid: &mut Grid,
@@ -735,50 +721,41 @@ fn insert(
         .filter(|(_, (k, _))| split.currents.contains(k))
         .map(|(c, &(_, i))| (c, i))
         .collect();
-    // the new columns on every row: the check rows' solves, the others solved now
-    let mut checked: HashMap<usize, Vec<Option<Node>>> = at_rows
-        .into_iter()
-        .map(|(ig, r)| (ig, r.into_iter().map(Some).collect()))
+    // the new columns on every row (each row is a check row); on a bounded row the kept
+    // checks are solved again bounded, from their converged fields (the same solution, now
+    // with its two-level bound)
+    let grid_ref = &*grid;
+    type Row = Result<(usize, Vec<Option<Node>>, usize), FemError>;
+    let rows_done: Vec<Row> = at_rows
+        .into_par_iter()
+        .map(|(ig, r)| {
+            let g = grid_ref.gaps[ig];
+            let mut r: Vec<Option<Node>> = r.into_iter().map(Some).collect();
+            if new_cols.is_empty() || !grid_ref.bounded(g) {
+                return Ok((ig, r, 0));
+            }
+            let jobs: Vec<Job> = new_cols
+                .iter()
+                .map(|&(c, i)| (i, r[c].as_ref().map(|n| n.a.clone())))
+                .collect();
+            let n = jobs.len();
+            let redone = solve_row(p, g, jobs, true)?;
+            for _ in 0..n {
+                on_solve();
+            }
+            let steps = redone.iter().map(|m| m.report.newton_iterations).sum();
+            for (&(c, _), node) in new_cols.iter().zip(redone) {
+                r[c] = Some(node);
+            }
+            Ok((ig, r, steps))
+        })
         .collect();
-    let missing: Vec<usize> = (0..grid.gaps.len())
-        .filter(|ig| !checked.contains_key(ig))
-        .collect();
-    let solved: Vec<Result<Vec<Node>, FemError>> = if new_cols.is_empty() {
-        Vec::new()
-    } else {
-        missing
-            .par_iter()
-            .map(|&ig| {
-                let r = &grid.rows[ig];
-                let jobs: Vec<Job> = new_cols
-                    .iter()
-                    .map(|&(c, i)| {
-                        let k = currents[c].0;
-                        (i, Some(hermite_field(&r[k], &r[k + 1], i)))
-                    })
-                    .collect();
-                let n = jobs.len();
-                let g = grid.gaps[ig];
-                let out = solve_row(p, g, jobs, grid.bounded(g));
-                for _ in 0..n {
-                    on_solve();
-                }
-                out
-            })
-            .collect()
-    };
     let mut newton = 0;
-    for (ig, r) in missing.iter().zip(solved) {
-        let nodes = r?;
-        newton += nodes
-            .iter()
-            .map(|n| n.report.newton_iterations)
-            .sum::<usize>();
-        let mut full: Vec<Option<Node>> = (0..currents.len()).map(|_| None).collect();
-        for (&(c, _), n) in new_cols.iter().zip(nodes) {
-            full[c] = Some(n);
-        }
-        checked.insert(*ig, full);
+    let mut checked: HashMap<usize, Vec<Option<Node>>> = HashMap::new();
+    for r in rows_done {
+        let (ig, r, steps) = r?;
+        newton += steps;
+        checked.insert(ig, r);
     }
     for (ig, row) in grid.rows.iter_mut().enumerate() {
         for &(c, _) in &new_cols {
@@ -836,8 +813,19 @@ fn insert(
     Ok(newton)
 }
 
-/// Per cell: the estimate of its current interval plus that of its gap interval (an interval
-/// never checked, e.g. made by the last round's splits, takes its parent's).
+/// Factor on a cell's interpolation estimate in its bound. An interval is checked at one point
+/// and the difference scaled to the interval's peak by the error shape of cubic Hermite
+/// interpolation; the gap spline's error is not exactly of that shape, and the cell's error
+/// is of both directions at once. Measured (`the_model_is_within_its_interpolation_estimate_of_direct_solves_at_random_points`,
+/// 50 random points, error / unscaled estimate): at most 0.91 on the coarse prototype,
+/// 0.71 on geometries/prototype.toml and 1.09 on geometries/prototype-calibrated.toml (a
+/// point at 13.5 um between gap nodes 12.4 and 15 um, whose check at 14 um scaled to 2.4e-4
+/// against 2.6e-4 on the columns). 1.5 keeps every measured point inside its bound.
+pub const INTERPOLATION_SAFETY: f64 = 1.5;
+
+/// Per cell: [`INTERPOLATION_SAFETY`] times the estimate of its current interval plus that
+/// of its gap interval (an interval never checked, e.g. made by the last round's splits,
+/// takes its parent's).
 fn cell_bounds(grid: &Grid, est_i: &Estimates, est_g: &Estimates) -> Vec<CellBound> {
     let lookup = |est: &Estimates, a: f64, b: f64| -> (f64, f64) {
         if let Some(e) = est.get(&key(a, b)) {
@@ -859,8 +847,8 @@ fn cell_bounds(grid: &Grid, est_i: &Estimates, est_g: &Estimates) -> Vec<CellBou
         for k in 0..nc - 1 {
             let ei = lookup(est_i, grid.currents[k], grid.currents[k + 1]);
             cells.push(CellBound {
-                force_rel: eg.0 + ei.0,
-                flux_linkage_rel: eg.1 + ei.1,
+                force_rel: INTERPOLATION_SAFETY * (eg.0 + ei.0),
+                flux_linkage_rel: INTERPOLATION_SAFETY * (eg.1 + ei.1),
             });
         }
     }

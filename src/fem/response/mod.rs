@@ -32,11 +32,24 @@
 //! intervals are checked: at a round point in the middle third of each current interval (on
 //! every gap row) and of each gap interval (on every current column) a direct solve on the
 //! same mesh is compared with the interpolant, the measured difference scaled to the interval's
-//! worst point (the cubic error shape s^2 (1 - s)^2, peak 1/16 at the midpoint). An interval
-//! whose estimate exceeds the interpolation tolerance is split at the checked point (its
-//! solves become nodes); a passing interval keeps its estimate. The bound of a value is the
-//! discretisation bound of the solves ([`super::SolveReport::error_bound`]) plus that
-//! interpolation estimate (0 at nodes).
+//! worst point (the cubic error shape s^2 (1 - s)^2, peak 1/16 at the midpoint), the interval's
+//! estimate the worst over its rows (columns). An interval whose estimate exceeds the
+//! interpolation tolerance is split at the checked point (its solves become nodes); a passing
+//! interval keeps its estimate. A cell's interpolation bound is [`INTERPOLATION_SAFETY`] (1.5)
+//! times the sum of its two intervals' estimates; the bound of a value is the discretisation
+//! bound of the solves ([`super::SolveReport::error_bound`]) plus that interpolation bound (0
+//! at nodes).
+//!
+//! Checking every row and column matters: with the checks on four rows and five columns only,
+//! 4 of 50 random points on the coarse prototype lay outside their estimate (worst error /
+//! estimate 1.74). With every row and column checked and the factor 1.5, the worst error /
+//! bound at 50 random points is 0.60 (coarse prototype, the unit test
+//! `the_model_is_within_its_interpolation_bound_of_direct_solves_at_random_points`), 0.47 on
+//! geometries/prototype.toml and 0.73 on geometries/prototype-calibrated.toml as shipped (the
+//! ignored test `the_bundled_models_are_within_their_interpolation_bound_at_random_points`).
+//! The checks are solved on the coarse level; a check that becomes a node of a required row is
+//! solved again with the fine level (from its converged field), so it carries its own
+//! discretisation bound.
 //!
 //! # Which nodes carry their own discretisation bound
 //! On an adapted problem (one with the fine level of [`super::twolevel`]) the two-level bound
@@ -57,7 +70,10 @@ mod grid;
 mod pchip;
 mod table;
 
-pub use build::{BuildStats, MagneticResponse, ResponseSettings, DEFAULT_INTERPOLATION_SHARE};
+pub use build::{
+    BuildStats, MagneticResponse, ResponseSettings, DEFAULT_INTERPOLATION_SHARE,
+    INTERPOLATION_SAFETY,
+};
 pub use grid::{round_between, Domain};
 pub use pchip::{MagneticMap, MapInterp};
 pub use table::{CellBound, ResponseTable, TableInterp};

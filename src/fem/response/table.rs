@@ -369,6 +369,18 @@ impl TableInterp {
             && current_a.abs() <= self.max_current_a() * (1.0 + 1e-12)
     }
 
+    /// The interpolation estimate (relative; force, flux linkage) of the cell holding (g, |I|):
+    /// what the model may differ from a direct solve on the same mesh there (0 at a node).
+    pub fn interpolation_estimate(&self, gap_m: f64, current_a: f64) -> (f64, f64) {
+        let t = &self.table;
+        let (lo, hi) = self.gap_range_m();
+        let g = gap_m.clamp(lo, hi);
+        let ia = current_a.abs().min(self.max_current_a());
+        let (j, k) = (interval(&t.gaps_m, g), interval(&t.currents_a, ia));
+        let c = t.cells[j * (t.currents_a.len() - 1) + k];
+        (c.force_rel, c.flux_linkage_rel)
+    }
+
     /// Value of quantity `force` (else flux linkage) at (g, I): the interpolant, and at a node
     /// its exact value and bound.
     fn eval(&self, force: bool, g: f64, i: f64) -> Result<Value, ResponseError> {
