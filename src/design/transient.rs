@@ -12,9 +12,10 @@
 //! --adapt`) but is not used here: on the cylinder check its estimate is several times below
 //! the true flux-linkage error (validation/transient.md), so it does not bound.
 //!
-//! Bound: the judged run is made again as a check ([`TwoLevelCheck`]: every mesh size halved,
-//! a tenth of the time-step tolerance, to 1.5 times the operating time) and the operating
-//! time's bound is twice the difference, the two-level rule of the magnetostatic bound.
+//! Bound: the judged run is made again twice ([`TwoLevelCheck`]: once with every mesh size
+//! halved, once with a tenth of the time-step tolerance, each to 1.5 times the static-map
+//! operating time and beside the judged runs) and the operating time's bound is twice the sum
+//! of the two differences, the two-level rule of the magnetostatic bound split by source.
 //!
 //! Nothing here draws: [`crate::report::transient_section`] plots from [`DesignTransient`].
 
@@ -106,22 +107,44 @@ fn serialize_conducting<S: serde::Serializer>(
     seq.end()
 }
 
-/// Factor on the mesh sizes of the check run: every size halved.
+/// Factor on the mesh sizes of the space check: every size halved.
 pub const CHECK_SIZE_FACTOR: f64 = 0.5;
-/// Factor on the time-step tolerance of the check run.
+/// Factor on the time-step tolerance of the time check.
 pub const CHECK_RTOL_FACTOR: f64 = 0.1;
-/// The check run lasts this many times the judged run's operating time (it needs only that).
+/// The check runs last this many times the static-map operating time (they need only the
+/// transient's; a check that reaches no contact by then is made again, after the judged run,
+/// to this many times the judged operating time).
 pub const CHECK_DURATION_FACTOR: f64 = 1.5;
 
 /// The two-level bound of the operating time, as the magnetostatic one
-/// ([`crate::fem::twolevel`]): the judged run again on the mesh with every size halved and
-/// with a tenth of the time-step tolerance; bound = 2 |t_op - t_op,check| (the check is taken
-/// as much closer to the truth, in space and in time, and the factor 2 covers an error of the
-/// check up to the difference itself). Measured on geometries/prototype.toml:
-/// validation/transient.md, the design transient's bound.
+/// ([`crate::fem::twolevel`]), split by source: the judged run again on the mesh with every
+/// size halved (same time-step tolerance: the space check) and again on its own mesh with a
+/// tenth of the time-step tolerance (the time check); bound = 2 (|t_op - t_op,space| + |t_op -
+/// t_op,time|). With the error e = e_space + e_time and each check much closer to the truth in
+/// its own variable, each difference is most of that share (1 - 2^-p of e_space for order p,
+/// about 0.9 of e_time for a global error proportional to the tolerance), and the factor 2
+/// covers the rest; the two checks are independent and run beside the judged runs. Measured
+/// on geometries/prototype.toml: validation/transient.md, the design transient's bound.
 #[derive(Debug, Clone, Serialize)]
 pub struct TwoLevelCheck {
-    /// The check run's operating time, s.
+    /// The space check: every mesh size halved, the judged run's time-step tolerance.
+    pub space: CheckRun,
+    /// The time check: the judged run's mesh, a tenth of its time-step tolerance.
+    pub time: CheckRun,
+}
+
+impl TwoLevelCheck {
+    /// The bound of the judged operating time `t_op`, s.
+    pub fn bound_s(&self, t_op: f64) -> f64 {
+        2.0 * ((t_op - self.space.operating_time_s).abs()
+            + (t_op - self.time.operating_time_s).abs())
+    }
+}
+
+/// One check run of [`TwoLevelCheck`].
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckRun {
+    /// Its operating time, s.
     pub operating_time_s: f64,
     /// Its mesh scale (on the file's sizes).
     pub mesh_scale: f64,
@@ -129,6 +152,8 @@ pub struct TwoLevelCheck {
     pub nodes: usize,
     /// Its time-step tolerance (relative).
     pub rtol: f64,
+    /// Simulated time, s.
+    pub t_end_s: f64,
     /// Wall time, s.
     pub elapsed_s: f64,
 }
@@ -291,15 +316,24 @@ fn run_pair(
     }
 }
 
-/// The check run of [`TwoLevelCheck`]: the judged run (with eddy currents when anything
-/// conducts) on the mesh with every size times [`CHECK_SIZE_FACTOR`], the time-step tolerance
-/// times [`CHECK_RTOL_FACTOR`], to [`CHECK_DURATION_FACTOR`] times its operating time `t_op`.
+/// Which check of [`TwoLevelCheck`].
+#[derive(Debug, Clone, Copy)]
+enum Check {
+    Space,
+    Time,
+}
+
+/// A check run of [`TwoLevelCheck`]: the judged run (with eddy currents when anything
+/// conducts), for [`Check::Space`] on the mesh with every size times [`CHECK_SIZE_FACTOR`],
+/// for [`Check::Time`] with the time-step tolerance times [`CHECK_RTOL_FACTOR`], to `t_end`.
+/// `Ok(None)`: no contact within `t_end`.
 fn check_run(
     geom: &Geometry,
     s: &GeometryTransientSettings,
     conducts: bool,
-    t_op: f64,
-) -> Result<TwoLevelCheck, crate::Error> {
+    which: Check,
+    t_end: f64,
+) -> Result<Option<CheckRun>, crate::Error> {
     let t0 = std::time::Instant::now();
     let stage = |e: String| {
         crate::Error::Design(super::DesignError::Stage {
@@ -307,14 +341,21 @@ fn check_run(
             problem: e,
         })
     };
-    let scale = MeshScale::new(s.fem.mesh_scale.get() * CHECK_SIZE_FACTOR)
-        .map_err(|e| stage(e.to_string()))?;
-    let t_end = (CHECK_DURATION_FACTOR * t_op).min(s.transient.t_end_s);
+    let factor = match which {
+        Check::Space => CHECK_SIZE_FACTOR,
+        Check::Time => 1.0,
+    };
+    let scale =
+        MeshScale::new(s.fem.mesh_scale.get() * factor).map_err(|e| stage(e.to_string()))?;
     use crate::fem::transient::StepControl::Adaptive;
     let Adaptive { rtol: r0, .. } = s.transient.control else {
         return Err(stage("the design transient is not adaptive in time".into()));
     };
-    let rtol = r0 * CHECK_RTOL_FACTOR;
+    let rtol = match which {
+        Check::Space => r0,
+        Check::Time => r0 * CHECK_RTOL_FACTOR,
+    };
+    let t_end = t_end.min(s.transient.t_end_s);
     let mut transient = TransientSettings::adaptive(t_end);
     if let Adaptive { rtol: r, .. } = &mut transient.control {
         *r = rtol;
@@ -330,20 +371,72 @@ fn check_run(
     };
     let tm = transient_mesh(geom, &fine)?;
     let r = run_on(geom, &tm, &fine, &SnapshotRequest::default())?;
-    let t = r.result.operating_time_s.ok_or_else(|| {
-        stage(format!(
-            "the check run (sizes x {CHECK_SIZE_FACTOR}, rtol {rtol:e}) reaches no contact \
-             within {:.4} ms, where the design run reached it at {:.4} ms",
-            t_end * 1e3,
-            t_op * 1e3
-        ))
-    })?;
-    Ok(TwoLevelCheck {
+    Ok(r.result.operating_time_s.map(|t| CheckRun {
         operating_time_s: t,
         mesh_scale: scale.get(),
         nodes: tm.engine.topo.n_nodes,
         rtol,
+        t_end_s: t_end,
         elapsed_s: t0.elapsed().as_secs_f64(),
+    }))
+}
+
+/// The two checks of [`TwoLevelCheck`] side by side, to [`CHECK_DURATION_FACTOR`] x `t_guess`
+/// (the static-map operating time, when known, so that they run beside the judged runs).
+fn check_pair(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+    conducts: bool,
+    t_guess: f64,
+) -> (
+    Result<Option<CheckRun>, crate::Error>,
+    Result<Option<CheckRun>, crate::Error>,
+) {
+    let t_end = CHECK_DURATION_FACTOR * t_guess;
+    rayon::join(
+        || check_run(geom, s, conducts, Check::Space, t_end),
+        || check_run(geom, s, conducts, Check::Time, t_end),
+    )
+}
+
+/// The checks once the judged operating time `t_op` is known: those made beside the judged
+/// runs (`early`, to a guessed length) where they reached contact, the others made again to
+/// [`CHECK_DURATION_FACTOR`] x `t_op`.
+fn finish_checks(
+    geom: &Geometry,
+    s: &GeometryTransientSettings,
+    conducts: bool,
+    t_op: f64,
+    early: Option<(
+        Result<Option<CheckRun>, crate::Error>,
+        Result<Option<CheckRun>, crate::Error>,
+    )>,
+) -> Result<TwoLevelCheck, crate::Error> {
+    let (a, b) = match early {
+        Some((a, b)) => (a?, b?),
+        None => (None, None),
+    };
+    let (a, b) = match (a, b) {
+        (Some(a), Some(b)) => (Some(a), Some(b)),
+        (a, b) => {
+            let (ra, rb) = check_pair(geom, s, conducts, t_op);
+            (a.or(ra?), b.or(rb?))
+        }
+    };
+    let missing = |what: &str| {
+        crate::Error::Design(super::DesignError::Stage {
+            stage: "transient check".into(),
+            problem: format!(
+                "the {what} check reaches no contact within {:.4} ms, where the design run \
+                 reached it at {:.4} ms",
+                CHECK_DURATION_FACTOR * t_op * 1e3,
+                t_op * 1e3
+            ),
+        })
+    };
+    Ok(TwoLevelCheck {
+        space: a.ok_or_else(|| missing("space"))?,
+        time: b.ok_or_else(|| missing("time"))?,
     })
 }
 
@@ -384,9 +477,21 @@ pub fn evaluate(
     let tm = transient_mesh(geom, &s)?;
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
     let conducts = sigma.iter().any(|&x| x > 0.0);
-    let (with, without, cpu_s) = run_pair(geom, &tm, &s, conducts)?;
+    // the judged runs and, when the static map gives their length, the checks beside them
+    let (pair, early) = match static_op_s.filter(|t| t.is_finite() && *t > 0.0) {
+        Some(t) => {
+            let (p, c) = rayon::join(
+                || run_pair(geom, &tm, &s, conducts),
+                || check_pair(geom, &s, conducts, t),
+            );
+            (p, Some(c))
+        }
+        None => (run_pair(geom, &tm, &s, conducts), None),
+    };
+    let (with, without, cpu_s) = pair?;
     let judged_op = with.as_ref().unwrap_or(&without).result.operating_time_s;
-    let (check, check_error) = match judged_op.map(|t| check_run(geom, &s, conducts, t)) {
+    let (check, check_error) = match judged_op.map(|t| finish_checks(geom, &s, conducts, t, early))
+    {
         Some(Ok(c)) => (Some(c), None),
         Some(Err(e)) => (None, Some(e.to_string())),
         None => (None, None),
@@ -428,7 +533,7 @@ pub fn evaluate(
         tolerance,
         operating_time_s: op(Some(judged)),
         operating_time_bound_s: match (op(Some(judged)), &check) {
-            (Some(t), Some(c)) => Some(2.0 * (t - c.operating_time_s).abs()),
+            (Some(t), Some(c)) => Some(c.bound_s(t)),
             _ => judged.operating_time_bound.map(|b| b.total_s()),
         },
         check,
