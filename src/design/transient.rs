@@ -333,7 +333,7 @@ fn check_run(
     conducts: bool,
     which: Check,
     t_end: f64,
-) -> Result<Option<CheckRun>, crate::Error> {
+) -> CheckOutcome {
     let t0 = std::time::Instant::now();
     let stage = |e: String| {
         crate::Error::Design(super::DesignError::Stage {
@@ -381,6 +381,9 @@ fn check_run(
     }))
 }
 
+/// A check run's outcome (`Ok(None)`: no contact within its length).
+type CheckOutcome = Result<Option<CheckRun>, crate::Error>;
+
 /// The two checks of [`TwoLevelCheck`] side by side, to [`CHECK_DURATION_FACTOR`] x `t_guess`
 /// (the static-map operating time, when known, so that they run beside the judged runs).
 fn check_pair(
@@ -388,10 +391,7 @@ fn check_pair(
     s: &GeometryTransientSettings,
     conducts: bool,
     t_guess: f64,
-) -> (
-    Result<Option<CheckRun>, crate::Error>,
-    Result<Option<CheckRun>, crate::Error>,
-) {
+) -> (CheckOutcome, CheckOutcome) {
     let t_end = CHECK_DURATION_FACTOR * t_guess;
     rayon::join(
         || check_run(geom, s, conducts, Check::Space, t_end),
@@ -407,10 +407,7 @@ fn finish_checks(
     s: &GeometryTransientSettings,
     conducts: bool,
     t_op: f64,
-    early: Option<(
-        Result<Option<CheckRun>, crate::Error>,
-        Result<Option<CheckRun>, crate::Error>,
-    )>,
+    early: Option<(CheckOutcome, CheckOutcome)>,
 ) -> Result<TwoLevelCheck, crate::Error> {
     let (a, b) = match early {
         Some((a, b)) => (a?, b?),
