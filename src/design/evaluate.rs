@@ -419,7 +419,10 @@ pub fn evaluate(
     let geom = &input.geometry;
     let config = input.design.clone();
     let mech_input = &input.mechanics;
-    let (limits, limits_set) = RequirementLimits::from_table(&geom.raw, &geom.source)?;
+    let (limits, limits_set) = (
+        input.requirements.limits.clone(),
+        input.requirements.set.clone(),
+    );
     let fem_settings = super::model::fem_settings(input);
     clock.lap("inputs");
 

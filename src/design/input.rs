@@ -21,11 +21,20 @@ pub struct DesignInput {
     pub design: DesignConfig,
     /// `[tolerances]` (empty when absent).
     pub tolerances: Vec<Tolerance>,
-    /// `[requirements]`: requirement limits, read as a table (the schema does not type it
-    /// yet).
-    pub requirements: Option<toml::Table>,
+    /// `[requirements]`: the limits (defaults where the file says nothing) and the keys the
+    /// file set.
+    pub requirements: Requirements,
     /// `[[report.lines]]`: lines along which the design report plots B (empty when absent).
     pub report_lines: Vec<ReportLine>,
+}
+
+/// The `[requirements]` of a file, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Requirements {
+    /// The limits (the defaults where the file says nothing).
+    pub limits: super::requirements::RequirementLimits,
+    /// The keys the file set (the others are defaults).
+    pub set: Vec<String>,
 }
 
 /// A `[[report.lines]]` of the file: B along the straight line from `from_m` to `to_m` (r, z in
@@ -192,12 +201,16 @@ impl DesignInput {
         let mechanics = MechanicsInput::from_document(doc, source_name, Some(&geometry))?;
         let design = DesignConfig::from_section(doc.design.as_ref(), source_name)?;
         let report_lines = report_lines(doc, &geometry, source_name)?;
+        let (limits, set) = super::requirements::RequirementLimits::from_section(
+            doc.requirements.as_ref(),
+            source_name,
+        )?;
         Ok(DesignInput {
             geometry,
             mechanics,
             design,
             tolerances,
-            requirements: doc.requirements.clone(),
+            requirements: Requirements { limits, set },
             report_lines,
         })
     }

@@ -32,7 +32,7 @@ use super::design_model::{
 };
 use super::input::DesignInput;
 use super::optimize::{self, Active, Model, Settings};
-use super::requirements::{Bound, RequirementLimits};
+use super::requirements::Bound;
 use super::DesignError;
 
 /// A round that moves the objective by less than this (relative) ends the run.
@@ -142,8 +142,7 @@ pub fn parse_require(spec: &str) -> Result<Constraint, crate::Error> {
 /// report judges them; both loops' margins (the dual-stage loop's are constants of the design:
 /// the paper's f1 = 90 Hz).
 pub fn file_constraints(input: &DesignInput) -> Result<Vec<Constraint>, crate::Error> {
-    let g = &input.geometry;
-    let (l, set) = RequirementLimits::from_table(&g.raw, &g.source)?;
+    let (l, set) = (&input.requirements.limits, &input.requirements.set);
     let src = |key: &str| {
         if set.iter().any(|k| k == key) {
             format!("file [requirements] {key}")
@@ -457,9 +456,7 @@ pub fn run(
         }
         var.start = x;
     }
-    let limit_op = RequirementLimits::from_table(&input.geometry.raw, &input.geometry.source)?
-        .0
-        .operating_time_max_s;
+    let limit_op = input.requirements.limits.operating_time_max_s;
     let needs_op = req.objective == Quantity::OperatingTime
         || req
             .constraints

@@ -252,7 +252,26 @@ impl RequirementLimits {
         raw: &toml::Table,
         file: &str,
     ) -> Result<(RequirementLimits, Vec<String>), super::DesignError> {
-        let Some(section) = raw.get("requirements") else {
+        match raw.get("requirements") {
+            None => Ok((RequirementLimits::default(), Vec::new())),
+            Some(section) => match section.as_table() {
+                Some(t) => RequirementLimits::from_section(Some(t), file),
+                None => Err(super::DesignError::Parameter {
+                    file: file.to_string(),
+                    path: "requirements".into(),
+                    problem: "must be a table".into(),
+                }),
+            },
+        }
+    }
+
+    /// Validates a `[requirements]` section (defaults when `None`); `file` names the file in
+    /// errors. Returns the limits and the keys the file set.
+    pub fn from_section(
+        section: Option<&toml::Table>,
+        file: &str,
+    ) -> Result<(RequirementLimits, Vec<String>), super::DesignError> {
+        let Some(table) = section else {
             return Ok((RequirementLimits::default(), Vec::new()));
         };
         let bad = |path: String, problem: String| super::DesignError::Parameter {
@@ -260,9 +279,6 @@ impl RequirementLimits {
             path,
             problem,
         };
-        let table = section
-            .as_table()
-            .ok_or_else(|| bad("requirements".into(), "must be a table".into()))?;
         // integers are accepted where a number is meant (`contact_force_min_n = 1`)
         let mut t = table.clone();
         for (_, v) in t.iter_mut() {

@@ -431,11 +431,7 @@ fn operating_time_column(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<usize, crate::Error> {
     use rayon::prelude::*;
-    let (limits, _) = super::requirements::RequirementLimits::from_table(
-        &input.geometry.raw,
-        &input.geometry.source,
-    )?;
-    let limit = limits.operating_time_max_s;
+    let limit = input.requirements.limits.operating_time_max_s;
     progress("operating time (transient)");
     let t = chain::operating_time(input, static_op_s, limit)?;
     let iq = Quantity::OperatingTime.index();
