@@ -32,7 +32,8 @@ use super::design_model::{
 };
 use super::input::DesignInput;
 use super::optimize::{self, Active, Model, Settings};
-use super::requirements::{Bound, RequirementLimits};
+use super::optimum_transient::{op_model, op_time};
+use super::requirements::Bound;
 use super::DesignError;
 
 /// A round that moves the objective by less than this (relative) ends the run.
@@ -142,8 +143,7 @@ pub fn parse_require(spec: &str) -> Result<Constraint, crate::Error> {
 /// report judges them; both loops' margins (the dual-stage loop's are constants of the design:
 /// the paper's f1 = 90 Hz).
 pub fn file_constraints(input: &DesignInput) -> Result<Vec<Constraint>, crate::Error> {
-    let g = &input.geometry;
-    let (l, set) = RequirementLimits::from_table(&g.raw, &g.source)?;
+    let (l, set) = (&input.requirements.limits, &input.requirements.set);
     let src = |key: &str| {
         if set.iter().any(|k| k == key) {
             format!("file [requirements] {key}")
@@ -292,31 +292,45 @@ impl Optimum {
     }
 }
 
-/// The operating time at `input` by its transient (s), or an error naming the point.
-fn op_time(input: &DesignInput, limit: f64) -> Result<f64, crate::Error> {
-    chain::operating_time(input, None, limit)?.ok_or_else(|| {
-        DesignError::Stage {
-            stage: "optimisation".into(),
-            problem: "the transient reaches no contact at this point".into(),
-        }
-        .into()
-    })
+/// A round's end that the next round can start from: the values, the moved input, its
+/// mesh and engine (the next round's problem) and, when a constraint needs it, its operating
+/// time.
+struct RoundEnd {
+    v: Vec<f64>,
+    input: DesignInput,
+    problem: crate::fem::Problem,
+    op_s: Option<f64>,
 }
 
-/// Cuts back: the round's end `end` when the file moved there is valid, else the point
-/// halfway back towards the round's start `start`, halved again up to
-/// [`MAX_CUT_BACKS`] times (an invalid end, e.g. regions that overlap, never ends the run).
+/// The round's end `end`, or, where the file there is invalid (regions overlapping) or cannot
+/// be solved (a mesh that does not build, a transient that fails), the point halfway back
+/// towards the round's `start`, at most [`MAX_CUT_BACKS`] times: an invalid trial point never
+/// ends the run. `op_limit`: the operating time is computed there too (Some: its requirement's
+/// limit, which sets the run's length).
 fn valid_end(
     cur: &DesignInput,
     vars: &[Variable],
     start: &[f64],
     end: Vec<f64>,
-) -> Result<(Vec<f64>, DesignInput), crate::Error> {
+    op_limit: Option<f64>,
+) -> Result<RoundEnd, crate::Error> {
     let mut x = end;
     let mut last_err = None;
     for _ in 0..=MAX_CUT_BACKS {
-        match moved_input(cur, vars, &x) {
-            Ok(next) => return Ok((x, next)),
+        let tried = moved_input(cur, vars, &x).and_then(|next| {
+            let problem = chain::design_problem(&next)?;
+            let op_s = op_limit.map(|l| op_time(&next, l)).transpose()?;
+            Ok((next, problem, op_s))
+        });
+        match tried {
+            Ok((input, problem, op_s)) => {
+                return Ok(RoundEnd {
+                    v: x,
+                    input,
+                    problem,
+                    op_s,
+                })
+            }
             Err(e) => last_err = Some(e),
         }
         x = x.iter().zip(start).map(|(a, b)| 0.5 * (a + b)).collect();
@@ -332,42 +346,6 @@ fn valid_end(
 
 /// Halvings of an invalid round end towards its start (`valid_end`).
 pub const MAX_CUT_BACKS: usize = 12;
-
-/// The operating time's linear model at `v`: the transient there and at v + h_i e_i for every
-/// variable (forward differences, in parallel).
-fn op_model(
-    input: &DesignInput,
-    vars: &[Variable],
-    v: &[f64],
-    limit: f64,
-) -> Result<OperatingTimeModel, crate::Error> {
-    use rayon::prelude::*;
-    let t0 = op_time(input, limit)?;
-    let gradient = (0..vars.len())
-        .into_par_iter()
-        .map(|i| -> Result<f64, crate::Error> {
-            let span = vars[i].hi - vars[i].lo;
-            let unit = super::sensitivities::path_unit(&vars[i].paths[0]);
-            let mut h = chain::transient_step(v[i], &unit);
-            if v[i] + h > vars[i].hi {
-                h = -h.min(span);
-            }
-            // a step that makes the file invalid (regions overlapping) is taken the other way
-            let at = |h: f64| -> Result<f64, crate::Error> {
-                let mut w = v.to_vec();
-                w[i] += h;
-                let moved = moved_input(input, vars, &w)?;
-                Ok((op_time(&moved, limit)? - t0) / h)
-            };
-            at(h).or_else(|_| at(-h))
-        })
-        .collect::<Result<Vec<f64>, _>>()?;
-    Ok(OperatingTimeModel {
-        at: v.to_vec(),
-        value_s: t0,
-        gradient,
-    })
-}
 
 /// The active constraints of `out` in physical units, at the round's end values `end`. A
 /// variable on a bound of the round that is not its `--vary` bound is on the round's move
@@ -459,9 +437,7 @@ pub fn run(
         }
         var.start = x;
     }
-    let limit_op = RequirementLimits::from_table(&input.geometry.raw, &input.geometry.source)?
-        .0
-        .operating_time_max_s;
+    let limit_op = input.requirements.limits.operating_time_max_s;
     let needs_op = req.objective == Quantity::OperatingTime
         || req
             .constraints
@@ -479,6 +455,7 @@ pub fn run(
         transient_runs: 0,
         f_scale: f64::NAN,
         move_limit: req.move_limit,
+        carried: None,
     };
     let mut last_model: Option<DesignModel> = None;
     for round in 1..=req.max_rounds.max(1) {
@@ -521,6 +498,8 @@ struct Trust<'r> {
     transient_runs: usize,
     f_scale: f64,
     move_limit: f64,
+    /// The previous round's end, meshed when it was accepted: the next round's problem.
+    carried: Option<crate::fem::Problem>,
 }
 
 impl Trust<'_> {
@@ -558,14 +537,20 @@ impl Trust<'_> {
         };
         model.on_record = Some(on_record);
         let out = optimize::minimize(&mut model, &u0, &settings)?;
-        let (v_new, next) = valid_end(&self.cur, &self.vars, &self.v, model.physical(&out.x))?;
+        let end = valid_end(
+            &self.cur,
+            &self.vars,
+            &self.v,
+            model.physical(&out.x),
+            self.needs_op.then_some(self.limit_op),
+        )?;
+        let (v_new, next) = (end.v, end.input);
+        self.carried = Some(end.problem);
         let f1 = out.objective * self.f_scale * if req.maximize { -1.0 } else { 1.0 };
-        let op_end = if self.needs_op {
+        let op_end = end.op_s;
+        if self.needs_op {
             self.transient_runs += 1;
-            Some(op_time(&next, self.limit_op)?)
-        } else {
-            None
-        };
+        }
         let refused = model.log.iter().filter(|r| r.refused.is_some()).count();
         self.rounds.push(Round {
             round,
@@ -580,8 +565,9 @@ impl Trust<'_> {
             operating_time_end_s: op_end,
             active: physical_active(&model, &out.active, &v_new),
         });
-        self.history.append(&mut model.log);
+        // judged before the round's log moves into the history (end_feasible reads it)
         let (feasible, at_limit) = self.judge_end(&model, &out.x, op_end);
+        self.history.append(&mut model.log);
         let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
         if !feasible {
             self.move_limit *= 0.5;
@@ -598,7 +584,10 @@ impl Trust<'_> {
         &mut self,
         round: usize,
     ) -> Result<(DesignModel<'a>, usize, Option<OperatingTimeModel>), crate::Error> {
-        let problem = chain::design_problem(&self.cur)?;
+        let problem = match self.carried.take() {
+            Some(p) => p,
+            None => chain::design_problem(&self.cur)?,
+        };
         let nodes = problem.nodes();
         let om = if self.needs_op {
             self.transient_runs += 1 + self.vars.len();
@@ -777,4 +766,35 @@ pub fn optimized_file(
     }
     head.push_str("# Optimized values are marked \"# OPTIMIZED\" on their lines.\n#\n");
     Ok(format!("{head}{doc}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bundled prototype on its hand-tuned sizes x 3, linear elements, no adaptation.
+    fn coarse() -> DesignInput {
+        let text: String = super::super::validation::PROTOTYPE_TOML
+            .lines()
+            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
+        let text = format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = 3.0\n");
+        DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
+    }
+
+    #[test]
+    fn a_round_end_that_cannot_be_meshed_is_cut_back_towards_the_start() {
+        let input = coarse();
+        let vars = vec![parse_vary("region.coil.rect.0=2.6:3.2").unwrap()];
+        // the coil's inner radius 1e-7 mm outside the bobbin (2.6): the file is valid, its mesh
+        // is not buildable
+        let sliver = 2.600_000_1;
+        let direct = moved_input(&input, &vars, &[sliver]).unwrap();
+        assert!(chain::design_problem(&direct).is_err());
+        let end = valid_end(&input, &vars, &[2.75], vec![sliver], None).unwrap();
+        assert!(end.v[0] > sliver && end.v[0] <= 2.75, "{:?}", end.v);
+        assert!(end.problem.nodes() > 0);
+    }
 }

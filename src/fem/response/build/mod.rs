@@ -21,6 +21,16 @@ use rounds::{cell_bounds, check_solves, insert, judge, key, Estimates};
 /// Share of a tolerance given to the interpolation (the rest to the discretisation): 1/2.
 pub const DEFAULT_INTERPOLATION_SHARE: f64 = 0.5;
 
+/// Factor on a cell's interpolation estimate in its bound. An interval is checked at one point
+/// and the difference scaled to the interval's peak by the error shape of cubic Hermite
+/// interpolation; the gap spline's error is not exactly of that shape, and the cell's error
+/// is of both directions at once. Measured (`the_model_is_within_its_interpolation_estimate_of_direct_solves_at_random_points`,
+/// 50 random points, error / unscaled estimate): at most 0.91 on the coarse prototype,
+/// 0.71 on geometries/prototype.toml and 1.09 on geometries/prototype-calibrated.toml (a
+/// point at 13.5 um between gap nodes 12.4 and 15 um, whose check at 14 um scaled to 2.4e-4
+/// against 2.6e-4 on the columns). 1.5 keeps every measured point inside its bound.
+pub const INTERPOLATION_SAFETY: f64 = 1.5;
+
 /// How the model is sampled.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct ResponseSettings {

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use super::nodes::{gap_field, hermite_field, solve_row, Grid, Job, Node};
-use super::{response_err, BuildStats, ResponseSettings};
+use super::{response_err, BuildStats, ResponseSettings, INTERPOLATION_SAFETY};
 use crate::fem::problem::Problem;
 use crate::fem::response::grid::{split_current, split_gap};
 use crate::fem::response::table::{CellBound, TableInterp};
@@ -32,22 +32,6 @@ pub(super) struct Checks {
     at_rows: Vec<(usize, Vec<Node>)>,
     /// Per pending gap interval j: the check gap and its solves at the check columns.
     rows: Vec<(usize, f64, Vec<Node>)>,
-}
-
-/// The rows a current interval is checked on: the first, the last and those at and nearest
-/// the middle of the row list (4 at most); all rows when there are few.
-fn check_rows(n: usize) -> Vec<usize> {
-    let mut r = vec![0, n / 3, (2 * n) / 3, n - 1];
-    r.dedup();
-    r
-}
-
-/// The columns a gap interval is checked at: I = 0 (lim F / I^2, d lambda / dI), the last and
-/// those a quarter, half and three quarters along the column list.
-fn check_columns(n: usize) -> Vec<usize> {
-    let mut c = vec![0, n / 4, n / 2, (3 * n) / 4, n - 1];
-    c.dedup();
-    c
 }
 
 /// The interpolation error estimate of an interval: the relative differences (force, flux
@@ -87,14 +71,14 @@ pub(super) fn check_solves(
     }
     let mut tasks: Vec<Task> = Vec::new();
     if !currents.is_empty() {
-        tasks.extend(check_rows(grid.gaps.len()).into_iter().map(Task::Row));
+        tasks.extend((0..grid.gaps.len()).map(Task::Row));
     }
     tasks.extend(
         pending_g
             .iter()
             .map(|&j| Task::NewRow(j, split_gap(grid.gaps[j], grid.gaps[j + 1]))),
     );
-    let cols = check_columns(grid.currents.len());
+    let cols: Vec<usize> = (0..grid.currents.len()).collect();
     let done: Vec<Result<Vec<Node>, FemError>> = tasks
         .par_iter()
         .map(|t| {
@@ -120,7 +104,9 @@ pub(super) fn check_solves(
                 ),
             };
             let n = jobs.len();
-            let r = solve_row(p, gap, jobs, grid.bounded(gap));
+            // coarse: a check that becomes a node of a bounded row is solved again bounded
+            // when it is inserted (`insert_columns`)
+            let r = solve_row(p, gap, jobs, false);
             for _ in 0..n {
                 on_solve();
             }
@@ -248,9 +234,9 @@ pub(super) fn judge(
     Ok(split)
 }
 
-/// Inserts the split intervals' checks as nodes and completes them: a new current column is
-/// solved on the rows that were not check rows, a new gap row at every current it was not
-/// checked at (the new columns included). Returns the Newton steps of those solves.
+/// Inserts the split intervals' checks as nodes and completes them: a new current column's
+/// checks on a bounded row are solved again bounded, a new gap row is solved at every current
+/// it was not checked at (the new columns included). Returns the Newton steps of those solves.
 pub(super) fn insert(
     p: &Problem,
     grid: &mut Grid,
@@ -267,8 +253,8 @@ pub(super) fn insert(
     Ok(newton + insert_rows(p, grid, rows, &split, on_solve)?)
 }
 
-/// The split current intervals' check currents become columns: the check rows' solves, on
-/// every other row solved now (from the Hermite predictor). Returns the Newton steps.
+/// The split current intervals' check currents become columns: every row's check solve, on a
+/// bounded row solved again bounded (from its converged field). Returns the Newton steps.
 fn insert_columns(
     p: &Problem,
     grid: &mut Grid,
@@ -283,50 +269,41 @@ fn insert_columns(
         .filter(|(_, (k, _))| split.currents.contains(k))
         .map(|(c, &(_, i))| (c, i))
         .collect();
-    // the new columns on every row: the check rows' solves, the others solved now
-    let mut checked: HashMap<usize, Vec<Option<Node>>> = at_rows
-        .into_iter()
-        .map(|(ig, r)| (ig, r.into_iter().map(Some).collect()))
+    // the new columns on every row (each row is a check row); on a bounded row the kept
+    // checks are solved again bounded, from their converged fields (the same solution, now
+    // with its two-level bound)
+    let grid_ref = &*grid;
+    type Row = Result<(usize, Vec<Option<Node>>, usize), FemError>;
+    let rows_done: Vec<Row> = at_rows
+        .into_par_iter()
+        .map(|(ig, r)| {
+            let g = grid_ref.gaps[ig];
+            let mut r: Vec<Option<Node>> = r.into_iter().map(Some).collect();
+            if new_cols.is_empty() || !grid_ref.bounded(g) {
+                return Ok((ig, r, 0));
+            }
+            let jobs: Vec<Job> = new_cols
+                .iter()
+                .map(|&(c, i)| (i, r[c].as_ref().map(|n| n.a.clone())))
+                .collect();
+            let n = jobs.len();
+            let redone = solve_row(p, g, jobs, true)?;
+            for _ in 0..n {
+                on_solve();
+            }
+            let steps = redone.iter().map(|m| m.report.newton_iterations).sum();
+            for (&(c, _), node) in new_cols.iter().zip(redone) {
+                r[c] = Some(node);
+            }
+            Ok((ig, r, steps))
+        })
         .collect();
-    let missing: Vec<usize> = (0..grid.gaps.len())
-        .filter(|ig| !checked.contains_key(ig))
-        .collect();
-    let solved: Vec<Result<Vec<Node>, FemError>> = if new_cols.is_empty() {
-        Vec::new()
-    } else {
-        missing
-            .par_iter()
-            .map(|&ig| {
-                let r = &grid.rows[ig];
-                let jobs: Vec<Job> = new_cols
-                    .iter()
-                    .map(|&(c, i)| {
-                        let k = currents[c].0;
-                        (i, Some(hermite_field(&r[k], &r[k + 1], i)))
-                    })
-                    .collect();
-                let n = jobs.len();
-                let g = grid.gaps[ig];
-                let out = solve_row(p, g, jobs, grid.bounded(g));
-                for _ in 0..n {
-                    on_solve();
-                }
-                out
-            })
-            .collect()
-    };
     let mut newton = 0;
-    for (ig, r) in missing.iter().zip(solved) {
-        let nodes = r?;
-        newton += nodes
-            .iter()
-            .map(|n| n.report.newton_iterations)
-            .sum::<usize>();
-        let mut full: Vec<Option<Node>> = (0..currents.len()).map(|_| None).collect();
-        for (&(c, _), n) in new_cols.iter().zip(nodes) {
-            full[c] = Some(n);
-        }
-        checked.insert(*ig, full);
+    let mut checked: HashMap<usize, Vec<Option<Node>>> = HashMap::new();
+    for r in rows_done {
+        let (ig, r, steps) = r?;
+        newton += steps;
+        checked.insert(ig, r);
     }
     for (ig, row) in grid.rows.iter_mut().enumerate() {
         for &(c, _) in &new_cols {
@@ -397,8 +374,9 @@ fn insert_rows(
     Ok(newton)
 }
 
-/// Per cell: the estimate of its current interval plus that of its gap interval (an interval
-/// never checked, e.g. made by the last round's splits, takes its parent's).
+/// Per cell: [`INTERPOLATION_SAFETY`] times the estimate of its current interval plus that
+/// of its gap interval (an interval never checked, e.g. made by the last round's splits,
+/// takes its parent's).
 pub(super) fn cell_bounds(grid: &Grid, est_i: &Estimates, est_g: &Estimates) -> Vec<CellBound> {
     let lookup = |est: &Estimates, a: f64, b: f64| -> (f64, f64) {
         if let Some(e) = est.get(&key(a, b)) {
@@ -420,8 +398,8 @@ pub(super) fn cell_bounds(grid: &Grid, est_i: &Estimates, est_g: &Estimates) -> 
         for k in 0..nc - 1 {
             let ei = lookup(est_i, grid.currents[k], grid.currents[k + 1]);
             cells.push(CellBound {
-                force_rel: eg.0 + ei.0,
-                flux_linkage_rel: eg.1 + ei.1,
+                force_rel: INTERPOLATION_SAFETY * (eg.0 + ei.0),
+                flux_linkage_rel: INTERPOLATION_SAFETY * (eg.1 + ei.1),
             });
         }
     }
