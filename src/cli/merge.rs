@@ -1,7 +1,8 @@
 //! `stiffact merge DIR... --out DIR`: joins the `--out` directories of `stiffact study
 //! --shard I/N` runs into the outputs of the whole study (`study.json`, `study.csv`, the
 //! Pareto plot; `monte_carlo.json`, `monte_carlo.csv`), the same bytes as one run's
-//! (`design::shard`).
+//! (`design::shard`); or of `stiffact optimize --pareto --shard I/S` runs into the whole front
+//! (`design::pareto`).
 
 use crate::design::shard::{self, ShardRecord, StudyHeader};
 use crate::report::outdir::OutDir;
@@ -44,14 +45,22 @@ pub fn run(args: MergeArgs) -> crate::error::Result<()> {
         });
     }
     let has = |f: &str| args.dirs.iter().filter(|d| d.join(f).is_file()).count();
-    let (grid, mc) = (has("study.json"), has("monte_carlo.json"));
+    let (grid, mc, front) = (
+        has("study.json"),
+        has("monte_carlo.json"),
+        has("pareto.json"),
+    );
     let n = args.dirs.len();
-    if (grid != 0 && grid != n) || (mc != 0 && mc != n) || grid + mc == 0 {
+    if front == n && grid + mc == 0 {
+        return super::pareto::merge(&args.dirs, &out, args.output.force, args.json);
+    }
+    if (grid != 0 && grid != n) || (mc != 0 && mc != n) || grid + mc == 0 || front != 0 {
         return Err(crate::Error::Argument {
             arg: "merge".into(),
             problem: format!(
-                "of the {n} directories, {grid} hold study.json and {mc} monte_carlo.json: \
-                 give the --out directories of every shard of one study"
+                "of the {n} directories, {grid} hold study.json, {mc} monte_carlo.json and \
+                 {front} pareto.json: give the --out directories of every shard of one study \
+                 or one Pareto front"
             ),
         });
     }

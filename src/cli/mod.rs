@@ -12,6 +12,7 @@ pub mod mechanics;
 pub mod merge;
 pub mod mesh;
 pub mod optimize;
+pub mod pareto;
 pub mod probe;
 pub mod progress;
 pub mod sensitivities;

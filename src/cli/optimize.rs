@@ -3,6 +3,8 @@
 //! [--json]`: the constrained optimum of a design ([`crate::design::optimum`]), re-evaluated by
 //! the full design loop. Writes `optimized.toml`, `optimization.json`, `history.csv`,
 //! `history.json`, the convergence plot and the design report of the optimum (`design/`).
+//! With `--pareto A:DIR,B:DIR --points N [--shard I/S]` instead of `--minimize/--maximize`:
+//! the Pareto front of A against B ([`super::pareto`]).
 
 use std::path::PathBuf;
 
@@ -34,6 +36,20 @@ pub struct OptimizeArgs {
     /// Maximise this quantity.
     #[arg(long)]
     pub maximize: Option<String>,
+    /// A:DIR,B:DIR (DIR min or max): the Pareto front of A against B instead of one optimum,
+    /// e.g. stroke_reduction_pct:max,current_120hz_ratio:min. The anchors (best A, best B),
+    /// then A optimised with B no worse than levels spread evenly between the anchors' B;
+    /// --max-evaluations, --max-rounds and --move-limit apply to each point's run.
+    #[arg(long, conflicts_with_all = ["minimize", "maximize"], value_name = "A:DIR,B:DIR")]
+    pub pareto: Option<String>,
+    /// Points of the front with --pareto, the two anchors included (2 to 100; default 5).
+    #[arg(long, requires = "pareto")]
+    pub points: Option<usize>,
+    /// With --pareto: run only shard I of S, the points whose index k has k mod S = I - 1
+    /// (each shard also runs the two anchors); join the shards' --out directories with
+    /// `stiffact merge`.
+    #[arg(long, requires = "pareto", value_name = "I/S")]
+    pub shard: Option<String>,
     /// NAME<=VALUE or NAME>=VALUE (repeatable); default: the file's `[requirements]` (with the
     /// defaults where it says nothing).
     #[arg(long = "require")]
@@ -67,13 +83,19 @@ fn request(
     args: &OptimizeArgs,
     input: &crate::design::input::DesignInput,
 ) -> crate::error::Result<Request> {
+    let (objective, maximize) = objective(args)?;
+    request_for(args, input, objective, maximize)
+}
+
+/// The objective of `--minimize`/`--maximize`.
+fn objective(args: &OptimizeArgs) -> crate::error::Result<(Quantity, bool)> {
     let (name, maximize) = match (&args.minimize, &args.maximize) {
         (Some(n), None) => (n, false),
         (None, Some(n)) => (n, true),
         _ => {
             return Err(bad(
                 "--minimize/--maximize",
-                "give one of them with a quantity".into(),
+                "give one of them with a quantity, or --pareto A:DIR,B:DIR".into(),
             ))
         }
     };
@@ -83,6 +105,16 @@ fn request(
             format!("{name:?} is not a quantity; one of {}", Quantity::keys()),
         )
     })?;
+    Ok((objective, maximize))
+}
+
+/// The request of the flags with `objective` (the file's requirements when no --require).
+pub fn request_for(
+    args: &OptimizeArgs,
+    input: &crate::design::input::DesignInput,
+    objective: Quantity,
+    maximize: bool,
+) -> crate::error::Result<Request> {
     if !(2..=10_000).contains(&args.max_evaluations) {
         return Err(bad(
             "--max-evaluations",
@@ -131,7 +163,8 @@ fn request(
     })
 }
 
-fn command_line(args: &OptimizeArgs) -> String {
+/// The command as typed (for the written files' headers).
+pub fn command_line(args: &OptimizeArgs) -> String {
     let mut c = format!("stiffact optimize {}", args.geometry.display());
     for v in &args.vary {
         c.push_str(&format!(" --vary {v}"));
@@ -141,6 +174,12 @@ fn command_line(args: &OptimizeArgs) -> String {
     }
     if let Some(m) = &args.maximize {
         c.push_str(&format!(" --maximize {m}"));
+    }
+    if let Some(p) = &args.pareto {
+        c.push_str(&format!(" --pareto {p}"));
+    }
+    if let Some(n) = args.points {
+        c.push_str(&format!(" --points {n}"));
     }
     for r in &args.require {
         c.push_str(&format!(" --require \"{r}\""));
@@ -166,6 +205,9 @@ pub struct OptimizeOutput {
 /// computation or an optimum that fails a constraint or requirement in the full design loop
 /// (its files are written), 3 output not written.
 pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
+    if args.pareto.is_some() {
+        return super::pareto::run(&args);
+    }
     let (input, _) = super::design::load_input(&args.geometry)?;
     let req = request(&args, &input)?;
     let out = args.output.out.clone().unwrap_or_else(|| {

@@ -15,6 +15,7 @@ pub mod model;
 pub mod optimize;
 pub mod optimum;
 pub mod params;
+pub mod pareto;
 pub mod point;
 pub mod provenance;
 pub mod requirements;

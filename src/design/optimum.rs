@@ -221,7 +221,7 @@ pub fn file_constraints(input: &DesignInput) -> Result<Vec<Constraint>, crate::E
 }
 
 /// An active constraint at the optimum, in physical units.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct ActiveConstraint {
     /// The constraint.
     pub what: String,
@@ -666,9 +666,30 @@ pub fn optimized_file(
     command: &str,
     summary: &[String],
 ) -> Result<String, crate::Error> {
+    marked_file(
+        text,
+        &opt.source,
+        &opt.request.vars,
+        &opt.values,
+        command,
+        summary,
+    )
+}
+
+/// The input file `text` (of `source`) with each variable of `vars` moved from its `start` to
+/// `values`, every moved line marked `# OPTIMIZED ...` and a header of the command and
+/// `summary` lines.
+pub fn marked_file(
+    text: &str,
+    source: &str,
+    vars: &[Variable],
+    values: &[f64],
+    command: &str,
+    summary: &[String],
+) -> Result<String, crate::Error> {
     let perr = |path: &str, problem: String| -> crate::Error {
         DesignError::Parameter {
-            file: opt.source.clone(),
+            file: source.to_string(),
             path: path.to_string(),
             problem,
         }
@@ -680,10 +701,10 @@ pub fn optimized_file(
     let raw: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| perr("(file)", e.to_string()))?;
-    for (var, &v) in opt.request.vars.iter().zip(&opt.values) {
+    for (var, &v) in vars.iter().zip(values) {
         let delta = v - var.start;
         for p in &var.paths {
-            let old = super::params::get(&raw, p, &opt.source)?;
+            let old = super::params::get(&raw, p, source)?;
             let new = super::calibrate::round_sig(old + delta, WRITTEN_DIGITS);
             let note = format!(
                 " # OPTIMIZED: {p} = {new} (was {old}; {} in {}..{}) |",

@@ -15,6 +15,7 @@ pub mod format;
 pub mod html;
 pub mod mesh_picture;
 pub mod outdir;
+pub mod pareto_report;
 pub mod plot;
 pub mod png;
 pub mod section;
