@@ -208,6 +208,15 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
     if args.pareto.is_some() {
         return super::pareto::run(&args);
     }
+    // clap's `requires` does not fire beside --minimize/--maximize (they conflict with --pareto)
+    for (flag, given) in [
+        ("--points", args.points.is_some()),
+        ("--shard", args.shard.is_some()),
+    ] {
+        if given {
+            return Err(bad(flag, "only with --pareto A:DIR,B:DIR".into()));
+        }
+    }
     let (input, _) = super::design::load_input(&args.geometry)?;
     let req = request(&args, &input)?;
     let out = args.output.out.clone().unwrap_or_else(|| {

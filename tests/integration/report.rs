@@ -240,12 +240,12 @@ fn k_is_in_henry_squared_per_metre_squared_and_undefined_at_zero_current() {
 }
 
 /// The unit suffixes of the column rule (`src/report/data.rs`).
-const UNITS: &[&str] = &[
+pub(super) const UNITS: &[&str] = &[
     "_um", "_m", "_mm", "_nm", "_n", "_a", "_hz", "_db", "_deg", "_s", "_t", "_wb", "_h", "_j",
-    "_pct", "_v", "_w", "_ratio", "_per_m", "_per_hz", "_per_m2", "_per_s", "_per_rad",
+    "_pct", "_v", "_w", "_ratio", "_per_m", "_per_hz", "_per_m2", "_per_s", "_per_rad", "_mm3",
 ];
 /// Columns that hold text, true/false or a count, or carry their unit in another column.
-const NOT_NUMBERS: &[&str] = &[
+pub(super) const NOT_NUMBERS: &[&str] = &[
     "curve",
     "loop",
     "region",
@@ -269,6 +269,14 @@ const NOT_NUMBERS: &[&str] = &[
     "parameter_unit",
     "parameter_value",
     "derivative",
+    // a Pareto front: the point's index, role, status, counts and message
+    "point",
+    "role",
+    "status",
+    "evaluations",
+    "start_from",
+    "dominated_by",
+    "message",
 ];
 
 #[test]

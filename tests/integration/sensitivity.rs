@@ -242,3 +242,197 @@ fn a_bad_vary_path_or_quantity_exits_2_naming_the_flag() {
     assert_eq!(o.status.code(), Some(2), "stderr {err}");
     assert!(err.contains("--of"), "stderr names --of: {err}");
 }
+
+/// The rows of a CSV file as header-keyed maps.
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<std::collections::HashMap<String, String>>) {
+    let mut rd = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = rd
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(str::to_string))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn optimize_pareto_shards_merge_into_a_front_that_trades_volume_for_force_at_its_levels() {
+    let dir = scratch("optimize-pareto");
+    let file = coarse(&dir, "p.toml", None);
+    let f = file.to_str().unwrap();
+    // one variable, the bobbin's outer radius: a smaller bobbin has less iron and less force,
+    // so the front runs from the lower bound (least volume) to the upper (most force)
+    let run = |s: Option<&str>| {
+        let out = dir.join(format!("run-{}", s.unwrap_or("whole").replace('/', "-")));
+        let mut args = vec![
+            "optimize",
+            f,
+            "--vary",
+            "region.bobbin.rect.1=2.0:2.6",
+            "--pareto",
+            "magnet_volume_mm3:min,contact_force_n:max",
+            "--points",
+            "3",
+            "--require",
+            "contact_force_n>=1.0",
+            "--max-evaluations",
+            "20",
+            "--max-rounds",
+            "1",
+            "--move-limit",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(s) = s {
+            args.extend(["--shard", s]);
+        }
+        let o = stiffact(&args);
+        assert!(
+            o.status.success(),
+            "shard {s:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let (s1, s2) = (run(Some("1/2")), run(Some("2/2")));
+    let out = dir.join("front");
+    let o = stiffact(&[
+        "merge",
+        s1.to_str().unwrap(),
+        s2.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "merge: {err}");
+    let (header, rows) = csv_rows(&out.join("pareto.csv"));
+    eprintln!(
+        "{}",
+        std::fs::read_to_string(out.join("pareto.csv")).unwrap()
+    );
+    // every column carries its unit by the CSV rule
+    for c in &header {
+        let ok = super::report::NOT_NUMBERS.contains(&c.as_str())
+            || super::report::UNITS.iter().any(|u| c.ends_with(u));
+        assert!(ok, "pareto.csv: column {c} has no unit suffix");
+    }
+    assert_eq!(rows.len(), 3, "one row per point");
+    let v = |r: &std::collections::HashMap<String, String>, c: &str| -> f64 {
+        r[c].parse()
+            .unwrap_or_else(|_| panic!("{c} = {:?} is a number", r[c]))
+    };
+    let x = "region.bobbin.rect.1_mm";
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r["point"], k.to_string());
+        assert_eq!(r["status"], "feasible", "point {k}: {}", r["message"]);
+        assert!(
+            v(r, "contact_force_n") >= 1.0,
+            "the --require holds throughout"
+        );
+    }
+    // the anchors sit on the bounds; the level point between them, its force at its level
+    assert_eq!(v(&rows[0], x), 2.0, "least volume at the smallest bobbin");
+    assert_eq!(v(&rows[2], x), 2.6, "most force at the largest bobbin");
+    let level = v(&rows[1], "level_contact_force_n");
+    let mid = (v(&rows[0], "contact_force_n") + v(&rows[2], "contact_force_n")) / 2.0;
+    assert!(
+        (level - mid).abs() < 1e-12 * mid,
+        "the level halfway: {level} vs {mid}"
+    );
+    let force = v(&rows[1], "contact_force_n");
+    assert!(
+        force >= level && force < level * (1.0 + 1e-3),
+        "{force} at level {level}"
+    );
+    // monotone: volume worsens (grows) as the force improves (grows)
+    for w in rows.windows(2) {
+        assert!(v(&w[1], "magnet_volume_mm3") > v(&w[0], "magnet_volume_mm3"));
+        assert!(v(&w[1], "contact_force_n") > v(&w[0], "contact_force_n"));
+        assert!(v(&w[1], x) > v(&w[0], x));
+    }
+    // the level point started from the anchor of A (shard 2's last feasible point)
+    assert_eq!(rows[1]["start_from"], "0");
+    // each point's file holds its value; README lists every file
+    let text = std::fs::read_to_string(out.join("points/point-1.toml")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("rect = [1.2,") && l.contains("OPTIMIZED"))
+        .expect("the bobbin's line is marked");
+    let r1: f64 = line.split(',').nth(1).unwrap().trim().parse().unwrap();
+    assert_eq!(r1, v(&rows[1], x));
+    let readme = std::fs::read_to_string(out.join("README.txt")).unwrap();
+    for name in [
+        "pareto.csv",
+        "pareto.json",
+        "pareto.svg",
+        "pareto.png",
+        "points/point-2.toml",
+    ] {
+        assert!(readme.contains(name), "README lists {name}");
+        assert!(out.join(name).is_file(), "{name} written");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    assert!(json.get("shard").is_none(), "the merged front is whole");
+    assert_eq!(json["front"]["points"].as_array().unwrap().len(), 3);
+    // the level's warm start is the anchor of A in one run too: the same front, byte for byte
+    let whole = run(None);
+    let read = |d: &Path| std::fs::read_to_string(d.join("pareto.csv")).unwrap();
+    assert_eq!(read(&whole), read(&out), "the merged front is one run's");
+}
+
+#[test]
+fn optimize_pareto_refuses_bad_specs_with_exit_2_naming_the_flag() {
+    let vary = "region.bobbin.rect.1=2.0:2.6";
+    let cases: [(&[&str], &str); 6] = [
+        (
+            &["--pareto", "magnet_volume_mm3:min,nothing:max"],
+            "not a quantity",
+        ),
+        (
+            &["--pareto", "magnet_volume_mm3:min,magnet_volume_mm3:max"],
+            "both magnet_volume_mm3",
+        ),
+        (
+            &["--pareto", "magnet_volume_mm3,contact_force_n:max"],
+            "QUANTITY:min",
+        ),
+        (
+            &[
+                "--pareto",
+                "magnet_volume_mm3:min,contact_force_n:max",
+                "--points",
+                "1",
+            ],
+            "--points",
+        ),
+        (
+            &[
+                "--pareto",
+                "magnet_volume_mm3:min,contact_force_n:max",
+                "--minimize",
+                "f1_hz",
+            ],
+            "--minimize",
+        ),
+        (
+            &["--minimize", "f1_hz", "--points", "3"],
+            "only with --pareto",
+        ),
+    ];
+    for (args, words) in cases {
+        let mut all = vec!["optimize", "geometries/prototype.toml", "--vary", vary];
+        all.extend_from_slice(args);
+        let o = stiffact(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: stderr {err}");
+        assert!(err.contains(words), "{all:?}: stderr names {words}: {err}");
+    }
+}
