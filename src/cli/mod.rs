@@ -165,6 +165,7 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::Transient(a) => transient::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Sensitivities(a) => sensitivities::run(a),
+        Command::Optimize(a) if a.pareto.is_some() => pareto::run(&a),
         Command::Optimize(a) => optimize::run(a),
     }
 }

@@ -3,8 +3,8 @@
 //! [--json]`: the constrained optimum of a design ([`crate::design::optimum`]), re-evaluated by
 //! the full design loop. Writes `optimized.toml`, `optimization.json`, `history.csv`,
 //! `history.json`, the convergence plot and the design report of the optimum (`design/`).
-//! With `--pareto A:DIR,B:DIR --points N [--shard I/S]` instead of `--minimize/--maximize`:
-//! the Pareto front of A against B ([`super::pareto`]).
+//! With `--pareto A:DIR,B:DIR --points N [--shard I/S]` instead of `--minimize/--maximize`
+//! the command runs [`super::pareto`] instead: the Pareto front of A against B.
 
 use std::path::PathBuf;
 
@@ -205,9 +205,6 @@ pub struct OptimizeOutput {
 /// computation or an optimum that fails a constraint or requirement in the full design loop
 /// (its files are written), 3 output not written.
 pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
-    if args.pareto.is_some() {
-        return super::pareto::run(&args);
-    }
     // clap's `requires` does not fire beside --minimize/--maximize (they conflict with --pareto)
     for (flag, given) in [
         ("--points", args.points.is_some()),

@@ -7,7 +7,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::design::design_model::{values_in, Record};
-use crate::design::pareto::{self, DesignRuns, FrontRecord, FrontRequest, PointDetail, Status};
+use crate::design::pareto::{self, DesignRuns, PointDetail, Status};
+use crate::design::pareto_record::{self, FrontRecord, FrontRequest};
 use crate::design::shard::{Shard, StudyHeader};
 use crate::report::outdir::OutDir;
 use crate::report::section::OutFile;
@@ -176,7 +177,7 @@ fn finish(
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool, json: bool) -> crate::error::Result<()> {
     let records = dirs
         .iter()
-        .map(|d| Ok((d.display().to_string(), pareto::read_record(d)?)))
+        .map(|d| Ok((d.display().to_string(), pareto_record::read_record(d)?)))
         .collect::<Result<Vec<_>, crate::design::shard::MergeError>>()?;
     let mut files = Vec::new();
     for ((_, r), d) in records.iter().zip(dirs) {
@@ -187,7 +188,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool, json: bool) -> crate::er
             .filter(|p| p.status == Status::Feasible)
         {
             let name = format!("points/point-{}.toml", p.k);
-            let bytes = pareto::read_point_file(d, &name)?;
+            let bytes = pareto_record::read_point_file(d, &name)?;
             files.push(OutFile {
                 name,
                 bytes,
@@ -206,7 +207,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool, json: bool) -> crate::er
             .parse::<usize>()
             .unwrap_or(usize::MAX)
     });
-    let merged = pareto::merge(records)?;
+    let merged = pareto_record::merge(records)?;
     let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
     let dir = OutDir::open(out, force, &inputs)?;
     finish(dir, &merged, files, json)

@@ -16,6 +16,7 @@ pub mod optimize;
 pub mod optimum;
 pub mod params;
 pub mod pareto;
+pub mod pareto_record;
 pub mod point;
 pub mod provenance;
 pub mod requirements;

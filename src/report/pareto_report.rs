@@ -8,7 +8,8 @@ use super::plot::{LinePlot, Series};
 use super::section::{write_files, OutFile, SectionOutput};
 use super::ReportError;
 use crate::design::chain::Quantity;
-use crate::design::pareto::{FrontRecord, FrontVariable, Goal, PointDetail, Status};
+use crate::design::pareto::{Goal, PointDetail, Status};
+use crate::design::pareto_record::{FrontRecord, FrontVariable};
 use std::path::Path;
 
 /// The CSV column of a quantity: its report.json key, `_ratio` added to a quantity without a
@@ -157,9 +158,11 @@ pub fn pareto_plot(r: &FrontRecord<PointDetail>) -> LinePlot {
     };
     let (x, y) = sel(&front);
     if !x.is_empty() {
-        plot = plot
-            .with_series(Series::new("front (feasible points)", x.clone(), y.clone()))
-            .with_series(Series::points("epsilon-constraint optima", x, y));
+        plot = plot.with_series(Series::new("front (feasible points)", x, y));
+    }
+    let (x, y) = sel(&|p| front(p) && p.role == "epsilon");
+    if !x.is_empty() {
+        plot = plot.with_series(Series::points("epsilon-constraint optima", x, y));
     }
     let (x, y) = sel(&|p| front(p) && p.role != "epsilon");
     if !x.is_empty() {

@@ -1,0 +1,256 @@
+//! The record of a Pareto front (`pareto.json`): what identifies the front besides its points
+//! (file hash, request), reading a shard's record back with its checks, and joining the shards
+//! of one front ([`merge`]; the method is in [`super::pareto`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::optimum::Request;
+use super::pareto::{check_points, mark_dominated, Front, FrontPoint, PointDetail, MAX_POINTS};
+use super::shard::{MergeError, Shard, StudyHeader};
+
+/// What identifies a front besides its points: compared across shards by `merge`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrontRequest {
+    /// The variables: first path, bounds, the file's value.
+    pub variables: Vec<FrontVariable>,
+    /// The constraints of every run, by name and source.
+    pub constraints: Vec<String>,
+    /// Evaluations, rounds and move limit of each run.
+    pub max_evaluations: usize,
+    /// Rounds of each run.
+    pub max_rounds: usize,
+    /// Move limit of each run.
+    pub move_limit: f64,
+}
+
+/// A variable of the front.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrontVariable {
+    /// Its paths (the first one's value is the variable).
+    pub paths: Vec<String>,
+    /// Unit of the value (the file's: `mm` for a region coordinate).
+    pub unit: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// The file's value.
+    pub file_value: f64,
+}
+
+impl FrontRequest {
+    /// The request of `req` (its variables' start values the file's).
+    pub fn of(req: &Request, file_values: &[f64]) -> FrontRequest {
+        FrontRequest {
+            variables: req
+                .vars
+                .iter()
+                .zip(file_values)
+                .map(|(v, &x)| FrontVariable {
+                    paths: v.paths.clone(),
+                    unit: super::sensitivities::path_unit(&v.paths[0]),
+                    lo: v.lo,
+                    hi: v.hi,
+                    file_value: x,
+                })
+                .collect(),
+            constraints: req
+                .constraints
+                .iter()
+                .map(|c| format!("{} ({})", c.name(), c.source))
+                .collect(),
+            max_evaluations: req.max_evaluations,
+            max_rounds: req.max_rounds,
+            move_limit: req.move_limit,
+        }
+    }
+}
+
+/// `pareto.json`: the header (file hash, N, shard), the request and the front.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FrontRecord<D> {
+    /// File hash, points of the whole front, shard.
+    #[serde(flatten)]
+    pub header: StudyHeader,
+    /// The variables and constraints.
+    pub request: FrontRequest,
+    /// The front.
+    pub front: Front<D>,
+}
+
+/// Joins shard records of one front into the whole front, after checking that they are the S
+/// shards of one front (same file, request, goals, anchors and levels), each once, covering
+/// every point once; `dirs` name the records in messages.
+pub fn merge<D: Clone>(
+    records: Vec<(String, FrontRecord<D>)>,
+) -> Result<FrontRecord<D>, MergeError> {
+    let Some((first_dir, first)) = records.first().cloned() else {
+        return Err(MergeError::Set("no shard directories given".into()));
+    };
+    let (a, b) = (first.front.a, first.front.b);
+    let count = first.header.shard.unwrap_or(Shard::WHOLE).count;
+    let mut seen = vec![None::<String>; count];
+    for (dir, r) in &records {
+        let bad = |problem: String| MergeError::Shard {
+            dir: dir.clone(),
+            problem: format!("pareto.json: {problem}"),
+        };
+        if r.header.input_sha256 != first.header.input_sha256 {
+            return Err(bad(format!(
+                "input file hash differs from {first_dir}'s: shards of different files"
+            )));
+        }
+        let same = r.header.total_points == first.header.total_points
+            && r.request == first.request
+            && r.front.a == a
+            && r.front.b == b
+            && r.front.n == first.front.n;
+        if !same {
+            return Err(bad(format!(
+                "a different front from {first_dir}'s (quantities, variables, constraints, \
+                 settings or points differ)"
+            )));
+        }
+        if r.front.anchors != first.front.anchors || r.front.levels != first.front.levels {
+            return Err(bad(format!(
+                "its anchors or levels differ from {first_dir}'s: the anchors' runs were not \
+                 reproduced, so the levels between them are not one front's"
+            )));
+        }
+        let s = r.header.shard.unwrap_or(Shard::WHOLE);
+        if s.count != count || s.index == 0 || s.index > s.count {
+            return Err(bad(format!(
+                "shard {}/{} of a {}-way split, but {first_dir} is of a {count}-way split",
+                s.index, s.count, s.count
+            )));
+        }
+        if let Some(other) = &seen[s.index - 1] {
+            return Err(bad(format!(
+                "shard {}/{count} given twice (also {other})",
+                s.index
+            )));
+        }
+        seen[s.index - 1] = Some(dir.clone());
+        if let Some(p) = r.front.points.iter().find(|p| !s.takes(p.k)) {
+            return Err(bad(format!(
+                "point {} does not belong to shard {}/{count}",
+                p.k, s.index
+            )));
+        }
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|&i| seen[i].is_none())
+        .map(|i| format!("{}/{count}", i + 1))
+        .collect();
+    if !missing.is_empty() {
+        return Err(MergeError::Set(format!(
+            "shards missing: {}",
+            missing.join(", ")
+        )));
+    }
+    let n = first.front.n;
+    let mut points: Vec<FrontPoint<D>> = records
+        .into_iter()
+        .flat_map(|(_, r)| r.front.points)
+        .collect();
+    points.sort_by_key(|p| p.k);
+    if points.len() != n || points.iter().enumerate().any(|(k, p)| p.k != k) {
+        return Err(MergeError::Set(format!(
+            "the shards hold {} points with indices that are not 0 to {} once each",
+            points.len(),
+            n.saturating_sub(1)
+        )));
+    }
+    mark_dominated(&mut points, a, b);
+    Ok(FrontRecord {
+        header: StudyHeader {
+            shard: None,
+            ..first.header
+        },
+        request: first.request,
+        front: Front {
+            points,
+            ..first.front
+        },
+    })
+}
+
+/// Reads `pareto.json` of `dir` (a shard's `--out`), at most
+/// [`crate::limits::files::STUDY_RECORD_BYTES`], and checks it before use: N within
+/// [`check_points`], `total_points` equal to it, the shard `1 <= I <= S <=`
+/// [`super::shard::MAX_SHARDS`], N - 2 levels, each point's index below N and one value per
+/// variable.
+pub fn read_record(dir: &std::path::Path) -> Result<FrontRecord<PointDetail>, MergeError> {
+    let name = dir.display().to_string();
+    let bad = |problem: String| MergeError::Shard {
+        dir: name.clone(),
+        problem: format!("pareto.json: {problem}"),
+    };
+    let path = dir.join("pareto.json");
+    let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
+    crate::limits::Source::file("pareto.json")
+        .check(
+            &crate::limits::files::STUDY_RECORD_BYTES,
+            "size",
+            meta.len() as f64,
+        )
+        .map_err(|e| bad(e.problem))?;
+    let f = std::fs::File::open(&path).map_err(|e| bad(e.to_string()))?;
+    let r: FrontRecord<PointDetail> = serde_json::from_reader(std::io::BufReader::new(f))
+        .map_err(|e| bad(format!("not a stiffact Pareto front record ({e})")))?;
+    let n = r.front.n;
+    if check_points(n).is_err() || r.header.total_points != n {
+        return Err(bad(format!(
+            "{n} points (total_points {}): a front has 2 to {MAX_POINTS}",
+            r.header.total_points
+        )));
+    }
+    if let Some(s) = r.header.shard {
+        if s.count > super::shard::MAX_SHARDS || s.index < 1 || s.index > s.count {
+            return Err(bad(format!(
+                "shard {}/{} does not exist (1 <= I <= S <= {})",
+                s.index,
+                s.count,
+                super::shard::MAX_SHARDS
+            )));
+        }
+    }
+    if r.front.levels.len() != n - 2 {
+        return Err(bad(format!(
+            "{} levels for {n} points",
+            r.front.levels.len()
+        )));
+    }
+    let width = r.request.variables.len();
+    if let Some(p) = r
+        .front
+        .points
+        .iter()
+        .find(|p| p.k >= n || p.x.as_ref().is_some_and(|x| x.len() != width))
+    {
+        return Err(bad(format!(
+            "point {} is not one of the {n} points or has not {width} variables",
+            p.k
+        )));
+    }
+    Ok(r)
+}
+
+/// The bytes of a point's file `name` (`points/point-K.toml`) in a shard's `dir`, at most
+/// [`crate::limits::files::STUDY_RECORD_BYTES`].
+pub fn read_point_file(dir: &std::path::Path, name: &str) -> Result<Vec<u8>, MergeError> {
+    let bad = |problem: String| MergeError::Shard {
+        dir: dir.display().to_string(),
+        problem: format!("{name}: {problem}"),
+    };
+    let path = dir.join(name);
+    let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
+    crate::limits::Source::file(name)
+        .check(
+            &crate::limits::files::STUDY_RECORD_BYTES,
+            "size",
+            meta.len() as f64,
+        )
+        .map_err(|e| bad(e.problem))?;
+    std::fs::read(&path).map_err(|e| bad(e.to_string()))
+}
