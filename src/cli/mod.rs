@@ -13,6 +13,7 @@ pub mod mechanics;
 pub mod merge;
 pub mod mesh;
 pub mod optimize;
+pub mod pareto;
 pub mod probe;
 pub mod progress;
 pub mod sensitivities;
@@ -167,6 +168,7 @@ pub fn run(cli: Cli) -> crate::error::Result<()> {
         Command::Transient(a) => transient::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Sensitivities(a) => sensitivities::run(a),
+        Command::Optimize(a) if a.pareto.is_some() => pareto::run(&a),
         Command::Optimize(a) => optimize::run(a),
     }
 }

@@ -16,6 +16,8 @@ pub mod optimize;
 pub mod optimum;
 mod optimum_transient;
 pub mod params;
+pub mod pareto;
+pub mod pareto_record;
 pub mod point;
 pub mod provenance;
 pub mod requirements;
