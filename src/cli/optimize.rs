@@ -205,15 +205,7 @@ pub struct OptimizeOutput {
 /// computation or an optimum that fails a constraint or requirement in the full design loop
 /// (its files are written), 3 output not written.
 pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
-    // clap's `requires` does not fire beside --minimize/--maximize (they conflict with --pareto)
-    for (flag, given) in [
-        ("--points", args.points.is_some()),
-        ("--shard", args.shard.is_some()),
-    ] {
-        if given {
-            return Err(bad(flag, "only with --pareto A:DIR,B:DIR".into()));
-        }
-    }
+    refuse_pareto_flags(&args)?;
     let (input, _) = super::design::load_input(&args.geometry)?;
     let req = request(&args, &input)?;
     let out = args
@@ -286,6 +278,20 @@ pub fn run(args: OptimizeArgs) -> crate::error::Result<()> {
                 failed.join("; ")
             ),
         }));
+    }
+    Ok(())
+}
+
+/// `--points` and `--shard` belong to `--pareto`: refused without it (clap's `requires` does
+/// not fire beside --minimize/--maximize, which conflict with --pareto).
+fn refuse_pareto_flags(args: &OptimizeArgs) -> crate::error::Result<()> {
+    for (flag, given) in [
+        ("--points", args.points.is_some()),
+        ("--shard", args.shard.is_some()),
+    ] {
+        if given {
+            return Err(bad(flag, "only with --pareto A:DIR,B:DIR".into()));
+        }
     }
     Ok(())
 }

@@ -78,6 +78,66 @@ pub struct FrontRecord<D> {
     pub front: Front<D>,
 }
 
+/// One shard's record against the first's (`first_dir`, `first`): the same input, front,
+/// anchors and levels, a shard of the same `count`-way split not seen before, holding only its
+/// own points. Marks it in `seen`.
+fn check_shard<D>(
+    dir: &str,
+    r: &FrontRecord<D>,
+    (first_dir, first): (&str, &FrontRecord<D>),
+    count: usize,
+    seen: &mut [Option<String>],
+) -> Result<(), MergeError> {
+    let (a, b) = (first.front.a, first.front.b);
+    let bad = |problem: String| MergeError::Shard {
+        dir: dir.to_string(),
+        problem: format!("pareto.json: {problem}"),
+    };
+    if r.header.input_sha256 != first.header.input_sha256 {
+        return Err(bad(format!(
+            "input file hash differs from {first_dir}'s: shards of different files"
+        )));
+    }
+    let same = r.header.total_points == first.header.total_points
+        && r.request == first.request
+        && r.front.a == a
+        && r.front.b == b
+        && r.front.n == first.front.n;
+    if !same {
+        return Err(bad(format!(
+            "a different front from {first_dir}'s (quantities, variables, constraints, \
+             settings or points differ)"
+        )));
+    }
+    if r.front.anchors != first.front.anchors || r.front.levels != first.front.levels {
+        return Err(bad(format!(
+            "its anchors or levels differ from {first_dir}'s: the anchors' runs were not \
+             reproduced, so the levels between them are not one front's"
+        )));
+    }
+    let s = r.header.shard.unwrap_or(Shard::WHOLE);
+    if s.count != count || s.index == 0 || s.index > s.count {
+        return Err(bad(format!(
+            "shard {}/{} of a {}-way split, but {first_dir} is of a {count}-way split",
+            s.index, s.count, s.count
+        )));
+    }
+    if let Some(other) = &seen[s.index - 1] {
+        return Err(bad(format!(
+            "shard {}/{count} given twice (also {other})",
+            s.index
+        )));
+    }
+    seen[s.index - 1] = Some(dir.to_string());
+    if let Some(p) = r.front.points.iter().find(|p| !s.takes(p.k)) {
+        return Err(bad(format!(
+            "point {} does not belong to shard {}/{count}",
+            p.k, s.index
+        )));
+    }
+    Ok(())
+}
+
 /// Joins shard records of one front into the whole front, after checking that they are the S
 /// shards of one front (same file, request, goals, anchors and levels), each once, covering
 /// every point once; `dirs` name the records in messages.
@@ -91,52 +151,7 @@ pub fn merge<D: Clone>(
     let count = first.header.shard.unwrap_or(Shard::WHOLE).count;
     let mut seen = vec![None::<String>; count];
     for (dir, r) in &records {
-        let bad = |problem: String| MergeError::Shard {
-            dir: dir.clone(),
-            problem: format!("pareto.json: {problem}"),
-        };
-        if r.header.input_sha256 != first.header.input_sha256 {
-            return Err(bad(format!(
-                "input file hash differs from {first_dir}'s: shards of different files"
-            )));
-        }
-        let same = r.header.total_points == first.header.total_points
-            && r.request == first.request
-            && r.front.a == a
-            && r.front.b == b
-            && r.front.n == first.front.n;
-        if !same {
-            return Err(bad(format!(
-                "a different front from {first_dir}'s (quantities, variables, constraints, \
-                 settings or points differ)"
-            )));
-        }
-        if r.front.anchors != first.front.anchors || r.front.levels != first.front.levels {
-            return Err(bad(format!(
-                "its anchors or levels differ from {first_dir}'s: the anchors' runs were not \
-                 reproduced, so the levels between them are not one front's"
-            )));
-        }
-        let s = r.header.shard.unwrap_or(Shard::WHOLE);
-        if s.count != count || s.index == 0 || s.index > s.count {
-            return Err(bad(format!(
-                "shard {}/{} of a {}-way split, but {first_dir} is of a {count}-way split",
-                s.index, s.count, s.count
-            )));
-        }
-        if let Some(other) = &seen[s.index - 1] {
-            return Err(bad(format!(
-                "shard {}/{count} given twice (also {other})",
-                s.index
-            )));
-        }
-        seen[s.index - 1] = Some(dir.clone());
-        if let Some(p) = r.front.points.iter().find(|p| !s.takes(p.k)) {
-            return Err(bad(format!(
-                "point {} does not belong to shard {}/{count}",
-                p.k, s.index
-            )));
-        }
+        check_shard(dir, r, (&first_dir, &first), count, &mut seen)?;
     }
     let missing: Vec<String> = (0..count)
         .filter(|&i| seen[i].is_none())

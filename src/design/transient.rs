@@ -466,6 +466,44 @@ fn run_settings(
     })
 }
 
+/// The judged runs, their CPU time, the bound's checks and why they failed.
+type RunsAndChecks = (
+    Option<DesignRun>,
+    DesignRun,
+    Option<f64>,
+    Option<TwoLevelCheck>,
+    Option<String>,
+);
+
+/// The judged runs (with and without eddy currents) and the check runs of their bound beside
+/// them (when the static map gives their length; after them otherwise).
+fn runs_and_checks(
+    geom: &Geometry,
+    tm: &TransientMesh,
+    s: &GeometryTransientSettings,
+    conducts: bool,
+    static_op_s: Option<f64>,
+) -> Result<RunsAndChecks, crate::Error> {
+    let (pair, early) = match static_op_s.filter(|t| t.is_finite() && *t > 0.0) {
+        Some(t) => {
+            let (p, c) = rayon::join(
+                || run_pair(geom, tm, s, conducts),
+                || check_pair(geom, s, conducts, t),
+            );
+            (p, Some(c))
+        }
+        None => (run_pair(geom, tm, s, conducts), None),
+    };
+    let (with, without, cpu_s) = pair?;
+    let judged_op = with.as_ref().unwrap_or(&without).result.operating_time_s;
+    let (check, check_error) = match judged_op.map(|t| finish_checks(geom, s, conducts, t, early)) {
+        Some(Ok(c)) => (Some(c), None),
+        Some(Err(e)) => (None, Some(e.to_string())),
+        None => (None, None),
+    };
+    Ok((with, without, cpu_s, check, check_error))
+}
+
 /// Runs the design transient: the `[drive]` voltage step with the plate moving, with eddy
 /// currents (when anything conducts) and without. `static_op_s` is the static-map operating
 /// time, `op_limit_s` the requirement's limit (the run lasts max(2 ms, 2 x either)).
@@ -489,25 +527,8 @@ pub fn evaluate(
     let tm = transient_mesh(geom, &s)?;
     let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
     let conducts = sigma.iter().any(|&x| x > 0.0);
-    // the judged runs and, when the static map gives their length, the checks beside them
-    let (pair, early) = match static_op_s.filter(|t| t.is_finite() && *t > 0.0) {
-        Some(t) => {
-            let (p, c) = rayon::join(
-                || run_pair(geom, &tm, &s, conducts),
-                || check_pair(geom, &s, conducts, t),
-            );
-            (p, Some(c))
-        }
-        None => (run_pair(geom, &tm, &s, conducts), None),
-    };
-    let (with, without, cpu_s) = pair?;
-    let judged_op = with.as_ref().unwrap_or(&without).result.operating_time_s;
-    let (check, check_error) = match judged_op.map(|t| finish_checks(geom, &s, conducts, t, early))
-    {
-        Some(Ok(c)) => (Some(c), None),
-        Some(Err(e)) => (None, Some(e.to_string())),
-        None => (None, None),
-    };
+    let (with, without, cpu_s, check, check_error) =
+        runs_and_checks(geom, &tm, &s, conducts, static_op_s)?;
     let conducting: Vec<(String, f64)> = (tm.morph.base.region_names.iter().cloned())
         .zip(sigma)
         .filter(|(_, s)| *s > 0.0)
