@@ -594,24 +594,8 @@ pub(crate) fn requirement_values(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::design::validation::coarse_prototype as prototype;
     use crate::geometry::MeshScale;
-
-    /// The bundled prototype on its hand-tuned mesh (without the `refine` and `target_error`
-    /// keys it adapts with, and `adapt = false`) and a `[design]` section of linear elements at
-    /// `mesh_scale`.
-    fn prototype(mesh_scale: f64) -> DesignInput {
-        const PROTOTYPE_TOML: &str = include_str!("../../geometries/prototype.toml");
-        let text: String = PROTOTYPE_TOML
-            .lines()
-            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        assert!(text.len() < PROTOTYPE_TOML.len());
-        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
-        let text =
-            format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n");
-        DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
-    }
 
     #[test]
     fn one_design_solves_on_one_mesh_and_reports_the_quality_of_the_mesh_it_solved_on() {

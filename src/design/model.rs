@@ -201,20 +201,8 @@ impl ModelCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::design::validation::coarse_prototype;
     use crate::fem::response::{Response, INTERPOLATION_SAFETY};
-
-    /// The bundled prototype on a coarse fixed mesh (hand-tuned sizes x 3, linear elements, no
-    /// adaptation): fast, and every property below holds on any mesh.
-    fn coarse() -> DesignInput {
-        let text: String = super::super::validation::PROTOTYPE_TOML
-            .lines()
-            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
-        let text = format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = 3.0\n");
-        DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
-    }
 
     /// At 50 random (g, I) points (log-uniform in g over the model's range, uniform in I over
     /// 2-100 % of its top current, a fixed seed) the model of `input` against a direct solve on
@@ -269,7 +257,7 @@ mod tests {
 
     #[test]
     fn the_model_is_within_its_interpolation_bound_of_direct_solves_at_random_points() {
-        random_points_within_the_interpolation_bound(&coarse());
+        random_points_within_the_interpolation_bound(&coarse_prototype(3.0));
     }
 
     /// The same on the bundled files as shipped (adapted to their tolerance, quadratic
@@ -288,7 +276,7 @@ mod tests {
 
     #[test]
     fn the_model_does_not_depend_on_the_thread_count() {
-        let input = coarse();
+        let input = coarse_prototype(3.0);
         let on = |n: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)

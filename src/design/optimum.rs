@@ -792,22 +792,11 @@ pub fn marked_file(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The bundled prototype on its hand-tuned sizes x 3, linear elements, no adaptation.
-    fn coarse() -> DesignInput {
-        let text: String = super::super::validation::PROTOTYPE_TOML
-            .lines()
-            .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
-        let text = format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = 3.0\n");
-        DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
-    }
+    use crate::design::validation::coarse_prototype;
 
     #[test]
     fn a_round_end_that_cannot_be_meshed_is_cut_back_towards_the_start() {
-        let input = coarse();
+        let input = coarse_prototype(3.0);
         let vars = vec![parse_vary("region.coil.rect.0=2.6:3.2").unwrap()];
         // the coil's inner radius 1e-7 mm outside the bobbin (2.6): the file is valid, its mesh
         // is not buildable

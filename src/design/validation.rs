@@ -19,6 +19,22 @@ use crate::case::CaseResult;
 /// The bundled prototype geometry (compiled in, so the check needs no working directory).
 pub const PROTOTYPE_TOML: &str = include_str!("../../geometries/prototype.toml");
 
+/// Test fixture: the bundled prototype on its hand-tuned mesh (without the `refine` and
+/// `target_error` keys it adapts with, and `adapt = false`) and a `[design]` section of linear
+/// elements at `mesh_scale`: fast, and the properties the tests check hold on any mesh.
+#[cfg(test)]
+pub(crate) fn coarse_prototype(mesh_scale: f64) -> super::input::DesignInput {
+    let text: String = PROTOTYPE_TOML
+        .lines()
+        .filter(|l| !l.starts_with("refine = ") && !l.starts_with("target_error = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(text.len() < PROTOTYPE_TOML.len());
+    let text = text.replacen("\n[mesh]\n", "\n[mesh]\nadapt = false\n", 1);
+    let text = format!("{text}\n[design]\nelement_order = \"linear\"\nmesh_scale = {mesh_scale}\n");
+    super::input::DesignInput::from_table(text.parse().unwrap(), "prototype.toml").unwrap()
+}
+
 const SOURCE: &str = "paper Table 4 / Sect. 4";
 
 /// Evaluates the prototype with a mesh coarsened by `mesh_scale` (study options).
