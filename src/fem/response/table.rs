@@ -369,15 +369,26 @@ impl TableInterp {
             && current_a.abs() <= self.max_current_a() * (1.0 + 1e-12)
     }
 
-    /// The interpolation estimate (relative; force, flux linkage) of the cell holding (g, |I|):
-    /// what the model may differ from a direct solve on the same mesh there (0 at a node).
-    pub fn interpolation_estimate(&self, gap_m: f64, current_a: f64) -> (f64, f64) {
+    /// The cell holding (g, |I|) (clamped into the domain): the clamped gap and |current|, the
+    /// gap interval j and the current interval k.
+    fn locate(&self, gap_m: f64, current_a: f64) -> (f64, f64, usize, usize) {
         let t = &self.table;
         let (lo, hi) = self.gap_range_m();
         let g = gap_m.clamp(lo, hi);
         let ia = current_a.abs().min(self.max_current_a());
-        let (j, k) = (interval(&t.gaps_m, g), interval(&t.currents_a, ia));
-        let c = t.cells[j * (t.currents_a.len() - 1) + k];
+        (g, ia, interval(&t.gaps_m, g), interval(&t.currents_a, ia))
+    }
+
+    /// The interpolation estimate of cell (j, k).
+    fn cell(&self, j: usize, k: usize) -> CellBound {
+        self.table.cells[j * (self.table.currents_a.len() - 1) + k]
+    }
+
+    /// The interpolation estimate (relative; force, flux linkage) of the cell holding (g, |I|):
+    /// how far the interpolant may be from a direct solve on the same mesh inside it.
+    pub fn interpolation_estimate(&self, gap_m: f64, current_a: f64) -> (f64, f64) {
+        let (_, _, j, k) = self.locate(gap_m, current_a);
+        let c = self.cell(j, k);
         (c.force_rel, c.flux_linkage_rel)
     }
 
@@ -392,12 +403,8 @@ impl TableInterp {
             return Err(self.out_of_domain(what, g, i));
         }
         let t = &self.table;
-        let (lo, hi) = self.gap_range_m();
-        let g = g.clamp(lo, hi);
-        let ia = i.abs().min(self.max_current_a());
+        let (g, ia, j, k) = self.locate(g, i);
         let nc = t.currents_a.len();
-        let k = interval(&t.currents_a, ia);
-        let j = interval(&t.gaps_m, g);
         let lx = g.ln();
         let cols = if force { &self.force } else { &self.flux };
         let a = cols[k].at(&self.ln_gaps, j, lx, g)?;
@@ -459,7 +466,7 @@ impl TableInterp {
                 }
             }
         }
-        let c = t.cells[j * (nc - 1) + k];
+        let c = self.cell(j, k);
         rel += if force {
             c.force_rel
         } else {
