@@ -570,12 +570,7 @@ impl FrontRuns for DesignRuns<'_> {
 
 /// The operating time by the transient at `input` (None: no contact).
 fn operating_time(input: &DesignInput) -> Result<Option<f64>, crate::Error> {
-    let limit = super::requirements::RequirementLimits::from_table(
-        &input.geometry.raw,
-        &input.geometry.source,
-    )?
-    .0
-    .operating_time_max_s;
+    let limit = input.requirements.limits.operating_time_max_s;
     super::chain::operating_time(input, None, limit)
 }
 

@@ -258,25 +258,6 @@ impl Default for RequirementLimits {
 }
 
 impl RequirementLimits {
-    /// Reads the `[requirements]` section of `raw` (defaults when absent); `file` names the
-    /// file in errors. Returns the limits and the keys the file set.
-    pub fn from_table(
-        raw: &toml::Table,
-        file: &str,
-    ) -> Result<(RequirementLimits, Vec<String>), super::DesignError> {
-        match raw.get("requirements") {
-            None => Ok((RequirementLimits::default(), Vec::new())),
-            Some(section) => match section.as_table() {
-                Some(t) => RequirementLimits::from_section(Some(t), file),
-                None => Err(super::DesignError::Parameter {
-                    file: file.to_string(),
-                    path: "requirements".into(),
-                    problem: "must be a table".into(),
-                }),
-            },
-        }
-    }
-
     /// Validates a `[requirements]` section (defaults when `None`); `file` names the file in
     /// errors. Returns the limits and the keys the file set.
     pub fn from_section(
@@ -592,12 +573,20 @@ mod tests {
         assert_eq!(by("contact force").depends_on[0], "gap.nominal_um");
     }
 
+    /// The `[requirements]` section of a parsed document, validated.
+    fn from_text(
+        raw: &toml::Table,
+    ) -> Result<(RequirementLimits, Vec<String>), crate::design::DesignError> {
+        let section = raw.get("requirements").and_then(|v| v.as_table());
+        RequirementLimits::from_section(section, "g.toml")
+    }
+
     #[test]
     fn the_120_hz_ratio_is_judged_only_against_a_limit_the_file_sets() {
         let raw: toml::Table = "[requirements]\ncurrent_120hz_ratio_max = 100\n"
             .parse()
             .unwrap();
-        let (l, set) = RequirementLimits::from_table(&raw, "g.toml").unwrap();
+        let (l, set) = from_text(&raw).unwrap();
         let r = verdicts(&values(), &l, &set);
         let q = r.iter().find(|q| q.name == "120 Hz current ratio").unwrap();
         assert!(!q.pass && q.basis == Basis::File && q.limit == 100.0);
@@ -610,7 +599,7 @@ mod tests {
             "[requirements]\ncontact_force_min_n = 0.5\ncurrent_120hz_ratio_max = 80\n"
                 .parse()
                 .unwrap();
-        let (l, set) = RequirementLimits::from_table(&raw, "g.toml").unwrap();
+        let (l, set) = from_text(&raw).unwrap();
         assert_eq!(l.contact_force_min_n, 0.5);
         assert_eq!(l.current_120hz_ratio_max, Some(80.0));
         assert_eq!(l.operating_time_max_s, 1.0e-3);
@@ -618,7 +607,7 @@ mod tests {
         let r = verdicts(&values(), &l, &set);
         let f = r.iter().find(|q| q.name == "contact force").unwrap();
         assert_eq!(f.basis, Basis::File);
-        let (d, set) = RequirementLimits::from_table(&toml::Table::new(), "g.toml").unwrap();
+        let (d, set) = RequirementLimits::from_section(None, "g.toml").unwrap();
         assert_eq!(d, RequirementLimits::default());
         assert!(set.is_empty());
         for (text, needle) in [
@@ -636,9 +625,7 @@ mod tests {
             ),
         ] {
             let raw: toml::Table = text.parse().unwrap();
-            let e = RequirementLimits::from_table(&raw, "g.toml")
-                .unwrap_err()
-                .to_string();
+            let e = from_text(&raw).unwrap_err().to_string();
             assert!(e.contains(needle) && e.contains("g.toml"), "{text}: {e}");
         }
     }
