@@ -498,8 +498,9 @@ struct Trust<'r> {
     transient_runs: usize,
     f_scale: f64,
     move_limit: f64,
-    /// The previous round's end, meshed when it was accepted: the next round's problem.
-    carried: Option<crate::fem::Problem>,
+    /// The previous round's end, meshed (and its operating time computed, when needed) when
+    /// it was accepted: the next round's problem and the operating time at its start.
+    carried: Option<(crate::fem::Problem, Option<f64>)>,
 }
 
 impl Trust<'_> {
@@ -545,7 +546,7 @@ impl Trust<'_> {
             self.needs_op.then_some(self.limit_op),
         )?;
         let (v_new, next) = (end.v, end.input);
-        self.carried = Some(end.problem);
+        self.carried = Some((end.problem, end.op_s));
         let f1 = out.objective * self.f_scale * if req.maximize { -1.0 } else { 1.0 };
         let op_end = end.op_s;
         if self.needs_op {
@@ -584,14 +585,14 @@ impl Trust<'_> {
         &mut self,
         round: usize,
     ) -> Result<(DesignModel<'a>, usize, Option<OperatingTimeModel>), crate::Error> {
-        let problem = match self.carried.take() {
-            Some(p) => p,
-            None => chain::design_problem(&self.cur)?,
+        let (problem, op_start) = match self.carried.take() {
+            Some(c) => c,
+            None => (chain::design_problem(&self.cur)?, None),
         };
         let nodes = problem.nodes();
         let om = if self.needs_op {
-            self.transient_runs += 1 + self.vars.len();
-            Some(op_model(&self.cur, &self.vars, &self.v, self.limit_op)?)
+            self.transient_runs += usize::from(op_start.is_none()) + self.vars.len();
+            Some(op_model(&self.cur, &self.vars, &self.v, self.limit_op, op_start)?)
         } else {
             None
         };

@@ -18,16 +18,21 @@ pub(super) fn op_time(input: &DesignInput, limit: f64) -> Result<f64, crate::Err
     })
 }
 
-/// The operating time's linear model at `v`: the transient there and at v + h_i e_i for every
-/// variable (forward differences, in parallel).
+/// The operating time's linear model at `v`: the transient there (`at_v`, when already
+/// known: the previous round's end) and at v + h_i e_i for every variable (forward
+/// differences, in parallel).
 pub(super) fn op_model(
     input: &DesignInput,
     vars: &[Variable],
     v: &[f64],
     limit: f64,
+    at_v: Option<f64>,
 ) -> Result<OperatingTimeModel, crate::Error> {
     use rayon::prelude::*;
-    let t0 = op_time(input, limit)?;
+    let t0 = match at_v {
+        Some(t) => t,
+        None => op_time(input, limit)?,
+    };
     let gradient = (0..vars.len())
         .into_par_iter()
         .map(|i| -> Result<f64, crate::Error> {
