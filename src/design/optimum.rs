@@ -592,7 +592,13 @@ impl Trust<'_> {
         let nodes = problem.nodes();
         let om = if self.needs_op {
             self.transient_runs += usize::from(op_start.is_none()) + self.vars.len();
-            Some(op_model(&self.cur, &self.vars, &self.v, self.limit_op, op_start)?)
+            Some(op_model(
+                &self.cur,
+                &self.vars,
+                &self.v,
+                self.limit_op,
+                op_start,
+            )?)
         } else {
             None
         };

@@ -198,16 +198,7 @@ pub fn write_pareto(
     )?;
     let plot = pareto_plot(r);
     if !plot.series.is_empty() {
-        out.file(
-            "pareto.svg",
-            plot.to_svg()?.into_bytes(),
-            &format!("{} (SVG)", plot.title),
-        );
-        out.file(
-            "pareto.png",
-            plot.to_png()?,
-            &format!("{} (PNG)", plot.title),
-        );
+        out.line_plot_files("pareto", &plot, &plot.title)?;
     }
     out.files.extend(extra);
     write_files(

@@ -124,6 +124,27 @@ impl SectionOutput {
         Ok(())
     }
 
+    /// Adds `<stem>.svg` and `<stem>.png` of a line plot (no figure block), described as
+    /// `about (SVG)` and `about (PNG)`.
+    pub fn line_plot_files(
+        &mut self,
+        stem: &str,
+        plot: &LinePlot,
+        about: &str,
+    ) -> Result<(), ReportError> {
+        self.file(
+            &format!("{stem}.svg"),
+            plot.to_svg()?.into_bytes(),
+            &format!("{about} (SVG)"),
+        );
+        self.file(
+            &format!("{stem}.png"),
+            plot.to_png()?,
+            &format!("{about} (PNG)"),
+        );
+        Ok(())
+    }
+
     /// Moves the files of `other` under `prefix/` into this section (its blocks are dropped).
     pub fn take_files(&mut self, prefix: &str, files: Vec<OutFile>) {
         for mut f in files {

@@ -220,16 +220,7 @@ pub fn write_study(
     )?;
     let plot = pareto_plot(points);
     if !plot.series.is_empty() {
-        out.file(
-            "pareto.svg",
-            plot.to_svg()?.into_bytes(),
-            &format!("{} (SVG)", plot.title),
-        );
-        out.file(
-            "pareto.png",
-            plot.to_png()?,
-            &format!("{} (PNG)", plot.title),
-        );
+        out.line_plot_files("pareto", &plot, &plot.title)?;
     }
     write_files(dir, "stiffact parameter study", &out.files)?;
     Ok(())
@@ -377,16 +368,7 @@ pub fn write_check_force(
         check.curve_currents_a.clone(),
         check.curve_force_n.clone(),
     ));
-    out.file(
-        "check_force.svg",
-        plot.to_svg()?.into_bytes(),
-        "the comparison plot (SVG)",
-    );
-    out.file(
-        "check_force.png",
-        plot.to_png()?,
-        "the comparison plot (PNG)",
-    );
+    out.line_plot_files("check_force", &plot, "the comparison plot")?;
     write_files(dir, "stiffact check-force", &out.files)?;
     Ok(())
 }
