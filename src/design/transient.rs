@@ -413,13 +413,14 @@ fn finish_checks(
         Some((a, b)) => (a?, b?),
         None => (None, None),
     };
-    let (a, b) = match (a, b) {
-        (Some(a), Some(b)) => (Some(a), Some(b)),
-        (a, b) => {
-            let (ra, rb) = check_pair(geom, s, conducts, t_op);
-            (a.or(ra?), b.or(rb?))
-        }
+    // only a check that reached no contact is made again (the two side by side when both)
+    let t_end = CHECK_DURATION_FACTOR * t_op;
+    let again = |c: Option<CheckRun>, which: Check| match c {
+        Some(c) => Ok(Some(c)),
+        None => check_run(geom, s, conducts, which, t_end),
     };
+    let (a, b) = rayon::join(|| again(a, Check::Space), || again(b, Check::Time));
+    let (a, b) = (a?, b?);
     let missing = |what: &str| {
         crate::Error::Design(super::DesignError::Stage {
             stage: "transient check".into(),
