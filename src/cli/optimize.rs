@@ -139,18 +139,11 @@ pub fn request_for(
             format!("{} variables; at most 30", args.vary.len()),
         ));
     }
-    let vars = args
-        .vary
-        .iter()
-        .map(|s| optimum::parse_vary(s))
-        .collect::<Result<Vec<_>, _>>()?;
+    let vars = optimum::parse_varies(&args.vary)?;
     let constraints = if args.require.is_empty() {
         optimum::file_constraints(input)?
     } else {
-        args.require
-            .iter()
-            .map(|s| optimum::parse_require(s))
-            .collect::<Result<Vec<_>, _>>()?
+        optimum::parse_requires(&args.require)?
     };
     Ok(Request {
         vars,

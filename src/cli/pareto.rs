@@ -23,7 +23,7 @@ pub fn run(args: &OptimizeArgs) -> crate::error::Result<()> {
     let (a, b) = pareto::parse_pareto(spec)?;
     let n = pareto::check_points(args.points.unwrap_or(5))?;
     let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
+        Some(s) => pareto::check_shard(Shard::parse(s)?, n)?,
         None => Shard::WHOLE,
     };
     let (input, bytes) = super::design::load_input(&args.geometry)?;

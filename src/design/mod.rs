@@ -14,6 +14,7 @@ pub mod measured;
 pub mod model;
 pub mod optimize;
 pub mod optimum;
+mod optimum_specs;
 mod optimum_transient;
 pub mod params;
 pub mod pareto;

@@ -59,85 +59,8 @@ pub struct Request {
     pub move_limit: f64,
 }
 
-fn arg(arg: &str, problem: String) -> crate::Error {
-    DesignError::Argument {
-        arg: arg.into(),
-        problem,
-    }
-    .into()
-}
-
-/// Parses `--vary PATH[,PATH...]=LO:HI` (the paths moved together by the same amount; the
-/// bounds are those of the first path's value).
-pub fn parse_vary(spec: &str) -> Result<Variable, crate::Error> {
-    let bad = |p: &str| {
-        arg(
-            &format!("--vary {spec}"),
-            format!("{p}; expected PATH[,PATH...]=LO:HI, e.g. region.coil.rect.3=2.0:3.1"),
-        )
-    };
-    let (paths, range) = spec.split_once('=').ok_or_else(|| bad("no '='"))?;
-    let paths: Vec<String> = paths
-        .split(',')
-        .map(|p| p.trim().to_string())
-        .filter(|p| !p.is_empty())
-        .collect();
-    if paths.is_empty() {
-        return Err(bad("no path"));
-    }
-    let (lo, hi) = range
-        .split_once(':')
-        .ok_or_else(|| bad("no ':' in LO:HI"))?;
-    let num = |s: &str| -> Result<f64, crate::Error> {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| bad(&format!("{s:?} is not a finite number")))
-    };
-    let (lo, hi) = (num(lo)?, num(hi)?);
-    if lo >= hi {
-        return Err(bad("LO must be below HI"));
-    }
-    Ok(Variable {
-        paths,
-        lo,
-        hi,
-        start: f64::NAN,
-        shape: Vec::new(),
-        current: false,
-    })
-}
-
-/// Parses `--require NAME<=VALUE` or `NAME>=VALUE`.
-pub fn parse_require(spec: &str) -> Result<Constraint, crate::Error> {
-    let bad = |p: String| arg(&format!("--require {spec}"), p);
-    let (name, bound, value) = if let Some((n, v)) = spec.split_once("<=") {
-        (n, Bound::AtMost, v)
-    } else if let Some((n, v)) = spec.split_once(">=") {
-        (n, Bound::AtLeast, v)
-    } else {
-        return Err(bad("expected NAME<=VALUE or NAME>=VALUE".into()));
-    };
-    let quantity = Quantity::parse(name).ok_or_else(|| {
-        bad(format!(
-            "{name:?} is not a quantity; one of {}",
-            Quantity::keys()
-        ))
-    })?;
-    let limit = value
-        .trim()
-        .parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite())
-        .ok_or_else(|| bad(format!("{value:?} is not a finite number")))?;
-    Ok(Constraint {
-        quantity,
-        bound,
-        limit,
-        source: format!("--require {spec}"),
-    })
-}
+use super::optimum_specs::arg;
+pub use super::optimum_specs::{parse_require, parse_requires, parse_varies, parse_vary};
 
 /// The file's `[requirements]` as constraints (defaults where it says nothing), as the design
 /// report judges them; both loops' margins (the dual-stage loop's are constants of the design:

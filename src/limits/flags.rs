@@ -76,7 +76,7 @@ pub const SNAPSHOT_SPACING_MS: Limit = Limit::new(
 );
 /// The f1 values of the servo study.
 pub const F1_HZ: Limit = Limit::new(
-    &["servo --f1"],
+    &["servo --f1", "optimize --require f1_hz"],
     "Hz",
     0.0,
     1e5,
@@ -94,7 +94,11 @@ pub const F1_VALUES: Limit = Limit::new(
 .whole();
 /// Damping ratios of the servo flags.
 pub const SERVO_ZETA: Limit = Limit::new(
-    &["servo --zeta-free", "servo --zeta-engaged"],
+    &[
+        "servo --zeta-free",
+        "servo --zeta-engaged",
+        "optimize --require zeta1",
+    ],
     "",
     0.0,
     1.0,
@@ -189,3 +193,88 @@ pub const MAX_ITERATIONS: Limit = Limit::new(
 )
 .whole()
 .default(30.0, Origin::Numerical);
+/// A required contact force.
+pub const REQUIRED_FORCE_N: Limit = Limit::new(
+    &["optimize --require contact_force_n"],
+    "N",
+    0.0,
+    1000.0,
+    "the actuator pulls about 2 N at 0.15 A; below 0 N a \"contact\" would admit a plate pulled \
+     away from the carriage, and no 15 mm device reaches 1 kN",
+);
+/// A required operating time.
+pub const REQUIRED_TIME_S: Limit = Limit::new(
+    &["optimize --require operating_time_s"],
+    "s",
+    0.0,
+    1.0,
+    "the plate reaches the carriage within about a millisecond; the transient that judges it \
+     runs at most 1 s (transient --t-end-ms)",
+)
+.above();
+/// A required ratio (stick margin, fatigue safety factor, 120 Hz current ratio).
+pub const REQUIRED_RATIO: Limit = Limit::new(
+    &[
+        "optimize --require stick_margin",
+        "optimize --require spring_safety_factor_fatigue",
+        "optimize --require current_120hz_ratio",
+    ],
+    "",
+    0.0,
+    1e6,
+    "ratios of positive quantities, of order 1 to 100 for this device",
+);
+/// A required stroke or NRPE reduction.
+pub const REQUIRED_REDUCTION_PCT: Limit = Limit::new(
+    &[
+        "optimize --require stroke_reduction_pct",
+        "optimize --require nrpe_reduction_pct",
+    ],
+    "%",
+    -1000.0,
+    100.0,
+    "a reduction is at most 100 % (nothing left); below -1000 % (eleven times the single-stage \
+     servo's) no servo is designed",
+);
+/// A required gain margin.
+pub const REQUIRED_GAIN_MARGIN_DB: Limit = Limit::new(
+    &[
+        "optimize --require dsa_gain_margin_db",
+        "optimize --require sas_gain_margin_db",
+    ],
+    "dB",
+    -100.0,
+    100.0,
+    "a loop's gain margin is tens of dB (the paper asks for 6 dB)",
+);
+/// A required phase margin.
+pub const REQUIRED_PHASE_MARGIN_DEG: Limit = Limit::new(
+    &[
+        "optimize --require dsa_phase_margin_deg",
+        "optimize --require sas_phase_margin_deg",
+    ],
+    "deg",
+    -180.0,
+    180.0,
+    "a phase margin lies within +-180 deg (the paper asks for 30 deg)",
+);
+/// A required actuator size.
+pub const REQUIRED_SIZE_MM: Limit = Limit::new(
+    &[
+        "optimize --require actuator_height_mm",
+        "optimize --require actuator_outer_diameter_mm",
+    ],
+    "mm",
+    0.0,
+    2000.0,
+    "every coordinate lies within 1000 mm (region.*.rect.*), so no size exceeds 2000 mm",
+)
+.above();
+/// A required volume of magnetic material.
+pub const REQUIRED_VOLUME_MM3: Limit = Limit::new(
+    &["optimize --require magnet_volume_mm3"],
+    "mm^3",
+    0.0,
+    1e10,
+    "every region lies within 1000 mm of the axis and of z = 0 (2 pi 1000^3 = 6.3e9 mm^3)",
+);

@@ -333,6 +333,292 @@ fn run_bounded(args: &[&str]) -> Output {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Refusals of the newer commands' flags (optimize, --pareto, sensitivities, probe): each exits 2
+// before any solve, naming the flag; `(name, args after the command's geometry, needles)`.
+
+/// A flag refusal: `(name, command and flags, needles of its exit-2 message)`.
+type FlagCase = (
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+);
+
+/// `optimize` of the prototype with one valid variable and objective, then the case's flags.
+const OPT: &[&str] = &[
+    "optimize",
+    "geometries/prototype.toml",
+    "--vary",
+    "region.bobbin.rect.1=2.0:2.6",
+];
+
+const ABSURD_FLAG_CASES: &[FlagCase] = &[
+    (
+        "optimize_vary_range_outside_the_plausible_one",
+        &[
+            "--vary",
+            "spring.thickness_mm=0.001:0.2",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &[
+            "--vary spring.thickness_mm=0.001:0.2",
+            "0.001 mm",
+            "[0.005, 5]",
+        ],
+    ),
+    (
+        "optimize_vary_a_coordinate_of_2_m",
+        &[
+            "--vary",
+            "region.coil.rect.1=6.0:2000",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.coil.rect.1=6.0:2000", "[-1000, 1000]"],
+    ),
+    (
+        "optimize_vary_a_whole_number",
+        &[
+            "--vary",
+            "region.coil.coil.turns=200:300",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.coil.coil.turns=200:300", "whole number"],
+    ),
+    (
+        "optimize_require_a_negative_contact_force",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "contact_force_n>=-5",
+        ],
+        &["--require contact_force_n>=-5", "[0, 1000] N"],
+    ),
+    (
+        "optimize_require_a_force_of_1e300_n",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "contact_force_n>=1e300",
+        ],
+        &["--require contact_force_n>=1e300", "[0, 1000] N"],
+    ),
+    (
+        "optimize_require_an_operating_time_of_0",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "operating_time_s<=0",
+        ],
+        &["--require operating_time_s<=0", "(0, 1] s"],
+    ),
+    (
+        "optimize_require_nan",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "contact_force_n>=NaN",
+        ],
+        &["--require contact_force_n>=NaN", "not a finite number"],
+    ),
+];
+
+const EXIT_FLAG_CASES: &[FlagCase] = &[
+    (
+        "optimize_a_variable_given_twice",
+        &[
+            "--vary",
+            "region.bobbin.rect.1=2.0:2.6",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.bobbin.rect.1=2.0:2.6", "given twice"],
+    ),
+    (
+        "optimize_a_quantity_bounded_twice_from_one_side",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "contact_force_n>=1",
+            "--require",
+            "contact_force_n>=2",
+        ],
+        &[
+            "--require contact_force_n>=2",
+            "twice",
+            "contact_force_n>=1",
+        ],
+    ),
+    (
+        "optimize_vary_lo_above_hi",
+        &[
+            "--vary",
+            "region.coil.rect.1=6.1:6.0",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.coil.rect.1=6.1:6.0", "LO must be below HI"],
+    ),
+    (
+        "optimize_vary_lo_equal_to_hi",
+        &[
+            "--vary",
+            "region.coil.rect.1=6.1:6.1",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.coil.rect.1=6.1:6.1", "LO must be below HI"],
+    ),
+    (
+        "optimize_vary_inf",
+        &[
+            "--vary",
+            "region.coil.rect.1=6.0:inf",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.coil.rect.1=6.0:inf", "not a finite number"],
+    ),
+    (
+        "optimize_vary_an_unknown_path",
+        &[
+            "--vary",
+            "region.nothing.rect.1=1:2",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.nothing.rect.1", "no value"],
+    ),
+    (
+        "optimize_vary_a_text_value",
+        &[
+            "--vary",
+            "region.bobbin.material=1:2",
+            "--minimize",
+            "magnet_volume_mm3",
+        ],
+        &["--vary region.bobbin.material", "neither a number"],
+    ),
+    (
+        "optimize_minimize_an_unknown_quantity",
+        &["--minimize", "bogus_q"],
+        &["--minimize", "\"bogus_q\" is not a quantity"],
+    ),
+    (
+        "optimize_require_without_a_bound",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "contact_force_n=2",
+        ],
+        &["--require contact_force_n=2", "NAME<=VALUE"],
+    ),
+    (
+        "optimize_require_an_unknown_quantity",
+        &["--minimize", "magnet_volume_mm3", "--require", "bogus>=2"],
+        &["--require bogus>=2", "not a quantity"],
+    ),
+    (
+        "optimize_max_evaluations_1e12",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--max-evaluations",
+            "1000000000000",
+        ],
+        &["--max-evaluations", "2..10000"],
+    ),
+    (
+        "optimize_move_limit_0",
+        &["--minimize", "magnet_volume_mm3", "--move-limit", "0"],
+        &["--move-limit", "(0, 1]"],
+    ),
+    (
+        "optimize_move_limit_above_1",
+        &["--minimize", "magnet_volume_mm3", "--move-limit", "1.5"],
+        &["--move-limit", "(0, 1]"],
+    ),
+    (
+        "pareto_of_one_quantity_against_itself",
+        &["--pareto", "contact_force_n:max,contact_force_n:min"],
+        &["--pareto", "both contact_force_n"],
+    ),
+    (
+        "pareto_without_a_direction",
+        &["--pareto", "contact_force_n,magnet_volume_mm3:min"],
+        &["--pareto", "QUANTITY:min or QUANTITY:max"],
+    ),
+    (
+        "pareto_of_1_point",
+        &[
+            "--pareto",
+            "contact_force_n:max,magnet_volume_mm3:min",
+            "--points",
+            "1",
+        ],
+        &["--points", "2 to 100"],
+    ),
+    (
+        "pareto_of_1e9_points",
+        &[
+            "--pareto",
+            "contact_force_n:max,magnet_volume_mm3:min",
+            "--points",
+            "1000000000",
+        ],
+        &["--points", "2 to 100"],
+    ),
+    (
+        "pareto_shard_0_of_2",
+        &[
+            "--pareto",
+            "contact_force_n:max,magnet_volume_mm3:min",
+            "--shard",
+            "0/2",
+        ],
+        &["--shard", "1 <= I <= N"],
+    ),
+    (
+        "pareto_shard_1_of_0",
+        &[
+            "--pareto",
+            "contact_force_n:max,magnet_volume_mm3:min",
+            "--shard",
+            "1/0",
+        ],
+        &["--shard", "1 <= I <= N"],
+    ),
+    (
+        "pareto_shard_without_pareto",
+        &["--minimize", "magnet_volume_mm3", "--shard", "1/2"],
+        &["--shard", "only with --pareto"],
+    ),
+];
+
+/// `optimize` ([`OPT`]) with `c`'s flags exits 2 with its needles.
+fn flag_case(dir: &Path, c: &FlagCase) -> Check {
+    let (_, flags, needles) = *c;
+    let out = dir.join("o");
+    let mut args: Vec<&str> = OPT.to_vec();
+    args.extend(flags);
+    args.extend(["--out", out.to_str().unwrap()]);
+    expect(&run(&args), 2, needles)?;
+    ensure(!out.exists(), || "a refused run wrote --out".into())
+}
+
+/// A `stiffact` command other than `optimize` that exits 2 with `needles`.
+fn refused(args: &[&str], needles: &[&str]) -> Check {
+    expect(&run(args), 2, needles)
+}
+
+// ---------------------------------------------------------------------------------------------
 // Nothing lost
 
 fn calibrate_of_a_file_inside_out(dir: &Path) -> Check {
@@ -962,6 +1248,12 @@ fn no_absurd_success() {
         };
     }
     file_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
+    macro_rules! flag_cases {
+        ($table:ident: $($i:literal),*) => {
+            $(cases.push(Case { name: $table[$i].0, check: |d| flag_case(d, &$table[$i]) });)*
+        };
+    }
+    flag_cases!(ABSURD_FLAG_CASES: 0, 1, 2, 3, 4, 5, 6);
     cases.extend([
         Case {
             name: "a_map_of_1e300_n",
@@ -1174,6 +1466,26 @@ fn bounded_time() {
                 },
             },
             Case {
+                name: "a_pareto_shard_with_no_point_of_its_own_is_refused",
+                check: |d| {
+                    // shard 5 of 6 of a 3-point front holds no point: it would run the two
+                    // anchors (a minute) for nothing
+                    let mut args: Vec<&str> = OPT.to_vec();
+                    let out = d.join("o");
+                    args.extend([
+                        "--pareto",
+                        "contact_force_n:max,magnet_volume_mm3:min",
+                        "--points",
+                        "3",
+                        "--shard",
+                        "5/6",
+                        "--out",
+                        out.to_str().unwrap(),
+                    ]);
+                    expect(&run(&args), 2, &["--shard 5/6", "at most 3 shards"])
+                },
+            },
+            Case {
                 name: "a_long_transient_says_its_cost_before_starting",
                 check: |d| {
                     let g = d.join("prototype.toml");
@@ -1203,160 +1515,252 @@ fn bounded_time() {
 
 #[test]
 fn clear_and_consistent_exits() {
-    run_class(
-        "exit",
-        &[
-            Case {
-                name: "a_shard_whose_points_all_fail_exits_0_and_says_so",
-                check: |d| {
-                    let g = design_file(d, "p.toml", &[], "");
-                    let o = run(&[
-                        "study",
-                        &g,
-                        "--vary",
-                        "contact.clearance_um=70:80:2",
-                        "--shard",
-                        "1/2",
-                        "--out",
-                        d.join("s1").to_str().unwrap(),
-                    ]);
-                    expect(
-                        &o,
-                        0,
-                        &[
-                            "shard 1/2",
-                            "every one of the 1 study points failed",
-                            "merge",
-                        ],
-                    )
-                },
-            },
-            Case {
-                name: "a_merged_study_whose_points_all_fail_exits_1",
-                check: |d| {
-                    let a = shard_dir(
-                        d,
-                        "a",
-                        &study_json(r#"{"index": 1, "count": 2}"#, 2, &[failed(0)]),
-                    );
-                    let b = shard_dir(
-                        d,
-                        "b",
-                        &study_json(r#"{"index": 2, "count": 2}"#, 2, &[failed(1)]),
-                    );
-                    let m = d.join("m");
-                    let o = run(&[
+    let mut cases: Vec<Case> = Vec::new();
+    macro_rules! flag_cases {
+        ($($i:literal),*) => {
+            $(cases.push(Case {
+                name: EXIT_FLAG_CASES[$i].0,
+                check: |d| flag_case(d, &EXIT_FLAG_CASES[$i]),
+            });)*
+        };
+    }
+    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19);
+    cases.extend(newer_command_refusals());
+    cases.extend([
+        Case {
+            name: "a_shard_whose_points_all_fail_exits_0_and_says_so",
+            check: |d| {
+                let g = design_file(d, "p.toml", &[], "");
+                let o = run(&[
+                    "study",
+                    &g,
+                    "--vary",
+                    "contact.clearance_um=70:80:2",
+                    "--shard",
+                    "1/2",
+                    "--out",
+                    d.join("s1").to_str().unwrap(),
+                ]);
+                expect(
+                    &o,
+                    0,
+                    &[
+                        "shard 1/2",
+                        "every one of the 1 study points failed",
                         "merge",
-                        a.to_str().unwrap(),
-                        b.to_str().unwrap(),
-                        "--out",
-                        m.to_str().unwrap(),
-                    ]);
-                    expect(&o, 1, &["every one of the 2 study points failed"])?;
-                    ensure(m.join("study.json").is_file(), || {
-                        "merge wrote nothing".into()
-                    })
-                },
+                    ],
+                )
             },
-            Case {
-                name: "two_hand_written_shards_merge",
-                check: |d| {
-                    let (a, b) = two_shards(d);
-                    let m = d.join("m");
-                    let o = run(&[
-                        "merge",
-                        a.to_str().unwrap(),
-                        b.to_str().unwrap(),
-                        "--out",
-                        m.to_str().unwrap(),
-                    ]);
-                    expect(&o, 0, &[])?;
-                    let csv = std::fs::read_to_string(m.join("study.csv")).unwrap_or_default();
-                    ensure(csv.lines().count() >= 3, || csv.clone())
-                },
+        },
+        Case {
+            name: "a_merged_study_whose_points_all_fail_exits_1",
+            check: |d| {
+                let a = shard_dir(
+                    d,
+                    "a",
+                    &study_json(r#"{"index": 1, "count": 2}"#, 2, &[failed(0)]),
+                );
+                let b = shard_dir(
+                    d,
+                    "b",
+                    &study_json(r#"{"index": 2, "count": 2}"#, 2, &[failed(1)]),
+                );
+                let m = d.join("m");
+                let o = run(&[
+                    "merge",
+                    a.to_str().unwrap(),
+                    b.to_str().unwrap(),
+                    "--out",
+                    m.to_str().unwrap(),
+                ]);
+                expect(&o, 1, &["every one of the 2 study points failed"])?;
+                ensure(m.join("study.json").is_file(), || {
+                    "merge wrote nothing".into()
+                })
             },
-            Case {
-                name: "a_negative_mechanics_current_names_the_flag",
-                check: |_| {
-                    expect(
-                        &run(&["mechanics", "geometries/prototype.toml", "--current-a=-1"]),
-                        2,
-                        &["--current-a"],
-                    )
-                },
+        },
+        Case {
+            name: "two_hand_written_shards_merge",
+            check: |d| {
+                let (a, b) = two_shards(d);
+                let m = d.join("m");
+                let o = run(&[
+                    "merge",
+                    a.to_str().unwrap(),
+                    b.to_str().unwrap(),
+                    "--out",
+                    m.to_str().unwrap(),
+                ]);
+                expect(&o, 0, &[])?;
+                let csv = std::fs::read_to_string(m.join("study.csv")).unwrap_or_default();
+                ensure(csv.lines().count() >= 3, || csv.clone())
             },
-            Case {
-                name: "a_voltage_step_of_1e5_v_names_the_flag",
-                check: |_| {
-                    expect(
-                        &run(&[
-                            "transient",
-                            "geometries/prototype.toml",
-                            "--voltage-v",
-                            "1e5",
-                        ]),
-                        2,
-                        &["--voltage-v", "(0, 1000]"],
-                    )
-                },
+        },
+        Case {
+            name: "a_negative_mechanics_current_names_the_flag",
+            check: |_| {
+                expect(
+                    &run(&["mechanics", "geometries/prototype.toml", "--current-a=-1"]),
+                    2,
+                    &["--current-a"],
+                )
             },
-            Case {
-                name: "a_transient_rtol_of_1_names_the_flag",
-                check: |_| {
-                    expect(
-                        &run(&[
-                            "transient",
-                            "geometries/prototype.toml",
-                            "--current-a",
-                            "0.1",
-                            "--rtol",
-                            "1",
-                        ]),
-                        2,
-                        &["--rtol", "[1e-8, 0.1]"],
-                    )
-                },
-            },
-            Case {
-                name: "a_calibrate_max_iterations_of_0_names_the_flag",
-                check: |_| {
-                    expect(
-                        &calibrate(&[
-                            "--target",
-                            "f1_hz=930",
-                            "--fit",
-                            "spring.arm_width_mm=1:2",
-                            "--max-iterations",
-                            "0",
-                        ]),
-                        2,
-                        &["--max-iterations", "1-1000"],
-                    )
-                },
-            },
-            Case {
-                name: "a_study_grid_beyond_any_count_is_refused_without_overflow",
-                check: |d| {
-                    let v = "spring.thickness_mm=0.05:0.06:10000";
-                    let o = run(&[
-                        "study",
+        },
+        Case {
+            name: "a_voltage_step_of_1e5_v_names_the_flag",
+            check: |_| {
+                expect(
+                    &run(&[
+                        "transient",
                         "geometries/prototype.toml",
-                        "--vary",
-                        v,
-                        "--vary",
-                        "spring.arm_width_mm=1:2:10000",
-                        "--vary",
-                        "contact.clearance_um=40:50:10000",
-                        "--vary",
-                        "gap.nominal_um=60:70:10000",
-                        "--vary",
-                        "moving.tip_height_mm=3:4:10000",
-                        "--out",
-                        d.join("o").to_str().unwrap(),
-                    ]);
-                    expect(&o, 2, &["--vary", "more than 10000 points"])
-                },
+                        "--voltage-v",
+                        "1e5",
+                    ]),
+                    2,
+                    &["--voltage-v", "(0, 1000]"],
+                )
             },
-        ],
-    );
+        },
+        Case {
+            name: "a_transient_rtol_of_1_names_the_flag",
+            check: |_| {
+                expect(
+                    &run(&[
+                        "transient",
+                        "geometries/prototype.toml",
+                        "--current-a",
+                        "0.1",
+                        "--rtol",
+                        "1",
+                    ]),
+                    2,
+                    &["--rtol", "[1e-8, 0.1]"],
+                )
+            },
+        },
+        Case {
+            name: "a_calibrate_max_iterations_of_0_names_the_flag",
+            check: |_| {
+                expect(
+                    &calibrate(&[
+                        "--target",
+                        "f1_hz=930",
+                        "--fit",
+                        "spring.arm_width_mm=1:2",
+                        "--max-iterations",
+                        "0",
+                    ]),
+                    2,
+                    &["--max-iterations", "1-1000"],
+                )
+            },
+        },
+        Case {
+            name: "a_study_grid_beyond_any_count_is_refused_without_overflow",
+            check: |d| {
+                let v = "spring.thickness_mm=0.05:0.06:10000";
+                let o = run(&[
+                    "study",
+                    "geometries/prototype.toml",
+                    "--vary",
+                    v,
+                    "--vary",
+                    "spring.arm_width_mm=1:2:10000",
+                    "--vary",
+                    "contact.clearance_um=40:50:10000",
+                    "--vary",
+                    "gap.nominal_um=60:70:10000",
+                    "--vary",
+                    "moving.tip_height_mm=3:4:10000",
+                    "--out",
+                    d.join("o").to_str().unwrap(),
+                ]);
+                expect(&o, 2, &["--vary", "more than 10000 points"])
+            },
+        },
+    ]);
+    run_class("exit", &cases);
+}
+
+/// The refusals of `sensitivities` and `probe` (no solve before them).
+fn newer_command_refusals() -> Vec<Case> {
+    vec![
+        Case {
+            name: "sensitivities_of_an_unknown_quantity",
+            check: |_| {
+                refused(
+                    &[
+                        "sensitivities",
+                        "geometries/prototype.toml",
+                        "--of",
+                        "bogus",
+                    ],
+                    &["--of bogus", "not a quantity"],
+                )
+            },
+        },
+        Case {
+            name: "sensitivities_top_0",
+            check: |_| {
+                refused(
+                    &["sensitivities", "geometries/prototype.toml", "--top", "0"],
+                    &["--top", "1..1000"],
+                )
+            },
+        },
+        Case {
+            name: "probe_at_a_point_outside_the_domain",
+            check: |_| {
+                refused(
+                    &[
+                        "probe",
+                        "geometries/prototype.toml",
+                        "--gap-um",
+                        "62.4",
+                        "--current-a",
+                        "0.1",
+                        "--at",
+                        "1e6,1",
+                    ],
+                    &["--at 1e6,1", "outside the mesh"],
+                )
+            },
+        },
+        Case {
+            name: "probe_at_nan",
+            check: |_| {
+                refused(
+                    &[
+                        "probe",
+                        "geometries/prototype.toml",
+                        "--gap-um",
+                        "62.4",
+                        "--current-a",
+                        "0.1",
+                        "--at",
+                        "NaN,1",
+                    ],
+                    &["--at NaN,1", "not finite"],
+                )
+            },
+        },
+        Case {
+            name: "probe_at_1001_points",
+            check: |_| {
+                let mut args = vec![
+                    "probe".to_string(),
+                    "geometries/prototype.toml".into(),
+                    "--gap-um".into(),
+                    "62.4".into(),
+                    "--current-a".into(),
+                    "0.1".into(),
+                ];
+                for k in 0..1001 {
+                    args.push(format!("--at={},1", 0.5 + 1e-3 * k as f64));
+                }
+                let a: Vec<&str> = args.iter().map(String::as_str).collect();
+                refused(&a, &["--at", "1001 points", "at most 1000"])
+            },
+        },
+    ]
 }
