@@ -177,7 +177,12 @@ fn finish(
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool, json: bool) -> crate::error::Result<()> {
     let records = dirs
         .iter()
-        .map(|d| Ok((d.display().to_string(), pareto_record::read_record(d)?)))
+        .map(|d| {
+            Ok((
+                d.display().to_string(),
+                pareto_record::read_record(d, crate::report::data::FORMAT_VERSION)?,
+            ))
+        })
         .collect::<Result<Vec<_>, crate::design::shard::MergeError>>()?;
     let mut files = Vec::new();
     for ((_, r), d) in records.iter().zip(dirs) {

@@ -191,50 +191,96 @@ pub fn merge<D: Clone>(
 }
 
 /// Reads `pareto.json` of `dir` (a shard's `--out`), at most
-/// [`crate::limits::files::STUDY_RECORD_BYTES`], and checks it before use: N within
-/// [`check_points`], `total_points` equal to it, the shard `1 <= I <= S <=`
-/// [`super::shard::MAX_SHARDS`], N - 2 levels, each point's index below N and one value per
-/// variable.
-pub fn read_record(dir: &std::path::Path) -> Result<FrontRecord<PointDetail>, MergeError> {
+/// [`crate::limits::files::PARETO_RECORD_BYTES`], and checks it before use: `format_version`
+/// equal to `version` (the writer's), N within [`check_points`], `total_points` equal to it, the
+/// shard `1 <= I <= S <=` [`super::shard::MAX_SHARDS`], N - 2 levels, each point's index below
+/// N and one value per variable, and each feasible point feasible by its own numbers
+/// ([`check_feasible`]).
+pub fn read_record(
+    dir: &std::path::Path,
+    version: u32,
+) -> Result<FrontRecord<PointDetail>, MergeError> {
     let name = dir.display().to_string();
     let bad = |problem: String| MergeError::Shard {
         dir: name.clone(),
         problem: format!("pareto.json: {problem}"),
     };
-    let path = dir.join("pareto.json");
-    let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
-    crate::limits::Source::file("pareto.json")
-        .check(
-            &crate::limits::files::STUDY_RECORD_BYTES,
-            "size",
-            meta.len() as f64,
-        )
-        .map_err(|e| bad(e.problem))?;
-    let f = std::fs::File::open(&path).map_err(|e| bad(e.to_string()))?;
-    let r: FrontRecord<PointDetail> = serde_json::from_reader(std::io::BufReader::new(f))
-        .map_err(|e| bad(format!("not a stiffact Pareto front record ({e})")))?;
+    let bytes = read_capped(
+        &dir.join("pareto.json"),
+        "pareto.json",
+        &crate::limits::files::PARETO_RECORD_BYTES,
+    )
+    .map_err(bad)?;
+    parse_record(&bytes, &name, version)
+}
+
+/// [`read_record`]'s checks of the bytes of a `pareto.json` (`dir` names it in messages).
+pub fn parse_record(
+    bytes: &[u8],
+    dir: &str,
+    version: u32,
+) -> Result<FrontRecord<PointDetail>, MergeError> {
+    let bad = |problem: String| MergeError::Shard {
+        dir: dir.to_string(),
+        problem: format!("pareto.json: {problem}"),
+    };
+    #[derive(Deserialize)]
+    struct Version {
+        format_version: Option<u32>,
+    }
+    let not_a_record =
+        |e: serde_json::Error| bad(format!("not a stiffact Pareto front record ({e})"));
+    let v = serde_json::from_slice::<Version>(bytes)
+        .map_err(not_a_record)?
+        .format_version;
+    if v != Some(version) {
+        return Err(bad(format!(
+            "format_version {}: this stiffact reads records of format version {version}",
+            v.map_or("missing".to_string(), |v| v.to_string())
+        )));
+    }
+    let r: FrontRecord<PointDetail> = serde_json::from_slice(bytes).map_err(not_a_record)?;
+    check_header(&r).map_err(bad)?;
+    for p in &r.front.points {
+        check_feasible(&r, p).map_err(bad)?;
+    }
+    Ok(r)
+}
+
+/// The bytes of `path` (named `name` in messages) when its size is within `limit`.
+fn read_capped(
+    path: &std::path::Path,
+    name: &str,
+    limit: &crate::limits::Limit,
+) -> Result<Vec<u8>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    crate::limits::Source::file(name)
+        .check(limit, "size", meta.len() as f64)
+        .map_err(|e| e.problem)?;
+    std::fs::read(path).map_err(|e| e.to_string())
+}
+
+/// N, `total_points`, the shard, the levels and every point's index and width.
+fn check_header(r: &FrontRecord<PointDetail>) -> Result<(), String> {
     let n = r.front.n;
     if check_points(n).is_err() || r.header.total_points != n {
-        return Err(bad(format!(
+        return Err(format!(
             "{n} points (total_points {}): a front has 2 to {MAX_POINTS}",
             r.header.total_points
-        )));
+        ));
     }
     if let Some(s) = r.header.shard {
         if s.count > super::shard::MAX_SHARDS || s.index < 1 || s.index > s.count {
-            return Err(bad(format!(
+            return Err(format!(
                 "shard {}/{} does not exist (1 <= I <= S <= {})",
                 s.index,
                 s.count,
                 super::shard::MAX_SHARDS
-            )));
+            ));
         }
     }
     if r.front.levels.len() != n - 2 {
-        return Err(bad(format!(
-            "{} levels for {n} points",
-            r.front.levels.len()
-        )));
+        return Err(format!("{} levels for {n} points", r.front.levels.len()));
     }
     let width = r.request.variables.len();
     if let Some(p) = r
@@ -243,29 +289,97 @@ pub fn read_record(dir: &std::path::Path) -> Result<FrontRecord<PointDetail>, Me
         .iter()
         .find(|p| p.k >= n || p.x.as_ref().is_some_and(|x| x.len() != width))
     {
-        return Err(bad(format!(
+        return Err(format!(
             "point {} is not one of the {n} points or has not {width} variables",
             p.k
-        )));
+        ));
     }
-    Ok(r)
+    Ok(())
+}
+
+/// A point recorded feasible is feasible by its own numbers: its A and B are the quantities
+/// it records, every constraint value g it records is >= 0, and every `--require`-form
+/// constraint of the request (`NAME >= V`, `NAME <= V`) holds for its recorded quantity.
+pub fn check_feasible(
+    r: &FrontRecord<PointDetail>,
+    p: &FrontPoint<PointDetail>,
+) -> Result<(), String> {
+    use super::pareto::Status;
+    if p.status != Status::Feasible {
+        return Ok(());
+    }
+    let bad = |why: String| Err(format!("point {} is recorded feasible, but {why}", p.k));
+    let Some(d) = &p.detail else {
+        return bad("records no quantities".into());
+    };
+    let q =
+        |quantity: super::chain::Quantity| d.quantities.get(quantity.index()).copied().flatten();
+    for (goal, v, name) in [(r.front.a, p.a, "A"), (r.front.b, p.b, "B")] {
+        if v.is_none() || v != q(goal.quantity) {
+            return bad(format!(
+                "its {name} ({}) is not the {} it records",
+                v.map_or("none".into(), |v| v.to_string()),
+                goal.quantity.key()
+            ));
+        }
+    }
+    if let Some((k, g)) = d
+        .constraints
+        .iter()
+        .enumerate()
+        .find(|(_, g)| !g.is_some_and(|g| g >= 0.0))
+    {
+        let g = g.map_or("none".to_string(), |g| g.to_string());
+        return bad(format!("its constraint {k} has the value {g} (met: >= 0)"));
+    }
+    for c in &r.request.constraints {
+        let Some((quantity, met)) = required(c) else {
+            continue;
+        };
+        match q(quantity) {
+            Some(v) if met(v) => {}
+            v => {
+                let v = v.map_or("none".to_string(), |v| v.to_string());
+                return bad(format!("{} = {v} does not meet {c}", quantity.key()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A request constraint written `NAME >= V (source)` or `NAME <= V (source)`: its quantity and
+/// whether a value meets it (to within 1e-9 of V).
+fn required(c: &str) -> Option<(super::chain::Quantity, impl Fn(f64) -> bool)> {
+    let head = c.split(" (").next()?;
+    let (name, at_least, v) = if let Some((n, v)) = head.split_once(" >= ") {
+        (n, true, v)
+    } else {
+        let (n, v) = head.split_once(" <= ")?;
+        (n, false, v)
+    };
+    let quantity = super::chain::Quantity::parse(name.trim())?;
+    let limit: f64 = v.trim().parse().ok()?;
+    let tol = 1e-9 * limit.abs().max(1e-30);
+    Some((quantity, move |x: f64| {
+        if at_least {
+            x >= limit - tol
+        } else {
+            x <= limit + tol
+        }
+    }))
 }
 
 /// The bytes of a point's file `name` (`points/point-K.toml`) in a shard's `dir`, at most
-/// [`crate::limits::files::STUDY_RECORD_BYTES`].
+/// [`crate::limits::geometry::GEOMETRY_FILE_BYTES`] (it is a geometry file).
 pub fn read_point_file(dir: &std::path::Path, name: &str) -> Result<Vec<u8>, MergeError> {
     let bad = |problem: String| MergeError::Shard {
         dir: dir.display().to_string(),
         problem: format!("{name}: {problem}"),
     };
-    let path = dir.join(name);
-    let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
-    crate::limits::Source::file(name)
-        .check(
-            &crate::limits::files::STUDY_RECORD_BYTES,
-            "size",
-            meta.len() as f64,
-        )
-        .map_err(|e| bad(e.problem))?;
-    std::fs::read(&path).map_err(|e| bad(e.to_string()))
+    read_capped(
+        &dir.join(name),
+        name,
+        &crate::limits::geometry::GEOMETRY_FILE_BYTES,
+    )
+    .map_err(bad)
 }

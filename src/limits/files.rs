@@ -115,6 +115,16 @@ pub const STUDY_RECORD_BYTES: Limit = Limit::new(
      twice the file)",
 )
 .whole();
+/// Size of a Pareto front record (`pareto.json`) read back by `merge`.
+pub const PARETO_RECORD_BYTES: Limit = Limit::new(
+    &["merge: pareto.json (file)"],
+    "bytes",
+    0.0,
+    4194304.0,
+    "at most 100 points of a few kB each (30 variables, 16 quantities), read into typed \
+     records: a parse holds at most about 16 bytes per byte of text",
+)
+.whole();
 /// Values of one point of a study record.
 pub const STUDY_POINT_VALUES: Limit = Limit::new(
     &["merge: points.*.values, samples.*.values"],

@@ -9,7 +9,7 @@ const WHY_STRENGTH: &str = "no engineering alloy is stronger than 10 GPa";
 
 /// Size of a geometry file read.
 pub const GEOMETRY_FILE_BYTES: Limit = Limit::new(
-    &["geometry file"],
+    &["geometry file", "merge: points/point-K.toml (file)"],
     "bytes",
     0.0,
     1048576.0,

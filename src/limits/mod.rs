@@ -497,6 +497,7 @@ pub const TABLE: &[&Limit] = &[
     &files::MAP_FORCE_N,
     &files::MAP_FLUX_LINKAGE_WB,
     &files::STUDY_RECORD_BYTES,
+    &files::PARETO_RECORD_BYTES,
     &files::STUDY_POINT_VALUES,
     &files::REPORT_BYTES,
 ];

@@ -1,11 +1,12 @@
-//! A fuzz suite (proptest, a few seconds each in `cargo test`) of the three readers of files a
-//! user or another stiffact run hands over: the geometry-file reader, the shard record reader of
-//! `merge` and `compare`'s report reader. On arbitrary bytes and on hostile mutations of valid
+//! A fuzz suite (proptest, a few seconds each in `cargo test`) of the four readers of files a
+//! user or another stiffact run hands over: the geometry-file reader, the shard record readers
+//! of `merge` (study records and Pareto front records) and `compare`'s report reader. On arbitrary bytes and on hostile mutations of valid
 //! documents each returns a value or an error, never panics, and what it returns stays within
 //! the plausibility table's bounds (so the memory a parse holds is bounded by the table, not by
 //! the input; the binary's peak memory on the largest inputs is measured in `hostile_cases`).
 
 use proptest::prelude::*;
+use stiffact::design::pareto_record;
 use stiffact::design::shard::{self, ShardRecord};
 use stiffact::geometry::Geometry;
 
@@ -287,5 +288,70 @@ proptest! {
         }
         let c = stiffact::report::compare::compare(&a, &b);
         let _ = stiffact::report::compare::comparison_text(&c, &text, "b.json");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pareto front records (`pareto.json` of `optimize --pareto --shard I/S`)
+
+fn parse_front(
+    bytes: &[u8],
+) -> Result<pareto_record::FrontRecord<stiffact::design::pareto::PointDetail>, shard::MergeError> {
+    pareto_record::parse_record(bytes, "fuzz", stiffact::report::data::FORMAT_VERSION)
+}
+
+/// Paths into a front record to overwrite with hostile values.
+const FRONT_KEYS: &[&[&str]] = &[
+    &["format_version"],
+    &["total_points"],
+    &["shard"],
+    &["request"],
+    &["front", "n"],
+    &["front", "a"],
+    &["front", "levels"],
+    &["front", "anchors"],
+    &["front", "points"],
+    &["front", "points", "0", "k"],
+    &["front", "points", "0", "x"],
+    &["front", "points", "0", "a"],
+    &["front", "points", "0", "status"],
+    &["front", "points", "0", "detail"],
+];
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    #[test]
+    fn the_front_reader_never_panics_on_arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..2048)) {
+        let _ = parse_front(&bytes);
+    }
+
+    #[test]
+    fn the_front_reader_and_merge_hold_on_hostile_values(
+        key in 0..FRONT_KEYS.len(),
+        value in json_value(),
+        replace in any::<bool>(),
+    ) {
+        use super::hostile_cases::{front_json, front_point};
+        let mut r = front_json(1, vec![front_point(0), front_point(2)]);
+        if replace {
+            let mut at = &mut r;
+            for k in FRONT_KEYS[key] {
+                at = match k.parse::<usize>() {
+                    Ok(i) => &mut at[i],
+                    Err(_) => &mut at[*k],
+                };
+            }
+            *at = value;
+        }
+        if let Ok(rec) = parse_front(&serde_json::to_vec(&r).unwrap()) {
+            let n = rec.front.n;
+            prop_assert!((2..=100).contains(&n) && rec.front.levels.len() == n - 2);
+            prop_assert!(rec.front.points.iter().all(|p| p.k < n));
+            let other = parse_front(&serde_json::to_vec(&front_json(2, vec![front_point(1)])).unwrap());
+            prop_assert!(other.is_ok());
+            let set = vec![("a".to_string(), rec), ("b".to_string(), other.unwrap())];
+            let _ = pareto_record::merge(set);
+        }
     }
 }

@@ -333,6 +333,113 @@ fn run_bounded(args: &[&str]) -> Output {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Pareto front records written by hand (the format of `optimize --pareto --shard I/S --out`),
+// for `merge`: a 3-point front of magnet_volume_mm3 (min) against contact_force_n (max).
+
+/// Point `k` of the front: A = 409 + 2k mm^3, B = 1.94 + 0.1k N, feasible.
+pub(crate) fn front_point(k: usize) -> serde_json::Value {
+    let (a, b) = (409.0 + 2.0 * k as f64, 1.94 + 0.1 * k as f64);
+    let mut quantities = vec![serde_json::json!(1.0); 16];
+    quantities[0] = b.into();
+    quantities[15] = a.into();
+    let role = ["anchor_a", "epsilon", "anchor_b"][k];
+    serde_json::json!({
+        "k": k,
+        "role": role,
+        "level": if k == 1 { serde_json::json!(2.04) } else { serde_json::Value::Null },
+        "start_from": if k == 1 { serde_json::json!(0) } else { serde_json::Value::Null },
+        "status": "feasible",
+        "x": [2.4 + 0.05 * k as f64],
+        "a": a,
+        "b": b,
+        "evaluations": 3,
+        "message": "by hand",
+        "dominated_by": null,
+        "detail": {
+            "quantities": quantities,
+            "constraints": [b - 0.03],
+            "active": [],
+            "rounds": 1,
+            "transient_runs": 0,
+            "elapsed_s": 1.0
+        }
+    })
+}
+
+/// `pareto.json` of shard `index` of 2 holding `points`.
+pub(crate) fn front_json(index: usize, points: Vec<serde_json::Value>) -> serde_json::Value {
+    serde_json::json!({
+        "format_version": 2,
+        "input_sha256": SHA,
+        "total_points": 3,
+        "shard": {"index": index, "count": 2},
+        "request": {
+            "variables": [{"paths": ["region.bobbin.rect.1"], "unit": "mm", "lo": 2.0,
+                           "hi": 2.6, "file_value": 2.6}],
+            "constraints": ["contact_force_n >= 0.03 (default requirements.contact_force_min_n)"],
+            "max_evaluations": 3,
+            "max_rounds": 1,
+            "move_limit": 0.2
+        },
+        "front": {
+            "a": {"quantity": "magnet_volume_mm3", "direction": "min", "unit": "mm^3"},
+            "b": {"quantity": "contact_force_n", "direction": "max", "unit": "N"},
+            "n": 3,
+            "anchors": {"at_a": [409.0, 1.94], "at_b": [413.0, 2.14]},
+            "levels": [2.04],
+            "points": points
+        }
+    })
+}
+
+/// A shard folder `dir/name` holding `json` as pareto.json and a point file per point of
+/// `ks`, with a manifest listing them.
+fn front_dir(dir: &Path, name: &str, json: &str, ks: &[usize]) -> PathBuf {
+    let d = dir.join(name);
+    std::fs::create_dir_all(d.join("points")).unwrap();
+    std::fs::write(d.join("pareto.json"), json).unwrap();
+    let mut files = vec![(d.join("pareto.json"), "pareto.json".to_string())];
+    for k in ks {
+        let rel = format!("points/point-{k}.toml");
+        std::fs::write(d.join(&rel), format!("# point {k}\n")).unwrap();
+        files.push((d.join(&rel), rel));
+    }
+    let listed: Vec<(&Path, &str)> = files
+        .iter()
+        .map(|(p, n)| (p.as_path(), n.as_str()))
+        .collect();
+    std::fs::write(d.join(".stiffact-manifest"), own_manifest(&listed)).unwrap();
+    d
+}
+
+/// The two shards of the front, shard 1 (points 0 and 2) changed by `edit`.
+fn two_front_shards(dir: &Path, edit: fn(&mut serde_json::Value)) -> (PathBuf, PathBuf) {
+    let mut one = front_json(1, vec![front_point(0), front_point(2)]);
+    edit(&mut one);
+    let a = front_dir(dir, "a", &one.to_string(), &[0, 2]);
+    let b = front_dir(
+        dir,
+        "b",
+        &front_json(2, vec![front_point(1)]).to_string(),
+        &[1],
+    );
+    (a, b)
+}
+
+/// `merge` of the two shards (shard 1 changed by `edit`) into `dir/m`.
+fn merge_fronts(dir: &Path, edit: fn(&mut serde_json::Value)) -> Output {
+    let (a, b) = two_front_shards(dir, edit);
+    let m = dir.join("m");
+    run(&[
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        m.to_str().unwrap(),
+    ])
+}
+
+// ---------------------------------------------------------------------------------------------
 // Refusals of the newer commands' flags (optimize, --pareto, sensitivities, probe): each exits 2
 // before any solve, naming the flag; `(name, args after the command's geometry, needles)`.
 
@@ -807,6 +914,34 @@ fn force_never_deletes_through_a_link(dir: &Path) -> Check {
     })
 }
 
+fn optimize_of_a_file_inside_out(dir: &Path) -> Check {
+    // D/p.toml listed in D's manifest as stiffact's own (as an earlier run's optimized.toml)
+    let d = dir.join("D");
+    std::fs::create_dir_all(&d).unwrap();
+    let g = design_file(&d, "p.toml", &[], "");
+    let before = std::fs::read(&g).unwrap();
+    std::fs::write(
+        d.join(".stiffact-manifest"),
+        own_manifest(&[(Path::new(&g), "p.toml")]),
+    )
+    .unwrap();
+    let o = run(&[
+        "optimize",
+        &g,
+        "--vary",
+        "region.bobbin.rect.1=2.0:2.6",
+        "--minimize",
+        "magnet_volume_mm3",
+        "--out",
+        d.to_str().unwrap(),
+        "--force",
+    ]);
+    expect(&o, 2, &["p.toml", "input"])?;
+    ensure(std::fs::read(&g).unwrap() == before, || {
+        "the input p.toml changed".into()
+    })
+}
+
 #[test]
 fn nothing_lost() {
     let mut cases = vec![
@@ -821,6 +956,23 @@ fn nothing_lost() {
         Case {
             name: "merge_into_one_of_its_shards",
             check: merge_into_one_of_its_shards,
+        },
+        Case {
+            name: "merge_of_pareto_shards_into_one_of_them",
+            check: |d| {
+                let (a, b) = two_front_shards(d, |_| {});
+                let before = std::fs::read(a.join("pareto.json")).unwrap();
+                let (sa, sb) = (a.to_str().unwrap(), b.to_str().unwrap());
+                expect(&run(&["merge", sa, sb, "--out", sa]), 2, &["input"])?;
+                ensure(
+                    std::fs::read(a.join("pareto.json")).unwrap() == before,
+                    || "shard a's pareto.json changed".into(),
+                )
+            },
+        },
+        Case {
+            name: "optimize_of_a_file_inside_out",
+            check: optimize_of_a_file_inside_out,
         },
         Case {
             name: "an_edited_output_file_is_the_users",
@@ -1045,6 +1197,91 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                 },
             },
             Case {
+                name: "merge_pareto_record_above_its_cap_is_not_parsed",
+                check: |d| {
+                    // a point of 30 million variables (60 MB): parsed whole before (240 MB)
+                    let mut one = front_json(1, vec![front_point(0), front_point(2)]);
+                    one["front"]["points"][0]["x"] = serde_json::json!([0]);
+                    let zeros = vec!["0"; 30_000_000].join(",");
+                    let text =
+                        one.to_string()
+                            .replacen("\"x\":[0]", &format!("\"x\":[{zeros}]"), 1);
+                    let a = front_dir(d, "a", &text, &[0, 2]);
+                    let b = front_dir(
+                        d,
+                        "b",
+                        &front_json(2, vec![front_point(1)]).to_string(),
+                        &[1],
+                    );
+                    let m = d.join("m");
+                    let o = run_bounded(&[
+                        "merge",
+                        a.to_str().unwrap(),
+                        b.to_str().unwrap(),
+                        "--out",
+                        m.to_str().unwrap(),
+                    ]);
+                    expect(&o, 2, &["pareto.json", "bytes"])
+                },
+            },
+            Case {
+                name: "merge_pareto_point_file_larger_than_any_geometry_file",
+                check: |d| {
+                    let (a, b) = two_front_shards(d, |_| {});
+                    let f = std::fs::File::options()
+                        .write(true)
+                        .open(a.join("points/point-0.toml"))
+                        .unwrap();
+                    f.set_len(60 << 20).unwrap(); // sparse: nothing is written
+                    let m = d.join("m");
+                    let o = run_bounded(&[
+                        "merge",
+                        a.to_str().unwrap(),
+                        b.to_str().unwrap(),
+                        "--out",
+                        m.to_str().unwrap(),
+                    ]);
+                    expect(&o, 2, &["point-0.toml", "bytes"])
+                },
+            },
+            Case {
+                name: "merge_pareto_record_of_another_format_version",
+                check: |d| {
+                    let o = merge_fronts(d, |j| j["format_version"] = 99.into());
+                    expect(&o, 2, &["pareto.json", "format_version 99"])
+                },
+            },
+            Case {
+                name: "merge_pareto_record_cut_short",
+                check: |d| {
+                    let (a, b) = two_front_shards(d, |_| {});
+                    let text = std::fs::read_to_string(a.join("pareto.json")).unwrap();
+                    std::fs::write(a.join("pareto.json"), &text[..text.len() / 2]).unwrap();
+                    let m = d.join("m");
+                    let o = run(&[
+                        "merge",
+                        a.to_str().unwrap(),
+                        b.to_str().unwrap(),
+                        "--out",
+                        m.to_str().unwrap(),
+                    ]);
+                    expect(
+                        &o,
+                        2,
+                        &["pareto.json", "not a stiffact Pareto front record"],
+                    )
+                },
+            },
+            Case {
+                name: "merge_pareto_shard_given_twice",
+                check: |d| {
+                    let (a, _) = two_front_shards(d, |_| {});
+                    let (sa, m) = (a.to_str().unwrap(), d.join("m"));
+                    let o = run(&["merge", sa, sa, "--out", m.to_str().unwrap()]);
+                    expect(&o, 2, &["shard 1/2 given twice"])
+                },
+            },
+            Case {
                 name: "compare_cuts_text_by_characters",
                 check: |d| {
                     let a = d.join("a.json");
@@ -1254,6 +1491,26 @@ fn no_absurd_success() {
         };
     }
     flag_cases!(ABSURD_FLAG_CASES: 0, 1, 2, 3, 4, 5, 6);
+    cases.extend([
+        Case {
+            name: "merge_pareto_a_feasible_point_with_a_negative_force",
+            check: |d| {
+                let o = merge_fronts(d, |j| {
+                    let p = &mut j["front"]["points"][0];
+                    p["b"] = (-5.0).into();
+                    p["detail"]["quantities"][0] = (-5.0).into();
+                });
+                expect(&o, 2, &["point 0", "feasible", "contact_force_n >= 0.03"])
+            },
+        },
+        Case {
+            name: "merge_pareto_a_point_whose_a_is_not_its_own",
+            check: |d| {
+                let o = merge_fronts(d, |j| j["front"]["points"][0]["a"] = 1.0.into());
+                expect(&o, 2, &["point 0", "magnet_volume_mm3"])
+            },
+        },
+    ]);
     cases.extend([
         Case {
             name: "a_map_of_1e300_n",
@@ -1526,6 +1783,18 @@ fn clear_and_consistent_exits() {
     }
     flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19);
     cases.extend(newer_command_refusals());
+    cases.push(Case {
+        name: "two_hand_written_pareto_shards_merge",
+        check: |d| {
+            let o = merge_fronts(d, |_| {});
+            expect(&o, 0, &[])?;
+            let m = d.join("m");
+            ensure(
+                (0..3).all(|k| m.join(format!("points/point-{k}.toml")).is_file()),
+                || format!("merged: {:?}", listing(&m)),
+            )
+        },
+    });
     cases.extend([
         Case {
             name: "a_shard_whose_points_all_fail_exits_0_and_says_so",
