@@ -44,15 +44,20 @@ fn quantities(of: &[String]) -> crate::error::Result<Vec<Quantity>> {
     if of.is_empty() {
         return Ok(QUANTITIES.to_vec());
     }
-    of.iter()
-        .flat_map(|s| s.split(','))
-        .map(|k| {
-            Quantity::parse(k).ok_or_else(|| crate::Error::Argument {
-                arg: format!("--of {k}"),
-                problem: format!("not a quantity; one of {}", Quantity::keys()),
-            })
-        })
-        .collect()
+    let mut qs: Vec<Quantity> = Vec::new();
+    for k in of.iter().flat_map(|s| s.split(',')) {
+        let bad = |problem: String| crate::Error::Argument {
+            arg: format!("--of {k}"),
+            problem,
+        };
+        let q = Quantity::parse(k)
+            .ok_or_else(|| bad(format!("not a quantity; one of {}", Quantity::keys())))?;
+        if qs.contains(&q) {
+            return Err(bad("given twice: each quantity is one table".into()));
+        }
+        qs.push(q);
+    }
+    Ok(qs)
 }
 
 /// Runs `stiffact sensitivities` (see the module docs). Errors: a bad flag or file (exit 2), a

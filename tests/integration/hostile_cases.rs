@@ -1969,6 +1969,22 @@ fn newer_command_refusals() -> Vec<Case> {
             },
         },
         Case {
+            name: "sensitivities_of_one_quantity_twice",
+            check: |_| {
+                refused(
+                    &[
+                        "sensitivities",
+                        "geometries/prototype.toml",
+                        "--of",
+                        "f1_hz",
+                        "--of",
+                        "f1_hz",
+                    ],
+                    &["--of f1_hz", "given twice"],
+                )
+            },
+        },
+        Case {
             name: "sensitivities_top_0",
             check: |_| {
                 refused(
