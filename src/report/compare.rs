@@ -310,13 +310,30 @@ pub fn compare_with(a: &Value, b: &Value, tol: Tolerance) -> Comparison {
     }
 }
 
+/// `t` with its control characters escaped (`\u{1b}`, `\n`): a report's text reaches the
+/// terminal as text, never as a terminal command.
+fn printable(t: &str) -> String {
+    if !t.chars().any(char::is_control) {
+        return t.to_string();
+    }
+    t.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 /// The comparison as text: inputs, headlines, everything else, each a table whose columns are
 /// as wide as their widest value (nothing is cut).
 pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
     use super::format::{text_table, Align};
     use std::fmt::Write as _;
     let mut s = String::new();
-    let _ = writeln!(s, "A = {a_name}\nB = {b_name}");
+    let _ = writeln!(s, "A = {}\nB = {}", printable(a_name), printable(b_name));
     let _ = writeln!(
         s,
         "{} values compared, {} differ ({} inputs, {} headline); {} numbers within the \
@@ -348,11 +365,11 @@ pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
                     if t.is_empty() {
                         "(absent)".to_string()
                     } else {
-                        t.to_string()
+                        printable(t)
                     }
                 };
                 vec![
-                    x.path.clone(),
+                    printable(&x.path),
                     shown(&x.a),
                     shown(&x.b),
                     // the difference of two shortest-form values, without binary round-off

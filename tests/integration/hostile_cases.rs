@@ -1304,6 +1304,22 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                 },
             },
             Case {
+                name: "compare_prints_no_terminal_control_characters",
+                check: |d| {
+                    let a = d.join("a.json");
+                    std::fs::write(&a, r#"{"f1_hz": 1, "title": "\u001b[2J\u001b[31mred"}"#)
+                        .unwrap();
+                    let b = d.join("b.json");
+                    std::fs::write(&b, r#"{"f1_hz": 1, "title": "plain"}"#).unwrap();
+                    let o = run(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+                    expect(&o, 0, &[])?;
+                    let out = String::from_utf8_lossy(&o.stdout);
+                    ensure(!out.contains('\u{1b}') && out.contains("[31mred"), || {
+                        out.to_string()
+                    })
+                },
+            },
+            Case {
                 name: "compare_a_report_above_the_cap_is_not_read",
                 check: |d| {
                     let a = d.join("a.json");
