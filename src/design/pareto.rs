@@ -658,8 +658,13 @@ mod tests {
     }
 
     impl FrontRuns for Bowls {
-        type Detail = ();
-        fn optimise(&mut self, task: &Task, start: &[f64]) -> Result<Run<()>, crate::Error> {
+        /// The multiplier of the level's constraint (None: an anchor).
+        type Detail = Option<f64>;
+        fn optimise(
+            &mut self,
+            task: &Task,
+            start: &[f64],
+        ) -> Result<Run<Option<f64>>, crate::Error> {
             if self.fail_at == Some(task.k) {
                 return Err(DesignError::Stage {
                     stage: "stand-in".into(),
@@ -688,7 +693,11 @@ mod tests {
                 feasible,
                 evaluations: out.history.len(),
                 message: out.status,
-                detail: (),
+                detail: out
+                    .active
+                    .iter()
+                    .find(|a| a.what.starts_with("B no worse"))
+                    .map(|a| a.multiplier),
             })
         }
     }
@@ -699,7 +708,7 @@ mod tests {
 
     /// Checks that the feasible points of `f` lie on the closed-form front y = 0,
     /// sqrt(f1) + sqrt(f2) = 1 within `tol`, and returns the worst distance.
-    fn on_front(f: &Front<()>, tol: f64) -> f64 {
+    fn on_front(f: &Front<Option<f64>>, tol: f64) -> f64 {
         let mut worst: f64 = 0.0;
         for p in f.points.iter().filter(|p| p.status == Status::Feasible) {
             let x = p.x.as_ref().unwrap();
@@ -759,6 +768,12 @@ mod tests {
                 Some(p.k - 1),
                 "warm-started from the last point"
             );
+            // the level's multiplier is the front's slope: A gained per unit of B given up,
+            // -dA/deps = (1 - sqrt(eps)) / sqrt(eps)
+            let slope = (1.0 - eps.sqrt()) / eps.sqrt();
+            let m = p.detail.flatten().expect("the level is active");
+            eprintln!("level {eps:.3}: multiplier {m:.8}, slope of the front {slope:.8}");
+            assert!((m - slope).abs() < 1e-5 * slope.max(1.0), "{m} vs {slope}");
         }
         assert!(f.points.iter().all(|p| p.dominated_by.is_none()));
         let eps: Vec<f64> = f.levels.iter().map(|l| (l * 1e6).round() / 1e6).collect();
@@ -770,7 +785,7 @@ mod tests {
         };
         let c = front(&mut cold, ab, 6, &[0.3, 0.8], Shard::WHOLE, &|_| {}).unwrap();
         let worst = on_front(&c, 1e-5);
-        let evals = |f: &Front<()>| f.points.iter().map(|p| p.evaluations).sum::<usize>();
+        let evals = |f: &Front<Option<f64>>| f.points.iter().map(|p| p.evaluations).sum::<usize>();
         eprintln!(
             "cold starts: worst distance {worst:.2e}, {} evaluations (warm: {})",
             evals(&c),
@@ -838,7 +853,7 @@ mod tests {
         assert!(e.to_string().contains("anchor of B"), "{e}");
     }
 
-    fn record(f: Front<()>, shard: Shard) -> FrontRecord<()> {
+    fn record(f: Front<Option<f64>>, shard: Shard) -> FrontRecord<Option<f64>> {
         FrontRecord {
             header: StudyHeader {
                 input_sha256: "ab".repeat(32),
@@ -862,7 +877,7 @@ mod tests {
         let x0 = [0.3, 0.8];
         let whole = front(&mut Bowls::default(), ab, 7, &x0, Shard::WHOLE, &|_| {}).unwrap();
         let shard = |i| Shard { index: i, count: 3 };
-        let parts: Vec<(String, FrontRecord<()>)> = [2, 3, 1]
+        let parts: Vec<(String, FrontRecord<Option<f64>>)> = [2, 3, 1]
             .into_iter()
             .map(|i| {
                 let f = front(&mut Bowls::default(), ab, 7, &x0, shard(i), &|_| {}).unwrap();
