@@ -436,3 +436,41 @@ fn optimize_pareto_refuses_bad_specs_with_exit_2_naming_the_flag() {
         assert!(err.contains(words), "{all:?}: stderr names {words}: {err}");
     }
 }
+
+#[test]
+fn optimize_ends_at_the_round_that_confirms_its_optimum() {
+    let dir = scratch("optimize-rounds");
+    let file = coarse(&dir, "p.toml", None);
+    let out = dir.join("out");
+    // the least iron is at the bobbin's lower bound: round 1 reaches it (move limit 1), round 2
+    // on the re-adapted mesh stays there and meets the constraint, so it ends the run
+    let r = json_stdout(&[
+        "optimize",
+        file.to_str().unwrap(),
+        "--vary",
+        "region.bobbin.rect.1=2.0:2.6",
+        "--minimize",
+        "magnet_volume_mm3",
+        "--require",
+        "contact_force_n>=1.0",
+        "--move-limit",
+        "1",
+        "--max-rounds",
+        "6",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let rounds = r["optimum"]["rounds"].as_array().unwrap();
+    let ends: Vec<f64> = rounds
+        .iter()
+        .map(|x| num(&x["end"][0], "round end"))
+        .collect();
+    eprintln!("round ends {ends:?}");
+    assert_eq!(ends[0], 2.0, "round 1 reaches the lower bound");
+    assert_eq!(
+        rounds.len(),
+        2,
+        "round 2 confirms it and ends the run: {ends:?}"
+    );
+}
