@@ -156,6 +156,10 @@ pub struct Evaluation {
     /// The geometry file's values as read (every section, the file's own keys and units), so
     /// `stiffact compare` can say which inputs differ between two reports.
     pub inputs: toml::Table,
+    /// `[calibration] fitted_targets` of the file ([`super::input::DesignInput::fitted_targets`];
+    /// in report.json under `inputs.calibration`).
+    #[serde(skip)]
+    pub fitted_targets: Vec<String>,
 }
 
 /// How much of the loop to run.
@@ -481,6 +485,7 @@ pub fn evaluate(
         servo,
         what_moves: Default::default(),
         inputs: geom.raw.clone(),
+        fitted_targets: input.fitted_targets.clone(),
     })
 }
 

@@ -26,6 +26,9 @@ pub struct DesignInput {
     pub requirements: Requirements,
     /// `[[report.lines]]`: lines along which the design report plots B (empty when absent).
     pub report_lines: Vec<ReportLine>,
+    /// `[calibration] fitted_targets`: the targets the file was calibrated on (empty when the
+    /// file is not calibrated), so the report can say "fitted" or "prediction".
+    pub fitted_targets: Vec<String>,
 }
 
 /// The `[requirements]` of a file, validated.
@@ -219,6 +222,11 @@ impl DesignInput {
             tolerances,
             requirements: Requirements { limits, set },
             report_lines,
+            fitted_targets: doc
+                .calibration
+                .as_ref()
+                .map(|c| c.fitted_targets.clone())
+                .unwrap_or_default(),
         })
     }
 

@@ -39,30 +39,11 @@ fn row(q: &str, paper: f64, computed: f64, unit: &str, note: &str) -> PaperRow {
     }
 }
 
-/// Values of `[calibration] fitted_targets` of the geometry file (names of the targets the
-/// file was calibrated on), so the table can say "fitted" or "prediction".
-fn fitted_names(raw: &toml::Table) -> Vec<String> {
-    raw.get("calibration")
-        .and_then(|c| c.get("fitted_targets"))
-        .and_then(|v| v.as_array())
-        .map(|a| {
-            a.iter()
-                .filter_map(|v| v.as_str().map(str::to_string))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-/// The rows (also used by tests and the JSON).
-pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
+/// The rows (also used by tests and the JSON); `g0_um` is the file's rest gap, um.
+pub fn paper_rows(eval: &Evaluation, g0_um: f64) -> Vec<PaperRow> {
     let s = &eval.summary;
     let m = &eval.mechanics;
-    let fitted = Fitted(fitted_names(raw));
-    let g0_um = raw
-        .get("gap")
-        .and_then(|g| g.get("nominal_um"))
-        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-        .unwrap_or(f64::NAN);
+    let fitted = Fitted(&eval.fitted_targets);
     let mut rows = mechanics_rows(m, &fitted, g0_um);
     rows.extend(servo_rows(eval, &fitted));
     rows.push(sine_row(&m.sine));
@@ -71,9 +52,9 @@ pub fn paper_rows(eval: &Evaluation, raw: &toml::Table) -> Vec<PaperRow> {
 }
 
 /// The names of the targets the file was calibrated on.
-struct Fitted(Vec<String>);
+struct Fitted<'a>(&'a [String]);
 
-impl Fitted {
+impl Fitted<'_> {
     /// "FITTED" when target `name` was fitted, else "prediction".
     fn tag(&self, name: &str) -> &'static str {
         if self.0.iter().any(|f| f == name) {
@@ -233,8 +214,8 @@ fn required_force_row(s: &Summary) -> PaperRow {
 }
 
 /// The section's blocks: an explanatory paragraph and the table.
-pub fn calibration_blocks(eval: &Evaluation, raw: &toml::Table) -> Vec<Block> {
-    let rows = paper_rows(eval, raw);
+pub fn calibration_blocks(eval: &Evaluation, g0_um: f64) -> Vec<Block> {
+    let rows = paper_rows(eval, g0_um);
     let fmt = |v: f64| {
         if v.is_finite() {
             format!("{v:.4}")
@@ -242,7 +223,7 @@ pub fn calibration_blocks(eval: &Evaluation, raw: &toml::Table) -> Vec<Block> {
             "n/a".into()
         }
     };
-    let fitted = fitted_names(raw);
+    let fitted = &eval.fitted_targets;
     let para = if fitted.is_empty() {
         "Every number the paper gives about its prototype, against this design. This file is not \
          calibrated: its dimensions are assumptions (geometries/prototype.toml), so the errors \

@@ -134,7 +134,7 @@ pub fn sections(
 /// ([`super::calibration_section`]).
 fn calibration_section(eval: &Evaluation, geom: &Geometry) -> SectionOutput {
     let mut out = SectionOutput::new("Paper vs computed");
-    for b in super::calibration_section::calibration_blocks(eval, &geom.raw) {
+    for b in super::calibration_section::calibration_blocks(eval, geom.gap.nominal_m * 1e6) {
         out.block(b);
     }
     out
