@@ -53,16 +53,17 @@ pub(crate) fn g(v: f64) -> String {
 
 pub use super::format::{readable, readable_opt};
 
-/// A value with its bound, "2.288 +/- 0.0012": the value by the one rule for numbers people
-/// read ([`super::format::readable`]), the bound to 2 significant digits; "(no bound)" when
-/// there is none.
+/// A headline with its bound by the one rule ([`super::format::with_bound`]: the bound to 2
+/// significant digits, the value to the same decimal place, "2.28800 +/- 0.00057"), keeping
+/// apart the two cases that rule prints as the value alone: "+/- 0" when the bound is exactly
+/// zero (the number does not move with any error source, see [`f1_note`]) and "(no bound)"
+/// when there is none.
 pub fn with_bound(v: f64, bound: Option<f64>) -> String {
-    let b = match bound {
-        None => "(no bound)".to_string(),
-        Some(0.0) => "+/- 0".to_string(),
-        Some(b) => format!("+/- {}", super::format::sig(b, 2)),
-    };
-    format!("{} {b}", readable(v))
+    match bound {
+        None => format!("{} (no bound)", readable(v)),
+        Some(0.0) => format!("{} +/- 0", readable(v)),
+        Some(b) => super::format::with_bound(v, Some(b), ""),
+    }
 }
 
 /// The note after f1 when its bound is exactly 0 (the magnetic error reaches f1 only through
