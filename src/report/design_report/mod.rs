@@ -199,3 +199,27 @@ fn write_into(
     }
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_headline_shows_the_digits_its_bound_knows_and_tells_zero_from_no_bound() {
+        // the one rule of report::format::with_bound: bound to 2 digits, value to its place
+        assert_eq!(with_bound(1.243781, Some(3.7e-4)), "1.24378 +/- 0.00037");
+        assert_eq!(with_bound(1507.19, Some(32.0)), "1507 +/- 32");
+        assert_eq!(
+            with_bound(1.243781, Some(3.7e-4)),
+            super::super::format::with_bound(1.243781, Some(3.7e-4), "")
+        );
+        // exact zero and no bound stay apart (the general rule prints both as the value alone)
+        assert_eq!(with_bound(1507.19, Some(0.0)), "1507 +/- 0");
+        assert_eq!(with_bound(2.23498, None), "2.235 (no bound)");
+        assert_eq!(opt_with_bound(None, Some(1.0), 1e3), "none");
+        assert_eq!(
+            opt_with_bound(Some(6.2867e-4), Some(5.1e-7), 1e3),
+            "0.62867 +/- 0.00051"
+        );
+    }
+}
