@@ -41,6 +41,23 @@ pub struct SchemaError {
     pub message: String,
 }
 
+/// A TOML error of `text` with its line and key.
+fn located(text: &str, file: &str, e: &toml::de::Error) -> SchemaError {
+    let (line, field) = match e.span() {
+        Some(span) => {
+            let (line, field) = locate(text, span);
+            (Some(line), field)
+        }
+        None => (None, None),
+    };
+    SchemaError {
+        file: file.to_string(),
+        line,
+        field,
+        message: e.message().trim().to_string(),
+    }
+}
+
 fn where_prefix(line: Option<usize>, field: Option<&str>) -> String {
     match (line, field) {
         (Some(l), Some(f)) => format!("line {l}: {f}: "),
@@ -52,21 +69,18 @@ fn where_prefix(line: Option<usize>, field: Option<&str>) -> String {
 impl DesignFile {
     /// Deserialises a whole document from its text; errors name `file`, the line and the key.
     pub fn from_text(text: &str, file: &str) -> Result<DesignFile, SchemaError> {
-        toml::from_str(text).map_err(|e| {
-            let (line, field) = match e.span() {
-                Some(span) => {
-                    let (line, field) = locate(text, span);
-                    (Some(line), field)
-                }
-                None => (None, None),
-            };
-            SchemaError {
-                file: file.to_string(),
-                line,
-                field,
-                message: e.message().trim().to_string(),
-            }
-        })
+        toml::from_str(text).map_err(|e| located(text, file, &e))
+    }
+
+    /// Parses a document once into its table (kept where the document is edited) and its
+    /// typed sections. The typed sections are deserialised from the table; only when that
+    /// fails is the text deserialised again, so the error names the line and the key.
+    pub fn parse(text: &str, file: &str) -> Result<(DesignFile, toml::Table), SchemaError> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| located(text, file, &e))?;
+        match DesignFile::from_table(&table, file) {
+            Ok(doc) => Ok((doc, table)),
+            Err(plain) => Err(DesignFile::from_text(text, file).err().unwrap_or(plain)),
+        }
     }
 
     /// Deserialises an already parsed (for example edited) document; no line numbers.
@@ -687,6 +701,25 @@ pub struct ToleranceFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_parse_gives_the_texts_sections_and_its_errors_their_line() {
+        let text = crate::design::validation::PROTOTYPE_TOML;
+        let (doc, table) = DesignFile::parse(text, "p.toml").unwrap();
+        let from_text = DesignFile::from_text(text, "p.toml").unwrap();
+        assert_eq!(format!("{doc:?}"), format!("{from_text:?}"));
+        assert_eq!(table, toml::from_str::<toml::Table>(text).unwrap());
+        // a schema error (found on the table, which has no lines) still names its line
+        let e = DesignFile::parse("title = \"x\"\n\n[sprng]\narms = 4\n", "f.toml").unwrap_err();
+        assert_eq!(
+            (e.line, e.field.as_deref()),
+            (Some(3), Some("sprng")),
+            "{e}"
+        );
+        // and so does a syntax error
+        let e = DesignFile::parse("title = \"x\"\n[gap\n", "f.toml").unwrap_err();
+        assert_eq!(e.line, Some(2), "{e}");
+    }
 
     #[test]
     fn a_misspelt_section_is_refused_naming_line_and_key() {

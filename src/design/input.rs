@@ -7,7 +7,7 @@ use super::config::DesignConfig;
 use super::tolerance::{self, Tolerance};
 use crate::geometry::{Geometry, GeometryError};
 use crate::mechanics::{DriveInput, MechanicsInput};
-use crate::schema::{DesignFile, SchemaError};
+use crate::schema::DesignFile;
 
 /// Everything a design evaluation reads from its file, validated, in SI units.
 #[derive(Debug, Clone)]
@@ -173,15 +173,7 @@ impl DesignInput {
 
     /// Parses and validates a document; errors name `source_name`, the line and the key.
     pub fn from_text(text: &str, source_name: &str) -> Result<DesignInput, crate::Error> {
-        let doc = DesignFile::from_text(text, source_name).map_err(GeometryError::from)?;
-        let raw: toml::Table = toml::from_str(text).map_err(|e| {
-            GeometryError::from(SchemaError {
-                file: source_name.to_string(),
-                line: None,
-                field: None,
-                message: e.message().trim().to_string(),
-            })
-        })?;
+        let (doc, raw) = DesignFile::parse(text, source_name).map_err(GeometryError::from)?;
         DesignInput::from_document(&doc, raw, source_name)
     }
 

@@ -428,13 +428,7 @@ impl Geometry {
     /// document must fit the schema; only the geometry sections are validated here.
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str, source_name: &str) -> Result<Geometry, GeometryError> {
-        let doc = DesignFile::from_text(text, source_name)?;
-        let raw: toml::Table = toml::from_str(text).map_err(|e| SchemaError {
-            file: source_name.to_string(),
-            line: None,
-            field: None,
-            message: e.message().trim().to_string(),
-        })?;
+        let (doc, raw) = DesignFile::parse(text, source_name)?;
         Geometry::from_document(&doc, raw, source_name)
     }
 
