@@ -135,21 +135,22 @@ pub struct Outcome {
     pub active: Vec<Active>,
 }
 
-/// The last evaluation, shared by SLSQP's objective and constraint callbacks (it asks for them
-/// one after another at the same point).
+/// Every evaluation of the run, shared by SLSQP's objective and constraint callbacks (it asks
+/// for them one after another at the same point) and the read of the point it returns (one it
+/// evaluated: without the whole list that point cost one evaluation beyond the budget whenever
+/// it was not the last one tried).
 struct Cache<'m> {
     model: &'m mut dyn Model,
-    last: Option<(Vec<f64>, Result<Evaluation, Refused>)>,
+    seen: Vec<(Vec<f64>, Result<Evaluation, Refused>)>,
     history: Vec<Iterate>,
     linear: Vec<Linear>,
 }
 
 impl Cache<'_> {
     fn at(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
-        if let Some((lx, e)) = &self.last {
-            if lx.as_slice() == x {
-                return e.clone();
-            }
+        // newest first: SLSQP asks for the point it just evaluated
+        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| sx.as_slice() == x) {
+            return e.clone();
         }
         let e = self.model.evaluate(x);
         let worst = e.as_ref().ok().map(|e| {
@@ -171,7 +172,7 @@ impl Cache<'_> {
                 .map(|e| e.gradient.iter().map(|g| g * g).sum::<f64>().sqrt()),
             refused: e.as_ref().err().map(|r| r.0.clone()),
         });
-        self.last = Some((x.to_vec(), e.clone()));
+        self.seen.push((x.to_vec(), e.clone()));
         e
     }
 }
@@ -202,7 +203,7 @@ pub fn minimize(
     check_start(x0, &bounds, n).map_err(bad)?;
     let cache = RefCell::new(Cache {
         model,
-        last: None,
+        seen: Vec::new(),
         history: Vec::new(),
         linear: linear.clone(),
     });
@@ -489,6 +490,28 @@ mod tests {
             "{:?}",
             out.x
         );
+    }
+
+    #[test]
+    fn a_run_never_evaluates_more_points_than_its_budget() {
+        for budget in 2..12 {
+            let mut m = StandIn {
+                calls: 0,
+                refuse: Vec::new(),
+            };
+            let settings = Settings {
+                max_evaluations: budget,
+                ..Settings::default()
+            };
+            let out = minimize(&mut m, &[4.0, 3.0], &settings).unwrap();
+            assert!(
+                m.calls <= budget && out.history.len() == m.calls,
+                "budget {budget}: {} model calls, {} logged ({})",
+                m.calls,
+                out.history.len(),
+                out.status
+            );
+        }
     }
 
     #[test]
