@@ -21,6 +21,7 @@ pub mod pareto_record;
 pub mod point;
 pub mod provenance;
 pub mod requirements;
+mod round_end;
 pub mod sensitivities;
 pub mod shape;
 pub mod shard;

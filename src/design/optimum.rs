@@ -11,7 +11,8 @@
 //! [`Request::move_limit`] of its range (a trust region: SLSQP's first steps, with an identity
 //! Hessian, would otherwise jump across the design space to where the linearised constraints
 //! mean nothing, e.g. a plate of no thickness); the limit is halved after a round that ends
-//! with a constraint violated. The rounds stop when one ends inside its move limits, moves the
+//! with a constraint violated or that SLSQP ends where it started without converging (stalled
+//! on an infeasible first step: retried down to [`MIN_MOVE_LIMIT`]). The rounds stop when one ends inside its move limits, moves the
 //! objective by less than [`ROUND_TOL`] of itself and meets every constraint (the operating
 //! time by its transient), or after [`Request::max_rounds`], or when the evaluation budget is
 //! spent.
@@ -34,10 +35,14 @@ use super::input::DesignInput;
 use super::optimize::{self, Active, Model, Settings};
 use super::optimum_transient::{op_model, op_time};
 use super::requirements::Bound;
+use super::round_end::valid_end;
 use super::DesignError;
 
 /// A round that moves the objective by less than this (relative) ends the run.
 pub const ROUND_TOL: f64 = 1e-4;
+
+/// The smallest move limit a stalled round is retried with (a share of each variable's range).
+pub const MIN_MOVE_LIMIT: f64 = 1e-3;
 
 /// What to optimise.
 #[derive(Debug, Clone, Serialize)]
@@ -292,61 +297,6 @@ impl Optimum {
     }
 }
 
-/// A round's end that the next round can start from: the values, the moved input, its
-/// mesh and engine (the next round's problem) and, when a constraint needs it, its operating
-/// time.
-struct RoundEnd {
-    v: Vec<f64>,
-    input: DesignInput,
-    problem: crate::fem::Problem,
-    op_s: Option<f64>,
-}
-
-/// The round's end `end`, or, where the file there is invalid (regions overlapping) or cannot
-/// be solved (a mesh that does not build, a transient that fails), the point halfway back
-/// towards the round's `start`, at most [`MAX_CUT_BACKS`] times: an invalid trial point never
-/// ends the run. `op_limit`: the operating time is computed there too (Some: its requirement's
-/// limit, which sets the run's length).
-fn valid_end(
-    cur: &DesignInput,
-    vars: &[Variable],
-    start: &[f64],
-    end: Vec<f64>,
-    op_limit: Option<f64>,
-) -> Result<RoundEnd, crate::Error> {
-    let mut x = end;
-    let mut last_err = None;
-    for _ in 0..=MAX_CUT_BACKS {
-        let tried = moved_input(cur, vars, &x).and_then(|next| {
-            let problem = chain::design_problem(&next)?;
-            let op_s = op_limit.map(|l| op_time(&next, l)).transpose()?;
-            Ok((next, problem, op_s))
-        });
-        match tried {
-            Ok((input, problem, op_s)) => {
-                return Ok(RoundEnd {
-                    v: x,
-                    input,
-                    problem,
-                    op_s,
-                })
-            }
-            Err(e) => last_err = Some(e),
-        }
-        x = x.iter().zip(start).map(|(a, b)| 0.5 * (a + b)).collect();
-    }
-    Err(last_err.unwrap_or_else(|| {
-        DesignError::Stage {
-            stage: "optimisation".into(),
-            problem: "no valid point between the round's start and end".into(),
-        }
-        .into()
-    }))
-}
-
-/// Halvings of an invalid round end towards its start (`valid_end`).
-pub const MAX_CUT_BACKS: usize = 12;
-
 /// The active constraints of `out` in physical units, at the round's end values `end`. A
 /// variable on a bound of the round that is not its `--vary` bound is on the round's move
 /// limit (the next round may go further), and is named so.
@@ -570,12 +520,16 @@ impl Trust<'_> {
         let (feasible, at_limit) = self.judge_end(&model, &out.x, op_end);
         self.history.append(&mut model.log);
         let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
-        if !feasible {
+        // SLSQP stuck where it started (a first step its linearisation cannot recover from):
+        // not an optimum, so the round is retried with half the limit down to MIN_MOVE_LIMIT
+        let stalled = !moved && !matches!(out.status.as_str(), "FtolReached" | "XtolReached");
+        if !feasible || stalled {
             self.move_limit *= 0.5;
         }
         self.v = v_new;
         self.cur = next;
-        Ok((model, feasible && !at_limit && !moved))
+        let settled = !stalled || self.move_limit < MIN_MOVE_LIMIT;
+        Ok((model, feasible && !at_limit && !moved && settled))
     }
 
     /// The round's model on the mesh at the point reached (re-adapted there), with the mesh's
