@@ -53,16 +53,17 @@ pub(crate) fn g(v: f64) -> String {
 
 pub use super::format::{readable, readable_opt};
 
-/// A value with its bound, "2.288 +/- 0.0012": the value by the one rule for numbers people
-/// read ([`super::format::readable`]), the bound to 2 significant digits; "(no bound)" when
-/// there is none.
+/// A headline with its bound by the one rule ([`super::format::with_bound`]: the bound to 2
+/// significant digits, the value to the same decimal place, "2.28800 +/- 0.00057"), keeping
+/// apart the two cases that rule prints as the value alone: "+/- 0" when the bound is exactly
+/// zero (the number does not move with any error source, see [`f1_note`]) and "(no bound)"
+/// when there is none.
 pub fn with_bound(v: f64, bound: Option<f64>) -> String {
-    let b = match bound {
-        None => "(no bound)".to_string(),
-        Some(0.0) => "+/- 0".to_string(),
-        Some(b) => format!("+/- {}", super::format::sig(b, 2)),
-    };
-    format!("{} {b}", readable(v))
+    match bound {
+        None => format!("{} (no bound)", readable(v)),
+        Some(0.0) => format!("{} +/- 0", readable(v)),
+        Some(b) => super::format::with_bound(v, Some(b), ""),
+    }
 }
 
 /// The note after f1 when its bound is exactly 0 (the magnetic error reaches f1 only through
@@ -134,7 +135,7 @@ pub fn sections(
 /// ([`super::calibration_section`]).
 fn calibration_section(eval: &Evaluation, geom: &Geometry) -> SectionOutput {
     let mut out = SectionOutput::new("Paper vs computed");
-    for b in super::calibration_section::calibration_blocks(eval, &geom.raw) {
+    for b in super::calibration_section::calibration_blocks(eval, geom.gap.nominal_m * 1e6) {
         out.block(b);
     }
     out
@@ -197,4 +198,28 @@ fn write_into(
         written.push(p);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_headline_shows_the_digits_its_bound_knows_and_tells_zero_from_no_bound() {
+        // the one rule of report::format::with_bound: bound to 2 digits, value to its place
+        assert_eq!(with_bound(1.243781, Some(3.7e-4)), "1.24378 +/- 0.00037");
+        assert_eq!(with_bound(1507.19, Some(32.0)), "1507 +/- 32");
+        assert_eq!(
+            with_bound(1.243781, Some(3.7e-4)),
+            super::super::format::with_bound(1.243781, Some(3.7e-4), "")
+        );
+        // exact zero and no bound stay apart (the general rule prints both as the value alone)
+        assert_eq!(with_bound(1507.19, Some(0.0)), "1507 +/- 0");
+        assert_eq!(with_bound(2.23498, None), "2.235 (no bound)");
+        assert_eq!(opt_with_bound(None, Some(1.0), 1e3), "none");
+        assert_eq!(
+            opt_with_bound(Some(6.2867e-4), Some(5.1e-7), 1e3),
+            "0.62867 +/- 0.00051"
+        );
+    }
 }
