@@ -129,6 +129,10 @@ pub struct Outcome {
     pub objective: f64,
     /// SLSQP's termination status.
     pub status: String,
+    /// Whether SLSQP stopped on its tolerances (`FtolReached`, `XtolReached`), not on its
+    /// budget or a failure.
+    #[serde(skip)]
+    pub converged: bool,
     /// Every evaluation, in order.
     pub history: Vec<Iterate>,
     /// The active constraints at `x` with their multipliers.
@@ -232,9 +236,17 @@ pub fn minimize(
         settings.max_evaluations,
         Some(stop),
     );
-    let (status, x, f) = match result {
-        Ok((s, x, f)) => (format!("{s:?}"), x, f),
-        Err((s, x, f)) => (format!("{s:?}"), x, f),
+    let (status, converged, x, f) = match result {
+        Ok((s, x, f)) => (
+            format!("{s:?}"),
+            matches!(
+                s,
+                slsqp::SuccessStatus::FtolReached | slsqp::SuccessStatus::XtolReached
+            ),
+            x,
+            f,
+        ),
+        Err((s, x, f)) => (format!("{s:?}"), false, x, f),
     };
     drop(cons);
     drop(nonlinear);
@@ -249,6 +261,7 @@ pub fn minimize(
         x,
         objective: f,
         status,
+        converged,
         history: cache.history,
         active,
     })

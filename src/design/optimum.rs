@@ -445,7 +445,7 @@ impl Trust<'_> {
         let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
         // SLSQP stuck where it started (a first step its linearisation cannot recover from):
         // not an optimum, so the round is retried with half the limit down to MIN_MOVE_LIMIT
-        let stalled = !moved && !matches!(out.status.as_str(), "FtolReached" | "XtolReached");
+        let stalled = !moved && !out.converged;
         if !feasible || stalled {
             self.move_limit *= 0.5;
         }
