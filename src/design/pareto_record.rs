@@ -253,11 +253,12 @@ fn read_capped(
     name: &str,
     limit: &crate::limits::Limit,
 ) -> Result<Vec<u8>, String> {
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    crate::limits::Source::file(name)
-        .check(limit, "size", meta.len() as f64)
-        .map_err(|e| e.problem)?;
-    std::fs::read(path).map_err(|e| e.to_string())
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    super::shard::open_capped(path, name, limit)?
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// N, `total_points`, the shard, the levels and every point's index and width.

@@ -244,16 +244,12 @@ impl ShardRecord {
             dir: name.clone(),
             problem: format!("{file}: {problem}"),
         };
-        let path = dir.join(file);
-        let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
-        let src = crate::limits::Source::file(file);
-        src.check(
+        let f = open_capped(
+            &dir.join(file),
+            file,
             &crate::limits::files::STUDY_RECORD_BYTES,
-            "size",
-            meta.len() as f64,
         )
-        .map_err(|e| bad(e.problem))?;
-        let f = std::fs::File::open(&path).map_err(|e| bad(e.to_string()))?;
+        .map_err(bad)?;
         Self::parse(std::io::BufReader::new(f), &name, file, points_key)
     }
 
@@ -450,6 +446,20 @@ pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, Mer
         )));
     }
     Ok(points)
+}
+
+/// The file `path` (named `name` in messages) opened for reading when its size is within
+/// `limit` (a record read back by `merge`: the size is checked before anything is parsed).
+pub(super) fn open_capped(
+    path: &std::path::Path,
+    name: &str,
+    limit: &crate::limits::Limit,
+) -> Result<std::fs::File, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    crate::limits::Source::file(name)
+        .check(limit, "size", meta.len() as f64)
+        .map_err(|e| e.problem)?;
+    std::fs::File::open(path).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
