@@ -427,16 +427,16 @@ fn two_front_shards(dir: &Path, edit: fn(&mut serde_json::Value)) -> (PathBuf, P
 }
 
 /// `merge` of the two shards (shard 1 changed by `edit`) into `dir/m`.
+/// `merge A B --out OUT`, for [`run`] or [`run_bounded`].
+fn merge_args<'a>(a: &'a Path, b: &'a Path, out: &'a Path) -> [&'a str; 5] {
+    let s = |p: &'a Path| p.to_str().unwrap();
+    ["merge", s(a), s(b), "--out", s(out)]
+}
+
 fn merge_fronts(dir: &Path, edit: fn(&mut serde_json::Value)) -> Output {
     let (a, b) = two_front_shards(dir, edit);
     let m = dir.join("m");
-    run(&[
-        "merge",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        m.to_str().unwrap(),
-    ])
+    run(&merge_args(&a, &b, &m))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -779,13 +779,7 @@ fn mechanics_map_inside_out(dir: &Path) -> Check {
 fn merge_into_one_of_its_shards(dir: &Path) -> Check {
     let (a, b) = two_shards(dir);
     let before = std::fs::read(a.join("study.json")).unwrap();
-    let o = run(&[
-        "merge",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        a.to_str().unwrap(),
-    ]);
+    let o = run(&merge_args(&a, &b, &a));
     expect(&o, 2, &["input"])?;
     ensure(
         std::fs::read(a.join("study.json")).unwrap() == before,
@@ -1214,13 +1208,7 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                         &[1],
                     );
                     let m = d.join("m");
-                    let o = run_bounded(&[
-                        "merge",
-                        a.to_str().unwrap(),
-                        b.to_str().unwrap(),
-                        "--out",
-                        m.to_str().unwrap(),
-                    ]);
+                    let o = run_bounded(&merge_args(&a, &b, &m));
                     expect(&o, 2, &["pareto.json", "bytes"])
                 },
             },
@@ -1234,13 +1222,7 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                         .unwrap();
                     f.set_len(60 << 20).unwrap(); // sparse: nothing is written
                     let m = d.join("m");
-                    let o = run_bounded(&[
-                        "merge",
-                        a.to_str().unwrap(),
-                        b.to_str().unwrap(),
-                        "--out",
-                        m.to_str().unwrap(),
-                    ]);
+                    let o = run_bounded(&merge_args(&a, &b, &m));
                     expect(&o, 2, &["point-0.toml", "bytes"])
                 },
             },
@@ -1258,13 +1240,7 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     let text = std::fs::read_to_string(a.join("pareto.json")).unwrap();
                     std::fs::write(a.join("pareto.json"), &text[..text.len() / 2]).unwrap();
                     let m = d.join("m");
-                    let o = run(&[
-                        "merge",
-                        a.to_str().unwrap(),
-                        b.to_str().unwrap(),
-                        "--out",
-                        m.to_str().unwrap(),
-                    ]);
+                    let o = run(&merge_args(&a, &b, &m));
                     expect(
                         &o,
                         2,
@@ -1851,13 +1827,7 @@ fn clear_and_consistent_exits() {
                     &study_json(r#"{"index": 2, "count": 2}"#, 2, &[failed(1)]),
                 );
                 let m = d.join("m");
-                let o = run(&[
-                    "merge",
-                    a.to_str().unwrap(),
-                    b.to_str().unwrap(),
-                    "--out",
-                    m.to_str().unwrap(),
-                ]);
+                let o = run(&merge_args(&a, &b, &m));
                 expect(&o, 1, &["every one of the 2 study points failed"])?;
                 ensure(m.join("study.json").is_file(), || {
                     "merge wrote nothing".into()
@@ -1869,13 +1839,7 @@ fn clear_and_consistent_exits() {
             check: |d| {
                 let (a, b) = two_shards(d);
                 let m = d.join("m");
-                let o = run(&[
-                    "merge",
-                    a.to_str().unwrap(),
-                    b.to_str().unwrap(),
-                    "--out",
-                    m.to_str().unwrap(),
-                ]);
+                let o = run(&merge_args(&a, &b, &m));
                 expect(&o, 0, &[])?;
                 let csv = std::fs::read_to_string(m.join("study.csv")).unwrap_or_default();
                 ensure(csv.lines().count() >= 3, || csv.clone())

@@ -129,29 +129,40 @@ fn sensitivities_print_the_model_numbers_and_derivatives_central_differences_rep
     }
 }
 
-#[test]
-fn optimize_meets_its_constraint_improves_its_objective_and_writes_its_files() {
-    let dir = scratch("optimize-run");
-    let file = coarse(&dir, "p.toml", None);
-    let out = dir.join("out");
-    let limit = 2.2;
-    let r = json_stdout(&[
+/// `optimize FILE --vary region.bobbin.rect.1=2.0:2.6 --minimize magnet_volume_mm3 FLAGS --out
+/// OUT --json`: the least iron over the bobbin's outer radius, its JSON.
+fn least_bobbin_iron(file: &Path, out: &Path, flags: &[&str]) -> serde_json::Value {
+    let mut args = vec![
         "optimize",
         file.to_str().unwrap(),
         "--vary",
         "region.bobbin.rect.1=2.0:2.6",
         "--minimize",
         "magnet_volume_mm3",
-        "--require",
-        &format!("contact_force_n>={limit}"),
-        "--max-evaluations",
-        "15",
-        "--max-rounds",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    ];
+    args.extend_from_slice(flags);
+    args.extend_from_slice(&["--out", out.to_str().unwrap(), "--json"]);
+    json_stdout(&args)
+}
+
+#[test]
+fn optimize_meets_its_constraint_improves_its_objective_and_writes_its_files() {
+    let dir = scratch("optimize-run");
+    let file = coarse(&dir, "p.toml", None);
+    let out = dir.join("out");
+    let limit = 2.2;
+    let r = least_bobbin_iron(
+        &file,
+        &out,
+        &[
+            "--require",
+            &format!("contact_force_n>={limit}"),
+            "--max-evaluations",
+            "15",
+            "--max-rounds",
+            "2",
+        ],
+    );
     for f in ["optimized.toml", "history.csv", "history.json"] {
         assert!(out.join(f).is_file(), "{f} written");
     }
@@ -444,23 +455,18 @@ fn optimize_ends_at_the_round_that_confirms_its_optimum() {
     let out = dir.join("out");
     // the least iron is at the bobbin's lower bound: round 1 reaches it (move limit 1), round 2
     // on the re-adapted mesh stays there and meets the constraint, so it ends the run
-    let r = json_stdout(&[
-        "optimize",
-        file.to_str().unwrap(),
-        "--vary",
-        "region.bobbin.rect.1=2.0:2.6",
-        "--minimize",
-        "magnet_volume_mm3",
-        "--require",
-        "contact_force_n>=1.0",
-        "--move-limit",
-        "1",
-        "--max-rounds",
-        "6",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    let r = least_bobbin_iron(
+        &file,
+        &out,
+        &[
+            "--require",
+            "contact_force_n>=1.0",
+            "--move-limit",
+            "1",
+            "--max-rounds",
+            "6",
+        ],
+    );
     let rounds = r["optimum"]["rounds"].as_array().unwrap();
     let ends: Vec<f64> = rounds
         .iter()
