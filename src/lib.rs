@@ -44,6 +44,7 @@ pub mod cli;
 pub mod design;
 pub mod error;
 pub mod fem;
+pub mod format;
 pub mod geometry;
 pub mod limits;
 pub mod materials;

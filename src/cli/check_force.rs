@@ -133,7 +133,7 @@ fn check_flags(args: &CheckForceArgs) -> crate::error::Result<()> {
 /// The text `stiffact check-force` prints: the points (a computed force <= 0 is "no contact"),
 /// the errors, the fit and its iterations.
 pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> String {
-    use crate::report::format::{readable, spelling, text_table, Align};
+    use crate::format::{readable, spelling, text_table, Align};
     let mut t = format!(
         "Eq. 10 read as {} for every point (contact.eq10_reading)\n",
         spelling(&check.eq10_reading)
@@ -150,10 +150,10 @@ pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> Strin
                 } else {
                     "no contact".into()
                 },
-                crate::report::format::sig(p.computed_bound_n, 1),
+                crate::format::sig(p.computed_bound_n, 1),
                 readable(p.error_n),
                 p.relative_error
-                    .map(|r| crate::report::format::fixed(100.0 * r, 1))
+                    .map(|r| crate::format::fixed(100.0 * r, 1))
                     .unwrap_or_else(|| "n/a".into()),
             ]
         })
@@ -189,7 +189,7 @@ pub fn check_force_text(check: &crate::design::check_force::ForceCheck) -> Strin
 /// The fit's lines: its iterations and each fitted value with its standard error and the
 /// bound that held it.
 fn fit_text(f: &crate::design::check_force::FittedParams) -> String {
-    use crate::report::format::readable;
+    use crate::format::readable;
     let mut t = String::new();
     t.push_str(&format!(
         "fit ({} iterations, {}):\n",
@@ -205,8 +205,8 @@ fn fit_text(f: &crate::design::check_force::FittedParams) -> String {
         t.push_str(&format!(
             "  iteration {:>2}  cost {}  max |r| {} N  p = [{}]\n",
             it.iteration,
-            crate::report::format::sig(it.cost, 3),
-            crate::report::format::sig(it.max_abs_residual, 3),
+            crate::format::sig(it.cost, 3),
+            crate::format::sig(it.max_abs_residual, 3),
             p.join(", ")
         ));
     }
@@ -214,7 +214,7 @@ fn fit_text(f: &crate::design::check_force::FittedParams) -> String {
         t.push_str(&format!(
             "  {path}: {} -> {}{}\n",
             readable(f.initial[k]),
-            crate::report::format::with_bound(f.fit.params[k], f.fit.std_errors[k], "")
+            crate::format::with_bound(f.fit.params[k], f.fit.std_errors[k], "")
                 + if f.fit.std_errors[k].is_none() {
                     " (no standard error: no residual degrees of freedom)"
                 } else {

@@ -130,7 +130,7 @@ pub fn run_design(args: DesignArgs) -> crate::error::Result<()> {
 pub fn check_requirements(
     reqs: &[crate::design::requirements::Requirement],
 ) -> crate::error::Result<()> {
-    use crate::report::format::readable;
+    use crate::format::readable;
     let failed: Vec<String> = reqs
         .iter()
         .filter(|r| !r.pass)
@@ -157,8 +157,8 @@ pub fn check_requirements(
 
 /// The headline rows of the summary: (label, value with unit).
 fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, String)> {
+    use crate::format::readable;
     use crate::report::design_report::{f1_note, opt_with_bound, with_bound};
-    use crate::report::format::readable;
     let s = &eval.summary;
     let ms_bound = |v: Option<f64>, b: Option<f64>| match v {
         None => "no contact".to_string(),
@@ -233,7 +233,7 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
 /// The servo rows of the summary: what the SAS gains over the DSA, the 120 Hz current and
 /// both loops' margins.
 fn servo_rows(s: &crate::design::evaluate::Summary) -> Vec<(String, String)> {
-    use crate::report::format::{readable, readable_opt};
+    use crate::format::{readable, readable_opt};
     let margins = |gm: Option<f64>, pm: Option<f64>| {
         format!("{} dB, {} deg", readable_opt(gm), readable_opt(pm))
     };
@@ -268,7 +268,7 @@ fn servo_rows(s: &crate::design::evaluate::Summary) -> Vec<(String, String)> {
 /// The requirement table of the summary and, per failed requirement, the file values that
 /// move it most.
 fn requirements_text(reqs: &[crate::design::requirements::Requirement]) -> String {
-    use crate::report::format::{readable, spelling, text_table, Align};
+    use crate::format::{readable, spelling, text_table, Align};
     let rows: Vec<Vec<String>> = reqs
         .iter()
         .map(|r| {
@@ -312,9 +312,9 @@ fn requirements_text(reqs: &[crate::design::requirements::Requirement]) -> Strin
 }
 
 /// The one-screen summary printed by `stiffact design`: numbers by the report's rule
-/// ([`crate::report::format`]), text left-aligned and numbers right-aligned.
+/// ([`crate::format`]), text left-aligned and numbers right-aligned.
 pub fn summary_text(eval: &crate::design::evaluate::Evaluation, out: &std::path::Path) -> String {
-    use crate::report::format::{text_table, Align};
+    use crate::format::{text_table, Align};
     let mut t = format!("stiffact design: {}\n", eval.provenance.input_file);
     let rows: Vec<Vec<String>> = headline_rows(eval)
         .into_iter()

@@ -265,7 +265,7 @@ fn print_eddy(
         opt(s.operating_time_s, 1e3, "ms"),
         opt(t.with_eddy.as_ref().and_then(|w| w.result.operating_time_s), 1e3, "ms"),
         opt(t.without_eddy.result.operating_time_s, 1e3, "ms"),
-        crate::report::format::spelling(&t.order),
+        crate::format::spelling(&t.order),
         t.mesh_scale,
         t.nodes
     );
@@ -298,7 +298,7 @@ fn print_text(r: &MechanicsReport) {
     println!(
         "tip lateral: {:.4e} N/m ({}; pinned {:.4e}, guided {:.4e}); dominant path: {}",
         s.tip_lateral_n_per_m,
-        crate::report::format::spelling(&r.chain.tip_condition),
+        crate::format::spelling(&r.chain.tip_condition),
         r.chain.tip_lateral_pinned_n_per_m,
         r.chain.tip_lateral_guided_n_per_m,
         s.tip_lateral_dominant_path
@@ -308,7 +308,7 @@ fn print_text(r: &MechanicsReport) {
         "contact at {:.4} A: {} N ({}; readings of Eq. 10: remaining-gap {:.4} N, literal-remaining-gap {:.4} N, literal-rest-gap {:.4} N)",
         s.contact_current_a,
         with_bound(s.contact_force_n, s.contact_force_bound_n),
-        crate::report::format::spelling(&r.eq10_reading),
+        crate::format::spelling(&r.eq10_reading),
         r.eq10.remaining_gap_n,
         r.eq10.literal_remaining_gap_n,
         r.eq10.literal_rest_gap_n

@@ -347,7 +347,7 @@ fn print_table(r: &MeshReport) {
     );
     println!(
         "mesh          {} {}, {} nodes ({} vertices), {} triangles, built in {:.1} ms",
-        crate::report::format::spelling(&q.order),
+        crate::format::spelling(&q.order),
         r.method.name(),
         q.nodes,
         q.vertices,

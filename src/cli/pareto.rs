@@ -118,9 +118,9 @@ fn point_files(
             p.k,
             p.role,
             r.front.a.quantity.key(),
-            p.a.map_or("n/a".into(), crate::report::format::readable),
+            p.a.map_or("n/a".into(), crate::format::readable),
             r.front.b.quantity.key(),
-            p.b.map_or("n/a".into(), crate::report::format::readable),
+            p.b.map_or("n/a".into(), crate::format::readable),
         )];
         let file = crate::design::optimum::marked_file(text, source, &vars, x, command, &summary)?;
         out.push(OutFile {

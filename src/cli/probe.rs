@@ -166,8 +166,8 @@ fn probe(
                     format!(
                         "the point is outside the mesh of {} (r from 0 to {} mm, |z| up to {} mm)",
                         geom.source,
-                        report::format::readable(geom.outer.extent_m * 1e3),
-                        report::format::readable(geom.outer.extent_m * 1e3)
+                        crate::format::readable(geom.outer.extent_m * 1e3),
+                        crate::format::readable(geom.outer.extent_m * 1e3)
                     ),
                 )
             })
@@ -215,8 +215,8 @@ fn points_table(r: &ProbeResult) -> report::data::Table {
     );
     for p in &r.points {
         t.row(vec![
-            report::format::clean(p.r_m * 1e3).into(),
-            report::format::clean(p.z_m * 1e3).into(),
+            crate::format::clean(p.r_m * 1e3).into(),
+            crate::format::clean(p.z_m * 1e3).into(),
             p.region.as_str().into(),
             p.a_phi_wb_per_m.into(),
             p.flux_wb.into(),
@@ -289,7 +289,7 @@ fn write_outputs(dir: &std::path::Path, r: &ProbeResult) -> crate::error::Result
 /// The text `stiffact probe` prints: the points, then the integrals, numbers by the report's
 /// rule.
 pub fn probe_text(r: &ProbeResult) -> String {
-    use report::format::{readable, si, um};
+    use crate::format::{readable, si, um};
     let mut t = format!(
         "gap {} um, current {} A: force {} (virtual work), energy {}\n",
         um(r.gap_m),
@@ -308,7 +308,7 @@ pub fn probe_text(r: &ProbeResult) -> String {
 
 /// The table of the probed points.
 fn points_text(r: &ProbeResult) -> String {
-    use report::format::{readable, text_table, Align};
+    use crate::format::{readable, text_table, Align};
     let rows: Vec<Vec<String>> = r
         .points
         .iter()
@@ -348,7 +348,7 @@ fn points_text(r: &ProbeResult) -> String {
 
 /// The table of the block integrals per region.
 fn integrals_text(r: &ProbeResult) -> String {
-    use report::format::{readable, si, text_table, Align};
+    use crate::format::{readable, si, text_table, Align};
     let rows: Vec<Vec<String>> = r
         .integrals
         .iter()

@@ -272,7 +272,7 @@ fn print_sas(cfg: &ServoConfig, eval: &ServoEvaluation) {
     let s = &eval.sas;
     println!(
         "SAS loop (Fig. 16, Eq. 11 {}):",
-        crate::report::format::spelling(&cfg.eq11)
+        crate::format::spelling(&cfg.eq11)
     );
     println!(
         "  stable {}  GM {} dB  PM {} deg  f_gc {} Hz  f_pc {} Hz  120 Hz current ratio {:.1}",

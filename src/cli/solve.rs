@@ -266,16 +266,16 @@ pub fn run_solve(args: SolveArgs) -> crate::error::Result<()> {
 }
 
 /// The text `stiffact solve` prints: every number by the report's rule
-/// ([`crate::report::format`]: 4 significant digits, SI prefixes), K(z) in (H/m)^2, "n/a" for
+/// ([`crate::format`]: 4 significant digits, SI prefixes), K(z) in (H/m)^2, "n/a" for
 /// what is undefined at zero current.
 pub fn solve_text(r: &fem::SolveReport) -> String {
-    use crate::report::format::readable;
+    use crate::format::readable;
     use std::fmt::Write as _;
     let mut t = String::new();
     let _ = writeln!(
         t,
         "gap {} um, current {} A, {} nodes, {} Newton steps",
-        crate::report::format::um(r.gap_m),
+        crate::format::um(r.gap_m),
         readable(r.current_a),
         r.nodes,
         r.newton_iterations
@@ -296,8 +296,8 @@ pub fn solve_text(r: &fem::SolveReport) -> String {
         .map(|(k, v)| vec![k.to_string(), v.clone()])
         .chain(peaks.into_iter().map(|(k, v)| vec![k, v]))
         .collect();
-    use crate::report::format::Align;
-    t.push_str(&crate::report::format::text_table(
+    use crate::format::Align;
+    t.push_str(&crate::format::text_table(
         0,
         &[Align::Left, Align::Left],
         &["", ""],
@@ -309,15 +309,14 @@ pub fn solve_text(r: &fem::SolveReport) -> String {
 /// The rows of [`solve_text`] before the peaks: forces with their bound and disagreement,
 /// flux linkage, slopes, inductances, energies and K(z).
 fn solve_rows(r: &fem::SolveReport) -> [(&'static str, String); 8] {
-    use crate::report::format::{readable, si};
+    use crate::format::{readable, si, with_bound};
     let b = r.error_bound();
     [
         (
             "force (virtual work)",
             format!(
-                "{} (+/- {} discretisation bound)",
-                si(r.force_virtual_work_n, "N"),
-                si(b.force_n, "N")
+                "{} (discretisation bound)",
+                with_bound(r.force_virtual_work_n, Some(b.force_n), "N")
             ),
         ),
         (
@@ -325,19 +324,13 @@ fn solve_rows(r: &fem::SolveReport) -> [(&'static str, String); 8] {
             format!(
                 "{} (disagreement {})",
                 si(r.force_stress_tensor_n, "N"),
-                r.force_disagreement.map_or_else(
-                    || "n/a: no force".into(),
-                    |d| crate::report::format::sig(d, 2)
-                )
+                r.force_disagreement
+                    .map_or_else(|| "n/a: no force".into(), |d| crate::format::sig(d, 2))
             ),
         ),
         (
             "flux linkage",
-            format!(
-                "{} (+/- {})",
-                si(r.flux_linkage_wb, "Wb"),
-                si(b.flux_linkage_wb, "Wb")
-            ),
+            with_bound(r.flux_linkage_wb, Some(b.flux_linkage_wb), "Wb"),
         ),
         ("dF/dI (tangent)", si(r.force_di_n_per_a, "N/A")),
         ("inductance lambda/I", si(r.inductance_h, "H")),
@@ -430,12 +423,12 @@ pub fn run_sweep(args: SweepArgs) -> crate::error::Result<()> {
 /// The table `stiffact sweep` prints: one row per point, numbers by the report's rule, gaps
 /// without binary round-off, K "n/a" at zero current.
 pub fn sweep_text(sw: &fem::SweepResult) -> String {
-    use crate::report::format::{readable, spelling, text_table, um, Align};
+    use crate::format::{readable, spelling, text_table, um, Align};
     let head = format!(
         "{} nodes, {} elements, {} s\n",
         sw.nodes,
         spelling(&sw.order),
-        crate::report::format::fixed(sw.elapsed_s, 2)
+        crate::format::fixed(sw.elapsed_s, 2)
     );
     let rows: Vec<Vec<String>> = sw
         .points

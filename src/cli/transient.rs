@@ -558,7 +558,7 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
         "{} nodes, {} unknowns, {}, {} steps accepted, {} rejected, {} field solves, {} Newton steps, {} factorizations, {:.2} s",
         g.nodes,
         g.unknowns,
-        crate::report::format::spelling(&r.scheme),
+        crate::format::spelling(&r.scheme),
         r.accepted_steps,
         r.rejected_steps,
         r.field_solves,

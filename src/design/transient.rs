@@ -587,19 +587,11 @@ fn ms(t: Option<f64>) -> String {
     t.map_or("none (no contact)".into(), |t| format!("{:.3} ms", t * 1e3))
 }
 
-/// The run's operating time with its bound, "0.648 +/- 0.002 ms" (the bound's digits at
-/// least to the first significant one).
+/// The run's operating time with its bound by the one value +/- bound rule
+/// ([`crate::format::with_bound`]: "0.6480 +/- 0.0021 ms").
 fn ms_bounded(r: &DesignRun) -> String {
     match (r.result.operating_time_s, r.operating_time_bound) {
-        (Some(t), Some(b)) => {
-            let e = b.total_s() * 1e3;
-            let digits = if e > 0.0 {
-                (-e.log10().floor()).clamp(3.0, 6.0) as usize
-            } else {
-                3
-            };
-            format!("{:.*} +/- {:.*} ms", digits, t * 1e3, digits, e)
-        }
+        (Some(t), Some(b)) => crate::format::with_bound(t * 1e3, Some(b.total_s() * 1e3), "ms"),
         (t, _) => ms(t),
     }
 }

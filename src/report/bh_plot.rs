@@ -74,7 +74,7 @@ pub fn bh_plot(eval: &Evaluation, geom: &Geometry) -> Option<LinePlot> {
                     format!(
                         "{} at the {what} ({} T)",
                         r.name,
-                        super::format::readable(p.b_max_t)
+                        crate::format::readable(p.b_max_t)
                     ),
                     vec![c.h_of_b(p.b_max_t)],
                     vec![p.b_max_t],

@@ -123,7 +123,7 @@ fn element_names(prefix: &str, a: &[Value]) -> Vec<String> {
         if let (Some(g), Some(i)) = (f("gap_m"), f("current_a")) {
             return Some(format!(
                 "gap {} um, {} A",
-                super::format::um(g),
+                crate::format::um(g),
                 super::data::num(i)
             ));
         }
@@ -330,7 +330,7 @@ fn printable(t: &str) -> String {
 /// The comparison as text: inputs, headlines, everything else, each a table whose columns are
 /// as wide as their widest value (nothing is cut).
 pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
-    use super::format::{text_table, Align};
+    use crate::format::{text_table, Align};
     use std::fmt::Write as _;
     let mut s = String::new();
     let _ = writeln!(s, "A = {}\nB = {}", printable(a_name), printable(b_name));
@@ -374,12 +374,12 @@ pub fn comparison_text(c: &Comparison, a_name: &str, b_name: &str) -> String {
                     shown(&x.b),
                     // the difference of two shortest-form values, without binary round-off
                     x.delta
-                        .map_or(String::new(), |d| super::data::num(super::format::clean(d))),
+                        .map_or(String::new(), |d| super::data::num(crate::format::clean(d))),
                     x.relative.map_or(String::new(), |r| {
                         format!(
                             "{}{} %",
                             if r > 0.0 { "+" } else { "" },
-                            super::format::sig(100.0 * r, 3)
+                            crate::format::sig(100.0 * r, 3)
                         )
                     }),
                 ]

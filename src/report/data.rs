@@ -29,21 +29,7 @@ use std::fmt::Write as _;
 /// `_ratio` (`docs/report-json.md` lists every change).
 pub const FORMAT_VERSION: u32 = 2;
 
-/// The shortest round-trip text of `v` (see the module rules); empty for non-finite values.
-pub fn num(v: f64) -> String {
-    if !v.is_finite() {
-        return String::new();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if (1e-3..1e15).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use crate::format::num;
 
 /// One cell of a table.
 #[derive(Debug, Clone, PartialEq)]

@@ -189,7 +189,7 @@ pub fn sweep_plots(sw: &crate::fem::SweepResult) -> Vec<(String, super::plot::Li
     let gaps_um: Vec<f64> = sw
         .gaps_m
         .iter()
-        .map(|g| super::format::clean(g * 1e6))
+        .map(|g| crate::format::clean(g * 1e6))
         .collect();
     let per_gap = |f: &dyn Fn(&crate::fem::SolveReport) -> f64, title: &str, y: &str| {
         let mut p = LinePlot::new(title, "Current (A)", y);
@@ -209,7 +209,7 @@ pub fn sweep_plots(sw: &crate::fem::SweepResult) -> Vec<(String, super::plot::Li
         for ic in (0..nc).filter(|&ic| (0..ng).any(|ig| f(sw.at(ig, ic)).is_finite())) {
             let ys = (0..ng).map(|ig| f(sw.at(ig, ic))).collect();
             p = p.with_series(Series::new(
-                format!("I = {} A", super::format::readable(sw.currents_a[ic])),
+                format!("I = {} A", crate::format::readable(sw.currents_a[ic])),
                 gaps_um.clone(),
                 ys,
             ));
@@ -312,7 +312,7 @@ pub fn sweep_table(sw: &crate::fem::SweepResult) -> super::data::Table {
     );
     for p in &sw.points {
         t.row(vec![
-            super::format::clean(p.gap_m * 1e6).into(),
+            crate::format::clean(p.gap_m * 1e6).into(),
             p.current_a.into(),
             p.force_n.into(),
             p.force_stress_tensor_n.into(),
@@ -338,7 +338,7 @@ pub fn line_table(p: &crate::fem::probe::LineProbe, gap_m: f64) -> super::data::
         &format!(
             "B along the line '{}' at gap {} um: one row per sample",
             p.name,
-            super::format::um(gap_m)
+            crate::format::um(gap_m)
         ),
         vec![
             col("s_mm", "mm", "distance from the line's start"),
@@ -364,9 +364,9 @@ pub fn line_table(p: &crate::fem::probe::LineProbe, gap_m: f64) -> super::data::
     for x in &p.samples {
         let b = [x.b_r_t, x.b_z_t];
         t.row(vec![
-            super::format::clean(x.s_m * 1e3).into(),
-            super::format::clean(x.r_m * 1e3).into(),
-            super::format::clean(x.z_m * 1e3).into(),
+            crate::format::clean(x.s_m * 1e3).into(),
+            crate::format::clean(x.r_m * 1e3).into(),
+            crate::format::clean(x.z_m * 1e3).into(),
             x.b_r_t.into(),
             x.b_z_t.into(),
             x.b_r_t.hypot(x.b_z_t).into(),
@@ -403,7 +403,7 @@ pub fn line_plot(name: &str, fields: &[&FieldData]) -> Option<super::plot::LineP
     for f in fields {
         if let Some(p) = f.lines.iter().find(|l| l.name == name) {
             let s: Vec<f64> = p.samples.iter().map(|x| x.s_m * 1e3).collect();
-            let gap = format!("gap {} um", super::format::um(f.gap_m));
+            let gap = format!("gap {} um", crate::format::um(f.gap_m));
             let (tv, nv) = line_frame(p);
             let along = |v: [f64; 2]| -> Vec<f64> {
                 p.samples

@@ -11,7 +11,6 @@ pub mod design_report;
 pub mod export;
 pub mod field;
 pub mod field_picture;
-pub mod format;
 pub mod html;
 pub mod mesh_picture;
 pub mod outdir;

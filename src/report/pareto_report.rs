@@ -3,13 +3,13 @@
 //! `pareto.png`) and the terminal text.
 
 use super::data::{col, Cell, Column, Table};
-use super::format::readable_opt;
 use super::plot::{LinePlot, Series};
 use super::section::{write_files, OutFile, SectionOutput};
 use super::ReportError;
 use crate::design::chain::Quantity;
 use crate::design::pareto::{Goal, PointDetail, Status};
 use crate::design::pareto_record::{FrontRecord, FrontVariable};
+use crate::format::readable_opt;
 use std::path::Path;
 
 /// The CSV column of a quantity: its report.json key, `_ratio` added to a quantity without a

@@ -352,7 +352,7 @@ pub fn write_check_force(
     let plot = LinePlot::new(
         format!(
             "Contact force versus current (paper Fig. 13 form; Eq. 10 read as {}, 0 = no contact)",
-            super::format::spelling(&check.eq10_reading)
+            crate::format::spelling(&check.eq10_reading)
         ),
         "Current (A)",
         "Contact force (N)",

@@ -7,7 +7,6 @@
 
 use super::data::{col, Table};
 use super::field::vtk_text;
-use super::format::readable;
 use super::html::{kv, table, Block};
 use super::plot::{Figure, LinePlot, Series};
 use super::section::{Plot, SectionOutput};
@@ -15,6 +14,7 @@ use super::ReportError;
 use crate::design::transient::DesignTransient;
 use crate::fem::transient::CurrentSnapshot;
 use crate::fem::FieldData;
+use crate::format::readable;
 use std::fmt::Write as _;
 
 /// The field data (mesh, flux lines) of a snapshot.
@@ -91,7 +91,7 @@ pub fn snapshot_picture(
         title: format!(
             "eddy-current density J_phi (colour, signed) and flux lines; t = {} ms, gap {} um, i = {} A",
             readable(snap.t_s * 1e3),
-            super::format::um(snap.gap_m),
+            crate::format::um(snap.gap_m),
             readable(snap.current_a)
         ),
         bar: "J_phi (A/mm2)".into(),
@@ -245,7 +245,7 @@ fn runs_table(t: &DesignTransient) -> Table {
                 r.current_a[k].into(),
                 r.flux_linkage_wb[k].into(),
                 r.force_n[k].into(),
-                super::format::clean(r.gap_um[k]).into(),
+                crate::format::clean(r.gap_um[k]).into(),
                 r.eddy_loss_w[k].into(),
             ]);
         }

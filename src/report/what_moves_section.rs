@@ -5,12 +5,12 @@
 //! `what_moves.csv`.
 
 use super::data::{col, Column, Table};
-use super::format::{readable, readable_opt, sig};
 use super::html::{table, Block};
 use super::section::SectionOutput;
 use super::ReportError;
 use crate::design::evaluate::Evaluation;
 use crate::design::sensitivities::WhatMoves;
+use crate::format::{readable, readable_opt, sig};
 
 /// The columns of a sensitivity CSV, one line per (quantity, parameter): `what_moves.csv` of
 /// the design and `sensitivities.csv` of `stiffact sensitivities` share them. The values'

@@ -19,11 +19,12 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layer order, lowest first. `schema` (the serde mirror of the geometry file), `limits` (the
-/// plausibility table every reader checks against) and `case`
-/// (a validation case's result row) are plain data that every stage may read; `validation`
+/// plausibility table every reader checks against), `case` (a validation case's result row) and
+/// `format` (the one rule by which numbers are written for people) are plain data and pure
+/// functions that every stage may read; `validation`
 /// runs every stage's validation cases, beside `design`.
 const LAYERS: &[&[&str]] = &[
-    &["schema", "case", "limits"],
+    &["schema", "case", "limits", "format"],
     &["geometry", "materials"],
     &["mesh"],
     &["fem"],

@@ -94,7 +94,7 @@ fn field_outputs(
              (red frame on the left).",
             readable(pic.max_drawn),
             readable(crate::report::field::b_scale_t(field)),
-            crate::report::format::um(field.gap_m),
+            crate::format::um(field.gap_m),
             readable(field.current_a)
         ),
     )?;
@@ -134,11 +134,11 @@ fn saturation_table(what: &str, op: &crate::fem::SolveReport) -> Block {
         &format!(
             "Saturation at the {what} ({} um) and contact current: peak |B| per region over the quadrature points \
              (force {} N, stress tensor {} N, disagreement {})",
-            crate::report::format::um(op.gap_m),
+            crate::format::um(op.gap_m),
             readable(op.force_n),
             readable(op.force_stress_tensor_n),
             op.force_disagreement
-                .map_or_else(|| "n/a".into(), |d| crate::report::format::sig(d, 2))
+                .map_or_else(|| "n/a".into(), |d| crate::format::sig(d, 2))
         ),
         &["region", "peak |B| (T)"],
         rows,

@@ -67,7 +67,7 @@ fn spring_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, Stri
             "moving mass",
             format!(
                 "{} ({})",
-                crate::report::format::si(m.moving_mass_kg * 1e3, "g"),
+                crate::format::si(m.moving_mass_kg * 1e3, "g"),
                 m.mass_source
             ),
         ),
@@ -108,8 +108,8 @@ fn contact_rows(m: &crate::mechanics::MechanicsReport) -> Vec<(&'static str, Str
             "stick: limiting / expected amplitude",
             format!(
                 "{} / {}",
-                crate::report::format::si(m.stick.limiting_amplitude_m, "m"),
-                crate::report::format::si(m.stick.expected_amplitude_m, "m")
+                crate::format::si(m.stick.limiting_amplitude_m, "m"),
+                crate::format::si(m.stick.expected_amplitude_m, "m")
             ),
         ),
         (

@@ -51,9 +51,9 @@ pub(crate) fn g(v: f64) -> String {
     readable(v)
 }
 
-pub use super::format::{readable, readable_opt};
+pub use crate::format::{readable, readable_opt};
 
-/// A headline with its bound by the one rule ([`super::format::with_bound`]: the bound to 2
+/// A headline with its bound by the one rule ([`crate::format::with_bound`]: the bound to 2
 /// significant digits, the value to the same decimal place, "2.28800 +/- 0.00057"), keeping
 /// apart the two cases that rule prints as the value alone: "+/- 0" when the bound is exactly
 /// zero (the number does not move with any error source, see [`f1_note`]) and "(no bound)"
@@ -62,7 +62,7 @@ pub fn with_bound(v: f64, bound: Option<f64>) -> String {
     match bound {
         None => format!("{} (no bound)", readable(v)),
         Some(0.0) => format!("{} +/- 0", readable(v)),
-        Some(b) => super::format::with_bound(v, Some(b), ""),
+        Some(b) => crate::format::with_bound(v, Some(b), ""),
     }
 }
 
@@ -206,12 +206,12 @@ mod tests {
 
     #[test]
     fn a_headline_shows_the_digits_its_bound_knows_and_tells_zero_from_no_bound() {
-        // the one rule of report::format::with_bound: bound to 2 digits, value to its place
+        // the one rule of crate::format::with_bound: bound to 2 digits, value to its place
         assert_eq!(with_bound(1.243781, Some(3.7e-4)), "1.24378 +/- 0.00037");
         assert_eq!(with_bound(1507.19, Some(32.0)), "1507 +/- 32");
         assert_eq!(
             with_bound(1.243781, Some(3.7e-4)),
-            super::super::format::with_bound(1.243781, Some(3.7e-4), "")
+            crate::format::with_bound(1.243781, Some(3.7e-4), "")
         );
         // exact zero and no bound stay apart (the general rule prints both as the value alone)
         assert_eq!(with_bound(1507.19, Some(0.0)), "1507 +/- 0");

@@ -43,7 +43,7 @@ fn verdict_rows(eval: &Evaluation) -> Vec<Vec<String>> {
                 format!("{} {}", r.bound.symbol(), readable(limit)),
                 unit.to_string(),
                 if r.pass { "pass".into() } else { "FAIL".into() },
-                crate::report::format::spelling(&r.basis),
+                crate::format::spelling(&r.basis),
                 r.source.clone(),
                 r.depends_on.join(", "),
             ]
@@ -78,7 +78,7 @@ fn requirements_table(eval: &Evaluation) -> Table {
             r.limit.into(),
             r.unit.as_str().into(),
             r.pass.into(),
-            crate::report::format::spelling(&r.basis).into(),
+            crate::format::spelling(&r.basis).into(),
             r.source.as_str().into(),
         ]);
     }

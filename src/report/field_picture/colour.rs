@@ -102,7 +102,7 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> (Vec<f64>, usize) {
 
 /// A tick label with `decimals` decimals, never "-0".
 pub fn tick_label(v: f64, decimals: usize) -> String {
-    crate::report::format::fixed(v, decimals)
+    crate::format::fixed(v, decimals)
 }
 
 /// The colours a picture is made of, for its indexed PNG: the scale's bands, the same darkened

@@ -81,11 +81,7 @@ pub(super) fn draw<DB: DrawingBackend>(
         let title = if k == 0 {
             names[0].to_string()
         } else {
-            format!(
-                "{} ({} um)",
-                names[1],
-                crate::report::format::um(pic.data.gap_m)
-            )
+            format!("{} ({} um)", names[1], crate::format::um(pic.data.gap_m))
         };
         let kind = PanelKind {
             full: k == 0,
@@ -301,7 +297,7 @@ fn colour_bar<DB: DrawingBackend>(
     ))
     .map_err(plot_err)?;
     let (ticks, decimals) = nice_ticks(lo, hi, 6);
-    let top_label = crate::report::format::readable(hi);
+    let top_label = crate::format::readable(hi);
     for t in ticks {
         let ty = to_y(t);
         // a tick too close to the top label would overlap it

@@ -151,8 +151,8 @@ pub fn b_picture(data: &FieldData, flux_lines: usize) -> Result<Rendered, Report
         scale: None,
         title: format!(
             "|B| (colour, interpolated from the P2 field) and flux lines (2 pi r A_phi); gap {} um, I = {} A",
-            super::format::um(data.gap_m),
-            super::format::readable(data.current_a)
+            crate::format::um(data.gap_m),
+            crate::format::readable(data.current_a)
         ),
         bar: "|B| (T)".into(),
         flux_lines,

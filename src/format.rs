@@ -173,10 +173,26 @@ pub fn clean(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
+/// The shortest round-trip text of `v` (the data-file rule: full precision, plain decimals for 1e-3 <= |v| < 1e15); empty for non-finite values.
+pub fn num(v: f64) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A length in m as um for names and tables, cleaned ([`clean`]) and in shortest form:
 /// 1.2400000000000004e-5 m is "12.4".
 pub fn um(v_m: f64) -> String {
-    super::data::num(clean(v_m * 1e6))
+    num(clean(v_m * 1e6))
 }
 
 /// The serde spelling of a unit-like enum value (the geometry file's or the flag's word:
