@@ -825,7 +825,11 @@ fn bound_kappa(name: &str, gap: f64, cur: f64) {
 
 fn main() {
     if std::env::args().any(|a| a == "bound") {
-        let only = std::env::args().skip_while(|a| a != "bound").nth(1);
+        // `cargo bench` appends `--bench`: a flag is not a case name
+        let only = std::env::args()
+            .skip_while(|a| a != "bound")
+            .nth(1)
+            .filter(|a| !a.starts_with("--"));
         bound_table(only.as_deref());
         return;
     }
@@ -844,7 +848,10 @@ fn main() {
         return;
     }
     if std::env::args().any(|a| a == "boundcosts") {
-        let file = std::env::args().skip_while(|a| a != "boundcosts").nth(1);
+        let file = std::env::args()
+            .skip_while(|a| a != "boundcosts")
+            .nth(1)
+            .filter(|a| !a.starts_with("--"));
         bound_costs(file.as_deref());
         return;
     }
