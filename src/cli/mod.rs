@@ -225,3 +225,48 @@ fn check_gap_flag(
         other => other.into(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    const README: &str = include_str!("../../README.md");
+
+    /// Every code [`super::exit_code`] and the interrupt handler return is in the README's
+    /// exit-code paragraph, with its number taken from the code, not from the text.
+    #[test]
+    fn the_readme_names_every_exit_code_the_binary_returns() {
+        let text = README.split_whitespace().collect::<Vec<_>>().join(" ");
+        let codes = [
+            "Exit codes: 0 success;".to_string(),
+            "; 1 a computation failed".into(),
+            "; 2 bad input".into(),
+            "; 3 output could not be written;".into(),
+            format!(
+                "; {} `design --check` found a failed requirement",
+                crate::error::REQUIREMENT_FAILED_EXIT_CODE
+            ),
+            format!(
+                "; {} interrupted by SIGINT, SIGTERM or SIGHUP",
+                crate::report::outdir::EXIT_INTERRUPTED
+            ),
+        ];
+        for c in codes {
+            assert!(text.contains(&c), "README lacks {c:?}");
+        }
+    }
+
+    /// The README's install line and minimum Rust version are Cargo.toml's.
+    #[test]
+    fn the_readme_states_the_install_command_and_the_manifests_rust_version() {
+        let manifest = include_str!("../../Cargo.toml");
+        let version = manifest
+            .lines()
+            .find_map(|l| l.strip_prefix("rust-version = "))
+            .expect("Cargo.toml sets rust-version")
+            .trim_matches('"');
+        assert!(
+            README.contains(&format!("Rust {version} or newer")),
+            "README does not state Rust {version}"
+        );
+        assert!(README.contains("`cargo install --path .`"));
+    }
+}
