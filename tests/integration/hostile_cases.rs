@@ -1296,6 +1296,20 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                 },
             },
             Case {
+                name: "compare_a_report_with_a_key_given_twice",
+                check: |d| {
+                    // serde_json's Value keeps the last of two values of one key without a
+                    // word: the value compared was not the first one a reader sees
+                    let a = d.join("a.json");
+                    let b = d.join("b.json");
+                    std::fs::write(&a, r#"{"f1_hz": 930, "servo": {"sas": {"x": 1, "x": 2}}}"#)
+                        .unwrap();
+                    std::fs::write(&b, r#"{"f1_hz": 930, "servo": {"sas": {"x": 1}}}"#).unwrap();
+                    let o = run(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+                    expect(&o, 2, &["a.json", "\"servo.sas.x\" twice"])
+                },
+            },
+            Case {
                 name: "compare_a_report_above_the_cap_is_not_read",
                 check: |d| {
                     let a = d.join("a.json");
