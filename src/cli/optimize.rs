@@ -55,13 +55,13 @@ pub struct OptimizeArgs {
     #[arg(long = "require")]
     pub require: Vec<String>,
     /// Model evaluations allowed (all rounds).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = crate::limits::flags::MAX_EVALUATIONS.default_count())]
     pub max_evaluations: usize,
     /// Rounds (a re-adapted mesh each).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = crate::limits::flags::MAX_ROUNDS.default_count())]
     pub max_rounds: usize,
     /// Largest move of a variable in one round, as a share of its range (0 to 1).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = crate::limits::flags::MOVE_LIMIT.default_value())]
     pub move_limit: f64,
     /// `--out` and `--force`.
     #[command(flatten)]
@@ -115,30 +115,7 @@ pub fn request_for(
     objective: Quantity,
     maximize: bool,
 ) -> crate::error::Result<Request> {
-    if !(2..=10_000).contains(&args.max_evaluations) {
-        return Err(bad(
-            "--max-evaluations",
-            format!("{} must be 2..10000", args.max_evaluations),
-        ));
-    }
-    if !(1..=20).contains(&args.max_rounds) {
-        return Err(bad(
-            "--max-rounds",
-            format!("{} must be 1..20", args.max_rounds),
-        ));
-    }
-    if !(args.move_limit > 0.0 && args.move_limit <= 1.0) {
-        return Err(bad(
-            "--move-limit",
-            format!("{} must be in (0, 1]", args.move_limit),
-        ));
-    }
-    if args.vary.len() > 30 {
-        return Err(bad(
-            "--vary",
-            format!("{} variables; at most 30", args.vary.len()),
-        ));
-    }
+    check_counts(args)?;
     let vars = optimum::parse_varies(&args.vary)?;
     let constraints = if args.require.is_empty() {
         optimum::file_constraints(input)?
@@ -154,6 +131,18 @@ pub fn request_for(
         max_rounds: args.max_rounds,
         move_limit: args.move_limit,
     })
+}
+
+/// The ranges of the optimiser's settings and of the number of variables
+/// ([`crate::limits::flags`]), before anything is read.
+fn check_counts(args: &OptimizeArgs) -> crate::error::Result<()> {
+    use crate::limits::flags::{MAX_EVALUATIONS, MAX_ROUNDS, MOVE_LIMIT, OPTIMIZE_VARIABLES};
+    let flags = crate::limits::Source::FLAGS;
+    flags.count(&MAX_EVALUATIONS, "--max-evaluations", args.max_evaluations)?;
+    flags.count(&MAX_ROUNDS, "--max-rounds", args.max_rounds)?;
+    flags.check(&MOVE_LIMIT, "--move-limit", args.move_limit)?;
+    flags.count(&OPTIMIZE_VARIABLES, "--vary (variables)", args.vary.len())?;
+    Ok(())
 }
 
 /// The command as typed (for the written files' headers).

@@ -21,7 +21,10 @@ use super::optimize::OptimizeArgs;
 pub fn run(args: &OptimizeArgs) -> crate::error::Result<()> {
     let spec = args.pareto.as_deref().unwrap_or_default();
     let (a, b) = pareto::parse_pareto(spec)?;
-    let n = pareto::check_points(args.points.unwrap_or(5))?;
+    let n = pareto::check_points(
+        args.points
+            .unwrap_or(crate::limits::flags::PARETO_POINTS.default_count()),
+    )?;
     let shard = match &args.shard {
         Some(s) => pareto::check_shard(Shard::parse(s)?, n)?,
         None => Shard::WHOLE,

@@ -29,7 +29,7 @@ pub struct SensitivitiesArgs {
     pub of: Vec<String>,
     /// Rows printed per quantity (largest normalised sensitivity first; all are in --json and
     /// --out).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = crate::limits::flags::SENSITIVITY_TOP.default_count())]
     pub top: usize,
     /// `--out` and `--force`.
     #[command(flatten)]
@@ -64,12 +64,11 @@ fn quantities(of: &[String]) -> crate::error::Result<Vec<Quantity>> {
 /// failed solve (1), `--out` not writable (3).
 pub fn run(args: SensitivitiesArgs) -> crate::error::Result<()> {
     let qs = quantities(&args.of)?;
-    if !(1..=1000).contains(&args.top) {
-        return Err(crate::Error::Argument {
-            arg: "--top".into(),
-            problem: format!("{} must be 1..1000", args.top),
-        });
-    }
+    crate::limits::Source::FLAGS.count(
+        &crate::limits::flags::SENSITIVITY_TOP,
+        "--top",
+        args.top,
+    )?;
     let (input, _) = super::design::load_input(&args.geometry)?;
     let dir = crate::report::outdir::open_optional(
         args.output.out.as_deref(),

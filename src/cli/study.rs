@@ -195,12 +195,7 @@ fn all_failed<'a, E: std::fmt::Display + 'a>(
 }
 
 fn check_monte_carlo(n: usize) -> crate::error::Result<()> {
-    if !(2..=MAX_MONTE_CARLO).contains(&n) {
-        return Err(crate::Error::Argument {
-            arg: "--monte-carlo".into(),
-            problem: format!("{n} samples; give 2 to {MAX_MONTE_CARLO}"),
-        });
-    }
+    crate::limits::Source::FLAGS.count(&crate::limits::flags::MONTE_CARLO, "--monte-carlo", n)?;
     Ok(())
 }
 

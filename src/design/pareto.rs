@@ -47,8 +47,8 @@ use super::requirements::Bound;
 use super::shard::Shard;
 use super::DesignError;
 
-/// Most points of a front (each is one optimisation).
-pub const MAX_POINTS: usize = 100;
+/// Most points of a front (each is one optimisation): [`crate::limits::flags::PARETO_POINTS`].
+pub const MAX_POINTS: usize = crate::limits::flags::PARETO_POINTS.max_count();
 
 /// A quantity and the direction it is optimised in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -168,17 +168,9 @@ pub fn parse_pareto(spec: &str) -> Result<(Goal, Goal), crate::Error> {
     Ok((a, b))
 }
 
-/// Checks `--points N`: 2 <= N <= [`MAX_POINTS`].
+/// Checks `--points N` against [`crate::limits::flags::PARETO_POINTS`] (2 to [`MAX_POINTS`]).
 pub fn check_points(n: usize) -> Result<usize, crate::Error> {
-    if (2..=MAX_POINTS).contains(&n) {
-        Ok(n)
-    } else {
-        Err(DesignError::Argument {
-            arg: "--points".into(),
-            problem: format!("{n}: a front has 2 to {MAX_POINTS} points (the two anchors first)"),
-        }
-        .into())
-    }
+    Ok(crate::limits::Source::FLAGS.count(&crate::limits::flags::PARETO_POINTS, "--points", n)?)
 }
 
 /// `shard` of an `n`-point front: at most `n` shards, since a shard whose index is above `n`

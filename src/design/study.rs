@@ -80,12 +80,7 @@ pub fn monte_carlo(
     shard: super::shard::Shard,
 ) -> Result<MonteCarlo, crate::Error> {
     use super::tolerance;
-    if !(2..=MAX_MONTE_CARLO).contains(&n) {
-        return Err(crate::Error::Argument {
-            arg: "--monte-carlo".into(),
-            problem: format!("{n} samples; give 2 to {MAX_MONTE_CARLO}"),
-        });
-    }
+    crate::limits::Source::FLAGS.count(&crate::limits::flags::MONTE_CARLO, "--monte-carlo", n)?;
     let geom = &input.geometry;
     let file = geom.source.clone();
     let tols = &input.tolerances;

@@ -193,6 +193,72 @@ pub const MAX_ITERATIONS: Limit = Limit::new(
 )
 .whole()
 .default(30.0, Origin::Numerical);
+/// Model evaluations of an optimisation (all rounds).
+pub const MAX_EVALUATIONS: Limit = Limit::new(
+    &["optimize --max-evaluations"],
+    "",
+    2.0,
+    10_000.0,
+    "the start and at least one step; each evaluation solves the design model, so ten thousand \
+     already take hours",
+)
+.whole()
+.default(100.0, Origin::Numerical);
+/// Rounds of an optimisation.
+pub const MAX_ROUNDS: Limit = Limit::new(
+    &["optimize --max-rounds"],
+    "",
+    1.0,
+    20.0,
+    "each round re-adapts the mesh where the last one ended and runs transients for the \
+     operating time; the rounds end after a few, when one ends inside its move limits",
+)
+.whole()
+.default(10.0, Origin::Numerical);
+/// Move limit of an optimisation round, as a share of each variable's range.
+pub const MOVE_LIMIT: Limit = Limit::new(
+    &["optimize --move-limit"],
+    "",
+    0.0,
+    1.0,
+    "a share of each variable's range: at 0 nothing moves, and 1 already lets one round cross \
+     the whole range",
+)
+.above()
+.default(0.2, Origin::Numerical);
+/// Variables of an optimisation.
+pub const OPTIMIZE_VARIABLES: Limit = Limit::new(
+    &["optimize --vary (variables)"],
+    "",
+    1.0,
+    30.0,
+    "each variable adds a column to every gradient of the design model; pareto.json's size cap \
+     counts 30 a point",
+)
+.whole();
+/// Points of a Pareto front; also `front.n` of a Pareto record read back.
+pub const PARETO_POINTS: Limit = Limit::new(
+    &[
+        "optimize --pareto --points",
+        "pareto.json front.n, total_points",
+    ],
+    "",
+    2.0,
+    100.0,
+    "the two anchors first; each point is one optimisation (minutes)",
+)
+.whole()
+.default(5.0, Origin::Numerical);
+/// Rows printed per quantity by `sensitivities`.
+pub const SENSITIVITY_TOP: Limit = Limit::new(
+    &["sensitivities --top"],
+    "",
+    1.0,
+    1000.0,
+    "rows printed per quantity, largest first; --json and --out hold every row",
+)
+.whole()
+.default(10.0, Origin::Numerical);
 /// A required contact force.
 pub const REQUIRED_FORCE_N: Limit = Limit::new(
     &["optimize --require contact_force_n"],

@@ -153,6 +153,20 @@ impl Limit {
         self.max as usize
     }
 
+    /// The numeric default (a flag's default value; panics for an entry without one, at
+    /// compile time in a `const`).
+    pub const fn default_value(&self) -> f64 {
+        match self.default {
+            Default::Value(v, _) => v,
+            _ => panic!("the entry has no numeric default"),
+        }
+    }
+
+    /// [`Limit::default_value`] as a count (whole-number entries).
+    pub const fn default_count(&self) -> usize {
+        self.default_value() as usize
+    }
+
     /// The range as written in messages and the README: `[0.1, 1e4]`, `(0, 1000]`, `1-64`.
     pub fn range_text(&self) -> String {
         if self.whole && !self.min_open && !self.max_open {
@@ -476,6 +490,12 @@ pub const TABLE: &[&Limit] = &[
     &flags::TARGET_SIGMA,
     &flags::TARGET_MISS_SIGMA,
     &flags::MAX_ITERATIONS,
+    &flags::MAX_EVALUATIONS,
+    &flags::MAX_ROUNDS,
+    &flags::MOVE_LIMIT,
+    &flags::OPTIMIZE_VARIABLES,
+    &flags::PARETO_POINTS,
+    &flags::SENSITIVITY_TOP,
     &flags::REQUIRED_FORCE_N,
     &flags::REQUIRED_TIME_S,
     &flags::REQUIRED_RATIO,

@@ -640,7 +640,12 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--max-evaluations",
             "1000000000000",
         ],
-        &["--max-evaluations", "2..10000"],
+        &["--max-evaluations", "2-10000"],
+    ),
+    (
+        "optimize_max_rounds_21_is_refused_by_the_table",
+        &["--minimize", "magnet_volume_mm3", "--max-rounds", "21"],
+        &["--max-rounds", "21 is outside 1-20", "re-adapts the mesh"],
     ),
     (
         "optimize_move_limit_0",
@@ -670,7 +675,7 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--points",
             "1",
         ],
-        &["--points", "2 to 100"],
+        &["--points", "2-100"],
     ),
     (
         "pareto_of_1e9_points",
@@ -680,7 +685,7 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--points",
             "1000000000",
         ],
-        &["--points", "2 to 100"],
+        &["--points", "2-100"],
     ),
     (
         "pareto_shard_0_of_2",
@@ -1787,7 +1792,7 @@ fn clear_and_consistent_exits() {
             });)*
         };
     }
-    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19);
+    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20);
     cases.extend(newer_command_refusals());
     cases.push(Case {
         name: "two_hand_written_pareto_shards_merge",
@@ -1983,7 +1988,7 @@ fn newer_command_refusals() -> Vec<Case> {
             check: |_| {
                 refused(
                     &["sensitivities", "geometries/prototype.toml", "--top", "0"],
-                    &["--top", "1..1000"],
+                    &["--top", "1-1000"],
                 )
             },
         },
