@@ -258,8 +258,10 @@ impl Default for RequirementLimits {
 }
 
 impl RequirementLimits {
-    /// Validates a `[requirements]` section (defaults when `None`); `file` names the file in
-    /// errors. Returns the limits and the keys the file set.
+    /// Validates a `[requirements]` section (defaults when `None`): each value within the range
+    /// of its quantity's `--require` bound (the plausibility table's entry of
+    /// `requirements.KEY`, [`crate::limits::flags`] `REQUIRED_*`) and >= 0; `file` names the
+    /// file in errors. Returns the limits and the keys the file set.
     pub fn from_section(
         section: Option<&toml::Table>,
         file: &str,
@@ -283,8 +285,15 @@ impl RequirementLimits {
             .try_into()
             .map_err(|e: toml::de::Error| bad("requirements".into(), e.message().to_string()))?;
         let json = serde_json::to_value(&limits).unwrap_or_default();
+        let src = crate::limits::Source::file(file);
         for key in table.keys() {
             let v = json[key.as_str()].as_f64().unwrap_or(f64::NAN);
+            // the range of the quantity's `--require` bound (limits::flags REQUIRED_*)
+            let path = format!("requirements.{key}");
+            if let Some(limit) = crate::limits::for_path(&path) {
+                src.check(limit, &path, v)
+                    .map_err(|r| bad(path.clone(), r.problem))?;
+            }
             if !v.is_finite() || v < 0.0 {
                 return Err(bad(
                     format!("requirements.{key}"),
@@ -627,6 +636,42 @@ mod tests {
             let raw: toml::Table = text.parse().unwrap();
             let e = from_text(&raw).unwrap_err().to_string();
             assert!(e.contains(needle) && e.contains("g.toml"), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn every_key_has_the_range_of_its_require_bound() {
+        let keys = serde_json::to_value(RequirementLimits::default()).unwrap();
+        for key in keys.as_object().unwrap().keys() {
+            let path = format!("requirements.{key}");
+            let limit = crate::limits::for_path(&path).unwrap_or_else(|| panic!("{path}"));
+            assert!(
+                limit
+                    .keys
+                    .iter()
+                    .any(|k| k.starts_with("optimize --require")),
+                "{path}"
+            );
+        }
+        for (text, needles) in [
+            (
+                "[requirements]\ncontact_force_min_n = 1e300\n",
+                &["requirements.contact_force_min_n", "1e300 N", "[0, 1000] N"][..],
+            ),
+            (
+                "[requirements]\noperating_time_max_s = 5\n",
+                &["requirements.operating_time_max_s", "(0, 1] s"][..],
+            ),
+            (
+                "[requirements]\ndiameter_max_mm = 1e9\n",
+                &["requirements.diameter_max_mm", "(0, 2000] mm"][..],
+            ),
+        ] {
+            let raw: toml::Table = text.parse().unwrap();
+            let e = from_text(&raw).unwrap_err().to_string();
+            for n in needles.iter().chain(&["g.toml"]) {
+                assert!(e.contains(n), "{text}: {n}: {e}");
+            }
         }
     }
 

@@ -261,7 +261,10 @@ pub const SENSITIVITY_TOP: Limit = Limit::new(
 .default(10.0, Origin::Numerical);
 /// A required contact force.
 pub const REQUIRED_FORCE_N: Limit = Limit::new(
-    &["optimize --require contact_force_n"],
+    &[
+        "optimize --require contact_force_n",
+        "requirements.contact_force_min_n",
+    ],
     "N",
     0.0,
     1000.0,
@@ -270,7 +273,10 @@ pub const REQUIRED_FORCE_N: Limit = Limit::new(
 );
 /// A required operating time.
 pub const REQUIRED_TIME_S: Limit = Limit::new(
-    &["optimize --require operating_time_s"],
+    &[
+        "optimize --require operating_time_s",
+        "requirements.operating_time_max_s",
+    ],
     "s",
     0.0,
     1.0,
@@ -284,6 +290,9 @@ pub const REQUIRED_RATIO: Limit = Limit::new(
         "optimize --require stick_margin",
         "optimize --require spring_safety_factor_fatigue",
         "optimize --require current_120hz_ratio",
+        "requirements.stick_margin_min",
+        "requirements.fatigue_safety_factor_min",
+        "requirements.current_120hz_ratio_max",
     ],
     "",
     0.0,
@@ -307,6 +316,7 @@ pub const REQUIRED_GAIN_MARGIN_DB: Limit = Limit::new(
     &[
         "optimize --require dsa_gain_margin_db",
         "optimize --require sas_gain_margin_db",
+        "requirements.dsa_gain_margin_min_db",
     ],
     "dB",
     -100.0,
@@ -318,6 +328,7 @@ pub const REQUIRED_PHASE_MARGIN_DEG: Limit = Limit::new(
     &[
         "optimize --require dsa_phase_margin_deg",
         "optimize --require sas_phase_margin_deg",
+        "requirements.dsa_phase_margin_min_deg",
     ],
     "deg",
     -180.0,
@@ -329,6 +340,8 @@ pub const REQUIRED_SIZE_MM: Limit = Limit::new(
     &[
         "optimize --require actuator_height_mm",
         "optimize --require actuator_outer_diameter_mm",
+        "requirements.total_height_max_mm",
+        "requirements.diameter_max_mm",
     ],
     "mm",
     0.0,

@@ -1433,6 +1433,13 @@ const FILE_CASES: &[FileCase] = &[
         &["[contact] friction_coefficient"],
     ),
     (
+        "requirements_of_1e300_n",
+        &[],
+        "[requirements]\ncontact_force_min_n = 1e300\n",
+        "sensitivities",
+        &["requirements.contact_force_min_n", "1e300 N", "[0, 1000] N"],
+    ),
+    (
         "mesh_refine_below_the_readmes_range",
         &[("gap_layers = 4", "gap_layers = 4\nrefine = 0.005")],
         "",
@@ -1495,7 +1502,7 @@ fn no_absurd_success() {
             $(cases.push(Case { name: FILE_CASES[$i].0, check: |d| file_case(d, &FILE_CASES[$i]) });)*
         };
     }
-    file_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
+    file_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10);
     macro_rules! flag_cases {
         ($table:ident: $($i:literal),*) => {
             $(cases.push(Case { name: $table[$i].0, check: |d| flag_case(d, &$table[$i]) });)*
