@@ -63,6 +63,12 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         Some(s) => crate::design::shard::Shard::parse(s)?,
         None => crate::design::shard::Shard::WHOLE,
     };
+    let total = crate::design::params::grid_size(&varies)?;
+    check_shard(
+        shard,
+        (!varies.is_empty()).then_some(total),
+        args.monte_carlo,
+    )?;
     let (input, bytes) = load_input(&args.geometry)?;
     let input = args.accuracy.input(input)?;
     let sha = crate::design::provenance::sha256_hex(&bytes);
@@ -72,7 +78,6 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.geometry, "study-"));
-    let total = crate::design::params::grid_size(&varies)?;
     let dir = OutDir::open(&out, args.output.force, &[&args.geometry])?;
     let mut failures = Vec::new();
     // The "every point failed" rule is the whole study's: a shard reports it and exits 0 (its
@@ -107,6 +112,31 @@ pub fn run_study(args: StudyArgs) -> crate::error::Result<()> {
         }
     }
     commit_study(dir, &failures)
+}
+
+/// `shard` of the grid of `grid` points and of the Monte Carlo study of `samples`: at most as
+/// many shards as points ([`crate::design::shard::Shard::within`], the rule of `--pareto`), so
+/// no shard exits 0 having computed nothing.
+fn check_shard(
+    shard: crate::design::shard::Shard,
+    grid: Option<usize>,
+    samples: Option<usize>,
+) -> crate::error::Result<()> {
+    if let Some(n) = grid {
+        shard.within(
+            n,
+            &format!("a study grid of {n} points (--vary)"),
+            "evaluate no point",
+        )?;
+    }
+    if let Some(n) = samples {
+        shard.within(
+            n,
+            &format!("a Monte Carlo study of {n} samples (--monte-carlo)"),
+            "evaluate no sample",
+        )?;
+    }
+    Ok(())
 }
 
 /// The grid study of `varies` (this shard's points, counted on the progress line) written

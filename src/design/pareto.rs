@@ -173,22 +173,14 @@ pub fn check_points(n: usize) -> Result<usize, crate::Error> {
     Ok(crate::limits::Source::FLAGS.count(&crate::limits::flags::PARETO_POINTS, "--points", n)?)
 }
 
-/// `shard` of an `n`-point front: at most `n` shards, since a shard whose index is above `n`
-/// has no point of its own and would spend its time on the two anchors only.
+/// `shard` of an `n`-point front: at most `n` shards ([`Shard::within`]), since a shard whose
+/// index is above `n` has no point of its own and would spend its time on the two anchors only.
 pub fn check_shard(shard: Shard, n: usize) -> Result<Shard, crate::Error> {
-    if shard.count <= n {
-        return Ok(shard);
-    }
-    Err(DesignError::Argument {
-        arg: format!("--shard {}/{}", shard.index, shard.count),
-        problem: format!(
-            "a front of {n} points (--points) splits into at most {n} shards: shards {} to {} \
-             would run the two anchors and no point of their own",
-            n + 1,
-            shard.count
-        ),
-    }
-    .into())
+    shard.within(
+        n,
+        &format!("a front of {n} points (--points)"),
+        "run the two anchors and no point of their own",
+    )
 }
 
 /// One optimisation of the front: what to optimise and under which level.

@@ -52,6 +52,23 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// This shard of a study of `n` points: at most `n` shards, since a shard whose index is
+    /// above `n` takes no point. `what` names the study in the refusal ("a front of 3 points
+    /// (--points)"), `idle` what such a shard would do instead ("evaluate no point").
+    pub fn within(self, n: usize, what: &str, idle: &str) -> Result<Shard, crate::Error> {
+        if self.count <= n {
+            return Ok(self);
+        }
+        Err(crate::Error::Argument {
+            arg: format!("--shard {}/{}", self.index, self.count),
+            problem: format!(
+                "{what} splits into at most {n} shards: shards {} to {} would {idle}",
+                n + 1,
+                self.count
+            ),
+        })
+    }
+
     /// Whether this shard evaluates point `k` (0-based).
     pub fn takes(&self, k: usize) -> bool {
         k % self.count == self.index - 1
@@ -484,6 +501,15 @@ mod tests {
             assert!(Shard::parse(bad).is_err(), "{bad}");
         }
         assert_eq!(Shard::parse("2/8").unwrap(), Shard { index: 2, count: 8 });
+        let s = Shard { index: 5, count: 6 };
+        let e = s.within(2, "a study of 2 points", "idle").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("--shard 5/6") && e.contains("at most 2 shards"),
+            "{e}"
+        );
+        assert!(e.contains("shards 3 to 6 would idle"), "{e}");
+        assert_eq!(s.within(6, "", "").unwrap(), s);
     }
 
     fn record(dir: &str, shard: Shard, total: usize) -> ShardRecord {

@@ -1761,6 +1761,27 @@ fn bounded_time() {
                 },
             },
             Case {
+                name: "a_study_shard_with_no_point_of_its_own_is_refused",
+                check: |d| {
+                    // shard 5 of 6 of a 2-point grid takes no point: it wrote an empty study
+                    // and exited 0
+                    let g = design_file(d, "p.toml", &[], "");
+                    let out = d.join("o");
+                    let o = run(&[
+                        "study",
+                        &g,
+                        "--vary",
+                        "contact.clearance_um=40:50:2",
+                        "--shard",
+                        "5/6",
+                        "--out",
+                        out.to_str().unwrap(),
+                    ]);
+                    expect(&o, 2, &["--shard 5/6", "at most 2 shards"])?;
+                    ensure(!out.exists(), || "a refused shard wrote --out".into())
+                },
+            },
+            Case {
                 name: "a_long_transient_says_its_cost_before_starting",
                 check: |d| {
                     let g = d.join("prototype.toml");
