@@ -159,7 +159,7 @@ fn read_all(
     points_key: &str,
 ) -> Result<Vec<ShardRecord>, shard::MergeError> {
     dirs.iter()
-        .map(|d| ShardRecord::read(d, file, points_key))
+        .map(|d| ShardRecord::read(d, (file, points_key), crate::report::data::FORMAT_VERSION))
         .collect()
 }
 

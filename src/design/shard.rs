@@ -174,6 +174,8 @@ struct ShardFile {
 /// limits allow: [`crate::limits::flags::STUDY_POINTS`], [`crate::limits::files::STUDY_POINT_VALUES`]).
 #[derive(Deserialize)]
 struct RecordFile {
+    #[serde(default)]
+    format_version: Option<u64>,
     input_sha256: String,
     total_points: u64,
     #[serde(default)]
@@ -249,12 +251,13 @@ impl ShardRecord {
     /// Reads `file` (`study.json` or `monte_carlo.json`) of `dir`, whose points are in
     /// `points_key` (`points` or `samples`). The file is parsed into typed records (at most
     /// [`crate::limits::files::STUDY_RECORD_BYTES`]), its header checked before anything is sized
-    /// by it: `total_points` within [`crate::limits::flags::STUDY_POINTS`], the shard
+    /// by it: `format_version` equal to `version` (the writer's, as for a Pareto record),
+    /// `total_points` within [`crate::limits::flags::STUDY_POINTS`], the shard
     /// `1 <= index <= count <= ` [`MAX_SHARDS`], each point's index below `total_points`.
     pub fn read(
         dir: &std::path::Path,
-        file: &str,
-        points_key: &str,
+        (file, points_key): (&str, &str),
+        version: u32,
     ) -> Result<ShardRecord, MergeError> {
         let name = dir.display().to_string();
         let bad = |problem: String| MergeError::Shard {
@@ -267,7 +270,12 @@ impl ShardRecord {
             &crate::limits::files::STUDY_RECORD_BYTES,
         )
         .map_err(bad)?;
-        Self::parse(std::io::BufReader::new(f), &name, file, points_key)
+        Self::parse(
+            std::io::BufReader::new(f),
+            &name,
+            (file, points_key),
+            version,
+        )
     }
 
     /// [`ShardRecord::read`] from a reader of the file's bytes (`dir` and `file` name it in
@@ -275,8 +283,8 @@ impl ShardRecord {
     pub fn parse(
         reader: impl std::io::Read,
         dir: &str,
-        file: &str,
-        points_key: &str,
+        (file, points_key): (&str, &str),
+        version: u32,
     ) -> Result<ShardRecord, MergeError> {
         let name = dir.to_string();
         let bad = |problem: String| MergeError::Shard {
@@ -286,6 +294,15 @@ impl ShardRecord {
         let src = crate::limits::Source::file(file);
         let doc: RecordFile = serde_json::from_reader(reader)
             .map_err(|e| bad(format!("not a stiffact study record ({e})")))?;
+        // after the parse (the record is streamed, not read twice): a record of another
+        // version with the same keys is refused here, one with other keys by the parse
+        if doc.format_version != Some(u64::from(version)) {
+            return Err(bad(format!(
+                "format_version {}: this stiffact reads records of format version {version}",
+                doc.format_version
+                    .map_or("missing".to_string(), |v| v.to_string())
+            )));
+        }
         let total = src
             .check(
                 &crate::limits::flags::STUDY_POINTS,

@@ -176,7 +176,7 @@ fn record(index: u64, count: u64, total: u64) -> serde_json::Value {
         .map(point)
         .collect();
     serde_json::json!({
-        "format_version": 1,
+        "format_version": stiffact::report::data::FORMAT_VERSION,
         "input_sha256": "2a1aa43665967b6bae4d366027a8ec2db93af1e48d828ac5d0930b01f09d7db9",
         "total_points": total,
         "shard": {"index": index, "count": count},
@@ -205,6 +205,7 @@ fn json_value() -> impl Strategy<Value = serde_json::Value> {
 
 /// The keys a record holds, to overwrite with hostile values.
 const RECORD_KEYS: &[&str] = &[
+    "format_version",
     "input_sha256",
     "total_points",
     "shard",
@@ -216,7 +217,12 @@ const RECORD_KEYS: &[&str] = &[
 ];
 
 fn parse(bytes: &[u8]) -> Result<ShardRecord, shard::MergeError> {
-    ShardRecord::parse(bytes, "fuzz", "study.json", "points")
+    ShardRecord::parse(
+        bytes,
+        "fuzz",
+        ("study.json", "points"),
+        stiffact::report::data::FORMAT_VERSION,
+    )
 }
 
 fn assert_bounded(r: &ShardRecord) -> Result<(), TestCaseError> {

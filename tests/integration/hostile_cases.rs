@@ -245,7 +245,7 @@ fn failed(k: usize) -> String {
 /// `study.json` of shard `shard` (`"{...}"` or `null`) of a `total`-point study with `points`.
 fn study_json(shard: &str, total: u64, points: &[String]) -> String {
     format!(
-        r#"{{"format_version": 1, "input_sha256": "{SHA}", "total_points": {total},
+        r#"{{"format_version": 2, "input_sha256": "{SHA}", "total_points": {total},
         "shard": {shard}, "vary": [{{"path": "spring.thickness_mm", "from": 0.05, "to": 0.06,
         "n": {total}}}], "points": [{}]}}"#,
         points.join(", ")
@@ -1236,6 +1236,18 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                 check: |d| {
                     let o = merge_fronts(d, |j| j["format_version"] = 99.into());
                     expect(&o, 2, &["pareto.json", "format_version 99"])
+                },
+            },
+            Case {
+                name: "merge_study_record_of_another_format_version",
+                check: |d| {
+                    let j = study_json("null", 1, &[evaluated(0)]).replacen(
+                        "\"format_version\": 2",
+                        "\"format_version\": 99",
+                        1,
+                    );
+                    expect(&merge_one(d, &j), 2, &["study.json", "format_version 99"])?;
+                    ensure(!d.join("m").exists(), || "merge wrote --out".into())
                 },
             },
             Case {
