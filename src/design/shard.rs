@@ -168,6 +168,29 @@ struct ShardFile {
     count: u64,
 }
 
+impl ShardFile {
+    /// The shard, `count` within [`crate::limits::flags::SHARDS`] and `1 <= index <= count`.
+    fn checked(&self, src: crate::limits::Source) -> Result<Shard, String> {
+        let count = src
+            .check(
+                &crate::limits::flags::SHARDS,
+                "shard.count",
+                self.count as f64,
+            )
+            .map_err(|e| e.to_string())? as usize;
+        if self.index < 1 || self.index > self.count {
+            return Err(format!(
+                "shard.index {} is not in 1..={count} (shard I of N counts from 1)",
+                self.index
+            ));
+        }
+        Ok(Shard {
+            index: self.index as usize,
+            count,
+        })
+    }
+}
+
 /// `study.json` or `monte_carlo.json` as `merge` reads it: every field typed, the derived ones
 /// (`yield`, `distributions`) and unknown ones skipped without being stored, every list bounded
 /// while it is parsed (so a hostile file cannot make the parse hold more than the table's
@@ -310,24 +333,8 @@ impl ShardRecord {
                 doc.total_points as f64,
             )
             .map_err(|e| bad(e.to_string()))? as usize;
-        let shard = match &doc.shard {
-            None => None,
-            Some(s) => {
-                let count = src
-                    .check(&crate::limits::flags::SHARDS, "shard.count", s.count as f64)
-                    .map_err(|e| bad(e.to_string()))? as usize;
-                if s.index < 1 || s.index > s.count {
-                    return Err(bad(format!(
-                        "shard.index {} is not in 1..={count} (shard I of N counts from 1)",
-                        s.index
-                    )));
-                }
-                Some(Shard {
-                    index: s.index as usize,
-                    count,
-                })
-            }
-        };
+        let shard = doc.shard.as_ref().map(|s| s.checked(src)).transpose();
+        let shard = shard.map_err(bad)?;
         if doc.input_sha256.len() != 64 || !doc.input_sha256.bytes().all(|b| b.is_ascii_hexdigit())
         {
             return Err(bad("input_sha256 is not a SHA-256 in hex".into()));
