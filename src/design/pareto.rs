@@ -47,8 +47,8 @@ use super::requirements::Bound;
 use super::shard::Shard;
 use super::DesignError;
 
-/// Most points of a front (each is one optimisation).
-pub const MAX_POINTS: usize = 100;
+/// Most points of a front (each is one optimisation): [`crate::limits::flags::PARETO_POINTS`].
+pub const MAX_POINTS: usize = crate::limits::flags::PARETO_POINTS.max_count();
 
 /// A quantity and the direction it is optimised in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -168,35 +168,19 @@ pub fn parse_pareto(spec: &str) -> Result<(Goal, Goal), crate::Error> {
     Ok((a, b))
 }
 
-/// Checks `--points N`: 2 <= N <= [`MAX_POINTS`].
+/// Checks `--points N` against [`crate::limits::flags::PARETO_POINTS`] (2 to [`MAX_POINTS`]).
 pub fn check_points(n: usize) -> Result<usize, crate::Error> {
-    if (2..=MAX_POINTS).contains(&n) {
-        Ok(n)
-    } else {
-        Err(DesignError::Argument {
-            arg: "--points".into(),
-            problem: format!("{n}: a front has 2 to {MAX_POINTS} points (the two anchors first)"),
-        }
-        .into())
-    }
+    Ok(crate::limits::Source::FLAGS.count(&crate::limits::flags::PARETO_POINTS, "--points", n)?)
 }
 
-/// `shard` of an `n`-point front: at most `n` shards, since a shard whose index is above `n`
-/// has no point of its own and would spend its time on the two anchors only.
+/// `shard` of an `n`-point front: at most `n` shards ([`Shard::within`]), since a shard whose
+/// index is above `n` has no point of its own and would spend its time on the two anchors only.
 pub fn check_shard(shard: Shard, n: usize) -> Result<Shard, crate::Error> {
-    if shard.count <= n {
-        return Ok(shard);
-    }
-    Err(DesignError::Argument {
-        arg: format!("--shard {}/{}", shard.index, shard.count),
-        problem: format!(
-            "a front of {n} points (--points) splits into at most {n} shards: shards {} to {} \
-             would run the two anchors and no point of their own",
-            n + 1,
-            shard.count
-        ),
-    }
-    .into())
+    shard.within(
+        n,
+        &format!("a front of {n} points (--points)"),
+        "run the two anchors and no point of their own",
+    )
 }
 
 /// One optimisation of the front: what to optimise and under which level.

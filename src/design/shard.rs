@@ -52,6 +52,23 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// This shard of a study of `n` points: at most `n` shards, since a shard whose index is
+    /// above `n` takes no point. `what` names the study in the refusal ("a front of 3 points
+    /// (--points)"), `idle` what such a shard would do instead ("evaluate no point").
+    pub fn within(self, n: usize, what: &str, idle: &str) -> Result<Shard, crate::Error> {
+        if self.count <= n {
+            return Ok(self);
+        }
+        Err(crate::Error::Argument {
+            arg: format!("--shard {}/{}", self.index, self.count),
+            problem: format!(
+                "{what} splits into at most {n} shards: shards {} to {} would {idle}",
+                n + 1,
+                self.count
+            ),
+        })
+    }
+
     /// Whether this shard evaluates point `k` (0-based).
     pub fn takes(&self, k: usize) -> bool {
         k % self.count == self.index - 1
@@ -151,12 +168,37 @@ struct ShardFile {
     count: u64,
 }
 
+impl ShardFile {
+    /// The shard, `count` within [`crate::limits::flags::SHARDS`] and `1 <= index <= count`.
+    fn checked(&self, src: crate::limits::Source) -> Result<Shard, String> {
+        let count = src
+            .check(
+                &crate::limits::flags::SHARDS,
+                "shard.count",
+                self.count as f64,
+            )
+            .map_err(|e| e.to_string())? as usize;
+        if self.index < 1 || self.index > self.count {
+            return Err(format!(
+                "shard.index {} is not in 1..={count} (shard I of N counts from 1)",
+                self.index
+            ));
+        }
+        Ok(Shard {
+            index: self.index as usize,
+            count,
+        })
+    }
+}
+
 /// `study.json` or `monte_carlo.json` as `merge` reads it: every field typed, the derived ones
 /// (`yield`, `distributions`) and unknown ones skipped without being stored, every list bounded
 /// while it is parsed (so a hostile file cannot make the parse hold more than the table's
 /// limits allow: [`crate::limits::flags::STUDY_POINTS`], [`crate::limits::files::STUDY_POINT_VALUES`]).
 #[derive(Deserialize)]
 struct RecordFile {
+    #[serde(default)]
+    format_version: Option<u64>,
     input_sha256: String,
     total_points: u64,
     #[serde(default)]
@@ -232,12 +274,13 @@ impl ShardRecord {
     /// Reads `file` (`study.json` or `monte_carlo.json`) of `dir`, whose points are in
     /// `points_key` (`points` or `samples`). The file is parsed into typed records (at most
     /// [`crate::limits::files::STUDY_RECORD_BYTES`]), its header checked before anything is sized
-    /// by it: `total_points` within [`crate::limits::flags::STUDY_POINTS`], the shard
+    /// by it: `format_version` equal to `version` (the writer's, as for a Pareto record),
+    /// `total_points` within [`crate::limits::flags::STUDY_POINTS`], the shard
     /// `1 <= index <= count <= ` [`MAX_SHARDS`], each point's index below `total_points`.
     pub fn read(
         dir: &std::path::Path,
-        file: &str,
-        points_key: &str,
+        (file, points_key): (&str, &str),
+        version: u32,
     ) -> Result<ShardRecord, MergeError> {
         let name = dir.display().to_string();
         let bad = |problem: String| MergeError::Shard {
@@ -250,7 +293,12 @@ impl ShardRecord {
             &crate::limits::files::STUDY_RECORD_BYTES,
         )
         .map_err(bad)?;
-        Self::parse(std::io::BufReader::new(f), &name, file, points_key)
+        Self::parse(
+            std::io::BufReader::new(f),
+            &name,
+            (file, points_key),
+            version,
+        )
     }
 
     /// [`ShardRecord::read`] from a reader of the file's bytes (`dir` and `file` name it in
@@ -258,8 +306,8 @@ impl ShardRecord {
     pub fn parse(
         reader: impl std::io::Read,
         dir: &str,
-        file: &str,
-        points_key: &str,
+        (file, points_key): (&str, &str),
+        version: u32,
     ) -> Result<ShardRecord, MergeError> {
         let name = dir.to_string();
         let bad = |problem: String| MergeError::Shard {
@@ -269,6 +317,15 @@ impl ShardRecord {
         let src = crate::limits::Source::file(file);
         let doc: RecordFile = serde_json::from_reader(reader)
             .map_err(|e| bad(format!("not a stiffact study record ({e})")))?;
+        // after the parse (the record is streamed, not read twice): a record of another
+        // version with the same keys is refused here, one with other keys by the parse
+        if doc.format_version != Some(u64::from(version)) {
+            return Err(bad(format!(
+                "format_version {}: this stiffact reads records of format version {version}",
+                doc.format_version
+                    .map_or("missing".to_string(), |v| v.to_string())
+            )));
+        }
         let total = src
             .check(
                 &crate::limits::flags::STUDY_POINTS,
@@ -276,24 +333,8 @@ impl ShardRecord {
                 doc.total_points as f64,
             )
             .map_err(|e| bad(e.to_string()))? as usize;
-        let shard = match &doc.shard {
-            None => None,
-            Some(s) => {
-                let count = src
-                    .check(&crate::limits::flags::SHARDS, "shard.count", s.count as f64)
-                    .map_err(|e| bad(e.to_string()))? as usize;
-                if s.index < 1 || s.index > s.count {
-                    return Err(bad(format!(
-                        "shard.index {} is not in 1..={count} (shard I of N counts from 1)",
-                        s.index
-                    )));
-                }
-                Some(Shard {
-                    index: s.index as usize,
-                    count,
-                })
-            }
-        };
+        let shard = doc.shard.as_ref().map(|s| s.checked(src)).transpose();
+        let shard = shard.map_err(bad)?;
         if doc.input_sha256.len() != 64 || !doc.input_sha256.bytes().all(|b| b.is_ascii_hexdigit())
         {
             return Err(bad("input_sha256 is not a SHA-256 in hex".into()));
@@ -484,6 +525,15 @@ mod tests {
             assert!(Shard::parse(bad).is_err(), "{bad}");
         }
         assert_eq!(Shard::parse("2/8").unwrap(), Shard { index: 2, count: 8 });
+        let s = Shard { index: 5, count: 6 };
+        let e = s.within(2, "a study of 2 points", "idle").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("--shard 5/6") && e.contains("at most 2 shards"),
+            "{e}"
+        );
+        assert!(e.contains("shards 3 to 6 would idle"), "{e}");
+        assert_eq!(s.within(6, "", "").unwrap(), s);
     }
 
     fn record(dir: &str, shard: Shard, total: usize) -> ShardRecord {

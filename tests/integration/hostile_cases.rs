@@ -245,7 +245,7 @@ fn failed(k: usize) -> String {
 /// `study.json` of shard `shard` (`"{...}"` or `null`) of a `total`-point study with `points`.
 fn study_json(shard: &str, total: u64, points: &[String]) -> String {
     format!(
-        r#"{{"format_version": 1, "input_sha256": "{SHA}", "total_points": {total},
+        r#"{{"format_version": 2, "input_sha256": "{SHA}", "total_points": {total},
         "shard": {shard}, "vary": [{{"path": "spring.thickness_mm", "from": 0.05, "to": 0.06,
         "n": {total}}}], "points": [{}]}}"#,
         points.join(", ")
@@ -640,7 +640,12 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--max-evaluations",
             "1000000000000",
         ],
-        &["--max-evaluations", "2..10000"],
+        &["--max-evaluations", "2-10000"],
+    ),
+    (
+        "optimize_max_rounds_21_is_refused_by_the_table",
+        &["--minimize", "magnet_volume_mm3", "--max-rounds", "21"],
+        &["--max-rounds", "21 is outside 1-20", "re-adapts the mesh"],
     ),
     (
         "optimize_move_limit_0",
@@ -670,7 +675,7 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--points",
             "1",
         ],
-        &["--points", "2 to 100"],
+        &["--points", "2-100"],
     ),
     (
         "pareto_of_1e9_points",
@@ -680,7 +685,7 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
             "--points",
             "1000000000",
         ],
-        &["--points", "2 to 100"],
+        &["--points", "2-100"],
     ),
     (
         "pareto_shard_0_of_2",
@@ -1234,6 +1239,18 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                 },
             },
             Case {
+                name: "merge_study_record_of_another_format_version",
+                check: |d| {
+                    let j = study_json("null", 1, &[evaluated(0)]).replacen(
+                        "\"format_version\": 2",
+                        "\"format_version\": 99",
+                        1,
+                    );
+                    expect(&merge_one(d, &j), 2, &["study.json", "format_version 99"])?;
+                    ensure(!d.join("m").exists(), || "merge wrote --out".into())
+                },
+            },
+            Case {
                 name: "merge_pareto_record_cut_short",
                 check: |d| {
                     let (a, b) = two_front_shards(d, |_| {});
@@ -1293,6 +1310,20 @@ fn no_panic_and_bounded_memory_on_read_back_files() {
                     ensure(!out.contains('\u{1b}') && out.contains("[31mred"), || {
                         out.to_string()
                     })
+                },
+            },
+            Case {
+                name: "compare_a_report_with_a_key_given_twice",
+                check: |d| {
+                    // serde_json's Value keeps the last of two values of one key without a
+                    // word: the value compared was not the first one a reader sees
+                    let a = d.join("a.json");
+                    let b = d.join("b.json");
+                    std::fs::write(&a, r#"{"f1_hz": 930, "servo": {"sas": {"x": 1, "x": 2}}}"#)
+                        .unwrap();
+                    std::fs::write(&b, r#"{"f1_hz": 930, "servo": {"sas": {"x": 1}}}"#).unwrap();
+                    let o = run(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+                    expect(&o, 2, &["a.json", "\"servo.sas.x\" twice"])
                 },
             },
             Case {
@@ -1414,6 +1445,13 @@ const FILE_CASES: &[FileCase] = &[
         &["[contact] friction_coefficient"],
     ),
     (
+        "requirements_of_1e300_n",
+        &[],
+        "[requirements]\ncontact_force_min_n = 1e300\n",
+        "sensitivities",
+        &["requirements.contact_force_min_n", "1e300 N", "[0, 1000] N"],
+    ),
+    (
         "mesh_refine_below_the_readmes_range",
         &[("gap_layers = 4", "gap_layers = 4\nrefine = 0.005")],
         "",
@@ -1476,7 +1514,7 @@ fn no_absurd_success() {
             $(cases.push(Case { name: FILE_CASES[$i].0, check: |d| file_case(d, &FILE_CASES[$i]) });)*
         };
     }
-    file_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
+    file_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10);
     macro_rules! flag_cases {
         ($table:ident: $($i:literal),*) => {
             $(cases.push(Case { name: $table[$i].0, check: |d| flag_case(d, &$table[$i]) });)*
@@ -1735,6 +1773,27 @@ fn bounded_time() {
                 },
             },
             Case {
+                name: "a_study_shard_with_no_point_of_its_own_is_refused",
+                check: |d| {
+                    // shard 5 of 6 of a 2-point grid takes no point: it wrote an empty study
+                    // and exited 0
+                    let g = design_file(d, "p.toml", &[], "");
+                    let out = d.join("o");
+                    let o = run(&[
+                        "study",
+                        &g,
+                        "--vary",
+                        "contact.clearance_um=40:50:2",
+                        "--shard",
+                        "5/6",
+                        "--out",
+                        out.to_str().unwrap(),
+                    ]);
+                    expect(&o, 2, &["--shard 5/6", "at most 2 shards"])?;
+                    ensure(!out.exists(), || "a refused shard wrote --out".into())
+                },
+            },
+            Case {
                 name: "a_long_transient_says_its_cost_before_starting",
                 check: |d| {
                     let g = d.join("prototype.toml");
@@ -1773,7 +1832,7 @@ fn clear_and_consistent_exits() {
             });)*
         };
     }
-    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19);
+    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20);
     cases.extend(newer_command_refusals());
     cases.push(Case {
         name: "two_hand_written_pareto_shards_merge",
@@ -1969,7 +2028,7 @@ fn newer_command_refusals() -> Vec<Case> {
             check: |_| {
                 refused(
                     &["sensitivities", "geometries/prototype.toml", "--top", "0"],
-                    &["--top", "1..1000"],
+                    &["--top", "1-1000"],
                 )
             },
         },
