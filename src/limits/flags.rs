@@ -319,9 +319,10 @@ pub const REQUIRED_GAIN_MARGIN_DB: Limit = Limit::new(
         "requirements.dsa_gain_margin_min_db",
     ],
     "dB",
-    -100.0,
+    0.0,
     100.0,
-    "a loop's gain margin is tens of dB (the paper asks for 6 dB)",
+    "a loop's gain margin is tens of dB (the paper asks for 6 dB); a required margin below 0 dB \
+     would admit a loop past its stability limit",
 );
 /// A required phase margin.
 pub const REQUIRED_PHASE_MARGIN_DEG: Limit = Limit::new(
@@ -331,9 +332,10 @@ pub const REQUIRED_PHASE_MARGIN_DEG: Limit = Limit::new(
         "requirements.dsa_phase_margin_min_deg",
     ],
     "deg",
-    -180.0,
+    0.0,
     180.0,
-    "a phase margin lies within +-180 deg (the paper asks for 30 deg)",
+    "a phase margin lies within 180 deg (the paper asks for 30 deg); a required margin below \
+     0 deg would admit a loop past its stability limit",
 );
 /// A required actuator size.
 pub const REQUIRED_SIZE_MM: Limit = Limit::new(
