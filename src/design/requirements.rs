@@ -260,7 +260,7 @@ impl Default for RequirementLimits {
 impl RequirementLimits {
     /// Validates a `[requirements]` section (defaults when `None`): each value within the range
     /// of its quantity's `--require` bound (the plausibility table's entry of
-    /// `requirements.KEY`, [`crate::limits::flags`] `REQUIRED_*`) and >= 0; `file` names the
+    /// `requirements.KEY`, [`crate::limits::flags`] `REQUIRED_*`, every one finite and >= 0); `file` names the
     /// file in errors. Returns the limits and the keys the file set.
     pub fn from_section(
         section: Option<&toml::Table>,
@@ -288,18 +288,17 @@ impl RequirementLimits {
         let src = crate::limits::Source::file(file);
         for key in table.keys() {
             let v = json[key.as_str()].as_f64().unwrap_or(f64::NAN);
-            // the range of the quantity's `--require` bound (limits::flags REQUIRED_*)
+            // the range of the quantity's `--require` bound (limits::flags REQUIRED_*; every
+            // key has one, each range finite and >= 0: every_key_has_the_range_of_its_require_bound)
             let path = format!("requirements.{key}");
-            if let Some(limit) = crate::limits::for_path(&path) {
-                src.check(limit, &path, v)
-                    .map_err(|r| bad(path.clone(), r.problem))?;
-            }
-            if !v.is_finite() || v < 0.0 {
-                return Err(bad(
-                    format!("requirements.{key}"),
-                    format!("{v} must be a finite number >= 0"),
-                ));
-            }
+            let limit = crate::limits::for_path(&path).ok_or_else(|| {
+                bad(
+                    path.clone(),
+                    "has no entry in the plausibility table".into(),
+                )
+            })?;
+            src.check(limit, &path, v)
+                .map_err(|r| bad(path.clone(), r.problem))?;
         }
         Ok((limits, table.keys().cloned().collect()))
     }
@@ -646,6 +645,10 @@ mod tests {
             let path = format!("requirements.{key}");
             let limit = crate::limits::for_path(&path).unwrap_or_else(|| panic!("{path}"));
             assert!(
+                limit.min >= 0.0,
+                "{path}: a requirement below 0 is accepted"
+            );
+            assert!(
                 limit
                     .keys
                     .iter()
@@ -661,6 +664,10 @@ mod tests {
             (
                 "[requirements]\noperating_time_max_s = 5\n",
                 &["requirements.operating_time_max_s", "(0, 1] s"][..],
+            ),
+            (
+                "[requirements]\ndsa_gain_margin_min_db = -3\n",
+                &["requirements.dsa_gain_margin_min_db", "-3 dB", "[0, 100] dB"][..],
             ),
             (
                 "[requirements]\ndiameter_max_mm = 1e9\n",
