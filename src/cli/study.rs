@@ -239,8 +239,8 @@ fn monte_carlo(
     out: &std::path::Path,
     json: bool,
 ) -> crate::error::Result<Option<(usize, String)>> {
+    // checked before the file was read (run_study) and again by design::study::monte_carlo
     let n = header.total_points;
-    check_monte_carlo(n)?;
     let shard = header.shard.unwrap_or(crate::design::shard::Shard::WHOLE);
     let mc = crate::design::study::monte_carlo(input, n, seed, shard)?;
     let (paths, samples, dists) = (&mc.paths, &mc.samples, &mc.distributions);

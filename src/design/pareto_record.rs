@@ -233,12 +233,7 @@ pub fn parse_record(
     let v = serde_json::from_slice::<Version>(bytes)
         .map_err(not_a_record)?
         .format_version;
-    if v != Some(version) {
-        return Err(bad(format!(
-            "format_version {}: this stiffact reads records of format version {version}",
-            v.map_or("missing".to_string(), |v| v.to_string())
-        )));
-    }
+    super::shard::check_format_version(v.map(u64::from), version).map_err(bad)?;
     let r: FrontRecord<PointDetail> = serde_json::from_slice(bytes).map_err(not_a_record)?;
     check_header(&r).map_err(bad)?;
     for p in &r.front.points {

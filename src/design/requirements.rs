@@ -667,7 +667,11 @@ mod tests {
             ),
             (
                 "[requirements]\ndsa_gain_margin_min_db = -3\n",
-                &["requirements.dsa_gain_margin_min_db", "-3 dB", "[0, 100] dB"][..],
+                &[
+                    "requirements.dsa_gain_margin_min_db",
+                    "-3 dB",
+                    "[0, 100] dB",
+                ][..],
             ),
             (
                 "[requirements]\ndiameter_max_mm = 1e9\n",

@@ -319,13 +319,7 @@ impl ShardRecord {
             .map_err(|e| bad(format!("not a stiffact study record ({e})")))?;
         // after the parse (the record is streamed, not read twice): a record of another
         // version with the same keys is refused here, one with other keys by the parse
-        if doc.format_version != Some(u64::from(version)) {
-            return Err(bad(format!(
-                "format_version {}: this stiffact reads records of format version {version}",
-                doc.format_version
-                    .map_or("missing".to_string(), |v| v.to_string())
-            )));
-        }
+        check_format_version(doc.format_version, version).map_err(bad)?;
         let total = src
             .check(
                 &crate::limits::flags::STUDY_POINTS,
@@ -487,6 +481,18 @@ pub fn merge(records: Vec<ShardRecord>) -> Result<Vec<StudyPoint<StudyRow>>, Mer
         )));
     }
     Ok(points)
+}
+
+/// A record read back is of the writer's format version `version` (`found`: its
+/// `format_version`, `None` when missing); the refusal names what was found.
+pub(super) fn check_format_version(found: Option<u64>, version: u32) -> Result<(), String> {
+    if found == Some(u64::from(version)) {
+        return Ok(());
+    }
+    Err(format!(
+        "format_version {}: this stiffact reads records of format version {version}",
+        found.map_or("missing".to_string(), |v| v.to_string())
+    ))
 }
 
 /// The file `path` (named `name` in messages) opened for reading when its size is within
