@@ -823,14 +823,18 @@ fn bound_kappa(name: &str, gap: f64, cur: f64) {
     }
 }
 
+/// The argument after the word `name`, unless it is a flag (`cargo bench` appends `--bench`,
+/// which is not a case name).
+fn argument_after(name: &str) -> Option<String> {
+    std::env::args()
+        .skip_while(|a| a != name)
+        .nth(1)
+        .filter(|a| !a.starts_with("--"))
+}
+
 fn main() {
     if std::env::args().any(|a| a == "bound") {
-        // `cargo bench` appends `--bench`: a flag is not a case name
-        let only = std::env::args()
-            .skip_while(|a| a != "bound")
-            .nth(1)
-            .filter(|a| !a.starts_with("--"));
-        bound_table(only.as_deref());
+        bound_table(argument_after("bound").as_deref());
         return;
     }
     if std::env::args().any(|a| a == "boundkappa") {
@@ -848,11 +852,7 @@ fn main() {
         return;
     }
     if std::env::args().any(|a| a == "boundcosts") {
-        let file = std::env::args()
-            .skip_while(|a| a != "boundcosts")
-            .nth(1)
-            .filter(|a| !a.starts_with("--"));
-        bound_costs(file.as_deref());
+        bound_costs(argument_after("boundcosts").as_deref());
         return;
     }
     if std::env::args().any(|a| a == "boundprobe") {
