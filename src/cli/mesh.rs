@@ -171,7 +171,7 @@ fn adapted_mesh(args: &MeshArgs, geom: &Geometry, gap: f64) -> crate::error::Res
                 .into(),
         });
     }
-    let bare = geom.raw.get("drive").is_none();
+    let bare = geom.doc.drive.is_none();
     let currents = match (&args.currents_a[..], bare) {
         ([], true) => vec![DEFAULT_CURRENT_A],
         (c, _) => c.to_vec(),

@@ -174,13 +174,13 @@ impl DesignInput {
     /// Parses and validates a document; errors name `source_name`, the line and the key.
     pub fn from_text(text: &str, source_name: &str) -> Result<DesignInput, crate::Error> {
         let (doc, raw) = DesignFile::parse(text, source_name).map_err(GeometryError::from)?;
-        DesignInput::from_document(&doc, raw, source_name)
+        DesignInput::from_document(doc, raw, source_name)
     }
 
     /// Validates an edited document (studies, fits): the same validator as a file's.
     pub fn from_table(raw: toml::Table, source_name: &str) -> Result<DesignInput, crate::Error> {
         let doc = DesignFile::from_table(&raw, source_name).map_err(GeometryError::from)?;
-        DesignInput::from_document(&doc, raw, source_name)
+        DesignInput::from_document(doc, raw, source_name)
     }
 
     /// The input solved to `tolerance` (`--tolerance`): its document edited by
@@ -192,14 +192,17 @@ impl DesignInput {
         DesignInput::from_table(raw, &self.geometry.source)
     }
 
-    /// The one validator: every section of `doc` (whose TOML table is `raw`).
+    /// The one validator: every section of `doc` (whose TOML table is `raw`), deserialised
+    /// once: the geometry keeps it ([`Geometry::doc`]) and the other sections are read from it.
     pub fn from_document(
-        doc: &DesignFile,
+        doc: DesignFile,
         raw: toml::Table,
         source_name: &str,
     ) -> Result<DesignInput, crate::Error> {
         let tolerances = tolerance::from_section(doc.tolerances.as_ref(), &raw, source_name)?;
         let geometry = Geometry::from_document(doc, raw, source_name)?;
+        let shared = std::sync::Arc::clone(&geometry.doc);
+        let doc: &DesignFile = &shared;
         let mechanics = MechanicsInput::from_document(doc, source_name, Some(&geometry))?;
         let design = DesignConfig::from_section(doc.design.as_ref(), source_name)?;
         let report_lines = report_lines(doc, &geometry, source_name)?;

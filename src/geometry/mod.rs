@@ -4,9 +4,10 @@
 //! z up. Regions are named; coordinates of moving regions may depend on the gap g (for example
 //! the plate's z-range `3.0 + g .. 3.8 + g`). The whole document is deserialised once into a
 //! [`crate::schema::DesignFile`] (which refuses unknown sections and keys); this module
-//! validates its geometry sections. The TOML document is kept in [`Geometry::raw`] so that
-//! design studies can edit any numeric value by its dotted path and re-validate
-//! (`design::input::DesignInput::from_table`).
+//! validates its geometry sections. The typed document is kept in [`Geometry::doc`] for the
+//! stages that read other sections (mechanics, the mesh command); the TOML table is kept in
+//! [`Geometry::raw`] only for the editors, which change a value by its dotted path and
+//! validate the edited document again (`design::input::DesignInput::from_table`).
 //!
 //! # Error control: `mesh.target_error`, `mesh.adapt`, `--tolerance`
 //! Every file is solved to a tolerance on the relative error of force and flux linkage: the
@@ -351,7 +352,20 @@ pub struct Outer {
 pub struct Geometry {
     /// The file name (for error messages).
     pub source: String,
-    /// The whole document, for sections parsed by other stages.
+    /// The whole document, deserialised once ([`Geometry::from_document`]): the sections
+    /// other stages read (`mechanics::MechanicsInput::from_geometry`, `[drive]` for the mesh
+    /// command). It is the file as read: code that changes a typed field below (a mesh
+    /// scale) does not change it.
+    pub doc: std::sync::Arc<DesignFile>,
+    /// The same document as a TOML table, kept only to be edited: a value is changed by its
+    /// dotted path and the edited table validated again ([`Geometry::from_table`]). Its
+    /// editors: `--tolerance` ([`Geometry::with_tolerance`], `DesignInput::with_tolerance`),
+    /// studies and Monte Carlo (`design::study`, `cli::study`), `calibrate`, `check-force`,
+    /// the optimiser's morph and variables (`design::shape`, `design::size`,
+    /// `design::design_model`), the moved file values of the sensitivities and the chain rule
+    /// (`design::sensitivities`, `design::chain`); and the report keeps it as the record of
+    /// its inputs (`design::evaluate`). Every other reader reads [`Geometry::doc`] or the
+    /// typed fields; `tests/integration/modules.rs` refuses a read of `raw` elsewhere.
     pub raw: toml::Table,
     /// The regions in file order (air excluded).
     pub regions: Vec<Region>,
@@ -429,31 +443,32 @@ impl Geometry {
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str, source_name: &str) -> Result<Geometry, GeometryError> {
         let (doc, raw) = DesignFile::parse(text, source_name)?;
-        Geometry::from_document(&doc, raw, source_name)
+        Geometry::from_document(doc, raw, source_name)
     }
 
     /// Validates an already parsed document (design studies edit values and call this again).
     pub fn from_table(raw: toml::Table, source_name: &str) -> Result<Geometry, GeometryError> {
         let doc = DesignFile::from_table(&raw, source_name)?;
-        Geometry::from_document(&doc, raw, source_name)
+        Geometry::from_document(doc, raw, source_name)
     }
 
-    /// Validates the geometry sections of a deserialised document; `raw` is the same document
-    /// as a TOML table (kept for studies).
+    /// Validates the geometry sections of a deserialised document and keeps it
+    /// ([`Geometry::doc`]); `raw` is the same document as a TOML table (kept for the editors).
     pub fn from_document(
-        doc: &DesignFile,
+        doc: DesignFile,
         raw: toml::Table,
         source_name: &str,
     ) -> Result<Geometry, GeometryError> {
         let ctx = crate::limits::Source::file(source_name);
-        let gap = file::read_gap(&ctx, doc)?;
-        let outer = file::read_outer(&ctx, doc)?;
-        let mesh = file::read_mesh(&ctx, doc)?;
-        let materials = file::read_materials(&ctx, doc)?;
-        let mut regions = file::read_regions(&ctx, doc)?;
+        let gap = file::read_gap(&ctx, &doc)?;
+        let outer = file::read_outer(&ctx, &doc)?;
+        let mesh = file::read_mesh(&ctx, &doc)?;
+        let materials = file::read_materials(&ctx, &doc)?;
+        let mut regions = file::read_regions(&ctx, &doc)?;
         validate::validate(&ctx, &mut regions, &materials, &gap, &outer)?;
         Ok(Geometry {
             source: source_name.to_string(),
+            doc: std::sync::Arc::new(doc),
             raw,
             regions,
             materials,

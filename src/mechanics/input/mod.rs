@@ -223,12 +223,11 @@ impl MechanicsInput {
         Self::from_document(&doc, source_name, None)
     }
 
-    /// The mechanics sections of a validated geometry's document (`geo.raw`), validated with
-    /// that geometry: the same validator as [`MechanicsInput::from_document`], which
-    /// `design::input::DesignInput` runs.
+    /// The mechanics sections of a validated geometry's document ([`Geometry::doc`], as
+    /// deserialised when the geometry was read), validated with that geometry: the same
+    /// validator as [`MechanicsInput::from_document`], which `design::input::DesignInput` runs.
     pub fn from_geometry(geo: &Geometry) -> Result<Self, MechanicsError> {
-        let doc = DesignFile::from_table(&geo.raw, &geo.source)?;
-        Self::from_document(&doc, &geo.source, Some(geo))
+        Self::from_document(&geo.doc, &geo.source, Some(geo))
     }
 
     /// Validates the mechanics sections of a deserialised document. With a geometry, the
