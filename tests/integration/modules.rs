@@ -11,6 +11,9 @@
 //! - **Sizes**: no library file over [`MAX_FILE_LINES`] lines outside its test items, no
 //!   function outside them over [`MAX_FN_LINES`] lines (a longer one is cut into named steps,
 //!   a longer file at its seams into a folder of one concern per file).
+//! - **One typed input**: a geometry's TOML table (`Geometry::raw`) is read only by the
+//!   modules that edit the document ([`RAW_DOCUMENT_READERS`]); every other reader reads the
+//!   typed document (`Geometry::doc`) or the typed fields.
 //!
 //! The rules are about the library: test modules (`#[cfg(test)] mod tests`, inline or a file)
 //! may use any module, as a test of a lower layer sometimes builds its input with a higher one.
@@ -670,5 +673,104 @@ fn no_library_file_over_800_lines_nor_function_over_80_outside_tests() {
         long_files.join("\n"),
         long_fns.len(),
         long_fns.join("\n")
+    );
+}
+
+/// The library files that read a geometry's TOML table (`Geometry::raw`, the document kept to
+/// be edited by dotted path and validated again), each with why: (file under `src/`, why).
+/// Every other file reads the typed document (`Geometry::doc`) or the typed fields. An entry
+/// that no longer reads it fails too, so the list shrinks with the code. The check reads
+/// names, not types: a field `raw` of another type is named otherwise.
+const RAW_DOCUMENT_READERS: &[(&str, &str)] = &[
+    (
+        "geometry/mod.rs",
+        "declares it; `with_tolerance` edits it (`--tolerance`)",
+    ),
+    ("design/input.rs", "`DesignInput::with_tolerance` edits it"),
+    (
+        "design/study.rs",
+        "the Monte Carlo samples edit it (`tolerance::sample`)",
+    ),
+    (
+        "cli/study.rs",
+        "hands it to the study's grid (`design::study::run_grid`), which edits it",
+    ),
+    ("design/calibrate.rs", "the fit edits its parameters"),
+    ("design/check_force.rs", "the fit edits its parameters"),
+    (
+        "design/shape.rs",
+        "the optimiser's morph: its candidate values by dotted path, edited",
+    ),
+    (
+        "design/size.rs",
+        "the optimiser's point: the variables' values edited",
+    ),
+    (
+        "design/design_model/mod.rs",
+        "the optimiser's variables, read and edited by dotted path",
+    ),
+    (
+        "design/sensitivities.rs",
+        "the file values it perturbs, by dotted path",
+    ),
+    (
+        "design/chain.rs",
+        "the chain rule's moved file values, edited",
+    ),
+    (
+        "design/evaluate.rs",
+        "the report keeps the document as the record of its inputs",
+    ),
+];
+
+/// The lines of `code` that read a field `raw` (`.raw` not followed by a name character).
+fn raw_reads(code: &str) -> Vec<&str> {
+    let name_char = |c: char| c.is_alphanumeric() || c == '_';
+    code.lines()
+        .filter(|l| {
+            l.match_indices(".raw")
+                .any(|(i, m)| !l[i + m.len()..].starts_with(name_char))
+        })
+        .map(str::trim)
+        .collect()
+}
+
+#[test]
+fn the_raw_reader_finds_reads_of_the_field_and_skips_longer_names() {
+    let code = "let a = g.raw.clone();\nlet b = raw;\nlet c = x.raw_bytes;\n\
+                let d = x.rawness;\nlet e = &geo.raw;\nf(&self.raw)\n";
+    assert_eq!(
+        raw_reads(code),
+        [
+            "let a = g.raw.clone();",
+            "let e = &geo.raw;",
+            "f(&self.raw)"
+        ]
+    );
+}
+
+#[test]
+fn geometry_tables_are_read_only_by_the_modules_that_edit_the_document() {
+    let files = source_files();
+    assert!(files.iter().any(|f| f.rel == "cli/mesh.rs"));
+    let allowed: BTreeSet<&str> = RAW_DOCUMENT_READERS.iter().map(|(f, _)| *f).collect();
+    let mut outside = Vec::new();
+    let mut reading = BTreeSet::new();
+    for f in &files {
+        let reads = raw_reads(&f.code);
+        if reads.is_empty() {
+            continue;
+        }
+        reading.insert(f.rel.as_str());
+        if !allowed.contains(f.rel.as_str()) {
+            outside.extend(reads.iter().map(|l| format!("src/{}: {l}", f.rel)));
+        }
+    }
+    let stale: Vec<&&str> = allowed.difference(&reading).collect();
+    assert!(
+        outside.is_empty() && stale.is_empty(),
+        "reads of a geometry's TOML table outside its editors (read `Geometry::doc` or the \
+         typed fields instead):\n{}\nRAW_DOCUMENT_READERS entries that no longer read it: {stale:?}",
+        outside.join("\n")
     );
 }
