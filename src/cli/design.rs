@@ -225,6 +225,13 @@ fn headline_rows(eval: &crate::design::evaluate::Evaluation) -> Vec<(String, Str
             "stick margin".into(),
             with_bound(s.stick_margin, s.stick_margin_bound),
         ),
+        (
+            "coil fill factor".into(),
+            format!(
+                "{} (bare copper over the window)",
+                crate::format::readable_opt(s.coil_fill_factor)
+            ),
+        ),
     ]);
     rows.extend(servo_rows(&eval.summary));
     rows

@@ -91,10 +91,12 @@ pub enum Quantity {
     OuterDiameter,
     /// Volume of the magnetic-material regions, mm^3.
     MagnetVolume,
+    /// Copper fill factor of the fullest coil winding (bare wire over window area).
+    CoilFillFactor,
 }
 
 /// Number of quantities.
-pub const N_QUANTITIES: usize = 16;
+pub const N_QUANTITIES: usize = 17;
 
 /// Every quantity, in table order.
 pub const QUANTITIES: [Quantity; N_QUANTITIES] = [
@@ -114,6 +116,7 @@ pub const QUANTITIES: [Quantity; N_QUANTITIES] = [
     Quantity::Height,
     Quantity::OuterDiameter,
     Quantity::MagnetVolume,
+    Quantity::CoilFillFactor,
 ];
 
 /// The mechanics quantities (functions of the file and F), in [`Mechanics::values`] order.
@@ -156,6 +159,7 @@ impl Quantity {
             Quantity::Height => "actuator_height_mm",
             Quantity::OuterDiameter => "actuator_outer_diameter_mm",
             Quantity::MagnetVolume => "magnet_volume_mm3",
+            Quantity::CoilFillFactor => "coil_fill_factor",
         }
     }
 
@@ -453,6 +457,7 @@ impl Point {
         values[Quantity::Height.index()] = size.actuator_height_mm;
         values[Quantity::OuterDiameter.index()] = size.actuator_outer_diameter_mm;
         values[Quantity::MagnetVolume.index()] = size.magnet_volume_mm3;
+        values[Quantity::CoilFillFactor.index()] = size.coil_fill_factor;
         Ok(Point {
             input: input.clone(),
             force_n,
@@ -520,6 +525,7 @@ impl Point {
         out[Quantity::Height.index()] = d_size.actuator_height_mm;
         out[Quantity::OuterDiameter.index()] = d_size.actuator_outer_diameter_mm;
         out[Quantity::MagnetVolume.index()] = d_size.magnet_volume_mm3;
+        out[Quantity::CoilFillFactor.index()] = d_size.coil_fill_factor;
         out
     }
 }

@@ -93,6 +93,9 @@ pub struct Summary {
     pub sas_phase_margin_deg: Option<f64>,
     /// True when every closed-loop pole of the SAS loop has a negative real part.
     pub sas_closed_loop_stable: bool,
+    /// Copper fill factor of the fullest coil winding: bare wire over window area
+    /// ([`super::size`]; null: no coil gives a wire diameter).
+    pub coil_fill_factor: Option<f64>,
 }
 
 /// Everything one design evaluation computes.
@@ -455,7 +458,7 @@ pub fn evaluate(
     let (transient, transient_error, servo) =
         transient_and_servo(input, &mechanics, &limits, opts, &mut clock, progress)?;
 
-    let summary = summarize(&mechanics, &servo);
+    let summary = summarize(&mechanics, &servo, geom);
     let requirements = super::requirements::verdicts(
         &requirement_values(&summary, &mechanics, transient.as_ref(), geom),
         &limits,
@@ -524,7 +527,11 @@ pub fn servo_config_for(engaged: crate::servo::evaluate::FirstMode, full: bool) 
     cfg
 }
 
-fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
+fn summarize(
+    m: &MechanicsReport,
+    s: &ServoEvaluation,
+    geom: &crate::geometry::Geometry,
+) -> Summary {
     let b = &m.bounds;
     Summary {
         f1_hz: m.carriage.f1_hz,
@@ -557,6 +564,7 @@ fn summarize(m: &MechanicsReport, s: &ServoEvaluation) -> Summary {
         sas_gain_margin_db: s.sas.gain_margin_db,
         sas_phase_margin_deg: s.sas.phase_margin_deg,
         sas_closed_loop_stable: s.sas.closed_loop_stable,
+        coil_fill_factor: super::size::fullest_coil(geom).map(|c| c.1),
     }
 }
 
@@ -593,6 +601,7 @@ pub(crate) fn requirement_values(
         dsa_margins: (s.dsa_gain_margin_db, s.dsa_phase_margin_deg),
         sas_margins: (stable(s.sas_gain_margin_db), stable(s.sas_phase_margin_deg)),
         current_120hz_ratio: s.current_120hz_ratio,
+        coil_fill_factor: s.coil_fill_factor,
     }
 }
 

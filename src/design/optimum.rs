@@ -71,81 +71,125 @@ pub use super::optimum_specs::{parse_require, parse_requires, parse_varies, pars
 /// report judges them; both loops' margins (the dual-stage loop's are constants of the design:
 /// the paper's f1 = 90 Hz).
 pub fn file_constraints(input: &DesignInput) -> Result<Vec<Constraint>, crate::Error> {
-    let (l, set) = (&input.requirements.limits, &input.requirements.set);
-    let src = |key: &str| {
-        if set.iter().any(|k| k == key) {
-            format!("file [requirements] {key}")
-        } else {
-            format!("default requirements.{key}")
-        }
-    };
-    let c = |q: Quantity, b: Bound, limit: f64, key: &str| Constraint {
-        quantity: q,
-        bound: b,
-        limit,
-        source: src(key),
-    };
+    let set = &input.requirements.set;
+    Ok(requirement_bounds(&input.requirements.limits)
+        .into_iter()
+        .map(|(quantity, bound, limit, key)| Constraint {
+            quantity,
+            bound,
+            limit,
+            source: if set.iter().any(|k| k == key) {
+                format!("file [requirements] {key}")
+            } else {
+                format!("default requirements.{key}")
+            },
+        })
+        .collect())
+}
+
+/// The bounds of `l` the optimiser holds (quantity, bound, limit, `[requirements]` key), in
+/// [`file_constraints`] order.
+fn requirement_bounds(
+    l: &super::requirements::RequirementLimits,
+) -> Vec<(Quantity, Bound, f64, &'static str)> {
     use Bound::{AtLeast, AtMost};
-    let mut out = vec![
-        c(
-            Quantity::ContactForce,
+    use Quantity as Q;
+    let always = [
+        (
+            Q::ContactForce,
             AtLeast,
             l.contact_force_min_n,
             "contact_force_min_n",
         ),
-        c(
-            Quantity::OperatingTime,
+        (
+            Q::OperatingTime,
             AtMost,
             l.operating_time_max_s,
             "operating_time_max_s",
         ),
-        c(
-            Quantity::StickMargin,
+        (
+            Q::StickMargin,
             AtLeast,
             l.stick_margin_min,
             "stick_margin_min",
         ),
-        c(
-            Quantity::FatigueSafetyFactor,
+        (
+            Q::FatigueSafetyFactor,
             AtLeast,
             l.fatigue_safety_factor_min,
             "fatigue_safety_factor_min",
         ),
-        c(
-            Quantity::DsaGainMargin,
+        (
+            Q::DsaGainMargin,
             AtLeast,
             l.dsa_gain_margin_min_db,
             "dsa_gain_margin_min_db",
         ),
-        c(
-            Quantity::DsaPhaseMargin,
+        (
+            Q::DsaPhaseMargin,
             AtLeast,
             l.dsa_phase_margin_min_deg,
             "dsa_phase_margin_min_deg",
         ),
-        c(
-            Quantity::SasGainMargin,
+        (
+            Q::SasGainMargin,
             AtLeast,
             l.dsa_gain_margin_min_db,
             "dsa_gain_margin_min_db",
         ),
-        c(
-            Quantity::SasPhaseMargin,
+        (
+            Q::SasPhaseMargin,
             AtLeast,
             l.dsa_phase_margin_min_deg,
             "dsa_phase_margin_min_deg",
         ),
     ];
-    // judged only when the file sets it (no default, see design::requirements)
-    if let Some(max) = l.current_120hz_ratio_max {
-        out.push(c(
-            Quantity::Current120Hz,
+    // judged only when the file sets them (no default, see design::requirements)
+    let optional = [
+        (
+            Q::Current120Hz,
             AtMost,
-            max,
+            l.current_120hz_ratio_max,
             "current_120hz_ratio_max",
+        ),
+        (
+            Q::CoilFillFactor,
+            AtMost,
+            l.coil_fill_factor_max,
+            "coil_fill_factor_max",
+        ),
+    ];
+    let given = optional
+        .into_iter()
+        .filter_map(|(q, b, max, key)| max.map(|m| (q, b, m, key)));
+    always.into_iter().chain(given).collect()
+}
+
+/// The coil fill factor is defined when the request names it (objective or constraint): some
+/// coil of the file gives its wire diameter.
+fn check_fill_defined(input: &DesignInput, req: &Request) -> Result<(), crate::Error> {
+    let named = req.objective == Quantity::CoilFillFactor
+        || req
+            .constraints
+            .iter()
+            .any(|c| c.quantity == Quantity::CoilFillFactor);
+    if named && super::size::fullest_coil(&input.geometry).is_none() {
+        let src = req
+            .constraints
+            .iter()
+            .find(|c| c.quantity == Quantity::CoilFillFactor)
+            .map_or("--minimize/--maximize coil_fill_factor".to_string(), |c| {
+                c.source.clone()
+            });
+        return Err(arg(
+            &src,
+            format!(
+                "no coil of {} gives wire_diameter_mm: its fill factor is not defined",
+                input.geometry.source
+            ),
         ));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// An active constraint at the optimum, in physical units.
@@ -310,6 +354,7 @@ pub fn run(
         }
         var.start = x;
     }
+    check_fill_defined(input, req)?;
     let limit_op = input.requirements.limits.operating_time_max_s;
     let needs_op = req.objective == Quantity::OperatingTime
         || req
@@ -602,6 +647,7 @@ pub fn full_loop_values(
             Quantity::Height => Some(size.actuator_height_mm),
             Quantity::OuterDiameter => Some(size.actuator_outer_diameter_mm),
             Quantity::MagnetVolume => Some(size.magnet_volume_mm3),
+            Quantity::CoilFillFactor => Some(size.coil_fill_factor),
         })
         .map(|v| v.filter(|x| x.is_finite()))
         .collect()

@@ -153,6 +153,7 @@ pub fn required_limit(q: Quantity) -> &'static crate::limits::Limit {
         Quantity::DsaPhaseMargin | Quantity::SasPhaseMargin => &REQUIRED_PHASE_MARGIN_DEG,
         Quantity::Height | Quantity::OuterDiameter => &REQUIRED_SIZE_MM,
         Quantity::MagnetVolume => &REQUIRED_VOLUME_MM3,
+        Quantity::CoilFillFactor => &REQUIRED_FILL_FACTOR,
     }
 }
 

@@ -12,6 +12,7 @@
 //! dsa_gain_margin_min_db = 6.0       # convention of servo practice (also applied to the SAS loop)
 //! dsa_phase_margin_min_deg = 30.0    # convention of servo practice (also applied to the SAS loop)
 //! current_120hz_ratio_max = 60.0     # no default: judged only when the file sets it
+//! coil_fill_factor_max = 0.5         # no default: judged only when the file sets it
 //! ```
 //!
 //! Where each default comes from is part of the verdict ([`Basis`]):
@@ -27,6 +28,12 @@
 //! greater"), not a specification: it is reported beside the paper's 60x always
 //! ([`PAPER_CURRENT_120HZ_RATIO`]) and judged only when the file sets
 //! `current_120hz_ratio_max`.
+//!
+//! The coil fill factor (the copper of the turns, bare wire, over the window's area:
+//! [`super::size`]) depends on how the coil is wound (orthocyclic or random, the enamel's
+//! grade), which the paper does not give: it has no default and is judged only when the file
+//! sets `coil_fill_factor_max`. Without it no requirement bounds the winding window (the
+//! optimiser's own check, N d^2 <= window area, is the square packing of bare wire).
 //!
 //! Every key is optional; an unknown key is an error naming it. Each verdict names the file
 //! values that move it most ([`depends_on`], from the model's structure).
@@ -199,6 +206,11 @@ pub fn depends_on(requirement: &str) -> &'static [&'static str] {
     ];
     const HEIGHT: &[&str] = &["[[region]] z coordinates", "gap.nominal_um"];
     const DIAMETER: &[&str] = &["[[region]] r coordinates"];
+    const FILL: &[&str] = &[
+        "[[region]] coil.turns",
+        "[[region]] coil.wire_diameter_mm",
+        "[[region]] the coil's r and z coordinates (its window)",
+    ];
     const DSA: &[&str] = &[];
     match requirement {
         "contact force" => FORCE,
@@ -207,6 +219,7 @@ pub fn depends_on(requirement: &str) -> &'static [&'static str] {
         "spring fatigue safety factor" => FATIGUE,
         "total height" => HEIGHT,
         "outer diameter" => DIAMETER,
+        "coil fill factor" => FILL,
         "SAS gain margin" | "SAS phase margin" | "120 Hz current ratio" => F1,
         // the paper's benchmark loop at f1 = 90 Hz: no value of this design moves it
         _ => DSA,
@@ -239,6 +252,9 @@ pub struct RequirementLimits {
     pub stick_margin_min: f64,
     /// Minimum spring fatigue safety factor at full stroke (physical).
     pub fatigue_safety_factor_min: f64,
+    /// Maximum copper fill factor of the coil (bare wire over window area); no default (the
+    /// winding method is not given): judged only when set.
+    pub coil_fill_factor_max: Option<f64>,
 }
 
 impl Default for RequirementLimits {
@@ -253,6 +269,7 @@ impl Default for RequirementLimits {
             current_120hz_ratio_max: None,
             stick_margin_min: 1.0,
             fatigue_safety_factor_min: 1.0,
+            coil_fill_factor_max: None,
         }
     }
 }
@@ -330,6 +347,8 @@ pub struct Values {
     pub sas_margins: (Option<f64>, Option<f64>),
     /// 120 Hz current ratio, SAS over a typical VCM servo.
     pub current_120hz_ratio: f64,
+    /// Copper fill factor of the fullest coil (None: no coil gives a wire diameter).
+    pub coil_fill_factor: Option<f64>,
 }
 
 /// Total height (z extent of every region) and outer diameter (twice the largest r) of the
@@ -401,6 +420,21 @@ pub fn verdicts(v: &Values, limits: &RequirementLimits, set: &[String]) -> Vec<R
                      drawback, not as a requirement)",
                     PAPER_CURRENT_120HZ_RATIO
                 ),
+            ),
+        ));
+    }
+    if let Some(max) = limits.coil_fill_factor_max {
+        out.push(Requirement::with_source(
+            "coil fill factor",
+            v.coil_fill_factor.unwrap_or(f64::NAN),
+            Bound::AtMost,
+            max,
+            "-",
+            (
+                Basis::File,
+                "file [requirements] coil_fill_factor_max (copper of the turns, bare wire, over \
+                 the window's area)"
+                    .into(),
             ),
         ));
     }
@@ -532,6 +566,7 @@ mod tests {
             dsa_margins: (Some(19.9), Some(78.5)),
             sas_margins: (Some(19.8), Some(70.3)),
             current_120hz_ratio: 184.5,
+            coil_fill_factor: Some(0.13),
         }
     }
 
@@ -599,6 +634,39 @@ mod tests {
         let q = r.iter().find(|q| q.name == "120 Hz current ratio").unwrap();
         assert!(!q.pass && q.basis == Basis::File && q.limit == 100.0);
         assert!(q.source.contains("60x"), "{}", q.source);
+    }
+
+    #[test]
+    fn the_coil_fill_factor_is_judged_only_against_a_limit_the_file_sets() {
+        assert!(verdicts(&values(), &RequirementLimits::default(), &[])
+            .iter()
+            .all(|q| q.name != "coil fill factor"));
+        let raw: toml::Table = "[requirements]\ncoil_fill_factor_max = 0.1\n"
+            .parse()
+            .unwrap();
+        let (l, set) = from_text(&raw).unwrap();
+        let r = verdicts(&values(), &l, &set);
+        let q = r.iter().find(|q| q.name == "coil fill factor").unwrap();
+        // 0.13 > 0.1: fails; the limit is the file's
+        assert!(!q.pass && q.basis == Basis::File && q.limit == 0.1, "{q:?}");
+        assert_eq!(q.depends_on[0], "[[region]] coil.turns");
+        let mut v = values();
+        v.coil_fill_factor = None;
+        let r = verdicts(&v, &l, &set);
+        let q = r.iter().find(|q| q.name == "coil fill factor").unwrap();
+        assert!(!q.pass && q.value.is_nan(), "{q:?}");
+        // above the densest packing of round wire, or at 0: refused, naming the file and key
+        for text in [
+            "[requirements]\ncoil_fill_factor_max = 0.95\n",
+            "[requirements]\ncoil_fill_factor_max = 0\n",
+        ] {
+            let raw: toml::Table = text.parse().unwrap();
+            let e = from_text(&raw).unwrap_err().to_string();
+            assert!(
+                e.contains("requirements.coil_fill_factor_max") && e.contains("g.toml"),
+                "{text}: {e}"
+            );
+        }
     }
 
     #[test]

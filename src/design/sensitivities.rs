@@ -346,11 +346,13 @@ fn partial_row(
     (mag, point): (&MagneticPoint, &chain::Point),
     sizes: &[Size],
 ) -> Row {
-    let zero = Size {
-        actuator_height_mm: 0.0,
-        actuator_outer_diameter_mm: 0.0,
-        magnet_volume_mm3: 0.0,
-    };
+    // a mechanics value moves no size but the fill factor (a coil's wire diameter)
+    let mut zero = Size::ZERO;
+    zero.coil_fill_factor = p
+        .paths
+        .iter()
+        .map(|q| size::coil_fill_rate(set.geometry(), q))
+        .sum();
     let mut notes = Vec::new();
     let dm = match point.mechanics_partial(&file_paths(&p, set), p.value) {
         Ok(d) => d,

@@ -381,3 +381,77 @@ fn the_file_point_is_valid_and_overlaps_or_a_closed_gap_are_refused_with_a_reaso
     // garbage is refused, not a panic
     assert!(set.check(&[f64::NAN]).is_err());
 }
+
+#[test]
+fn coil_fill_factor_is_the_bare_copper_over_the_rectangle_window_with_exact_rates() {
+    use super::super::size::{coil_fill_rate, size_derivatives, size_of};
+    let g = prototype();
+    let s = size_of(&g);
+    // coil rect [2.75, 6.15, 0.85, 3.05] mm, 252 turns of 0.07 mm bare wire
+    let (r0, r1, z0, z1) = (2.75, 6.15, 0.85, 3.05);
+    let (w, h) = (r1 - r0, z1 - z0);
+    let f = 252.0 * std::f64::consts::PI * 0.07 * 0.07 / 4.0 / (w * h);
+    assert!((s.coil_fill_factor - f).abs() < 1e-12 * f, "{s:?} {f}");
+    // F = c / (w h): the closed-form rates of the window's four coordinates, per mm
+    let closed = |path: &str| match path {
+        "region.coil.rect.0" => f / w,
+        "region.coil.rect.1" => -f / w,
+        "region.coil.rect.2" => f / h,
+        "region.coil.rect.3" => -f / h,
+        _ => 0.0,
+    };
+    let mesh = crate::mesh::build(&g, Order::Linear, g.gap.nominal_m)
+        .unwrap()
+        .base;
+    let set = ParameterSet::enumerate(&g, &mesh).unwrap();
+    let d = size_derivatives(&set);
+    let (mut window, mut others) = (0, 0);
+    for (k, p) in set.params.iter().enumerate() {
+        let fill = |x: &Geometry| size_of(x).coil_fill_factor;
+        // turns move by whole turns (F is linear in N: the central difference is exact)
+        let step = if p.kind == ParamKind::Turns {
+            1.0
+        } else {
+            1e-4 * p.value.abs().max(1.0)
+        };
+        let (Ok(a), Ok(b)) = (moved(&g, &p.paths, step), moved(&g, &p.paths, -step)) else {
+            continue;
+        };
+        let fd = (fill(&a) - fill(&b)) / (2.0 * step);
+        assert!(
+            (d[k].coil_fill_factor - fd).abs() <= 1e-6 * (1e-3 + fd.abs()),
+            "{}: {} vs {fd}",
+            p.name(),
+            d[k].coil_fill_factor
+        );
+        if p.kind == ParamKind::Turns {
+            assert!((d[k].coil_fill_factor - f / 252.0).abs() < 1e-12 * f);
+        } else if p.kind == ParamKind::Coordinate {
+            let want: f64 = p.paths.iter().map(|q| closed(q)).sum();
+            assert!(
+                (d[k].coil_fill_factor - want).abs() <= 1e-9 * f,
+                "{}: {} vs closed form {want}",
+                p.name(),
+                d[k].coil_fill_factor
+            );
+            if want != 0.0 {
+                window += 1;
+            } else {
+                others += 1;
+            }
+        }
+    }
+    // every window coordinate is a parameter; the rest of the geometry leaves F alone
+    assert!(window >= 4 && others >= 5, "{window} {others}");
+    // the wire diameter (a mechanics value of the sensitivities): 2 F / d, F quadratic in d
+    let path = "region.coil.coil.wire_diameter_mm".to_string();
+    let hd = 1e-4;
+    let fd = (size_of(&moved(&g, std::slice::from_ref(&path), hd).unwrap()).coil_fill_factor
+        - size_of(&moved(&g, std::slice::from_ref(&path), -hd).unwrap()).coil_fill_factor)
+        / (2.0 * hd);
+    let rate = coil_fill_rate(&g, &path);
+    assert!((rate - 2.0 * f / 0.07).abs() < 1e-9 * rate, "{rate}");
+    assert!((rate - fd).abs() < 1e-6 * rate, "{rate} vs {fd}");
+    // a geometry without a wire diameter has no fill factor
+    assert!(size_of(&geometry(&[])).coil_fill_factor.is_nan());
+}

@@ -6,7 +6,14 @@
 //! - `actuator_outer_diameter_mm`: twice the largest r;
 //! - `magnet_volume_mm3`: the volume of revolution of the regions of magnetic material (a B-H
 //!   curve or mu_r != 1: the electromagnet's iron, yoke, bobbin and plate), by Pappus,
-//!   V = 2 pi sum_i (r_i + r_{i+1}) (r_i z_{i+1} - r_{i+1} z_i) / 6 over each polygon.
+//!   V = 2 pi sum_i (r_i + r_{i+1}) (r_i z_{i+1} - r_{i+1} z_i) / 6 over each polygon;
+//! - `coil_fill_factor` (dimensionless): the copper fill of the winding, N pi d^2 / 4 over the
+//!   coil region's polygon area in the r-z plane (shoelace formula), with d the file's
+//!   `wire_diameter_mm` read as the bare copper diameter (the enamel is not copper: it is part
+//!   of what the window holds, so an enamelled coil reaches less than the bare-wire packing
+//!   limit [`crate::limits::geometry::ROUND_WIRE_FILL_MAX`]); the largest over the coils that
+//!   give a wire diameter, NaN when none does. It moves with the window's vertices
+//!   (dF/dp = -F dA/dp / A), the turns (F / N) and the wire diameter (2 F / d).
 //!
 //! Their derivatives are exact (geometric): the vertex velocities of each parameter through the
 //! formulas above. Height and diameter are extremes: where several vertices attain them with
@@ -39,6 +46,77 @@ pub struct Size {
     pub actuator_outer_diameter_mm: f64,
     /// Volume of revolution of the magnetic-material regions, mm^3.
     pub magnet_volume_mm3: f64,
+    /// Copper fill of the fullest coil winding (bare wire over window area; NaN: no coil gives
+    /// a wire diameter).
+    pub coil_fill_factor: f64,
+}
+
+impl Size {
+    /// Every rate zero (a parameter that moves no size).
+    pub const ZERO: Size = Size {
+        actuator_height_mm: 0.0,
+        actuator_outer_diameter_mm: 0.0,
+        magnet_volume_mm3: 0.0,
+        coil_fill_factor: 0.0,
+    };
+}
+
+/// The coil of `geom` whose winding is fullest, with a wire diameter: (region index, fill
+/// factor, bare copper cross-section in m^2); None when no coil gives a wire diameter. Ties go
+/// to the first.
+pub fn fullest_coil(geom: &Geometry) -> Option<(usize, f64, f64)> {
+    let g = geom.gap.nominal_m;
+    let mut best: Option<(usize, f64, f64)> = None;
+    for (k, r) in geom.regions.iter().enumerate() {
+        let Some(d) = r
+            .coil
+            .as_ref()
+            .and_then(|c| c.wire_diameter_m.map(|d| (c.turns, d)))
+        else {
+            continue;
+        };
+        let copper = d.0 * std::f64::consts::PI * d.1 * d.1 / 4.0;
+        let area = shoelace(&r.shape.polygon_at(g), None).0.abs();
+        let fill = copper / area;
+        if best.is_none_or(|b| fill > b.1) {
+            best = Some((k, fill, copper));
+        }
+    }
+    best
+}
+
+/// The rate of the coil fill factor of `geom` for the file value at `path` (per unit of it) that
+/// moves no vertex: a coil's `turns` (F / N) or `wire_diameter_mm` (2 F / d, per mm); 0 for any
+/// other path or a coil other than the fullest.
+pub fn coil_fill_rate(geom: &Geometry, path: &str) -> f64 {
+    let Some((k, fill, _)) = fullest_coil(geom) else {
+        return 0.0;
+    };
+    let name = &geom.regions[k].name;
+    let Some(coil) = &geom.regions[k].coil else {
+        return 0.0;
+    };
+    match path.strip_prefix(&format!("region.{name}.coil.")) {
+        Some("turns") => fill / coil.turns,
+        Some("wire_diameter_mm") => coil.wire_diameter_m.map_or(0.0, |d| 2.0 * fill / (d * 1e3)),
+        _ => 0.0,
+    }
+}
+
+/// The signed area of polygon `p` (shoelace, m^2) and its rate for vertex velocities `vel`
+/// (None: 0).
+fn shoelace(p: &[[f64; 2]], vel: Option<&[[f64; 2]]>) -> (f64, f64) {
+    let n = p.len();
+    let (mut a, mut da) = (0.0, 0.0);
+    for i in 0..n {
+        let j = (i + 1) % n;
+        a += 0.5 * (p[i][0] * p[j][1] - p[j][0] * p[i][1]);
+        if let Some(w) = vel {
+            da += 0.5
+                * (w[i][0] * p[j][1] + p[i][0] * w[j][1] - w[j][0] * p[i][1] - p[j][0] * w[i][1]);
+        }
+    }
+    (a, da)
 }
 
 fn magnetic(geom: &Geometry, material: &str) -> bool {
@@ -108,18 +186,38 @@ fn size_and_rate(geom: &Geometry, vel: Option<&[Vec<[f64; 2]>]>) -> Size {
             }
         }
     }
+    let (fill, fill_rate) = fill_and_rate(geom, &polys, vel);
     match vel {
         None => Size {
             actuator_height_mm: (zmax - zmin) * 1e3,
             actuator_outer_diameter_mm: 2.0 * rmax * 1e3,
             magnet_volume_mm3: volume * 1e9,
+            coil_fill_factor: fill,
         },
         Some(_) => Size {
             actuator_height_mm: (rate[0] - rate[1]) * 1e3,
             actuator_outer_diameter_mm: 2.0 * rate[2] * 1e3,
             magnet_volume_mm3: rate[3] * 1e9,
+            coil_fill_factor: fill_rate,
         },
     }
+}
+
+/// The coil fill factor of the fullest coil ([`fullest_coil`]; NaN: none) and its rate for the
+/// vertex velocities `vel` of the region polygons `polys` (0 without): dF = -F dA / A.
+fn fill_and_rate(
+    geom: &Geometry,
+    polys: &[Vec<[f64; 2]>],
+    vel: Option<&[Vec<[f64; 2]>]>,
+) -> (f64, f64) {
+    let Some((k, fill, _)) = fullest_coil(geom) else {
+        return (f64::NAN, 0.0);
+    };
+    let w = vel
+        .map(|v| v[k].as_slice())
+        .filter(|w| w.len() == polys[k].len());
+    let (a, da) = shoelace(&polys[k], w);
+    (fill, -fill * da / a)
 }
 
 /// d(size)/d(parameter) for every parameter of `set` (per unit of its value; zero for
@@ -128,18 +226,25 @@ pub fn size_derivatives(set: &ParameterSet) -> Vec<Size> {
     let geom = set.geometry();
     set.vertex_velocity
         .iter()
-        .map(|v| {
+        .zip(&set.params)
+        .map(|(v, p)| {
             if v.is_empty() {
-                Size {
-                    actuator_height_mm: 0.0,
-                    actuator_outer_diameter_mm: 0.0,
-                    magnet_volume_mm3: 0.0,
-                }
+                turns_rate(geom, p)
             } else {
                 size_and_rate(geom, Some(v))
             }
         })
         .collect()
+}
+
+/// The size rate of a parameter that moves no vertex: the fill factor's for a coil's turns,
+/// zero otherwise.
+fn turns_rate(geom: &Geometry, p: &super::shape::ShapeParameter) -> Size {
+    let mut s = Size::ZERO;
+    if p.kind == ParamKind::Turns {
+        s.coil_fill_factor = p.paths.iter().map(|q| coil_fill_rate(geom, q)).sum();
+    }
+    s
 }
 
 /// d(size)/d(parameter) of `geom` (a point of the set's parameters other than its own,
@@ -155,13 +260,10 @@ pub fn size_derivatives_at(geom: &Geometry, set: &ParameterSet) -> Option<Vec<Si
         .collect();
     set.vertex_velocity
         .iter()
-        .map(|v| {
+        .zip(&set.params)
+        .map(|(v, p)| {
             if v.is_empty() {
-                return Some(Size {
-                    actuator_height_mm: 0.0,
-                    actuator_outer_diameter_mm: 0.0,
-                    magnet_volume_mm3: 0.0,
-                });
+                return Some(turns_rate(geom, p));
             }
             let same = v.len() == counts.len() && v.iter().zip(&counts).all(|(a, &n)| a.len() == n);
             same.then(|| size_and_rate(geom, Some(v)))
@@ -174,11 +276,7 @@ pub fn size_derivatives_at(geom: &Geometry, set: &ParameterSet) -> Option<Vec<Si
 pub fn region_area(geom: &Geometry, set: &ParameterSet, region: usize) -> (f64, Vec<f64>) {
     let p = geom.regions[region].shape.polygon_at(geom.gap.nominal_m);
     let n = p.len();
-    let mut a = 0.0;
-    for i in 0..n {
-        let j = (i + 1) % n;
-        a += 0.5 * (p[i][0] * p[j][1] - p[j][0] * p[i][1]);
-    }
+    let a = shoelace(&p, None).0;
     let rates = set
         .vertex_velocity
         .iter()
@@ -186,15 +284,7 @@ pub fn region_area(geom: &Geometry, set: &ParameterSet, region: usize) -> (f64, 
             let Some(w) = v.get(region).filter(|w| w.len() == n) else {
                 return 0.0;
             };
-            let mut d = 0.0;
-            for i in 0..n {
-                let j = (i + 1) % n;
-                d += 0.5
-                    * (w[i][0] * p[j][1] + p[i][0] * w[j][1]
-                        - w[j][0] * p[i][1]
-                        - p[j][0] * w[i][1]);
-            }
-            d * a.signum() * 1e6
+            shoelace(&p, Some(w)).1 * a.signum() * 1e6
         })
         .collect();
     (a.abs() * 1e6, rates)

@@ -359,3 +359,18 @@ pub const REQUIRED_VOLUME_MM3: Limit = Limit::new(
     1e10,
     "every region lies within 1000 mm of the axis and of z = 0 (2 pi 1000^3 = 6.3e9 mm^3)",
 );
+/// A required copper fill factor of a coil (its turns' bare-wire cross-section over the
+/// window's area in the r-z plane).
+pub const REQUIRED_FILL_FACTOR: Limit = Limit::new(
+    &[
+        "optimize --require coil_fill_factor",
+        "requirements.coil_fill_factor_max",
+    ],
+    "",
+    0.0,
+    super::geometry::ROUND_WIRE_FILL_MAX,
+    "equal round wires pack at most hexagonally, pi / (2 sqrt 3) = 0.9069 of the window in \
+     bare copper (orthocyclic winding); a larger bound admits more copper than round wire can \
+     hold, and a bound of 0 no winding at all",
+)
+.above();

@@ -211,6 +211,10 @@ pub const RESISTIVITY_OHM_M: Limit = Limit::new(
      insulators about 1e18; to model a part without eddy currents set eddy = false on its \
      region",
 );
+/// The densest packing of equal round wires, pi / (2 sqrt 3): the share of a winding window
+/// that bare round copper can fill at most (hexagonal, orthocyclic packing). A coil whose turns
+/// of its wire need more is refused ([`WIRE_DIAMETER_MM`]).
+pub const ROUND_WIRE_FILL_MAX: f64 = 0.906_899_682_117_108_9;
 /// Turns of a coil.
 pub const TURNS: Limit = Limit::new(
     &["region.*.coil.turns"],

@@ -504,6 +504,7 @@ pub const TABLE: &[&Limit] = &[
     &flags::REQUIRED_PHASE_MARGIN_DEG,
     &flags::REQUIRED_SIZE_MM,
     &flags::REQUIRED_VOLUME_MM3,
+    &flags::REQUIRED_FILL_FACTOR,
     &files::MEASURED_BYTES,
     &files::MEASURED_ROWS,
     &files::PSD_BYTES,

@@ -131,15 +131,12 @@ impl DesignModel<'_> {
         if !rest && var.paths.iter().any(|p| p == "contact.clearance_um") {
             d_force -= mag.d_force_d_gap_um;
         }
-        let mut d_size = size::Size {
-            actuator_height_mm: 0.0,
-            actuator_outer_diameter_mm: 0.0,
-            magnet_volume_mm3: 0.0,
-        };
+        let mut d_size = size::Size::ZERO;
         for &k in &var.shape {
             d_size.actuator_height_mm += sizes[k].actuator_height_mm;
             d_size.actuator_outer_diameter_mm += sizes[k].actuator_outer_diameter_mm;
             d_size.magnet_volume_mm3 += sizes[k].magnet_volume_mm3;
+            d_size.coil_fill_factor += sizes[k].coil_fill_factor;
         }
         let dm = point
             .mechanics_partial(&var.paths, v[i])

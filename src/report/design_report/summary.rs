@@ -135,6 +135,10 @@ fn headline_rows(eval: &Evaluation) -> Vec<(&'static str, String)> {
             "stick margin (-)",
             with_bound(s.stick_margin, s.stick_margin_bound),
         ),
+        (
+            "coil fill factor, bare copper over window (-)",
+            readable_opt(s.coil_fill_factor),
+        ),
     ];
     rows.extend(servo_headline_rows(s));
     rows
