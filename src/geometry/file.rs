@@ -538,6 +538,9 @@ fn read_coil(
                     c.wire_diameter_mm,
                 )?
                 .map(|d| d * MM);
+            if let Some(d) = wire {
+                check_fill(ctx, field, turns, d, window)?;
+            }
             let res = ctx.check_opt(
                 &limits::geometry::COIL_RESISTANCE_OHM,
                 &format!("{field}.coil.resistance_ohm"),
@@ -550,6 +553,30 @@ fn read_coil(
             })
         }
     })
+}
+
+/// The copper of `turns` turns of bare round wire of diameter `d` (m) fits the coil's window of
+/// area `window` (m^2): at most [`limits::geometry::ROUND_WIRE_FILL_MAX`] of it, the densest
+/// packing of round wire (a fill factor above it, let alone above 1, is more copper than the
+/// window holds).
+fn check_fill(ctx: &Source, field: &str, turns: f64, d: f64, window: f64) -> Result<(), Refusal> {
+    let copper = turns * std::f64::consts::PI * d * d / 4.0;
+    let fill = copper / window;
+    if fill > limits::geometry::ROUND_WIRE_FILL_MAX {
+        return Err(ctx.err(
+            format!("{field}.coil.wire_diameter_mm"),
+            format!(
+                "{turns} turns of {} mm wire need {:.4} mm^2 of copper, but the coil's window is \
+                 {:.4} mm^2: a copper fill factor of {fill:.3}, above {:.4}, the densest packing \
+                 of round wire (orthocyclic): fewer turns, a finer wire or a larger window",
+                d * 1e3,
+                copper * 1e6,
+                window * 1e6,
+                limits::geometry::ROUND_WIRE_FILL_MAX
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// All coordinates of a shape.

@@ -351,6 +351,39 @@ fn missing_or_zero_turn_coils_are_rejected() {
 }
 
 #[test]
+fn coils_needing_more_copper_than_round_wire_packs_into_their_window_are_rejected() {
+    // the reference coil's window is 2.6 mm x 1.9 mm = 4.94 mm^2; 252 turns of bare wire of
+    // diameter d fill 252 pi d^2 / 4 of it
+    let with_wire = |d: f64| {
+        edited(
+            "coil = { turns = 252 }",
+            &format!("coil = {{ turns = 252, wire_diameter_mm = {d} }}"),
+        )
+    };
+    let fill = |d: f64| 252.0 * std::f64::consts::PI * d * d / 4.0 / (2.6 * 1.9);
+    // more copper than window (fill 1.05), and between the densest packing and 1 (0.95)
+    for d in [0.162, 0.154] {
+        assert!(fill(d) > 0.9069, "{d}: {}", fill(d));
+        assert_rejected(
+            &with_wire(d),
+            &[
+                "coil.wire_diameter_mm",
+                &format!("fill factor of {:.3}", fill(d)),
+                "densest packing of round wire",
+                "4.9400 mm^2",
+            ],
+        );
+    }
+    // just below the densest packing: accepted, the fill factor is the geometry's
+    let ok = Geometry::from_str(&with_wire(0.1498), "edited.toml").unwrap();
+    let f = stiffact::design::size::size_of(&ok).coil_fill_factor;
+    assert!(
+        fill(0.1498) < 0.9069 && (f - fill(0.1498)).abs() < 1e-12,
+        "{f}"
+    );
+}
+
+#[test]
 fn bad_gaps_are_rejected() {
     assert_rejected(
         &edited("nominal_um = 100.0", "nominal_um = 0.0"),
