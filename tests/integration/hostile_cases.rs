@@ -628,6 +628,16 @@ const EXIT_FLAG_CASES: &[FlagCase] = &[
         &["--require contact_force_n=2", "NAME<=VALUE"],
     ),
     (
+        "optimize_require_a_fill_factor_above_the_densest_packing_of_round_wire",
+        &[
+            "--minimize",
+            "magnet_volume_mm3",
+            "--require",
+            "coil_fill_factor<=0.95",
+        ],
+        &["--require coil_fill_factor<=0.95", "0.9069", "hexagonally"],
+    ),
+    (
         "optimize_require_an_unknown_quantity",
         &["--minimize", "magnet_volume_mm3", "--require", "bogus>=2"],
         &["--require bogus>=2", "not a quantity"],
@@ -1832,7 +1842,7 @@ fn clear_and_consistent_exits() {
             });)*
         };
     }
-    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20);
+    flag_cases!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21);
     cases.extend(newer_command_refusals());
     cases.push(Case {
         name: "two_hand_written_pareto_shards_merge",
@@ -1993,6 +2003,36 @@ fn clear_and_consistent_exits() {
 /// The refusals of `sensitivities` and `probe` (no solve before them).
 fn newer_command_refusals() -> Vec<Case> {
     vec![
+        Case {
+            name: "optimize_a_fill_factor_of_a_file_without_a_wire_diameter",
+            check: |d| {
+                let f = design_file(d, "nowire.toml", &[("wire_diameter_mm = 0.07, ", "")], "");
+                let out = d.join("o");
+                let o = run(&[
+                    "optimize",
+                    &f,
+                    "--vary",
+                    "region.bobbin.rect.1=2.0:2.6",
+                    "--minimize",
+                    "magnet_volume_mm3",
+                    "--require",
+                    "coil_fill_factor<=0.5",
+                    "--out",
+                    out.to_str().unwrap(),
+                ]);
+                expect(
+                    &o,
+                    2,
+                    &[
+                        "--require coil_fill_factor<=0.5",
+                        "nowire.toml",
+                        "no coil",
+                        "wire_diameter_mm",
+                    ],
+                )?;
+                ensure(!out.exists(), || "a refused run wrote --out".into())
+            },
+        },
         Case {
             name: "sensitivities_of_an_unknown_quantity",
             check: |_| {
