@@ -13,12 +13,14 @@
 //! time: the machine is shared.
 //!
 //! `cargo bench --bench transient -- reference`: the accuracy and speed table of
-//! validation/transient.md section 7: `stiffact transient` of the 5 ms voltage step, plate held,
-//! on the prototype without adaptation keys at the default tolerance, against the GetDP runs
+//! validation/transient.md section 8: `stiffact transient` of the 5 ms voltage step, plate held,
+//! on the prototype without adaptation keys (on the file's sizes, its default, and with
+//! `--adapt` at the default tolerance) and on the bundled file's start mesh (the design
+//! report's transient), against the GetDP runs
 //! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
 //! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
 //! relative error from 50 us on against the finest GetDP run, and the CPU ratio to the cheapest
-//! GetDP run at least as accurate as stiffact.
+//! GetDP run at least as accurate as each stiffact run.
 
 #[path = "common/mod.rs"]
 mod common;
@@ -193,16 +195,19 @@ mod reference {
         out
     }
 
-    pub fn table() {
-        let runs = getdp_runs();
-        let Some(finest) = runs.first() else {
-            println!("no validation/transient/getdp_*.csv: run validation/transient/getdp/run.py");
-            return;
-        };
-        let reference = finest.1.clone();
-        let geom = common::hand_tuned("prototype.toml");
-        let input = stiffact::mechanics::MechanicsInput::from_geometry(&geom).expect("mechanics");
-        let scale = adapt::start_mesh_scale(&geom, 1.0);
+    /// One stiffact run of the 5 ms step, plate held: (label, unknowns, steps, errors, CPU s).
+    type OurRun = (String, usize, usize, [f64; 3], f64, Vec<[f64; 4]>);
+
+    /// Runs `geom` on the mesh of `scale` (error-controlled from it to `tolerance` when given)
+    /// and compares it with `reference`.
+    fn ours(
+        label: &str,
+        geom: &stiffact::geometry::Geometry,
+        scale: f64,
+        tolerance: Option<f64>,
+        reference: &[[f64; 4]],
+    ) -> OurRun {
+        let input = stiffact::mechanics::MechanicsInput::from_geometry(geom).expect("mechanics");
         let s = GeometryTransientSettings {
             fem: FemSettings {
                 mesh_scale: MeshScale::new(scale).expect("scale"),
@@ -216,20 +221,56 @@ mod reference {
             gap_m: None,
             plate: None,
             eddy: true,
-            tolerance: Some(adapt::tolerance_of(&geom)),
+            tolerance,
         };
         let lands = SnapshotRequest {
             land_only_s: reference.iter().map(|r| r[0]).collect(),
             ..Default::default()
         };
         let c0 = common::cpu_s();
-        let g = run_geometry_with(&geom, &s, &lands).expect("transient");
+        let g = run_geometry_with(geom, &s, &lands).expect("transient");
         let cpu = common::cpu_s() - c0;
         let r = &g.result;
-        let ours: Vec<[f64; 4]> = (0..r.t_s.len())
+        let rows: Vec<[f64; 4]> = (0..r.t_s.len())
             .map(|k| [r.t_s[k], r.current_a[k], r.flux_linkage_wb[k], r.force_n[k]])
             .collect();
-        let e = errors(&ours, &reference);
+        let e = errors(&rows, reference);
+        (
+            label.to_string(),
+            g.unknowns,
+            r.accepted_steps,
+            e,
+            cpu,
+            rows,
+        )
+    }
+
+    pub fn table() {
+        let runs = getdp_runs();
+        let Some(finest) = runs.first() else {
+            println!("no validation/transient/getdp_*.csv: run validation/transient/getdp/run.py");
+            return;
+        };
+        let reference = finest.1.clone();
+        // the prototype without adaptation keys (`stiffact transient`'s default: the file's
+        // sizes, no error control; `--adapt`: controlled from the coarsened start), and the
+        // bundled file's start mesh (the design report's judged transient)
+        let geom = common::hand_tuned("prototype.toml");
+        let bundled_path = format!("{}/geometries/prototype.toml", env!("CARGO_MANIFEST_DIR"));
+        let bundled =
+            stiffact::geometry::Geometry::from_file(&bundled_path).expect("bundled geometry");
+        let tolerance = adapt::tolerance_of(&geom);
+        let mine = [
+            ours("stiffact file sizes", &geom, 1.0, None, &reference),
+            ours(
+                &format!("stiffact --adapt {tolerance:.0e}"),
+                &geom,
+                adapt::start_mesh_scale(&geom, 1.0),
+                Some(tolerance),
+                &reference,
+            ),
+            ours("stiffact design mesh", &bundled, 1.0, None, &reference),
+        ];
         println!(
             "reference: {} (errors from {} us on, relative)",
             finest.0,
@@ -239,30 +280,77 @@ mod reference {
             "{:<28} {:>9} {:>6} {:>9} {:>9} {:>9} {:>8}",
             "run", "unknowns", "steps", "current", "flux", "force", "cpu_s"
         );
-        println!(
-            "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.2}",
-            "stiffact (tolerance 1e-3)", g.unknowns, r.accepted_steps, e[0], e[1], e[2], cpu
-        );
-        let worst = e.iter().copied().fold(0.0, f64::max);
-        let mut equal: Option<(String, f64)> = None;
+        for (label, unknowns, steps, e, cpu, _) in &mine {
+            println!(
+                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.2}",
+                label, unknowns, steps, e[0], e[1], e[2], cpu
+            );
+        }
         for (name, rows, unknowns, steps, cpu_g) in runs.iter().skip(1) {
             let eg = errors(rows, &reference);
             println!(
                 "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.1}",
                 name, unknowns, steps, eg[0], eg[1], eg[2], cpu_g
             );
-            let w = eg.iter().copied().fold(0.0, f64::max);
+        }
+        for (label, _, _, e, cpu, _) in &mine {
+            equal_accuracy(label, e, *cpu, &runs, &reference);
+        }
+        by_time(&mine, &runs, &reference);
+    }
+
+    /// The signed relative error of every run at each comparison time: current, flux linkage
+    /// and force (run / reference - 1).
+    fn by_time(mine: &[OurRun], runs: &[GetdpRun], reference: &[[f64; 4]]) {
+        let mut series: Vec<(&str, &[[f64; 4]])> = mine
+            .iter()
+            .map(|m| (m.0.as_str(), m.5.as_slice()))
+            .collect();
+        series.extend(runs.iter().skip(1).map(|r| (r.0.as_str(), r.1.as_slice())));
+        for (q, name) in ["current", "flux linkage", "force"].iter().enumerate() {
+            println!("signed relative error of the {name} (run / reference - 1):");
+            print!("{:>10}", "t_us");
+            for (label, _) in &series {
+                print!(" {label:>24}");
+            }
+            println!();
+            for r in reference {
+                print!("{:>10.1}", r[0] * 1e6);
+                for (_, rows) in &series {
+                    match rows.iter().find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6) {
+                        Some(x) => print!(" {:>24.2e}", x[q + 1] / r[q + 1] - 1.0),
+                        None => print!(" {:>24}", "-"),
+                    }
+                }
+                println!();
+            }
+        }
+    }
+
+    /// The cheapest stored GetDP run (but the reference) at least as accurate as a stiffact
+    /// run, and the CPU ratio.
+    fn equal_accuracy(
+        label: &str,
+        e: &[f64; 3],
+        cpu: f64,
+        runs: &[GetdpRun],
+        reference: &[[f64; 4]],
+    ) {
+        let worst = e.iter().copied().fold(0.0, f64::max);
+        let mut equal: Option<(String, f64)> = None;
+        for (name, rows, _, _, cpu_g) in runs.iter().skip(1) {
+            let w = errors(rows, reference).iter().copied().fold(0.0, f64::max);
             if w <= worst && equal.as_ref().is_none_or(|(_, c)| cpu_g < c) {
                 equal = Some((name.clone(), *cpu_g));
             }
         }
         match equal {
             Some((name, c)) => println!(
-                "GetDP at equal accuracy: {name}, {c:.1} s CPU; ratio GetDP / stiffact {:.1}",
+                "{label}: GetDP at equal accuracy {name}, {c:.1} s CPU; ratio GetDP / stiffact {:.1}",
                 c / cpu
             ),
             None => println!(
-                "no stored GetDP run (but the reference) is as accurate as stiffact's {worst:.1e}"
+                "{label}: no stored GetDP run (but the reference) is as accurate as its {worst:.1e}"
             ),
         }
     }
