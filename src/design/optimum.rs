@@ -168,28 +168,25 @@ fn requirement_bounds(
 /// The coil fill factor is defined when the request names it (objective or constraint): some
 /// coil of the file gives its wire diameter.
 fn check_fill_defined(input: &DesignInput, req: &Request) -> Result<(), crate::Error> {
-    let named = req.objective == Quantity::CoilFillFactor
-        || req
-            .constraints
-            .iter()
-            .any(|c| c.quantity == Quantity::CoilFillFactor);
-    if named && super::size::fullest_coil(&input.geometry).is_none() {
-        let src = req
-            .constraints
-            .iter()
-            .find(|c| c.quantity == Quantity::CoilFillFactor)
-            .map_or("--minimize/--maximize coil_fill_factor".to_string(), |c| {
-                c.source.clone()
-            });
-        return Err(arg(
+    let named_by = req
+        .constraints
+        .iter()
+        .find(|c| c.quantity == Quantity::CoilFillFactor)
+        .map(|c| c.source.clone())
+        .or_else(|| {
+            (req.objective == Quantity::CoilFillFactor)
+                .then(|| "--minimize/--maximize coil_fill_factor".to_string())
+        });
+    match named_by {
+        Some(src) if super::size::fullest_coil(&input.geometry).is_none() => Err(arg(
             &src,
             format!(
                 "no coil of {} gives wire_diameter_mm: its fill factor is not defined",
                 input.geometry.source
             ),
-        ));
+        )),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// An active constraint at the optimum, in physical units.

@@ -624,14 +624,20 @@ mod tests {
         RequirementLimits::from_section(section, "g.toml")
     }
 
+    /// The verdict `name` of `v` under the `[requirements]` of `text`.
+    fn verdict_of(text: &str, v: &Values, name: &str) -> Requirement {
+        let raw: toml::Table = text.parse().unwrap();
+        let (l, set) = from_text(&raw).unwrap();
+        verdicts(v, &l, &set)
+            .into_iter()
+            .find(|q| q.name == name)
+            .unwrap_or_else(|| panic!("no verdict {name}"))
+    }
+
     #[test]
     fn the_120_hz_ratio_is_judged_only_against_a_limit_the_file_sets() {
-        let raw: toml::Table = "[requirements]\ncurrent_120hz_ratio_max = 100\n"
-            .parse()
-            .unwrap();
-        let (l, set) = from_text(&raw).unwrap();
-        let r = verdicts(&values(), &l, &set);
-        let q = r.iter().find(|q| q.name == "120 Hz current ratio").unwrap();
+        let text = "[requirements]\ncurrent_120hz_ratio_max = 100\n";
+        let q = verdict_of(text, &values(), "120 Hz current ratio");
         assert!(!q.pass && q.basis == Basis::File && q.limit == 100.0);
         assert!(q.source.contains("60x"), "{}", q.source);
     }
@@ -641,19 +647,14 @@ mod tests {
         assert!(verdicts(&values(), &RequirementLimits::default(), &[])
             .iter()
             .all(|q| q.name != "coil fill factor"));
-        let raw: toml::Table = "[requirements]\ncoil_fill_factor_max = 0.1\n"
-            .parse()
-            .unwrap();
-        let (l, set) = from_text(&raw).unwrap();
-        let r = verdicts(&values(), &l, &set);
-        let q = r.iter().find(|q| q.name == "coil fill factor").unwrap();
+        let text = "[requirements]\ncoil_fill_factor_max = 0.1\n";
+        let q = verdict_of(text, &values(), "coil fill factor");
         // 0.13 > 0.1: fails; the limit is the file's
         assert!(!q.pass && q.basis == Basis::File && q.limit == 0.1, "{q:?}");
         assert_eq!(q.depends_on[0], "[[region]] coil.turns");
         let mut v = values();
         v.coil_fill_factor = None;
-        let r = verdicts(&v, &l, &set);
-        let q = r.iter().find(|q| q.name == "coil fill factor").unwrap();
+        let q = verdict_of(text, &v, "coil fill factor");
         assert!(!q.pass && q.value.is_nan(), "{q:?}");
         // above the densest packing of round wire, or at 0: refused, naming the file and key
         for text in [

@@ -348,11 +348,7 @@ fn partial_row(
 ) -> Row {
     // a mechanics value moves no size but the fill factor (a coil's wire diameter)
     let mut zero = Size::ZERO;
-    zero.coil_fill_factor = p
-        .paths
-        .iter()
-        .map(|q| size::coil_fill_rate(set.geometry(), q))
-        .sum();
+    zero.coil_fill_factor = size::coil_fill_rate(set.geometry(), &p.paths);
     let mut notes = Vec::new();
     let dm = match point.mechanics_partial(&file_paths(&p, set), p.value) {
         Ok(d) => d,

@@ -449,7 +449,7 @@ fn coil_fill_factor_is_the_bare_copper_over_the_rectangle_window_with_exact_rate
     let fd = (size_of(&moved(&g, std::slice::from_ref(&path), hd).unwrap()).coil_fill_factor
         - size_of(&moved(&g, std::slice::from_ref(&path), -hd).unwrap()).coil_fill_factor)
         / (2.0 * hd);
-    let rate = coil_fill_rate(&g, &path);
+    let rate = coil_fill_rate(&g, std::slice::from_ref(&path));
     assert!((rate - 2.0 * f / 0.07).abs() < 1e-9 * rate, "{rate}");
     assert!((rate - fd).abs() < 1e-6 * rate, "{rate} vs {fd}");
     // a geometry without a wire diameter has no fill factor

@@ -75,8 +75,8 @@ pub fn fullest_coil(geom: &Geometry) -> Option<(usize, f64, f64)> {
         else {
             continue;
         };
-        let copper = d.0 * std::f64::consts::PI * d.1 * d.1 / 4.0;
-        let area = shoelace(&r.shape.polygon_at(g), None).0.abs();
+        let copper = crate::geometry::bare_copper_m2(d.0, d.1);
+        let area = r.shape.area_at(g).abs();
         let fill = copper / area;
         if best.is_none_or(|b| fill > b.1) {
             best = Some((k, fill, copper));
@@ -85,10 +85,10 @@ pub fn fullest_coil(geom: &Geometry) -> Option<(usize, f64, f64)> {
     best
 }
 
-/// The rate of the coil fill factor of `geom` for the file value at `path` (per unit of it) that
-/// moves no vertex: a coil's `turns` (F / N) or `wire_diameter_mm` (2 F / d, per mm); 0 for any
-/// other path or a coil other than the fullest.
-pub fn coil_fill_rate(geom: &Geometry, path: &str) -> f64 {
+/// The rate of the coil fill factor of `geom` for the file values at `paths` moved together
+/// (per unit of their value) that move no vertex: a coil's `turns` (F / N each) or
+/// `wire_diameter_mm` (2 F / d, per mm); 0 for any other path or a coil other than the fullest.
+pub fn coil_fill_rate(geom: &Geometry, paths: &[String]) -> f64 {
     let Some((k, fill, _)) = fullest_coil(geom) else {
         return 0.0;
     };
@@ -96,27 +96,29 @@ pub fn coil_fill_rate(geom: &Geometry, path: &str) -> f64 {
     let Some(coil) = &geom.regions[k].coil else {
         return 0.0;
     };
-    match path.strip_prefix(&format!("region.{name}.coil.")) {
-        Some("turns") => fill / coil.turns,
-        Some("wire_diameter_mm") => coil.wire_diameter_m.map_or(0.0, |d| 2.0 * fill / (d * 1e3)),
-        _ => 0.0,
-    }
+    let prefix = format!("region.{name}.coil.");
+    paths
+        .iter()
+        .map(|path| match path.strip_prefix(&prefix) {
+            Some("turns") => fill / coil.turns,
+            Some("wire_diameter_mm") => {
+                coil.wire_diameter_m.map_or(0.0, |d| 2.0 * fill / (d * 1e3))
+            }
+            _ => 0.0,
+        })
+        .sum()
 }
 
-/// The signed area of polygon `p` (shoelace, m^2) and its rate for vertex velocities `vel`
-/// (None: 0).
-fn shoelace(p: &[[f64; 2]], vel: Option<&[[f64; 2]]>) -> (f64, f64) {
+/// The rate of the signed area of polygon `p` (m^2, [`crate::geometry::signed_area`]) for the
+/// vertex velocities `w`.
+fn area_rate(p: &[[f64; 2]], w: &[[f64; 2]]) -> f64 {
     let n = p.len();
-    let (mut a, mut da) = (0.0, 0.0);
+    let mut da = 0.0;
     for i in 0..n {
         let j = (i + 1) % n;
-        a += 0.5 * (p[i][0] * p[j][1] - p[j][0] * p[i][1]);
-        if let Some(w) = vel {
-            da += 0.5
-                * (w[i][0] * p[j][1] + p[i][0] * w[j][1] - w[j][0] * p[i][1] - p[j][0] * w[i][1]);
-        }
+        da += 0.5 * (w[i][0] * p[j][1] + p[i][0] * w[j][1] - w[j][0] * p[i][1] - p[j][0] * w[i][1]);
     }
-    (a, da)
+    da
 }
 
 fn magnetic(geom: &Geometry, material: &str) -> bool {
@@ -213,11 +215,11 @@ fn fill_and_rate(
     let Some((k, fill, _)) = fullest_coil(geom) else {
         return (f64::NAN, 0.0);
     };
-    let w = vel
+    let da = vel
         .map(|v| v[k].as_slice())
-        .filter(|w| w.len() == polys[k].len());
-    let (a, da) = shoelace(&polys[k], w);
-    (fill, -fill * da / a)
+        .filter(|w| w.len() == polys[k].len())
+        .map_or(0.0, |w| area_rate(&polys[k], w));
+    (fill, -fill * da / crate::geometry::signed_area(&polys[k]))
 }
 
 /// d(size)/d(parameter) for every parameter of `set` (per unit of its value; zero for
@@ -242,7 +244,7 @@ pub fn size_derivatives(set: &ParameterSet) -> Vec<Size> {
 fn turns_rate(geom: &Geometry, p: &super::shape::ShapeParameter) -> Size {
     let mut s = Size::ZERO;
     if p.kind == ParamKind::Turns {
-        s.coil_fill_factor = p.paths.iter().map(|q| coil_fill_rate(geom, q)).sum();
+        s.coil_fill_factor = coil_fill_rate(geom, &p.paths);
     }
     s
 }
@@ -276,7 +278,7 @@ pub fn size_derivatives_at(geom: &Geometry, set: &ParameterSet) -> Option<Vec<Si
 pub fn region_area(geom: &Geometry, set: &ParameterSet, region: usize) -> (f64, Vec<f64>) {
     let p = geom.regions[region].shape.polygon_at(geom.gap.nominal_m);
     let n = p.len();
-    let a = shoelace(&p, None).0;
+    let a = crate::geometry::signed_area(&p);
     let rates = set
         .vertex_velocity
         .iter()
@@ -284,7 +286,7 @@ pub fn region_area(geom: &Geometry, set: &ParameterSet, region: usize) -> (f64, 
             let Some(w) = v.get(region).filter(|w| w.len() == n) else {
                 return 0.0;
             };
-            shoelace(&p, Some(w)).1 * a.signum() * 1e6
+            area_rate(&p, w) * a.signum() * 1e6
         })
         .collect();
     (a.abs() * 1e6, rates)

@@ -560,7 +560,7 @@ fn read_coil(
 /// packing of round wire (a fill factor above it, let alone above 1, is more copper than the
 /// window holds).
 fn check_fill(ctx: &Source, field: &str, turns: f64, d: f64, window: f64) -> Result<(), Refusal> {
-    let copper = turns * std::f64::consts::PI * d * d / 4.0;
+    let copper = super::bare_copper_m2(turns, d);
     let fill = copper / window;
     if fill > limits::geometry::ROUND_WIRE_FILL_MAX {
         return Err(ctx.err(

@@ -143,6 +143,12 @@ pub struct Coil {
     pub resistance_ohm: Option<f64>,
 }
 
+/// The bare copper cross-section of `turns` turns of round wire of diameter `d` (m): N pi d^2
+/// / 4, m^2 (what the coil's fill factor puts over its window).
+pub fn bare_copper_m2(turns: f64, d: f64) -> f64 {
+    turns * std::f64::consts::PI * d * d / 4.0
+}
+
 /// A named region.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Region {
