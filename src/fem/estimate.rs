@@ -452,6 +452,7 @@ mod tests {
             laws: vec![MagneticLaw::Linear { mu_r: 1.0 / MU0 }],
             coils: vec![],
             body: vec![false],
+            moving: vec![false],
         };
         let eng = Engine::new(
             &mesh,

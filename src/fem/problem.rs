@@ -107,6 +107,7 @@ fn build_mesh_for(
 pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError> {
     let mut laws = Vec::new();
     let mut body = Vec::new();
+    let mut moving = Vec::new();
     let mut coils = Vec::new();
     for (i, name) in mesh.region_names.iter().enumerate() {
         match geom.region(name) {
@@ -118,6 +119,7 @@ pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError>
                 };
                 laws.push(mat.magnetic.clone());
                 body.push(reg.moving && magnetic);
+                moving.push(reg.moving);
                 if let Some(c) = &reg.coil {
                     coils.push(CoilSpec {
                         region: i,
@@ -128,6 +130,7 @@ pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError>
             None if name == "air" => {
                 laws.push(MagneticLaw::Linear { mu_r: 1.0 });
                 body.push(false);
+                moving.push(false);
             }
             None => {
                 return Err(FemError::Region {
@@ -157,7 +160,12 @@ pub fn model_of(geom: &Geometry, mesh: &Mesh) -> Result<MagneticModel, FemError>
             ),
         });
     }
-    Ok(MagneticModel { laws, coils, body })
+    Ok(MagneticModel {
+        laws,
+        coils,
+        body,
+        moving,
+    })
 }
 
 fn outer_condition(

@@ -33,6 +33,7 @@ pub(crate) fn mms_errors(order: Order, n: usize) -> (f64, f64, f64) {
         laws: vec![unit_law()],
         coils: vec![],
         body: vec![false],
+        moving: vec![false],
     };
     let eng = Engine::new(
         &mesh,
@@ -99,6 +100,7 @@ pub(crate) fn pot_model(steel: MagneticLaw) -> MagneticModel {
             turns: 252.0,
         }],
         body: vec![false, false, false, true, true],
+        moving: vec![false, false, false, true, true],
     }
 }
 

@@ -58,6 +58,7 @@ fn coil_axis_field(
         laws: vec![air.clone(), air],
         coils: vec![CoilSpec { region: 1, turns }],
         body: vec![false, false],
+        moving: vec![false, false],
     };
     let eng = Engine::new(
         mesh,
@@ -166,6 +167,7 @@ pub fn gapped_core_solve(gap: f64) -> Result<(f64, f64), FemError> {
             turns: 252.0,
         }],
         body: vec![false, false, false, true, true],
+        moving: vec![false, false, false, true, true],
     };
     let eng = Engine::new(
         &mesh,

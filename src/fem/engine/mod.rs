@@ -33,8 +33,11 @@ pub struct MagneticModel {
     pub laws: Vec<MagneticLaw>,
     /// The coils, in series (one current).
     pub coils: Vec<CoilSpec>,
-    /// Per region: part of the moving body (plate, shaft).
+    /// Per region: part of the moving body whose force is reported (the moving regions of a
+    /// magnetic material: the plate).
     pub body: Vec<bool>,
+    /// Per region: moves with the gap (plate and shaft, magnetic or not).
+    pub moving: Vec<bool>,
 }
 
 impl MagneticModel {
@@ -202,6 +205,8 @@ pub struct Prepared {
     /// Per node: virtual displacement fields (gap velocity; body indicator times direction).
     gap_velocity: Vec<f64>,
     body_weight: Vec<f64>,
+    /// Per node: the virtual displacement of the transient's force ([`air_weight`]).
+    air_weight: Vec<f64>,
     /// +1 when the body moves in +z as the gap opens, -1 otherwise.
     direction: f64,
     /// The gap of this mesh, m.
@@ -371,11 +376,13 @@ impl Engine {
         } else {
             vec![0.0; n]
         };
+        let air_weight = air_weight(mesh, &self.model, &gap_velocity, direction);
         Ok(Prepared {
             disc,
             unit_load,
             gap_velocity,
             body_weight,
+            air_weight,
             direction,
             gap_m: mesh.gap_m,
             points: mesh.points.clone(),
@@ -540,4 +547,44 @@ impl Engine {
                 .sum::<f64>();
         (l, x)
     }
+}
+
+/// The virtual displacement of the moving regions supported in the air only: `direction` on
+/// every node of a moving region's cells (plate and shaft move rigidly), 0 on every node of
+/// another region's cells, the gap velocity on the remaining (air) nodes. Its gradient is zero
+/// in every cell that carries current (coil, eddy currents in the steel and the shaft), so the
+/// virtual work at fixed A is the Maxwell stress in the air around the moving regions: the total
+/// force on them, eddy currents included. The gap morph's own field is a function of z alone and
+/// deforms the stator's and the shaft's cells, where the eddy currents would add their
+/// field-weighted Lorentz force (validation/transient.md section 8).
+fn air_weight(
+    mesh: &Mesh,
+    model: &MagneticModel,
+    gap_velocity: &[f64],
+    direction: f64,
+) -> Vec<f64> {
+    let n = mesh.points.len();
+    let mut w = gap_velocity.to_vec();
+    let mut fixed = vec![false; n];
+    for (c, t) in mesh.triangles.iter().enumerate() {
+        let r = mesh.cell_region[c];
+        if model.moving.get(r).copied().unwrap_or(false) {
+            for &v in t {
+                w[v] = direction;
+                fixed[v] = true;
+            }
+        }
+    }
+    for (c, t) in mesh.triangles.iter().enumerate() {
+        let r = mesh.cell_region[c];
+        let air = mesh.region_names.get(r).is_some_and(|name| name == "air");
+        if !air && !model.moving.get(r).copied().unwrap_or(false) {
+            for &v in t {
+                if !fixed[v] {
+                    w[v] = 0.0;
+                }
+            }
+        }
+    }
+    w
 }

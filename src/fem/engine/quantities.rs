@@ -89,6 +89,14 @@ impl Engine {
         -2.0 * PI * post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.gap_velocity)
     }
 
+    /// The attractive force on the moving regions by virtual work on a field supported in the
+    /// air only (`air_weight`), N, full revolution: the transient's force (eddy currents in the
+    /// stator and the shaft leave it unchanged).
+    pub fn force_air(&self, prep: &Prepared, a: &[f64]) -> f64 {
+        let data = self.cell_data();
+        -2.0 * PI * post::virtual_work_fz(&self.topo, &prep.disc, &data, a, &prep.air_weight)
+    }
+
     /// (virtual work, stress tensor) attractive forces, N, full revolution.
     pub fn forces(&self, prep: &Prepared, a: &[f64]) -> (f64, f64) {
         let data = self.cell_data();

@@ -332,7 +332,7 @@ pub(super) fn coupling_iteration(
     it.newton += so.newton_iterations;
     let lambda = eng.flux_linkage(&state.prep, &a);
     let force = if setup.plate.is_some() || mode == Mode::Fixed {
-        eng.forces(&state.prep, &a).0
+        eng.force_air(&state.prep, &a)
     } else {
         0.0
     };
