@@ -74,6 +74,7 @@ fn cylinder(cyl_lines: Vec<f64>, order: Order) -> Cylinder {
             turns: 1.0,
         }],
         body: vec![false; 3],
+        moving: vec![false; 3],
     };
     let engine = Engine::new(
         &mesh,
