@@ -506,20 +506,32 @@ fn with_eddy_currents_the_static_solution_is_the_late_time_limit_and_energy_bala
         tolerance: None,
     };
     let res = run_geometry(&g, &s).unwrap().result;
+    // the same step without eddy currents: the static solution at every step, its force by the
+    // transient's own functional (the Maxwell stress in the air around the moving regions)
+    let no_eddy = GeometryTransientSettings { eddy: false, ..s };
+    let quasi = run_geometry(&g, &no_eddy).unwrap().result;
     let k = res.t_s.len() - 1;
+    let kq = quasi.t_s.len() - 1;
     let dl = (res.flux_linkage_wb[k] / st.flux_linkage_wb - 1.0).abs();
-    let df = (res.force_n[k] / st.force_n - 1.0).abs();
+    let df = (res.force_n[k] / quasi.force_n[kq] - 1.0).abs();
     let di = (res.current_a[k] / (v / r) - 1.0).abs();
+    // the static solve's force is the virtual work on the gap morph's field: another consistent
+    // functional of the same field, so the two differ by discretisation error, within its bound
+    let d_static = (res.force_n[k] - st.force_n).abs();
+    let bound = st.error_bound().force_n;
     eprintln!(
-        "{} steps; late flux linkage {:e} vs static {:e}; force {:e} vs {:e}; energy {:?}",
+        "{} steps; late flux linkage {:e} vs static {:e}; force {:e} vs {:e} without eddy \
+         currents, {:e} static (|difference| {d_static:e} N, static bound {bound:e} N); energy {:?}",
         res.accepted_steps,
         res.flux_linkage_wb[k],
         st.flux_linkage_wb,
         res.force_n[k],
+        quasi.force_n[kq],
         st.force_n,
         res.energy
     );
     assert!(dl < 1e-5 && df < 1e-5 && di < 1e-6, "{dl} {df} {di}");
+    assert!(d_static <= bound, "{d_static} > {bound}");
     assert!(res.energy.eddy_loss_j > 0.0);
     assert!(res.energy_residual.abs() < 1e-3, "{:?}", res.energy);
 }

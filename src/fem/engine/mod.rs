@@ -233,6 +233,12 @@ impl Prepared {
     pub fn gap_velocity(&self) -> &[f64] {
         &self.gap_velocity
     }
+
+    /// Per node: the transient force's virtual displacement, supported in the air only
+    /// ([`air_weight`]).
+    pub fn air_weight(&self) -> &[f64] {
+        &self.air_weight
+    }
 }
 
 impl Engine {

@@ -22,8 +22,9 @@
 //!   -1 / (R t) times the flux linkage's (for t R / L << 1 this is -i dL / L, the current a
 //!   wrong inductance gives; for t R / L >> 1 it vanishes with the steady current V / R). A
 //!   current drive prescribes i.
-//! * Force (virtual work): z_F from the force's gradient, plus the exact quadratic remainder
-//!   in the gap layers ([`crate::fem::estimate::force_quadratic_term`]).
+//! * Force (virtual work on the air-supported field `Prepared::air_weight`, the transient's
+//!   force functional): z_F from the force's gradient, plus the exact quadratic remainder in
+//!   the air cells where that field varies ([`crate::fem::estimate::force_quadratic_term`]).
 //!
 //! S_t gets its own numeric factorization (the tangent assembled at the field, M / t added):
 //! one per check. At late times (M / t small against K) the estimate becomes the
@@ -139,12 +140,12 @@ pub(super) fn estimate_step(
     let z_l = to_nodes(eng, &bordered(u.iter().map(|x| 2.0 * PI * x).collect()));
     let w_l = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_l, &recover(&z_l));
     // force
-    let mut g = est::force_gradient(topo, disc, &data, a, prep.gap_velocity());
+    let mut g = est::force_gradient(topo, disc, &data, a, prep.air_weight());
     g.iter_mut().for_each(|x| *x *= 2.0 * PI);
     solver.solve(&mut g);
     let z_f = to_nodes(eng, &bordered(g));
     let w_f = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_f, &recover(&z_f));
-    let q = 2.0 * PI * est::force_quadratic_term(topo, disc, &data, a, &rec_a, prep.gap_velocity());
+    let q = 2.0 * PI * est::force_quadratic_term(topo, disc, &data, a, &rec_a, prep.air_weight());
     Ok(relative_estimate(
         (drive, a0),
         scales,
