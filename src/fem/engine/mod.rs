@@ -234,8 +234,9 @@ impl Prepared {
         &self.gap_velocity
     }
 
-    /// Per node: the transient force's virtual displacement, supported in the air only
-    /// ([`air_weight`]).
+    /// Per node: the transient force's virtual displacement, supported in the air only: the
+    /// moving regions' direction on their nodes, 0 on every other region's nodes, the gap
+    /// velocity on the remaining air nodes ([`Engine::force_air`]).
     pub fn air_weight(&self) -> &[f64] {
         &self.air_weight
     }
