@@ -530,21 +530,21 @@ impl Point {
     }
 }
 
-/// The operating time of the design transient for `input` (s; None: no contact), through its
-/// public entry, with the run's end fixed by `static_op_s` and the limit.
+/// The operating time of the design transient for `input` (s; None: no contact): its judged
+/// run alone ([`super::transient::judged_operating_time`]: the design report's number, without
+/// the bound's check runs), with the run's end fixed by `static_op_s` and the limit.
 pub fn operating_time(
     input: &DesignInput,
     static_op_s: Option<f64>,
     limit_s: f64,
 ) -> Result<Option<f64>, crate::Error> {
-    let t = super::transient::evaluate(
+    super::transient::judged_operating_time(
         &input.geometry,
         &input.mechanics,
         &input.design,
         static_op_s,
         limit_s,
-    )?;
-    Ok(t.operating_time_s)
+    )
 }
 
 /// Relative step of the operating time's central differences: the transient's adaptive time

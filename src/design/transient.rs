@@ -289,10 +289,7 @@ fn run_pair(
     s: &GeometryTransientSettings,
     conducts: bool,
 ) -> Result<(Option<DesignRun>, DesignRun, Option<f64>), crate::Error> {
-    let snap = SnapshotRequest {
-        peak_eddy_loss: true,
-        ..SnapshotRequest::default()
-    };
+    let snap = judged_snapshots();
     let timed = |eddy: bool, snap: &SnapshotRequest| {
         let c0 = thread_cpu_s();
         let s = GeometryTransientSettings { eddy, ..s.clone() };
@@ -505,6 +502,49 @@ fn runs_and_checks(
     Ok((with, without, cpu_s, check, check_error))
 }
 
+/// The judged run's operating time alone (s; None when the plate reaches no contact): the run
+/// [`evaluate`] judges (with eddy currents when anything conducts), on the same mesh with the
+/// same settings and snapshot request, so the value is the same number; without the run that
+/// leaves the eddy currents out and without the two-level check runs ([`TwoLevelCheck`]), which
+/// only the bound needs. For the optimiser's linear model and the operating time's differences
+/// (the full design loop judges the optimum with its bound).
+pub fn judged_operating_time(
+    geom: &Geometry,
+    mech: &MechanicsInput,
+    config: &DesignConfig,
+    static_op_s: Option<f64>,
+    op_limit_s: f64,
+) -> Result<Option<f64>, crate::Error> {
+    let fem = transient_fem_settings(geom, config)?;
+    let s = run_settings(geom, mech, &fem, run_end_s(static_op_s, op_limit_s))?;
+    let tm = transient_mesh(geom, &s)?;
+    let sigma = crate::fem::transient::geometry::conductivities(geom, &tm.morph.base)?;
+    let conducts = sigma.iter().any(|&x| x > 0.0);
+    let snap = judged_snapshots();
+    let s = GeometryTransientSettings {
+        eddy: conducts,
+        ..s
+    };
+    Ok(design_run(geom, &tm, &s, &snap)?.result.operating_time_s)
+}
+
+/// The design transient's end: max(2 ms, 2 x the requirement's limit, 2 x the static-map
+/// operating time), s.
+fn run_end_s(static_op_s: Option<f64>, op_limit_s: f64) -> f64 {
+    [2e-3, 2.0 * op_limit_s, 2.0 * static_op_s.unwrap_or(0.0)]
+        .into_iter()
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, f64::max)
+}
+
+/// The snapshot request of the judged run (the peak eddy loss).
+fn judged_snapshots() -> SnapshotRequest {
+    SnapshotRequest {
+        peak_eddy_loss: true,
+        ..SnapshotRequest::default()
+    }
+}
+
 /// Runs the design transient: the `[drive]` voltage step with the plate moving, with eddy
 /// currents (when anything conducts) and without. `static_op_s` is the static-map operating
 /// time, `op_limit_s` the requirement's limit (the run lasts max(2 ms, 2 x either)).
@@ -518,10 +558,7 @@ pub fn evaluate(
     let fem = transient_fem_settings(geom, config)?;
     let r = mech.drive.total_resistance_ohm();
     let v = mech.drive.supply_voltage_v;
-    let t_end = [2e-3, 2.0 * op_limit_s, 2.0 * static_op_s.unwrap_or(0.0)]
-        .into_iter()
-        .filter(|x| x.is_finite())
-        .fold(0.0f64, f64::max);
+    let t_end = run_end_s(static_op_s, op_limit_s);
     let s = run_settings(geom, mech, &fem, t_end)?;
     let tolerance = s.tolerance;
     // one start mesh for both runs (same settings but the conductivities)

@@ -698,6 +698,16 @@ fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explai
         "{op_0} vs {op_static}"
     );
     assert_eq!(t.eddy_delay_s, Some(op_e - op_0));
+    // the optimiser's and the sensitivities' operating time (the judged run alone, without the
+    // run that leaves the eddy currents out and without the bound's check runs) is the same
+    // number as the report's
+    let lean = stiffact::design::chain::operating_time(
+        &input,
+        Some(op_static),
+        input.requirements.limits.operating_time_max_s,
+    )
+    .unwrap();
+    assert_eq!(lean, Some(op_e));
     let req = e
         .requirements
         .iter()
