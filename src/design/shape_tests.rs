@@ -455,3 +455,54 @@ fn coil_fill_factor_is_the_bare_copper_over_the_rectangle_window_with_exact_rate
     // a geometry without a wire diameter has no fill factor
     assert!(size_of(&geometry(&[])).coil_fill_factor.is_nan());
 }
+
+#[test]
+fn a_base_top_below_the_shafts_bottom_at_the_largest_gap_is_a_linear_constraint() {
+    // prototype.toml: the shaft's bottom is at 0.3 mm + g inside the bore (r < 1), the yoke
+    // base's top at 0.7 mm beside it (r >= 1.2): the two never face each other, but both
+    // meshers cut the domain at every z-edge and morph the gap between the cuts, so the base
+    // top may not come down to the shaft's bottom at the largest gap (200 um: 0.5 mm)
+    let g = prototype();
+    let mesh = crate::mesh::build(&g, Order::Linear, g.gap.nominal_m)
+        .unwrap()
+        .base;
+    let set = ParameterSet::enumerate(&g, &mesh).unwrap();
+    let cons = super::super::size::constraints(&set);
+    let x0: Vec<f64> = set.params.iter().map(|p| p.value).collect();
+    for c in &cons {
+        assert!(c.slack(&x0) >= -1e-9, "{}: {}", c.what, c.slack(&x0));
+    }
+    let at = |z: f64| {
+        let mut x = x0.clone();
+        for p in ["region.yoke.polygon.4.1", "region.yoke.polygon.5.1"] {
+            let k = set
+                .params
+                .iter()
+                .position(|q| q.paths.iter().any(|s| s == p))
+                .unwrap();
+            x[k] = z;
+        }
+        x
+    };
+    let violated = |x: &[f64]| -> Vec<String> {
+        cons.iter()
+            .filter(|c| c.slack(x) < 0.0)
+            .map(|c| c.what.clone())
+            .collect()
+    };
+    // 0.502 mm: 2 um above the shaft's bottom at 200 um, every constraint holds
+    assert!(
+        violated(&at(0.502)).is_empty(),
+        "{:?}",
+        violated(&at(0.502))
+    );
+    // 0.5005 mm: inside the 1 um clearance; 0.45 mm: crossed; both named as z-order limits
+    for z in [0.5005, 0.45] {
+        let v = violated(&at(z));
+        assert!(
+            v.iter()
+                .any(|w| w.contains("in z") && w.contains("shaft") && w.contains("yoke")),
+            "{z}: {v:?}"
+        );
+    }
+}

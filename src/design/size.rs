@@ -366,6 +366,7 @@ pub fn constraints(set: &ParameterSet) -> Vec<LinearConstraint> {
         let polys: Vec<Vec<[f64; 2]>> =
             geom.regions.iter().map(|r| r.shape.polygon_at(g)).collect();
         clearance_constraints(&rates, &polys, g, &mut out);
+        z_order_constraints(&rates, &polys, g, &mut out);
         // every edge keeps a length (a fillet fits its corner, a thickness stays positive)
         edge_length_constraints(&rates, &polys, &mut out);
     }
@@ -469,6 +470,59 @@ fn clearance_constraints(
                     g * 1e6
                 );
                 out.extend(rates.linearised(coef, d * 1e3, what));
+            }
+        }
+    }
+}
+
+/// At gap `g` (region polygons `polys`): the vertices' z-coordinates keep their order, each
+/// distinct level at least [`MIN_CLEARANCE_MM`] above the one below it, in whatever regions they
+/// are. Both meshers cut the domain at every region's z-edges and morph the gap along z
+/// between those cuts, so two levels may not meet at any gap of the range (`MeshError::
+/// EdgesCross`), even where the regions do not face each other (a shaft's bottom inside a
+/// bore and a base's top beside it). Levels closer than 1e-9 of the domain are one level (the
+/// meshers' tolerance).
+fn z_order_constraints(
+    rates: &Rates,
+    polys: &[Vec<[f64; 2]>],
+    g: f64,
+    out: &mut Vec<LinearConstraint>,
+) {
+    let geom = rates.set.geometry();
+    let np = rates.x0.len();
+    let tol = 1e-9 * geom.outer.extent_m;
+    // (z, region, vertex) of every vertex, sorted by z
+    let mut v: Vec<(f64, usize, usize)> = Vec::new();
+    for (r, p) in polys.iter().enumerate() {
+        v.extend(p.iter().enumerate().map(|(i, x)| (x[1], r, i)));
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // levels: runs of vertices within tol, each with its distinct z-rate vectors (mm per unit)
+    let mut levels: Vec<(f64, Vec<(Vec<f64>, usize, usize)>)> = Vec::new();
+    for &(z, r, i) in &v {
+        let rate: Vec<f64> = (0..np).map(|k| rates.vel(k, r, i)[1] * 1e3).collect();
+        match levels.last_mut() {
+            Some((z0, members)) if z - *z0 <= tol => {
+                if !members.iter().any(|(m, _, _)| m == &rate) {
+                    members.push((rate, r, i));
+                }
+            }
+            _ => levels.push((z, vec![(rate, r, i)])),
+        }
+    }
+    for w in levels.windows(2) {
+        let ((z_lo, lower), (z_hi, upper)) = (&w[0], &w[1]);
+        for (rl, ra, ia) in lower {
+            for (ru, rb, ib) in upper {
+                let coef: Vec<f64> = ru.iter().zip(rl).map(|(u, l)| u - l).collect();
+                let what = format!(
+                    "vertex {ib} of {} above vertex {ia} of {} in z ({:.4} mm at gap {:.1} um)",
+                    geom.regions[*rb].name,
+                    geom.regions[*ra].name,
+                    (z_hi - z_lo) * 1e3,
+                    g * 1e6
+                );
+                out.extend(rates.linearised(coef, (z_hi - z_lo) * 1e3, what));
             }
         }
     }
