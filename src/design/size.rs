@@ -475,6 +475,9 @@ fn clearance_constraints(
     }
 }
 
+/// A vertex's z-rate per parameter (mm per unit), its region and its index.
+type ZRate = (Vec<f64>, usize, usize);
+
 /// At gap `g` (region polygons `polys`): the vertices' z-coordinates keep their order, each
 /// distinct level at least [`MIN_CLEARANCE_MM`] above the one below it, in whatever regions they
 /// are. Both meshers cut the domain at every region's z-edges and morph the gap along z
@@ -498,7 +501,7 @@ fn z_order_constraints(
     }
     v.sort_by(|a, b| a.0.total_cmp(&b.0));
     // levels: runs of vertices within tol, each with its distinct z-rate vectors (mm per unit)
-    let mut levels: Vec<(f64, Vec<(Vec<f64>, usize, usize)>)> = Vec::new();
+    let mut levels: Vec<(f64, Vec<ZRate>)> = Vec::new();
     for &(z, r, i) in &v {
         let rate: Vec<f64> = (0..np).map(|k| rates.vel(k, r, i)[1] * 1e3).collect();
         match levels.last_mut() {
