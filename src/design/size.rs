@@ -493,7 +493,7 @@ fn z_order_constraints(
 ) {
     let geom = rates.set.geometry();
     let np = rates.x0.len();
-    let tol = 1e-9 * geom.outer.extent_m;
+    let tol = crate::mesh::breakpoint_tolerance_m(geom);
     // (z, region, vertex) of every vertex, sorted by z
     let mut v: Vec<(f64, usize, usize)> = Vec::new();
     for (r, p) in polys.iter().enumerate() {

@@ -22,6 +22,12 @@ pub mod export;
 pub mod quality;
 pub mod refine;
 mod structured;
+
+/// The meshers' tolerance on coordinates, m: two region edges closer than this are one edge
+/// (1e-9 of the domain's extent).
+pub fn breakpoint_tolerance_m(geom: &crate::geometry::Geometry) -> f64 {
+    1e-9 * geom.outer.extent_m
+}
 mod validation;
 pub mod velocity;
 

@@ -48,7 +48,7 @@ pub(super) struct Grid {
 }
 
 fn tol_of(geom: &Geometry) -> f64 {
-    1e-9 * geom.outer.extent_m
+    super::breakpoint_tolerance_m(geom)
 }
 
 /// Sorts and merges values closer than `tol`.

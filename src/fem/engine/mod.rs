@@ -571,11 +571,12 @@ fn air_weight(
     direction: f64,
 ) -> Vec<f64> {
     let n = mesh.points.len();
+    let moving = |r: usize| model.moving.get(r).copied().unwrap_or(false);
     let mut w = gap_velocity.to_vec();
     let mut fixed = vec![false; n];
     for (c, t) in mesh.triangles.iter().enumerate() {
         let r = mesh.cell_region[c];
-        if model.moving.get(r).copied().unwrap_or(false) {
+        if moving(r) {
             for &v in t {
                 w[v] = direction;
                 fixed[v] = true;
@@ -585,7 +586,7 @@ fn air_weight(
     for (c, t) in mesh.triangles.iter().enumerate() {
         let r = mesh.cell_region[c];
         let air = mesh.region_names.get(r).is_some_and(|name| name == "air");
-        if !air && !model.moving.get(r).copied().unwrap_or(false) {
+        if !air && !moving(r) {
             for &v in t {
                 if !fixed[v] {
                     w[v] = 0.0;
