@@ -17,6 +17,16 @@
 //! search halves the step on a non-finite merit function (NLopt's rule), records the point in
 //! the history as refused and goes on. The start point must be valid.
 //!
+//! # The point returned
+//! SLSQP's own choice, unless the last evaluated point that meets every constraint to
+//! [`FEASIBILITY_TOL`] (min_j g_j >= -tol, linear constraints included) has a lower objective
+//! or SLSQP's choice misses that tolerance: the `slsqp` crate keeps the best point whose
+//! constraints hold exactly (a tolerance of 0), so a run that converges onto an active
+//! nonlinear constraint, where the last iterates miss it by round-off (g = -1e-11), would hand
+//! back its start point. The last such point, not the lowest: the lowest would be one that
+//! spends the tolerance on the objective before the run converged. Without a point within the
+//! tolerance, SLSQP's is returned (and the caller sees it infeasible).
+//!
 //! # Multipliers
 //! At the returned point, the constraints with |g_j| <= `active_tol` are active; their
 //! multipliers solve min |grad f - sum_j lambda_j grad g_j| (least squares over the active
@@ -99,6 +109,10 @@ pub struct Active {
     pub multiplier: f64,
 }
 
+/// Largest constraint violation (in the constraints' scaled units) of a point that counts as
+/// feasible: the returned point's and a design round's end's (module docs).
+pub const FEASIBILITY_TOL: f64 = 1e-6;
+
 /// Settings of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct Settings {
@@ -123,7 +137,8 @@ impl Default for Settings {
 /// The outcome of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
-    /// The best feasible point found.
+    /// The point returned (module docs: SLSQP's, or the last one feasible to
+    /// [`FEASIBILITY_TOL`]).
     pub x: Vec<f64>,
     /// Its objective.
     pub objective: f64,
@@ -252,6 +267,12 @@ pub fn minimize(
     drop(nonlinear);
     drop(lin);
     let mut cache = cache.into_inner();
+    let (x, f) = match last_feasible(&cache.history, FEASIBILITY_TOL) {
+        Some(b) if b.objective.is_some_and(|fb| fb < f) || !within(&cache.history, &x) => {
+            (b.x.clone(), b.objective.unwrap_or(f))
+        }
+        _ => (x, f),
+    };
     let at_x = cache.at(&x).map_err(|r| DesignError::Stage {
         stage: "optimisation".into(),
         problem: format!("the returned point is refused: {}", r.0),
@@ -265,6 +286,25 @@ pub fn minimize(
         history: cache.history,
         active,
     })
+}
+
+/// The last evaluated point whose worst constraint is at least `-tol` (the lowest objective
+/// among them would prefer a point that spends the tolerance over the converged one).
+fn last_feasible(history: &[Iterate], tol: f64) -> Option<&Iterate> {
+    history
+        .iter()
+        .rev()
+        .filter(|it| it.worst_constraint.is_some_and(|w| w >= -tol))
+        .find(|it| it.objective.is_some_and(f64::is_finite))
+}
+
+/// Whether the evaluation of `x` in `history` meets every constraint to [`FEASIBILITY_TOL`].
+fn within(history: &[Iterate], x: &[f64]) -> bool {
+    history
+        .iter()
+        .rev()
+        .find(|it| it.x == x)
+        .is_some_and(|it| it.worst_constraint.is_some_and(|w| w >= -FEASIBILITY_TOL))
 }
 
 /// Why `x0` cannot start the minimisation of `n` variables within `bounds`, if it cannot.
@@ -525,6 +565,54 @@ mod tests {
                 out.status
             );
         }
+    }
+
+    /// The stand-in's problem with its force constraint reported 1e-11 short of 0 within 1e-6
+    /// of its boundary (the round-off with which a converged run meets an active constraint:
+    /// no point that close counts as exactly feasible).
+    struct RoundOff(StandIn);
+
+    impl Model for RoundOff {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn bounds(&self) -> Vec<(f64, f64)> {
+            self.0.bounds()
+        }
+        fn linear(&self) -> Vec<Linear> {
+            self.0.linear()
+        }
+        fn constraint_names(&self) -> Vec<String> {
+            self.0.constraint_names()
+        }
+        fn evaluate(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
+            let mut e = self.0.evaluate(x)?;
+            if e.constraints[0].abs() < 1e-6 {
+                e.constraints[0] = e.constraints[0].min(0.0) - 1e-11;
+            }
+            Ok(e)
+        }
+    }
+
+    #[test]
+    fn a_run_that_meets_its_active_constraint_to_round_off_returns_its_optimum_not_its_start() {
+        let mut m = RoundOff(StandIn {
+            calls: 0,
+            refuse: Vec::new(),
+        });
+        let out = minimize(&mut m, &[4.0, 3.0], &Settings::default()).unwrap();
+        // every point near the optimum misses the force constraint by 1e-11: without the
+        // tolerance the run would return an earlier, worse point
+        let best = 1.5 + 2.0 / 3.0;
+        assert!(
+            (out.objective - best).abs() < 1e-6,
+            "objective {} at {:?}, optimum {best}",
+            out.objective,
+            out.x
+        );
+        let at = out.history.iter().rev().find(|it| it.x == out.x).unwrap();
+        let w = at.worst_constraint.unwrap();
+        assert!((-FEASIBILITY_TOL..0.0).contains(&w), "worst constraint {w}");
     }
 
     #[test]

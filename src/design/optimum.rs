@@ -12,7 +12,9 @@
 //! Hessian, would otherwise jump across the design space to where the linearised constraints
 //! mean nothing, e.g. a plate of no thickness); the limit is halved after a round that ends
 //! with a constraint violated or that SLSQP ends where it started without converging (stalled
-//! on an infeasible first step: retried down to [`MIN_MOVE_LIMIT`]). The rounds stop when one ends inside its move limits, moves the
+//! on an infeasible first step: retried down to [`MIN_MOVE_LIMIT`]), and doubled, up to the
+//! request's, after a round that ends feasible on its box. The rounds stop when one ends
+//! inside its move limits, moves the
 //! objective by less than [`ROUND_TOL`] of itself and meets every constraint (the operating
 //! time by its transient), or after [`Request::max_rounds`], or when the evaluation budget is
 //! spent.
@@ -60,7 +62,8 @@ pub struct Request {
     /// Most rounds (meshes).
     pub max_rounds: usize,
     /// Largest move of a variable in one round, as a share of its range (the trust region:
-    /// halved after a round that ends infeasible).
+    /// halved after a round that ends infeasible or stalls, doubled back up to this after a
+    /// feasible round that ends on it).
     pub move_limit: f64,
 }
 
@@ -310,7 +313,7 @@ fn physical_active(model: &DesignModel, active: &[Active], end: &[f64]) -> Vec<A
 }
 
 /// True when the last evaluation of the model at scaled point `u` met every constraint (to
-/// 1e-6 of its scale).
+/// [`optimize::FEASIBILITY_TOL`] of its scale).
 fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
     let v = model.physical(u);
     model
@@ -318,7 +321,12 @@ fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
         .iter()
         .rev()
         .find(|r| r.values == v)
-        .is_some_and(|r| r.refused.is_none() && r.worst.as_ref().is_none_or(|w| w.1 >= -1e-6))
+        .is_some_and(|r| {
+            r.refused.is_none()
+                && r.worst
+                    .as_ref()
+                    .is_none_or(|w| w.1 >= -optimize::FEASIBILITY_TOL)
+        })
 }
 
 /// Significant digits of the optimized values written to the file.
@@ -490,6 +498,10 @@ impl Trust<'_> {
         let stalled = !moved && !out.converged;
         if !feasible || stalled {
             self.move_limit *= 0.5;
+        } else if at_limit {
+            // a feasible round stopped by its box: the trust region grows back, up to the
+            // request's limit
+            self.move_limit = (2.0 * self.move_limit).min(req.move_limit);
         }
         self.v = v_new;
         self.cur = next;
