@@ -267,12 +267,7 @@ pub fn minimize(
     drop(nonlinear);
     drop(lin);
     let mut cache = cache.into_inner();
-    let (x, f) = match last_feasible(&cache.history, FEASIBILITY_TOL) {
-        Some(b) if b.objective.is_some_and(|fb| fb < f) || !within(&cache.history, &x) => {
-            (b.x.clone(), b.objective.unwrap_or(f))
-        }
-        _ => (x, f),
-    };
+    let (x, f) = returned_point(&cache.history, x, f);
     let at_x = cache.at(&x).map_err(|r| DesignError::Stage {
         stage: "optimisation".into(),
         problem: format!("the returned point is refused: {}", r.0),
@@ -286,6 +281,17 @@ pub fn minimize(
         history: cache.history,
         active,
     })
+}
+
+/// The point the run returns (module docs): SLSQP's `x` (objective `f`), or the last one of
+/// `history` feasible to [`FEASIBILITY_TOL`] when that one is lower or `x` misses the tolerance.
+fn returned_point(history: &[Iterate], x: Vec<f64>, f: f64) -> (Vec<f64>, f64) {
+    match last_feasible(history, FEASIBILITY_TOL) {
+        Some(b) if b.objective.is_some_and(|fb| fb < f) || !within(history, &x) => {
+            (b.x.clone(), b.objective.unwrap_or(f))
+        }
+        _ => (x, f),
+    }
 }
 
 /// The last evaluated point whose worst constraint is at least `-tol` (the lowest objective
