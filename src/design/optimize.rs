@@ -113,6 +113,9 @@ pub struct Active {
 /// feasible: the returned point's and a design round's end's (module docs).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
 
+/// Points closer than this in every scaled variable are one point (evaluated once).
+pub const SAME_POINT: f64 = 1e-9;
+
 /// Settings of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct Settings {
@@ -168,7 +171,10 @@ struct Cache<'m> {
 impl Cache<'_> {
     fn at(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
         // newest first: SLSQP asks for the point it just evaluated
-        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| sx.as_slice() == x) {
+        // a point within SAME_POINT of an evaluated one is that point (SLSQP's stalled line
+        // searches ask for the same point again and again, 1e-10 apart)
+        let same = |sx: &[f64]| sx.iter().zip(x).all(|(a, b)| (a - b).abs() <= SAME_POINT);
+        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| same(sx)) {
             return e.clone();
         }
         let e = self.model.evaluate(x);
