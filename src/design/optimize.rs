@@ -17,6 +17,11 @@
 //! search halves the step on a non-finite merit function (NLopt's rule), records the point in
 //! the history as refused and goes on. The start point must be valid.
 //!
+//! # One point, one evaluation
+//! Points within [`SAME_POINT`] of an evaluated one in every variable are that point: SLSQP's
+//! stalled line searches ask for the same point again and again, 1e-10 apart, and each would
+//! otherwise spend an evaluation of the budget (a design model's solve).
+//!
 //! # The point returned
 //! SLSQP's own choice, unless the last evaluated point that meets every constraint to
 //! [`FEASIBILITY_TOL`] (min_j g_j >= -tol, linear constraints included) has a lower objective
@@ -625,6 +630,29 @@ mod tests {
         let at = out.history.iter().rev().find(|it| it.x == out.x).unwrap();
         let w = at.worst_constraint.unwrap();
         assert!((-FEASIBILITY_TOL..0.0).contains(&w), "worst constraint {w}");
+    }
+
+    #[test]
+    fn points_within_the_same_point_tolerance_are_evaluated_once() {
+        let mut m = StandIn {
+            calls: 0,
+            refuse: Vec::new(),
+        };
+        let mut cache = Cache {
+            model: &mut m,
+            seen: Vec::new(),
+            history: Vec::new(),
+            linear: Vec::new(),
+        };
+        let a = cache.at(&[1.0, 2.0]).unwrap();
+        let b = cache
+            .at(&[1.0 + 0.5 * SAME_POINT, 2.0 - 0.5 * SAME_POINT])
+            .unwrap();
+        assert_eq!(a.objective, b.objective);
+        cache.at(&[1.0 + 2.0 * SAME_POINT, 2.0]).unwrap();
+        assert_eq!(cache.history.len(), 2);
+        drop(cache);
+        assert_eq!(m.calls, 2);
     }
 
     #[test]
