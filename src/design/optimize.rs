@@ -17,6 +17,11 @@
 //! search halves the step on a non-finite merit function (NLopt's rule), records the point in
 //! the history as refused and goes on. The start point must be valid.
 //!
+//! # One point, one evaluation
+//! Points within [`SAME_POINT`] of an evaluated one in every variable are that point: SLSQP's
+//! stalled line searches ask for the same point again and again, 1e-10 apart, and each would
+//! otherwise spend an evaluation of the budget (a design model's solve).
+//!
 //! # The point returned
 //! SLSQP's own choice, unless the last evaluated point that meets every constraint to
 //! [`FEASIBILITY_TOL`] (min_j g_j >= -tol, linear constraints included) has a lower objective
@@ -113,6 +118,9 @@ pub struct Active {
 /// feasible: the returned point's and a design round's end's (module docs).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
 
+/// Points closer than this in every scaled variable are one point (evaluated once).
+pub const SAME_POINT: f64 = 1e-9;
+
 /// Settings of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct Settings {
@@ -168,7 +176,10 @@ struct Cache<'m> {
 impl Cache<'_> {
     fn at(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
         // newest first: SLSQP asks for the point it just evaluated
-        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| sx.as_slice() == x) {
+        // a point within SAME_POINT of an evaluated one is that point (SLSQP's stalled line
+        // searches ask for the same point again and again, 1e-10 apart)
+        let same = |sx: &[f64]| sx.iter().zip(x).all(|(a, b)| (a - b).abs() <= SAME_POINT);
+        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| same(sx)) {
             return e.clone();
         }
         let e = self.model.evaluate(x);
@@ -619,6 +630,29 @@ mod tests {
         let at = out.history.iter().rev().find(|it| it.x == out.x).unwrap();
         let w = at.worst_constraint.unwrap();
         assert!((-FEASIBILITY_TOL..0.0).contains(&w), "worst constraint {w}");
+    }
+
+    #[test]
+    fn points_within_the_same_point_tolerance_are_evaluated_once() {
+        let mut m = StandIn {
+            calls: 0,
+            refuse: Vec::new(),
+        };
+        let mut cache = Cache {
+            model: &mut m,
+            seen: Vec::new(),
+            history: Vec::new(),
+            linear: Vec::new(),
+        };
+        let a = cache.at(&[1.0, 2.0]).unwrap();
+        let b = cache
+            .at(&[1.0 + 0.5 * SAME_POINT, 2.0 - 0.5 * SAME_POINT])
+            .unwrap();
+        assert_eq!(a.objective, b.objective);
+        cache.at(&[1.0 + 2.0 * SAME_POINT, 2.0]).unwrap();
+        assert_eq!(cache.history.len(), 2);
+        drop(cache);
+        assert_eq!(m.calls, 2);
     }
 
     #[test]
