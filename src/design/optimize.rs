@@ -297,7 +297,7 @@ pub fn minimize(
 /// The point the run returns (module docs): SLSQP's `x` (objective `f`), or the last one of
 /// `history` feasible to [`FEASIBILITY_TOL`] when that one is lower or `x` misses the tolerance.
 fn returned_point(history: &[Iterate], x: Vec<f64>, f: f64) -> (Vec<f64>, f64) {
-    match last_feasible(history, FEASIBILITY_TOL) {
+    match last_feasible(history) {
         Some(b) if b.objective.is_some_and(|fb| fb < f) || !within(history, &x) => {
             (b.x.clone(), b.objective.unwrap_or(f))
         }
@@ -305,13 +305,13 @@ fn returned_point(history: &[Iterate], x: Vec<f64>, f: f64) -> (Vec<f64>, f64) {
     }
 }
 
-/// The last evaluated point whose worst constraint is at least `-tol` (the lowest objective
+/// The last evaluated point that meets every constraint to [`FEASIBILITY_TOL`] (the lowest objective
 /// among them would prefer a point that spends the tolerance over the converged one).
-fn last_feasible(history: &[Iterate], tol: f64) -> Option<&Iterate> {
+fn last_feasible(history: &[Iterate]) -> Option<&Iterate> {
     history
         .iter()
         .rev()
-        .filter(|it| it.worst_constraint.is_some_and(|w| w >= -tol))
+        .filter(|it| it.feasible())
         .find(|it| it.objective.is_some_and(f64::is_finite))
 }
 
@@ -321,7 +321,14 @@ fn within(history: &[Iterate], x: &[f64]) -> bool {
         .iter()
         .rev()
         .find(|it| it.x == x)
-        .is_some_and(|it| it.worst_constraint.is_some_and(|w| w >= -FEASIBILITY_TOL))
+        .is_some_and(Iterate::feasible)
+}
+
+impl Iterate {
+    /// Whether it meets every constraint to [`FEASIBILITY_TOL`] (false when refused).
+    fn feasible(&self) -> bool {
+        self.worst_constraint.is_some_and(|w| w >= -FEASIBILITY_TOL)
+    }
 }
 
 /// Why `x0` cannot start the minimisation of `n` variables within `bounds`, if it cannot.
