@@ -160,7 +160,32 @@ pub struct Outcome {
     pub history: Vec<Iterate>,
     /// The active constraints at `x` with their multipliers.
     pub active: Vec<Active>,
+    /// The stationarity residual at `x`: |grad f - A lambda| / |grad f|, A the active
+    /// constraints' gradients and lambda their least-squares multipliers (0 at a KKT point).
+    pub kkt_residual: f64,
 }
+
+impl Outcome {
+    /// Whether `x` is a KKT point to [`KKT_TOL`]: the objective's gradient is spanned by the
+    /// active constraints' to that share, with multipliers of the right sign. A run that ends
+    /// where it started without converging is at an optimum when its start is stationary
+    /// (SLSQP's search direction is zero there, so its line search reports round-off).
+    pub fn stationary(&self) -> bool {
+        stationary(&self.active, self.kkt_residual)
+    }
+}
+
+/// Whether active constraints `active` with the stationarity residual `residual` make a KKT
+/// point to [`KKT_TOL`] ([`Outcome::stationary`]).
+fn stationary(active: &[Active], residual: f64) -> bool {
+    let scale = active
+        .iter()
+        .fold(0.0_f64, |m, a| m.max(a.multiplier.abs()));
+    residual <= KKT_TOL && active.iter().all(|a| a.multiplier >= -KKT_TOL * scale)
+}
+
+/// The largest stationarity residual of a KKT point ([`Outcome::stationary`]).
+pub const KKT_TOL: f64 = 1e-3;
 
 /// Every evaluation of the run, shared by SLSQP's objective and constraint callbacks (it asks
 /// for them one after another at the same point) and the read of the point it returns (one it
@@ -178,8 +203,7 @@ impl Cache<'_> {
         // newest first: SLSQP asks for the point it just evaluated
         // a point within SAME_POINT of an evaluated one is that point (SLSQP's stalled line
         // searches ask for the same point again and again, 1e-10 apart)
-        let same = |sx: &[f64]| sx.iter().zip(x).all(|(a, b)| (a - b).abs() <= SAME_POINT);
-        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| same(sx)) {
+        if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| same_point(sx, x)) {
             return e.clone();
         }
         let e = self.model.evaluate(x);
@@ -205,6 +229,11 @@ impl Cache<'_> {
         self.seen.push((x.to_vec(), e.clone()));
         e
     }
+}
+
+/// Whether `a` and `b` are one point: within [`SAME_POINT`] in every scaled variable.
+fn same_point(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(p, q)| (p - q).abs() <= SAME_POINT)
 }
 
 fn slack(c: &Linear, x: &[f64]) -> f64 {
@@ -283,7 +312,8 @@ pub fn minimize(
         stage: "optimisation".into(),
         problem: format!("the returned point is refused: {}", r.0),
     })?;
-    let active = multipliers(&at_x, &x, &bounds, &names, &linear, settings.active_tol);
+    let (active, kkt_residual) =
+        multipliers(&at_x, &x, &bounds, &names, &linear, settings.active_tol);
     Ok(Outcome {
         x,
         objective: f,
@@ -291,6 +321,7 @@ pub fn minimize(
         converged,
         history: cache.history,
         active,
+        kkt_residual,
     })
 }
 
@@ -315,12 +346,13 @@ fn last_feasible(history: &[Iterate]) -> Option<&Iterate> {
         .find(|it| it.objective.is_some_and(f64::is_finite))
 }
 
-/// Whether the evaluation of `x` in `history` meets every constraint to [`FEASIBILITY_TOL`].
+/// Whether the evaluation of `x` in `history` (the cache's: the last one within
+/// [`SAME_POINT`]) meets every constraint to [`FEASIBILITY_TOL`].
 fn within(history: &[Iterate], x: &[f64]) -> bool {
     history
         .iter()
         .rev()
-        .find(|it| it.x == x)
+        .find(|it| same_point(&it.x, x))
         .is_some_and(Iterate::feasible)
 }
 
@@ -417,7 +449,8 @@ fn linear_constraints(linear: &[Linear]) -> Vec<Box<dyn slsqp::Func<()> + '_>> {
         .collect()
 }
 
-/// The active constraints at `x` and their least-squares multipliers (module docs).
+/// The active constraints at `x`, their least-squares multipliers (module docs) and the
+/// relative residual of that fit ([`Outcome::kkt_residual`]).
 fn multipliers(
     e: &Evaluation,
     x: &[f64],
@@ -425,7 +458,7 @@ fn multipliers(
     names: &[String],
     linear: &[Linear],
     tol: f64,
-) -> Vec<Active> {
+) -> (Vec<Active>, f64) {
     let n = x.len();
     let mut rows: Vec<(String, f64, Vec<f64>)> = Vec::new();
     for (j, g) in e.constraints.iter().enumerate() {
@@ -460,24 +493,28 @@ fn multipliers(
             ));
         }
     }
+    let g = nalgebra::DVector::from_column_slice(&e.gradient);
+    let g_norm = g.norm().max(f64::MIN_POSITIVE);
     if rows.is_empty() {
-        return Vec::new();
+        return (Vec::new(), g.norm() / g_norm);
     }
     let a = nalgebra::DMatrix::from_fn(n, rows.len(), |i, j| rows[j].2[i]);
-    let g = nalgebra::DVector::from_column_slice(&e.gradient);
     let lambda = a
         .clone()
         .svd(true, true)
         .solve(&g, 1e-12)
         .unwrap_or_else(|_| nalgebra::DVector::zeros(rows.len()));
-    rows.into_iter()
+    let residual = (&g - &a * &lambda).norm() / g_norm;
+    let active = rows
+        .into_iter()
         .zip(lambda.iter())
         .map(|((what, value, _), &m)| Active {
             what,
             value,
             multiplier: m,
         })
-        .collect()
+        .collect();
+    (active, residual)
 }
 
 #[cfg(test)]
@@ -660,6 +697,35 @@ mod tests {
         assert_eq!(cache.history.len(), 2);
         drop(cache);
         assert_eq!(m.calls, 2);
+    }
+
+    #[test]
+    fn the_stationarity_test_tells_the_kkt_point_from_feasible_points_that_are_not() {
+        let m = StandIn {
+            calls: 0,
+            refuse: Vec::new(),
+        };
+        let (bounds, names, linear) = (m.bounds(), m.constraint_names(), m.linear());
+        let kkt = |x: &[f64], sign: f64| {
+            let mut e = StandIn {
+                calls: 0,
+                refuse: Vec::new(),
+            }
+            .evaluate(x)
+            .unwrap();
+            e.gradient.iter_mut().for_each(|g| *g *= sign);
+            let (active, residual) = multipliers(&e, x, &bounds, &names, &linear, 1e-6);
+            (stationary(&active, residual), residual)
+        };
+        // the optimum (1.5, 2/3): both constraints active, multipliers 2/3 and 5/9
+        let (ok, r) = kkt(&[1.5, 2.0 / 3.0], 1.0);
+        assert!(ok && r < 1e-12, "residual {r}");
+        // (1.5, 2): only x0 >= 1.5 active; the gradient (1, 1) is not spanned by (1, 0)
+        let (ok, r) = kkt(&[1.5, 2.0], 1.0);
+        assert!(!ok && (r - 0.5_f64.sqrt()).abs() < 1e-12, "residual {r}");
+        // the optimum of the opposite objective: spanned, but the multipliers are negative
+        let (ok, r) = kkt(&[1.5, 2.0 / 3.0], -1.0);
+        assert!(!ok && r < 1e-12, "residual {r}");
     }
 
     #[test]

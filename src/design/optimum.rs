@@ -11,13 +11,15 @@
 //! [`Request::move_limit`] of its range (a trust region: SLSQP's first steps, with an identity
 //! Hessian, would otherwise jump across the design space to where the linearised constraints
 //! mean nothing, e.g. a plate of no thickness); the limit is halved after a round that ends
-//! with a constraint violated or that SLSQP ends where it started without converging (stalled
-//! on an infeasible first step: retried down to [`MIN_MOVE_LIMIT`]), and doubled, up to the
-//! request's, after a round that ends feasible on its box. The rounds stop when one ends
-//! inside its move limits, moves the
-//! objective by less than [`ROUND_TOL`] of itself and meets every constraint (the operating
-//! time by its transient), or after [`Request::max_rounds`], or when the evaluation budget is
-//! spent.
+//! with a constraint violated or that SLSQP ends where it started without converging at a
+//! point that is not a KKT point (stalled on an infeasible first step: retried down to
+//! [`MIN_MOVE_LIMIT`]), and doubled, up to the request's, after a round that ends feasible on
+//! its box. The rounds stop when one ends inside its move limits, moves the objective by less
+//! than [`ROUND_TOL`] of itself and meets every constraint (the operating time by its
+//! transient) and either SLSQP converged or the end is a KKT point
+//! ([`optimize::Outcome::stationary`]: SLSQP's line search ends on round-off there, its
+//! search direction being zero), or after [`Request::max_rounds`], or when the evaluation
+//! budget is spent.
 //!
 //! # Constraints
 //! The `--require` constraints, or without them the file's `[requirements]` (defaults where it
@@ -45,6 +47,17 @@ pub const ROUND_TOL: f64 = 1e-4;
 
 /// The smallest move limit a stalled round is retried with (a share of each variable's range).
 pub const MIN_MOVE_LIMIT: f64 = 1e-3;
+
+/// SLSQP's calls of the objective in one round of `n` variables: 3 (n + 1), a few
+/// quasi-Newton updates per variable (its counter counts calls, so the cache's repeats count
+/// too; a round's new points are fewer). Near an active nonlinear constraint SLSQP's line
+/// search can fail to lower its merit function step after step, backing off to steps of 1e-8:
+/// without the cap the second start's round 9 of validation/sensitivity.md section 7b spent 134
+/// evaluations stuck where its 4th had gone. The next round, on the mesh re-adapted there with
+/// a fresh Hessian, goes on from the round's last point.
+pub fn round_calls(n: usize) -> usize {
+    3 * (n + 1)
+}
 
 /// What to optimise.
 #[derive(Debug, Clone, Serialize)]
@@ -229,6 +242,8 @@ pub struct Round {
     pub operating_time_end_s: Option<f64>,
     /// Active constraints at its end.
     pub active: Vec<ActiveConstraint>,
+    /// The stationarity residual at its end ([`optimize::Outcome::kkt_residual`]).
+    pub kkt_residual: f64,
 }
 
 /// The run's outcome.
@@ -455,7 +470,7 @@ impl Trust<'_> {
         }
         model.f_scale = self.f_scale;
         let settings = Settings {
-            max_evaluations: budget,
+            max_evaluations: budget.min(round_calls(self.vars.len())),
             ftol_rel: 1e-8,
             active_tol: 1e-4,
         };
@@ -488,14 +503,16 @@ impl Trust<'_> {
             operating_time_model: om,
             operating_time_end_s: op_end,
             active: physical_active(&model, &out.active, &v_new),
+            kkt_residual: out.kkt_residual,
         });
         // judged before the round's log moves into the history (end_feasible reads it)
         let (feasible, at_limit) = self.judge_end(&model, &out.x, op_end);
         self.history.append(&mut model.log);
         let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
-        // SLSQP stuck where it started (a first step its linearisation cannot recover from):
-        // not an optimum, so the round is retried with half the limit down to MIN_MOVE_LIMIT
-        let stalled = !moved && !out.converged;
+        // SLSQP stuck where it started, not at a KKT point (a first step its linearisation
+        // cannot recover from): not an optimum, so the round is retried with half the limit
+        // down to MIN_MOVE_LIMIT. Stuck at a KKT point, it has nowhere to go: the run ends.
+        let stalled = !moved && !out.converged && !out.stationary();
         if !feasible || stalled {
             self.move_limit *= 0.5;
         } else if at_limit {
