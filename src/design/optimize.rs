@@ -231,9 +231,14 @@ impl Cache<'_> {
     }
 }
 
-/// Whether `a` and `b` are one point: within [`SAME_POINT`] in every scaled variable.
+/// Whether `a` and `b` are one point: within [`SAME_POINT`] in every scaled variable. A
+/// variable that is not a number in both counts as equal: after a step across an incompatible
+/// linearisation SLSQP asks for NaN points until its budget ends, and those are one refused
+/// point, not one per call.
 fn same_point(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).all(|(p, q)| (p - q).abs() <= SAME_POINT)
+    a.iter()
+        .zip(b)
+        .all(|(p, q)| (p - q).abs() <= SAME_POINT || (p.is_nan() && q.is_nan()))
 }
 
 fn slack(c: &Linear, x: &[f64]) -> f64 {
@@ -327,12 +332,15 @@ pub fn minimize(
 
 /// The point the run returns (module docs): SLSQP's `x` (objective `f`), or the last one of
 /// `history` feasible to [`FEASIBILITY_TOL`] when that one is lower or `x` misses the tolerance.
+/// SLSQP's `x` is returned as the history holds it: the cache may have served it from a point
+/// within [`SAME_POINT`], whose values are the ones evaluated (and logged by the model).
 fn returned_point(history: &[Iterate], x: Vec<f64>, f: f64) -> (Vec<f64>, f64) {
+    let at_x = history.iter().rev().find(|it| same_point(&it.x, &x));
     match last_feasible(history) {
-        Some(b) if b.objective.is_some_and(|fb| fb < f) || !within(history, &x) => {
+        Some(b) if b.objective.is_some_and(|fb| fb < f) || !at_x.is_some_and(Iterate::feasible) => {
             (b.x.clone(), b.objective.unwrap_or(f))
         }
-        _ => (x, f),
+        _ => (at_x.map_or(x, |it| it.x.clone()), f),
     }
 }
 
@@ -344,16 +352,6 @@ fn last_feasible(history: &[Iterate]) -> Option<&Iterate> {
         .rev()
         .filter(|it| it.feasible())
         .find(|it| it.objective.is_some_and(f64::is_finite))
-}
-
-/// Whether the evaluation of `x` in `history` (the cache's: the last one within
-/// [`SAME_POINT`]) meets every constraint to [`FEASIBILITY_TOL`].
-fn within(history: &[Iterate], x: &[f64]) -> bool {
-    history
-        .iter()
-        .rev()
-        .find(|it| same_point(&it.x, x))
-        .is_some_and(Iterate::feasible)
 }
 
 impl Iterate {
@@ -695,8 +693,12 @@ mod tests {
         assert_eq!(a.objective, b.objective);
         cache.at(&[1.0 + 2.0 * SAME_POINT, 2.0]).unwrap();
         assert_eq!(cache.history.len(), 2);
+        // SLSQP's NaN requests after an incompatible step: one point, however often asked
+        let _ = cache.at(&[f64::NAN, f64::NAN]);
+        let _ = cache.at(&[f64::NAN, f64::NAN]);
+        assert_eq!(cache.history.len(), 3);
         drop(cache);
-        assert_eq!(m.calls, 2);
+        assert_eq!(m.calls, 3);
     }
 
     #[test]

@@ -11,12 +11,15 @@
 //! [`Request::move_limit`] of its range (a trust region: SLSQP's first steps, with an identity
 //! Hessian, would otherwise jump across the design space to where the linearised constraints
 //! mean nothing, e.g. a plate of no thickness); the limit is halved after a round that ends
-//! with a constraint violated or that SLSQP ends where it started without converging at a
-//! point that is not a KKT point (stalled on an infeasible first step: retried down to
-//! [`MIN_MOVE_LIMIT`]), and doubled, up to the request's, after a round that ends feasible on
-//! its box. The rounds stop when one ends inside its move limits, moves the objective by less
-//! than [`ROUND_TOL`] of itself and meets every constraint (the operating time by its
-//! transient) and either SLSQP converged or the end is a KKT point
+//! with a constraint violated (unless it started infeasible and ended closer to feasibility:
+//! halving then would make the steps towards feasibility a converging series that may never
+//! get there) or that SLSQP ends where it started without converging at a point that is not a
+//! KKT point (stalled on an infeasible first step: retried down to [`MIN_MOVE_LIMIT`]), and
+//! doubled, up to the request's, after a round that ends on its box feasible or closer to
+//! feasibility. The rounds stop when one ends inside its move limits, moves the objective by less
+//! than [`ROUND_TOL`] of itself and meets every requirement (to [`optimize::FEASIBILITY_TOL`],
+//! without the optimiser's margin: `end_feasible`; the operating time by its transient) and
+//! either SLSQP converged or the end is a KKT point
 //! ([`optimize::Outcome::stationary`]: SLSQP's line search ends on round-off there, its
 //! search direction being zero), or after [`Request::max_rounds`], or when the evaluation
 //! budget is spent.
@@ -47,17 +50,6 @@ pub const ROUND_TOL: f64 = 1e-4;
 
 /// The smallest move limit a stalled round is retried with (a share of each variable's range).
 pub const MIN_MOVE_LIMIT: f64 = 1e-3;
-
-/// SLSQP's calls of the objective in one round of `n` variables: 3 (n + 1), a few
-/// quasi-Newton updates per variable (its counter counts calls, so the cache's repeats count
-/// too; a round's new points are fewer). Near an active nonlinear constraint SLSQP's line
-/// search can fail to lower its merit function step after step, backing off to steps of 1e-8:
-/// without the cap the second start's round 9 of validation/sensitivity.md section 7b spent 134
-/// evaluations stuck where its 4th had gone. The next round, on the mesh re-adapted there with
-/// a fresh Hessian, goes on from the round's last point.
-pub fn round_calls(n: usize) -> usize {
-    3 * (n + 1)
-}
 
 /// What to optimise.
 #[derive(Debug, Clone, Serialize)]
@@ -327,10 +319,36 @@ fn physical_active(model: &DesignModel, active: &[Active], end: &[f64]) -> Vec<A
         .collect()
 }
 
-/// True when the last evaluation of the model at scaled point `u` met every constraint (to
-/// [`optimize::FEASIBILITY_TOL`] of its scale).
+/// The worst constraint's share (g over its scale, negative when violated) at the last
+/// evaluation of the model at scaled point `u` (None when refused or not evaluated).
+fn worst_share(model: &DesignModel, u: &[f64]) -> Option<f64> {
+    let v = model.physical(u);
+    model
+        .log
+        .iter()
+        .rev()
+        .find(|r| r.values == v)
+        .and_then(|r| r.worst.as_ref().map(|w| w.1))
+}
+
+/// Whether a round from the infeasible start `u0` ended at `x` closer to feasibility (its
+/// worst constraint less violated): then the move limit is not what failed, and halving it
+/// would make the steps towards feasibility a converging series that may never get there.
+fn closer_to_feasible(model: &DesignModel, u0: &[f64], x: &[f64]) -> bool {
+    let (w0, w1) = (worst_share(model, u0), worst_share(model, x));
+    w0.is_some_and(|a| a < -optimize::FEASIBILITY_TOL) && w1.zip(w0).is_some_and(|(b, a)| b > a)
+}
+
+/// True when the last evaluation of the model at scaled point `u` met every requirement (to
+/// [`optimize::FEASIBILITY_TOL`] of its scale). The requirement itself, not SLSQP's constraint
+/// with its margin ([`super::design_model::CONSTRAINT_MARGIN`], 1e-4 of the scale): the margin
+/// is there for the re-adapted mesh of the next round and of the final design loop, which moves
+/// an active constraint by up to 8e-5 of its scale (the height run's stick margin); judged with
+/// it, a round's end re-evaluated on its new mesh missed the margin by that jitter and the run
+/// went on for rounds that could not move it.
 fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
     let v = model.physical(u);
+    let scales = model.g_scale.iter().copied().chain(std::iter::repeat(1.0));
     model
         .log
         .iter()
@@ -338,9 +356,10 @@ fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
         .find(|r| r.values == v)
         .is_some_and(|r| {
             r.refused.is_none()
-                && r.worst
-                    .as_ref()
-                    .is_none_or(|w| w.1 >= -optimize::FEASIBILITY_TOL)
+                && r.constraints
+                    .iter()
+                    .zip(scales)
+                    .all(|(g, s)| g / s >= -optimize::FEASIBILITY_TOL)
         })
 }
 
@@ -470,7 +489,7 @@ impl Trust<'_> {
         }
         model.f_scale = self.f_scale;
         let settings = Settings {
-            max_evaluations: budget.min(round_calls(self.vars.len())),
+            max_evaluations: budget,
             ftol_rel: 1e-8,
             active_tol: 1e-4,
         };
@@ -507,23 +526,34 @@ impl Trust<'_> {
         });
         // judged before the round's log moves into the history (end_feasible reads it)
         let (feasible, at_limit) = self.judge_end(&model, &out.x, op_end);
+        let closer = !feasible && closer_to_feasible(&model, &u0, &out.x);
         self.history.append(&mut model.log);
         let moved = (f1 - f0).abs() > ROUND_TOL * f0.abs().max(1e-12);
         // SLSQP stuck where it started, not at a KKT point (a first step its linearisation
         // cannot recover from): not an optimum, so the round is retried with half the limit
         // down to MIN_MOVE_LIMIT. Stuck at a KKT point, it has nowhere to go: the run ends.
         let stalled = !moved && !out.converged && !out.stationary();
-        if !feasible || stalled {
-            self.move_limit *= 0.5;
-        } else if at_limit {
-            // a feasible round stopped by its box: the trust region grows back, up to the
-            // request's limit
-            self.move_limit = (2.0 * self.move_limit).min(req.move_limit);
-        }
+        self.next_move_limit(closer, !feasible || stalled, at_limit);
         self.v = v_new;
         self.cur = next;
         let settled = !stalled || self.move_limit < MIN_MOVE_LIMIT;
         Ok((model, feasible && !at_limit && !moved && settled))
+    }
+
+    /// The next round's move limit: kept after a round that brought an infeasible start
+    /// `closer` to feasibility, halved after a round that `failed` (ended infeasible or
+    /// stalled), grown back (up to the request's) after one stopped by its box (`at_limit`).
+    fn next_move_limit(&mut self, closer: bool, failed: bool, at_limit: bool) {
+        let grown = (2.0 * self.move_limit).min(self.req.move_limit);
+        if closer {
+            if at_limit {
+                self.move_limit = grown;
+            }
+        } else if failed {
+            self.move_limit *= 0.5;
+        } else if at_limit {
+            self.move_limit = grown;
+        }
     }
 
     /// The round's model on the mesh at the point reached (re-adapted there), with the mesh's

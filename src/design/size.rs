@@ -588,11 +588,18 @@ impl ParameterSet {
         &self,
         x: &[f64],
     ) -> Result<crate::geometry::Geometry, super::shape::InvalidPoint> {
-        if x.len() != self.params.len() || x.iter().any(|v| !v.is_finite()) {
+        if x.len() != self.params.len() {
             return Err(super::shape::InvalidPoint::Values(format!(
-                "{} values for {} parameters, all finite",
+                "{} values for {} parameters",
                 x.len(),
                 self.params.len()
+            )));
+        }
+        let bad = x.iter().filter(|v| !v.is_finite()).count();
+        if bad > 0 {
+            return Err(super::shape::InvalidPoint::Values(format!(
+                "{bad} of the {} values are not finite numbers",
+                x.len()
             )));
         }
         let mut raw = self.geometry().raw.clone();

@@ -480,3 +480,42 @@ fn optimize_ends_at_the_round_that_confirms_its_optimum() {
         "round 2 confirms it and ends the run: {ends:?}"
     );
 }
+
+#[test]
+fn optimize_reaches_one_optimum_from_a_feasible_and_an_infeasible_start_and_design_confirms_it() {
+    let dir = scratch("optimize-two-starts");
+    let limit = 2.2;
+    let require = format!("contact_force_n>={limit}");
+    let a = coarse(&dir, "a.toml", None);
+    // the second start: the bobbin radius 2.1 mm, where the contact force is about 1.8 N, short
+    // of the requirement (the run has to reach feasibility first)
+    let text = std::fs::read_to_string(&a).unwrap();
+    let (from, to) = ("rect = [1.2, 2.6, 0.7, 3.2]", "rect = [1.2, 2.1, 0.7, 3.2]");
+    assert!(text.contains(from), "the bobbin's line");
+    let b = dir.join("b.toml");
+    std::fs::write(&b, text.replace(from, to)).unwrap();
+    let mut ends = Vec::new();
+    for (file, name) in [(&a, "out-a"), (&b, "out-b")] {
+        let out = dir.join(name);
+        let r = least_bobbin_iron(file, &out, &["--require", &require]);
+        let r1 = num(&r["optimum"]["values"][0], "bobbin outer radius");
+        let g_full = num(&r["constraints_full_loop"][0], "g in the full loop");
+        // the optimum re-evaluated by `stiffact design` on the written file
+        let optimized = out.join("optimized.toml");
+        let d = json_stdout(&["design", optimized.to_str().unwrap(), "--json"]);
+        let force = num(&d["contact_force_n"], "design's contact force");
+        eprintln!("{name}: radius {r1} mm, full loop g {g_full} N, design {force} N");
+        assert!(
+            g_full >= 0.0,
+            "{name}: the full loop meets the requirement ({g_full})"
+        );
+        assert!(force >= limit, "{name}: design's {force} N >= {limit} N");
+        ends.push(r1);
+    }
+    // the optimum is the requirement's boundary, interior to the range: both starts reach it to
+    // the discretisation's jitter between their meshes (measured 3e-6 relative)
+    assert!(
+        relative(ends[1], ends[0]) < 1e-4,
+        "the same optimum from both starts: {ends:?}"
+    );
+}

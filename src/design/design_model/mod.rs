@@ -51,6 +51,15 @@ pub const MIN_AREA_RATIO: f64 = 1e-3;
 /// constraints when re-evaluated; a larger difference shows in that re-evaluation (exit 1).
 pub const CONSTRAINT_MARGIN: f64 = 1e-4;
 
+/// Relative error Newton may leave in A in the optimiser's solves (the error-controlled stop
+/// of [`crate::fem::newton::NewtonSettings::error_tol`]). The design's own solves stop at
+/// 1e-3 of the mesh target (5e-7 at the bundled 5e-4, 2e-5 at a loosened 2e-2): as much as the
+/// optimiser's feasibility tolerance (1e-6 of a constraint's scale) or more, and warm-started
+/// from the last evaluation, so one point evaluated twice differed by that much and SLSQP's
+/// line searches near an active constraint failed on the noise (a 1-variable run on the 2e-2
+/// model: the contact force 5.6e-5 N apart at points 3e-8 mm apart).
+pub const NEWTON_TOL: f64 = 1e-10;
+
 /// A variable's node velocity field on the mesh (m per unit of the variable, per node) and the
 /// name of what it moves.
 pub type NodeVelocity = (Vec<[f64; 2]>, &'static str);
@@ -314,12 +323,14 @@ impl<'a> DesignModel<'a> {
             .collect();
         let solver = problem.engine.linear_solver();
         let node_velocity = node_velocities(&set, &problem.morph.base, &vars);
+        let mut engine = problem.engine;
+        engine.newton = engine.newton.stopping_at(NEWTON_TOL);
         Ok(DesignModel {
             node_velocity,
             start: spec.start,
             set,
             morph: problem.morph,
-            engine: problem.engine,
+            engine,
             solver,
             vars,
             v0,
