@@ -200,9 +200,7 @@ struct Cache<'m> {
 
 impl Cache<'_> {
     fn at(&mut self, x: &[f64]) -> Result<Evaluation, Refused> {
-        // newest first: SLSQP asks for the point it just evaluated
-        // a point within SAME_POINT of an evaluated one is that point (SLSQP's stalled line
-        // searches ask for the same point again and again, 1e-10 apart)
+        // newest first: SLSQP asks for the point it just evaluated (or one within SAME_POINT)
         if let Some((_, e)) = self.seen.iter().rev().find(|(sx, _)| same_point(sx, x)) {
             return e.clone();
         }

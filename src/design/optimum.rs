@@ -319,16 +319,16 @@ fn physical_active(model: &DesignModel, active: &[Active], end: &[f64]) -> Vec<A
         .collect()
 }
 
+/// The last evaluation of the model at scaled point `u` in its log (None when not evaluated).
+fn last_record<'m>(model: &'m DesignModel, u: &[f64]) -> Option<&'m Record> {
+    let v = model.physical(u);
+    model.log.iter().rev().find(|r| r.values == v)
+}
+
 /// The worst constraint's share (g over its scale, negative when violated) at the last
 /// evaluation of the model at scaled point `u` (None when refused or not evaluated).
 fn worst_share(model: &DesignModel, u: &[f64]) -> Option<f64> {
-    let v = model.physical(u);
-    model
-        .log
-        .iter()
-        .rev()
-        .find(|r| r.values == v)
-        .and_then(|r| r.worst.as_ref().map(|w| w.1))
+    last_record(model, u).and_then(|r| r.worst.as_ref().map(|w| w.1))
 }
 
 /// Whether a round from the infeasible start `u0` ended at `x` closer to feasibility (its
@@ -347,20 +347,14 @@ fn closer_to_feasible(model: &DesignModel, u0: &[f64], x: &[f64]) -> bool {
 /// it, a round's end re-evaluated on its new mesh missed the margin by that jitter and the run
 /// went on for rounds that could not move it.
 fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
-    let v = model.physical(u);
     let scales = model.g_scale.iter().copied().chain(std::iter::repeat(1.0));
-    model
-        .log
-        .iter()
-        .rev()
-        .find(|r| r.values == v)
-        .is_some_and(|r| {
-            r.refused.is_none()
-                && r.constraints
-                    .iter()
-                    .zip(scales)
-                    .all(|(g, s)| g / s >= -optimize::FEASIBILITY_TOL)
-        })
+    last_record(model, u).is_some_and(|r| {
+        r.refused.is_none()
+            && r.constraints
+                .iter()
+                .zip(scales)
+                .all(|(g, s)| g / s >= -optimize::FEASIBILITY_TOL)
+    })
 }
 
 /// Significant digits of the optimized values written to the file.
@@ -544,15 +538,10 @@ impl Trust<'_> {
     /// `closer` to feasibility, halved after a round that `failed` (ended infeasible or
     /// stalled), grown back (up to the request's) after one stopped by its box (`at_limit`).
     fn next_move_limit(&mut self, closer: bool, failed: bool, at_limit: bool) {
-        let grown = (2.0 * self.move_limit).min(self.req.move_limit);
-        if closer {
-            if at_limit {
-                self.move_limit = grown;
-            }
-        } else if failed {
+        if failed && !closer {
             self.move_limit *= 0.5;
         } else if at_limit {
-            self.move_limit = grown;
+            self.move_limit = (2.0 * self.move_limit).min(self.req.move_limit);
         }
     }
 
