@@ -22,7 +22,7 @@
 //! time, with the time steps' own local-error control beside it, bounds the error at later times
 //! up to a logarithmic stability factor (Eriksson and Johnson, SIAM J. Numer. Anal. 28(1), 1991;
 //! 32(3), 1995). The other half of the tolerance is left to the time integration
-//! ([`super::settings::StepControl::Adaptive`]: its local error relative to the running maxima).
+//! ([`super::settings::StepControl::Adaptive`]: its local error relative to the run's scales).
 //!
 //! Before the first check nothing is controlled: the first check is at 1 % of the end time,
 //! where the quantities are still rising (the field has reached a tenth of the depth it reaches

@@ -138,9 +138,11 @@ impl Clock {
         }
     }
 
-    /// The candidate's local-error estimate relative to the running scales: the field, the
-    /// flux linkage, the current and (while the plate is free) the travel to the clearance;
-    /// and the travel's own (m, 0 unless the plate is free).
+    /// The candidate's local-error estimate relative to the scales of the run: the field and
+    /// the flux linkage relative to the larger of their running maximum and their present
+    /// value scaled to the drive's full current ([`full_current_factor`]), the current relative
+    /// to the full current, and (while the plate is free) the travel to the clearance; and the
+    /// travel's own (m, 0 unless the plate is free).
     pub(super) fn local_error(&self, setup: &Setup, cand: &Candidate, order: usize) -> (f64, f64) {
         let hist = &self.hist;
         let mut ts = vec![cand.level.t];
@@ -155,8 +157,9 @@ impl Clock {
         };
         let la = cand.level.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let ll = cand.level.lambda.abs();
-        let sa = self.max_a.max(la).max(1e-300);
-        let sl = self.max_l.max(ll).max(1e-300);
+        let k = full_current_factor(setup.i_scale, cand.level.i);
+        let sa = self.max_a.max(k * la).max(1e-300);
+        let sl = self.max_l.max(k * ll).max(1e-300);
         // the nodal divided differences, as one weighted sum per node (no per-node buffers)
         let w = divided_difference_weights(&ts);
         let mut ea = 0.0f64;
@@ -340,5 +343,25 @@ impl Clock {
                 self.h = self.h.min(2.0 * self.h_prev);
             }
         }
+    }
+}
+
+/// The factor that scales the present field and flux linkage to the drive's full current
+/// `i_scale` (A) from the present current `i` (A): i_scale / |i|, at least 1 (1 at i = 0).
+/// Their local error is then relative to the size they take at full current, as the current's
+/// own error already is (relative to `i_scale`), not to their own running maximum: after a
+/// voltage step the current, field and flux start from 0 (i ~ V t / L), and a scale that is
+/// their own tiny running maximum held the first steps to a relative error of the step
+/// tolerance where the field is 1e-5 of its final size (64 of the design transient's 218
+/// steps lay before 1 us, 90 before 10 us). Measured on the prototype's 5 V step (validation/transient.md
+/// section 8): 133 steps instead of 215 on the file's sizes, the errors against GetDP from
+/// 50 us on unchanged in flux linkage and force and 2.4e-4 instead of 1.5e-4 in the current;
+/// for a current step (|i| = i_scale from t = 0) nothing changes.
+pub(super) fn full_current_factor(i_scale: f64, i: f64) -> f64 {
+    let i = i.abs();
+    if i > 0.0 && i_scale.is_finite() && i_scale > i {
+        i_scale / i
+    } else {
+        1.0
     }
 }

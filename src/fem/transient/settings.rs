@@ -17,8 +17,10 @@ pub enum StepControl {
         dt_s: f64,
     },
     /// Local-error control: the estimate (see [`super::integrator`]) of the flux linkage, the
-    /// current, the nodal field and the plate travel, each relative to its running maximum
-    /// (the travel to the clearance), kept below `rtol`; restarts (t = 0, breakpoints, contact)
+    /// current, the nodal field and the plate travel, relative to their scales (the current to
+    /// the drive's full current, the field and the flux linkage to the larger of their running
+    /// maximum and their present value scaled to that current, the travel to the clearance),
+    /// kept below `rtol`; restarts (t = 0, breakpoints, contact)
     /// use `dt0_s`; steps never exceed `dt_max_s`.
     Adaptive {
         /// Relative local-error tolerance.
