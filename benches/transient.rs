@@ -15,8 +15,10 @@
 //! `cargo bench --bench transient -- reference`: the accuracy and speed table of
 //! validation/transient.md section 8: `stiffact transient` of the 5 ms voltage step, plate held,
 //! on the prototype without adaptation keys (on the file's sizes, its default, and with
-//! `--adapt` at the default tolerance) and on the bundled file's start mesh (the design
-//! report's transient), against the GetDP runs
+//! `--adapt` at the default tolerance), on the bundled file's start mesh (the design report's
+//! transient) and on the mesh the magnetostatic error control adapts the bundled file to at its
+//! nominal gap (section 9: late times accurate, the skin layer of the first 100 us not), against
+//! the GetDP runs
 //! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
 //! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
 //! relative error from 50 us on against the finest GetDP run, and the CPU ratio to the cheapest
@@ -198,6 +200,61 @@ mod reference {
     /// One stiffact run of the 5 ms step, plate held: (label, unknowns, steps, errors, CPU s).
     type OurRun = (String, usize, usize, [f64; 3], f64, Vec<[f64; 4]>);
 
+    /// The 5 ms step, plate held, on the mesh the magnetostatic error control adapts `geom` to
+    /// at its nominal gap (`Problem::for_range` over the step's currents, as `stiffact sweep`
+    /// does; the adaptation's CPU is counted in the run's).
+    fn ours_static_adapted(
+        label: &str,
+        geom: &stiffact::geometry::Geometry,
+        reference: &[[f64; 4]],
+    ) -> OurRun {
+        let input = stiffact::mechanics::MechanicsInput::from_geometry(geom).expect("mechanics");
+        let fem = FemSettings::default();
+        let g0 = geom.gap.nominal_m;
+        let i_full = input.drive.supply_voltage_v / input.drive.total_resistance_ohm();
+        let c0 = common::cpu_s();
+        let p = stiffact::fem::Problem::for_range(geom, &fem, &[g0], &[0.25 * i_full, i_full])
+            .expect("static adaptation");
+        let engine = stiffact::fem::problem::engine_for(geom, &p.morph, &fem).expect("engine");
+        let tm = stiffact::fem::transient::geometry::TransientMesh {
+            morph: p.morph.clone(),
+            engine,
+            build_gap_m: g0,
+        };
+        let s = GeometryTransientSettings {
+            fem,
+            transient: TransientSettings::adaptive(5e-3),
+            excitation: Excitation::voltage_step(
+                input.drive.supply_voltage_v,
+                input.drive.total_resistance_ohm(),
+            ),
+            gap_m: None,
+            plate: None,
+            eddy: true,
+            tolerance: None,
+        };
+        let lands = SnapshotRequest {
+            land_only_s: reference.iter().map(|r| r[0]).collect(),
+            ..Default::default()
+        };
+        let g =
+            stiffact::fem::transient::geometry::run_on(geom, &tm, &s, &lands).expect("transient");
+        let cpu = common::cpu_s() - c0;
+        let r = &g.result;
+        let rows: Vec<[f64; 4]> = (0..r.t_s.len())
+            .map(|k| [r.t_s[k], r.current_a[k], r.flux_linkage_wb[k], r.force_n[k]])
+            .collect();
+        let e = errors(&rows, reference);
+        (
+            label.to_string(),
+            g.unknowns,
+            r.accepted_steps,
+            e,
+            cpu,
+            rows,
+        )
+    }
+
     /// Runs `geom` on the mesh of `scale` (error-controlled from it to `tolerance` when given)
     /// and compares it with `reference`.
     fn ours(
@@ -270,6 +327,7 @@ mod reference {
                 &reference,
             ),
             ours("stiffact design mesh", &bundled, 1.0, None, &reference),
+            ours_static_adapted("stiffact static-adapted", &bundled, &reference),
         ];
         println!(
             "reference: {} (errors from {} us on, relative)",
