@@ -200,27 +200,15 @@ mod reference {
     /// One stiffact run of the 5 ms step, plate held: (label, unknowns, steps, errors, CPU s).
     type OurRun = (String, usize, usize, [f64; 3], f64, Vec<[f64; 4]>);
 
-    /// The 5 ms step, plate held, on the mesh the magnetostatic error control adapts `geom` to
-    /// at its nominal gap (`Problem::for_range` over the step's currents, as `stiffact sweep`
-    /// does; the adaptation's CPU is counted in the run's).
-    fn ours_static_adapted(
-        label: &str,
+    /// The 5 ms voltage step of `geom`'s drive, plate held at the nominal gap, on `fem`'s mesh
+    /// (error-controlled to `tolerance` when given), and the comparison times it lands on.
+    fn step_settings(
         geom: &stiffact::geometry::Geometry,
+        fem: FemSettings,
+        tolerance: Option<f64>,
         reference: &[[f64; 4]],
-    ) -> OurRun {
+    ) -> (GeometryTransientSettings, SnapshotRequest) {
         let input = stiffact::mechanics::MechanicsInput::from_geometry(geom).expect("mechanics");
-        let fem = FemSettings::default();
-        let g0 = geom.gap.nominal_m;
-        let i_full = input.drive.supply_voltage_v / input.drive.total_resistance_ohm();
-        let c0 = common::cpu_s();
-        let p = stiffact::fem::Problem::for_range(geom, &fem, &[g0], &[0.25 * i_full, i_full])
-            .expect("static adaptation");
-        let engine = stiffact::fem::problem::engine_for(geom, &p.morph, &fem).expect("engine");
-        let tm = stiffact::fem::transient::geometry::TransientMesh {
-            morph: p.morph.clone(),
-            engine,
-            build_gap_m: g0,
-        };
         let s = GeometryTransientSettings {
             fem,
             transient: TransientSettings::adaptive(5e-3),
@@ -231,15 +219,22 @@ mod reference {
             gap_m: None,
             plate: None,
             eddy: true,
-            tolerance: None,
+            tolerance,
         };
         let lands = SnapshotRequest {
             land_only_s: reference.iter().map(|r| r[0]).collect(),
             ..Default::default()
         };
-        let g =
-            stiffact::fem::transient::geometry::run_on(geom, &tm, &s, &lands).expect("transient");
-        let cpu = common::cpu_s() - c0;
+        (s, lands)
+    }
+
+    /// The run `g` (CPU `cpu` s) compared with `reference`.
+    fn compared(
+        label: &str,
+        g: &stiffact::fem::transient::GeometryTransient,
+        cpu: f64,
+        reference: &[[f64; 4]],
+    ) -> OurRun {
         let r = &g.result;
         let rows: Vec<[f64; 4]> = (0..r.t_s.len())
             .map(|k| [r.t_s[k], r.current_a[k], r.flux_linkage_wb[k], r.force_n[k]])
@@ -255,6 +250,31 @@ mod reference {
         )
     }
 
+    /// The 5 ms step, plate held, on the mesh the magnetostatic error control adapts `geom` to
+    /// at its nominal gap (`Problem::for_range` over 0.25 and 1 times the full current, as
+    /// `stiffact sweep` does; the adaptation's CPU is counted in the run's).
+    fn ours_static_adapted(
+        label: &str,
+        geom: &stiffact::geometry::Geometry,
+        reference: &[[f64; 4]],
+    ) -> OurRun {
+        let (s, lands) = step_settings(geom, FemSettings::default(), None, reference);
+        let g0 = geom.gap.nominal_m;
+        let i_full = s.excitation.current_scale(s.transient.t_end_s);
+        let c0 = common::cpu_s();
+        let p = stiffact::fem::Problem::for_range(geom, &s.fem, &[g0], &[0.25 * i_full, i_full])
+            .expect("static adaptation");
+        let engine = stiffact::fem::problem::engine_for(geom, &p.morph, &s.fem).expect("engine");
+        let tm = stiffact::fem::transient::geometry::TransientMesh {
+            morph: p.morph.clone(),
+            engine,
+            build_gap_m: g0,
+        };
+        let g =
+            stiffact::fem::transient::geometry::run_on(geom, &tm, &s, &lands).expect("transient");
+        compared(label, &g, common::cpu_s() - c0, reference)
+    }
+
     /// Runs `geom` on the mesh of `scale` (error-controlled from it to `tolerance` when given)
     /// and compares it with `reference`.
     fn ours(
@@ -264,42 +284,14 @@ mod reference {
         tolerance: Option<f64>,
         reference: &[[f64; 4]],
     ) -> OurRun {
-        let input = stiffact::mechanics::MechanicsInput::from_geometry(geom).expect("mechanics");
-        let s = GeometryTransientSettings {
-            fem: FemSettings {
-                mesh_scale: MeshScale::new(scale).expect("scale"),
-                ..Default::default()
-            },
-            transient: TransientSettings::adaptive(5e-3),
-            excitation: Excitation::voltage_step(
-                input.drive.supply_voltage_v,
-                input.drive.total_resistance_ohm(),
-            ),
-            gap_m: None,
-            plate: None,
-            eddy: true,
-            tolerance,
-        };
-        let lands = SnapshotRequest {
-            land_only_s: reference.iter().map(|r| r[0]).collect(),
+        let fem = FemSettings {
+            mesh_scale: MeshScale::new(scale).expect("scale"),
             ..Default::default()
         };
+        let (s, lands) = step_settings(geom, fem, tolerance, reference);
         let c0 = common::cpu_s();
         let g = run_geometry_with(geom, &s, &lands).expect("transient");
-        let cpu = common::cpu_s() - c0;
-        let r = &g.result;
-        let rows: Vec<[f64; 4]> = (0..r.t_s.len())
-            .map(|k| [r.t_s[k], r.current_a[k], r.flux_linkage_wb[k], r.force_n[k]])
-            .collect();
-        let e = errors(&rows, reference);
-        (
-            label.to_string(),
-            g.unknowns,
-            r.accepted_steps,
-            e,
-            cpu,
-            rows,
-        )
+        compared(label, &g, common::cpu_s() - c0, reference)
     }
 
     pub fn table() {
