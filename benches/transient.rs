@@ -17,8 +17,8 @@
 //! on the prototype without adaptation keys (on the file's sizes, its default, and with
 //! `--adapt` at the default tolerance), on the bundled file's start mesh (the design report's
 //! transient) and on the mesh the magnetostatic error control adapts the bundled file to at its
-//! nominal gap (section 9: late times accurate, the skin layer of the first 100 us not), against
-//! the GetDP runs
+//! nominal gap, on its own and as the start mesh of `--adapt` (section 9: late times accurate,
+//! the skin layer of the first 100 us not, unless `--adapt` refines it), against the GetDP runs
 //! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
 //! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
 //! relative error from 50 us on against the finest GetDP run, and the CPU ratio to the cheapest
@@ -252,13 +252,15 @@ mod reference {
 
     /// The 5 ms step, plate held, on the mesh the magnetostatic error control adapts `geom` to
     /// at its nominal gap (`Problem::for_range` over 0.25 and 1 times the full current, as
-    /// `stiffact sweep` does; the adaptation's CPU is counted in the run's).
+    /// `stiffact sweep` does; the adaptation's CPU is counted in the run's), error-controlled
+    /// from it to `tolerance` when given (`--adapt`).
     fn ours_static_adapted(
         label: &str,
         geom: &stiffact::geometry::Geometry,
+        tolerance: Option<f64>,
         reference: &[[f64; 4]],
     ) -> OurRun {
-        let (s, lands) = step_settings(geom, FemSettings::default(), None, reference);
+        let (s, lands) = step_settings(geom, FemSettings::default(), tolerance, reference);
         let g0 = geom.gap.nominal_m;
         let i_full = s.excitation.current_scale(s.transient.t_end_s);
         let c0 = common::cpu_s();
@@ -319,7 +321,8 @@ mod reference {
                 &reference,
             ),
             ours("stiffact design mesh", &bundled, 1.0, None, &reference),
-            ours_static_adapted("stiffact static-adapted", &bundled, &reference),
+            ours_static_adapted("stiffact static-adapted", &bundled, None, &reference),
+            ours_static_adapted("static-adapted --adapt", &bundled, Some(1e-3), &reference),
         ];
         println!(
             "reference: {} (errors from {} us on, relative)",
