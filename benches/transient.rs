@@ -134,8 +134,8 @@ mod reference {
     use stiffact::fem::FemSettings;
     use stiffact::geometry::MeshScale;
 
-    /// Errors are taken from this time on, s (the first check of the mesh's error control:
-    /// 1 % of the 5 ms run).
+    /// Errors are taken from this time on, s (1 % of the 5 ms run; the mesh's error control
+    /// checks from 0.2 % on, `adapt::FIRST_CHECK_FRACTION`).
     const FROM_S: f64 = 50e-6;
 
     /// Rows (t, current, flux linkage, force) of a comparison CSV.

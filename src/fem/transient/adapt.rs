@@ -24,9 +24,13 @@
 //! 32(3), 1995). The other half of the tolerance is left to the time integration
 //! ([`super::settings::StepControl::Adaptive`]: its local error relative to the run's scales).
 //!
-//! Before the first check nothing is controlled: the first check is at 1 % of the end time,
-//! where the quantities are still rising (the field has reached a tenth of the depth it reaches
-//! by the end, sqrt(1 %)).
+//! Before the first check nothing is controlled: the first check is at 0.2 % of the end time
+//! (10 us of a 5 ms run), where the field has reached sqrt(0.2 %) ~ 1/22 of the depth it
+//! reaches by the end. With the first check at 1 % (50 us) the error of the steps before it,
+//! on the unrefined start mesh, was still in the field at 50 us: on the prototype's 5 V step
+//! the current there was 6.5e-3 off GetDP (validation/transient.md section 9), at 0.5 % 2.1e-3,
+//! at 0.2 % 6.0e-4 (within the 1e-3 tolerance in current, flux linkage and force from 50 us
+//! on, 12,817 unknowns instead of 6,385), at 0.1 % 3.1e-4 with 16,013.
 //!
 //! The tolerance is one number for the whole run: `[mesh] target_error` of the file when it
 //! has one, else [`DEFAULT_TOLERANCE`] ([`tolerance_of`], the one place that reads it).
@@ -49,8 +53,9 @@ pub const DEFAULT_TOLERANCE: f64 = crate::geometry::DEFAULT_TARGET_ERROR;
 /// (rtol) keeps the rest.
 pub const SPACE_SHARE: f64 = 0.5;
 
-/// The first check of the spatial error, as a fraction of the end time.
-pub const FIRST_CHECK_FRACTION: f64 = 1e-2;
+/// The first check of the spatial error, as a fraction of the end time (see the module docs:
+/// the cheapest of 1 %, 0.5 %, 0.2 % and 0.1 % whose run met its tolerance from 50 us on).
+pub const FIRST_CHECK_FRACTION: f64 = 2e-3;
 
 /// Ratio of successive check times.
 pub const CHECK_RATIO: f64 = 2.0;
@@ -273,11 +278,12 @@ mod tests {
     }
 
     #[test]
-    fn checks_double_from_a_hundredth_of_the_end_time_and_end_on_it() {
+    fn checks_double_from_a_five_hundredth_of_the_end_time_and_end_on_it() {
+        // 10 us, 20 us, ..., 2.56 ms, then the end time 5 ms
         let t = check_times(5e-3);
-        assert_eq!(t.len(), 8);
-        assert!((t[0] - 5e-5).abs() < 1e-18);
-        for w in t.windows(2).take(6) {
+        assert_eq!(t.len(), 10);
+        assert!((t[0] - 1e-5).abs() < 1e-18);
+        for w in t.windows(2).take(8) {
             assert!((w[1] / w[0] - 2.0).abs() < 1e-12);
         }
         assert_eq!(*t.last().unwrap(), 5e-3);
