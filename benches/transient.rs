@@ -268,7 +268,7 @@ mod reference {
             .expect("static adaptation");
         let engine = stiffact::fem::problem::engine_for(geom, &p.morph, &s.fem).expect("engine");
         let tm = stiffact::fem::transient::geometry::TransientMesh {
-            morph: p.morph.clone(),
+            morph: p.morph,
             engine,
             build_gap_m: g0,
         };

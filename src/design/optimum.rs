@@ -347,13 +347,11 @@ fn closer_to_feasible(model: &DesignModel, u0: &[f64], x: &[f64]) -> bool {
 /// it, a round's end re-evaluated on its new mesh missed the margin by that jitter and the run
 /// went on for rounds that could not move it.
 fn end_feasible(model: &DesignModel, u: &[f64]) -> bool {
-    let scales = model.g_scale.iter().copied().chain(std::iter::repeat(1.0));
     last_record(model, u).is_some_and(|r| {
         r.refused.is_none()
-            && r.constraints
-                .iter()
-                .zip(scales)
-                .all(|(g, s)| g / s >= -optimize::FEASIBILITY_TOL)
+            && model
+                .shares(&r.constraints)
+                .all(|x| x >= -optimize::FEASIBILITY_TOL)
     })
 }
 

@@ -167,8 +167,9 @@ pub struct Record {
     pub constraints: Vec<f64>,
     /// Why the point was refused.
     pub refused: Option<String>,
-    /// The most violated (or least met) constraint relative to its scale, and that share
-    /// (g / |limit|: negative when violated).
+    /// The most violated (or least met) of SLSQP's constraints and its value there: the share
+    /// ([`DesignModel::shares`]: negative when violated) less [`CONSTRAINT_MARGIN`] for a
+    /// requirement, the share itself for the coil fill.
     pub worst: Option<(String, f64)>,
 }
 
@@ -281,6 +282,16 @@ pub fn moved_input(
         }
     }
     DesignInput::from_table(raw, &g.source)
+}
+
+impl DesignModel<'_> {
+    /// Each constraint's value over its scale (>= 0 met, no margin), from the values `g_phys`
+    /// of a [`Record::constraints`]: a requirement over its [`DesignModel::g_scale`], the coil
+    /// fill (last, dimensionless) as it is.
+    pub fn shares<'r>(&'r self, g_phys: &'r [f64]) -> impl Iterator<Item = f64> + 'r {
+        let scales = self.g_scale.iter().copied().chain(std::iter::repeat(1.0));
+        g_phys.iter().zip(scales).map(|(g, s)| g / s)
+    }
 }
 
 impl<'a> DesignModel<'a> {

@@ -91,14 +91,12 @@ impl Model for DesignModel<'_> {
             }
         };
         let (f, df) = self.objective_of(&q);
-        let mut g = Vec::new();
         let mut jac = Vec::new();
         let mut g_phys = Vec::new();
         for (c, s) in self.constraints.iter().zip(&self.g_scale) {
             let i = c.quantity.index();
             let (val, sign) = c.slack(q.values[i]);
             g_phys.push(val);
-            g.push(val / s - CONSTRAINT_MARGIN);
             jac.push(
                 q.grads
                     .iter()
@@ -109,9 +107,15 @@ impl Model for DesignModel<'_> {
         }
         for (val, grad) in &q.fill {
             g_phys.push(*val);
-            g.push(*val);
             jac.push(grad.iter().zip(&width).map(|(d, w)| d * w).collect());
         }
+        // the requirements with the margin, the coil fill without
+        let n_req = self.constraints.len();
+        let g: Vec<f64> = self
+            .shares(&g_phys)
+            .enumerate()
+            .map(|(j, x)| if j < n_req { x - CONSTRAINT_MARGIN } else { x })
+            .collect();
         if !f.is_finite() || g.iter().any(|x| !x.is_finite()) {
             let r = Refused("a quantity is not finite at this point".into());
             self.refused(v, &r.0);

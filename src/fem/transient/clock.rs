@@ -353,10 +353,10 @@ impl Clock {
 /// voltage step the current, field and flux start from 0 (i ~ V t / L), and a scale that is
 /// their own tiny running maximum held the first steps to a relative error of the step
 /// tolerance where the field is 1e-5 of its final size (64 of the design transient's 218
-/// steps lay before 1 us, 90 before 10 us). Measured on the prototype's 5 V step (validation/transient.md
-/// section 8): 133 steps instead of 215 on the file's sizes, the errors against GetDP from
-/// 50 us on unchanged in flux linkage and force and 2.4e-4 instead of 1.5e-4 in the current;
-/// for a current step (|i| = i_scale from t = 0) nothing changes.
+/// steps lay before 1 us, 90 before 10 us). Measured on the prototype's 5 V step
+/// (validation/transient.md section 9): 133 steps instead of 215 on the file's sizes, the
+/// errors against GetDP from 50 us on unchanged in flux linkage and force and 2.4e-4 instead
+/// of 1.5e-4 in the current; for a current step (|i| = i_scale from t = 0) nothing changes.
 pub(super) fn full_current_factor(i_scale: f64, i: f64) -> f64 {
     let i = i.abs();
     if i > 0.0 && i_scale.is_finite() && i_scale > i {
