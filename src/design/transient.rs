@@ -9,8 +9,9 @@
 //! file's sizes when it adapts, `mesh.target_error`, else the sizes times
 //! [`TRANSIENT_MESH_SCALE`]; the design's element order and mesh scale on top). The
 //! error-controlled mesh of [`crate::fem::transient::adapt`] exists (`stiffact transient
-//! --adapt`) but is not used here: on the cylinder check its estimate is several times below
-//! the true flux-linkage error (validation/transient.md), so it does not bound.
+//! --adapt`) but is not used here: on the prototype's 5 V step its estimate is 2-3x below the
+//! late-time force and flux-linkage errors (validation/transient.md section 10), so it does not
+//! bound.
 //!
 //! Bound: the judged run is made again twice ([`TwoLevelCheck`]: once with every mesh size
 //! halved, once with a tenth of the time-step tolerance, each to 1.5 times the static-map

@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use stiffact::fem::engine::{CoilSpec, Engine, MagneticModel};
 use stiffact::fem::testmesh;
 use stiffact::fem::transient::{
-    closed_form, run, run_controlled, run_geometry, Controlled, Excitation,
+    adapt, closed_form, run, run_controlled, run_geometry, Controlled, Excitation,
     GeometryTransientSettings, MeshMotion, Scheme, SnapshotRequest, SpaceControl, StepControl,
     TransientProblem, TransientResult, TransientSettings, Waveform,
 };
@@ -178,20 +178,26 @@ fn cylinder_record(c: &Cylinder, lands: &[f64], tolerance: Option<f64>) -> Trans
 }
 
 #[test]
-#[ignore = "the error-controlled transient mesh does not meet its tolerance yet: at t = 0.02 tau \
-            the estimate passes (4.7e-4) while the true flux-linkage error is 3.4e-3 \
-            (validation/transient.md); it is off by default (stiffact transient --adapt)"]
 fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_flux_tolerance() {
     // Current step on the cylinder (the skin layer diffuses in from r = a): P1 on 4 uniform
     // intervals is far off; controlled to 1e-3 from that mesh, the flux linkage at the landing
-    // times (the check times included) is within 1e-3 of a fine uniform P2 mesh (64 intervals,
+    // times and at every check time is within 1e-3 of a fine uniform P2 mesh (64 intervals,
     // converged to ~1e-6, validation/transient.md section 1), each passed check's estimate
-    // within half of it.
+    // within half of it. (Until the first check's refinements went on from rest instead of
+    // from a state kept on the start mesh, the check at 0.02 tau passed at 4.7e-4 while the
+    // true error was 3.4e-3: validation/transient.md section 10.)
     let t_end = 0.5 * tau();
-    let lands: Vec<f64> = [0.02, 0.05, 0.1, 0.2, 0.35]
+    let mut lands: Vec<f64> = [0.02, 0.05, 0.1, 0.2, 0.35]
         .iter()
         .map(|f| f * tau())
         .collect();
+    // the check times (t_end x FIRST_CHECK_FRACTION x CHECK_RATIO^k), so that the runs without
+    // control land on them too
+    let mut t = adapt::FIRST_CHECK_FRACTION * t_end;
+    while t < t_end * (1.0 - 1e-9) {
+        lands.push(t);
+        t *= adapt::CHECK_RATIO;
+    }
     let fine = cylinder_record(&cylinder(uniform(64), Order::Quadratic), &lands, None);
     let coarse_mesh = cylinder(uniform(4), Order::Linear);
     let coarse = cylinder_record(&coarse_mesh, &lands, None);
@@ -219,12 +225,7 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_f
         );
     }
     let mut worst_coarse = 0.0f64;
-    let times: Vec<f64> = lands
-        .iter()
-        .chain(space.checks.iter().map(|c| &c.t_s))
-        .copied()
-        .collect();
-    for &t in &times {
+    for &t in &lands {
         let (f, c, k) = (at(&fine, t), at(&coarse, t), at(&ctrl, t));
         let (ec, ek) = ((c / f - 1.0).abs(), (k / f - 1.0).abs());
         eprintln!(

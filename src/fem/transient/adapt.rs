@@ -8,11 +8,12 @@
 //! step's field gets the goal-oriented estimate of `super::estimate` (coil current, flux
 //! linkage and force, each relative to its largest magnitude so far). When the largest of the
 //! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the
-//! indicator (Doerfler marking, the share from [`marking_share`]) are refined (longest-edge bisection,
-//! [`crate::mesh::refine`], which keeps the gap morph valid), the time levels of the last passed
+//! indicator (Doerfler marking, the share and the refinement from [`marking`]) are refined
+//! (longest-edge bisection, or split into four when the estimate is far above the target,
+//! [`crate::mesh::refine`]; both keep the gap morph valid), the time levels of the last passed
 //! check are prolongated onto the finer mesh (exactly: a P1/P2 field on a cell is one on its
 //! children, [`crate::fem::probe::prolongate`]) and the run goes on from that check (before
-//! the first: from the state kept at [`PRE_CHECK_FRACTION`] of its time). The mesh is only refined, never coarsened: the skin layer
+//! the first: from rest). The mesh is only refined, never coarsened: the skin layer
 //! resolved at early checks stays resolved, and the later checks add the refinement the
 //! deeper-diffused field and, finally, the static field need.
 //!
@@ -24,13 +25,15 @@
 //! 32(3), 1995). The other half of the tolerance is left to the time integration
 //! ([`super::settings::StepControl::Adaptive`]: its local error relative to the run's scales).
 //!
-//! Before the first check nothing is controlled: the first check is at 0.2 % of the end time
-//! (10 us of a 5 ms run), where the field has reached sqrt(0.2 %) ~ 1/22 of the depth it
-//! reaches by the end. With the first check at 1 % (50 us) the error of the steps before it,
-//! on the unrefined start mesh, was still in the field at 50 us: on the prototype's 5 V step
-//! the current there was 6.5e-3 off GetDP (validation/transient.md section 9), at 0.5 % 2.1e-3,
-//! at 0.2 % 6.0e-4 (within the 1e-3 tolerance in current, flux linkage and force from 50 us
-//! on, 12,817 unknowns instead of 6,385), at 0.1 % 3.1e-4 with 16,013.
+//! The first check is at 0.2 % of the end time (10 us of a 5 ms run), where the field has
+//! reached sqrt(0.2 %) ~ 1/22 of the depth it reaches by the end. When it refines, the run
+//! starts again from rest on the finer mesh, so that every step of the record ran on a mesh
+//! that passed the check after it. (Until 2026-12-25 it went on from a state kept at a quarter
+//! of the first check's time, computed on the start mesh: on the prototype's 5 V step the
+//! current at 1 us was then 120 % off GetDP and 2 % at 10 us, and on the cylinder check of
+//! validation/transient.md the check at 0.02 tau passed at 4.7e-4 while the true error was
+//! 3.4e-3; from rest, 5e-3 at 1 us, 9e-4 at 10 us, and the cylinder within 4.6e-4 at every
+//! check, section 10.)
 //!
 //! The tolerance is one number for the whole run: `[mesh] target_error` of the file when it
 //! has one, else [`DEFAULT_TOLERANCE`] ([`tolerance_of`], the one place that reads it).
@@ -149,29 +152,38 @@ impl SpaceReport {
     }
 }
 
-/// The time before the first check (as a fraction of it) at which the state is kept without a
-/// check, so that refinements at the first check go on from there rather than from rest: the
-/// steps from rest (log-spaced from dt0) are most of a run's steps, and the field's error from
-/// before it (on the coarser mesh) is confined to a skin layer half as deep as the first
-/// check's, which the refined steps after it diffuse (measured against the reference in
-/// validation/transient.md section 7).
-pub const PRE_CHECK_FRACTION: f64 = 0.25;
+/// How a failed check refines its marked cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refinement {
+    /// Longest-edge bisection (half the area).
+    Bisect,
+    /// Every marked cell split into four (half the size), neighbours closed by bisection
+    /// ([`crate::mesh::refine::refine_split`]).
+    Split,
+}
 
-/// The share of the estimated error a refinement marks (Doerfler's bulk parameter) when the
-/// estimate `worst` is `worst / target` above its target: enough cells that, if each marked
-/// cell's contribution dropped to the fraction 2^-p a bisection gives a smooth P_p field
-/// (half the area, sizes / sqrt 2, a product of primal and dual errors of order p each), the
-/// total would reach the target in one round, theta = (1 - target / worst) / (1 - 2^-p); at
-/// least [`DOERFLER_THETA`], at most 0.9 (a check costs a recomputed
-/// interval, so fewer and larger rounds pay; what is not smooth yet gets the next round).
-pub fn marking_share(worst: f64, target: f64, order: crate::mesh::Order) -> f64 {
+/// The share of the estimated error a refinement marks (Doerfler's bulk parameter) and how the
+/// marked cells are refined, when the estimate `worst` is `worst / target` above its target:
+/// enough cells that, if each marked cell's contribution dropped to the fraction r a
+/// refinement gives a smooth P_p field (a product of primal and dual errors of order p each:
+/// bisection halves the area, sizes / sqrt 2, r = 2^-p; a split halves the sizes, r = 4^-p),
+/// the total would reach the target in one round, theta = (1 - target / worst) / (1 - r); at
+/// least [`DOERFLER_THETA`], at most 0.9. Bisection when it can reach the target within that
+/// cap, else the split (a check costs a recomputed interval, so fewer and larger rounds pay:
+/// from a coarse start the early skin layer needs its cells halved several times, which took
+/// 8-13 bisection rounds at the first check; validation/transient.md section 10).
+pub fn marking(worst: f64, target: f64, order: crate::mesh::Order) -> (f64, Refinement) {
     let p = match order {
         crate::mesh::Order::Linear => 1,
         crate::mesh::Order::Quadratic => 2,
     };
-    let reduction = 0.5f64.powi(p);
-    let theta = (1.0 - target / worst.max(target)) / (1.0 - reduction);
-    theta.clamp(DOERFLER_THETA, 0.9)
+    let needed = 1.0 - target / worst.max(target);
+    let bisect = needed / (1.0 - 0.5f64.powi(p));
+    if bisect <= 0.9 {
+        return (bisect.max(DOERFLER_THETA), Refinement::Bisect);
+    }
+    let split = needed / (1.0 - 0.25f64.powi(p));
+    (split.clamp(DOERFLER_THETA, 0.9), Refinement::Split)
 }
 
 /// The check times of a run to `t_end`: t_1 r^k below t_end, and t_end.
@@ -220,12 +232,19 @@ impl OwnedMotion {
     }
 }
 
-/// `motion` refined at the marked cells.
-pub(super) fn refined(motion: &MeshMotion, marked: &[bool]) -> OwnedMotion {
-    match motion {
-        MeshMotion::Fixed(m) => OwnedMotion::Fixed(crate::mesh::refine::refine(m, marked)),
-        MeshMotion::Moving { morph, plate } => OwnedMotion::Moving {
-            morph: morph.refined(marked),
+/// `motion` with the marked cells refined by `how`.
+pub(super) fn refined(motion: &MeshMotion, marked: &[bool], how: Refinement) -> OwnedMotion {
+    use crate::mesh::refine;
+    match (motion, how) {
+        (MeshMotion::Fixed(m), Refinement::Bisect) => OwnedMotion::Fixed(refine::refine(m, marked)),
+        (MeshMotion::Fixed(m), Refinement::Split) => {
+            OwnedMotion::Fixed(refine::refine_split(m, marked))
+        }
+        (MeshMotion::Moving { morph, plate }, how) => OwnedMotion::Moving {
+            morph: match how {
+                Refinement::Bisect => morph.refined(marked),
+                Refinement::Split => morph.split(marked),
+            },
             plate: *plate,
         },
     }
@@ -267,14 +286,36 @@ mod tests {
     use crate::mesh::Order;
 
     #[test]
-    fn the_marking_share_reaches_the_target_in_one_round_for_smooth_fields_within_its_bounds() {
+    fn the_marking_reaches_the_target_in_one_round_for_smooth_fields_within_its_bounds() {
         // P2 bisection leaves a quarter: from 2x the target, (1 - 1/2) / (3/4) = 2/3
-        assert!((marking_share(2.0, 1.0, Order::Quadratic) - 2.0 / 3.0).abs() < 1e-12);
-        // P1 leaves a half: from 1.5x, (1/3) / (1/2) = 2/3
-        assert!((marking_share(1.5, 1.0, Order::Linear) - 2.0 / 3.0).abs() < 1e-12);
-        // far above the target: capped; just above: Doerfler's 0.5
-        assert_eq!(marking_share(100.0, 1.0, Order::Quadratic), 0.9);
-        assert_eq!(marking_share(1.01, 1.0, Order::Quadratic), 0.5);
+        let (theta, how) = marking(2.0, 1.0, Order::Quadratic);
+        assert!((theta - 2.0 / 3.0).abs() < 1e-12 && how == Refinement::Bisect);
+        // P1 bisection leaves a half: from 1.5x, (1/3) / (1/2) = 2/3
+        let (theta, how) = marking(1.5, 1.0, Order::Linear);
+        assert!((theta - 2.0 / 3.0).abs() < 1e-12 && how == Refinement::Bisect);
+        // just above the target: Doerfler's 0.5
+        assert_eq!(
+            marking(1.01, 1.0, Order::Quadratic),
+            (0.5, Refinement::Bisect)
+        );
+        // P2 from 4x: bisection would need (3/4) / (3/4) = 1 > 0.9, the split (3/4) / (15/16)
+        let (theta, how) = marking(4.0, 1.0, Order::Quadratic);
+        assert!((theta - 0.8).abs() < 1e-12 && how == Refinement::Split);
+        // far above the target: split, capped
+        assert_eq!(
+            marking(100.0, 1.0, Order::Quadratic),
+            (0.9, Refinement::Split)
+        );
+        // the switch is where bisection's share reaches the cap: P2 at 1 / (1 - 0.675)
+        let w = 1.0 / (1.0 - 0.9 * 0.75);
+        assert_eq!(
+            marking(w * 0.999, 1.0, Order::Quadratic).1,
+            Refinement::Bisect
+        );
+        assert_eq!(
+            marking(w * 1.001, 1.0, Order::Quadratic).1,
+            Refinement::Split
+        );
     }
 
     #[test]

@@ -21,7 +21,7 @@
 use std::f64::consts::PI;
 
 use crate::fem::engine::{Engine, Prepared};
-use crate::fem::newton::NewtonSettings;
+use crate::fem::newton::{NewtonSettings, STAGNATION};
 use crate::fem::system::{assemble, LinearSolver};
 use crate::fem::FemError;
 
@@ -105,6 +105,16 @@ pub(crate) const MAX_STALE_ITERATIONS: f64 = 3.0;
 /// Relative change of a0 (the step size) beyond which a conducting problem's kept factor is
 /// renewed before the first iteration of a step (its contraction is about that change).
 pub(crate) const A0_DRIFT: f64 = 0.1;
+
+/// Whether a Newton step of length `alpha` to the relative residual `res` with the relative
+/// update `update` ends the iteration: the tolerances of `s`, or the round-off floor, as in the
+/// magnetostatic Newton (a full step moving A by less than [`STAGNATION`] relative cannot be
+/// improved on in double precision; on fine meshes the residual levels off just above
+/// `residual_tol`: the cylinder's 64-interval P2 reference at 1.4e-9).
+fn step_converged(res: f64, update: f64, alpha: f64, linear: bool, s: &NewtonSettings) -> bool {
+    let stagnated = alpha == 1.0 && update <= STAGNATION && res <= 1e-6;
+    stagnated || (res <= s.residual_tol && (linear || update <= s.update_tol))
+}
 
 /// Whether the factor whose last iteration took the residual from `before` to `after`
 /// (absolute; `gref` the reference) is to be renewed: it contracted by less than
@@ -329,7 +339,7 @@ impl StepData<'_> {
             cur = t;
             let update = alpha * norm(&dx) / norm(a).max(f64::MIN_POSITIVE);
             let res = norm(&cur.g) / gref;
-            if res <= settings.residual_tol && (linear || update <= settings.update_tol) {
+            if step_converged(res, update, alpha, linear, settings) {
                 return Ok(cur.out(it));
             }
         }

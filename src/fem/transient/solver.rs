@@ -5,7 +5,7 @@
 //! [`super::energy`], [`super::record`], [`super::snapshots`].
 
 use super::adapt::{check_times, prolongated, refined, OwnedMotion, SpaceCheck, SpaceControl};
-use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, PRE_CHECK_FRACTION, SPACE_SHARE};
+use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, SPACE_SHARE};
 use super::clock::Clock;
 use super::energy::EnergyBook;
 use super::estimate::{Scales, SpaceEstimate};
@@ -114,6 +114,7 @@ enum Epoch {
     /// A check failed: refine the marked cells and go on from the last passed check.
     Refine {
         marked: Vec<bool>,
+        how: super::adapt::Refinement,
         factorizations: usize,
     },
 }
@@ -155,15 +156,10 @@ pub fn run_controlled(
             None => (p.engine, p.mesh),
         };
         let setup = Setup::new(p, s, eng, motion);
-        let pre = checks.first().map(|t| t * PRE_CHECK_FRACTION);
-        let lands = landing_times(
-            &progress.snaps.lands,
-            &[&checks[..], pre.as_slice()].concat(),
-        );
+        let lands = landing_times(&progress.snaps.lands, &checks);
         let passes = Passes {
             checks: &checks,
             order: motion.base().order,
-            pre_check: pre,
             space,
             report: report.as_mut(),
         };
@@ -181,6 +177,7 @@ pub fn run_controlled(
             }
             Epoch::Refine {
                 marked,
+                how,
                 factorizations,
             } => {
                 let (Some(control), Some(r)) = (space, report.as_mut()) else {
@@ -188,7 +185,7 @@ pub fn run_controlled(
                 };
                 work.factorizations += factorizations;
                 work.rolled_back(&progress, &saved, r);
-                let new_motion = refined(&motion, &marked);
+                let new_motion = refined(&motion, &marked, how);
                 let new_base = new_motion.base();
                 check_budget(&control.control, new_base, work.failures_here, r)?;
                 let new_eng = (control.engine_for)(new_base)?;
@@ -309,8 +306,6 @@ struct Passes<'a, 'c> {
     checks: &'a [f64],
     /// Element order of the mesh (the marking share depends on it).
     order: crate::mesh::Order,
-    /// The time before the first check at which the state is kept unchecked.
-    pre_check: Option<f64>,
     space: Option<&'a Controlled<'c>>,
     report: Option<&'a mut SpaceReport>,
 }
@@ -358,9 +353,10 @@ fn epoch(
         if check {
             let scales = scales_with(out, &cand.level);
             let e = estimate_candidate(setup, &mut solvers, clock.mode, &plan, &cand, scales)?;
-            if let Some(marked) = passes.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
+            if let Some((marked, how)) = passes.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
                 return Ok(Epoch::Refine {
                     marked,
+                    how,
                     factorizations: solvers.reuse.factorizations,
                 });
             }
@@ -377,11 +373,8 @@ fn epoch(
         record_step(out, setup, &cand, &powers, clock.travel_error);
         snaps.keep(setup, &cand.level, cand.cell_j.as_ref(), powers.eddy_total)?;
         clock.advance(setup, cand.level, restart);
-        let at = |t: Option<f64>| t.is_some_and(|t| (clock.hist[0].t - t).abs() <= setup.t_tol);
-        if check || (*next_check == 0 && at(passes.pre_check)) {
-            if check {
-                *next_check += 1;
-            }
+        if check {
+            *next_check += 1;
             *saved = Progress {
                 clock: clock.clone(),
                 book: book.clone(),
@@ -397,8 +390,14 @@ fn epoch(
 
 impl Passes<'_, '_> {
     /// Records the check of the step at `t_s` on a mesh of `nodes` nodes with estimate `e`;
-    /// the cells to refine when it fails (Doerfler marking of its indicator), else `None`.
-    fn judge(&mut self, e: &SpaceEstimate, t_s: f64, nodes: usize) -> Option<Vec<bool>> {
+    /// the cells to refine and how when it fails (Doerfler marking of its indicator), else
+    /// `None`.
+    fn judge(
+        &mut self,
+        e: &SpaceEstimate,
+        t_s: f64,
+        nodes: usize,
+    ) -> Option<(Vec<bool>, super::adapt::Refinement)> {
         let (Some(c), Some(r)) = (self.space, self.report.as_deref_mut()) else {
             return None;
         };
@@ -416,9 +415,9 @@ impl Passes<'_, '_> {
         }
         let mut marked = vec![false; e.cell.len()];
         let target = SPACE_SHARE * c.control.tolerance;
-        let theta = super::adapt::marking_share(e.worst(), target, self.order);
+        let (theta, how) = super::adapt::marking(e.worst(), target, self.order);
         super::adapt::doerfler_mark(&e.cell, theta, &mut marked);
-        Some(marked)
+        Some((marked, how))
     }
 }
 
