@@ -83,8 +83,8 @@ pub struct TransientArgs {
     /// start from a coarse mesh and refine it until the estimated error of current, flux
     /// linkage and force is within the tolerance (--tolerance, else the file's
     /// `mesh.target_error`, default 1e-3) at checks from 0.2 % of the end time on. On the
-    /// cylinder check of validation/transient.md the estimate is 7x below the true flux-linkage
-    /// error, on the prototype's 5 V step 2-4x below the late-time force error (section 10).
+    /// prototype's 5 V step of validation/transient.md the estimate is 2-3x below the late-time
+    /// force and flux-linkage errors (section 10).
     #[arg(long)]
     pub adapt: bool,
     /// Times (ms, comma-separated) the step control lands an accepted step on, so that the

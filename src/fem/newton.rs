@@ -79,6 +79,14 @@ pub const ADAPTATION_SHARE: f64 = 1e-2;
 /// Relative update below which Newton has reached round-off (see [`solve`]).
 pub const STAGNATION: f64 = 1e-13;
 
+/// The round-off floor: a full step (`alpha` 1) that moves A by less than [`STAGNATION`]
+/// relative (`update`) cannot be improved on in double precision (on fine meshes the residual
+/// then levels off just above `residual_tol`); accepted when the relative residual `residual`
+/// is at most 1e-6 all the same. The magnetostatic and the transient Newton both stop on it.
+pub(crate) fn at_round_off(alpha: f64, update: f64, residual: f64) -> bool {
+    alpha == 1.0 && update <= STAGNATION && residual <= 1e-6
+}
+
 fn default_error_residual_tol() -> f64 {
     1e-5
 }
@@ -546,12 +554,8 @@ fn is_converged(
     let error_stop = settings
         .error_tol
         .is_some_and(|tol| estimated <= tol && rnorm <= settings.error_residual_tol * fnorm);
-    // Round-off floor: a full step that moves A by less than STAGNATION relative cannot
-    // be improved on in double precision (on fine meshes the residual then levels off just
-    // above `residual_tol`); accepted when the residual is small all the same.
-    let stagnated = alpha == 1.0 && update <= STAGNATION && rnorm <= 1e-6 * fnorm;
     error_stop
-        || stagnated
+        || at_round_off(alpha, update, rnorm / fnorm)
         || (rnorm <= settings.residual_tol * fnorm && (linear || update <= settings.update_tol))
 }
 

@@ -191,13 +191,8 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_f
         .iter()
         .map(|f| f * tau())
         .collect();
-    // the check times (t_end x FIRST_CHECK_FRACTION x CHECK_RATIO^k), so that the runs without
-    // control land on them too
-    let mut t = adapt::FIRST_CHECK_FRACTION * t_end;
-    while t < t_end * (1.0 - 1e-9) {
-        lands.push(t);
-        t *= adapt::CHECK_RATIO;
-    }
+    // the check times, so that the runs without control land on them too
+    lands.extend(adapt::check_times(t_end));
     let fine = cylinder_record(&cylinder(uniform(64), Order::Quadratic), &lands, None);
     let coarse_mesh = cylinder(uniform(4), Order::Linear);
     let coarse = cylinder_record(&coarse_mesh, &lands, None);

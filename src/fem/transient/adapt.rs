@@ -56,8 +56,8 @@ pub const DEFAULT_TOLERANCE: f64 = crate::geometry::DEFAULT_TARGET_ERROR;
 /// (rtol) keeps the rest.
 pub const SPACE_SHARE: f64 = 0.5;
 
-/// The first check of the spatial error, as a fraction of the end time (see the module docs:
-/// the cheapest of 1 %, 0.5 %, 0.2 % and 0.1 % whose run met its tolerance from 50 us on).
+/// The first check of the spatial error, as a fraction of the end time (see the module docs;
+/// measured at 1 %, 0.5 %, 0.2 % and 0.1 % in validation/transient.md sections 9 and 10).
 pub const FIRST_CHECK_FRACTION: f64 = 2e-3;
 
 /// Ratio of successive check times.
@@ -187,7 +187,7 @@ pub fn marking(worst: f64, target: f64, order: crate::mesh::Order) -> (f64, Refi
 }
 
 /// The check times of a run to `t_end`: t_1 r^k below t_end, and t_end.
-pub(super) fn check_times(t_end: f64) -> Vec<f64> {
+pub fn check_times(t_end: f64) -> Vec<f64> {
     let mut out = Vec::new();
     let mut t = FIRST_CHECK_FRACTION * t_end;
     while t < t_end * (1.0 - 1e-9) {
@@ -235,12 +235,12 @@ impl OwnedMotion {
 /// `motion` with the marked cells refined by `how`.
 pub(super) fn refined(motion: &MeshMotion, marked: &[bool], how: Refinement) -> OwnedMotion {
     use crate::mesh::refine;
-    match (motion, how) {
-        (MeshMotion::Fixed(m), Refinement::Bisect) => OwnedMotion::Fixed(refine::refine(m, marked)),
-        (MeshMotion::Fixed(m), Refinement::Split) => {
-            OwnedMotion::Fixed(refine::refine_split(m, marked))
-        }
-        (MeshMotion::Moving { morph, plate }, how) => OwnedMotion::Moving {
+    match motion {
+        MeshMotion::Fixed(m) => OwnedMotion::Fixed(match how {
+            Refinement::Bisect => refine::refine(m, marked),
+            Refinement::Split => refine::refine_split(m, marked),
+        }),
+        MeshMotion::Moving { morph, plate } => OwnedMotion::Moving {
             morph: match how {
                 Refinement::Bisect => morph.refined(marked),
                 Refinement::Split => morph.split(marked),

@@ -21,7 +21,7 @@
 use std::f64::consts::PI;
 
 use crate::fem::engine::{Engine, Prepared};
-use crate::fem::newton::{NewtonSettings, STAGNATION};
+use crate::fem::newton::{at_round_off, NewtonSettings};
 use crate::fem::system::{assemble, LinearSolver};
 use crate::fem::FemError;
 
@@ -107,13 +107,12 @@ pub(crate) const MAX_STALE_ITERATIONS: f64 = 3.0;
 pub(crate) const A0_DRIFT: f64 = 0.1;
 
 /// Whether a Newton step of length `alpha` to the relative residual `res` with the relative
-/// update `update` ends the iteration: the tolerances of `s`, or the round-off floor, as in the
-/// magnetostatic Newton (a full step moving A by less than [`STAGNATION`] relative cannot be
-/// improved on in double precision; on fine meshes the residual levels off just above
-/// `residual_tol`: the cylinder's 64-interval P2 reference at 1.4e-9).
+/// update `update` ends the iteration: the tolerances of `s`, or the round-off floor of the
+/// magnetostatic Newton ([`at_round_off`]; the cylinder's 64-interval P2 reference levels off
+/// at 1.4e-9 against the 1e-9 tolerance).
 fn step_converged(res: f64, update: f64, alpha: f64, linear: bool, s: &NewtonSettings) -> bool {
-    let stagnated = alpha == 1.0 && update <= STAGNATION && res <= 1e-6;
-    stagnated || (res <= s.residual_tol && (linear || update <= s.update_tol))
+    at_round_off(alpha, update, res)
+        || (res <= s.residual_tol && (linear || update <= s.update_tol))
 }
 
 /// Whether the factor whose last iteration took the residual from `before` to `after`

@@ -304,7 +304,7 @@ fn finish(progress: Progress, setup: &Setup, work: &Work) -> (TransientResult, V
 /// The checks of an epoch: their times, the control, and where to record them.
 struct Passes<'a, 'c> {
     checks: &'a [f64],
-    /// Element order of the mesh (the marking share depends on it).
+    /// Element order of the mesh (the marking depends on it).
     order: crate::mesh::Order,
     space: Option<&'a Controlled<'c>>,
     report: Option<&'a mut SpaceReport>,
