@@ -21,8 +21,9 @@
 //! the skin layer of the first 100 us not, unless `--adapt` refines it), against the GetDP runs
 //! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
 //! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
-//! relative error from 50 us on against the finest GetDP run, and the CPU ratio to the cheapest
-//! GetDP run at least as accurate as each stiffact run.
+//! relative error from 50 us on against the finest GetDP run with its time-integration error
+//! removed (the difference of a coarser level run at two tolerances, section 11), and the CPU
+//! ratio to the cheapest GetDP run at least as accurate as each stiffact run.
 
 #[path = "common/mod.rs"]
 mod common;
@@ -168,9 +169,17 @@ mod reference {
         e
     }
 
-    /// The stored GetDP runs: (name, rows, unknowns, steps, CPU s), the finest (most unknowns,
-    /// then the tightest tolerance) first.
-    type GetdpRun = (String, Vec<[f64; 4]>, f64, f64, f64);
+    /// One stored GetDP run.
+    struct GetdpRun {
+        name: String,
+        rows: Vec<[f64; 4]>,
+        unknowns: f64,
+        steps: f64,
+        cpu_s: f64,
+        reltol: f64,
+    }
+
+    /// The stored GetDP runs, the finest (most unknowns, then the tightest tolerance) first.
     fn getdp_runs() -> Vec<GetdpRun> {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/transient");
         let mut out = Vec::new();
@@ -185,16 +194,57 @@ mod reference {
             )
             .expect("JSON");
             let num = |k: &str| meta[k].as_f64().unwrap_or(f64::NAN);
-            out.push((
-                name.trim_end_matches(".csv").to_string(),
-                rows(&p),
-                num("unknowns"),
-                num("accepted_steps"),
-                num("cpu_s"),
-            ));
+            out.push(GetdpRun {
+                name: name.trim_end_matches(".csv").to_string(),
+                rows: rows(&p),
+                unknowns: num("unknowns"),
+                steps: num("accepted_steps"),
+                cpu_s: num("cpu_s"),
+                reltol: num("reltol"),
+            });
         }
-        out.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+        out.sort_by(|a, b| {
+            b.unknowns
+                .total_cmp(&a.unknowns)
+                .then(a.reltol.total_cmp(&b.reltol))
+                .then(a.name.cmp(&b.name))
+        });
         out
+    }
+
+    /// The reference: the finest run, its time-integration error removed by the finest mesh
+    /// level stored at two tolerances (reference = finest + (tight - loose) of that level;
+    /// the time error hardly depends on the mesh: validation/transient.md section 11), and
+    /// its name.
+    fn reference_of(runs: &[GetdpRun]) -> (String, Vec<[f64; 4]>) {
+        let finest = &runs[0];
+        let pair = runs.iter().find_map(|tight| {
+            let loose = runs.iter().find(|r| {
+                r.unknowns == tight.unknowns && r.reltol > tight.reltol && r.reltol == finest.reltol
+            })?;
+            (tight.reltol < finest.reltol).then_some((tight, loose))
+        });
+        let Some((tight, loose)) = pair else {
+            return (finest.name.clone(), finest.rows.clone());
+        };
+        let rows = finest
+            .rows
+            .iter()
+            .zip(tight.rows.iter().zip(&loose.rows))
+            .map(|(f, (t, l))| {
+                assert!((t[0] / f[0] - 1.0).abs() < 1e-6 && (l[0] / f[0] - 1.0).abs() < 1e-6);
+                [
+                    f[0],
+                    f[1] + t[1] - l[1],
+                    f[2] + t[2] - l[2],
+                    f[3] + t[3] - l[3],
+                ]
+            })
+            .collect();
+        (
+            format!("{} + ({} - {})", finest.name, tight.name, loose.name),
+            rows,
+        )
     }
 
     /// One stiffact run of the 5 ms step, plate held: (label, unknowns, steps, errors, CPU s).
@@ -298,11 +348,11 @@ mod reference {
 
     pub fn table() {
         let runs = getdp_runs();
-        let Some(finest) = runs.first() else {
+        if runs.is_empty() {
             println!("no validation/transient/getdp_*.csv: run validation/transient/getdp/run.py");
             return;
-        };
-        let reference = finest.1.clone();
+        }
+        let (reference_name, reference) = reference_of(&runs);
         // the prototype without adaptation keys (`stiffact transient`'s default: the file's
         // sizes, no error control; `--adapt`: controlled from the coarsened start), and the
         // bundled file's start mesh (the design report's judged transient)
@@ -326,7 +376,7 @@ mod reference {
         ];
         println!(
             "reference: {} (errors from {} us on, relative)",
-            finest.0,
+            reference_name,
             FROM_S * 1e6
         );
         println!(
@@ -339,11 +389,11 @@ mod reference {
                 label, unknowns, steps, e[0], e[1], e[2], cpu
             );
         }
-        for (name, rows, unknowns, steps, cpu_g) in runs.iter().skip(1) {
-            let eg = errors(rows, &reference);
+        for g in &runs {
+            let eg = errors(&g.rows, &reference);
             println!(
                 "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.1}",
-                name, unknowns, steps, eg[0], eg[1], eg[2], cpu_g
+                g.name, g.unknowns, g.steps, eg[0], eg[1], eg[2], g.cpu_s
             );
         }
         for (label, _, _, e, cpu, _) in &mine {
@@ -359,7 +409,7 @@ mod reference {
             .iter()
             .map(|m| (m.0.as_str(), m.5.as_slice()))
             .collect();
-        series.extend(runs.iter().skip(1).map(|r| (r.0.as_str(), r.1.as_slice())));
+        series.extend(runs.iter().map(|r| (r.name.as_str(), r.rows.as_slice())));
         for (q, name) in ["current", "flux linkage", "force"].iter().enumerate() {
             println!("signed relative error of the {name} (run / reference - 1):");
             print!("{:>10}", "t_us");
@@ -380,8 +430,8 @@ mod reference {
         }
     }
 
-    /// The cheapest stored GetDP run (but the reference) at least as accurate as a stiffact
-    /// run, and the CPU ratio.
+    /// The cheapest stored GetDP run at least as accurate as a stiffact run (against the
+    /// time-corrected reference, so the finest run itself is one), and the CPU ratio.
     fn equal_accuracy(
         label: &str,
         e: &[f64; 3],
@@ -391,10 +441,13 @@ mod reference {
     ) {
         let worst = e.iter().copied().fold(0.0, f64::max);
         let mut equal: Option<(String, f64)> = None;
-        for (name, rows, _, _, cpu_g) in runs.iter().skip(1) {
-            let w = errors(rows, reference).iter().copied().fold(0.0, f64::max);
-            if w <= worst && equal.as_ref().is_none_or(|(_, c)| cpu_g < c) {
-                equal = Some((name.clone(), *cpu_g));
+        for g in runs {
+            let w = errors(&g.rows, reference)
+                .iter()
+                .copied()
+                .fold(0.0, f64::max);
+            if w <= worst && equal.as_ref().is_none_or(|(_, c)| g.cpu_s < *c) {
+                equal = Some((g.name.clone(), g.cpu_s));
             }
         }
         match equal {
@@ -403,7 +456,7 @@ mod reference {
                 c / cpu
             ),
             None => println!(
-                "{label}: no stored GetDP run (but the reference) is as accurate as its {worst:.1e}"
+                "{label}: no stored GetDP run is as accurate as its {worst:.1e}"
             ),
         }
     }

@@ -79,12 +79,12 @@ pub struct TransientArgs {
     /// (with --adapt: the start mesh of the error control).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Error control of the mesh during the run (off by default: its estimate is not a bound):
-    /// start from a coarse mesh and refine it until the estimated error of current, flux
-    /// linkage and force is within the tolerance (--tolerance, else the file's
-    /// `mesh.target_error`, default 1e-3) at checks from 0.2 % of the end time on. On the
-    /// prototype's 5 V step of validation/transient.md the estimate is 2-3x below the late-time
-    /// force and flux-linkage errors (section 10).
+    /// Error control of the mesh during the run (off by default: it costs 10-30x the run on the
+    /// start mesh): start from a coarse mesh and refine it until the two-level bound on the
+    /// relative error of current, flux linkage and force is within half the tolerance
+    /// (--tolerance, else the file's `mesh.target_error`, default 1e-3) at checks from 0.2 %
+    /// of the end time on, the steps' rtol within the other half (at most 6.8e-5 at 1e-3;
+    /// validation/transient.md section 11).
     #[arg(long)]
     pub adapt: bool,
     /// Times (ms, comma-separated) the step control lands an accepted step on, so that the
@@ -569,7 +569,7 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     if let Some(sp) = &r.space {
         let w = sp.worst();
         out!(
-            "mesh error control: tolerance {:.1e}; {} -> {} nodes in {} refinements ({} steps computed again); estimated spatial error at the checks (an estimate, not a bound: validation/transient.md section 10): current {:.1e}, flux linkage {:.1e}, force {:.1e}",
+            "mesh error control: tolerance {:.1e}; {} -> {} nodes in {} refinements ({} steps computed again); bound on the spatial error at the checks (two levels, validation/transient.md section 11): current {:.1e}, flux linkage {:.1e}, force {:.1e}",
             sp.tolerance,
             sp.start_nodes,
             sp.final_nodes,

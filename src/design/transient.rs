@@ -8,10 +8,10 @@
 //! Mesh: both runs are on one coarse mesh of the design ([`transient_fem_settings`]: the
 //! file's sizes when it adapts, `mesh.target_error`, else the sizes times
 //! [`TRANSIENT_MESH_SCALE`]; the design's element order and mesh scale on top). The
-//! error-controlled mesh of [`crate::fem::transient::adapt`] exists (`stiffact transient
-//! --adapt`) but is not used here: on the prototype's 5 V step its estimate is 2-3x below the
-//! late-time force and flux-linkage errors (validation/transient.md section 10), so it does not
-//! bound.
+//! error-controlled mesh of [`crate::fem::transient::adapt`] (`stiffact transient --adapt`,
+//! two-level bound since validation/transient.md section 11) is not used here: on the
+//! prototype's 5 ms step it ends on 27k nodes in about 15 s, and the operating time is bounded
+//! by the two-level check below at a fraction of that.
 //!
 //! Bound: the judged run is made again twice ([`TwoLevelCheck`]: once with every mesh size
 //! halved, once with a tenth of the time-step tolerance, each to 1.5 times the static-map
@@ -444,9 +444,9 @@ fn run_settings(
     fem: &crate::fem::FemSettings,
     t_end: f64,
 ) -> Result<GeometryTransientSettings, crate::Error> {
-    // The error-controlled mesh (fem::transient::adapt) is not used here: its estimate is not
-    // yet a bound (validation/transient.md, error-controlled mesh), so the runs stay on the
-    // coarse mesh of [`transient_fem_settings`], as measured against GetDP.
+    // The error-controlled mesh (fem::transient::adapt) is not used here (its cost, module
+    // docs): the runs stay on the coarse mesh of [`transient_fem_settings`], bounded by the
+    // two-level check.
     let tolerance: Option<f64> = None;
     Ok(GeometryTransientSettings {
         fem: fem.clone(),

@@ -178,14 +178,14 @@ fn cylinder_record(c: &Cylinder, lands: &[f64], tolerance: Option<f64>) -> Trans
 }
 
 #[test]
-fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_flux_tolerance() {
+fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_tolerance_and_bounds_its_error(
+) {
     // Current step on the cylinder (the skin layer diffuses in from r = a): P1 on 4 uniform
     // intervals is far off; controlled to 1e-3 from that mesh, the flux linkage at the landing
     // times and at every check time is within 1e-3 of a fine uniform P2 mesh (64 intervals,
-    // converged to ~1e-6, validation/transient.md section 1), each passed check's estimate
-    // within half of it. (Until the first check's refinements went on from rest instead of
-    // from a state kept on the start mesh, the check at 0.02 tau passed at 4.7e-4 while the
-    // true error was 3.4e-3: validation/transient.md section 10.)
+    // converged to ~1e-6, validation/transient.md section 1), each passed check's bound
+    // within half of it and above the true error there (the two-level bound,
+    // validation/transient.md section 11; the recovered estimate it replaced was below it).
     let t_end = 0.5 * tau();
     let mut lands: Vec<f64> = [0.02, 0.05, 0.1, 0.2, 0.35]
         .iter()
@@ -235,9 +235,22 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_and_meets_its_f
         "the start mesh is already fine: {worst_coarse}"
     );
     assert!(space.refinements > 0 && space.final_nodes > space.start_nodes);
-    let last_passed = space.checks.iter().filter(|c| c.passed);
-    for c in last_passed {
+    // each passed check's bound holds: the true error of the step it checked is below it
+    for c in space.checks.iter().filter(|c| c.passed) {
+        let e = (at(&ctrl, c.t_s) / at(&fine, c.t_s) - 1.0).abs();
+        eprintln!(
+            "  check t/tau {:.4}: bound {:.2e}, true {e:.2e}, effectivity {:.2}",
+            c.t_s / tau(),
+            c.flux_linkage_rel,
+            c.flux_linkage_rel / e
+        );
         assert!(c.flux_linkage_rel <= 0.5e-3);
+        assert!(
+            e <= c.flux_linkage_rel,
+            "t = {}: true error {e} above the bound {}",
+            c.t_s,
+            c.flux_linkage_rel
+        );
     }
 }
 

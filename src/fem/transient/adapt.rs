@@ -22,8 +22,9 @@
 //! the following steps: for diffusion problems an error control of the spatial residual at each
 //! time, with the time steps' own local-error control beside it, bounds the error at later times
 //! up to a logarithmic stability factor (Eriksson and Johnson, SIAM J. Numer. Anal. 28(1), 1991;
-//! 32(3), 1995). The other half of the tolerance is left to the time integration
-//! ([`super::settings::StepControl::Adaptive`]: its local error relative to the run's scales).
+//! 32(3), 1995). The other half of the tolerance is left to the time integration: the steps'
+//! local-error tolerance becomes at most [`time_rtol`] of it
+//! ([`super::settings::StepControl::Adaptive`]; its global error measured, not estimated).
 //!
 //! The first check is at 0.2 % of the end time (10 us of a 5 ms run), where the field has
 //! reached sqrt(0.2 %) ~ 1/22 of the depth it reaches by the end. When it refines, the run
@@ -59,6 +60,35 @@ pub const SPACE_SHARE: f64 = 0.5;
 /// The first check of the spatial error, as a fraction of the end time (see the module docs;
 /// measured at 1 %, 0.5 %, 0.2 % and 0.1 % in validation/transient.md sections 9 and 10).
 pub const FIRST_CHECK_FRACTION: f64 = 2e-3;
+
+/// The time integration's global error against its local-error tolerance rtol, as
+/// C rtol^(2/3) (BDF2 with local-error control: the global error of a dissipative problem
+/// goes like rtol^(p / (p + 1))): measured on the prototype's 5 V step, plate held, against
+/// the same run at rtol 1e-6, the force's worst error is 5.9e-4 at rtol 1e-4 and 1.4e-4 at
+/// rtol 1e-5 (C = 0.27 and 0.30; current and flux linkage below it; validation/transient.md
+/// section 11).
+pub const TIME_ERROR_COEFFICIENT: f64 = 0.3;
+
+/// The local-error tolerance of the steps that gives the time integration its share
+/// (1 - [`SPACE_SHARE`]) of `tolerance`: ((1 - share) tolerance / C)^(3/2), C =
+/// [`TIME_ERROR_COEFFICIENT`] (6.8e-5 at the default 1e-3). An error-controlled run steps at
+/// this rtol or at its own when tighter.
+pub fn time_rtol(tolerance: f64) -> f64 {
+    ((1.0 - SPACE_SHARE) * tolerance / TIME_ERROR_COEFFICIENT).powf(1.5)
+}
+
+/// `settings` with the adaptive steps' rtol at most [`time_rtol`] of `tolerance` (an
+/// error-controlled run's time share); unchanged without a tolerance or with fixed steps.
+pub fn with_time_share(
+    settings: super::TransientSettings,
+    tolerance: Option<f64>,
+) -> super::TransientSettings {
+    let mut s = settings;
+    if let (Some(tol), super::StepControl::Adaptive { rtol, .. }) = (tolerance, &mut s.control) {
+        *rtol = rtol.min(time_rtol(tol));
+    }
+    s
+}
 
 /// Ratio of successive check times.
 pub const CHECK_RATIO: f64 = 2.0;

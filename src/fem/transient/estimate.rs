@@ -1,60 +1,74 @@
-//! The spatial error estimate of the field at one time: goal-oriented (dual-weighted residual
-//! with recovered fields, as [`crate::fem::estimate`]) for the coil current, the flux linkage
-//! and the force.
+//! The spatial error bound of the field at a check: the coarse step's field corrected on the
+//! uniform refinement of its mesh (every cell split into four); the outputs' differences,
+//! times [`BOUND_SAFETY`], are the bound, as in the magnetostatic two-level bound
+//! ([`crate::fem::twolevel`], [`crate::fem::estimate::Estimate::two_level`]).
 //!
-//! # The error representation
-//! The field at time t carries the spatial error of the whole diffusion since the drive started,
-//! not of its last step only. Its dual is taken on the operator of one backward-Euler step from
-//! rest to t: S_t = K + M / t (K the magnetostatic tangent at the field, M the conductivity mass
-//! matrix), whose conductors screen the dual over the diffusion depth the field itself has at t,
-//! sqrt(t / (mu sigma)); plus, for a voltage drive, the circuit's rank-one term beta c c^T,
-//! beta = 2 pi / (R t) (as [`super::field`] eliminates the current). (The last step's own
-//! operator K + a0 M would screen over its step's depth only, so its estimate would depend on
-//! the step size: measured, it dropped 100-fold on a short step landing on a check time.)
-//! For a functional J of the field the dual z solves (S_t + beta c c^T) z = J', and to first
-//! order J(A) - J(A_h) = (S_t e, z - z_h). Its curl part is estimated as in the magnetostatic
-//! case by the recovered fields, sum_K int (B* - B_h) . T_h (C* - C_h) dV with C = curl z; the
-//! mass part int sigma e (z - z_h) / t is of one order higher in h (values, not curls) and left
-//! out.
-//! * Flux linkage lambda = 2 pi c . A: z_lambda = 2 pi S_t^-1 c / (1 + beta c . S_t^-1 c)
-//!   (Sherman-Morrison on the bordered system; current drive: beta = 0).
-//! * Current (voltage drive): on that step i = (V - lambda / t) / R, so the current's error is
-//!   -1 / (R t) times the flux linkage's (for t R / L << 1 this is -i dL / L, the current a
-//!   wrong inductance gives; for t R / L >> 1 it vanishes with the steady current V / R). A
-//!   current drive prescribes i.
-//! * Force (virtual work on the air-supported field `Prepared::air_weight`, the transient's
-//!   force functional): z_F from the force's gradient, plus the exact quadratic remainder in
-//!   the air cells where that field varies ([`crate::fem::estimate::force_quadratic_term`]).
+//! # The correction
+//! The step solved g_h(A_h) = f_int(A_h) + M_h q_h - c_h i = 0 on the coarse mesh (q = dA/dt of
+//! the scheme). Its field and rate, prolongated exactly (P), leave a residual g_f(P A_h) on the
+//! fine mesh (zero against every coarse function). The field at time t carries the spatial
+//! error of the whole diffusion since the drive started, not of its last step only: the
+//! correction is taken on the operator of one backward-Euler step from rest to t,
+//! S_t = K_f + M_f / t (K the magnetostatic tangent at P A_h, M the conductivity mass matrix),
+//! whose conductors screen over the diffusion depth the field itself has at t,
+//! sqrt(t / (mu sigma)), with the circuit's rank-one term beta c c^T of a voltage drive
+//! (beta = 2 pi / (R t), as [`super::field`] eliminates the current; Sherman-Morrison):
+//! e = -(S_t + beta c c^T)^-1 g_f(P A_h), one factorization on the fine mesh. (The last step's
+//! own operator K + a0 M would screen over its step's depth only, so the estimate would depend
+//! on the step size.) Fine-scale error components relax in the conductors within
+//! mu sigma h^2 (about 20 us for 50 um cells in the steel), so at the later checks the
+//! correction is the quasi-static one of the fine mesh and S_t's history weight matters early
+//! only.
 //!
-//! S_t gets its own numeric factorization (the tangent assembled at the field, M / t added):
-//! one per check. At late times (M / t small against K) the estimate becomes the
-//! magnetostatic one of the same field.
+//! The differences are the fine level's outputs at P A_h + e against the coarse step's: flux
+//! linkage 2 pi c . A, the current through the circuit (on that step i = (V - lambda / t) / R,
+//! so its error is -1 / (R t) times the flux linkage's; a current drive prescribes i) and the
+//! force on the air-supported field (`Engine::force_air`, the transient's force functional),
+//! each relative to the run's largest magnitude so far.
+//!
+//! The per-cell indicator (what marking ranks) localises them on the coarse cells: for each
+//! output with dual z = (S_t + beta c c^T)^-1 J' on the fine mesh, the curl part of
+//! e . S_t z over the four children of a coarse cell (its sum over the mesh is J'(e) up to the
+//! mass and circuit terms), plus the energy norm of e there, each relative to its scale.
+//!
+//! Measured (validation/transient.md section 11): on the prototype's 5 V step the differences
+//! at the late checks are within 5 % of the difference between the run and the same run on
+//! the uniform refinement of its final mesh. The recovered (ZZ) dual-weighted estimate this
+//! replaced was 2-5x below the late-time error there, as the magnetostatic recovered estimate
+//! is on P2 meshes (validation/fem.md section 7).
 
 use std::f64::consts::PI;
 
-use super::field::StepDrive;
-use crate::fem::engine::{Engine, Prepared};
-use crate::fem::estimate as est;
-use crate::fem::system::{assemble, LinearSolver};
+use super::adapt::OwnedMotion;
+use super::field::{to_dof, StepDrive};
+use super::problem::{MeshMotion, Setup};
+use super::state::Candidate;
+use super::step::{mesh_state, StepHistory};
+use crate::fem::element::tangent_tensor;
+use crate::fem::engine::Engine;
+use crate::fem::estimate::{self as est, BOUND_SAFETY};
+use crate::fem::probe::Prolongation;
+use crate::fem::system::LinearSolver;
 use crate::fem::FemError;
+use crate::mesh::{refine::refine_uniform, Mesh};
 
-/// Estimated spatial errors of one step, relative to the scales given, and the per-cell
-/// refinement indicator.
+/// The spatial error bounds of one step, relative to the scales given ([`BOUND_SAFETY`] times
+/// the two-level differences), and the per-cell refinement indicator.
 #[derive(Debug, Clone)]
 pub(super) struct SpaceEstimate {
-    /// |estimated current error| / current scale (0 for a current drive).
+    /// Bound on |current error| / current scale (0 for a current drive).
     pub current_rel: f64,
-    /// |estimated flux-linkage error| / flux-linkage scale.
+    /// Bound on |flux-linkage error| / flux-linkage scale.
     pub flux_rel: f64,
-    /// |estimated force error| / force scale.
+    /// Bound on |force error| / force scale.
     pub force_rel: f64,
-    /// Per cell: the sum of the three relative contributions' magnitudes and the relative
-    /// energy-norm term (what marking ranks).
+    /// Per cell: the sum of the three outputs' localised relative contributions' magnitudes
+    /// and the relative energy-norm term (what marking ranks).
     pub cell: Vec<f64>,
 }
 
 impl SpaceEstimate {
-    /// The largest of the three relative estimates.
+    /// The largest of the three relative bounds.
     pub fn worst(&self) -> f64 {
         self.current_rel.max(self.flux_rel).max(self.force_rel)
     }
@@ -71,8 +85,31 @@ pub(super) struct Scales {
     pub force_n: f64,
 }
 
+/// The fine level of one epoch's mesh: its uniform refinement, the engine on it, the exact
+/// prolongation of node values and the factorization buffers.
+pub(super) struct FineCheck {
+    motion: OwnedMotion,
+    engine: Engine,
+    prolong: Prolongation,
+    solver: LinearSolver,
+}
+
+/// What one check needs of the coarse step besides the candidate: its BDF coefficient and
+/// history terms, the drive, the gap velocity and the run's scales.
+pub(super) struct CoarseStep<'s> {
+    pub(super) a0: f64,
+    pub(super) terms: &'s StepHistory,
+    pub(super) drive: StepDrive,
+    pub(super) dgdt: f64,
+    pub(super) scales: Scales,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// Nodal values of a dof vector (0 at constrained nodes).
-fn to_nodes(eng: &Engine, x: &[f64]) -> Vec<f64> {
+fn nodal(eng: &Engine, x: &[f64]) -> Vec<f64> {
     eng.topo
         .dof
         .iter()
@@ -80,115 +117,200 @@ fn to_nodes(eng: &Engine, x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// The estimate of the nodal field `a` at time `t_s` (s) under `drive` on the mesh of `prep`
-/// with conductivity mass matrix `mass`; `solver` receives the factor of S_t (the caller's kept
-/// factor is gone afterwards).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn estimate_step(
-    eng: &Engine,
-    prep: &Prepared,
-    mass: &[f64],
-    a: &[f64],
-    t_s: f64,
-    drive: StepDrive,
-    scales: Scales,
-    solver: &mut LinearSolver,
-) -> Result<SpaceEstimate, FemError> {
-    let data = eng.cell_data_public();
-    let (topo, disc) = (&eng.topo, &prep.disc);
-    let nr = eng.region_names().len();
-    let recover = |x: &[f64]| {
-        est::recover(
-            topo,
-            prep.points(),
-            eng.cell_region_public(),
-            &disc.cell_area,
-            nr,
-            x,
-        )
-    };
-    let a0 = 1.0 / t_s;
-    assemble(topo, disc, &data, a, Some(&mut solver.values));
-    for (v, m) in solver.values.iter_mut().zip(mass) {
-        *v += a0 * m;
+impl FineCheck {
+    /// The fine level of `motion` (engines made by `engine_for`).
+    pub(super) fn new(
+        motion: &MeshMotion,
+        engine_for: &dyn Fn(&Mesh) -> Result<Engine, FemError>,
+    ) -> Result<FineCheck, FemError> {
+        let fine = match motion {
+            MeshMotion::Fixed(m) => OwnedMotion::Fixed(refine_uniform(m)),
+            MeshMotion::Moving { morph, plate } => OwnedMotion::Moving {
+                morph: morph.refined_uniformly(),
+                plate: *plate,
+            },
+        };
+        let prolong = Prolongation::between(motion.base(), fine.base()).ok_or_else(|| {
+            FemError::Mesh("the uniform refinement is not nested in the transient mesh".into())
+        })?;
+        let engine = engine_for(fine.base())?;
+        let solver = engine.linear_solver();
+        Ok(FineCheck {
+            motion: fine,
+            engine,
+            prolong,
+            solver,
+        })
     }
-    solver.factorize(topo)?;
-    let c = prep.unit_load();
-    let mut u = c.to_vec();
-    solver.solve(&mut u);
-    let beta = match drive {
-        StepDrive::Voltage { r, .. } => 2.0 * PI * a0 / r,
-        StepDrive::Current(_) => 0.0,
-    };
-    let cu = dot(c, &u);
-    // the bordered operator's inverse applied to a load w = S^-1 rhs (Sherman-Morrison)
-    let bordered = |w: Vec<f64>| -> Vec<f64> {
-        if beta == 0.0 {
-            return w;
+
+    /// The two-level estimate of the candidate `cand` of the coarse step `step` at the travel
+    /// `mesh_x` (see the module docs).
+    pub(super) fn estimate(
+        &mut self,
+        setup: &Setup,
+        mesh_x: f64,
+        cand: &Candidate,
+        step: &CoarseStep,
+    ) -> Result<SpaceEstimate, FemError> {
+        let p = setup.p;
+        let mesh = self.motion.motion().mesh_at(mesh_x)?;
+        let st = mesh_state(&self.engine, &mesh, &p.sigma_s_per_m, &p.region_motion)?;
+        let pa = self.prolong.apply(&cand.level.a);
+        let t = cand.level.t;
+        let (mut g, op) = self.operator(setup, &st, &pa, step, t)?;
+        g.iter_mut().for_each(|x| *x = -*x);
+        self.solver.solve(&mut g);
+        op.apply(st.prep.unit_load(), &mut g);
+        let eng = &self.engine;
+        let e = nodal(eng, &g);
+        let corrected: Vec<f64> = pa.iter().zip(&e).map(|(a, d)| a + d).collect();
+        let d_lambda = eng.flux_linkage(&st.prep, &corrected) - cand.level.lambda;
+        let d_force = eng.force_air(&st.prep, &corrected) - cand.force;
+        // duals of flux linkage and force on the fine level
+        let mut zl: Vec<f64> = op.u.iter().map(|x| 2.0 * PI * x).collect();
+        op.apply(st.prep.unit_load(), &mut zl);
+        let data = eng.cell_data_public();
+        let mut zf =
+            est::force_gradient(&eng.topo, &st.prep.disc, &data, &pa, st.prep.air_weight());
+        zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
+        self.solver.solve(&mut zf);
+        op.apply(st.prep.unit_load(), &mut zf);
+        let (zl, zf) = (nodal(eng, &zl), nodal(eng, &zf));
+        let local = self.localised(&st.prep, &pa, [&e, &zl, &zf], setup.eng.topo.cells.len());
+        let di_dl = match step.drive {
+            StepDrive::Voltage { r, .. } => 1.0 / (r * t),
+            StepDrive::Current(_) => 0.0,
+        };
+        Ok(estimate_of(d_lambda, d_force, di_dl, step.scales, &local))
+    }
+
+    /// The fine residual of the prolongated step at the field `pa` (nodal) with the mesh state
+    /// `st`, and S_t = K + M / t factorized into the solver with its circuit correction.
+    fn operator(
+        &mut self,
+        setup: &Setup,
+        st: &super::step::MeshState,
+        pa: &[f64],
+        step: &CoarseStep,
+        t: f64,
+    ) -> Result<(Vec<f64>, Bordered), FemError> {
+        let eng = &self.engine;
+        let hist = StepHistory {
+            a: to_dof(eng, &self.prolong.apply(&nodal(setup.eng, &step.terms.a))),
+            lambda: step.terms.lambda,
+            x: step.terms.x,
+            v: step.terms.v,
+        };
+        let sd = st.step_data(eng, step.a0, &hist, setup.i_scale, step.dgdt);
+        let g = sd.residual(pa, step.drive, Some(&mut self.solver.values));
+        for (v, m) in self.solver.values.iter_mut().zip(&st.mass) {
+            *v += m / t;
         }
-        let s = beta * dot(c, &w) / (1.0 + beta * cu);
-        w.iter().zip(&u).map(|(w, u)| w - s * u).collect()
-    };
-    let rec_a = recover(a);
-    let eta2 = est::dual_weighted(topo, disc, &data, a, &rec_a, a, &rec_a);
-    let energy = est::energy_scale(topo, disc, &data, a).powi(2);
-    // flux linkage
-    let z_l = to_nodes(eng, &bordered(u.iter().map(|x| 2.0 * PI * x).collect()));
-    let w_l = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_l, &recover(&z_l));
-    // force
-    let mut g = est::force_gradient(topo, disc, &data, a, prep.air_weight());
-    g.iter_mut().for_each(|x| *x *= 2.0 * PI);
-    solver.solve(&mut g);
-    let z_f = to_nodes(eng, &bordered(g));
-    let w_f = est::dual_weighted(topo, disc, &data, a, &rec_a, &z_f, &recover(&z_f));
-    let q = 2.0 * PI * est::force_quadratic_term(topo, disc, &data, a, &rec_a, prep.air_weight());
-    Ok(relative_estimate(
-        (drive, a0),
-        scales,
-        (&eta2, energy),
-        (&w_l, &w_f, q),
-    ))
+        self.solver.factorize(&eng.topo)?;
+        let c = st.prep.unit_load();
+        let mut u = c.to_vec();
+        self.solver.solve(&mut u);
+        let beta = match step.drive {
+            StepDrive::Voltage { r, .. } => 2.0 * PI / (r * t),
+            StepDrive::Current(_) => 0.0,
+        };
+        let cu = dot(c, &u);
+        Ok((g, Bordered { u, beta, cu }))
+    }
+
+    /// Per coarse cell, over its children: the energy norm of `e` and the curl parts of
+    /// e . S z for the duals `zl` and `zf`; and the total energy of the field `a`.
+    fn localised(
+        &self,
+        prep: &crate::fem::engine::Prepared,
+        a: &[f64],
+        [e, zl, zf]: [&[f64]; 3],
+        n_coarse: usize,
+    ) -> Local {
+        let eng = &self.engine;
+        let data = eng.cell_data_public();
+        let disc = &prep.disc;
+        let mut out = Local {
+            energy: vec![0.0; n_coarse],
+            flux: vec![0.0; n_coarse],
+            force: vec![0.0; n_coarse],
+            field_energy: 0.0,
+        };
+        for (c, nodes) in eng.topo.cells.iter().enumerate() {
+            let law = &data.laws[data.cell_law[c]];
+            let k = self.prolong.parent[c];
+            for q in 0..disc.nq {
+                let iq = c * disc.nq + q;
+                let dv = disc.dv[iq];
+                let b = disc.field_at(iq, &nodes[..], a);
+                let (nu, nu_d) = law.reluctivity(b[0].hypot(b[1]));
+                let tt = tangent_tensor(b, nu, nu_d);
+                let form = |x: [f64; 2], y: [f64; 2]| {
+                    x[0] * (tt[0] * y[0] + tt[1] * y[1]) + x[1] * (tt[1] * y[0] + tt[2] * y[1])
+                };
+                let be = disc.field_at(iq, &nodes[..], e);
+                out.energy[k] += dv * form(be, be);
+                out.flux[k] += dv * form(be, disc.field_at(iq, &nodes[..], zl));
+                out.force[k] += dv * form(be, disc.field_at(iq, &nodes[..], zf));
+                out.field_energy += dv * form(b, b);
+            }
+        }
+        out
+    }
 }
 
-/// The step's relative estimates from its indicators: the energy norm's `eta2` (per cell, over
-/// `energy`), the flux linkage's dual-weighted `w_l`, the force's `w_f` with its quadratic
-/// term `q`, each over its scale; the current's from the flux linkage's through the circuit
-/// (a voltage drive: dI = dlambda / (r dt), `a0` = 1/dt).
-fn relative_estimate(
-    (drive, a0): (StepDrive, f64),
+/// The circuit's rank-one term of a voltage drive: (S + beta c c^T)^-1 from S^-1 by
+/// Sherman-Morrison, with u = S^-1 c and cu = c . u.
+struct Bordered {
+    u: Vec<f64>,
+    beta: f64,
+    cu: f64,
+}
+
+impl Bordered {
+    /// `w` = S^-1 rhs becomes (S + beta c c^T)^-1 rhs.
+    fn apply(&self, c: &[f64], w: &mut [f64]) {
+        let s = self.beta * dot(c, w) / (1.0 + self.beta * self.cu);
+        w.iter_mut().zip(&self.u).for_each(|(w, u)| *w -= s * u);
+    }
+}
+
+/// Per coarse cell: the energy norm of the correction and its dual-weighted parts.
+struct Local {
+    energy: Vec<f64>,
+    flux: Vec<f64>,
+    force: Vec<f64>,
+    field_energy: f64,
+}
+
+/// The relative bounds ([`BOUND_SAFETY`] times the differences `d_lambda` (Wb) and `d_force`
+/// (N); the current's through `di_dl`, A/Wb) and the marking indicator.
+fn estimate_of(
+    d_lambda: f64,
+    d_force: f64,
+    di_dl: f64,
     scales: Scales,
-    (eta2, energy): (&[f64], f64),
-    (w_l, w_f, q): (&[f64], &[f64], f64),
+    local: &Local,
 ) -> SpaceEstimate {
-    // the current's sensitivity to the step's flux-linkage error
-    let di_dl = match drive {
-        StepDrive::Voltage { r, .. } => a0 / r,
-        StepDrive::Current(_) => 0.0,
-    };
     let pos = |x: f64| x.abs().max(f64::MIN_POSITIVE);
     let (si, sl, sf) = (
         pos(scales.current_a),
         pos(scales.flux_wb),
         pos(scales.force_n),
     );
-    let d_l: f64 = w_l.iter().sum();
-    let d_f: f64 = w_f.iter().sum::<f64>() + q;
-    let cell = (0..eta2.len())
+    let energy = pos(local.field_energy);
+    let cell = (0..local.energy.len())
         .map(|k| {
-            eta2[k].abs() / pos(energy)
-                + w_l[k].abs() / sl
-                + di_dl * w_l[k].abs() / si
-                + w_f[k].abs() / sf
+            local.energy[k] / energy
+                + local.flux[k].abs() / sl
+                + di_dl * local.flux[k].abs() / si
+                + local.force[k].abs() / sf
         })
         .collect();
     SpaceEstimate {
-        current_rel: di_dl * d_l.abs() / si,
-        flux_rel: d_l.abs() / sl,
-        force_rel: d_f.abs() / sf,
+        current_rel: BOUND_SAFETY * di_dl * d_lambda.abs() / si,
+        flux_rel: BOUND_SAFETY * d_lambda.abs() / sl,
+        force_rel: BOUND_SAFETY * d_force.abs() / sf,
         cell,
     }
 }

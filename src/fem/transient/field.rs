@@ -223,6 +223,17 @@ fn free_dofs(eng: &Engine) -> Vec<(usize, usize)> {
 }
 
 impl StepData<'_> {
+    /// The step's residual per dof at the field `a` (nodal) under `drive`, the tangent K
+    /// (without a0 M) assembled into `values` when given.
+    pub(super) fn residual(
+        &self,
+        a: &[f64],
+        drive: StepDrive,
+        values: Option<&mut [f64]>,
+    ) -> Vec<f64> {
+        self.eval(a, drive, values).g
+    }
+
     fn eval(&self, a: &[f64], drive: StepDrive, values: Option<&mut [f64]>) -> Eval {
         let topo = &self.eng.topo;
         let c = self.prep.unit_load();

@@ -35,8 +35,9 @@ pub struct GeometryTransientSettings {
     /// comparison).
     pub eddy: bool,
     /// Some(tolerance): the mesh of `fem` is the start mesh, refined during the run until the
-    /// estimated relative error of current, flux linkage and force is within the tolerance's
-    /// spatial share at every check ([`super::adapt`]); None: the run stays on that mesh.
+    /// bound on the relative error of current, flux linkage and force is within the
+    /// tolerance's spatial share at every check ([`super::adapt`]), and the steps' rtol is at
+    /// most the time share's ([`super::adapt::time_rtol`]); None: the run stays on that mesh.
     pub tolerance: Option<f64>,
 }
 
@@ -208,7 +209,8 @@ pub fn run_on(
         },
         engine_for: &engine_for,
     });
-    let result = run_controlled(&problem, &s.transient, controlled.as_ref())?;
+    let transient = super::adapt::with_time_share(s.transient, s.tolerance);
+    let result = run_controlled(&problem, &transient, controlled.as_ref())?;
     let (nodes, unknowns) = match &result.space {
         Some(r) => (r.final_nodes, r.final_unknowns),
         None => (eng.topo.n_nodes, eng.topo.n_dof),

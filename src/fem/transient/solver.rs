@@ -8,7 +8,7 @@ use super::adapt::{check_times, prolongated, refined, OwnedMotion, SpaceCheck, S
 use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, SPACE_SHARE};
 use super::clock::Clock;
 use super::energy::EnergyBook;
-use super::estimate::{Scales, SpaceEstimate};
+use super::estimate::{CoarseStep, FineCheck, Scales, SpaceEstimate};
 use super::field::FactorReuse;
 use super::problem::Setup;
 use super::problem::{check_problem, MeshMotion, TransientProblem};
@@ -16,7 +16,7 @@ use super::record::{start_record, TransientResult};
 use super::settings::{StepControl, TransientSettings};
 use super::snapshots::Snapshots;
 use super::step::record_step;
-use super::step::{estimate_candidate, step, Solvers};
+use super::step::{step, step_drive, step_history, Solvers};
 use crate::fem::engine::Engine;
 use crate::fem::FemError;
 use crate::mesh::Mesh;
@@ -336,6 +336,7 @@ fn epoch(
         next_check,
         bounds,
     } = progress;
+    let mut fine: Option<FineCheck> = None;
     while clock.hist[0].t < setup.t_end - setup.t_tol {
         clock.count_attempt(setup)?;
         let plan = clock.plan(setup, lands);
@@ -352,7 +353,8 @@ fn epoch(
             .is_some_and(|&t| (cand.level.t - t).abs() <= setup.t_tol);
         if check {
             let scales = scales_with(out, &cand.level);
-            let e = estimate_candidate(setup, &mut solvers, clock.mode, &plan, &cand, scales)?;
+            let control = passes.space.expect("a check is controlled");
+            let e = two_level(setup, (&mut fine, control), clock, &plan, &cand, scales)?;
             if let Some((marked, how)) = passes.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
                 return Ok(Epoch::Refine {
                     marked,
@@ -429,4 +431,33 @@ fn scales_with(out: &TransientResult, lvl: &super::state::Level) -> Scales {
         flux_wb: max(&out.flux_linkage_wb, lvl.lambda),
         force_n: max(&out.force_n, lvl.f),
     }
+}
+
+/// The two-level bound ([`super::estimate`]) of the candidate `cand` of step `plan`, on the
+/// epoch's fine level (made by the control's engines at the epoch's first check).
+fn two_level(
+    setup: &Setup,
+    (fine, control): (&mut Option<FineCheck>, &Controlled),
+    clock: &Clock,
+    plan: &super::clock::StepPlan,
+    cand: &super::state::Candidate,
+    scales: Scales,
+) -> Result<SpaceEstimate, FemError> {
+    let terms = step_history(setup.eng, &clock.hist, plan.coef, plan.order);
+    let dgdt = match (clock.mode, setup.plate) {
+        (super::state::Mode::Free, Some(_)) => -(plan.coef[0] * cand.level.x + terms.x),
+        _ => 0.0,
+    };
+    let step = CoarseStep {
+        a0: plan.coef[0],
+        terms: &terms,
+        drive: step_drive(&setup.p.excitation, plan.t1),
+        dgdt,
+        scales,
+    };
+    if fine.is_none() {
+        *fine = Some(FineCheck::new(&setup.motion, control.engine_for)?);
+    }
+    let fine = fine.as_mut().expect("just set");
+    fine.estimate(setup, setup.mesh_travel(cand.level.x), cand, &step)
 }

@@ -3,7 +3,6 @@
 
 use super::clock::{Clock, StepPlan};
 use super::drive::Excitation;
-use super::estimate::{estimate_step, Scales, SpaceEstimate};
 use super::field::{to_dof, Convection, FactorReuse, StepData, StepDrive};
 use super::integrator::extrapolation_weights;
 use super::plate::Plate;
@@ -59,7 +58,7 @@ impl MeshState {
     /// The field solve's data on this mesh for a step with BDF coefficient `a0`, history
     /// `terms`, current scale `i_scale` (A) and gap velocity `dgdt` (m/s; 0: no moving-mesh
     /// term).
-    fn step_data<'s>(
+    pub(super) fn step_data<'s>(
         &'s self,
         eng: &'s Engine,
         a0: f64,
@@ -369,38 +368,6 @@ pub(super) fn coupling_iteration(
         solves: 0,
         cell_j,
     }))
-}
-
-/// The spatial error estimate of the converged candidate `cand` of step `plan` (on the mesh
-/// state its last field solve used; [`super::estimate`]). The estimate factorizes its own
-/// operator into the solver, so the kept factor is dropped (the next step makes a new one).
-pub(super) fn estimate_candidate(
-    setup: &Setup,
-    solvers: &mut Solvers,
-    mode: Mode,
-    plan: &StepPlan,
-    cand: &Candidate,
-    scales: Scales,
-) -> Result<SpaceEstimate, FemError> {
-    let state = match mode {
-        Mode::Free => solvers.moving_state.as_ref(),
-        Mode::Fixed | Mode::Stuck => solvers.fixed_state.as_ref().map(|(_, s)| s),
-    }
-    .expect("a converged step has a mesh state");
-    let e = estimate_step(
-        setup.eng,
-        &state.prep,
-        &state.mass,
-        &cand.level.a,
-        plan.t1,
-        step_drive(&setup.p.excitation, plan.t1),
-        scales,
-        &mut solvers.linear,
-    );
-    solvers.reuse.have = false;
-    solvers.reuse.u = None;
-    solvers.reuse.factorizations += 1;
-    e
 }
 
 /// The energy integrals of an accepted step (here, beside the step's [`Candidate`] and
