@@ -79,8 +79,9 @@ pub struct TransientArgs {
     /// (with --adapt: the start mesh of the error control).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Error control of the mesh during the run (off by default: it costs 10-30x the run on the
-    /// start mesh): start from a coarse mesh and refine it until the two-level bound on the
+    /// Error control of the mesh during the run (off by default: on the bundled prototype it
+    /// costs 15-80 s against about 1 s, more for a current step, whose start is singular):
+    /// start from a coarse mesh and refine it until the two-level bound on the
     /// relative error of current, flux linkage and force is within half the tolerance
     /// (--tolerance, else the file's `mesh.target_error`, default 1e-3) at checks from 0.2 %
     /// of the end time on, the steps' rtol within the other half (at most 6.8e-5 at 1e-3;

@@ -5,10 +5,9 @@
 //! The run starts on a coarse mesh and checks its spatial error at times that grow
 //! geometrically, t_k = t_1 r^k (t_1 = [`FIRST_CHECK_FRACTION`] of the end time, r =
 //! [`CHECK_RATIO`], and the end time), on which the step control lands. At a check the accepted
-//! step's field gets the goal-oriented estimate of `super::estimate` (coil current, flux
-//! linkage and force, each relative to its largest magnitude so far). When the largest of the
-//! three exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the
-//! indicator (Doerfler marking, the share and the refinement from [`marking`]) are refined
+//! step's field gets the two-level bound of `super::estimate` (coil current, flux linkage and
+//! force, each relative to its largest magnitude so far). When the largest of the three
+//! exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the indicator (Doerfler marking, the share and the refinement from [`marking`]) are refined
 //! (longest-edge bisection, or split into four when the estimate is far above the target,
 //! [`crate::mesh::refine`]; both keep the gap morph valid), the time levels of the last passed
 //! check are prolongated onto the finer mesh (exactly: a P1/P2 field on a cell is one on its
@@ -121,7 +120,7 @@ pub fn start_mesh_scale(geom: &Geometry, scale: f64) -> f64 {
 #[derive(Debug, Clone, Copy, Serialize, serde::Deserialize)]
 pub struct SpaceControl {
     /// Tolerance on the relative error of current, flux linkage and force (the spatial
-    /// estimate must stay below [`SPACE_SHARE`] of it at every check).
+    /// bound must stay below [`SPACE_SHARE`] of it at every check).
     pub tolerance: f64,
     /// Refuse to refine beyond this many nodes.
     pub max_nodes: usize,
@@ -134,11 +133,11 @@ pub struct SpaceCheck {
     pub t_s: f64,
     /// Nodes of the mesh checked.
     pub nodes: usize,
-    /// Estimated relative error of the coil current (0 for a current drive).
+    /// Bound on the relative error of the coil current (0 for a current drive).
     pub current_rel: f64,
-    /// Estimated relative error of the flux linkage.
+    /// Bound on the relative error of the flux linkage.
     pub flux_linkage_rel: f64,
-    /// Estimated relative error of the force.
+    /// Bound on the relative error of the force.
     pub force_rel: f64,
     /// Within [`SPACE_SHARE`] of the tolerance (else the mesh was refined and the interval
     /// since the last passed check computed again).
@@ -162,15 +161,15 @@ pub struct SpaceReport {
     pub refinements: usize,
     /// Accepted steps computed again after a refinement.
     pub recomputed_steps: usize,
-    /// Per accepted step of the record: the estimated relative spatial errors of current, flux
+    /// Per accepted step of the record: the relative spatial bounds of current, flux
     /// linkage and force of the check that covers it (the next passed check; its values hold
     /// for the steps since the previous one).
     pub step_bound_rel: Vec<[f64; 3]>,
 }
 
 impl SpaceReport {
-    /// The estimated relative spatial error (current, flux linkage, force) of the passed
-    /// checks: the largest over the run.
+    /// The relative spatial bound (current, flux linkage, force) of the passed checks: the
+    /// largest over the run.
     pub fn worst(&self) -> [f64; 3] {
         let mut w = [0.0f64; 3];
         for c in self.checks.iter().filter(|c| c.passed) {
