@@ -69,14 +69,6 @@ fn phi(law: &crate::materials::MagneticLaw, b: [f64; 2], gv: [f64; 2]) -> f64 {
     gv[1] * (w - nu * b[0] * b[0]) + gv[0] * nu * b[1] * b[0]
 }
 
-/// Nodal values from dof values (0 at constrained nodes).
-fn nodal(topo: &super::system::Topology, x: &[f64]) -> Vec<f64> {
-    topo.dof
-        .iter()
-        .map(|&d| if d == usize::MAX { 0.0 } else { x[d] })
-        .collect()
-}
-
 impl FineLevel {
     /// Solves the fine problem at `current_a` from the prolongated coarse solution `coarse`
     /// (on `coarse_engine` with `coarse_prep`; `coarse_solver` holds its factorized tangent),
@@ -180,7 +172,7 @@ impl FineLevel {
         let mut zf = super::estimate::force_gradient(topo, disc, &data, a, prep.gap_velocity());
         zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
         solver.solve(&mut zf);
-        (nodal(topo, &zl), nodal(topo, &zf))
+        (topo.nodal(&zl), topo.nodal(&zf))
     }
 
     /// The coarse solve's duals prolongated to the fine mesh: flux linkage 2 pi dA/dI and force
@@ -204,7 +196,7 @@ impl FineLevel {
         );
         czf.iter_mut().for_each(|x| *x *= 2.0 * PI);
         coarse_solver.solve(&mut czf);
-        let czf = self.prolong.apply(&nodal(ctopo, &czf));
+        let czf = self.prolong.apply(&ctopo.nodal(&czf));
         let czl: Vec<f64> = coarse.da_di.iter().map(|x| 2.0 * PI * x).collect();
         let czl = self.prolong.apply(&czl);
         (czl, czf)

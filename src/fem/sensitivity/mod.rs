@@ -240,16 +240,6 @@ impl Cells<'_> {
     }
 }
 
-/// dof vector -> nodal vector (0 on constrained nodes).
-fn nodal(engine: &Engine, x: &[f64]) -> Vec<f64> {
-    engine
-        .topo
-        .dof
-        .iter()
-        .map(|&d| if d == usize::MAX { 0.0 } else { x[d] })
-        .collect()
-}
-
 /// Accumulated X-partials of one pass (per node, [r, z]) and per-region / per-coil values.
 struct ShapePass {
     energy: Vec<[f64; 2]>,
@@ -432,7 +422,7 @@ pub fn sensitivity(
     let mut w = u.to_vec();
     solver.solve(&mut w);
     let inductance = 2.0 * PI * u.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>();
-    let w = nodal(engine, &w);
+    let w = engine.topo.nodal(&w);
     let flux = engine.flux_linkage(prep, a);
     let nr = mesh.region_names.len();
     let mut coil_of_region = vec![None; nr];
@@ -448,7 +438,7 @@ pub fn sensitivity(
     z.iter_mut().for_each(|x| *x *= 2.0 * PI);
     solver.solve(&mut z);
     solver.solve(&mut y);
-    let (z, y) = (nodal(engine, &z), nodal(engine, &y));
+    let (z, y) = (engine.topo.nodal(&z), engine.topo.nodal(&y));
     let coils = &engine.model.coils;
     let p = shape_pass(&cells, a, [&z, &w, &y], coils.len());
     let i = current_a;

@@ -235,6 +235,14 @@ impl Pattern {
 }
 
 impl Topology {
+    /// The nodal vector of the dof vector `x` (0 on constrained nodes).
+    pub fn nodal(&self, x: &[f64]) -> Vec<f64> {
+        self.dof
+            .iter()
+            .map(|&d| if d == usize::MAX { 0.0 } else { x[d] })
+            .collect()
+    }
+
     /// Numbers the unknowns of `mesh` and factorizes the pattern symbolically (AMD ordering).
     pub fn new(mesh: &Mesh, outer: OuterCondition) -> Result<Self, FemError> {
         let nn = nodes_per_cell(mesh.order);

@@ -40,10 +40,10 @@
 use std::f64::consts::PI;
 
 use super::adapt::OwnedMotion;
-use super::field::{to_dof, StepDrive};
+use super::field::{rank_one_corrected, to_dof, StepDrive};
 use super::problem::{MeshMotion, Setup};
 use super::state::Candidate;
-use super::step::{mesh_state, StepHistory};
+use super::step::{mesh_state, MeshState, StepHistory};
 use crate::fem::element::tangent_tensor;
 use crate::fem::engine::Engine;
 use crate::fem::estimate::{self as est, BOUND_SAFETY};
@@ -104,19 +104,6 @@ pub(super) struct CoarseStep<'s> {
     pub(super) scales: Scales,
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Nodal values of a dof vector (0 at constrained nodes).
-fn nodal(eng: &Engine, x: &[f64]) -> Vec<f64> {
-    eng.topo
-        .dof
-        .iter()
-        .map(|&d| if d == usize::MAX { 0.0 } else { x[d] })
-        .collect()
-}
-
 impl FineCheck {
     /// The fine level of `motion` (engines made by `engine_for`).
     pub(super) fn new(
@@ -162,7 +149,7 @@ impl FineCheck {
         self.solver.solve(&mut g);
         op.apply(st.prep.unit_load(), &mut g);
         let eng = &self.engine;
-        let e = nodal(eng, &g);
+        let e = eng.topo.nodal(&g);
         let corrected: Vec<f64> = pa.iter().zip(&e).map(|(a, d)| a + d).collect();
         let d_lambda = eng.flux_linkage(&st.prep, &corrected) - cand.level.lambda;
         let d_force = eng.force_air(&st.prep, &corrected) - cand.force;
@@ -175,7 +162,7 @@ impl FineCheck {
         zf.iter_mut().for_each(|x| *x *= 2.0 * PI);
         self.solver.solve(&mut zf);
         op.apply(st.prep.unit_load(), &mut zf);
-        let (zl, zf) = (nodal(eng, &zl), nodal(eng, &zf));
+        let (zl, zf) = (eng.topo.nodal(&zl), eng.topo.nodal(&zf));
         let local = self.localised(&st.prep, &pa, [&e, &zl, &zf], setup.eng.topo.cells.len());
         let di_dl = match step.drive {
             StepDrive::Voltage { r, .. } => 1.0 / (r * t),
@@ -189,14 +176,17 @@ impl FineCheck {
     fn operator(
         &mut self,
         setup: &Setup,
-        st: &super::step::MeshState,
+        st: &MeshState,
         pa: &[f64],
         step: &CoarseStep,
         t: f64,
     ) -> Result<(Vec<f64>, Bordered), FemError> {
         let eng = &self.engine;
         let hist = StepHistory {
-            a: to_dof(eng, &self.prolong.apply(&nodal(setup.eng, &step.terms.a))),
+            a: to_dof(
+                eng,
+                &self.prolong.apply(&setup.eng.topo.nodal(&step.terms.a)),
+            ),
             lambda: step.terms.lambda,
             x: step.terms.x,
             v: step.terms.v,
@@ -214,8 +204,7 @@ impl FineCheck {
             StepDrive::Voltage { r, .. } => 2.0 * PI / (r * t),
             StepDrive::Current(_) => 0.0,
         };
-        let cu = dot(c, &u);
-        Ok((g, Bordered { u, beta, cu }))
+        Ok((g, Bordered { u, beta }))
     }
 
     /// Per coarse cell, over its children: the energy norm of `e` and the curl parts of
@@ -259,19 +248,17 @@ impl FineCheck {
     }
 }
 
-/// The circuit's rank-one term of a voltage drive: (S + beta c c^T)^-1 from S^-1 by
-/// Sherman-Morrison, with u = S^-1 c and cu = c . u.
+/// The circuit's rank-one term of a voltage drive (beta 0 for a current drive), with
+/// u = S^-1 c.
 struct Bordered {
     u: Vec<f64>,
     beta: f64,
-    cu: f64,
 }
 
 impl Bordered {
-    /// `w` = S^-1 rhs becomes (S + beta c c^T)^-1 rhs.
+    /// `w` = S^-1 rhs becomes (S + beta c c^T)^-1 rhs ([`rank_one_corrected`]).
     fn apply(&self, c: &[f64], w: &mut [f64]) {
-        let s = self.beta * dot(c, w) / (1.0 + self.beta * self.cu);
-        w.iter_mut().zip(&self.u).for_each(|(w, u)| *w -= s * u);
+        rank_one_corrected(c, &self.u, self.beta, w);
     }
 }
 

@@ -164,6 +164,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The circuit's rank-one term by Sherman-Morrison: `w` = S^-1 rhs becomes
+/// (S + beta c c^T)^-1 rhs, with u = S^-1 c.
+pub(super) fn rank_one_corrected(c: &[f64], u: &[f64], beta: f64, w: &mut [f64]) {
+    let s = beta * dot(c, w) / (1.0 + beta * dot(c, u));
+    w.iter_mut().zip(u).for_each(|(w, u)| *w -= s * u);
+}
+
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
@@ -398,9 +405,8 @@ impl StepData<'_> {
                     solver.solve(&mut u);
                     u
                 });
-                let beta = 2.0 * PI * self.a0 / r;
-                let s = beta * dot(c, &w) / (1.0 + beta * dot(c, u));
-                w.iter().zip(u.iter()).map(|(w, u)| w - s * u).collect()
+                rank_one_corrected(c, u, 2.0 * PI * self.a0 / r, &mut w);
+                w
             }
         }
     }

@@ -209,8 +209,7 @@ pub fn run_on(
         },
         engine_for: &engine_for,
     });
-    let transient = super::adapt::with_time_share(s.transient, s.tolerance);
-    let result = run_controlled(&problem, &transient, controlled.as_ref())?;
+    let result = run_controlled(&problem, &s.transient, controlled.as_ref())?;
     let (nodes, unknowns) = match &result.space {
         Some(r) => (r.final_nodes, r.final_unknowns),
         None => (eng.topo.n_nodes, eng.topo.n_dof),

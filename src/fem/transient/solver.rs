@@ -16,7 +16,7 @@ use super::record::{start_record, TransientResult};
 use super::settings::{StepControl, TransientSettings};
 use super::snapshots::Snapshots;
 use super::step::record_step;
-use super::step::{step, step_drive, step_history, Solvers};
+use super::step::{gap_rate, step, step_drive, step_history, Solvers};
 use crate::fem::engine::Engine;
 use crate::fem::FemError;
 use crate::mesh::Mesh;
@@ -119,7 +119,8 @@ enum Epoch {
     },
 }
 
-/// [`run`] with the mesh error-controlled when `space` is given (see [`super::adapt`]): the
+/// [`run`] with the mesh error-controlled when `space` is given (see [`super::adapt`]; the
+/// adaptive steps' rtol then at most [`super::adapt::time_rtol`] of its tolerance): the
 /// record then holds the steps of the final pass (every step computed on a mesh that passed
 /// its check) and `space` what the control did.
 pub fn run_controlled(
@@ -127,6 +128,8 @@ pub fn run_controlled(
     s: &TransientSettings,
     space: Option<&Controlled>,
 ) -> Result<TransientResult, FemError> {
+    // a controlled run's steps take at most the time share of its tolerance
+    let s = &super::adapt::with_time_share(*s, space.map(|c| c.control.tolerance));
     check_problem(p, s)?;
     if space.is_some() && !p.probe_nodes.is_empty() {
         return Err(FemError::Mesh(
@@ -444,10 +447,7 @@ fn two_level(
     scales: Scales,
 ) -> Result<SpaceEstimate, FemError> {
     let terms = step_history(setup.eng, &clock.hist, plan.coef, plan.order);
-    let dgdt = match (clock.mode, setup.plate) {
-        (super::state::Mode::Free, Some(_)) => -(plan.coef[0] * cand.level.x + terms.x),
-        _ => 0.0,
-    };
+    let dgdt = gap_rate(setup, clock.mode, plan.coef[0], cand.level.x, &terms);
     let step = CoarseStep {
         a0: plan.coef[0],
         terms: &terms,

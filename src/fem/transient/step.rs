@@ -271,6 +271,15 @@ pub(super) fn state_at<'s>(
     Ok(&fixed.as_ref().expect("just set").1)
 }
 
+/// dg/dt (m/s) at the end of a step with BDF coefficient `a0`, history `terms` and travel `x`
+/// (the gap closes as the travel grows); 0 unless the plate is free.
+pub(super) fn gap_rate(setup: &Setup, mode: Mode, a0: f64, x: f64, terms: &StepHistory) -> f64 {
+    match (mode, setup.plate) {
+        (Mode::Free, Some(_)) => -(a0 * x + terms.x),
+        _ => 0.0,
+    }
+}
+
 /// The plate's travel and velocity at the step's end from the force: the BDF-discrete
 /// m x'' + c x' + k x = F for a free plate, the clearance for a stuck one.
 pub(super) fn plate_update(
@@ -313,11 +322,7 @@ pub(super) fn coupling_iteration(
         &mut solvers.fixed_state,
         &mut solvers.moving_state,
     )?;
-    // dg/dt of this iterate (the gap closes as the travel grows)
-    let dgdt = match (mode, setup.plate) {
-        (Mode::Free, Some(_)) => -(coef[0] * it.x1 + terms.x),
-        _ => 0.0,
-    };
+    let dgdt = gap_rate(setup, mode, coef[0], it.x1, terms);
     let sd = state.step_data(eng, coef[0], terms, setup.i_scale, dgdt);
     let mut a = it.guess.clone();
     let so = sd.solve(
