@@ -14,16 +14,18 @@
 //!
 //! `cargo bench --bench transient -- reference`: the accuracy and speed table of
 //! validation/transient.md section 8: `stiffact transient` of the 5 ms voltage step, plate held,
-//! on the prototype without adaptation keys (on the file's sizes, its default, and with
-//! `--adapt` at the default tolerance), on the bundled file's start mesh (the design report's
+//! on the prototype without adaptation keys (error-controlled at the default tolerance, its
+//! default, and with `--no-adapt` on the file's sizes), on the bundled file's start mesh (the design report's
 //! transient) and on the mesh the magnetostatic error control adapts the bundled file to at its
 //! nominal gap, on its own and as the start mesh of `--adapt` (section 9: late times accurate,
 //! the skin layer of the first 100 us not, unless `--adapt` refines it), against the GetDP runs
 //! stored in validation/transient/ (`getdp_*.csv`: the comparison times; `getdp_*.json`: mesh,
 //! steps and CPU of each; `validation/transient/getdp/run.py` makes them): every run's largest
-//! relative error from 50 us on against the finest GetDP run with its time-integration error
-//! removed (the difference of a coarser level run at two tolerances, section 11), and the CPU
-//! ratio to the cheapest GetDP run at least as accurate as each stiffact run.
+//! relative error from 50 us on, and its largest error relative to each output's full scale
+//! (the measure the error control's tolerance is on, section 12), against the finest GetDP run
+//! with its time-integration error removed (the difference of a coarser level run at two
+//! tolerances, section 11), and the CPU ratio to the cheapest GetDP run at least as accurate
+//! as each stiffact run on each measure.
 
 #[path = "common/mod.rs"]
 mod common;
@@ -168,6 +170,33 @@ mod reference {
         }
         e
     }
+
+    /// Largest error of current, flux linkage and force over all comparison times, relative
+    /// to each one's full scale (its largest magnitude in the reference): the measure the
+    /// error control's tolerance is on.
+    fn full_scale_errors(run: &[[f64; 4]], reference: &[[f64; 4]]) -> [f64; 3] {
+        let mut scale = [0.0f64; 3];
+        for r in reference {
+            for q in 0..3 {
+                scale[q] = scale[q].max(r[q + 1].abs());
+            }
+        }
+        let mut e = [0.0f64; 3];
+        for r in reference {
+            let x = run
+                .iter()
+                .find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6)
+                .expect("the run lands on every comparison time");
+            for q in 0..3 {
+                e[q] = e[q].max((x[q + 1] - r[q + 1]).abs() / scale[q]);
+            }
+        }
+        e
+    }
+
+    /// The two error measures of a run against the reference: (pointwise relative from
+    /// FROM_S on, relative to the full scale at every time).
+    type Errors = fn(&[[f64; 4]], &[[f64; 4]]) -> [f64; 3];
 
     /// One stored GetDP run.
     struct GetdpRun {
@@ -353,8 +382,8 @@ mod reference {
             return;
         }
         let (reference_name, reference) = reference_of(&runs);
-        // the prototype without adaptation keys (`stiffact transient`'s default: the file's
-        // sizes, no error control; `--adapt`: controlled from the coarsened start), and the
+        // the prototype without adaptation keys (`stiffact transient`'s default: controlled
+        // from the coarsened start; `--no-adapt`: the file's sizes, no error control), and the
         // bundled file's start mesh (the design report's judged transient)
         let geom = common::hand_tuned("prototype.toml");
         let bundled_path = format!("{}/geometries/prototype.toml", env!("CARGO_MANIFEST_DIR"));
@@ -362,9 +391,9 @@ mod reference {
             stiffact::geometry::Geometry::from_file(&bundled_path).expect("bundled geometry");
         let tolerance = adapt::tolerance_of(&geom);
         let mine = [
-            ours("stiffact file sizes", &geom, 1.0, None, &reference),
+            ours("--no-adapt (file sizes)", &geom, 1.0, None, &reference),
             ours(
-                &format!("stiffact --adapt {tolerance:.0e}"),
+                &format!("stiffact transient {tolerance:.0e}"),
                 &geom,
                 adapt::start_mesh_scale(&geom, 1.0),
                 Some(tolerance),
@@ -383,21 +412,36 @@ mod reference {
             "{:<28} {:>9} {:>6} {:>9} {:>9} {:>9} {:>8}",
             "run", "unknowns", "steps", "current", "flux", "force", "cpu_s"
         );
-        for (label, unknowns, steps, e, cpu, _) in &mine {
+        for (label, unknowns, steps, e, cpu, rows) in &mine {
+            let f = full_scale_errors(rows, &reference);
             println!(
-                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.2}",
-                label, unknowns, steps, e[0], e[1], e[2], cpu
+                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.2}   full scale {:.1e} {:.1e} {:.1e}",
+                label, unknowns, steps, e[0], e[1], e[2], cpu, f[0], f[1], f[2]
             );
         }
         for g in &runs {
             let eg = errors(&g.rows, &reference);
+            let f = full_scale_errors(&g.rows, &reference);
             println!(
-                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.1}",
-                g.name, g.unknowns, g.steps, eg[0], eg[1], eg[2], g.cpu_s
+                "{:<28} {:>9} {:>6} {:>9.1e} {:>9.1e} {:>9.1e} {:>8.1}   full scale {:.1e} {:.1e} {:.1e}",
+                g.name, g.unknowns, g.steps, eg[0], eg[1], eg[2], g.cpu_s, f[0], f[1], f[2]
             );
         }
-        for (label, _, _, e, cpu, _) in &mine {
-            equal_accuracy(label, e, *cpu, &runs, &reference);
+        for (measure, name) in [
+            (errors as Errors, "pointwise from 50 us"),
+            (full_scale_errors as Errors, "full scale"),
+        ] {
+            println!("at equal accuracy ({name}):");
+            for (label, _, _, _, cpu, rows) in &mine {
+                equal_accuracy(
+                    label,
+                    &measure(rows, &reference),
+                    *cpu,
+                    &runs,
+                    &reference,
+                    measure,
+                );
+            }
         }
         by_time(&mine, &runs, &reference);
     }
@@ -438,11 +482,12 @@ mod reference {
         cpu: f64,
         runs: &[GetdpRun],
         reference: &[[f64; 4]],
+        measure: Errors,
     ) {
         let worst = e.iter().copied().fold(0.0, f64::max);
         let mut equal: Option<(String, f64)> = None;
         for g in runs {
-            let w = errors(&g.rows, reference)
+            let w = measure(&g.rows, reference)
                 .iter()
                 .copied()
                 .fold(0.0, f64::max);

@@ -75,19 +75,23 @@ pub struct TransientArgs {
     /// Relative local-error tolerance of the adaptive steps.
     #[arg(long, default_value_t = 1e-4)]
     pub rtol: f64,
-    /// Factor on all mesh sizes of the geometry file (< 1 refines): the mesh the run stays on
-    /// (with --adapt: the start mesh of the error control).
+    /// Factor on all mesh sizes of the geometry file (< 1 refines): the start mesh of the
+    /// error control (with --no-adapt: the mesh the run stays on).
     #[arg(long, default_value_t = crate::geometry::MeshScale::ONE)]
     pub mesh_scale: crate::geometry::MeshScale,
-    /// Error control of the mesh during the run (off by default: on the bundled prototype it
-    /// costs 15-80 s against about 1 s, more for a current step, whose start is singular):
-    /// start from a coarse mesh and refine it until the two-level bound on the
-    /// relative error of current, flux linkage and force is within half the tolerance
-    /// (--tolerance, else the file's `mesh.target_error`, default 1e-3) at checks from 0.2 %
-    /// of the end time on, the steps' rtol within the other half (at most 6.8e-5 at 1e-3;
-    /// validation/transient.md section 11).
-    #[arg(long)]
+    /// Error control of the mesh during the run, on for every file but one with
+    /// `mesh.adapt = false` (this flag turns it on there): start from a coarse mesh and refine
+    /// it until the two-level bound on the error of current, flux linkage and force, relative
+    /// to each one's full scale (its largest magnitude over the run), is within half the
+    /// tolerance (--tolerance, else the file's `mesh.target_error`, default 1e-3) at checks
+    /// from 0.2 % of the end time on, the steps' rtol within the other half (at most 6.8e-5
+    /// at 1e-3; validation/transient.md section 12). On the bundled prototype: 6-18 s.
+    #[arg(long, conflicts_with = "no_adapt")]
     pub adapt: bool,
+    /// No error control: the run stays on the file's mesh (times --mesh-scale), about 1 s on
+    /// the bundled prototype; the record then carries no bound.
+    #[arg(long)]
+    pub no_adapt: bool,
     /// Times (ms, comma-separated) the step control lands an accepted step on, so that the
     /// record holds them exactly (e.g. to compare with another solver at those times).
     #[arg(long, value_delimiter = ',')]
@@ -107,7 +111,7 @@ pub struct TransientArgs {
     /// Print the JSON record instead of the summary.
     #[arg(long)]
     pub json: bool,
-    /// `--tolerance` (the run's error control; only with --adapt).
+    /// `--tolerance` (the run's error control; not with --no-adapt).
     #[command(flatten)]
     pub accuracy: super::ToleranceArgs,
 }
@@ -314,11 +318,11 @@ pub fn run(a: TransientArgs) -> crate::error::Result<()> {
             "the snapshot pictures and VTK files need --out DIR".into(),
         ));
     }
-    if !a.adapt && a.accuracy.tolerance.is_some() {
+    if a.no_adapt && a.accuracy.tolerance.is_some() {
         return Err(arg_err(
             "--tolerance",
-            "sets the error control of the transient's mesh, which is on only with --adapt: \
-             give both or neither"
+            "sets the error control of the transient's mesh, which --no-adapt turns off: \
+             give one of them"
                 .into(),
         ));
     }
@@ -494,7 +498,7 @@ fn excitation(
 
 /// The run's settings: adaptive steps with the flags' scheme, rtol and factor reuse, the mesh
 /// of `--mesh-scale` and `--order` (error-controlled to the file's tolerance from the start
-/// mesh with `--adapt`), the plate held (the caller sets the moving one).
+/// mesh unless `--no-adapt` or the file's `mesh.adapt = false`), the plate held (the caller sets the moving one).
 fn settings(
     a: &TransientArgs,
     geom: &Geometry,
@@ -503,7 +507,8 @@ fn settings(
     gap_m: Option<f64>,
 ) -> crate::error::Result<GeometryTransientSettings> {
     use crate::fem::transient::adapt;
-    let (mesh_scale, tolerance) = if !a.adapt {
+    let controlled = a.adapt || (!a.no_adapt && geom.mesh.target_error.is_some());
+    let (mesh_scale, tolerance) = if !controlled {
         (a.mesh_scale, None)
     } else {
         let start = adapt::start_mesh_scale(geom, a.mesh_scale.get());
@@ -550,6 +555,28 @@ fn print_json(g: &GeometryTransient) -> crate::error::Result<()> {
     Ok(())
 }
 
+/// The summary's lines on the mesh error control.
+fn print_space(sp: &crate::fem::transient::SpaceReport) {
+    let w = sp.worst();
+    out!(
+        "mesh error control: tolerance {:.1e}; {} -> {} nodes in {} refinements ({} steps computed again); bound on the spatial error at the checks, relative to each full scale (two levels, validation/transient.md section 12): current {:.1e}, flux linkage {:.1e}, force {:.1e}",
+        sp.tolerance,
+        sp.start_nodes,
+        sp.final_nodes,
+        sp.refinements,
+        sp.recomputed_steps,
+        w[0],
+        w[1],
+        w[2]
+    );
+    out!(
+        "full scales (the start mesh's run): current {:.5} A, flux linkage {:.5e} Wb, force {:.4} N",
+        sp.scales.current_a,
+        sp.scales.flux_wb,
+        sp.scales.force_n
+    );
+}
+
 /// Prints the summary: the run's cost, the events, the last state, the energy balance, the
 /// snapshot files and the eddy loss per conducting region.
 fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
@@ -568,18 +595,7 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
         g.elapsed_s
     );
     if let Some(sp) = &r.space {
-        let w = sp.worst();
-        out!(
-            "mesh error control: tolerance {:.1e}; {} -> {} nodes in {} refinements ({} steps computed again); bound on the spatial error at the checks (two levels, validation/transient.md section 11): current {:.1e}, flux linkage {:.1e}, force {:.1e}",
-            sp.tolerance,
-            sp.start_nodes,
-            sp.final_nodes,
-            sp.refinements,
-            sp.recomputed_steps,
-            w[0],
-            w[1],
-            w[2]
-        );
+        print_space(sp);
     }
     match r.operating_time_s {
         Some(t) => out!("operating time (drive on to contact)  {:.4} ms", t * 1e3),

@@ -182,10 +182,12 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_
 ) {
     // Current step on the cylinder (the skin layer diffuses in from r = a): P1 on 4 uniform
     // intervals is far off; controlled to 1e-3 from that mesh, the flux linkage at the landing
-    // times and at every check time is within 1e-3 of a fine uniform P2 mesh (64 intervals,
+    // times and at every check time is within 1e-3 of its full scale (its largest value over
+    // the run, what the tolerance is relative to) of a fine uniform P2 mesh (64 intervals,
     // converged to ~1e-6, validation/transient.md section 1), each passed check's bound
     // within half of it and above the true error there (the two-level bound,
-    // validation/transient.md section 11; the recovered estimate it replaced was below it).
+    // validation/transient.md sections 11 and 12; the recovered estimate it replaced was
+    // below it).
     let t_end = 0.5 * tau();
     let mut lands: Vec<f64> = [0.02, 0.05, 0.1, 0.2, 0.35]
         .iter()
@@ -219,16 +221,25 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_
             c.passed
         );
     }
+    let full = fine
+        .flux_linkage_wb
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     let mut worst_coarse = 0.0f64;
     for &t in &lands {
         let (f, c, k) = (at(&fine, t), at(&coarse, t), at(&ctrl, t));
-        let (ec, ek) = ((c / f - 1.0).abs(), (k / f - 1.0).abs());
+        let (ec, ek) = ((c - f).abs() / full, (k - f).abs() / full);
         eprintln!(
-            "  t/tau {:.4}: flux error coarse {ec:.2e}, controlled {ek:.2e}",
-            t / tau()
+            "  t/tau {:.4}: flux error / full scale: coarse {ec:.2e}, controlled {ek:.2e} \
+             (pointwise {:.2e})",
+            t / tau(),
+            (k / f - 1.0).abs()
         );
         worst_coarse = worst_coarse.max(ec);
-        assert!(ek < 1e-3, "t = {t}: controlled error {ek}");
+        assert!(
+            ek < 1e-3,
+            "t = {t}: controlled error {ek} of the full scale"
+        );
     }
     assert!(
         worst_coarse > 1e-2,
@@ -237,7 +248,9 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_
     assert!(space.refinements > 0 && space.final_nodes > space.start_nodes);
     // each passed check's bound holds: the true error of the step it checked is below it
     for c in space.checks.iter().filter(|c| c.passed) {
-        let e = (at(&ctrl, c.t_s) / at(&fine, c.t_s) - 1.0).abs();
+        // on the check's own scale: the larger of the full scale and the flux so far
+        let scale = space.scales.flux_wb.max(at(&ctrl, c.t_s).abs());
+        let e = (at(&ctrl, c.t_s) - at(&fine, c.t_s)).abs() / scale;
         eprintln!(
             "  check t/tau {:.4}: bound {:.2e}, true {e:.2e}, effectivity {:.2}",
             c.t_s / tau(),

@@ -6,7 +6,9 @@
 //! geometrically, t_k = t_1 r^k (t_1 = [`FIRST_CHECK_FRACTION`] of the end time, r =
 //! [`CHECK_RATIO`], and the end time), on which the step control lands. At a check the accepted
 //! step's field gets the two-level bound of `super::estimate` (coil current, flux linkage and
-//! force, each relative to its largest magnitude so far). When the largest of the three
+//! force, each relative to its full scale: the larger of its largest magnitude over the run on
+//! the start mesh, a pilot run made first, and its largest magnitude so far; see "Full scales"
+//! below). When the largest of the three
 //! exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the indicator (Doerfler marking, the share and the refinement from [`marking`]) are refined
 //! (longest-edge bisection, or split into four when the estimate is far above the target,
 //! [`crate::mesh::refine`]; both keep the gap morph valid), the time levels of the last passed
@@ -34,6 +36,26 @@
 //! validation/transient.md the check at 0.02 tau passed at 4.7e-4 while the true error was
 //! 3.4e-3; from rest, 5e-3 at 1 us, 9e-4 at 10 us, and the cylinder within 4.6e-4 at every
 //! check, section 10.)
+//!
+//! # Full scales
+//! A relative error is only as meaningful as its scale. Relative to each output's magnitude so
+//! far (the rule until 2026-12-25), the first checks judged the tiny values of the first
+//! microseconds, when a step's field is a skin layer a few um deep: the prototype's 5 ms
+//! voltage step refined to 26.5k nodes at its first check (10 us, where the current is 1 % of
+//! its final value), and a 0.1 ms current step at 1e-2 to 58k nodes at 0.2 us. Nothing read
+//! from a transient (the operating time, a peak force, the flux linkage at contact) is read
+//! against those values: the tolerance is on each output's full scale, its largest magnitude
+//! over the run, as a waveform's accuracy is quoted. The full scales come from the run on the
+//! start mesh (one uncontrolled run before the controlled one, about 0.4 s on the prototype;
+//! its own error, about 1 % on the bundled start meshes, is that of the scales, not of the
+//! bounds), and a check takes the larger of that and the magnitude so far. Measured
+//! (validation/transient.md section 12): the 5 ms step on 11k nodes instead of 27k, within
+//! 3.3e-4 / 1.6e-4 / 2.4e-4 of GetDP's full scales (pointwise from 50 us on: 1.2e-3 in current
+//! and 1.5e-3 in force at 50 us, where they are 9 % and 1.5 % of their final values).
+//!
+//! A passed check whose bound is above [`AHEAD_SHARE`] of its target refines ahead, towards
+//! [`AHEAD_AIM`] of it, and the run goes on from it: the diffusing field's error grows between
+//! checks, and the next check would otherwise fail and compute the interval again.
 //!
 //! The tolerance is one number for the whole run: `[mesh] target_error` of the file when it
 //! has one, else [`DEFAULT_TOLERANCE`] ([`tolerance_of`], the one place that reads it).
@@ -88,6 +110,15 @@ pub fn with_time_share(
     }
     s
 }
+
+/// A passed check whose estimate is above this share of its target refines ahead (towards
+/// [`AHEAD_AIM`] of it; the run goes on from that check on the refined mesh). Measured on the prototype's 5 ms voltage step (file without keys,
+/// tolerance 1e-3, validation/transient.md section 12): without it 7.4 s CPU, 19 checks and
+/// 186 steps computed again; with 0.7 / 0.5 (share / aim) 6.2 s, 14 checks, 115 steps again;
+/// with 0.8 / 0.6 7.0 s.
+pub const AHEAD_SHARE: f64 = 0.7;
+/// The share of the target a refinement ahead aims at.
+pub const AHEAD_AIM: f64 = 0.5;
 
 /// Ratio of successive check times.
 pub const CHECK_RATIO: f64 = 2.0;
@@ -149,6 +180,9 @@ pub struct SpaceCheck {
 pub struct SpaceReport {
     /// The tolerance (relative, on current, flux linkage and force).
     pub tolerance: f64,
+    /// The run's full scales, from the run on the start mesh: each check's relative bound is
+    /// on the larger of this and the output's magnitude so far.
+    pub scales: Scales,
     /// Every check, failed ones included, in the order made.
     pub checks: Vec<SpaceCheck>,
     /// Nodes of the start mesh.
@@ -225,6 +259,18 @@ pub fn check_times(t_end: f64) -> Vec<f64> {
     }
     out.push(t_end);
     out
+}
+
+/// Reference magnitudes of the step's outputs (the larger of the run's maxima so far, this
+/// step included, and its full scales).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct Scales {
+    /// Current, A.
+    pub current_a: f64,
+    /// Flux linkage, Wb.
+    pub flux_wb: f64,
+    /// Force, N.
+    pub force_n: f64,
 }
 
 /// The mesh of a run after a refinement (owned; the problem's own mesh is borrowed).

@@ -24,7 +24,7 @@
 //! linkage 2 pi c . A, the current through the circuit (on that step i = (V - lambda / t) / R,
 //! so its error is -1 / (R t) times the flux linkage's; a current drive prescribes i) and the
 //! force on the air-supported field (`Engine::force_air`, the transient's force functional),
-//! each relative to the run's largest magnitude so far.
+//! each relative to its full scale (`super::adapt`, "Full scales").
 //!
 //! The per-cell indicator (what marking ranks) localises them on the coarse cells: for each
 //! output with dual z = (S_t + beta c c^T)^-1 J' on the fine mesh, the curl part of
@@ -39,7 +39,7 @@
 
 use std::f64::consts::PI;
 
-use super::adapt::OwnedMotion;
+use super::adapt::{OwnedMotion, Scales};
 use super::field::{rank_one_corrected, to_dof, StepDrive};
 use super::problem::{MeshMotion, Setup};
 use super::state::Candidate;
@@ -72,17 +72,6 @@ impl SpaceEstimate {
     pub fn worst(&self) -> f64 {
         self.current_rel.max(self.flux_rel).max(self.force_rel)
     }
-}
-
-/// Reference magnitudes of the step's outputs (the run's maxima so far, this step included).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Scales {
-    /// Current, A.
-    pub current_a: f64,
-    /// Flux linkage, Wb.
-    pub flux_wb: f64,
-    /// Force, N.
-    pub force_n: f64,
 }
 
 /// The fine level of one epoch's mesh: its uniform refinement, the engine on it, the exact

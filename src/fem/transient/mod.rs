@@ -99,6 +99,7 @@ mod solver;
 mod state;
 mod step;
 
+pub use adapt::Scales;
 pub use adapt::{SpaceCheck, SpaceControl, SpaceReport};
 pub use bound::{operating_time_bound, OperatingTimeBound};
 pub use drive::{Excitation, Waveform};

@@ -4,11 +4,12 @@
 //! [`super::step`] (one step), [`super::clock`] (step-size control and events),
 //! [`super::energy`], [`super::record`], [`super::snapshots`].
 
+use super::adapt::Scales;
 use super::adapt::{check_times, prolongated, refined, OwnedMotion, SpaceCheck, SpaceControl};
-use super::adapt::{SpaceReport, MAX_REFINEMENTS_PER_CHECK, SPACE_SHARE};
+use super::adapt::{SpaceReport, AHEAD_AIM, AHEAD_SHARE, MAX_REFINEMENTS_PER_CHECK, SPACE_SHARE};
 use super::clock::Clock;
 use super::energy::EnergyBook;
-use super::estimate::{CoarseStep, FineCheck, Scales, SpaceEstimate};
+use super::estimate::{CoarseStep, FineCheck, SpaceEstimate};
 use super::field::FactorReuse;
 use super::problem::Setup;
 use super::problem::{check_problem, MeshMotion, TransientProblem};
@@ -128,22 +129,20 @@ pub fn run_controlled(
     s: &TransientSettings,
     space: Option<&Controlled>,
 ) -> Result<TransientResult, FemError> {
+    let full = match space {
+        Some(_) => controlled_start(p, s)?,
+        None => Scales::default(),
+    };
     // a controlled run's steps take at most the time share of its tolerance
     let s = &super::adapt::with_time_share(*s, space.map(|c| c.control.tolerance));
     check_problem(p, s)?;
-    if space.is_some() && !p.probe_nodes.is_empty() {
-        return Err(FemError::Mesh(
-            "probe nodes index the start mesh: they cannot be recorded on an error-controlled \
-             (refined) mesh"
-                .into(),
-        ));
-    }
     let checks = space.map_or_else(Vec::new, |_| check_times(s.t_end_s));
     let mut owned: Option<(Engine, OwnedMotion)> = None;
     let mut progress = start_progress(&Setup::new(p, s, p.engine, p.mesh));
     let mut saved = progress.clone();
     let mut report = space.map(|c| SpaceReport {
         tolerance: c.control.tolerance,
+        scales: full,
         checks: Vec::new(),
         start_nodes: p.engine.topo.n_nodes,
         final_nodes: p.engine.topo.n_nodes,
@@ -162,6 +161,7 @@ pub fn run_controlled(
         let lands = landing_times(&progress.snaps.lands, &checks);
         let passes = Passes {
             checks: &checks,
+            full,
             order: motion.base().order,
             space,
             report: report.as_mut(),
@@ -200,6 +200,20 @@ pub fn run_controlled(
             }
         }
     }
+}
+
+/// What a controlled run needs before its first epoch: no probe nodes (they index the start
+/// mesh), and its full scales ([`full_scales`]) from the run on the start mesh to the end at
+/// the asked steps (`s`, before the time share).
+fn controlled_start(p: &TransientProblem, s: &TransientSettings) -> Result<Scales, FemError> {
+    if !p.probe_nodes.is_empty() {
+        return Err(FemError::Mesh(
+            "probe nodes index the start mesh: they cannot be recorded on an error-controlled \
+             (refined) mesh"
+                .into(),
+        ));
+    }
+    Ok(full_scales(&run_controlled(p, s, None)?))
 }
 
 /// The state at t = 0 (everything at rest) on the problem's mesh.
@@ -307,6 +321,8 @@ fn finish(progress: Progress, setup: &Setup, work: &Work) -> (TransientResult, V
 /// The checks of an epoch: their times, the control, and where to record them.
 struct Passes<'a, 'c> {
     checks: &'a [f64],
+    /// The run's full scales (see [`full_scales`]).
+    full: Scales,
     /// Element order of the mesh (the marking depends on it).
     order: crate::mesh::Order,
     space: Option<&'a Controlled<'c>>,
@@ -340,6 +356,7 @@ fn epoch(
         bounds,
     } = progress;
     let mut fine: Option<FineCheck> = None;
+    let mut ahead = None;
     while clock.hist[0].t < setup.t_end - setup.t_tol {
         clock.count_attempt(setup)?;
         let plan = clock.plan(setup, lands);
@@ -355,20 +372,11 @@ fn epoch(
             .get(*next_check)
             .is_some_and(|&t| (cand.level.t - t).abs() <= setup.t_tol);
         if check {
-            let scales = scales_with(out, &cand.level);
-            let control = passes.space.expect("a check is controlled");
-            let e = two_level(setup, (&mut fine, control), clock, &plan, &cand, scales)?;
-            if let Some((marked, how)) = passes.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
-                return Ok(Epoch::Refine {
-                    marked,
-                    how,
-                    factorizations: solvers.reuse.factorizations,
-                });
+            let at = (&plan, &cand, &*out, *next_check);
+            match passes.verdict(setup, &mut fine, clock, at, bounds)? {
+                Verdict::Refine(m) => return Ok(refine_epoch(m, solvers.reuse.factorizations)),
+                Verdict::Pass(a) => ahead = a,
             }
-            bounds.resize(
-                out.accepted_steps + 1,
-                [e.current_rel, e.flux_rel, e.force_rel],
-            );
         }
         let powers = book.accumulate(setup.p, &cand, plan.t0, plan.order, clock.mode);
         let force = cand.force;
@@ -388,6 +396,9 @@ fn epoch(
                 next_check: *next_check,
                 bounds: bounds.clone(),
             };
+            if let Some(m) = ahead.take() {
+                return Ok(refine_epoch(m, solvers.reuse.factorizations));
+            }
         }
     }
     Ok(Epoch::Done(solvers.reuse.factorizations))
@@ -420,19 +431,105 @@ impl Passes<'_, '_> {
         }
         let mut marked = vec![false; e.cell.len()];
         let target = SPACE_SHARE * c.control.tolerance;
+
         let (theta, how) = super::adapt::marking(e.worst(), target, self.order);
         super::adapt::doerfler_mark(&e.cell, theta, &mut marked);
         Some((marked, how))
     }
 }
 
-/// The largest magnitudes of current, flux linkage and force so far, the candidate's included.
-fn scales_with(out: &TransientResult, lvl: &super::state::Level) -> Scales {
+/// Cells to refine and how.
+type Marked = (Vec<bool>, super::adapt::Refinement);
+
+/// What a check decides: refine and compute the interval since the last passed check again,
+/// or go on (refining ahead when given, [`Passes::ahead`]).
+enum Verdict {
+    Refine(Marked),
+    Pass(Option<Marked>),
+}
+
+/// The end of an epoch that refines `marked`, after `factorizations` numeric factorizations.
+fn refine_epoch((marked, how): Marked, factorizations: usize) -> Epoch {
+    Epoch::Refine {
+        marked,
+        how,
+        factorizations,
+    }
+}
+
+impl Passes<'_, '_> {
+    /// The check of the candidate `cand` of step `plan` (the record `out` so far, the check's
+    /// index `k`): its two-level bound on the scales of [`scales_with`], judged
+    /// ([`Passes::judge`]); when it passes, its bounds are those of the steps since the last
+    /// check (`bounds`).
+    fn verdict(
+        &mut self,
+        setup: &Setup,
+        fine: &mut Option<FineCheck>,
+        clock: &Clock,
+        (plan, cand, out, k): (
+            &super::clock::StepPlan,
+            &super::state::Candidate,
+            &TransientResult,
+            usize,
+        ),
+        bounds: &mut Vec<[f64; 3]>,
+    ) -> Result<Verdict, FemError> {
+        let scales = scales_with(out, &cand.level, self.full);
+        let control = self.space.expect("a check is controlled");
+        let e = two_level(setup, (fine, control), clock, plan, cand, scales)?;
+        if let Some(m) = self.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
+            return Ok(Verdict::Refine(m));
+        }
+        bounds.resize(
+            out.accepted_steps + 1,
+            [e.current_rel, e.flux_rel, e.force_rel],
+        );
+        let last = k + 1 == self.checks.len();
+        Ok(Verdict::Pass(if last { None } else { self.ahead(&e) }))
+    }
+
+    /// The refinement ahead of a passed check whose estimate `e` is above [`AHEAD_SHARE`] of
+    /// its target: the cells to refine towards [`AHEAD_AIM`] of it (Doerfler marking), so
+    /// that the next check, whose error the diffusing field has grown, passes without the
+    /// interval since this one computed again.
+    fn ahead(&self, e: &SpaceEstimate) -> Option<Marked> {
+        let c = self.space?;
+        let target = SPACE_SHARE * c.control.tolerance;
+        if e.worst() <= AHEAD_SHARE * target {
+            return None;
+        }
+        let mut marked = vec![false; e.cell.len()];
+        let (theta, how) = super::adapt::marking(e.worst(), AHEAD_AIM * target, self.order);
+        super::adapt::doerfler_mark(&e.cell, theta, &mut marked);
+        Some((marked, how))
+    }
+}
+
+/// The largest magnitudes of current, flux linkage and force so far, the candidate's
+/// included, each at least its full scale `full`.
+fn scales_with(out: &TransientResult, lvl: &super::state::Level, full: Scales) -> Scales {
     let max = |v: &[f64], x: f64| v.iter().fold(x.abs(), |m, y| m.max(y.abs()));
     Scales {
-        current_a: max(&out.current_a, lvl.i),
-        flux_wb: max(&out.flux_linkage_wb, lvl.lambda),
-        force_n: max(&out.force_n, lvl.f),
+        current_a: max(&out.current_a, lvl.i).max(full.current_a),
+        flux_wb: max(&out.flux_linkage_wb, lvl.lambda).max(full.flux_wb),
+        force_n: max(&out.force_n, lvl.f).max(full.force_n),
+    }
+}
+
+/// The full scales of a run: the largest magnitudes of current, flux linkage and force over
+/// the whole record `pilot`, the run on the start mesh (whose own error, about 1 % on the
+/// bundled start meshes, is that of these scales, not of the bounds). A check judges each
+/// output relative to the larger of this and its magnitude so far, so a step's tolerance is
+/// on the run's scale (what an operating time or a peak force is read against), not on the
+/// small values of the first microseconds, where a current step's field is a skin layer
+/// whose relative accuracy nobody reads.
+fn full_scales(pilot: &TransientResult) -> Scales {
+    let max = |v: &[f64]| v.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    Scales {
+        current_a: max(&pilot.current_a),
+        flux_wb: max(&pilot.flux_linkage_wb),
+        force_n: max(&pilot.force_n),
     }
 }
 
