@@ -8,10 +8,10 @@
 //! Mesh: both runs are on one coarse mesh of the design ([`transient_fem_settings`]: the
 //! file's sizes when it adapts, `mesh.target_error`, else the sizes times
 //! [`TRANSIENT_MESH_SCALE`]; the design's element order and mesh scale on top). The
-//! error-controlled mesh of [`crate::fem::transient::adapt`] (`stiffact transient --adapt`,
-//! two-level bound since validation/transient.md section 11) is not used here: on the
-//! prototype's 5 ms step it ends on 27k nodes in about 15 s, and the operating time is bounded
-//! by the two-level check below at a fraction of that.
+//! error-controlled mesh of [`crate::fem::transient::adapt`] (`stiffact transient`'s default,
+//! two-level bound on full scales, validation/transient.md sections 11 and 12) is not used
+//! here: on the bundled prototype's 2 ms moving step it ends on 15k nodes in about 18 s, and
+//! the operating time is bounded by the two-level check below at a fraction of that.
 //!
 //! Bound: the judged run is made again twice ([`TwoLevelCheck`]: once with every mesh size
 //! halved, once with a tenth of the time-step tolerance, each to 1.5 times the static-map

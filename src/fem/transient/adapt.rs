@@ -41,8 +41,8 @@
 //! A relative error is only as meaningful as its scale. Relative to each output's magnitude so
 //! far (the rule until 2026-12-25), the first checks judged the tiny values of the first
 //! microseconds, when a step's field is a skin layer a few um deep: the prototype's 5 ms
-//! voltage step refined to 26.5k nodes at its first check (10 us, where the current is 1 % of
-//! its final value), and a 0.1 ms current step at 1e-2 to 58k nodes at 0.2 us. Nothing read
+//! voltage step refined to 26.5k nodes at its first check (10 us, where the current is 7 % of
+//! its final value and the force 0.03 %), and a 0.1 ms current step at 1e-2 to 58k nodes at 0.2 us. Nothing read
 //! from a transient (the operating time, a peak force, the flux linkage at contact) is read
 //! against those values: the tolerance is on each output's full scale, its largest magnitude
 //! over the run, as a waveform's accuracy is quoted. The full scales come from the run on the
@@ -51,7 +51,7 @@
 //! bounds), and a check takes the larger of that and the magnitude so far. Measured
 //! (validation/transient.md section 12): the 5 ms step on 11k nodes instead of 27k, within
 //! 3.3e-4 / 1.6e-4 / 2.4e-4 of GetDP's full scales (pointwise from 50 us on: 1.2e-3 in current
-//! and 1.5e-3 in force at 50 us, where they are 9 % and 1.5 % of their final values).
+//! and 1.5e-3 in force at 50 us, where they are 18 % and 0.7 % of their final values).
 //!
 //! A passed check whose bound is above [`AHEAD_SHARE`] of its target refines ahead, towards
 //! [`AHEAD_AIM`] of it, and the run goes on from it: the diffusing field's error grows between
