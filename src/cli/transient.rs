@@ -498,7 +498,8 @@ fn excitation(
 
 /// The run's settings: adaptive steps with the flags' scheme, rtol and factor reuse, the mesh
 /// of `--mesh-scale` and `--order` (error-controlled to the file's tolerance from the start
-/// mesh unless `--no-adapt` or the file's `mesh.adapt = false`), the plate held (the caller sets the moving one).
+/// mesh unless `--no-adapt` or the file's `mesh.adapt = false`), the plate held (the caller
+/// sets the moving one).
 fn settings(
     a: &TransientArgs,
     geom: &Geometry,

@@ -9,7 +9,8 @@
 //! force, each relative to its full scale: the larger of its largest magnitude over the run on
 //! the start mesh, a pilot run made first, and its largest magnitude so far; see "Full scales"
 //! below). When the largest of the three
-//! exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the indicator (Doerfler marking, the share and the refinement from [`marking`]) are refined
+//! exceeds [`SPACE_SHARE`] of the tolerance, the cells carrying a share of the indicator
+//! (Doerfler marking, the share and the refinement from [`marking`]) are refined
 //! (longest-edge bisection, or split into four when the estimate is far above the target,
 //! [`crate::mesh::refine`]; both keep the gap morph valid), the time levels of the last passed
 //! check are prolongated onto the finer mesh (exactly: a P1/P2 field on a cell is one on its
@@ -42,13 +43,14 @@
 //! far (the rule until 2026-12-25), the first checks judged the tiny values of the first
 //! microseconds, when a step's field is a skin layer a few um deep: the prototype's 5 ms
 //! voltage step refined to 26.5k nodes at its first check (10 us, where the current is 7 % of
-//! its final value and the force 0.03 %), and a 0.1 ms current step at 1e-2 to 58k nodes at 0.2 us. Nothing read
-//! from a transient (the operating time, a peak force, the flux linkage at contact) is read
-//! against those values: the tolerance is on each output's full scale, its largest magnitude
-//! over the run, as a waveform's accuracy is quoted. The full scales come from the run on the
-//! start mesh (one uncontrolled run before the controlled one, about 0.4 s on the prototype;
-//! its own error, about 1 % on the bundled start meshes, is that of the scales, not of the
-//! bounds), and a check takes the larger of that and the magnitude so far. Measured
+//! its final value and the force 0.03 %), and a 0.1 ms current step at 1e-2 to 58k nodes at
+//! 0.2 us. Nothing read from a transient (the operating time, a peak force, the flux linkage
+//! at contact) is read against those values: the tolerance is on each output's full scale,
+//! its largest magnitude over the run, as a waveform's accuracy is quoted. The full scales
+//! come from the run on the start mesh (one uncontrolled run before the controlled one, about
+//! 0.4 s on the prototype; its own error, about 1 % on the bundled start meshes, is that of
+//! the scales, not of the bounds), and a check takes the larger of that and the magnitude so
+//! far. Measured
 //! (validation/transient.md section 12): the 5 ms step on 11k nodes instead of 27k, within
 //! 3.3e-4 / 1.6e-4 / 2.4e-4 of GetDP's full scales (pointwise from 50 us on: 1.2e-3 in current
 //! and 1.5e-3 in force at 50 us, where they are 18 % and 0.7 % of their final values).
@@ -112,10 +114,10 @@ pub fn with_time_share(
 }
 
 /// A passed check whose estimate is above this share of its target refines ahead (towards
-/// [`AHEAD_AIM`] of it; the run goes on from that check on the refined mesh). Measured on the prototype's 5 ms voltage step (file without keys,
-/// tolerance 1e-3, validation/transient.md section 12): without it 7.4 s CPU, 19 checks and
-/// 186 steps computed again; with 0.7 / 0.5 (share / aim) 6.2 s, 14 checks, 115 steps again;
-/// with 0.8 / 0.6 7.0 s.
+/// [`AHEAD_AIM`] of it; the run goes on from that check on the refined mesh). Measured on the
+/// prototype's 5 ms voltage step (file without keys, tolerance 1e-3, validation/transient.md
+/// section 12): without it 7.4 s CPU, 19 checks and 186 steps computed again; with 0.7 / 0.5
+/// (share / aim) 6.2 s, 14 checks, 115 steps again; with 0.8 / 0.6 7.0 s.
 pub const AHEAD_SHARE: f64 = 0.7;
 /// The share of the target a refinement ahead aims at.
 pub const AHEAD_AIM: f64 = 0.5;
@@ -180,8 +182,9 @@ pub struct SpaceCheck {
 pub struct SpaceReport {
     /// The tolerance (relative, on current, flux linkage and force).
     pub tolerance: f64,
-    /// The run's full scales, from the run on the start mesh: each check's relative bound is
-    /// on the larger of this and the output's magnitude so far.
+    /// The run's full scales, from the run on the start mesh (a pilot run whose steps the
+    /// record's counters do not include): each check's relative bound is on the larger of
+    /// this and the output's magnitude so far.
     pub scales: Scales,
     /// Every check, failed ones included, in the order made.
     pub checks: Vec<SpaceCheck>,
