@@ -33,6 +33,16 @@ pub(super) struct Clock {
     pub(super) max_l: f64,
     /// The local-error estimate of the travel of the last step the control accepted, m.
     pub(super) travel_error: f64,
+    /// Accepted steps since the mesh was refined under the history (usize::MAX: never). For
+    /// the first `order` steps after a refinement the local error is judged on the flux
+    /// linkage, the current and the travel only ([`Clock::local_error`]): the new nodes' history
+    /// is the prolongated coarse field, and the nodal divided differences there measure the
+    /// spatial correction, not the step's time error. Measured on the prototype's 5 ms voltage
+    /// step (tolerance 1e-3, validation/transient.md section 12): 38 of 41 rejected steps came
+    /// right after a refinement, each cutting the step by up to 100x (then regrown at most 2x
+    /// per step); with the rule 169 accepted and 22 rejected steps instead of 209 and 41, the
+    /// same errors against GetDP.
+    pub(super) since_refinement: usize,
 }
 
 /// The step about to be tried.
@@ -83,6 +93,7 @@ impl Clock {
             max_a: 0.0,
             max_l: 0.0,
             travel_error: 0.0,
+            since_refinement: usize::MAX,
         }
     }
 
@@ -142,7 +153,8 @@ impl Clock {
     /// the flux linkage relative to the larger of their running maximum and their present
     /// value scaled to the drive's full current ([`full_current_factor`]), the current relative
     /// to the full current, and (while the plate is free) the travel to the clearance; and the
-    /// travel's own (m, 0 unless the plate is free).
+    /// travel's own (m, 0 unless the plate is free). The field is left out for the first
+    /// steps after a refinement ([`Clock::since_refinement`]).
     pub(super) fn local_error(&self, setup: &Setup, cand: &Candidate, order: usize) -> (f64, f64) {
         let hist = &self.hist;
         let mut ts = vec![cand.level.t];
@@ -167,7 +179,14 @@ impl Clock {
             let d: f64 = lv.iter().zip(&w).map(|(l, w)| w * l.a[n]).sum();
             ea = ea.max((fac * d).abs());
         }
-        let mut err = (ea / sa)
+        // the first steps after a refinement: the new nodes' history is the prolongated field,
+        // so the nodal differences carry the spatial correction, not a time error
+        let field = if self.since_refinement > order {
+            ea / sa
+        } else {
+            0.0
+        };
+        let mut err = field
             .max(scal(&|l| l.lambda) / sl)
             .max(scal(&|l| l.i) / setup.i_scale);
         let mut travel = 0.0;
@@ -336,6 +355,7 @@ impl Clock {
         }
         self.hist.insert(0, lvl);
         self.hist.truncate(3);
+        self.since_refinement = self.since_refinement.saturating_add(1);
         if setup.adaptive {
             self.h = self.h.min(setup.dt_max);
             if self.hist.len() >= 2 {

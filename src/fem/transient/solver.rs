@@ -195,6 +195,7 @@ pub fn run_controlled(
                 for l in &mut saved.clock.hist {
                     l.a = prolongated(motion.base(), &l.a, new_base)?;
                 }
+                saved.clock.since_refinement = 0;
                 progress = saved.clone();
                 owned = Some((new_eng, new_motion));
             }
