@@ -156,14 +156,16 @@ mod reference {
             .collect()
     }
 
+    /// The row of `run` at time `t` (to 1e-6 relative), if the run landed on it.
+    fn row_at(run: &[[f64; 4]], t: f64) -> Option<&[f64; 4]> {
+        run.iter().find(|x| (x[0] / t - 1.0).abs() < 1e-6)
+    }
+
     /// Largest relative error of current, flux linkage and force from FROM_S on.
     fn errors(run: &[[f64; 4]], reference: &[[f64; 4]]) -> [f64; 3] {
         let mut e = [0.0f64; 3];
         for r in reference.iter().filter(|r| r[0] >= FROM_S * (1.0 - 1e-9)) {
-            let x = run
-                .iter()
-                .find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6)
-                .expect("the run lands on every comparison time");
+            let x = row_at(run, r[0]).expect("the run lands on every comparison time");
             for q in 0..3 {
                 e[q] = e[q].max((x[q + 1] / r[q + 1] - 1.0).abs());
             }
@@ -183,10 +185,7 @@ mod reference {
         }
         let mut e = [0.0f64; 3];
         for r in reference {
-            let x = run
-                .iter()
-                .find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6)
-                .expect("the run lands on every comparison time");
+            let x = row_at(run, r[0]).expect("the run lands on every comparison time");
             for q in 0..3 {
                 e[q] = e[q].max((x[q + 1] - r[q + 1]).abs() / scale[q]);
             }
@@ -194,8 +193,8 @@ mod reference {
         e
     }
 
-    /// The two error measures of a run against the reference: (pointwise relative from
-    /// FROM_S on, relative to the full scale at every time).
+    /// An error measure of a run against the reference: [`errors`] (pointwise relative from
+    /// FROM_S on) or [`full_scale_errors`] (relative to the full scale at every time).
     type Errors = fn(&[[f64; 4]], &[[f64; 4]]) -> [f64; 3];
 
     /// One stored GetDP run.
@@ -464,7 +463,7 @@ mod reference {
             for r in reference {
                 print!("{:>10.1}", r[0] * 1e6);
                 for (_, rows) in &series {
-                    match rows.iter().find(|x| (x[0] / r[0] - 1.0).abs() < 1e-6) {
+                    match row_at(rows, r[0]) {
                         Some(x) => print!(" {:>24.2e}", x[q + 1] / r[q + 1] - 1.0),
                         None => print!(" {:>24}", "-"),
                     }

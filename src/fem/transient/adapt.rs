@@ -276,6 +276,17 @@ pub struct Scales {
     pub force_n: f64,
 }
 
+impl Scales {
+    /// The larger of each scale and `other`'s.
+    pub fn max(self, other: Scales) -> Scales {
+        Scales {
+            current_a: self.current_a.max(other.current_a),
+            flux_wb: self.flux_wb.max(other.flux_wb),
+            force_n: self.force_n.max(other.force_n),
+        }
+    }
+}
+
 /// The mesh of a run after a refinement (owned; the problem's own mesh is borrowed).
 pub(super) enum OwnedMotion {
     /// A refined fixed mesh.

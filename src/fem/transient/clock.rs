@@ -42,7 +42,7 @@ pub(super) struct Clock {
     /// right after a refinement, each cutting the step by up to 100x (then regrown at most 2x
     /// per step); with the rule 169 accepted and 22 rejected steps instead of 209 and 41, the
     /// same errors against GetDP.
-    pub(super) since_refinement: usize,
+    since_refinement: usize,
 }
 
 /// The step about to be tried.
@@ -147,6 +147,19 @@ impl Clock {
             coef: coefficients(order, self.h, self.h_prev),
             hit_bp,
         }
+    }
+
+    /// The history's fields carried onto a refined mesh by `prolongate`; the following steps
+    /// count from it ([`Clock::since_refinement`]).
+    pub(super) fn refine_history(
+        &mut self,
+        prolongate: impl Fn(&[f64]) -> Result<Vec<f64>, FemError>,
+    ) -> Result<(), FemError> {
+        for l in &mut self.hist {
+            l.a = prolongate(&l.a)?;
+        }
+        self.since_refinement = 0;
+        Ok(())
     }
 
     /// The candidate's local-error estimate relative to the scales of the run: the field and

@@ -192,10 +192,9 @@ pub fn run_controlled(
                 let new_base = new_motion.base();
                 check_budget(&control.control, new_base, work.failures_here, r)?;
                 let new_eng = (control.engine_for)(new_base)?;
-                for l in &mut saved.clock.hist {
-                    l.a = prolongated(motion.base(), &l.a, new_base)?;
-                }
-                saved.clock.since_refinement = 0;
+                saved
+                    .clock
+                    .refine_history(|a| prolongated(motion.base(), a, new_base))?;
                 progress = saved.clone();
                 owned = Some((new_eng, new_motion));
             }
@@ -204,8 +203,9 @@ pub fn run_controlled(
 }
 
 /// What a controlled run needs before its first epoch: no probe nodes (they index the start
-/// mesh), and its full scales ([`full_scales`]) from the run on the start mesh to the end at
-/// the asked steps (`s`, before the time share).
+/// mesh), and its full scales ([`record_scales`]) from the run on the start mesh to the end at
+/// the asked steps (`s`, before the time share), landing where the run lands but keeping no
+/// snapshot field.
 fn controlled_start(p: &TransientProblem, s: &TransientSettings) -> Result<Scales, FemError> {
     if !p.probe_nodes.is_empty() {
         return Err(FemError::Mesh(
@@ -214,7 +214,25 @@ fn controlled_start(p: &TransientProblem, s: &TransientSettings) -> Result<Scale
                 .into(),
         ));
     }
-    Ok(full_scales(&run_controlled(p, s, None)?))
+    let snaps = &p.snapshots;
+    let pilot = TransientProblem {
+        sigma_s_per_m: p.sigma_s_per_m.clone(),
+        excitation: p.excitation.clone(),
+        region_motion: p.region_motion.clone(),
+        probe_nodes: Vec::new(),
+        snapshots: super::problem::SnapshotRequest {
+            times_s: Vec::new(),
+            peak_eddy_loss: false,
+            land_only_s: snaps
+                .times_s
+                .iter()
+                .chain(&snaps.land_only_s)
+                .copied()
+                .collect(),
+        },
+        ..*p
+    };
+    Ok(record_scales(&run_controlled(&pilot, s, None)?))
 }
 
 /// The state at t = 0 (everything at rest) on the problem's mesh.
@@ -322,7 +340,7 @@ fn finish(progress: Progress, setup: &Setup, work: &Work) -> (TransientResult, V
 /// The checks of an epoch: their times, the control, and where to record them.
 struct Passes<'a, 'c> {
     checks: &'a [f64],
-    /// The run's full scales (see [`full_scales`]).
+    /// The run's full scales (see [`record_scales`]).
     full: Scales,
     /// Element order of the mesh (the marking depends on it).
     order: crate::mesh::Order,
@@ -409,12 +427,7 @@ impl Passes<'_, '_> {
     /// Records the check of the step at `t_s` on a mesh of `nodes` nodes with estimate `e`;
     /// the cells to refine and how when it fails (Doerfler marking of its indicator), else
     /// `None`.
-    fn judge(
-        &mut self,
-        e: &SpaceEstimate,
-        t_s: f64,
-        nodes: usize,
-    ) -> Option<(Vec<bool>, super::adapt::Refinement)> {
+    fn judge(&mut self, e: &SpaceEstimate, t_s: f64, nodes: usize) -> Option<Marked> {
         let (Some(c), Some(r)) = (self.space, self.report.as_deref_mut()) else {
             return None;
         };
@@ -427,15 +440,16 @@ impl Passes<'_, '_> {
             force_rel: e.force_rel,
             passed,
         });
-        if passed {
-            return None;
-        }
-        let mut marked = vec![false; e.cell.len()];
-        let target = SPACE_SHARE * c.control.tolerance;
+        (!passed).then(|| self.marked(e, SPACE_SHARE * c.control.tolerance))
+    }
 
-        let (theta, how) = super::adapt::marking(e.worst(), target, self.order);
+    /// The cells of `e`'s indicator to refine, and how, so that its estimate would reach
+    /// `aim` (Doerfler marking with the share and refinement of [`super::adapt::marking`]).
+    fn marked(&self, e: &SpaceEstimate, aim: f64) -> Marked {
+        let mut marked = vec![false; e.cell.len()];
+        let (theta, how) = super::adapt::marking(e.worst(), aim, self.order);
         super::adapt::doerfler_mark(&e.cell, theta, &mut marked);
-        Some((marked, how))
+        (marked, how)
     }
 }
 
@@ -495,42 +509,35 @@ impl Passes<'_, '_> {
     /// that the next check, whose error the diffusing field has grown, passes without the
     /// interval since this one computed again.
     fn ahead(&self, e: &SpaceEstimate) -> Option<Marked> {
-        let c = self.space?;
-        let target = SPACE_SHARE * c.control.tolerance;
-        if e.worst() <= AHEAD_SHARE * target {
-            return None;
-        }
-        let mut marked = vec![false; e.cell.len()];
-        let (theta, how) = super::adapt::marking(e.worst(), AHEAD_AIM * target, self.order);
-        super::adapt::doerfler_mark(&e.cell, theta, &mut marked);
-        Some((marked, how))
+        let target = SPACE_SHARE * self.space?.control.tolerance;
+        (e.worst() > AHEAD_SHARE * target).then(|| self.marked(e, AHEAD_AIM * target))
     }
 }
 
 /// The largest magnitudes of current, flux linkage and force so far, the candidate's
 /// included, each at least its full scale `full`.
 fn scales_with(out: &TransientResult, lvl: &super::state::Level, full: Scales) -> Scales {
-    let max = |v: &[f64], x: f64| v.iter().fold(x.abs(), |m, y| m.max(y.abs()));
-    Scales {
-        current_a: max(&out.current_a, lvl.i).max(full.current_a),
-        flux_wb: max(&out.flux_linkage_wb, lvl.lambda).max(full.flux_wb),
-        force_n: max(&out.force_n, lvl.f).max(full.force_n),
-    }
+    let at = Scales {
+        current_a: lvl.i.abs(),
+        flux_wb: lvl.lambda.abs(),
+        force_n: lvl.f.abs(),
+    };
+    record_scales(out).max(at).max(full)
 }
 
-/// The full scales of a run: the largest magnitudes of current, flux linkage and force over
-/// the whole record `pilot`, the run on the start mesh (whose own error, about 1 % on the
-/// bundled start meshes, is that of these scales, not of the bounds). A check judges each
-/// output relative to the larger of this and its magnitude so far, so a step's tolerance is
+/// The largest magnitudes of current, flux linkage and force over the record `r`. Of the run
+/// on the start mesh, they are the run's full scales (whose own error, about 1 % on the
+/// bundled start meshes, is that of these scales, not of the bounds): a check judges each
+/// output relative to the larger of these and its magnitude so far, so a step's tolerance is
 /// on the run's scale (what an operating time or a peak force is read against), not on the
 /// small values of the first microseconds, where a current step's field is a skin layer
 /// whose relative accuracy nobody reads.
-fn full_scales(pilot: &TransientResult) -> Scales {
+fn record_scales(r: &TransientResult) -> Scales {
     let max = |v: &[f64]| v.iter().fold(0.0f64, |m, y| m.max(y.abs()));
     Scales {
-        current_a: max(&pilot.current_a),
-        flux_wb: max(&pilot.flux_linkage_wb),
-        force_n: max(&pilot.force_n),
+        current_a: max(&r.current_a),
+        flux_wb: max(&r.flux_linkage_wb),
+        force_n: max(&r.force_n),
     }
 }
 
