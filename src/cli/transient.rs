@@ -143,6 +143,9 @@ struct Record<'a> {
     eddy_loss_w: &'a [f64],
     voltage_v: &'a [f64],
     operating_time_s: Option<f64>,
+    /// The operating time's bound (an error-controlled moving run; absent otherwise), s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    operating_time_bound: Option<crate::fem::transient::OperatingTimeBound>,
     release_time_s: Option<f64>,
     energy_residual: f64,
     energy: crate::fem::transient::EnergyAccount,
@@ -192,6 +195,7 @@ fn record(g: &GeometryTransient) -> Record<'_> {
         eddy_loss_w: &r.eddy_loss_w,
         voltage_v: &r.voltage_v,
         operating_time_s: r.operating_time_s,
+        operating_time_bound: operating_time_bound(g),
         release_time_s: r.release_time_s,
         energy_residual: r.energy_residual,
         energy: r.energy,
@@ -580,6 +584,15 @@ fn print_space(sp: &crate::fem::transient::SpaceReport) {
 
 /// Prints the summary: the run's cost, the events, the last state, the energy balance, the
 /// snapshot files and the eddy loss per conducting region.
+/// The operating time's bound of an error-controlled moving run (the spatial bound of the
+/// force and the steps' travel errors carried through the motion,
+/// [`crate::fem::transient::operating_time_bound`]); None for a run without error control.
+fn operating_time_bound(
+    g: &GeometryTransient,
+) -> Option<crate::fem::transient::OperatingTimeBound> {
+    crate::fem::transient::operating_time_bound(&g.result, g.plate.as_ref()?)
+}
+
 fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     let r = &g.result;
     let last = r.t_s.len() - 1;
@@ -598,10 +611,16 @@ fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     if let Some(sp) = &r.space {
         print_space(sp);
     }
-    match r.operating_time_s {
-        Some(t) => out!("operating time (drive on to contact)  {:.4} ms", t * 1e3),
-        None if fixed => out!("operating time                        - (plate held)"),
-        None => out!(
+    match (r.operating_time_s, operating_time_bound(g)) {
+        (Some(t), Some(b)) => out!(
+            "operating time (drive on to contact)  {} (bound: mesh {:.2e} ms, time steps {:.2e} ms)",
+            crate::format::with_bound(t * 1e3, Some(b.total_s() * 1e3), "ms"),
+            b.mesh_s * 1e3,
+            b.time_s * 1e3
+        ),
+        (Some(t), None) => out!("operating time (drive on to contact)  {:.4} ms", t * 1e3),
+        (None, _) if fixed => out!("operating time                        - (plate held)"),
+        (None, _) => out!(
             "operating time                        - (no contact by {:.3} ms)",
             t_end_s * 1e3
         ),

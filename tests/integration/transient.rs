@@ -1,7 +1,10 @@
 //! Verification of the transient magnetodynamic solver against closed forms:
 //! the L-R step of the static model (sigma = 0), the long conducting cylinder in a stepped and
 //! in a sinusoidal axial field (Bessel series, Kelvin functions), the static limit, and the
-//! energy balance. Every expected value is a closed form or a separate static solve.
+//! energy balance. Every expected value is a closed form or a separate static solve, but the
+//! moving prototype's operating time, which no closed form gives: it is judged against a run
+//! on a 12x finer mesh at a hundredth of the step tolerance (validation/transient.md
+//! section 9).
 
 use std::f64::consts::PI;
 
@@ -751,4 +754,48 @@ fn design_transient_judges_the_operating_time_on_the_eddy_current_run_and_explai
     ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
     }
+}
+
+#[test]
+fn an_error_controlled_moving_run_bounds_its_operating_time_against_a_finer_run() {
+    // The bundled prototype's 5 V step with the plate moving, controlled to 1e-2: the
+    // operating time's bound (the force's spatial bound in newtons and the steps' travel
+    // errors, carried through the linearised motion) covers its distance to the fine run of
+    // validation/transient.md section 9 (27,633 nodes at a quarter of the file's sizes, rtol
+    // 1e-6: 0.6518675 ms), and is not absurdly loose (below 1 % of the operating time).
+    let o = crate::util::stiffact(&[
+        "transient",
+        "geometries/prototype.toml",
+        "--voltage-v",
+        "5",
+        "--tolerance",
+        "1e-2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let t_op = v["operating_time_s"].as_f64().unwrap();
+    let b = &v["operating_time_bound"];
+    let (mesh, time) = (b["mesh_s"].as_f64().unwrap(), b["time_s"].as_f64().unwrap());
+    let reference = 0.6518675e-3;
+    let error = (t_op - reference).abs();
+    eprintln!(
+        "t_op {:.5} ms, bound {:.2e} ms (mesh {:.2e}, time {:.2e}), error {:.2e} ms",
+        t_op * 1e3,
+        (mesh + time) * 1e3,
+        mesh * 1e3,
+        time * 1e3,
+        error * 1e3
+    );
+    assert!(mesh > 0.0 && time > 0.0, "{b}");
+    assert!(
+        mesh + time >= error,
+        "bound {} < error {error}",
+        mesh + time
+    );
+    assert!(
+        mesh + time <= 0.01 * t_op,
+        "bound {} too loose",
+        mesh + time
+    );
 }

@@ -198,10 +198,10 @@ pub struct SpaceReport {
     pub refinements: usize,
     /// Accepted steps computed again after a refinement.
     pub recomputed_steps: usize,
-    /// Per accepted step of the record: the relative spatial bounds of current, flux
-    /// linkage and force of the check that covers it (the next passed check; its values hold
-    /// for the steps since the previous one).
-    pub step_bound_rel: Vec<[f64; 3]>,
+    /// Per accepted step of the record: the spatial bounds of current (A), flux linkage (Wb)
+    /// and force (N) of the check that covers it (the next passed check; its values hold for
+    /// the steps since the previous one): its relative bounds times the scales it judged on.
+    pub step_bound: Vec<[f64; 3]>,
 }
 
 impl SpaceReport {

@@ -149,7 +149,7 @@ pub fn run_controlled(
         final_unknowns: p.engine.topo.n_dof,
         refinements: 0,
         recomputed_steps: 0,
-        step_bound_rel: Vec::new(),
+        step_bound: Vec::new(),
     });
     let mut work = Work::default();
     loop {
@@ -173,7 +173,7 @@ pub fn run_controlled(
                 if let Some(mut r) = report {
                     r.final_nodes = eng.topo.n_nodes;
                     r.final_unknowns = eng.topo.n_dof;
-                    r.step_bound_rel = bounds;
+                    r.step_bound = bounds;
                     out.space = Some(r);
                 }
                 return Ok(out);
@@ -496,9 +496,14 @@ impl Passes<'_, '_> {
         if let Some(m) = self.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
             return Ok(Verdict::Refine(m));
         }
+        // absolute: each relative bound is on its own scale (the full scale or more)
         bounds.resize(
             out.accepted_steps + 1,
-            [e.current_rel, e.flux_rel, e.force_rel],
+            [
+                e.current_rel * scales.current_a,
+                e.flux_rel * scales.flux_wb,
+                e.force_rel * scales.force_n,
+            ],
         );
         let last = k + 1 == self.checks.len();
         Ok(Verdict::Pass(if last { None } else { self.ahead(&e) }))
