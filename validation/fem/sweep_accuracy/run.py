@@ -14,37 +14,18 @@ Usage (from the project root, release binary built):
 Prints, per run, CPU s, size and the largest relative difference of force and flux linkage
 to the finest GetDP level, and that level's own change from the level before.
 """
-import argparse, json, math, os, resource, shutil, subprocess, sys, tempfile
+import argparse, json, os, resource, shutil, subprocess, sys, tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 SHARED = os.path.abspath(os.path.join(ROOT, "..", "shared", "getdp"))
 CURRENTS = [0.05, 0.1, 0.15, 0.3, 0.6]
-MU0 = 4e-7 * math.pi
-H_TAB = [0, 100, 200, 300, 500, 700, 1000, 2000, 4000, 8000, 16000, 32000, 64000, 128000, 256000]
-B_TAB = [0, 0.20, 0.55, 0.85, 1.12, 1.26, 1.37, 1.53, 1.65, 1.76, 1.87, 1.98, 2.09, 2.20, 2.36]
 
 
 def h_of_b():
-    """stiffact's H(B) (src/materials/bh.rs, as validation/fem/getdp/bh.py)."""
-    n = len(B_TAB)
-    h = [B_TAB[i + 1] - B_TAB[i] for i in range(n - 1)]
-    dl = [(H_TAB[i + 1] - H_TAB[i]) / h[i] for i in range(n - 1)]
-    d = [0.0] * n
-    for i in range(1, n - 1):
-        w1, w2 = 2 * h[i] + h[i - 1], h[i] + 2 * h[i - 1]
-        d[i] = (w1 + w2) / (w1 / dl[i - 1] + w2 / dl[i])
-    d0 = ((2 * h[0] + h[1]) * dl[0] - h[0] * dl[1]) / (h[0] + h[1])
-    d[0] = min(max(d0, dl[0] / 2), 3 * dl[0])
-    d[-1] = 1 / MU0 if 1 / MU0 <= 3 * dl[-1] else 3 * dl[-1]
-
-    def hb(b):
-        if b >= B_TAB[-1]:
-            return H_TAB[-1] + (b - B_TAB[-1]) / MU0
-        i = max(k for k in range(n - 1) if B_TAB[k] <= b)
-        t = (b - B_TAB[i]) / h[i]
-        return ((2 * t**3 - 3 * t**2 + 1) * H_TAB[i] + (t**3 - 2 * t**2 + t) * h[i] * d[i]
-                + (-2 * t**3 + 3 * t**2) * H_TAB[i + 1] + (t**3 - t**2) * h[i] * d[i + 1])
-    return hb, d[0]
+    """stiffact's H(B) and its slope at B = 0 (validation/fem/getdp/bh.py)."""
+    sys.path.insert(0, os.path.join(ROOT, "validation", "fem", "getdp"))
+    import bh
+    return bh.hb, bh.NU0
 
 
 def write_tables(path):
