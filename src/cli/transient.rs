@@ -85,7 +85,9 @@ pub struct TransientArgs {
     /// to each one's full scale (its largest magnitude over the run), is within half the
     /// tolerance (--tolerance, else the file's `mesh.target_error`, default 1e-3) at checks
     /// from 0.2 % of the end time on, the steps' rtol within the other half (at most 6.8e-5
-    /// at 1e-3; validation/transient.md section 12). On the bundled prototype: 6-18 s.
+    /// at 1e-3; validation/transient.md section 12). A moving run's operating time then
+    /// carries its bound (the force's spatial bound and the steps' travel errors carried
+    /// through the motion; section 13). On the bundled prototype: 6-23 s.
     #[arg(long, conflicts_with = "no_adapt")]
     pub adapt: bool,
     /// No error control: the run stays on the file's mesh (times --mesh-scale), about 1 s on
