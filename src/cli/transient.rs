@@ -584,8 +584,6 @@ fn print_space(sp: &crate::fem::transient::SpaceReport) {
     );
 }
 
-/// Prints the summary: the run's cost, the events, the last state, the energy balance, the
-/// snapshot files and the eddy loss per conducting region.
 /// The operating time's bound of an error-controlled moving run (the spatial bound of the
 /// force and the steps' travel errors carried through the motion,
 /// [`crate::fem::transient::operating_time_bound`]); None for a run without error control.
@@ -595,6 +593,8 @@ fn operating_time_bound(
     crate::fem::transient::operating_time_bound(&g.result, g.plate.as_ref()?)
 }
 
+/// Prints the summary: the run's cost, the events, the last state, the energy balance, the
+/// snapshot files and the eddy loss per conducting region.
 fn print_summary(g: &GeometryTransient, fixed: bool, t_end_s: f64) {
     let r = &g.result;
     let last = r.t_s.len() - 1;

@@ -14,11 +14,11 @@
 //! faster an error grows, so this is the pessimistic one. With |dF| <= its spatial bound (per
 //! step, in N: the covering check's relative bound times the force scale that check judged
 //! on, the run's full scale or more; not times the force at the step, which early in a step
-//! response is a small share of that scale) the solution is the travel error the mesh can cause; the
-//! time steps' local travel errors enter the same equation as jumps of e at their steps (their
-//! magnitudes summed: the pessimistic sign). The plate reaches the clearance later or earlier by
-//! dt = e(t_op) / v(t_op), v the impact velocity. The equation is integrated on the run's steps
-//! (semi-implicit Euler), each part on its own.
+//! response is a small share of that scale) the solution is the travel error the mesh can
+//! cause; the time steps' local travel errors enter the same equation as jumps of e at their
+//! steps (their magnitudes summed: the pessimistic sign). The plate reaches the clearance
+//! later or earlier by dt = e(t_op) / v(t_op), v the impact velocity. The equation is
+//! integrated on the run's steps (semi-implicit Euler), each part on its own.
 
 use serde::Serialize;
 
