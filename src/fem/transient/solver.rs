@@ -103,8 +103,8 @@ struct Progress {
     snaps: Snapshots,
     /// Index of the next check time.
     next_check: usize,
-    /// Per accepted step: the relative spatial error estimates of the check covering it
-    /// (filled when that check passes).
+    /// Per accepted step: the spatial bounds (A, Wb, N) of the check covering it (filled
+    /// when that check passes).
     bounds: Vec<[f64; 3]>,
 }
 
