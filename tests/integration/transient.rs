@@ -202,14 +202,13 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_
     let coarse_mesh = cylinder(uniform(4), Order::Linear);
     let coarse = cylinder_record(&coarse_mesh, &lands, None);
     let ctrl = cylinder_record(&coarse_mesh, &lands, Some(1e-3));
-    let at = |r: &TransientResult, t: f64| {
-        let k = r
-            .t_s
+    let step_of = |r: &TransientResult, t: f64| {
+        r.t_s
             .iter()
             .position(|x| (x - t).abs() < 1e-9 * t_end)
-            .unwrap();
-        r.flux_linkage_wb[k]
+            .unwrap()
     };
+    let at = |r: &TransientResult, t: f64| r.flux_linkage_wb[step_of(r, t)];
     let space = ctrl.space.as_ref().unwrap();
     eprintln!(
         "controlled: {} -> {} nodes, {} refinements, {} steps recomputed",
@@ -249,23 +248,23 @@ fn an_error_controlled_cylinder_step_refines_towards_the_surface_meets_its_flux_
         "the start mesh is already fine: {worst_coarse}"
     );
     assert!(space.refinements > 0 && space.final_nodes > space.start_nodes);
-    // each passed check's bound holds: the true error of the step it checked is below it
+    // each passed check's bound holds: the true error of the step it checked is below the
+    // bound the record carries for that step (Wb: the check's relative bound on its own scale)
     for c in space.checks.iter().filter(|c| c.passed) {
-        // on the check's own scale: the larger of the full scale and the flux so far
-        let scale = space.scales.flux_wb.max(at(&ctrl, c.t_s).abs());
-        let e = (at(&ctrl, c.t_s) - at(&fine, c.t_s)).abs() / scale;
+        let bound = space.step_bound[step_of(&ctrl, c.t_s) - 1][1];
+        let e = (at(&ctrl, c.t_s) - at(&fine, c.t_s)).abs();
         eprintln!(
-            "  check t/tau {:.4}: bound {:.2e}, true {e:.2e}, effectivity {:.2}",
+            "  check t/tau {:.4}: bound {:.2e} of the check's scale, true {e:.2e} Wb, \
+             effectivity {:.2}",
             c.t_s / tau(),
             c.flux_linkage_rel,
-            c.flux_linkage_rel / e
+            bound / e
         );
         assert!(c.flux_linkage_rel <= 0.5e-3);
         assert!(
-            e <= c.flux_linkage_rel,
-            "t = {}: true error {e} above the bound {}",
-            c.t_s,
-            c.flux_linkage_rel
+            e <= bound,
+            "t = {}: true error {e} Wb above the bound {bound} Wb",
+            c.t_s
         );
     }
 }
