@@ -52,8 +52,8 @@ use crate::fem::system::LinearSolver;
 use crate::fem::FemError;
 use crate::mesh::{refine::refine_uniform, Mesh};
 
-/// The spatial error bounds of one step, relative to the scales given ([`BOUND_SAFETY`] times
-/// the two-level differences), and the per-cell refinement indicator.
+/// The spatial error bounds of one step, relative to the scales given and absolute
+/// ([`BOUND_SAFETY`] times the two-level differences), and the per-cell refinement indicator.
 #[derive(Debug, Clone)]
 pub(super) struct SpaceEstimate {
     /// Bound on |current error| / current scale (0 for a current drive).
@@ -62,6 +62,8 @@ pub(super) struct SpaceEstimate {
     pub flux_rel: f64,
     /// Bound on |force error| / force scale.
     pub force_rel: f64,
+    /// The same three bounds in A, Wb and N (not divided by the scales).
+    pub absolute: [f64; 3],
     /// Per cell: the sum of the three outputs' localised relative contributions' magnitudes
     /// and the relative energy-norm term (what marking ranks).
     pub cell: Vec<f64>,
@@ -259,8 +261,9 @@ struct Local {
     field_energy: f64,
 }
 
-/// The relative bounds ([`BOUND_SAFETY`] times the differences `d_lambda` (Wb) and `d_force`
-/// (N); the current's through `di_dl`, A/Wb) and the marking indicator.
+/// The bounds, absolute and relative to `scales` ([`BOUND_SAFETY`] times the differences
+/// `d_lambda` (Wb) and `d_force` (N); the current's through `di_dl`, A/Wb) and the marking
+/// indicator.
 fn estimate_of(
     d_lambda: f64,
     d_force: f64,
@@ -283,10 +286,16 @@ fn estimate_of(
                 + local.force[k].abs() / sf
         })
         .collect();
+    let absolute = [
+        BOUND_SAFETY * di_dl * d_lambda.abs(),
+        BOUND_SAFETY * d_lambda.abs(),
+        BOUND_SAFETY * d_force.abs(),
+    ];
     SpaceEstimate {
-        current_rel: BOUND_SAFETY * di_dl * d_lambda.abs() / si,
-        flux_rel: BOUND_SAFETY * d_lambda.abs() / sl,
-        force_rel: BOUND_SAFETY * d_force.abs() / sf,
+        current_rel: absolute[0] / si,
+        flux_rel: absolute[1] / sl,
+        force_rel: absolute[2] / sf,
+        absolute,
         cell,
     }
 }

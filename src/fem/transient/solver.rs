@@ -496,15 +496,7 @@ impl Passes<'_, '_> {
         if let Some(m) = self.judge(&e, cand.level.t, setup.eng.topo.n_nodes) {
             return Ok(Verdict::Refine(m));
         }
-        // absolute: each relative bound is on its own scale (the full scale or more)
-        bounds.resize(
-            out.accepted_steps + 1,
-            [
-                e.current_rel * scales.current_a,
-                e.flux_rel * scales.flux_wb,
-                e.force_rel * scales.force_n,
-            ],
-        );
+        bounds.resize(out.accepted_steps + 1, e.absolute);
         let last = k + 1 == self.checks.len();
         Ok(Verdict::Pass(if last { None } else { self.ahead(&e) }))
     }
