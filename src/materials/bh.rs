@@ -45,6 +45,8 @@ pub struct BhCurve {
     energy: Vec<f64>,
     /// Whether the join with the mu0 tail is C1.
     tail_c1: bool,
+    /// The cubic of each segment (computed once: the same operations as on the fly).
+    segments: Vec<Segment>,
 }
 
 /// Cubic segment coefficients: H = h0 + d0 t + c2 t^2 + c3 t^3 with t = B - B_i.
@@ -113,7 +115,9 @@ impl BhCurve {
             slope,
             energy: vec![0.0; n],
             tail_c1,
+            segments: Vec::new(),
         };
+        curve.segments = (0..n - 1).map(|i| curve.cubic(i)).collect();
         for i in 0..n - 1 {
             let w = curve.segment(i).integral(curve.b[i + 1] - curve.b[i]);
             curve.energy[i + 1] = curve.energy[i] + w;
@@ -132,6 +136,10 @@ impl BhCurve {
     }
 
     fn segment(&self, i: usize) -> Segment {
+        self.segments[i]
+    }
+
+    fn cubic(&self, i: usize) -> Segment {
         let hi = self.b[i + 1] - self.b[i];
         let delta = (self.h[i + 1] - self.h[i]) / hi;
         let (d0, d1) = (self.slope[i], self.slope[i + 1]);
@@ -202,6 +210,30 @@ impl BhCurve {
                 (s.h(t) / a, s.dh(t))
             }
             None => (self.h_tail(a) / a, 1.0 / MU0),
+        }
+    }
+
+    /// [`BhCurve::reluctivity`] and [`BhCurve::energy_density`] at |B| = `b` from one
+    /// segment lookup: (nu, nu_d, w), bitwise the values of the two calls.
+    pub fn reluctivity_and_energy(&self, b: f64) -> (f64, f64, f64) {
+        let a = b.abs();
+        match self.locate(a) {
+            Some(i) => {
+                let s = self.segment(i);
+                let t = a - self.b[i];
+                let nu = if i == 0 {
+                    s.d0 + a * (s.c2 + a * s.c3)
+                } else {
+                    s.h(t) / a
+                };
+                (nu, s.dh(t), self.energy[i] + s.integral(t))
+            }
+            None => {
+                let n = self.b.len();
+                let t = a - self.b[n - 1];
+                let w = self.energy[n - 1] + self.h[n - 1] * t + 0.5 * t * t / MU0;
+                (self.h_tail(a) / a, 1.0 / MU0, w)
+            }
         }
     }
 
@@ -438,6 +470,22 @@ mod tests {
         assert!((nu_small - nu0).abs() <= 1e-6 * nu0);
         let (nu_neg, _) = c.reluctivity(-0.3);
         assert_eq!(nu_neg, c.reluctivity(0.3).0);
+    }
+
+    #[test]
+    fn the_fused_evaluation_is_bitwise_the_separate_ones() {
+        let c = reference();
+        let knots = c.b.clone();
+        let mut bs: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        bs.extend(knots.iter().flat_map(|&b| [b, -b, b * (1.0 + 1e-15)]));
+        bs.extend([1e-12, -0.7, 5.0]);
+        for b in bs {
+            let (nu, nu_d, w) = c.reluctivity_and_energy(b);
+            let (nu2, nu_d2) = c.reluctivity(b);
+            assert_eq!(nu.to_bits(), nu2.to_bits(), "nu at {b}");
+            assert_eq!(nu_d.to_bits(), nu_d2.to_bits(), "nu_d at {b}");
+            assert_eq!(w.to_bits(), c.energy_density(b).to_bits(), "w at {b}");
+        }
     }
 
     #[test]

@@ -74,6 +74,18 @@ impl MagneticLaw {
         }
     }
 
+    /// (nu, nu_d, w) at |B| = `b`: [`MagneticLaw::reluctivity`] and
+    /// [`MagneticLaw::energy_density`] from one evaluation (bitwise the same values).
+    pub fn reluctivity_and_energy(&self, b: f64) -> (f64, f64, f64) {
+        match self {
+            MagneticLaw::Linear { .. } => {
+                let (nu, nu_d) = self.reluctivity(b);
+                (nu, nu_d, self.energy_density(b))
+            }
+            MagneticLaw::Nonlinear(c) => c.reluctivity_and_energy(b),
+        }
+    }
+
     /// d^2 H / d|B|^2 at |B| = `b` (m/(H T)): 0 for a linear law (see [`BhCurve::d2h_db2`]);
     /// the third derivative of the energy density, for design sensitivities of the tangent.
     pub fn d2h_db2(&self, b: f64) -> f64 {

@@ -45,9 +45,9 @@ fn cell_terms(
         let bq = &disc.b[iq * nn..iq * nn + nn];
         let bf = disc.field_at(iq, &nodes[..], a);
         let bm = (bf[0] * bf[0] + bf[1] * bf[1]).sqrt();
-        let (nu, nu_d) = law.reluctivity(bm);
+        let (nu, nu_d, w) = law.reluctivity_and_energy(bm);
         let dv = disc.dv[iq];
-        *energy += dv * law.energy_density(bm);
+        *energy += dv * w;
         for i in 0..nn {
             fe[i] += dv * nu * (bf[0] * bq[i][0] + bf[1] * bq[i][1]);
         }
