@@ -507,14 +507,22 @@ impl Geometry {
     pub fn check_gap(&self, gap_m: f64) -> Result<(), GeometryError> {
         let tol = 1e-9 * self.gap.max_m;
         if !gap_m.is_finite() || gap_m < self.gap.min_m - tol || gap_m > self.gap.max_m + tol {
+            // shortest form: 1e308 um as "1e308", not its 309 digits
+            let um = |m: f64| {
+                if m.is_finite() {
+                    crate::format::um(m)
+                } else {
+                    format!("{}", m * 1e6)
+                }
+            };
             return Err(GeometryError::Invalid {
                 file: self.source.clone(),
                 field: "gap".into(),
                 problem: format!(
-                    "gap {:.3} um is outside the declared range [{:.3}, {:.3}] um",
-                    gap_m * 1e6,
-                    self.gap.min_m * 1e6,
-                    self.gap.max_m * 1e6
+                    "gap {} um is outside the declared range [{}, {}] um",
+                    um(gap_m),
+                    um(self.gap.min_m),
+                    um(self.gap.max_m)
                 ),
             });
         }

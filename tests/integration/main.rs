@@ -5,6 +5,7 @@ mod browser;
 mod bundled;
 mod calibrate;
 mod cli;
+mod contradictions;
 mod design;
 mod fem;
 mod fuzz;

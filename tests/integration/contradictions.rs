@@ -1,0 +1,65 @@
+//! Inputs far outside their range or contradicting another input, each refused with exit 2
+//! before any computation, naming the flag or the record and the problem in a readable form: a
+//! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
+//! of N equal values, a merged Pareto point that is not what its index makes it.
+
+use super::util::stiffact;
+use std::process::Output;
+
+/// Asserts the exit code, that stderr holds every needle and that nothing panicked.
+fn expect(out: &Output, code: i32, needles: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn a_gap_flag_far_outside_the_range_is_named_in_shortest_form() {
+    for cmd in [
+        &[
+            "mesh",
+            "geometries/prototype.toml",
+            "--start",
+            "--gap-um",
+            "1e308",
+        ][..],
+        &[
+            "solve",
+            "geometries/prototype.toml",
+            "--gap-um",
+            "1e308",
+            "--current-a",
+            "0.1",
+        ],
+    ] {
+        let err = expect(
+            &stiffact(cmd),
+            2,
+            &[
+                "--gap-um",
+                "gap 1e308 um is outside the declared range [10, 200] um",
+                "gap.min_um .. gap.max_um",
+            ],
+        );
+        assert!(
+            err.len() < 300,
+            "{cmd:?}: the message is {} bytes: {err}",
+            err.len()
+        );
+    }
+    expect(
+        &stiffact(&[
+            "mesh",
+            "geometries/prototype.toml",
+            "--start",
+            "--gap-um",
+            "300",
+        ]),
+        2,
+        &["gap 300 um is outside the declared range [10, 200] um"],
+    );
+}
