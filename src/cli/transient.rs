@@ -387,6 +387,16 @@ impl Times {
             Some(v) => Some(flags.check(&limits::flags::T_END_MS, "--off-ms", v)? * 1e-3),
             None => None,
         };
+        if let Some(off_ms) = a.off_ms.filter(|&off| off > a.t_end_ms) {
+            return Err(arg_err(
+                "--off-ms",
+                format!(
+                    "{off_ms} ms is after the end time {} ms (--t-end-ms): the drive would \
+                     never switch off within the run",
+                    a.t_end_ms
+                ),
+            ));
+        }
         let within = |flag: &str, list: &[f64]| -> crate::error::Result<Vec<f64>> {
             let mut out = Vec::with_capacity(list.len());
             for &t in list {

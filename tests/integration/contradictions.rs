@@ -63,3 +63,34 @@ fn a_gap_flag_far_outside_the_range_is_named_in_shortest_form() {
         &["gap 300 um is outside the declared range [10, 200] um"],
     );
 }
+
+#[test]
+fn an_off_time_after_the_end_time_is_refused_naming_both_flags() {
+    let args = |off: &'static str| {
+        [
+            "transient",
+            "geometries/prototype.toml",
+            "--current-a",
+            "0.1",
+            "--no-adapt",
+            "--t-end-ms",
+            "0.5",
+            "--off-ms",
+            off,
+        ]
+    };
+    let t0 = std::time::Instant::now();
+    expect(
+        &stiffact(&args("0.7")),
+        2,
+        &[
+            "--off-ms",
+            "0.7 ms is after the end time 0.5 ms",
+            "--t-end-ms",
+        ],
+    );
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "refused before the run");
+    // switching off at the end time itself is a run
+    let o = stiffact(&args("0.5"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
