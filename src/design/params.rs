@@ -73,6 +73,11 @@ impl Vary {
         if n == 1 && from != to {
             return Err(bad("N = 1 needs FROM = TO"));
         }
+        if n > 1 && from == to {
+            return Err(bad(&format!(
+                "N = {n} needs FROM != TO (N equal values would evaluate one design N times)"
+            )));
+        }
         Ok(Vary {
             path: path.to_string(),
             from,
@@ -93,8 +98,18 @@ impl Vary {
 }
 
 /// The number of points of the grid of `varies` (the product of their N), refused above
-/// [`MAX_STUDY_POINTS`] (no overflow however large the N).
+/// [`MAX_STUDY_POINTS`] (no overflow however large the N) and when a path is varied twice (each
+/// point would set it twice, the last value winning over the one its row records).
 pub fn grid_size(varies: &[Vary]) -> Result<usize, DesignError> {
+    let twice = (0..varies.len()).find(|&k| varies[..k].iter().any(|u| u.path == varies[k].path));
+    if let Some(k) = twice {
+        return Err(DesignError::Argument {
+            arg: format!("--vary {}", varies[k].path),
+            problem: "given in two --vary flags: each file value is one axis of the grid, \
+                      varied once"
+                .into(),
+        });
+    }
     let total = varies
         .iter()
         .try_fold(1usize, |acc, v| acc.checked_mul(v.n));

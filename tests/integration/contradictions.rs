@@ -3,7 +3,7 @@
 //! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
 //! of N equal values, a merged Pareto point that is not what its index makes it.
 
-use super::util::stiffact;
+use super::util::{scratch, stiffact};
 use std::process::Output;
 
 /// Asserts the exit code, that stderr holds every needle and that nothing panicked.
@@ -93,4 +93,51 @@ fn an_off_time_after_the_end_time_is_refused_naming_both_flags() {
     // switching off at the end time itself is a run
     let o = stiffact(&args("0.5"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_path_varied_twice_in_a_study_is_refused_before_any_point() {
+    let dir = scratch("contradictions-vary-twice");
+    let out = dir.join("study");
+    let o = stiffact(&[
+        "study",
+        "geometries/prototype.toml",
+        "--vary",
+        "spring.arm_width_mm=0.8:1.8:2",
+        "--vary",
+        "gap.nominal_um=50:80:2",
+        "--vary",
+        "spring.arm_width_mm=1.0:1.2:2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    expect(
+        &o,
+        2,
+        &["--vary spring.arm_width_mm", "given in two --vary flags"],
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
+fn a_study_axis_of_n_equal_values_is_refused() {
+    let dir = scratch("contradictions-equal-axis");
+    let out = dir.join("study");
+    let o = stiffact(&[
+        "study",
+        "geometries/prototype.toml",
+        "--vary",
+        "spring.arm_width_mm=0.8:0.8:3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    expect(
+        &o,
+        2,
+        &[
+            "--vary spring.arm_width_mm=0.8:0.8:3",
+            "N = 3 needs FROM != TO",
+        ],
+    );
+    assert!(!out.exists(), "nothing written");
 }
