@@ -237,6 +237,7 @@ pub fn parse_record(
     let r: FrontRecord<PointDetail> = serde_json::from_slice(bytes).map_err(not_a_record)?;
     check_header(&r).map_err(bad)?;
     for p in &r.front.points {
+        check_place(&r, p).map_err(bad)?;
         check_feasible(&r, p).map_err(bad)?;
     }
     Ok(r)
@@ -293,6 +294,55 @@ fn check_header(r: &FrontRecord<PointDetail>) -> Result<(), String> {
     Ok(())
 }
 
+/// A point is what its index makes it: point 0 the anchor of A and point N-1 that of B (no
+/// level, started from the file's values), every other one an epsilon point at its level
+/// started from a point before it; its variables within their bounds.
+fn check_place(r: &FrontRecord<PointDetail>, p: &FrontPoint<PointDetail>) -> Result<(), String> {
+    let (n, k) = (r.front.n, p.k);
+    let (role, level, from_ok) = match k {
+        0 => ("anchor_a", None, p.start_from.is_none()),
+        _ if k + 1 == n => ("anchor_b", None, p.start_from.is_none()),
+        _ => (
+            "epsilon",
+            r.front.levels.get(k - 1).copied(),
+            p.start_from.is_some_and(|j| j < k),
+        ),
+    };
+    let bad = |why: String| Err(format!("point {k} of {n} {why}"));
+    if p.role != role || p.level != level {
+        let shown = |l: Option<f64>| l.map_or("none".into(), crate::format::num);
+        return bad(format!(
+            "is recorded as {} at level {}, but is the {role} at level {}",
+            p.role,
+            shown(p.level),
+            shown(level)
+        ));
+    }
+    if !from_ok {
+        let from = p
+            .start_from
+            .map_or("the file's values".into(), |j| format!("point {j}"));
+        return bad(format!(
+            "is recorded as started from {from}: an anchor starts from the file's values, an \
+             epsilon point from a point before it"
+        ));
+    }
+    let vars = &r.request.variables;
+    for (v, &x) in vars.iter().zip(p.x.iter().flatten()) {
+        let slack = 1e-6 * (v.hi - v.lo).abs();
+        if !(x >= v.lo - slack && x <= v.hi + slack) {
+            return bad(format!(
+                "has {} = {} outside its bounds [{}, {}]",
+                v.paths.join(","),
+                crate::format::num(x),
+                crate::format::num(v.lo),
+                crate::format::num(v.hi)
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A point recorded feasible is feasible by its own numbers: its A and B are the quantities
 /// it records, every constraint value g it records is >= 0, and every `--require`-form
 /// constraint of the request (`NAME >= V`, `NAME <= V`) holds for its recorded quantity.
@@ -314,7 +364,7 @@ pub fn check_feasible(
         if v.is_none() || v != q(goal.quantity) {
             return bad(format!(
                 "its {name} ({}) is not the {} it records",
-                v.map_or("none".into(), |v| v.to_string()),
+                v.map_or("none".into(), crate::format::num),
                 goal.quantity.key()
             ));
         }
@@ -325,7 +375,7 @@ pub fn check_feasible(
         .enumerate()
         .find(|(_, g)| !g.is_some_and(|g| g >= 0.0))
     {
-        let g = g.map_or("none".to_string(), |g| g.to_string());
+        let g = g.map_or("none".to_string(), crate::format::num);
         return bad(format!("its constraint {k} has the value {g} (met: >= 0)"));
     }
     for c in &r.request.constraints {
@@ -335,7 +385,7 @@ pub fn check_feasible(
         match q(quantity) {
             Some(v) if met(v) => {}
             v => {
-                let v = v.map_or("none".to_string(), |v| v.to_string());
+                let v = v.map_or("none".to_string(), crate::format::num);
                 return bad(format!("{} = {v} does not meet {c}", quantity.key()));
             }
         }

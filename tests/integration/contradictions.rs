@@ -3,6 +3,7 @@
 //! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
 //! of N equal values, a merged Pareto point that is not what its index makes it.
 
+use super::hostile_cases::merge_fronts;
 use super::util::{scratch, stiffact};
 use std::process::Output;
 
@@ -140,4 +141,58 @@ fn a_study_axis_of_n_equal_values_is_refused() {
         ],
     );
     assert!(!out.exists(), "nothing written");
+}
+
+/// A name, an edit of shard 1's record and what the refusal says.
+type FrontCase = (
+    &'static str,
+    fn(&mut serde_json::Value),
+    &'static [&'static str],
+);
+
+#[test]
+fn a_merged_pareto_point_must_be_what_its_index_makes_it() {
+    // shard 1 holds points 0 (anchor of A) and 2 (anchor of B); shard 2 the epsilon point 1
+    let cases: [FrontCase; 5] = [
+        (
+            "role",
+            |j| j["front"]["points"][0]["role"] = "epsilon".into(),
+            &["point 0 of 3 is recorded as epsilon", "anchor_a"],
+        ),
+        (
+            "level",
+            |j| j["front"]["points"][1]["level"] = 2.04.into(),
+            &["point 2 of 3 is recorded as anchor_b at level 2.04"],
+        ),
+        (
+            "start",
+            |j| j["front"]["points"][0]["start_from"] = 1.into(),
+            &["point 0 of 3 is recorded as started from point 1"],
+        ),
+        (
+            "bounds",
+            |j| j["front"]["points"][1]["x"] = serde_json::json!([99.0]),
+            &["point 2 of 3 has region.bobbin.rect.1 = 99 outside its bounds [2, 2.6]"],
+        ),
+        (
+            "swapped",
+            |j| {
+                let p = &mut j["front"]["points"];
+                p[0]["role"] = "anchor_b".into();
+                p[1]["role"] = "anchor_a".into();
+            },
+            &["is recorded as anchor_b", "but is the anchor_a"],
+        ),
+    ];
+    for (name, edit, needles) in cases {
+        let dir = scratch(&format!("contradictions-front-{name}"));
+        let o = merge_fronts(&dir, edit);
+        let err = expect(&o, 2, needles);
+        assert!(err.contains("pareto.json"), "{name}: {err}");
+        assert!(!dir.join("m").exists(), "{name}: merge wrote --out");
+    }
+    // the records as written merge
+    let dir = scratch("contradictions-front-whole");
+    let o = merge_fronts(&dir, |_| {});
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

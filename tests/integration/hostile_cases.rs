@@ -433,7 +433,7 @@ fn merge_args<'a>(a: &'a Path, b: &'a Path, out: &'a Path) -> [&'a str; 5] {
     ["merge", s(a), s(b), "--out", s(out)]
 }
 
-fn merge_fronts(dir: &Path, edit: fn(&mut serde_json::Value)) -> Output {
+pub(crate) fn merge_fronts(dir: &Path, edit: fn(&mut serde_json::Value)) -> Output {
     let (a, b) = two_front_shards(dir, edit);
     let m = dir.join("m");
     run(&merge_args(&a, &b, &m))
