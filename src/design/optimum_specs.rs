@@ -48,6 +48,9 @@ pub fn parse_vary(spec: &str) -> Result<Variable, crate::Error> {
         return Err(bad("LO must be below HI"));
     }
     check_vary_range(spec, &paths[0], lo, hi)?;
+    for p in &paths[1..] {
+        check_not_whole(spec, p)?;
+    }
     Ok(Variable {
         paths,
         lo,
@@ -66,21 +69,29 @@ fn check_vary_range(spec: &str, path: &str, lo: f64, hi: f64) -> Result<(), crat
         return Ok(());
     };
     let flag = format!("--vary {spec}");
-    if entry.whole {
-        return Err(arg(
-            &flag,
+    check_not_whole(spec, path)?;
+    let flags = crate::limits::Source::FLAGS;
+    flags.check(entry, &flag, lo)?;
+    flags.check(entry, &flag, hi)?;
+    Ok(())
+}
+
+/// Refuses `path` of `--vary spec` when the plausibility table reads it as a whole number
+/// (turns, arms): a continuous optimum, or the step of the path it moves with, would make it
+/// fractional.
+fn check_not_whole(spec: &str, path: &str) -> Result<(), crate::Error> {
+    match crate::limits::for_path(path) {
+        Some(entry) if entry.whole => Err(arg(
+            &format!("--vary {spec}"),
             format!(
                 "{path} is a whole number ({}, {}): an optimum would make it fractional; vary \
                  it with `stiffact study` instead",
                 entry.range_text(),
                 entry.why
             ),
-        ));
+        )),
+        _ => Ok(()),
     }
-    let flags = crate::limits::Source::FLAGS;
-    flags.check(entry, &flag, lo)?;
-    flags.check(entry, &flag, hi)?;
-    Ok(())
 }
 
 /// The `--vary` variables of `specs`, each file value named once: a path in two variables

@@ -1,7 +1,8 @@
 //! Inputs far outside their range or contradicting another input, each refused with exit 2
 //! before any computation, naming the flag or the record and the problem in a readable form: a
 //! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
-//! of N equal values, a merged Pareto point that is not what its index makes it.
+//! of N equal values, a merged Pareto point that is not what its index makes it, a whole
+//! number moved by an optimiser's step.
 
 use super::hostile_cases::merge_fronts;
 use super::util::{scratch, stiffact};
@@ -195,4 +196,31 @@ fn a_merged_pareto_point_must_be_what_its_index_makes_it() {
     let dir = scratch("contradictions-front-whole");
     let o = merge_fronts(&dir, |_| {});
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_whole_number_moved_with_another_path_is_refused_naming_the_flag() {
+    // the second path of PATH,PATH=LO:HI moves by the first one's step: 4 arms would become 4.03
+    for (second, needle) in [
+        ("spring.arms", "spring.arms is a whole number"),
+        (
+            "region.coil.coil.turns",
+            "region.coil.coil.turns is a whole number",
+        ),
+    ] {
+        let spec = format!("region.bobbin.rect.1,{second}=2.0:2.6");
+        let t0 = std::time::Instant::now();
+        let o = stiffact(&[
+            "optimize",
+            "geometries/prototype.toml",
+            "--vary",
+            &spec,
+            "--minimize",
+            "magnet_volume_mm3",
+            "--max-evaluations",
+            "2",
+        ]);
+        expect(&o, 2, &[&format!("--vary {spec}"), needle, "fractional"]);
+        assert!(t0.elapsed().as_secs_f64() < 2.0, "refused before any solve");
+    }
 }
