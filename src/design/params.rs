@@ -78,12 +78,30 @@ impl Vary {
                 "N = {n} needs FROM != TO (N equal values would evaluate one design N times)"
             )));
         }
-        Ok(Vary {
+        let vary = Vary {
             path: path.to_string(),
             from,
             to,
             n,
-        })
+        };
+        vary.check_values(spec)?;
+        Ok(vary)
+    }
+
+    /// Every value of the grid against the plausibility table's entry of the path
+    /// ([`crate::limits::for_path`]): a value outside it, or a fractional one of a whole number
+    /// (`spring.arms=2:5:3` asks for 3.5 arms), would fail its point as a value of the file.
+    fn check_values(&self, spec: &str) -> Result<(), DesignError> {
+        let Some(entry) = crate::limits::for_path(&self.path) else {
+            return Ok(());
+        };
+        match self.values().into_iter().find_map(|x| entry.problem(x)) {
+            Some(problem) => Err(DesignError::Argument {
+                arg: format!("--vary {spec}"),
+                problem: format!("{}: {problem}", self.path),
+            }),
+            None => Ok(()),
+        }
     }
 
     /// The values, FROM to TO inclusive.

@@ -2,7 +2,7 @@
 //! before any computation, naming the flag or the record and the problem in a readable form: a
 //! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
 //! of N equal values, a merged Pareto point that is not what its index makes it, a whole
-//! number moved by an optimiser's step.
+//! number moved by an optimiser's step or a study grid value outside its path's limits.
 
 use super::hostile_cases::merge_fronts;
 use super::util::{scratch, stiffact};
@@ -222,5 +222,32 @@ fn a_whole_number_moved_with_another_path_is_refused_naming_the_flag() {
         ]);
         expect(&o, 2, &[&format!("--vary {spec}"), needle, "fractional"]);
         assert!(t0.elapsed().as_secs_f64() < 2.0, "refused before any solve");
+    }
+}
+
+#[test]
+fn a_study_grid_value_outside_the_paths_limits_is_refused_naming_the_flag() {
+    let dir = scratch("contradictions-grid-limits");
+    let out = dir.join("study");
+    for (spec, needle) in [
+        (
+            "spring.arms=2:5:3",
+            "spring.arms: 3.5 is not a whole number",
+        ),
+        (
+            "spring.arm_width_mm=0.001:1:2",
+            "spring.arm_width_mm: 0.001 mm is outside [0.01, 100] mm",
+        ),
+    ] {
+        let o = stiffact(&[
+            "study",
+            "geometries/prototype.toml",
+            "--vary",
+            spec,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        expect(&o, 2, &[&format!("--vary {spec}"), needle]);
+        assert!(!out.exists(), "{spec}: nothing written");
     }
 }
