@@ -104,7 +104,12 @@ fn merge_grid(
             ),
         });
     }
+    let owners: Vec<(shard::Shard, String)> = records
+        .iter()
+        .map(|r| (r.header.shard.unwrap_or(shard::Shard::WHOLE), r.dir.clone()))
+        .collect();
     let points = shard::merge(records)?;
+    check_on_grid(&varies, &points, &owners)?;
     let failure =
         super::study::print_study(dir.path(), &header, &varies, &points, args.json)?.map(|e| {
             format!(
@@ -120,6 +125,39 @@ fn merge_grid(
         );
     }
     Ok(failure)
+}
+
+/// Each merged point's values are the grid's at its index (the grid of `varies`), else the
+/// record of the shard in `owners` that holds the point is refused: its row would be printed
+/// under values it was not evaluated at.
+fn check_on_grid(
+    varies: &[crate::design::params::Vary],
+    points: &[crate::design::point::StudyPoint<crate::design::study::StudyRow>],
+    owners: &[(shard::Shard, String)],
+) -> crate::error::Result<()> {
+    let grid = crate::design::params::grid(varies)?;
+    let Some(p) = points
+        .iter()
+        .find(|p| grid.get(p.index).is_none_or(|g| *g != p.values))
+    else {
+        return Ok(());
+    };
+    let owner = owners.iter().find(|(s, _)| s.takes(p.index));
+    let shown = |v: &[f64]| {
+        let v: Vec<String> = v.iter().map(|&x| crate::format::num(x)).collect();
+        format!("[{}]", v.join(", "))
+    };
+    Err(crate::Error::Argument {
+        arg: "merge".into(),
+        problem: format!(
+            "{}: study.json: point {} records the values {}, but the grid of \"vary\" has {} \
+             there",
+            owner.map_or("a shard", |o| o.1.as_str()),
+            p.index,
+            shown(&p.values),
+            grid.get(p.index).map_or("no point".into(), |g| shown(g))
+        ),
+    })
 }
 
 /// Merges the shards of a Monte Carlo study into `dir`; the failure when every sample failed.

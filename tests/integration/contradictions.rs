@@ -2,9 +2,10 @@
 //! before any computation, naming the flag or the record and the problem in a readable form: a
 //! gap flag of 1e308 um, a drive switched off after the run's end, a study axis given twice or
 //! of N equal values, a merged Pareto point that is not what its index makes it, a whole
-//! number moved by an optimiser's step or a study grid value outside its path's limits.
+//! number moved by an optimiser's step, a study grid value outside its path's limits, a merged
+//! study point whose values are not its grid's.
 
-use super::hostile_cases::merge_fronts;
+use super::hostile_cases::{evaluated, merge_fronts, shard_dir, study_json};
 use super::util::{scratch, stiffact};
 use std::process::Output;
 
@@ -250,4 +251,34 @@ fn a_study_grid_value_outside_the_paths_limits_is_refused_naming_the_flag() {
         expect(&o, 2, &[&format!("--vary {spec}"), needle]);
         assert!(!out.exists(), "{spec}: nothing written");
     }
+}
+
+#[test]
+fn a_merged_study_point_off_its_grid_value_is_refused_naming_the_shard() {
+    let dir = scratch("contradictions-off-grid");
+    // the 2-point grid spring.thickness_mm = 0.05, 0.06: point 1 recorded at 0.99
+    let off = evaluated(1).replacen("[0.06]", "[0.99]", 1);
+    assert_ne!(off, evaluated(1));
+    let a = shard_dir(
+        &dir,
+        "a",
+        &study_json(r#"{"index": 1, "count": 2}"#, 2, &[evaluated(0)]),
+    );
+    let b = shard_dir(
+        &dir,
+        "b",
+        &study_json(r#"{"index": 2, "count": 2}"#, 2, &[off]),
+    );
+    let m = dir.join("m");
+    let args = ["merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out"];
+    let o = stiffact(&[&args[..], &[m.to_str().unwrap()]].concat());
+    expect(
+        &o,
+        2,
+        &[
+            b.to_str().unwrap(),
+            "study.json: point 1 records the values [0.99], but the grid of \"vary\" has [0.06]",
+        ],
+    );
+    assert!(!m.exists(), "nothing written");
 }

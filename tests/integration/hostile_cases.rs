@@ -224,13 +224,20 @@ fn run_class(class: &str, cases: &[Case]) {
 
 const SHA: &str = "2a1aa43665967b6bae4d366027a8ec2db93af1e48d828ac5d0930b01f09d7db9";
 
-fn evaluated(k: usize) -> String {
+/// The value of point `k` of the records' grid: `spring.thickness_mm` from 0.05 by 0.01 per
+/// point, by the grid's own formula (FROM + (TO - FROM) k / (N - 1) with N = 2), so that the
+/// points of a 2-point study lie on its grid as `merge` checks.
+fn grid_value(k: usize) -> f64 {
+    0.05 + (0.06 - 0.05) * k as f64
+}
+
+pub(crate) fn evaluated(k: usize) -> String {
     format!(
         r#"{{"index": {k}, "values": [{v}], "status": "evaluated", "row": {{"f1_hz": 1325.5,
         "contact_force_n": 2.52, "operating_time_s": 0.00058, "stroke_reduction_pct": 69.6,
         "nrpe_reduction_pct": 28.2, "current_120hz_ratio": 136.9, "stick_margin": 2.9,
         "all_requirements_pass": false, "failed_requirements": ["120 Hz current ratio"]}}}}"#,
-        v = 0.05 + 0.01 * k as f64
+        v = grid_value(k)
     )
 }
 
@@ -238,12 +245,12 @@ fn failed(k: usize) -> String {
     format!(
         r#"{{"index": {k}, "values": [{}], "status": "failed", "stage": "mechanics",
         "error": "clearance too large"}}"#,
-        0.05 + 0.01 * k as f64
+        grid_value(k)
     )
 }
 
 /// `study.json` of shard `shard` (`"{...}"` or `null`) of a `total`-point study with `points`.
-fn study_json(shard: &str, total: u64, points: &[String]) -> String {
+pub(crate) fn study_json(shard: &str, total: u64, points: &[String]) -> String {
     format!(
         r#"{{"format_version": 2, "input_sha256": "{SHA}", "total_points": {total},
         "shard": {shard}, "vary": [{{"path": "spring.thickness_mm", "from": 0.05, "to": 0.06,
@@ -265,7 +272,7 @@ fn own_manifest(files: &[(&Path, &str)]) -> String {
 
 /// A shard folder `dir/name` holding `study.json` with a manifest listing it (as a run of
 /// `study --out` leaves it).
-fn shard_dir(dir: &Path, name: &str, json: &str) -> PathBuf {
+pub(crate) fn shard_dir(dir: &Path, name: &str, json: &str) -> PathBuf {
     let d = dir.join(name);
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("study.json"), json).unwrap();
