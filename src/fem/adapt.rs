@@ -141,6 +141,11 @@ impl Problem {
         currents: &[f64],
         starts: &[Vec<Option<Vec<f64>>>],
     ) -> Result<Vec<Pair>, FemError> {
+        let given =
+            |k: usize| starts[k].len() == currents.len() && starts[k].iter().all(Option::is_some);
+        if (0..gaps.len()).all(given) {
+            return self.solve_given(gaps, currents, starts);
+        }
         let rows: Vec<Result<Vec<Pair>, FemError>> = gaps
             .par_iter()
             .enumerate()
@@ -157,6 +162,31 @@ impl Problem {
             pairs.extend(r?);
         }
         Ok(pairs)
+    }
+
+    /// Steps 1 and 2 when every pair has its start (the rounds after the first): the pairs
+    /// are independent, so all of them are solved in parallel, each on its own quadrature
+    /// data and buffers (what [`Problem::solve_continued`] computes for a given start; the
+    /// same pairs in the same order, bitwise).
+    fn solve_given(
+        &self,
+        gaps: &[f64],
+        currents: &[f64],
+        starts: &[Vec<Option<Vec<f64>>>],
+    ) -> Result<Vec<Pair>, FemError> {
+        let jobs: Vec<(usize, usize)> = (0..gaps.len())
+            .flat_map(|k| (0..currents.len()).map(move |c| (k, c)))
+            .collect();
+        jobs.par_iter()
+            .map(|&(k, c)| {
+                let mut at = self.at_gap(gaps[k])?;
+                let solution = self.solve_point(&mut at, currents[c], starts[k][c].as_deref())?;
+                Ok(Pair {
+                    gap_index: k,
+                    solution,
+                })
+            })
+            .collect()
     }
 
     /// Step 4: the problem on the mesh with the marked cells split (bounded, as this one).

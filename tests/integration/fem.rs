@@ -211,6 +211,43 @@ fn delaunay_and_structured_meshes_give_the_same_force_and_flux_to_0p2_percent() 
 }
 
 #[test]
+fn an_adaptation_ends_on_the_same_mesh_and_values_on_one_thread_and_on_two() {
+    // its rounds after the first solve every pair in parallel from its given start
+    let g = reference();
+    let s = FemSettings {
+        order: Order::Quadratic,
+        mesh_scale: MeshScale::new(8.0).unwrap(),
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                fem::Problem::adapted_over(&g, &s, &[10e-6, 200e-6], &[0.1, 0.3], 2e-3, 6).unwrap()
+            })
+    };
+    let ((p1, h1), (p2, h2)) = (run(1), run(2));
+    assert!(h1.len() > 2, "more than one round after the first: {h1:?}");
+    assert_eq!(h1.len(), h2.len());
+    for (a, b) in h1.iter().zip(&h2) {
+        assert_eq!(a.0, b.0, "nodes per round");
+        assert_eq!(
+            (a.1.to_bits(), a.2.to_bits()),
+            (b.1.to_bits(), b.2.to_bits())
+        );
+    }
+    assert_eq!(p1.warm.len(), 4);
+    for (a, b) in p1.warm.iter().zip(&p2.warm) {
+        let (ra, rb) = (&a.solution.report, &b.solution.report);
+        assert_eq!((a.gap_m, a.current_a), (b.gap_m, b.current_a));
+        assert_eq!(ra.force_n.to_bits(), rb.force_n.to_bits());
+        assert_eq!(ra.flux_linkage_wb.to_bits(), rb.flux_linkage_wb.to_bits());
+    }
+}
+
+#[test]
 fn adaptive_refinement_reaches_the_target_at_every_gap_of_the_range_on_one_topology() {
     let g = reference();
     let s = FemSettings {
