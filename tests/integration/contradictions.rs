@@ -5,20 +5,9 @@
 //! number moved by an optimiser's step, a study grid value outside its path's limits, a merged
 //! study point whose values are not its grid's.
 
+use super::hostile::expect;
 use super::hostile_cases::{evaluated, merge_fronts, shard_dir, study_json};
 use super::util::{scratch, stiffact};
-use std::process::Output;
-
-/// Asserts the exit code, that stderr holds every needle and that nothing panicked.
-fn expect(out: &Output, code: i32, needles: &[&str]) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(code), "stderr: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
 
 #[test]
 fn a_gap_flag_far_outside_the_range_is_named_in_shortest_form() {

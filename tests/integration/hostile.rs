@@ -21,8 +21,8 @@ fn prototype() -> String {
     .clone()
 }
 
-/// Asserts the exit code and that stderr contains every needle.
-fn expect(out: &Output, code: i32, needles: &[&str]) -> String {
+/// Asserts the exit code, that stderr contains every needle and that nothing panicked.
+pub(super) fn expect(out: &Output, code: i32, needles: &[&str]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(code), "stderr: {err}");
     for n in needles {
