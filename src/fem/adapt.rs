@@ -165,9 +165,11 @@ impl Problem {
     }
 
     /// Steps 1 and 2 when every pair has its start (the rounds after the first): the pairs
-    /// are independent, so all of them are solved in parallel, each on its own quadrature
-    /// data and buffers (what [`Problem::solve_continued`] computes for a given start; the
-    /// same pairs in the same order, bitwise).
+    /// are independent, so all of them are solved in parallel (what
+    /// [`Problem::solve_continued`] computes for a given start; the same pairs in the same
+    /// order, bitwise). Each worker keeps the quadrature data and buffers of the gap it
+    /// solved last, so consecutive pairs of one gap prepare it once (the buffers carry no
+    /// state from solve to solve).
     fn solve_given(
         &self,
         gaps: &[f64],
@@ -178,14 +180,20 @@ impl Problem {
             .flat_map(|k| (0..currents.len()).map(move |c| (k, c)))
             .collect();
         jobs.par_iter()
-            .map(|&(k, c)| {
-                let mut at = self.at_gap(gaps[k])?;
-                let solution = self.solve_point(&mut at, currents[c], starts[k][c].as_deref())?;
-                Ok(Pair {
-                    gap_index: k,
-                    solution,
-                })
-            })
+            .map_init(
+                || None,
+                |held: &mut Option<(usize, super::problem::AtGap)>, &(k, c)| {
+                    if held.as_ref().is_none_or(|(g, _)| *g != k) {
+                        *held = Some((k, self.at_gap(gaps[k])?));
+                    }
+                    let (_, at) = held.as_mut().expect("just set");
+                    let solution = self.solve_point(at, currents[c], starts[k][c].as_deref())?;
+                    Ok(Pair {
+                        gap_index: k,
+                        solution,
+                    })
+                },
+            )
             .collect()
     }
 

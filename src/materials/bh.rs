@@ -200,16 +200,8 @@ impl BhCurve {
     pub fn reluctivity(&self, b: f64) -> (f64, f64) {
         let a = b.abs();
         match self.locate(a) {
-            Some(0) => {
-                let s = self.segment(0);
-                (s.d0 + a * (s.c2 + a * s.c3), s.dh(a))
-            }
-            Some(i) => {
-                let s = self.segment(i);
-                let t = a - self.b[i];
-                (s.h(t) / a, s.dh(t))
-            }
-            None => (self.h_tail(a) / a, 1.0 / MU0),
+            Some(i) => self.reluctivity_on(i, a),
+            None => self.reluctivity_tail(a),
         }
     }
 
@@ -219,20 +211,12 @@ impl BhCurve {
         let a = b.abs();
         match self.locate(a) {
             Some(i) => {
-                let s = self.segment(i);
-                let t = a - self.b[i];
-                let nu = if i == 0 {
-                    s.d0 + a * (s.c2 + a * s.c3)
-                } else {
-                    s.h(t) / a
-                };
-                (nu, s.dh(t), self.energy[i] + s.integral(t))
+                let (nu, nu_d) = self.reluctivity_on(i, a);
+                (nu, nu_d, self.energy_on(i, a))
             }
             None => {
-                let n = self.b.len();
-                let t = a - self.b[n - 1];
-                let w = self.energy[n - 1] + self.h[n - 1] * t + 0.5 * t * t / MU0;
-                (self.h_tail(a) / a, 1.0 / MU0, w)
+                let (nu, nu_d) = self.reluctivity_tail(a);
+                (nu, nu_d, self.energy_tail(a))
             }
         }
     }
@@ -241,13 +225,39 @@ impl BhCurve {
     pub fn energy_density(&self, b: f64) -> f64 {
         let a = b.abs();
         match self.locate(a) {
-            Some(i) => self.energy[i] + self.segment(i).integral(a - self.b[i]),
-            None => {
-                let n = self.b.len();
-                let t = a - self.b[n - 1];
-                self.energy[n - 1] + self.h[n - 1] * t + 0.5 * t * t / MU0
-            }
+            Some(i) => self.energy_on(i, a),
+            None => self.energy_tail(a),
         }
+    }
+
+    /// nu and nu_d at |B| = `a` on segment `i`. On the first segment H = B (d0 + c2 B +
+    /// c3 B^2), so nu is evaluated without division and tends to d0 as B -> 0.
+    fn reluctivity_on(&self, i: usize, a: f64) -> (f64, f64) {
+        let s = self.segment(i);
+        let t = a - self.b[i];
+        let nu = if i == 0 {
+            s.d0 + a * (s.c2 + a * s.c3)
+        } else {
+            s.h(t) / a
+        };
+        (nu, s.dh(t))
+    }
+
+    /// nu and nu_d on the mu0 tail beyond the table.
+    fn reluctivity_tail(&self, a: f64) -> (f64, f64) {
+        (self.h_tail(a) / a, 1.0 / MU0)
+    }
+
+    /// w at |B| = `a` on segment `i`.
+    fn energy_on(&self, i: usize, a: f64) -> f64 {
+        self.energy[i] + self.segment(i).integral(a - self.b[i])
+    }
+
+    /// w on the mu0 tail beyond the table.
+    fn energy_tail(&self, a: f64) -> f64 {
+        let n = self.b.len();
+        let t = a - self.b[n - 1];
+        self.energy[n - 1] + self.h[n - 1] * t + 0.5 * t * t / MU0
     }
 
     /// B(H), T, the inverse of [`BhCurve::h_of_b`] (bisection on the monotone segment).
